@@ -1,0 +1,76 @@
+"""`triadcal simulate`: a recording with known truth from the virtual stand and triad."""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from estimator.model import ARCMIN, StandErrors
+from estimator.runfile import write_run
+from estimator.simulate import PRESETS, preset, simulate, with_overrides
+from estimator.trajectory import HarmonicLaw, StaticPlan
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help="write a simulated run (run.csv, run.json) and its truth (truth.json)",
+                       description="Simulate a run on the virtual stand and write DIR/run.csv, DIR/run.json "
+                                   "(the run format) and DIR/truth.json (the result format with the true values).")
+    p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS))
+    p.add_argument("--seed", type=int, default=0, help="random seed for noise and any random truth (default 0)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    g = p.add_argument_group("overrides")
+    g.add_argument("--rate-hz", type=float, help="sample rate")
+    g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
+    g.add_argument("--angle-noise-arcsec", type=float)
+    g.add_argument("--angle-quantum-arcsec", type=float)
+    g.add_argument("--angle-delay-s", type=float, help="angle-sensor delay tau")
+    g.add_argument("--level-sigma-arcsec", type=float, help="error of the level reading (default 30)")
+    g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
+    g.add_argument("--stand-arcmin", type=float, nargs=4, metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
+                   help="levelling errors and angle-sensor offsets")
+    g.add_argument("--positions", type=int, choices=(6, 12, 24), help="static plan instead of the preset's motion")
+    g.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position")
+    g.add_argument("--oscillation-s", type=float, help="oscillation time of the dynamic law")
+    g.add_argument("--still-s", type=float, help="still time before the dynamic law")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    rng = np.random.default_rng(args.seed)
+    config = preset(args.preset, rng)
+    changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
+               "angle_noise_arcsec": args.angle_noise_arcsec, "angle_quantum_arcsec": args.angle_quantum_arcsec,
+               "angle_delay_s": args.angle_delay_s, "level_sigma_arcsec": args.level_sigma_arcsec}
+    changes = {k: v for k, v in changes.items() if v is not None}
+    if args.no_level_check:
+        changes["with_level_check"] = False
+    if args.stand_arcmin:
+        dpsi, dtheta, dl1, dl2 = (a * ARCMIN for a in args.stand_arcmin)
+        changes["truth"] = replace(config.truth, stand=StandErrors(dpsi, dtheta, dl1, dl2))
+    if args.positions:
+        changes["trajectory"] = StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
+    elif args.oscillation_s is not None or args.still_s is not None:
+        if not isinstance(config.trajectory, HarmonicLaw):
+            raise CliError(f"preset {args.preset} is static; --oscillation-s and --still-s apply to the dynamic law")
+        law = config.trajectory
+        changes["trajectory"] = replace(law, oscillation_s=args.oscillation_s or law.oscillation_s,
+                                        still_s=law.still_s if args.still_s is None else args.still_s)
+    if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
+        raise CliError("--rate-hz must be positive and --noise-mg not negative")
+    config = with_overrides(config, **changes)
+
+    start = time.perf_counter()
+    result = simulate(config, rng)
+    out: Path = args.out
+    write_run(out / "run.csv", result.run)
+    result.truth.save(out / "truth.json")
+    sim = result.run.meta.extra["simulated"]
+    print(f"wrote {out / 'run.csv'}, {out / 'run.json'}, {out / 'truth.json'}: "
+          f"{result.run.samples} samples, {result.run.duration_s:.1f} s at {config.sample_rate_hz:g} Hz; "
+          f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
+          f"({time.perf_counter() - start:.2f} s)")
+    return 0

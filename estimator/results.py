@@ -1,0 +1,227 @@
+"""Calibration results: typed, unit-tagged, and round-tripping through the JSON of
+METHOD.md section 8. A value a method cannot observe is None (JSON null), never a number.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, TriadParams
+
+RESULT_FORMAT = "accel-triad-result/1"
+METHODS = ("static", "scalar", "dynamic", "truth")
+AXES = "xyz"
+STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
+
+Number = float | None
+
+
+class ResultFileError(ValueError):
+    """A result file that cannot be read; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """One full set of the model's parameters in report units (mV/g, mV, arcmin, 1/g, mm)."""
+
+    K_mV_per_g: tuple[Number, Number, Number]
+    W0_mV: tuple[Number, Number, Number]
+    misalignment_arcmin: dict[str, Number]
+    nonlinearity_per_g: tuple[tuple[Number, ...], ...] | None = None
+    stand: dict[str, Number] | None = None
+    delta_R_mm: tuple[Number, Number, Number] | None = None
+
+    def flat(self) -> dict[str, Number]:
+        """Every scalar by a short name: K_x, W0_y, alpha_x, K_xy, delta_psi, dR_z, ..."""
+        out: dict[str, Number] = {}
+        for i, axis in enumerate(AXES):
+            out[f"K_{axis}"] = self.K_mV_per_g[i]
+        for i, axis in enumerate(AXES):
+            out[f"W0_{axis}"] = self.W0_mV[i]
+        for name in MISALIGNMENT_NAMES:
+            out[name] = self.misalignment_arcmin.get(name)
+        if self.nonlinearity_per_g is not None:
+            for i, a in enumerate(AXES):
+                for j, b in enumerate(AXES):
+                    out[f"K_{a}{b}"] = self.nonlinearity_per_g[i][j]
+        if self.stand is not None:
+            for key in STAND_KEYS:
+                out[key.removesuffix("_arcmin")] = self.stand.get(key)
+        if self.delta_R_mm is not None:
+            for i, axis in enumerate(AXES):
+                out[f"dR_{axis}"] = self.delta_R_mm[i]
+        return out
+
+    def to_json(self) -> dict:
+        return {
+            "K_mV_per_g": list(self.K_mV_per_g),
+            "W0_mV": list(self.W0_mV),
+            "misalignment_arcmin": {name: self.misalignment_arcmin.get(name) for name in MISALIGNMENT_NAMES},
+            "nonlinearity_per_g": None if self.nonlinearity_per_g is None else [list(r) for r in self.nonlinearity_per_g],
+            "stand": None if self.stand is None else {k: self.stand.get(k) for k in STAND_KEYS},
+            "delta_R_mm": None if self.delta_R_mm is None else list(self.delta_R_mm),
+        }
+
+    @classmethod
+    def from_json(cls, doc: dict, where: str) -> "ParameterSet":
+        def triple(key, optional=False):
+            value = doc.get(key)
+            if value is None and optional:
+                return None
+            if not isinstance(value, list) or len(value) != 3:
+                raise ResultFileError(f"{where}: key '{key}' must be a list of three numbers or nulls")
+            return tuple(_number(v, f"{where}: key '{key}'") for v in value)
+
+        mis = doc.get("misalignment_arcmin")
+        if not isinstance(mis, dict):
+            raise ResultFileError(f"{where}: key 'misalignment_arcmin' must be an object")
+        nl = doc.get("nonlinearity_per_g")
+        if nl is not None:
+            if not (isinstance(nl, list) and len(nl) == 3 and all(isinstance(r, list) and len(r) == 3 for r in nl)):
+                raise ResultFileError(f"{where}: key 'nonlinearity_per_g' must be a 3x3 list or null")
+            nl = tuple(tuple(_number(v, f"{where}: key 'nonlinearity_per_g'") for v in r) for r in nl)
+        stand = doc.get("stand")
+        if stand is not None:
+            if not isinstance(stand, dict):
+                raise ResultFileError(f"{where}: key 'stand' must be an object or null")
+            stand = {k: _number(stand.get(k), f"{where}: key 'stand.{k}'") for k in STAND_KEYS}
+        return cls(
+            K_mV_per_g=triple("K_mV_per_g"),
+            W0_mV=triple("W0_mV"),
+            misalignment_arcmin={n: _number(mis.get(n), f"{where}: key 'misalignment_arcmin.{n}'")
+                                 for n in MISALIGNMENT_NAMES},
+            nonlinearity_per_g=nl,
+            stand=stand,
+            delta_R_mm=triple("delta_R_mm", optional=True),
+        )
+
+
+def _number(value, where: str) -> Number:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ResultFileError(f"{where}: {value!r} is not a finite number or null")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    method: str
+    values: ParameterSet
+    sigma: ParameterSet | None
+    duration_s: float
+    samples: int
+    notes: tuple[str, ...] = ()
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; expected one of {METHODS}")
+
+    def flat(self) -> dict[str, Number]:
+        return self.values.flat()
+
+    def flat_sigma(self) -> dict[str, Number]:
+        if self.sigma is None:
+            return {k: None for k in self.values.flat()}
+        return self.sigma.flat()
+
+    def with_notes(self, *notes: str) -> "CalibrationResult":
+        return replace(self, notes=self.notes + tuple(notes))
+
+    def to_json(self) -> dict:
+        doc = {"format": RESULT_FORMAT, "method": self.method}
+        doc.update(self.values.to_json())
+        doc["sigma"] = None if self.sigma is None else self.sigma.to_json()
+        doc["duration_s"] = self.duration_s
+        doc["samples"] = self.samples
+        if self.notes:
+            doc["notes"] = list(self.notes)
+        doc.update({k: v for k, v in self.extra.items() if k not in doc})
+        return doc
+
+    @classmethod
+    def from_json(cls, doc: dict, where: str = "result") -> "CalibrationResult":
+        if not isinstance(doc, dict):
+            raise ResultFileError(f"{where}: a result must be a JSON object")
+        if doc.get("format") != RESULT_FORMAT:
+            raise ResultFileError(f"{where}: key 'format' is {doc.get('format')!r}, expected {RESULT_FORMAT!r}")
+        if doc.get("method") not in METHODS:
+            raise ResultFileError(f"{where}: key 'method' is {doc.get('method')!r}, expected one of {METHODS}")
+        sigma = doc.get("sigma")
+        if sigma is not None and not isinstance(sigma, dict):
+            raise ResultFileError(f"{where}: key 'sigma' must be an object or null")
+        known = {"format", "method", "K_mV_per_g", "W0_mV", "misalignment_arcmin", "nonlinearity_per_g",
+                 "stand", "delta_R_mm", "sigma", "duration_s", "samples", "notes"}
+        duration = _number(doc.get("duration_s", 0.0), f"{where}: key 'duration_s'")
+        samples = doc.get("samples", 0)
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+            raise ResultFileError(f"{where}: key 'samples' must be a non-negative whole number")
+        return cls(
+            method=doc["method"],
+            values=ParameterSet.from_json(doc, where),
+            sigma=None if sigma is None else ParameterSet.from_json(sigma, f"{where}: sigma"),
+            duration_s=duration or 0.0,
+            samples=samples,
+            notes=tuple(str(n) for n in doc.get("notes", [])),
+            extra={k: v for k, v in doc.items() if k not in known},
+        )
+
+    def save(self, path) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(self.to_json(), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path) -> "CalibrationResult":
+        path = Path(path)
+        if not path.exists():
+            raise ResultFileError(f"{path}: no such file")
+        try:
+            doc = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ResultFileError(f"{path.name}: not valid JSON ({exc})") from None
+        return cls.from_json(doc, path.name)
+
+    def triad(self) -> TriadParams:
+        """The estimated sensor model, with unobservable angles taken as zero."""
+        v = self.values
+        if any(x is None for x in (*v.K_mV_per_g, *v.W0_mV)):
+            raise ValueError("this result has no scale factor or bias for every axis")
+        angles = {n: (v.misalignment_arcmin.get(n) or 0.0) * ARCMIN for n in MISALIGNMENT_NAMES}
+        nl = np.zeros((3, 3)) if v.nonlinearity_per_g is None else np.array(
+            [[x or 0.0 for x in row] for row in v.nonlinearity_per_g])
+        return TriadParams(K=np.array(v.K_mV_per_g), W0=np.array(v.W0_mV), nonlinearity=nl).with_misalignment(angles)
+
+
+def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = None,
+                             delta_R_m=None, with_nonlinearity: bool = True) -> ParameterSet:
+    """Report units from the model's SI/rad units."""
+    return ParameterSet(
+        K_mV_per_g=tuple(float(k) for k in triad.K),
+        W0_mV=tuple(float(w) for w in triad.W0),
+        misalignment_arcmin={n: float(getattr(triad, n)) / ARCMIN for n in MISALIGNMENT_NAMES},
+        nonlinearity_per_g=tuple(tuple(float(x) for x in row) for row in triad.nonlinearity) if with_nonlinearity else None,
+        stand=None if stand is None else {
+            "delta_psi_arcmin": stand.dpsi / ARCMIN,
+            "delta_theta_c_arcmin": stand.dtheta_c / ARCMIN,
+            "delta_lambda2_arcmin": stand.dlambda2 / ARCMIN,
+        },
+        delta_R_mm=None if delta_R_m is None else tuple(float(x) * 1e3 for x in delta_R_m),
+    )
+
+
+# Units of the flat names, for tables.
+def unit_of(name: str) -> str:
+    if name.startswith("K_") and len(name) == 3:
+        return "mV/g"
+    if name.startswith("W0_"):
+        return "mV"
+    if name.startswith("K_"):
+        return "1/g"
+    if name.startswith("dR_"):
+        return "mm"
+    return "arcmin"

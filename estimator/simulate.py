@@ -1,0 +1,207 @@
+"""A virtual stand and triad that produce recordings with known truth.
+
+The rig is driven by an injected random generator and evaluated at any given times,
+so the same code makes a whole file at once (`simulate`) and feeds the simulated
+devices chunk by chunk. Nothing here reads the wall clock.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .model import ARCMIN, ARCSEC, G_STANDARD, MISALIGNMENT_NAMES, StandErrors, TriadParams, \
+    sensor_output, specific_force
+from .results import CalibrationResult, parameter_set_from_model
+from .runfile import LevelCheck, RunData, RunMeta
+from .trajectory import HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
+
+# Seed Table 3: sigmas of the errors drawn for a module.
+TABLE3_SIGMA = {"W0_mg": 15.0, "K_percent": 1.0, "angle_deg": 1.0, "noise_mg": 15.0}
+
+
+@dataclass(frozen=True)
+class Imperfections:
+    noise_mg: float = 15.0
+    angle_noise_arcsec: float = 0.0
+    angle_quantum_arcsec: float = 0.0
+    angle_delay_s: float = 0.0
+    level_sigma_arcsec: float = 30.0
+
+
+@dataclass(frozen=True)
+class Truth:
+    triad: TriadParams
+    stand: StandErrors = StandErrors()
+    delta_R_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def as_result(self, duration_s: float = 0.0, samples: int = 0) -> CalibrationResult:
+        return CalibrationResult("truth", parameter_set_from_model(self.triad, self.stand, self.delta_R_m),
+                                 None, duration_s, samples)
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    truth: Truth
+    trajectory: Trajectory
+    sample_rate_hz: float = 1000.0
+    R_nominal_m: tuple[float, float, float] = (0.133, 0.025, 0.036)
+    K_nominal: tuple[float, float, float] = (174.0, 174.0, 174.0)
+    W0_nominal: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
+    g: float = G_STANDARD
+    imperfections: Imperfections = Imperfections()
+    with_level_check: bool = True
+
+    @property
+    def lever_arm_m(self) -> np.ndarray:
+        return np.asarray(self.R_nominal_m) + self.truth.delta_R_m
+
+    def sample_times(self) -> np.ndarray:
+        n = int(round(self.trajectory.duration_s * self.sample_rate_hz))
+        return np.arange(n) / self.sample_rate_hz
+
+
+class VirtualRig:
+    """The stand, its angle sensors and the triad, evaluated at requested times."""
+
+    def __init__(self, config: SimulationConfig, rng: np.random.Generator):
+        self.config = config
+        self.rng = rng
+
+    def angle_readings(self, t) -> np.ndarray:
+        """What the angle sensors report (rad, (n, 2)): delayed, offset, noisy, quantised."""
+        c, imp = self.config, self.config.imperfections
+        readings = c.trajectory.evaluate(np.asarray(t) - imp.angle_delay_s).angle.copy()
+        # The servo follows the readings, so the law is in readings and true = reading + dlambda;
+        # a delayed sensor shows an earlier true angle minus its offset.
+        if imp.angle_noise_arcsec > 0:
+            readings += self.rng.normal(0.0, imp.angle_noise_arcsec * ARCSEC, readings.shape)
+        if imp.angle_quantum_arcsec > 0:
+            q = imp.angle_quantum_arcsec * ARCSEC
+            readings = np.round(readings / q) * q
+        return readings
+
+    def specific_force(self, t) -> np.ndarray:
+        c = self.config
+        motion = c.trajectory.evaluate(np.asarray(t))
+        s = c.truth.stand
+        l1 = motion.angle[:, 0] + s.dlambda1
+        l2 = motion.angle[:, 1] + s.dlambda2
+        return specific_force(l1, l2, motion.rate[:, 0], motion.rate[:, 1], motion.acc[:, 0], motion.acc[:, 1],
+                              c.lever_arm_m, s.dpsi, s.dtheta, c.g)
+
+    def outputs(self, t) -> np.ndarray:
+        """The triad's outputs in mV, (n, 3)."""
+        f = self.specific_force(t)
+        noise = self.rng.normal(0.0, 1.0, f.shape) * (self.config.imperfections.noise_mg * 1e-3) * self.config.truth.triad.K
+        return sensor_output(f, self.config.truth.triad, noise)
+
+    def sample(self, t):
+        """Readings and outputs at times t: what one acquisition chunk holds."""
+        return self.angle_readings(t), self.outputs(t)
+
+    def level_reading(self) -> LevelCheck:
+        """The extra step: dpsi - dlambda2 as a level or quadrant reads it."""
+        imp = self.config.imperfections
+        truth = self.config.truth.stand.level_check
+        measured = truth + self.rng.normal(0.0, imp.level_sigma_arcsec * ARCSEC)
+        return LevelCheck(measured / ARCMIN, imp.level_sigma_arcsec / 60.0)
+
+    def meta(self, level: LevelCheck | None, extra: dict | None = None) -> RunMeta:
+        c = self.config
+        return RunMeta(R_nominal_mm=tuple(1e3 * x for x in c.R_nominal_m), K_nominal_mV_per_g=tuple(c.K_nominal),
+                       W0_nominal_mV=tuple(c.W0_nominal), g_mps2=c.g, level_check=level, extra=extra or {})
+
+
+@dataclass(frozen=True)
+class SimulatedRun:
+    run: RunData
+    truth: CalibrationResult
+    config: SimulationConfig
+
+
+def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun:
+    rig = VirtualRig(config, rng)
+    level = rig.level_reading() if config.with_level_check else None
+    t = config.sample_times()
+    readings, outputs = rig.sample(t)
+    peak_rate, peak_acc = peak_rate_and_acceleration(config.trajectory)
+    extra = {"simulated": {"peak_rate_deg_s": float(np.degrees(peak_rate)),
+                           "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
+                           "noise_mg": config.imperfections.noise_mg,
+                           "sample_rate_hz": config.sample_rate_hz}}
+    run = RunData(t, readings, outputs, rig.meta(level, extra))
+    return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples), config)
+
+
+def random_triad(rng: np.random.Generator, K_nominal=(174.0, 174.0, 174.0), W0_nominal=(1500.0, 1500.0, 1500.0),
+                 sigma=TABLE3_SIGMA) -> TriadParams:
+    K = np.asarray(K_nominal, float) * (1 + rng.normal(0, sigma["K_percent"] / 100, 3))
+    W0 = np.asarray(W0_nominal, float) + rng.normal(0, sigma["W0_mg"] / 1000, 3) * np.asarray(K_nominal, float)
+    angles = dict(zip(MISALIGNMENT_NAMES, rng.normal(0, np.radians(sigma["angle_deg"]), 6)))
+    return TriadParams(K=K, W0=W0).with_misalignment(angles)
+
+
+def triad_from_deviations(dW0_mg, dK_percent, angles_arcmin: dict, K_nominal=(174.0,) * 3,
+                          W0_nominal=(1500.0,) * 3) -> TriadParams:
+    K_nom = np.asarray(K_nominal, float)
+    return TriadParams(K=K_nom * (1 + np.asarray(dK_percent) / 100),
+                       W0=np.asarray(W0_nominal, float) + np.asarray(dW0_mg) / 1000 * K_nom,
+                       ).with_misalignment({k: v * ARCMIN for k, v in angles_arcmin.items()})
+
+
+# Seed Table 4's module (both experiments use it).
+TABLE4_TRIAD = dict(dW0_mg=(10.0, 6.8, -6.0), dK_percent=(0.5, 1.0, -1.5),
+                    angles_arcmin={"alpha_x": -18, "alpha_y": 30, "beta_x": -24, "beta_z": -12,
+                                   "gamma_y": 18, "gamma_z": -30})
+
+
+def _table4(dpsi, dtheta, dR_mm) -> SimulationConfig:
+    truth = Truth(triad_from_deviations(**TABLE4_TRIAD),
+                  StandErrors(dpsi=dpsi * ARCMIN, dtheta=dtheta * ARCMIN),
+                  np.asarray(dR_mm, float) / 1e3)
+    return SimulationConfig(truth, HarmonicLaw())
+
+
+def _table5_like() -> SimulationConfig:
+    triad = TriadParams(K=np.array([171.5, 175.8, 174.7]), W0=np.array([1504.2, 1500.2, 1495.5])).with_misalignment(
+        {"alpha_y": -30 * ARCMIN, "beta_z": 30 * ARCMIN, "alpha_x": 15 * ARCMIN, "gamma_z": 72 * ARCMIN,
+         "beta_x": 10 * ARCMIN, "gamma_y": 143 * ARCMIN})
+    # The chips sit at (-dx2, -dy2, -dz2) = (7, -15, 4) mm from the module's centre (seed ch. 4).
+    truth = Truth(triad, StandErrors(dpsi=-30 * ARCMIN, dtheta=40 * ARCMIN), np.array([-7.0, 15.0, -4.0]) / 1e3)
+    return SimulationConfig(truth, HarmonicLaw())
+
+
+def _static_12(rng: np.random.Generator) -> SimulationConfig:
+    return SimulationConfig(Truth(random_triad(rng)), StaticPlan.standard(12, dwell_s=60.0), sample_rate_hz=100.0)
+
+
+def _random_dynamic(rng: np.random.Generator) -> SimulationConfig:
+    stand = StandErrors(dpsi=rng.normal(0, 30) * ARCMIN, dtheta=rng.normal(0, 30) * ARCMIN)
+    return SimulationConfig(Truth(random_triad(rng), stand, rng.normal(0, 10, 3) / 1e3), HarmonicLaw())
+
+
+PRESETS = {
+    "table4-exp1": lambda rng: _table4(30.0, -20.0, (15.0, 9.0, 5.0)),
+    "table4-exp2": lambda rng: _table4(-60.0, 30.0, (10.0, 5.0, -6.0)),
+    "static-12": _static_12,
+    "table5-like": lambda rng: _table5_like(),
+    "random-dynamic": _random_dynamic,
+}
+
+
+def preset(name: str, rng: np.random.Generator) -> SimulationConfig:
+    """A named scenario; presets with random truth draw it from rng."""
+    if name not in PRESETS:
+        raise KeyError(f"unknown preset {name!r}; choose from {', '.join(PRESETS)}")
+    return PRESETS[name](rng)
+
+
+def with_overrides(config: SimulationConfig, **changes) -> SimulationConfig:
+    """A copy with imperfection or top-level fields changed by name."""
+    imperfection_fields = set(Imperfections.__dataclass_fields__)
+    imp = {k: v for k, v in changes.items() if k in imperfection_fields}
+    top = {k: v for k, v in changes.items() if k not in imperfection_fields}
+    if imp:
+        top["imperfections"] = replace(config.imperfections, **imp)
+    return replace(config, **top)
