@@ -1,0 +1,67 @@
+"""The registry that plugins fill through the triadcal_register_devices hook."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from .api import AccelerometerModule, DeviceContext, LevelInput, Stand
+
+DEVICE_KINDS = ("stand", "module", "level")
+
+
+@dataclass(frozen=True)
+class DeviceKind:
+    """One device a plugin offers: how to build it and which settings it takes.
+
+    `factory(settings, context)` returns a Stand, an AccelerometerModule or a LevelInput;
+    `settings` holds the defaults, which the app's forms and profiles override.
+    """
+
+    kind: str
+    name: str
+    factory: Callable[[dict, DeviceContext], Any]
+    description: str = ""
+    settings: dict = field(default_factory=dict)
+    plugin: str = ""
+
+    def create(self, context: DeviceContext, **overrides) -> Stand | AccelerometerModule | LevelInput:
+        unknown = set(overrides) - set(self.settings)
+        if unknown:
+            raise ValueError(f"{self.kind} '{self.name}' has no setting(s) {', '.join(sorted(unknown))}; "
+                             f"it takes {', '.join(sorted(self.settings)) or 'none'}")
+        return self.factory({**self.settings, **overrides}, context)
+
+
+class DeviceRegistry:
+    def __init__(self):
+        self._kinds: dict[tuple[str, str], DeviceKind] = {}
+        self.current_plugin = ""
+
+    def _add(self, kind, name, factory, description, settings):
+        key = (kind, name)
+        if key in self._kinds:
+            raise ValueError(f"{kind} '{name}' is registered twice (by {self._kinds[key].plugin} "
+                             f"and {self.current_plugin})")
+        self._kinds[key] = DeviceKind(kind, name, factory, description, dict(settings or {}), self.current_plugin)
+
+    def add_stand(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+        self._add("stand", name, factory, description, settings)
+
+    def add_module(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+        self._add("module", name, factory, description, settings)
+
+    def add_level(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+        self._add("level", name, factory, description, settings)
+
+    def get(self, kind: str, name: str) -> DeviceKind:
+        try:
+            return self._kinds[(kind, name)]
+        except KeyError:
+            names = ", ".join(self.names(kind)) or "none"
+            raise KeyError(f"no {kind} named '{name}'; available: {names}") from None
+
+    def names(self, kind: str) -> list[str]:
+        return sorted(n for k, n in self._kinds if k == kind)
+
+    def all(self) -> list[DeviceKind]:
+        return list(self._kinds.values())
