@@ -87,9 +87,20 @@ class HarmonicLaw:
 # between the axes, which excite the cross-coupling terms K_ij.
 _FACES = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
 _EDGES_6 = [(1, 1, 0), (-1, 1, 0), (1, 0, 1), (-1, 0, -1), (0, 1, 1), (0, -1, 1)]
-_EDGES_12 = [(sx * a, sy * b, sz * c)
-             for (a, b, c) in [(1, 1, 0), (1, 0, 1), (0, 1, 1)]
-             for sx, sy, sz in [(1, 1, 1), (-1, 1, 1), (1, -1, -1), (-1, -1, -1)]]
+
+
+def _edges(i, j):
+    """The four directions halfway between axes i and j."""
+    out = []
+    for si in (1, -1):
+        for sj in (1, -1):
+            v = [0, 0, 0]
+            v[i], v[j] = si, sj
+            out.append(tuple(v))
+    return out
+
+
+_EDGES_12 = _edges(0, 1) + _edges(0, 2) + _edges(1, 2)
 _CORNERS_6 = [(1, 1, 1), (-1, -1, -1), (1, -1, 1), (-1, 1, -1), (1, 1, -1), (-1, -1, 1)]
 
 STATIC_PLANS = {
