@@ -103,12 +103,14 @@ def write_run(csv_path, run: RunData) -> None:
         if run.angles_rad is not None:
             np.savetxt(out, table, fmt=["%.6f", "%.9f", "%.9f", "%.6f", "%.6f", "%.6f"], delimiter=",")
         else:
-            np.savetxt(out, table, fmt=["%.6f", ",%.6f", "%.6f", "%.6f"], delimiter=",")
+            np.savetxt(out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
     sidecar_path(csv_path).write_text(json.dumps(run.meta.to_json(), indent=2) + "\n")
 
 
 def read_run(csv_path) -> RunData:
     csv_path = Path(csv_path)
+    if not csv_path.exists():
+        raise RunFileError(f"{csv_path}: no such file")
     meta = read_meta(sidecar_path(csv_path))
     t, angles, outputs = _read_table(csv_path)
     return RunData(t, angles, outputs, meta)
@@ -176,8 +178,6 @@ def _is_finite_number(value) -> bool:
 
 def _read_table(path: Path):
     name = path.name
-    if not path.exists():
-        raise RunFileError(f"{path}: no such file")
     try:
         text = path.read_text()
     except UnicodeDecodeError:
@@ -236,7 +236,7 @@ def _read_table_fast(text: str):
 
     Anything unusual returns None, and the careful reader then finds and names it.
     """
-    if not text.startswith(",".join(CSV_HEADER) + "\n"):
+    if not text.startswith(",".join(CSV_HEADER) + "\n") or text.count("\n") < 2:
         return None
     try:
         table = np.loadtxt(text.splitlines()[1:], delimiter=",", ndmin=2)

@@ -1,0 +1,44 @@
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from estimator.results import CalibrationResult
+from estimator.runfile import read_run
+
+
+def test_simulate_table4_writes_run_sidecar_and_truth(tmp_path, capsys):
+    out = tmp_path / "sim-out"
+    assert main(["simulate", "--preset", "table4-exp1", "--seed", "3", "--out", str(out)]) == 0
+    run = read_run(out / "run.csv")
+    assert run.samples == 100_000 and run.sample_rate_hz == pytest.approx(1000.0)
+    assert run.meta.level_check is not None
+    truth = CalibrationResult.load(out / "truth.json")
+    assert truth.method == "truth" and truth.flat()["delta_psi"] == pytest.approx(30.0)
+    assert "peak rate 75.4 deg/s" in capsys.readouterr().out
+
+
+def test_simulate_overrides_reach_the_recording(tmp_path):
+    out = tmp_path / "s"
+    assert main(["simulate", "--preset", "table4-exp2", "--out", str(out), "--rate-hz", "100",
+                 "--oscillation-s", "20", "--no-level-check", "--stand-arcmin", "5", "6", "7", "8"]) == 0
+    run = read_run(out / "run.csv")
+    assert run.samples == 3000 and run.meta.level_check is None
+    stand = json.loads((out / "truth.json").read_text())["stand"]
+    assert stand == pytest.approx({"delta_psi_arcmin": 5.0, "delta_theta_c_arcmin": 13.0, "delta_lambda2_arcmin": 8.0})
+
+
+def test_simulate_static_plan_from_the_dynamic_preset(tmp_path):
+    out = tmp_path / "st"
+    assert main(["simulate", "--preset", "table4-exp1", "--positions", "6", "--dwell-s", "5",
+                 "--rate-hz", "50", "--out", str(out)]) == 0
+    run = read_run(out / "run.csv")
+    assert np.degrees(run.angles_rad[:, 0]).max() == pytest.approx(180.0)
+
+
+def test_impossible_options_give_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["simulate", "--preset", "static-12", "--oscillation-s", "5", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "static" in err
+    assert main(["simulate", "--rate-hz", "-1", "--out", str(tmp_path)]) == 2

@@ -1,0 +1,26 @@
+"""The arrows point one way: the estimator never imports Qt or a plugin, plugins never the GUI."""
+import subprocess
+import sys
+
+CHECK = """
+import importlib, pkgutil, sys
+import {package}
+for info in pkgutil.walk_packages({package}.__path__, "{package}."):
+    importlib.import_module(info.name)
+bad = sorted(m for m in sys.modules if m.split(".")[0] in {forbidden!r})
+print(",".join(bad))
+"""
+
+
+def _forbidden_imports(package, forbidden):
+    code = CHECK.format(package=package, forbidden=set(forbidden))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return done.stdout.strip()
+
+
+def test_estimator_imports_no_qt_no_plugin_and_no_app():
+    assert _forbidden_imports("estimator", ["PySide6", "pyqtgraph", "shiboken6", "plugins", "app"]) == ""
+
+
+def test_plugins_import_no_qt_and_no_app():
+    assert _forbidden_imports("plugins", ["PySide6", "pyqtgraph", "shiboken6", "app"]) == ""
