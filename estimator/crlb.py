@@ -1,0 +1,238 @@
+"""The Cramér–Rao bound of a planned run: how well any unbiased estimator can do.
+
+Output-error model with white noise (METHOD.md sections 3 and 4): the outputs are
+W(t; theta) = diag(K) (M f + n(f)) + W0 + noise, where f is the specific force at the
+triad computed from the angle readings plus the offsets (ideal angle sensors) and the
+true lever arm. The parameters are
+
+    theta = (K(3), W0(3), alpha_x..gamma_z, [K_ij(9)], dpsi, dtheta_c, dlambda2, dR(3))
+
+in the order of `ParameterSet.flat()`. With the noise covariance Sigma = diag(sigma_i^2)
+(sigma_i = noise in mg times K_i), the Fisher information is
+
+    J = sum_t G_t^T Sigma^-1 G_t  (+ h h^T / sigma_z^2 for the level reading z = dpsi - dlambda2)
+
+with G_t = dW(t)/dtheta evaluated analytically at the configuration's truth. The
+bound of parameter i is sqrt((J^+)_ii) when e_i lies in the range of J; a parameter with
+a component along a null direction of J is not observable and gets None.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import ARCMIN, MISALIGNMENT_NAMES, gravity_in_platter, kinematic_acceleration, \
+    platter_acceleration, platter_rate
+from .results import AXES
+from .simulate import SimulationConfig
+
+STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
+NONLINEARITY_NAMES = tuple(f"K_{a}{b}" for a in AXES for b in AXES)
+# Report unit per SI unit of each parameter kind (rad -> arcmin, m -> mm).
+_REPORT_SCALE = {"arcmin": 1.0 / ARCMIN, "mm": 1e3, "mV/g": 1.0, "mV": 1.0, "1/g": 1.0}
+
+# Null directions of the normalised Fisher matrix: eigenvalues below this fraction of
+# the largest one. Exact degeneracies (dlambda2 vs gamma_y, gamma_z without the level
+# reading) come out at ~1e-16; weak but real information lies many decades above.
+_NULL_EIGENVALUE = 1e-11
+# A parameter is unobservable when this share of a null direction (squared component
+# of the normalised eigenvector) is its own. The null direction without the level
+# reading is dlambda2 = gamma_y = gamma_z (shares 0.5, 0.33, 0.17) with second-order
+# traces (< 1e-4) of K_y, dR_y... through the truth's own misalignments: those stay
+# observable, bounded with the unobservable ones held fixed, as a result reports them.
+_NULL_SHARE = 1e-3
+# Samples per block when summing the Fisher matrix (bounds memory for long runs).
+_BLOCK = 20000
+
+
+def parameter_names(include_nonlinearity: bool = False) -> tuple[str, ...]:
+    names = [f"K_{a}" for a in AXES] + [f"W0_{a}" for a in AXES] + list(MISALIGNMENT_NAMES)
+    if include_nonlinearity:
+        names += NONLINEARITY_NAMES
+    return tuple(names + list(STAND_NAMES) + [f"dR_{a}" for a in AXES])
+
+
+def report_unit(name: str) -> str:
+    if name in NONLINEARITY_NAMES:
+        return "1/g"
+    if name.startswith("K_"):
+        return "mV/g"
+    if name.startswith("W0_"):
+        return "mV"
+    if name.startswith("dR_"):
+        return "mm"
+    return "arcmin"
+
+
+@dataclass(frozen=True)
+class CramerRaoBound:
+    """1-sigma bounds in report units; None where the plan cannot observe a parameter."""
+
+    names: tuple[str, ...]
+    sigma: dict[str, float | None]
+    fisher: np.ndarray  # (p, p) in SI units, indexed like `names`
+    unobservable: list[str]
+    K_nominal: tuple[float, float, float]
+    duration_s: float
+    samples: int
+
+    def deviation_sigma(self, name: str) -> float | None:
+        """The bound in the units requirements use: mg for W0, % for K, else report units."""
+        s = self.sigma[name]
+        if s is None:
+            return None
+        if name.startswith("W0_"):
+            return s / self.K_nominal[AXES.index(name[-1])] * 1e3
+        if name in ("K_x", "K_y", "K_z"):
+            return s / self.K_nominal[AXES.index(name[-1])] * 100.0
+        return s
+
+    @staticmethod
+    def deviation_unit(name: str) -> str:
+        if name.startswith("W0_"):
+            return "mg"
+        if name in ("K_x", "K_y", "K_z"):
+            return "%"
+        return report_unit(name)
+
+
+def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearity: bool = False) -> np.ndarray:
+    """dW/dtheta at times t: shape (n, 3, p) in SI units, columns in `parameter_names` order."""
+    truth = config.truth
+    triad, stand = truth.triad, truth.stand
+    motion = config.trajectory.evaluate(t)
+    l1 = motion.angle[:, 0] + stand.dlambda1
+    l2 = motion.angle[:, 1] + stand.dlambda2
+    r1, r2 = motion.rate[:, 0], motion.rate[:, 1]
+    a1, a2 = motion.acc[:, 0], motion.acc[:, 1]
+    R = config.lever_arm_m
+    g = config.g
+
+    w = platter_rate(l2, r1, r2)
+    wdot = platter_acceleration(l2, r1, r2, a1, a2)
+    up = gravity_in_platter(l1, l2, stand.dpsi, stand.dtheta)
+    f = kinematic_acceleration(R, w, wdot) / g + up
+
+    # Stand parameters: each is a small rotation about one frame axis at one level of
+    # C_H2 = Rz(dpsi) Ry(dtheta_c + l1) Rx(l2); d(Q(a)^T v)/da = (Q^T v) x e for Q about e.
+    ex, ey, ez = np.eye(3)
+    outer = motion.angle[:, 0] + stand.dtheta_c
+    up_in_s = np.broadcast_to(_rz_transpose(stand.dpsi, ex), up.shape)
+    up_in_1 = _ry_transpose(outer, up_in_s)
+    d_up_psi = _rx_transpose(l2, _ry_transpose(outer, np.cross(up_in_s, ez)))
+    d_up_theta = _rx_transpose(l2, np.cross(up_in_1, ey))
+    d_up_lambda2 = np.cross(up, ex)
+    # lambda2 also turns the platter's rate and acceleration (R is fixed in frame 2).
+    c, s = np.cos(l2), np.sin(l2)
+    zero = np.zeros_like(l2)
+    dw = np.stack([zero, -s * r1, -c * r1], axis=-1)
+    dwdot = np.stack([zero, -s * a1 - c * r1 * r2, -c * a1 + s * r1 * r2], axis=-1)
+    Rb = np.broadcast_to(R, w.shape)
+    d_kin_lambda2 = (np.cross(dw, np.cross(w, Rb)) + np.cross(w, np.cross(dw, Rb)) + np.cross(dwdot, Rb)) / g
+    df_stand = np.stack([d_up_psi, d_up_theta, d_up_lambda2 + d_kin_lambda2], axis=-1)  # (n, 3, 3)
+    # Lever arm: f is linear in R, df/dR = ([w]x^2 + [w']x) / g.
+    df_R = np.stack([kinematic_acceleration(e, w, wdot) for e in np.eye(3)], axis=-1) / g  # (n, 3, 3)
+
+    # Sensor model: W = K * (M f + n(f)) + W0.
+    M, N, K = triad.M, triad.nonlinearity, triad.K
+    nonlinear = f * (f @ N.T)
+    dW_df = K[None, :, None] * (M[None] + f[:, :, None] * N[None] + np.einsum("ni,ij->nij", f @ N.T, np.eye(3)))
+    n = len(t)
+    cols = []
+    cols.append(np.einsum("ni,ij->nij", f @ M.T + nonlinear, np.eye(3)))  # K_x, K_y, K_z
+    cols.append(np.broadcast_to(np.eye(3), (n, 3, 3)))  # W0
+    fx, fy, fz = f[:, 0], f[:, 1], f[:, 2]
+    mis = np.zeros((n, 3, 6))
+    mis[:, 1, 0] = K[1] * fx   # alpha_x: M[1,0]
+    mis[:, 0, 1] = -K[0] * fy  # alpha_y: M[0,1] = -alpha_y
+    mis[:, 2, 2] = -K[2] * fx  # beta_x:  M[2,0] = -beta_x
+    mis[:, 0, 3] = K[0] * fz   # beta_z:  M[0,2]
+    mis[:, 2, 4] = K[2] * fy   # gamma_y: M[2,1]
+    mis[:, 1, 5] = -K[1] * fz  # gamma_z: M[1,2] = -gamma_z
+    cols.append(mis)
+    if include_nonlinearity:
+        nl = np.zeros((n, 3, 9))
+        for i in range(3):
+            nl[:, i, 3 * i:3 * i + 3] = K[i] * f[:, i, None] * f
+        cols.append(nl)
+    cols.append(dW_df @ df_stand)
+    cols.append(dW_df @ df_R)
+    return np.concatenate(cols, axis=-1)
+
+
+def _rz_transpose(a, v):
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], axis=-1)
+
+
+def _ry_transpose(a, v):
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([c * v[..., 0] - s * v[..., 2], v[..., 1], s * v[..., 0] + c * v[..., 2]], axis=-1)
+
+
+def _rx_transpose(a, v):
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([v[..., 0], c * v[..., 1] + s * v[..., 2], -s * v[..., 1] + c * v[..., 2]], axis=-1)
+
+
+def fisher_information(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0.5,
+                       include_nonlinearity: bool = False) -> np.ndarray:
+    """J in SI units over every sample of the configuration's run (plus the level row)."""
+    names = parameter_names(include_nonlinearity)
+    sigma_mV = config.imperfections.noise_mg * 1e-3 * config.truth.triad.K
+    if np.any(sigma_mV <= 0):
+        raise ValueError("the output noise must be positive for a finite Fisher information")
+    t_all = config.sample_times()
+    J = np.zeros((len(names), len(names)))
+    for start in range(0, len(t_all), _BLOCK):
+        G = output_jacobian(config, t_all[start:start + _BLOCK], include_nonlinearity) / sigma_mV[None, :, None]
+        J += np.einsum("nip,niq->pq", G, G, optimize=True)
+    if level_sigma_arcmin is not None and config.with_level_check:
+        h = np.zeros(len(names))
+        h[names.index("delta_psi")], h[names.index("delta_lambda2")] = 1.0, -1.0
+        J += np.outer(h, h) / (level_sigma_arcmin * ARCMIN) ** 2
+    return J
+
+
+def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, float | None], list[str]]:
+    """sqrt(diag(J^-1)) in SI over the observable parameters, None for the others.
+
+    Parameters that carry a null direction of J are removed one set at a time until
+    what is left is regular; the others' bound is then the one with those held fixed.
+    """
+    d = np.sqrt(np.clip(np.diag(J), 0.0, None))
+    keep = d > 0
+    while True:
+        idx = np.flatnonzero(keep)
+        Jn = J[np.ix_(idx, idx)] / np.outer(d[idx], d[idx])
+        eigval, eigvec = np.linalg.eigh(Jn)
+        null = eigval < _NULL_EIGENVALUE * eigval.max()
+        if not null.any():
+            break
+        share = eigvec[:, null] ** 2
+        carriers = (share >= _NULL_SHARE).any(axis=1)
+        carriers[np.argmax(share.max(axis=1))] = True
+        keep[idx[carriers]] = False
+    variance = np.full(len(names), np.nan)
+    variance[idx] = np.diag((eigvec / eigval) @ eigvec.T) / d[idx] ** 2
+    sigma = {n: (float(np.sqrt(v)) if ok else None) for n, v, ok in zip(names, variance, keep)}
+    return sigma, [n for n, ok in zip(names, keep) if not ok]
+
+
+def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0.5,
+               include_nonlinearity: bool = False) -> CramerRaoBound:
+    """The bound of every parameter for the configuration's trajectory, rate and noise.
+
+    The level reading z = dpsi - dlambda2 with sigma level_sigma_arcmin is one more
+    measurement; None (or a config without the level check) leaves it out, and then
+    dlambda2, gamma_y and gamma_z come out unobservable.
+    """
+    names = parameter_names(include_nonlinearity)
+    J = fisher_information(config, level_sigma_arcmin=level_sigma_arcmin,
+                           include_nonlinearity=include_nonlinearity)
+    sigma_si, unobservable = bound_from_fisher(J, names)
+    sigma = {n: (None if s is None else s * _REPORT_SCALE[report_unit(n)]) for n, s in sigma_si.items()}
+    t = config.sample_times()
+    return CramerRaoBound(names, sigma, J, unobservable, tuple(config.K_nominal),
+                          float(len(t) / config.sample_rate_hz), len(t))
