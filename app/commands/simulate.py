@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from estimator.model import ARCMIN, StandErrors
+from estimator.results import CalibrationResult
 from estimator.runfile import write_run
-from estimator.simulate import PRESETS, preset, simulate, with_overrides
+from estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan
 
 
@@ -28,6 +29,10 @@ def register(sub) -> None:
     g.add_argument("--angle-delay-s", type=float, help="angle-sensor delay tau")
     g.add_argument("--level-sigma-arcsec", type=float, help="error of the level reading (default 30)")
     g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
+    g.add_argument("--truth", type=Path, metavar="TRUTH.json",
+                   help="set the module, stand and lever-arm truth from a result-format file")
+    g.add_argument("--random-truth", action="store_true",
+                   help="draw the module's errors at random with the seed's Table 3 sigmas")
     g.add_argument("--stand-arcmin", type=float, nargs=4, metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
                    help="levelling errors and angle-sensor offsets")
     g.add_argument("--positions", type=int, choices=(6, 12, 24), help="static plan instead of the preset's motion")
@@ -46,11 +51,15 @@ def run(args) -> int:
                "angle_noise_arcsec": args.angle_noise_arcsec, "angle_quantum_arcsec": args.angle_quantum_arcsec,
                "angle_delay_s": args.angle_delay_s, "level_sigma_arcsec": args.level_sigma_arcsec}
     changes = {k: v for k, v in changes.items() if v is not None}
+    if args.truth:
+        changes["truth"] = truth_from_result(CalibrationResult.load(args.truth))
+    elif args.random_truth:
+        changes["truth"] = replace(config.truth, triad=random_triad(rng, config.K_nominal, config.W0_nominal))
     if args.no_level_check:
         changes["with_level_check"] = False
     if args.stand_arcmin:
         dpsi, dtheta, dl1, dl2 = (a * ARCMIN for a in args.stand_arcmin)
-        changes["truth"] = replace(config.truth, stand=StandErrors(dpsi, dtheta, dl1, dl2))
+        changes["truth"] = replace(changes.get("truth", config.truth), stand=StandErrors(dpsi, dtheta, dl1, dl2))
     if args.positions:
         changes["trajectory"] = StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
     elif args.oscillation_s is not None or args.still_s is not None:
@@ -74,3 +83,19 @@ def run(args) -> int:
           f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
           f"({time.perf_counter() - start:.2f} s)")
     return 0
+
+
+def truth_from_result(result: CalibrationResult) -> Truth:
+    """A result file as simulation truth; its delta_theta_c becomes dtheta (dlambda1 = 0)."""
+    from app.cli import CliError
+
+    try:
+        triad = result.triad()
+    except ValueError as exc:
+        raise CliError(f"--truth: {exc}") from None
+    stand = result.values.stand or {}
+    errors = StandErrors(dpsi=(stand.get("delta_psi_arcmin") or 0.0) * ARCMIN,
+                         dtheta=(stand.get("delta_theta_c_arcmin") or 0.0) * ARCMIN,
+                         dlambda2=(stand.get("delta_lambda2_arcmin") or 0.0) * ARCMIN)
+    dR = np.array([x or 0.0 for x in (result.values.delta_R_mm or (0.0, 0.0, 0.0))]) / 1e3
+    return Truth(triad, errors, dR)

@@ -42,3 +42,19 @@ def test_impossible_options_give_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "static" in err
     assert main(["simulate", "--rate-hz", "-1", "--out", str(tmp_path)]) == 2
+
+
+def test_truth_can_be_set_from_a_file_or_drawn(tmp_path):
+    first = tmp_path / "a"
+    assert main(["simulate", "--preset", "table5-like", "--rate-hz", "20", "--out", str(first)]) == 0
+    again = tmp_path / "b"
+    assert main(["simulate", "--preset", "table4-exp1", "--rate-hz", "20", "--truth", str(first / "truth.json"),
+                 "--out", str(again)]) == 0
+    a = CalibrationResult.load(first / "truth.json").flat()
+    b = CalibrationResult.load(again / "truth.json").flat()
+    assert b == pytest.approx(a)
+    drawn = tmp_path / "c"
+    assert main(["simulate", "--preset", "table4-exp1", "--rate-hz", "20", "--random-truth", "--seed", "9",
+                 "--out", str(drawn)]) == 0
+    c = CalibrationResult.load(drawn / "truth.json").flat()
+    assert c["K_x"] != pytest.approx(174 * 1.005) and c["delta_psi"] == pytest.approx(30.0)
