@@ -1,0 +1,42 @@
+"""`triadcal apply`: correct a run's raw outputs into specific force with a calibration file."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from estimator.calfile import CalibrationFile
+from estimator.runfile import read_run
+
+OUTPUT_HEADER = "t_s,fx_g,fy_g,fz_g"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("apply", help="correct a run's outputs into specific force (g) with a calibration file",
+                       description="Read CAL.json (a calibration file) and RUN.csv (the run format with its "
+                                   "sidecar) and write t_s,fx_g,fy_g,fz_g. The nonlinearity, when the file has "
+                                   "it, is removed iteratively; --linear uses the firmware form f = C (W - b) only.")
+    p.add_argument("calibration", type=Path, metavar="CAL.json")
+    p.add_argument("run", type=Path, metavar="RUN.csv")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT.csv")
+    p.add_argument("--linear", action="store_true", help="apply the firmware's linear form only")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    cal = CalibrationFile.load(args.calibration)
+    data = read_run(args.run)
+    if data.meta.output_unit != cal.record.output_unit:
+        raise CliError(f"{args.run.name}: outputs are in {data.meta.output_unit}, but {args.calibration.name} "
+                       f"was made for outputs in {cal.record.output_unit}")
+    if args.out.resolve() == args.run.resolve():
+        raise CliError(f"-o {args.out}: would overwrite the run itself; choose another file")
+    f = cal.apply(data.outputs, nonlinear=not args.linear)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(args.out, np.column_stack([data.t, f]), fmt=["%.6f", "%.7f", "%.7f", "%.7f"],
+               delimiter=",", header=OUTPUT_HEADER, comments="")
+    print(f"wrote {args.out}: {data.samples} samples corrected with the {cal.result.method} calibration "
+          f"of module {cal.record.serial} ({cal.record.date_utc})")
+    return 0

@@ -1,0 +1,188 @@
+"""The module's calibration file: one calibration result plus who, when, where and how.
+
+The JSON is the result format of METHOD.md section 8 with one more key, `calibration`,
+that holds the record (serial number, operator, stand, date, software version), the
+units of every key and the compact firmware form
+
+    f = C · (W - b)        f in g, W in the run's output unit (mV), C in g/mV, b in mV
+
+with C = (diag(K)·M)^-1 and b = W0: the exact inverse of the linear part of the sensor
+model (METHOD.md section 3). The nonlinearity n(f) is not in the firmware form; the file
+states the largest error that neglecting it makes at 1 g, and `CalibrationFile.apply`
+removes it by fixed-point iteration. See docs/calibration-file.md.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import numpy as np
+
+from .model import MISALIGNMENT_NAMES, TriadParams
+from .results import CalibrationResult, ResultFileError
+from .trajectory import STATIC_PLANS
+
+CALIBRATION_KEY = "calibration"
+CALIBRATION_FORMAT = "accel-triad-calibration/1"
+UNITS = {"K_mV_per_g": "mV/g", "W0_mV": "mV", "misalignment_arcmin": "arcmin",
+         "nonlinearity_per_g": "1/g", "stand": "arcmin", "delta_R_mm": "mm",
+         "firmware.C_g_per_mV": "g/mV", "firmware.b_mV": "mV", "duration_s": "s"}
+# Fixed-point steps of the nonlinear inverse: each shrinks the error by about |K_ij|·|f|,
+# 1e-3 or less for a MEMS triad, so three steps reach float precision.
+NONLINEAR_ITERATIONS = 4
+
+
+def software_version() -> str:
+    try:
+        return version("triadcal")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+@dataclass(frozen=True)
+class CalibrationRecord:
+    """Who calibrated which module, where, when and with what."""
+
+    serial: str
+    operator: str
+    stand: str
+    date_utc: str
+    software_version: str
+    output_unit: str = "mV"
+    run_file: str | None = None
+
+    @classmethod
+    def now(cls, serial: str, operator: str, stand: str, *, output_unit: str = "mV",
+            run_file: str | None = None, clock=lambda: datetime.now(timezone.utc)) -> "CalibrationRecord":
+        stamp = clock().astimezone(timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+        return cls(serial, operator, stand, stamp, software_version(), output_unit, run_file)
+
+
+@dataclass(frozen=True)
+class FirmwareCorrection:
+    """f = C · (W - b): the linear inverse of the sensor model, for firmware."""
+
+    C: np.ndarray
+    b: np.ndarray
+
+    @classmethod
+    def from_triad(cls, triad: TriadParams) -> "FirmwareCorrection":
+        return cls(C=np.linalg.inv(np.diag(triad.K) @ triad.M), b=triad.W0.copy())
+
+    def apply(self, outputs) -> np.ndarray:
+        return (np.asarray(outputs, dtype=float) - self.b) @ self.C.T
+
+
+@dataclass(frozen=True)
+class CalibrationFile:
+    result: CalibrationResult
+    record: CalibrationRecord
+
+    def __post_init__(self):
+        self.triad()  # a file that cannot correct outputs is refused at once
+
+    def triad(self) -> TriadParams:
+        try:
+            return self.result.triad()
+        except ValueError as exc:
+            raise ResultFileError(f"calibration of {self.record.serial}: {exc}") from None
+
+    @property
+    def unobservable(self) -> list[str]:
+        """Angles the method could not observe; the correction takes them as zero."""
+        return [n for n in MISALIGNMENT_NAMES if self.result.values.misalignment_arcmin.get(n) is None]
+
+    def firmware(self) -> FirmwareCorrection:
+        return FirmwareCorrection.from_triad(self.triad())
+
+    def apply(self, outputs, *, nonlinear: bool = True) -> np.ndarray:
+        """Specific force in g from outputs (n, 3): the firmware form, then the nonlinearity removed.
+
+        From W = diag(K)(M f + n(f)) + W0:  f = M^-1 (diag(K)^-1 (W - W0) - n(f)), iterated from the
+        linear solution.
+        """
+        triad = self.triad()
+        f_linear = self.firmware().apply(outputs)
+        if not nonlinear or not np.any(triad.nonlinearity):
+            return f_linear
+        m_inv = np.linalg.inv(triad.M)
+        scaled = (np.asarray(outputs, dtype=float) - triad.W0) / triad.K
+        f = f_linear
+        for _ in range(NONLINEAR_ITERATIONS):
+            f = (scaled - f * (f @ triad.nonlinearity.T)) @ m_inv.T
+        return f
+
+    def linear_error_at_1g_mg(self) -> float:
+        """Largest |f_linear - f| over the 26 face, edge and corner directions at 1 g, in mg."""
+        triad = self.triad()
+        if not np.any(triad.nonlinearity):
+            return 0.0
+        up = np.array(sorted({tuple(d) for d in STATIC_PLANS[24]} | {tuple(-np.array(d)) for d in STATIC_PLANS[24]}),
+                      dtype=float)
+        up /= np.linalg.norm(up, axis=1, keepdims=True)
+        outputs = (up @ triad.M.T + up * (up @ triad.nonlinearity.T)) * triad.K + triad.W0
+        return float(np.abs(self.firmware().apply(outputs) - up).max() * 1e3)
+
+    def to_json(self) -> dict:
+        doc = self.result.to_json()
+        fw = self.firmware()
+        r = self.record
+        doc[CALIBRATION_KEY] = {
+            "format": CALIBRATION_FORMAT,
+            "serial": r.serial, "operator": r.operator, "stand": r.stand, "date_utc": r.date_utc,
+            "software": {"name": "triadcal", "version": r.software_version},
+            "output_unit": r.output_unit, "run_file": r.run_file,
+            "units": UNITS,
+            "unobservable_taken_as_zero": self.unobservable,
+            "firmware": {
+                "model": "f_g = C * (W - b)  (matrix times vector)",
+                "C_g_per_mV": fw.C.tolist(),
+                "b_mV": fw.b.tolist(),
+                "nonlinearity_neglected_max_error_at_1g_mg": self.linear_error_at_1g_mg(),
+            },
+        }
+        return doc
+
+    @classmethod
+    def from_json(cls, doc, where: str = "calibration file") -> "CalibrationFile":
+        if not isinstance(doc, dict):
+            raise ResultFileError(f"{where}: a calibration file must be a JSON object")
+        block = doc.get(CALIBRATION_KEY)
+        if not isinstance(block, dict):
+            raise ResultFileError(f"{where}: missing key '{CALIBRATION_KEY}' (is this a bare result file? "
+                                  f"make a calibration file from it first)")
+        if block.get("format") != CALIBRATION_FORMAT:
+            raise ResultFileError(f"{where}: key 'calibration.format' is {block.get('format')!r}, "
+                                  f"expected {CALIBRATION_FORMAT!r}")
+        for key in ("serial", "operator", "stand", "date_utc"):
+            if not isinstance(block.get(key), str):
+                raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
+        software = block.get("software") if isinstance(block.get("software"), dict) else {}
+        record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
+                                   str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),
+                                   block.get("run_file"))
+        result = CalibrationResult.from_json({k: v for k, v in doc.items() if k != CALIBRATION_KEY}, where)
+        try:
+            return cls(result, record)
+        except ResultFileError as exc:
+            raise ResultFileError(f"{where}: {exc}") from None
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json(), indent=2) + "\n")
+        return path
+
+    @classmethod
+    def load(cls, path) -> "CalibrationFile":
+        path = Path(path)
+        if not path.exists():
+            raise ResultFileError(f"{path}: no such file")
+        try:
+            doc = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ResultFileError(f"{path.name}: not valid JSON ({exc})") from None
+        return cls.from_json(doc, path.name)
