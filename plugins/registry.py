@@ -65,3 +65,10 @@ class DeviceRegistry:
 
     def all(self) -> list[DeviceKind]:
         return list(self._kinds.values())
+
+    def of_plugin(self, plugin: str) -> list[DeviceKind]:
+        return [k for k in self._kinds.values() if k.plugin == plugin]
+
+    def discard_plugin(self, plugin: str) -> None:
+        """Forget what a plugin registered: its hook failed halfway, so none of it counts."""
+        self._kinds = {key: k for key, k in self._kinds.items() if k.plugin != plugin}

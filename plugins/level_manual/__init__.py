@@ -1,0 +1,1 @@
+"""Built-in plugin `level_manual`: the extra step's level reading, entered by the operator."""

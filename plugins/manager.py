@@ -1,0 +1,157 @@
+"""Build the plugin manager: find, load, validate and call every triadcal plugin.
+
+The application calls `load_plugins()` once at start (never at import time); tests
+call it with `discover=False` and their own plugin objects in `extra`.
+
+    plugins = load_plugins()                     # entry points of group triadcal.plugins
+    plugins.registry.get("stand", "sim").create(context, preset="static-12")
+    for s in plugins.statuses: print(s.name, s.kinds, s.version, s.status)
+
+Each entry point is loaded on its own (pluggy's load_setuptools_entrypoints stops at
+the first broken one), so one broken plugin is listed with its error and the others
+still load. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
+not even imported.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Iterable, Mapping
+
+import pluggy
+
+from . import hookspecs
+from .registry import DEVICE_KINDS, DeviceRegistry
+
+DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
+
+
+@dataclass(frozen=True)
+class PluginStatus:
+    """One plugin as `triadcal plugins` shows it; status is 'loaded', 'failed: reason' or 'disabled'."""
+
+    name: str
+    kinds: tuple[str, ...] = ()  # device kinds it registered: "stand", "module", "level"
+    version: str = ""
+    status: str = "loaded"
+    error: str | None = None
+    devices: tuple[str, ...] = ()  # "stand:sim", "module:sim", ...
+
+    @property
+    def loaded(self) -> bool:
+        return self.status == "loaded"
+
+
+@dataclass
+class PluginSet:
+    registry: DeviceRegistry
+    statuses: list[PluginStatus]
+    manager: pluggy.PluginManager = field(repr=False)
+
+    def status(self, name: str) -> PluginStatus:
+        for s in self.statuses:
+            if s.name == name:
+                return s
+        raise KeyError(f"no plugin named '{name}'; known: {', '.join(s.name for s in self.statuses) or 'none'}")
+
+    def versions(self) -> dict[str, str]:
+        """Loaded plugins and their versions: what a recording stores."""
+        return {s.name: s.version for s in self.statuses if s.loaded}
+
+
+def disabled_from_environment(environ: Mapping[str, str] | None = None) -> set[str]:
+    value = (os.environ if environ is None else environ).get(DISABLE_ENV, "")
+    return {name.strip() for name in value.split(",") if name.strip()}
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def _new_manager() -> pluggy.PluginManager:
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    return pm
+
+
+def _entry_points() -> list[metadata.EntryPoint]:
+    seen, unique = set(), []
+    for ep in metadata.entry_points(group=hookspecs.ENTRY_POINT_GROUP):
+        if ep.name not in seen:  # the same distribution found twice on sys.path
+            seen.add(ep.name)
+            unique.append(ep)
+    return sorted(unique, key=lambda ep: ep.name)
+
+
+def _candidates(discover: bool, extra) -> list[tuple[str, str, object]]:
+    """(name, version, loader) for each plugin; loader() returns the plugin object."""
+    found = []
+    if discover:
+        for ep in _entry_points():
+            version = ep.dist.version if ep.dist is not None else ""
+            found.append((ep.name, version, ep.load))
+    items = extra.items() if isinstance(extra, Mapping) else extra
+    for item in items:
+        name, obj = item if isinstance(item, tuple) else (getattr(item, "__name__", type(item).__name__), item)
+        found.append((name, str(getattr(obj, "__version__", "")), lambda obj=obj: obj))
+    return found
+
+
+def _register(pm: pluggy.PluginManager, name: str, loader) -> None:
+    """Import and register one plugin, and check its hook names against the specs."""
+    obj = loader()
+    pm.register(obj, name=name)
+    try:
+        pm.check_pending()  # a misspelled @hookimpl: the earlier plugins passed, so it is this one
+    except pluggy.PluginValidationError:
+        pm.unregister(name=name)
+        raise
+
+
+def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str, object] = (),
+                 disabled: Iterable[str] | None = None) -> PluginSet:
+    """Load the plugins and let each register its devices.
+
+    discover: read the entry points of group `triadcal.plugins` (the built-in plugins too).
+    extra: more plugin objects (modules or instances), as objects, (name, object) pairs or
+        a name -> object mapping.
+    disabled: names not to load; None reads TRIADCAL_DISABLE_PLUGINS.
+    """
+    disabled = disabled_from_environment() if disabled is None else set(disabled)
+    pm = _new_manager()
+    registry = DeviceRegistry()
+    statuses = []
+    for name, version, loader in _candidates(discover, extra):
+        if name in disabled:
+            statuses.append(PluginStatus(name, version=version, status="disabled"))
+            continue
+        if pm.has_plugin(name):
+            statuses.append(PluginStatus(name, version=version, status=f"failed: a plugin named '{name}' is "
+                                         "already loaded", error="duplicate plugin name"))
+            continue
+        try:
+            _register(pm, name, loader)
+            _call_register_devices(pm, name, registry)
+        except Exception as exc:  # any plugin defect is shown, never swallowed
+            if pm.has_plugin(name):
+                pm.unregister(name=name)
+            registry.discard_plugin(name)
+            reason = _reason(exc)
+            statuses.append(PluginStatus(name, version=version, status=f"failed: {reason}", error=reason))
+            continue
+        devices = registry.of_plugin(name)
+        kinds = tuple(k for k in DEVICE_KINDS if any(d.kind == k for d in devices))
+        statuses.append(PluginStatus(name, kinds, version,
+                                     devices=tuple(f"{d.kind}:{d.name}" for d in devices)))
+    registry.current_plugin = ""
+    return PluginSet(registry, statuses, pm)
+
+
+def _call_register_devices(pm: pluggy.PluginManager, name: str, registry: DeviceRegistry) -> None:
+    """Call the hook for this plugin alone, so that what it adds is attributed to it."""
+    others = [p for p in pm.get_plugins() if pm.get_name(p) != name]
+    caller = pm.subset_hook_caller("triadcal_register_devices", remove_plugins=others)
+    registry.current_plugin = name
+    caller(registry=registry)

@@ -1,0 +1,1 @@
+"""Built-in plugin `sim`: a simulated stand, module and level backed by estimator.simulate."""

@@ -1,0 +1,258 @@
+"""The simulated stand, module and level: one estimator.simulate.VirtualRig behind all three.
+
+The devices share a `SimSession` through DeviceContext.shared, so the module's outputs
+follow exactly what the stand was commanded to do. Times are the context clock's.
+
+Real-time pace: the context clock is the host's monotonic clock and each read returns
+the samples whose times have passed. Instant: the context clock is a ManualClock and
+each read of the module (or of the stand when no module is attached) advances it by
+`chunk_s`, so a 100 s run takes as many reads as it has chunks and no waiting.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from estimator.model import ARCMIN, StandErrors
+from estimator.runfile import LevelCheck
+from estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
+from estimator.trajectory import Trajectory
+from plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceDisconnected, DeviceError,
+                         DeviceInfo, LevelInput, ManualClock, OutputBlock, Stand, StandLimits, StandState,
+                         StandStatus)
+
+from .kinematics import StandTimeline
+
+PLUGIN = "sim"
+SHARED_KEY = "sim.session"
+
+# Settings that define the virtual rig; the stand, module and level must agree on them.
+RIG_SETTINGS = {
+    "preset": "table4-exp1",  # a name of estimator.simulate.PRESETS
+    "seed": 0,
+    "config": None,  # a SimulationConfig instead of the preset (its trajectory is ignored)
+    "sample_rate_hz": None,  # None: the preset's
+    "noise_mg": None,
+    "angle_noise_arcsec": None,
+    "angle_quantum_arcsec": None,
+    "angle_delay_s": None,
+    "level_sigma_arcsec": None,
+    "stand_arcmin": None,  # [dpsi, dtheta, dlambda1, dlambda2]
+    "chunk_s": 0.1,  # instant mode: clock step per read
+}
+STAND_SETTINGS = {
+    **RIG_SETTINGS,
+    "angle_rate_hz": 100.0,  # telemetry rate of the angle sensors
+    "peak_rate_deg_s": 100.0,
+    "peak_acc_deg_s2": 200.0,
+    "lambda1_range_deg": None,  # None: unlimited rotation
+    "lambda2_range_deg": None,
+    "fault_at_s": None,  # a servo fault this long after a profile starts (for fault tests)
+}
+MODULE_SETTINGS = {
+    **RIG_SETTINGS,
+    "drop_probability": 0.0,  # chance that a sample is lost on the link (sequence gaps)
+    "disconnect_at_s": None,  # the link drops this long after start() (for fault tests)
+}
+LEVEL_SETTINGS = dict(RIG_SETTINGS)
+
+
+def rig_config(settings: dict) -> SimulationConfig:
+    """The SimulationConfig the rig settings describe."""
+    rng = np.random.default_rng(settings["seed"])
+    config = settings["config"] or preset(settings["preset"], rng)
+    changes = {k: settings[k] for k in ("sample_rate_hz", "noise_mg", "angle_noise_arcsec",
+                                        "angle_quantum_arcsec", "angle_delay_s", "level_sigma_arcsec")
+               if settings[k] is not None}
+    if settings["stand_arcmin"] is not None:
+        dpsi, dtheta, dl1, dl2 = (float(a) * ARCMIN for a in settings["stand_arcmin"])
+        changes["truth"] = replace(config.truth, stand=StandErrors(dpsi, dtheta, dl1, dl2))
+    return with_overrides(config, **changes)
+
+
+class SimSession:
+    """The virtual rig, the stand's timeline and the pacing, shared by the simulated devices."""
+
+    def __init__(self, settings: dict, context: DeviceContext):
+        if context.instant and not isinstance(context.clock, ManualClock):
+            raise ValueError("the simulated devices run instantly only on a ManualClock: "
+                             "pass DeviceContext(clock=ManualClock(), instant=True)")
+        if settings["chunk_s"] <= 0:
+            raise ValueError(f"chunk_s must be positive, got {settings['chunk_s']}")
+        self.rig_settings = {k: settings[k] for k in RIG_SETTINGS}
+        self.context = context
+        base = rig_config(settings)
+        start = base.trajectory.evaluate(np.array([0.0])).angle[0]
+        self.timeline = StandTimeline(context.clock.now(), start)
+        self.config = with_overrides(base, trajectory=self.timeline)
+        self.rig = VirtualRig(self.config, np.random.default_rng([int(settings["seed"]), 1]))
+        self.module_attached = False
+
+    @classmethod
+    def shared(cls, settings: dict, context: DeviceContext) -> "SimSession":
+        session = context.shared.get(SHARED_KEY)
+        if session is None:
+            session = context.shared[SHARED_KEY] = cls(settings, context)
+        else:
+            mine = {k: settings[k] for k in RIG_SETTINGS}
+            theirs = session.rig_settings
+            # A SimulationConfig holds arrays: the same object or a different rig.
+            differ = sorted(k for k in RIG_SETTINGS if mine[k] is not theirs[k]
+                            and (k == "config" or mine[k] != theirs[k]))
+            if differ:
+                raise ValueError("the simulated devices share one rig, but their settings differ in "
+                                 + ", ".join(differ))
+        return session
+
+    def now(self, reader: str) -> float:
+        """The current time; in instant mode the pacing reader moves the clock on first."""
+        if self.context.instant and (reader == "module" or not self.module_attached):
+            self.context.clock.advance(self.rig_settings["chunk_s"])
+        return self.context.clock.now()
+
+
+def _grid_between(origin: float, rate_hz: float, after: float, until: float) -> np.ndarray:
+    """Times origin + k / rate in (after, until]."""
+    first = math.floor((after - origin) * rate_hz + 1e-9) + 1
+    last = math.floor((until - origin) * rate_hz + 1e-9)
+    return origin + np.arange(first, last + 1) / rate_hz
+
+
+def _range(deg):
+    return None if deg is None else (math.radians(deg[0]), math.radians(deg[1]))
+
+
+class SimStand(Stand):
+    def __init__(self, settings: dict, context: DeviceContext):
+        self.session = SimSession.shared(settings, context)
+        self.info = DeviceInfo("stand", PLUGIN, model="virtual two-axis stand")
+        self.limits = StandLimits(math.radians(settings["peak_rate_deg_s"]), math.radians(settings["peak_acc_deg_s2"]),
+                                  _range(settings["lambda1_range_deg"]), _range(settings["lambda2_range_deg"]))
+        self.angle_rate_hz = float(settings["angle_rate_hz"])
+        self.fault_at_s = settings["fault_at_s"]
+        self._open = False
+        self._origin = self._last = context.clock.now()
+        self._busy_until = -math.inf
+        self._profile_start = None
+        self._fault = None
+
+    def open(self) -> None:
+        self._open = True
+        self._last = self.session.context.clock.now()
+
+    def close(self) -> None:
+        self._open = False
+
+    def _require_open(self):
+        if not self._open:
+            raise DeviceError("simulated stand: not connected (call open() first)")
+
+    def _check_fault(self, now: float) -> None:
+        if (self._fault is None and self.fault_at_s is not None and self._profile_start is not None
+                and now >= self._profile_start + self.fault_at_s):
+            self._fault = "simulated servo fault on axis 1"
+            self.session.timeline.stop(self._profile_start + self.fault_at_s)
+
+    def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
+        self._require_open()
+        now = self.session.context.clock.now()
+        self._busy_until = self.session.timeline.move_to(now, (lambda1_rad, lambda2_rad), self.limits)
+        self._profile_start = None
+
+    def run_profile(self, profile: Trajectory) -> None:
+        self._require_open()
+        now = self.session.context.clock.now()
+        first = profile.evaluate(np.array([0.0])).angle[0]
+        here = self.session.timeline.position(now)
+        if np.max(np.abs(np.subtract(first, here))) > 1e-6:
+            raise DeviceError(f"simulated stand: the profile starts at ({math.degrees(first[0]):.3f}, "
+                              f"{math.degrees(first[1]):.3f}) deg but the stand is at ({math.degrees(here[0]):.3f}, "
+                              f"{math.degrees(here[1]):.3f}) deg; move there first")
+        self._busy_until = self.session.timeline.run_profile(now, profile, self.limits)
+        self._profile_start = now
+        self._fault = None
+
+    def stop(self) -> None:
+        now = self.session.context.clock.now()
+        self.session.timeline.stop(now)
+        self._busy_until = -math.inf
+
+    def status(self) -> StandStatus:
+        now = self.session.context.clock.now()
+        self._check_fault(now)
+        angles = self.session.timeline.position(now)
+        if self._fault is not None:
+            return StandStatus(StandState.FAULT, angles, self._fault)
+        activity = self.session.timeline.activity(now)
+        state = {"move": StandState.MOVING, "profile": StandState.RUNNING}.get(activity, StandState.IDLE)
+        return StandStatus(state, angles)
+
+    def read_angles(self) -> AngleBlock:
+        self._require_open()
+        now = self.session.now("stand")
+        t = _grid_between(self._origin, self.angle_rate_hz, self._last, now)
+        self._last = now
+        if len(t) == 0:
+            return AngleBlock.empty()
+        return AngleBlock(t, self.session.rig.angle_readings(t))
+
+
+class SimModule(AccelerometerModule):
+    def __init__(self, settings: dict, context: DeviceContext):
+        self.session = SimSession.shared(settings, context)
+        self.session.module_attached = True
+        self.info = DeviceInfo("module", PLUGIN, model="virtual triad")
+        self.sample_rate_hz = float(self.session.config.sample_rate_hz)
+        self.unit = "mV"
+        self.drop_probability = float(settings["drop_probability"])
+        self.disconnect_at_s = settings["disconnect_at_s"]
+        self._drop_rng = np.random.default_rng([int(settings["seed"]), 2])
+        self._open = self._running = False
+        self._origin = self._last = self._started = context.clock.now()
+
+    def open(self) -> None:
+        self._open = True
+
+    def close(self) -> None:
+        self._open = self._running = False
+
+    def start(self) -> None:
+        if not self._open:
+            raise DeviceError("simulated module: not connected (call open() first)")
+        self._running = True
+        self._last = self._started = self.session.context.clock.now()
+
+    def stop(self) -> None:
+        self._running = False
+
+    def read_outputs(self) -> OutputBlock:
+        if not self._open:
+            raise DeviceError("simulated module: not connected (call open() first)")
+        now = self.session.now("module")
+        if self.disconnect_at_s is not None and self._running and now >= self._started + self.disconnect_at_s:
+            self._open = self._running = False
+            raise DeviceDisconnected("simulated module: the link is gone (simulated disconnect)")
+        if not self._running:
+            self._last = now
+            return OutputBlock.empty()
+        t = _grid_between(self._origin, self.sample_rate_hz, self._last, now)
+        self._last = now
+        outputs = self.session.rig.outputs(t)  # drawn for every sample, so losses do not shift the noise
+        if self.drop_probability > 0 and len(t):
+            kept = self._drop_rng.random(len(t)) >= self.drop_probability
+            lost = int(np.count_nonzero(~kept))
+            return OutputBlock(t[kept], outputs[kept], self.unit, lost)
+        return OutputBlock(t, outputs, self.unit)
+
+
+class SimLevel(LevelInput):
+    """The extra step's reading, drawn by the rig from its true dpsi - dlambda2."""
+
+    def __init__(self, settings: dict, context: DeviceContext):
+        self.session = SimSession.shared(settings, context)
+        self.info = DeviceInfo("level", PLUGIN, model="virtual level")
+
+    def read_level(self) -> LevelCheck:
+        return self.session.rig.level_reading()
