@@ -1,0 +1,105 @@
+"""A module's calibrations over time: a table and a drift plot of one chosen parameter.
+
+Self-contained: give it the history database's path. The database is read when the view
+is built and on refresh(): a few rows from a local file, opened and closed each time so
+that no SQLite connection outlives the call.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
+
+from app.history import HistoryStore, StoredCalibration
+from app.history.drift import parameter_names, series
+from estimator.results import unit_of
+
+COLUMNS = ("id", "date (UTC)", "method", "operator", "stand", "software", "duration, s")
+
+
+class HistoryView(QWidget):
+    def __init__(self, db_path, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.db_path = Path(db_path)
+        self.calibrations: list[StoredCalibration] = []
+        self.module_box = QComboBox()
+        self.parameter_box = QComboBox()
+        self.status = QLabel()
+        self.table = QTableWidget(0, len(COLUMNS))
+        self.table.setHorizontalHeaderLabels(COLUMNS)
+        self.table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
+        self.table.setSelectionBehavior(QTableWidget.SelectionBehavior.SelectRows)
+        self.table.verticalHeader().setVisible(False)
+        self.plot = pg.PlotWidget(axisItems={"bottom": pg.DateAxisItem()})
+        self.plot.showGrid(x=True, y=True, alpha=0.25)
+        self.curve = self.plot.plot([], [], pen=pg.mkPen("#1f77b4", width=1), symbol="o", symbolSize=7,
+                                    symbolBrush="#1f77b4")
+        self.error_bars = pg.ErrorBarItem(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0), beam=0.0,
+                                          pen=pg.mkPen("#1f77b4"))
+        self.plot.addItem(self.error_bars)
+
+        choosers = QHBoxLayout()
+        for label, box in (("Module", self.module_box), ("Parameter", self.parameter_box)):
+            choosers.addWidget(QLabel(label))
+            choosers.addWidget(box, 1)
+        layout = QVBoxLayout(self)
+        layout.addLayout(choosers)
+        layout.addWidget(self.status)
+        layout.addWidget(self.table, 1)
+        layout.addWidget(self.plot, 2)
+        self.module_box.currentTextChanged.connect(self.show_module)
+        self.parameter_box.currentTextChanged.connect(self.show_parameter)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Re-read the module list (e.g. after a Save), keeping the chosen module if it is still there."""
+        previous = self.module_box.currentText()
+        with HistoryStore(self.db_path) as store:
+            serials = store.serials()
+        self.module_box.blockSignals(True)
+        self.module_box.clear()
+        self.module_box.addItems(serials)
+        self.module_box.blockSignals(False)
+        if previous in serials:
+            self.module_box.setCurrentText(previous)
+        self.show_module(self.module_box.currentText())
+
+    def show_module(self, serial: str) -> None:
+        if not serial:
+            self.calibrations = []
+        else:
+            with HistoryStore(self.db_path) as store:
+                self.calibrations = store.calibrations(serial)
+        self.status.setText(f"{len(self.calibrations)} calibration(s) of {serial}" if serial
+                            else f"no calibrations yet in {self.db_path}")
+        self.table.setRowCount(len(self.calibrations))
+        for row, c in enumerate(self.calibrations):
+            cells = (str(c.id), c.date_utc, c.method, c.operator, c.stand, c.software_version, f"{c.duration_s:.0f}")
+            for column, text in enumerate(cells):
+                self.table.setItem(row, column, QTableWidgetItem(text))
+        self.table.resizeColumnsToContents()
+        previous = self.parameter_box.currentText()
+        names = parameter_names(self.calibrations)
+        self.parameter_box.blockSignals(True)
+        self.parameter_box.clear()
+        self.parameter_box.addItems(names)
+        self.parameter_box.blockSignals(False)
+        if previous in names:
+            self.parameter_box.setCurrentText(previous)
+        self.show_parameter(self.parameter_box.currentText())
+
+    def show_parameter(self, name: str) -> None:
+        if not name:
+            self.curve.setData([], [])
+            self.error_bars.setData(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0))
+            self.plot.setTitle("")
+            return
+        dates, values, sigmas = series(self.calibrations, name)
+        x = np.array([d.timestamp() for d in dates])
+        y = np.array(values)
+        self.curve.setData(x, y)
+        self.error_bars.setData(x=x, y=y, height=2 * np.array([s or 0.0 for s in sigmas]))
+        # The unit goes in the title: a left-axis label overlaps long tick labels such as 1497.6.
+        self.plot.setTitle(f"{name}, {unit_of(name)} (± 1 sigma)", size="9pt")

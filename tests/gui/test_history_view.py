@@ -1,0 +1,69 @@
+"""The history view: a module's calibrations in the table and a parameter's drift in the plot."""
+from dataclasses import replace
+from datetime import datetime, timezone
+
+import numpy as np
+import pytest
+
+from app.gui.history_view import HistoryView
+from app.history import HistoryStore
+from estimator.calfile import CalibrationFile, CalibrationRecord
+from estimator.model import MISALIGNMENT_NAMES
+from estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model
+from estimator.simulate import random_triad
+
+SIGMA = ParameterSet(K_mV_per_g=(0.02,) * 3, W0_mV=(0.1,) * 3, misalignment_arcmin={n: 0.4 for n in MISALIGNMENT_NAMES})
+
+
+def store_module(store, serial, years, w0_step_mV):
+    triad = random_triad(np.random.default_rng(1))
+    for k, year in enumerate(years):
+        drifted = replace(triad, W0=triad.W0 + np.array([0.0, 0.0, k * w0_step_mV]))
+        result = CalibrationResult("dynamic", parameter_set_from_model(drifted, with_nonlinearity=False), SIGMA, 90, 9)
+        store.add(CalibrationFile(result, CalibrationRecord(serial, "op", "SDA-15", f"{year}-03-01T09:00:00Z", "0.1")))
+    return triad
+
+
+@pytest.fixture
+def db(tmp_path):
+    path = tmp_path / "h.sqlite"
+    with HistoryStore(path) as store:
+        triad = store_module(store, "SN-A", [2024, 2022, 2023], 0.5)
+        store_module(store, "SN-B", [2025], 0.0)
+    return path, triad
+
+
+def test_table_lists_the_chosen_module_oldest_first(qtbot, db):
+    path, _ = db
+    view = HistoryView(path)
+    qtbot.addWidget(view)
+    assert [view.module_box.itemText(i) for i in range(view.module_box.count())] == ["SN-A", "SN-B"]
+    assert view.table.rowCount() == 3
+    assert [view.table.item(r, 1).text()[:4] for r in range(3)] == ["2022", "2023", "2024"]
+    view.module_box.setCurrentText("SN-B")
+    assert view.table.rowCount() == 1
+
+
+def test_plot_shows_the_drift_of_the_chosen_parameter(qtbot, db):
+    path, triad = db
+    view = HistoryView(path)
+    qtbot.addWidget(view)
+    view.parameter_box.setCurrentText("W0_z")
+    x, y = view.curve.getData()
+    years = [datetime(year, 3, 1, 9, tzinfo=timezone.utc).timestamp() for year in (2022, 2023, 2024)]
+    np.testing.assert_allclose(x, years)
+    # stored in the order 2024, 2022, 2023 with steps 0, 1, 2: by date the steps are 1, 2, 0
+    np.testing.assert_allclose(y, triad.W0[2] + 0.5 * np.array([1, 2, 0]))
+    np.testing.assert_allclose(view.error_bars.opts["height"], 2 * 0.1)
+    assert "W0_z, mV" in view.plot.plotItem.titleLabel.text
+
+
+def test_an_empty_database_says_so_and_a_later_save_shows_up_on_refresh(qtbot, tmp_path):
+    path = tmp_path / "empty.sqlite"
+    view = HistoryView(path)
+    qtbot.addWidget(view)
+    assert view.table.rowCount() == 0 and "no calibrations yet" in view.status.text()
+    with HistoryStore(path) as store:
+        store_module(store, "SN-C", [2026], 0.0)
+    view.refresh()
+    assert view.module_box.currentText() == "SN-C" and view.table.rowCount() == 1
