@@ -1,0 +1,187 @@
+"""The scalar method: only |f| = 1 g at every dwell, so no stand (or no levelling) is needed.
+
+Nonlinear least squares (scipy, Levenberg-Marquardt, analytic Jacobian) of
+
+    | A^-1 (W_k - W0) | = 1,     A = diag(K) M,   over the dwell means W_k.
+
+A rotation of the triad's frame leaves every |f| unchanged, so three of M's six angles
+are not observable. Convention (docs/static_scalar.md): the x sensitive axis defines the
+frame's x axis and the y sensitive axis lies in its x-y plane, i.e. A is lower
+triangular: alpha_y = beta_z = gamma_z = 0 (reported null); alpha_x, beta_x, gamma_y are
+estimated. Each residual is weighted by the standard error of its dwell mean projected on
+the gravity direction; sigmas come from the Jacobian at the solution, scaled up by the
+residual only when the misfit is significant (chi^2 above its 99 % point).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import chi2 as chi2_dist
+
+from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_statistics, dwells_from_angles,
+                    require_positions)
+from .model import ARCMIN, MISALIGNMENT_NAMES, misalignment_matrix
+from .results import CalibrationResult, ParameterSet
+from .runfile import RunData
+from .tables import Nominal
+
+MIN_POSITIONS = 10  # nine parameters and at least one degree of freedom to check the fit
+SCALAR_ANGLES = ("alpha_x", "beta_x", "gamma_y")
+THRESHOLD_SWEEP = tuple(range(2, 11))  # imu_tk's multipliers of the initial still variance
+
+
+def _triangular(p: np.ndarray) -> np.ndarray:
+    """A = diag(K) M for p = (K_x, K_y, K_z, alpha_x, beta_x, gamma_y, W0...)."""
+    kx, ky, kz, ax, bx, gy = p[:6]
+    return np.array([[kx, 0.0, 0.0], [ky * ax, ky, 0.0], [-kz * bx, kz * gy, kz]])
+
+
+def _model(p, means):
+    """|A^-1 (W - W0)| - 1 per dwell, its Jacobian in p, and u = A^-T n (the gradient in W)."""
+    A_inv = np.linalg.inv(_triangular(p))  # 3 x 3: cheaper than a triangular solve per call
+    v = (means - p[6:9]) @ A_inv.T
+    norm = np.linalg.norm(v, axis=1)
+    u = (v / norm[:, None]) @ A_inv
+    g = -u[:, :, None] * v[:, None, :]  # d|v| / dA_ij
+    kx, ky, kz, ax, bx, gy = p[:6]
+    J = np.column_stack([
+        g[:, 0, 0], g[:, 1, 0] * ax + g[:, 1, 1], -g[:, 2, 0] * bx + g[:, 2, 1] * gy + g[:, 2, 2],
+        g[:, 1, 0] * ky, -g[:, 2, 0] * kz, g[:, 2, 1] * kz, -u])
+    return norm - 1.0, J, u
+
+
+def _projected_sigma(p, stats: DwellStatistics) -> np.ndarray:
+    _, _, u = _model(p, stats.mean)
+    return np.sqrt(np.einsum("ki,kij,kj->k", u, stats.mean_cov, u))
+
+
+def _initial_guess(means: np.ndarray, nominal: Nominal) -> np.ndarray:
+    """An axis-aligned ellipsoid through the means (linear LS), else the nominal values."""
+    centre, scale = means.mean(axis=0), np.ptp(means, axis=0) / 2
+    if (scale > 0).all() and len(means) >= 6:
+        x = (means - centre) / scale
+        coef, *_ = np.linalg.lstsq(np.hstack([x**2, x]), np.ones(len(x)), rcond=None)
+        u, v = coef[:3], coef[3:]
+        if (u > 0).all():
+            c = -v / (2 * u)
+            rho = 1.0 + float(u @ c**2)
+            return np.concatenate([scale * np.sqrt(rho / u), np.zeros(3), centre + scale * c])
+    return np.concatenate([nominal.K, np.zeros(3), nominal.W0])
+
+
+def _fit(stats: DwellStatistics, p0: np.ndarray):
+    """Two weighted passes: weights from the starting point, then from the first solution."""
+    p = p0
+    for _ in range(2):
+        sigma = np.maximum(_projected_sigma(p, stats), 1e-12)
+
+        def fun(q):
+            return _model(q, stats.mean)[0] / sigma
+
+        def jac(q):
+            return _model(q, stats.mean)[1] / sigma[:, None]
+
+        p = least_squares(fun, p, jac=jac, method="lm", x_scale="jac").x
+    r, J, _ = _model(p, stats.mean)
+    return p, r / sigma, J / sigma[:, None]
+
+
+def _parameter_set(K, W0, angles: dict) -> ParameterSet:
+    return ParameterSet(tuple(float(k) for k in K), tuple(float(w) for w in W0),
+                        {n: angles.get(n) for n in MISALIGNMENT_NAMES})
+
+
+def _solve(stats: DwellStatistics, nominal: Nominal):
+    p, rw, Jw = _fit(stats, _initial_guess(stats.mean, nominal))
+    chi2 = float(rw @ rw)
+    dof = len(rw) - len(p)
+    return p, Jw, chi2, dof
+
+
+def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multiplier: float | None = None,
+                     first_samples: int | None = None, min_dwell_s: float = 5.0, init_still_s: float = 30.0,
+                     window_samples: int = 101, tolerance_deg: float = 0.01, settle_s: float = 1.0) -> CalibrationResult:
+    """The scalar method on any multi-position run, with or without angle readings.
+
+    Dwells come from the angle readings where present ("auto"), else from the outputs'
+    moving variance; without a threshold_multiplier the multipliers 2..10 are swept and
+    the one whose fit has the smallest chi^2 per degree of freedom is kept (imu_tk keeps
+    the smallest cost). first_samples: use only the first samples of each dwell.
+    """
+    if detector not in ("auto", "angles", "signal"):
+        raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
+    nominal = Nominal.from_meta(run.meta)
+    if run.angles_rad is not None and detector != "signal":
+        dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
+        candidates = [(None, dwells)]
+    elif detector == "angles":
+        raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
+    else:
+        mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
+        min_samples = max(2, int(round(min_dwell_s * run.sample_rate_hz)), first_samples or 0)
+        multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
+        candidates = [(m, mv.dwells(m, min_samples)) for m in multipliers]
+
+    best = None
+    for multiplier, dwells in candidates:
+        if len(dwells) < MIN_POSITIONS:
+            continue
+        stats = dwell_statistics(run.outputs, dwells, first_samples)
+        p, Jw, chi2, dof = _solve(stats, nominal)
+        if best is None or chi2 / dof < best[4] / best[5]:
+            best = (multiplier, dwells, p, Jw, chi2, dof)
+    if best is None:
+        require_positions(max((d for _, d in candidates), key=len), MIN_POSITIONS, "scalar")
+    multiplier, dwells, p, Jw, chi2, dof = best
+
+    cov = np.linalg.inv(Jw.T @ Jw)
+    notes = [f"{len(dwells)} dwell positions"
+             + ("" if multiplier is None else f" (threshold {multiplier:g} x the initial still variance)"),
+             "frame: x sensitive axis is x, y sensitive axis in the x-y plane; alpha_y, beta_z, gamma_z not observable"]
+    if chi2 > chi2_dist.ppf(0.99, dof):
+        cov *= chi2 / dof
+        notes.append(f"misfit chi2/dof = {chi2 / dof:.2f} is significant; sigmas scaled by its square root")
+    sig = np.sqrt(np.diag(cov))
+    angle_values = {n: float(p[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
+    angle_sigmas = {n: float(sig[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
+    extra = nominal.to_extra()
+    extra.update({"dwells": len(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
+    if multiplier is not None:
+        extra["threshold_multiplier"] = multiplier
+    return CalibrationResult("scalar", _parameter_set(p[:3], p[6:9], angle_values),
+                             _parameter_set(sig[:3], sig[6:9], angle_sigmas), run.duration_s, run.samples,
+                             notes=tuple(notes), extra=extra)
+
+
+def sensitivity_matrix(values: ParameterSet) -> np.ndarray:
+    """A = diag(K) M, with angles a result leaves null taken as zero."""
+    angles = {n: (values.misalignment_arcmin.get(n) or 0.0) * ARCMIN for n in MISALIGNMENT_NAMES}
+    return np.asarray(values.K_mV_per_g, float)[:, None] * misalignment_matrix(angles)
+
+
+def to_scalar_convention(values: ParameterSet) -> ParameterSet:
+    """What the scalar method observes of a full parameter set: A rotated to lower-triangular form.
+
+    A = L Q^T (an LQ decomposition, from QR of A^T); L = diag(K') M' in the scalar convention.
+    """
+    Q, R = np.linalg.qr(sensitivity_matrix(values).T)
+    L = R.T * np.sign(np.diag(R))  # positive diagonal
+    K = np.diag(L).copy()
+    M = L / K[:, None]
+    return _parameter_set(K, values.W0_mV, {"alpha_x": M[1, 0] / ARCMIN, "beta_x": -M[2, 0] / ARCMIN,
+                                            "gamma_y": M[2, 1] / ARCMIN})
+
+
+def axis_sensitivities(values: ParameterSet) -> np.ndarray:
+    """|row i of A|: output per g along each sensitive axis, the same in every frame."""
+    return np.linalg.norm(sensitivity_matrix(values), axis=1)
+
+
+def inter_axis_angles_arcmin(values: ParameterSet) -> dict[str, float]:
+    """90 deg minus the angle between each pair of sensitive axes (positive: closer than 90 deg)."""
+    A = sensitivity_matrix(values)
+    n = A / np.linalg.norm(A, axis=1)[:, None]
+    out = {}
+    for (i, j), pair in zip(((0, 1), (0, 2), (1, 2)), ("xy", "xz", "yz")):
+        out[pair] = float((np.pi / 2 - np.arccos(np.clip(n[i] @ n[j], -1, 1))) / ARCMIN)
+    return out
