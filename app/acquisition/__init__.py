@@ -1,0 +1,1 @@
+"""Acquisition: both device streams on one time base, angles at the accelerometer's sample times."""

@@ -1,0 +1,126 @@
+"""The acquisition stream: raw device blocks in, aligned chunks out.
+
+Both devices stamp their blocks on the host's one time base (the DeviceContext clock).
+The stream moves them to run time (t - t0, t0 = the start of the profile), holds each
+accelerometer sample until angle readings bracket it, interpolates the angles to its
+time (app.acquisition.interpolate) and hands out `Chunk`s: to its subscribers (the
+live dynamic filter, the GUI) and into a ring buffer that the GUI's redraw timer
+copies out. Sequence gaps arrive as the blocks' `lost` counts and are totalled.
+
+Samples before the first angle reading or after `end_s` have no angle to pair with
+and are counted in `unpaired`, never emitted.
+"""
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from plugins.api import AngleBlock, OutputBlock
+
+from .interpolate import AngleTrack
+from .ring import RingBuffer
+
+# Ring columns: t, lambda1, lambda2 (rad), three outputs.
+RING_COLUMNS = ("t_s", "lambda1_rad", "lambda2_rad", "wx", "wy", "wz")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Aligned samples: run times (n,), angle readings at those times (n, 2) in rad, outputs (n, 3).
+    lost_* count the samples lost on the links since the previous chunk."""
+
+    t_s: np.ndarray
+    angles_rad: np.ndarray
+    outputs: np.ndarray
+    unit: str = "mV"
+    lost_angles: int = 0
+    lost_outputs: int = 0
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+@dataclass(frozen=True)
+class StreamTotals:
+    samples: int
+    lost_angles: int
+    lost_outputs: int
+    unpaired: int
+    rejected_angles: int
+
+
+class AcquisitionStream:
+    def __init__(self, t0_s: float, *, end_s: float = np.inf, unit: str = "mV", ring_capacity: int = 120_000):
+        self.t0_s = float(t0_s)
+        self.end_s = float(end_s)
+        self.unit = unit
+        self.ring = RingBuffer(ring_capacity, len(RING_COLUMNS))
+        self._track = AngleTrack()
+        self._pending_t = np.empty(0)
+        self._pending_w = np.empty((0, 3))
+        self._subscribers: list[Callable[[Chunk], None]] = []
+        self._lock = threading.Lock()
+        self._lost_angles = self._lost_outputs = 0  # since the last chunk
+        self.samples = self.lost_angles = self.lost_outputs = self.unpaired = 0
+
+    def subscribe(self, callback: Callable[[Chunk], None]) -> None:
+        self._subscribers.append(callback)
+
+    def feed_angles(self, block: AngleBlock) -> list[Chunk]:
+        with self._lock:
+            self._lost_angles += block.lost
+            self.lost_angles += block.lost
+            self._track.push(np.asarray(block.t_s) - self.t0_s, block.angles_rad)
+            chunk = self._pair()
+        return self._publish(chunk)
+
+    def feed_outputs(self, block: OutputBlock) -> list[Chunk]:
+        with self._lock:
+            self._lost_outputs += block.lost
+            self.lost_outputs += block.lost
+            t = np.asarray(block.t_s, float) - self.t0_s
+            self._pending_t = np.concatenate([self._pending_t, t])
+            self._pending_w = np.vstack([self._pending_w, np.asarray(block.outputs, float).reshape(-1, 3)])
+            chunk = self._pair()
+        return self._publish(chunk)
+
+    def finish(self) -> StreamTotals:
+        """No more data: what is still waiting for an angle reading is unpaired."""
+        with self._lock:
+            self.unpaired += len(self._pending_t)
+            self._pending_t, self._pending_w = np.empty(0), np.empty((0, 3))
+        return self.totals()
+
+    def totals(self) -> StreamTotals:
+        return StreamTotals(self.samples, self.lost_angles, self.lost_outputs, self.unpaired,
+                            self._track.rejected)
+
+    def _pair(self) -> Chunk | None:
+        t, w = self._pending_t, self._pending_w
+        # Before the first reading arrives nothing is known yet; after, earlier samples never pair.
+        too_early = t < self._track.first_s if np.isfinite(self._track.first_s) else np.zeros(len(t), bool)
+        too_late = t > self.end_s
+        ready = ~too_early & ~too_late & (t <= self._track.last_s)
+        self.unpaired += int(np.count_nonzero(too_early | too_late))
+        waiting = ~(ready | too_early | too_late)
+        self._pending_t, self._pending_w = t[waiting], w[waiting]
+        if not ready.any():
+            return None
+        t_ready = t[ready]
+        chunk = Chunk(t_ready, self._track.at(t_ready), w[ready], self.unit, self._lost_angles, self._lost_outputs)
+        self._lost_angles = self._lost_outputs = 0
+        oldest = self._pending_t[0] if len(self._pending_t) else t_ready[-1]
+        self._track.forget_before(oldest)
+        self.samples += len(chunk)
+        self.ring.append(np.hstack([chunk.t_s[:, None], chunk.angles_rad, chunk.outputs]))
+        return chunk
+
+    def _publish(self, chunk: Chunk | None) -> list[Chunk]:
+        if chunk is None:
+            return []
+        for callback in self._subscribers:
+            callback(chunk)
+        return [chunk]

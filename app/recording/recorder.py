@@ -1,0 +1,142 @@
+"""Writes a run to disk while it runs, in a form that survives a crash (docs/recording.md).
+
+A recording is a directory:
+
+    header.json    written first (then renamed into place): format, settings, plugin
+                   versions, devices, profile
+    meta.json      the run format's sidecar (estimator.runfile), with the level reading
+    events.jsonl   one JSON object a line: the profile's start time t0, lost samples
+    angles.f64     raw angle readings, little-endian float64 rows (t_host_s, lambda1, lambda2, lost)
+    outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost)
+    footer.json    written last: status, message, totals; its absence means incomplete
+
+Every block is written straight to the file (unbuffered), so a killed process loses
+nothing already handed over; the files are fsynced at least every `flush_interval_s`,
+so a power cut loses at most that much. Readers drop a torn last row.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from estimator.runfile import LevelCheck, RunMeta
+from plugins.api import AngleBlock, OutputBlock
+
+RECORDING_FORMAT = "triadcal-recording/1"
+HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",
+                                                 "outputs.f64", "footer.json")
+ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost")
+OUTPUT_COLUMNS = ("t_host_s", "w1", "w2", "w3", "lost")
+ROW_DTYPE = np.dtype("<f8")
+
+
+def _utc_now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _write_json_atomically(path: Path, doc: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w") as out:
+        json.dump(doc, out, indent=2, default=str)
+        out.write("\n")
+        out.flush()
+        os.fsync(out.fileno())
+    os.replace(tmp, path)
+
+
+def _jsonable(value):
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+
+
+class Recorder:
+    """One run's recording. `start()` once, then blocks, then `finish()` (also after a fault)."""
+
+    def __init__(self, directory, *, meta: RunMeta = RunMeta(), settings: dict | None = None,
+                 plugins: dict[str, str] | None = None, flush_interval_s: float = 1.0,
+                 wall_clock: Callable[[], float] = time.monotonic):
+        self.directory = Path(directory)
+        self.meta = meta
+        self.settings = settings or {}
+        self.plugins = plugins or {}
+        self.flush_interval_s = flush_interval_s
+        self._wall = wall_clock
+        self._files: dict[str, object] = {}
+        self._last_sync = -float("inf")
+        self.started = self.finished = False
+
+    def start(self, *, devices: dict | None = None, profile: dict | None = None,
+              level: LevelCheck | None = None) -> None:
+        if self.started:
+            raise RuntimeError(f"{self.directory}: recording already started")
+        self.directory.mkdir(parents=True, exist_ok=True)
+        if (self.directory / HEADER).exists():
+            raise FileExistsError(f"{self.directory}: holds a recording already; choose a new directory")
+        meta = dataclasses.replace(self.meta, level_check=level) if level is not None else self.meta
+        _write_json_atomically(self.directory / META, meta.to_json())
+        _write_json_atomically(self.directory / HEADER, {
+            "format": RECORDING_FORMAT, "created_utc": _utc_now(), "settings": self.settings,
+            "plugins": self.plugins, "devices": {k: _jsonable(v) for k, v in (devices or {}).items()},
+            "profile": profile, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS})
+        for name in (EVENTS, ANGLES, OUTPUTS):
+            self._files[name] = open(self.directory / name, "ab", buffering=0)
+        self.started = True
+        self._sync()
+
+    def profile_started(self, t0_host_s: float) -> None:
+        self._event({"event": "profile_started", "t0_host_s": float(t0_host_s)})
+
+    def write_angles(self, block: AngleBlock) -> None:
+        self._rows(ANGLES, block.t_s, block.angles_rad, block.lost, "angles")
+
+    def write_outputs(self, block: OutputBlock) -> None:
+        self._rows(OUTPUTS, block.t_s, block.outputs, block.lost, "outputs")
+
+    def finish(self, *, status: str, message: str, totals=None) -> Path:
+        """Close the files and write the footer; returns the directory. Safe after a failed start."""
+        if not self.started:
+            self.start()
+        if not self.finished:
+            self._sync()
+            for f in self._files.values():
+                f.close()
+            _write_json_atomically(self.directory / FOOTER, {
+                "complete": status == "complete", "status": status, "message": message,
+                "ended_utc": _utc_now(), "totals": _jsonable(totals)})
+            self.finished = True
+        return self.directory
+
+    def _rows(self, name: str, t, values, lost: int, stream: str) -> None:
+        if not self.started or self.finished:
+            raise RuntimeError(f"{self.directory}: recording not running")
+        n = len(t)
+        if n == 0:
+            if lost:
+                self._event({"event": "lost", "stream": stream, "count": int(lost)})
+            return
+        rows = np.empty((n, values.shape[1] + 2), ROW_DTYPE)
+        rows[:, 0] = t
+        rows[:, 1:-1] = values
+        rows[:, -1] = 0.0
+        rows[0, -1] = lost
+        self._files[name].write(rows.tobytes())
+        self._maybe_sync()
+
+    def _event(self, doc: dict) -> None:
+        self._files[EVENTS].write((json.dumps(doc) + "\n").encode())
+        self._maybe_sync()
+
+    def _maybe_sync(self) -> None:
+        if self._wall() - self._last_sync >= self.flush_interval_s:
+            self._sync()
+
+    def _sync(self) -> None:
+        for f in self._files.values():
+            os.fsync(f.fileno())
+        self._last_sync = self._wall()

@@ -1,0 +1,1 @@
+"""The session: a calibration run driven from start to finish, Qt-free."""

@@ -1,0 +1,252 @@
+"""The procedure runner: one calibration run from the first move to the last sample. Qt-free.
+
+    runner = ProcedureRunner(stand, module, profile, clock=context.clock,
+                             recorder=Recorder(run_dir, meta=RunMeta(...), settings=..., plugins=plugins.versions()),
+                             level=level_device,        # or level_check=LevelCheck(...), or neither
+                             abort=threading.Event())
+    runner.subscribe(on_chunk)                          # called with each app.acquisition.stream.Chunk
+    outcome = runner.run()                              # blocks until done: call it from a worker thread
+    outcome.status in ("complete", "aborted", "fault"); outcome.message says what happened
+
+The caller opens and closes the devices (they belong to the session, not to one run).
+`run()` then:
+1. reads the level (if a LevelInput was given) and starts the recording (header first);
+2. checks the profile against `stand.limits` (LimitError before anything moves);
+3. moves the stand to the profile's first position and waits until it is idle;
+4. starts the module, notes t0 = clock.now() in the recording and starts the profile;
+5. polls both devices every `poll_interval_s`: raw blocks go to the recorder, aligned
+   chunks (angles interpolated to the sample times, run time t - t0) to the subscribers;
+   the stand's status is polled every `status_interval_s`;
+6. ends when the stand reports idle at the profile's end; stops the module.
+
+On any fault (DeviceError and its kinds: DeviceTimeout, DeviceDisconnected,
+ProtocolError, LimitError; a stand status FAULT; no data for `data_timeout_s`; an
+unexpected exception) or when `abort` is set, the stand is commanded to stop, the
+module is stopped, the recording is kept, finished and marked incomplete, and run()
+returns an outcome whose message names the device and the problem. run() never
+raises: an exception in a subscriber is a fault too, reported the same way.
+
+Pacing: with a ManualClock the devices move the clock as they are read (the simulated
+devices' instant mode), so the runner never sleeps; with any other clock it sleeps
+`poll_interval_s` between polls (override with `sleep`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from app.acquisition.stream import AcquisitionStream, Chunk
+from estimator.runfile import LevelCheck
+from estimator.trajectory import Trajectory
+from plugins.api import (AccelerometerModule, Clock, DeviceError, DeviceTimeout, LevelInput, LimitError,
+                         ManualClock, Stand, StandState)
+
+COMPLETE, ABORTED, FAULT = "complete", "aborted", "fault"
+
+
+class _Aborted(Exception):
+    pass
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    status: str  # COMPLETE, ABORTED or FAULT
+    message: str
+    samples: int = 0  # aligned samples handed to the subscribers
+    duration_s: float = 0.0  # run time covered by them
+    lost_angles: int = 0
+    lost_outputs: int = 0
+    recording: Path | None = None
+    error: Exception | None = None
+
+    @property
+    def complete(self) -> bool:
+        return self.status == COMPLETE
+
+
+def describe_profile(profile: Trajectory) -> dict:
+    """A JSON-ready description of a profile, for the recording's header."""
+    doc = {"type": type(profile).__name__, "duration_s": float(profile.duration_s)}
+    if dataclasses.is_dataclass(profile):
+        for f in dataclasses.fields(profile):
+            value = getattr(profile, f.name)
+            if isinstance(value, (int, float, str, tuple, list)):
+                doc[f.name] = value
+    return doc
+
+
+class ProcedureRunner:
+    def __init__(self, stand: Stand, module: AccelerometerModule, profile: Trajectory, *, clock: Clock,
+                 recorder=None, level: LevelInput | None = None, level_check: LevelCheck | None = None,
+                 abort: threading.Event | None = None, poll_interval_s: float = 0.02,
+                 status_interval_s: float = 0.2, data_timeout_s: float = 2.0, move_timeout_s: float | None = None,
+                 sleep: Callable[[float], None] | None = None):
+        self.stand, self.module, self.profile = stand, module, profile
+        self.clock = clock
+        self.recorder = recorder
+        self.level, self.level_check = level, level_check
+        self.abort = abort or threading.Event()
+        self.poll_interval_s = poll_interval_s
+        self.status_interval_s = status_interval_s
+        self.data_timeout_s = data_timeout_s
+        self.move_timeout_s = move_timeout_s
+        if sleep is None:
+            sleep = (lambda seconds: None) if isinstance(clock, ManualClock) else time.sleep
+        self._sleep = sleep
+        self._subscribers: list[Callable[[Chunk], None]] = []
+        self.stream: AcquisitionStream | None = None  # the current run's; its ring buffer feeds the GUI
+
+    def subscribe(self, on_chunk: Callable[[Chunk], None]) -> None:
+        self._subscribers.append(on_chunk)
+
+    # -- the procedure -----------------------------------------------------------------
+
+    def run(self) -> RunOutcome:
+        status, message, error = COMPLETE, "", None
+        try:
+            level = self.level.read_level() if self.level is not None else self.level_check
+            if self.recorder is not None:
+                self.recorder.start(devices={"stand": self.stand.info, "module": self.module.info,
+                                             **({"level": self.level.info} if self.level is not None else {})},
+                                    profile=describe_profile(self.profile), level=level)
+            problems = self.stand.limits.violations(self.profile)
+            if problems:
+                raise LimitError("the profile exceeds the stand's limits: " + "; ".join(problems))
+            self._move_to_start()
+            self._run_profile()
+            message = f"run complete: {self.profile.duration_s:.1f} s profile"
+        except _Aborted:
+            status, message = ABORTED, "aborted by the operator"
+        except DeviceError as exc:
+            status, message, error = FAULT, str(exc), exc
+        except Exception as exc:  # a fault is reported, never raised into the GUI's worker
+            status, message, error = FAULT, f"unexpected error: {type(exc).__name__}: {exc}", exc
+        if status != COMPLETE:
+            message += self._stop_everything()
+        else:
+            message += self._stop_module()
+        return self._finish(status, message, error)
+
+    def _move_to_start(self) -> None:
+        start = self.profile.evaluate(np.array([0.0])).angle[0]
+        here = self.stand.status().angles_rad
+        distance = float(np.max(np.abs(np.subtract(start, here))))
+        timeout = self.move_timeout_s or 10.0 + 3.0 * distance / self.stand.limits.peak_rate_rad_s
+        self.stand.move_to(float(start[0]), float(start[1]))
+        deadline = self.clock.now() + timeout
+        next_status = -math.inf
+        while True:
+            self._check_abort()
+            self.stand.read_angles()  # drained: nothing before the profile is recorded
+            self.module.read_outputs()
+            now = self.clock.now()
+            if now >= next_status:
+                next_status = now + self.status_interval_s
+                status = self._stand_status()
+                if status.state == StandState.IDLE:
+                    return
+            if now > deadline:
+                raise DeviceTimeout(f"stand: did not reach the start position "
+                                    f"({math.degrees(start[0]):.2f}, {math.degrees(start[1]):.2f}) deg "
+                                    f"within {timeout:.1f} s")
+            self._sleep(self.poll_interval_s)
+
+    def _run_profile(self) -> None:
+        self.module.start()
+        self.stand.read_angles()
+        self.module.read_outputs()
+        t0 = self.clock.now()
+        duration = self.profile.duration_s
+        stream = self.stream = AcquisitionStream(t0, end_s=duration, unit=self.module.unit)
+        for callback in self._subscribers:
+            stream.subscribe(callback)
+        if self.recorder is not None:
+            self.recorder.profile_started(t0)
+        self.stand.run_profile(self.profile)
+        last_angles = last_outputs = t0
+        next_status = t0 + self.status_interval_s
+        seen_running = False
+        tolerance = max(1.0, 0.01 * duration)
+        while True:
+            self._check_abort()
+            angles, outputs = self.stand.read_angles(), self.module.read_outputs()
+            now = self.clock.now()
+            self._take(angles, outputs)
+            if len(angles.t_s):
+                last_angles = now
+            if len(outputs.t_s):
+                last_outputs = now
+            for name, last in (("stand: no angle readings", last_angles), ("module: no samples", last_outputs)):
+                if now - last > self.data_timeout_s:
+                    raise DeviceTimeout(f"{name} for {now - last:.1f} s (timeout {self.data_timeout_s:g} s)")
+            if now >= next_status:
+                next_status = now + self.status_interval_s
+                state = self._stand_status().state
+                seen_running |= state == StandState.RUNNING
+                if state == StandState.IDLE and (seen_running or now - t0 > tolerance):
+                    if now - t0 < duration - tolerance:
+                        raise DeviceError(f"stand: stopped at t = {now - t0:.1f} s, before the profile's "
+                                          f"end at {duration:.1f} s")
+                    break
+            if now - t0 > duration + tolerance + self.data_timeout_s:
+                raise DeviceTimeout(f"stand: still running {now - t0 - duration:.1f} s after the profile's end")
+            self._sleep(self.poll_interval_s)
+        self._take(self.stand.read_angles(), self.module.read_outputs())  # the tail up to the end
+
+    # -- helpers -----------------------------------------------------------------------
+
+    def _take(self, angles, outputs) -> None:
+        if self.recorder is not None:
+            self.recorder.write_angles(angles)
+            self.recorder.write_outputs(outputs)
+        self.stream.feed_angles(angles)
+        self.stream.feed_outputs(outputs)
+
+    def _stand_status(self):
+        status = self.stand.status()
+        if status.state == StandState.FAULT:
+            raise DeviceError(f"stand fault: {status.fault or 'no reason given'}")
+        return status
+
+    def _check_abort(self) -> None:
+        if self.abort.is_set():
+            raise _Aborted()
+
+    def _stop_everything(self) -> str:
+        """Command the stand to stop, whatever state the link is in; report what failed."""
+        notes = ""
+        try:
+            self.stand.stop()
+        except Exception as exc:
+            notes += f"; the stop command to the stand failed too ({type(exc).__name__}: {exc})"
+        return notes + self._stop_module()
+
+    def _stop_module(self) -> str:
+        try:
+            self.module.stop()
+        except Exception as exc:
+            return f"; stopping the module failed ({type(exc).__name__}: {exc})"
+        return ""
+
+    def _finish(self, status: str, message: str, error: Exception | None) -> RunOutcome:
+        totals = self.stream.finish() if self.stream is not None else None
+        samples = totals.samples if totals else 0
+        duration = 0.0
+        if self.stream is not None and len(self.stream.ring):
+            duration = float(self.stream.ring.copy_out(1)[0, 0])
+        path = None
+        if self.recorder is not None:
+            try:
+                path = self.recorder.finish(status=status, message=message, totals=totals)
+            except Exception as exc:
+                message += f"; the recording could not be finished ({type(exc).__name__}: {exc})"
+                status = FAULT if status == COMPLETE else status
+        return RunOutcome(status, message, samples, duration, totals.lost_angles if totals else 0,
+                          totals.lost_outputs if totals else 0, path, error)
