@@ -189,10 +189,15 @@ def fisher_information(config: SimulationConfig, *, level_sigma_arcmin: float | 
         G = output_jacobian(config, t_all[start:start + _BLOCK], include_nonlinearity) / sigma_mV[None, :, None]
         J += np.einsum("nip,niq->pq", G, G, optimize=True)
     if level_sigma_arcmin is not None and config.with_level_check:
-        h = np.zeros(len(names))
-        h[names.index("delta_psi")], h[names.index("delta_lambda2")] = 1.0, -1.0
-        J += np.outer(h, h) / (level_sigma_arcmin * ARCMIN) ** 2
+        J += level_information(names, level_sigma_arcmin)
     return J
+
+
+def level_information(names: tuple[str, ...], level_sigma_arcmin: float) -> np.ndarray:
+    """The extra step's row: z = dpsi - dlambda2 measured with sigma level_sigma_arcmin."""
+    h = np.zeros(len(names))
+    h[names.index("delta_psi")], h[names.index("delta_lambda2")] = 1.0, -1.0
+    return np.outer(h, h) / (level_sigma_arcmin * ARCMIN) ** 2
 
 
 def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, float | None], list[str]]:
@@ -231,8 +236,12 @@ def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0
     names = parameter_names(include_nonlinearity)
     J = fisher_information(config, level_sigma_arcmin=level_sigma_arcmin,
                            include_nonlinearity=include_nonlinearity)
+    t = config.sample_times()
+    return bound_in_report_units(J, names, tuple(config.K_nominal), float(len(t) / config.sample_rate_hz), len(t))
+
+
+def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal, duration_s: float,
+                          samples: int) -> CramerRaoBound:
     sigma_si, unobservable = bound_from_fisher(J, names)
     sigma = {n: (None if s is None else s * _REPORT_SCALE[report_unit(n)]) for n, s in sigma_si.items()}
-    t = config.sample_times()
-    return CramerRaoBound(names, sigma, J, unobservable, tuple(config.K_nominal),
-                          float(len(t) / config.sample_rate_hz), len(t))
+    return CramerRaoBound(names, sigma, J, unobservable, tuple(K_nominal), duration_s, samples)

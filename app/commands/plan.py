@@ -1,0 +1,261 @@
+"""`triadcal plan`: the Cramér–Rao bound of a planned test, and the shortest test for a requirement.
+
+Without --optimise it prints the bound of every parameter for a profile (a profile
+file, the seed's law with any of its parameters changed, or a static plan), which
+parameters the plan cannot observe and, with --target, how long to oscillate. With
+--optimise it searches the harmonic laws within the stand's limits for the shortest
+test that meets --require at --confidence and writes it as a profile (--out).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from estimator.crlb import CramerRaoBound, cramer_rao, report_unit
+from estimator.model import DEG
+from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, load_profile, optimise_plan, \
+    parse_requirements, requirement_ratios, save_profile, time_to_meet
+from estimator.simulate import PRESETS, preset, with_overrides
+from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from plugins.api import StandLimits
+
+SEED_LAW = HarmonicLaw()
+# Default limits: what the seed's own law asks of its stand (75.4 deg/s, 25.0 deg/s^2),
+# so that an optimised plan runs wherever the seed's law runs.
+DEFAULT_PEAK_RATE_DEG_S = 75.4
+DEFAULT_PEAK_ACC_DEG_S2 = 25.1
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plan", help="Cramér–Rao bound of a planned test; the shortest test for a required accuracy",
+                       description="Print the Cramér–Rao bound of every parameter for a planned test, the "
+                                   "parameters it cannot observe and, with --target, how long to oscillate. "
+                                   "With --optimise, find the shortest harmonic test that meets --require "
+                                   "within the stand's limits and write it as a profile (--out).")
+    m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
+    m.add_argument("--profile", type=Path, help="a motion profile JSON (triadcal-motion-profile/1)")
+    m.add_argument("--A1-deg", type=float, dest="A1_deg")
+    m.add_argument("--T1-s", type=float, dest="T1_s")
+    m.add_argument("--A2-deg", type=float, dest="A2_deg")
+    m.add_argument("--T2-s", type=float, dest="T2_s")
+    m.add_argument("--still-s", type=float)
+    m.add_argument("--oscillation-s", type=float)
+    m.add_argument("--ramp-s", type=float, help="smooth-start time of the oscillation")
+    m.add_argument("--positions", type=int, choices=(6, 12, 24), help="a static plan instead")
+    m.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    s = p.add_argument_group("the module and the extra step")
+    s.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS),
+                   help="the scenario whose truth, lever arm and nominal values linearise the model")
+    s.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate (default 1000)")
+    s.add_argument("--noise-mg", type=float, default=15.0, help="white noise per output sample (default 15 mg)")
+    s.add_argument("--level-sigma-arcmin", type=float, default=0.5, help="level reading's sigma (default 0.5)")
+    s.add_argument("--no-level-check", action="store_true", help="without the extra step's level reading")
+    s.add_argument("--nonlinearity", action="store_true", help="include the K_ij terms")
+    r = p.add_argument_group("requirements")
+    r.add_argument("--target", help='accuracy to reach, e.g. "W0=0.6mg,K=0.012%%,angles=4arcmin,dR=3.5mm"')
+    r.add_argument("--confidence", type=float, default=1.0, help="sigmas that must fit in the target (default 1)")
+    r.add_argument("--max-oscillation-s", type=float, default=90.0,
+                   help="longest oscillation to consider (default 90)")
+    o = p.add_argument_group("optimisation (issue: the shortest test)")
+    o.add_argument("--optimise", action="store_true", help="search the shortest harmonic test for --require")
+    o.add_argument("--require", help="same syntax as --target")
+    o.add_argument("--peak-rate-deg-s", type=float, default=DEFAULT_PEAK_RATE_DEG_S)
+    o.add_argument("--peak-acc-deg-s2", type=float, default=DEFAULT_PEAK_ACC_DEG_S2)
+    o.add_argument("--lambda1-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"))
+    o.add_argument("--lambda2-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"))
+    o.add_argument("--gyro-range-deg-s", type=float,
+                   help="measuring range of gyros in the module: one more limit on the rates")
+    o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
+    o.add_argument("--seed", type=int, default=0, help="random seed of the search (default 0)")
+    o.add_argument("--out", type=Path, help="write the plan as a profile JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    try:
+        return _run(args)
+    except PlanError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _run(args) -> int:
+    from app.cli import CliError
+
+    if args.rate_hz <= 0 or args.noise_mg <= 0 or args.confidence <= 0 or args.max_oscillation_s <= 0:
+        raise CliError("--rate-hz, --noise-mg, --confidence and --max-oscillation-s must be positive")
+    level = None if args.no_level_check else args.level_sigma_arcmin
+    if level is not None and level <= 0:
+        raise CliError("--level-sigma-arcmin must be positive (or use --no-level-check)")
+    config = with_overrides(preset(args.preset, np.random.default_rng(0)), sample_rate_hz=args.rate_hz,
+                            noise_mg=args.noise_mg, with_level_check=level is not None)
+    conditions = (f"{args.rate_hz:g} Hz, noise {args.noise_mg:g} mg, "
+                  + ("no level reading" if level is None else f"level reading sigma {level:g} arcmin"))
+    if args.optimise:
+        return _optimise(args, config, level, conditions)
+
+    trajectory = _trajectory(args)
+    config = replace(config, trajectory=trajectory)
+    start = time.perf_counter()
+    bound = cramer_rao(config, level_sigma_arcmin=level, include_nonlinearity=args.nonlinearity)
+    print(_describe(trajectory))
+    print(f"at {conditions}: {bound.samples} samples, {bound.duration_s:.1f} s "
+          f"(bound computed in {time.perf_counter() - start:.2f} s)")
+    _print_bound(bound)
+    if args.target:
+        requirements = parse_requirements(args.target)
+        if not isinstance(trajectory, HarmonicLaw):
+            raise CliError("--target asks how long to oscillate; it applies to a harmonic law, not a static plan")
+        oscillation_s, reached = time_to_meet(config, requirements, args.confidence,
+                                              max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level)
+        _print_time_to_meet(args.target, args.confidence, oscillation_s, reached, requirements,
+                            args.max_oscillation_s, trajectory.still_s)
+    return 0
+
+
+def _trajectory(args):
+    from app.cli import CliError
+
+    law_options = {"A1_deg": args.A1_deg, "T1_s": args.T1_s, "A2_deg": args.A2_deg, "T2_s": args.T2_s,
+                   "still_s": args.still_s, "oscillation_s": args.oscillation_s, "ramp_s": args.ramp_s}
+    given = {k: v for k, v in law_options.items() if v is not None}
+    if args.positions and (given or args.profile):
+        raise CliError("--positions is a static plan; it cannot be combined with --profile or harmonic-law options")
+    if args.positions:
+        return StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
+    base = load_profile(args.profile) if args.profile else SEED_LAW
+    if not given:
+        return base
+    if not isinstance(base, HarmonicLaw):
+        raise CliError(f"{args.profile}: a static profile has no harmonic-law parameters to change")
+    if any(v < 0 for v in given.values()) or any(given.get(k) == 0 for k in ("T1_s", "T2_s")):
+        raise CliError("harmonic-law options must not be negative, and periods must be positive")
+    for key in ("A1_deg", "A2_deg"):
+        if key in given:
+            given[key.replace("_deg", "_rad")] = given.pop(key) * DEG
+    return replace(base, **given)
+
+
+def _describe(trajectory) -> str:
+    rate, acc = peak_rate_and_acceleration(trajectory)
+    peaks = f"peak rate {np.degrees(rate):.1f} deg/s, peak acceleration {np.degrees(acc):.1f} deg/s^2"
+    if isinstance(trajectory, HarmonicLaw):
+        return (f"harmonic law: A1 {np.degrees(trajectory.A1_rad):.1f} deg, T1 {trajectory.T1_s:.2f} s, "
+                f"A2 {np.degrees(trajectory.A2_rad):.1f} deg, T2 {trajectory.T2_s:.2f} s; still {trajectory.still_s:.1f} s, "
+                f"oscillation {trajectory.oscillation_s:.1f} s (smooth start over {trajectory.ramp_s:.1f} s); {peaks}")
+    return f"static plan: {len(trajectory.positions_rad)} positions, dwell {trajectory.dwell_s:g} s; {peaks}"
+
+
+def _print_bound(bound: CramerRaoBound) -> None:
+    print(f"{'parameter':<15}{'1-sigma bound':>22}{'deviation':>16}")
+    for name in bound.names:
+        s = bound.sigma[name]
+        if s is None:
+            print(f"{name:<15}{'not observable':>22}")
+            continue
+        unit = CramerRaoBound.deviation_unit(name)
+        line = f"{name:<15}{s:>15.4g} {report_unit(name):<6}"
+        if unit != report_unit(name):
+            line += f"{bound.deviation_sigma(name):>10.4g} {unit}"
+        print(line.rstrip())
+    if bound.unobservable:
+        print(f"not observable with this plan: {', '.join(bound.unobservable)}"
+              + (" (not separable without the level reading z = dpsi - dlambda2)"
+                 if "delta_lambda2" in bound.unobservable else ""))
+    else:
+        print("every parameter is observable")
+
+
+def _print_time_to_meet(text, confidence, oscillation_s, reached, requirements, max_s, still_s) -> None:
+    ratios = requirement_ratios(reached, requirements, confidence)
+    binding = max(ratios, key=ratios.get)
+    if oscillation_s is None:
+        worst = "not observable" if np.isinf(ratios[binding]) else f"at {ratios[binding]:.2f} x its limit"
+        print(f"target {text} at {confidence:g} sigma: not reached within {max_s:g} s of oscillation; "
+              f"the worst is {binding}, {worst}")
+    else:
+        print(f"target {text} at {confidence:g} sigma: oscillate {oscillation_s:.1f} s "
+              f"(test {still_s + oscillation_s:.1f} s with the still time); binding: {binding}")
+
+
+def _optimise(args, config, level, conditions) -> int:
+    from app.cli import CliError
+
+    if not args.require:
+        raise CliError('--optimise needs --require, e.g. --require "W0=0.6mg,angles=4arcmin,dR=3.5mm"')
+    requirements = parse_requirements(args.require)
+    rate_limit = args.peak_rate_deg_s
+    if args.gyro_range_deg_s is not None:
+        rate_limit = min(rate_limit, args.gyro_range_deg_s)
+    if rate_limit <= 0 or args.peak_acc_deg_s2 <= 0:
+        raise CliError("--peak-rate-deg-s, --peak-acc-deg-s2 and --gyro-range-deg-s must be positive")
+    spans = [None if r is None else (r[0] * DEG, r[1] * DEG) for r in (args.lambda1_range_deg, args.lambda2_range_deg)]
+    for axis, span in enumerate(spans):
+        if span is not None and not span[0] < 0 < span[1]:
+            raise CliError(f"--lambda{axis + 1}-range-deg must contain 0 (the law swings about it)")
+    limits = StandLimits(rate_limit * DEG, args.peak_acc_deg_s2 * DEG, *spans)
+    start = time.perf_counter()
+    best = optimise_plan(config, requirements, args.confidence, limits, max_oscillation_s=args.max_oscillation_s,
+                         level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
+                         max_iterations=args.iterations)
+    problems = limits.violations(best.law)
+    if problems:  # the search checks the same limits; this guards the written profile
+        raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
+    seed_osc, _ = time_to_meet(replace(config, trajectory=SEED_LAW), requirements, args.confidence,
+                               max_oscillation_s=max(args.max_oscillation_s, SEED_LAW.oscillation_s),
+                               level_sigma_arcmin=level)
+    seed_law = replace(SEED_LAW, oscillation_s=seed_osc) if seed_osc else SEED_LAW
+    seed = evaluate_plan(config, seed_law, requirements, args.confidence, level_sigma_arcmin=level)
+
+    print(f"requirement {args.require} at {args.confidence:g} sigma; {conditions}; limits: "
+          f"{rate_limit:g} deg/s, {args.peak_acc_deg_s2:g} deg/s^2"
+          + "".join(f", lambda{i + 1} {r[0]:g}..{r[1]:g} deg"
+                    for i, r in enumerate((args.lambda1_range_deg, args.lambda2_range_deg)) if r)
+          + f" (search {time.perf_counter() - start:.1f} s)")
+    print("shortest plan: " + _describe(best.law))
+    print("seed's law:    " + _describe(seed.law)
+          + ("" if seed_osc else f"  [does not meet the requirement within {args.max_oscillation_s:g} s]"))
+    _print_comparison(best, seed, requirements, args.confidence)
+    if best.met:
+        print(f"binding requirement: {best.binding} ({best.ratios[best.binding]:.2f} of its limit)")
+    else:
+        print(f"no harmonic law within the limits meets the requirement in {args.max_oscillation_s:g} s of "
+              f"oscillation; the best reaches {best.binding} at {best.ratios[best.binding]:.2f} x its limit")
+    if best.bound.unobservable:
+        print(f"not observable with this plan: {', '.join(best.bound.unobservable)}")
+    if args.out:
+        save_profile(args.out, best.law, **_profile_extra(best, args, requirements, rate_limit, level))
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _print_comparison(best: PlanResult, seed: PlanResult, requirements, confidence: float) -> None:
+    def cell(bound, name):
+        s = bound.deviation_sigma(name)
+        return "unobservable" if s is None else f"{confidence * s:.4g}"
+
+    print(f"{'parameter':<15}{'limit':>12}{'shortest plan':>16}{'seed law':>12}   ({confidence:g} x bound)")
+    for req in requirements:
+        for name in req.names:
+            print(f"{name:<15}{req.limit:>9.4g} {req.unit:<3}{cell(best.bound, name):>15}{cell(seed.bound, name):>12}")
+    print(f"{'test duration':<15}{'':>12}{best.law.duration_s:>14.1f} s{seed.law.duration_s:>10.1f} s")
+
+
+def _profile_extra(best: PlanResult, args, requirements, rate_limit, level) -> dict:
+    return {
+        "name": "shortest plan for " + args.require,
+        "design": {"requirement": args.require, "confidence": args.confidence, "met": bool(best.met),
+                   "binding": best.binding, "sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
+                   "level_sigma_arcmin": level, "preset": args.preset,
+                   "limits": {"peak_rate_deg_s": rate_limit, "peak_acc_deg_s2": args.peak_acc_deg_s2,
+                              "lambda1_range_deg": args.lambda1_range_deg,
+                              "lambda2_range_deg": args.lambda2_range_deg},
+                   "peak_rate_deg_s": round(float(np.degrees(best.peak_rate_rad_s)), 3),
+                   "peak_acc_deg_s2": round(float(np.degrees(best.peak_acc_rad_s2)), 3)},
+        "predicted_sigma": {n: best.bound.deviation_sigma(n) for n in best.bound.names},
+        "predicted_units": {n: CramerRaoBound.deviation_unit(n) for n in best.bound.names},
+    }

@@ -1,0 +1,339 @@
+"""The shortest dynamic test for a required accuracy, designed from the Cramér–Rao bound.
+
+A requirement such as "W0=0.6mg,K=0.012%,angles=4arcmin,dR=3.5mm" at a confidence c
+is met when c times the bound of every parameter it names is within its limit. For a
+motion shape (seed eq. 9: A1, T1, A2, T2, the smooth-start ramp and the still time)
+the oscillation time enters only as the end of the run: the Fisher information grows
+with it sample by sample, so one pass over the longest allowed run gives the bound at
+every shorter end time, and the shortest time that meets the requirement is found by
+bisection (the bound only shrinks as samples are added). The shapes are searched by
+differential evolution within the stand's peak rate, peak acceleration and angle ranges.
+
+Profiles (JSON, format `triadcal-motion-profile/1`) describe a HarmonicLaw or a
+StaticPlan in degrees and seconds, so that stand plugins and the wizard can run them.
+"""
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+from .crlb import CramerRaoBound, STAND_NAMES, bound_in_report_units, cramer_rao, level_information, \
+    output_jacobian, parameter_names
+from .model import DEG, MISALIGNMENT_NAMES
+from .results import AXES
+from .simulate import SimulationConfig
+from .trajectory import HarmonicLaw, StaticPlan, Trajectory
+
+PROFILE_FORMAT = "triadcal-motion-profile/1"
+
+# Requirement groups: a name in a requirement string -> the flat parameter names.
+GROUPS = {
+    "W0": tuple(f"W0_{a}" for a in AXES),
+    "K": tuple(f"K_{a}" for a in AXES),
+    "angles": MISALIGNMENT_NAMES,
+    "stand": STAND_NAMES,
+    "dR": tuple(f"dR_{a}" for a in AXES),
+}
+# Accepted units -> (the bound's deviation unit, factor to it).
+UNITS = {"mg": ("mg", 1.0), "%": ("%", 1.0), "ppm": ("%", 1e-4), "arcmin": ("arcmin", 1.0),
+         "arcsec": ("arcmin", 1 / 60), "deg": ("arcmin", 60.0), "mm": ("mm", 1.0)}
+
+
+class PlanError(ValueError):
+    """A requirement, limit or profile that cannot be used; the message names it."""
+
+
+@dataclass(frozen=True)
+class Requirement:
+    label: str               # as the user wrote it, e.g. "W0"
+    names: tuple[str, ...]   # the flat parameter names it covers
+    limit: float             # in the deviation unit (mg, %, arcmin, mm)
+    unit: str
+
+
+def parse_requirements(text: str) -> list[Requirement]:
+    """"W0=0.6mg,K=0.012%,angles=4arcmin,dR=3.5mm" (a group or a single flat name each)."""
+    out = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        key, sep, value = item.partition("=")
+        m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-z%]+)\s*", value)
+        if not sep or not m:
+            raise PlanError(f"requirement {item!r}: expected NAME=VALUEUNIT, e.g. W0=0.6mg")
+        key = key.strip()
+        names = GROUPS.get(key) or ((key,) if key in parameter_names(True) else None)
+        if names is None:
+            raise PlanError(f"requirement {item!r}: unknown name {key!r}; use {', '.join(GROUPS)} or a parameter name")
+        if m.group(2) not in UNITS:
+            raise PlanError(f"requirement {item!r}: unknown unit {m.group(2)!r}; use {', '.join(UNITS)}")
+        unit, factor = UNITS[m.group(2)]
+        expected = CramerRaoBound.deviation_unit(names[0])
+        if unit != expected:
+            raise PlanError(f"requirement {item!r}: {key} is given in {expected}, not {m.group(2)}")
+        limit = float(m.group(1)) * factor
+        if limit <= 0:
+            raise PlanError(f"requirement {item!r}: the limit must be positive")
+        out.append(Requirement(key, names, limit, unit))
+    if not out:
+        raise PlanError("no requirement given; e.g. W0=0.6mg,angles=4arcmin")
+    return out
+
+
+def requirement_ratios(bound: CramerRaoBound, requirements: list[Requirement],
+                       confidence: float) -> dict[str, float]:
+    """confidence x bound / limit per parameter named (inf where unobservable); <= 1 is met."""
+    ratios = {}
+    for req in requirements:
+        for name in req.names:
+            s = bound.deviation_sigma(name)
+            ratios[name] = np.inf if s is None else confidence * s / req.limit
+    return ratios
+
+
+class Limits(Protocol):
+    """What the stand can do (plugins.api.StandLimits fits)."""
+
+    peak_rate_rad_s: float
+    peak_acc_rad_s2: float
+    lambda1_range_rad: tuple[float, float] | None
+    lambda2_range_rad: tuple[float, float] | None
+
+
+# ----------------------------------------------------------------------------------
+# The bound along one motion, at every end time
+
+
+@dataclass(frozen=True)
+class BoundAlongRun:
+    """Cumulative Fisher information of one motion at end times `ends_s` (full-rate scale)."""
+
+    ends_s: np.ndarray
+    fisher: np.ndarray          # (len(ends_s), p, p)
+    names: tuple[str, ...]
+    level: np.ndarray | None    # the level row's information, added at every end time
+    K_nominal: tuple[float, float, float]
+    sample_rate_hz: float
+
+    def bound(self, k: int) -> CramerRaoBound:
+        J = self.fisher[k] + (0.0 if self.level is None else self.level)
+        return bound_in_report_units(J, self.names, self.K_nominal, float(self.ends_s[k]),
+                                     int(round(self.ends_s[k] * self.sample_rate_hz)))
+
+    def shortest(self, requirements, confidence, first: int = 0) -> int | None:
+        """Index of the first end time >= `first` whose bound meets every requirement."""
+        def met(k):
+            return max(requirement_ratios(self.bound(k), requirements, confidence).values()) <= 1.0
+        lo, hi = first, len(self.ends_s) - 1
+        if hi < lo or not met(hi):
+            return None
+        while lo < hi:  # the bound only shrinks as samples are added
+            mid = (lo + hi) // 2
+            lo, hi = (lo, mid) if met(mid) else (mid + 1, hi)
+        return lo
+
+
+def bound_along_run(config: SimulationConfig, *, step_s: float = 0.5, evaluation_rate_hz: float = 100.0,
+                    level_sigma_arcmin: float | None = 0.5, include_nonlinearity: bool = False) -> BoundAlongRun:
+    """Fisher information of config's run ending at every multiple of step_s.
+
+    The sum is taken at evaluation_rate_hz and scaled to the configuration's sample
+    rate: for motions with periods of seconds the two differ by far less than 1 %
+    (tests/estimator/test_crlb.py checks it), at a tenth of the cost.
+    """
+    names = parameter_names(include_nonlinearity)
+    rate = min(evaluation_rate_hz, config.sample_rate_hz)
+    per_step = max(1, int(round(step_s * rate)))
+    n_steps = int(np.floor(config.trajectory.duration_s / step_s + 1e-9))
+    t = np.arange(n_steps * per_step) / rate
+    sigma_mV = config.imperfections.noise_mg * 1e-3 * config.truth.triad.K
+    G = output_jacobian(config, t, include_nonlinearity) / sigma_mV[None, :, None]
+    G = G.reshape(n_steps, per_step * 3, len(names))
+    increments = np.einsum("kmp,kmq->kpq", G, G, optimize=True) * (config.sample_rate_hz / rate)
+    with_level = level_sigma_arcmin is not None and config.with_level_check
+    return BoundAlongRun(step_s * np.arange(1, n_steps + 1), np.cumsum(increments, axis=0), names,
+                         level_information(names, level_sigma_arcmin) if with_level else None,
+                         tuple(config.K_nominal), config.sample_rate_hz)
+
+
+# ----------------------------------------------------------------------------------
+# The search
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    law: HarmonicLaw
+    bound: CramerRaoBound
+    ratios: dict[str, float]   # confidence x bound / limit per required parameter
+    met: bool
+    binding: str               # the parameter with the largest ratio
+    peak_rate_rad_s: float
+    peak_acc_rad_s2: float
+
+
+def time_to_meet(config: SimulationConfig, requirements: list[Requirement], confidence: float, *,
+                 max_oscillation_s: float = 300.0, step_s: float = 0.5, level_sigma_arcmin: float | None = 0.5,
+                 include_nonlinearity: bool = False) -> tuple[float | None, CramerRaoBound]:
+    """Shortest oscillation time of config's HarmonicLaw shape that meets the requirements.
+
+    Returns (oscillation_s or None, the bound at that time or at the longest time tried).
+    """
+    law = config.trajectory
+    if not isinstance(law, HarmonicLaw):
+        raise PlanError("the oscillation time applies to a harmonic law, not a static plan")
+    run = bound_along_run(replace(config, trajectory=replace(law, oscillation_s=max_oscillation_s)),
+                          step_s=step_s, level_sigma_arcmin=level_sigma_arcmin,
+                          include_nonlinearity=include_nonlinearity)
+    first = int(np.searchsorted(run.ends_s, law.still_s + law.ramp_s - 1e-9))
+    k = run.shortest(requirements, confidence, first)
+    if k is None:
+        return None, run.bound(len(run.ends_s) - 1)
+    return float(run.ends_s[k] - law.still_s), run.bound(k)
+
+
+def _law_from_vector(x, limits: Limits, max_oscillation_s: float) -> HarmonicLaw:
+    """Search variables -> law, rounded to what a profile states (0.1 deg, 0.01 s, 0.1 s).
+
+    Periods follow from the fraction u of the rate limit used by each axis, so that the
+    oscillation's plateau is within the rate limit by construction.
+    """
+    A1, u1, A2, u2, ramp_s, still_s = x
+    A1, A2 = round(A1, 1), round(A2, 1)
+    T1 = round(2 * np.pi * A1 * DEG / (u1 * limits.peak_rate_rad_s), 2)
+    T2 = round(2 * np.pi * A2 * DEG / (u2 * limits.peak_rate_rad_s), 2)
+    return HarmonicLaw(A1 * DEG, T1, A2 * DEG, T2, round(still_s, 1), max_oscillation_s, round(ramp_s, 1))
+
+
+def law_peaks(law: HarmonicLaw, rate_hz: float = 200.0) -> tuple[float, float]:
+    """Peak rate and acceleration of either axis; after the ramp the peaks repeat every
+    period, so the ramp and one longest period cover them."""
+    span = law.still_s + law.ramp_s + max(law.T1_s, law.T2_s)
+    t = np.arange(law.still_s, min(span, law.duration_s), 1.0 / rate_hz)
+    motion = law.evaluate(t)
+    return float(np.abs(motion.rate).max()), float(np.abs(motion.acc).max())
+
+
+def limit_excess(law: HarmonicLaw, limits: Limits) -> float:
+    """0 when the law is within the limits, else the largest relative overshoot."""
+    rate, acc = law_peaks(law)
+    excess = [rate / limits.peak_rate_rad_s - 1, acc / limits.peak_acc_rad_s2 - 1]
+    for amplitude, span in ((law.A1_rad, limits.lambda1_range_rad), (law.A2_rad, limits.lambda2_range_rad)):
+        if span is not None:  # the law swings from -A to +A about 0
+            excess.append(max(amplitude / span[1], -amplitude / span[0] if span[0] < 0 else np.inf) - 1)
+    return max(0.0, max(excess))
+
+
+def optimise_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, limits: Limits, *,
+                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
+                  rng: np.random.Generator | None = None, max_iterations: int = 40,
+                  population: int = 12) -> PlanResult:
+    """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
+    at the confidence within the limits; when no shape does within max_oscillation_s, the
+    one whose worst ratio at max_oscillation_s is least (the best reachable)."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    max_amp = [360.0 * 2, 360.0]
+    for axis, span in enumerate((limits.lambda1_range_rad, limits.lambda2_range_rad)):
+        if span is not None:
+            max_amp[axis] = min(max_amp[axis], np.degrees(min(abs(span[0]), abs(span[1]))))
+    if min(max_amp) < 5.0:
+        raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
+    bounds = [(5.0, max_amp[0]), (0.3, 1.0), (5.0, max_amp[1]), (0.3, 1.0), (1.0, 30.0), (0.0, 20.0)]
+
+    def cost(x):
+        law = _law_from_vector(x, limits, max_oscillation_s)
+        excess = limit_excess(law, limits)
+        if excess > 0:
+            return 1e4 * (1 + excess)
+        run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
+        first = int(np.searchsorted(run.ends_s, law.still_s + law.ramp_s - 1e-9))
+        k = run.shortest(requirements, confidence, first)
+        if k is not None:
+            return float(run.ends_s[k])
+        worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, confidence).values())
+        return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
+
+    found = differential_evolution(cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
+                                   polish=False, tol=1e-3, init="sobol")
+    law = _law_from_vector(found.x, limits, max_oscillation_s)
+    oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, confidence,
+                                    max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)
+    return evaluate_plan(config, replace(law, oscillation_s=oscillation_s or max_oscillation_s), requirements,
+                         confidence, level_sigma_arcmin=level_sigma_arcmin)
+
+
+def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list[Requirement], confidence: float,
+                  *, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
+    """The bound of a law at the configuration's full sample rate, against the requirements."""
+    bound = cramer_rao(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
+    ratios = requirement_ratios(bound, requirements, confidence)
+    binding = max(ratios, key=ratios.get)
+    rate, acc = law_peaks(law)
+    return PlanResult(law, bound, ratios, ratios[binding] <= 1.0, binding, rate, acc)
+
+
+# ----------------------------------------------------------------------------------
+# Profiles
+
+
+def profile_to_json(trajectory: Trajectory, **extra) -> dict:
+    """A runnable description of a HarmonicLaw or StaticPlan in degrees and seconds."""
+    if isinstance(trajectory, HarmonicLaw):
+        doc = {"format": PROFILE_FORMAT, "law": "harmonic",
+               "A1_deg": np.degrees(trajectory.A1_rad), "T1_s": trajectory.T1_s,
+               "A2_deg": np.degrees(trajectory.A2_rad), "T2_s": trajectory.T2_s,
+               "still_s": trajectory.still_s, "oscillation_s": trajectory.oscillation_s,
+               "ramp_s": trajectory.ramp_s}
+    elif isinstance(trajectory, StaticPlan):
+        doc = {"format": PROFILE_FORMAT, "law": "static",
+               "positions_deg": [[float(np.degrees(a)), float(np.degrees(b))] for a, b in trajectory.positions_rad],
+               "dwell_s": trajectory.dwell_s, "move_s": trajectory.move_s}
+    else:
+        raise PlanError(f"a {type(trajectory).__name__} cannot be written as a profile")
+    doc = {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in doc.items()}
+    doc.update({k: v for k, v in extra.items() if k not in doc})
+    return doc
+
+
+def trajectory_from_profile(doc: dict, where: str = "profile") -> Trajectory:
+    """The motion a profile describes; PlanError names the key that is wrong."""
+    if not isinstance(doc, dict) or doc.get("format") != PROFILE_FORMAT:
+        raise PlanError(f"{where}: key 'format' must be {PROFILE_FORMAT!r}")
+
+    def number(key, minimum=0.0, default=None):
+        value = doc.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < minimum:
+            raise PlanError(f"{where}: key '{key}' must be a number >= {minimum:g}")
+        return float(value)
+
+    if doc.get("law") == "harmonic":
+        periods = number("T1_s", 1e-3), number("T2_s", 1e-3)
+        return HarmonicLaw(number("A1_deg") * DEG, periods[0], number("A2_deg") * DEG, periods[1],
+                           number("still_s"), number("oscillation_s"), number("ramp_s", default=15.0))
+    if doc.get("law") == "static":
+        positions = doc.get("positions_deg")
+        if not (isinstance(positions, list) and positions and all(
+                isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) for v in p) for p in positions)):
+            raise PlanError(f"{where}: key 'positions_deg' must be a list of [lambda1, lambda2] pairs")
+        return StaticPlan(tuple((a * DEG, b * DEG) for a, b in positions), number("dwell_s", 1e-3),
+                          number("move_s", 1e-3))
+    raise PlanError(f"{where}: key 'law' must be 'harmonic' or 'static'")
+
+
+def load_profile(path) -> Trajectory:
+    path = Path(path)
+    if not path.exists():
+        raise PlanError(f"{path}: no such file")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PlanError(f"{path.name}: not valid JSON ({exc})") from None
+    return trajectory_from_profile(doc, path.name)
+
+
+def save_profile(path, trajectory: Trajectory, **extra) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(profile_to_json(trajectory, **extra), indent=2) + "\n")
