@@ -1,7 +1,7 @@
 """Angle readings resampled at the accelerometer's sample times (docs/acquisition.md).
 
 Linear interpolation between the two readings that bracket each sample. Its error is
-at most h^2/8 times the peak angular acceleration for a reading interval h: 0.2 arcsec
+at most h^2/8 times the peak angular acceleration for a reading interval h: 1.1 arcsec
 for the dynamic law at 100 Hz telemetry (docs/acquisition.md has the figures).
 Readings are unwrapped first, so a stand that reports angles modulo 360 deg does not
 interpolate across the jump.

@@ -3,10 +3,7 @@
 The devices share a `SimSession` through DeviceContext.shared, so the module's outputs
 follow exactly what the stand was commanded to do. Times are the context clock's.
 
-Real-time pace: the context clock is the host's monotonic clock and each read returns
-the samples whose times have passed. Instant: the context clock is a ManualClock and
-each read of the module (or of the stand when no module is attached) advances it by
-`chunk_s`, so a 100 s run takes as many reads as it has chunks and no waiting.
+Pacing (real time, or instant on a ManualClock) is plugins.pacing's.
 """
 from __future__ import annotations
 
@@ -20,8 +17,10 @@ from estimator.runfile import LevelCheck
 from estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
 from estimator.trajectory import Trajectory
 from plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceDisconnected, DeviceError,
-                         DeviceInfo, LevelInput, ManualClock, OutputBlock, Stand, StandLimits, StandState,
+                         DeviceInfo, LevelInput, OutputBlock, Stand, StandLimits, StandState,
                          StandStatus)
+
+from plugins.pacing import Pacer
 
 from .kinematics import StandTimeline
 
@@ -76,11 +75,7 @@ class SimSession:
     """The virtual rig, the stand's timeline and the pacing, shared by the simulated devices."""
 
     def __init__(self, settings: dict, context: DeviceContext):
-        if context.instant and not isinstance(context.clock, ManualClock):
-            raise ValueError("the simulated devices run instantly only on a ManualClock: "
-                             "pass DeviceContext(clock=ManualClock(), instant=True)")
-        if settings["chunk_s"] <= 0:
-            raise ValueError(f"chunk_s must be positive, got {settings['chunk_s']}")
+        self.pacer = Pacer(context, settings["chunk_s"], "simulated devices")
         self.rig_settings = {k: settings[k] for k in RIG_SETTINGS}
         self.context = context
         base = rig_config(settings)
@@ -88,7 +83,6 @@ class SimSession:
         self.timeline = StandTimeline(context.clock.now(), start)
         self.config = with_overrides(base, trajectory=self.timeline)
         self.rig = VirtualRig(self.config, np.random.default_rng([int(settings["seed"]), 1]))
-        self.module_attached = False
 
     @classmethod
     def shared(cls, settings: dict, context: DeviceContext) -> "SimSession":
@@ -107,10 +101,7 @@ class SimSession:
         return session
 
     def now(self, reader: str) -> float:
-        """The current time; in instant mode the pacing reader moves the clock on first."""
-        if self.context.instant and (reader == "module" or not self.module_attached):
-            self.context.clock.advance(self.rig_settings["chunk_s"])
-        return self.context.clock.now()
+        return self.pacer.now(reader)
 
 
 def _grid_between(origin: float, rate_hz: float, after: float, until: float) -> np.ndarray:
@@ -202,7 +193,7 @@ class SimStand(Stand):
 class SimModule(AccelerometerModule):
     def __init__(self, settings: dict, context: DeviceContext):
         self.session = SimSession.shared(settings, context)
-        self.session.module_attached = True
+        self.session.pacer.module_attached = True
         self.info = DeviceInfo("module", PLUGIN, model="virtual triad")
         self.sample_rate_hz = float(self.session.config.sample_rate_hz)
         self.unit = "mV"
