@@ -20,10 +20,11 @@ from scipy.stats import chi2 as chi2_dist
 
 from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_statistics, dwells_from_angles,
                     require_positions)
-from .model import ARCMIN, MISALIGNMENT_NAMES, misalignment_matrix
+from .model import ARCMIN, MISALIGNMENT_NAMES
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
 from .tables import Nominal
+from .triad_frame import parameter_set
 
 MIN_POSITIONS = 10  # nine parameters and at least one degree of freedom to check the fit
 SCALAR_ANGLES = ("alpha_x", "beta_x", "gamma_y")
@@ -86,11 +87,6 @@ def _fit(stats: DwellStatistics, p0: np.ndarray):
     return p, r / sigma, J / sigma[:, None]
 
 
-def _parameter_set(K, W0, angles: dict) -> ParameterSet:
-    return ParameterSet(tuple(float(k) for k in K), tuple(float(w) for w in W0),
-                        {n: angles.get(n) for n in MISALIGNMENT_NAMES})
-
-
 def _solve(stats: DwellStatistics, nominal: Nominal):
     p, rw, Jw = _fit(stats, _initial_guess(stats.mean, nominal))
     chi2 = float(rw @ rw)
@@ -148,40 +144,6 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     extra.update({"dwells": len(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
     if multiplier is not None:
         extra["threshold_multiplier"] = multiplier
-    return CalibrationResult("scalar", _parameter_set(p[:3], p[6:9], angle_values),
-                             _parameter_set(sig[:3], sig[6:9], angle_sigmas), run.duration_s, run.samples,
+    return CalibrationResult("scalar", parameter_set(p[:3], p[6:9], angle_values),
+                             parameter_set(sig[:3], sig[6:9], angle_sigmas), run.duration_s, run.samples,
                              notes=tuple(notes), extra=extra)
-
-
-def sensitivity_matrix(values: ParameterSet) -> np.ndarray:
-    """A = diag(K) M, with angles a result leaves null taken as zero."""
-    angles = {n: (values.misalignment_arcmin.get(n) or 0.0) * ARCMIN for n in MISALIGNMENT_NAMES}
-    return np.asarray(values.K_mV_per_g, float)[:, None] * misalignment_matrix(angles)
-
-
-def to_scalar_convention(values: ParameterSet) -> ParameterSet:
-    """What the scalar method observes of a full parameter set: A rotated to lower-triangular form.
-
-    A = L Q^T (an LQ decomposition, from QR of A^T); L = diag(K') M' in the scalar convention.
-    """
-    Q, R = np.linalg.qr(sensitivity_matrix(values).T)
-    L = R.T * np.sign(np.diag(R))  # positive diagonal
-    K = np.diag(L).copy()
-    M = L / K[:, None]
-    return _parameter_set(K, values.W0_mV, {"alpha_x": M[1, 0] / ARCMIN, "beta_x": -M[2, 0] / ARCMIN,
-                                            "gamma_y": M[2, 1] / ARCMIN})
-
-
-def axis_sensitivities(values: ParameterSet) -> np.ndarray:
-    """|row i of A|: output per g along each sensitive axis, the same in every frame."""
-    return np.linalg.norm(sensitivity_matrix(values), axis=1)
-
-
-def inter_axis_angles_arcmin(values: ParameterSet) -> dict[str, float]:
-    """90 deg minus the angle between each pair of sensitive axes (positive: closer than 90 deg)."""
-    A = sensitivity_matrix(values)
-    n = A / np.linalg.norm(A, axis=1)[:, None]
-    out = {}
-    for (i, j), pair in zip(((0, 1), (0, 2), (1, 2)), ("xy", "xz", "yz")):
-        out[pair] = float((np.pi / 2 - np.arccos(np.clip(n[i] @ n[j], -1, 1))) / ARCMIN)
-    return out

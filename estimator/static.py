@@ -30,6 +30,9 @@ ANGLE_IN_M = {"alpha_y": (0, 1, -1), "beta_z": (0, 2, 1), "alpha_x": (1, 0, 1),
 
 
 def _adds_rank(X: np.ndarray, column: np.ndarray) -> bool:
+    """Whether the plan excites this term: it must reach 0.01 g^2 somewhere and be new."""
+    if np.abs(column).max() < 0.01:
+        return False
     scaled = np.column_stack([X, column])
     scaled = scaled / np.maximum(np.linalg.norm(scaled, axis=0), 1e-300)
     return np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]

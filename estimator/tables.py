@@ -9,8 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
+from .model import MISALIGNMENT_NAMES
 from .results import CalibrationResult, ParameterSet, unit_of
 from .runfile import RunMeta
+from .triad_frame import inter_axis_angles_arcmin
 
 MISSING = "-"
 
@@ -108,20 +110,30 @@ def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> s
     return head + "\n" + _layout(rows, right_from=1) + notes
 
 
+def _with_axis_angles(values: ParameterSet, flat: dict) -> dict:
+    if any(k is None for k in values.K_mV_per_g):
+        return flat
+    return flat | {f"axes_{pair}": v for pair, v in inter_axis_angles_arcmin(values).items()}
+
+
 def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: CalibrationResult | None = None,
                      truth_per_column: Sequence[ParameterSet | None] | None = None) -> str:
     """Results side by side, each later one's difference from the first, and with the truth each error in sigmas.
 
     truth_per_column: the truth as each column can observe it (a scalar result's convention),
-    defaulting to `truth` itself.
+    defaulting to `truth` itself. Angles of results in different frame conventions (scalar
+    and not) are not differenced; the frame-independent angles between the sensitive axes
+    (rows axes_xy, axes_xz, axes_yz) are.
     """
     if not columns:
         raise ValueError("nothing to compare")
-    flats = [(label, r.flat(), r.flat_sigma()) for label, r in columns]
+    flats = [(label, _with_axis_angles(r.values, r.flat()), r.flat_sigma()) for label, r in columns]
+    scalar_frame = [r.method == "scalar" for _, r in columns]
     names = list(dict.fromkeys(n for _, f, _ in flats for n in f))
-    truths = None
+    truths = truth_flat = None
     if truth is not None:
-        truths = [(t if t is not None else truth.values).flat()
+        truth_flat = _with_axis_angles(truth.values, truth.flat())
+        truths = [_with_axis_angles(t, t.flat()) if t is not None else truth_flat
                   for t in (truth_per_column or [None] * len(columns))]
     unit_name = next((str(r.extra["output_unit"]) for _, r in columns if "output_unit" in r.extra), "mV")
     first = flats[0][0]
@@ -134,11 +146,12 @@ def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: Ca
         unit = _unit(name, unit_name)
         row = [name, unit] + [_value_sigma(f.get(name), s.get(name), unit) for _, f, s in flats]
         base = flats[0][1].get(name)
-        for _, f, _ in flats[1:]:
+        for k, (_, f, _) in enumerate(flats[1:], start=1):
             v = f.get(name)
-            row.append(MISSING if v is None or base is None else _fmt(v - base, unit))
+            other_frame = name in MISALIGNMENT_NAMES and scalar_frame[k] != scalar_frame[0]
+            row.append(MISSING if v is None or base is None or other_frame else _fmt(v - base, unit))
         if truth is not None:
-            row.append(_fmt(truth.flat().get(name), unit))
+            row.append(_fmt(truth_flat.get(name), unit))
             for (_, f, s), t in zip(flats, truths):
                 v, sg, tv = f.get(name), s.get(name), t.get(name)
                 row.append(MISSING if None in (v, sg, tv) or sg == 0 else f"{(v - tv) / sg:+.2f}")

@@ -1,0 +1,100 @@
+"""`triadcal calibrate`: run one method on a run file, print the result table, write the result JSON."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from estimator.dwell import CalibrationInputError
+from estimator.runfile import read_run
+from estimator.tables import Nominal, result_table
+
+
+def _static(run, options):
+    from estimator.static import calibrate_static
+    return calibrate_static(run, **options)
+
+
+def _scalar(run, options):
+    from estimator.scalar import calibrate_scalar
+    return calibrate_scalar(run, **options)
+
+
+def _dynamic(run, options):
+    from app.cli import CliError
+    try:
+        from estimator.dynamic import calibrate_dynamic
+    except ImportError:
+        raise CliError("the dynamic method is not available in this build") from None
+    return calibrate_dynamic(run, options or None)
+
+
+# method name -> runner(run, options); options hold only what the user set on the command line.
+METHODS = {"static": _static, "scalar": _scalar, "dynamic": _dynamic}
+
+# Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
+DWELL_OPTIONS = (
+    ("--min-dwell-s", "min_dwell_s", float, "shortest dwell kept (default 5 s)"),
+    ("--settle-s", "settle_s", float, "time dropped after each move, with angle readings (default 1 s)"),
+    ("--tolerance-deg", "tolerance_deg", float, "how still the angle readings must be (default 0.01 deg)"),
+    ("--init-still-s", "init_still_s", float, "initial still period that sets the threshold, without angle "
+                                              "readings (default 30 s)"),
+    ("--window-samples", "window_samples", int, "moving-variance window, without angle readings (default 101)"),
+    ("--threshold-multiplier", "threshold_multiplier", float,
+     "still threshold in multiples of the initial variance (scalar default: sweep 2..10)"),
+    ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
+)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("calibrate", help="estimate the triad's errors from a run file",
+                       description="Run the static, scalar or dynamic method on RUN.csv (with its JSON sidecar), "
+                                   "print value ± sigma, unit and the deviation from nominal, and write the "
+                                   "result JSON with -o.")
+    p.add_argument("run_csv", type=Path, metavar="RUN.csv")
+    p.add_argument("--method", required=True, choices=sorted(METHODS))
+    p.add_argument("-o", "--output", type=Path, metavar="result.json", help="write the result here")
+    g = p.add_argument_group("dwell detection (static and scalar)")
+    for flag, dest, kind, text in DWELL_OPTIONS:
+        g.add_argument(flag, dest=dest, type=kind, help=text)
+    g.add_argument("--detector", choices=("auto", "angles", "signal"),
+                   help="scalar: find dwells from the angle readings or from the outputs alone (default auto)")
+    # Dynamic-method options (e.g. --history out.csv) are added here by the dynamic method's module.
+    p.set_defaults(func=run)
+
+
+def _options(args) -> dict:
+    from app.cli import CliError
+
+    options = {}
+    for flag, dest, _, _ in DWELL_OPTIONS:
+        value = getattr(args, dest, None)
+        if value is not None:
+            if value <= 0 or (dest == "first_samples" and value < 2):
+                raise CliError(f"{flag} must be positive (first samples: at least 2), got {value:g}")
+            options[dest] = value
+    if getattr(args, "detector", None) is not None:
+        options["detector"] = args.detector
+    if args.method == "static":
+        for key in ("detector", "init_still_s", "window_samples", "threshold_multiplier"):
+            if options.pop(key, None) is not None:
+                raise CliError(f"--{key.replace('_', '-')} applies to the scalar method only: "
+                               "the static method finds its dwells from the angle readings")
+    return options
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    options = _options(args)
+    if args.method == "dynamic":
+        if options:
+            raise CliError("the dwell-detection options apply to the static and scalar methods only")
+    run_data = read_run(args.run_csv)
+    try:
+        result = METHODS[args.method](run_data, options)
+    except CalibrationInputError as exc:
+        raise CliError(f"{args.run_csv.name}: {exc}") from None
+    print(result_table(result, Nominal.from_meta(run_data.meta)))
+    if args.output:
+        result.save(args.output)
+        print(f"wrote {args.output}")
+    return 0

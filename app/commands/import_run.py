@@ -1,0 +1,148 @@
+"""`triadcal import`: another tool's text recording turned into the run format (CSV + JSON sidecar)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
+
+COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
+SKIP = "_"
+DELIMITERS = {"whitespace": None, "space": None, "tab": "\t", ",": ",", "comma": ",", ";": ";", "semicolon": ";"}
+COMMENT_PREFIXES = ("#", "%", "//")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("import", help="turn another tool's text recording into a run file",
+                       description="Read a text recording (whitespace, comma or semicolon separated; header "
+                                   "lines before the data are skipped, and lines starting with #, % or // "
+                                   "anywhere) and write the run format: OUT.csv and its JSON sidecar.")
+    p.add_argument("file", type=Path, metavar="FILE")
+    p.add_argument("--columns", required=True,
+                   help="what the file's columns are, in order: t_s,wx,wy,wz[,lambda1_deg,lambda2_deg]; "
+                        f"'{SKIP}' skips a column")
+    p.add_argument("--unit", required=True, choices=OUTPUT_UNITS, help="unit of the outputs wx, wy, wz")
+    p.add_argument("--g", type=float, default=9.80665, help="local gravity in m/s^2 (default 9.80665)")
+    p.add_argument("--delimiter", choices=sorted(DELIMITERS), help="column separator (default: detected)")
+    p.add_argument("--K-nominal", dest="K_nominal", type=float, nargs="+", metavar="K",
+                   help="nominal scale factor per g, one value or three (default 174 for mV; "
+                        "required for counts)")
+    p.add_argument("--W0-nominal", dest="W0_nominal", type=float, nargs="+", metavar="W0",
+                   help="nominal zero-g output, one value or three (default 1500 for mV; required for counts)")
+    p.add_argument("--R-nominal-mm", dest="R_nominal_mm", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help="nominal lever arm; required with angle columns (default 0 0 0 for free-hand data)")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="run.csv")
+    p.set_defaults(func=run)
+
+
+def parse_columns(spec: str) -> list[str]:
+    from app.cli import CliError
+
+    names = [c.strip() for c in spec.split(",")]
+    unknown = [c for c in names if c not in COLUMN_NAMES and c != SKIP]
+    if unknown:
+        raise CliError(f"--columns: unknown column(s) {', '.join(map(repr, unknown))}; "
+                       f"use {', '.join(COLUMN_NAMES)} or '{SKIP}'")
+    named = [c for c in names if c != SKIP]
+    doubled = sorted({c for c in named if named.count(c) > 1})
+    if doubled:
+        raise CliError(f"--columns: {', '.join(doubled)} given more than once")
+    missing = [c for c in COLUMN_NAMES[:4] if c not in named]
+    if missing:
+        raise CliError(f"--columns: missing {', '.join(missing)}")
+    if ("lambda1_deg" in named) != ("lambda2_deg" in named):
+        raise CliError("--columns: give both lambda1_deg and lambda2_deg, or neither")
+    return names
+
+
+def _detect_delimiter(line: str):
+    return ";" if ";" in line else "," if "," in line else None
+
+
+def read_table(path: Path, n_columns: int, delimiter) -> np.ndarray:
+    """The numeric rows (first n_columns cells of each), skipping header lines before the data."""
+    from app.cli import CliError
+
+    if not path.exists():
+        raise CliError(f"{path}: no such file")
+    try:
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError:
+        raise CliError(f"{path.name}: not a text file") from None
+    rows, started = [], False
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith(COMMENT_PREFIXES):
+            continue
+        if delimiter is False:
+            delimiter = _detect_delimiter(text)
+        cells = [c.strip() for c in text.split(delimiter)]
+        try:
+            values = [float(c) for c in cells[:n_columns]]
+        except ValueError:
+            if not started:
+                continue  # a header line
+            raise CliError(f"{path.name}: line {number}: not a number in {text[:60]!r}") from None
+        if len(values) < n_columns:
+            if not started:
+                continue
+            raise CliError(f"{path.name}: line {number}: {len(cells)} columns, --columns names {n_columns}")
+        if not all(math.isfinite(v) for v in values):
+            raise CliError(f"{path.name}: line {number}: a value is not finite in {text[:60]!r}")
+        started = True
+        rows.append(values)
+    if not rows:
+        raise CliError(f"{path.name}: no data lines with {n_columns} numeric columns")
+    return np.array(rows)
+
+
+def _triple(values, name, default):
+    from app.cli import CliError
+
+    if values is None:
+        return default
+    if len(values) == 1:
+        values = values * 3
+    if len(values) != 3:
+        raise CliError(f"--{name}: give one value or three, not {len(values)}")
+    return tuple(float(v) for v in values)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    names = parse_columns(args.columns)
+    with_angles = "lambda1_deg" in names
+    if args.g <= 0:
+        raise CliError(f"--g must be positive, got {args.g:g}")
+    if args.unit == "counts" and (args.K_nominal is None or args.W0_nominal is None):
+        raise CliError("--unit counts needs --K-nominal (counts per g) and --W0-nominal (zero-g counts) "
+                       "from the sensor's datasheet")
+    if with_angles and args.R_nominal_mm is None:
+        raise CliError("with angle columns give the stand's nominal lever arm --R-nominal-mm X Y Z")
+    K = _triple(args.K_nominal, "K-nominal", (174.0,) * 3)
+    if min(abs(k) for k in K) == 0:
+        raise CliError("--K-nominal: a scale factor cannot be zero")
+    W0 = _triple(args.W0_nominal, "W0-nominal", (1500.0,) * 3)
+
+    delimiter = False if args.delimiter is None else DELIMITERS[args.delimiter]
+    table = read_table(args.file, len(names), delimiter)
+    col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
+    t = col["t_s"]
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        k = int(np.argmax(steps <= 0))
+        raise CliError(f"{args.file.name}: data row {k + 2}: time not strictly increasing ({t[k]:g} then {t[k + 1]:g})")
+    outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
+    angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
+    meta = RunMeta(R_nominal_mm=tuple(args.R_nominal_mm or (0.0, 0.0, 0.0)), K_nominal_mV_per_g=K,
+                   W0_nominal_mV=W0, g_mps2=args.g, output_unit=args.unit,
+                   extra={"imported_from": args.file.name, "columns": args.columns})
+    write_run(args.output, RunData(t, angles, outputs, meta))
+    rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else float("nan")
+    print(f"wrote {args.output} and {args.output.with_suffix('.json').name}: {len(t)} samples, "
+          f"{t[-1] - t[0]:.1f} s at {rate:.1f} Hz, outputs in {args.unit}"
+          + ("" if with_angles else ", no angle readings (free-hand data)"))
+    return 0
