@@ -1,0 +1,1 @@
+"""The emulated rig and the byte links the wire-protocol emulators share."""

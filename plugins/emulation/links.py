@@ -1,0 +1,144 @@
+"""Byte links an emulator serves a serial protocol on: a TCP socket on 127.0.0.1 (the
+driver opens `socket://127.0.0.1:PORT`) or a pseudo-terminal (the driver opens the pty's
+device path like any serial port). Both are non-blocking for the emulator: read() returns
+what has arrived, write() gives up after a bounded wait and drops the rest, as a UART
+whose host stopped reading loses bytes.
+"""
+from __future__ import annotations
+
+import errno
+import logging
+import os
+import select
+import socket
+import time
+import tty
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+WRITE_WAIT_S = 0.5
+
+
+class TcpLink:
+    """Serves one client at a time; a new connection is a new session."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0):
+        self._server = socket.create_server((host, port))
+        self._server.setblocking(False)
+        self.host, self.port = self._server.getsockname()[:2]
+        self._client: socket.socket | None = None
+        self.session = 0  # increases with each client, so the emulator can reset its state
+        self.dropped_bytes = 0
+
+    @property
+    def url(self) -> str:
+        return f"socket://{self.host}:{self.port}"
+
+    def read(self) -> bytes:
+        if self._client is None:
+            try:
+                self._client, _ = self._server.accept()
+            except BlockingIOError:
+                return b""
+            self._client.setblocking(False)
+            self.session += 1
+        try:
+            data = self._client.recv(65536)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:  # the peer closed
+            self.drop()
+        return data
+
+    def write(self, data: bytes) -> None:
+        if self._client is None:
+            return
+        view, deadline = memoryview(data), time.monotonic() + WRITE_WAIT_S
+        try:
+            while view:
+                _, ready, _ = select.select([], [self._client], [], max(0.0, deadline - time.monotonic()))
+                if not ready:
+                    self.dropped_bytes += len(view)
+                    return
+                view = view[self._client.send(view):]
+        except OSError:
+            self.drop()
+
+    def drop(self) -> None:
+        """Closes the client's connection: the driver sees the link go."""
+        if self._client is not None:
+            try:
+                self._client.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            self._client.close()
+            self._client = None
+
+    def close(self) -> None:
+        self.drop()
+        self._server.close()
+
+
+class PtyLink:
+    """A pseudo-terminal pair: the emulator holds the master; the driver opens `url`.
+
+    The emulator keeps the slave open too, so a driver may close and reopen the port;
+    drop() closes the master, which the driver sees as a hang-up for good.
+    """
+
+    def __init__(self, symlink: str | os.PathLike | None = None):
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo, no line discipline: a clean byte pipe
+        os.set_blocking(self._master, False)
+        self.path = os.ttyname(self._slave)
+        self.symlink = Path(symlink) if symlink else None
+        if self.symlink:
+            self.symlink.unlink(missing_ok=True)
+            self.symlink.symlink_to(self.path)
+        self.session = 1
+        self.dropped_bytes = 0
+
+    @property
+    def url(self) -> str:
+        return str(self.symlink or self.path)
+
+    def read(self) -> bytes:
+        if self._master is None:
+            return b""
+        try:
+            return os.read(self._master, 65536)
+        except BlockingIOError:
+            return b""
+        except OSError as exc:
+            if exc.errno != errno.EIO:
+                raise
+            return b""
+
+    def write(self, data: bytes) -> None:
+        if self._master is None:
+            return
+        view, deadline = memoryview(data), time.monotonic() + WRITE_WAIT_S
+        while view:
+            _, ready, _ = select.select([], [self._master], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                self.dropped_bytes += len(view)
+                return
+            try:
+                view = view[os.write(self._master, view):]
+            except BlockingIOError:
+                continue
+
+    def drop(self) -> None:
+        for attr in ("_master", "_slave"):
+            fd = getattr(self, attr)
+            if fd is not None:
+                os.close(fd)
+                setattr(self, attr, None)
+
+    def close(self) -> None:
+        self.drop()
+        if self.symlink:
+            self.symlink.unlink(missing_ok=True)

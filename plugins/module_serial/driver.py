@@ -1,0 +1,140 @@
+"""The serial accelerometer-module driver: the AccelerometerModule API over binary frames."""
+from __future__ import annotations
+
+import logging
+import threading
+
+from plugins.api import AccelerometerModule, Clock, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
+    OutputBlock, ProtocolError
+from plugins.wire import ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+
+from . import protocol as p
+
+log = logging.getLogger(__name__)
+
+
+class SerialModule(AccelerometerModule):
+    """Reads the module's rate and LSB at open; start() starts the sample stream.
+
+    Outputs are converted from counts to mV with the module's LSB. A frame with a bad
+    CRC is skipped (the decoder resynchronises); more than max_corrupt_frames of them
+    end the stream with a ProtocolError.
+    """
+
+    unit = "mV"
+
+    def __init__(self, url: str, *, baudrate: int = 921600, sample_rate_hz: float | None = None,
+                 timeout_s: float = 1.0, max_corrupt_frames: int = 0, clock: Clock | None = None,
+                 name: str = "module-serial"):
+        self.url, self.baudrate, self.timeout_s = url, baudrate, timeout_s
+        self.requested_rate_hz = sample_rate_hz
+        self.max_corrupt_frames = max_corrupt_frames
+        self.name = name
+        self.info = DeviceInfo("module", name)
+        self.sample_rate_hz = float("nan")  # read from the module by open()
+        self._mV_per_count = float("nan")
+        self._clock = clock or MonotonicClock()
+        self._port = None
+        self._reader: ByteReader | None = None
+        self._replies = Replies()
+        self._command_lock = threading.Lock()
+        self._decoder = p.FrameDecoder()
+        self._seq = SequenceCounter(2**32)
+        self._samples = StreamBuffer(3, self._clock, name)
+
+    @property
+    def corrupt_frames(self) -> int:
+        return self._decoder.corrupt
+
+    def open(self) -> None:
+        self._port = open_serial_url(self.url, self.baudrate, self.name)
+        self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
+        self._reader.start()
+        try:
+            if self.requested_rate_hz is not None:
+                self._command(p.encode_set_rate(self.requested_rate_hz), p.SET_RATE)
+            frame = self._send(p.encode_frame(p.INFO_REQUEST), lambda f: f.type == p.INFO, "INFO")
+            try:
+                info = p.parse_info(frame.payload)
+            except ProtocolError as exc:
+                raise ProtocolError(f"{self.name}: {exc}") from None
+        except DeviceError:
+            self.close()
+            raise
+        self.info = DeviceInfo("module", self.name, info.model)
+        self.sample_rate_hz = info.rate_hz
+        self._mV_per_count = info.lsb_nV * 1e-6
+
+    def close(self) -> None:
+        if self._port is None:
+            return
+        if self._samples.error is None and self._samples.expecting:
+            self.stop()
+        self._reader.stop()
+        self._port.close()
+        self._port = None
+
+    def start(self) -> None:
+        self._seq.reset()
+        self._command(p.encode_frame(p.START), p.START)
+        self._samples.expect(True)
+
+    def stop(self) -> None:
+        """Stops the stream; safe after a fault, never raises (a failure is logged)."""
+        self._samples.expect(False)
+        try:
+            self._command(p.encode_frame(p.STOP), p.STOP)
+        except DeviceError as exc:
+            log.warning("%s: STOP not confirmed: %s", self.name, exc)
+
+    def read_outputs(self) -> OutputBlock:
+        t, counts, lost = self._samples.take(self.timeout_s)
+        return OutputBlock(t, counts * self._mV_per_count, self.unit, lost)
+
+    # --- the link ---
+
+    def _command(self, frame: bytes, command: int) -> None:
+        reply = self._send(frame, lambda f: f.type == p.ACK and f.payload[:1] == bytes((command,)),
+                           p.COMMANDS[command])
+        _, status = p.parse_ack(reply.payload)
+        if status != p.ACK_OK:
+            raise DeviceError(f"{self.name}: {p.COMMANDS[command]} refused: "
+                              f"{p.ACK_STATUS.get(status, f'status {status}')}")
+
+    def _send(self, frame: bytes, matches, what: str) -> p.Frame:
+        if self._port is None:
+            raise DeviceDisconnected(f"{self.name}: not open")
+        if isinstance(self._samples.error, DeviceDisconnected):
+            raise self._samples.error
+        with self._command_lock:
+            self._replies.clear()
+            write_port(self._port, frame, self.name)
+            return self._replies.wait(matches, self.timeout_s, f"{self.name} {what}")
+
+    def _on_bytes(self, data: bytes) -> None:
+        self._samples.touch()
+        corrupt_before = self._decoder.corrupt
+        for frame in self._decoder.feed(data):
+            if frame.type == p.SAMPLE:
+                self._on_sample(frame)
+            else:
+                self._replies.put(frame)
+        if self._decoder.corrupt > corrupt_before and self._decoder.corrupt > self.max_corrupt_frames:
+            self._samples.fail(ProtocolError(
+                f"{self.name}: frame with a bad CRC from the module ({self._decoder.corrupt} so far, "
+                f"{self.max_corrupt_frames} tolerated)"))
+
+    def _on_sample(self, frame: p.Frame) -> None:
+        try:
+            sample = p.parse_sample(frame.payload)
+        except ProtocolError as exc:
+            self._samples.fail(ProtocolError(f"{self.name}: {exc}"))
+            return
+        lost = self._seq.feed(sample.seq)
+        if lost is not None:
+            self._samples.append(sample.t_s, sample.counts, lost)
+
+    def _on_link_error(self, exc: Exception) -> None:
+        error = link_error(self.name, self.url, exc)
+        self._samples.fail(error)
+        self._replies.put(error)

@@ -1,0 +1,88 @@
+"""An emulated accelerometer module: the triad on the shared EmulatedRig's platter, streaming
+protocol.py frames on a byte link. Outputs are the VirtualRig's (mV) in counts of lsb_nV.
+
+Fault knobs: `mute` (a module that stopped answering), `corrupt_next(n)` (the next n
+frames go out with a bad CRC), `disconnect()` (drops the link).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from plugins.api import ProtocolError
+from plugins.emulation.rig import EmulatedRig
+
+from . import protocol as p
+
+MAX_BACKLOG_S = 5.0
+MAX_RATE_HZ = 10_000.0
+
+
+class ModuleSerialEmulator:
+    def __init__(self, rig: EmulatedRig, link, *, rate_hz: float | None = None, lsb_nV: int = 1000,
+                 model: str = "EMU-ADXL325x3"):
+        self.rig, self.link = rig, link
+        self.rate_hz = float(rate_hz or rig.config.sample_rate_hz)
+        self.lsb_nV, self.model = lsb_nV, model
+        self.commands: list[str] = []
+        self.mute = False
+        self._corrupt = 0
+        self._session = None
+        self._decoder = p.FrameDecoder()
+        self._streaming = False
+        self._t0 = 0.0
+        self._seq = 0
+
+    def corrupt_next(self, n: int = 1) -> None:
+        self._corrupt += n
+
+    def disconnect(self) -> None:
+        self.link.drop()
+
+    def poll(self, now: float) -> None:
+        data = self.link.read()
+        if self.link.session != self._session:
+            self._session, self._decoder, self._streaming = self.link.session, p.FrameDecoder(), False
+        for frame in self._decoder.feed(data):
+            reply = self._handle(frame, now)
+            if not self.mute:
+                self.link.write(reply)
+        if self._streaming and not self.mute:
+            self._write_samples(now)
+
+    def close(self) -> None:
+        self.link.close()
+
+    def _handle(self, frame: p.Frame, now: float) -> bytes:
+        self.commands.append(p.COMMANDS.get(frame.type, f"0x{frame.type:02X}"))
+        if frame.type == p.INFO_REQUEST:
+            return p.encode_info(self.rate_hz, self.lsb_nV, self.model)
+        if frame.type == p.START:
+            self._streaming, self._t0, self._seq = True, now, 0
+        elif frame.type == p.STOP:
+            self._streaming = False
+        elif frame.type == p.SET_RATE:
+            try:
+                rate = p.parse_set_rate(frame.payload)
+            except ProtocolError:
+                return p.encode_ack(frame.type, 2)
+            if rate > MAX_RATE_HZ:
+                return p.encode_ack(frame.type, 3)
+            self.rate_hz = rate
+        else:
+            return p.encode_ack(frame.type, 1)
+        return p.encode_ack(frame.type)
+
+    def _write_samples(self, now: float) -> None:
+        last = int(np.floor((now - self._t0) * self.rate_hz))
+        first = max(self._seq, last - int(MAX_BACKLOG_S * self.rate_hz))
+        if last < first:
+            return
+        k = np.arange(first, last + 1)
+        t = self._t0 + k / self.rate_hz
+        counts = np.round(self.rig.virtual.outputs(t) * (1e6 / self.lsb_nV)).astype(np.int64)
+        frames = [p.encode_sample(int(kk), float(tt), c) for kk, tt, c in zip(k, t, counts)]
+        self._seq = last + 1
+        for i in range(min(self._corrupt, len(frames))):
+            frames[i] = frames[i][:-1] + bytes([frames[i][-1] ^ 0xFF])
+        self._corrupt -= min(self._corrupt, len(frames))
+        self.link.write(b"".join(frames))

@@ -1,0 +1,26 @@
+"""Built-in plugin: the two-axis stand on a CAN bus through python-can (docs/protocols/stand-can.md).
+
+The interface is configuration: socketcan in a lab, virtual in tests; bitrate 0 leaves
+the interface's own."""
+from __future__ import annotations
+
+from plugins.hookspecs import hookimpl
+
+SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,
+            "timeout_s": 1.0}
+
+
+def create(settings: dict, context):
+    from .driver import CanStand, open_bus
+
+    def bus():
+        return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None)
+
+    return CanStand(bus, node=int(settings["node"]), telemetry_hz=int(settings["telemetry_hz"]),
+                    timeout_s=float(settings["timeout_s"]), clock=context.clock)
+
+
+@hookimpl
+def triadcal_register_devices(registry) -> None:
+    registry.add_stand("stand-can", create, settings=SETTINGS,
+                       description="Two-axis stand on a CAN bus (python-can: socketcan, virtual, ...)")

@@ -1,0 +1,157 @@
+"""The serial stand driver: the Stand API over the ASCII line protocol, on any pyserial URL."""
+from __future__ import annotations
+
+import logging
+import threading
+
+import numpy as np
+
+from estimator.trajectory import Trajectory
+from plugins.api import AngleBlock, Clock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
+    MonotonicClock, ProtocolError, Stand, StandStatus
+from plugins.wire import ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+
+from . import protocol as p
+
+log = logging.getLogger(__name__)
+
+
+class SerialStand(Stand):
+    """Opens the port, reads the stand's identity and limits, and keeps its angle
+    telemetry streaming until closed. Commands wait for their reply at most timeout_s."""
+
+    def __init__(self, url: str, *, baudrate: int = 115200, telemetry_hz: float = 100.0, timeout_s: float = 1.0,
+                 max_corrupt_lines: int = 0, clock: Clock | None = None, name: str = "stand-serial"):
+        self.url, self.baudrate, self.telemetry_hz, self.timeout_s = url, baudrate, telemetry_hz, timeout_s
+        self.max_corrupt_lines = max_corrupt_lines
+        self.name = name
+        self.info = DeviceInfo("stand", name)
+        self.limits = None  # read from the stand by open()
+        self.corrupt_lines = 0
+        self._clock = clock or MonotonicClock()
+        self._port = None
+        self._reader: ByteReader | None = None
+        self._replies = Replies()
+        self._command_lock = threading.Lock()
+        self._pending = b""
+        self._seq = SequenceCounter(p.MAX_SEQ)
+        self._angles = StreamBuffer(2, self._clock, name)
+
+    # --- Stand API ---
+
+    def open(self) -> None:
+        self._port = open_serial_url(self.url, self.baudrate, self.name)
+        self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
+        self._reader.start()
+        try:
+            ident = self._command("ID").fields
+            self.info = DeviceInfo("stand", self.name, ident.get("model", ""), ident.get("serial", ""),
+                                   ident.get("fw", ""))
+            self.limits = p.parse_limits(self._command("LIMITS").fields)
+            self._command("STREAM", float(self.telemetry_hz))
+            self._angles.expect(True)
+        except DeviceError:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        if self._port is None:
+            return
+        if self._angles.error is None and self._angles.expecting:
+            try:
+                self._command("STREAM", 0.0)
+            except DeviceError as exc:
+                log.info("%s: could not stop the telemetry on close: %s", self.name, exc)
+        self._angles.expect(False)
+        self._reader.stop()
+        self._port.close()
+        self._port = None
+
+    def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
+        self.limits.check_position(lambda1_rad, lambda2_rad)
+        self._command("MOVE", float(np.degrees(lambda1_rad)), float(np.degrees(lambda2_rad)))
+
+    def run_profile(self, profile: Trajectory) -> None:
+        problems = self.limits.violations(profile)
+        if problems:
+            raise LimitError(f"{self.name}: the stand cannot run this profile: {'; '.join(problems)}")
+        try:
+            line = p.profile_command(profile)
+        except ProtocolError as exc:
+            raise DeviceError(f"{self.name}: {exc}") from None
+        self._send_and_wait(line, line.split(b" ")[0].decode())
+
+    def stop(self) -> None:
+        """Commands the stop whatever the stream's state; never raises (a failure is logged)."""
+        try:
+            self._command("STOP", check_stream=False)
+        except DeviceError as exc:
+            log.warning("%s: STOP not confirmed: %s", self.name, exc)
+
+    def status(self) -> StandStatus:
+        state, angles_deg, fault = p.parse_status(self._command("STATUS", check_stream=False).fields)
+        text = None if fault is None else f"{fault} {p.FAULT_CODES.get(fault, 'unknown fault')}"
+        return StandStatus(state, (float(np.radians(angles_deg[0])), float(np.radians(angles_deg[1]))), text)
+
+    def read_angles(self) -> AngleBlock:
+        t, angles_deg, lost = self._angles.take(self.timeout_s)
+        return AngleBlock(t, np.radians(angles_deg), lost)
+
+    def clear_fault(self) -> None:
+        """Clears a drive fault the stand latched, so that the stream and commands work again."""
+        self._command("CLEAR", check_stream=False)
+        self._angles.clear_error()
+
+    # --- the link ---
+
+    def _command(self, name: str, *args, check_stream: bool = True) -> p.Reply:
+        return self._send_and_wait(p.encode_command(name, *args), name, check_stream)
+
+    def _send_and_wait(self, line: bytes, name: str, check_stream: bool = True) -> p.Reply:
+        if self._port is None:
+            raise DeviceDisconnected(f"{self.name}: not open")
+        error = self._angles.error
+        if error is not None and (check_stream or isinstance(error, DeviceDisconnected)):
+            raise error
+        with self._command_lock:
+            self._replies.clear()
+            write_port(self._port, line, self.name)
+            reply = self._replies.wait(lambda r: r.command == name, self.timeout_s, f"{self.name} {name}")
+        if not reply.ok:
+            text = f"{self.name}: {name} refused: {reply.code} {reply.message or p.ERROR_CODES.get(reply.code, '')}"
+            raise (LimitError if reply.code in p.LIMIT_ERRORS else DeviceError)(text)
+        return reply
+
+    def _on_bytes(self, data: bytes) -> None:
+        self._pending += data
+        *lines, self._pending = self._pending.split(b"\n")
+        if len(self._pending) > p.MAX_LINE:
+            lines.append(self._pending)
+            self._pending = b""
+        for line in lines:
+            self._on_line(line)
+
+    def _on_line(self, line: bytes) -> None:
+        self._angles.touch()
+        try:
+            message = p.parse_stand_line(line)
+        except ProtocolError as exc:
+            self.corrupt_lines += 1
+            if self.corrupt_lines > self.max_corrupt_lines:
+                self._angles.fail(ProtocolError(f"{self.name}: corrupt line from the stand ({exc})"))
+            return
+        if isinstance(message, p.Telemetry):
+            lost = self._seq.feed(message.seq)
+            if lost is not None:
+                self._angles.append(message.t_s, message.angles_deg, lost)
+        elif isinstance(message, p.Reply):
+            self._replies.put(message)
+        else:
+            known = p.FAULT_CODES.get(message.code, "unknown fault")
+            self._angles.fail(DeviceError(f"{self.name}: the stand reports fault {message.code} ({known}): "
+                                          f"{message.message}"))
+
+    def _on_link_error(self, exc: Exception) -> None:
+        error = link_error(self.name, self.url, exc)
+        self._angles.fail(error)
+        self._replies.put(error)

@@ -1,0 +1,150 @@
+"""An emulated serial stand: speaks protocol.py on a byte link, moves the shared EmulatedRig.
+
+Fault knobs for tests and demos: `mute` (keeps reading, answers nothing, streams
+nothing: a stand that stopped answering), `corrupt_next(n)` (the next n lines go out
+with a wrong checksum), `disconnect()` (drops the link), `inject_fault(code)` (a drive
+fault: the stand stops and reports it).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from plugins.api import ProtocolError
+from plugins.emulation.rig import EmulatedRig, Rejected
+
+from . import protocol as p
+
+REJECTION_CODES = {"range": "E10", "rate": "E11", "acc": "E12", "fault": "E20"}
+MAX_BACKLOG_S = 5.0  # simulated seconds of telemetry written at most per poll
+
+
+class StandSerialEmulator:
+    def __init__(self, rig: EmulatedRig, link, *, model: str = "EMU-2AX", serial_number: str = "0001",
+                 firmware: str = "1.0"):
+        self.rig, self.link = rig, link
+        self.identity = {"model": model, "serial": serial_number, "fw": firmware}
+        self.commands: list[str] = []  # every command received, answered or not
+        self.mute = False
+        self._corrupt = 0
+        self._session = None
+        self._pending = b""
+        self._rate_hz = 0.0
+        self._stream_t0 = 0.0
+        self._seq = 0
+        self._handlers = {"ID": self._id, "LIMITS": self._limits, "STATUS": self._status, "MOVE": self._move,
+                          "HARM": self._profile, "PLAN": self._profile, "STOP": self._stop, "CLEAR": self._clear,
+                          "STREAM": self._stream}
+
+    # --- knobs ---
+
+    def corrupt_next(self, n: int = 1) -> None:
+        self._corrupt += n
+
+    def disconnect(self) -> None:
+        self.link.drop()
+
+    def inject_fault(self, code: str = "F02") -> None:
+        now = self.rig.clock.now()
+        self.rig.stand.inject_fault(now, code)
+        self._write(p.encode_fault(code, p.FAULT_CODES.get(code, "fault")))
+
+    # --- the loop ---
+
+    def poll(self, now: float) -> None:
+        data = self.link.read()
+        if self.link.session != self._session:  # a new client: a fresh start
+            self._session, self._pending, self._rate_hz = self.link.session, b"", 0.0
+        self._pending += data
+        *lines, self._pending = self._pending.split(b"\n")
+        if len(self._pending) > p.MAX_LINE:
+            self._pending = b""
+            self._write(p.encode_err("?", "E04", "line too long"))
+        for line in lines:
+            reply = self._handle(line, now)
+            if not self.mute:
+                self._write(reply)
+        if self._rate_hz > 0 and not self.mute:
+            self._write_telemetry(now)
+
+    def close(self) -> None:
+        self.link.close()
+
+    def _write(self, line: bytes) -> None:
+        if self._corrupt > 0:
+            self._corrupt -= 1
+            line = line[:2] + bytes([line[2] ^ 0x01]) + line[3:]  # the checksum no longer matches
+        self.link.write(line)
+
+    def _handle(self, line: bytes, now: float) -> bytes:
+        try:
+            name, args = p.parse_command(line)
+        except ProtocolError as exc:
+            return p.encode_err("?", "E03" if "checksum" in str(exc) else "E02", str(exc))
+        self.commands.append(name)
+        handler = self._handlers.get(name)
+        if handler is None:
+            return p.encode_err(name, "E01", f"unknown command {name}")
+        try:
+            return handler(name, args, now)
+        except ProtocolError as exc:
+            return p.encode_err(name, "E02", str(exc))
+        except Rejected as exc:
+            return p.encode_err(name, REJECTION_CODES[exc.kind], str(exc))
+
+    def _write_telemetry(self, now: float) -> None:
+        first = self._seq
+        last = int(np.floor((now - self._stream_t0) * self._rate_hz))
+        first = max(first, last - int(MAX_BACKLOG_S * self._rate_hz))
+        if last < first:
+            return
+        k = np.arange(first, last + 1)
+        t = self._stream_t0 + k / self._rate_hz
+        readings = np.degrees(self.rig.virtual.angle_readings(t))
+        stand = self.rig.stand
+        lines = [p.encode_telemetry(int(kk), float(tt), float(r[0]), float(r[1]), stand.state(float(tt)))
+                 for kk, tt, r in zip(k, t, readings)]
+        self._seq = last + 1
+        if self._corrupt:
+            for line in lines:
+                self._write(line)
+        else:
+            self.link.write(b"".join(lines))
+
+    # --- commands ---
+
+    def _id(self, name, args, now):
+        return p.encode_ok(name, **self.identity)
+
+    def _limits(self, name, args, now):
+        return p.encode_ok(name, **p.limits_fields(self.rig.stand.limits))
+
+    def _status(self, name, args, now):
+        stand = self.rig.stand
+        angles = np.degrees(self.rig.timeline.angle_at(now))
+        return p.encode_ok(name, **p.status_fields(stand.state(now), angles, stand.fault))
+
+    def _move(self, name, args, now):
+        if len(args) != 2:
+            raise ProtocolError("MOVE takes l1_deg l2_deg")
+        target = tuple(np.radians(p.parse_number(a, f"MOVE lambda{i + 1}")) for i, a in enumerate(args))
+        return p.encode_ok(name, s=self.rig.stand.move_to(now, target))
+
+    def _profile(self, name, args, now):
+        return p.encode_ok(name, s=self.rig.stand.run_profile(now, p.parse_profile(name, args)))
+
+    def _stop(self, name, args, now):
+        self.rig.stand.stop(now)
+        return p.encode_ok(name)
+
+    def _clear(self, name, args, now):
+        self.rig.stand.clear_fault()
+        return p.encode_ok(name)
+
+    def _stream(self, name, args, now):
+        if len(args) != 1:
+            raise ProtocolError("STREAM takes rate_hz (0 stops)")
+        rate = p.parse_number(args[0], "STREAM rate")
+        if not 0 <= rate <= 1000:
+            raise ProtocolError("STREAM rate must be 0..1000 Hz")
+        self._rate_hz, self._stream_t0, self._seq = rate, now, 0
+        return p.encode_ok(name, hz=rate)

@@ -1,0 +1,204 @@
+"""Machinery the wire-protocol drivers share: opening a pyserial URL, a reader thread
+whose transport errors always reach the caller, sequence-gap counting, and the buffer a
+stream of readings lands in between two reads.
+
+Time stamps: the drivers stamp each reading with the DEVICE's time (the stand's
+telemetry time, the module's sample time), not the host's arrival time. At 75 deg/s a
+1 ms timing error is 4.5 arcmin of angle, far more than a host's serial or USB
+latency jitter allows; the stand and the module must therefore share a clock (a sync
+line in the lab, one simulated clock in the emulators). The host clock of the
+DeviceContext serves the watchdogs only.
+"""
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+
+import numpy as np
+import serial
+
+from .api import DeviceDisconnected, DeviceError, DeviceTimeout
+
+log = logging.getLogger(__name__)
+
+READ_TIMEOUT_S = 0.02  # one blocking read; bounds the reader thread's reaction time
+
+
+def open_serial_url(url: str, baudrate: int, device: str):
+    """A pyserial port for any URL (a device path, socket://, loop://, rfc2217://...)."""
+    if not url:
+        raise DeviceError(f"{device}: no port set (the setting 'url': a device path or a pyserial URL)")
+    try:
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=1.0)
+    except (serial.SerialException, ValueError, OSError) as exc:
+        raise DeviceDisconnected(f"{device}: cannot open {url}: {exc}") from None
+
+
+def write_port(port, data: bytes, device: str) -> None:
+    try:
+        port.write(data)
+    except (serial.SerialException, OSError) as exc:
+        raise DeviceDisconnected(f"{device}: writing to the link failed ({exc})") from None
+
+
+def link_error(device: str, where: str, exc: Exception) -> DeviceError:
+    """The error a reader thread's failure becomes: a lost link, or a defect named as such."""
+    if isinstance(exc, (serial.SerialException, OSError)):
+        return DeviceDisconnected(f"{device}: the link to {where} is gone ({exc})")
+    return DeviceError(f"{device}: the reader failed on the device's data ({type(exc).__name__}: {exc})")
+
+
+class ByteReader:
+    """A daemon thread reading a pyserial port in chunks until stopped.
+
+    Each chunk goes to on_bytes; a transport error (the peer closed, the device was
+    unplugged) or a bug in on_bytes goes to on_error once, and the thread ends.
+    """
+
+    def __init__(self, port, on_bytes, on_error, name: str):
+        self._port, self._on_bytes, self._on_error = port, on_bytes, on_error
+        self._stopping = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stopping.is_set():
+            try:
+                data = self._port.read(4096)
+                if data:
+                    self._on_bytes(data)
+            except Exception as exc:  # noqa: BLE001 - every failure must reach the caller
+                if not self._stopping.is_set():
+                    self._on_error(exc)
+                return
+
+    def stop(self) -> None:
+        self._stopping.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+
+
+class Replies:
+    """Replies from the reader thread to the one caller waiting for a command's answer."""
+
+    def __init__(self):
+        self._queue: queue.Queue = queue.Queue()
+
+    def put(self, reply) -> None:
+        self._queue.put(reply)
+
+    def clear(self) -> None:
+        while True:
+            try:
+                self._queue.get_nowait()
+            except queue.Empty:
+                return
+
+    def wait(self, matches, timeout_s: float, what: str):
+        """The first reply for which matches(reply) holds; a DeviceError put here is raised."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            try:
+                reply = self._queue.get(timeout=remaining)
+            except queue.Empty:
+                break
+            if isinstance(reply, DeviceError):
+                raise reply
+            if matches(reply):
+                return reply
+        raise DeviceTimeout(f"{what}: no reply within {timeout_s:g} s (the device stopped answering)")
+
+
+class SequenceCounter:
+    """Counts samples missing from a stream of sequence numbers modulo `modulus`, and
+    unwraps them into a running index. A repeated or older number is reported as None."""
+
+    def __init__(self, modulus: int):
+        self.modulus = modulus
+        self._last: int | None = None
+        self.index = -1
+
+    def reset(self) -> None:
+        self._last, self.index = None, -1
+
+    def feed(self, seq: int) -> int | None:
+        """Samples lost just before this one, or None to drop this one."""
+        if self._last is None:
+            self._last, self.index = seq, 0
+            return 0
+        step = (seq - self._last) % self.modulus
+        if step == 0 or step > self.modulus // 2:
+            return None
+        self._last = seq
+        self.index += step
+        return step - 1
+
+
+class StreamBuffer:
+    """Readings between two reads, and the first error that ended the stream.
+
+    The reader thread appends; the caller takes. An error is raised only once every
+    reading before it has been taken, so nothing recorded before a fault is lost. A
+    stream that stays silent longer than `silence_s` while expected fails with
+    DeviceTimeout (the device stopped answering).
+    """
+
+    def __init__(self, width: int, clock, device: str, max_rows: int = 200_000):
+        self._width, self._clock, self._device, self._max_rows = width, clock, device, max_rows
+        self._lock = threading.Lock()
+        self._t: list[float] = []
+        self._rows: list = []
+        self._lost = 0
+        self.error: DeviceError | None = None
+        self._last_rx = clock.now()
+        self.expecting = False
+
+    def touch(self) -> None:
+        """Something arrived from the device: it is alive."""
+        self._last_rx = self._clock.now()
+
+    def expect(self, on: bool) -> None:
+        with self._lock:
+            self.expecting = on
+            self._last_rx = self._clock.now()
+
+    def append(self, t: float, row, lost: int = 0) -> None:
+        with self._lock:
+            self._last_rx = self._clock.now()
+            if len(self._t) >= self._max_rows:  # nobody reads: drop the oldest, count them as lost
+                drop = len(self._t) // 2
+                del self._t[:drop], self._rows[:drop]
+                self._lost += drop
+            self._t.append(t)
+            self._rows.append(row)
+            self._lost += lost
+
+    def fail(self, error: DeviceError) -> None:
+        with self._lock:
+            if self.error is None:
+                self.error = error
+                log.warning("%s", error)
+
+    def clear_error(self) -> None:
+        """Forget a fault the device has cleared; a lost link stays lost."""
+        with self._lock:
+            if not isinstance(self.error, DeviceDisconnected):
+                self.error = None
+                self._last_rx = self._clock.now()
+
+    def take(self, silence_s: float):
+        """(t (n,), rows (n, width), lost) since the last take; raises the stream's error once drained."""
+        with self._lock:
+            if (self.error is None and self.expecting
+                    and self._clock.now() - self._last_rx > silence_s):
+                self.error = DeviceTimeout(f"{self._device}: nothing received for {silence_s:g} s "
+                                           f"(the device stopped answering)")
+            t, rows, lost = self._t, self._rows, self._lost
+            self._t, self._rows, self._lost = [], [], 0
+            if not t and self.error is not None:
+                raise self.error
+        return np.asarray(t, dtype=float), np.asarray(rows, dtype=float).reshape(len(t), self._width), lost
