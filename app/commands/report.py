@@ -1,0 +1,90 @@
+"""`triadcal report`: the session's PDF report, and optionally its calibration file and history entry."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from app.commands.history import add_db_option
+from estimator.calfile import CalibrationFile, CalibrationRecord
+from estimator.requirements import stand_requirements
+from estimator.results import CalibrationResult
+from estimator.runfile import read_run
+
+# The calibration file takes the best method of the session unless told otherwise.
+PREFERENCE = ("dynamic", "static", "scalar")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="build the session's PDF report from a run and its results",
+                       description="Build one PDF for the calibration session: settings, results with sigmas "
+                                   "and pass/fail, the static vs dynamic comparison (seed Table 5), the methodical "
+                                   "error budget, convergence and residual plots. A result with method 'truth' "
+                                   "(from triadcal simulate) is shown as the reference.")
+    p.add_argument("run", type=Path, metavar="RUN.csv")
+    p.add_argument("--results", type=Path, nargs="+", required=True, metavar="RESULT.json")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="REPORT.pdf")
+    p.add_argument("--history", type=Path, metavar="HISTORY.csv",
+                   help="the dynamic filter's history (triadcal calibrate --history) for the convergence plots")
+    s = p.add_argument_group("session")
+    s.add_argument("--serial", help="the module's serial number")
+    s.add_argument("--operator", default="")
+    s.add_argument("--stand", default="")
+    r = p.add_argument_group("requirement (seed eqs. 6-8)")
+    r.add_argument("--class-mg", type=float, default=10.0, help="accuracy class of the triad (default 10 mg)")
+    r.add_argument("--range-g", type=float, default=2.0, help="measuring range +-n g (default 2)")
+    r.add_argument("--peak-rate", type=float, default=75.0, help="the stand's peak rate, deg/s (default 75)")
+    r.add_argument("--coverage", type=float, default=1.0, help="k in the pass rule k*sigma <= required (default 1)")
+    c = p.add_argument_group("calibration file")
+    c.add_argument("--calibration-file", type=Path, metavar="CAL.json",
+                   help="also write the module's calibration file (needs --serial) and store it in the history")
+    c.add_argument("--calibrate-with", choices=PREFERENCE,
+                   help="the result the calibration file holds (default: dynamic, else static, else scalar)")
+    add_db_option(c)
+    c.add_argument("--no-history", action="store_true", help="do not store the calibration in the history")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+    from app.history import HistoryError, HistoryStore, default_db_path
+    from app.report import build_report
+
+    data = read_run(args.run)
+    results = [CalibrationResult.load(path) for path in args.results]
+    if all(r.method == "truth" for r in results):
+        raise CliError("--results: every result is the truth; give at least one static, scalar or dynamic result")
+    if args.calibration_file and not args.serial:
+        raise CliError("--calibration-file needs --serial: the file is issued to one module")
+    try:
+        requirement = stand_requirements(args.class_mg, args.range_g, args.peak_rate)
+    except ValueError as exc:
+        raise CliError(f"requirement: {exc}") from None
+    if not args.coverage > 0:
+        raise CliError(f"--coverage must be positive, got {args.coverage:g}")
+    record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
+                                   run_file=args.run.name)
+    session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
+               "run_file": args.run.name, "coverage": args.coverage, "history": args.history}
+    out = build_report(data, results, args.out, session=session, requirement=requirement)
+    print(f"wrote {out}")
+    if args.calibration_file:
+        chosen = _chosen(results, args.calibrate_with)
+        if chosen is None:
+            raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
+        cal = CalibrationFile(chosen, record)
+        print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
+        if not args.no_history:
+            try:
+                with HistoryStore(args.db or default_db_path()) as store:
+                    number = store.add(cal, report_file=str(out.resolve()))
+                    print(f"stored as calibration {number} in {store.path}")
+            except HistoryError as exc:
+                raise CliError(str(exc)) from None
+    return 0
+
+
+def _chosen(results: list[CalibrationResult], method: str | None) -> CalibrationResult | None:
+    for wanted in ([method] if method else PREFERENCE):
+        found = next((r for r in results if r.method == wanted), None)
+        if found is not None:
+            return found
+    return None

@@ -1,0 +1,312 @@
+"""What the report shows, as plain data: verdicts, the Table 5 comparison, residuals,
+the convergence history and the methodical error budget. No plotting here.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from estimator.dwell import CalibrationInputError, find_dwells
+from estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
+from estimator.requirements import StandRequirements
+from estimator.results import CalibrationResult, unit_of
+from estimator.runfile import RunData
+
+AXES = "xyz"
+METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
+
+
+# --- deviations from nominal and pass/fail ---------------------------------------------------------
+
+def deviation(name: str, value: float | None, run: RunData, *, sigma: bool = False) -> float | None:
+    """A value (or its sigma) in the deviation units of the requirements: dK %, dW0 mg; others as they are."""
+    if value is None:
+        return None
+    meta = run.meta
+    if name in ("K_x", "K_y", "K_z"):
+        k = meta.K_nominal_mV_per_g[AXES.index(name[-1])]
+        return value / k * 100 if sigma else (value / k - 1) * 100
+    if name.startswith("W0_"):
+        i = AXES.index(name[-1])
+        return value / meta.K_nominal_mV_per_g[i] * 1e3 if sigma else \
+            (value - meta.W0_nominal_mV[i]) / meta.K_nominal_mV_per_g[i] * 1e3
+    return value
+
+
+def deviation_unit(name: str) -> str:
+    if name in ("K_x", "K_y", "K_z"):
+        return "%"
+    if name.startswith("W0_"):
+        return "mg"
+    return unit_of(name)
+
+
+def required_accuracy(name: str, requirement: StandRequirements) -> float | None:
+    """The test accuracy Table 2 asks for this parameter, in deviation units; None if it asks none."""
+    if name in ("K_x", "K_y", "K_z"):
+        return requirement.dK_percent
+    if name.startswith("W0_"):
+        return requirement.dW0_mg
+    if name in MISALIGNMENT_NAMES:
+        return requirement.dalpha_arcmin
+    if name.startswith("dR_"):
+        return requirement.dR_mm
+    return None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    name: str
+    unit: str               # deviation unit
+    value: float | None     # deviation from nominal
+    sigma: float | None
+    required: float | None
+    coverage: float
+    error: float | None = None  # against the truth, when the session has it
+
+    @property
+    def status(self) -> str:
+        if self.required is None:
+            return ""
+        if self.value is None:
+            return "not observable"
+        if self.sigma is None:
+            return "no sigma"
+        return "PASS" if self.coverage * self.sigma <= self.required else "FAIL"
+
+
+def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, coverage: float,
+             truth: CalibrationResult | None = None) -> list[Verdict]:
+    values, sigmas = result.flat(), result.flat_sigma()
+    true = truth.flat() if truth is not None else {}
+    out = []
+    for name, value in values.items():
+        dev = deviation(name, value, run)
+        t = deviation(name, true.get(name), run)
+        out.append(Verdict(name, deviation_unit(name), dev, deviation(name, sigmas.get(name), run, sigma=True),
+                           required_accuracy(name, requirement), coverage,
+                           None if dev is None or t is None else dev - t))
+    return out
+
+
+def overall(vs: list[Verdict]) -> str:
+    statuses = {v.status for v in vs if v.required is not None}
+    if "FAIL" in statuses:
+        return "FAIL"
+    if statuses <= {"PASS"} and statuses:
+        return "PASS"
+    return "INCOMPLETE" if statuses else "-"
+
+
+# --- seed Table 5 -----------------------------------------------------------------------------------
+
+TABLE5_ANGLES = ("alpha_y", "beta_z", "alpha_x", "gamma_z", "beta_x", "gamma_y")
+
+
+def format_angle(arcmin: float | None) -> str:
+    """The seed's style: -30.2', 1°12.4'."""
+    if arcmin is None:
+        return "-"
+    sign = "-" if arcmin < 0 else ""
+    a = abs(arcmin)
+    degrees = int(a // 60)
+    minutes = a - 60 * degrees
+    if round(minutes, 1) >= 60.0:
+        degrees, minutes = degrees + 1, 0.0
+    return f"{sign}{degrees}°{minutes:.1f}'" if degrees else f"{sign}{minutes:.1f}'"
+
+
+def _triple(values, fmt: str) -> str:
+    return " ".join("-" if v is None else format(v, fmt) for v in values)
+
+
+def table5_rows(results: list[CalibrationResult]) -> list[list[str]]:
+    """Header plus the rows of seed Table 5, one column per result."""
+    rows = [["", *(METHOD_TITLES.get(r.method, r.method) for r in results)]]
+    flats = [r.flat() for r in results]
+    rows.append(["K x; y; z, mV/g", *(_triple([f.get(f"K_{a}") for a in AXES], ".2f") for f in flats)])
+    rows.append(["W0 x; y; z, mV", *(_triple([f.get(f"W0_{a}") for a in AXES], ".1f") for f in flats)])
+    for part in (TABLE5_ANGLES[:3], TABLE5_ANGLES[3:]):  # the seed's one row, in two to fit the page
+        rows.append(["; ".join(part), *("; ".join(format_angle(f.get(n)) for n in part) for f in flats)])
+    rows.append(["dpsi; dtheta_c estimated",
+                 *("-" if f.get("delta_psi") is None else
+                   f"{format_angle(f.get('delta_psi'))}; {format_angle(f.get('delta_theta_c'))}" for f in flats)])
+    rows.append(["dR estimated, mm",
+                 *("-" if f.get("dR_x") is None else "(" + "; ".join(f"{f[f'dR_{a}']:.1f}" for a in AXES) + ")"
+                   for f in flats)])
+    rows.append(["duration", *(_duration(r.duration_s) for r in results)])
+    return rows
+
+
+def _duration(seconds: float) -> str:
+    if not seconds:
+        return "-"
+    return f"{seconds / 60:.1f} min" if seconds >= 120 else f"{seconds:.0f} s"
+
+
+def differences(a: CalibrationResult, b: CalibrationResult, run: RunData) -> list[tuple[str, str, float, float | None]]:
+    """(name, unit, b - a, (b - a)/sqrt(sa^2 + sb^2)) in deviation units, for parameters both have."""
+    va, vb, sa, sb = a.flat(), b.flat(), a.flat_sigma(), b.flat_sigma()
+    out = []
+    for name in va:
+        if va.get(name) is None or vb.get(name) is None:
+            continue
+        d = deviation(name, vb[name], run) - deviation(name, va[name], run)
+        s = [deviation(name, x, run, sigma=True) for x in (sa.get(name), sb.get(name))]
+        combined = math.hypot(*s) if None not in s else None
+        out.append((name, deviation_unit(name), d, d / combined if combined else None))
+    return out
+
+
+# --- residuals ----------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Residuals:
+    """Measured minus modelled outputs, in mg, per time bin (dynamic) or per dwell (static)."""
+
+    t: np.ndarray            # bin centres or dwell mid-times, s
+    mg: np.ndarray           # (n, 3)
+    per_dwell: bool
+    rms_mg: np.ndarray       # (3,) of the unbinned residuals
+    noise_mg: np.ndarray     # (3,) 1-sigma of one point if the residuals were white noise
+
+
+def modelled_outputs(result: CalibrationResult, run: RunData) -> np.ndarray:
+    """The outputs the result's model predicts from the angle readings (METHOD.md sections 2-4).
+
+    Rates and accelerations are differences of the readings; levelling errors and dR are the
+    result's own, zero where it has none.
+    """
+    flat = result.flat()
+    dpsi, dtheta_c, dlambda2 = ((flat.get(k) or 0.0) * ARCMIN for k in ("delta_psi", "delta_theta_c", "delta_lambda2"))
+    dR = np.array([flat.get(f"dR_{a}") or 0.0 for a in AXES]) / 1e3
+    lever = np.asarray(run.meta.R_nominal_mm) / 1e3 + dR
+    readings = run.angles_rad
+    rate = np.gradient(readings, run.t, axis=0)
+    acc = np.gradient(rate, run.t, axis=0)
+    # dtheta and dlambda1 act as their sum on the outer axis (METHOD.md section 2).
+    f = specific_force(readings[:, 0], readings[:, 1] + dlambda2, rate[:, 0], rate[:, 1], acc[:, 0], acc[:, 1],
+                       lever, dpsi, dtheta_c, run.meta.g_mps2)
+    return sensor_output(f, result.triad())
+
+
+def residuals(result: CalibrationResult, run: RunData, bin_s: float = 1.0) -> Residuals | None:
+    if run.angles_rad is None or len(run.t) < 3:
+        return None
+    mg = (run.outputs - modelled_outputs(result, run)) / np.asarray(run.meta.K_nominal_mV_per_g) * 1e3
+    rms = np.sqrt(np.mean(mg**2, axis=0))
+    try:
+        dwells = find_dwells(run, detector="angles")
+    except CalibrationInputError:
+        dwells = []
+    moving_share = 1.0 - sum(d.samples for d in dwells) / len(run.t)
+    if len(dwells) >= 6 and moving_share < 0.5:  # a static plan: one point per dwell
+        t = np.array([run.t[d.start] + d.length_s / 2 for d in dwells])
+        means = np.array([mg[d.start:d.stop].mean(axis=0) for d in dwells])
+        inside = np.concatenate([np.arange(d.start, d.stop) for d in dwells])
+        rms = np.sqrt(np.mean(mg[inside] ** 2, axis=0))
+        return Residuals(t, means, True, rms, rms / np.sqrt(np.mean([d.samples for d in dwells])))
+    edges = np.arange(run.t[0], run.t[-1] + bin_s, bin_s)
+    index = np.clip(np.searchsorted(edges, run.t, side="right") - 1, 0, len(edges) - 1)
+    counts = np.bincount(index, minlength=len(edges))
+    sums = np.stack([np.bincount(index, mg[:, i], minlength=len(edges)) for i in range(3)], axis=1)
+    keep = counts > 0
+    return Residuals(edges[keep] + bin_s / 2, sums[keep] / counts[keep, None], False, rms,
+                     rms / np.sqrt(np.median(counts[keep])))
+
+
+# --- convergence history --------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ConvergenceHistory:
+    """Value and 1-sigma of each parameter per filter step, report units; NaN where not separable."""
+
+    t: np.ndarray
+    still: np.ndarray               # bool per step: regime I
+    values: dict[str, np.ndarray]
+    sigma: dict[str, np.ndarray]
+
+    def in_deviation_units(self, run: RunData) -> "ConvergenceHistory":
+        """W0 in mg and K in % from nominal, as the requirements are stated; the rest unchanged."""
+        return ConvergenceHistory(self.t, self.still,
+                                  {n: deviation(n, v, run) for n, v in self.values.items()},
+                                  {n: deviation(n, s, run, sigma=True) for n, s in self.sigma.items()})
+
+    @classmethod
+    def from_estimate_history(cls, history) -> "ConvergenceHistory":
+        """From the dynamic calibrator's EstimateHistory (t, names, values, sigma, regime)."""
+        values, sigma = np.asarray(history.values), np.asarray(history.sigma)
+        return cls(np.asarray(history.t), np.array([r == "still" for r in history.regime]),
+                   {n: values[:, k] for k, n in enumerate(history.names)},
+                   {n: sigma[:, k] for k, n in enumerate(history.names)})
+
+    @classmethod
+    def from_csv(cls, path) -> "ConvergenceHistory":
+        """The file of `triadcal calibrate --history`: t_s, regime, names..., sigma_names..."""
+        from estimator.results import ResultFileError
+
+        path = Path(path)
+        if not path.exists():
+            raise ResultFileError(f"{path}: no such file")
+        with open(path, newline="") as src:
+            reader = csv.reader(src)
+            header = next(reader, None)
+            if not header or header[:2] != ["t_s", "regime"]:
+                raise ResultFileError(f"{path.name}: row 1 (header): expected t_s,regime,<parameters>,sigma_<...>")
+            rows = list(reader)
+        if not rows:
+            raise ResultFileError(f"{path.name}: no filter steps after the header")
+        names = [h for h in header[2:] if not h.startswith("sigma_")]
+        column = {h: k for k, h in enumerate(header)}
+        try:
+            table = np.array([[float(c) if c != "" else np.nan for c in r[2:]] for r in rows])
+        except ValueError as exc:
+            raise ResultFileError(f"{path.name}: a cell is not a number ({exc})") from None
+        if table.shape[1] != len(header) - 2:
+            raise ResultFileError(f"{path.name}: rows have {table.shape[1] + 2} cells, the header {len(header)}")
+        t = np.array([float(r[0]) for r in rows])
+        return cls(t, np.array([r[1] == "still" for r in rows]),
+                   {n: table[:, column[n] - 2] for n in names},
+                   {n: table[:, column[f"sigma_{n}"] - 2] for n in names if f"sigma_{n}" in column})
+
+
+# --- methodical error budget (METHOD.md section 5, item 4) ---------------------------------------------
+
+def budget_rows(run: RunData, results: list[CalibrationResult]) -> tuple[list[list[str]], str]:
+    """The budget as table rows and where it comes from.
+
+    The dynamic result carries the one its filter computed; otherwise it is computed here
+    with the same function from the run (duration, peak platter rate from the readings) and
+    the first result's largest misalignment.
+    """
+    dynamic = next((r for r in results if r.method == "dynamic" and isinstance(r.extra.get("budget"), dict)), None)
+    if dynamic is not None:
+        doc, source = dynamic.extra["budget"], "computed by the dynamic method for this run"
+    else:
+        doc, source = _budget_for_run(run, results[0]).to_json(), (
+            f"computed for this run's duration and motion with the {results[0].method} result's angles")
+    rows = [["effect", "basis", "bias error, mg"]]
+    for item in doc.get("items", []):
+        rows.append([str(item.get("name", "-")), str(item.get("basis", "")), f"{float(item.get('mg', 0.0)):.3f}"])
+    if "total_rss_mg" in doc:
+        rows.append(["total (root sum of squares)", "", f"{float(doc['total_rss_mg']):.3f}"])
+    return rows, source
+
+
+def _budget_for_run(run: RunData, result: CalibrationResult):
+    from estimator.budget import methodical_budget
+
+    peak_rate = 0.0
+    if run.angles_rad is not None and len(run.t) > 2:
+        l2 = run.angles_rad[:, 1]
+        rate = np.gradient(run.angles_rad, run.t, axis=0)
+        peak_rate = float(np.linalg.norm(platter_rate(l2, rate[:, 0], rate[:, 1]), axis=1).max())
+    flat = result.flat()
+    angles = [abs(flat[n]) for n in MISALIGNMENT_NAMES if flat.get(n) is not None]
+    dlambda2 = flat.get("delta_lambda2")
+    return methodical_budget(run.duration_s, peak_rate, max(angles, default=0.0) * ARCMIN,
+                             None if dlambda2 is None else dlambda2 * ARCMIN)

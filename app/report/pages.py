@@ -1,0 +1,160 @@
+"""The report's pages as matplotlib Figures (object-oriented API only: never pyplot, so no
+GUI backend is ever chosen). A4 portrait, one Figure per page.
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .content import ConvergenceHistory, Residuals, Verdict
+
+A4 = (8.27, 11.69)
+AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
+STATUS_COLOURS = {"PASS": "#c8e6c9", "FAIL": "#ffcdd2", "not observable": "#eeeeee", "no sigma": "#fff3c4"}
+HEADER_COLOUR = "#dde3ea"
+
+
+def page(title: str, footer: str) -> Figure:
+    fig = Figure(figsize=A4)
+    fig.text(0.07, 0.955, title, fontsize=15, weight="bold")
+    fig.text(0.07, 0.025, footer, fontsize=7, color="#666666")
+    return fig
+
+
+def table(fig: Figure, rows: list[list[str]], top: float, *, row_height: float = 0.018, left: float = 0.07,
+          width: float = 0.86, col_widths=None, fontsize: float = 7.5, status_col: int | None = None,
+          title: str | None = None) -> float:
+    """Draw rows (the first is the header) from `top` down; returns the y below the table."""
+    if title:
+        fig.text(left, top, title, fontsize=10, weight="bold", va="top")
+        top -= 0.025
+    height = row_height * len(rows)
+    ax = fig.add_axes([left, top - height, width, height])
+    ax.axis("off")
+    t = ax.table(cellText=rows[1:], colLabels=rows[0], bbox=[0, 0, 1, 1], cellLoc="left",
+                 colWidths=col_widths)
+    t.auto_set_font_size(False)
+    t.set_fontsize(fontsize)
+    for (r, c), cell in t.get_celld().items():
+        cell.set_edgecolor("#b0b0b0")
+        cell.set_linewidth(0.4)
+        if r == 0:
+            cell.set_facecolor(HEADER_COLOUR)
+            cell.set_text_props(weight="bold")
+        elif status_col is not None and c == status_col:
+            cell.set_facecolor(STATUS_COLOURS.get(rows[r][c], "white"))
+    return top - height - 0.02
+
+
+def key_values(fig: Figure, pairs: list[tuple[str, str]], top: float, title: str, left: float = 0.07) -> float:
+    fig.text(left, top, title, fontsize=10, weight="bold", va="top")
+    y = top - 0.025
+    for key, value in pairs:
+        fig.text(left + 0.01, y, key, fontsize=8, va="top", color="#333333")
+        fig.text(left + 0.30, y, value, fontsize=8, va="top", wrap=True)
+        y -= 0.0165
+    return y - 0.012
+
+
+def fmt(value: float | None, unit: str) -> str:
+    if value is None:
+        return "-"
+    if unit == "1/g":
+        return f"{value:.2e}"
+    if unit == "%":
+        return f"{value:.4f}"
+    if unit == "mg":
+        return f"{value:.3f}"
+    return f"{value:.2f}"
+
+
+def verdict_rows(vs: list[Verdict], with_truth: bool) -> list[list[str]]:
+    header = ["parameter", "unit", "deviation", "sigma", "k·sigma ≤ required", "verdict"]
+    if with_truth:
+        header.insert(4, "error vs truth")
+    rows = [header]
+    for v in vs:
+        need = "" if v.required is None else f"{fmt(None if v.sigma is None else v.coverage * v.sigma, v.unit)}" \
+                                              f" ≤ {fmt(v.required, v.unit)}"
+        row = [v.name, v.unit, fmt(v.value, v.unit), fmt(v.sigma, v.unit), need, v.status]
+        if with_truth:
+            row.insert(4, fmt(v.error, v.unit))
+        rows.append(row)
+    return rows
+
+
+def convergence_page(history: ConvergenceHistory, footer: str, source: str) -> Figure:
+    """Estimates with ±sigma bands and the sigmas themselves, like the seed's Figs. 6-11.
+
+    The history is in deviation units (ConvergenceHistory.in_deviation_units).
+    """
+    fig = page("Convergence of the dynamic estimate", footer)
+    fig.text(0.07, 0.935, source + "\nGrey band: regime I (still), then regime II (oscillation). The value axes "
+             "show the last 70 % of the run; the start is off scale.", fontsize=8, color="#444444", va="top")
+    groups = [("biases dW0, mg", [f"W0_{a}" for a in "xyz"]),
+              ("scale factors dK, %", [f"K_{a}" for a in "xyz"]),
+              ("misalignment, arcmin", ["alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z"]),
+              ("stand: dpsi, dtheta_c, dlambda2, arcmin", ["delta_psi", "delta_theta_c", "delta_lambda2"]),
+              ("lever arm dR, mm", [f"dR_{a}" for a in "xyz"])]
+    grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=0.88, bottom=0.07, hspace=0.55, wspace=0.28)
+    t = history.t
+    settled = t >= t[0] + 0.3 * (t[-1] - t[0])
+    still_end = t[history.still].max() if history.still.any() else None
+    colours = AXIS_COLOURS + ("#9467bd", "#ff7f0e", "#17becf")
+    for row, (label, names) in enumerate(groups):
+        value_ax, sigma_ax = fig.add_subplot(grid[row, 0]), fig.add_subplot(grid[row, 1])
+        low, high = [], []
+        for k, name in enumerate(n for n in names if n in history.values):
+            v, s = history.values[name], history.sigma.get(name)
+            if np.all(np.isnan(v)):
+                continue
+            value_ax.plot(t, v, color=colours[k], lw=0.9, label=name)
+            band = np.zeros_like(v) if s is None else s
+            if s is not None:
+                value_ax.fill_between(t, v - s, v + s, color=colours[k], alpha=0.15, lw=0)
+                sigma_ax.semilogy(t, s, color=colours[k], lw=0.9, label=name)
+            low.append(np.nanmin((v - band)[settled]))
+            high.append(np.nanmax((v + band)[settled]))
+        if low:
+            pad = 0.1 * max(max(high) - min(low), 1e-9)
+            value_ax.set_ylim(min(low) - pad, max(high) + pad)
+        for ax in (value_ax, sigma_ax):
+            if still_end is not None:
+                ax.axvspan(t[0], still_end, color="#999999", alpha=0.15, lw=0)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3, lw=0.5)
+        value_ax.set_title(label, fontsize=8.5, loc="left")
+        sigma_ax.set_title("1-sigma", fontsize=8.5, loc="left")
+        sigma_ax.legend(fontsize=6, ncol=3, loc="upper right", frameon=False)  # the sigmas fall: the corner is free
+        if row == len(groups) - 1:
+            value_ax.set_xlabel("t, s", fontsize=8)
+            sigma_ax.set_xlabel("t, s", fontsize=8)
+    return fig
+
+
+def residual_page(items: list[tuple[str, Residuals]], footer: str, plots_per_page: int) -> Figure:
+    fig = page("Residuals: measured minus modelled outputs", footer)
+    fig.text(0.07, 0.935, "Each method's model driven by this run's angle readings (with its own levelling errors "
+                          "and lever arm where it has them).\nStatic runs: one point per dwell (dwell mean); dynamic "
+                          "runs: 1-s means.", fontsize=8, color="#444444", va="top")
+    # Always a grid of plots_per_page rows, so that plots keep their size on a page with fewer.
+    grid = fig.add_gridspec(plots_per_page, 1, left=0.09, right=0.66, top=0.87, bottom=0.08, hspace=0.45)
+    for row, (title, res) in enumerate(items):
+        ax = fig.add_subplot(grid[row, 0])
+        noise = float(res.noise_mg.max())
+        ax.axhspan(-2 * noise, 2 * noise, color="#999999", alpha=0.2, lw=0,
+                   label=f"±2 sigma of white noise ({2 * noise:.2f} mg)")
+        for i, axis in enumerate("xyz"):
+            label = f"{axis}: RMS {res.rms_mg[i]:.2f} mg per sample"
+            if res.per_dwell:
+                ax.plot(res.t, res.mg[:, i], "o-", ms=3.5, lw=0.7, color=AXIS_COLOURS[i], label=label)
+            else:
+                ax.plot(res.t, res.mg[:, i], lw=0.8, color=AXIS_COLOURS[i], label=label)
+        ax.axhline(0, color="black", lw=0.5)
+        ax.set_title(title, fontsize=9, loc="left")
+        ax.set_ylabel("mg", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3, lw=0.5)
+        ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+        ax.set_xlabel("t, s", fontsize=8)
+    return fig
