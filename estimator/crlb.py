@@ -208,7 +208,7 @@ def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, 
     """
     d = np.sqrt(np.clip(np.diag(J), 0.0, None))
     keep = d > 0
-    while True:
+    while keep.any():
         idx = np.flatnonzero(keep)
         Jn = J[np.ix_(idx, idx)] / np.outer(d[idx], d[idx])
         eigval, eigvec = np.linalg.eigh(Jn)
@@ -220,7 +220,8 @@ def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, 
         carriers[np.argmax(share.max(axis=1))] = True
         keep[idx[carriers]] = False
     variance = np.full(len(names), np.nan)
-    variance[idx] = np.diag((eigvec / eigval) @ eigvec.T) / d[idx] ** 2
+    if keep.any():
+        variance[idx] = np.diag((eigvec / eigval) @ eigvec.T) / d[idx] ** 2
     sigma = {n: (float(np.sqrt(v)) if ok else None) for n, v, ok in zip(names, variance, keep)}
     return sigma, [n for n, ok in zip(names, keep) if not ok]
 
