@@ -46,9 +46,10 @@ class Recording:
 def _rows(path: Path, width: int) -> np.ndarray:
     if not path.exists():
         return np.empty((0, width))
-    data = np.frombuffer(path.read_bytes(), ROW_DTYPE)
-    whole = len(data) // width * width  # a torn last row is dropped
-    return data[:whole].reshape(-1, width).astype(float)
+    raw = path.read_bytes()
+    row_bytes = width * ROW_DTYPE.itemsize
+    whole = len(raw) // row_bytes * row_bytes  # a torn last row is dropped
+    return np.frombuffer(raw[:whole], ROW_DTYPE).reshape(-1, width).astype(float)
 
 
 def _json(path: Path) -> dict:

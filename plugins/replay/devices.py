@@ -122,7 +122,7 @@ class ReplayStand(Stand):
 
     def read_angles(self) -> AngleBlock:
         now = self.session.pacer.now("stand")
-        if self._stopped:
+        if self._stopped or self.session.origin_s is None:
             return AngleBlock.empty()
         k = self.session.due(self._last, now)
         self._last = now
@@ -154,7 +154,7 @@ class ReplayModule(AccelerometerModule):
 
     def read_outputs(self) -> OutputBlock:
         now = self.session.pacer.now("module")
-        if not self._running:
+        if not self._running or self.session.origin_s is None:
             return OutputBlock.empty(self.unit)
         k = self.session.due(self._last, now)
         self._last = now

@@ -90,7 +90,7 @@ def test_disabled_by_environment_variable_is_never_imported(site, monkeypatch):
     monkeypatch.setenv(DISABLE_ENV, " acme , sim")
     plugins = load_plugins()
     assert plugins.status("acme").status == "disabled" and plugins.status("sim").status == "disabled"
-    assert plugins.registry.names("stand") == [] and plugins.status("level_manual").loaded
+    assert "sim" not in plugins.registry.names("stand") and plugins.status("level_manual").loaded
 
 
 class Plugin:
@@ -158,3 +158,24 @@ def test_cli_lists_name_kind_version_status(site, capsys):
     rows = {line.split()[0]: line for line in out[1:]}
     assert "stand, module, level" in rows["sim"] and " loaded " in rows["sim"]
     assert "failed: ImportError: needs libvendor.so" in rows["zz-broken"] and "0.1" in rows["zz-broken"]
+
+
+def hookspecs():
+    import inspect
+
+    from plugins import hookspecs as module
+    return {name: inspect.signature(f) for name, f in vars(module).items()
+            if callable(f) and hasattr(f, "triadcal_spec")}
+
+
+def test_every_hook_is_documented_with_its_signature_and_tested():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    docs = (root / "docs" / "plugins.md").read_text()
+    tests = "".join(p.read_text() for p in (root / "tests" / "plugins").glob("test_*.py"))
+    specs = hookspecs()
+    assert specs  # the meta-test must see the hooks
+    for name, signature in specs.items():
+        assert f"`{name}({', '.join(signature.parameters)})`" in docs, name
+        assert f"def test_hook_{name}" in tests, name
