@@ -103,17 +103,24 @@ class MovingVariance:
         self.norm = np.full(len(w), np.inf)  # no full window at the ends: not still
         self.norm[self.half:len(w) - self.half] = np.linalg.norm(var, axis=1)
 
-    def dwells(self, threshold_multiplier: float, min_samples: int = 100) -> list[Dwell]:
+    def dwells(self, threshold_multiplier: float, min_samples: int = 100, trim_samples: int = 0) -> list[Dwell]:
+        """Runs of still samples, each shortened by trim_samples at both ends, of min_samples or more.
+
+        The variance of a window stays under the threshold for the first and last half second
+        or so of a smooth move; trimming keeps that creep out of the dwell means (imu_tk does
+        not trim).
+        """
         if self.base <= 0:
             raise CalibrationInputError("the outputs do not vary at all in the initial still period; "
                                         "cannot set a threshold")
         still = self.norm < threshold_multiplier * self.base
-        return [_dwell(self.t, a, b) for a, b in _runs(still) if b - a >= min_samples]
+        runs = [(a + trim_samples, b - trim_samples) for a, b in _runs(still)]
+        return [_dwell(self.t, a, b) for a, b in runs if b - a >= max(2, min_samples)]
 
 
 def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 0.01, min_dwell_s: float = 5.0,
                 settle_s: float = 1.0, init_still_s: float = 30.0, window_samples: int = 101,
-                threshold_multiplier: float = 6.0) -> list[Dwell]:
+                threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
     """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal")."""
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
@@ -123,7 +130,7 @@ def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 
         return dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
     rate = run.sample_rate_hz
     mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
-    return mv.dwells(threshold_multiplier, max(2, int(round(min_dwell_s * rate))))
+    return mv.dwells(threshold_multiplier, int(round(min_dwell_s * rate)), int(round(trim_s * rate)))
 
 
 def require_positions(dwells: list[Dwell], needed: int, method: str) -> None:

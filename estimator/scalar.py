@@ -96,13 +96,15 @@ def _solve(stats: DwellStatistics, nominal: Nominal):
 
 def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multiplier: float | None = None,
                      first_samples: int | None = None, min_dwell_s: float = 5.0, init_still_s: float = 30.0,
-                     window_samples: int = 101, tolerance_deg: float = 0.01, settle_s: float = 1.0) -> CalibrationResult:
+                     window_samples: int = 101, trim_s: float = 1.0, tolerance_deg: float = 0.01,
+                     settle_s: float = 1.0) -> CalibrationResult:
     """The scalar method on any multi-position run, with or without angle readings.
 
     Dwells come from the angle readings where present ("auto"), else from the outputs'
     moving variance; without a threshold_multiplier the multipliers 2..10 are swept and
     the one whose fit has the smallest chi^2 per degree of freedom is kept (imu_tk keeps
-    the smallest cost). first_samples: use only the first samples of each dwell.
+    the smallest cost). Signal-based dwells lose trim_s at both ends (imu_tk: 0).
+    first_samples: use only the first samples of each dwell.
     """
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
@@ -114,9 +116,10 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
         raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
     else:
         mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
-        min_samples = max(2, int(round(min_dwell_s * run.sample_rate_hz)), first_samples or 0)
+        rate = run.sample_rate_hz
+        min_samples = max(int(round(min_dwell_s * rate)), first_samples or 0)
         multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
-        candidates = [(m, mv.dwells(m, min_samples)) for m in multipliers]
+        candidates = [(m, mv.dwells(m, min_samples, int(round(trim_s * rate)))) for m in multipliers]
 
     best = None
     for multiplier, dwells in candidates:
