@@ -3,11 +3,16 @@ whose transport errors always reach the caller, sequence-gap counting, and the b
 stream of readings lands in between two reads.
 
 Time stamps: the drivers stamp each reading with the DEVICE's time (the stand's
-telemetry time, the module's sample time), not the host's arrival time. At 75 deg/s a
+telemetry time, the module's sample time), not the host's arrival time: at 75 deg/s a
 1 ms timing error is 4.5 arcmin of angle, far more than a host's serial or USB
-latency jitter allows; the stand and the module must therefore share a clock (a sync
-line in the lab, one simulated clock in the emulators). The host clock of the
-DeviceContext serves the watchdogs only.
+latency jitter allows. The stand and the module must therefore share a clock (a sync
+line in the lab, one simulated clock in the emulators), and DeviceTimeSync maps that
+clock onto the DeviceContext's time base with ONE offset for all devices of a context,
+fixed when the first reading arrives: both streams stay aligned to the device clock's
+precision, and sit on the host time base up to that first reading's latency.
+
+Watchdogs and reply timeouts are real waits on real byte streams: they use the host's
+monotonic clock, whatever the context's clock (which may run at an emulator's pace).
 """
 from __future__ import annotations
 
@@ -83,20 +88,16 @@ class ByteReader:
 
 
 class Replies:
-    """Replies from the reader thread to the one caller waiting for a command's answer."""
+    """Replies from the reader thread to the one caller waiting for a command's answer.
+
+    A waiter skips replies that do not match; a late reply to a command that timed out
+    is therefore at worst taken for the next identical command's, which says the same."""
 
     def __init__(self):
         self._queue: queue.Queue = queue.Queue()
 
     def put(self, reply) -> None:
         self._queue.put(reply)
-
-    def clear(self) -> None:
-        while True:
-            try:
-                self._queue.get_nowait()
-            except queue.Empty:
-                return
 
     def wait(self, matches, timeout_s: float, what: str):
         """The first reply for which matches(reply) holds; a DeviceError put here is raised."""
@@ -138,6 +139,26 @@ class SequenceCounter:
         return step - 1
 
 
+class DeviceTimeSync:
+    """Device time -> the context's time base, by one offset set at the first reading."""
+
+    def __init__(self, clock):
+        self._clock = clock
+        self._offset: float | None = None
+        self._lock = threading.Lock()
+
+    def to_host(self, t_device: float) -> float:
+        with self._lock:
+            if self._offset is None:
+                self._offset = self._clock.now() - t_device
+            return t_device + self._offset
+
+
+def device_time_sync(context) -> DeviceTimeSync:
+    """The one DeviceTimeSync of a DeviceContext, shared by all its wire-protocol devices."""
+    return context.shared.setdefault("device_time_sync", DeviceTimeSync(context.clock))
+
+
 class StreamBuffer:
     """Readings between two reads, and the first error that ended the stream.
 
@@ -147,28 +168,28 @@ class StreamBuffer:
     DeviceTimeout (the device stopped answering).
     """
 
-    def __init__(self, width: int, clock, device: str, max_rows: int = 200_000):
-        self._width, self._clock, self._device, self._max_rows = width, clock, device, max_rows
+    def __init__(self, width: int, device: str, max_rows: int = 200_000):
+        self._width, self._device, self._max_rows = width, device, max_rows
         self._lock = threading.Lock()
         self._t: list[float] = []
         self._rows: list = []
         self._lost = 0
         self.error: DeviceError | None = None
-        self._last_rx = clock.now()
+        self._last_rx = time.monotonic()
         self.expecting = False
 
     def touch(self) -> None:
         """Something arrived from the device: it is alive."""
-        self._last_rx = self._clock.now()
+        self._last_rx = time.monotonic()
 
     def expect(self, on: bool) -> None:
         with self._lock:
             self.expecting = on
-            self._last_rx = self._clock.now()
+            self._last_rx = time.monotonic()
 
     def append(self, t: float, row, lost: int = 0) -> None:
         with self._lock:
-            self._last_rx = self._clock.now()
+            self._last_rx = time.monotonic()
             if len(self._t) >= self._max_rows:  # nobody reads: drop the oldest, count them as lost
                 drop = len(self._t) // 2
                 del self._t[:drop], self._rows[:drop]
@@ -188,13 +209,13 @@ class StreamBuffer:
         with self._lock:
             if not isinstance(self.error, DeviceDisconnected):
                 self.error = None
-                self._last_rx = self._clock.now()
+                self._last_rx = time.monotonic()
 
     def take(self, silence_s: float):
         """(t (n,), rows (n, width), lost) since the last take; raises the stream's error once drained."""
         with self._lock:
             if (self.error is None and self.expecting
-                    and self._clock.now() - self._last_rx > silence_s):
+                    and time.monotonic() - self._last_rx > silence_s):
                 self.error = DeviceTimeout(f"{self._device}: nothing received for {silence_s:g} s "
                                            f"(the device stopped answering)")
             t, rows, lost = self._t, self._rows, self._lost

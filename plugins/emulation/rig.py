@@ -142,12 +142,15 @@ class EmulatedStand:
                 "acc" if problems[0].startswith("peak acceleration") else "range"
             raise Rejected(kind, "; ".join(problems))
         start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
-        move = quintic_move(self.timeline.angle_at(now), start, self.limits)
-        self.timeline.append(now, move)
-        begin = now + move.duration_s
+        here = self.timeline.angle_at(now)
+        begin = now
+        if np.max(np.abs(np.subtract(start, here))) > 1e-9:  # not there yet: move first
+            move = quintic_move(here, start, self.limits)
+            self.timeline.append(now, move)
+            begin += move.duration_s
         self.timeline.append(begin, profile)
         self._moving_until, self._running = begin, (begin, begin + profile.duration_s)
-        return move.duration_s + profile.duration_s
+        return begin - now + profile.duration_s
 
     def stop(self, now: float) -> None:
         self.timeline.append(now, Hold(self.timeline.angle_at(now)))

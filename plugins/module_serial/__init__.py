@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from plugins.hookspecs import hookimpl
+from plugins.wire import device_time_sync
 
 # sample_rate_hz 0 keeps the module's own rate.
 SETTINGS = {"url": "", "baudrate": 921600, "sample_rate_hz": 0.0, "timeout_s": 1.0, "max_corrupt_frames": 0}
@@ -14,7 +15,7 @@ def create(settings: dict, context):
     return SerialModule(settings["url"], baudrate=int(settings["baudrate"]),
                         sample_rate_hz=float(settings["sample_rate_hz"]) or None,
                         timeout_s=float(settings["timeout_s"]), max_corrupt_frames=int(settings["max_corrupt_frames"]),
-                        clock=context.clock)
+                        time_sync=device_time_sync(context))
 
 
 @hookimpl

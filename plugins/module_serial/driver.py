@@ -4,9 +4,9 @@ from __future__ import annotations
 import logging
 import threading
 
-from plugins.api import AccelerometerModule, Clock, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
+from plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
     OutputBlock, ProtocolError
-from plugins.wire import ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+from plugins.wire import DeviceTimeSync, ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
 
 from . import protocol as p
 
@@ -24,8 +24,8 @@ class SerialModule(AccelerometerModule):
     unit = "mV"
 
     def __init__(self, url: str, *, baudrate: int = 921600, sample_rate_hz: float | None = None,
-                 timeout_s: float = 1.0, max_corrupt_frames: int = 0, clock: Clock | None = None,
-                 name: str = "module-serial"):
+                 timeout_s: float = 1.0, max_corrupt_frames: int = 0, time_sync: DeviceTimeSync | None = None,
+                 open_port=open_serial_url, name: str = "module-serial"):
         self.url, self.baudrate, self.timeout_s = url, baudrate, timeout_s
         self.requested_rate_hz = sample_rate_hz
         self.max_corrupt_frames = max_corrupt_frames
@@ -33,21 +33,22 @@ class SerialModule(AccelerometerModule):
         self.info = DeviceInfo("module", name)
         self.sample_rate_hz = float("nan")  # read from the module by open()
         self._mV_per_count = float("nan")
-        self._clock = clock or MonotonicClock()
+        self._time = time_sync or DeviceTimeSync(MonotonicClock())
+        self._open_port = open_port  # (url, baudrate, device name) -> a pyserial port
         self._port = None
         self._reader: ByteReader | None = None
         self._replies = Replies()
         self._command_lock = threading.Lock()
         self._decoder = p.FrameDecoder()
         self._seq = SequenceCounter(2**32)
-        self._samples = StreamBuffer(3, self._clock, name)
+        self._samples = StreamBuffer(3, name)
 
     @property
     def corrupt_frames(self) -> int:
         return self._decoder.corrupt
 
     def open(self) -> None:
-        self._port = open_serial_url(self.url, self.baudrate, self.name)
+        self._port = self._open_port(self.url, self.baudrate, self.name)
         self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
         self._reader.start()
         try:
@@ -107,7 +108,6 @@ class SerialModule(AccelerometerModule):
         if isinstance(self._samples.error, DeviceDisconnected):
             raise self._samples.error
         with self._command_lock:
-            self._replies.clear()
             write_port(self._port, frame, self.name)
             return self._replies.wait(matches, self.timeout_s, f"{self.name} {what}")
 
@@ -132,7 +132,7 @@ class SerialModule(AccelerometerModule):
             return
         lost = self._seq.feed(sample.seq)
         if lost is not None:
-            self._samples.append(sample.t_s, sample.counts, lost)
+            self._samples.append(self._time.to_host(sample.t_s), sample.counts, lost)
 
     def _on_link_error(self, exc: Exception) -> None:
         error = link_error(self.name, self.url, exc)

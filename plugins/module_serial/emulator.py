@@ -1,8 +1,9 @@
 """An emulated accelerometer module: the triad on the shared EmulatedRig's platter, streaming
 protocol.py frames on a byte link. Outputs are the VirtualRig's (mV) in counts of lsb_nV.
 
-Fault knobs: `mute` (a module that stopped answering), `corrupt_next(n)` (the next n
-frames go out with a bad CRC), `disconnect()` (drops the link).
+Fault knobs, safe from any thread: `mute` (a module that stopped answering),
+`corrupt_next(n)` (the next n frames go out with a bad CRC), `disconnect()` (drops the
+link at the next poll).
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ class ModuleSerialEmulator:
         self.commands: list[str] = []
         self.mute = False
         self._corrupt = 0
+        self._drop = False
         self._session = None
         self._decoder = p.FrameDecoder()
         self._streaming = False
@@ -36,9 +38,12 @@ class ModuleSerialEmulator:
         self._corrupt += n
 
     def disconnect(self) -> None:
-        self.link.drop()
+        self._drop = True
 
     def poll(self, now: float) -> None:
+        if self._drop:
+            self._drop = False
+            self.link.drop()
         data = self.link.read()
         if self.link.session != self._session:
             self._session, self._decoder, self._streaming = self.link.session, p.FrameDecoder(), False

@@ -5,6 +5,7 @@ the interface's own."""
 from __future__ import annotations
 
 from plugins.hookspecs import hookimpl
+from plugins.wire import device_time_sync
 
 SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,
             "timeout_s": 1.0}
@@ -17,7 +18,7 @@ def create(settings: dict, context):
         return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None)
 
     return CanStand(bus, node=int(settings["node"]), telemetry_hz=int(settings["telemetry_hz"]),
-                    timeout_s=float(settings["timeout_s"]), clock=context.clock)
+                    timeout_s=float(settings["timeout_s"]), time_sync=device_time_sync(context))
 
 
 @hookimpl

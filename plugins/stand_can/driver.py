@@ -17,9 +17,9 @@ import can
 import numpy as np
 
 from estimator.trajectory import Trajectory
-from plugins.api import AngleBlock, Clock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
+from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandState, StandStatus
-from plugins.wire import Replies, SequenceCounter, StreamBuffer
+from plugins.wire import DeviceTimeSync, Replies, SequenceCounter, StreamBuffer
 
 from . import protocol as p
 
@@ -38,16 +38,16 @@ def open_bus(interface: str, channel: str, bitrate: int | None = None, device: s
 
 class CanStand(Stand):
     def __init__(self, bus_factory: Callable[[], can.BusABC], *, node: int = 0x10, telemetry_hz: int = 100,
-                 timeout_s: float = 1.0, clock: Clock | None = None, name: str = "stand-can"):
+                 timeout_s: float = 1.0, time_sync: DeviceTimeSync | None = None, name: str = "stand-can"):
         self._bus_factory, self.bus, self.node = bus_factory, None, p.check_node(node)
         self.telemetry_hz, self.timeout_s, self.name = int(telemetry_hz), timeout_s, name
         self.info = DeviceInfo("stand", name)
         self.limits = None  # read from the stand by open()
-        self._clock = clock or MonotonicClock()
+        self._time = time_sync or DeviceTimeSync(MonotonicClock())
         self._replies = Replies()
         self._command_lock = threading.Lock()
         self._seq = SequenceCounter(2**16)
-        self._angles = StreamBuffer(2, self._clock, name)
+        self._angles = StreamBuffer(2, name)
         self._half: p.AngleHalf | None = None  # lambda1 waiting for its lambda2
         self._lost_halves = 0
         self._t0 = 0.0
@@ -148,7 +148,6 @@ class CanStand(Stand):
         if error is not None and (check_stream or isinstance(error, DeviceDisconnected)):
             raise error
         with self._command_lock:
-            self._replies.clear()
             self._send(frame)
             return self._replies.wait(matches, self.timeout_s, f"{self.name} {what} (node 0x{self.node:02X})")
 
@@ -224,7 +223,7 @@ class CanStand(Stand):
             return
         angles = (first.angle_deg, half.angle_deg)
         self._last_angles = (float(np.radians(angles[0])), float(np.radians(angles[1])))
-        self._angles.append(self._t0 + self._seq.index / self.telemetry_hz, angles, lost)
+        self._angles.append(self._time.to_host(self._t0 + self._seq.index / self.telemetry_hz), angles, lost)
 
 
 def _param_reply(index: int, sub: int):

@@ -3,7 +3,8 @@ shared EmulatedRig. Heartbeats and telemetry follow the simulated clock.
 
 Fault knobs: `mute` (silent: no replies, no heartbeat, no telemetry; on CAN this is
 also what an unplugged stand looks like), `corrupt_next(n)` (the next n telemetry
-frames go out with 7 data bytes), `inject_fault(code)` (a drive fault: EMCY frame).
+frames go out with 7 data bytes), `inject_fault(code)` (a drive fault: EMCY frame at
+the next poll). All are safe from any thread.
 """
 from __future__ import annotations
 
@@ -37,17 +38,20 @@ class StandCanEmulator:
         self._seq = 0
         self._next_heartbeat = 0.0
         self._fault = 0
+        self._requested_fault = 0
 
     def corrupt_next(self, n: int = 1) -> None:
         self._corrupt += n
 
     def inject_fault(self, fault: int = 0x02) -> None:
-        code = next((k for k, v in FAULT_BY_CODE.items() if v == fault), "F01")
-        self.rig.stand.inject_fault(self.rig.clock.now(), code)
-        self._fault = fault
-        self._send(p.encode_emergency(self.node, fault))
+        self._requested_fault = fault
 
     def poll(self, now: float) -> None:
+        if self._requested_fault:
+            self._fault, self._requested_fault = self._requested_fault, 0
+            code = next((k for k, v in FAULT_BY_CODE.items() if v == self._fault), "F01")
+            self.rig.stand.inject_fault(now, code)
+            self._send(p.encode_emergency(self.node, self._fault))
         while (message := self.bus.recv(timeout=0)) is not None:
             if message.is_extended_id or message.is_remote_frame:
                 continue

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from plugins.hookspecs import hookimpl
+from plugins.wire import device_time_sync
 
 SETTINGS = {"url": "", "baudrate": 115200, "telemetry_hz": 100.0, "timeout_s": 1.0, "max_corrupt_lines": 0}
 
@@ -12,7 +13,7 @@ def create(settings: dict, context):
 
     return SerialStand(settings["url"], baudrate=int(settings["baudrate"]),
                        telemetry_hz=float(settings["telemetry_hz"]), timeout_s=float(settings["timeout_s"]),
-                       max_corrupt_lines=int(settings["max_corrupt_lines"]), clock=context.clock)
+                       max_corrupt_lines=int(settings["max_corrupt_lines"]), time_sync=device_time_sync(context))
 
 
 @hookimpl

@@ -7,9 +7,9 @@ import threading
 import numpy as np
 
 from estimator.trajectory import Trajectory
-from plugins.api import AngleBlock, Clock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
+from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandStatus
-from plugins.wire import ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+from plugins.wire import DeviceTimeSync, ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
 
 from . import protocol as p
 
@@ -21,26 +21,28 @@ class SerialStand(Stand):
     telemetry streaming until closed. Commands wait for their reply at most timeout_s."""
 
     def __init__(self, url: str, *, baudrate: int = 115200, telemetry_hz: float = 100.0, timeout_s: float = 1.0,
-                 max_corrupt_lines: int = 0, clock: Clock | None = None, name: str = "stand-serial"):
+                 max_corrupt_lines: int = 0, time_sync: DeviceTimeSync | None = None, open_port=open_serial_url,
+                 name: str = "stand-serial"):
         self.url, self.baudrate, self.telemetry_hz, self.timeout_s = url, baudrate, telemetry_hz, timeout_s
         self.max_corrupt_lines = max_corrupt_lines
         self.name = name
         self.info = DeviceInfo("stand", name)
         self.limits = None  # read from the stand by open()
         self.corrupt_lines = 0
-        self._clock = clock or MonotonicClock()
+        self._time = time_sync or DeviceTimeSync(MonotonicClock())
+        self._open_port = open_port  # (url, baudrate, device name) -> a pyserial port
         self._port = None
         self._reader: ByteReader | None = None
         self._replies = Replies()
         self._command_lock = threading.Lock()
         self._pending = b""
         self._seq = SequenceCounter(p.MAX_SEQ)
-        self._angles = StreamBuffer(2, self._clock, name)
+        self._angles = StreamBuffer(2, name)
 
     # --- Stand API ---
 
     def open(self) -> None:
-        self._port = open_serial_url(self.url, self.baudrate, self.name)
+        self._port = self._open_port(self.url, self.baudrate, self.name)
         self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
         self._reader.start()
         try:
@@ -114,7 +116,6 @@ class SerialStand(Stand):
         if error is not None and (check_stream or isinstance(error, DeviceDisconnected)):
             raise error
         with self._command_lock:
-            self._replies.clear()
             write_port(self._port, line, self.name)
             reply = self._replies.wait(lambda r: r.command == name, self.timeout_s, f"{self.name} {name}")
         if not reply.ok:
@@ -143,7 +144,7 @@ class SerialStand(Stand):
         if isinstance(message, p.Telemetry):
             lost = self._seq.feed(message.seq)
             if lost is not None:
-                self._angles.append(message.t_s, message.angles_deg, lost)
+                self._angles.append(self._time.to_host(message.t_s), message.angles_deg, lost)
         elif isinstance(message, p.Reply):
             self._replies.put(message)
         else:

@@ -1,9 +1,9 @@
 """An emulated serial stand: speaks protocol.py on a byte link, moves the shared EmulatedRig.
 
-Fault knobs for tests and demos: `mute` (keeps reading, answers nothing, streams
-nothing: a stand that stopped answering), `corrupt_next(n)` (the next n lines go out
-with a wrong checksum), `disconnect()` (drops the link), `inject_fault(code)` (a drive
-fault: the stand stops and reports it).
+Fault knobs for tests and demos, safe from any thread (poll() carries them out): `mute`
+(keeps reading, answers nothing, streams nothing: a stand that stopped answering),
+`corrupt_next(n)` (the next n lines go out with a wrong checksum), `disconnect()` (drops
+the link), `inject_fault(code)` (a drive fault: the stand stops and reports it).
 """
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ class StandSerialEmulator:
         self.commands: list[str] = []  # every command received, answered or not
         self.mute = False
         self._corrupt = 0
+        self._requests: list[str] = []  # knobs to carry out at the next poll
         self._session = None
         self._pending = b""
         self._rate_hz = 0.0
@@ -41,16 +42,21 @@ class StandSerialEmulator:
         self._corrupt += n
 
     def disconnect(self) -> None:
-        self.link.drop()
+        self._requests.append("disconnect")
 
     def inject_fault(self, code: str = "F02") -> None:
-        now = self.rig.clock.now()
-        self.rig.stand.inject_fault(now, code)
-        self._write(p.encode_fault(code, p.FAULT_CODES.get(code, "fault")))
+        self._requests.append(code)
 
     # --- the loop ---
 
     def poll(self, now: float) -> None:
+        while self._requests:
+            request = self._requests.pop(0)
+            if request == "disconnect":
+                self.link.drop()
+            else:
+                self.rig.stand.inject_fault(now, request)
+                self._write(p.encode_fault(request, p.FAULT_CODES.get(request, "fault")))
         data = self.link.read()
         if self.link.session != self._session:  # a new client: a fresh start
             self._session, self._pending, self._rate_hz = self.link.session, b"", 0.0
