@@ -108,6 +108,7 @@ class ReplayStand(Stand):
         if self.session.origin_s is not None:
             raise DeviceError(f"replay: {self.session.path.name} has been played already; create a new replay")
         self.session.start()
+        self._stopped = False
 
     def stop(self) -> None:
         self._stopped = True
