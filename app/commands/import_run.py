@@ -72,11 +72,12 @@ def read_table(path: Path, n_columns: int, delimiter) -> np.ndarray:
     except UnicodeDecodeError:
         raise CliError(f"{path.name}: not a text file") from None
     rows, started = [], False
+    detect = delimiter is False
     for number, line in enumerate(lines, start=1):
         text = line.strip()
         if not text or text.startswith(COMMENT_PREFIXES):
             continue
-        if delimiter is False:
+        if detect and not started:  # header lines may be separated differently: settle on the first data line
             delimiter = _detect_delimiter(text)
         cells = [c.strip() for c in text.split(delimiter)]
         try:

@@ -1,0 +1,186 @@
+"""`triadcal calibrate`, `compare` and `import` end to end, and their answers to bad input."""
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from estimator.results import CalibrationResult
+from estimator.runfile import RunData, read_run, write_run
+from estimator.triad_frame import to_scalar_convention
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("static12")
+    assert main(["simulate", "--preset", "static-12", "--seed", "5", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def results(simulated):
+    paths = {}
+    for method in ("static", "scalar"):
+        paths[method] = simulated / f"{method}.json"
+        assert main(["calibrate", str(simulated / "run.csv"), "--method", method, "-o", str(paths[method])]) == 0
+    return paths
+
+
+def within(result, truth_values, n_sigma):
+    truth = truth_values.flat()
+    checked = 0
+    for name, value in result.flat().items():
+        if value is not None and truth.get(name) is not None:
+            sigma = result.flat_sigma()[name]
+            assert abs(value - truth[name]) <= n_sigma * sigma, (name, value, truth[name], sigma)
+            checked += 1
+    return checked
+
+
+def test_static_and_scalar_on_simulated_static_12_are_within_3_sigma_of_the_truth(simulated, results):
+    truth = CalibrationResult.load(simulated / "truth.json")
+    static = CalibrationResult.load(results["static"])
+    scalar = CalibrationResult.load(results["scalar"])
+    assert static.method == "static" and scalar.method == "scalar"
+    assert within(static, truth.values, 3.0) == 21  # K, W0, six angles, nine K_ij
+    assert within(scalar, to_scalar_convention(truth.values), 3.0) == 9
+    assert static.values.stand is None and scalar.values.misalignment_arcmin["gamma_z"] is None
+
+
+def test_calibrate_prints_values_sigmas_units_and_deviations(simulated, capsys):
+    assert main(["calibrate", str(simulated / "run.csv"), "--method", "static"]) == 0
+    out = capsys.readouterr().out
+    k_row = next(line for line in out.splitlines() if line.startswith("K_x "))
+    assert "±" in k_row and "mV/g" in k_row and k_row.endswith("%")
+    assert next(line for line in out.splitlines() if line.startswith("W0_y ")).endswith("mg")
+    assert next(line for line in out.splitlines() if line.startswith("gamma_z ")).endswith("arcmin")
+
+
+def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, capsys):
+    assert main(["compare", str(results["static"]), str(results["scalar"]), "--truth",
+                 str(simulated / "truth.json")]) == 0
+    out = capsys.readouterr().out
+    header = out.splitlines()[0]
+    assert "scalar - static" in header and "truth" in header and "static err/sigma" in header
+    row = next(line for line in out.splitlines() if line.startswith("K_x "))
+    static, scalar = CalibrationResult.load(results["static"]), CalibrationResult.load(results["scalar"])
+    truth = CalibrationResult.load(simulated / "truth.json")
+    expected = (static.flat()["K_x"] - truth.flat()["K_x"]) / static.flat_sigma()["K_x"]
+    assert f"{expected:+.2f}" in row
+    assert f"{scalar.flat()['K_x'] - static.flat()['K_x']:.4f}" in row
+    assert any(line.startswith("axes_xy ") for line in out.splitlines())
+
+
+def test_dynamic_method_missing_from_the_build_is_a_clear_error(simulated, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "estimator.dynamic", None)  # import now raises ImportError
+    assert main(["calibrate", str(simulated / "run.csv"), "--method", "dynamic"]) == 2
+    assert "the dynamic method is not available in this build" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def bad_inputs(simulated, results, tmp_path_factory):
+    """Files for the bad-input cases, by the names the cases use."""
+    out = tmp_path_factory.mktemp("bad")
+    run = read_run(simulated / "run.csv")
+    write_run(out / "short.csv", run.slice(0, 3 * 66 * 100))  # three positions
+    write_run(out / "free.csv", RunData(run.t, None, run.outputs, run.meta))
+    (out / "bad.json").write_text("{not json")
+    names = {"run": simulated / "run.csv", "short": out / "short.csv", "free": out / "free.csv",
+             "bad_json": out / "bad.json", "run_json": simulated / "run.json", "static": results["static"]}
+    return {k: str(v) for k, v in names.items()}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["calibrate", "nope.csv", "--method", "static"], "nope.csv: no such file"),
+    (["calibrate", "{run}", "--method", "static", "--first-samples", "1"], "--first-samples must be positive"),
+    (["calibrate", "{run}", "--method", "static", "--threshold-multiplier", "3"], "applies to the scalar method only"),
+    (["calibrate", "{short}", "--method", "scalar"], "found 3 dwell position(s); the scalar method needs at least 10"),
+    (["calibrate", "{free}", "--method", "static"], "needs the stand's angle readings"),
+    (["compare", "{bad_json}"], "not valid JSON"),
+    (["compare", "{run_json}"], "key 'format'"),
+    (["compare", "{static}", "--truth", "missing.json"], "missing.json: no such file"),
+])
+def test_bad_input_gets_one_line_and_exit_2(bad_inputs, capsys, args, message):
+    argv = [a.format(**bad_inputs) for a in args]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+# --- import ---
+
+def write_text(path, lines):
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("sep", [" ", "\t", ",", ";"])
+def test_import_reads_any_separator_and_skips_header_lines(tmp_path, sep):
+    rows = [sep.join(f"{v:g}" for v in (0.01 * k, 33000 + k, 33100 - k, 32000 + 2 * k)) for k in range(50)]
+    src = write_text(tmp_path / "rec.txt", ["exported by some tool", sep.join(["t", "x", "y", "z"]), *rows])
+    out = tmp_path / "run.csv"
+    assert main(["import", str(src), "--columns", "t_s,wx,wy,wz", "--unit", "counts", "--g", "9.81744",
+                 "--K-nominal", "4096", "--W0-nominal", "32768", "-o", str(out)]) == 0
+    run = read_run(out)
+    assert run.samples == 50 and run.angles_rad is None
+    assert np.allclose(run.outputs[7], [33007, 33093, 32014]) and run.t[7] == pytest.approx(0.07)
+    assert run.meta.output_unit == "counts" and run.meta.g_mps2 == 9.81744
+    assert run.meta.K_nominal_mV_per_g == (4096.0,) * 3 and run.meta.W0_nominal_mV == (32768.0,) * 3
+
+
+def test_import_with_angle_columns_in_another_order_and_a_skipped_column(tmp_path):
+    rows = [f"{k};{1500 + k};{1501};{1502};{10.0 * k};{0.5};7" for k in range(20)]
+    src = write_text(tmp_path / "rec.csv", rows)
+    out = tmp_path / "run.csv"
+    assert main(["import", str(src), "--columns", "t_s,wx,wy,wz,lambda1_deg,lambda2_deg,_", "--unit", "mV",
+                 "--R-nominal-mm", "133", "25", "36", "-o", str(out)]) == 0
+    run = read_run(out)
+    assert np.allclose(np.degrees(run.angles_rad[3]), [30.0, 0.5])
+    assert run.meta.R_nominal_mm == (133.0, 25.0, 36.0) and run.meta.K_nominal_mV_per_g == (174.0,) * 3
+
+
+@pytest.mark.parametrize("lines, options, message", [
+    (["0 1 2 3", "0.01 1 2 x"], {}, "line 2: not a number"),
+    (["0 1 2 3", "0.01 1 2"], {}, "line 2: 3 columns"),
+    (["0 1 2 3", "0 1 2 3"], {}, "time not strictly increasing"),
+    (["header only"], {}, "no data lines"),
+    (["0 1 2 3"], {"--columns": ["t_s,wx,wy"]}, "missing wz"),
+    (["0 1 2 3"], {"--columns": ["t_s,wx,wy,wq"]}, "unknown column(s) 'wq'"),
+    (["0 1 2 3 4"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg"]}, "both lambda1_deg and lambda2_deg"),
+    (["0 1 2 3"], {"--unit": ["counts"]}, "--unit counts needs --K-nominal"),
+    (["0 1 2 3 4 5"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg,lambda2_deg"]}, "--R-nominal-mm"),
+    (["0 1 2 3"], {"--K-nominal": ["1", "2"]}, "one value or three"),
+])
+def test_import_bad_input_gets_one_line_and_exit_2(tmp_path, capsys, lines, options, message):
+    src = write_text(tmp_path / "rec.txt", lines)
+    options = {"--columns": ["t_s,wx,wy,wz"], "--unit": ["mV"]} | options
+    argv = ["import", str(src), "-o", str(tmp_path / "run.csv")] + [a for k, v in options.items() for a in (k, *v)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "run.csv").exists()
+
+
+def test_import_missing_file(tmp_path, capsys):
+    assert main(["import", str(tmp_path / "none.txt"), "--columns", "t_s,wx,wy,wz", "--unit", "mV",
+                 "-o", str(tmp_path / "run.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_imported_free_hand_counts_run_calibrates_with_the_scalar_method(simulated, tmp_path, capsys):
+    """A whitespace text export in counts of a simulated run, imported and calibrated, gives the
+    same scalar result as the run itself, scaled."""
+    run = read_run(simulated / "run.csv")
+    c = 4096 / 174
+    np.savetxt(tmp_path / "rec.txt", np.column_stack([run.t, run.outputs * c]), fmt="%.6f", header="t x y z")
+    out = tmp_path / "run.csv"
+    assert main(["import", str(tmp_path / "rec.txt"), "--columns", "t_s,wx,wy,wz", "--unit", "counts",
+                 "--K-nominal", "4096", "--W0-nominal", "32768", "-o", str(out)]) == 0
+    assert main(["calibrate", str(out), "--method", "scalar", "-o", str(tmp_path / "r.json")]) == 0
+    assert "counts/g" in capsys.readouterr().out
+    result = json.loads((tmp_path / "r.json").read_text())
+    truth = to_scalar_convention(CalibrationResult.load(simulated / "truth.json").values)
+    for k in range(3):
+        assert abs(result["K_mV_per_g"][k] / c - truth.K_mV_per_g[k]) < 3 * result["sigma"]["K_mV_per_g"][k] / c
+        assert abs(result["W0_mV"][k] / c - truth.W0_mV[k]) < 3 * result["sigma"]["W0_mV"][k] / c
