@@ -125,7 +125,6 @@ class SimStand(Stand):
         self.fault_at_s = settings["fault_at_s"]
         self._open = False
         self._origin = self._last = context.clock.now()
-        self._busy_until = -math.inf
         self._profile_start = None
         self._fault = None
 
@@ -149,7 +148,7 @@ class SimStand(Stand):
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         self._require_open()
         now = self.session.context.clock.now()
-        self._busy_until = self.session.timeline.move_to(now, (lambda1_rad, lambda2_rad), self.limits)
+        self.session.timeline.move_to(now, (lambda1_rad, lambda2_rad), self.limits)
         self._profile_start = None
 
     def run_profile(self, profile: Trajectory) -> None:
@@ -161,14 +160,13 @@ class SimStand(Stand):
             raise DeviceError(f"simulated stand: the profile starts at ({math.degrees(first[0]):.3f}, "
                               f"{math.degrees(first[1]):.3f}) deg but the stand is at ({math.degrees(here[0]):.3f}, "
                               f"{math.degrees(here[1]):.3f}) deg; move there first")
-        self._busy_until = self.session.timeline.run_profile(now, profile, self.limits)
+        self.session.timeline.run_profile(now, profile, self.limits)
         self._profile_start = now
         self._fault = None
 
     def stop(self) -> None:
         now = self.session.context.clock.now()
         self.session.timeline.stop(now)
-        self._busy_until = -math.inf
 
     def status(self) -> StandStatus:
         now = self.session.context.clock.now()

@@ -6,7 +6,7 @@ import pytest
 
 from app.session.runner import ProcedureRunner
 from estimator.runfile import LevelCheck, RunData, RunFileError, write_run
-from estimator.simulate import SimulationConfig, preset, simulate, with_overrides
+from estimator.simulate import preset, simulate, with_overrides
 from estimator.trajectory import HarmonicLaw
 from plugins.api import DeviceContext, DeviceError, ManualClock, StandState
 from plugins.level_manual.form import parse_level_entry, prompt_level

@@ -164,3 +164,23 @@ def test_the_stand_moves_to_the_profile_start_first(registry):
     outcome = ProcedureRunner(stand, module, plan, clock=context.clock).run()
     assert outcome.complete, outcome.message
     assert context.clock.now() > plan.duration_s + 1.0  # the move took time before t0
+
+
+def test_real_pace_devices_and_lost_samples(registry, tmp_path):
+    # Real pace: the devices only return what is due; the runner's sleep moves this test's clock.
+    clock = ManualClock()
+    context = DeviceContext(clock=clock, instant=False)
+    stand = registry.get("stand", "sim").create(context)
+    module = registry.get("module", "sim").create(context, drop_probability=0.02)
+    stand.open(), module.open()
+    polls = []
+    runner = ProcedureRunner(stand, module, SHORT_LAW, clock=clock, recorder=Recorder(tmp_path / "r"),
+                             sleep=lambda s: (polls.append(s), clock.advance(s)))
+    outcome = runner.run()
+    assert outcome.complete, outcome.message
+    assert len(polls) == pytest.approx(SHORT_LAW.duration_s / 0.02, rel=0.05)
+    expected = 1000 * SHORT_LAW.duration_s
+    assert outcome.samples + outcome.lost_outputs == pytest.approx(expected, abs=25)
+    assert 0.01 * expected < outcome.lost_outputs < 0.03 * expected
+    run = recording_to_run(read_recording(outcome.recording))
+    assert run.meta.extra["recording"]["lost_outputs"] == outcome.lost_outputs and run.samples == outcome.samples
