@@ -31,7 +31,7 @@ def open_bus(interface: str, channel: str, bitrate: int | None = None, device: s
     kwargs = {"bitrate": bitrate} if bitrate else {}
     try:
         return can.Bus(interface=interface, channel=channel, ignore_config=True, **kwargs)
-    except (can.CanError, ImportError, OSError, ValueError) as exc:
+    except (can.CanError, ImportError, NotImplementedError, OSError, ValueError) as exc:
         raise DeviceDisconnected(f"{device}: cannot open CAN interface {interface!r} channel {channel!r}: {exc}") \
             from None
 

@@ -1,0 +1,127 @@
+"""`triadcal emulate`: serve the wire-protocol emulators, so the real drivers can be tried
+without hardware. Several devices named together share one emulated rig (the module sees
+the motion the stand executes) and one simulated clock.
+
+    triadcal emulate stand-serial module-serial --link tcp --time-scale 10
+    stand-serial socket://127.0.0.1:40321
+    module-serial socket://127.0.0.1:40322
+    ready
+
+One line per device gives the URL (or pty path) its driver opens, then `ready`; it serves
+until interrupted (Ctrl-C, SIGTERM) or for --serve-s seconds.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+import numpy as np
+
+from estimator.model import DEG
+from estimator.simulate import PRESETS, preset, with_overrides
+from plugins.api import StandLimits
+from plugins.emulation.links import PtyLink, TcpLink
+from plugins.emulation.rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
+
+DEVICES = ("stand-serial", "stand-can", "module-serial")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("emulate", help="serve emulated devices (stand-serial, stand-can, module-serial)",
+                       description="Serve wire-protocol emulators backed by the simulator, on a pty or a TCP "
+                                   "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
+    p.add_argument("devices", nargs="+", choices=DEVICES, metavar="DEVICE",
+                   help=f"one or more of {', '.join(DEVICES)}; together they share one rig")
+    p.add_argument("--link", choices=("pty", "tcp"), default="pty", help="serial link (default pty)")
+    p.add_argument("--port", type=int, default=0, help="first TCP port (default 0: chosen by the OS)")
+    p.add_argument("--pty-link", metavar="PATH", action="append", default=[],
+                   help="a symlink to create for each pty, in device order (e.g. /tmp/ttyStand)")
+    p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS), help="the rig's truth")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-scale", type=float, default=1.0, help="simulated seconds per second (default 1)")
+    p.add_argument("--rate-hz", type=float, default=200.0, help="module sample rate (default 200)")
+    p.add_argument("--noise-mg", type=float, help="module white noise per sample (default: the preset's)")
+    p.add_argument("--peak-rate-deg-s", type=float, default=np.degrees(DEFAULT_LIMITS.peak_rate_rad_s))
+    p.add_argument("--peak-acc-deg-s2", type=float, default=np.degrees(DEFAULT_LIMITS.peak_acc_rad_s2))
+    p.add_argument("--lambda1-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
+    p.add_argument("--lambda2-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
+    p.add_argument("--can-interface", default="udp_multicast",
+                   help="python-can interface for stand-can (default udp_multicast; virtual is in-process only)")
+    p.add_argument("--can-channel", default="239.74.163.2")
+    p.add_argument("--can-node", type=int, default=0x10)
+    p.add_argument("--serve-s", type=float, help="stop after this many seconds (default: until interrupted)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+
+    if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):
+        raise CliError("name each device once, and at most one stand")
+    if args.time_scale <= 0 or args.rate_hz <= 0:
+        raise CliError("--time-scale and --rate-hz must be positive")
+    rng = np.random.default_rng(args.seed)
+    changes = {"sample_rate_hz": args.rate_hz, **({"noise_mg": args.noise_mg} if args.noise_mg is not None else {})}
+    config = with_overrides(preset(args.preset, rng), **changes)
+    if args.peak_rate_deg_s <= 0 or args.peak_acc_deg_s2 <= 0:
+        raise CliError("--peak-rate-deg-s and --peak-acc-deg-s2 must be positive")
+    limits = StandLimits(args.peak_rate_deg_s * DEG, args.peak_acc_deg_s2 * DEG,
+                         _span(args.lambda1_range, "--lambda1-range"), _span(args.lambda2_range, "--lambda2-range"))
+    rig = EmulatedRig(config, rng, limits=limits, clock=SimClock(args.time_scale))
+    emulators, lines = [], []
+    symlinks = iter(args.pty_link)
+    port = args.port
+    for device in args.devices:
+        if device == "stand-can":
+            emulator, where = _can_emulator(rig, args, CliError)
+        else:
+            if args.link == "tcp":
+                link = TcpLink(port=port)
+                port = port + 1 if port else 0
+            else:
+                link = PtyLink(next(symlinks, None))
+            emulator, where = _serial_emulator(device, rig, link), link.url
+        emulators.append(emulator)
+        lines.append(f"{device} {where}")
+    host = EmulatorHost(rig, emulators)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    host.start()
+    print("\n".join(lines), flush=True)
+    print("ready", flush=True)
+    try:
+        stop.wait(args.serve_s)
+    finally:
+        host.close()
+    return 0
+
+
+def _span(values, option):
+    from app.cli import CliError
+
+    if values is None:
+        return None
+    lo, hi = values
+    if lo >= hi:
+        raise CliError(f"{option}: LO must be below HI, got {lo:g} {hi:g}")
+    return lo * DEG, hi * DEG
+
+
+def _serial_emulator(device, rig, link):
+    if device == "stand-serial":
+        from plugins.stand_serial.emulator import StandSerialEmulator
+        return StandSerialEmulator(rig, link)
+    from plugins.module_serial.emulator import ModuleSerialEmulator
+    return ModuleSerialEmulator(rig, link)
+
+
+def _can_emulator(rig, args, CliError):
+    from plugins.api import DeviceError
+    from plugins.stand_can.driver import open_bus
+    from plugins.stand_can.emulator import StandCanEmulator
+    try:
+        bus = open_bus(args.can_interface, args.can_channel, device="emulated stand-can")
+    except DeviceError as exc:
+        raise CliError(str(exc)) from None
+    return StandCanEmulator(rig, bus, node=args.can_node), f"{args.can_interface}:{args.can_channel} node {args.can_node}"
