@@ -1,7 +1,8 @@
 """The shortest plan, verified by simulation: bound versus what the dynamic estimator achieves.
 
-For the optimised profile (resources/profiles/shortest-table2-3sigma.json) and the seed's
-law (10 s still + 90 s of seed eq. 9), simulates >= 20 runs each (table4-exp1 truth,
+For the optimised profile (resources/profiles/motion/shortest-table2-3sigma.json), the seed's
+law (10 s still + 90 s of seed eq. 9) and the seed's law cut to the optimised test's
+duration, simulates >= 20 runs each (table4-exp1 truth,
 1 kHz, 15 mg, level reading 0.5'), calibrates them with estimator.dynamic, and prints
 per parameter the predicted bound, the RMS error achieved, RMS/bound and the
 requirement, with the test durations side by side.
@@ -21,11 +22,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from estimator.crlb import CramerRaoBound, cramer_rao  # noqa: E402
-from estimator.plan_optimise import load_profile, parse_requirements  # noqa: E402
+from estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
 from estimator.simulate import preset, simulate  # noqa: E402
 from estimator.trajectory import HarmonicLaw  # noqa: E402
 
-PROFILE = Path(__file__).resolve().parents[1] / "resources" / "profiles" / "shortest-table2-3sigma.json"
+PROFILE = Path(__file__).resolve().parents[1] / "resources" / "profiles" / "motion" / "shortest-table2-3sigma.json"
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)
 CONFIDENCE = 3.0
 
@@ -51,7 +52,9 @@ def verify(label, trajectory, seeds, preset_name):
     from estimator.dynamic import calibrate_dynamic
 
     config = replace(preset(preset_name, np.random.default_rng(0)), trajectory=trajectory)
+    start = time.perf_counter()
     bound = cramer_rao(config, level_sigma_arcmin=config.imperfections.level_sigma_arcsec / 60)
+    bound_s = time.perf_counter() - start
     errors, normalised, wall = {n: [] for n in bound.names}, {n: [] for n in bound.names}, 0.0
     for seed in range(seeds):
         sim = simulate(config, np.random.default_rng(1000 + seed))
@@ -69,7 +72,8 @@ def verify(label, trajectory, seeds, preset_name):
     rms = {n: float(np.sqrt(np.mean(np.square(e)))) if e else None for n, e in errors.items()}
     nrms = {n: float(np.sqrt(np.mean(np.square(e)))) if e else None for n, e in normalised.items()}
     print(f"{label}: {trajectory.duration_s:.1f} s test ({trajectory.still_s:.1f} s still + "
-          f"{trajectory.oscillation_s:.1f} s oscillation), {seeds} seeds, estimator {wall / seeds:.2f} s per run")
+          f"{trajectory.oscillation_s:.1f} s oscillation), {seeds} seeds, estimator {wall / seeds:.2f} s per run, "
+          f"bound of {bound.samples} samples in {bound_s:.2f} s")
     return bound, rms, nrms
 
 
@@ -85,7 +89,9 @@ def main(argv=None) -> int:
         print(f"pending: the dynamic estimator is not importable ({exc})")
         return 1
     requirements = {n: r for r in parse_requirements(REQUIREMENT) for n in r.names}
-    plans = [("optimised", load_profile(args.profile)), ("seed's law", HarmonicLaw())]
+    optimised = load_motion_profile(args.profile)
+    cut = HarmonicLaw(oscillation_s=optimised.duration_s - HarmonicLaw().still_s)
+    plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed cut to same time", cut)]
     results = [verify(label, law, args.seeds, args.preset) for label, law in plans]
 
     head = f"{'parameter':<14}{'unit':<7}{'limit/3':>8}"

@@ -257,7 +257,7 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
     found = differential_evolution(cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
-                                   polish=False, tol=1e-3, init="sobol")
+                                   polish=False, tol=1e-3, init="latinhypercube")
     law = _law_from_vector(found.x, limits, max_oscillation_s)
     oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, confidence,
                                     max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)
@@ -279,7 +279,7 @@ def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list
 # Profiles
 
 
-def profile_to_json(trajectory: Trajectory, **extra) -> dict:
+def motion_profile_to_json(trajectory: Trajectory, **extra) -> dict:
     """A runnable description of a HarmonicLaw or StaticPlan in degrees and seconds."""
     if isinstance(trajectory, HarmonicLaw):
         doc = {"format": PROFILE_FORMAT, "law": "harmonic",
@@ -298,7 +298,7 @@ def profile_to_json(trajectory: Trajectory, **extra) -> dict:
     return doc
 
 
-def trajectory_from_profile(doc: dict, where: str = "profile") -> Trajectory:
+def trajectory_from_motion_profile(doc: dict, where: str = "profile") -> Trajectory:
     """The motion a profile describes; PlanError names the key that is wrong."""
     if not isinstance(doc, dict) or doc.get("format") != PROFILE_FORMAT:
         raise PlanError(f"{where}: key 'format' must be {PROFILE_FORMAT!r}")
@@ -315,15 +315,17 @@ def trajectory_from_profile(doc: dict, where: str = "profile") -> Trajectory:
                            number("still_s"), number("oscillation_s"), number("ramp_s", default=15.0))
     if doc.get("law") == "static":
         positions = doc.get("positions_deg")
-        if not (isinstance(positions, list) and positions and all(
-                isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) for v in p) for p in positions)):
+        def pair(p):
+            return isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) for v in p)
+
+        if not (isinstance(positions, list) and positions and all(pair(p) for p in positions)):
             raise PlanError(f"{where}: key 'positions_deg' must be a list of [lambda1, lambda2] pairs")
         return StaticPlan(tuple((a * DEG, b * DEG) for a, b in positions), number("dwell_s", 1e-3),
                           number("move_s", 1e-3))
     raise PlanError(f"{where}: key 'law' must be 'harmonic' or 'static'")
 
 
-def load_profile(path) -> Trajectory:
+def load_motion_profile(path) -> Trajectory:
     path = Path(path)
     if not path.exists():
         raise PlanError(f"{path}: no such file")
@@ -331,9 +333,9 @@ def load_profile(path) -> Trajectory:
         doc = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise PlanError(f"{path.name}: not valid JSON ({exc})") from None
-    return trajectory_from_profile(doc, path.name)
+    return trajectory_from_motion_profile(doc, path.name)
 
 
-def save_profile(path, trajectory: Trajectory, **extra) -> None:
+def save_motion_profile(path, trajectory: Trajectory, **extra) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(profile_to_json(trajectory, **extra), indent=2) + "\n")
+    Path(path).write_text(json.dumps(motion_profile_to_json(trajectory, **extra), indent=2) + "\n")

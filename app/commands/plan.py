@@ -16,13 +16,15 @@ import numpy as np
 
 from estimator.crlb import CramerRaoBound, cramer_rao, report_unit
 from estimator.model import DEG
-from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, load_profile, optimise_plan, \
-    parse_requirements, requirement_ratios, save_profile, time_to_meet
+from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, load_motion_profile, \
+    optimise_plan, parse_requirements, requirement_ratios, save_motion_profile, time_to_meet
 from estimator.simulate import PRESETS, preset, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from plugins.api import StandLimits
 
 SEED_LAW = HarmonicLaw()
+# Built-in motion profiles: `--profile NAME` looks here (device profiles live one level up).
+MOTION_PROFILE_DIR = Path(__file__).resolve().parents[2] / "resources" / "profiles" / "motion"
 # Default limits: what the seed's own law asks of its stand (75.4 deg/s, 25.0 deg/s^2),
 # so that an optimised plan runs wherever the seed's law runs.
 DEFAULT_PEAK_RATE_DEG_S = 75.4
@@ -36,7 +38,8 @@ def register(sub) -> None:
                                    "With --optimise, find the shortest harmonic test that meets --require "
                                    "within the stand's limits and write it as a profile (--out).")
     m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
-    m.add_argument("--profile", type=Path, help="a motion profile JSON (triadcal-motion-profile/1)")
+    m.add_argument("--profile", help="a motion profile JSON (triadcal-motion-profile/1) or the name of a "
+                                      "built-in one (resources/profiles/motion: seed-eq9, shortest-table2-3sigma)")
     m.add_argument("--A1-deg", type=float, dest="A1_deg")
     m.add_argument("--T1-s", type=float, dest="T1_s")
     m.add_argument("--A2-deg", type=float, dest="A2_deg")
@@ -69,6 +72,7 @@ def register(sub) -> None:
     o.add_argument("--gyro-range-deg-s", type=float,
                    help="measuring range of gyros in the module: one more limit on the rates")
     o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
+    o.add_argument("--population", type=int, default=12, help="candidates per generation and variable (default 12)")
     o.add_argument("--seed", type=int, default=0, help="random seed of the search (default 0)")
     o.add_argument("--out", type=Path, help="write the plan as a profile JSON")
     p.set_defaults(func=run)
@@ -99,6 +103,8 @@ def _run(args) -> int:
         return _optimise(args, config, level, conditions)
 
     trajectory = _trajectory(args)
+    if args.target and not isinstance(trajectory, HarmonicLaw):
+        raise CliError("--target asks how long to oscillate; it applies to a harmonic law, not a static plan")
     config = replace(config, trajectory=trajectory)
     start = time.perf_counter()
     bound = cramer_rao(config, level_sigma_arcmin=level, include_nonlinearity=args.nonlinearity)
@@ -108,8 +114,6 @@ def _run(args) -> int:
     _print_bound(bound)
     if args.target:
         requirements = parse_requirements(args.target)
-        if not isinstance(trajectory, HarmonicLaw):
-            raise CliError("--target asks how long to oscillate; it applies to a harmonic law, not a static plan")
         oscillation_s, reached = time_to_meet(config, requirements, args.confidence,
                                               max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level)
         _print_time_to_meet(args.target, args.confidence, oscillation_s, reached, requirements,
@@ -127,7 +131,7 @@ def _trajectory(args):
         raise CliError("--positions is a static plan; it cannot be combined with --profile or harmonic-law options")
     if args.positions:
         return StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
-    base = load_profile(args.profile) if args.profile else SEED_LAW
+    base = load_motion_profile(motion_profile_path(args.profile)) if args.profile else SEED_LAW
     if not given:
         return base
     if not isinstance(base, HarmonicLaw):
@@ -140,12 +144,21 @@ def _trajectory(args):
     return replace(base, **given)
 
 
+def motion_profile_path(name_or_path: str) -> Path:
+    """A path as given, or a built-in motion profile by name."""
+    path = Path(name_or_path)
+    if path.suffix == ".json" or path.exists():
+        return path
+    return MOTION_PROFILE_DIR / f"{name_or_path}.json"
+
+
 def _describe(trajectory) -> str:
     rate, acc = peak_rate_and_acceleration(trajectory)
     peaks = f"peak rate {np.degrees(rate):.1f} deg/s, peak acceleration {np.degrees(acc):.1f} deg/s^2"
     if isinstance(trajectory, HarmonicLaw):
         return (f"harmonic law: A1 {np.degrees(trajectory.A1_rad):.1f} deg, T1 {trajectory.T1_s:.2f} s, "
-                f"A2 {np.degrees(trajectory.A2_rad):.1f} deg, T2 {trajectory.T2_s:.2f} s; still {trajectory.still_s:.1f} s, "
+                f"A2 {np.degrees(trajectory.A2_rad):.1f} deg, T2 {trajectory.T2_s:.2f} s; "
+                f"still {trajectory.still_s:.1f} s, "
                 f"oscillation {trajectory.oscillation_s:.1f} s (smooth start over {trajectory.ramp_s:.1f} s); {peaks}")
     return f"static plan: {len(trajectory.positions_rad)} positions, dwell {trajectory.dwell_s:g} s; {peaks}"
 
@@ -193,6 +206,8 @@ def _optimise(args, config, level, conditions) -> int:
         rate_limit = min(rate_limit, args.gyro_range_deg_s)
     if rate_limit <= 0 or args.peak_acc_deg_s2 <= 0:
         raise CliError("--peak-rate-deg-s, --peak-acc-deg-s2 and --gyro-range-deg-s must be positive")
+    if args.iterations < 1 or args.population < 2:
+        raise CliError("--iterations must be at least 1 and --population at least 2")
     spans = [None if r is None else (r[0] * DEG, r[1] * DEG) for r in (args.lambda1_range_deg, args.lambda2_range_deg)]
     for axis, span in enumerate(spans):
         if span is not None and not span[0] < 0 < span[1]:
@@ -201,7 +216,7 @@ def _optimise(args, config, level, conditions) -> int:
     start = time.perf_counter()
     best = optimise_plan(config, requirements, args.confidence, limits, max_oscillation_s=args.max_oscillation_s,
                          level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
-                         max_iterations=args.iterations)
+                         max_iterations=args.iterations, population=args.population)
     problems = limits.violations(best.law)
     if problems:  # the search checks the same limits; this guards the written profile
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
@@ -228,7 +243,7 @@ def _optimise(args, config, level, conditions) -> int:
     if best.bound.unobservable:
         print(f"not observable with this plan: {', '.join(best.bound.unobservable)}")
     if args.out:
-        save_profile(args.out, best.law, **_profile_extra(best, args, requirements, rate_limit, level))
+        save_motion_profile(args.out, best.law, **_profile_extra(best, args, requirements, rate_limit, level))
         print(f"wrote {args.out}")
     return 0
 
