@@ -17,7 +17,7 @@ from estimator.results import CalibrationResult
 from estimator.runfile import RunData
 
 from .content import METHOD_TITLES, ConvergenceHistory, budget_rows, differences, overall, residuals, \
-    table5_rows, verdicts
+    table5_rows, truth_as_seen_by, verdicts
 from .pages import convergence_page, fmt, key_values, page, residual_page, table, verdict_rows
 
 RESIDUAL_PLOTS_PER_PAGE = 4
@@ -51,7 +51,7 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     def footer() -> str:
         return f"{footer_base}  ·  page {len(pages) + 1}"
 
-    judged = [(r, verdicts(r, run, requirement, coverage, truth)) for r in measured]
+    judged = [(r, verdicts(r, run, requirement, coverage, truth_as_seen_by(r, truth))) for r in measured]
     pages.append(_title_page(run, results, judged, session, serial, date, requirement, coverage, footer()))
     for result, vs in judged:
         pages.append(_result_page(result, vs, truth is not None, coverage, footer()))
@@ -170,6 +170,10 @@ def _comparison_page(run, measured, truth, footer):
     widths = [first] + [(1 - first) / (len(rows[0]) - 1)] * (len(rows[0]) - 1)
     y = table(fig, rows, 0.925, title="Results side by side (layout of seed Table 5)", col_widths=widths,
               fontsize=6.5 if len(columns) > 3 else 7.5, row_height=0.022)
+    if any(r.method == "scalar" for r in columns):
+        fig.text(0.07, y + 0.008, "The scalar method's angles are in its own frame convention (see its notes).",
+                 fontsize=7, color="#444444", va="top")
+        y -= 0.012
     static = next((r for r in measured if r.method == "static"), None)
     dynamic = next((r for r in measured if r.method == "dynamic"), None)
     pair = (static, dynamic) if static and dynamic else (tuple(measured[:2]) if len(measured) > 1 else None)

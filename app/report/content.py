@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +15,7 @@ from estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_out
 from estimator.requirements import StandRequirements
 from estimator.results import CalibrationResult, unit_of
 from estimator.runfile import RunData
+from estimator.triad_frame import to_scalar_convention
 
 AXES = "xyz"
 METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
@@ -91,6 +92,13 @@ def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirem
                            required_accuracy(name, requirement), coverage,
                            None if dev is None or t is None else dev - t))
     return out
+
+
+def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None) -> CalibrationResult | None:
+    """The truth in the frame convention of the result: the scalar method sees a rotated triad."""
+    if truth is None or result.method != "scalar":
+        return truth
+    return replace(truth, values=to_scalar_convention(truth.values))
 
 
 def overall(vs: list[Verdict]) -> str:

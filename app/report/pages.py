@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator
 
 from .content import ConvergenceHistory, Residuals, Verdict
 
@@ -12,6 +13,7 @@ A4 = (8.27, 11.69)
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
 STATUS_COLOURS = {"PASS": "#c8e6c9", "FAIL": "#ffcdd2", "not observable": "#eeeeee", "no sigma": "#fff3c4"}
 HEADER_COLOUR = "#dde3ea"
+MAX_CURVE_POINTS = 600
 
 
 def page(title: str, footer: str) -> Figure:
@@ -97,15 +99,20 @@ def convergence_page(history: ConvergenceHistory, footer: str, source: str) -> F
               ("stand: dpsi, dtheta_c, dlambda2, arcmin", ["delta_psi", "delta_theta_c", "delta_lambda2"]),
               ("lever arm dR, mm", [f"dR_{a}" for a in "xyz"])]
     grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=0.88, bottom=0.07, hspace=0.55, wspace=0.28)
-    t = history.t
+    # A few hundred points per curve are all a printed page resolves; the full history would
+    # make a slow, multi-megabyte PDF.
+    every = max(1, len(history.t) // MAX_CURVE_POINTS)
+    t = history.t[::every]
+    still = history.still[::every]
     settled = t >= t[0] + 0.3 * (t[-1] - t[0])
-    still_end = t[history.still].max() if history.still.any() else None
+    still_end = t[still].max() if still.any() else None
     colours = AXIS_COLOURS + ("#9467bd", "#ff7f0e", "#17becf")
     for row, (label, names) in enumerate(groups):
         value_ax, sigma_ax = fig.add_subplot(grid[row, 0]), fig.add_subplot(grid[row, 1])
         low, high = [], []
         for k, name in enumerate(n for n in names if n in history.values):
-            v, s = history.values[name], history.sigma.get(name)
+            v, s = history.values[name][::every], history.sigma.get(name)
+            s = None if s is None else s[::every]
             if np.all(np.isnan(v)):
                 continue
             value_ax.plot(t, v, color=colours[k], lw=0.9, label=name)
@@ -118,6 +125,7 @@ def convergence_page(history: ConvergenceHistory, footer: str, source: str) -> F
         if low:
             pad = 0.1 * max(max(high) - min(low), 1e-9)
             value_ax.set_ylim(min(low) - pad, max(high) + pad)
+        sigma_ax.yaxis.set_minor_locator(NullLocator())  # log minor ticks cost more to draw than they say
         for ax in (value_ax, sigma_ax):
             if still_end is not None:
                 ax.axvspan(t[0], still_end, color="#999999", alpha=0.15, lw=0)
