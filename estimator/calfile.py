@@ -152,8 +152,9 @@ class CalibrationFile:
             raise ResultFileError(f"{where}: a calibration file must be a JSON object")
         block = doc.get(CALIBRATION_KEY)
         if not isinstance(block, dict):
-            raise ResultFileError(f"{where}: missing key '{CALIBRATION_KEY}' (is this a bare result file? "
-                                  f"make a calibration file from it first)")
+            raise ResultFileError(f"{where}: missing key '{CALIBRATION_KEY}': a bare result, not a calibration "
+                                  f"file (triadcal report RUN.csv --results {where} --serial SN "
+                                  f"--calibration-file CAL.json makes one)")
         if block.get("format") != CALIBRATION_FORMAT:
             raise ResultFileError(f"{where}: key 'calibration.format' is {block.get('format')!r}, "
                                   f"expected {CALIBRATION_FORMAT!r}")
