@@ -44,12 +44,16 @@ class HistoryStore:
     def __init__(self, path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._db = sqlite3.connect(self.path)
         try:
-            self._db = sqlite3.connect(self.path)
             self._db.execute("PRAGMA foreign_keys = ON")
             self._migrate()
         except sqlite3.DatabaseError as exc:
+            self._db.close()
             raise HistoryError(f"{self.path}: not a triadcal history database ({exc})") from None
+        except HistoryError:
+            self._db.close()
+            raise
 
     def close(self) -> None:
         self._db.close()
