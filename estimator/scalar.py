@@ -132,6 +132,11 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     if best is None:
         require_positions(max((d for _, d in candidates), key=len), MIN_POSITIONS, "scalar")
     multiplier, dwells, p, Jw, chi2, dof = best
+    # singular values of the column-normalised Jacobian: about 0.6 or more for a 12-position plan,
+    # below 1e-5 when the gravity directions lie in one plane
+    if np.linalg.svd(Jw / np.linalg.norm(Jw, axis=0), compute_uv=False).min() < 1e-3:
+        raise CalibrationInputError(f"the {len(dwells)} dwell positions do not determine the nine scalar "
+                                    "parameters: the gravity directions must spread over the whole sphere")
 
     cov = np.linalg.inv(Jw.T @ Jw)
     notes = [f"{len(dwells)} dwell positions"

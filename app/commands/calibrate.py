@@ -40,8 +40,11 @@ DWELL_OPTIONS = (
     ("--window-samples", "window_samples", int, "moving-variance window, without angle readings (default 101)"),
     ("--threshold-multiplier", "threshold_multiplier", float,
      "still threshold in multiples of the initial variance (scalar default: sweep 2..10)"),
+    ("--trim-s", "trim_s", float, "time dropped at both ends of each dwell, without angle readings "
+                                  "(default 1 s; imu_tk: 0)"),
     ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
 )
+SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")
 
 
 def register(sub) -> None:
@@ -68,13 +71,13 @@ def _options(args) -> dict:
     for flag, dest, _, _ in DWELL_OPTIONS:
         value = getattr(args, dest, None)
         if value is not None:
-            if value <= 0 or (dest == "first_samples" and value < 2):
+            if value < 0 or (value == 0 and dest != "trim_s") or (dest == "first_samples" and value < 2):
                 raise CliError(f"{flag} must be positive (first samples: at least 2), got {value:g}")
             options[dest] = value
     if getattr(args, "detector", None) is not None:
         options["detector"] = args.detector
     if args.method == "static":
-        for key in ("detector", "init_still_s", "window_samples", "threshold_multiplier"):
+        for key in SCALAR_ONLY:
             if options.pop(key, None) is not None:
                 raise CliError(f"--{key.replace('_', '-')} applies to the scalar method only: "
                                "the static method finds its dwells from the angle readings")

@@ -12,7 +12,7 @@ from estimator.model import ARCMIN
 from estimator.runfile import RunData, read_run
 from estimator.scalar import calibrate_scalar
 from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import StaticPlan
+from estimator.trajectory import StaticPlan, angles_for_up_direction
 from estimator.triad_frame import axis_sensitivities, inter_axis_angles_arcmin, sensitivity_matrix, \
     to_scalar_convention
 
@@ -104,6 +104,17 @@ def test_counts_run_scales_K_and_W0_and_keeps_the_angles():
 def test_six_positions_are_too_few():
     sim = static_run(4, trajectory=StaticPlan.standard(6, dwell_s=20.0))
     with pytest.raises(CalibrationInputError, match=r"found 6 dwell position\(s\); the scalar method needs at least 10"):
+        calibrate_scalar(sim.run)
+
+
+def test_gravity_directions_in_one_plane_are_refused():
+    ups = [(np.cos(a), np.sin(a), 0.0) for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)]
+    positions, lambda2 = [], 0.0
+    for up in ups:
+        lambda1, lambda2 = angles_for_up_direction(up, lambda2)
+        positions.append((lambda1, lambda2))
+    sim = static_run(5, trajectory=StaticPlan(tuple(positions), dwell_s=20.0))
+    with pytest.raises(CalibrationInputError, match="must spread over the whole sphere"):
         calibrate_scalar(sim.run)
 
 

@@ -1,4 +1,5 @@
 """The standard (static) method against the simulator's truth and against first-order physics."""
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -6,9 +7,11 @@ import pytest
 
 from estimator.dwell import CalibrationInputError, find_dwells
 from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from estimator.results import CalibrationResult
 from estimator.runfile import RunData
 from estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
 from estimator.static import calibrate_static
+from estimator.tables import Nominal
 from estimator.trajectory import StaticPlan
 
 
@@ -50,6 +53,14 @@ def test_noise_free_run_recovers_the_model_exactly_with_nonlinearity():
         truth = sim.truth.flat()[name]
         if value is not None:
             assert value == pytest.approx(truth, abs=1e-7 * max(1.0, abs(truth))), name
+
+
+def test_result_round_trips_through_its_json_with_nulls_and_nominal():
+    result = calibrate_static(static_run(7, positions=6).run)
+    back = CalibrationResult.from_json(json.loads(json.dumps(result.to_json())))
+    assert back.flat() == result.flat() and back.flat_sigma() == result.flat_sigma()
+    assert back.values.nonlinearity_per_g[0][1] is None and back.values.stand is None
+    assert Nominal.from_result(back) == Nominal.from_result(result) == Nominal((174.0,) * 3, (1500.0,) * 3)
 
 
 def test_six_faces_do_not_excite_the_cross_terms():
