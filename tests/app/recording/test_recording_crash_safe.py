@@ -111,3 +111,15 @@ def test_not_a_recording_is_a_clear_error(tmp_path):
     rec.finish(status="fault", message="stand: limit")
     with pytest.raises(RecordingError, match=r"no samples recorded \(stand: limit\)"):
         recording_to_run(read_recording(tmp_path / "empty"))
+
+
+def test_cli_shows_and_exports_an_interrupted_recording(tmp_path, capsys):
+    from app.cli import main
+
+    small_recording(tmp_path / "rec")  # no footer: cut short
+    assert main(["recording", str(tmp_path / "rec"), "--export", str(tmp_path / "out.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "interrupted" in out and "100 samples" in out and "1 samples" in out and "(marked incomplete)" in out
+    assert read_run(tmp_path / "out.csv").meta.extra["recording"]["complete"] is False
+    assert main(["recording", str(tmp_path / "nowhere")]) == 2
+    assert "header.json: missing" in capsys.readouterr().err
