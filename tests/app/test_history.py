@@ -120,3 +120,9 @@ def test_the_command_names_what_is_wrong(tmp_path, capsys, argv, message):
     assert main([*argv, "--db", str(db)]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_a_database_path_that_cannot_be_opened_is_named(tmp_path, capsys):
+    (tmp_path / "plain-file").write_text("")
+    assert main(["history", "SN-1", "--db", str(tmp_path / "plain-file" / "h.sqlite")]) == 2
+    assert "cannot open the history database" in capsys.readouterr().err
