@@ -1,0 +1,253 @@
+"""The session controller: devices, the one running job, the live data and the results.
+
+The main window and the wizard both drive it; it owns every worker thread and stops
+them on shutdown (quit + wait), so no QThread outlives the window.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+from PySide6.QtCore import QObject, Signal
+
+from estimator.dynamic import DynamicCalibrator
+from estimator.requirements import StandRequirements, stand_requirements
+from estimator.results import CalibrationResult
+from estimator.runfile import LevelCheck, RunData, RunMeta
+from estimator.static import calibrate_static
+from estimator.trajectory import HarmonicLaw, StaticPlan
+from plugins.manager import PluginSet
+
+from .devices import ConnectedDevices
+from .estimate_history import EstimateHistory
+from .jobs import acquire_profile
+from .live_buffer import LiveBuffer
+from .presentation import Nominal
+from .profile import DeviceChoice, Profile
+from .workers import WorkerThread
+
+LIVE_WINDOW_S = 60.0
+
+
+@dataclass
+class SessionSettings:
+    """Page 1 of the wizard, and what the later pages add."""
+
+    operator: str = ""
+    serial: str = ""
+    K_nominal: tuple[float, float, float] = (174.0, 174.0, 174.0)
+    W0_nominal: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
+    R_nominal_mm: tuple[float, float, float] = (133.0, 25.0, 36.0)
+    accuracy_class_mg: float = 10.0
+    range_g: float = 2.0
+    known_dR_mm: tuple[float, float, float] | None = None  # the fixture's known chip offset, if given
+    level_check: LevelCheck | None = None
+    static_plan: StaticPlan | None = None
+    dynamic_law: HarmonicLaw | None = None
+
+    @classmethod
+    def from_profile(cls, profile: Profile) -> "SessionSettings":
+        s = profile.session
+        return cls(K_nominal=tuple(s.get("K_nominal_mV_per_g", (174.0,) * 3)),
+                   W0_nominal=tuple(s.get("W0_nominal_mV", (1500.0,) * 3)),
+                   R_nominal_mm=tuple(s.get("R_nominal_mm", (133.0, 25.0, 36.0))),
+                   accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)))
+
+    @property
+    def nominal(self) -> Nominal:
+        return Nominal(self.K_nominal, self.W0_nominal)
+
+    def meta(self) -> RunMeta:
+        return RunMeta(R_nominal_mm=self.R_nominal_mm, K_nominal_mV_per_g=self.K_nominal,
+                       W0_nominal_mV=self.W0_nominal, level_check=self.level_check,
+                       extra={"session": {"operator": self.operator, "serial": self.serial,
+                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g}})
+
+    def requirement(self, peak_rate_deg_s: float = 75.0) -> StandRequirements:
+        return stand_requirements(self.accuracy_class_mg, self.range_g, peak_rate_deg_s)
+
+
+@dataclass
+class SessionResults:
+    runs: dict[str, RunData] = field(default_factory=dict)        # "static", "dynamic"
+    results: dict[str, CalibrationResult] = field(default_factory=dict)
+    histories: dict[str, object] = field(default_factory=dict)    # the dynamic filter's history
+
+
+class SessionController(QObject):
+    log = Signal(str)
+    busy_changed = Signal(bool)
+    connected_changed = Signal(bool)
+    readout = Signal(object, object)       # angles (deg, 2), outputs (mV, 3)
+    progress = Signal(str, float, float)   # what runs, elapsed s, total s
+    results_changed = Signal()
+    job_finished = Signal(str, bool, str)  # name, succeeded, message
+
+    def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None, parent=None):
+        super().__init__(parent)
+        self.plugins = plugins
+        self.profile = profile
+        self.instant = profile.instant if instant is None else instant
+        self.devices: ConnectedDevices | None = None
+        self.settings = SessionSettings.from_profile(profile)
+        self.session = SessionResults()
+        self.buffer = LiveBuffer(120_000)
+        self.estimates = EstimateHistory()
+        self.truth: CalibrationResult | None = None  # known in the virtual lab only
+        self._job: WorkerThread | None = None
+        self._job_name = ""
+        self._on_success: Callable | None = None
+        self._finished_jobs: list[WorkerThread] = []
+        self._phase = ""
+
+    # --- devices ------------------------------------------------------------------
+    def connect_devices(self, choices: dict[str, DeviceChoice] | None = None) -> bool:
+        self.disconnect_devices()
+        choices = choices or self.profile.devices
+        try:
+            self.devices = ConnectedDevices.open(self.plugins.registry, choices, instant=self.instant)
+        except Exception as exc:  # a plugin's failure to open is shown, never raised into Qt
+            self.log.emit(f"connect failed: {exc}")
+            self.connected_changed.emit(False)
+            return False
+        mode = "instant" if self.instant else "real time"
+        self.log.emit(f"connected ({mode}): {self.devices.describe()}")
+        self.connected_changed.emit(True)
+        return True
+
+    def disconnect_devices(self) -> None:
+        if self.devices is None:
+            return
+        self.abort()
+        self.devices.close()
+        self.devices = None
+        self.log.emit("disconnected")
+        self.connected_changed.emit(False)
+
+    # --- jobs -----------------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        return self._job is not None
+
+    def start_job(self, name: str, job: Callable, on_success: Callable[[object], None] | None = None) -> bool:
+        """Run `job(listener)` in a worker thread; one job at a time."""
+        if self._job is not None:
+            self.log.emit(f"{name}: another job is still running")
+            return False
+        thread = WorkerThread(job, name, self.buffer, parent=self)
+        worker = thread.worker
+        # Bound methods of this QObject (it lives in the GUI thread): queued connections.
+        worker.message.connect(self._on_message)
+        worker.latest.connect(self._on_latest)
+        worker.progress.connect(self._on_progress)
+        worker.snapshot.connect(self._on_snapshot)
+        worker.succeeded.connect(self._on_succeeded)
+        worker.failed.connect(self._on_failed)
+        worker.aborted.connect(self._on_aborted)
+        self._job, self._job_name, self._on_success = thread, name, on_success
+        self._phase = name
+        self.busy_changed.emit(True)
+        thread.start()
+        return True
+
+    def set_phase(self, phase: str) -> None:
+        self._phase = phase
+
+    def _on_message(self, text: str) -> None:
+        self.log.emit(text)
+
+    def _on_progress(self, elapsed: float, total: float) -> None:
+        self.progress.emit(self._phase or self._job_name, elapsed, total)
+
+    def _on_snapshot(self, snapshot) -> None:
+        self.estimates.add(snapshot)
+
+    def _on_succeeded(self, result) -> None:
+        self._finish(True, "done", result)
+
+    def _on_failed(self, message: str) -> None:
+        self._finish(False, message)
+
+    def _on_aborted(self) -> None:
+        self._finish(False, "aborted")
+
+    def _finish(self, ok: bool, message: str, result=None) -> None:
+        thread, name, on_success = self._job, self._job_name, self._on_success
+        if thread is None:
+            return
+        thread.thread.wait()  # the worker emitted its outcome last; its thread is ending now
+        self._job = None
+        self._finished_jobs = [thread]  # keep the QObjects alive until the next job
+        if ok and on_success is not None:
+            on_success(result)
+        self.log.emit(f"{name}: {message}")
+        self.busy_changed.emit(False)
+        self.job_finished.emit(name, ok, message)
+
+    def _on_latest(self, t, angles_rad, outputs) -> None:
+        self.readout.emit(angles_rad * 57.29577951308232, outputs)
+
+    def pause(self, paused: bool) -> None:
+        if self._job is not None:
+            self._job.worker.set_paused(paused)
+            self.log.emit("paused" if paused else "resumed")
+
+    def abort(self) -> None:
+        if self._job is not None:
+            self.log.emit(f"{self._job.worker.name}: abort requested")
+            self._job.worker.set_paused(False)
+            self._job.worker.request_stop()
+
+    def shutdown(self) -> None:
+        """Stop every thread (quit + wait) and close the devices: for closeEvent and tests."""
+        if self._job is not None:
+            self._job.stop()
+        for thread in self._finished_jobs:
+            thread.stop()
+        self._job = None
+        if self.devices is not None:
+            self.devices.close()
+            self.devices = None
+
+    # --- the calibration run ---------------------------------------------------------
+    def run_procedures(self, methods: tuple[str, ...]) -> bool:
+        """Run the chosen procedures back to back (static first, as in the seed's Table 5),
+        each calibrated as soon as its recording ends; the dynamic filter runs live."""
+        if self.devices is None:
+            self.log.emit("connect the devices first")
+            return False
+        settings, devices = self.settings, self.devices
+        plans = {"static": settings.static_plan, "dynamic": settings.dynamic_law}
+        missing = [m for m in methods if plans.get(m) is None]
+        if missing or not methods:
+            self.log.emit(f"no plan chosen for {', '.join(missing) or 'any procedure'}")
+            return False
+        self.buffer.clear()
+        self.estimates.clear()
+        self.session = SessionResults()
+        meta = settings.meta()
+
+        def job(listener):
+            out = SessionResults()
+            for method in methods:
+                self._phase = f"{method} procedure"
+                listener.on_message(f"{method} procedure: started")
+                self.buffer.clear()
+                live = DynamicCalibrator(meta) if method == "dynamic" else None
+                run = acquire_profile(devices, plans[method], meta, listener, live, label=method)
+                out.runs[method] = run
+                listener.on_message(f"{method}: estimating from {run.samples} samples")
+                if method == "dynamic":
+                    out.results[method] = live.result()
+                    out.histories[method] = live.history
+                else:
+                    out.results[method] = calibrate_static(run)
+            return out
+
+        return self.start_job("calibration", job, self._take_results)
+
+    def _take_results(self, out: SessionResults) -> None:
+        self.session = out
+        if self.truth is not None:
+            out.results["truth"] = self.truth
+        self.results_changed.emit()

@@ -1,0 +1,123 @@
+"""The device panel: plugin choice per device kind, connection settings, status, live readouts."""
+from __future__ import annotations
+
+import json
+
+from PySide6.QtCore import Signal
+from PySide6.QtWidgets import (QComboBox, QFormLayout, QGridLayout, QGroupBox, QHBoxLayout, QHeaderView, QLabel,
+                               QPushButton, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
+
+from plugins.registry import DEVICE_KINDS, DeviceRegistry
+
+from .profile import DeviceChoice, Profile
+
+
+class DevicePanel(QWidget):
+    connect_requested = Signal()
+    disconnect_requested = Signal()
+
+    def __init__(self, registry: DeviceRegistry, profile: Profile, parent=None):
+        super().__init__(parent)
+        self.registry = registry
+        self.profile = profile
+        self.combos: dict[str, QComboBox] = {}
+        self._settings: dict[str, dict] = {kind: dict(profile.devices[kind].settings) for kind in DEVICE_KINDS}
+        form = QFormLayout()
+        for kind in DEVICE_KINDS:
+            combo = QComboBox()
+            combo.addItems(registry.names(kind))
+            combo.setCurrentText(profile.devices[kind].device)
+            combo.currentTextChanged.connect(lambda _text, k=kind: self._show_settings(k))
+            form.addRow(kind, combo)
+            self.combos[kind] = combo
+        self.kind_shown = QComboBox()
+        self.kind_shown.addItems(DEVICE_KINDS)
+        self.kind_shown.currentTextChanged.connect(self._show_settings)
+        self.settings = QTableWidget(0, 2)
+        self.settings.setHorizontalHeaderLabels(("setting", "value (JSON)"))
+        self.settings.horizontalHeader().setSectionResizeMode(1, QHeaderView.Stretch)
+        self.settings.verticalHeader().setVisible(False)
+        self.settings.itemChanged.connect(self._on_setting_edited)
+        self.connect_button = QPushButton("Connect")
+        self.connect_button.clicked.connect(self.connect_requested)
+        self.disconnect_button = QPushButton("Disconnect")
+        self.disconnect_button.clicked.connect(self.disconnect_requested)
+        self.status = QLabel("not connected")
+        self.status.setWordWrap(True)
+        self.readouts = {name: QLabel("-") for name in ("lambda1", "lambda2", "wx", "wy", "wz")}
+        grid = QGridLayout()
+        for row, (name, label) in enumerate(self.readouts.items()):
+            grid.addWidget(QLabel(name), row, 0)
+            label.setMinimumWidth(110)
+            grid.addWidget(label, row, 1)
+        devices = QGroupBox("Devices")
+        devices.setLayout(form)
+        settings_box = QGroupBox("Connection settings")
+        settings_layout = QVBoxLayout(settings_box)
+        settings_layout.addWidget(self.kind_shown)
+        settings_layout.addWidget(self.settings)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.connect_button)
+        buttons.addWidget(self.disconnect_button)
+        readout_box = QGroupBox("Live readouts")
+        readout_box.setLayout(grid)
+        layout = QVBoxLayout(self)
+        layout.addWidget(devices)
+        layout.addWidget(settings_box, 1)
+        layout.addLayout(buttons)
+        layout.addWidget(self.status)
+        layout.addWidget(readout_box)
+        self._show_settings("stand")
+        self.set_connected(False)
+
+    def choices(self) -> dict[str, DeviceChoice]:
+        out = {}
+        for kind, combo in self.combos.items():
+            defaults = self.registry.get(kind, combo.currentText()).settings
+            settings = {k: v for k, v in self._settings[kind].items() if k in defaults}
+            out[kind] = DeviceChoice(combo.currentText(), settings)
+        return out
+
+    def _show_settings(self, kind: str) -> None:
+        if kind not in self.combos:
+            return
+        self.kind_shown.setCurrentText(kind)
+        defaults = self.registry.get(kind, self.combos[kind].currentText()).settings
+        self.settings.blockSignals(True)
+        self.settings.setRowCount(0)
+        for key, default in defaults.items():
+            if key == "config":  # a SimulationConfig object: set by the virtual lab, not typed in
+                continue
+            row = self.settings.rowCount()
+            self.settings.insertRow(row)
+            name = QTableWidgetItem(key)
+            name.setFlags(name.flags() & ~name.flags().ItemIsEditable)
+            self.settings.setItem(row, 0, name)
+            self.settings.setItem(row, 1, QTableWidgetItem(json.dumps(self._settings[kind].get(key, default))))
+        self.settings.blockSignals(False)
+
+    def _on_setting_edited(self, item: QTableWidgetItem) -> None:
+        if item.column() != 1:
+            return
+        kind = self.kind_shown.currentText()
+        key = self.settings.item(item.row(), 0).text()
+        try:
+            self._settings[kind][key] = json.loads(item.text())
+            self.status.setText(f"{kind} setting {key} = {item.text()}")
+        except json.JSONDecodeError:
+            self.status.setText(f"{kind} setting {key}: not valid JSON: {item.text()!r} (strings need quotes)")
+
+    def set_connected(self, connected: bool, text: str | None = None) -> None:
+        self.connect_button.setEnabled(not connected)
+        self.disconnect_button.setEnabled(connected)
+        for combo in self.combos.values():
+            combo.setEnabled(not connected)
+        self.settings.setEnabled(not connected)
+        if text is not None:
+            self.status.setText(text)
+
+    def show_readout(self, angles_deg, outputs_mV) -> None:
+        for name, value in zip(("lambda1", "lambda2"), angles_deg):
+            self.readouts[name].setText(f"{value:9.3f} deg")
+        for name, value in zip(("wx", "wy", "wz"), outputs_mV):
+            self.readouts[name].setText(f"{value:9.2f} mV")

@@ -1,0 +1,49 @@
+"""The devices of one session, opened from the registry by a profile's choices (Qt-free)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from plugins.api import AccelerometerModule, DeviceContext, LevelInput, ManualClock, MonotonicClock, Stand
+from plugins.registry import DeviceRegistry
+
+from .profile import DeviceChoice
+
+
+@dataclass
+class ConnectedDevices:
+    stand: Stand
+    module: AccelerometerModule
+    level: LevelInput
+    context: DeviceContext
+    choices: dict[str, DeviceChoice] = field(default_factory=dict)
+
+    @classmethod
+    def open(cls, registry: DeviceRegistry, choices: dict[str, DeviceChoice], *, instant: bool = False,
+             seed: int | None = None) -> "ConnectedDevices":
+        """Create and open the stand and module, create the level. Instant mode runs the
+        simulated devices on a manual clock that moves as fast as they are read."""
+        clock = ManualClock() if instant else MonotonicClock()
+        context = DeviceContext(clock=clock, rng=np.random.default_rng(seed), instant=instant)
+        made = {kind: registry.get(kind, choice.device).create(context, **choice.settings)
+                for kind, choice in choices.items()}
+        stand, module = made["stand"], made["module"]
+        stand.open()
+        try:
+            module.open()
+        except Exception:
+            stand.close()
+            raise
+        return cls(stand, module, made["level"], context, dict(choices))
+
+    def close(self) -> None:
+        """Stop and close both streams; safe after a fault."""
+        for action in (self.stand.stop, self.module.stop, self.module.close, self.stand.close):
+            try:
+                action()
+            except Exception:  # closing must reach every device, whatever one of them says
+                pass
+
+    def describe(self) -> str:
+        return ", ".join(f"{kind}: {choice.device}" for kind, choice in self.choices.items())

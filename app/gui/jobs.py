@@ -1,0 +1,155 @@
+"""The wizard's jobs on the devices, Qt-free: each runs in a worker thread and reports to a
+listener (app.gui.workers.Worker, or anything with the same on_* methods and should_stop).
+
+On real-time devices a job waits between reads in its own thread; in instant mode the
+simulated devices move their manual clock on every read, so a job never waits at all.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from estimator.runfile import RunData, RunMeta
+from app.session.runner import ABORTED, ProcedureRunner
+from estimator.trajectory import Trajectory
+from plugins.api import DeviceError, StandState
+
+from .devices import ConnectedDevices
+from .workers import StopRequested
+
+POLL_S = 0.02  # real-time pace between reads
+SETTLE_TIMEOUT_S = 120.0
+
+
+def _pause(devices: ConnectedDevices) -> None:
+    if not devices.context.instant:
+        time.sleep(POLL_S)
+
+
+def _check_stop(devices: ConnectedDevices, listener) -> None:
+    if listener.should_stop():
+        devices.stand.stop()
+        raise StopRequested()
+
+
+@dataclass(frozen=True)
+class StreamCheck:
+    """What the connect-and-check step shows: both streams alive, their rates, the noise."""
+
+    seconds: float
+    output_samples: int
+    angle_samples: int
+    output_rate_hz: float
+    angle_rate_hz: float
+    noise_mg: tuple[float, float, float]  # standard deviation at rest, per axis
+    lost: int
+
+    @property
+    def alive(self) -> bool:
+        return self.output_samples > 1 and self.angle_samples > 1
+
+    def problems(self, nominal_rate_hz: float, max_noise_mg: float = 50.0) -> list[str]:
+        out = []
+        if self.output_samples <= 1:
+            out.append("the accelerometer stream sent no samples")
+        if self.angle_samples <= 1:
+            out.append("the stand's angle stream sent no readings")
+        if self.output_samples > 1 and abs(self.output_rate_hz / nominal_rate_hz - 1) > 0.05:
+            out.append(f"sample rate {self.output_rate_hz:.1f} Hz differs from the module's "
+                       f"{nominal_rate_hz:.1f} Hz by more than 5 %")
+        if any(n > max_noise_mg for n in self.noise_mg):
+            out.append(f"noise {max(self.noise_mg):.1f} mg exceeds {max_noise_mg:g} mg: is the stand still?")
+        return out
+
+
+def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener) -> StreamCheck:
+    """Record both streams for `seconds` with the stand at rest."""
+    module, stand, clock = devices.module, devices.stand, devices.context.clock
+    module.start()
+    module.read_outputs(), stand.read_angles()  # drop what queued before the check
+    start = clock.now()
+    t_out, w_out, t_ang, lost = [], [], [], 0
+    while clock.now() - start < seconds:
+        _check_stop(devices, listener)
+        block = module.read_outputs()
+        angles = stand.read_angles()
+        lost += block.lost + angles.lost
+        t_out.append(block.t_s), w_out.append(block.outputs), t_ang.append(angles.t_s)
+        if len(angles.t_s) and len(block.t_s):
+            listener.on_samples(block.t_s - start, _hold_angles(block.t_s, angles.t_s, angles.angles_rad),
+                                block.outputs)
+        listener.on_progress(clock.now() - start, seconds)
+        _pause(devices)
+    t = np.concatenate(t_out) if t_out else np.empty(0)
+    w = np.vstack(w_out) if w_out else np.empty((0, 3))
+    ta = np.concatenate(t_ang) if t_ang else np.empty(0)
+    rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
+    angle_rate = (len(ta) - 1) / (ta[-1] - ta[0]) if len(ta) > 1 and ta[-1] > ta[0] else 0.0
+    noise = tuple(float(x) for x in (w.std(axis=0) / np.asarray(K_nominal) * 1e3)) if len(w) > 1 else (0.0,) * 3
+    return StreamCheck(seconds, len(t), len(ta), float(rate), float(angle_rate), noise, lost)
+
+
+def _hold_angles(t, t_angles, angles):
+    """Angle readings at times t, linear between readings (held beyond the ends)."""
+    return np.column_stack([np.interp(t, t_angles, angles[:, k]) for k in range(2)])
+
+
+def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: float, listener) -> tuple[float, float]:
+    """Command a move and wait until the stand holds still; returns its angles (rad)."""
+    stand, clock = devices.stand, devices.context.clock
+    stand.move_to(lambda1_rad, lambda2_rad)
+    start = clock.now()
+    listener.on_message(f"moving the stand to lambda1 = {math.degrees(lambda1_rad):.1f} deg, "
+                        f"lambda2 = {math.degrees(lambda2_rad):.1f} deg")
+    while True:
+        _check_stop(devices, listener)
+        devices.module.read_outputs()  # keeps the stream drained (and moves an instant clock)
+        stand.read_angles()
+        status = stand.status()
+        if status.state == StandState.FAULT:
+            raise DeviceError(f"stand fault: {status.fault}")
+        if status.state == StandState.IDLE:
+            return status.angles_rad
+        if clock.now() - start > SETTLE_TIMEOUT_S:
+            stand.stop()
+            raise DeviceError(f"the stand did not reach its position within {SETTLE_TIMEOUT_S:.0f} s")
+        _pause(devices)
+
+
+def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMeta, listener,
+                    estimator=None, label: str = "run") -> RunData:
+    """Run `profile` through the procedure runner (app.session.runner) while the listener
+    gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too.
+    Times in the result start at the profile's start."""
+    runner = ProcedureRunner(devices.stand, devices.module, profile, clock=devices.context.clock,
+                             level_check=meta.level_check, abort=listener.stop_event)
+    chunks = []
+
+    def on_chunk(chunk) -> None:
+        listener.should_stop()  # holds here while paused
+        chunks.append(chunk)
+        listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs)
+        if estimator is not None:
+            snapshot = estimator.update(chunk.t_s, chunk.angles_rad, chunk.outputs)
+            if snapshot is not None:
+                listener.on_snapshot(snapshot)
+        listener.on_progress(min(float(chunk.t_s[-1]), profile.duration_s), profile.duration_s)
+
+    runner.subscribe(on_chunk)
+    listener.on_message(f"{label}: moving to the start, then a profile of {profile.duration_s:.0f} s")
+    outcome = runner.run()
+    if outcome.status == ABORTED:
+        raise StopRequested()
+    if not outcome.complete:
+        raise DeviceError(f"{label}: {outcome.message}")
+    lost = outcome.lost_angles + outcome.lost_outputs
+    listener.on_message(f"{label}: {outcome.message}; {outcome.samples} samples"
+                        + (f", {lost} lost on the links" if lost else ""))
+    extra = dict(meta.extra, lost_samples=lost, devices=devices.describe())
+    meta = RunMeta(meta.R_nominal_mm, meta.K_nominal_mV_per_g, meta.W0_nominal_mV, meta.g_mps2,
+                   meta.level_check, devices.module.unit, extra)
+    return RunData(np.concatenate([c.t_s for c in chunks]), np.vstack([c.angles_rad for c in chunks]),
+                   np.vstack([c.outputs for c in chunks]), meta)

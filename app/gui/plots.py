@@ -1,0 +1,179 @@
+"""Live plots: raw streams (outputs, angles, rates) and estimates converging with ±sigma bands.
+
+Both widgets only draw what they are handed; the redraw timer of the owner copies the
+data out of the live buffer or the filter's history. Long traces rely on pyqtgraph's
+peak downsampling and clip-to-view, set on the PlotItem (addItem would overwrite a
+curve's own settings), with the x range set by hand (clip-to-view needs x auto-range off).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtGui import QColor
+
+from .presentation import GROUPS, LABELS, Nominal, sigma_to_display, to_display
+
+AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
+EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
+REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
+
+pg.setConfigOptions(antialias=False, background="w", foreground="k")
+
+
+def _colours(count: int):
+    return (AXIS_COLOURS + EXTRA_COLOURS)[:count]
+
+
+def _prepare(plot: pg.PlotItem, title: str, y_label: str) -> None:
+    plot.setTitle(title, size="9pt")
+    plot.setLabel("left", y_label)
+    plot.showGrid(x=True, y=True, alpha=0.25)
+    plot.setDownsampling(auto=True, mode="peak")
+    plot.setClipToView(True)
+    plot.enableAutoRange(x=False, y=True)
+    plot.addLegend(offset=(-4, 4), labelTextSize="8pt", verSpacing=-6)
+
+
+class RegimeMarks:
+    """Shaded regime I (still) and regime II (oscillation) spans on a set of plots."""
+
+    def __init__(self, plots):
+        self._plots = plots
+        self._items: list = []
+
+    def set(self, spans: list[tuple[float, float, str]]) -> None:
+        for plot, item in self._items:
+            plot.removeItem(item)
+        self._items = []
+        for plot in self._plots:
+            for start, end, regime in spans:
+                region = pg.LinearRegionItem((start, end), movable=False, brush=REGIME_BRUSH.get(regime),
+                                             pen=pg.mkPen(None))
+                region.setZValue(-10)
+                label = pg.InfLineLabel(region.lines[0], regime, position=0.96, anchors=[(-0.2, 0), (-0.2, 0)])
+                label.setColor("#555")
+                plot.addItem(region, ignoreBounds=True)
+                self._items.append((plot, region))
+
+
+class TracePlots(pg.GraphicsLayoutWidget):
+    """Outputs (mV), stand angles (deg) and rates (deg/s) over a moving time window."""
+
+    def __init__(self, window_s: float = 60.0, parent=None):
+        super().__init__(parent)
+        self.window_s = window_s
+        specs = [("accelerometer outputs", "mV", ("wx", "wy", "wz")),
+                 ("stand angles (readings)", "deg", ("lambda1", "lambda2")),
+                 ("stand rates", "deg/s", ("lambda1'", "lambda2'"))]
+        self.plots: list[pg.PlotItem] = []
+        self.curves: list[pg.PlotDataItem] = []
+        for row, (title, unit, names) in enumerate(specs):
+            plot = self.addPlot(row=row, col=0)
+            _prepare(plot, title, unit)
+            if self.plots:
+                plot.setXLink(self.plots[0])
+            for name, colour in zip(names, _colours(len(names))):
+                self.curves.append(plot.plot(pen=pg.mkPen(colour, width=1), name=name))
+            self.plots.append(plot)
+        self.plots[-1].setLabel("bottom", "time", "s")
+        self.regimes = RegimeMarks(self.plots)
+
+    def show_samples(self, data: np.ndarray) -> None:
+        """Columns of app.gui.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz."""
+        if len(data) == 0:
+            for curve in self.curves:
+                curve.clear()
+            return
+        t = data[:, 0]
+        columns = (5, 6, 7, 1, 2, 3, 4)
+        for curve, col in zip(self.curves, columns):
+            curve.setData(t, data[:, col])
+        end = float(t[-1])
+        self.plots[0].setXRange(max(float(t[0]), end - self.window_s), end, padding=0.0)
+
+
+class EstimatePlots(pg.GraphicsLayoutWidget):
+    """The seed's Figs. 6-11 live: each group of estimates with its ±1-sigma band, and the
+    sigma curves on a log scale. Optional truth lines for the virtual lab."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.plots: dict[str, pg.PlotItem] = {}
+        self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
+        self.sigma_curves: dict[str, pg.PlotDataItem] = {}
+        self._truth_lines: list = []
+        cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
+        for index, (title, names) in enumerate(cells):
+            plot = self.addPlot(row=index // 3, col=index % 3)
+            _prepare(plot, title, "")
+            plot.enableAutoRange(x=True, y=True)
+            plot.setLabel("bottom", "time", "s")
+            self.plots[title] = plot
+            for name, colour in zip(names, _colours(len(names))):
+                pen = pg.mkPen(colour, width=1)
+                band_pen = pg.mkPen(QColor(colour).lighter(150), width=1)
+                upper = plot.plot(pen=band_pen)
+                lower = plot.plot(pen=band_pen)
+                fill = QColor(colour)
+                fill.setAlpha(40)
+                plot.addItem(pg.FillBetweenItem(upper, lower, brush=fill))
+                centre = plot.plot(pen=pen, name=LABELS[name])
+                self.curves[name] = (centre, upper, lower)
+        self.sigma_plot = self.plots["sigma (1-sigma, report units)"]
+        self.sigma_plot.setLogMode(y=True)
+        for title, names in GROUPS.items():
+            for name, colour in zip(names, _colours(len(names))):
+                self.sigma_curves[name] = self.sigma_plot.plot(pen=pg.mkPen(colour, width=1))
+        self.regimes = RegimeMarks(list(self.plots.values()))
+
+    def clear(self) -> None:
+        for centre, upper, lower in self.curves.values():
+            centre.clear(), upper.clear(), lower.clear()
+        for curve in self.sigma_curves.values():
+            curve.clear()
+
+    def show_history(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
+                     nominal: Nominal) -> None:
+        """The filter's history: times (k,), flat names (p), values and sigmas (k, p) with NaN
+        where a value is not (yet) estimated."""
+        if len(t) == 0:
+            self.clear()
+            return
+        index = {name: i for i, name in enumerate(names)}
+        for name, (centre, upper, lower) in self.curves.items():
+            if name not in index:
+                continue
+            v = _column_to_display(name, values[:, index[name]], nominal, to_display)
+            s = _column_to_display(name, sigma[:, index[name]], nominal, sigma_to_display)
+            finite = np.isfinite(v)
+            centre.setData(t[finite], v[finite])
+            band = finite & np.isfinite(s)
+            upper.setData(t[band], (v + s)[band])
+            lower.setData(t[band], (v - s)[band])
+            positive = band & (s > 0)
+            self.sigma_curves[name].setData(t[positive], s[positive])
+
+    def show_truth(self, truth: dict[str, float | None], nominal: Nominal) -> None:
+        """Dashed lines at the true values (virtual lab)."""
+        for plot, line in self._truth_lines:
+            plot.removeItem(line)
+        self._truth_lines = []
+        for title, names in GROUPS.items():
+            for name, colour in zip(names, _colours(len(names))):
+                value = to_display(name, truth.get(name), nominal)
+                if value is None:
+                    continue
+                line = pg.InfiniteLine(value, angle=0, pen=pg.mkPen(colour, width=1, style=pg.QtCore.Qt.DashLine))
+                self.plots[title].addItem(line)
+                self._truth_lines.append((self.plots[title], line))
+
+
+def _column_to_display(name, column, nominal, convert) -> np.ndarray:
+    out = np.full(len(column), np.nan)
+    finite = np.isfinite(column)
+    if finite.any():
+        # The conversions are affine per name: apply them to the finite part at once.
+        zero = convert(name, 0.0, nominal)
+        one = convert(name, 1.0, nominal)
+        out[finite] = zero + (one - zero) * column[finite]
+    return out

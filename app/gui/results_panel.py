@@ -1,0 +1,104 @@
+"""The results panel: estimates ± sigma with pass/fail, and static vs dynamic side by side."""
+from __future__ import annotations
+
+from PySide6.QtGui import QBrush, QColor
+from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
+
+from estimator.requirements import StandRequirements
+from estimator.results import CalibrationResult
+
+from .comparison import comparison_rows, judge, lever_arm_check, overall
+from .presentation import LABELS, UNITS, Nominal, format_value
+
+PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
+METHOD_ORDER = ("static", "scalar", "dynamic", "truth")
+
+
+def _table(headers) -> QTableWidget:
+    table = QTableWidget(0, len(headers))
+    table.setHorizontalHeaderLabels(headers)
+    table.verticalHeader().setVisible(False)
+    table.setEditTriggers(QTableWidget.NoEditTriggers)
+    table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
+    table.horizontalHeader().setStretchLastSection(True)
+    table.setAlternatingRowColors(True)
+    return table
+
+
+def _set_row(table: QTableWidget, cells, colour: QColor | None = None, colour_column: int | None = None) -> None:
+    row = table.rowCount()
+    table.insertRow(row)
+    for col, text in enumerate(cells):
+        item = QTableWidgetItem(text)
+        if colour is not None and col == colour_column:
+            item.setForeground(QBrush(colour))
+        table.setItem(row, col, item)
+
+
+class ResultsPanel(QWidget):
+    """Shows one or more CalibrationResults. `verdict` tells the overall pass/fail."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.summary = QLabel("no results yet")
+        self.summary.setWordWrap(True)
+        self.estimates = _table(("method", "parameter", "estimate ± 1-sigma", "unit", "required 1-sigma", "verdict"))
+        self.comparison_title = QLabel("")
+        self.comparison = _table(("parameter", "unit"))
+        self.lever_arm = QLabel("")
+        self.lever_arm.setWordWrap(True)
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.summary)
+        layout.addWidget(self.estimates, 3)
+        layout.addWidget(self.comparison_title)
+        layout.addWidget(self.comparison, 2)
+        layout.addWidget(self.lever_arm)
+        self.verdicts: dict[str, bool] = {}
+
+    def show_results(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
+                     known_dR_mm=None) -> None:
+        self.estimates.setRowCount(0)
+        self.verdicts = {}
+        measured = [m for m in METHOD_ORDER if m in results and m != "truth"]
+        for method in measured:
+            verdicts = judge(results[method], nominal, requirement)
+            self.verdicts[method] = overall(verdicts)
+            for v in verdicts:
+                limit = "-" if v.limit is None else f"{v.limit:.3g}"
+                colour = {"pass": PASS, "FAIL": FAIL, "not observable": FAIL}.get(v.status)
+                _set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
+                                          limit, v.status), colour, 5)
+        parts = [f"{m}: {'PASS' if ok else 'FAIL'}" for m, ok in self.verdicts.items()]
+        self.summary.setText(
+            f"Requirement for a {requirement.accuracy_class_mg:g} mg triad, ±{requirement.range_g:g} g: "
+            f"dW0 {requirement.dW0_mg:.2g} mg, dK {requirement.dK_percent:.2g} %, angles "
+            f"{requirement.dalpha_arcmin:.2g}', dR {requirement.dR_mm:.2g} mm (1-sigma).   "
+            + ("   ".join(parts) if parts else "no results yet"))
+        self._show_comparison(results)
+        self.lever_arm.setText("")
+        if "dynamic" in results and known_dR_mm is not None:
+            check = lever_arm_check(results["dynamic"], known_dR_mm, requirement.dR_mm)
+            if check is not None:
+                self.lever_arm.setText(check.text())
+                self.lever_arm.setStyleSheet(f"color: {(PASS if check.passed else FAIL).name()}")
+
+    def _show_comparison(self, results: dict[str, CalibrationResult]) -> None:
+        methods = tuple(m for m in ("static", "dynamic", "truth") if m in results)
+        pair = len([m for m in methods if m != "truth"]) == 2
+        self.comparison.setVisible(len(methods) >= 2)
+        self.comparison_title.setVisible(len(methods) >= 2)
+        if len(methods) < 2:
+            return
+        first_two = methods[:2]
+        headers = ["parameter", "unit", *methods, f"{first_two[1]} - {first_two[0]}"]
+        self.comparison.setColumnCount(len(headers))
+        self.comparison.setHorizontalHeaderLabels(headers)
+        self.comparison.setRowCount(0)
+        self.comparison_title.setText("Side by side (seed Table 5 form)" + ("" if pair else " against the truth"))
+        for row in comparison_rows(results, methods):
+            cells = [row.label, row.unit]
+            for m in methods:
+                cells.append(format_value(row.values[m], row.sigmas[m] if m != "truth" else None, 2)
+                             if row.values[m] is not None else "-")
+            cells.append("-" if row.difference is None else f"{row.difference:+.2f}")
+            _set_row(self.comparison, cells)

@@ -1,0 +1,49 @@
+"""The run panel: which procedure runs, its progress with the time left, pause and abort."""
+from __future__ import annotations
+
+from PySide6.QtCore import Signal
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
+
+
+class RunPanel(QWidget):
+    abort_requested = Signal()
+    pause_toggled = Signal(bool)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.procedure = QLabel("no run")
+        self.procedure.setMinimumWidth(220)
+        self.bar = QProgressBar()
+        self.bar.setRange(0, 1000)
+        self.bar.setTextVisible(False)
+        self.time_left = QLabel("")
+        self.time_left.setMinimumWidth(150)
+        self.pause = QPushButton("Pause")
+        self.pause.setCheckable(True)
+        self.pause.toggled.connect(self._on_pause)
+        self.abort = QPushButton("Abort")
+        self.abort.clicked.connect(self.abort_requested)
+        layout = QHBoxLayout(self)
+        layout.setContentsMargins(6, 2, 6, 2)
+        for w in (self.procedure, self.bar, self.time_left, self.pause, self.abort):
+            layout.addWidget(w)
+        layout.setStretch(1, 1)
+        self.set_running(False)
+
+    def _on_pause(self, paused: bool) -> None:
+        self.pause.setText("Resume" if paused else "Pause")
+        self.pause_toggled.emit(paused)
+
+    def set_running(self, running: bool, procedure: str | None = None) -> None:
+        if procedure is not None:
+            self.procedure.setText(procedure)
+        self.pause.setEnabled(running)
+        self.abort.setEnabled(running)
+        if not running:
+            self.pause.setChecked(False)
+
+    def show_progress(self, elapsed_s: float, total_s: float) -> None:
+        fraction = 0.0 if total_s <= 0 else min(1.0, elapsed_s / total_s)
+        self.bar.setValue(int(round(fraction * 1000)))
+        left = max(0.0, total_s - elapsed_s)
+        self.time_left.setText(f"{elapsed_s:5.0f} s of {total_s:.0f} s, {left:.0f} s left")

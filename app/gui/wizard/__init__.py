@@ -1,0 +1,43 @@
+"""The calibration wizard: one page per step, each with an instruction and a check before Next."""
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QWizard
+
+from .connect_page import ConnectPage
+from .level_pages import ExtraStepPage, LevelHomePage
+from .procedures_page import ProceduresPage
+from .results_page import ResultsPage
+from .run_page import RunPage
+from .save_page import SavePage
+from .session_page import SessionPage
+
+PAGE_NAMES = ("session", "connect", "level", "extra", "procedures", "run", "results", "save")
+
+
+class CalibrationWizard(QWizard):
+    """Embedded in the main window's dock (a widget, not a dialog), beside the live plots."""
+
+    def __init__(self, controller, main_window=None, save_folder=None):
+        super().__init__(main_window)
+        self.setWindowFlags(Qt.Widget)
+        self.setWizardStyle(QWizard.ClassicStyle)
+        self.setOption(QWizard.NoCancelButton, True)
+        self.setOption(QWizard.NoBackButtonOnLastPage, True)
+        choices = main_window.device_panel.choices if main_window is not None else lambda: controller.profile.devices
+        pages = (SessionPage(controller), ConnectPage(controller, choices), LevelHomePage(controller),
+                 ExtraStepPage(controller), ProceduresPage(controller), RunPage(controller), ResultsPage(controller),
+                 SavePage(controller, save_folder))
+        self._pages = dict(zip(PAGE_NAMES, pages))
+        for page in pages:
+            self.addPage(page)
+        controller.busy_changed.connect(self._on_busy)
+        self.setMinimumWidth(560)
+
+    def page_by_name(self, name: str):
+        return self._pages[name]
+
+    def _on_busy(self, busy: bool) -> None:
+        # Back is off while a job runs: no step may change the devices under it.
+        self.button(QWizard.BackButton).setEnabled(not busy)
+        self.currentPage().completeChanged.emit()

@@ -1,0 +1,76 @@
+"""What every wizard page shares: an instruction, a check line, and jobs run by the controller."""
+from __future__ import annotations
+
+from typing import Callable
+
+from PySide6.QtWidgets import QDoubleSpinBox, QHBoxLayout, QLabel, QWidget, QWizardPage
+
+from ..controller import SessionController
+
+OK_STYLE, BAD_STYLE, NEUTRAL_STYLE = "color: #1b7f3b", "color: #b00020", "color: #444"
+
+
+class StepPage(QWizardPage):
+    """A page with a title, an instruction and a check line; subclasses define is_done()."""
+
+    def __init__(self, controller: SessionController, title: str, instruction: str):
+        super().__init__()
+        self.controller = controller
+        self.setTitle(title)
+        self.setSubTitle(instruction)
+        self.check = QLabel("")
+        self.check.setWordWrap(True)
+        self._pending: dict[str, Callable[[bool, str], None]] = {}
+        controller.job_finished.connect(self._on_job_finished)
+
+    def set_check(self, text: str, ok: bool | None) -> None:
+        self.check.setText(text)
+        self.check.setStyleSheet({True: OK_STYLE, False: BAD_STYLE, None: NEUTRAL_STYLE}[ok])
+        self.completeChanged.emit()
+
+    def run_job(self, name: str, job, on_success: Callable[[object], None],
+                on_done: Callable[[bool, str], None] | None = None) -> bool:
+        """Start a controller job; on_success gets its result in the GUI thread."""
+        started = self.controller.start_job(name, job, on_success)
+        if started:
+            self._pending[name] = on_done or (lambda ok, message: None)
+            self.set_check(f"{name}: running...", None)
+        return started
+
+    def _on_job_finished(self, name: str, ok: bool, message: str) -> None:
+        callback = self._pending.pop(name, None)
+        if callback is None:
+            return
+        if not ok:
+            self.set_check(f"{name}: {message}", False)
+        callback(ok, message)
+        self.completeChanged.emit()
+
+    def is_done(self) -> bool:
+        return True
+
+    def isComplete(self) -> bool:
+        return not self.controller.busy and self.is_done()
+
+
+def spin(value: float, low: float, high: float, decimals: int = 2, suffix: str = "", step: float = 1.0):
+    box = QDoubleSpinBox()
+    box.setRange(low, high)
+    box.setDecimals(decimals)
+    box.setSingleStep(step)
+    box.setValue(value)
+    if suffix:
+        box.setSuffix(f" {suffix}")
+    return box
+
+
+def triple(values, low, high, decimals=2, suffix=""):
+    """Three spin boxes in a row (x, y, z) and a getter."""
+    row = QWidget()
+    layout = QHBoxLayout(row)
+    layout.setContentsMargins(0, 0, 0, 0)
+    boxes = [spin(v, low, high, decimals, suffix) for v in values]
+    for axis, box in zip("xyz", boxes):
+        layout.addWidget(QLabel(axis))
+        layout.addWidget(box, 1)
+    return row, lambda: tuple(b.value() for b in boxes), boxes

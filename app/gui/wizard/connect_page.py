@@ -1,0 +1,63 @@
+"""Step 2: connect the devices and check both streams: alive, sample rate, noise at rest."""
+from __future__ import annotations
+
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout
+
+from ..jobs import stream_check
+from .common import StepPage
+
+CHECK_SECONDS = 2.0
+
+
+class ConnectPage(StepPage):
+    def __init__(self, controller, device_choices):
+        super().__init__(controller, "2. Connect and check", (
+            "Choose the devices in the Devices panel (the simulated ones by default), press Connect, "
+            f"then Check streams: the app records {CHECK_SECONDS:g} s with the stand at rest and checks that both "
+            "streams are alive, the sample rate and the noise level."))
+        self._choices = device_choices
+        self.connect_button = QPushButton("Connect")
+        self.connect_button.clicked.connect(self._connect)
+        self.check_button = QPushButton("Check streams")
+        self.check_button.clicked.connect(self._check)
+        self.report = QLabel("")
+        self.report.setWordWrap(True)
+        self.result = None
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.connect_button)
+        buttons.addWidget(self.check_button)
+        buttons.addStretch(1)
+        layout = QVBoxLayout(self)
+        layout.addLayout(buttons)
+        layout.addWidget(self.report)
+        layout.addStretch(1)
+        layout.addWidget(self.check)
+        controller.connected_changed.connect(self._on_connected)
+        self._on_connected(controller.devices is not None)
+
+    def _on_connected(self, connected: bool) -> None:
+        self.check_button.setEnabled(connected)
+        self.result = None
+        self.set_check("connected: now check the streams" if connected else "not connected", None)
+
+    def _connect(self) -> None:
+        self.controller.connect_devices(self._choices())
+
+    def _check(self) -> None:
+        devices, K = self.controller.devices, self.controller.settings.K_nominal
+        self.run_job("stream check", lambda listener: stream_check(devices, CHECK_SECONDS, K, listener), self._show)
+
+    def _show(self, result) -> None:
+        self.result = result
+        rate = self.controller.devices.module.sample_rate_hz
+        noise = ", ".join(f"{n:.1f}" for n in result.noise_mg)
+        self.report.setText(
+            f"accelerometer stream: {result.output_samples} samples, {result.output_rate_hz:.1f} Hz "
+            f"(module says {rate:g} Hz)\nangle stream: {result.angle_samples} readings, "
+            f"{result.angle_rate_hz:.1f} Hz\nnoise at rest (x, y, z): {noise} mg per sample; lost samples: "
+            f"{result.lost}")
+        problems = result.problems(rate)
+        self.set_check("streams OK" if not problems else "; ".join(problems), not problems)
+
+    def is_done(self) -> bool:
+        return self.result is not None and not self.result.problems(self.controller.devices.module.sample_rate_hz)

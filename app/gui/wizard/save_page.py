@@ -1,0 +1,115 @@
+"""Step 8: save the calibration file, the report and the raw recordings (in a worker: file I/O)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
+                               QPushButton, QVBoxLayout)
+
+from estimator.calfile import CalibrationFile, CalibrationRecord
+from estimator.runfile import write_run
+
+from .common import StepPage
+
+
+def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: str, session, settings,
+                 what: dict[str, bool], listener) -> list[Path]:
+    """Write what was asked for; returns the paths written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    stem = serial.replace("/", "_").replace(" ", "_") or "module"
+    measured = {m: r for m, r in session.results.items() if m != "truth"}
+    if what.get("recording"):
+        for method, run in session.runs.items():
+            path = folder / f"{stem}-{method}-run.csv"
+            write_run(path, run)
+            written += [path, path.with_suffix(".json")]
+        for method, history in session.histories.items():
+            path = folder / f"{stem}-{method}-history.csv"
+            history.to_csv(path)
+            written.append(path)
+    for method, result in session.results.items():
+        path = folder / f"{stem}-{method}-result.json"
+        result.save(path)
+        written.append(path)
+    if what.get("calibration"):
+        run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
+        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
+        written.append(CalibrationFile(measured[chosen], record).save(folder / f"{stem}.cal.json"))
+    if what.get("report"):
+        from app.report.build import build_report
+
+        run = session.runs.get("dynamic") or session.runs.get("static")
+        info = {"serial": serial, "operator": operator, "stand": stand,
+                "history": session.histories.get("dynamic")}
+        written.append(build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
+                                    session=info, requirement=settings.requirement()))
+    for path in written:
+        listener.on_message(f"saved {path}")
+    return written
+
+
+class SavePage(StepPage):
+    def __init__(self, controller, default_folder: Path | None = None):
+        super().__init__(controller, "8. Save", (
+            "Choose a folder and what to save: the calibration file (the module's parameters with the firmware form "
+            "f = C (W - b)), the PDF report and the raw recordings. The results of each method are always saved."))
+        self.folder = QLineEdit(str(default_folder or Path.home() / "triadcal"))
+        browse = QPushButton("Browse...")
+        browse.clicked.connect(self._browse)
+        self.source = QComboBox()
+        self.calibration = QCheckBox("calibration file")
+        self.report = QCheckBox("report (PDF)")
+        self.recording = QCheckBox("raw recordings (run format) and the filter's history")
+        for box in (self.calibration, self.report, self.recording):
+            box.setChecked(True)
+        self.save_button = QPushButton("Save")
+        self.save_button.clicked.connect(self._save)
+        self.files = QLabel("")
+        self.files.setWordWrap(True)
+        self.saved: list[Path] = []
+        folder_row = QHBoxLayout()
+        folder_row.addWidget(self.folder, 1)
+        folder_row.addWidget(browse)
+        form = QFormLayout()
+        form.addRow("folder", folder_row)
+        form.addRow("calibration from", self.source)
+        layout = QVBoxLayout(self)
+        layout.addLayout(form)
+        for box in (self.calibration, self.report, self.recording):
+            layout.addWidget(box)
+        row = QHBoxLayout()
+        row.addWidget(self.save_button)
+        row.addStretch(1)
+        layout.addLayout(row)
+        layout.addWidget(self.files)
+        layout.addStretch(1)
+        layout.addWidget(self.check)
+
+    def initializePage(self) -> None:
+        methods = [m for m in ("dynamic", "static") if m in self.controller.session.results]
+        self.source.clear()
+        self.source.addItems(methods)
+        self.set_check("press Save", None)
+
+    def _browse(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Folder for the calibration", self.folder.text())
+        if folder:
+            self.folder.setText(folder)
+
+    def _save(self) -> None:
+        c = self.controller
+        what = {"calibration": self.calibration.isChecked(), "report": self.report.isChecked(),
+                "recording": self.recording.isChecked()}
+        args = (Path(self.folder.text()), c.settings.serial, c.settings.operator,
+                c.devices.describe() if c.devices else c.profile.name, self.source.currentText(), c.session,
+                c.settings, what)
+        self.run_job("saving", lambda listener: save_session(*args, listener), self._saved)
+
+    def _saved(self, written: list[Path]) -> None:
+        self.saved = written
+        self.files.setText("\n".join(p.name for p in written))
+        self.set_check(f"saved {len(written)} files in {self.folder.text()}", True)
+
+    def is_done(self) -> bool:
+        return bool(self.saved)

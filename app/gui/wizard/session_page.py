@@ -1,0 +1,69 @@
+"""Step 1: who calibrates which module, its nominal values, the fixture and the accuracy class."""
+from __future__ import annotations
+
+from PySide6.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLineEdit, QVBoxLayout
+
+from .common import StepPage, spin, triple
+
+ACCURACY_CLASSES_MG = (1.0, 3.0, 10.0, 30.0, 100.0)
+
+
+class SessionPage(StepPage):
+    def __init__(self, controller):
+        super().__init__(controller, "1. Session", (
+            "Enter who you are and which module you calibrate, the module's nominal scale factors and biases "
+            "(datasheet), the lever arm R of the fixture and the accuracy class the module must meet."))
+        s = controller.settings
+        self.operator = QLineEdit(s.operator)
+        self.operator.setPlaceholderText("your name")
+        self.serial = QLineEdit(s.serial)
+        self.serial.setPlaceholderText("module serial number")
+        self.K_row, self.K, _ = triple(s.K_nominal, 1.0, 10000.0, 2, "mV/g")
+        self.W0_row, self.W0, _ = triple(s.W0_nominal, -10000.0, 10000.0, 1, "mV")
+        self.R_row, self.R, _ = triple(s.R_nominal_mm, -1000.0, 1000.0, 1, "mm")
+        self.accuracy = QComboBox()
+        self.accuracy.addItems([f"{a:g} mg" for a in ACCURACY_CLASSES_MG])
+        self.accuracy.setCurrentText(f"{s.accuracy_class_mg:g} mg")
+        self.range_g = spin(s.range_g, 0.5, 200.0, 1, "g")
+        self.known_offset = QCheckBox("the fixture's chip offset dR is known (consistency check of the dynamic dR)")
+        self.dR_row, self.dR, _ = triple((-7.0, 15.0, -4.0), -200.0, 200.0, 1, "mm")
+        self.dR_row.setEnabled(False)
+        self.known_offset.toggled.connect(self.dR_row.setEnabled)
+        form = QFormLayout()
+        form.addRow("operator", self.operator)
+        form.addRow("module serial number", self.serial)
+        form.addRow("nominal K", self.K_row)
+        form.addRow("nominal W0", self.W0_row)
+        form.addRow("lever arm R from the fixture", self.R_row)
+        form.addRow("required accuracy class", self.accuracy)
+        form.addRow("measurement range ±", self.range_g)
+        form.addRow(self.known_offset)
+        form.addRow("known dR = -(dH, dW, dL)", self.dR_row)
+        layout = QVBoxLayout(self)
+        layout.addLayout(form)
+        layout.addStretch(1)
+        layout.addWidget(self.check)
+        for edit in (self.operator, self.serial):
+            edit.textChanged.connect(self._update_check)
+        self._update_check()
+
+    def _update_check(self) -> None:
+        missing = [name for name, edit in (("operator", self.operator), ("serial number", self.serial))
+                   if not edit.text().strip()]
+        self.set_check(f"to go on, enter the {' and the '.join(missing)}" if missing else "session complete",
+                       None if missing else True)
+
+    def is_done(self) -> bool:
+        return bool(self.operator.text().strip() and self.serial.text().strip())
+
+    def validatePage(self) -> bool:
+        s = self.controller.settings
+        s.operator, s.serial = self.operator.text().strip(), self.serial.text().strip()
+        s.K_nominal, s.W0_nominal, s.R_nominal_mm = self.K(), self.W0(), self.R()
+        s.accuracy_class_mg = float(self.accuracy.currentText().split()[0])
+        s.range_g = self.range_g.value()
+        s.known_dR_mm = self.dR() if self.known_offset.isChecked() else None
+        r = s.requirement()
+        self.controller.log.emit(f"session: {s.operator}, module {s.serial}, class {s.accuracy_class_mg:g} mg; "
+                                 f"stand must be level within {r.levelling_arcmin:.2g} arcmin")
+        return True

@@ -1,0 +1,136 @@
+"""Workers: Qt-free jobs (acquisition runs, calibrations) run in a QThread, reported by typed signals.
+
+A job is a plain callable `job(listener) -> result` that knows nothing of Qt. It calls
+the listener from its own thread (`samples`, `progress`, `snapshot`, `message`) and
+asks `listener.should_stop()` between chunks. The worker turns those calls into
+queued signals for the GUI thread; what it emits are copies or immutable objects,
+never views of buffers the job reuses. Abort is a threading.Event, since the worker's
+thread is busy inside the job and would not see a queued request until the job ends.
+"""
+from __future__ import annotations
+
+import threading
+import traceback
+from typing import Callable
+
+import numpy as np
+from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
+
+from .live_buffer import LiveBuffer
+
+
+SNAPSHOT_INTERVAL_S = 0.1  # run time between the snapshots and progress reports sent to the GUI
+
+
+class StopRequested(Exception):
+    """Raised by a job that honours should_stop(); the worker reports it as aborted."""
+
+
+class Worker(QObject):
+    """Runs one job in the thread it was moved to; emits its reports and its outcome."""
+
+    latest = Signal(float, object, object)    # the newest sample: t, angle readings (2,) rad, outputs (3,)
+    progress = Signal(float, float)           # elapsed s, total s
+    snapshot = Signal(object)                 # a DynamicSnapshot or any immutable estimate report
+    message = Signal(str)
+    succeeded = Signal(object)                # the job's result
+    failed = Signal(str)                      # one line: what went wrong
+    aborted = Signal()
+    done = Signal()                           # after any of the three above
+
+    def __init__(self, job: Callable[["Worker"], object], name: str = "job", buffer: LiveBuffer | None = None):
+        super().__init__()
+        self._job = job
+        self.name = name
+        self.buffer = buffer
+        self._stop = self.stop_event = threading.Event()  # also handed to the procedure runner as its abort
+        self._resumed = threading.Event()
+        self._resumed.set()
+        self._last_snapshot_t = self._last_progress_s = -np.inf
+
+    # The listener interface the job calls (from the worker's thread).
+    def on_samples(self, t_s, angles_rad, outputs) -> None:
+        """Samples go into the live buffer here, in the worker's thread; the GUI's redraw
+        timer copies them out. Only the newest sample travels as a signal, for the readouts."""
+        if len(t_s) == 0:
+            return
+        if self.buffer is not None:
+            self.buffer.append(t_s, angles_rad, outputs)
+        self.latest.emit(float(t_s[-1]), np.array(angles_rad[-1], copy=True), np.array(outputs[-1], copy=True))
+
+    def on_progress(self, elapsed_s: float, total_s: float) -> None:
+        if elapsed_s < total_s and elapsed_s < self._last_progress_s + SNAPSHOT_INTERVAL_S:
+            return
+        self._last_progress_s = elapsed_s
+        self.progress.emit(float(elapsed_s), float(total_s))
+
+    def on_snapshot(self, snapshot) -> None:
+        """Estimates change slowly: one snapshot per SNAPSHOT_INTERVAL_S of run time is
+        plenty for the plots, and spares the GUI thread a hundred signals a second."""
+        t = getattr(snapshot, "t_s", None)
+        if t is not None and t < self._last_snapshot_t + SNAPSHOT_INTERVAL_S:
+            return
+        self._last_snapshot_t = -np.inf if t is None else t
+        self.snapshot.emit(snapshot)
+
+    def on_message(self, text: str) -> None:
+        self.message.emit(text)
+
+    def should_stop(self) -> bool:
+        """The job's check between chunks; while paused it holds the job here (in the
+        worker's thread). Live streams queue meanwhile and are caught up on resume."""
+        while not self._resumed.wait(0.05):
+            if self._stop.is_set():
+                break
+        return self._stop.is_set()
+
+    def request_stop(self) -> None:
+        """Thread-safe: the job sees it at its next should_stop()."""
+        self._stop.set()
+
+    def set_paused(self, paused: bool) -> None:
+        """Thread-safe pause and resume."""
+        (self._resumed.clear if paused else self._resumed.set)()
+
+    @Slot()
+    def run(self) -> None:
+        try:
+            result = self._job(self)
+        except StopRequested:
+            self.aborted.emit()
+        except Exception as exc:  # a job's failure is shown as one line, and logged in full
+            self.message.emit(f"{self.name} failed: {traceback.format_exc(limit=4).strip().splitlines()[-1]}")
+            self.failed.emit(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        else:
+            if self._stop.is_set():
+                self.aborted.emit()
+            else:
+                self.succeeded.emit(result)
+        self.done.emit()
+
+
+class WorkerThread(QObject):
+    """A QThread with one Worker: start(), stop() (abort, quit, wait). Owners call stop() on close."""
+
+    def __init__(self, job: Callable[[Worker], object], name: str = "job", buffer: LiveBuffer | None = None,
+                 parent: QObject | None = None):
+        super().__init__(parent)
+        self.thread = QThread()
+        self.thread.setObjectName(name)
+        self.worker = Worker(job, name, buffer)
+        self.worker.moveToThread(self.thread)
+        self.thread.started.connect(self.worker.run)
+        # Direct: quit from the worker's own thread, so that the GUI may wait() on it at once.
+        self.worker.done.connect(self.thread.quit, Qt.DirectConnection)
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def is_running(self) -> bool:
+        return self.thread.isRunning()
+
+    def stop(self, timeout_ms: int = 10000) -> bool:
+        """Ask the job to stop and wait for the thread; True when it ended in time."""
+        self.worker.request_stop()
+        self.thread.quit()
+        return self.thread.wait(timeout_ms)

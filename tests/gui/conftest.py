@@ -1,0 +1,41 @@
+"""GUI fixtures: the main window on the simulated devices in instant mode, closed at teardown."""
+import json
+
+import pytest
+
+import plugins.level_manual.plugin as level_manual_plugin
+import plugins.sim.plugin as sim_plugin
+from plugins.manager import load_plugins
+
+# Fast but faithful: 200 Hz instead of 1 kHz keeps every step of the filter and the dwells.
+SIM_SETTINGS = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": 200.0}
+
+
+@pytest.fixture
+def sim_plugins():
+    return load_plugins(discover=False, extra={"sim": sim_plugin, "level_manual": level_manual_plugin})
+
+
+@pytest.fixture
+def test_profile(tmp_path):
+    doc = {"profile": "test-sim", "instant": True,
+           # Angle telemetry at the sample rate: no interpolation error in the lever-arm check.
+           "stand": {"device": "sim", "settings": dict(SIM_SETTINGS, angle_rate_hz=200.0)},
+           "module": {"device": "sim", "settings": dict(SIM_SETTINGS)},
+           "level": {"device": "sim", "settings": dict(SIM_SETTINGS)},
+           "session": {"accuracy_class_mg": 10.0, "range_g": 2.0}}
+    path = tmp_path / "test-sim.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+@pytest.fixture
+def window(qtbot, sim_plugins, test_profile):
+    from app.gui.app import build_main_window
+
+    win = build_main_window(str(test_profile), plugins=sim_plugins)
+    qtbot.addWidget(win)
+    win.show()
+    yield win
+    win.close()  # closeEvent: stops every worker thread (quit + wait) and closes the devices
+    assert not win.controller.busy

@@ -1,0 +1,158 @@
+"""The wizard end to end on the simulated devices in instant mode: static, dynamic, both."""
+import json
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+
+from estimator.calfile import CalibrationFile
+from estimator.results import CalibrationResult
+from estimator.runfile import read_run
+from estimator.simulate import preset
+
+JOB_TIMEOUT_MS = 60_000
+
+
+def click_and_wait(qtbot, controller, button):
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        qtbot.mouseClick(button, Qt.LeftButton)
+    name, ok, message = blocker.args
+    assert ok, f"{name}: {message}"
+
+
+def go_next(wizard):
+    page = wizard.currentPage()
+    assert page.isComplete(), f"{page.title()}: {page.check.text()}"
+    wizard.next()
+    assert wizard.currentPage() is not page
+
+
+def drive_to_results(qtbot, window, methods, known_dR=None):
+    wizard, controller = window.wizard, window.controller
+    session = wizard.page_by_name("session")
+    assert not session.isComplete()  # operator and serial are required
+    session.operator.setText("A. Tester")
+    session.serial.setText("SN 0042")
+    if known_dR is not None:
+        session.known_offset.setChecked(True)
+        for box, value in zip(session.dR_row.findChildren(type(session.range_g)), known_dR):
+            box.setValue(value)
+    go_next(wizard)
+
+    connect = wizard.page_by_name("connect")
+    assert not connect.isComplete()
+    qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
+    click_and_wait(qtbot, controller, connect.check_button)
+    assert connect.result.output_rate_hz == pytest.approx(200.0, rel=1e-3)
+    assert np.allclose(connect.result.noise_mg, 15.0, rtol=0.15)  # the preset's white noise
+    go_next(wizard)
+
+    level = wizard.page_by_name("level")
+    click_and_wait(qtbot, controller, level.home_button)
+    assert not level.isComplete()  # the levelling box is not ticked yet
+    level.levelled.setChecked(True)
+    go_next(wizard)
+
+    extra = wizard.page_by_name("extra")
+    extra.accept_button.click()
+    assert not extra.isComplete() and "turn the stand" in extra.check.text()
+    click_and_wait(qtbot, controller, extra.turn_button)
+    click_and_wait(qtbot, controller, extra.read_button)
+    truth = preset("table4-exp1", np.random.default_rng(0)).truth.stand
+    reading = controller.settings.level_check
+    assert reading.delta_psi_minus_delta_lambda2_arcmin == pytest.approx(np.degrees(truth.level_check) * 60, abs=2.0)
+    go_next(wizard)
+
+    procedures = wizard.page_by_name("procedures")
+    procedures.static.setChecked("static" in methods)
+    procedures.dynamic.setChecked("dynamic" in methods)
+    procedures.positions.setCurrentText("6")
+    procedures.dwell.setValue(8.0)
+    procedures.oscillation.setValue(60.0)
+    click_and_wait(qtbot, controller, procedures.check_button)
+    if "dynamic" in methods:
+        cells = {procedures.table.item(r, 0).text(): procedures.table.item(r, 3).text()
+                 for r in range(procedures.table.rowCount())}
+        assert float(cells["dW0 x"]) < 0.6  # the CRLB of 60 s at 200 Hz is well within Table 2's 0.6 mg
+    go_next(wizard)
+
+    run = wizard.page_by_name("run")
+    click_and_wait(qtbot, controller, run.start_button)
+    assert set(controller.session.results) == set(methods)
+    go_next(wizard)
+    return wizard.page_by_name("results")
+
+
+def table_cells(table):
+    return [[table.item(r, c).text() for c in range(table.columnCount())] for r in range(table.rowCount())]
+
+
+def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
+    results = drive_to_results(qtbot, window, ("static", "dynamic"), known_dR=(15.0, 9.0, 5.0))
+    controller = window.controller
+    truth = preset("table4-exp1", np.random.default_rng(0)).truth.as_result().flat()
+    dynamic = controller.session.results["dynamic"].flat()
+    sigma = controller.session.results["dynamic"].flat_sigma()
+    for name in ("W0_x", "K_z", "alpha_y", "delta_psi", "dR_x"):
+        assert abs(dynamic[name] - truth[name]) < 5 * sigma[name], name
+    static = controller.session.results["static"].flat()
+    assert static["K_x"] == pytest.approx(truth["K_x"], rel=2e-3)
+
+    panel = results.panel
+    rows = table_cells(panel.estimates)
+    shown = {(r[0], r[1]): r for r in rows}
+    assert ("static", "dK x") in shown and ("dynamic", "dR x") in shown
+    assert shown[("dynamic", "dW0 x")][5] in ("pass", "FAIL")
+    # Table 5 form: static, dynamic and their difference.
+    comparison = table_cells(panel.comparison)
+    header = [panel.comparison.horizontalHeaderItem(c).text() for c in range(panel.comparison.columnCount())]
+    assert header[2:] == ["static", "dynamic", "dynamic - static"]
+    k_x = next(r for r in comparison if r[0] == "K x")
+    assert float(k_x[4]) == pytest.approx(dynamic["K_x"] - static["K_x"], abs=0.01)
+    # The dR check against the fixture offset given on page 1 (the true dR): it shows estimate - known.
+    dR_est = controller.session.results["dynamic"].values.delta_R_mm
+    expected = ", ".join(f"{e - k:+.1f}" for e, k in zip(dR_est, (15.0, 9.0, 5.0)))
+    assert f"differences ({expected}) mm" in panel.lever_arm.text()
+    window.wizard.next()
+
+    save = window.wizard.page_by_name("save")
+    save.folder.setText(str(tmp_path / "out"))
+    save.report.setChecked(False)  # the PDF report has its own tests; keep this one fast
+    click_and_wait(qtbot, controller, save.save_button)
+    out = tmp_path / "out"
+    cal = CalibrationFile.load(out / "SN_0042.cal.json")
+    assert cal.record.serial == "SN 0042" and cal.record.operator == "A. Tester"
+    assert cal.result.method == "dynamic"
+    run = read_run(out / "SN_0042-dynamic-run.csv")
+    assert run.samples == controller.session.runs["dynamic"].samples
+    assert run.meta.level_check is not None
+    assert CalibrationResult.load(out / "SN_0042-static-result.json").flat()["K_x"] == pytest.approx(static["K_x"])
+    assert (out / "SN_0042-dynamic-history.csv").exists()
+    assert save.isComplete()
+
+
+def test_static_only_has_no_comparison_and_estimates_shown(qtbot, window):
+    results = drive_to_results(qtbot, window, ("static",))
+    panel = results.panel
+    assert not panel.comparison.isVisible()
+    rows = table_cells(panel.estimates)
+    assert {r[0] for r in rows} == {"static"}
+    assert panel.verdicts.keys() == {"static"}
+    # Live plots got the run: the redraw timer copied the buffer out.
+    window.redraw()
+    x, y = window.traces.curves[0].getData()
+    assert len(x) > 0
+
+
+def test_dynamic_only_draws_converging_estimates(qtbot, window):
+    drive_to_results(qtbot, window, ("dynamic",))
+    window.tabs.setCurrentWidget(window.estimate_plots)
+    window.redraw(force=True)
+    centre, upper, lower = window.estimate_plots.curves["W0_x"]
+    t, v = centre.getData()
+    _, hi = upper.getData()
+    _, lo = lower.getData()
+    assert len(t) > 100 and np.all(hi >= lo)
+    spans = window.controller.estimates.regime_spans()
+    assert [s[2] for s in spans] == ["I", "II"]
+    assert 10.0 <= spans[0][1] < 11.5  # regime I: the 10 s still, until the smooth start passes 0.5 deg/s
