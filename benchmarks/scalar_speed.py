@@ -42,7 +42,7 @@ def main(repeats: int = 5) -> int:
         times.append(time.perf_counter() - start)
     ours = statistics.median(times)
     theirs = peer["timings_s"]["calibrateAcc_in_process_median_of_5"]
-    print(f"recording: {run.samples} samples; {result.extra['dwells']} dwells at threshold multiplier "
+    print(f"recording: {run.samples} samples; {len(result.extra['dwells'])} dwells at threshold multiplier "
           f"{result.extra['threshold_multiplier']:g}")
     print(f"triadcal scalar (detection + 9-multiplier sweep), median of {repeats}: {ours:.4f} s")
     print(f"imu_tk calibrateAcc (same work, its README):        {theirs:.4f} s")

@@ -139,11 +139,16 @@ def require_positions(dwells: list[Dwell], needed: int, method: str) -> None:
                                     f"least {needed}")
 
 
-def describe(dwells: list[Dwell]) -> str:
-    """One line per dwell: what the detector found, for the user to check."""
-    lines = [f"{len(dwells)} dwell(s):"]
-    lines += [f"  {k + 1:3d}  start {d.start_s:9.2f} s  length {d.length_s:7.2f} s  ({d.samples} samples)"
-              for k, d in enumerate(dwells)]
+def dwell_records(dwells: list[Dwell]) -> list[dict]:
+    """The dwells as a result file keeps them (result.extra["dwells"])."""
+    return [{"start_s": d.start_s, "length_s": d.length_s, "samples": d.samples} for d in dwells]
+
+
+def describe(records: list[dict]) -> str:
+    """One line per dwell record: what the detector found, for the user to check."""
+    lines = [f"{len(records)} dwell(s):"]
+    lines += [f"  {k + 1:3d}  start {d['start_s']:9.2f} s  length {d['length_s']:7.2f} s  ({d['samples']} samples)"
+              for k, d in enumerate(records)]
     return "\n".join(lines)
 
 

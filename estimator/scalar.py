@@ -18,8 +18,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
-from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_statistics, dwells_from_angles,
-                    require_positions)
+from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_records, dwell_statistics,
+                    dwells_from_angles, require_positions)
 from .model import ARCMIN, MISALIGNMENT_NAMES
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
@@ -149,7 +149,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     angle_values = {n: float(p[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
     angle_sigmas = {n: float(sig[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
     extra = nominal.to_extra()
-    extra.update({"dwells": len(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
+    extra.update({"dwells": dwell_records(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
     if multiplier is not None:
         extra["threshold_multiplier"] = multiplier
     return CalibrationResult("scalar", parameter_set(p[:3], p[6:9], angle_values),

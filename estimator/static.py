@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dwell import CalibrationInputError, dwell_statistics, find_dwells, require_positions
+from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_dwells, require_positions
 from .model import ARCMIN, MISALIGNMENT_NAMES, gravity_in_platter
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
@@ -115,6 +115,6 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
                          {n: abs(v) for n, v in angles_of(sm).items()},
                          tuple(map(tuple, snl)) if any_nl else None)
     extra = Nominal.from_meta(run.meta).to_extra()
-    extra.update({"dwells": len(dwells), "dwell_residual_rms_mg": rms})
+    extra.update({"dwells": dwell_records(dwells), "dwell_residual_rms_mg": rms})
     return CalibrationResult("static", values, sigma, run.duration_s, run.samples, extra=extra, notes=(
         f"{len(dwells)} dwell positions; stand assumed level: its levelling errors bias W0 and the angles",))

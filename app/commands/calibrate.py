@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from estimator.dwell import CalibrationInputError
+from estimator.dwell import CalibrationInputError, describe
 from estimator.runfile import read_run
 from estimator.tables import Nominal, result_table
 
@@ -96,6 +96,8 @@ def run(args) -> int:
         result = METHODS[args.method](run_data, options)
     except CalibrationInputError as exc:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
+    if isinstance(result.extra.get("dwells"), list):
+        print(describe(result.extra["dwells"]))
     print(result_table(result, Nominal.from_meta(run_data.meta)))
     if args.output:
         result.save(args.output)

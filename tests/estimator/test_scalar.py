@@ -74,7 +74,7 @@ def test_free_hand_data_gives_the_same_fit_as_the_angle_dwells():
     sim = static_run(2)
     with_angles = calibrate_scalar(sim.run)
     without = calibrate_scalar(free_hand(sim.run))
-    assert without.extra["dwells"] == 12 and "threshold_multiplier" in without.extra
+    assert len(without.extra["dwells"]) == 12 and "threshold_multiplier" in without.extra
     truth = to_scalar_convention(sim.truth.values).flat()
     for name, value in without.flat().items():
         if value is not None:
@@ -156,7 +156,7 @@ def test_scalar_fit_agrees_with_imu_tk_on_its_own_samples(xsens):
     imu_tk fits each sample, we fit weighted means)."""
     run, peer = xsens
     result = calibrate_scalar(run, threshold_multiplier=6, first_samples=100, **IMU_TK_DETECTION)
-    assert result.extra["dwells"] == peer["acc"]["n_residuals"] // 100 == 38
+    assert len(result.extra["dwells"]) == peer["acc"]["n_residuals"] // 100 == 38
     sens, bias, angles = peer_axes(peer)
     sigma = result.flat_sigma()
     assert (np.abs(axis_sensitivities(result.values) - sens) < 0.5 * np.array([sigma[f"K_{a}"] for a in "xyz"])).all()
