@@ -20,8 +20,8 @@ from scipy.stats import chi2 as chi2_dist
 
 from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_records, dwell_statistics,
                     dwells_from_angles, require_positions)
-from .model import ARCMIN, MISALIGNMENT_NAMES
-from .results import CalibrationResult, ParameterSet
+from .model import ARCMIN
+from .results import CalibrationResult
 from .runfile import RunData
 from .tables import Nominal
 from .triad_frame import parameter_set

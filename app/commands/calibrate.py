@@ -71,8 +71,10 @@ def _options(args) -> dict:
     for flag, dest, _, _ in DWELL_OPTIONS:
         value = getattr(args, dest, None)
         if value is not None:
-            if value < 0 or (value == 0 and dest != "trim_s") or (dest == "first_samples" and value < 2):
-                raise CliError(f"{flag} must be positive (first samples: at least 2), got {value:g}")
+            if dest == "first_samples" and value < 2:
+                raise CliError(f"{flag} must be at least 2, got {value:g}")
+            if value < 0 or (value == 0 and dest != "trim_s"):
+                raise CliError(f"{flag} must be {'zero or ' if dest == 'trim_s' else ''}positive, got {value:g}")
             options[dest] = value
     if getattr(args, "detector", None) is not None:
         options["detector"] = args.detector

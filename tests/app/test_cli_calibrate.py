@@ -93,7 +93,9 @@ def bad_inputs(simulated, results, tmp_path_factory):
 
 @pytest.mark.parametrize("args, message", [
     (["calibrate", "nope.csv", "--method", "static"], "nope.csv: no such file"),
-    (["calibrate", "{run}", "--method", "static", "--first-samples", "1"], "--first-samples must be positive"),
+    (["calibrate", "{run}", "--method", "static", "--first-samples", "1"], "--first-samples must be at least 2"),
+    (["calibrate", "{run}", "--method", "scalar", "--min-dwell-s", "0"], "--min-dwell-s must be positive"),
+    (["calibrate", "{run}", "--method", "dynamic", "--settle-s", "2"], "apply to the static and scalar methods only"),
     (["calibrate", "{run}", "--method", "static", "--threshold-multiplier", "3"], "applies to the scalar method only"),
     (["calibrate", "{short}", "--method", "scalar"], "found 3 dwell position(s); the scalar method needs at least 10"),
     (["calibrate", "{free}", "--method", "static"], "needs the stand's angle readings"),
