@@ -13,7 +13,7 @@ from estimator.results import ResultFileError
 from estimator.runfile import RunFileError
 
 # Each module has register(subparsers); its parser sets `func` to the command's runner.
-COMMAND_MODULES = ["simulate", "apply", "plugins", "history", "calibrate", "compare", "import_run", "plan", "report", "gui", "emulate", "recording"]
+COMMAND_MODULES = ["simulate", "apply", "plugins", "history", "calibrate", "compare", "import_run", "plan", "report", "gui", "emulate", "recording", "record"]
 
 
 class CliError(Exception):

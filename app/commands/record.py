@@ -1,0 +1,133 @@
+"""`triadcal record`: run a procedure on any plugin's devices and record it, without the GUI."""
+from __future__ import annotations
+
+import json
+import threading
+from pathlib import Path
+
+from estimator.trajectory import HarmonicLaw, StaticPlan
+
+PROFILES = ("dynamic", "static-6", "static-12", "static-24")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("record", help="run a procedure on the chosen devices and record it",
+                       description="Run the dynamic law or a static plan on a stand and module of any plugin "
+                                   "(see `triadcal plugins`), recording to DIR while it runs. Ctrl-C aborts: "
+                                   "the stand is stopped and the recording kept, marked incomplete.")
+    p.add_argument("--stand", default="sim", help="stand device name (default sim)")
+    p.add_argument("--module", default="sim", help="module device name (default sim)")
+    p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")
+    p.add_argument("--profile", default="dynamic", choices=PROFILES)
+    p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting for every chosen device that has it (value as JSON, else text), "
+                        "e.g. --set preset=static-12; repeatable")
+    for kind in ("stand", "module", "level"):
+        p.add_argument(f"--{kind}-set", action="append", default=[], metavar="KEY=VALUE",
+                       help=f"a setting of the {kind} only")
+    p.add_argument("--instant", action="store_true", help="simulated time (simulated and replay devices only)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the recording's directory (new)")
+    p.add_argument("--export", type=Path, metavar="CSV", help="also write the run file (run format)")
+    p.set_defaults(func=run)
+
+
+def parse_settings(pairs: list[str], option: str) -> dict:
+    from app.cli import CliError
+
+    settings = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key.strip():
+            raise CliError(f"{option} {pair!r}: expected KEY=VALUE")
+        try:
+            settings[key.strip()] = json.loads(text)
+        except json.JSONDecodeError:
+            settings[key.strip()] = text
+    return settings
+
+
+def build_profile(name: str, dwell_s: float):
+    if name == "dynamic":
+        return HarmonicLaw()
+    return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s)
+
+
+def run(args) -> int:
+    from app.cli import CliError
+    from app.recording.reader import recording_to_run, read_recording
+    from app.recording.recorder import Recorder
+    from app.session.runner import ProcedureRunner
+    from estimator.runfile import write_run
+    from plugins.api import DeviceContext, DeviceError, ManualClock
+    from plugins.manager import load_plugins
+
+    plugins = load_plugins()
+    common = parse_settings(args.set, "--set")
+    chosen = {"stand": args.stand, "module": args.module, "level": args.level}
+    own_settings = {kind: parse_settings(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
+    context = DeviceContext(clock=ManualClock(), instant=True) if args.instant else DeviceContext()
+    devices, used = {}, set()
+    for kind, name in chosen.items():
+        if name is None:
+            continue
+        try:
+            device_kind = plugins.registry.get(kind, name)
+        except KeyError as exc:
+            raise CliError(exc.args[0]) from None
+        own = own_settings[kind]
+        shared = {k: v for k, v in common.items() if k in device_kind.settings}
+        used |= set(shared)
+        try:
+            devices[kind] = device_kind.create(context, **shared, **own)
+        except (ValueError, DeviceError) as exc:
+            raise CliError(f"{kind} '{name}': {exc}") from None
+    unused = sorted(set(common) - used)
+    if unused:
+        raise CliError(f"--set {', '.join(unused)}: no chosen device has such a setting")
+    if args.out.exists() and any(args.out.iterdir()):
+        raise CliError(f"{args.out}: exists and is not empty; choose a new directory")
+
+    stand, module = devices["stand"], devices["module"]
+    try:
+        stand.open()
+        module.open()
+    except DeviceError as exc:
+        raise CliError(f"cannot connect: {exc}") from None
+    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "instant": args.instant,
+                "set": common, "device_settings": own_settings}
+    recorder = Recorder(args.out, settings=settings, plugins=plugins.versions())
+    runner = ProcedureRunner(stand, module, build_profile(args.profile, args.dwell_s), clock=context.clock,
+                             recorder=recorder, level=devices.get("level"))
+    outcome = _run_until_done_or_interrupted(runner)
+    for device in (module, stand):
+        try:
+            device.close()
+        except DeviceError:
+            pass
+    print(f"{outcome.status}: {outcome.message}; {outcome.samples} samples over {outcome.duration_s:.1f} s, "
+          f"recorded in {args.out}")
+    if args.export and outcome.samples:
+        write_run(args.export, recording_to_run(read_recording(args.out)))
+        print(f"wrote {args.export} and {args.export.with_suffix('.json')}")
+    return 0 if outcome.complete else 1
+
+
+def _run_until_done_or_interrupted(runner):
+    """The runner in a worker thread, so that Ctrl-C in the main thread becomes an abort.
+    (Waiting on an Event, not Thread.join: a join cut by KeyboardInterrupt can return early.)"""
+    result, done = [], threading.Event()
+
+    def work() -> None:
+        try:
+            result.append(runner.run())
+        finally:
+            done.set()
+
+    threading.Thread(target=work, name="triadcal-record", daemon=True).start()
+    while not done.is_set():
+        try:
+            done.wait(0.2)
+        except KeyboardInterrupt:
+            runner.abort.set()
+    return result[0]
