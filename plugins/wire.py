@@ -190,6 +190,8 @@ class StreamBuffer:
     def append(self, t: float, row, lost: int = 0) -> None:
         with self._lock:
             self._last_rx = time.monotonic()
+            if self.error is not None:  # the stream ended with its error; what follows is not kept
+                return
             if len(self._t) >= self._max_rows:  # nobody reads: drop the oldest, count them as lost
                 drop = len(self._t) // 2
                 del self._t[:drop], self._rows[:drop]

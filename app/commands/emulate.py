@@ -20,10 +20,8 @@ import numpy as np
 from estimator.model import DEG
 from estimator.simulate import PRESETS, preset, with_overrides
 from plugins.api import StandLimits
-from plugins.emulation.links import PtyLink, TcpLink
-from plugins.emulation.rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
-
-DEVICES = ("stand-serial", "stand-can", "module-serial")
+from plugins.emulation.rig import DEFAULT_LIMITS, SimClock
+from plugins.emulation.serve import DEVICES, serve
 
 
 def register(sub) -> None:
@@ -55,45 +53,37 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from app.cli import CliError
+    from plugins.api import DeviceError
+    from plugins.stand_can.driver import open_bus
 
     if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):
         raise CliError("name each device once, and at most one stand")
-    if args.time_scale <= 0 or args.rate_hz <= 0:
-        raise CliError("--time-scale and --rate-hz must be positive")
+    if args.time_scale <= 0 or args.rate_hz <= 0 or args.peak_rate_deg_s <= 0 or args.peak_acc_deg_s2 <= 0:
+        raise CliError("--time-scale, --rate-hz, --peak-rate-deg-s and --peak-acc-deg-s2 must be positive")
     rng = np.random.default_rng(args.seed)
     changes = {"sample_rate_hz": args.rate_hz, **({"noise_mg": args.noise_mg} if args.noise_mg is not None else {})}
     config = with_overrides(preset(args.preset, rng), **changes)
-    if args.peak_rate_deg_s <= 0 or args.peak_acc_deg_s2 <= 0:
-        raise CliError("--peak-rate-deg-s and --peak-acc-deg-s2 must be positive")
     limits = StandLimits(args.peak_rate_deg_s * DEG, args.peak_acc_deg_s2 * DEG,
                          _span(args.lambda1_range, "--lambda1-range"), _span(args.lambda2_range, "--lambda2-range"))
-    rig = EmulatedRig(config, rng, limits=limits, clock=SimClock(args.time_scale))
-    emulators, lines = [], []
-    symlinks = iter(args.pty_link)
-    port = args.port
-    for device in args.devices:
-        if device == "stand-can":
-            emulator, where = _can_emulator(rig, args, CliError)
-        else:
-            if args.link == "tcp":
-                link = TcpLink(port=port)
-                port = port + 1 if port else 0
-            else:
-                link = PtyLink(next(symlinks, None))
-            emulator, where = _serial_emulator(device, rig, link), link.url
-        emulators.append(emulator)
-        lines.append(f"{device} {where}")
-    host = EmulatorHost(rig, emulators)
+
+    def can_bus():
+        return open_bus(args.can_interface, args.can_channel, device="emulated stand-can")
+
+    try:
+        served = serve(args.devices, config, rng, link=args.link, clock=SimClock(args.time_scale), limits=limits,
+                       port=args.port, pty_symlinks=args.pty_link, can_bus=can_bus, can_node=args.can_node)
+    except (DeviceError, OSError) as exc:
+        raise CliError(str(exc)) from None
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    host.start()
-    print("\n".join(lines), flush=True)
+    for device, address in served.addresses.items():
+        print(f"{device} {address}", flush=True)
     print("ready", flush=True)
     try:
         stop.wait(args.serve_s)
     finally:
-        host.close()
+        served.close()
     return 0
 
 
@@ -106,22 +96,3 @@ def _span(values, option):
     if lo >= hi:
         raise CliError(f"{option}: LO must be below HI, got {lo:g} {hi:g}")
     return lo * DEG, hi * DEG
-
-
-def _serial_emulator(device, rig, link):
-    if device == "stand-serial":
-        from plugins.stand_serial.emulator import StandSerialEmulator
-        return StandSerialEmulator(rig, link)
-    from plugins.module_serial.emulator import ModuleSerialEmulator
-    return ModuleSerialEmulator(rig, link)
-
-
-def _can_emulator(rig, args, CliError):
-    from plugins.api import DeviceError
-    from plugins.stand_can.driver import open_bus
-    from plugins.stand_can.emulator import StandCanEmulator
-    try:
-        bus = open_bus(args.can_interface, args.can_channel, device="emulated stand-can")
-    except DeviceError as exc:
-        raise CliError(str(exc)) from None
-    return StandCanEmulator(rig, bus, node=args.can_node), f"{args.can_interface}:{args.can_channel} node {args.can_node}"

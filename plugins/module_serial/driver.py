@@ -70,7 +70,10 @@ class SerialModule(AccelerometerModule):
         if self._port is None:
             return
         if self._samples.error is None and self._samples.expecting:
-            self.stop()
+            try:
+                self.stop()
+            except DeviceError as exc:
+                log.info("%s: could not stop the stream on close: %s", self.name, exc)
         self._reader.stop()
         self._port.close()
         self._port = None
@@ -81,12 +84,10 @@ class SerialModule(AccelerometerModule):
         self._samples.expect(True)
 
     def stop(self) -> None:
-        """Stops the stream; safe after a fault, never raises (a failure is logged)."""
+        """Stops the stream, also after a fault; raises the DeviceError that kept the STOP
+        from being confirmed."""
         self._samples.expect(False)
-        try:
-            self._command(p.encode_frame(p.STOP), p.STOP)
-        except DeviceError as exc:
-            log.warning("%s: STOP not confirmed: %s", self.name, exc)
+        self._command(p.encode_frame(p.STOP), p.STOP)
 
     def read_outputs(self) -> OutputBlock:
         t, counts, lost = self._samples.take(self.timeout_s)

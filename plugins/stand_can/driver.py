@@ -69,8 +69,7 @@ class CanStand(Stand):
             self.info = DeviceInfo("stand", self.name, f"model {model}", str(serial_number),
                                    f"{firmware // 100}.{firmware % 100}")
             self.limits = p.limits_from_params({s: self._read_param(p.P_LIMITS, s) for s in range(7)})
-            self._seq.reset()
-            self._t0 = self._command(p.OP_STREAM, self.telemetry_hz).t0_s
+            self._command(p.OP_STREAM, self.telemetry_hz)
             self._angles.expect(True)
         except DeviceError:
             self.close()
@@ -111,11 +110,13 @@ class CanStand(Stand):
         self._state = StandState.RUNNING  # until a later heartbeat says otherwise
 
     def stop(self) -> None:
-        """Commands the stop whatever the stream's state; never raises (a failure is logged)."""
+        """Commands the stop whatever the stream's state (also after a fault); raises the
+        DeviceError that kept it from being confirmed, after logging it."""
         try:
             self._command(p.OP_STOP, check_stream=False)
         except DeviceError as exc:
             log.warning("%s: STOP not confirmed: %s", self.name, exc)
+            raise
 
     def status(self) -> StandStatus:
         error = self._angles.error
@@ -205,6 +206,10 @@ class CanStand(Stand):
             self._angles.fail(DeviceError(f"{self.name}: the stand reports fault 0x{message.fault:02X} "
                                           f"({p.FAULT_TEXT.get(message.fault, 'unknown fault')})"))
         else:
+            if isinstance(message, p.CommandReply) and message.op == p.OP_STREAM and message.status == p.ST_OK:
+                # Here, in the reader's order, not in the caller's: the stream's first readings may follow at once.
+                self._t0 = message.t0_s
+                self._seq.reset()
             self._replies.put(message)
 
     def _on_angle(self, half: p.AngleHalf) -> None:

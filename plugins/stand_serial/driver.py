@@ -84,11 +84,13 @@ class SerialStand(Stand):
         self._send_and_wait(line, line.split(b" ")[0].decode())
 
     def stop(self) -> None:
-        """Commands the stop whatever the stream's state; never raises (a failure is logged)."""
+        """Commands the stop whatever the stream's state (also after a fault); raises the
+        DeviceError that kept it from being confirmed, after logging it."""
         try:
             self._command("STOP", check_stream=False)
         except DeviceError as exc:
             log.warning("%s: STOP not confirmed: %s", self.name, exc)
+            raise
 
     def status(self) -> StandStatus:
         state, angles_deg, fault = p.parse_status(self._command("STATUS", check_stream=False).fields)
@@ -148,9 +150,8 @@ class SerialStand(Stand):
         elif isinstance(message, p.Reply):
             self._replies.put(message)
         else:
-            known = p.FAULT_CODES.get(message.code, "unknown fault")
-            self._angles.fail(DeviceError(f"{self.name}: the stand reports fault {message.code} ({known}): "
-                                          f"{message.message}"))
+            text = message.message or p.FAULT_CODES.get(message.code, "unknown fault")
+            self._angles.fail(DeviceError(f"{self.name}: the stand reports fault {message.code}: {text}"))
 
     def _on_link_error(self, exc: Exception) -> None:
         error = link_error(self.name, self.url, exc)

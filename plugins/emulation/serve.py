@@ -1,0 +1,70 @@
+"""Start emulators on one shared rig: what `triadcal emulate` and the tests both use."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from estimator.simulate import SimulationConfig
+from plugins.api import StandLimits
+
+from .links import PtyLink, TcpLink
+from .rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
+
+DEVICES = ("stand-serial", "stand-can", "module-serial")
+
+
+@dataclass
+class Served:
+    rig: EmulatedRig
+    host: EmulatorHost
+    emulators: dict = field(default_factory=dict)  # device name -> emulator
+    addresses: dict = field(default_factory=dict)  # device name -> what its driver opens
+
+    def close(self) -> None:
+        self.host.close()
+
+    def __enter__(self) -> "Served":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: str = "tcp",
+          clock: SimClock | None = None, limits: StandLimits = DEFAULT_LIMITS, port: int = 0,
+          pty_symlinks=(), can_bus: Callable | None = None, can_node: int = 0x10) -> Served:
+    """Emulators for `devices` (names of DEVICES, at most one stand) on one rig, polled by a
+    started EmulatorHost. Serial devices get a TcpLink (from `port`, 0: chosen by the OS)
+    or a PtyLink; stand-can gets the bus `can_bus()` returns."""
+    unknown = set(devices) - set(DEVICES)
+    if unknown or len(set(devices)) != len(devices) or {"stand-serial", "stand-can"} <= set(devices):
+        raise ValueError(f"devices must be distinct names of {', '.join(DEVICES)} with at most one stand, "
+                         f"got {', '.join(devices)}")
+    rig = EmulatedRig(config, rng, limits=limits, clock=clock)
+    emulators, addresses, symlinks = {}, {}, iter(pty_symlinks)
+    try:
+        for device in devices:
+            if device == "stand-can":
+                from plugins.stand_can.emulator import StandCanEmulator
+                if can_bus is None:
+                    raise ValueError("stand-can needs a CAN bus (can_bus)")
+                emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
+                addresses[device] = f"node 0x{can_node:02X}"
+                continue
+            byte_link = TcpLink(port=port) if link == "tcp" else PtyLink(next(symlinks, None))
+            port = port + 1 if port else 0
+            if device == "stand-serial":
+                from plugins.stand_serial.emulator import StandSerialEmulator
+                emulators[device] = StandSerialEmulator(rig, byte_link)
+            else:
+                from plugins.module_serial.emulator import ModuleSerialEmulator
+                emulators[device] = ModuleSerialEmulator(rig, byte_link)
+            addresses[device] = byte_link.url
+    except Exception:
+        for emulator in emulators.values():
+            emulator.close()
+        raise
+    host = EmulatorHost(rig, list(emulators.values())).start()
+    return Served(rig, host, emulators, addresses)
