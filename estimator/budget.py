@@ -1,0 +1,60 @@
+"""The seed's methodical error budget (ch. 2; METHOD.md section 5, item 4) for an actual run.
+
+Three effects the filter's model leaves out, each as the bias error it causes, in mg:
+
+- temperature drift of the biases: the seed's 0.2 mg/min at 10 degC/h, over the run;
+- angle-sensor delay tau: the platter's attitude is read tau late, which tilts the
+  projected gravity by rate * tau: g * peak_rate * tau (seed: 10 us at 75 deg/s, 0.01 mg);
+- linearisation: the second-order terms a first-order error model drops for the run's
+  angles, g * (a^2 / 2 + a * |dlambda2|) with a the largest misalignment (seed: ~0.2 mg
+  for 1 deg and 30 arcmin). The exact model here relinearises every step, so this entry
+  says what a first-order filter would lose, not an error of this one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+DRIFT_MG_PER_MIN = 0.2
+
+
+@dataclass(frozen=True)
+class BudgetItem:
+    name: str
+    mg: float
+    basis: str
+
+
+@dataclass(frozen=True)
+class MethodicalBudget:
+    items: tuple[BudgetItem, ...]
+
+    @property
+    def total_rss_mg(self) -> float:
+        return sum(i.mg**2 for i in self.items) ** 0.5
+
+    def to_json(self) -> dict:
+        return {"items": [{"name": i.name, "mg": i.mg, "basis": i.basis} for i in self.items],
+                "total_rss_mg": self.total_rss_mg}
+
+    def format(self) -> str:
+        lines = ["methodical error budget (seed ch. 2), bias-equivalent:"]
+        lines += [f"  {i.name:<16} {i.mg:8.3f} mg   {i.basis}" for i in self.items]
+        lines.append(f"  {'total (rss)':<16} {self.total_rss_mg:8.3f} mg")
+        return "\n".join(lines)
+
+
+def methodical_budget(duration_s: float, peak_rate_rad_s: float, largest_angle_rad: float,
+                      dlambda2_rad: float | None, delay_s: float = 1e-5,
+                      drift_mg_per_min: float = DRIFT_MG_PER_MIN) -> MethodicalBudget:
+    """The budget from the run's duration, its peak platter rate and its estimated angles."""
+    a = abs(largest_angle_rad)
+    dl2 = abs(dlambda2_rad) if dlambda2_rad is not None else 0.0
+    return MethodicalBudget((
+        BudgetItem("temperature", drift_mg_per_min * duration_s / 60.0,
+                   f"{drift_mg_per_min:g} mg/min (10 degC/h) over {duration_s:.0f} s"),
+        BudgetItem("angle delay", 1e3 * peak_rate_rad_s * delay_s,
+                   f"tau = {delay_s * 1e6:g} us at the peak rate {peak_rate_rad_s * 57.29578:.1f} deg/s"),
+        BudgetItem("linearisation", 1e3 * (a**2 / 2 + a * dl2),
+                   f"first-order model, angles up to {a * 3437.747:.0f}' and dlambda2 {dl2 * 3437.747:.0f}' "
+                   "(relinearised here)"),
+    ))

@@ -1,0 +1,4 @@
+"""The dynamic method (METHOD.md section 5): the seed's Kalman filter, streaming."""
+from .calibrator import DynamicCalibrator, DynamicOptions, DynamicSnapshot, EstimateHistory, calibrate_dynamic
+
+__all__ = ["DynamicCalibrator", "DynamicOptions", "DynamicSnapshot", "EstimateHistory", "calibrate_dynamic"]

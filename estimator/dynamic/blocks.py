@@ -1,0 +1,147 @@
+"""Blocks B1 and B2 of the seed's Fig. 4, for the exact model of METHOD.md.
+
+B1 re-projects the measured outputs into the horizon frame H with the angle readings
+and the current estimates, and integrates the acceleration of point O,
+
+    a_H = C_H2 f_hat g + g_H,   f_hat = M^-1 diag(1/K) (W - W0),
+
+into the velocity V (trapezoidal rule at the sample rate). With the readings split off,
+
+    C_H2 = A C0 B,   A = Rz(dpsi) Ry(dtheta_c),   C0 = Ry(l1_reading) Rx(l2_reading),   B = Rx(dlambda2),
+
+so the velocity increment over a filter step is an exact function of the estimates and of
+two sums that depend on the recorded data only:
+
+    S0 = sum w_s C0_s,   T = sum w_s C0_s (x) (W_s - W0_nom)        (w_s: trapezoid weights)
+    dV = g A (T : Q - S0 Q dW0) + g_H sum w_s,   Q = B M^-1 diag(1/K).
+
+B1 therefore costs one vectorised pass over the samples per chunk plus 3x3 algebra per
+filter step, whatever the estimates do in between. B2 gives the velocity of O from the
+readings (rates from differences of readings) and the estimated lever arm,
+
+    V_B2 = A C0 (w_reading x B R),   w_reading = (l2', cos(l2_r) l1', -sin(l2_r) l1'),
+
+using Rx(l2_r + dlambda2)^T = B^T Rx(l2_r)^T, so the platter rate of the true angles is
+B^T w_reading.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import platter_rate, rot_x, rot_y
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, SL_ANGLES, SL_DR, SL_K, SL_W0, Nominal
+
+
+@dataclass(frozen=True)
+class StepSums:
+    """B1's data sums of consecutive filter steps (m steps)."""
+
+    S0: np.ndarray        # (m, 3, 3)   sum of w_s C0_s, s
+    T: np.ndarray         # (m, 3, 3, 3) sum of w_s C0_s[i, j] (W_s - W0_nom)[k], mV s
+    duration: np.ndarray  # (m,) sum of w_s = step length, s
+    dt2: np.ndarray       # (m,) sum of dt^2 over the step's intervals (noise of the integral), s^2
+
+
+def base_rotation(angles: np.ndarray) -> np.ndarray:
+    """C0 = Ry(l1) Rx(l2) of the readings, (n, 3, 3)."""
+    return rot_y(angles[:, 0]) @ rot_x(angles[:, 1])
+
+
+def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarray, ends: np.ndarray) -> StepSums:
+    """Trapezoidal sums over the intervals of each step.
+
+    Sample 0 is where the previous step ended; step j covers the intervals from
+    ends[j-1] (or 0) to ends[j]. `ends` is strictly increasing.
+    """
+    n = len(t)
+    c0 = base_rotation(angles)
+    y = np.concatenate([c0.reshape(n, 9), (c0[:, :, :, None] * outputs_minus_nominal[:, None, None, :]).reshape(n, 27)],
+                       axis=1)
+    dt = np.diff(t)
+    per_interval = (y[:-1] + y[1:]) * (0.5 * dt)[:, None]
+    starts = np.concatenate([[0], ends[:-1]])
+    sums = np.add.reduceat(per_interval, starts, axis=0)
+    return StepSums(sums[:, :9].reshape(-1, 3, 3), sums[:, 9:].reshape(-1, 3, 3, 3),
+                    np.add.reduceat(dt, starts), np.add.reduceat(dt**2, starts))
+
+
+def _rx(a: float) -> np.ndarray:
+    # Scalar rotations for the per-step 3x3 algebra: model.rot_* are built for arrays of
+    # angles, and their generality costs more than the rest of a step.
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _ry(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors; np.cross's generality costs ~40 us a call."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+@dataclass(frozen=True)
+class Projection:
+    """The estimate-dependent matrices of B1 and B2 at one parameter vector p."""
+
+    Rz: np.ndarray      # Rz(dpsi)
+    Ry: np.ndarray      # Ry(dtheta_c)
+    A: np.ndarray       # Rz Ry
+    B: np.ndarray       # Rx(dlambda2)
+    P: np.ndarray       # B M^-1
+    N: np.ndarray       # M^-1 diag(1/K)
+    Q: np.ndarray       # B M^-1 diag(1/K) = B N
+    dw0: np.ndarray     # W0_hat - W0_nominal, mV
+    inv_one_plus_k: np.ndarray  # 1 / (1 + dK/K_nom)
+    lever: np.ndarray   # R_nominal + dR, m
+
+    @classmethod
+    def at(cls, p: np.ndarray, nominal: Nominal) -> "Projection":
+        rz, ry, b = _rz(p[I_DPSI]), _ry(p[I_DTHETA]), _rx(p[I_DLAMBDA2])
+        ax, ay, bx, bz, gy, gz = p[SL_ANGLES]
+        m_inv = np.linalg.inv(np.array([[1.0, -ay, bz], [ax, 1.0, -gz], [-bx, gy, 1.0]]))  # M of model.py
+        n = m_inv / (nominal.K * (1.0 + p[SL_K]))
+        return cls(rz, ry, rz @ ry, b, b @ m_inv, n, b @ n, p[SL_W0] * nominal.K, 1.0 / (1.0 + p[SL_K]),
+                   nominal.R_m + p[SL_DR])
+
+
+def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection) -> np.ndarray:
+    """u = T : Q - S0 Q dW0 = sum w_s C0_s B f_hat_s: the step's integrated specific force, g s."""
+    return np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
+
+
+def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float, x: Projection, g: float) -> np.ndarray:
+    """B1's velocity increment (m/s, H frame) of a step with data sums S0, T."""
+    return g * (x.A @ specific_force_sum(S0, T, x)) - np.array([g * duration, 0.0, 0.0])  # g_H = (-g, 0, 0)
+
+
+def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window_s: float):
+    """Readings at times `at` and their rates from the difference of readings +-half_window_s away.
+
+    Readings are interpolated linearly, so missing samples and any sample rate work.
+    """
+    def interp(times, axis):
+        return np.interp(times, t, angles[:, axis])
+
+    now = np.stack([interp(at, 0), interp(at, 1)], axis=-1)
+    rate = np.stack([(interp(at + half_window_s, k) - interp(at - half_window_s, k)) / (2 * half_window_s)
+                     for k in (0, 1)], axis=-1)
+    return now, rate
+
+
+def b2_velocity(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> np.ndarray:
+    """V of point O in H (m/s) from the readings and the estimated lever arm."""
+    return x.A @ (c0 @ cross3(w_reading, x.B @ x.lever))
+
+
+def platter_rate_of_readings(angle_now: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    return platter_rate(angle_now[..., 1], rate[..., 0], rate[..., 1])

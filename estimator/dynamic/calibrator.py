@@ -1,0 +1,311 @@
+"""The dynamic method, streaming: chunks of any size in, the current estimate out.
+
+Filter steps sit on a fixed time grid (options.step_hz) from the first sample, each at
+the last sample not after its grid time, and a step runs once the readings reach half a
+rate window past it. So the estimates depend on the data only, not on how it was
+chunked: a file and a live stream give the same history.
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..budget import MethodicalBudget, methodical_budget
+from ..model import ARCMIN, ARCSEC, DEG
+from ..results import CalibrationResult
+from ..runfile import RunData, RunFileError, RunMeta
+from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
+from .errormodel import b1_linearised, b2_linearised
+from .filter import ErrorStateFilter
+from .layout import I_DLAMBDA2, LEVEL_DEPENDENT, SL_ANGLES, NOT_SEPARABLE_NOTE, N_PARAMS, PARAMETERS, PRIOR_SIGMA, Nominal, \
+    flat_dicts, parameter_set
+from .noise import NoiseMeter
+
+
+@dataclass(frozen=True)
+class DynamicOptions:
+    step_hz: float = 100.0              # filter steps per second (B1 integrates at the sample rate)
+    rate_half_window_s: float = 0.02    # rates from readings +-this far apart (noise vs. curvature)
+    noise_mg: float | None = None       # output white noise per sample; None: measured from the run
+    angle_noise_arcsec: float | None = None  # angle-sensor noise; None: measured from the run
+    warmup_s: float = 0.5               # data before the first step, for the noise levels
+    still_rate_deg_s: float = 0.5       # below this platter rate a step counts as regime I
+    velocity_floor_mps: float = 1e-5    # B1/B2 mismatch floor in z_V's noise
+    refine: bool = True                 # calibrate_dynamic: a second pass linearised at the first's result
+    assumed_delay_s: float = 1e-5       # angle-sensor delay for the error budget (seed: 10 us)
+
+
+@dataclass(frozen=True)
+class DynamicSnapshot:
+    t_s: float
+    regime: str                          # "still" (I) or "oscillation" (II)
+    values: dict[str, float | None]      # ParameterSet.flat() names, report units
+    sigma: dict[str, float | None]
+
+
+@dataclass
+class EstimateHistory:
+    """Value and 1-sigma of every parameter per filter step (for plots like seed Figs. 6-11)."""
+
+    nominal: Nominal
+    separable: bool
+    _t: list = field(default_factory=list)
+    _p: list = field(default_factory=list)
+    _s: list = field(default_factory=list)
+    _still: list = field(default_factory=list)
+
+    names = PARAMETERS
+
+    def append(self, t: float, p: np.ndarray, sigma: np.ndarray, still: bool) -> None:
+        self._t.append(t)
+        self._p.append(p.copy())
+        self._s.append(sigma)
+        self._still.append(still)
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.asarray(self._t)
+
+    def _hide(self, table: np.ndarray) -> np.ndarray:
+        if not self.separable:
+            table[:, [PARAMETERS.index(n) for n in LEVEL_DEPENDENT]] = np.nan
+        return table
+
+    @property
+    def values(self) -> np.ndarray:
+        """(k, p) in report units; NaN where a parameter is not separable."""
+        return self._hide(self.nominal.to_report(np.reshape(self._p, (-1, N_PARAMS))))
+
+    @property
+    def sigma(self) -> np.ndarray:
+        return self._hide(np.reshape(self._s, (-1, N_PARAMS)) * self.nominal.report_scale())
+
+    @property
+    def regime(self) -> list[str]:
+        return ["still" if s else "oscillation" for s in self._still]
+
+    def to_csv(self, path) -> None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        values, sigma = self.values, self.sigma
+        with open(path, "w", newline="") as out:
+            writer = csv.writer(out)
+            writer.writerow(["t_s", "regime", *self.names, *(f"sigma_{n}" for n in self.names)])
+            for k, (t, regime) in enumerate(zip(self._t, self.regime)):
+                cells = [("" if np.isnan(x) else f"{x:.9g}") for x in (*values[k], *sigma[k])]
+                writer.writerow([f"{t:.6f}", regime, *cells])
+
+
+class DynamicCalibrator:
+    def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None):
+        """The live filter (closed loop from the nominal values), or with `reference` (internal
+        units, layout.PARAMETERS) the open-loop refinement pass linearised there."""
+        self.meta = meta
+        self.options = options
+        self.nominal = Nominal.from_meta(meta)
+        self.filter = ErrorStateFilter(np.zeros(N_PARAMS) if reference is None else reference, PRIOR_SIGMA,
+                                       closed_loop=reference is None)
+        self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
+        self.history = EstimateHistory(self.nominal, meta.level_check is not None)
+        self._t = np.empty(0)
+        self._angles = np.empty((0, 2))
+        self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
+        self._anchor: int | None = None       # buffer index where the last step ended
+        self._t_first: float | None = None
+        self._next_grid = 0                   # index of the next grid time
+        self._noise = NoiseMeter()
+        self._v1 = np.zeros(3)
+        self._samples = 0
+        self._peak_rate = 0.0
+        self._levels = (np.zeros(3), 0.0)
+
+    # --- streaming -------------------------------------------------------------
+    def update(self, t_s, angles_rad, outputs) -> DynamicSnapshot | None:
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        angles = np.asarray(angles_rad, dtype=float).reshape(-1, 2)
+        outputs = np.asarray(outputs, dtype=float).reshape(-1, 3)
+        if not (len(t) == len(angles) == len(outputs)):
+            raise ValueError(f"chunk lengths differ: t {len(t)}, angles {len(angles)}, outputs {len(outputs)}")
+        if len(t) == 0:
+            return None
+        if np.any(np.diff(t) <= 0) or (len(self._t) and t[0] <= self._t[-1]):
+            raise ValueError("sample times must increase strictly across and within chunks")
+        if self._t_first is None:
+            self._t_first = float(t[0])
+        self._samples += len(t)
+        self._t = np.concatenate([self._t, t])
+        self._angles = np.concatenate([self._angles, angles])
+        self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0])
+        ends = self._ready_steps()
+        if len(ends) == 0:
+            return None
+        if self._anchor is None:
+            self._start(int(ends[0]))
+            ends = ends[1:]
+        if len(ends) > 1:
+            self._run_steps(ends)
+        self._trim()
+        return self.snapshot()
+
+    def _step_time(self, k):
+        o = self.options
+        return self._t_first + max(o.warmup_s, o.rate_half_window_s) + k / o.step_hz
+
+    def _ready_steps(self) -> np.ndarray:
+        """Buffer indices where the ready steps end (strictly increasing, after the anchor).
+
+        The last one is a look-ahead: its data give the step before it its Phi
+        (errormodel.b1_linearised), and it runs itself once the next one is ready.
+        """
+        o = self.options
+        latest = (self._t[-1] - o.rate_half_window_s) - self._step_time(0)
+        last_k = int(np.floor(latest * o.step_hz + 1e-9))
+        if last_k < self._next_grid:
+            return np.empty(0, dtype=int)
+        grid = self._step_time(np.arange(self._next_grid, last_k + 1))
+        self._next_grid = last_k
+        ends = np.searchsorted(self._t, grid, side="right") - 1
+        ends = np.unique(ends)
+        if self._anchor is not None:
+            ends = ends[ends > self._anchor]
+        return ends
+
+    def _projection(self) -> Projection:
+        return self._fixed_projection or Projection.at(self.filter.p, self.nominal)
+
+    def _b2_inputs(self, ends: np.ndarray):
+        now, rate = reading_rates(self._t, self._angles, self._t[ends], self.options.rate_half_window_s)
+        w = platter_rate_of_readings(now, rate)
+        return base_rotation(now), w
+
+    def _velocity_noise(self, angle_var: float) -> float:
+        """Variance of each component of B2's velocity error, (m/s)^2."""
+        o = self.options
+        if o.angle_noise_arcsec is not None:
+            angle_var = (o.angle_noise_arcsec * ARCSEC) ** 2
+        rate_var = angle_var / (2 * o.rate_half_window_s**2)
+        lever = float(np.linalg.norm(self.nominal.R_m))
+        return rate_var * lever**2 + o.velocity_floor_mps**2
+
+    def _force_noise_var(self, output_var: np.ndarray) -> float:
+        """Variance of the specific-force noise per axis, g^2 (the mean over the axes)."""
+        if self.options.noise_mg is not None:
+            return (self.options.noise_mg * 1e-3) ** 2
+        return float(np.mean(output_var / self.nominal.K**2))
+
+    def _start(self, end: int) -> None:
+        c0, w = self._b2_inputs(np.array([end]))
+        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
+        self._levels = (out_var[0], float(ang_var[0]))
+        v2, h2 = b2_linearised(c0[0], w[0], self._projection())
+        self.filter.start(h2, self._velocity_noise(self._levels[1]))
+        self._v1 = v2.copy()
+        level = self.meta.level_check
+        if level is not None:
+            self._v1 -= self.filter.level_update(level.delta_psi_minus_delta_lambda2_arcmin * ARCMIN,
+                                                 level.sigma_arcmin * ARCMIN)
+        self._anchor = end
+        self._record(end, w[0])
+
+    def _run_steps(self, ends: np.ndarray) -> None:
+        """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
+        a = self._anchor
+        sums = step_sums(self._t[a:ends[-1] + 1], self._angles[a:ends[-1] + 1], self._outputs[a:ends[-1] + 1],
+                         ends - a)
+        ends = ends[:-1]
+        c0, w = self._b2_inputs(ends)
+        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
+        g2 = self.nominal.g**2
+        f = self.filter
+        for j, end in enumerate(ends):
+            x = self._projection()
+            dv1, phi = b1_linearised(sums, j, x, self.nominal)
+            self._v1 += dv1
+            v2, h2 = b2_linearised(c0[j], w[j], x)
+            q_v = g2 * self._force_noise_var(out_var[j]) * sums.dt2[j]
+            self._v1 -= f.step(phi, q_v, self._v1 - v2, h2, self._velocity_noise(float(ang_var[j])))
+            self._record(int(end), w[j])
+        self._levels = (out_var[-1], float(ang_var[-1]))
+        self._anchor = int(ends[-1])
+
+    def _record(self, end: int, w: np.ndarray) -> None:
+        rate = float(np.linalg.norm(w))
+        self._peak_rate = max(self._peak_rate, rate)
+        self.history.append(float(self._t[end]), self.filter.estimate, self.filter.sigma,
+                            rate < self.options.still_rate_deg_s * DEG)
+
+    def _trim(self) -> None:
+        """Drop samples no future step needs: keep a rate window and the difference stencils."""
+        a = self._anchor
+        keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s)) - 1
+        keep_from = max(0, min(keep_from, a - 3))
+        if keep_from:
+            self._t, self._angles, self._outputs = (x[keep_from:] for x in (self._t, self._angles, self._outputs))
+            self._anchor -= keep_from
+            self._noise.shift(keep_from)
+
+    # --- results ---------------------------------------------------------------
+    def snapshot(self) -> DynamicSnapshot | None:
+        if not len(self.history):
+            return None
+        h = self.history
+        values, sigma = flat_dicts(self.nominal.to_report(h._p[-1]), h._s[-1] * self.nominal.report_scale(),
+                                   h.separable)
+        return DynamicSnapshot(h._t[-1], "still" if h._still[-1] else "oscillation", values, sigma)
+
+    @property
+    def noise_levels(self) -> dict[str, object]:
+        out_var, ang_var = self._levels
+        return {"output_noise_mg": [float(x) for x in np.sqrt(out_var) / self.nominal.K * 1e3],
+                "angle_noise_arcsec": float(np.sqrt(ang_var) / ARCSEC)}
+
+    def budget(self, duration_s: float) -> MethodicalBudget:
+        p = self.filter.estimate
+        return methodical_budget(duration_s, self._peak_rate, float(np.max(np.abs(p[SL_ANGLES]))),
+                                 float(p[I_DLAMBDA2]) if self.history.separable else None,
+                                 self.options.assumed_delay_s)
+
+    def result(self) -> CalibrationResult:
+        snap = self.snapshot()
+        if snap is None:
+            raise ValueError("no filter step yet: the run is shorter than the warm-up and one rate window")
+        notes = () if self.history.separable else (NOT_SEPARABLE_NOTE,)
+        duration = float(self._t[-1] - self._t_first)
+        budget = self.budget(duration)
+        extra = {"filter": {"steps": len(self.history), "step_hz": self.options.step_hz,
+                            "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
+                 "budget": budget.to_json()}
+        return CalibrationResult("dynamic", parameter_set(snap.values), parameter_set(snap.sigma),
+                                 duration, self._samples, notes, extra)
+
+
+def _run_through(run: RunData, options: DynamicOptions, reference=None) -> DynamicCalibrator:
+    cal = DynamicCalibrator(run.meta, options, reference)
+    cal.update(run.t, run.angles_rad, run.outputs)
+    return cal
+
+
+def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None) -> CalibrationResult:
+    """The whole run at once; with options.refine an open-loop pass linearised at the live result.
+
+    The live (single-pass) result is kept in result.extra["live"].
+    """
+    options = options or DynamicOptions()
+    if run.angles_rad is None:
+        raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
+    live = _run_through(run, options)
+    if not options.refine:
+        return live.result()
+    refined = _run_through(run, options, reference=live.filter.estimate)
+    result = refined.result()
+    live_snap = live.snapshot()
+    extra = dict(result.extra, live={"values": live_snap.values, "sigma": live_snap.sigma},
+                 refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
+    return CalibrationResult(result.method, result.values, result.sigma, result.duration_s, result.samples,
+                             result.notes, extra)

@@ -1,0 +1,106 @@
+"""The linearised error equations of the closed-loop filter (derivation: docs/dynamic.md).
+
+State x = [dV (3), e (18)] with dV = V_B1 - V_true (H frame, m/s) and e = p_hat - p_true
+(the parameter errors of layout.PARAMETERS). Over one filter step, for the exact model,
+
+    dV_k+1 = dV_k + Phi_k e + w_k,   Phi_k = d(dV_B1 over step k) / d p_hat
+    e_k+1  = e_k
+    z_V    = V_B1 - V_B2 = dV - H2_k e + v_k,   H2_k = d V_B2(t_k) / d p_hat
+
+w_k is the outputs' white noise integrated by B1 (variance g^2 sigma_f^2 sum dt^2 per
+axis), v_k the error of B2's velocity from the angle-sensor noise. Phi_k and H2_k are the
+exact derivatives of blocks.velocity_increment and blocks.b2_velocity at the current
+estimate, so the linearisation point follows the estimate every step and no small-angle
+algebra is involved (tests check them against finite differences).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .blocks import Projection, cross3, StepSums, b2_velocity, specific_force_sum, velocity_increment
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_W0, Nominal
+
+N_STATE = 3 + N_PARAMS
+_EX = np.array([1.0, 0.0, 0.0])
+_EY = np.array([0.0, 1.0, 0.0])
+_EZ = np.array([0.0, 0.0, 1.0])
+# d M / d angle is a single entry: (row, column, sign), in MISALIGNMENT_NAMES order.
+_ANGLE_ENTRIES = ((1, 0, 1.0), (0, 1, -1.0), (2, 0, -1.0), (0, 2, 1.0), (2, 1, 1.0), (1, 2, -1.0))
+_ANGLE_ROWS = np.array([r for r, _, _ in _ANGLE_ENTRIES])
+_ANGLE_COLS = np.array([c for _, c, _ in _ANGLE_ENTRIES])
+_ANGLE_SIGNS = np.array([s for _, _, s in _ANGLE_ENTRIES])
+
+
+def _stand_columns(v: np.ndarray, x: Projection) -> tuple[np.ndarray, np.ndarray]:
+    """d(A y)/d dpsi and d(A y)/d dtheta_c for v = A y (A = Rz Ry)."""
+    return cross3(_EZ, v), x.Rz @ cross3(_EY, x.Rz.T @ v)
+
+
+def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal) -> np.ndarray:
+    """Phi = d(B1's velocity increment)/dp for data sums S0, T: (3, N_PARAMS).
+
+    With u = T : Q - S0 Q dW0 and dV = g A u - g e_xi duration, each sensor parameter
+    changes Q or dW0 (dQ is rank one), the stand angles rotate A or B.
+    """
+    g = nominal.g
+    phi = np.zeros((3, N_PARAMS))
+    u = specific_force_sum(S0, T, x)
+    phi[:, I_DPSI], phi[:, I_DTHETA] = _stand_columns(g * (x.A @ u), x)
+    du = np.zeros((3, N_PARAMS))                       # du/dp, columns of the parameters inside A u
+    R = T @ x.Q.T                                      # R[i, j, l] = sum_k T[i, j, k] Q[l, k]
+    sq = S0 @ x.Q
+    # dlambda2: dB = [e_x]x B, so dQ = [e_x]x Q.
+    du[:, I_DLAMBDA2] = (R[:, 2, 1] - R[:, 1, 2]) - S0 @ cross3(_EX, x.Q @ x.dw0)
+    # dW0_i = K_nom_i db_i.
+    du[:, SL_W0] = -sq * nominal.K
+    # dQ/dk_i = -Q[:, i] e_i^T / (1 + k_i).
+    tq = np.einsum("aji,ji->ai", T, x.Q)
+    du[:, SL_K] = -(tq - sq * x.dw0) * x.inv_one_plus_k
+    # dM^-1 = -M^-1 dM M^-1, dM = sign e_r e_c^T: dQ = -sign P[:, r] N[c, :].
+    U = np.einsum("ijk,jr,ck->irc", T, x.P, x.N)
+    sp = S0 @ x.P
+    ndw = x.N @ x.dw0
+    du[:, SL_ANGLES] = -_ANGLE_SIGNS * (U[:, _ANGLE_ROWS, _ANGLE_COLS] - sp[:, _ANGLE_ROWS] * ndw[_ANGLE_COLS])
+    phi[:, I_DLAMBDA2:] = g * (x.A @ du[:, I_DLAMBDA2:])
+    return phi
+
+
+def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal):
+    """B1's velocity increment of step j at the estimate, and Phi_j.
+
+    Phi_j is built from the NEXT step's sums, scaled to this step's length. Built from
+    step j's own outputs it would carry the very noise w_j it is regressed on; from an
+    earlier step, noise that the estimate has already absorbed. Either is an
+    errors-in-variables bias that grows with the step rate (3x the bound at 100 Hz with
+    step j's own data, measured). The next step's noise is independent of both, and its
+    motion differs by O(step / period), which only scales the error e that Phi multiplies.
+    """
+    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g)
+    scale = sums.duration[j] / sums.duration[j + 1]
+    return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal)
+
+
+def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection):
+    """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, N_PARAMS)."""
+    arm = x.B @ x.lever
+    v = b2_velocity(c0, w_reading, x)
+    h2 = np.zeros((3, N_PARAMS))
+    h2[:, I_DPSI], h2[:, I_DTHETA] = _stand_columns(v, x)
+    h2[:, I_DLAMBDA2] = x.A @ (c0 @ cross3(w_reading, cross3(_EX, arm)))
+    skew_w = np.array([[0.0, -w_reading[2], w_reading[1]], [w_reading[2], 0.0, -w_reading[0]],
+                       [-w_reading[1], w_reading[0], 0.0]])
+    h2[:, SL_DR] = x.A @ c0 @ skew_w @ x.B
+    return v, h2
+
+
+def transition(phi: np.ndarray) -> np.ndarray:
+    F = np.eye(N_STATE)
+    F[:3, 3:] = phi
+    return F
+
+
+def velocity_measurement(h2: np.ndarray) -> np.ndarray:
+    H = np.zeros((3, N_STATE))
+    H[:, :3] = np.eye(3)
+    H[:, 3:] = -h2
+    return H

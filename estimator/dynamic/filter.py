@@ -1,0 +1,85 @@
+"""The seed's optimal Kalman filter (OFK of Fig. 4) on filterpy, closed or open loop.
+
+Closed loop (the live filter): after every update the estimated errors are fed back:
+the parameter estimate absorbs e_hat, B1's velocity absorbs dV_hat, and the error state
+is reset to zero (the covariance is kept: the reset's Jacobian is the identity). The
+linearisation point follows the estimate.
+
+Open loop (the refinement pass): the blocks stay at a fixed reference p_ref, the error
+state accumulates, and the estimate is p_ref - e_hat. With p_ref close to the truth the
+error equations are linear to second order, so the pass is one Gauss-Newton step of the
+whole run, free of the live filter's early linearisation errors (made while its estimate
+is still far from the truth and its Jacobians are taken there).
+"""
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from .errormodel import N_STATE, transition, velocity_measurement
+from .layout import I_DLAMBDA2, I_DPSI
+
+
+class ErrorStateFilter:
+    def __init__(self, p0: np.ndarray, prior_sigma: np.ndarray, closed_loop: bool = True):
+        self.p = np.array(p0, dtype=float)           # where the blocks are evaluated
+        self.prior_sigma = np.asarray(prior_sigma, dtype=float)
+        self.closed_loop = closed_loop
+        self.kf = KalmanFilter(dim_x=N_STATE, dim_z=3)
+        self._eye = np.eye(N_STATE)
+        self._Q = np.zeros((N_STATE, N_STATE))
+
+    def start(self, h2: np.ndarray, r_v: float) -> None:
+        """Covariance at the first step, where B1's velocity is set to B2's: dV = -H2 e + v."""
+        pe = np.diag(self.prior_sigma**2)
+        P = np.zeros((N_STATE, N_STATE))
+        P[3:, 3:] = pe
+        P[:3, :3] = h2 @ pe @ h2.T + r_v * np.eye(3)
+        P[:3, 3:] = -h2 @ pe
+        P[3:, :3] = P[:3, 3:].T
+        self.kf.P = P
+        self.kf.x = np.zeros((N_STATE, 1))
+
+    def level_update(self, measured_rad: float, sigma_rad: float) -> np.ndarray:
+        """The extra step z = dpsi - dlambda2 (the error (dpsi_hat - dlambda2_hat) - z is e_dpsi - e_dlambda2).
+
+        Returns the velocity correction for B1 to absorb, as `step` does."""
+        h = np.zeros((1, N_STATE))
+        h[0, 3 + I_DPSI], h[0, 3 + I_DLAMBDA2] = 1.0, -1.0
+        kf = self.kf
+        innovation = (self.p[I_DPSI] - self.p[I_DLAMBDA2]) - measured_rad - float((h @ kf.x)[0, 0])
+        s = float((h @ kf.P @ h.T)[0, 0]) + sigma_rad**2
+        gain = kf.P @ h.T / s
+        i_kh = self._eye - gain @ h
+        kf.P = i_kh @ kf.P @ i_kh.T + gain @ gain.T * sigma_rad**2
+        kf.x = kf.x + gain * innovation
+        return self._feed_back()
+
+    def step(self, phi: np.ndarray, q_v: float, z_v: np.ndarray, h2: np.ndarray, r_v: float) -> np.ndarray:
+        """Predict over one step and update with z_V; returns the velocity correction for B1."""
+        kf = self.kf
+        kf.F = transition(phi)
+        self._Q[0, 0] = self._Q[1, 1] = self._Q[2, 2] = q_v
+        kf.Q = self._Q
+        kf.predict()
+        kf.update(z_v.reshape(3, 1), R=r_v * np.eye(3), H=velocity_measurement(h2))
+        return self._feed_back()
+
+    def _feed_back(self) -> np.ndarray:
+        if not self.closed_loop:
+            return np.zeros(3)
+        kf = self.kf
+        dv = kf.x[:3, 0].copy()
+        self.p -= kf.x[3:, 0]
+        kf.x[:] = 0.0
+        return dv
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The parameter estimate, internal units."""
+        return self.p - self.kf.x[3:, 0]
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """1-sigma of the parameter estimates, internal units."""
+        return np.sqrt(np.diag(self.kf.P)[3:])

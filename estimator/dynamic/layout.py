@@ -1,0 +1,78 @@
+"""The parameter vector the dynamic filter estimates, and its report units.
+
+Internal units keep the state well scaled: angles in rad, lengths in m, biases as
+dW0 / K_nom in g, scale factors as dK / K_nom (a fraction). The order is the seed's
+eq. 5 without dV (which the filter keeps in front of these) and without K_ij.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import ARCMIN, MISALIGNMENT_NAMES
+from ..results import AXES, ParameterSet
+from ..runfile import RunMeta
+
+PARAMETERS = ("delta_psi", "delta_theta_c", "delta_lambda2", "dR_x", "dR_y", "dR_z",
+              "W0_x", "W0_y", "W0_z", "K_x", "K_y", "K_z") + MISALIGNMENT_NAMES
+N_PARAMS = len(PARAMETERS)
+I_DPSI, I_DTHETA, I_DLAMBDA2 = 0, 1, 2
+SL_DR, SL_W0, SL_K, SL_ANGLES = slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 18)
+# Without the level reading these three are not separable from the motion alone.
+LEVEL_DEPENDENT = ("delta_lambda2", "gamma_y", "gamma_z")
+NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable without the level reading "
+                      "(meta.level_check): reported as null")
+
+# Prior 1-sigma of the deviations from nominal, internal units: generous against the
+# seed's Table 3 (W0 15 mg, K 1 %, angles 1 deg) and a hand-set stand and fixture.
+PRIOR_SIGMA = np.array([2.0, 2.0, 2.0, 30.0, 30.0, 30.0, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05]
+                       + [5.0] * 6) * np.array([np.pi / 180] * 3 + [1e-3] * 3 + [1.0] * 3 + [1.0] * 3
+                                               + [np.pi / 180] * 6)
+
+
+@dataclass(frozen=True)
+class Nominal:
+    """The run's nominal values, from its metadata, in SI."""
+
+    R_m: np.ndarray
+    K: np.ndarray
+    W0: np.ndarray
+    g: float
+
+    @classmethod
+    def from_meta(cls, meta: RunMeta) -> "Nominal":
+        return cls(np.asarray(meta.R_nominal_mm, float) / 1e3, np.asarray(meta.K_nominal_mV_per_g, float),
+                   np.asarray(meta.W0_nominal_mV, float), float(meta.g_mps2))
+
+    def report_scale(self) -> np.ndarray:
+        """Report unit per internal unit of each parameter (arcmin, mm, mV, mV/g)."""
+        return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, self.K, self.K, [1 / ARCMIN] * 6])
+
+    def report_offset(self) -> np.ndarray:
+        return np.concatenate([np.zeros(6), self.W0, self.K, np.zeros(6)])
+
+    def to_report(self, p: np.ndarray) -> np.ndarray:
+        """Values in report units, (..., N_PARAMS)."""
+        return self.report_offset() + np.asarray(p) * self.report_scale()
+
+
+def flat_dicts(report_values: np.ndarray, report_sigma: np.ndarray, separable: bool):
+    """Flat-name dicts (ParameterSet.flat() names) with the unseparable ones as None."""
+    values, sigma = {}, {}
+    for name, v, s in zip(PARAMETERS, report_values, report_sigma):
+        hidden = not separable and name in LEVEL_DEPENDENT
+        values[name] = None if hidden else float(v)
+        sigma[name] = None if hidden else float(s)
+    return values, sigma
+
+
+def parameter_set(flat: dict) -> ParameterSet:
+    return ParameterSet(
+        K_mV_per_g=tuple(flat[f"K_{a}"] for a in AXES),
+        W0_mV=tuple(flat[f"W0_{a}"] for a in AXES),
+        misalignment_arcmin={n: flat[n] for n in MISALIGNMENT_NAMES},
+        nonlinearity_per_g=None,
+        stand={f"{k}_arcmin": flat[k] for k in ("delta_psi", "delta_theta_c", "delta_lambda2")},
+        delta_R_mm=tuple(flat[f"dR_{a}"] for a in AXES),
+    )
