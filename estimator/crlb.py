@@ -18,14 +18,14 @@ a component along a null direction of J is not observable and gets None.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .model import ARCMIN, MISALIGNMENT_NAMES, gravity_in_platter, kinematic_acceleration, \
-    platter_acceleration, platter_rate
+from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, gravity_in_platter, kinematic_acceleration, \
+    platter_acceleration, platter_rate, sensor_output
 from .results import AXES
-from .simulate import SimulationConfig
+from .simulate import SimulationConfig, VirtualRig
 
 STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
 NONLINEARITY_NAMES = tuple(f"K_{a}{b}" for a in AXES for b in AXES)
@@ -246,3 +246,56 @@ def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal, dura
     sigma_si, unobservable = bound_from_fisher(J, names)
     sigma = {n: (None if s is None else s * _REPORT_SCALE[report_unit(n)]) for n, s in sigma_si.items()}
     return CramerRaoBound(names, sigma, J, unobservable, tuple(K_nominal), duration_s, samples)
+
+
+def config_with_parameters(config: SimulationConfig, theta: np.ndarray,
+                           include_nonlinearity: bool = False) -> SimulationConfig:
+    """config with its truth set to theta (SI, `parameter_names` order); dtheta_c goes to dtheta."""
+    names = parameter_names(include_nonlinearity)
+    v = dict(zip(names, np.asarray(theta, dtype=float)))
+    triad = config.truth.triad
+    triad = replace(triad, K=np.array([v[f"K_{a}"] for a in AXES]), W0=np.array([v[f"W0_{a}"] for a in AXES]),
+                    nonlinearity=(np.array([v[n] for n in NONLINEARITY_NAMES]).reshape(3, 3)
+                                  if include_nonlinearity else triad.nonlinearity))
+    triad = triad.with_misalignment({n: v[n] for n in MISALIGNMENT_NAMES})
+    stand = StandErrors(dpsi=v["delta_psi"], dtheta=v["delta_theta_c"], dlambda2=v["delta_lambda2"])
+    dR = np.array([v[f"dR_{a}"] for a in AXES])
+    return replace(config, truth=replace(config.truth, triad=triad, stand=stand, delta_R_m=dR))
+
+
+def parameters_of(config: SimulationConfig, include_nonlinearity: bool = False) -> np.ndarray:
+    """The truth of config as a theta vector (SI, `parameter_names` order)."""
+    t = config.truth
+    values = [*t.triad.K, *t.triad.W0, *(getattr(t.triad, n) for n in MISALIGNMENT_NAMES)]
+    if include_nonlinearity:
+        values += list(t.triad.nonlinearity.ravel())
+    values += [t.stand.dpsi, t.stand.dtheta_c, t.stand.dlambda2, *t.delta_R_m]
+    return np.array(values, dtype=float)
+
+
+def maximum_likelihood(config: SimulationConfig, outputs: np.ndarray, level_arcmin: float | None = None, *,
+                       level_sigma_arcmin: float = 0.5, iterations: int = 3) -> np.ndarray:
+    """The efficient estimator the bound speaks of, to verify it by simulation.
+
+    Gauss–Newton on the output-error model from config's truth (the linearisation
+    point) with outputs recorded at config.sample_times() along config's commanded
+    motion. Not a calibration method: it knows the motion exactly. Returns theta (SI).
+    """
+    t = config.sample_times()
+    names = parameter_names()
+    sigma_mV = config.imperfections.noise_mg * 1e-3 * config.truth.triad.K
+    theta = parameters_of(config)
+    for _ in range(iterations):
+        at = config_with_parameters(config, theta)
+        G = output_jacobian(at, t) / sigma_mV[None, :, None]
+        predicted = sensor_output(VirtualRig(at, None).specific_force(t), at.truth.triad)
+        r = (outputs - predicted) / sigma_mV
+        J = np.einsum("nip,niq->pq", G, G, optimize=True)
+        b = np.einsum("nip,ni->p", G, r, optimize=True)
+        if level_arcmin is not None:
+            h = level_information(names, level_sigma_arcmin)
+            J += h
+            residual = level_arcmin * ARCMIN - (theta[names.index("delta_psi")] - theta[names.index("delta_lambda2")])
+            b += h[:, names.index("delta_psi")] * residual
+        theta = theta + np.linalg.solve(J, b)
+    return theta

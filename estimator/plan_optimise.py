@@ -107,6 +107,8 @@ class Limits(Protocol):
 # ----------------------------------------------------------------------------------
 # The bound along one motion, at every end time
 
+_SEARCH_MARGIN = 0.999
+
 
 @dataclass(frozen=True)
 class BoundAlongRun:
@@ -124,11 +126,15 @@ class BoundAlongRun:
         return bound_in_report_units(J, self.names, self.K_nominal, float(self.ends_s[k]),
                                      int(round(self.ends_s[k] * self.sample_rate_hz)))
 
-    def shortest(self, requirements, confidence, first: int = 0) -> int | None:
-        """Index of the first end time >= `first` whose bound meets every requirement."""
+    def shortest(self, requirements, confidence, after_s: float = 0.0) -> int | None:
+        """Index of the first end time >= after_s whose bound meets every requirement.
+
+        The search keeps a margin of 0.1 % for the decimated sum, so that the plan it
+        finds also meets the requirement by the full-rate bound.
+        """
         def met(k):
-            return max(requirement_ratios(self.bound(k), requirements, confidence).values()) <= 1.0
-        lo, hi = first, len(self.ends_s) - 1
+            return max(requirement_ratios(self.bound(k), requirements, confidence).values()) <= _SEARCH_MARGIN
+        lo, hi = int(np.searchsorted(self.ends_s, after_s - 1e-9)), len(self.ends_s) - 1
         if hi < lo or not met(hi):
             return None
         while lo < hi:  # the bound only shrinks as samples are added
@@ -188,8 +194,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], conf
     run = bound_along_run(replace(config, trajectory=replace(law, oscillation_s=max_oscillation_s)),
                           step_s=step_s, level_sigma_arcmin=level_sigma_arcmin,
                           include_nonlinearity=include_nonlinearity)
-    first = int(np.searchsorted(run.ends_s, law.still_s + law.ramp_s - 1e-9))
-    k = run.shortest(requirements, confidence, first)
+    k = run.shortest(requirements, confidence, after_s=law.still_s + law.ramp_s)  # not mid-start
     if k is None:
         return None, run.bound(len(run.ends_s) - 1)
     return float(run.ends_s[k] - law.still_s), run.bound(k)
@@ -249,8 +254,7 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
         if excess > 0:
             return 1e4 * (1 + excess)
         run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
-        first = int(np.searchsorted(run.ends_s, law.still_s + law.ramp_s - 1e-9))
-        k = run.shortest(requirements, confidence, first)
+        k = run.shortest(requirements, confidence, after_s=law.still_s + law.ramp_s)
         if k is not None:
             return float(run.ends_s[k])
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, confidence).values())

@@ -4,10 +4,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.crlb import cramer_rao, fisher_information, output_jacobian, parameter_names
+from estimator.crlb import bound_from_fisher, cramer_rao, fisher_information, maximum_likelihood, output_jacobian, \
+    parameter_names, parameters_of
 from estimator.model import ARCMIN, StandErrors, specific_force
 from estimator.plan_optimise import bound_along_run
-from estimator.simulate import VirtualRig, preset, with_overrides
+from estimator.simulate import VirtualRig, preset, simulate, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan
 
 # METHOD.md section 7: 1 kHz, 15 mg, 10 s still + 90 s, level reading 0.5', 1 sigma,
@@ -156,3 +157,22 @@ def test_level_reading_enters_as_one_row():
     h = np.zeros(len(names))
     h[names.index("delta_psi")], h[names.index("delta_lambda2")] = 1.0, -1.0
     np.testing.assert_allclose(J1 - J0, np.outer(h, h) / (0.5 * ARCMIN) ** 2, rtol=1e-9, atol=1e-6)
+
+
+def test_the_maximum_likelihood_estimate_reaches_the_bound_on_dynamic_runs():
+    # Monte-Carlo of the full nonlinear case: simulated runs, the efficient estimator, errors / bound.
+    config = replace(with_overrides(preset("table4-exp1", None), sample_rate_hz=100.0),
+                     trajectory=HarmonicLaw(oscillation_s=40.0))
+    bound = cramer_rao(config)
+    sigma_si, _ = bound_from_fisher(bound.fisher, bound.names)
+    sigma = np.array([sigma_si[n] for n in bound.names])
+    truth = parameters_of(config)
+    normalised = []
+    for seed in range(40):
+        sim = simulate(config, np.random.default_rng(seed))
+        level = sim.run.meta.level_check.delta_psi_minus_delta_lambda2_arcmin
+        normalised.append((maximum_likelihood(config, sim.run.outputs, level) - truth) / sigma)
+    rms = np.sqrt(np.mean(np.square(normalised), axis=0))
+    # 40 draws estimate an RMS to 11 % (1 sigma): 0.6..1.45 per parameter, 0.88..1.12 pooled
+    assert np.all((rms > 0.6) & (rms < 1.45)), dict(zip(bound.names, rms.round(2)))
+    assert 0.88 < np.sqrt(np.mean(np.square(normalised))) < 1.12
