@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import threading
 from pathlib import Path
 
@@ -114,8 +115,8 @@ def run(args) -> int:
 
 
 def _run_until_done_or_interrupted(runner):
-    """The runner in a worker thread, so that Ctrl-C in the main thread becomes an abort.
-    (Waiting on an Event, not Thread.join: a join cut by KeyboardInterrupt can return early.)"""
+    """The runner in a worker thread; meanwhile Ctrl-C sets its abort flag instead of raising
+    KeyboardInterrupt somewhere in the main thread (say, inside Thread.start)."""
     result, done = [], threading.Event()
 
     def work() -> None:
@@ -124,10 +125,11 @@ def _run_until_done_or_interrupted(runner):
         finally:
             done.set()
 
-    threading.Thread(target=work, name="triadcal-record", daemon=True).start()
-    while not done.is_set():
-        try:
-            done.wait(0.2)
-        except KeyboardInterrupt:
-            runner.abort.set()
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: runner.abort.set())
+    try:
+        threading.Thread(target=work, name="triadcal-record", daemon=True).start()
+        while not done.wait(0.2):
+            pass
+    finally:
+        signal.signal(signal.SIGINT, previous)
     return result[0]
