@@ -30,6 +30,8 @@ def _prepare(plot: pg.PlotItem, title: str, y_label: str) -> None:
     plot.showGrid(x=True, y=True, alpha=0.25)
     plot.setDownsampling(auto=True, mode="peak")
     plot.setClipToView(True)
+    for side in ("left", "bottom"):
+        plot.getAxis(side).enableAutoSIPrefix(False)  # "deg (x0.001)" and "time (ms)" confuse more than help
     plot.enableAutoRange(x=False, y=True)
     plot.addLegend(offset=(-4, 4), labelTextSize="8pt", verSpacing=-6)
 

@@ -59,8 +59,8 @@ class Worker(QObject):
         self.latest.emit(float(t_s[-1]), np.array(angles_rad[-1], copy=True), np.array(outputs[-1], copy=True))
 
     def on_progress(self, elapsed_s: float, total_s: float) -> None:
-        if elapsed_s < total_s and elapsed_s < self._last_progress_s + SNAPSHOT_INTERVAL_S:
-            return
+        if self._last_progress_s <= elapsed_s < min(total_s, self._last_progress_s + SNAPSHOT_INTERVAL_S):
+            return  # (a smaller elapsed time is the next procedure starting: always shown)
         self._last_progress_s = elapsed_s
         self.progress.emit(float(elapsed_s), float(total_s))
 
@@ -68,7 +68,7 @@ class Worker(QObject):
         """Estimates change slowly: one snapshot per SNAPSHOT_INTERVAL_S of run time is
         plenty for the plots, and spares the GUI thread a hundred signals a second."""
         t = getattr(snapshot, "t_s", None)
-        if t is not None and t < self._last_snapshot_t + SNAPSHOT_INTERVAL_S:
+        if t is not None and self._last_snapshot_t <= t < self._last_snapshot_t + SNAPSHOT_INTERVAL_S:
             return
         self._last_snapshot_t = -np.inf if t is None else t
         self.snapshot.emit(snapshot)

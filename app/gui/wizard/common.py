@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from PySide6.QtWidgets import QDoubleSpinBox, QHBoxLayout, QLabel, QWidget, QWizardPage
+from PySide6.QtWidgets import QDoubleSpinBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget, QWizardPage
 
 from ..controller import SessionController
 
@@ -17,11 +17,23 @@ class StepPage(QWizardPage):
         super().__init__()
         self.controller = controller
         self.setTitle(title)
-        self.setSubTitle(instruction)
+        # The instruction lives in the page body: QWizard's subtitle area cuts long text.
+        self.instruction = QLabel(instruction)
+        self.instruction.setWordWrap(True)
+        self.instruction.setStyleSheet("padding-bottom: 6px")
         self.check = QLabel("")
         self.check.setWordWrap(True)
         self._pending: dict[str, Callable[[bool, str], None]] = {}
         controller.job_finished.connect(self._on_job_finished)
+
+    def body(self) -> QVBoxLayout:
+        """The page's layout with the instruction on top."""
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.instruction)
+        return layout
+
+    def set_instruction(self, text: str) -> None:
+        self.instruction.setText(text)
 
     def set_check(self, text: str, ok: bool | None) -> None:
         self.check.setText(text)

@@ -1,7 +1,7 @@
 """Step 2: connect the devices and check both streams: alive, sample rate, noise at rest."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
 from ..jobs import stream_check
 from .common import StepPage
@@ -27,7 +27,7 @@ class ConnectPage(StepPage):
         buttons.addWidget(self.connect_button)
         buttons.addWidget(self.check_button)
         buttons.addStretch(1)
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addLayout(buttons)
         layout.addWidget(self.report)
         layout.addStretch(1)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtWidgets import QCheckBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton, QVBoxLayout
+from PySide6.QtWidgets import QCheckBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton
 
 from plugins.level_manual.form import SIGMA_LABEL, VALUE_LABEL, parse_level_entry
 
@@ -19,7 +19,7 @@ class LevelHomePage(StepPage):
         self.home_button = QPushButton("Home the stand (lambda1 = 0, lambda2 = 0)")
         self.home_button.clicked.connect(self._home)
         self.homed_at = None
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addWidget(self.levelled)
         row = QHBoxLayout()
         row.addWidget(self.home_button)
@@ -30,7 +30,7 @@ class LevelHomePage(StepPage):
 
     def initializePage(self) -> None:
         r = self.controller.settings.requirement()
-        self.setSubTitle(
+        self.set_instruction(
             f"Level the stand's base with a quadrant or spirit level to within {r.levelling_arcmin:.2g} arcmin "
             f"(the requirement for a {r.accuracy_class_mg:g} mg class, see Tools > Requirements calculator), "
             "tick the box, then home both axes. The dynamic method estimates the residual levelling errors; "
@@ -78,7 +78,7 @@ class ExtraStepPage(StepPage):
         buttons.addWidget(self.accept_button)
         buttons.addWidget(self.read_button)
         buttons.addStretch(1)
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addLayout(row)
         layout.addLayout(form)
         layout.addLayout(buttons)

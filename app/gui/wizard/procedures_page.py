@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView, QPushButton,
-                               QTableWidget, QTableWidgetItem, QVBoxLayout)
+                               QTableWidget, QTableWidgetItem)
 
 from estimator.crlb import cramer_rao
 from estimator.model import TriadParams
@@ -67,7 +67,7 @@ class ProceduresPage(StepPage):
         self.table.verticalHeader().setVisible(False)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
         self.checked = False
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addLayout(boxes)
         row = QHBoxLayout()
         row.addWidget(self.check_button)

@@ -1,7 +1,6 @@
 """Step 7: estimates ± sigma with pass/fail; static and dynamic side by side; dR check."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QVBoxLayout
 
 from ..results_panel import ResultsPanel
 from .common import StepPage
@@ -14,7 +13,7 @@ class ResultsPage(StepPage):
             "both methods ran they stand side by side as in the seed's Table 5, with their differences; with a known "
             "fixture offset the dynamic dR is checked against it."))
         self.panel = ResultsPanel()
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addWidget(self.panel, 1)
         layout.addWidget(self.check)
 

@@ -1,7 +1,7 @@
 """Step 6: run the chosen procedures; the live plots in the main window follow them."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
 from ..run_panel import RunPanel
 from .common import StepPage
@@ -24,7 +24,7 @@ class RunPage(StepPage):
         row = QHBoxLayout()
         row.addWidget(self.start_button)
         row.addStretch(1)
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addWidget(self.plan_label)
         layout.addLayout(row)
         layout.addWidget(self.panel)

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
-                               QPushButton, QVBoxLayout)
+                               QPushButton)
 
 from estimator.calfile import CalibrationFile, CalibrationRecord
 from estimator.runfile import write_run
@@ -74,7 +74,7 @@ class SavePage(StepPage):
         form = QFormLayout()
         form.addRow("folder", folder_row)
         form.addRow("calibration from", self.source)
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addLayout(form)
         for box in (self.calibration, self.report, self.recording):
             layout.addWidget(box)

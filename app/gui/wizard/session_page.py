@@ -1,7 +1,7 @@
 """Step 1: who calibrates which module, its nominal values, the fixture and the accuracy class."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLineEdit, QVBoxLayout
+from PySide6.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLineEdit
 
 from .common import StepPage, spin, triple
 
@@ -39,7 +39,7 @@ class SessionPage(StepPage):
         form.addRow("measurement range ±", self.range_g)
         form.addRow(self.known_offset)
         form.addRow("known dR = -(dH, dW, dL)", self.dR_row)
-        layout = QVBoxLayout(self)
+        layout = self.body()
         layout.addLayout(form)
         layout.addStretch(1)
         layout.addWidget(self.check)

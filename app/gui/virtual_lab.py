@@ -1,0 +1,133 @@
+"""The virtual lab: set the truth of a virtual module and stand (or draw it at random), run
+the static and the dynamic method back to back on it, and see both against the truth.
+The seed's teaching use; it runs on the simulated devices only."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QFormLayout, QHBoxLayout, QHeaderView, QLabel,
+                               QPushButton, QSpinBox, QTableWidget, QTableWidgetItem, QVBoxLayout)
+
+from estimator.model import ARCMIN, StandErrors
+from estimator.simulate import preset, with_overrides
+from estimator.trajectory import HarmonicLaw, StaticPlan
+from plugins.registry import DEVICE_KINDS
+
+from .presentation import DISPLAYED, LABELS, UNITS, Nominal, to_display
+from .profile import DeviceChoice
+from .wizard.common import spin
+
+LAB_PRESETS = ("table4-exp1", "table4-exp2", "table5-like", "random-dynamic")
+
+
+class VirtualLabDialog(QDialog):
+    def __init__(self, controller, parent=None):
+        super().__init__(parent)
+        self.controller = controller
+        self.setWindowTitle("Virtual lab: both methods on one virtual module, against the truth")
+        self.preset = QComboBox()
+        self.preset.addItems(LAB_PRESETS)
+        self.seed = QSpinBox()
+        self.seed.setRange(0, 1_000_000)
+        self.draw = QPushButton("Draw a module at random (Table 3 sigmas)")
+        self.draw.clicked.connect(self._draw_random)
+        self.dpsi = spin(30.0, -600.0, 600.0, 1, "arcmin")
+        self.dtheta = spin(-20.0, -600.0, 600.0, 1, "arcmin")
+        self.rate = spin(1000.0, 50.0, 5000.0, 0, "Hz", step=100.0)
+        self.dwell = spin(20.0, 8.0, 600.0, 1, "s")
+        self.instant = QCheckBox("instant: no waiting for the virtual stand")
+        self.instant.setChecked(True)
+        self.truth_table = QTableWidget(0, 3)
+        self.truth_table.setHorizontalHeaderLabels(("parameter", "truth", "unit"))
+        self.truth_table.verticalHeader().setVisible(False)
+        self.truth_table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
+        self.run_button = QPushButton("Run static, then dynamic")
+        self.run_button.clicked.connect(self.run)
+        self.status = QLabel("Set the truth, then run. The results appear in the main window's Results tab with "
+                             "the truth beside them; the Estimates tab shows the true values as dashed lines.")
+        self.status.setWordWrap(True)
+        form = QFormLayout()
+        form.addRow("scenario", self.preset)
+        form.addRow("random seed", self.seed)
+        form.addRow(self.draw)
+        form.addRow("stand levelling dpsi", self.dpsi)
+        form.addRow("stand levelling dtheta", self.dtheta)
+        form.addRow("sample rate", self.rate)
+        form.addRow("static dwell per position (12 positions)", self.dwell)
+        form.addRow(self.instant)
+        left = QVBoxLayout()
+        left.addLayout(form)
+        left.addWidget(self.run_button)
+        left.addWidget(self.status)
+        left.addStretch(1)
+        layout = QHBoxLayout(self)
+        layout.addLayout(left, 1)
+        layout.addWidget(self.truth_table, 1)
+        self.preset.currentTextChanged.connect(self._preset_changed)
+        for w in (self.seed, self.dpsi, self.dtheta):
+            w.valueChanged.connect(self.show_truth)
+        controller.job_finished.connect(self._on_finished)
+        self._preset_changed(self.preset.currentText())
+        self.resize(900, 560)
+
+    def _preset_changed(self, name: str) -> None:
+        stand = preset(name, np.random.default_rng(self.seed.value())).truth.stand
+        for box, value in ((self.dpsi, stand.dpsi), (self.dtheta, stand.dtheta)):
+            box.blockSignals(True)
+            box.setValue(value / ARCMIN)
+            box.blockSignals(False)
+        self.show_truth()
+
+    def _draw_random(self) -> None:
+        self.preset.setCurrentText("random-dynamic")
+        self.seed.setValue(int(np.random.default_rng().integers(0, 1_000_000)))
+
+    def config(self):
+        """The scenario with the chosen levelling errors and sample rate."""
+        base = preset(self.preset.currentText(), np.random.default_rng(self.seed.value()))
+        truth = replace(base.truth, stand=StandErrors(self.dpsi.value() * ARCMIN, self.dtheta.value() * ARCMIN,
+                                                      base.truth.stand.dlambda1, base.truth.stand.dlambda2))
+        return with_overrides(base, truth=truth, sample_rate_hz=self.rate.value())
+
+    def show_truth(self) -> None:
+        config = self.config()
+        truth = config.truth.as_result().flat()
+        nominal = Nominal(tuple(config.K_nominal), tuple(config.W0_nominal))
+        self.truth_table.setRowCount(0)
+        for name in DISPLAYED:
+            value = to_display(name, truth.get(name), nominal)
+            row = self.truth_table.rowCount()
+            self.truth_table.insertRow(row)
+            for col, text in enumerate((LABELS[name], "-" if value is None else f"{value:.3f}", UNITS[name])):
+                self.truth_table.setItem(row, col, QTableWidgetItem(text))
+
+    def run(self) -> bool:
+        c = self.controller
+        if c.busy:
+            self.status.setText("a job is running; wait for it or abort it first")
+            return False
+        config = self.config()
+        settings = {"preset": self.preset.currentText(), "seed": self.seed.value(), "config": config}
+        c.instant = self.instant.isChecked()
+        if not c.connect_devices({kind: DeviceChoice("sim", dict(settings)) for kind in DEVICE_KINDS}):
+            self.status.setText("the simulated devices could not be opened: see the log")
+            return False
+        s = c.settings
+        s.K_nominal, s.W0_nominal = tuple(config.K_nominal), tuple(config.W0_nominal)
+        s.R_nominal_mm = tuple(1e3 * r for r in config.R_nominal_m)
+        s.level_check = c.devices.level.read_level()
+        s.known_dR_mm = tuple(float(x) * 1e3 for x in config.truth.delta_R_m)
+        s.static_plan = StaticPlan.standard(12, dwell_s=self.dwell.value())
+        s.dynamic_law = HarmonicLaw()
+        c.truth = config.truth.as_result()
+        started = c.run_procedures(("static", "dynamic"))
+        self.status.setText("running static, then dynamic..." if started else "could not start: see the log")
+        self.run_button.setEnabled(not started)
+        return started
+
+    def _on_finished(self, name: str, ok: bool, message: str) -> None:
+        if name != "calibration":
+            return
+        self.run_button.setEnabled(True)
+        self.status.setText("done: see the Results and Estimates tabs" if ok else f"stopped: {message}")

@@ -1,0 +1,62 @@
+"""The virtual lab against the truth, the requirements calculator dialog, the plugin list, the profile."""
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+
+from app.gui.profile import ProfileError, load_profile
+from app.gui.requirements_dialog import RequirementsDialog
+from app.gui.virtual_lab import VirtualLabDialog
+
+
+def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
+    lab = VirtualLabDialog(window.controller, window)
+    qtbot.addWidget(lab)
+    lab.preset.setCurrentText("table4-exp2")
+    assert lab.dpsi.value() == pytest.approx(-60.0)  # Table 4, experiment 2
+    lab.rate.setValue(200.0)
+    lab.dwell.setValue(8.0)
+    with qtbot.waitSignal(window.controller.job_finished, timeout=60_000) as blocker:
+        qtbot.mouseClick(lab.run_button, Qt.LeftButton)
+    assert blocker.args[1], blocker.args[2]
+    results = window.controller.session.results
+    assert set(results) == {"static", "dynamic", "truth"}
+    truth, dynamic, sigma = results["truth"].flat(), results["dynamic"].flat(), results["dynamic"].flat_sigma()
+    for name in ("W0_y", "K_x", "beta_x", "delta_psi", "delta_theta_c"):
+        assert abs(dynamic[name] - truth[name]) < 5 * sigma[name], name
+    # The static method assumes a level stand (eq. 6: d(beta_x) = -dtheta_c): with dtheta_c = 30' its beta_x
+    # is off by far more than its sigma, the dynamic one is not.
+    static_error = abs(results["static"].flat()["beta_x"] - truth["beta_x"])
+    assert static_error > 10 * results["static"].flat_sigma()["beta_x"]
+    assert static_error > 5 * abs(dynamic["beta_x"] - truth["beta_x"])
+    header = [window.results.comparison.horizontalHeaderItem(c).text()
+              for c in range(window.results.comparison.columnCount())]
+    assert header[2:5] == ["static", "dynamic", "truth"]
+    assert "fixture offset" in window.results.lever_arm.text()
+
+
+def test_requirements_dialog_shows_table_2(qtbot):
+    dialog = RequirementsDialog()
+    qtbot.addWidget(dialog)
+    values = {dialog.table.item(r, 0).text(): dialog.table.item(r, 1).text() for r in range(dialog.table.rowCount())}
+    assert values["stand levelling dpsi (dtheta)"] == "2"
+    assert values["misalignment dalpha"] == "4"
+    dialog.accuracy.setValue(30.0)  # a coarser class allows a coarser stand
+    values = {dialog.table.item(r, 0).text(): dialog.table.item(r, 1).text() for r in range(dialog.table.rowCount())}
+    assert values["stand levelling dpsi (dtheta)"] == "6"
+
+
+def test_plugin_list_and_profile(window, tmp_path):
+    items = [window.plugin_list.topLevelItem(i) for i in range(window.plugin_list.topLevelItemCount())]
+    assert {i.text(0): i.text(3) for i in items} == {"sim": "loaded", "level_manual": "loaded"}
+    assert load_profile("sim").devices["stand"].device == "sim"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"stand": {"device": "sim"}}')
+    with pytest.raises(ProfileError, match="bad.json: key 'module'"):
+        load_profile(str(bad))
+
+
+def test_gui_command_rejects_a_missing_profile(capsys):
+    from app.cli import main
+
+    assert main(["gui", "--profile", "no-such-profile"]) == 2
+    assert "no such profile" in capsys.readouterr().err
