@@ -136,7 +136,7 @@ class ProcedureRunner:
 
     def _move_to_start(self) -> None:
         start = self.profile.evaluate(np.array([0.0])).angle[0]
-        here = self.stand.status().angles_rad
+        here = self._stand_status().angles_rad  # a stand still in fault from before stops the run here
         distance = float(np.max(np.abs(np.subtract(start, here))))
         timeout = self.move_timeout_s or 10.0 + 3.0 * distance / self.stand.limits.peak_rate_rad_s
         self.stand.move_to(float(start[0]), float(start[1]))
