@@ -104,7 +104,7 @@ def recording_to_run(recording: Recording) -> RunData:
     t0 = recording.t0_host_s if recording.t0_host_s is not None else float(recording.outputs[0, 0])
     duration = (recording.header.get("profile") or {}).get("duration_s", np.inf)
     stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit,
-                               ring_capacity=len(recording.outputs))
+                               ring_capacity=1)  # no display to feed
     a, w = recording.angles, recording.outputs
     chunks = stream.feed_angles(AngleBlock(a[:, 0], a[:, 1:3], int(a[:, 3].sum())))
     chunks += stream.feed_outputs(OutputBlock(w[:, 0], w[:, 1:4], recording.meta.output_unit, int(w[:, 4].sum())))
