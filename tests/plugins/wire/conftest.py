@@ -37,14 +37,15 @@ def _wait_until(predicate, timeout_s=5.0, what="the condition"):
 
 
 @pytest.fixture
-def virtual_bus():
-    return _virtual_bus_factory()
+def virtual_channel():
+    """A fresh python-can virtual channel name: no other test's frames on it."""
+    return f"triadcal-{uuid.uuid4().hex[:8]}"
 
 
-def _virtual_bus_factory():
-    """A fresh python-can virtual channel: a factory whose every call joins it."""
-    channel = f"triadcal-{uuid.uuid4().hex[:8]}"
-    return lambda: can.Bus(interface="virtual", channel=channel)
+@pytest.fixture
+def virtual_bus(virtual_channel):
+    """A factory whose every call joins the test's virtual channel."""
+    return lambda: can.Bus(interface="virtual", channel=virtual_channel)
 
 
 @pytest.fixture
