@@ -53,9 +53,10 @@ def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarr
     """Trapezoidal sums over the intervals of each step.
 
     Sample 0 is where the previous step ended; step j covers the intervals from
-    ends[j-1] (or 0) to ends[j]. `ends` is strictly increasing.
+    ends[j-1] (or 0) to ends[j]. `ends` is strictly increasing; samples after ends[-1] are ignored.
     """
-    n = len(t)
+    n = int(ends[-1]) + 1
+    t, angles, outputs_minus_nominal = t[:n], angles[:n], outputs_minus_nominal[:n]
     c0 = base_rotation(angles)
     y = np.concatenate([c0.reshape(n, 9), (c0[:, :, :, None] * outputs_minus_nominal[:, None, None, :]).reshape(n, 27)],
                        axis=1)

@@ -28,13 +28,14 @@ from .noise import NoiseMeter
 @dataclass(frozen=True)
 class DynamicOptions:
     step_hz: float = 100.0              # filter steps per second (B1 integrates at the sample rate)
-    rate_half_window_s: float = 0.02    # rates from readings +-this far apart (noise vs. curvature)
+    rate_half_window_s: float = 0.05    # rates from readings +-this far apart (angle noise vs. curvature)
     noise_mg: float | None = None       # output white noise per sample; None: measured from the run
     angle_noise_arcsec: float | None = None  # angle-sensor noise; None: measured from the run
     warmup_s: float = 0.5               # data before the first step, for the noise levels
     still_rate_deg_s: float = 0.5       # below this platter rate a step counts as regime I
     velocity_floor_mps: float = 1e-5    # B1/B2 mismatch floor in z_V's noise
-    refine: bool = True                 # calibrate_dynamic: a second pass linearised at the first's result
+    refine: bool = True                 # result(): an open-loop pass over the recorded data at the live estimate
+    min_samples_per_step: int = 5       # fewer filter steps at low sample rates
     assumed_delay_s: float = 1e-5       # angle-sensor delay for the error budget (seed: 10 us)
 
 
@@ -112,6 +113,9 @@ class DynamicCalibrator:
         self.filter = ErrorStateFilter(np.zeros(N_PARAMS) if reference is None else reference, PRIOR_SIGMA,
                                        closed_loop=reference is None)
         self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
+        # The live filter keeps the raw data for the refinement pass of result().
+        self._recorded: list | None = [] if (options.refine and reference is None) else None
+        self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.history = EstimateHistory(self.nominal, meta.level_check is not None)
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
@@ -139,6 +143,8 @@ class DynamicCalibrator:
         if self._t_first is None:
             self._t_first = float(t[0])
         self._samples += len(t)
+        if self._recorded is not None:
+            self._recorded.append((t.copy(), angles.copy(), outputs.copy()))
         self._t = np.concatenate([self._t, t])
         self._angles = np.concatenate([self._angles, angles])
         self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0])
@@ -155,7 +161,18 @@ class DynamicCalibrator:
 
     def _step_time(self, k):
         o = self.options
-        return self._t_first + max(o.warmup_s, o.rate_half_window_s) + k / o.step_hz
+        return self._t_first + max(o.warmup_s, o.rate_half_window_s) + k / self._step_hz
+
+    def _choose_step_rate(self) -> bool:
+        """options.step_hz, or fewer steps if the warm-up's sample rate gives too few samples a step."""
+        o = self.options
+        first_step = self._t_first + max(o.warmup_s, o.rate_half_window_s)
+        if self._t[-1] <= first_step:
+            return False
+        n = int(np.searchsorted(self._t, first_step, side="right"))
+        rate = (n - 1) / (self._t[n - 1] - self._t[0]) if n > 1 else o.step_hz * o.min_samples_per_step
+        self._step_hz = min(o.step_hz, rate / o.min_samples_per_step)
+        return True
 
     def _ready_steps(self) -> np.ndarray:
         """Buffer indices where the ready steps end (strictly increasing, after the anchor).
@@ -164,8 +181,10 @@ class DynamicCalibrator:
         (errormodel.b1_linearised), and it runs itself once the next one is ready.
         """
         o = self.options
+        if self._step_hz is None and not self._choose_step_rate():
+            return np.empty(0, dtype=int)
         latest = (self._t[-1] - o.rate_half_window_s) - self._step_time(0)
-        last_k = int(np.floor(latest * o.step_hz + 1e-9))
+        last_k = int(np.floor(latest * self._step_hz + 1e-9))
         if last_k < self._next_grid:
             return np.empty(0, dtype=int)
         grid = self._step_time(np.arange(self._next_grid, last_k + 1))
@@ -271,41 +290,40 @@ class DynamicCalibrator:
                                  float(p[I_DLAMBDA2]) if self.history.separable else None,
                                  self.options.assumed_delay_s)
 
-    def result(self) -> CalibrationResult:
+    def live_result(self) -> CalibrationResult:
+        """The filter's current estimate as a result (no refinement)."""
         snap = self.snapshot()
         if snap is None:
             raise ValueError("no filter step yet: the run is shorter than the warm-up and one rate window")
         notes = () if self.history.separable else (NOT_SEPARABLE_NOTE,)
         duration = float(self._t[-1] - self._t_first)
-        budget = self.budget(duration)
-        extra = {"filter": {"steps": len(self.history), "step_hz": self.options.step_hz,
+        extra = {"filter": {"steps": len(self.history), "step_hz": self._step_hz,
+                            "loop": "closed" if self.filter.closed_loop else "open",
                             "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
-                 "budget": budget.to_json()}
+                 "budget": self.budget(duration).to_json()}
         return CalibrationResult("dynamic", parameter_set(snap.values), parameter_set(snap.sigma),
                                  duration, self._samples, notes, extra)
 
-
-def _run_through(run: RunData, options: DynamicOptions, reference=None) -> DynamicCalibrator:
-    cal = DynamicCalibrator(run.meta, options, reference)
-    cal.update(run.t, run.angles_rad, run.outputs)
-    return cal
+    def result(self) -> CalibrationResult:
+        """The result of the data so far: with options.refine, the open-loop pass over all of it
+        linearised at the live estimate (one Gauss-Newton step); the live result is in extra["live"]."""
+        live = self.live_result()
+        if self._recorded is None:
+            return live
+        t, angles, outputs = (np.concatenate(parts) for parts in zip(*self._recorded))
+        refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate)
+        refined.update(t, angles, outputs)
+        result = refined.live_result()
+        extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
+                     refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
+        return CalibrationResult(result.method, result.values, result.sigma, result.duration_s, result.samples,
+                                 result.notes, extra)
 
 
 def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None) -> CalibrationResult:
-    """The whole run at once; with options.refine an open-loop pass linearised at the live result.
-
-    The live (single-pass) result is kept in result.extra["live"].
-    """
-    options = options or DynamicOptions()
+    """The whole run at once (see DynamicCalibrator.result)."""
     if run.angles_rad is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
-    live = _run_through(run, options)
-    if not options.refine:
-        return live.result()
-    refined = _run_through(run, options, reference=live.filter.estimate)
-    result = refined.result()
-    live_snap = live.snapshot()
-    extra = dict(result.extra, live={"values": live_snap.values, "sigma": live_snap.sigma},
-                 refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
-    return CalibrationResult(result.method, result.values, result.sigma, result.duration_s, result.samples,
-                             result.notes, extra)
+    calibrator = DynamicCalibrator(run.meta, options or DynamicOptions())
+    calibrator.update(run.t, run.angles_rad, run.outputs)
+    return calibrator.result()
