@@ -1,11 +1,18 @@
-"""The shortest plan, verified by simulation: bound versus what the dynamic estimator achieves.
+"""The shortest plan, verified by simulation: the bound versus what estimators achieve.
 
-For the optimised profile (resources/profiles/motion/shortest-table2-3sigma.json), the seed's
-law (10 s still + 90 s of seed eq. 9) and the seed's law cut to the optimised test's
-duration, simulates >= 20 runs each (table4-exp1 truth,
-1 kHz, 15 mg, level reading 0.5'), calibrates them with estimator.dynamic, and prints
-per parameter the predicted bound, the RMS error achieved, RMS/bound and the
-requirement, with the test durations side by side.
+For the optimised profile (resources/profiles/motion/shortest-table2-3sigma.json), the
+seed's law (10 s still + 90 s of seed eq. 9) and the seed's law cut to the optimised
+test's duration, simulates >= 20 runs each (table4-exp1 truth, 1 kHz, 15 mg, level
+reading 0.5') and estimates every run twice:
+
+- with the dynamic method (estimator.dynamic.calibrate_dynamic: the product's filter,
+  from the recorded readings only);
+- with the maximum-likelihood reference (estimator.crlb.maximum_likelihood: Gauss-Newton
+  on the output-error model along the commanded motion), the efficient estimator the
+  bound speaks of.
+
+Per parameter it prints the predicted bound, the RMS errors achieved and their ratio to
+the bound, in mg, %, arcmin and mm, with the requirement (limit / 3) and the durations.
 
     .venv/bin/python benchmarks/shortest_plan.py [--seeds 20] [--profile PATH]
 """
@@ -21,7 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from estimator.crlb import CramerRaoBound, cramer_rao  # noqa: E402
+from estimator.crlb import CramerRaoBound, bound_from_fisher, cramer_rao, maximum_likelihood, \
+    parameters_of  # noqa: E402
 from estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
 from estimator.simulate import preset, simulate  # noqa: E402
 from estimator.trajectory import HarmonicLaw  # noqa: E402
@@ -31,50 +39,31 @@ REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (MET
 CONFIDENCE = 3.0
 
 
-def deviations(flat: dict, K_nominal, W0_nominal) -> dict:
-    """Values in the units of the requirements: W0 in mg and K in % of nominal, others as reported."""
-    out = {}
-    for name, v in flat.items():
-        if v is None:
-            out[name] = None
-        elif name.startswith("W0_"):
-            i = "xyz".index(name[-1])
-            out[name] = (v - W0_nominal[i]) / K_nominal[i] * 1e3
-        elif name in ("K_x", "K_y", "K_z"):
-            i = "xyz".index(name[-1])
-            out[name] = (v / K_nominal[i] - 1) * 100
-        else:
-            out[name] = v
-    return out
-
-
-def verify(label, trajectory, seeds, preset_name):
-    from estimator.dynamic import calibrate_dynamic
-
+def verify(label, trajectory, seeds, preset_name, dynamic):
+    """RMS of error / bound per parameter for the dynamic method and the ML reference."""
     config = replace(preset(preset_name, np.random.default_rng(0)), trajectory=trajectory)
+    level_sigma = config.imperfections.level_sigma_arcsec / 60
     start = time.perf_counter()
-    bound = cramer_rao(config, level_sigma_arcmin=config.imperfections.level_sigma_arcsec / 60)
+    bound = cramer_rao(config, level_sigma_arcmin=level_sigma)
     bound_s = time.perf_counter() - start
-    errors, normalised, wall = {n: [] for n in bound.names}, {n: [] for n in bound.names}, 0.0
+    sigma_si, _ = bound_from_fisher(bound.fisher, bound.names)
+    dyn, ml, dyn_s = [], [], 0.0
     for seed in range(seeds):
         sim = simulate(config, np.random.default_rng(1000 + seed))
-        start = time.perf_counter()
-        result = calibrate_dynamic(sim.run)
-        wall += time.perf_counter() - start
-        truth = deviations(sim.truth.flat(), config.K_nominal, config.W0_nominal)
-        got = deviations(result.flat(), config.K_nominal, config.W0_nominal)
-        sig = result.flat_sigma()
-        for name in bound.names:
-            if got.get(name) is not None:
-                errors[name].append(got[name] - truth[name])
-                if sig.get(name):
-                    normalised[name].append((result.flat()[name] - sim.truth.flat()[name]) / sig[name])
-    rms = {n: float(np.sqrt(np.mean(np.square(e)))) if e else None for n, e in errors.items()}
-    nrms = {n: float(np.sqrt(np.mean(np.square(e)))) if e else None for n, e in normalised.items()}
+        truth = sim.truth.flat()
+        level = sim.run.meta.level_check.delta_psi_minus_delta_lambda2_arcmin
+        theta = maximum_likelihood(config, sim.run.outputs, level, level_sigma_arcmin=level_sigma)
+        ml.append((theta - parameters_of(config)) / np.array([sigma_si[n] for n in bound.names]))
+        if dynamic is not None:
+            start = time.perf_counter()
+            got = dynamic(sim.run).flat()
+            dyn_s += time.perf_counter() - start
+            dyn.append([np.nan if got.get(n) is None else (got[n] - truth[n]) / bound.sigma[n] for n in bound.names])
+    rms = lambda e: np.sqrt(np.nanmean(np.square(e), axis=0)) if len(e) else None  # noqa: E731
     print(f"{label}: {trajectory.duration_s:.1f} s test ({trajectory.still_s:.1f} s still + "
-          f"{trajectory.oscillation_s:.1f} s oscillation), {seeds} seeds, estimator {wall / seeds:.2f} s per run, "
-          f"bound of {bound.samples} samples in {bound_s:.2f} s")
-    return bound, rms, nrms
+          f"{trajectory.oscillation_s:.1f} s oscillation), {seeds} seeds; bound of {bound.samples} samples in "
+          f"{bound_s:.2f} s" + (f"; dynamic estimator {dyn_s / seeds:.2f} s per run" if dynamic else ""))
+    return bound, rms(dyn), rms(ml)
 
 
 def main(argv=None) -> int:
@@ -84,34 +73,46 @@ def main(argv=None) -> int:
     parser.add_argument("--preset", default="table4-exp1")
     args = parser.parse_args(argv)
     try:
-        import estimator.dynamic  # noqa: F401
+        from estimator.dynamic import calibrate_dynamic
     except ImportError as exc:
-        print(f"pending: the dynamic estimator is not importable ({exc})")
-        return 1
+        print(f"dynamic estimator pending (not importable: {exc}); the ML reference alone follows")
+        calibrate_dynamic = None
     requirements = {n: r for r in parse_requirements(REQUIREMENT) for n in r.names}
     optimised = load_motion_profile(args.profile)
     cut = HarmonicLaw(oscillation_s=optimised.duration_s - HarmonicLaw().still_s)
-    plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed cut to same time", cut)]
-    results = [verify(label, law, args.seeds, args.preset) for label, law in plans]
+    plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed, same time", cut)]
+    results = [verify(label, law, args.seeds, args.preset, calibrate_dynamic) for label, law in plans]
 
+    print("\nper plan: bound (1 sigma), RMS error of the dynamic method, RMS/bound of the dynamic method "
+          "and of the ML reference")
     head = f"{'parameter':<14}{'unit':<7}{'limit/3':>8}"
     for label, _ in plans:
-        head += f" | {label + ': bound':>18}{'RMS':>8}{'RMS/bd':>7}{'nRMS':>6}"
+        head += f" | {label:>15}{'dyn RMS':>8}{'/bound':>7}{'ML':>6}"
     print(head)
-    met = {label: True for label, _ in plans}
-    for name in results[0][0].names:
-        unit = CramerRaoBound.deviation_unit(name)
+    met = {(label, who): True for label, _ in plans for who in ("dynamic", "ML")}
+    for i, name in enumerate(results[0][0].names):
         req = requirements.get(name)
-        line = f"{name:<14}{unit:<7}{(req.limit / CONFIDENCE if req else float('nan')):>8.4g}"
-        for (label, _), (bound, rms, nrms) in zip(plans, results):
-            b, r, nr = bound.deviation_sigma(name), rms[name], nrms[name]
-            line += f" | {_fmt(b):>18}{_fmt(r):>8}{_fmt(r / b if b and r is not None else None):>7}{_fmt(nr):>6}"
-            if req and (r is None or CONFIDENCE * r > req.limit):
-                met[label] = False
+        line = f"{name:<14}{CramerRaoBound.deviation_unit(name):<7}"
+        line += f"{req.limit / CONFIDENCE:>8.4g}" if req else f"{'':>8}"
+        for (label, _), (bound, dyn, ml) in zip(plans, results):
+            b = bound.deviation_sigma(name)
+            d = None if dyn is None or np.isnan(dyn[i]) else dyn[i]
+            line += f" | {b:>15.3g}{_fmt(None if d is None else d * b):>8}{_fmt(d):>7}{ml[i]:>6.2f}"
+            if req:
+                met[label, "ML"] &= CONFIDENCE * ml[i] * b <= req.limit
+                met[label, "dynamic"] &= d is not None and CONFIDENCE * d * b <= req.limit
         print(line)
-    for (label, law), _ in zip(plans, results):
-        print(f"{label}: {law.duration_s:.1f} s; Table 2 without dK at {CONFIDENCE:g} x achieved RMS: "
-              + ("met" if met[label] else "NOT met"))
+    print()
+    for (label, law), (bound, dyn, ml) in zip(plans, results):
+        pooled_ml = np.sqrt(np.mean(np.square(ml)))
+        text = f"{label}: {law.duration_s:.1f} s test; ML RMS/bound pooled {pooled_ml:.2f}"
+        if dyn is not None:
+            text += f", dynamic {np.sqrt(np.nanmean(np.square(dyn))):.2f}"
+        text += (f"; Table 2 without dK at {CONFIDENCE:g} x achieved RMS: ML "
+                 + ("met" if met[label, "ML"] else "NOT met"))
+        if dyn is not None:
+            text += ", dynamic " + ("met" if met[label, "dynamic"] else "NOT met")
+        print(text)
     return 0
 
 

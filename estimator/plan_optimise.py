@@ -255,8 +255,13 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
             return 1e4 * (1 + excess)
         run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
         k = run.shortest(requirements, confidence, after_s=law.still_s + law.ramp_s)
-        if k is not None:
-            return float(run.ends_s[k])
+        if k is not None:  # between grid times, where the worst ratio crosses the margin
+            if k == 0:
+                return float(run.ends_s[0])
+            before, at = (max(requirement_ratios(run.bound(j), requirements, confidence).values())
+                          for j in (k - 1, k))
+            fraction = (before - _SEARCH_MARGIN) / (before - at) if np.isfinite(before) and before > at else 1.0
+            return float(run.ends_s[k - 1] + fraction * (run.ends_s[k] - run.ends_s[k - 1]))
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, confidence).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
