@@ -274,6 +274,18 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
                          confidence, level_sigma_arcmin=level_sigma_arcmin)
 
 
+def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, *,
+                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
+    """The seed's law (eq. 9) with the oscillation time that meets the requirements, for
+    comparison beside an optimised plan; the 90 s law when it does not meet them."""
+    seed = HarmonicLaw()
+    oscillation_s, _ = time_to_meet(replace(config, trajectory=seed), requirements, confidence,
+                                    max_oscillation_s=max(max_oscillation_s, seed.oscillation_s),
+                                    level_sigma_arcmin=level_sigma_arcmin)
+    law = replace(seed, oscillation_s=oscillation_s) if oscillation_s else seed
+    return evaluate_plan(config, law, requirements, confidence, level_sigma_arcmin=level_sigma_arcmin)
+
+
 def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list[Requirement], confidence: float,
                   *, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
     """The bound of a law at the configuration's full sample rate, against the requirements."""

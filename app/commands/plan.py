@@ -16,8 +16,8 @@ import numpy as np
 
 from estimator.crlb import CramerRaoBound, cramer_rao, report_unit
 from estimator.model import DEG
-from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, load_motion_profile, \
-    optimise_plan, parse_requirements, requirement_ratios, save_motion_profile, time_to_meet
+from estimator.plan_optimise import PlanError, PlanResult, load_motion_profile, optimise_plan, \
+    parse_requirements, requirement_ratios, save_motion_profile, seed_law_plan, time_to_meet
 from estimator.simulate import PRESETS, preset, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from plugins.api import StandLimits
@@ -220,11 +220,8 @@ def _optimise(args, config, level, conditions) -> int:
     problems = limits.violations(best.law)
     if problems:  # the search checks the same limits; this guards the written profile
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
-    seed_osc, _ = time_to_meet(replace(config, trajectory=SEED_LAW), requirements, args.confidence,
-                               max_oscillation_s=max(args.max_oscillation_s, SEED_LAW.oscillation_s),
-                               level_sigma_arcmin=level)
-    seed_law = replace(SEED_LAW, oscillation_s=seed_osc) if seed_osc else SEED_LAW
-    seed = evaluate_plan(config, seed_law, requirements, args.confidence, level_sigma_arcmin=level)
+    seed = seed_law_plan(config, requirements, args.confidence, max_oscillation_s=args.max_oscillation_s,
+                         level_sigma_arcmin=level)
 
     print(f"requirement {args.require} at {args.confidence:g} sigma; {conditions}; limits: "
           f"{rate_limit:g} deg/s, {args.peak_acc_deg_s2:g} deg/s^2"
@@ -233,7 +230,7 @@ def _optimise(args, config, level, conditions) -> int:
           + f" (search {time.perf_counter() - start:.1f} s)")
     print("shortest plan: " + _describe(best.law))
     print("seed's law:    " + _describe(seed.law)
-          + ("" if seed_osc else f"  [does not meet the requirement within {args.max_oscillation_s:g} s]"))
+          + ("" if seed.met else f"  [does not meet the requirement in {max(args.max_oscillation_s, 90):g} s]"))
     _print_comparison(best, seed, requirements, args.confidence)
     if best.met:
         print(f"binding requirement: {best.binding} ({best.ratios[best.binding]:.2f} of its limit)")
