@@ -81,7 +81,7 @@ def summarise(name, runs, bound, K_nominal):
 def render(name, table, seeds, step_hz) -> str:
     pooled = np.sqrt(np.mean([row[5] ** 2 for row in table]))
     pooled_live = np.sqrt(np.mean([row[7] ** 2 for row in table]))
-    lines = [f"### {name}: {seeds} seeds, filter steps at {step_hz:g} Hz",
+    lines = [f"### {name}: {seeds} seeds, 1 kHz, 15 mg, filter steps at {step_hz:g} Hz",
              "",
              "| parameter | unit | RMS error | mean sigma | CRLB | RMS/CRLB | RMS(err/sigma) | live RMS/CRLB "
              "| live RMS(err/sigma) | seed Table 4 error |",
@@ -104,7 +104,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
-    jobs = [(name, args.first_seed + k, args.step_hz) for name in args.presets for k in range(args.seeds)]
+    # Independent noise for each preset: seeds first_seed + 10000 * preset index + k.
+    jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz)
+            for i, name in enumerate(args.presets) for k in range(args.seeds)]
     with Pool(args.workers) as pool:
         results = pool.map(one_run, jobs)
     out = []

@@ -32,6 +32,10 @@ class MethodicalBudget:
     def total_rss_mg(self) -> float:
         return sum(i.mg**2 for i in self.items) ** 0.5
 
+    @classmethod
+    def from_json(cls, doc: dict) -> "MethodicalBudget":
+        return cls(tuple(BudgetItem(i["name"], float(i["mg"]), i["basis"]) for i in doc["items"]))
+
     def to_json(self) -> dict:
         return {"items": [{"name": i.name, "mg": i.mg, "basis": i.basis} for i in self.items],
                 "total_rss_mg": self.total_rss_mg}

@@ -24,7 +24,7 @@ def _dynamic(run, options):
         from estimator.dynamic import calibrate_dynamic
     except ImportError:
         raise CliError("the dynamic method is not available in this build") from None
-    return calibrate_dynamic(run, options or None)
+    return calibrate_dynamic(run, history_csv=options.get("history"))
 
 
 # method name -> runner(run, options); options hold only what the user set on the command line.
@@ -60,7 +60,9 @@ def register(sub) -> None:
         g.add_argument(flag, dest=dest, type=kind, help=text)
     g.add_argument("--detector", choices=("auto", "angles", "signal"),
                    help="scalar: find dwells from the angle readings or from the outputs alone (default auto)")
-    # Dynamic-method options (e.g. --history out.csv) are added here by the dynamic method's module.
+    g = p.add_argument_group("dynamic method")
+    g.add_argument("--history", type=Path, metavar="out.csv",
+                   help="write the estimate history: value and sigma of every parameter per filter step")
     p.set_defaults(func=run)
 
 
@@ -93,6 +95,9 @@ def run(args) -> int:
     if args.method == "dynamic":
         if options:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
+        options["history"] = args.history
+    elif args.history is not None:
+        raise CliError("--history applies to the dynamic method only")
     run_data = read_run(args.run_csv)
     try:
         result = METHODS[args.method](run_data, options)
@@ -101,6 +106,11 @@ def run(args) -> int:
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
     print(result_table(result, Nominal.from_meta(run_data.meta)))
+    if "budget" in result.extra:
+        from estimator.budget import MethodicalBudget
+        print(MethodicalBudget.from_json(result.extra["budget"]).format())
+    if args.history is not None:
+        print(f"wrote {args.history}")
     if args.output:
         result.save(args.output)
         print(f"wrote {args.output}")

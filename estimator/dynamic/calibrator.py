@@ -320,10 +320,15 @@ class DynamicCalibrator:
                                  result.notes, extra)
 
 
-def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None) -> CalibrationResult:
-    """The whole run at once (see DynamicCalibrator.result)."""
+def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
+                      history_csv=None) -> CalibrationResult:
+    """The whole run at once (see DynamicCalibrator.result); history_csv: also write the live
+    filter's estimate history there."""
     if run.angles_rad is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
     calibrator = DynamicCalibrator(run.meta, options or DynamicOptions())
     calibrator.update(run.t, run.angles_rad, run.outputs)
-    return calibrator.result()
+    result = calibrator.result()
+    if history_csv is not None:
+        calibrator.history.to_csv(history_csv)
+    return result

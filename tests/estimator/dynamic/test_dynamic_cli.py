@@ -1,0 +1,41 @@
+"""Done-when of issue 4: `triadcal calibrate RUN.csv --method dynamic` on a table4-exp1 run
+gives every parameter within 3 sigma of the truth, and writes the estimate history."""
+import csv
+
+from app.cli import main
+from estimator.results import CalibrationResult
+
+
+def test_calibrate_table4_exp1_run_from_the_command_line(tmp_path, capsys):
+    assert main(["simulate", "--preset", "table4-exp1", "--seed", "4", "--out", str(tmp_path)]) == 0
+    out, history = tmp_path / "dynamic.json", tmp_path / "history.csv"
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "dynamic", "-o", str(out),
+                 "--history", str(history)]) == 0
+    printed = capsys.readouterr().out
+    assert "methodical error budget" in printed and "angle delay" in printed
+
+    result, truth = CalibrationResult.load(out), CalibrationResult.load(tmp_path / "truth.json")
+    assert result.method == "dynamic"
+    checked = 0
+    for name, value in result.flat().items():
+        true = truth.flat().get(name)
+        if true is not None:
+            sigma = result.flat_sigma()[name]
+            assert abs(value - true) <= 3 * sigma, (name, value, true, sigma)
+            checked += 1
+    assert checked == 18
+    # Table 4's accuracy or better (the seed's errors: dK 0.02 %, dW0 0.1 mg, angles 0.5', dR 1 mm).
+    assert result.flat_sigma()["K_z"] / 174.0 * 100 < 0.02
+    assert result.flat_sigma()["dR_x"] < 1.0
+
+    rows = list(csv.DictReader(history.open()))
+    assert len(rows) > 9000                                   # 100 Hz steps over 100 s
+    assert rows[0]["regime"] == "still" and rows[-1]["regime"] == "oscillation"
+    assert float(rows[-1]["sigma_dR_x"]) < 0.05 * float(rows[0]["sigma_dR_x"])
+
+
+def test_history_only_with_the_dynamic_method(tmp_path, capsys):
+    assert main(["simulate", "--preset", "static-12", "--seed", "1", "--dwell-s", "5", "--out", str(tmp_path)]) == 0
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--history",
+                 str(tmp_path / "h.csv")]) == 2
+    assert "--history applies to the dynamic method only" in capsys.readouterr().err

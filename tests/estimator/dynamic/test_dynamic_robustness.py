@@ -1,0 +1,67 @@
+"""What a real stand adds to the seed's model: angle-sensor noise and delay, other sample
+rates, no level reading. Runs are shortened where the physics allows (the bound scales
+with the run), and each result is judged against its own reported sigma.
+
+With 18 parameters a run of an honest estimator has a 5 % chance that one of them lies
+beyond 3 sigma; these runs allow 3.5 (0.8 % for all 18), the main acceptance test
+(test_dynamic_cli.py) keeps 3.
+"""
+import numpy as np
+import pytest
+
+from estimator.dynamic import DynamicOptions, calibrate_dynamic
+from estimator.dynamic.layout import LEVEL_DEPENDENT, NOT_SEPARABLE_NOTE
+from estimator.model import DEG
+
+LIMIT = 3.5
+
+
+def _worst(errors):
+    name = max(errors, key=lambda k: abs(errors[k]))
+    return abs(errors[name]), name
+
+
+@pytest.mark.parametrize("noise_arcsec", [2.0, 5.0])
+def test_angle_sensor_noise(simulated_run, normalised_errors, noise_arcsec):
+    sim = simulated_run(seed=31, oscillation_s=40.0, angle_noise_arcsec=noise_arcsec)
+    result = calibrate_dynamic(sim.run)
+    worst, name = _worst(normalised_errors(result, sim.truth))
+    assert worst < LIMIT, (name, worst)
+    # The filter measured the sensor's noise from the readings and weighted B2 by it.
+    assert result.extra["filter"]["angle_noise_arcsec"] == pytest.approx(noise_arcsec, rel=0.05)
+
+
+@pytest.mark.parametrize("delay_s", [1e-5, 1e-4, 1e-3])
+def test_angle_sensor_delay_and_its_budget(simulated_run, normalised_errors, delay_s):
+    sim = simulated_run(seed=32, oscillation_s=40.0, sample_rate_hz=500.0, angle_delay_s=delay_s)
+    result = calibrate_dynamic(sim.run, DynamicOptions(assumed_delay_s=delay_s))
+    worst, name = _worst(normalised_errors(result, sim.truth))
+    assert worst < LIMIT, (name, worst)
+    # The budget shows the seed's bound for this delay at the run's own peak rate.
+    budget = {item["name"]: item["mg"] for item in result.extra["budget"]["items"]}
+    peak = result.extra["filter"]["peak_rate_deg_s"] * DEG
+    assert budget["angle delay"] == pytest.approx(1e3 * peak * delay_s)
+    assert 85 < result.extra["filter"]["peak_rate_deg_s"] < 95   # |w| of the seed's law: 75 and 47 deg/s axes
+
+
+@pytest.mark.parametrize("rate_hz, oscillation_s", [(100.0, 60.0), (2000.0, 30.0)])
+def test_sample_rates(simulated_run, normalised_errors, rate_hz, oscillation_s):
+    sim = simulated_run(seed=33, oscillation_s=oscillation_s, sample_rate_hz=rate_hz)
+    result = calibrate_dynamic(sim.run)
+    worst, name = _worst(normalised_errors(result, sim.truth))
+    assert worst < LIMIT, (name, worst)
+    # At least five samples per filter step: 20 Hz steps at 100 Hz, 100 Hz steps at 2 kHz.
+    assert result.extra["filter"]["step_hz"] == pytest.approx(min(100.0, rate_hz / 5), rel=0.01)
+
+
+def test_without_level_reading_three_values_are_null(simulated_run, normalised_errors):
+    sim = simulated_run(seed=34, oscillation_s=40.0, sample_rate_hz=500.0, with_level_check=False)
+    result = calibrate_dynamic(sim.run)
+    values, sigma = result.flat(), result.flat_sigma()
+    for name in LEVEL_DEPENDENT:
+        assert values[name] is None and sigma[name] is None
+    assert NOT_SEPARABLE_NOTE in result.notes
+    assert result.to_json()["stand"]["delta_lambda2_arcmin"] is None
+    worst, name = _worst(normalised_errors(result, sim.truth))
+    assert worst < LIMIT, (name, worst)
+    assert len(normalised_errors(result, sim.truth)) == 15
