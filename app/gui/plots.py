@@ -31,7 +31,9 @@ def _prepare(plot: pg.PlotItem, title: str, y_label: str) -> None:
     plot.setDownsampling(auto=True, mode="peak")
     plot.setClipToView(True)
     for side in ("left", "bottom"):
-        plot.getAxis(side).enableAutoSIPrefix(False)  # "deg (x0.001)" and "time (ms)" confuse more than help
+        axis = plot.getAxis(side)
+        axis.enableAutoSIPrefix(False)  # "deg (x0.001)" and "time (ms)" confuse more than help
+        axis.setStyle(maxTickLevel=1)  # major and minor ticks only: a lighter grid, and cheaper to draw
     plot.enableAutoRange(x=False, y=True)
     plot.addLegend(offset=(-4, 4), labelTextSize="8pt", verSpacing=-6)
 
@@ -61,6 +63,9 @@ class RegimeMarks:
 class TracePlots(pg.GraphicsLayoutWidget):
     """Outputs (mV), stand angles (deg) and rates (deg/s) over a moving time window."""
 
+    PLOT_COLUMNS = ([5, 6, 7], [1, 2], [3, 4])  # live buffer columns per plot
+    CURVE_COLUMNS = (5, 6, 7, 1, 2, 3, 4)
+
     def __init__(self, window_s: float = 60.0, parent=None):
         super().__init__(parent)
         self.window_s = window_s
@@ -72,26 +77,66 @@ class TracePlots(pg.GraphicsLayoutWidget):
         for row, (title, unit, names) in enumerate(specs):
             plot = self.addPlot(row=row, col=0)
             _prepare(plot, title, unit)
+            plot.enableAutoRange(x=False, y=False)  # show_samples sets both ranges itself
             if self.plots:
                 plot.setXLink(self.plots[0])
+                # The linked time axis is labelled once, at the bottom; the upper ones keep their grid.
+                self.plots[-1].getAxis("bottom").setStyle(showValues=False)
             for name, colour in zip(names, _colours(len(names))):
-                self.curves.append(plot.plot(pen=pg.mkPen(colour, width=1), name=name))
+                # No dynamic range limit: it takes the bounds of the whole trace on every redraw.
+                self.curves.append(plot.plot(pen=pg.mkPen(colour, width=1), name=name, dynamicRangeLimit=None))
             self.plots.append(plot)
         self.plots[-1].setLabel("bottom", "time", "s")
         self.regimes = RegimeMarks(self.plots)
 
     def show_samples(self, data: np.ndarray) -> None:
-        """Columns of app.gui.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz."""
+        """Columns of app.gui.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz.
+
+        Only the window is drawn, peak-decimated for all channels at once to two points
+        per pixel column (pyqtgraph's own peak downsampling, per curve, still acts when
+        the view is zoomed). Ranges are set by hand and applied once, just before the
+        views render: letting each curve find its own bounds costs more than drawing."""
         if len(data) == 0:
             for curve in self.curves:
                 curve.clear()
             return
         t = data[:, 0]
-        columns = (5, 6, 7, 1, 2, 3, 4)
-        for curve, col in zip(self.curves, columns):
-            curve.setData(t, data[:, col])
         end = float(t[-1])
-        self.plots[0].setXRange(max(float(t[0]), end - self.window_s), end, padding=0.0)
+        start = max(float(t[0]), end - self.window_s)
+        data = peak_decimate(data[np.searchsorted(t, start):], max(200, int(self.plots[0].vb.width())))
+        t = data[:, 0]
+        # update=False: the views apply the new ranges once, just before they render.
+        self.plots[0].setXRange(start, max(end, start + 1e-3), padding=0.0, update=False)
+        for plot, cols in zip(self.plots, self.PLOT_COLUMNS):
+            _follow_y(plot, float(data[:, cols].min()), float(data[:, cols].max()))
+        for curve, col in zip(self.curves, self.CURVE_COLUMNS):
+            curve.setData(t, data[:, col], skipFiniteCheck=True)
+
+
+def _follow_y(plot: pg.PlotItem, lo: float, hi: float) -> None:
+    """Keep the data in view with hysteresis: a y axis that changes every frame is
+    re-ticked and re-labelled every frame, which costs more than the curves."""
+    (view_lo, view_hi) = plot.vb.viewRange()[1]
+    span = max(hi - lo, 1e-9)
+    inside = view_lo <= lo and hi <= view_hi
+    if inside and span >= 0.5 * (view_hi - view_lo):
+        return
+    margin = 0.1 * span if span > 1e-9 else 1.0
+    plot.setYRange(lo - margin, hi + margin, padding=0.0, update=False)
+
+
+def peak_decimate(data: np.ndarray, columns: int) -> np.ndarray:
+    """Rows (t, channels...) reduced to the max and min of each of `columns` bins, so that
+    every peak survives; unchanged when there are fewer than four rows per bin."""
+    ds = len(data) // columns
+    if ds < 4:
+        return data
+    n = len(data) // ds
+    blocks = data[len(data) - n * ds:].reshape(n, ds, data.shape[1])  # bins aligned on the newest sample
+    out = np.empty((2 * n, data.shape[1]))
+    out[0::2], out[1::2] = blocks.max(axis=1), blocks.min(axis=1)
+    out[0::2, 0], out[1::2, 0] = blocks[:, 0, 0], blocks[:, -1, 0]
+    return out
 
 
 class EstimatePlots(pg.GraphicsLayoutWidget):
