@@ -134,6 +134,7 @@ class SessionController(QObject):
         if self._job is not None:
             self.log.emit(f"{name}: another job is still running")
             return False
+        self.buffer.clear()  # the live plots show this job's streams, on its own time axis
         thread = WorkerThread(job, name, self.buffer, parent=self)
         worker = thread.worker
         # Bound methods of this QObject (it lives in the GUI thread): queued connections.

@@ -98,16 +98,21 @@ def _hold_angles(t, t_angles, angles):
 
 
 def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: float, listener) -> tuple[float, float]:
-    """Command a move and wait until the stand holds still; returns its angles (rad)."""
-    stand, clock = devices.stand, devices.context.clock
+    """Command a move and wait until the stand holds still; returns its angles (rad).
+    The streams go to the listener meanwhile, so the live plots show the move."""
+    stand, module, clock = devices.stand, devices.module, devices.context.clock
+    module.start()
+    module.read_outputs(), stand.read_angles()
     stand.move_to(lambda1_rad, lambda2_rad)
     start = clock.now()
     listener.on_message(f"moving the stand to lambda1 = {math.degrees(lambda1_rad):.1f} deg, "
                         f"lambda2 = {math.degrees(lambda2_rad):.1f} deg")
     while True:
         _check_stop(devices, listener)
-        devices.module.read_outputs()  # keeps the stream drained (and moves an instant clock)
-        stand.read_angles()
+        block, angles = module.read_outputs(), stand.read_angles()
+        if len(block.t_s) and len(angles.t_s):
+            listener.on_samples(block.t_s - start, _hold_angles(block.t_s, angles.t_s, angles.angles_rad),
+                                block.outputs)
         status = stand.status()
         if status.state == StandState.FAULT:
             raise DeviceError(f"stand fault: {status.fault}")

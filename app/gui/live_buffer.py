@@ -21,6 +21,7 @@ class LiveBuffer:
         self._count = 0  # samples ever written
         self._last: np.ndarray | None = None  # t, lambda1, lambda2 of the last sample, for rates
         self._lock = threading.Lock()
+        self.version = 0  # bumps on every change, so the redraw timer skips idle frames
 
     @property
     def capacity(self) -> int:
@@ -30,6 +31,7 @@ class LiveBuffer:
         with self._lock:
             self._count = 0
             self._last = None
+            self.version += 1
 
     def append(self, t_s: np.ndarray, angles_rad: np.ndarray, outputs: np.ndarray) -> None:
         """One block: t (n,), angle readings (n, 2) in rad, outputs (n, 3)."""
@@ -54,6 +56,7 @@ class LiveBuffer:
             self._data[:len(rows) - first] = rows[first:]
             self._count += n
             self._last = rows[-1, :3].copy()
+            self.version += 1
 
     def snapshot(self) -> np.ndarray:
         """A copy of the held samples in time order, shape (m, 8)."""

@@ -100,7 +100,7 @@ class MainWindow(QMainWindow):
         """Copy out what changed since the last frame and hand it to the visible plots."""
         c = self.controller
         self._frame += 1
-        written, version = c.buffer.samples_written, c.estimates.version
+        written, version = c.buffer.version, c.estimates.version
         if self.traces.isVisible() and written != self._drawn[0]:
             self.traces.show_samples(c.buffer.snapshot())
             self._drawn = (written, self._drawn[1])

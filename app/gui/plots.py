@@ -77,6 +77,7 @@ class TracePlots(pg.GraphicsLayoutWidget):
         for row, (title, unit, names) in enumerate(specs):
             plot = self.addPlot(row=row, col=0)
             _prepare(plot, title, unit)
+            plot.getAxis("left").setWidth(64)  # aligned plots, whatever the tick labels
             plot.enableAutoRange(x=False, y=False)  # show_samples sets both ranges itself
             if self.plots:
                 plot.setXLink(self.plots[0])

@@ -1,0 +1,49 @@
+"""The live buffer: time order across wrap-around, rates across blocks, copies not views."""
+import numpy as np
+import pytest
+
+from app.gui.live_buffer import LiveBuffer
+from app.gui.plots import peak_decimate
+
+
+def blocks(total, size, rate_hz=100.0):
+    for start in range(0, total, size):
+        t = np.arange(start, min(total, start + size)) / rate_hz
+        yield t, np.column_stack([0.5 * t, -0.25 * t]), np.column_stack([t, 2 * t, 3 * t])
+
+
+def test_keeps_the_newest_samples_in_time_order_with_rates_across_blocks():
+    buffer = LiveBuffer(250)
+    for block in blocks(1000, 37):
+        buffer.append(*block)
+    data = buffer.snapshot()
+    assert data.shape == (250, 8)
+    assert np.all(np.diff(data[:, 0]) > 0) and data[-1, 0] == pytest.approx(9.99)
+    # lambda1 = 0.5 rad/s * t: its rate in deg/s everywhere, also at the block joints.
+    assert np.allclose(data[:, 3], np.degrees(0.5)) and np.allclose(data[:, 4], np.degrees(-0.25))
+    assert np.allclose(data[:, 5:8], data[:, [0]] * [1, 2, 3])
+
+
+def test_a_block_larger_than_the_buffer_and_a_clear():
+    buffer = LiveBuffer(100)
+    buffer.append(*next(blocks(50, 50)))
+    version = buffer.version
+    t, a, w = next(blocks(330, 330))
+    buffer.append(t + 1.0, a, w)
+    data = buffer.snapshot()
+    assert len(data) == 100 and data[0, 0] == pytest.approx(1.0 + 2.30) and buffer.version > version
+    data[:] = 0  # a copy: the buffer is untouched
+    assert buffer.snapshot()[-1, 0] == pytest.approx(1.0 + 3.29)
+    buffer.clear()
+    assert len(buffer.snapshot()) == 0
+
+
+def test_peak_decimation_keeps_every_peak():
+    t = np.arange(60_000) / 1000.0
+    y = np.zeros_like(t)
+    y[12_345], y[54_321] = 5.0, -7.0  # single-sample spikes
+    data = peak_decimate(np.column_stack([t, y]), 1000)
+    assert len(data) == 2000 and data[:, 1].max() == 5.0 and data[:, 1].min() == -7.0
+    assert np.all(np.diff(data[:, 0]) >= 0)
+    small = np.column_stack([t[:3000], y[:3000]])
+    assert peak_decimate(small, 1000) is small  # fewer than four samples per pixel: as is
