@@ -89,7 +89,6 @@ def main(argv=None) -> int:
     for label, _ in plans:
         head += f" | {label:>15}{'dyn RMS':>8}{'/bound':>7}{'ML':>6}"
     print(head)
-    met = {(label, who): True for label, _ in plans for who in ("dynamic", "ML")}
     for i, name in enumerate(results[0][0].names):
         req = requirements.get(name)
         line = f"{name:<14}{CramerRaoBound.deviation_unit(name):<7}"
@@ -98,21 +97,24 @@ def main(argv=None) -> int:
             b = bound.deviation_sigma(name)
             d = None if dyn is None or np.isnan(dyn[i]) else dyn[i]
             line += f" | {b:>15.3g}{_fmt(None if d is None else d * b):>8}{_fmt(d):>7}{ml[i]:>6.2f}"
-            if req:
-                met[label, "ML"] &= CONFIDENCE * ml[i] * b <= req.limit
-                met[label, "dynamic"] &= d is not None and CONFIDENCE * d * b <= req.limit
         print(line)
-    print()
+    # With N seeds an RMS is estimated to 1/sqrt(2N) (1 sigma): "meets its predicted accuracy"
+    # means RMS/bound within 3 of those of 1 per parameter, and pooled over all of them.
+    per_parameter = 1 + 3 / np.sqrt(2 * args.seeds)
+    print(f"\nRMS/bound consistent with 1 at {args.seeds} seeds: per parameter <= {per_parameter:.2f}")
     for (label, law), (bound, dyn, ml) in zip(plans, results):
-        pooled_ml = np.sqrt(np.mean(np.square(ml)))
-        text = f"{label}: {law.duration_s:.1f} s test; ML RMS/bound pooled {pooled_ml:.2f}"
-        if dyn is not None:
-            text += f", dynamic {np.sqrt(np.nanmean(np.square(dyn))):.2f}"
-        text += (f"; Table 2 without dK at {CONFIDENCE:g} x achieved RMS: ML "
-                 + ("met" if met[label, "ML"] else "NOT met"))
-        if dyn is not None:
-            text += ", dynamic " + ("met" if met[label, "dynamic"] else "NOT met")
-        print(text)
+        pooled_limit = 1 + 3 / np.sqrt(2 * args.seeds * len(bound.names))
+        for who, ratios in (("dynamic", dyn), ("ML", ml)):
+            if ratios is None:
+                continue
+            pooled = float(np.sqrt(np.nanmean(np.square(ratios))))
+            ok = np.nanmax(ratios) <= per_parameter and pooled <= pooled_limit
+            worst = max((CONFIDENCE * ratios[i] * bound.deviation_sigma(n) / requirements[n].limit, n)
+                        for i, n in enumerate(bound.names) if n in requirements)
+            print(f"{label:>16}, {who:>7}: {law.duration_s:5.1f} s test; RMS/bound pooled {pooled:.2f} "
+                  f"(<= {pooled_limit:.2f}), worst {np.nanmax(ratios):.2f}: predicted accuracy "
+                  + ("met" if ok else "NOT met")
+                  + f"; {CONFIDENCE:g} x achieved RMS / Table 2 limit, worst {worst[0]:.2f} ({worst[1]})")
     return 0
 
 
