@@ -35,6 +35,7 @@ class DevicePanel(QWidget):
         self.kind_shown.currentTextChanged.connect(self._show_settings)
         self.settings = QTableWidget(0, 2)
         self.settings.setHorizontalHeaderLabels(("setting", "value (JSON)"))
+        self.settings.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeToContents)
         self.settings.horizontalHeader().setSectionResizeMode(1, QHeaderView.Stretch)
         self.settings.verticalHeader().setVisible(False)
         self.settings.itemChanged.connect(self._on_setting_edited)

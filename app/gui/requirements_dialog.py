@@ -27,6 +27,7 @@ class RequirementsDialog(QDialog):
         self.table.setHorizontalHeaderLabels(("requirement", "value", "unit"))
         self.table.verticalHeader().setVisible(False)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
+        self.table.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeToContents)
         self.note = QLabel("")
         self.note.setWordWrap(True)
         buttons = QDialogButtonBox(QDialogButtonBox.Close)
@@ -39,7 +40,7 @@ class RequirementsDialog(QDialog):
         for box in (self.accuracy, self.range_g, self.rate, self.ratio):
             box.valueChanged.connect(self.recompute)
         self.recompute()
-        self.resize(560, 420)
+        self.resize(640, 500)
 
     def recompute(self) -> None:
         r = stand_requirements(self.accuracy.value(), self.range_g.value(), self.rate.value(), self.ratio.value())

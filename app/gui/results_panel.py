@@ -69,6 +69,9 @@ class ResultsPanel(QWidget):
                 _set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
                                           limit, v.status), colour, 5)
         parts = [f"{m}: {'PASS' if ok else 'FAIL'}" for m, ok in self.verdicts.items()]
+        if "static" in self.verdicts:
+            parts.append("(the static sigmas are the dwell noise only: the stand's levelling error adds to them "
+                         "unseen, eq. 6)")
         self.summary.setText(
             f"Requirement for a {requirement.accuracy_class_mg:g} mg triad, ±{requirement.range_g:g} g: "
             f"dW0 {requirement.dW0_mg:.2g} mg, dK {requirement.dK_percent:.2g} %, angles "
@@ -89,16 +92,26 @@ class ResultsPanel(QWidget):
         self.comparison_title.setVisible(len(methods) >= 2)
         if len(methods) < 2:
             return
-        first_two = methods[:2]
-        headers = ["parameter", "unit", *methods, f"{first_two[1]} - {first_two[0]}"]
+        measured = [m for m in methods if m != "truth"]
+        headers = ["parameter", "unit", *methods]
+        if pair:
+            headers.append(f"{measured[1]} - {measured[0]}")
+        if "truth" in methods:
+            headers += [f"{m} - truth" for m in measured]
         self.comparison.setColumnCount(len(headers))
         self.comparison.setHorizontalHeaderLabels(headers)
         self.comparison.setRowCount(0)
-        self.comparison_title.setText("Side by side (seed Table 5 form)" + ("" if pair else " against the truth"))
+        self.comparison_title.setText("Side by side (seed Table 5 form)" + (" and against the truth"
+                                                                             if "truth" in methods else ""))
         for row in comparison_rows(results, methods):
             cells = [row.label, row.unit]
             for m in methods:
                 cells.append(format_value(row.values[m], row.sigmas[m] if m != "truth" else None, 2)
                              if row.values[m] is not None else "-")
-            cells.append("-" if row.difference is None else f"{row.difference:+.2f}")
+            if pair:
+                cells.append("-" if row.difference is None else f"{row.difference:+.2f}")
+            if "truth" in methods:
+                truth = row.values["truth"]
+                cells += ["-" if row.values[m] is None or truth is None else f"{row.values[m] - truth:+.2f}"
+                          for m in measured]
             _set_row(self.comparison, cells)

@@ -119,8 +119,16 @@ def main() -> int:
     if VirtualLabDialog is not None:
         lab = VirtualLabDialog(controller, window)
         lab.show()
+        lab.preset.setCurrentText("table4-exp2")
         shot(lab, "virtual-lab")
+        wait_for_job(controller, lab.run_button)
+        shot(lab, "virtual-lab-done")
         lab.close()
+        window.tabs.setCurrentWidget(window.results)
+        shot(window, "virtual-lab-results")
+        window.tabs.setCurrentWidget(window.estimate_plots)
+        window.redraw(force=True)
+        shot(window, "virtual-lab-estimates")
     window.close()
     return 0
 
