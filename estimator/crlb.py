@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, gravity_in_platter, kinematic_acceleration, \
-    platter_acceleration, platter_rate, sensor_output
+    platter_acceleration, platter_rate, rot_x, rot_y, rot_z, sensor_output
 from .results import AXES
 from .simulate import SimulationConfig, VirtualRig
 
@@ -117,11 +117,12 @@ def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearit
     # Stand parameters: each is a small rotation about one frame axis at one level of
     # C_H2 = Rz(dpsi) Ry(dtheta_c + l1) Rx(l2); d(Q(a)^T v)/da = (Q^T v) x e for Q about e.
     ex, ey, ez = np.eye(3)
-    outer = motion.angle[:, 0] + stand.dtheta_c
-    up_in_s = np.broadcast_to(_rz_transpose(stand.dpsi, ex), up.shape)
-    up_in_1 = _ry_transpose(outer, up_in_s)
-    d_up_psi = _rx_transpose(l2, _ry_transpose(outer, np.cross(up_in_s, ez)))
-    d_up_theta = _rx_transpose(l2, np.cross(up_in_1, ey))
+    outer_T = np.swapaxes(rot_y(motion.angle[:, 0] + stand.dtheta_c), -1, -2)
+    platter_T = np.swapaxes(rot_x(l2), -1, -2)
+    up_in_s = rot_z(stand.dpsi).T @ ex
+    up_in_1 = outer_T @ up_in_s
+    d_up_psi = np.einsum("nij,nj->ni", platter_T, outer_T @ np.cross(up_in_s, ez))
+    d_up_theta = np.einsum("nij,nj->ni", platter_T, np.cross(up_in_1, ey))
     d_up_lambda2 = np.cross(up, ex)
     # lambda2 also turns the platter's rate and acceleration (R is fixed in frame 2).
     c, s = np.cos(l2), np.sin(l2)
@@ -159,21 +160,6 @@ def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearit
     cols.append(dW_df @ df_stand)
     cols.append(dW_df @ df_R)
     return np.concatenate(cols, axis=-1)
-
-
-def _rz_transpose(a, v):
-    c, s = np.cos(a), np.sin(a)
-    return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], axis=-1)
-
-
-def _ry_transpose(a, v):
-    c, s = np.cos(a), np.sin(a)
-    return np.stack([c * v[..., 0] - s * v[..., 2], v[..., 1], s * v[..., 0] + c * v[..., 2]], axis=-1)
-
-
-def _rx_transpose(a, v):
-    c, s = np.cos(a), np.sin(a)
-    return np.stack([v[..., 0], c * v[..., 1] + s * v[..., 2], -s * v[..., 1] + c * v[..., 2]], axis=-1)
 
 
 def fisher_information(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0.5,
