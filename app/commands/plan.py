@@ -115,7 +115,8 @@ def _run(args) -> int:
     if args.target:
         requirements = parse_requirements(args.target)
         oscillation_s, reached = time_to_meet(config, requirements, args.confidence,
-                                              max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level)
+                                              max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level,
+                                              include_nonlinearity=args.nonlinearity)
         _print_time_to_meet(args.target, args.confidence, oscillation_s, reached, requirements,
                             args.max_oscillation_s, trajectory.still_s)
     return 0
