@@ -7,9 +7,7 @@ chunked: a file and a live stream give the same history.
 """
 from __future__ import annotations
 
-import csv
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,8 +18,8 @@ from ..runfile import RunData, RunFileError, RunMeta
 from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
-from .layout import I_DLAMBDA2, LEVEL_DEPENDENT, SL_ANGLES, NOT_SEPARABLE_NOTE, N_PARAMS, PARAMETERS, PRIOR_SIGMA, Nominal, \
-    flat_dicts, parameter_set
+from .history import EstimateHistory
+from .layout import I_DLAMBDA2, NOT_SEPARABLE_NOTE, N_PARAMS, PRIOR_SIGMA, SL_ANGLES, Nominal, parameter_set
 from .noise import NoiseMeter
 
 
@@ -45,62 +43,6 @@ class DynamicSnapshot:
     regime: str                          # "still" (I) or "oscillation" (II)
     values: dict[str, float | None]      # ParameterSet.flat() names, report units
     sigma: dict[str, float | None]
-
-
-@dataclass
-class EstimateHistory:
-    """Value and 1-sigma of every parameter per filter step (for plots like seed Figs. 6-11)."""
-
-    nominal: Nominal
-    separable: bool
-    _t: list = field(default_factory=list)
-    _p: list = field(default_factory=list)
-    _s: list = field(default_factory=list)
-    _still: list = field(default_factory=list)
-
-    names = PARAMETERS
-
-    def append(self, t: float, p: np.ndarray, sigma: np.ndarray, still: bool) -> None:
-        self._t.append(t)
-        self._p.append(p.copy())
-        self._s.append(sigma)
-        self._still.append(still)
-
-    def __len__(self) -> int:
-        return len(self._t)
-
-    @property
-    def t(self) -> np.ndarray:
-        return np.asarray(self._t)
-
-    def _hide(self, table: np.ndarray) -> np.ndarray:
-        if not self.separable:
-            table[:, [PARAMETERS.index(n) for n in LEVEL_DEPENDENT]] = np.nan
-        return table
-
-    @property
-    def values(self) -> np.ndarray:
-        """(k, p) in report units; NaN where a parameter is not separable."""
-        return self._hide(self.nominal.to_report(np.reshape(self._p, (-1, N_PARAMS))))
-
-    @property
-    def sigma(self) -> np.ndarray:
-        return self._hide(np.reshape(self._s, (-1, N_PARAMS)) * self.nominal.report_scale())
-
-    @property
-    def regime(self) -> list[str]:
-        return ["still" if s else "oscillation" for s in self._still]
-
-    def to_csv(self, path) -> None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        values, sigma = self.values, self.sigma
-        with open(path, "w", newline="") as out:
-            writer = csv.writer(out)
-            writer.writerow(["t_s", "regime", *self.names, *(f"sigma_{n}" for n in self.names)])
-            for k, (t, regime) in enumerate(zip(self._t, self.regime)):
-                cells = [("" if np.isnan(x) else f"{x:.9g}") for x in (*values[k], *sigma[k])]
-                writer.writerow([f"{t:.6f}", regime, *cells])
 
 
 class DynamicCalibrator:
@@ -148,14 +90,15 @@ class DynamicCalibrator:
         self._t = np.concatenate([self._t, t])
         self._angles = np.concatenate([self._angles, angles])
         self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0])
+        steps_before = len(self.history)
         ends = self._ready_steps()
-        if len(ends) == 0:
-            return None
-        if self._anchor is None:
+        if len(ends) and self._anchor is None:
             self._start(int(ends[0]))
             ends = ends[1:]
         if len(ends) > 1:
             self._run_steps(ends)
+        if len(self.history) == steps_before:
+            return None
         self._trim()
         return self.snapshot()
 
@@ -273,10 +216,7 @@ class DynamicCalibrator:
     def snapshot(self) -> DynamicSnapshot | None:
         if not len(self.history):
             return None
-        h = self.history
-        values, sigma = flat_dicts(self.nominal.to_report(h._p[-1]), h._s[-1] * self.nominal.report_scale(),
-                                   h.separable)
-        return DynamicSnapshot(h._t[-1], "still" if h._still[-1] else "oscillation", values, sigma)
+        return DynamicSnapshot(*self.history.last())
 
     @property
     def noise_levels(self) -> dict[str, object]:
