@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -34,7 +35,8 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from estimator.runfile import LevelCheck
     from estimator.trajectory import HarmonicLaw
 
-    window = build_main_window("sim", instant=instant, wizard=False)
+    window = build_main_window("sim", instant=instant, wizard=False,
+                               recording_root=Path(tempfile.mkdtemp(prefix="triadcal-bench-")))
     window.resize(1600, 1000)
     window.show()
     c = window.controller

@@ -9,13 +9,15 @@ from .controller import SessionController
 from .profile import load_profile
 
 
-def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True):
-    """The main window on a profile; `plugins` defaults to the installed ones (entry points)."""
+def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True,
+                      recording_root=None):
+    """The main window on a profile; `plugins` defaults to the installed ones (entry points);
+    runs are recorded under `recording_root` (default ~/triadcal/recordings)."""
     from .main_window import MainWindow
 
     profile = load_profile(profile_name)
     plugins = plugins if plugins is not None else load_plugins()
-    window = MainWindow(SessionController(plugins, profile, instant))
+    window = MainWindow(SessionController(plugins, profile, instant, recording_root))
     if wizard:
         window.show_wizard()
     return window

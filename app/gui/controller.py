@@ -6,10 +6,13 @@ them on shutdown (quit + wait), so no QThread outlives the window.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
 from typing import Callable
 
 from PySide6.QtCore import QObject, Signal
 
+from app.recording.recorder import Recorder
 from estimator.dynamic import DynamicCalibrator
 from estimator.requirements import StandRequirements, stand_requirements
 from estimator.results import CalibrationResult
@@ -26,7 +29,7 @@ from .presentation import Nominal
 from .profile import DeviceChoice, Profile
 from .workers import WorkerThread
 
-LIVE_WINDOW_S = 60.0
+DEFAULT_RECORDINGS = Path.home() / "triadcal" / "recordings"
 
 
 @dataclass
@@ -70,6 +73,7 @@ class SessionSettings:
 @dataclass
 class SessionResults:
     runs: dict[str, RunData] = field(default_factory=dict)        # "static", "dynamic"
+    recordings: dict[str, Path] = field(default_factory=dict)     # the crash-safe recording of each run
     results: dict[str, CalibrationResult] = field(default_factory=dict)
     histories: dict[str, object] = field(default_factory=dict)    # the dynamic filter's history
 
@@ -83,8 +87,11 @@ class SessionController(QObject):
     results_changed = Signal()
     job_finished = Signal(str, bool, str)  # name, succeeded, message
 
-    def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None, parent=None):
+    def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None,
+                 recording_root: Path | None = None, parent=None):
         super().__init__(parent)
+        # Every run is recorded while it runs (crash-safe), one folder per session and method.
+        self.recording_root = recording_root or DEFAULT_RECORDINGS
         self.plugins = plugins
         self.profile = profile
         self.instant = profile.instant if instant is None else instant
@@ -227,6 +234,9 @@ class SessionController(QObject):
         self.estimates.clear()
         self.session = SessionResults()
         meta = settings.meta()
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        folder = self.recording_root / f"{stamp}-{safe_file_name(settings.serial) or 'module'}"
+        versions = self.plugins.versions()
 
         def job(listener):
             out = SessionResults()
@@ -235,8 +245,11 @@ class SessionController(QObject):
                 listener.on_message(f"{method} procedure: started")
                 self.buffer.clear()
                 live = DynamicCalibrator(meta) if method == "dynamic" else None
-                run = acquire_profile(devices, plans[method], meta, listener, live, label=method)
+                recorder = Recorder(folder / method, meta=meta, plugins=versions,
+                                    settings={"method": method, "devices": devices.describe()})
+                run = acquire_profile(devices, plans[method], meta, listener, live, label=method, recorder=recorder)
                 out.runs[method] = run
+                out.recordings[method] = recorder.directory
                 listener.on_message(f"{method}: estimating from {run.samples} samples")
                 if method == "dynamic":
                     out.results[method] = live.result()
@@ -252,3 +265,8 @@ class SessionController(QObject):
         if self.truth is not None:
             out.results["truth"] = self.truth
         self.results_changed.emit()
+
+
+def safe_file_name(name: str) -> str:
+    """A serial number as a file-name part."""
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name.strip())

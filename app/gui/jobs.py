@@ -125,12 +125,13 @@ def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: 
 
 
 def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMeta, listener,
-                    estimator=None, label: str = "run") -> RunData:
+                    estimator=None, label: str = "run", recorder=None) -> RunData:
     """Run `profile` through the procedure runner (app.session.runner) while the listener
-    gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too.
+    gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too;
+    `recorder` (app.recording.recorder.Recorder) writes the raw streams to disk meanwhile.
     Times in the result start at the profile's start."""
     runner = ProcedureRunner(devices.stand, devices.module, profile, clock=devices.context.clock,
-                             level_check=meta.level_check, abort=listener.stop_event)
+                             recorder=recorder, level_check=meta.level_check, abort=listener.stop_event)
     chunks = []
 
     def on_chunk(chunk) -> None:
@@ -146,6 +147,8 @@ def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMet
     runner.subscribe(on_chunk)
     listener.on_message(f"{label}: moving to the start, then a profile of {profile.duration_s:.0f} s")
     outcome = runner.run()
+    if outcome.recording is not None:
+        listener.on_message(f"{label}: recorded in {outcome.recording}")
     if outcome.status == ABORTED:
         raise StopRequested()
     if not outcome.complete:

@@ -55,7 +55,7 @@ def main() -> int:
     from app.gui.app import build_main_window
 
     app = QApplication.instance() or QApplication(sys.argv[:1])
-    window = build_main_window("sim", instant=True)
+    window = build_main_window("sim", instant=True, recording_root=Path(tempfile.mkdtemp(prefix="triadcal-shots-")))
     window.resize(1600, 1000)
     window.show()
     wizard, controller = window.wizard, window.controller

@@ -30,10 +30,10 @@ def test_profile(tmp_path):
 
 
 @pytest.fixture
-def window(qtbot, sim_plugins, test_profile):
+def window(qtbot, sim_plugins, test_profile, tmp_path):
     from app.gui.app import build_main_window
 
-    win = build_main_window(str(test_profile), plugins=sim_plugins)
+    win = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "recordings")
     qtbot.addWidget(win)
     win.show()
     yield win

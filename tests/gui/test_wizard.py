@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 
+from app.recording.reader import read_recording, recording_to_run
 from estimator.calfile import CalibrationFile
 from estimator.results import CalibrationResult
 from estimator.runfile import read_run
@@ -128,6 +129,10 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     assert run.meta.level_check is not None
     assert CalibrationResult.load(out / "SN_0042-static-result.json").flat()["K_x"] == pytest.approx(static["K_x"])
     assert (out / "SN_0042-dynamic-history.csv").exists()
+    # The crash-safe recording made while the run ran, complete, and the same samples as the run.
+    recording = read_recording(out / "SN_0042-dynamic-recording")
+    assert recording.complete
+    assert recording_to_run(recording).samples == pytest.approx(run.samples, abs=2)
     assert save.isComplete()
 
 

@@ -1,6 +1,7 @@
 """Step 8: save the calibration file, the report and the raw recordings (in a worker: file I/O)."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
@@ -9,6 +10,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, Q
 from estimator.calfile import CalibrationFile, CalibrationRecord
 from estimator.runfile import write_run
 
+from ..controller import safe_file_name
 from .common import StepPage
 
 
@@ -17,9 +19,13 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
     """Write what was asked for; returns the paths written."""
     folder.mkdir(parents=True, exist_ok=True)
     written = []
-    stem = serial.replace("/", "_").replace(" ", "_") or "module"
+    stem = safe_file_name(serial) or "module"
     measured = {m: r for m, r in session.results.items() if m != "truth"}
     if what.get("recording"):
+        for method, directory in session.recordings.items():  # the raw streams as recorded
+            target = folder / f"{stem}-{method}-recording"
+            shutil.copytree(directory, target, dirs_exist_ok=True)
+            written.append(target)
         for method, run in session.runs.items():
             path = folder / f"{stem}-{method}-run.csv"
             write_run(path, run)
