@@ -18,10 +18,15 @@ from estimator.trajectory import Trajectory
 from plugins.api import DeviceError, StandState
 
 from .devices import ConnectedDevices
-from .workers import StopRequested
 
 POLL_S = 0.02  # real-time pace between reads
+
+
+class StopRequested(Exception):
+    """Raised by a job that honours should_stop(); the worker reports it as aborted."""
+
 SETTLE_TIMEOUT_S = 120.0
+
 
 
 def _pause(devices: ConnectedDevices) -> None:

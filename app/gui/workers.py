@@ -16,14 +16,11 @@ from typing import Callable
 import numpy as np
 from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
 
+from .jobs import StopRequested
 from .live_buffer import LiveBuffer
 
 
 SNAPSHOT_INTERVAL_S = 0.1  # run time between the snapshots and progress reports sent to the GUI
-
-
-class StopRequested(Exception):
-    """Raised by a job that honours should_stop(); the worker reports it as aborted."""
 
 
 class Worker(QObject):

@@ -1,0 +1,62 @@
+"""Abort stops the stand and keeps the recording marked incomplete; pause holds the run."""
+import numpy as np
+from PySide6.QtCore import Qt
+
+from app.recording.reader import read_recording
+from estimator.runfile import LevelCheck
+from estimator.trajectory import HarmonicLaw
+from plugins.api import StandState
+
+
+def prepared(window):
+    c = window.controller
+    assert c.connect_devices()
+    c.settings.serial = "SN-7"
+    c.settings.level_check = LevelCheck(30.0, 0.5)
+    c.settings.dynamic_law = HarmonicLaw(oscillation_s=30.0)
+    return c
+
+
+def test_abort_mid_run(qtbot, window):
+    c = prepared(window)
+    seen = []
+
+    def abort_once(what, elapsed, total):
+        seen.append(elapsed)
+        if len(seen) == 3:
+            qtbot.mouseClick(window.run_panel.abort, Qt.LeftButton)
+
+    c.progress.connect(abort_once)
+    with qtbot.waitSignal(c.job_finished, timeout=30_000) as blocker:
+        assert c.run_procedures(("dynamic",))
+    name, ok, message = blocker.args
+    assert (name, ok, message) == ("calibration", False, "aborted")
+    assert max(seen) < 40.0  # stopped well before the profile's end
+    assert "dynamic" not in c.session.results
+    assert c.devices.stand.status().state == StandState.IDLE
+    recording = next((c.recording_root).glob("*/dynamic"))
+    assert not read_recording(recording).complete  # kept, and marked incomplete
+    assert not window.run_panel.abort.isEnabled()
+
+
+def test_pause_holds_the_run_until_resumed(qtbot, window):
+    c = prepared(window)
+    progress = []
+
+    def pause_once(what, elapsed, total):
+        progress.append(elapsed)
+        if len(progress) == 2:
+            window.run_panel.pause.setChecked(True)
+
+    c.progress.connect(pause_once)
+    assert c.run_procedures(("dynamic",))
+    qtbot.waitUntil(lambda: len(progress) >= 2, timeout=10_000)
+    qtbot.wait(100)  # reports already in flight arrive
+    held = len(progress)
+    qtbot.wait(300)  # the event loop runs on; a paused job reports nothing more
+    assert c.busy and len(progress) == held and window.run_panel.pause.text() == "Resume"
+    assert progress[-1] < 40.0
+    with qtbot.waitSignal(c.job_finished, timeout=60_000) as blocker:
+        window.run_panel.pause.setChecked(False)
+    assert blocker.args[1], blocker.args[2]
+    assert "dynamic" in c.session.results and np.isfinite(progress[-1])
