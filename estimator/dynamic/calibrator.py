@@ -146,34 +146,33 @@ class DynamicCalibrator:
         w = platter_rate_of_readings(now, rate)
         return base_rotation(now), w
 
-    def _velocity_noise(self, angle_var: float) -> float:
-        """Variance of each component of B2's velocity error, (m/s)^2."""
+    def _velocity_noise(self, angle_var: np.ndarray) -> np.ndarray:
+        """Variance of each component of B2's velocity error, (m/s)^2, per step."""
         o = self.options
         if o.angle_noise_arcsec is not None:
-            angle_var = (o.angle_noise_arcsec * ARCSEC) ** 2
+            angle_var = np.full_like(angle_var, (o.angle_noise_arcsec * ARCSEC) ** 2)
         rate_var = angle_var / (2 * o.rate_half_window_s**2)
-        lever = float(np.linalg.norm(self.nominal.R_m))
-        return rate_var * lever**2 + o.velocity_floor_mps**2
+        return rate_var * float(self.nominal.R_m @ self.nominal.R_m) + o.velocity_floor_mps**2
 
-    def _force_noise_var(self, output_var: np.ndarray) -> float:
-        """Variance of the specific-force noise per axis, g^2 (the mean over the axes)."""
+    def _force_noise_var(self, output_var: np.ndarray) -> np.ndarray:
+        """Variance of the specific-force noise per axis, g^2 (the mean over the axes), per step."""
         if self.options.noise_mg is not None:
-            return (self.options.noise_mg * 1e-3) ** 2
-        return float(np.mean(output_var / self.nominal.K**2))
+            return np.full(len(output_var), (self.options.noise_mg * 1e-3) ** 2)
+        return np.mean(output_var / self.nominal.K**2, axis=1)
 
     def _start(self, end: int) -> None:
         c0, w = self._b2_inputs(np.array([end]))
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
         v2, h2 = b2_linearised(c0[0], w[0], self._projection())
-        self.filter.start(h2, self._velocity_noise(self._levels[1]))
+        self.filter.start(h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
         level = self.meta.level_check
         if level is not None:
             self._v1 -= self.filter.level_update(level.delta_psi_minus_delta_lambda2_arcmin * ARCMIN,
                                                  level.sigma_arcmin * ARCMIN)
         self._anchor = end
-        self._record(end, w[0])
+        self._record(end, float(np.linalg.norm(w[0])))
 
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
@@ -183,21 +182,21 @@ class DynamicCalibrator:
         ends = ends[:-1]
         c0, w = self._b2_inputs(ends)
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
-        g2 = self.nominal.g**2
+        q_v = self.nominal.g**2 * self._force_noise_var(out_var) * sums.dt2[:len(ends)]
+        r_v = self._velocity_noise(ang_var)
+        rates = np.linalg.norm(w, axis=1)
         f = self.filter
         for j, end in enumerate(ends):
             x = self._projection()
             dv1, phi = b1_linearised(sums, j, x, self.nominal)
             self._v1 += dv1
             v2, h2 = b2_linearised(c0[j], w[j], x)
-            q_v = g2 * self._force_noise_var(out_var[j]) * sums.dt2[j]
-            self._v1 -= f.step(phi, q_v, self._v1 - v2, h2, self._velocity_noise(float(ang_var[j])))
-            self._record(int(end), w[j])
+            self._v1 -= f.step(phi, float(q_v[j]), self._v1 - v2, h2, float(r_v[j]))
+            self._record(int(end), float(rates[j]))
         self._levels = (out_var[-1], float(ang_var[-1]))
         self._anchor = int(ends[-1])
 
-    def _record(self, end: int, w: np.ndarray) -> None:
-        rate = float(np.linalg.norm(w))
+    def _record(self, end: int, rate: float) -> None:
         self._peak_rate = max(self._peak_rate, rate)
         self.history.append(float(self._t[end]), self.filter.estimate, self.filter.sigma,
                             rate < self.options.still_rate_deg_s * DEG)

@@ -91,16 +91,3 @@ def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection):
                        [-w_reading[1], w_reading[0], 0.0]])
     h2[:, SL_DR] = x.A @ c0 @ skew_w @ x.B
     return v, h2
-
-
-def transition(phi: np.ndarray) -> np.ndarray:
-    F = np.eye(N_STATE)
-    F[:3, 3:] = phi
-    return F
-
-
-def velocity_measurement(h2: np.ndarray) -> np.ndarray:
-    H = np.zeros((3, N_STATE))
-    H[:, :3] = np.eye(3)
-    H[:, 3:] = -h2
-    return H

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from .errormodel import N_STATE, transition, velocity_measurement
+from .errormodel import N_STATE
 from .layout import I_DLAMBDA2, I_DPSI
 
 
@@ -27,7 +27,12 @@ class ErrorStateFilter:
         self.closed_loop = closed_loop
         self.kf = KalmanFilter(dim_x=N_STATE, dim_z=3)
         self._eye = np.eye(N_STATE)
+        # Reused every step: only Phi, H2, q_v and r_v change.
+        self._F = np.eye(N_STATE)
+        self._H = np.zeros((3, N_STATE))
+        self._H[:, :3] = np.eye(3)
         self._Q = np.zeros((N_STATE, N_STATE))
+        self._R = np.eye(3)
 
     def start(self, h2: np.ndarray, r_v: float) -> None:
         """Covariance at the first step, where B1's velocity is set to B2's: dV = -H2 e + v."""
@@ -58,11 +63,12 @@ class ErrorStateFilter:
     def step(self, phi: np.ndarray, q_v: float, z_v: np.ndarray, h2: np.ndarray, r_v: float) -> np.ndarray:
         """Predict over one step and update with z_V; returns the velocity correction for B1."""
         kf = self.kf
-        kf.F = transition(phi)
+        self._F[:3, 3:] = phi                       # F = [[I, Phi], [0, I]] (errormodel)
+        self._H[:, 3:] = -h2                        # H = [I, -H2]
         self._Q[0, 0] = self._Q[1, 1] = self._Q[2, 2] = q_v
-        kf.Q = self._Q
-        kf.predict()
-        kf.update(z_v.reshape(3, 1), R=r_v * np.eye(3), H=velocity_measurement(h2))
+        self._R[0, 0] = self._R[1, 1] = self._R[2, 2] = r_v
+        kf.predict(F=self._F, Q=self._Q)
+        kf.update(z_v.reshape(3, 1), R=self._R, H=self._H)
         return self._feed_back()
 
     def _feed_back(self) -> np.ndarray:
