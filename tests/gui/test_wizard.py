@@ -28,12 +28,13 @@ def go_next(wizard):
     assert wizard.currentPage() is not page
 
 
-def drive_to_results(qtbot, window, methods, known_dR=None):
+def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", shortest=False):
     wizard, controller = window.wizard, window.controller
     session = wizard.page_by_name("session")
     assert not session.isComplete()  # operator and serial are required
     session.operator.setText("A. Tester")
     session.serial.setText("SN 0042")
+    session.accuracy.setCurrentText(accuracy)
     if known_dR is not None:
         session.known_offset.setChecked(True)
         for box, value in zip(session.dR_row.findChildren(type(session.range_g)), known_dR):
@@ -70,7 +71,12 @@ def drive_to_results(qtbot, window, methods, known_dR=None):
     procedures.positions.setCurrentText("6")
     procedures.dwell.setValue(8.0)
     procedures.oscillation.setValue(60.0)
+    if shortest:  # the planner's shortest oscillation for the requirement, then the check agrees with it
+        click_and_wait(qtbot, controller, procedures.shortest_button)
+        assert procedures.oscillation.value() != 60.0 and "is met after" in procedures.check.text()
     click_and_wait(qtbot, controller, procedures.check_button)
+    if shortest:
+        assert "predicted above the requirement" not in procedures.check.text()
     if "dynamic" in methods:
         cells = {procedures.table.item(r, 0).text(): procedures.table.item(r, 3).text()
                  for r in range(procedures.table.rowCount())}
@@ -150,7 +156,7 @@ def test_static_only_has_no_comparison_and_estimates_shown(qtbot, window):
 
 
 def test_dynamic_only_draws_converging_estimates(qtbot, window):
-    drive_to_results(qtbot, window, ("dynamic",))
+    drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", shortest=True)
     window.tabs.setCurrentWidget(window.estimate_plots)
     window.redraw(force=True)
     centre, upper, lower = window.estimate_plots.curves["W0_x"]

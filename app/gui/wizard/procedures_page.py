@@ -6,6 +6,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGroupBox, QHB
                                QTableWidget, QTableWidgetItem)
 
 from estimator.crlb import cramer_rao
+from estimator.plan_optimise import parse_requirements, time_to_meet
 from estimator.model import TriadParams
 from estimator.simulate import Imperfections, SimulationConfig, Truth
 from estimator.trajectory import HarmonicLaw, StaticPlan
@@ -15,25 +16,48 @@ from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin
 
 
-def predicted_dynamic_accuracy(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> dict:
-    """The Cramér-Rao bound of the dynamic law for this module (nominal truth), in report
-    units with K in % and W0 in mg."""
-    config = SimulationConfig(Truth(TriadParams.ideal(settings.K_nominal, settings.W0_nominal)), law,
+MAX_OSCILLATION_S = 600.0
+
+
+def planning_config(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> SimulationConfig:
+    """This module (nominal truth) on this law at the measured rate and noise: what the planner bounds."""
+    return SimulationConfig(Truth(TriadParams.ideal(settings.K_nominal, settings.W0_nominal)), law,
                               sample_rate_hz=sample_rate_hz,
                               R_nominal_m=tuple(r / 1e3 for r in settings.R_nominal_mm),
                               K_nominal=settings.K_nominal, W0_nominal=settings.W0_nominal,
                               imperfections=Imperfections(noise_mg=noise_mg),
-                              with_level_check=settings.level_check is not None)
-    level_sigma = settings.level_check.sigma_arcmin if settings.level_check is not None else None
-    bound = cramer_rao(config, level_sigma_arcmin=level_sigma)
+                            with_level_check=settings.level_check is not None)
+
+
+def _level_sigma(settings) -> float | None:
+    return settings.level_check.sigma_arcmin if settings.level_check is not None else None
+
+
+def predicted_dynamic_accuracy(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> dict:
+    """The Cramér-Rao bound of the dynamic law for this module, in report units with K in %
+    and W0 in mg."""
+    bound = cramer_rao(planning_config(settings, law, sample_rate_hz, noise_mg),
+                       level_sigma_arcmin=_level_sigma(settings))
     return {name: bound.deviation_sigma(name) for name in bound.names}
+
+
+def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> float | None:
+    """The shortest oscillation of this law whose bound meets the requirement at 1 sigma
+    (the results step's pass rule); None when MAX_OSCILLATION_S is not enough."""
+    r = settings.requirement()
+    wanted = parse_requirements(f"W0={r.dW0_mg:.6g}mg,K={r.dK_percent:.6g}%,angles={r.dalpha_arcmin:.6g}arcmin,"
+                                f"dR={r.dR_mm:.6g}mm")
+    seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, 1.0,
+                              max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=_level_sigma(settings))
+    return seconds
 
 
 class ProceduresPage(StepPage):
     def __init__(self, controller):
         super().__init__(controller, "5. Choose procedures", (
             "Choose the static method, the dynamic method or both (both: the results step shows them side by side). "
-            "Set their plans, then press Check plans: the stand's limits are checked and the dynamic method's "
+            "Set their plans (Shortest oscillation asks the planner for the shortest regime II that meets the "
+            "requirement), then press Check plans: the stand's limits are checked and the dynamic method's "
             "accuracy is predicted (Cramér-Rao bound) against the requirement."))
         self.static = QCheckBox("static (standard) method")
         self.static.setChecked(True)
@@ -62,6 +86,8 @@ class ProceduresPage(StepPage):
         boxes.addWidget(dynamic_box)
         self.check_button = QPushButton("Check plans")
         self.check_button.clicked.connect(self._check_plans)
+        self.shortest_button = QPushButton("Shortest oscillation for the requirement")
+        self.shortest_button.clicked.connect(self._find_shortest)
         self.table = QTableWidget(0, 4)
         self.table.setHorizontalHeaderLabels(("parameter", "unit", "required 1-sigma", "predicted 1-sigma (dynamic)"))
         self.table.verticalHeader().setVisible(False)
@@ -71,6 +97,7 @@ class ProceduresPage(StepPage):
         layout.addLayout(boxes)
         row = QHBoxLayout()
         row.addWidget(self.check_button)
+        row.addWidget(self.shortest_button)
         row.addStretch(1)
         layout.addLayout(row)
         layout.addWidget(self.table, 1)
@@ -115,6 +142,21 @@ class ProceduresPage(StepPage):
             return predicted_dynamic_accuracy(settings, dynamic, rate, noise_mg) if dynamic is not None else {}
 
         self.run_job("prediction", job, self._show_prediction)
+
+    def _find_shortest(self) -> None:
+        settings, rate = self.controller.settings, self.controller.devices.module.sample_rate_hz
+        law, noise_mg = HarmonicLaw(still_s=self.still.value()), self._measured_noise_mg()
+        self.run_job("shortest plan", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
+                     self._take_shortest)
+
+    def _take_shortest(self, seconds: float | None) -> None:
+        if seconds is None:
+            self.set_check(f"no oscillation up to {MAX_OSCILLATION_S:.0f} s meets the requirement at this noise "
+                           "and rate: the longest is kept", False)
+            self.oscillation.setValue(MAX_OSCILLATION_S)
+            return
+        self.oscillation.setValue(max(self.oscillation.minimum(), float(np.ceil(seconds))))
+        self.set_check(f"the requirement is met after {seconds:.1f} s of oscillation: now press Check plans", None)
 
     def _measured_noise_mg(self) -> float:
         check = getattr(self.wizard().page_by_name("connect"), "result", None)
