@@ -38,8 +38,9 @@ def register(sub) -> None:
                                    "With --optimise, find the shortest harmonic test that meets --require "
                                    "within the stand's limits and write it as a profile (--out).")
     m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
+    built_in = ", ".join(sorted(p.stem for p in MOTION_PROFILE_DIR.glob("*.json")))
     m.add_argument("--profile", help="a motion profile JSON (triadcal-motion-profile/1) or the name of a "
-                                      "built-in one (resources/profiles/motion: seed-eq9, shortest-table2-3sigma)")
+                                      f"built-in one (resources/profiles/motion: {built_in})")
     m.add_argument("--A1-deg", type=float, dest="A1_deg")
     m.add_argument("--T1-s", type=float, dest="T1_s")
     m.add_argument("--A2-deg", type=float, dest="A2_deg")

@@ -123,12 +123,14 @@ def test_bad_profiles_name_the_key(doc, fragment):
         trajectory_from_motion_profile(doc, "p.json")
 
 
-def test_shipped_shortest_profile_meets_table2_without_dk_in_45_s_of_oscillation(config):
+@pytest.mark.parametrize("name, confidence", [("shortest-table2-3sigma", 3.0),
+                                              ("shortest-table2-3sigma-margin10", 3.3)])
+def test_shipped_shortest_profiles_meet_table2_without_dk_in_45_s_of_oscillation(config, name, confidence):
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "resources" / "profiles" / "motion" / "shortest-table2-3sigma.json"
+    path = Path(__file__).resolve().parents[2] / "resources" / "profiles" / "motion" / f"{name}.json"
     law = load_motion_profile(path)
     assert law.oscillation_s <= 45.0
     assert StandLimits(75.4 * DEG, 25.1 * DEG).violations(law) == []
     bound = cramer_rao(replace(config, trajectory=law))
-    assert max(requirement_ratios(bound, parse_requirements(TABLE2_WITHOUT_DK), 3.0).values()) <= 1.0 + 1e-3
+    assert max(requirement_ratios(bound, parse_requirements(TABLE2_WITHOUT_DK), confidence).values()) <= 1.0 + 1e-3
