@@ -1,4 +1,4 @@
-"""The linearised error equations of the closed-loop filter (derivation: docs/dynamic.md).
+"""The linearised error equations of the filter (derivation: docs/dynamic.md).
 
 State x = [dV (3), e (18)] with dV = V_B1 - V_true (H frame, m/s) and e = p_hat - p_true
 (the parameter errors of layout.PARAMETERS). Over one filter step, for the exact model,
@@ -9,15 +9,15 @@ State x = [dV (3), e (18)] with dV = V_B1 - V_true (H frame, m/s) and e = p_hat 
 
 w_k is the outputs' white noise integrated by B1 (variance g^2 sigma_f^2 sum dt^2 per
 axis), v_k the error of B2's velocity from the angle-sensor noise. Phi_k and H2_k are the
-exact derivatives of blocks.velocity_increment and blocks.b2_velocity at the current
-estimate, so the linearisation point follows the estimate every step and no small-angle
-algebra is involved (tests check them against finite differences).
+exact derivatives of blocks.velocity_increment and blocks.b2_velocity at the linearisation
+point (the current estimate in the live closed loop, the reference in the refinement pass);
+no small-angle algebra is involved (tests check them against finite differences).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .blocks import Projection, cross3, StepSums, b2_velocity, specific_force_sum, velocity_increment
+from .blocks import Projection, StepSums, b2_velocity, cross3, specific_force_sum, velocity_increment
 from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_W0, Nominal
 
 N_STATE = 3 + N_PARAMS

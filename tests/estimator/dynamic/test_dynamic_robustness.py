@@ -6,7 +6,6 @@ With 18 parameters a run of an honest estimator has a 5 % chance that one of the
 beyond 3 sigma; these runs allow 3.5 (0.8 % for all 18), the main acceptance test
 (test_dynamic_cli.py) keeps 3.
 """
-import numpy as np
 import pytest
 
 from estimator.dynamic import DynamicOptions, calibrate_dynamic

@@ -70,7 +70,6 @@ def test_missing_samples_in_the_stream(simulated_run, normalised_errors):
     rng = np.random.default_rng(1)
     keep = rng.random(run.samples) > 0.03          # 3 % of the samples lost at random ...
     keep[8000:8200] = False                        # ... and a 0.4 s dropout during the oscillation
-    gappy = run.slice(0, run.samples)
     gappy = type(run)(run.t[keep], run.angles_rad[keep], run.outputs[keep], run.meta)
     full = calibrate_dynamic(run)
     result = calibrate_dynamic(gappy)
