@@ -12,6 +12,8 @@ from . import protocol as p
 
 log = logging.getLogger(__name__)
 
+PLUGIN = "module_serial"  # the entry-point name, as DeviceInfo.plugin
+
 
 class SerialModule(AccelerometerModule):
     """Reads the module's rate and LSB at open; start() starts the sample stream.
@@ -30,7 +32,7 @@ class SerialModule(AccelerometerModule):
         self.requested_rate_hz = sample_rate_hz
         self.max_corrupt_frames = max_corrupt_frames
         self.name = name
-        self.info = DeviceInfo("module", name)
+        self.info = DeviceInfo("module", PLUGIN)
         self.sample_rate_hz = float("nan")  # read from the module by open()
         self._mV_per_count = float("nan")
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
@@ -62,7 +64,7 @@ class SerialModule(AccelerometerModule):
         except DeviceError:
             self.close()
             raise
-        self.info = DeviceInfo("module", self.name, info.model)
+        self.info = DeviceInfo("module", PLUGIN, info.model)
         self.sample_rate_hz = info.rate_hz
         self._mV_per_count = info.lsb_nV * 1e-6
 

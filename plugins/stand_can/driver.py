@@ -25,6 +25,8 @@ from . import protocol as p
 
 log = logging.getLogger(__name__)
 
+PLUGIN = "stand_can"  # the entry-point name, as DeviceInfo.plugin
+
 
 def open_bus(interface: str, channel: str, bitrate: int | None = None, device: str = "stand-can") -> can.BusABC:
     """A python-can bus from explicit settings; config files and CAN_* variables are ignored."""
@@ -41,7 +43,7 @@ class CanStand(Stand):
                  timeout_s: float = 1.0, time_sync: DeviceTimeSync | None = None, name: str = "stand-can"):
         self._bus_factory, self.bus, self.node = bus_factory, None, p.check_node(node)
         self.telemetry_hz, self.timeout_s, self.name = int(telemetry_hz), timeout_s, name
-        self.info = DeviceInfo("stand", name)
+        self.info = DeviceInfo("stand", PLUGIN)
         self.limits = None  # read from the stand by open()
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
         self._replies = Replies()
@@ -66,7 +68,7 @@ class CanStand(Stand):
         self._thread.start()
         try:
             model, firmware, serial_number = (self._read_param(p.P_IDENTITY, s) for s in range(3))
-            self.info = DeviceInfo("stand", self.name, f"model {model}", str(serial_number),
+            self.info = DeviceInfo("stand", PLUGIN, f"model {model}", str(serial_number),
                                    f"{firmware // 100}.{firmware % 100}")
             self.limits = p.limits_from_params({s: self._read_param(p.P_LIMITS, s) for s in range(7)})
             self._command(p.OP_STREAM, self.telemetry_hz)

@@ -15,6 +15,8 @@ from . import protocol as p
 
 log = logging.getLogger(__name__)
 
+PLUGIN = "stand_serial"  # the entry-point name, as DeviceInfo.plugin
+
 
 class SerialStand(Stand):
     """Opens the port, reads the stand's identity and limits, and keeps its angle
@@ -26,7 +28,7 @@ class SerialStand(Stand):
         self.url, self.baudrate, self.telemetry_hz, self.timeout_s = url, baudrate, telemetry_hz, timeout_s
         self.max_corrupt_lines = max_corrupt_lines
         self.name = name
-        self.info = DeviceInfo("stand", name)
+        self.info = DeviceInfo("stand", PLUGIN)
         self.limits = None  # read from the stand by open()
         self.corrupt_lines = 0
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
@@ -47,7 +49,7 @@ class SerialStand(Stand):
         self._reader.start()
         try:
             ident = self._command("ID").fields
-            self.info = DeviceInfo("stand", self.name, ident.get("model", ""), ident.get("serial", ""),
+            self.info = DeviceInfo("stand", PLUGIN, ident.get("model", ""), ident.get("serial", ""),
                                    ident.get("fw", ""))
             self.limits = p.parse_limits(self._command("LIMITS").fields)
             self._command("STREAM", float(self.telemetry_hz))
