@@ -136,12 +136,15 @@ class SessionController(QObject):
     def busy(self) -> bool:
         return self._job is not None
 
-    def start_job(self, name: str, job: Callable, on_success: Callable[[object], None] | None = None) -> bool:
-        """Run `job(listener)` in a worker thread; one job at a time."""
+    def start_job(self, name: str, job: Callable, on_success: Callable[[object], None] | None = None,
+                  streams: bool = False) -> bool:
+        """Run `job(listener)` in a worker thread; one job at a time. A job that `streams`
+        starts the live plots afresh on its own time axis."""
         if self._job is not None:
             self.log.emit(f"{name}: another job is still running")
             return False
-        self.buffer.clear()  # the live plots show this job's streams, on its own time axis
+        if streams:
+            self.buffer.clear()
         thread = WorkerThread(job, name, self.buffer, parent=self)
         worker = thread.worker
         # Bound methods of this QObject (it lives in the GUI thread): queued connections.
@@ -258,7 +261,7 @@ class SessionController(QObject):
                     out.results[method] = calibrate_static(run)
             return out
 
-        return self.start_job("calibration", job, self._take_results)
+        return self.start_job("calibration", job, self._take_results, streams=True)
 
     def _take_results(self, out: SessionResults) -> None:
         self.session = out

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimator.runfile import RunData, RunMeta
+from app.acquisition.interpolate import AngleTrack
 from app.session.runner import ABORTED, ProcedureRunner
 from estimator.trajectory import Trajectory
 from plugins.api import DeviceError, StandState
@@ -76,6 +77,7 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener)
     module.start()
     module.read_outputs(), stand.read_angles()  # drop what queued before the check
     start = clock.now()
+    display = _Display(listener, start)
     t_out, w_out, t_ang, lost = [], [], [], 0
     while clock.now() - start < seconds:
         _check_stop(devices, listener)
@@ -83,9 +85,7 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener)
         angles = stand.read_angles()
         lost += block.lost + angles.lost
         t_out.append(block.t_s), w_out.append(block.outputs), t_ang.append(angles.t_s)
-        if len(angles.t_s) and len(block.t_s):
-            listener.on_samples(block.t_s - start, _hold_angles(block.t_s, angles.t_s, angles.angles_rad),
-                                block.outputs)
+        display.feed(block, angles)
         listener.on_progress(clock.now() - start, seconds)
         _pause(devices)
     t = np.concatenate(t_out) if t_out else np.empty(0)
@@ -97,9 +97,24 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener)
     return StreamCheck(seconds, len(t), len(ta), float(rate), float(angle_rate), noise, lost)
 
 
-def _hold_angles(t, t_angles, angles):
-    """Angle readings at times t, linear between readings (held beyond the ends)."""
-    return np.column_stack([np.interp(t, t_angles, angles[:, k]) for k in range(2)])
+class _Display:
+    """What a check or a move shows live: samples inside the angle readings, with the
+    angles interpolated there (app.acquisition's AngleTrack). Samples past the newest
+    reading wait for the next one, so the display never shows a held angle and a jump."""
+
+    def __init__(self, listener, start_s: float):
+        self.listener, self.start_s = listener, start_s
+        self.track = AngleTrack()
+        self._t, self._w = np.empty(0), np.empty((0, 3))
+
+    def feed(self, block, angles) -> None:
+        self.track.push(angles.t_s, angles.angles_rad)
+        t, w = np.concatenate([self._t, block.t_s]), np.vstack([self._w, block.outputs])
+        ready = (t >= self.track.first_s) & (t <= self.track.last_s)
+        self._t, self._w = t[t > self.track.last_s], w[t > self.track.last_s]
+        if ready.any():
+            self.listener.on_samples(t[ready] - self.start_s, self.track.at(t[ready]), w[ready])
+            self.track.forget_before(float(t[ready][-1]))
 
 
 def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: float, listener) -> tuple[float, float]:
@@ -110,14 +125,12 @@ def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: 
     module.read_outputs(), stand.read_angles()
     stand.move_to(lambda1_rad, lambda2_rad)
     start = clock.now()
+    display = _Display(listener, start)
     listener.on_message(f"moving the stand to lambda1 = {math.degrees(lambda1_rad):.1f} deg, "
                         f"lambda2 = {math.degrees(lambda2_rad):.1f} deg")
     while True:
         _check_stop(devices, listener)
-        block, angles = module.read_outputs(), stand.read_angles()
-        if len(block.t_s) and len(angles.t_s):
-            listener.on_samples(block.t_s - start, _hold_angles(block.t_s, angles.t_s, angles.angles_rad),
-                                block.outputs)
+        display.feed(module.read_outputs(), stand.read_angles())
         status = stand.status()
         if status.state == StandState.FAULT:
             raise DeviceError(f"stand fault: {status.fault}")

@@ -84,6 +84,7 @@ class MainWindow(QMainWindow):
         c.connected_changed.connect(lambda ok: self.device_panel.set_connected(
             ok, f"connected: {c.devices.describe()}" if ok and c.devices else "not connected"))
         c.results_changed.connect(self.show_results)
+        c.job_finished.connect(self._on_job_finished)
         self.device_panel.connect_requested.connect(lambda: c.connect_devices(self.device_panel.choices()))
         self.device_panel.disconnect_requested.connect(c.disconnect_devices)
         self.run_panel.abort_requested.connect(c.abort)
@@ -95,6 +96,9 @@ class MainWindow(QMainWindow):
 
     def _on_busy(self, busy: bool) -> None:
         self.run_panel.set_running(busy)
+
+    def _on_job_finished(self, name: str, ok: bool, message: str) -> None:
+        self.run_panel.set_running(False, f"{name}: {message}")
 
     def redraw(self, force: bool = False) -> None:
         """Copy out what changed since the last frame and hand it to the visible plots."""

@@ -41,9 +41,9 @@ class StepPage(QWizardPage):
         self.completeChanged.emit()
 
     def run_job(self, name: str, job, on_success: Callable[[object], None],
-                on_done: Callable[[bool, str], None] | None = None) -> bool:
+                on_done: Callable[[bool, str], None] | None = None, streams: bool = False) -> bool:
         """Start a controller job; on_success gets its result in the GUI thread."""
-        started = self.controller.start_job(name, job, on_success)
+        started = self.controller.start_job(name, job, on_success, streams)
         if started:
             self._pending[name] = on_done or (lambda ok, message: None)
             self.set_check(f"{name}: running...", None)

@@ -45,7 +45,8 @@ class ConnectPage(StepPage):
 
     def _check(self) -> None:
         devices, K = self.controller.devices, self.controller.settings.K_nominal
-        self.run_job("stream check", lambda listener: stream_check(devices, CHECK_SECONDS, K, listener), self._show)
+        self.run_job("stream check", lambda listener: stream_check(devices, CHECK_SECONDS, K, listener), self._show,
+                     streams=True)
 
     def _show(self, result) -> None:
         self.result = result

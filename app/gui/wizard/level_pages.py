@@ -40,7 +40,8 @@ class LevelHomePage(StepPage):
 
     def _home(self) -> None:
         devices = self.controller.devices
-        self.run_job("homing", lambda listener: move_and_settle(devices, 0.0, 0.0, listener), self._homed)
+        self.run_job("homing", lambda listener: move_and_settle(devices, 0.0, 0.0, listener), self._homed,
+                     streams=True)
 
     def _homed(self, angles) -> None:
         self.homed_at = angles
@@ -92,7 +93,7 @@ class ExtraStepPage(StepPage):
     def _turn(self) -> None:
         devices = self.controller.devices
         self.run_job("turn to 90 deg", lambda listener: move_and_settle(devices, math.pi / 2, 0.0, listener),
-                     self._turned)
+                     self._turned, streams=True)
 
     def _turned(self, angles) -> None:
         self.at_position = True
