@@ -75,14 +75,17 @@ def run(args) -> int:
     except (DeviceError, OSError) as exc:
         raise CliError(str(exc)) from None
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    for device, address in served.addresses.items():
-        print(f"{device} {address}", flush=True)
-    print("ready", flush=True)
+    in_main = threading.current_thread() is threading.main_thread()  # only there may signals be handled
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)} \
+        if in_main else {}
     try:
+        for device, address in served.addresses.items():
+            print(f"{device} {address}", flush=True)
+        print("ready", flush=True)
         stop.wait(args.serve_s)
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         served.close()
     return 0
 

@@ -21,4 +21,4 @@ def create(settings: dict, context):
 @hookimpl
 def triadcal_register_devices(registry) -> None:
     registry.add_module("module-serial", create, settings=SETTINGS,
-                        description="Accelerometer module, binary frames with CRC-16 over a serial port or pyserial URL")
+                        description="Accelerometer module: binary frames with CRC-16 on a serial port or pyserial URL")

@@ -6,7 +6,8 @@ import threading
 
 from plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
     OutputBlock, ProtocolError
-from plugins.wire import DeviceTimeSync, ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+from plugins.wire import ByteReader, DeviceTimeSync, Replies, SequenceCounter, StreamBuffer, link_error, \
+    open_serial_url, write_port
 
 from . import protocol as p
 

@@ -140,7 +140,8 @@ def parse_sample(payload: bytes) -> Sample:
 
 
 def encode_info(rate_hz: float, lsb_nV: int, model: str) -> bytes:
-    return encode_frame(INFO, _INFO.pack(round(rate_hz * 1000), lsb_nV) + model.encode("ascii")[:MAX_PAYLOAD - _INFO.size])
+    name = model.encode("ascii")[:MAX_PAYLOAD - _INFO.size]
+    return encode_frame(INFO, _INFO.pack(round(rate_hz * 1000), lsb_nV) + name)
 
 
 def parse_info(payload: bytes) -> Info:

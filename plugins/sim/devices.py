@@ -39,7 +39,7 @@ RIG_SETTINGS = {
     "angle_delay_s": None,
     "level_sigma_arcsec": None,
     "stand_arcmin": None,  # [dpsi, dtheta, dlambda1, dlambda2]
-    "chunk_s": 0.1,  # instant mode: clock step per read
+    "chunk_s": 0.25,  # instant mode: clock step per read (the data per poll)
 }
 STAND_SETTINGS = {
     **RIG_SETTINGS,

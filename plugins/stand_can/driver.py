@@ -51,7 +51,6 @@ class CanStand(Stand):
         self._seq = SequenceCounter(2**16)
         self._angles = StreamBuffer(2, name)
         self._half: p.AngleHalf | None = None  # lambda1 waiting for its lambda2
-        self._lost_halves = 0
         self._t0 = 0.0
         self._state = StandState.IDLE
         self._fault = 0
@@ -215,15 +214,12 @@ class CanStand(Stand):
             self._replies.put(message)
 
     def _on_angle(self, half: p.AngleHalf) -> None:
-        if half.axis == 0:
+        if half.axis == 0:  # a lambda1 waiting for its partner is replaced: that reading is lost
             self._state, self._fault = half.state, half.fault
-            if self._half is not None:
-                self._lost_halves += 1
             self._half = half
             return
         first, self._half = self._half, None
-        if first is None or first.seq != half.seq:
-            self._lost_halves += 1
+        if first is None or first.seq != half.seq:  # a lone half: the sequence gap counts the reading as lost
             return
         lost = self._seq.feed(half.seq)
         if lost is None:

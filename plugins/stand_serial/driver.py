@@ -9,7 +9,8 @@ import numpy as np
 from estimator.trajectory import Trajectory
 from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandStatus
-from plugins.wire import DeviceTimeSync, ByteReader, Replies, SequenceCounter, StreamBuffer, link_error, open_serial_url, write_port
+from plugins.wire import ByteReader, DeviceTimeSync, Replies, SequenceCounter, StreamBuffer, link_error, \
+    open_serial_url, write_port
 
 from . import protocol as p
 

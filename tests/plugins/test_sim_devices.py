@@ -25,7 +25,7 @@ def devices(instant=True, stand=None, module=None, **rig):
 def run_until_idle(stand, module):
     angles, outputs, lost = [], [], 0
     while True:
-        a, o = stand.read_angles(), module.read_outputs()
+        o, a = module.read_outputs(), stand.read_angles()  # the module's read moves the instant clock
         angles.append(np.column_stack([a.t_s, a.angles_rad]))
         outputs.append(np.column_stack([o.t_s, o.outputs]))
         lost += o.lost
@@ -127,9 +127,9 @@ def test_stand_and_module_must_share_one_rig():
 
 
 def test_lost_samples_are_counted_in_the_blocks():
-    _, stand, module = devices(module={"drop_probability": 0.1})
+    _, stand, module = devices(module={"drop_probability": 0.1}, chunk_s=0.1)
     kept = lost = 0
-    for _ in range(100):
+    for _ in range(100):  # 10 s at 1 kHz
         block = module.read_outputs()
         kept, lost = kept + len(block.t_s), lost + block.lost
     assert kept + lost == 10_000 and 800 < lost < 1200

@@ -52,7 +52,8 @@ def test_a_profile_the_stand_cannot_run_is_refused():
         p.profile_command(FunctionMotion(lambda t: (t, t), 1.0))
 
 
-@pytest.mark.parametrize("args, reason", [(["1", "2"], "7 arguments"), (["360", "0", "90", "12", "1", "1", "1"], "positive"),
+@pytest.mark.parametrize("args, reason", [(["1", "2"], "7 arguments"),
+                                          (["360", "0", "90", "12", "1", "1", "1"], "positive"),
                                           (["360", "30", "nan", "12", "1", "1", "1"], "not finite")])
 def test_bad_harmonic_arguments(args, reason):
     with pytest.raises(ProtocolError, match=reason):
@@ -65,7 +66,7 @@ def test_limits_round_trip(limits):
     back = p.parse_limits(reply.fields)
     assert back.peak_rate_rad_s == pytest.approx(limits.peak_rate_rad_s)
     assert back.peak_acc_rad_s2 == pytest.approx(limits.peak_acc_rad_s2)
-    for a, b in ((back.lambda1_range_rad, limits.lambda1_range_rad), (back.lambda2_range_rad, limits.lambda2_range_rad)):
+    for a, b in zip((back.lambda1_range_rad, back.lambda2_range_rad), (limits.lambda1_range_rad, limits.lambda2_range_rad)):
         assert (a is None) == (b is None) and (a is None or np.allclose(a, b))
 
 

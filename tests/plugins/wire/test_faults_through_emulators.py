@@ -11,14 +11,15 @@ from app.recording.recorder import Recorder
 from app.session.runner import ProcedureRunner
 from estimator.model import DEG
 from estimator.trajectory import HarmonicLaw
-import plugins.stand_can.driver
 from plugins import module_serial, stand_can, stand_serial
 from plugins.api import DeviceContext, StandLimits, StandState
 from plugins.emulation.rig import SimClock
 from plugins.emulation.serve import serve
+from plugins.stand_can.driver import open_bus
 
 TIME_SCALE = 20.0
-PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=19.0, ramp_s=4.0)
+PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=19.0,
+                      ramp_s=4.0)
 FAULT_AT_S = 3.0  # run time at which the fault strikes
 TIMEOUT_S = 0.3  # the drivers' (real) timeout; the profile lasts 1 s of real time
 
@@ -29,10 +30,11 @@ class Session:
     def __init__(self, stand_kind, rig_config, virtual_channel, tmp_path):
         clock = SimClock(TIME_SCALE)
         self.served = serve([stand_kind, "module-serial"], rig_config(noise_mg=15.0), np.random.default_rng(3),
-                            clock=clock, can_bus=lambda: stand_can.driver.open_bus("virtual", virtual_channel))
+                            clock=clock, can_bus=lambda: open_bus("virtual", virtual_channel))
         context = DeviceContext(clock=clock)
         module_url = self.served.addresses["module-serial"]
-        self.module = module_serial.create({**module_serial.SETTINGS, "url": module_url, "timeout_s": TIMEOUT_S}, context)
+        self.module = module_serial.create({**module_serial.SETTINGS, "url": module_url, "timeout_s": TIMEOUT_S},
+                                           context)
         if stand_kind == "stand-can":
             self.stand = stand_can.create({**stand_can.SETTINGS, "interface": "virtual", "channel": virtual_channel,
                                            "timeout_s": TIMEOUT_S}, context)
