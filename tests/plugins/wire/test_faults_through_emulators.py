@@ -164,5 +164,7 @@ def test_a_can_stand_that_falls_silent(session):
 def test_a_can_stand_drive_fault(session):
     s = session("stand-can")
     outcome = s.run(lambda: s.stand_emulator.inject_fault(0x02))
-    assert outcome.message.startswith("stand-can: the stand reports fault 0x02 (following error)")
+    # From the EMCY frame ("stand-can: the stand reports fault 0x02 (following error)") or from the
+    # fault state of the status ("stand fault: 0x02 following error"), whichever the runner sees first.
+    assert "fault 0x02" in outcome.message and "following error" in outcome.message
     assert_stopped_and_kept_incomplete(s, outcome)
