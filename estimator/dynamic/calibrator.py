@@ -35,6 +35,7 @@ class DynamicOptions:
     refine: bool = True                 # result(): an open-loop pass over the recorded data at the live estimate
     min_samples_per_step: int = 5       # fewer filter steps at low sample rates
     assumed_delay_s: float = 1e-5       # angle-sensor delay for the error budget (seed: 10 us)
+    prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
 
 
 @dataclass(frozen=True)
@@ -52,8 +53,8 @@ class DynamicCalibrator:
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
-        self.filter = ErrorStateFilter(np.zeros(N_PARAMS) if reference is None else reference, PRIOR_SIGMA,
-                                       closed_loop=reference is None)
+        self.filter = ErrorStateFilter(np.zeros(N_PARAMS) if reference is None else reference,
+                                       PRIOR_SIGMA * options.prior_scale, closed_loop=reference is None)
         self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
         # The live filter keeps the raw data for the refinement pass of result().
         self._recorded: list | None = [] if (options.refine and reference is None) else None

@@ -24,11 +24,14 @@ LEVEL_DEPENDENT = ("delta_lambda2", "gamma_y", "gamma_z")
 NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable without the level reading "
                       "(meta.level_check): reported as null")
 
-# Prior 1-sigma of the deviations from nominal, internal units: generous against the
-# seed's Table 3 (W0 15 mg, K 1 %, angles 1 deg) and a hand-set stand and fixture.
-PRIOR_SIGMA = np.array([2.0, 2.0, 2.0, 30.0, 30.0, 30.0, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05]
-                       + [5.0] * 6) * np.array([np.pi / 180] * 3 + [1e-3] * 3 + [1.0] * 3 + [1.0] * 3
-                                               + [np.pi / 180] * 6)
+# Prior 1-sigma of the deviations from nominal, internal units: W0 30 mg (2x the seed's
+# Table 3), K 1.5 % and misalignments 1.5 deg (1.5x Table 3), levelling and sensor offsets
+# 0.6 deg, lever-arm error 9 mm. The data outweigh it by far (its share of the information
+# is ~1 %), but it bounds how far the live filter's estimate wanders before the motion makes
+# everything observable: with a prior 3x as wide its early Jacobians, taken at those
+# estimates, left errors 1.5x its sigmas (measured); with this one the sigmas are honest.
+# DynamicOptions.prior_scale widens it for modules or stands known to be worse.
+PRIOR_SIGMA = np.array([0.6 * np.pi / 180] * 3 + [9e-3] * 3 + [0.03] * 3 + [0.015] * 3 + [1.5 * np.pi / 180] * 6)
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ def test_calibrate_table4_exp1_run_from_the_command_line(tmp_path, capsys):
     rows = list(csv.DictReader(history.open()))
     assert len(rows) > 9000                                   # 100 Hz steps over 100 s
     assert rows[0]["regime"] == "still" and rows[-1]["regime"] == "oscillation"
-    assert float(rows[-1]["sigma_dR_x"]) < 0.05 * float(rows[0]["sigma_dR_x"])
+    assert float(rows[-1]["sigma_dR_x"]) < 0.1 * float(rows[0]["sigma_dR_x"])   # the prior, 9 mm, to < 0.9 mm
 
 
 def test_history_only_with_the_dynamic_method(tmp_path, capsys):

@@ -49,7 +49,7 @@ def test_snapshot_names_units_and_regimes(short_run):
     assert snaps[0].regime == "still" and snaps[-1].regime == "oscillation"
     # Report units: K in mV/g near 174, W0 in mV near 1500; sigmas shrink as the motion excites the model.
     assert 170 < snaps[-1].values["K_x"] < 178 and 1490 < snaps[-1].values["W0_x"] < 1510
-    assert snaps[-1].sigma["dR_x"] < 0.3 * snaps[0].sigma["dR_x"]    # dR shows only in motion
+    assert snaps[-1].sigma["dR_x"] < 0.7 * snaps[0].sigma["dR_x"]    # dR shows only in motion
     assert all(s2.t_s > s1.t_s for s1, s2 in zip(snaps, snaps[1:]))
 
 
