@@ -5,6 +5,7 @@ them on shutdown (quit + wait), so no QThread outlives the window.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -18,7 +19,7 @@ from estimator.requirements import StandRequirements, stand_requirements
 from estimator.results import CalibrationResult
 from estimator.runfile import LevelCheck, RunData, RunMeta
 from estimator.static import calibrate_static
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from plugins.manager import PluginSet
 
 from .devices import ConnectedDevices
@@ -66,8 +67,13 @@ class SessionSettings:
                        extra={"session": {"operator": self.operator, "serial": self.serial,
                                           "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g}})
 
-    def requirement(self, peak_rate_deg_s: float = 75.0) -> StandRequirements:
-        return stand_requirements(self.accuracy_class_mg, self.range_g, peak_rate_deg_s)
+    def requirement(self) -> StandRequirements:
+        """Seed eqs. 6-8 for this class and range, at the peak rate of the chosen dynamic law
+        (the seed's 75 deg/s until one is chosen): dR's requirement depends on it (eq. 8)."""
+        rate = 75.0
+        if self.dynamic_law is not None:
+            rate = math.degrees(peak_rate_and_acceleration(self.dynamic_law)[0])
+        return stand_requirements(self.accuracy_class_mg, self.range_g, rate)
 
 
 @dataclass
@@ -160,9 +166,6 @@ class SessionController(QObject):
         self.busy_changed.emit(True)
         thread.start()
         return True
-
-    def set_phase(self, phase: str) -> None:
-        self._phase = phase
 
     def _on_message(self, text: str) -> None:
         self.log.emit(text)

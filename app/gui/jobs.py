@@ -12,21 +12,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from estimator.runfile import RunData, RunMeta
 from app.acquisition.interpolate import AngleTrack
 from app.session.runner import ABORTED, ProcedureRunner
+from estimator.runfile import RunData, RunMeta
 from estimator.trajectory import Trajectory
 from plugins.api import DeviceError, StandState
 
 from .devices import ConnectedDevices
 
 POLL_S = 0.02  # real-time pace between reads
+SETTLE_TIMEOUT_S = 120.0
 
 
 class StopRequested(Exception):
     """Raised by a job that honours should_stop(); the worker reports it as aborted."""
-
-SETTLE_TIMEOUT_S = 120.0
 
 
 

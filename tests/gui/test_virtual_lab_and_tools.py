@@ -1,5 +1,4 @@
 """The virtual lab against the truth, the requirements calculator dialog, the plugin list, the profile."""
-import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 
