@@ -17,7 +17,7 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
-WRITE_WAIT_S = 0.5
+WRITE_WAIT_S = 1.0
 
 
 class TcpLink:

@@ -20,6 +20,10 @@ from plugins.api import LimitError, StandLimits, StandState
 log = logging.getLogger(__name__)
 
 DEFAULT_LIMITS = StandLimits(peak_rate_rad_s=90 * DEG, peak_acc_rad_s2=120 * DEG)
+# Simulated seconds a stream catches up at most after a stall of the polling thread; older
+# samples are skipped (the sequence gap shows them as lost). Generous: a loaded test machine
+# at 25x real time stalls for 0.1 s now and then.
+MAX_BACKLOG_S = 30.0
 
 
 class SimClock:

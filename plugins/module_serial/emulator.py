@@ -10,11 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import EmulatedRig
+from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig
 
 from . import protocol as p
 
-MAX_BACKLOG_S = 5.0
 MAX_RATE_HZ = 10_000.0
 
 

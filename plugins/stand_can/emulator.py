@@ -12,14 +12,13 @@ import can
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import EmulatedRig, Rejected
+from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig, Rejected
 
 from . import protocol as p
 
 REJECTION_STATUS = {"range": 0x10, "rate": 0x11, "acc": 0x12, "fault": 0x20}
 FAULT_BY_CODE = {"F01": 0x01, "F02": 0x02, "F03": 0x03, "F04": 0x04}
 READ_ONLY = (p.P_LIMITS, p.P_IDENTITY)
-MAX_BACKLOG_S = 5.0
 
 
 class StandCanEmulator:

@@ -10,12 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import EmulatedRig, Rejected
+from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig, Rejected
 
 from . import protocol as p
 
 REJECTION_CODES = {"range": "E10", "rate": "E11", "acc": "E12", "fault": "E20"}
-MAX_BACKLOG_S = 5.0  # simulated seconds of telemetry written at most per poll
 
 
 class StandSerialEmulator:

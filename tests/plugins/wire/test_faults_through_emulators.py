@@ -18,10 +18,10 @@ from plugins.emulation.serve import serve
 from plugins.stand_can.driver import open_bus
 
 TIME_SCALE = 20.0
-PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=19.0,
+PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
                       ramp_s=4.0)
-FAULT_AT_S = 3.0  # run time at which the fault strikes
-TIMEOUT_S = 0.3  # the drivers' (real) timeout; the profile lasts 1 s of real time
+FAULT_AT_S = 2.0  # run time at which the fault strikes
+TIMEOUT_S = 0.3  # the drivers' (real) timeout; the profile lasts 1.5 s of real time
 
 
 class Session:
