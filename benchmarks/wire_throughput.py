@@ -64,9 +64,8 @@ def link(time_scale: float, link_kind: str, seconds: float = 3.0) -> None:
             lost += a.lost + o.lost
         module.stop()
         stand.close(), module.close()
-    expected = seconds * time_scale * 200.0
-    print(f"{link_kind} link at time scale {time_scale:>4g}: {got / seconds:>8,.0f} samples/s "
-          f"({got / expected:.0%} of the emulator's), {lost} lost")
+    print(f"{link_kind} link at time scale {time_scale:>4g}: {got / seconds:>8,.0f} module samples/s received "
+          f"(x{got / seconds / 200.0:.1f} real time, with the stand's telemetry at 100 Hz), {lost} lost")
 
 
 if __name__ == "__main__":
