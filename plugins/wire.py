@@ -93,11 +93,20 @@ class Replies:
     A waiter skips replies that do not match; a late reply to a command that timed out
     is therefore at worst taken for the next identical command's, which says the same."""
 
-    def __init__(self):
-        self._queue: queue.Queue = queue.Queue()
+    def __init__(self, keep: int = 64):
+        self._queue: queue.Queue = queue.Queue(maxsize=keep)
 
     def put(self, reply) -> None:
-        self._queue.put(reply)
+        """Never blocks the reader: with nobody waiting, the oldest reply makes room."""
+        while True:
+            try:
+                self._queue.put_nowait(reply)
+                return
+            except queue.Full:
+                try:
+                    self._queue.get_nowait()
+                except queue.Empty:
+                    pass
 
     def wait(self, matches, timeout_s: float, what: str):
         """The first reply for which matches(reply) holds; a DeviceError put here is raised."""
