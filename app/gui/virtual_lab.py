@@ -1,20 +1,24 @@
 """The virtual lab: set the truth of a virtual module and stand (or draw it at random), run
 the static and the dynamic method back to back on it, and see both against the truth.
-The seed's teaching use; it runs on the simulated devices only."""
+The seed's teaching use; it runs on the simulated devices only.
+
+A scenario (a simulator preset, a random seed) fills the truth table; every value in it
+can then be edited, and the run uses the table as it stands."""
 from __future__ import annotations
 
 from dataclasses import replace
 
 import numpy as np
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QFormLayout, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QSpinBox, QTableWidget, QTableWidgetItem, QVBoxLayout)
 
-from estimator.model import ARCMIN, StandErrors
-from estimator.simulate import preset, with_overrides
+from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from estimator.simulate import Truth, preset, triad_from_deviations, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan
 from plugins.registry import DEVICE_KINDS
 
-from .presentation import DISPLAYED, LABELS, UNITS, Nominal, to_display
+from .presentation import AXES, DISPLAYED, LABELS, UNITS, Nominal, to_display
 from .profile import DeviceChoice
 from .wizard.common import spin
 
@@ -32,27 +36,25 @@ class VirtualLabDialog(QDialog):
         self.seed.setRange(0, 1_000_000)
         self.draw = QPushButton("Draw a module at random (Table 3 sigmas)")
         self.draw.clicked.connect(self._draw_random)
-        self.dpsi = spin(30.0, -600.0, 600.0, 1, "arcmin")
-        self.dtheta = spin(-20.0, -600.0, 600.0, 1, "arcmin")
         self.rate = spin(1000.0, 50.0, 5000.0, 0, "Hz", step=100.0)
         self.dwell = spin(20.0, 8.0, 600.0, 1, "s")
         self.instant = QCheckBox("instant: no waiting for the virtual stand")
         self.instant.setChecked(True)
         self.truth_table = QTableWidget(0, 3)
-        self.truth_table.setHorizontalHeaderLabels(("parameter", "truth", "unit"))
+        self.truth_table.setHorizontalHeaderLabels(("parameter", "truth (editable)", "unit"))
         self.truth_table.verticalHeader().setVisible(False)
         self.truth_table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
         self.run_button = QPushButton("Run static, then dynamic")
         self.run_button.clicked.connect(self.run)
-        self.status = QLabel("Set the truth, then run. The results appear in the main window's Results tab with "
-                             "the truth beside them; the Estimates tab shows the true values as dashed lines.")
+        self.status = QLabel("Choose a scenario or draw a module, edit any true value in the table (dtheta_c is "
+                             "the base's tilt about the outer axis), then run. The results appear in the main "
+                             "window's Results tab with the truth beside them and each method's error; the "
+                             "Estimates tab shows the true values as dashed lines.")
         self.status.setWordWrap(True)
         form = QFormLayout()
         form.addRow("scenario", self.preset)
         form.addRow("random seed", self.seed)
         form.addRow(self.draw)
-        form.addRow("stand levelling dpsi", self.dpsi)
-        form.addRow("stand levelling dtheta", self.dtheta)
         form.addRow("sample rate", self.rate)
         form.addRow("static dwell per position (12 positions)", self.dwell)
         form.addRow(self.instant)
@@ -64,50 +66,70 @@ class VirtualLabDialog(QDialog):
         layout = QHBoxLayout(self)
         layout.addLayout(left, 1)
         layout.addWidget(self.truth_table, 1)
-        self.preset.currentTextChanged.connect(self._preset_changed)
-        for w in (self.seed, self.dpsi, self.dtheta):
-            w.valueChanged.connect(self.show_truth)
+        self.preset.currentTextChanged.connect(self.show_truth)
+        self.seed.valueChanged.connect(self.show_truth)
         controller.job_finished.connect(self._on_finished)
-        self._preset_changed(self.preset.currentText())
-        self.resize(900, 560)
-
-    def _preset_changed(self, name: str) -> None:
-        stand = preset(name, np.random.default_rng(self.seed.value())).truth.stand
-        for box, value in ((self.dpsi, stand.dpsi), (self.dtheta, stand.dtheta)):
-            box.blockSignals(True)
-            box.setValue(value / ARCMIN)
-            box.blockSignals(False)
         self.show_truth()
+        self.resize(900, 560)
 
     def _draw_random(self) -> None:
         self.preset.setCurrentText("random-dynamic")
         self.seed.setValue(int(np.random.default_rng().integers(0, 1_000_000)))
 
-    def config(self):
-        """The scenario with the chosen levelling errors and sample rate."""
-        base = preset(self.preset.currentText(), np.random.default_rng(self.seed.value()))
-        truth = replace(base.truth, stand=StandErrors(self.dpsi.value() * ARCMIN, self.dtheta.value() * ARCMIN,
-                                                      base.truth.stand.dlambda1, base.truth.stand.dlambda2))
-        return with_overrides(base, truth=truth, sample_rate_hz=self.rate.value())
+    def scenario(self):
+        return preset(self.preset.currentText(), np.random.default_rng(self.seed.value()))
 
     def show_truth(self) -> None:
-        config = self.config()
+        """Fill the table from the scenario, in report units (dK %, dW0 mg, arcmin, mm)."""
+        config = self.scenario()
         truth = config.truth.as_result().flat()
         nominal = Nominal(tuple(config.K_nominal), tuple(config.W0_nominal))
         self.truth_table.setRowCount(0)
         for name in DISPLAYED:
-            value = to_display(name, truth.get(name), nominal)
             row = self.truth_table.rowCount()
             self.truth_table.insertRow(row)
-            for col, text in enumerate((LABELS[name], "-" if value is None else f"{value:.3f}", UNITS[name])):
-                self.truth_table.setItem(row, col, QTableWidgetItem(text))
+            label, unit = QTableWidgetItem(LABELS[name]), QTableWidgetItem(UNITS[name])
+            for item in (label, unit):
+                item.setFlags(item.flags() & ~Qt.ItemIsEditable)
+            label.setData(Qt.UserRole, name)
+            self.truth_table.setItem(row, 0, label)
+            self.truth_table.setItem(row, 1, QTableWidgetItem(f"{to_display(name, truth[name], nominal):.3f}"))
+            self.truth_table.setItem(row, 2, unit)
+
+    def table_values(self) -> dict[str, float]:
+        """The table's values by flat name; ValueError names a cell that is not a number."""
+        out = {}
+        for row in range(self.truth_table.rowCount()):
+            name = self.truth_table.item(row, 0).data(Qt.UserRole)
+            text = self.truth_table.item(row, 1).text()
+            try:
+                out[name] = float(text)
+            except ValueError:
+                raise ValueError(f"truth of {LABELS[name]}: not a number: {text!r}") from None
+        return out
+
+    def config(self):
+        """The scenario with the table's truth and the chosen sample rate."""
+        base = self.scenario()
+        v = self.table_values()
+        triad = triad_from_deviations([v[f"W0_{a}"] for a in AXES], [v[f"K_{a}"] for a in AXES],
+                                      {n: v[n] for n in MISALIGNMENT_NAMES}, base.K_nominal, base.W0_nominal)
+        triad = replace(triad, nonlinearity=base.truth.triad.nonlinearity)
+        stand = StandErrors(dpsi=v["delta_psi"] * ARCMIN, dtheta=v["delta_theta_c"] * ARCMIN,
+                            dlambda2=v["delta_lambda2"] * ARCMIN)  # dtheta_c as the base's tilt, dlambda1 = 0
+        truth = Truth(triad, stand, np.array([v[f"dR_{a}"] for a in AXES]) / 1e3)
+        return with_overrides(base, truth=truth, sample_rate_hz=self.rate.value())
 
     def run(self) -> bool:
         c = self.controller
         if c.busy:
             self.status.setText("a job is running; wait for it or abort it first")
             return False
-        config = self.config()
+        try:
+            config = self.config()
+        except ValueError as exc:
+            self.status.setText(str(exc))
+            return False
         settings = {"preset": self.preset.currentText(), "seed": self.seed.value(), "config": config}
         c.instant = self.instant.isChecked()
         if not c.connect_devices({kind: DeviceChoice("sim", dict(settings)) for kind in DEVICE_KINDS}):

@@ -11,7 +11,10 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     lab = VirtualLabDialog(window.controller, window)
     qtbot.addWidget(lab)
     lab.preset.setCurrentText("table4-exp2")
-    assert lab.dpsi.value() == pytest.approx(-60.0)  # Table 4, experiment 2
+    rows = {lab.truth_table.item(r, 0).text(): r for r in range(lab.truth_table.rowCount())}
+    assert float(lab.truth_table.item(rows["dpsi"], 1).text()) == pytest.approx(-60.0)  # Table 4, experiment 2
+    lab.truth_table.item(rows["dK y"], 1).setText("2.5")  # the engineer sets a truth of her own
+    lab.truth_table.item(rows["dR z"], 1).setText("12.0")
     lab.rate.setValue(200.0)
     lab.dwell.setValue(8.0)
     with qtbot.waitSignal(window.controller.job_finished, timeout=60_000) as blocker:
@@ -20,6 +23,8 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     results = window.controller.session.results
     assert set(results) == {"static", "dynamic", "truth"}
     truth, dynamic, sigma = results["truth"].flat(), results["dynamic"].flat(), results["dynamic"].flat_sigma()
+    assert truth["K_y"] == pytest.approx(174.0 * 1.025) and truth["dR_z"] == pytest.approx(12.0)
+    assert abs(dynamic["K_y"] - truth["K_y"]) < 5 * sigma["K_y"]
     for name in ("W0_y", "K_x", "beta_x", "delta_psi", "delta_theta_c"):
         assert abs(dynamic[name] - truth[name]) < 5 * sigma[name], name
     # The static method assumes a level stand (eq. 6: d(beta_x) = -dtheta_c): with dtheta_c = 30' its beta_x
@@ -31,6 +36,15 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
               for c in range(window.results.comparison.columnCount())]
     assert header[2:5] == ["static", "dynamic", "truth"]
     assert "fixture offset" in window.results.lever_arm.text()
+
+
+def test_virtual_lab_names_a_bad_truth_cell(qtbot, window):
+    lab = VirtualLabDialog(window.controller, window)
+    qtbot.addWidget(lab)
+    lab.truth_table.item(0, 1).setText("ten")
+    assert not lab.run()
+    assert lab.status.text() == "truth of dW0 x: not a number: 'ten'"
+    assert not window.controller.busy
 
 
 def test_requirements_dialog_shows_table_2(qtbot):
