@@ -98,8 +98,8 @@ def test_corrupt_lines_within_the_tolerance_are_lost_readings(served, collect):
     stand.open()
     try:
         emulator(served).corrupt_next(2)
-        t, _, lost = collect(stand.read_angles, lambda t, a: len(t) > 30)
-        assert lost >= 2 and stand.corrupt_lines >= 2  # more only if a loaded machine made the pty drop bytes
+        t, _, lost = collect(stand.read_angles, lambda t, a: stand.corrupt_lines >= 2 and len(t) > 30)
+        assert lost >= 2  # more only if a loaded machine made the pty drop bytes
     finally:
         stand.close()
 
