@@ -36,7 +36,9 @@ def register(sub) -> None:
                    help="a symlink to create for each pty, in device order (e.g. /tmp/ttyStand)")
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS), help="the rig's truth")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time-scale", type=float, default=1.0, help="simulated seconds per second (default 1)")
+    p.add_argument("--time-scale", type=float, default=1.0,
+                   help="simulated seconds per second (default 1, real time; faster paces need a client whose "
+                        "clock runs at the same pace, as the end-to-end tests have)")
     p.add_argument("--rate-hz", type=float, default=200.0, help="module sample rate (default 200)")
     p.add_argument("--noise-mg", type=float, help="module white noise per sample (default: the preset's)")
     p.add_argument("--peak-rate-deg-s", type=float, default=np.degrees(DEFAULT_LIMITS.peak_rate_rad_s))
