@@ -35,6 +35,10 @@ class TcpLink:
     def url(self) -> str:
         return f"socket://{self.host}:{self.port}"
 
+    @property
+    def connected(self) -> bool:
+        return self._client is not None
+
     def read(self) -> bytes:
         if self._client is None:
             try:
@@ -104,6 +108,10 @@ class PtyLink:
     @property
     def url(self) -> str:
         return str(self.symlink or self.path)
+
+    @property
+    def connected(self) -> bool:
+        return self._master is not None
 
     def read(self) -> bytes:
         if self._master is None:

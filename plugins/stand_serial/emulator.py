@@ -4,6 +4,9 @@ Fault knobs for tests and demos, safe from any thread (poll() carries them out):
 (keeps reading, answers nothing, streams nothing: a stand that stopped answering),
 `corrupt_next(n)` (the next n lines go out with a wrong checksum), `disconnect()` (drops
 the link), `inject_fault(code)` (a drive fault: the stand stops and reports it).
+
+Like a stand with a host watchdog, it stops when its link drops (the TCP peer closes or
+is dropped): a host that can no longer command the stop must not leave it running.
 """
 from __future__ import annotations
 
@@ -53,10 +56,14 @@ class StandSerialEmulator:
             request = self._requests.pop(0)
             if request == "disconnect":
                 self.link.drop()
+                self.rig.stand.stop(now)
             else:
                 self.rig.stand.inject_fault(now, request)
                 self._write(p.encode_fault(request, p.FAULT_CODES.get(request, "fault")))
+        was_connected = self.link.connected
         data = self.link.read()
+        if was_connected and not self.link.connected:
+            self.rig.stand.stop(now)
         if self.link.session != self._session:  # a new client: a fresh start
             self._session, self._pending, self._rate_hz = self.link.session, b"", 0.0
         self._pending += data

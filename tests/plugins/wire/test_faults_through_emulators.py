@@ -122,6 +122,7 @@ def test_a_stand_that_disconnects(session):
     assert outcome.status == "fault"
     assert outcome.message.startswith("stand-serial: the link to socket://127.0.0.1:")
     assert "the stop command to the stand failed too (DeviceDisconnected" in outcome.message  # the operator is told
+    assert s.served.rig.stand.state(s.served.rig.clock.now()) == StandState.IDLE  # the stand's own link watchdog
     recording = read_recording(outcome.recording)
     assert not recording.complete and recording.status == "fault"
     assert len(recording.angles) > 0 and len(recording.outputs) > 0
