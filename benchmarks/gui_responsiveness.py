@@ -24,7 +24,7 @@ os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
-from PySide6.QtCore import QElapsedTimer, QEventLoop, QTimer  # noqa: E402
+from PySide6.QtCore import QElapsedTimer, QEventLoop, Qt, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
 PROBE_MS = 10
@@ -47,6 +47,7 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     lateness: list[float] = []
     clock = QElapsedTimer()
     probe = QTimer()
+    probe.setTimerType(Qt.PreciseTimer)  # a coarse timer's own slack (5 %) is not the event loop's fault
     probe.setInterval(PROBE_MS)
     last = [0]
 

@@ -43,7 +43,7 @@ class Worker(QObject):
         self._stop = self.stop_event = threading.Event()  # also handed to the procedure runner as its abort
         self._resumed = threading.Event()
         self._resumed.set()
-        self._last_snapshot_t = self._last_progress_s = -np.inf
+        self._last_snapshot_t = self._last_progress_s = self._last_latest_t = -np.inf
 
     # The listener interface the job calls (from the worker's thread).
     def on_samples(self, t_s, angles_rad, outputs) -> None:
@@ -53,6 +53,10 @@ class Worker(QObject):
             return
         if self.buffer is not None:
             self.buffer.append(t_s, angles_rad, outputs)
+        t = float(t_s[-1])
+        if self._last_latest_t <= t < self._last_latest_t + SNAPSHOT_INTERVAL_S:
+            return  # readouts ten times a second are plenty
+        self._last_latest_t = t
         self.latest.emit(float(t_s[-1]), np.array(angles_rad[-1], copy=True), np.array(outputs[-1], copy=True))
 
     def on_progress(self, elapsed_s: float, total_s: float) -> None:
