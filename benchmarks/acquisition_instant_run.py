@@ -44,11 +44,11 @@ def main() -> None:
           f"{'x real':>7s} {'read back s':>11s}")
     with tempfile.TemporaryDirectory() as tmp:
         for label, preset, profile in cases:
-            for chunk_s in (0.1, 0.5):
+            for chunk_s in (0.1, 0.25, 0.5):
                 for record in (False, True):
                     directory = Path(tmp) / f"{preset}-{chunk_s}-{record}" if record else None
                     outcome, elapsed, export = one_run(registry, preset, profile, chunk_s, directory)
-                    print(f"{label:42s} {chunk_s:6.1f} {str(record):>8s} {outcome.samples:8d} "
+                    print(f"{label:42s} {chunk_s:6.2f} {str(record):>8s} {outcome.samples:8d} "
                           f"{outcome.duration_s:7.1f} {elapsed:7.2f} {outcome.duration_s / elapsed:7.0f} "
                           f"{'' if export is None else f'{export:.2f}':>11s}")
 

@@ -23,6 +23,8 @@ from plugins.api import AngleBlock, OutputBlock
 from .interpolate import AngleTrack
 from .ring import RingBuffer
 
+# A sample at the profile's very end, rounded by the clock's arithmetic, still belongs to it.
+END_SLACK_S = 1e-6
 # Ring columns: t, lambda1, lambda2 (rad), three outputs.
 RING_COLUMNS = ("t_s", "lambda1_rad", "lambda2_rad", "wx", "wy", "wz")
 
@@ -102,7 +104,7 @@ class AcquisitionStream:
         t, w = self._pending_t, self._pending_w
         # Before the first reading arrives nothing is known yet; after, earlier samples never pair.
         too_early = t < self._track.first_s if np.isfinite(self._track.first_s) else np.zeros(len(t), bool)
-        too_late = t > self.end_s
+        too_late = t > self.end_s + END_SLACK_S
         ready = ~too_early & ~too_late & (t <= self._track.last_s)
         self.unpaired += int(np.count_nonzero(too_early | too_late))
         waiting = ~(ready | too_early | too_late)

@@ -144,8 +144,8 @@ class ProcedureRunner:
         next_status = -math.inf
         while True:
             self._check_abort()
-            self.stand.read_angles()  # drained: nothing before the profile is recorded
-            self.module.read_outputs()
+            self.module.read_outputs()  # drained: nothing before the profile is recorded
+            self.stand.read_angles()
             now = self.clock.now()
             if now >= next_status:
                 next_status = now + self.status_interval_s
@@ -160,8 +160,8 @@ class ProcedureRunner:
 
     def _run_profile(self) -> None:
         self.module.start()
-        self.stand.read_angles()
-        self.module.read_outputs()
+        self.module.read_outputs()  # samples from before t0 are dropped
+        readings_before = self.stand.read_angles()
         t0 = self.clock.now()
         duration = self.profile.duration_s
         stream = self.stream = AcquisitionStream(t0, end_s=duration, unit=self.module.unit)
@@ -169,6 +169,7 @@ class ProcedureRunner:
             stream.subscribe(callback)
         if self.recorder is not None:
             self.recorder.profile_started(t0)
+        self._take_angles(readings_before)  # they bracket the first samples after t0
         self.stand.run_profile(self.profile)
         last_angles = last_outputs = t0
         next_status = t0 + self.status_interval_s
@@ -176,9 +177,13 @@ class ProcedureRunner:
         tolerance = max(1.0, 0.01 * duration)
         while True:
             self._check_abort()
-            angles, outputs = self.stand.read_angles(), self.module.read_outputs()
+            # The module first: an instant simulation's clock moves on its read, and the
+            # readings up to the same moment then pair at once.
+            outputs = self.module.read_outputs()
+            self._take_outputs(outputs)
+            angles = self.stand.read_angles()
+            self._take_angles(angles)
             now = self.clock.now()
-            self._take(angles, outputs)
             if len(angles.t_s):
                 last_angles = now
             if len(outputs.t_s):
@@ -198,16 +203,20 @@ class ProcedureRunner:
             if now - t0 > duration + tolerance + self.data_timeout_s:
                 raise DeviceTimeout(f"stand: still running {now - t0 - duration:.1f} s after the profile's end")
             self._sleep(self.poll_interval_s)
-        self._take(self.stand.read_angles(), self.module.read_outputs())  # the tail up to the end
+        self._take_outputs(self.module.read_outputs())  # the tail up to the end
+        self._take_angles(self.stand.read_angles())
 
     # -- helpers -----------------------------------------------------------------------
 
-    def _take(self, angles, outputs) -> None:
+    def _take_outputs(self, block) -> None:
         if self.recorder is not None:
-            self.recorder.write_angles(angles)
-            self.recorder.write_outputs(outputs)
-        self.stream.feed_angles(angles)
-        self.stream.feed_outputs(outputs)
+            self.recorder.write_outputs(block)
+        self.stream.feed_outputs(block)
+
+    def _take_angles(self, block) -> None:
+        if self.recorder is not None:
+            self.recorder.write_angles(block)
+        self.stream.feed_angles(block)
 
     def _stand_status(self):
         status = self.stand.status()

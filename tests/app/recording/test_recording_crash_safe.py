@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,8 @@ def test_sigkill_mid_run_loses_at_most_the_last_second_and_still_calibrates(tmp_
     child = subprocess.Popen([sys.executable, str(CHILD), str(out), "--hold-at", str(HOLD_AT_S)], cwd=ROOT,
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "PYTHONPATH": str(ROOT)})
+    watchdog = threading.Timer(120.0, child.kill)  # a hung child fails the test instead of hanging it
+    watchdog.start()
     try:
         reported = 0.0
         for line in child.stdout:
@@ -39,6 +42,7 @@ def test_sigkill_mid_run_loses_at_most_the_last_second_and_still_calibrates(tmp_
         child.send_signal(signal.SIGKILL)
         assert child.wait(timeout=30) == -signal.SIGKILL
     finally:
+        watchdog.cancel()
         child.kill()
         child.communicate()
 

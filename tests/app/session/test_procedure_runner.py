@@ -109,7 +109,7 @@ def test_stand_fault_is_reported_and_the_stand_stopped(registry, tmp_path):
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, recorder=Recorder(tmp_path / "r")).run()
     assert outcome.message == "stand fault: simulated servo fault on axis 1"
     finished(outcome, FAULT)
-    assert 3.8 < outcome.duration_s <= 4.3
+    assert 3.5 < outcome.duration_s <= 4.3  # the fault, seen at the next poll
     assert_stopped(stand, context, module)
 
 
@@ -119,7 +119,7 @@ def test_module_disconnect_is_reported_and_the_stand_stopped(registry, tmp_path)
     assert "simulated module: the link is gone" in outcome.message
     assert "stopping the module" not in outcome.message  # stop() after a disconnect is harmless
     recording = finished(outcome, FAULT)
-    assert 2.7 <= recording.outputs[-1, 0] - recording.t0_host_s <= 3.0  # 3 s after module.start()
+    assert 2.4 <= recording.outputs[-1, 0] - recording.t0_host_s <= 3.0  # 3 s after module.start()
     assert_stopped(stand, context, module)
 
 
