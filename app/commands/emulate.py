@@ -30,7 +30,11 @@ def register(sub) -> None:
                                    "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
     p.add_argument("devices", nargs="+", choices=DEVICES, metavar="DEVICE",
                    help=f"one or more of {', '.join(DEVICES)}; together they share one rig")
-    p.add_argument("--link", choices=("pty", "tcp"), default="pty", help="serial link (default pty)")
+    p.add_argument("--link", choices=("pty", "tcp", "serial"), default="pty",
+                   help="serial link: a new pty, a TCP socket, or existing serial ports (--serial-port); default pty")
+    p.add_argument("--serial-port", metavar="URL", action="append", default=[],
+                   help="with --link serial: the emulator's port for each serial device in order (a device path, "
+                        "e.g. one end of a socat pty pair, or a null-modem cable to the host)")
     p.add_argument("--port", type=int, default=0, help="first TCP port (default 0: chosen by the OS)")
     p.add_argument("--pty-link", metavar="PATH", action="append", default=[],
                    help="a symlink to create for each pty, in device order (e.g. /tmp/ttyStand)")
@@ -57,6 +61,7 @@ def run(args) -> int:
     from app.cli import CliError
     from plugins.api import DeviceError
     from plugins.stand_can.driver import open_bus
+    from serial import SerialException
 
     if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):
         raise CliError("name each device once, and at most one stand")
@@ -73,8 +78,9 @@ def run(args) -> int:
 
     try:
         served = serve(args.devices, config, rng, link=args.link, clock=SimClock(args.time_scale), limits=limits,
-                       port=args.port, pty_symlinks=args.pty_link, can_bus=can_bus, can_node=args.can_node)
-    except (DeviceError, OSError) as exc:
+                       port=args.port, pty_symlinks=args.pty_link, serial_ports=[(u, "") for u in args.serial_port],
+                       can_bus=can_bus, can_node=args.can_node)
+    except (DeviceError, OSError, ValueError, SerialException) as exc:
         raise CliError(str(exc)) from None
     stop = threading.Event()
     in_main = threading.current_thread() is threading.main_thread()  # only there may signals be handled

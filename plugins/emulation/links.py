@@ -1,6 +1,7 @@
 """Byte links an emulator serves a serial protocol on: a TCP socket on 127.0.0.1 (the
-driver opens `socket://127.0.0.1:PORT`) or a pseudo-terminal (the driver opens the pty's
-device path like any serial port). Both are non-blocking for the emulator: read() returns
+driver opens `socket://127.0.0.1:PORT`), a pseudo-terminal (the driver opens the pty's
+device path like any serial port), or a serial port of its own (a real one wired to the
+host's by a null-modem cable, or one end of a `socat` pty pair). Both are non-blocking for the emulator: read() returns
 what has arrived, write() gives up after a bounded wait and drops the rest, as a UART
 whose host stopped reading loses bytes.
 """
@@ -14,6 +15,8 @@ import socket
 import time
 import tty
 from pathlib import Path
+
+import serial
 
 log = logging.getLogger(__name__)
 
@@ -150,3 +153,41 @@ class PtyLink:
         self.drop()
         if self.symlink:
             self.symlink.unlink(missing_ok=True)
+
+
+class PortLink:
+    """The emulator's end of a serial line; `peer` names the end the driver opens."""
+
+    def __init__(self, url: str, peer: str = "", baudrate: int = 115200):
+        self._port = serial.serial_for_url(url, baudrate=baudrate, timeout=0, write_timeout=WRITE_WAIT_S)
+        self.port_url = url
+        self.peer = peer
+        self.session = 1
+        self.dropped_bytes = 0
+
+    @property
+    def url(self) -> str:
+        return self.peer or f"the port wired to {self.port_url}"
+
+    @property
+    def connected(self) -> bool:
+        return self._port is not None
+
+    def read(self) -> bytes:
+        return self._port.read(65536) if self._port is not None else b""
+
+    def write(self, data: bytes) -> None:
+        if self._port is None:
+            return
+        try:
+            self._port.write(data)
+        except serial.SerialTimeoutException:
+            self.dropped_bytes += len(data)  # nobody reads the other end
+
+    def drop(self) -> None:
+        if self._port is not None:
+            self._port.close()
+            self._port = None
+
+    def close(self) -> None:
+        self.drop()

@@ -9,7 +9,7 @@ import numpy as np
 from estimator.simulate import SimulationConfig
 from plugins.api import StandLimits
 
-from .links import PtyLink, TcpLink
+from .links import PortLink, PtyLink, TcpLink
 from .rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
 
 DEVICES = ("stand-serial", "stand-can", "module-serial")
@@ -34,16 +34,17 @@ class Served:
 
 def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: str = "tcp",
           clock: SimClock | None = None, limits: StandLimits = DEFAULT_LIMITS, port: int = 0,
-          pty_symlinks=(), can_bus: Callable | None = None, can_node: int = 0x10) -> Served:
+          pty_symlinks=(), serial_ports=(), can_bus: Callable | None = None, can_node: int = 0x10) -> Served:
     """Emulators for `devices` (names of DEVICES, at most one stand) on one rig, polled by a
-    started EmulatorHost. Serial devices get a TcpLink (from `port`, 0: chosen by the OS)
-    or a PtyLink; stand-can gets the bus `can_bus()` returns."""
+    started EmulatorHost. Serial devices get a TcpLink (link "tcp", from `port`, 0: chosen
+    by the OS), a PtyLink ("pty") or the next of `serial_ports` ("serial": (url, peer)
+    pairs); stand-can gets the bus `can_bus()` returns."""
     unknown = set(devices) - set(DEVICES)
     if unknown or len(set(devices)) != len(devices) or {"stand-serial", "stand-can"} <= set(devices):
         raise ValueError(f"devices must be distinct names of {', '.join(DEVICES)} with at most one stand, "
                          f"got {', '.join(devices)}")
     rig = EmulatedRig(config, rng, limits=limits, clock=clock)
-    emulators, addresses, symlinks = {}, {}, iter(pty_symlinks)
+    emulators, addresses, symlinks, ports = {}, {}, iter(pty_symlinks), iter(serial_ports)
     try:
         for device in devices:
             if device == "stand-can":
@@ -53,7 +54,13 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
                 emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
                 addresses[device] = f"node 0x{can_node:02X}"
                 continue
-            byte_link = TcpLink(port=port) if link == "tcp" else PtyLink(next(symlinks, None))
+            if link == "serial":
+                url, peer = next(ports, (None, None))
+                if url is None:
+                    raise ValueError(f"link 'serial' needs a serial port for {device}")
+                byte_link = PortLink(url, peer)
+            else:
+                byte_link = TcpLink(port=port) if link == "tcp" else PtyLink(next(symlinks, None))
             port = port + 1 if port else 0
             if device == "stand-serial":
                 from plugins.stand_serial.emulator import StandSerialEmulator
