@@ -9,11 +9,13 @@ chunk (targets: live >= 50x real time, i.e. <= 2 s; a 10 ms chunk < 2 ms).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # the filter is single-threaded; so is the timing
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -37,34 +39,38 @@ def main(argv=None) -> int:
           f"{args.step_hz:g} Hz")
 
     def best(fn):
-        times = []
+        """Best wall and CPU time of N runs (CPU time shows the cost when other work loads the machine)."""
+        wall, cpu = [], []
         for _ in range(args.repeat):
-            start = time.perf_counter()
+            w0, c0 = time.perf_counter(), time.process_time()
             fn()
-            times.append(time.perf_counter() - start)
-        return min(times)
+            wall.append(time.perf_counter() - w0)
+            cpu.append(time.process_time() - c0)
+        return min(wall), min(cpu)
 
     def live():
         DynamicCalibrator(run.meta, live_options).update(run.t, run.angles_rad, run.outputs)
 
-    wall = best(live)
-    print(f"live filter, whole file:        {wall:6.2f} s wall, {run.duration_s / wall:6.1f}x real time "
-          f"(target >= 50x)")
-    wall = best(lambda: calibrate_dynamic(run, full_options))
-    print(f"live + refinement (result()):   {wall:6.2f} s wall, {run.duration_s / wall:6.1f}x real time")
+    for label, fn in (("live filter, whole file:     ", live),
+                      ("live + refinement (result()):", lambda: calibrate_dynamic(run, full_options))):
+        wall, cpu = best(fn)
+        print(f"{label} {wall:6.2f} s wall ({run.duration_s / wall:5.1f}x real time), {cpu:6.2f} s CPU "
+              f"({run.duration_s / cpu:5.1f}x)")
+    print("(target: the live filter >= 50x real time)")
 
     chunk = int(round(0.010 * args.rate_hz))
     cal = DynamicCalibrator(run.meta, full_options)
-    costs = []
+    costs, cpu = [], time.process_time()
     for start in range(0, run.samples, chunk):
         stop = start + chunk
         t0 = time.perf_counter()
         cal.update(run.t[start:stop], run.angles_rad[start:stop], run.outputs[start:stop])
         costs.append(time.perf_counter() - t0)
+    cpu = (time.process_time() - cpu) / len(costs) * 1e3
     ms = np.array(costs) * 1e3
-    print(f"10 ms chunks ({chunk} samples, {len(ms)} updates): mean {ms.mean():.3f} ms, median "
-          f"{np.median(ms):.3f} ms, 99th percentile {np.percentile(ms, 99):.3f} ms, max {ms.max():.3f} ms "
-          f"(target < 2 ms)")
+    print(f"10 ms chunks ({chunk} samples, {len(ms)} updates): wall mean {ms.mean():.3f} ms, median "
+          f"{np.median(ms):.3f} ms, 99th percentile {np.percentile(ms, 99):.3f} ms, max {ms.max():.3f} ms; "
+          f"CPU mean {cpu:.3f} ms (target < 2 ms)")
     return 0
 
 
