@@ -60,3 +60,16 @@ def test_pause_holds_the_run_until_resumed(qtbot, window):
         window.run_panel.pause.setChecked(False)
     assert blocker.args[1], blocker.args[2]
     assert "dynamic" in c.session.results and np.isfinite(progress[-1])
+
+
+def test_steps_say_so_when_the_devices_are_gone(qtbot, window):
+    wizard, c = window.wizard, window.controller
+    assert c.connect_devices()
+    c.disconnect_devices()
+    level = wizard.page_by_name("level")
+    level.home_button.click()
+    assert "not connected" in level.check.text() and not c.busy
+    procedures = wizard.page_by_name("procedures")
+    procedures.check_button.click()
+    assert "not connected" in procedures.check.text() and not procedures.isComplete()
+    assert not wizard.page_by_name("connect").isComplete()

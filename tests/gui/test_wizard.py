@@ -124,9 +124,9 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
 
     save = window.wizard.page_by_name("save")
     save.folder.setText(str(tmp_path / "out"))
-    save.report.setChecked(False)  # the PDF report has its own tests; keep this one fast
     click_and_wait(qtbot, controller, save.save_button)
     out = tmp_path / "out"
+    assert (out / "SN_0042-report.pdf").read_bytes().startswith(b"%PDF")  # app.report's content has its own tests
     cal = CalibrationFile.load(out / "SN_0042.cal.json")
     assert cal.record.serial == "SN 0042" and cal.record.operator == "A. Tester"
     assert cal.result.method == "dynamic"

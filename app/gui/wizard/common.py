@@ -40,6 +40,12 @@ class StepPage(QWizardPage):
         self.check.setStyleSheet({True: OK_STYLE, False: BAD_STYLE, None: NEUTRAL_STYLE}[ok])
         self.completeChanged.emit()
 
+    def devices(self):
+        """The connected devices, or None with the check line saying so."""
+        if self.controller.devices is None:
+            self.set_check("the devices are not connected: connect them in step 2 (or the Devices panel)", False)
+        return self.controller.devices
+
     def run_job(self, name: str, job, on_success: Callable[[object], None],
                 on_done: Callable[[bool, str], None] | None = None, streams: bool = False) -> bool:
         """Start a controller job; on_success gets its result in the GUI thread."""

@@ -61,4 +61,6 @@ class ConnectPage(StepPage):
         self.set_check("streams OK" if not problems else "; ".join(problems), not problems)
 
     def is_done(self) -> bool:
-        return self.result is not None and not self.result.problems(self.controller.devices.module.sample_rate_hz)
+        devices = self.controller.devices
+        return devices is not None and self.result is not None and not self.result.problems(
+            devices.module.sample_rate_hz)

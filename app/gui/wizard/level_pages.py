@@ -39,7 +39,9 @@ class LevelHomePage(StepPage):
         self.set_check("tick the box and home the stand", None)
 
     def _home(self) -> None:
-        devices = self.controller.devices
+        devices = self.devices()
+        if devices is None:
+            return
         self.run_job("homing", lambda listener: move_and_settle(devices, 0.0, 0.0, listener), self._homed,
                      streams=True)
 
@@ -91,7 +93,9 @@ class ExtraStepPage(StepPage):
         self.set_check("turn the stand first", None)
 
     def _turn(self) -> None:
-        devices = self.controller.devices
+        devices = self.devices()
+        if devices is None:
+            return
         self.run_job("turn to 90 deg", lambda listener: move_and_settle(devices, math.pi / 2, 0.0, listener),
                      self._turned, streams=True)
 
@@ -107,6 +111,8 @@ class ExtraStepPage(StepPage):
             self.set_check(str(exc), False)
 
     def _read_device(self) -> None:
+        if self.devices() is None:
+            return
         level = self.controller.devices.level
         self.run_job("level reading", lambda listener: level.read_level(), lambda r: self._take(r, "read"))
 

@@ -127,7 +127,9 @@ class ProceduresPage(StepPage):
         if static is None and dynamic is None:
             self.set_check("choose at least one procedure", False)
             return
-        devices, settings = self.controller.devices, self.controller.settings
+        devices, settings = self.devices(), self.controller.settings
+        if devices is None:
+            return
         limits = devices.stand.limits
         problems = [f"{name}: {p}" for name, plan in (("static", static), ("dynamic", dynamic)) if plan is not None
                     for p in limits.violations(plan)]
@@ -144,6 +146,8 @@ class ProceduresPage(StepPage):
         self.run_job("prediction", job, self._show_prediction)
 
     def _find_shortest(self) -> None:
+        if self.devices() is None:
+            return
         settings, rate = self.controller.settings, self.controller.devices.module.sample_rate_hz
         law, noise_mg = HarmonicLaw(still_s=self.still.value()), self._measured_noise_mg()
         self.run_job("shortest plan", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
