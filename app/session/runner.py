@@ -71,6 +71,12 @@ class RunOutcome:
         return self.status == COMPLETE
 
 
+def _near(angles_rad, target_rad, tolerance_rad: float = math.radians(0.05)) -> bool:
+    """Within tolerance on both axes, angles compared modulo a turn."""
+    wrapped = (np.subtract(angles_rad, target_rad) + math.pi) % (2 * math.pi) - math.pi
+    return bool(np.all(np.abs(wrapped) <= tolerance_rad))
+
+
 def describe_profile(profile: Trajectory) -> dict:
     """A JSON-ready description of a profile, for the recording's header."""
     doc = {"type": type(profile).__name__, "duration_s": float(profile.duration_s)}
@@ -142,6 +148,7 @@ class ProcedureRunner:
         self.stand.move_to(float(start[0]), float(start[1]))
         deadline = self.clock.now() + timeout
         next_status = -math.inf
+        seen_moving = False
         while True:
             self._check_abort()
             self.module.read_outputs()  # drained: nothing before the profile is recorded
@@ -150,7 +157,9 @@ class ProcedureRunner:
             if now >= next_status:
                 next_status = now + self.status_interval_s
                 status = self._stand_status()
-                if status.state == StandState.IDLE:
+                seen_moving |= status.state == StandState.MOVING
+                # Idle before the move shows up is not arrival: it must have moved, or be there.
+                if status.state == StandState.IDLE and (seen_moving or _near(status.angles_rad, start)):
                     return
             if now > deadline:
                 raise DeviceTimeout(f"stand: did not reach the start position "

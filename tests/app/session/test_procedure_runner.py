@@ -184,3 +184,13 @@ def test_real_pace_devices_and_lost_samples(registry, tmp_path):
     assert 0.01 * expected < outcome.lost_outputs < 0.03 * expected
     run = recording_to_run(read_recording(outcome.recording))
     assert run.meta.extra["recording"]["lost_outputs"] == outcome.lost_outputs and run.samples == outcome.samples
+
+
+def test_idle_before_the_move_shows_up_is_not_arrival(registry):
+    context, stand, module = rig(registry)
+    plan = StaticPlan.standard(6, dwell_s=1.0, move_s=4.0)
+    plan = replace(plan, positions_rad=plan.positions_rad[1:])  # starts at lambda1 = 180 deg
+    stand.move_to = lambda l1, l2: None  # accepted, but the stand stays idle where it is
+    outcome = ProcedureRunner(stand, module, plan, clock=context.clock, move_timeout_s=3.0).run()
+    assert outcome.status == FAULT
+    assert "stand: did not reach the start position (180.00, 0.00) deg within 3.0 s" in outcome.message
