@@ -30,7 +30,7 @@ SHARED_KEY = "sim.session"
 # Settings that define the virtual rig; the stand, module and level must agree on them.
 RIG_SETTINGS = {
     "preset": "table4-exp1",  # a name of estimator.simulate.PRESETS
-    "seed": 0,
+    "seed": 0,  # None: draw from the context's generator (a new rig each session)
     "config": None,  # a SimulationConfig instead of the preset (its trajectory is ignored)
     "sample_rate_hz": None,  # None: the preset's
     "noise_mg": None,
@@ -58,9 +58,8 @@ MODULE_SETTINGS = {
 LEVEL_SETTINGS = dict(RIG_SETTINGS)
 
 
-def rig_config(settings: dict) -> SimulationConfig:
-    """The SimulationConfig the rig settings describe."""
-    rng = np.random.default_rng(settings["seed"])
+def rig_config(settings: dict, rng: np.random.Generator) -> SimulationConfig:
+    """The SimulationConfig the rig settings describe; rng draws any random truth."""
     config = settings["config"] or preset(settings["preset"], rng)
     changes = {k: settings[k] for k in ("sample_rate_hz", "noise_mg", "angle_noise_arcsec",
                                         "angle_quantum_arcsec", "angle_delay_s", "level_sigma_arcsec")
@@ -78,11 +77,20 @@ class SimSession:
         self.pacer = Pacer(context, settings["chunk_s"], "simulated devices")
         self.rig_settings = {k: settings[k] for k in RIG_SETTINGS}
         self.context = context
-        base = rig_config(settings)
+        # Separate streams for the truth, the rig's noise and the link's losses, so that
+        # changing one setting does not reshuffle the others. The truth's stream is the one
+        # `preset(name, default_rng(seed))` draws, so a test can rebuild the truth.
+        seed = settings["seed"]
+        if seed is None:
+            truth_rng, noise_rng, self.drop_rng = context.rng.spawn(3)
+        else:
+            truth_rng = np.random.default_rng(int(seed))
+            noise_rng, self.drop_rng = (np.random.default_rng([int(seed), k]) for k in (1, 2))
+        base = rig_config(settings, truth_rng)
         start = base.trajectory.evaluate(np.array([0.0])).angle[0]
         self.timeline = StandTimeline(context.clock.now(), start)
         self.config = with_overrides(base, trajectory=self.timeline)
-        self.rig = VirtualRig(self.config, np.random.default_rng([int(settings["seed"]), 1]))
+        self.rig = VirtualRig(self.config, noise_rng)
 
     @classmethod
     def shared(cls, settings: dict, context: DeviceContext) -> "SimSession":
@@ -197,7 +205,6 @@ class SimModule(AccelerometerModule):
         self.unit = "mV"
         self.drop_probability = float(settings["drop_probability"])
         self.disconnect_at_s = settings["disconnect_at_s"]
-        self._drop_rng = np.random.default_rng([int(settings["seed"]), 2])
         self._open = self._running = False
         self._origin = self._last = self._started = context.clock.now()
 
@@ -230,7 +237,7 @@ class SimModule(AccelerometerModule):
         self._last = now
         outputs = self.session.rig.outputs(t)  # drawn for every sample, so losses do not shift the noise
         if self.drop_probability > 0 and len(t):
-            kept = self._drop_rng.random(len(t)) >= self.drop_probability
+            kept = self.session.drop_rng.random(len(t)) >= self.drop_probability
             lost = int(np.count_nonzero(~kept))
             return OutputBlock(t[kept], outputs[kept], self.unit, lost)
         return OutputBlock(t, outputs, self.unit)

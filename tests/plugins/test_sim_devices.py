@@ -144,3 +144,15 @@ def test_same_seed_same_data_and_level_reading_from_the_truth():
         runs.append((module.read_outputs().outputs, level.read_level()))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1].delta_psi_minus_delta_lambda2_arcmin == pytest.approx(3.0 - 5.0, abs=1e-3)
+
+
+def test_no_seed_draws_from_the_contexts_generator():
+    def first_outputs(seed):
+        context = DeviceContext(clock=ManualClock(), rng=np.random.default_rng(seed), instant=True)
+        module = SimModule({**MODULE_SETTINGS, "seed": None, "preset": "random-dynamic"}, context)
+        module.open(), module.start()
+        return module.session.config.truth.triad.K, module.read_outputs().outputs
+
+    (K1, w1), (K2, w2), (K3, _) = first_outputs(1), first_outputs(1), first_outputs(2)
+    np.testing.assert_array_equal(w1, w2)
+    assert np.all(K1 == K2) and not np.any(K1 == K3)
