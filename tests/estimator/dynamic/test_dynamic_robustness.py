@@ -6,6 +6,7 @@ With 18 parameters a run of an honest estimator has a 5 % chance that one of the
 beyond 3 sigma; these runs allow 3.5 (0.8 % for all 18), the main acceptance test
 (test_dynamic_cli.py) keeps 3.
 """
+import numpy as np
 import pytest
 
 from estimator.dynamic import DynamicOptions, calibrate_dynamic
@@ -64,3 +65,25 @@ def test_without_level_reading_three_values_are_null(simulated_run, normalised_e
     worst, name = _worst(normalised_errors(result, sim.truth))
     assert worst < LIMIT, (name, worst)
     assert len(normalised_errors(result, sim.truth)) == 15
+
+
+def test_any_smooth_motion_not_only_the_seed_law(normalised_errors):
+    """The filter uses the recorded readings only: another smooth motion works as well."""
+    from dataclasses import replace
+
+    from estimator.simulate import preset, simulate, with_overrides
+    from estimator.trajectory import FunctionMotion, smoothstep5
+
+    def motion(t):
+        ramp = smoothstep5((np.asarray(t) - 3.0) / 8.0)[0]
+        return (ramp * (np.radians(200) * np.sin(2 * np.pi * t / 23) + np.radians(40) * np.sin(2 * np.pi * t / 7)),
+                ramp * np.radians(70) * np.sin(2 * np.pi * t / 9 + 0.5))
+
+    rng = np.random.default_rng(35)
+    config = replace(with_overrides(preset("table4-exp2", rng), sample_rate_hz=500.0),
+                     trajectory=FunctionMotion(motion, duration_s=50.0))
+    sim = simulate(config, rng)
+    result = calibrate_dynamic(sim.run)
+    worst, name = _worst(normalised_errors(result, sim.truth))
+    assert worst < LIMIT, (name, worst)
+    assert result.flat_sigma()["dR_x"] < 2.0        # the motion excites the lever arm
