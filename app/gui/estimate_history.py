@@ -8,6 +8,7 @@ from .presentation import DISPLAYED
 
 class EstimateHistory:
     def __init__(self):
+        self.version = 0  # bumps on every change (never resets), so the redraw timer skips idle frames
         self.clear()
 
     def clear(self) -> None:
@@ -15,7 +16,7 @@ class EstimateHistory:
         self._values: list[list[float]] = []
         self._sigma: list[list[float]] = []
         self._regimes: list[str] = []
-        self.version = 0  # bumps on every change, so the redraw timer skips idle frames
+        self.version += 1
 
     def add(self, snapshot) -> None:
         """A DynamicSnapshot: t_s, regime, values and sigma dicts by flat name (None: not estimated)."""

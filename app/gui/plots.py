@@ -15,6 +15,7 @@ from .presentation import GROUPS, LABELS, Nominal, sigma_to_display, to_display
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
+CONVERGED_FRACTION = 0.25  # estimate plots scale to the last 75 % of the run so far
 REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
 
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
@@ -150,11 +151,12 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
         self.sigma_curves: dict[str, pg.PlotDataItem] = {}
         self._truth_lines: list = []
+        self._truths: dict[str, tuple[float]] = {}  # kept in view by show_history
         cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
         for index, (title, names) in enumerate(cells):
             plot = self.addPlot(row=index // 3, col=index % 3)
             _prepare(plot, title, "")
-            plot.enableAutoRange(x=True, y=True)
+            plot.enableAutoRange(x=True, y=not names)  # estimates: y set by show_history; sigmas: auto
             plot.setLabel("bottom", "time", "s")
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
@@ -188,29 +190,45 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
             self.clear()
             return
         index = {name: i for i, name in enumerate(names)}
-        for name, (centre, upper, lower) in self.curves.items():
-            if name not in index:
-                continue
-            v = _column_to_display(name, values[:, index[name]], nominal, to_display)
-            s = _column_to_display(name, sigma[:, index[name]], nominal, sigma_to_display)
-            finite = np.isfinite(v)
-            centre.setData(t[finite], v[finite])
-            band = finite & np.isfinite(s)
-            upper.setData(t[band], (v + s)[band])
-            lower.setData(t[band], (v - s)[band])
-            positive = band & (s > 0)
-            self.sigma_curves[name].setData(t[positive], s[positive])
+        # The y ranges follow the later part of the run: the first seconds' estimates start from
+        # the prior, hundreds of times wider than the converged bands, and would flatten them.
+        recent = t >= t[0] + CONVERGED_FRACTION * (t[-1] - t[0])
+        spans: dict[str, list[float]] = {}
+        for title, group in GROUPS.items():
+            for name in group:
+                if name not in index:
+                    continue
+                centre, upper, lower = self.curves[name]
+                v = _column_to_display(name, values[:, index[name]], nominal, to_display)
+                s = _column_to_display(name, sigma[:, index[name]], nominal, sigma_to_display)
+                finite = np.isfinite(v)
+                centre.setData(t[finite], v[finite])
+                band = finite & np.isfinite(s)
+                upper.setData(t[band], (v + s)[band])
+                lower.setData(t[band], (v - s)[band])
+                positive = band & (s > 0)
+                self.sigma_curves[name].setData(t[positive], s[positive])
+                shown = recent & band
+                if shown.any():
+                    span = spans.setdefault(title, [np.inf, -np.inf])
+                    span[0] = min(span[0], float(np.min((v - s)[shown])), *self._truths.get(name, ()))
+                    span[1] = max(span[1], float(np.max((v + s)[shown])), *self._truths.get(name, ()))
+        for title, (lo, hi) in spans.items():
+            margin = 0.1 * (hi - lo) or 1e-3
+            self.plots[title].setYRange(lo - margin, hi + margin, padding=0.0)
 
     def show_truth(self, truth: dict[str, float | None], nominal: Nominal) -> None:
         """Dashed lines at the true values (virtual lab)."""
         for plot, line in self._truth_lines:
             plot.removeItem(line)
         self._truth_lines = []
+        self._truths = {}
         for title, names in GROUPS.items():
             for name, colour in zip(names, _colours(len(names))):
                 value = to_display(name, truth.get(name), nominal)
                 if value is None:
                     continue
+                self._truths[name] = (value,)
                 line = pg.InfiniteLine(value, angle=0, pen=pg.mkPen(colour, width=1, style=pg.QtCore.Qt.DashLine))
                 self.plots[title].addItem(line)
                 self._truth_lines.append((self.plots[title], line))

@@ -47,3 +47,19 @@ def test_peak_decimation_keeps_every_peak():
     assert np.all(np.diff(data[:, 0]) >= 0)
     small = np.column_stack([t[:3000], y[:3000]])
     assert peak_decimate(small, 1000) is small  # fewer than four samples per pixel: as is
+
+
+def test_estimate_history_version_never_repeats_after_a_clear():
+    from types import SimpleNamespace
+
+    from app.gui.estimate_history import EstimateHistory
+
+    history = EstimateHistory()
+    snap = SimpleNamespace(t_s=1.0, regime="still", values={"W0_x": 1500.0}, sigma={"W0_x": 0.1})
+    history.add(snap)
+    drawn = history.version
+    history.clear()
+    history.add(snap)  # as many snapshots as before: a redraw timer must still see a change
+    assert history.version != drawn and len(history) == 1
+    t, names, values, sigma = history.arrays()
+    assert values[0, names.index("W0_x")] == 1500.0 and np.isnan(values[0, names.index("dR_x")])
