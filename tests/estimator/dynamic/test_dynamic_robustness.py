@@ -6,12 +6,16 @@ With 18 parameters a run of an honest estimator has a 5 % chance that one of the
 beyond 3 sigma; these runs allow 3.5 (0.8 % for all 18), the main acceptance test
 (test_dynamic_cli.py) keeps 3.
 """
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from estimator.dynamic import DynamicOptions, calibrate_dynamic
 from estimator.dynamic.layout import LEVEL_DEPENDENT, NOT_SEPARABLE_NOTE
 from estimator.model import DEG
+from estimator.simulate import preset, simulate, with_overrides
+from estimator.trajectory import FunctionMotion, smoothstep5
 
 LIMIT = 3.5
 
@@ -69,11 +73,6 @@ def test_without_level_reading_three_values_are_null(simulated_run, normalised_e
 
 def test_any_smooth_motion_not_only_the_seed_law(normalised_errors):
     """The filter uses the recorded readings only: another smooth motion works as well."""
-    from dataclasses import replace
-
-    from estimator.simulate import preset, simulate, with_overrides
-    from estimator.trajectory import FunctionMotion, smoothstep5
-
     def motion(t):
         ramp = smoothstep5((np.asarray(t) - 3.0) / 8.0)[0]
         return (ramp * (np.radians(200) * np.sin(2 * np.pi * t / 23) + np.radians(40) * np.sin(2 * np.pi * t / 7)),
