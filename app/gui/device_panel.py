@@ -79,6 +79,16 @@ class DevicePanel(QWidget):
             out[kind] = DeviceChoice(combo.currentText(), settings)
         return out
 
+    def show_choices(self, choices: dict[str, DeviceChoice]) -> None:
+        """Show what was actually connected (the virtual lab connects devices of its own)."""
+        for kind, choice in choices.items():
+            if kind in self.combos:
+                self.combos[kind].blockSignals(True)
+                self.combos[kind].setCurrentText(choice.device)
+                self.combos[kind].blockSignals(False)
+                self._settings[kind] = dict(choice.settings)
+        self._show_settings(self.kind_shown.currentText())
+
     def _show_settings(self, kind: str) -> None:
         if kind not in self.combos:
             return

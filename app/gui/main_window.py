@@ -81,14 +81,21 @@ class MainWindow(QMainWindow):
         c.readout.connect(self.device_panel.show_readout)
         c.progress.connect(self._on_progress)
         c.busy_changed.connect(self._on_busy)
-        c.connected_changed.connect(lambda ok: self.device_panel.set_connected(
-            ok, f"connected: {c.devices.describe()}" if ok and c.devices else "not connected"))
+        c.connected_changed.connect(self._on_connected)
         c.results_changed.connect(self.show_results)
         c.job_finished.connect(self._on_job_finished)
         self.device_panel.connect_requested.connect(lambda: c.connect_devices(self.device_panel.choices()))
         self.device_panel.disconnect_requested.connect(c.disconnect_devices)
         self.run_panel.abort_requested.connect(c.abort)
         self.run_panel.pause_toggled.connect(c.pause)
+
+    def _on_connected(self, connected: bool) -> None:
+        devices = self.controller.devices
+        if connected and devices is not None:
+            self.device_panel.show_choices(devices.choices)
+            self.device_panel.set_connected(True, f"connected: {devices.describe()}")
+        else:
+            self.device_panel.set_connected(False, "not connected")
 
     def _on_progress(self, what: str, elapsed: float, total: float) -> None:
         self.run_panel.set_running(True, what)

@@ -36,6 +36,12 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
               for c in range(window.results.comparison.columnCount())]
     assert header[2:5] == ["static", "dynamic", "truth"]
     assert "fixture offset" in window.results.lever_arm.text()
+    # The device panel shows what the lab connected: its scenario, not the profile's.
+    window.device_panel.kind_shown.setCurrentText("module")
+    shown = {window.device_panel.settings.item(r, 0).text(): window.device_panel.settings.item(r, 1).text()
+             for r in range(window.device_panel.settings.rowCount())}
+    assert shown["preset"] == '"table4-exp2"'
+    assert "connected: stand: sim" in window.device_panel.status.text()
 
 
 def test_virtual_lab_names_a_bad_truth_cell(qtbot, window):
