@@ -79,3 +79,14 @@ def test_gui_command_rejects_a_missing_profile(capsys):
 
     assert main(["gui", "--profile", "no-such-profile"]) == 2
     assert "no such profile" in capsys.readouterr().err
+
+
+def test_plain_triadcal_and_gui_command_open_the_app(monkeypatch):
+    import app.gui.app
+    from app.cli import main
+
+    calls = []
+    monkeypatch.setattr(app.gui.app, "run_gui", lambda profile, instant=None: calls.append((profile, instant)) or 0)
+    assert main([]) == 0
+    assert main(["gui", "--profile", "sim", "--instant"]) == 0
+    assert calls == [("sim", None), ("sim", True)]
