@@ -34,7 +34,8 @@ class DynamicOptions:
     velocity_floor_mps: float = 1e-5    # B1/B2 mismatch floor in z_V's noise
     refine: bool = True                 # result(): an open-loop pass over the recorded data at the live estimate
     min_samples_per_step: int = 5       # fewer filter steps at low sample rates
-    assumed_delay_s: float = 1e-5       # angle-sensor delay for the error budget (seed: 10 us)
+    angle_delay_s: float = 0.0          # known angle-sensor delay, compensated (readings shifted by it)
+    assumed_delay_s: float = 1e-5       # uncompensated angle-sensor delay for the error budget (seed: 10 us)
     prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
 
 
@@ -50,6 +51,9 @@ class DynamicCalibrator:
     def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None):
         """The live filter (closed loop from the nominal values), or with `reference` (internal
         units, layout.PARAMETERS) the open-loop refinement pass linearised there."""
+        if not 0.0 <= options.angle_delay_s < options.rate_half_window_s:
+            raise ValueError(f"angle_delay_s must be between 0 and the rate window "
+                             f"({options.rate_half_window_s:g} s), got {options.angle_delay_s:g}")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
@@ -143,9 +147,22 @@ class DynamicCalibrator:
         return self._fixed_projection or Projection.at(self.filter.p, self.nominal)
 
     def _b2_inputs(self, ends: np.ndarray):
-        now, rate = reading_rates(self._t, self._angles, self._t[ends], self.options.rate_half_window_s)
+        # A reading at t shows the angle of t - tau: the angle at t is the reading at t + tau.
+        at = self._t[ends] + self.options.angle_delay_s
+        now, rate = reading_rates(self._t, self._angles, at, self.options.rate_half_window_s)
         w = platter_rate_of_readings(now, rate)
         return base_rotation(now), w
+
+    def _angles_at_samples(self, start: int, stop: int) -> np.ndarray:
+        """The angles at the sample times start..stop-1, with the known delay compensated.
+
+        Steps use samples at least a rate window before the last one, so t + tau is always
+        inside the buffer: interpolation, never extrapolation, whatever the chunking."""
+        tau = self.options.angle_delay_s
+        if tau == 0.0:
+            return self._angles[start:stop]
+        t = self._t[start:stop] + tau
+        return np.stack([np.interp(t, self._t, self._angles[:, k]) for k in (0, 1)], axis=-1)
 
     def _velocity_noise(self, angle_var: np.ndarray) -> np.ndarray:
         """Variance of each component of B2's velocity error, (m/s)^2, per step."""
@@ -178,7 +195,7 @@ class DynamicCalibrator:
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
         a = self._anchor
-        sums = step_sums(self._t[a:ends[-1] + 1], self._angles[a:ends[-1] + 1], self._outputs[a:ends[-1] + 1],
+        sums = step_sums(self._t[a:ends[-1] + 1], self._angles_at_samples(a, ends[-1] + 1), self._outputs[a:ends[-1] + 1],
                          ends - a)
         ends = ends[:-1]
         c0, w = self._b2_inputs(ends)

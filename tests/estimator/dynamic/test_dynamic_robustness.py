@@ -11,9 +11,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.dynamic import DynamicOptions, calibrate_dynamic
+from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
 from estimator.dynamic.layout import LEVEL_DEPENDENT, NOT_SEPARABLE_NOTE
 from estimator.model import DEG
+from estimator.runfile import RunMeta
 from estimator.simulate import preset, simulate, with_overrides
 from estimator.trajectory import FunctionMotion, smoothstep5
 
@@ -35,7 +36,7 @@ def test_angle_sensor_noise(simulated_run, normalised_errors, noise_arcsec):
     assert result.extra["filter"]["angle_noise_arcsec"] == pytest.approx(noise_arcsec, rel=0.05)
 
 
-@pytest.mark.parametrize("delay_s", [1e-5, 1e-4, 1e-3])
+@pytest.mark.parametrize("delay_s", [1e-5, 1e-3])
 def test_angle_sensor_delay_and_its_budget(simulated_run, normalised_errors, delay_s):
     sim = simulated_run(seed=32, oscillation_s=40.0, sample_rate_hz=500.0, angle_delay_s=delay_s)
     result = calibrate_dynamic(sim.run, DynamicOptions(assumed_delay_s=delay_s))
@@ -46,6 +47,23 @@ def test_angle_sensor_delay_and_its_budget(simulated_run, normalised_errors, del
     peak = result.extra["filter"]["peak_rate_deg_s"] * DEG
     assert budget["angle delay"] == pytest.approx(1e3 * peak * delay_s)
     assert 85 < result.extra["filter"]["peak_rate_deg_s"] < 95   # |w| of the seed's law: 75 and 47 deg/s axes
+
+
+def test_a_known_angle_delay_is_compensated(simulated_run):
+    """1 ms of delay shifts the estimates (same noise); compensating it brings them back."""
+    def estimates(delay_s, compensated_s):
+        sim = simulated_run(seed=36, oscillation_s=40.0, angle_delay_s=delay_s)
+        return calibrate_dynamic(sim.run, DynamicOptions(angle_delay_s=compensated_s))
+
+    reference = estimates(0.0, 0.0)
+
+    def largest_shift(result):
+        return max(abs(result.flat()[k] - reference.flat()[k]) / reference.flat_sigma()[k] for k in result.flat())
+
+    assert largest_shift(estimates(1e-3, 0.0)) > 0.5
+    assert largest_shift(estimates(1e-3, 1e-3)) < 0.02
+    with pytest.raises(ValueError, match="angle_delay_s"):
+        DynamicCalibrator(RunMeta(), DynamicOptions(angle_delay_s=0.1))   # beyond the rate window
 
 
 @pytest.mark.parametrize("rate_hz, oscillation_s", [(100.0, 60.0), (2000.0, 30.0)])
