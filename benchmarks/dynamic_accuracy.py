@@ -63,7 +63,8 @@ def one_run(job):
 
 
 def summarise(name, runs, bound, K_nominal):
-    """Table rows: per parameter (name, unit, rms, mean sigma, crlb, rms/crlb, norm rms, live rms/crlb, live norm, seed)."""
+    """Table rows per parameter: name, unit, RMS error, mean sigma, CRLB, RMS/CRLB, RMS(err/sigma),
+    and the last two for the live filter, then the seed's Table 4 error."""
     table = []
     for p in PARAMETERS:
         scale, unit = deviation_scale(p, K_nominal)

@@ -1,9 +1,9 @@
 """The dynamic method, streaming: chunks of any size in, the current estimate out.
 
 Filter steps sit on a fixed time grid (options.step_hz) from the first sample, each at
-the last sample not after its grid time, and a step runs once the readings reach half a
-rate window past it. So the estimates depend on the data only, not on how it was
-chunked: a file and a live stream give the same history.
+the last sample not after its grid time, and a step runs once the data reach half a rate
+window past the step after it (its look-ahead). So the estimates depend on the data only,
+not on how they were chunked: a file and a live stream give the same history.
 """
 from __future__ import annotations
 
@@ -194,9 +194,8 @@ class DynamicCalibrator:
 
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
-        a = self._anchor
-        sums = step_sums(self._t[a:ends[-1] + 1], self._angles_at_samples(a, ends[-1] + 1), self._outputs[a:ends[-1] + 1],
-                         ends - a)
+        a, stop = self._anchor, ends[-1] + 1
+        sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a)
         ends = ends[:-1]
         c0, w = self._b2_inputs(ends)
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
