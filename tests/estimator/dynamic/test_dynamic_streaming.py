@@ -89,3 +89,11 @@ def test_bad_chunks_are_refused_with_a_message(short_run):
     with pytest.raises(ValueError, match="lengths"):
         cal.update(run.t[20:30], run.angles_rad[20:29], run.outputs[20:30])
     assert cal.update(run.t[:0], run.angles_rad[:0], run.outputs[:0]) is None
+
+
+def test_a_run_without_angle_readings_is_refused(short_run):
+    from estimator.runfile import RunData, RunFileError
+
+    run = short_run.run
+    with pytest.raises(RunFileError, match="no angle readings"):
+        calibrate_dynamic(RunData(run.t, None, run.outputs, run.meta))
