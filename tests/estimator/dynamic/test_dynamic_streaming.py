@@ -1,9 +1,13 @@
 """Streaming: chunks of any size give the same estimates; gaps in the stream are handled."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
 from estimator.results import ParameterSet
+from estimator.runfile import RunData, RunFileError
+from estimator.simulate import preset, simulate, with_overrides
 
 
 def _stream(run, chunk, options=DynamicOptions(refine=False)):
@@ -18,8 +22,6 @@ def _stream(run, chunk, options=DynamicOptions(refine=False)):
 
 @pytest.fixture(scope="module")
 def short_run():
-    from estimator.simulate import preset, simulate, with_overrides
-    from dataclasses import replace
     rng = np.random.default_rng(7)
     config = preset("table4-exp1", rng)
     config = replace(with_overrides(config, sample_rate_hz=200.0),
@@ -70,7 +72,7 @@ def test_missing_samples_in_the_stream(simulated_run, normalised_errors):
     rng = np.random.default_rng(1)
     keep = rng.random(run.samples) > 0.03          # 3 % of the samples lost at random ...
     keep[8000:8200] = False                        # ... and a 0.4 s dropout during the oscillation
-    gappy = type(run)(run.t[keep], run.angles_rad[keep], run.outputs[keep], run.meta)
+    gappy = RunData(run.t[keep], run.angles_rad[keep], run.outputs[keep], run.meta)
     full = calibrate_dynamic(run)
     result = calibrate_dynamic(gappy)
     errors = normalised_errors(result, sim.truth)
@@ -92,8 +94,6 @@ def test_bad_chunks_are_refused_with_a_message(short_run):
 
 
 def test_a_run_without_angle_readings_is_refused(short_run):
-    from estimator.runfile import RunData, RunFileError
-
     run = short_run.run
     with pytest.raises(RunFileError, match="no angle readings"):
         calibrate_dynamic(RunData(run.t, None, run.outputs, run.meta))
