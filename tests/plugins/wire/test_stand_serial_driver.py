@@ -98,10 +98,19 @@ def test_corrupt_lines_within_the_tolerance_are_lost_readings(served, collect):
     stand.open()
     try:
         emulator(served).corrupt_next(2)
-        t, _, lost = collect(stand.read_angles, lambda t, a: stand.corrupt_lines >= 2 and len(t) > 30)
-        assert lost >= 2  # more only if a loaded machine made the pty drop bytes
+        # A lost reading is counted when the next good one arrives, after corrupt_lines
+        # went up: wait for the gap to show in the readings taken, not for the counter.
+        t, _, lost = collect(stand.read_angles,
+                             lambda t, a: stand.corrupt_lines >= 2 and missing_readings(t, stand) >= 2)
+        assert lost == missing_readings(t, stand)  # the sequence numbers and the time stamps agree
+        assert lost >= 2  # more only if a loaded machine made the emulator skip a backlog
     finally:
         stand.close()
+
+
+def missing_readings(t, stand) -> int:
+    """Readings missing from the device time stamps t of a stream at stand.telemetry_hz."""
+    return int(np.sum(np.round(np.diff(t) * stand.telemetry_hz) - 1))
 
 
 def test_a_drive_fault_is_reported_and_can_be_cleared(stand, served, wait_until, collect):
