@@ -13,7 +13,10 @@ from estimator.results import ResultFileError
 from estimator.runfile import RunFileError
 
 # Each module has register(subparsers); its parser sets `func` to the command's runner.
-COMMAND_MODULES = ["simulate", "apply", "plugins", "history", "calibrate", "compare", "import_run", "plan", "report", "gui", "emulate", "recording", "record"]
+COMMAND_MODULES = [
+    "simulate", "import_run", "calibrate", "compare", "plan", "apply", "report", "history",
+    "record", "recording", "emulate", "plugins", "gui",
+]
 
 
 class CliError(Exception):
