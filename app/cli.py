@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
-    if not argv and "gui" in parser._subparsers._group_actions[0].choices:
+    if not argv:
         argv = ["gui"]
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
