@@ -24,7 +24,8 @@ import numpy as np
 
 from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, gravity_in_platter, kinematic_acceleration, \
     platter_acceleration, platter_rate, rot_x, rot_y, rot_z, sensor_output
-from .results import AXES
+from .deviation import Nominal, deviation_sigma, deviation_unit
+from .results import AXES, unit_of
 from .simulate import SimulationConfig, VirtualRig
 
 STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
@@ -53,18 +54,6 @@ def parameter_names(include_nonlinearity: bool = False) -> tuple[str, ...]:
     return tuple(names + list(STAND_NAMES) + [f"dR_{a}" for a in AXES])
 
 
-def report_unit(name: str) -> str:
-    if name in NONLINEARITY_NAMES:
-        return "1/g"
-    if name.startswith("K_"):
-        return "mV/g"
-    if name.startswith("W0_"):
-        return "mV"
-    if name.startswith("dR_"):
-        return "mm"
-    return "arcmin"
-
-
 @dataclass(frozen=True)
 class CramerRaoBound:
     """1-sigma bounds in report units; None where the plan cannot observe a parameter."""
@@ -79,22 +68,9 @@ class CramerRaoBound:
 
     def deviation_sigma(self, name: str) -> float | None:
         """The bound in the units requirements use: mg for W0, % for K, else report units."""
-        s = self.sigma[name]
-        if s is None:
-            return None
-        if name.startswith("W0_"):
-            return s / self.K_nominal[AXES.index(name[-1])] * 1e3
-        if name in ("K_x", "K_y", "K_z"):
-            return s / self.K_nominal[AXES.index(name[-1])] * 100.0
-        return s
+        return deviation_sigma(name, self.sigma[name], Nominal(K=self.K_nominal))
 
-    @staticmethod
-    def deviation_unit(name: str) -> str:
-        if name.startswith("W0_"):
-            return "mg"
-        if name in ("K_x", "K_y", "K_z"):
-            return "%"
-        return report_unit(name)
+    deviation_unit = staticmethod(deviation_unit)
 
 
 def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearity: bool = False) -> np.ndarray:
@@ -230,7 +206,7 @@ def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0
 def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal, duration_s: float,
                           samples: int) -> CramerRaoBound:
     sigma_si, unobservable = bound_from_fisher(J, names)
-    sigma = {n: (None if s is None else s * _REPORT_SCALE[report_unit(n)]) for n, s in sigma_si.items()}
+    sigma = {n: (None if s is None else s * _REPORT_SCALE[unit_of(n)]) for n, s in sigma_si.items()}
     return CramerRaoBound(names, sigma, J, unobservable, tuple(K_nominal), duration_s, samples)
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .model import ARCMIN, DEG, G_STANDARD
+from .model import ARCMIN, DEG, G_STANDARD, MISALIGNMENT_NAMES
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,19 @@ class StandRequirements:
                 ("scale factor dK", self.dK_percent, "%"),
                 ("misalignment dalpha", self.dalpha_arcmin, "arcmin"),
                 ("lever arm dR", self.dR_mm, "mm")]
+
+    def required(self, name: str) -> float | None:
+        """The required 1-sigma test accuracy of a flat parameter in deviation units (dW0 mg,
+        dK %, arcmin, mm); None for the stand's own errors, which the requirement does not bound."""
+        if name.startswith("W0_"):
+            return self.dW0_mg
+        if name in ("K_x", "K_y", "K_z"):
+            return self.dK_percent
+        if name in MISALIGNMENT_NAMES:
+            return self.dalpha_arcmin
+        if name.startswith("dR_"):
+            return self.dR_mm
+        return None
 
 
 def stand_requirements(accuracy_class_mg: float = 10.0, range_g: float = 2.0, peak_rate_deg_s: float = 75.0,

@@ -23,7 +23,7 @@ from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwel
 from .model import ARCMIN
 from .results import CalibrationResult
 from .runfile import RunData
-from .tables import Nominal
+from .deviation import Nominal
 from .triad_frame import parameter_set
 
 MIN_POSITIONS = 10  # nine parameters and at least one degree of freedom to check the fit

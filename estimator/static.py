@@ -20,7 +20,7 @@ from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_
 from .model import ARCMIN, MISALIGNMENT_NAMES, gravity_in_platter
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
-from .tables import Nominal
+from .deviation import Nominal
 
 MIN_POSITIONS = 6
 AXES = "xyz"

@@ -6,43 +6,14 @@ side with their differences and, given the truth, each error in sigmas.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
+from .deviation import SCALE_FACTORS, Nominal, deviation, deviation_sigma, deviation_unit
 from .model import MISALIGNMENT_NAMES
 from .results import CalibrationResult, ParameterSet, unit_of
-from .runfile import RunMeta
 from .triad_frame import inter_axis_angles_arcmin
 
 MISSING = "-"
-
-
-@dataclass(frozen=True)
-class Nominal:
-    """The datasheet values deviations are reported against, and the unit of the outputs."""
-
-    K: tuple[float, float, float]
-    W0: tuple[float, float, float]
-    output_unit: str = "mV"
-
-    @classmethod
-    def from_meta(cls, meta: RunMeta) -> "Nominal":
-        return cls(tuple(meta.K_nominal_mV_per_g), tuple(meta.W0_nominal_mV), meta.output_unit)
-
-    @classmethod
-    def from_result(cls, result: CalibrationResult) -> "Nominal | None":
-        doc = result.extra.get("nominal")
-        if not isinstance(doc, dict):
-            return None
-        try:
-            return cls(tuple(float(x) for x in doc["K"]), tuple(float(x) for x in doc["W0"]),
-                       str(result.extra.get("output_unit", "mV")))
-        except (KeyError, TypeError, ValueError):
-            return None
-
-    def to_extra(self) -> dict:
-        """What a result carries so that its tables can show deviations later."""
-        return {"nominal": {"K": list(self.K), "W0": list(self.W0)}, "output_unit": self.output_unit}
 
 
 def _unit(name: str, output_unit: str) -> str:
@@ -59,23 +30,17 @@ def _fmt(value: float | None, unit: str) -> str:
 
 def _deviation(name: str, value, sigma, nominal: Nominal | None) -> str:
     """Deviation from nominal: dK in %, dW0 in mg, an angle (nominal 0) in arcmin."""
-    if value is None:
+    if value is None or (nominal is None and name in SCALE_FACTORS + ("W0_x", "W0_y", "W0_z")):
         return ""
-    s = "" if sigma is None else sigma
-    axis = "xyz".find(name[-1])
-    if name in ("K_x", "K_y", "K_z"):
-        if nominal is None:
-            return ""
-        k = nominal.K[axis]
-        return f"{(value / k - 1) * 100:+.4f}" + ("" if s == "" else f" ± {s / k * 100:.4f}") + " %"
-    if name.startswith("W0_"):
-        if nominal is None:
-            return ""
-        k = nominal.K[axis]
-        return f"{(value - nominal.W0[axis]) / k * 1e3:+.3f}" + ("" if s == "" else f" ± {s / k * 1e3:.3f}") + " mg"
-    if unit_of(name) == "arcmin":
-        return f"{value:+.2f}" + ("" if s == "" else f" ± {s:.2f}") + " arcmin"
-    return ""
+    unit = deviation_unit(name)
+    if unit not in ("%", "mg", "arcmin"):
+        return ""
+    digits = {"%": 4, "mg": 3, "arcmin": 2}[unit]
+    dev = deviation(name, value, nominal) if nominal else value
+    text = f"{dev:+.{digits}f}"
+    if sigma is not None:
+        text += f" ± {deviation_sigma(name, sigma, nominal) if nominal else sigma:.{digits}f}"
+    return f"{text} {unit}"
 
 
 def _layout(rows: list[list[str]], right_from: int = 1) -> str:

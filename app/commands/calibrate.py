@@ -5,7 +5,8 @@ from pathlib import Path
 
 from estimator.dwell import CalibrationInputError, describe
 from estimator.runfile import read_run
-from estimator.tables import Nominal, result_table
+from estimator.deviation import Nominal
+from estimator.tables import result_table
 
 
 def _static(run, options):

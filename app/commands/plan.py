@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from estimator.crlb import CramerRaoBound, cramer_rao, report_unit
+from estimator.crlb import CramerRaoBound, cramer_rao
+from estimator.results import unit_of
 from estimator.model import DEG
 from estimator.plan_optimise import PlanError, PlanResult, load_motion_profile, optimise_plan, \
     parse_requirements, requirement_ratios, save_motion_profile, seed_law_plan, time_to_meet
@@ -173,8 +174,8 @@ def _print_bound(bound: CramerRaoBound) -> None:
             print(f"{name:<15}{'not observable':>22}")
             continue
         unit = CramerRaoBound.deviation_unit(name)
-        line = f"{name:<15}{s:>15.4g} {report_unit(name):<6}"
-        if unit != report_unit(name):
+        line = f"{name:<15}{s:>15.4g} {unit_of(name):<6}"
+        if unit != unit_of(name):
             line += f"{bound.deviation_sigma(name):>10.4g} {unit}"
         print(line.rstrip())
     if bound.unobservable:

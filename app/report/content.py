@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from estimator.deviation import Nominal, deviation, deviation_sigma, deviation_unit
 from estimator.dwell import CalibrationInputError, find_dwells
 from estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
 from estimator.requirements import StandRequirements
-from estimator.results import CalibrationResult, unit_of
+from estimator.results import CalibrationResult
 from estimator.runfile import RunData
 from estimator.triad_frame import to_scalar_convention
 
@@ -22,42 +23,6 @@ METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "
 
 
 # --- deviations from nominal and pass/fail ---------------------------------------------------------
-
-def deviation(name: str, value: float | None, run: RunData, *, sigma: bool = False) -> float | None:
-    """A value (or its sigma) in the deviation units of the requirements: dK %, dW0 mg; others as they are."""
-    if value is None:
-        return None
-    meta = run.meta
-    if name in ("K_x", "K_y", "K_z"):
-        k = meta.K_nominal_mV_per_g[AXES.index(name[-1])]
-        return value / k * 100 if sigma else (value / k - 1) * 100
-    if name.startswith("W0_"):
-        i = AXES.index(name[-1])
-        return value / meta.K_nominal_mV_per_g[i] * 1e3 if sigma else \
-            (value - meta.W0_nominal_mV[i]) / meta.K_nominal_mV_per_g[i] * 1e3
-    return value
-
-
-def deviation_unit(name: str) -> str:
-    if name in ("K_x", "K_y", "K_z"):
-        return "%"
-    if name.startswith("W0_"):
-        return "mg"
-    return unit_of(name)
-
-
-def required_accuracy(name: str, requirement: StandRequirements) -> float | None:
-    """The test accuracy Table 2 asks for this parameter, in deviation units; None if it asks none."""
-    if name in ("K_x", "K_y", "K_z"):
-        return requirement.dK_percent
-    if name.startswith("W0_"):
-        return requirement.dW0_mg
-    if name in MISALIGNMENT_NAMES:
-        return requirement.dalpha_arcmin
-    if name.startswith("dR_"):
-        return requirement.dR_mm
-    return None
-
 
 @dataclass(frozen=True)
 class Verdict:
@@ -84,12 +49,13 @@ def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirem
              truth: CalibrationResult | None = None) -> list[Verdict]:
     values, sigmas = result.flat(), result.flat_sigma()
     true = truth.flat() if truth is not None else {}
+    nominal = Nominal.from_meta(run.meta)
     out = []
     for name, value in values.items():
-        dev = deviation(name, value, run)
-        t = deviation(name, true.get(name), run)
-        out.append(Verdict(name, deviation_unit(name), dev, deviation(name, sigmas.get(name), run, sigma=True),
-                           required_accuracy(name, requirement), coverage,
+        dev = deviation(name, value, nominal)
+        t = deviation(name, true.get(name), nominal)
+        out.append(Verdict(name, deviation_unit(name), dev, deviation_sigma(name, sigmas.get(name), nominal),
+                           requirement.required(name), coverage,
                            None if dev is None or t is None else dev - t))
     return out
 
@@ -159,12 +125,13 @@ def _duration(seconds: float) -> str:
 def differences(a: CalibrationResult, b: CalibrationResult, run: RunData) -> list[tuple[str, str, float, float | None]]:
     """(name, unit, b - a, (b - a)/sqrt(sa^2 + sb^2)) in deviation units, for parameters both have."""
     va, vb, sa, sb = a.flat(), b.flat(), a.flat_sigma(), b.flat_sigma()
+    nominal = Nominal.from_meta(run.meta)
     out = []
     for name in va:
         if va.get(name) is None or vb.get(name) is None:
             continue
-        d = deviation(name, vb[name], run) - deviation(name, va[name], run)
-        s = [deviation(name, x, run, sigma=True) for x in (sa.get(name), sb.get(name))]
+        d = deviation(name, vb[name], nominal) - deviation(name, va[name], nominal)
+        s = [deviation_sigma(name, x, nominal) for x in (sa.get(name), sb.get(name))]
         combined = math.hypot(*s) if None not in s else None
         out.append((name, deviation_unit(name), d, d / combined if combined else None))
     return out
@@ -240,9 +207,10 @@ class ConvergenceHistory:
 
     def in_deviation_units(self, run: RunData) -> "ConvergenceHistory":
         """W0 in mg and K in % from nominal, as the requirements are stated; the rest unchanged."""
+        nominal = Nominal.from_meta(run.meta)
         return ConvergenceHistory(self.t, self.still,
-                                  {n: deviation(n, v, run) for n, v in self.values.items()},
-                                  {n: deviation(n, s, run, sigma=True) for n, s in self.sigma.items()})
+                                  {n: deviation(n, v, nominal) for n, v in self.values.items()},
+                                  {n: deviation_sigma(n, s, nominal) for n, s in self.sigma.items()})
 
     @classmethod
     def from_estimate_history(cls, history) -> "ConvergenceHistory":

@@ -11,7 +11,7 @@ from estimator.results import CalibrationResult
 from estimator.runfile import RunData
 from estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
 from estimator.static import calibrate_static
-from estimator.tables import Nominal
+from estimator.deviation import Nominal
 from estimator.trajectory import StaticPlan
 
 
