@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from estimator.deviation import Nominal
 from estimator.dwell import CalibrationInputError, describe
 from estimator.runfile import read_run
-from estimator.deviation import Nominal
 from estimator.tables import result_table
 
 
