@@ -1,6 +1,7 @@
 """Faults of a run through the real drivers and their emulators, with the procedure runner
 and the recorder: each gives a clear message, the stand is commanded to stop, and the
 recording is kept and marked incomplete."""
+import re
 import threading
 
 import numpy as np
@@ -167,5 +168,5 @@ def test_a_can_stand_drive_fault(session):
     outcome = s.run(lambda: s.stand_emulator.inject_fault(0x02))
     # From the EMCY frame ("stand-can: the stand reports fault 0x02 (following error)") or from the
     # fault state of the status ("stand fault: 0x02 following error"), whichever the runner sees first.
-    assert "fault 0x02" in outcome.message and "following error" in outcome.message
+    assert re.search(r"fault:? 0x02 \(?following error", outcome.message), outcome.message
     assert_stopped_and_kept_incomplete(s, outcome)

@@ -44,11 +44,19 @@ def test_a_static_plan_runs_through_its_positions(stand, collect):
     plan = StaticPlan(((0.0, 0.0), (90 * DEG, 0.0), (90 * DEG, -300 * DEG)), dwell_s=1.0, move_s=8.0)
     stand.run_profile(plan)
     assert stand.status().state == StandState.RUNNING
-    t, angles, lost = collect(stand.read_angles, lambda t, a: stand.status().state == StandState.IDLE, timeout_s=5)
+    dwell_readings = 0.9 * plan.dwell_s * stand.telemetry_hz
+
+    def readings_at(angles, position):
+        return (np.abs(angles - position).max(axis=1) < 1e-6).sum()
+
+    # The heartbeat's IDLE may arrive before the last dwell's readings are taken: wait for
+    # those readings too, on the data, so that a loaded machine cannot cut them short.
+    t, angles, lost = collect(stand.read_angles, lambda t, a: stand.status().state == StandState.IDLE
+                              and readings_at(a, plan.positions_rad[-1]) >= dwell_readings, timeout_s=5)
     assert lost == 0
     np.testing.assert_allclose(np.diff(t), 1 / stand.telemetry_hz, atol=1e-9)  # t0 + seq / rate
-    for position in plan.positions_rad:  # it dwelt at every position
-        assert (np.abs(angles - position).max(axis=1) < 1e-6).sum() >= 0.9 * plan.dwell_s * stand.telemetry_hz
+    for position in plan.positions_rad[:-1]:  # it dwelt at every position on the way
+        assert readings_at(angles, position) >= dwell_readings
     rate = np.abs(np.diff(angles, axis=0)) / np.diff(t)[:, None]
     assert rate.max() <= LIMITS.peak_rate_rad_s
 
