@@ -28,7 +28,7 @@ def go_next(wizard):
     assert wizard.currentPage() is not page
 
 
-def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", shortest=False):
+def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", shortest=False, plan="seed"):
     wizard, controller = window.wizard, window.controller
     session = wizard.page_by_name("session")
     assert not session.isComplete()  # operator and serial are required
@@ -72,8 +72,12 @@ def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", sh
     procedures.dwell.setValue(8.0)
     procedures.oscillation.setValue(60.0)
     if shortest:  # the planner's shortest oscillation for the requirement, then the check agrees with it
-        click_and_wait(qtbot, controller, procedures.shortest_button)
+        click_and_wait(qtbot, controller, procedures.cut_button)
         assert procedures.oscillation.value() != 60.0 and "is met after" in procedures.check.text()
+    if plan == "shortest":  # the planner's search, kept small: a handful of generations
+        procedures.search_iterations, procedures.search_population = 3, 5
+        click_and_wait(qtbot, controller, procedures.search_button)
+        assert procedures.use_shortest.isChecked() and "shortest plan found" in procedures.check.text()
     click_and_wait(qtbot, controller, procedures.check_button)
     if shortest:
         assert "predicted above the requirement" not in procedures.check.text()
@@ -167,3 +171,30 @@ def test_dynamic_only_draws_converging_estimates(qtbot, window):
     spans = window.controller.estimates.regime_spans()
     assert [s[2] for s in spans] == ["I", "II"]
     assert 10.0 <= spans[0][1] < 11.5  # regime I: the 10 s still, until the smooth start passes 0.5 deg/s
+
+
+def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
+    from estimator.plan_optimise import parse_requirements, seed_law_plan
+
+    from app.gui.wizard.dynamic_plans import CONFIDENCE, level_sigma, planning_config
+
+    drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", plan="shortest")
+    controller = window.controller
+    procedures = window.wizard.page_by_name("procedures")
+    comparison = procedures.comparison
+    best = comparison.shortest.law
+    assert comparison.shortest.met and controller.settings.dynamic_law == best
+    assert controller.devices.stand.limits.violations(best) == []
+    # Shorter than the seed's law cut to the same requirement at the same confidence, by the bound.
+    settings, rate = controller.settings, controller.devices.module.sample_rate_hz
+    config = planning_config(settings, best, rate, procedures._measured_noise_mg())
+    seed = seed_law_plan(config, parse_requirements(comparison.requirement), CONFIDENCE,
+                         level_sigma_arcmin=level_sigma(settings))
+    assert best.duration_s < seed.law.duration_s
+    # Both plans side by side in the table: durations, then the predicted sigmas.
+    first = [procedures.table.item(0, c).text() for c in range(5)]
+    assert first[3].endswith(f"= {comparison.seed.law.duration_s:.1f}") and first[4].endswith(f"= {best.duration_s:.1f}")
+    # The stand ran that profile: its duration, and its swing of lambda1 rather than the seed's 360 deg.
+    run = controller.session.runs["dynamic"]
+    assert run.t[-1] == pytest.approx(best.duration_s, abs=2.0 / rate)
+    assert np.abs(run.angles_rad[:, 0]).max() == pytest.approx(best.A1_rad, abs=np.radians(0.5))

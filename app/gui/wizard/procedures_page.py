@@ -1,44 +1,27 @@
-"""Step 5: choose the procedures and their plans; predicted accuracy; the stand's limits."""
+"""Step 5: choose the procedures and their plans; predicted accuracy; the stand's limits.
+
+The dynamic method runs either the seed's law (eq. 9) as set here or the shortest plan
+for this accuracy (dynamic_plans: the Cramér-Rao planner's search, run in a worker);
+the table shows both side by side, and the chosen one is what the run step executes.
+"""
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView, QPushButton,
-                               QTableWidget, QTableWidgetItem)
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView,
+                               QLabel, QPushButton, QRadioButton, QTableWidget, QTableWidgetItem)
 
-from estimator.crlb import cramer_rao
-from estimator.plan_optimise import parse_requirements, time_to_meet
-from estimator.model import TriadParams
-from estimator.simulate import Imperfections, SimulationConfig, Truth
+from estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
 from estimator.trajectory import HarmonicLaw, StaticPlan
 
 from ..comparison import requirement_for
 from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin
-
+from .dynamic_plans import CONFIDENCE, PlanComparison, PlanningConditions, compare_plans, describe_law, \
+    level_sigma, planning_config
 
 MAX_OSCILLATION_S = 600.0
-
-
-def planning_config(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> SimulationConfig:
-    """This module (nominal truth) on this law at the measured rate and noise: what the planner bounds."""
-    return SimulationConfig(Truth(TriadParams.ideal(settings.K_nominal, settings.W0_nominal)), law,
-                              sample_rate_hz=sample_rate_hz,
-                              R_nominal_m=tuple(r / 1e3 for r in settings.R_nominal_mm),
-                              K_nominal=settings.K_nominal, W0_nominal=settings.W0_nominal,
-                              imperfections=Imperfections(noise_mg=noise_mg),
-                            with_level_check=settings.level_check is not None)
-
-
-def _level_sigma(settings) -> float | None:
-    return settings.level_check.sigma_arcmin if settings.level_check is not None else None
-
-
-def predicted_dynamic_accuracy(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> dict:
-    """The Cramér-Rao bound of the dynamic law for this module, in report units with K in %
-    and W0 in mg."""
-    bound = cramer_rao(planning_config(settings, law, sample_rate_hz, noise_mg),
-                       level_sigma_arcmin=_level_sigma(settings))
-    return {name: bound.deviation_sigma(name) for name in bound.names}
+FAIL_COLOUR = QColor("#b00020")
 
 
 def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> float | None:
@@ -48,17 +31,23 @@ def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, nois
     wanted = parse_requirements(f"W0={r.dW0_mg:.6g}mg,K={r.dK_percent:.6g}%,angles={r.dalpha_arcmin:.6g}arcmin,"
                                 f"dR={r.dR_mm:.6g}mm")
     seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, 1.0,
-                              max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=_level_sigma(settings))
+                              max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=level_sigma(settings))
     return seconds
 
 
 class ProceduresPage(StepPage):
+    # The search's size: about 20 s on this machine at 1 kHz (tests make it smaller).
+    search_iterations = 20
+    search_population = 10
+
     def __init__(self, controller):
         super().__init__(controller, "5. Choose procedures", (
             "Choose the static method, the dynamic method or both (both: the results step shows them side by side). "
-            "Set their plans (Shortest oscillation asks the planner for the shortest regime II that meets the "
-            "requirement), then press Check plans: the stand's limits are checked and the dynamic method's "
-            "accuracy is predicted (Cramér-Rao bound) against the requirement."))
+            "The dynamic method runs the seed's law as set here (Cut the seed's law: the shortest oscillation that "
+            f"meets the requirement) or the shortest plan for this accuracy (Find the shortest plan: the planner "
+            f"searches the motions within the stand's limits that meet the requirement at {CONFIDENCE:g} sigma). "
+            "Press Check plans: the stand's limits are checked and both plans' accuracies are predicted "
+            "(Cramér-Rao bound) against the requirement."))
         self.static = QCheckBox("static (standard) method")
         self.static.setChecked(True)
         self.positions = QComboBox()
@@ -66,10 +55,19 @@ class ProceduresPage(StepPage):
         self.positions.setCurrentText("12")
         self.dwell = spin(60.0, 8.0, 600.0, 1, "s")  # the dwell finder keeps >= 5 s after 1 s settling
         self.move = spin(6.0, 1.0, 60.0, 1, "s")
-        self.dynamic = QCheckBox("dynamic method (seed eq. 9: A1 = 360 deg, T1 = 30 s, A2 = 90 deg, T2 = 12 s)")
+        self.dynamic = QCheckBox("dynamic method")
         self.dynamic.setChecked(True)
+        self.use_seed = QRadioButton("seed's law (eq. 9: A1 = 360 deg, T1 = 30 s, A2 = 90 deg, T2 = 12 s)")
+        self.use_seed.setChecked(True)
+        self.use_shortest = QRadioButton("shortest plan for this accuracy")
+        self.use_shortest.setEnabled(False)  # until one is found
+        self.plan_group = QButtonGroup(self)
+        self.plan_group.addButton(self.use_seed)
+        self.plan_group.addButton(self.use_shortest)
         self.still = spin(10.0, 2.0, 120.0, 1, "s")
         self.oscillation = spin(90.0, 10.0, 1200.0, 1, "s")
+        self.shortest_label = QLabel("not searched yet")
+        self.shortest_label.setWordWrap(True)
         static_box = QGroupBox()
         f1 = QFormLayout(static_box)
         f1.addRow(self.static)
@@ -79,30 +77,38 @@ class ProceduresPage(StepPage):
         dynamic_box = QGroupBox()
         f2 = QFormLayout(dynamic_box)
         f2.addRow(self.dynamic)
+        f2.addRow(self.use_seed)
         f2.addRow("regime I, still", self.still)
         f2.addRow("regime II, oscillation", self.oscillation)
+        f2.addRow(self.use_shortest)
+        f2.addRow(self.shortest_label)
         boxes = QHBoxLayout()
-        boxes.addWidget(static_box)
-        boxes.addWidget(dynamic_box)
+        boxes.addWidget(static_box, 2)
+        boxes.addWidget(dynamic_box, 3)
         self.check_button = QPushButton("Check plans")
         self.check_button.clicked.connect(self._check_plans)
-        self.shortest_button = QPushButton("Shortest oscillation for the requirement")
-        self.shortest_button.clicked.connect(self._find_shortest)
-        self.table = QTableWidget(0, 4)
-        self.table.setHorizontalHeaderLabels(("parameter", "unit", "required 1-sigma", "predicted 1-sigma (dynamic)"))
+        self.cut_button = QPushButton("Cut the seed's law")
+        self.cut_button.clicked.connect(self._cut_seed_law)
+        self.search_button = QPushButton("Find the shortest plan")
+        self.search_button.clicked.connect(self._search_shortest)
+        self.table = QTableWidget(0, 5)
+        self.table.setHorizontalHeaderLabels(("", "unit", "required", "seed's law (1-sigma)",
+                                              "shortest plan (1-sigma)"))
         self.table.verticalHeader().setVisible(False)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
         self.checked = False
+        self.comparison: PlanComparison | None = None
         layout = self.body()
         layout.addLayout(boxes)
         row = QHBoxLayout()
         row.addWidget(self.check_button)
-        row.addWidget(self.shortest_button)
+        row.addWidget(self.cut_button)
+        row.addWidget(self.search_button)
         row.addStretch(1)
         layout.addLayout(row)
         layout.addWidget(self.table, 1)
         layout.addWidget(self.check)
-        for w in (self.static, self.dynamic):
+        for w in (self.static, self.dynamic, self.use_seed):
             w.toggled.connect(self._changed)
         for w in (self.dwell, self.move, self.still, self.oscillation):
             w.valueChanged.connect(self._changed)
@@ -112,48 +118,63 @@ class ProceduresPage(StepPage):
         self.checked = False
         self.set_check("press Check plans", None)
 
+    def seed_law(self) -> HarmonicLaw:
+        return HarmonicLaw(still_s=self.still.value(), oscillation_s=self.oscillation.value())
+
+    def shortest_plan(self) -> PlanResult | None:
+        return self.comparison.shortest if self.comparison is not None else None
+
     def plans(self) -> tuple[StaticPlan | None, HarmonicLaw | None]:
         static = (StaticPlan.standard(int(self.positions.currentText()), self.dwell.value(), self.move.value())
                   if self.static.isChecked() else None)
-        dynamic = (HarmonicLaw(still_s=self.still.value(), oscillation_s=self.oscillation.value())
-                   if self.dynamic.isChecked() else None)
+        dynamic = None
+        if self.dynamic.isChecked():
+            shortest = self.shortest_plan()
+            dynamic = shortest.law if self.use_shortest.isChecked() and shortest is not None else self.seed_law()
         return static, dynamic
 
     def methods(self) -> tuple[str, ...]:
         return tuple(m for m, box in (("static", self.static), ("dynamic", self.dynamic)) if box.isChecked())
+
+    def _conditions(self) -> PlanningConditions | None:
+        devices = self.devices()
+        if devices is None:
+            return None
+        return PlanningConditions(self.controller.settings, devices.stand.limits, devices.module.sample_rate_hz,
+                                  self._measured_noise_mg())
 
     def _check_plans(self) -> None:
         static, dynamic = self.plans()
         if static is None and dynamic is None:
             self.set_check("choose at least one procedure", False)
             return
-        devices, settings = self.devices(), self.controller.settings
-        if devices is None:
+        conditions = self._conditions()
+        if conditions is None:
             return
-        limits = devices.stand.limits
+        limits = conditions.limits
         problems = [f"{name}: {p}" for name, plan in (("static", static), ("dynamic", dynamic)) if plan is not None
                     for p in limits.violations(plan)]
         if problems:
             self.set_check("; ".join(problems), False)
             return
-        settings.static_plan, settings.dynamic_law = static, dynamic
-        rate = devices.module.sample_rate_hz
-        noise_mg = self._measured_noise_mg()
+        self.controller.settings.static_plan, self.controller.settings.dynamic_law = static, dynamic
+        seed_law, shortest = self.seed_law(), self.shortest_plan()
 
         def job(listener):
-            return predicted_dynamic_accuracy(settings, dynamic, rate, noise_mg) if dynamic is not None else {}
+            return compare_plans(conditions, seed_law, shortest) if dynamic is not None else None
 
         self.run_job("prediction", job, self._show_prediction)
 
-    def _find_shortest(self) -> None:
+    def _cut_seed_law(self) -> None:
         if self.devices() is None:
             return
         settings, rate = self.controller.settings, self.controller.devices.module.sample_rate_hz
         law, noise_mg = HarmonicLaw(still_s=self.still.value()), self._measured_noise_mg()
-        self.run_job("shortest plan", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
-                     self._take_shortest)
+        self.run_job("shortest oscillation", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
+                     self._take_cut)
 
-    def _take_shortest(self, seconds: float | None) -> None:
+    def _take_cut(self, seconds: float | None) -> None:
+        self.use_seed.setChecked(True)
         if seconds is None:
             self.set_check(f"no oscillation up to {MAX_OSCILLATION_S:.0f} s meets the requirement at this noise "
                            "and rate: the longest is kept", False)
@@ -162,34 +183,102 @@ class ProceduresPage(StepPage):
         self.oscillation.setValue(max(self.oscillation.minimum(), float(np.ceil(seconds))))
         self.set_check(f"the requirement is met after {seconds:.1f} s of oscillation: now press Check plans", None)
 
+    def _search_shortest(self) -> None:
+        conditions = self._conditions()
+        if conditions is None:
+            return
+        seed_law, iterations, population = self.seed_law(), self.search_iterations, self.search_population
+        self.checked = False
+        self.run_job("shortest plan", lambda listener: compare_plans(
+            conditions, seed_law, search=True, iterations=iterations, population=population), self._take_shortest)
+
+    def _take_shortest(self, comparison: PlanComparison) -> None:
+        self.comparison = comparison
+        best = comparison.shortest
+        self.use_shortest.setEnabled(True)
+        self.use_shortest.setChecked(True)
+        verdict = (f"meets {comparison.requirement} at {CONFIDENCE:g} sigma" if best.met else
+                   f"best reachable: {LABELS.get(best.binding, best.binding)} at {best.ratios[best.binding]:.2f} x "
+                   "its limit")
+        self.shortest_label.setText(f"{describe_law(best.law)}; {verdict}")
+        self._fill_table(comparison)
+        self.checked = False
+        self.set_check(f"shortest plan found: {best.law.duration_s:.1f} s against the seed's law's "
+                       f"{comparison.seed.law.duration_s:.1f} s; now press Check plans", None)
+
     def _measured_noise_mg(self) -> float:
         check = getattr(self.wizard().page_by_name("connect"), "result", None)
         return float(np.mean(check.noise_mg)) if check is not None else 15.0
 
-    def _show_prediction(self, predicted: dict) -> None:
-        requirement = self.controller.settings.requirement()
-        self.table.setRowCount(0)
-        failing = []
-        for name in DISPLAYED:
-            limit = requirement_for(name, requirement)
-            if limit is None and name not in predicted:
-                continue
-            value = predicted.get(name)
-            row = self.table.rowCount()
-            self.table.insertRow(row)
-            text = "-" if name not in predicted else ("not observable" if value is None else f"{value:.3g}")
-            for col, cell in enumerate((LABELS[name], UNITS[name], "-" if limit is None else f"{limit:.3g}", text)):
-                self.table.setItem(row, col, QTableWidgetItem(cell))
-            if limit is not None and name in predicted and (value is None or value > limit):
-                failing.append(LABELS[name])
+    def _show_prediction(self, comparison: PlanComparison | None) -> None:
+        self.comparison = comparison if comparison is not None else self.comparison
+        self._fill_table(comparison)
         static, dynamic = self.plans()
         parts = [f"{name}: {plan.duration_s:.0f} s" for name, plan in (("static", static), ("dynamic", dynamic))
                  if plan is not None]
         text = "plans within the stand's limits; durations " + ", ".join(parts)
+        chosen = None if comparison is None else (
+            comparison.shortest if self.use_shortest.isChecked() and comparison.shortest else comparison.seed)
+        failing = [] if chosen is None else self._failing_at_one_sigma(chosen)
         if failing:
             text += "; predicted above the requirement: " + ", ".join(failing) + " (a longer oscillation helps)"
+        if comparison is not None and comparison.dropped:
+            text += (f"; dK is left out of the {CONFIDENCE:g}-sigma requirement: not reachable in the seed's "
+                     "longest law at this noise")
         self.checked = True
         self.set_check(text, True)
+
+    def _failing_at_one_sigma(self, plan: PlanResult) -> list[str]:
+        """The results step's rule: the 1-sigma bound within the requirement."""
+        requirement = self.controller.settings.requirement()
+        out = []
+        for name in DISPLAYED:
+            limit = requirement_for(name, requirement)
+            if limit is not None and name in plan.bound.names:
+                value = plan.bound.deviation_sigma(name)
+                if value is None or value > limit:
+                    out.append(LABELS[name])
+        return out
+
+    def _fill_table(self, comparison: PlanComparison | None) -> None:
+        """Both plans side by side: durations, peaks, the verdict, then every parameter's 1-sigma."""
+        self.table.setRowCount(0)
+        if comparison is None:
+            return
+        plans = (comparison.seed, comparison.shortest)
+
+        def add(cells, fails=(False, False)):
+            row = self.table.rowCount()
+            self.table.insertRow(row)
+            for col, cell in enumerate(cells):
+                item = QTableWidgetItem(cell)
+                if col >= 3 and fails[col - 3]:
+                    item.setForeground(FAIL_COLOUR)
+                self.table.setItem(row, col, item)
+
+        def each(fn):
+            return tuple("-" if p is None else fn(p) for p in plans)
+
+        add(("test duration (still + oscillation)", "s", "",
+             *each(lambda p: f"{p.law.still_s:.1f} + {p.law.oscillation_s:.1f} = {p.law.duration_s:.1f}")))
+        add(("peak rate", "deg/s", "", *each(lambda p: f"{np.degrees(p.peak_rate_rad_s):.1f}")))
+        add(("peak acceleration", "deg/s^2", "", *each(lambda p: f"{np.degrees(p.peak_acc_rad_s2):.1f}")))
+        add((f"requirement at {CONFIDENCE:g} sigma", "", comparison.requirement,
+             *each(lambda p: "met" if p.met else "not met")), tuple(p is not None and not p.met for p in plans))
+        add(("binding", "", "", *each(lambda p: f"{LABELS.get(p.binding, p.binding)} "
+                                                f"({p.ratios[p.binding]:.2f} of its limit)")))
+        requirement = self.controller.settings.requirement()
+        for name in DISPLAYED:
+            limit = requirement_for(name, requirement)
+            if limit is None and name not in comparison.seed.bound.names:
+                continue
+
+            def sigma(p):
+                value = p.bound.deviation_sigma(name) if name in p.bound.names else None
+                return "not observable" if value is None else f"{value:.3g}"
+            fails = tuple(p is not None and p.ratios.get(name, 0.0) > 1.0 for p in plans)
+            add((LABELS[name], UNITS[name], "-" if limit is None else f"{limit:.3g}", *each(sigma)),
+                fails)
 
     def is_done(self) -> bool:
         return self.checked

@@ -1,0 +1,102 @@
+"""The dynamic plans the procedures step offers, Qt-free: the seed's law (eq. 9) and the
+shortest plan for this accuracy (issue 8), both bounded for this module.
+
+The shortest plan is estimator.plan_optimise's search for the session's requirement
+(seed eqs. 6-8 from the accuracy class) at CONFIDENCE sigma, within the connected
+stand's limits, at the module's sample rate and measured noise. Like `triadcal plan
+--optimise` for Table 2, dK is left out when even the seed's longest law cannot reach it
+at that confidence (15 mg of noise cannot: METHOD.md section 7); the page says so.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from estimator.model import TriadParams
+from estimator.plan_optimise import PlanResult, evaluate_plan, optimise_plan, parse_requirements, time_to_meet
+from estimator.simulate import Imperfections, SimulationConfig, Truth
+from estimator.trajectory import HarmonicLaw
+
+CONFIDENCE = 3.0
+MAX_SEARCH_OSCILLATION_S = 90.0  # the seed's own oscillation: a shortest plan is never longer
+
+
+def planning_config(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> SimulationConfig:
+    """This module (nominal truth) on this law at the measured rate and noise: what the planner bounds."""
+    return SimulationConfig(Truth(TriadParams.ideal(settings.K_nominal, settings.W0_nominal)), law,
+                            sample_rate_hz=sample_rate_hz,
+                            R_nominal_m=tuple(r / 1e3 for r in settings.R_nominal_mm),
+                            K_nominal=settings.K_nominal, W0_nominal=settings.W0_nominal,
+                            imperfections=Imperfections(noise_mg=noise_mg),
+                            with_level_check=settings.level_check is not None)
+
+
+def level_sigma(settings) -> float | None:
+    return settings.level_check.sigma_arcmin if settings.level_check is not None else None
+
+
+@dataclass(frozen=True)
+class PlanningConditions:
+    """What both plans are bounded for; taken in the GUI thread, used in a worker."""
+
+    settings: object          # app.gui.controller.SessionSettings
+    limits: object            # plugins.api.StandLimits of the connected stand
+    sample_rate_hz: float
+    noise_mg: float
+
+    def config(self, law: HarmonicLaw) -> SimulationConfig:
+        return planning_config(self.settings, law, self.sample_rate_hz, self.noise_mg)
+
+
+def requirement_text(conditions: PlanningConditions) -> tuple[str, tuple[str, ...]]:
+    """The session's requirement in the planner's syntax, and the groups left out as unreachable.
+
+    The requirement is taken at the seed's law's peak rate (dR's requirement depends on
+    it, seed eq. 8), so that it does not move with the plan being designed.
+    """
+    r = replace(conditions.settings, dynamic_law=HarmonicLaw()).requirement()
+    parts = {"W0": f"{r.dW0_mg:.4g}mg", "K": f"{r.dK_percent:.4g}%", "angles": f"{r.dalpha_arcmin:.4g}arcmin",
+             "dR": f"{r.dR_mm:.4g}mm"}
+    longest = replace(HarmonicLaw(), oscillation_s=MAX_SEARCH_OSCILLATION_S)
+    seconds, _ = time_to_meet(conditions.config(longest), parse_requirements(f"K={parts['K']}"), CONFIDENCE,
+                              max_oscillation_s=MAX_SEARCH_OSCILLATION_S,
+                              level_sigma_arcmin=level_sigma(conditions.settings))
+    dropped = ("K",) if seconds is None else ()
+    return ",".join(f"{k}={v}" for k, v in parts.items() if k not in dropped), dropped
+
+
+@dataclass(frozen=True)
+class PlanComparison:
+    """Both plans against one requirement at CONFIDENCE; shortest is None until searched."""
+
+    requirement: str
+    dropped: tuple[str, ...]
+    seed: PlanResult
+    shortest: PlanResult | None
+
+
+def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortest: PlanResult | None = None,
+                  *, search: bool = False, rng: np.random.Generator | None = None, iterations: int = 20,
+                  population: int = 10) -> PlanComparison:
+    """The seed's law as set, and the shortest plan: searched when `search`, else the one given
+    (re-evaluated, since the rate, noise or level reading may have changed)."""
+    text, dropped = requirement_text(conditions)
+    requirements = parse_requirements(text)
+    sigma = level_sigma(conditions.settings)
+    seed = evaluate_plan(conditions.config(seed_law), seed_law, requirements, CONFIDENCE, level_sigma_arcmin=sigma)
+    if search:
+        shortest = optimise_plan(conditions.config(seed_law), requirements, CONFIDENCE, conditions.limits,
+                                 max_oscillation_s=MAX_SEARCH_OSCILLATION_S, level_sigma_arcmin=sigma,
+                                 rng=np.random.default_rng(0) if rng is None else rng,
+                                 max_iterations=iterations, population=population)
+    elif shortest is not None:
+        shortest = evaluate_plan(conditions.config(shortest.law), shortest.law, requirements, CONFIDENCE,
+                                 level_sigma_arcmin=sigma)
+    return PlanComparison(text, dropped, seed, shortest)
+
+
+def describe_law(law: HarmonicLaw) -> str:
+    return (f"A1 = {np.degrees(law.A1_rad):.1f} deg, T1 = {law.T1_s:.2f} s, A2 = {np.degrees(law.A2_rad):.1f} deg, "
+            f"T2 = {law.T2_s:.2f} s; still {law.still_s:.1f} s, oscillation {law.oscillation_s:.1f} s "
+            f"(smooth start {law.ramp_s:.1f} s)")
