@@ -8,14 +8,15 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from estimator.model import DEG
 from estimator.simulate import SimulationConfig, VirtualRig
-from estimator.trajectory import Motion, StaticPlan, Trajectory
+from estimator.trajectory import Trajectory
 from plugins.api import LimitError, StandLimits, StandState
+from plugins.sim.kinematics import StandTimeline
 
 log = logging.getLogger(__name__)
 
@@ -39,58 +40,6 @@ class SimClock:
         return (self._wall() - self._start) * self.time_scale
 
 
-@dataclass(frozen=True)
-class Hold:
-    """Standing still at one reading."""
-    angle: tuple[float, float]
-    duration_s: float = 0.0
-
-    def evaluate(self, t) -> Motion:
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        zeros = np.zeros((len(t), 2))
-        return Motion(t, np.broadcast_to(np.asarray(self.angle, float), (len(t), 2)).copy(), zeros, zeros.copy())
-
-
-class StandTimeline:
-    """What the stand's servo follows, in readings: motions appended as commands arrive.
-
-    A motion starting at t0 replaces everything from t0 on; after its end the final
-    reading is held. It is a Trajectory, so VirtualRig evaluates it like any other.
-    """
-
-    def __init__(self, start=(0.0, 0.0)):
-        self._segments: list[tuple[float, Trajectory]] = [(0.0, Hold(tuple(start)))]
-
-    @property
-    def duration_s(self) -> float:
-        t0, motion = self._segments[-1]
-        return t0 + motion.duration_s
-
-    def append(self, t0: float, motion: Trajectory) -> None:
-        self._segments = [s for s in self._segments if s[0] < t0] or self._segments[:1]
-        self._segments.append((t0, motion))
-
-    def evaluate(self, t) -> Motion:
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        angle, rate, acc = np.zeros((len(t), 2)), np.zeros((len(t), 2)), np.zeros((len(t), 2))
-        starts = [s[0] for s in self._segments] + [np.inf]
-        for k, (t0, motion) in enumerate(self._segments):
-            mask = (t >= t0) & (t < starts[k + 1]) if k else t < starts[1]
-            if not mask.any():
-                continue
-            tau = t[mask] - t0
-            inside = tau <= motion.duration_s
-            m = motion.evaluate(np.clip(tau, 0.0, motion.duration_s))
-            angle[mask] = m.angle
-            rate[mask] = np.where(inside[:, None], m.rate, 0.0)
-            acc[mask] = np.where(inside[:, None], m.acc, 0.0)
-        return Motion(t, angle, rate, acc)
-
-    def angle_at(self, t: float) -> tuple[float, float]:
-        a = self.evaluate([t]).angle[0]
-        return float(a[0]), float(a[1])
-
-
 class Rejected(Exception):
     """A command the emulated stand refuses; `kind` is range, rate, acc or fault."""
 
@@ -99,43 +48,26 @@ class Rejected(Exception):
         self.kind = kind
 
 
-def quintic_move(start, target, limits: StandLimits) -> StaticPlan:
-    """The quickest quintic move within the limits (its peak rate is 1.875 D/T, its peak
-    acceleration 5.77 D/T^2 for a distance D in time T), at least 0.1 s."""
-    distance = float(np.max(np.abs(np.subtract(target, start))))
-    duration = max(1.875 * distance / limits.peak_rate_rad_s, np.sqrt(5.7735 * distance / limits.peak_acc_rad_s2), 0.1)
-    return StaticPlan((tuple(start), tuple(target)), dwell_s=0.0, move_s=duration * 1.01)
-
-
 class EmulatedStand:
-    """The stand's firmware: checks commands against its limits and plans the motion."""
+    """The stand's firmware: checks commands against its limits and plans the motion on
+    the rig's timeline, with the simulated stand's planner (plugins.sim.kinematics)."""
 
     def __init__(self, timeline: StandTimeline, limits: StandLimits = DEFAULT_LIMITS):
         self.timeline, self.limits = timeline, limits
         self.fault: str | None = None  # the protocol's fault code, latched until cleared
-        self._moving_until = 0.0
-        self._running = (0.0, 0.0)  # start, end of the profile
 
     def state(self, now: float) -> StandState:
         if self.fault is not None:
             return StandState.FAULT
-        if now < self._moving_until:
-            return StandState.MOVING
-        if self._running[0] <= now < self._running[1]:
-            return StandState.RUNNING
-        return StandState.IDLE
+        return self.timeline.state(now)
 
     def move_to(self, now: float, target) -> float:
         """Starts a move; returns its duration."""
         self._refuse_in_fault()
         try:
-            self.limits.check_position(*target)
+            return self.timeline.move_to(now, target, self.limits) - now
         except LimitError as exc:
             raise Rejected("range", str(exc)) from None
-        move = quintic_move(self.timeline.angle_at(now), target, self.limits)
-        self.timeline.append(now, move)
-        self._moving_until, self._running = now + move.duration_s, (0.0, 0.0)
-        return move.duration_s
 
     def run_profile(self, now: float, profile: Trajectory) -> float:
         """Moves to the profile's first position, then runs it; returns the total duration."""
@@ -146,19 +78,13 @@ class EmulatedStand:
                 "acc" if problems[0].startswith("peak acceleration") else "range"
             raise Rejected(kind, "; ".join(problems))
         start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
-        here = self.timeline.angle_at(now)
         begin = now
-        if np.max(np.abs(np.subtract(start, here))) > 1e-9:  # not there yet: move first
-            move = quintic_move(here, start, self.limits)
-            self.timeline.append(now, move)
-            begin += move.duration_s
-        self.timeline.append(begin, profile)
-        self._moving_until, self._running = begin, (begin, begin + profile.duration_s)
-        return begin - now + profile.duration_s
+        if np.max(np.abs(np.subtract(start, self.timeline.position(now)))) > 1e-9:  # not there yet: move first
+            begin = self.timeline.move_to(now, start, self.limits)
+        return self.timeline.run_profile(begin, profile, self.limits) - now
 
     def stop(self, now: float) -> None:
-        self.timeline.append(now, Hold(self.timeline.angle_at(now)))
-        self._moving_until, self._running = 0.0, (0.0, 0.0)
+        self.timeline.stop(now)
 
     def inject_fault(self, now: float, code: str) -> None:
         self.stop(now)
@@ -177,7 +103,7 @@ class EmulatedRig:
 
     def __init__(self, config: SimulationConfig, rng: np.random.Generator, *, limits: StandLimits = DEFAULT_LIMITS,
                  clock: SimClock | None = None):
-        self.timeline = StandTimeline()
+        self.timeline = StandTimeline(0.0)
         self.stand = EmulatedStand(self.timeline, limits)
         self.virtual = VirtualRig(replace(config, trajectory=self.timeline), rng)
         self.config = config

@@ -182,9 +182,7 @@ class SimStand(Stand):
         angles = self.session.timeline.position(now)
         if self._fault is not None:
             return StandStatus(StandState.FAULT, angles, self._fault)
-        activity = self.session.timeline.activity(now)
-        state = {"move": StandState.MOVING, "profile": StandState.RUNNING}.get(activity, StandState.IDLE)
-        return StandStatus(state, angles)
+        return StandStatus(self.session.timeline.state(now), angles)
 
     def read_angles(self) -> AngleBlock:
         self._require_open()

@@ -2,8 +2,8 @@
 
 `StandTimeline` is itself a trajectory (estimator.trajectory.Trajectory) on the host's
 time axis, so the simulator's VirtualRig evaluates the angle readings and the triad's
-specific force along whatever the stand was commanded to do. The emulators of the
-wire protocols can drive one the same way.
+specific force along whatever the stand was commanded to do. The simulated stand and
+the wire-protocol emulators' stand (plugins.emulation.rig) both plan on it.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimator.trajectory import Motion, StaticPlan, Trajectory
-from plugins.api import LimitError, StandLimits
+from plugins.api import LimitError, StandLimits, StandState
 
 # Peaks of the quintic smoothstep over a move of length d and duration T:
 # rate 15/8 d/T, acceleration 10/sqrt(3) d/T^2.
@@ -62,9 +62,11 @@ class StandTimeline:
 
     def _append(self, segment: _Segment) -> None:
         with self._lock:
-            # Commands arrive in time order; a command 'in the past' starts now.
-            start = max(segment.start_s, self._segments[-1].start_s)
-            self._segments.append(_Segment(start, segment.trajectory, segment.hold_rad, segment.kind))
+            # A command replaces whatever was planned from its time on (a profile queued
+            # behind the move to its start, which a stop cancels); none starts before the timeline.
+            start = max(segment.start_s, self._segments[0].start_s)
+            kept = [s for s in self._segments if s.start_s < start] or self._segments[:1]
+            self._segments = kept + [_Segment(start, segment.trajectory, segment.hold_rad, segment.kind)]
 
     def position(self, t_s: float) -> tuple[float, float]:
         angle = self.evaluate(np.array([t_s])).angle[0]
@@ -86,6 +88,10 @@ class StandTimeline:
     def stop(self, t_s: float) -> None:
         """Hold where the stand is at t_s (an emergency stop: the servo brakes at once)."""
         self._append(_Segment(t_s, None, self.position(t_s), "hold"))
+
+    def state(self, t_s: float) -> StandState:
+        """MOVING, RUNNING (a profile) or IDLE at time t_s; faults are the stand's to add."""
+        return {"move": StandState.MOVING, "profile": StandState.RUNNING}.get(self.activity(t_s), StandState.IDLE)
 
     def activity(self, t_s: float) -> str:
         """'move', 'profile' or 'hold' at time t_s."""

@@ -132,7 +132,7 @@ class StandSerialEmulator:
 
     def _status(self, name, args, now):
         stand = self.rig.stand
-        angles = np.degrees(self.rig.timeline.angle_at(now))
+        angles = np.degrees(self.rig.timeline.position(now))
         return p.encode_ok(name, **p.status_fields(stand.state(now), angles, stand.fault))
 
     def _move(self, name, args, now):
