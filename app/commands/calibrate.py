@@ -22,10 +22,11 @@ def _scalar(run, options):
 def _dynamic(run, options):
     from app.cli import CliError
     try:
-        from estimator.dynamic import calibrate_dynamic
+        from estimator.dynamic import DynamicOptions, calibrate_dynamic
     except ImportError:
         raise CliError("the dynamic method is not available in this build") from None
-    return calibrate_dynamic(run, history_csv=options.get("history"))
+    return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
+                             history_csv=options.get("history"))
 
 
 # method name -> runner(run, options); options hold only what the user set on the command line.
@@ -64,6 +65,8 @@ def register(sub) -> None:
     g = p.add_argument_group("dynamic method")
     g.add_argument("--history", type=Path, metavar="out.csv",
                    help="write the estimate history: value and sigma of every parameter per filter step")
+    g.add_argument("--nonlinearity", action="store_true",
+                   help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
     p.set_defaults(func=run)
 
 
@@ -97,8 +100,11 @@ def run(args) -> int:
         if options:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
         options["history"] = args.history
+        options["nonlinearity"] = args.nonlinearity
     elif args.history is not None:
         raise CliError("--history applies to the dynamic method only")
+    elif args.nonlinearity:
+        raise CliError("--nonlinearity applies to the dynamic method only")
     run_data = read_run(args.run_csv)
     try:
         result = METHODS[args.method](run_data, options)

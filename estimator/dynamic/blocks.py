@@ -16,7 +16,15 @@ two sums that depend on the recorded data only:
     dV = g A (T : Q - S0 Q dW0) + g_H sum w_s,   Q = B M^-1 diag(1/K).
 
 B1 therefore costs one vectorised pass over the samples per chunk plus 3x3 algebra per
-filter step, whatever the estimates do in between. B2 gives the velocity of O from the
+filter step, whatever the estimates do in between.
+
+With the nonlinearity block (DynamicOptions(nonlinearity=True)) the outputs are inverted to
+first order in K_ij, f_hat = M^-1 (diag(1/K) (W - W0) - n(f_lin)) with f_lin = N (W - W0): the
+neglected term is O(K_ij^2) ~ 1e-5 g. n(f_lin) is quadratic in the outputs, so one more data
+sum keeps the step's cost independent of the estimates:
+
+    X = sum w_s C0_s (x) w_s (x) w_s,   w_s = W_s - W0_nom,     u -= sum_ij K_ij (G[:, :, i, j] P[:, i]),
+    G[a, b, i, j] = sum w_s C0_s[a, b] f_lin_i f_lin_j = N_ik N_jl Xc[a, b, k, l]   (Xc: X about W0_hat). B2 gives the velocity of O from the
 readings (rates from differences of readings) and the estimated lever arm,
 
     V_B2 = A C0 (w_reading x B R),   w_reading = (l2', cos(l2_r) l1', -sin(l2_r) l1'),
@@ -31,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import platter_rate, rot_x, rot_y
-from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, SL_ANGLES, SL_DR, SL_K, SL_W0, Nominal
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0, Nominal
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,7 @@ class StepSums:
     T: np.ndarray         # (m, 3, 3, 3) sum of w_s C0_s[i, j] (W_s - W0_nom)[k], mV s
     duration: np.ndarray  # (m,) sum of w_s = step length, s
     dt2: np.ndarray       # (m,) sum of dt^2 over the step's intervals (noise of the integral), s^2
+    X: np.ndarray | None = None  # (m, 3, 3, 3, 3) sum of w_s C0_s[i, j] w_s[k] w_s[l], mV^2 s (nonlinearity only)
 
 
 def base_rotation(angles: np.ndarray) -> np.ndarray:
@@ -49,8 +58,9 @@ def base_rotation(angles: np.ndarray) -> np.ndarray:
     return rot_y(angles[:, 0]) @ rot_x(angles[:, 1])
 
 
-def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarray, ends: np.ndarray) -> StepSums:
-    """Trapezoidal sums over the intervals of each step.
+def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarray, ends: np.ndarray,
+              quadratic: bool = False) -> StepSums:
+    """Trapezoidal sums over the intervals of each step (with `quadratic`, also X).
 
     Sample 0 is where the previous step ended; step j covers the intervals from
     ends[j-1] (or 0) to ends[j]. `ends` is strictly increasing; samples after ends[-1] are ignored.
@@ -58,14 +68,18 @@ def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarr
     n = int(ends[-1]) + 1
     t, angles, outputs_minus_nominal = t[:n], angles[:n], outputs_minus_nominal[:n]
     c0 = base_rotation(angles)
-    y = np.concatenate([c0.reshape(n, 9), (c0[:, :, :, None] * outputs_minus_nominal[:, None, None, :]).reshape(n, 27)],
-                       axis=1)
+    w = outputs_minus_nominal
+    columns = [c0.reshape(n, 9), (c0[:, :, :, None] * w[:, None, None, :]).reshape(n, 27)]
+    if quadratic:
+        columns.append((c0[:, :, :, None, None] * (w[:, :, None] * w[:, None, :])[:, None, None]).reshape(n, 81))
+    y = np.concatenate(columns, axis=1)
     dt = np.diff(t)
     per_interval = (y[:-1] + y[1:]) * (0.5 * dt)[:, None]
     starts = np.concatenate([[0], ends[:-1]])
     sums = np.add.reduceat(per_interval, starts, axis=0)
-    return StepSums(sums[:, :9].reshape(-1, 3, 3), sums[:, 9:].reshape(-1, 3, 3, 3),
-                    np.add.reduceat(dt, starts), np.add.reduceat(dt**2, starts))
+    return StepSums(sums[:, :9].reshape(-1, 3, 3), sums[:, 9:36].reshape(-1, 3, 3, 3),
+                    np.add.reduceat(dt, starts), np.add.reduceat(dt**2, starts),
+                    sums[:, 36:].reshape(-1, 3, 3, 3, 3) if quadratic else None)
 
 
 def _rx(a: float) -> np.ndarray:
@@ -104,6 +118,8 @@ class Projection:
     dw0: np.ndarray     # W0_hat - W0_nominal, mV
     inv_one_plus_k: np.ndarray  # 1 / (1 + dK/K_nom)
     lever: np.ndarray   # R_nominal + dR, m
+    m_inv: np.ndarray   # M^-1
+    kij: np.ndarray | None  # K_ij (1/g), None without the nonlinearity block
 
     @classmethod
     def at(cls, p: np.ndarray, nominal: Nominal) -> "Projection":
@@ -111,18 +127,37 @@ class Projection:
         ax, ay, bx, bz, gy, gz = p[SL_ANGLES]
         m_inv = np.linalg.inv(np.array([[1.0, -ay, bz], [ax, 1.0, -gz], [-bx, gy, 1.0]]))  # M of model.py
         n = m_inv / (nominal.K * (1.0 + p[SL_K]))
+        kij = p[SL_KIJ].reshape(3, 3) if len(p) > N_PARAMS else None
         return cls(rz, ry, rz @ ry, b, b @ m_inv, n, b @ n, p[SL_W0] * nominal.K, 1.0 / (1.0 + p[SL_K]),
-                   nominal.R_m + p[SL_DR])
+                   nominal.R_m + p[SL_DR], m_inv, kij)
 
 
-def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection) -> np.ndarray:
-    """u = T : Q - S0 Q dW0 = sum w_s C0_s B f_hat_s: the step's integrated specific force, g s."""
-    return np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
+def centred_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, dw0: np.ndarray) -> np.ndarray:
+    """Xc = sum w_s C0_s (x) (w_s - dW0) (x) (w_s - dW0) from the sums about W0_nom."""
+    return (X - T[:, :, :, None] * dw0 - T[:, :, None, :] * dw0[:, None]
+            + S0[:, :, None, None] * np.outer(dw0, dw0))
 
 
-def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float, x: Projection, g: float) -> np.ndarray:
-    """B1's velocity increment (m/s, H frame) of a step with data sums S0, T."""
-    return g * (x.A @ specific_force_sum(S0, T, x)) - np.array([g * duration, 0.0, 0.0])  # g_H = (-g, 0, 0)
+def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) -> np.ndarray:
+    # Matrix products, not einsum: einsum's path search costs more than the whole step.
+    """G[a, b, i, j] = sum w_s C0_s[a, b] f_lin_i f_lin_j, g^2 s."""
+    return x.N @ centred_products(S0, T, X, x.dw0) @ x.N.T
+
+
+def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarray | None = None) -> np.ndarray:
+    """u = T : Q - S0 Q dW0 = sum w_s C0_s B f_hat_s: the step's integrated specific force, g s.
+
+    With the nonlinearity block (x.kij set, X given) less sum w_s C0_s P n(f_lin_s)."""
+    u = np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
+    if x.kij is not None:
+        u -= force_products(S0, T, X, x).reshape(3, 27) @ (x.P[:, :, None] * x.kij).reshape(27)
+    return u
+
+
+def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float, x: Projection, g: float,
+                       X: np.ndarray | None = None) -> np.ndarray:
+    """B1's velocity increment (m/s, H frame) of a step with data sums S0, T (and X, nonlinearity only)."""
+    return g * (x.A @ specific_force_sum(S0, T, x, X)) - np.array([g * duration, 0.0, 0.0])  # g_H = (-g, 0, 0)
 
 
 def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window_s: float):

@@ -19,7 +19,7 @@ from .blocks import Projection, base_rotation, platter_rate_of_readings, reading
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .history import EstimateHistory
-from .layout import I_DLAMBDA2, NOT_SEPARABLE_NOTE, N_PARAMS, PRIOR_SIGMA, SL_ANGLES, Nominal, parameter_set
+from .layout import I_DLAMBDA2, NOT_SEPARABLE_NOTE, SL_ANGLES, Nominal, parameter_names, parameter_set, prior_sigma
 from .noise import NoiseMeter
 
 
@@ -37,6 +37,7 @@ class DynamicOptions:
     angle_delay_s: float = 0.0          # known angle-sensor delay, compensated (readings shifted by it)
     assumed_delay_s: float = 1e-5       # uncompensated angle-sensor delay for the error budget (seed: 10 us)
     prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
+    nonlinearity: bool = False          # estimate the nine K_ij too (27 parameters; docs/dynamic.md)
 
 
 @dataclass(frozen=True)
@@ -50,20 +51,24 @@ class DynamicSnapshot:
 class DynamicCalibrator:
     def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None):
         """The live filter (closed loop from the nominal values), or with `reference` (internal
-        units, layout.PARAMETERS) the open-loop refinement pass linearised there."""
+        units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there."""
         if not 0.0 <= options.angle_delay_s < options.rate_half_window_s:
             raise ValueError(f"angle_delay_s must be between 0 and the rate window "
                              f"({options.rate_half_window_s:g} s), got {options.angle_delay_s:g}")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
-        self.filter = ErrorStateFilter(np.zeros(N_PARAMS) if reference is None else reference,
-                                       PRIOR_SIGMA * options.prior_scale, closed_loop=reference is None)
+        names = parameter_names(options.nonlinearity)
+        if reference is not None and len(reference) != len(names):
+            raise ValueError(f"reference has {len(reference)} parameters, the options ask for {len(names)}")
+        self.filter = ErrorStateFilter(np.zeros(len(names)) if reference is None else reference,
+                                       prior_sigma(options.nonlinearity) * options.prior_scale,
+                                       closed_loop=reference is None)
         self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
         # The live filter keeps the raw data for the refinement pass of result().
         self._recorded: list | None = [] if (options.refine and reference is None) else None
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
-        self.history = EstimateHistory(self.nominal, meta.level_check is not None)
+        self.history = EstimateHistory(self.nominal, meta.level_check is not None, names)
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
         self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
@@ -195,7 +200,8 @@ class DynamicCalibrator:
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
         a, stop = self._anchor, ends[-1] + 1
-        sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a)
+        sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a,
+                         quadratic=self.options.nonlinearity)
         ends = ends[:-1]
         c0, w = self._b2_inputs(ends)
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)

@@ -12,15 +12,21 @@ axis), v_k the error of B2's velocity from the angle-sensor noise. Phi_k and H2_
 exact derivatives of blocks.velocity_increment and blocks.b2_velocity at the linearisation
 point (the current estimate in the live closed loop, the reference in the refinement pass);
 no small-angle algebra is involved (tests check them against finite differences).
+
+With the nonlinearity block the state has the nine K_ij after the 18 parameters. Their
+columns follow from dW_i/dK_ij = K_i f_i f_j: B1's re-projected force changes by
+-P e_i f_i f_j, so Phi[:, K_ij] = -g A sum_s w_s C0_s P[:, i] f_i f_j; and the term
+-sum C0 P n(f_lin) that the block adds to B1 enters every other sensor column through
+P, N and dW0 (forward-mode derivatives in _nonlinear_columns). B2 does not see K_ij.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .blocks import Projection, StepSums, b2_velocity, cross3, specific_force_sum, velocity_increment
-from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_W0, Nominal
+from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, force_products, \
+    specific_force_sum, velocity_increment
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0, Nominal
 
-N_STATE = 3 + N_PARAMS
 _EX = np.array([1.0, 0.0, 0.0])
 _EY = np.array([0.0, 1.0, 0.0])
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -36,17 +42,51 @@ def _stand_columns(v: np.ndarray, x: Projection) -> tuple[np.ndarray, np.ndarray
     return cross3(_EZ, v), x.Rz @ cross3(_EY, x.Rz.T @ v)
 
 
-def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal) -> np.ndarray:
-    """Phi = d(B1's velocity increment)/dp for data sums S0, T: (3, N_PARAMS).
+def _n_params(x: Projection) -> int:
+    return N_PARAMS if x.kij is None else SL_KIJ.stop
+
+
+def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection, nominal: Nominal) -> np.ndarray:
+    """d u_nl / dp for u_nl = -sum_s w_s C0_s P n(f_lin_s), f_lin = N (w - dW0): (3, 27).
+
+    u_nl = -Xc : Wt with Wt[b, k, l] = sum_ij P_bi K_ij N_ik N_jl. Each parameter moves
+    P, N or dW0 by a known rank-one step (the same steps as in b1_jacobian); K_ij enters linearly.
+    """
+    n = SL_KIJ.stop
+    dP, dN, dd = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
+    dP[I_DLAMBDA2] = np.cross(_EX, x.P.T).T                       # dB = [e_x]x B
+    for i in range(3):
+        dd[SL_W0.start + i, i] = nominal.K[i]
+        dN[SL_K.start + i, :, i] = -x.N[:, i] * x.inv_one_plus_k[i]
+    for m, (r, c, sign) in enumerate(_ANGLE_ENTRIES):             # dM^-1 = -sign M^-1[:, r] M^-1[c, :]
+        dP[SL_ANGLES.start + m] = -sign * np.outer(x.P[:, r], x.m_inv[c])
+        dN[SL_ANGLES.start + m] = -sign * np.outer(x.m_inv[:, r], x.N[c])
+    xc = centred_products(S0, T, X, x.dw0)
+    kp = x.P[:, :, None] * x.kij                                   # kp[b, i, j] = P_bi K_ij
+    wt = x.N.T @ kp @ x.N                                          # Wt[b] = N^T kp[b] N
+    dkp = dP[:, :, :, None] * x.kij
+    dwt = x.N.T @ dkp @ x.N + dN.transpose(0, 2, 1)[:, None] @ kp @ x.N + x.N.T @ kp @ dN[:, None]
+    # dXc = -T (x) dd - dd (x) T + S0 (dd (x) dW0 + dW0 (x) dd), contracted with Wt.
+    sym = wt + wt.transpose(0, 2, 1)
+    dxc_wt = (-(T.reshape(3, 9) @ sym.reshape(9, 3)) + S0 @ (sym @ x.dw0)) @ dd.T
+    cols = -(xc.reshape(3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
+    cols[:, SL_KIJ] = -(force_products(S0, T, X, x) * x.P[None, :, :, None]).sum(axis=1).reshape(3, 9)
+    return cols
+
+
+def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal,
+                X: np.ndarray | None = None) -> np.ndarray:
+    """Phi = d(B1's velocity increment)/dp for data sums S0, T (and X with the K_ij block): (3, n_params).
 
     With u = T : Q - S0 Q dW0 and dV = g A u - g e_xi duration, each sensor parameter
     changes Q or dW0 (dQ is rank one), the stand angles rotate A or B.
     """
     g = nominal.g
-    phi = np.zeros((3, N_PARAMS))
-    u = specific_force_sum(S0, T, x)
+    n = _n_params(x)
+    phi = np.zeros((3, n))
+    u = specific_force_sum(S0, T, x, X)
     phi[:, I_DPSI], phi[:, I_DTHETA] = _stand_columns(g * (x.A @ u), x)
-    du = np.zeros((3, N_PARAMS))                       # du/dp, columns of the parameters inside A u
+    du = np.zeros((3, n))                              # du/dp, columns of the parameters inside A u
     R = T @ x.Q.T                                      # R[i, j, l] = sum_k T[i, j, k] Q[l, k]
     sq = S0 @ x.Q
     # dlambda2: dB = [e_x]x B, so dQ = [e_x]x Q.
@@ -61,6 +101,8 @@ def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal) 
     sp = S0 @ x.P
     ndw = x.N @ x.dw0
     du[:, SL_ANGLES] = -_ANGLE_SIGNS * (U[:, _ANGLE_ROWS, _ANGLE_COLS] - sp[:, _ANGLE_ROWS] * ndw[_ANGLE_COLS])
+    if x.kij is not None:
+        du += _nonlinear_columns(S0, T, X, x, nominal)
     phi[:, I_DLAMBDA2:] = g * (x.A @ du[:, I_DLAMBDA2:])
     return phi
 
@@ -75,16 +117,18 @@ def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal):
     step j's own data, measured). The next step's noise is independent of both, and its
     motion differs by O(step / period), which only scales the error e that Phi multiplies.
     """
-    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g)
+    X = sums.X
+    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g, None if X is None else X[j])
     scale = sums.duration[j] / sums.duration[j + 1]
-    return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal)
+    return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal,
+                              None if X is None else X[j + 1] * scale)
 
 
 def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection):
-    """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, N_PARAMS)."""
+    """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, n_params)."""
     arm = x.B @ x.lever
     v = b2_velocity(c0, w_reading, x)
-    h2 = np.zeros((3, N_PARAMS))
+    h2 = np.zeros((3, _n_params(x)))
     h2[:, I_DPSI], h2[:, I_DTHETA] = _stand_columns(v, x)
     h2[:, I_DLAMBDA2] = x.A @ (c0 @ cross3(w_reading, cross3(_EX, arm)))
     skew_w = np.array([[0.0, -w_reading[2], w_reading[1]], [w_reading[2], 0.0, -w_reading[0]],

@@ -16,7 +16,6 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from .errormodel import N_STATE
 from .layout import I_DLAMBDA2, I_DPSI
 
 
@@ -24,32 +23,34 @@ class ErrorStateFilter:
     def __init__(self, p0: np.ndarray, prior_sigma: np.ndarray, closed_loop: bool = True):
         self.p = np.array(p0, dtype=float)           # where the blocks are evaluated
         self.prior_sigma = np.asarray(prior_sigma, dtype=float)
+        n_state = 3 + len(self.p)                    # [dV, parameter errors]
         self.closed_loop = closed_loop
-        self.kf = KalmanFilter(dim_x=N_STATE, dim_z=3)
-        self._eye = np.eye(N_STATE)
+        self.kf = KalmanFilter(dim_x=n_state, dim_z=3)
+        self._eye = np.eye(n_state)
         # Reused every step: only Phi, H2, q_v and r_v change.
-        self._F = np.eye(N_STATE)
-        self._H = np.zeros((3, N_STATE))
+        self._F = np.eye(n_state)
+        self._H = np.zeros((3, n_state))
         self._H[:, :3] = np.eye(3)
-        self._Q = np.zeros((N_STATE, N_STATE))
+        self._Q = np.zeros((n_state, n_state))
         self._R = np.eye(3)
 
     def start(self, h2: np.ndarray, r_v: float) -> None:
         """Covariance at the first step, where B1's velocity is set to B2's: dV = -H2 e + v."""
+        n_state = len(self._eye)
         pe = np.diag(self.prior_sigma**2)
-        P = np.zeros((N_STATE, N_STATE))
+        P = np.zeros((n_state, n_state))
         P[3:, 3:] = pe
         P[:3, :3] = h2 @ pe @ h2.T + r_v * np.eye(3)
         P[:3, 3:] = -h2 @ pe
         P[3:, :3] = P[:3, 3:].T
         self.kf.P = P
-        self.kf.x = np.zeros((N_STATE, 1))
+        self.kf.x = np.zeros((n_state, 1))
 
     def level_update(self, measured_rad: float, sigma_rad: float) -> np.ndarray:
         """The extra step z = dpsi - dlambda2 (the error (dpsi_hat - dlambda2_hat) - z is e_dpsi - e_dlambda2).
 
         Returns the velocity correction for B1 to absorb, as `step` does."""
-        h = np.zeros((1, N_STATE))
+        h = np.zeros((1, len(self._eye)))
         h[0, 3 + I_DPSI], h[0, 3 + I_DLAMBDA2] = 1.0, -1.0
         kf = self.kf
         innovation = (self.p[I_DPSI] - self.p[I_DLAMBDA2]) - measured_rad - float((h @ kf.x)[0, 0])

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .layout import LEVEL_DEPENDENT, N_PARAMS, PARAMETERS, Nominal, flat_dicts
+from .layout import LEVEL_DEPENDENT, PARAMETERS, Nominal, flat_dicts
 
 
 @dataclass
@@ -16,12 +16,11 @@ class EstimateHistory:
 
     nominal: Nominal
     separable: bool
+    names: tuple[str, ...] = PARAMETERS     # layout.parameter_names(options.nonlinearity)
     _t: list = field(default_factory=list)
     _p: list = field(default_factory=list)
     _s: list = field(default_factory=list)
     _still: list = field(default_factory=list)
-
-    names = PARAMETERS
 
     def append(self, t: float, p: np.ndarray, sigma: np.ndarray, still: bool) -> None:
         self._t.append(t)
@@ -44,11 +43,11 @@ class EstimateHistory:
     @property
     def values(self) -> np.ndarray:
         """(k, p) in report units; NaN where a parameter is not separable."""
-        return self._hide(self.nominal.to_report(np.reshape(self._p, (-1, N_PARAMS))))
+        return self._hide(self.nominal.to_report(np.reshape(self._p, (-1, len(self.names)))))
 
     @property
     def sigma(self) -> np.ndarray:
-        return self._hide(np.reshape(self._s, (-1, N_PARAMS)) * self.nominal.report_scale())
+        return self._hide(np.reshape(self._s, (-1, len(self.names))) * self.nominal.report_scale(len(self.names)))
 
     @property
     def regime(self) -> list[str]:
@@ -67,6 +66,6 @@ class EstimateHistory:
 
     def last(self):
         """(t, regime, values, sigma) of the last step; values and sigma as flat-name dicts in report units."""
-        values, sigma = flat_dicts(self.nominal.to_report(self._p[-1]), self._s[-1] * self.nominal.report_scale(),
+        values, sigma = flat_dicts(self.nominal.to_report(self._p[-1]), self._s[-1] * self.nominal.report_scale(len(self.names)),
                                    self.separable)
         return self._t[-1], "still" if self._still[-1] else "oscillation", values, sigma

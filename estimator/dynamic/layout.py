@@ -2,7 +2,8 @@
 
 Internal units keep the state well scaled: angles in rad, lengths in m, biases as
 dW0 / K_nom in g, scale factors as dK / K_nom (a fraction). The order is the seed's
-eq. 5 without dV (which the filter keeps in front of these) and without K_ij.
+eq. 5 without dV (which the filter keeps in front of these); the nine K_ij (1/g, the
+nonlinearity of METHOD.md section 3) follow only with DynamicOptions(nonlinearity=True).
 """
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..crlb import NONLINEARITY_NAMES
 from ..model import ARCMIN, MISALIGNMENT_NAMES
 from ..results import AXES, ParameterSet
 from ..runfile import RunMeta
@@ -19,6 +21,7 @@ PARAMETERS = ("delta_psi", "delta_theta_c", "delta_lambda2", "dR_x", "dR_y", "dR
 N_PARAMS = len(PARAMETERS)
 I_DPSI, I_DTHETA, I_DLAMBDA2 = 0, 1, 2
 SL_DR, SL_W0, SL_K, SL_ANGLES = slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 18)
+SL_KIJ = slice(N_PARAMS, N_PARAMS + len(NONLINEARITY_NAMES))   # row-major K_xx, K_xy, ..., K_zz
 # Without the level reading these three are not separable from the motion alone.
 LEVEL_DEPENDENT = ("delta_lambda2", "gamma_y", "gamma_z")
 NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable without the level reading "
@@ -32,6 +35,16 @@ NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable with
 # estimates, left errors 1.5x its sigmas (measured); with this one the sigmas are honest.
 # DynamicOptions.prior_scale widens it for modules or stands known to be worse.
 PRIOR_SIGMA = np.array([0.6 * np.pi / 180] * 3 + [9e-3] * 3 + [0.03] * 3 + [0.015] * 3 + [1.5 * np.pi / 180] * 6)
+# K_ij of MEMS accelerometers are a few 1e-3 /g at most (0.1-0.5 % of 1 g full scale): 1e-2 /g.
+PRIOR_SIGMA_KIJ = np.full(len(NONLINEARITY_NAMES), 1e-2)
+
+
+def parameter_names(nonlinearity: bool) -> tuple[str, ...]:
+    return PARAMETERS + NONLINEARITY_NAMES if nonlinearity else PARAMETERS
+
+
+def prior_sigma(nonlinearity: bool) -> np.ndarray:
+    return np.concatenate([PRIOR_SIGMA, PRIOR_SIGMA_KIJ]) if nonlinearity else PRIOR_SIGMA
 
 
 @dataclass(frozen=True)
@@ -48,22 +61,25 @@ class Nominal:
         return cls(np.asarray(meta.R_nominal_mm, float) / 1e3, np.asarray(meta.K_nominal_mV_per_g, float),
                    np.asarray(meta.W0_nominal_mV, float), float(meta.g_mps2))
 
-    def report_scale(self) -> np.ndarray:
-        """Report unit per internal unit of each parameter (arcmin, mm, mV, mV/g)."""
-        return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, self.K, self.K, [1 / ARCMIN] * 6])
+    def report_scale(self, n_params: int = N_PARAMS) -> np.ndarray:
+        """Report unit per internal unit of each parameter (arcmin, mm, mV, mV/g; K_ij are in 1/g)."""
+        return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, self.K, self.K, [1 / ARCMIN] * 6,
+                               np.ones(n_params - N_PARAMS)])
 
-    def report_offset(self) -> np.ndarray:
-        return np.concatenate([np.zeros(6), self.W0, self.K, np.zeros(6)])
+    def report_offset(self, n_params: int = N_PARAMS) -> np.ndarray:
+        return np.concatenate([np.zeros(6), self.W0, self.K, np.zeros(6), np.zeros(n_params - N_PARAMS)])
 
     def to_report(self, p: np.ndarray) -> np.ndarray:
-        """Values in report units, (..., N_PARAMS)."""
-        return self.report_offset() + np.asarray(p) * self.report_scale()
+        """Values in report units, (..., n_params)."""
+        p = np.asarray(p)
+        n = p.shape[-1]
+        return self.report_offset(n) + p * self.report_scale(n)
 
 
 def flat_dicts(report_values: np.ndarray, report_sigma: np.ndarray, separable: bool):
     """Flat-name dicts (ParameterSet.flat() names) with the unseparable ones as None."""
     values, sigma = {}, {}
-    for name, v, s in zip(PARAMETERS, report_values, report_sigma):
+    for name, v, s in zip(parameter_names(len(report_values) > N_PARAMS), report_values, report_sigma):
         hidden = not separable and name in LEVEL_DEPENDENT
         values[name] = None if hidden else float(v)
         sigma[name] = None if hidden else float(s)
@@ -71,11 +87,13 @@ def flat_dicts(report_values: np.ndarray, report_sigma: np.ndarray, separable: b
 
 
 def parameter_set(flat: dict) -> ParameterSet:
+    nonlinearity = (tuple(tuple(flat[f"K_{a}{b}"] for b in AXES) for a in AXES)
+                    if NONLINEARITY_NAMES[0] in flat else None)
     return ParameterSet(
         K_mV_per_g=tuple(flat[f"K_{a}"] for a in AXES),
         W0_mV=tuple(flat[f"W0_{a}"] for a in AXES),
         misalignment_arcmin={n: flat[n] for n in MISALIGNMENT_NAMES},
-        nonlinearity_per_g=None,
+        nonlinearity_per_g=nonlinearity,
         stand={f"{k}_arcmin": flat[k] for k in ("delta_psi", "delta_theta_c", "delta_lambda2")},
         delta_R_mm=tuple(flat[f"dR_{a}"] for a in AXES),
     )
