@@ -12,11 +12,13 @@ from app.recording.recorder import Recorder
 from app.session.runner import ProcedureRunner
 from estimator.model import DEG
 from estimator.trajectory import HarmonicLaw
-from plugins import module_serial, stand_can, stand_serial
 from plugins.api import DeviceContext, StandLimits, StandState
 from plugins.emulation.rig import SimClock
 from plugins.emulation.serve import serve
+from plugins.module_serial import plugin as module_serial
+from plugins.stand_can import plugin as stand_can
 from plugins.stand_can.driver import open_bus
+from plugins.stand_serial import plugin as stand_serial
 
 TIME_SCALE = 20.0
 PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,

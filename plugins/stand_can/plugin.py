@@ -1,0 +1,27 @@
+"""The `stand_can` plugin's hook: the CAN stand driver and its settings.
+
+The interface is configuration: socketcan in a lab, virtual in tests; bitrate 0 leaves
+the interface's own."""
+from __future__ import annotations
+
+from plugins.hookspecs import hookimpl
+from plugins.wire import device_time_sync
+
+SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,
+            "timeout_s": 1.0}
+
+
+def create(settings: dict, context):
+    from .driver import CanStand, open_bus
+
+    def bus():
+        return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None)
+
+    return CanStand(bus, node=int(settings["node"]), telemetry_hz=int(settings["telemetry_hz"]),
+                    timeout_s=float(settings["timeout_s"]), time_sync=device_time_sync(context))
+
+
+@hookimpl
+def triadcal_register_devices(registry) -> None:
+    registry.add_stand("stand-can", create, settings=SETTINGS,
+                       description="Two-axis stand on a CAN bus (python-can: socketcan, virtual, ...)")
