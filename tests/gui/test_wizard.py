@@ -185,10 +185,10 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     best = comparison.shortest.law
     assert comparison.shortest.met and controller.settings.dynamic_law == best
     assert controller.devices.stand.limits.violations(best) == []
-    # Shorter than the seed's law cut to the same requirement at the same confidence, by the bound.
+    # Shorter than the seed's law cut to its own requirement (dR's at its lower rate) at the same confidence.
     settings, rate = controller.settings, controller.devices.module.sample_rate_hz
     config = planning_config(settings, best, rate, procedures._measured_noise_mg())
-    seed = seed_law_plan(config, parse_requirements(comparison.requirement), CONFIDENCE,
+    seed = seed_law_plan(config, parse_requirements(comparison.seed_requirement), CONFIDENCE,
                          level_sigma_arcmin=level_sigma(settings))
     assert best.duration_s < seed.law.duration_s
     # Both plans side by side in the table: durations, then the predicted sigmas.

@@ -14,7 +14,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from estimator.model import TriadParams
-from estimator.plan_optimise import PlanResult, evaluate_plan, optimise_plan, parse_requirements, time_to_meet
+from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, law_peaks, optimise_plan, \
+    parse_requirements, time_to_meet
+from estimator.requirements import stand_requirements
 from estimator.simulate import Imperfections, SimulationConfig, Truth
 from estimator.trajectory import HarmonicLaw
 
@@ -49,30 +51,34 @@ class PlanningConditions:
         return planning_config(self.settings, law, self.sample_rate_hz, self.noise_mg)
 
 
-def requirement_text(conditions: PlanningConditions) -> tuple[str, tuple[str, ...]]:
-    """The session's requirement in the planner's syntax, and the groups left out as unreachable.
-
-    The requirement is taken at the seed's law's peak rate (dR's requirement depends on
-    it, seed eq. 8), so that it does not move with the plan being designed.
-    """
-    r = replace(conditions.settings, dynamic_law=HarmonicLaw()).requirement()
+def requirement_text(settings, peak_rate_rad_s: float, dropped: tuple[str, ...]) -> str:
+    """The session's requirement in the planner's syntax for a test at this peak rate:
+    dR's requirement depends on it (seed eq. 8: dW0 = lambda'^2 dR)."""
+    r = stand_requirements(settings.accuracy_class_mg, settings.range_g, float(np.degrees(peak_rate_rad_s)))
     parts = {"W0": f"{r.dW0_mg:.4g}mg", "K": f"{r.dK_percent:.4g}%", "angles": f"{r.dalpha_arcmin:.4g}arcmin",
              "dR": f"{r.dR_mm:.4g}mm"}
+    return ",".join(f"{k}={v}" for k, v in parts.items() if k not in dropped)
+
+
+def unreachable_groups(conditions: PlanningConditions) -> tuple[str, ...]:
+    """("K",) when even the seed's law over the longest search time cannot reach dK at CONFIDENCE."""
+    r = stand_requirements(conditions.settings.accuracy_class_mg, conditions.settings.range_g)
     longest = replace(HarmonicLaw(), oscillation_s=MAX_SEARCH_OSCILLATION_S)
-    seconds, _ = time_to_meet(conditions.config(longest), parse_requirements(f"K={parts['K']}"), CONFIDENCE,
+    seconds, _ = time_to_meet(conditions.config(longest), parse_requirements(f"K={r.dK_percent:.4g}%"), CONFIDENCE,
                               max_oscillation_s=MAX_SEARCH_OSCILLATION_S,
                               level_sigma_arcmin=level_sigma(conditions.settings))
-    dropped = ("K",) if seconds is None else ()
-    return ",".join(f"{k}={v}" for k, v in parts.items() if k not in dropped), dropped
+    return ("K",) if seconds is None else ()
 
 
 @dataclass(frozen=True)
 class PlanComparison:
-    """Both plans against one requirement at CONFIDENCE; shortest is None until searched."""
+    """Both plans, each against the requirement at its own peak rate, at CONFIDENCE;
+    shortest is None until searched."""
 
-    requirement: str
     dropped: tuple[str, ...]
+    seed_requirement: str
     seed: PlanResult
+    shortest_requirement: str | None
     shortest: PlanResult | None
 
 
@@ -80,20 +86,31 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
                   *, search: bool = False, rng: np.random.Generator | None = None, iterations: int = 20,
                   population: int = 10) -> PlanComparison:
     """The seed's law as set, and the shortest plan: searched when `search`, else the one given
-    (re-evaluated, since the rate, noise or level reading may have changed)."""
-    text, dropped = requirement_text(conditions)
-    requirements = parse_requirements(text)
-    sigma = level_sigma(conditions.settings)
-    seed = evaluate_plan(conditions.config(seed_law), seed_law, requirements, CONFIDENCE, level_sigma_arcmin=sigma)
+    (re-evaluated, since the rate, noise or level reading may have changed).
+
+    The search meets the requirement at the stand's peak rate, the tightest dR any plan
+    within the limits needs, so the plan it finds also meets the one at its own rate.
+    """
+    dropped, sigma = unreachable_groups(conditions), level_sigma(conditions.settings)
+
+    def evaluate(law):
+        text = requirement_text(conditions.settings, law_peaks(law)[0], dropped)
+        return text, evaluate_plan(conditions.config(law), law, parse_requirements(text), CONFIDENCE,
+                                   level_sigma_arcmin=sigma)
+
+    seed_text, seed = evaluate(seed_law)
     if search:
-        shortest = optimise_plan(conditions.config(seed_law), requirements, CONFIDENCE, conditions.limits,
+        rate = conditions.limits.peak_rate_rad_s
+        if not (np.isfinite(rate) and rate > 0):
+            raise PlanError("the connected stand states no peak rate: the search needs the stand's limits")
+        wanted = parse_requirements(requirement_text(conditions.settings, rate, dropped))
+        shortest = optimise_plan(conditions.config(seed_law), wanted, CONFIDENCE, conditions.limits,
                                  max_oscillation_s=MAX_SEARCH_OSCILLATION_S, level_sigma_arcmin=sigma,
                                  rng=np.random.default_rng(0) if rng is None else rng,
                                  max_iterations=iterations, population=population)
-    elif shortest is not None:
-        shortest = evaluate_plan(conditions.config(shortest.law), shortest.law, requirements, CONFIDENCE,
-                                 level_sigma_arcmin=sigma)
-    return PlanComparison(text, dropped, seed, shortest)
+    if shortest is None:
+        return PlanComparison(dropped, seed_text, seed, None, None)
+    return PlanComparison(dropped, seed_text, seed, *evaluate(shortest.law))
 
 
 def describe_law(law: HarmonicLaw) -> str:

@@ -92,10 +92,12 @@ class ProceduresPage(StepPage):
         self.search_button = QPushButton("Find the shortest plan")
         self.search_button.clicked.connect(self._search_shortest)
         self.table = QTableWidget(0, 5)
-        self.table.setHorizontalHeaderLabels(("", "unit", "required", "seed's law (1-sigma)",
-                                              "shortest plan (1-sigma)"))
+        self.table.setHorizontalHeaderLabels(("", "unit", "required 1-sigma", "seed's law", "shortest plan"))
         self.table.verticalHeader().setVisible(False)
-        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.Stretch)
+        header = self.table.horizontalHeader()
+        header.setSectionResizeMode(QHeaderView.Stretch)
+        for column in (0, 1):
+            header.setSectionResizeMode(column, QHeaderView.ResizeToContents)
         self.checked = False
         self.comparison: PlanComparison | None = None
         layout = self.body()
@@ -197,7 +199,7 @@ class ProceduresPage(StepPage):
         best = comparison.shortest
         self.use_shortest.setEnabled(True)
         self.use_shortest.setChecked(True)
-        verdict = (f"meets {comparison.requirement} at {CONFIDENCE:g} sigma" if best.met else
+        verdict = (f"meets {comparison.shortest_requirement} at {CONFIDENCE:g} sigma" if best.met else
                    f"best reachable: {LABELS.get(best.binding, best.binding)} at {best.ratios[best.binding]:.2f} x "
                    "its limit")
         self.shortest_label.setText(f"{describe_law(best.law)}; {verdict}")
@@ -247,11 +249,12 @@ class ProceduresPage(StepPage):
             return
         plans = (comparison.seed, comparison.shortest)
 
-        def add(cells, fails=(False, False)):
+        def add(cells, fails=(False, False), tip=""):
             row = self.table.rowCount()
             self.table.insertRow(row)
             for col, cell in enumerate(cells):
                 item = QTableWidgetItem(cell)
+                item.setToolTip(tip)
                 if col >= 3 and fails[col - 3]:
                     item.setForeground(FAIL_COLOUR)
                 self.table.setItem(row, col, item)
@@ -259,12 +262,15 @@ class ProceduresPage(StepPage):
         def each(fn):
             return tuple("-" if p is None else fn(p) for p in plans)
 
-        add(("test duration (still + oscillation)", "s", "",
+        add(("duration: still + oscillation", "s", "",
              *each(lambda p: f"{p.law.still_s:.1f} + {p.law.oscillation_s:.1f} = {p.law.duration_s:.1f}")))
         add(("peak rate", "deg/s", "", *each(lambda p: f"{np.degrees(p.peak_rate_rad_s):.1f}")))
         add(("peak acceleration", "deg/s^2", "", *each(lambda p: f"{np.degrees(p.peak_acc_rad_s2):.1f}")))
-        add((f"requirement at {CONFIDENCE:g} sigma", "", comparison.requirement,
-             *each(lambda p: "met" if p.met else "not met")), tuple(p is not None and not p.met for p in plans))
+        without = "".join(f", without d{group}" for group in comparison.dropped)
+        add((f"requirement at {CONFIDENCE:g} sigma{without}", "", "", *each(lambda p: "met" if p.met else "not met")),
+            tuple(p is not None and not p.met for p in plans),
+            tip=f"seed's law: {comparison.seed_requirement}; shortest plan: {comparison.shortest_requirement or '-'} "
+                "(dR's requirement follows each plan's peak rate, seed eq. 8)")
         add(("binding", "", "", *each(lambda p: f"{LABELS.get(p.binding, p.binding)} "
                                                 f"({p.ratios[p.binding]:.2f} of its limit)")))
         requirement = self.controller.settings.requirement()
