@@ -135,7 +135,7 @@ class Projection:
 def centred_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, dw0: np.ndarray) -> np.ndarray:
     """Xc = sum w_s C0_s (x) (w_s - dW0) (x) (w_s - dW0) from the sums about W0_nom."""
     return (X - T[:, :, :, None] * dw0 - T[:, :, None, :] * dw0[:, None]
-            + S0[:, :, None, None] * np.outer(dw0, dw0))
+            + S0[:, :, None, None] * (dw0[:, None] * dw0))
 
 
 def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) -> np.ndarray:

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, force_products, \
-    specific_force_sum, velocity_increment
+from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, specific_force_sum, \
+    velocity_increment
 from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0, Nominal
 
 _EX = np.array([1.0, 0.0, 0.0])
@@ -54,13 +54,14 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     """
     n = SL_KIJ.stop
     dP, dN, dd = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
-    dP[I_DLAMBDA2] = np.cross(_EX, x.P.T).T                       # dB = [e_x]x B
-    for i in range(3):
-        dd[SL_W0.start + i, i] = nominal.K[i]
-        dN[SL_K.start + i, :, i] = -x.N[:, i] * x.inv_one_plus_k[i]
-    for m, (r, c, sign) in enumerate(_ANGLE_ENTRIES):             # dM^-1 = -sign M^-1[:, r] M^-1[c, :]
-        dP[SL_ANGLES.start + m] = -sign * np.outer(x.P[:, r], x.m_inv[c])
-        dN[SL_ANGLES.start + m] = -sign * np.outer(x.m_inv[:, r], x.N[c])
+    dP[I_DLAMBDA2, 1], dP[I_DLAMBDA2, 2] = -x.P[2], x.P[1]         # dB = [e_x]x B
+    axes = np.arange(3)
+    dd[SL_W0.start + axes, axes] = nominal.K
+    dN[SL_K.start + axes, :, axes] = -x.N.T * x.inv_one_plus_k[:, None]
+    # dM^-1 = -sign M^-1[:, r] M^-1[c, :] for each misalignment.
+    signs = -_ANGLE_SIGNS[:, None, None]
+    dP[SL_ANGLES] = signs * x.P[:, _ANGLE_ROWS].T[:, :, None] * x.m_inv[_ANGLE_COLS][:, None, :]
+    dN[SL_ANGLES] = signs * x.m_inv[:, _ANGLE_ROWS].T[:, :, None] * x.N[_ANGLE_COLS][:, None, :]
     xc = centred_products(S0, T, X, x.dw0)
     kp = x.P[:, :, None] * x.kij                                   # kp[b, i, j] = P_bi K_ij
     wt = x.N.T @ kp @ x.N                                          # Wt[b] = N^T kp[b] N
@@ -70,7 +71,8 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     sym = wt + wt.transpose(0, 2, 1)
     dxc_wt = (-(T.reshape(3, 9) @ sym.reshape(9, 3)) + S0 @ (sym @ x.dw0)) @ dd.T
     cols = -(xc.reshape(3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
-    cols[:, SL_KIJ] = -(force_products(S0, T, X, x) * x.P[None, :, :, None]).sum(axis=1).reshape(3, 9)
+    g_prod = x.N @ xc @ x.N.T                                      # blocks.force_products
+    cols[:, SL_KIJ] = -(g_prod * x.P[None, :, :, None]).sum(axis=1).reshape(3, 9)
     return cols
 
 
