@@ -6,7 +6,7 @@ import pytest
 
 from app.cli import main
 from estimator.crlb import NONLINEARITY_NAMES, cramer_rao
-from estimator.dynamic import DynamicOptions, calibrate_dynamic
+from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
 from estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, step_sums, velocity_increment
 from estimator.dynamic.errormodel import b1_jacobian, b2_linearised
 from estimator.dynamic.layout import SL_KIJ, Nominal
@@ -109,3 +109,20 @@ def test_nonlinearity_flag_only_with_the_dynamic_method(nonlinear_run, tmp_path,
     write_run(tmp_path / "run.csv", sim.run)
     assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--nonlinearity"]) == 2
     assert "--nonlinearity applies to the dynamic method only" in capsys.readouterr().err
+
+
+def test_chunks_give_the_same_history_with_the_block(nonlinear_run):
+    """The quadratic data sums are per chunk like the others: a stream and a file agree."""
+    run = nonlinear_run[0].run
+    histories = []
+    for chunk in (run.samples, 137):
+        cal = DynamicCalibrator(run.meta, DynamicOptions(nonlinearity=True, refine=False))
+        for start in range(0, run.samples, chunk):
+            cal.update(run.t[start:start + chunk], run.angles_rad[start:start + chunk],
+                       run.outputs[start:start + chunk])
+        histories.append(cal.history)
+    whole, streamed = histories
+    assert whole.names[-9:] == NONLINEARITY_NAMES and whole.values.shape[1] == 27
+    assert np.array_equal(streamed.t, whole.t)
+    assert np.allclose(streamed.values, whole.values, rtol=1e-10, atol=1e-9)
+    assert np.allclose(streamed.sigma, whole.sigma, rtol=1e-9, atol=1e-12)
