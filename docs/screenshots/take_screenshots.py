@@ -83,6 +83,7 @@ def main() -> int:
     procedures = page("procedures")
     procedures.positions.setCurrentText("12")
     procedures.dwell.setValue(20.0)
+    wait_for_job(controller, procedures.search_button)  # the shortest plan for this accuracy, then run it
     wait_for_job(controller, procedures.check_button)
     shot(window, "05-procedures")
     wizard.next()

@@ -112,6 +112,8 @@ class ProceduresPage(StepPage):
         layout.addWidget(self.check)
         for w in (self.static, self.dynamic, self.use_seed):
             w.toggled.connect(self._changed)
+        for w in (self.still, self.oscillation):  # the seed's law's own settings
+            self.use_seed.toggled.connect(w.setEnabled)
         for w in (self.dwell, self.move, self.still, self.oscillation):
             w.valueChanged.connect(self._changed)
         self.positions.currentTextChanged.connect(self._changed)
@@ -134,6 +136,10 @@ class ProceduresPage(StepPage):
             shortest = self.shortest_plan()
             dynamic = shortest.law if self.use_shortest.isChecked() and shortest is not None else self.seed_law()
         return static, dynamic
+
+    def dynamic_plan_name(self) -> str:
+        shortest = self.use_shortest.isChecked() and self.shortest_plan() is not None
+        return "shortest plan for this accuracy" if shortest else "seed's law"
 
     def methods(self) -> tuple[str, ...]:
         return tuple(m for m, box in (("static", self.static), ("dynamic", self.dynamic)) if box.isChecked())

@@ -33,11 +33,12 @@ class RunPage(StepPage):
         controller.progress.connect(self._on_progress)
 
     def initializePage(self) -> None:
-        methods = self.wizard().page_by_name("procedures").methods()
+        procedures = self.wizard().page_by_name("procedures")
         s = self.controller.settings
         plans = {"static": s.static_plan, "dynamic": s.dynamic_law}
+        names = {"static": "", "dynamic": f"{procedures.dynamic_plan_name()}, "}
         self.plan_label.setText("To run: " + "; then ".join(
-            f"{m} ({plans[m].duration_s:.0f} s)" for m in methods))
+            f"{m} ({names[m]}{plans[m].duration_s:.0f} s)" for m in procedures.methods()))
         self.set_check("press Start", None)
 
     def _on_progress(self, what: str, elapsed: float, total: float) -> None:
