@@ -54,7 +54,7 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     """
     n = SL_KIJ.stop
     dP, dN, dd = np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
-    dP[I_DLAMBDA2, 1], dP[I_DLAMBDA2, 2] = -x.P[2], x.P[1]         # dB = [e_x]x B
+    dP[I_DLAMBDA2, 1], dP[I_DLAMBDA2, 2] = -x.P[2], x.P[1]         # dP = [e_x]x P, as dB = [e_x]x B
     axes = np.arange(3)
     dd[SL_W0.start + axes, axes] = nominal.K
     dN[SL_K.start + axes, :, axes] = -x.N.T * x.inv_one_plus_k[:, None]
