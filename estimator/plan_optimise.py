@@ -18,7 +18,7 @@ import json
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -235,10 +235,13 @@ def limit_excess(law: HarmonicLaw, limits: Limits) -> float:
 def optimise_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, limits: Limits, *,
                   max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
                   rng: np.random.Generator | None = None, max_iterations: int = 40,
-                  population: int = 12) -> PlanResult:
+                  population: int = 12, should_stop: Callable[[], bool] | None = None) -> PlanResult:
     """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
     at the confidence within the limits; when no shape does within max_oscillation_s, the
-    one whose worst ratio at max_oscillation_s is least (the best reachable)."""
+    one whose worst ratio at max_oscillation_s is least (the best reachable).
+
+    `should_stop` is asked after every generation (a GUI worker's abort); when it says
+    yes the search ends early with the best found so far."""
     rng = np.random.default_rng(0) if rng is None else rng
     max_amp = [360.0 * 2, 360.0]
     for axis, span in enumerate((limits.lambda1_range_rad, limits.lambda2_range_rad)):
@@ -266,7 +269,8 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
     found = differential_evolution(cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
-                                   polish=False, tol=1e-3, init="latinhypercube")
+                                   polish=False, tol=1e-3, init="latinhypercube",
+                                   callback=None if should_stop is None else lambda xk, convergence=None: should_stop())
     law = _law_from_vector(found.x, limits, max_oscillation_s)
     oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, confidence,
                                     max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)

@@ -98,6 +98,15 @@ def test_optimiser_reports_the_best_it_reaches_when_nothing_meets(config):
     assert best.law.oscillation_s == 30.0
 
 
+def test_optimiser_stops_after_the_generation_in_which_it_is_asked_to(config):
+    asked = []
+    best = optimise_plan(config, parse_requirements(TABLE2_WITHOUT_DK), 3.0, StandLimits(75.4 * DEG, 25.1 * DEG),
+                         max_oscillation_s=30.0, rng=np.random.default_rng(2), max_iterations=50, population=3,
+                         should_stop=lambda: asked.append(True) or True)
+    assert asked == [True]  # one generation, not fifty
+    assert StandLimits(75.4 * DEG, 25.1 * DEG).violations(best.law) == []
+
+
 def test_motion_profiles_round_trip(tmp_path):
     law = HarmonicLaw(A1_rad=240 * DEG, T1_s=20.0, A2_rad=300 * DEG, T2_s=46.0, still_s=1.7, oscillation_s=35.5,
                       ramp_s=14.8)

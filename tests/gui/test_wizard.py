@@ -193,8 +193,22 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     assert best.duration_s < seed.law.duration_s
     # Both plans side by side in the table: durations, then the predicted sigmas.
     first = [procedures.table.item(0, c).text() for c in range(5)]
-    assert first[3].endswith(f"= {comparison.seed.law.duration_s:.1f}") and first[4].endswith(f"= {best.duration_s:.1f}")
+    assert first[3].endswith(f"= {comparison.seed.law.duration_s:.1f}")
+    assert first[4].endswith(f"= {best.duration_s:.1f}")
     # The stand ran that profile: its duration, and its swing of lambda1 rather than the seed's 360 deg.
     run = controller.session.runs["dynamic"]
     assert run.t[-1] == pytest.approx(best.duration_s, abs=2.0 / rate)
     assert np.abs(run.angles_rad[:, 0]).max() == pytest.approx(best.A1_rad, abs=np.radians(0.5))
+
+
+def test_the_search_for_the_shortest_plan_can_be_aborted(qtbot, window):
+    controller = window.controller
+    assert controller.connect_devices()
+    procedures = window.wizard.page_by_name("procedures")
+    procedures.search_population = 5  # the first generation before the first look at the abort: small
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        qtbot.mouseClick(procedures.search_button, Qt.LeftButton)
+        controller.abort()
+    assert blocker.args == ["shortest plan", False, "aborted"]
+    assert procedures.comparison is None and not procedures.use_shortest.isEnabled()
+    assert procedures.plans()[1] == procedures.seed_law()

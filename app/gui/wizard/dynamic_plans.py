@@ -84,7 +84,7 @@ class PlanComparison:
 
 def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortest: PlanResult | None = None,
                   *, search: bool = False, rng: np.random.Generator | None = None, iterations: int = 20,
-                  population: int = 10) -> PlanComparison:
+                  population: int = 10, should_stop=None) -> PlanComparison:
     """The seed's law as set, and the shortest plan: searched when `search`, else the one given
     (re-evaluated, since the rate, noise or level reading may have changed).
 
@@ -107,7 +107,7 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
         shortest = optimise_plan(conditions.config(seed_law), wanted, CONFIDENCE, conditions.limits,
                                  max_oscillation_s=MAX_SEARCH_OSCILLATION_S, level_sigma_arcmin=sigma,
                                  rng=np.random.default_rng(0) if rng is None else rng,
-                                 max_iterations=iterations, population=population)
+                                 max_iterations=iterations, population=population, should_stop=should_stop)
     if shortest is None:
         return PlanComparison(dropped, seed_text, seed, None, None)
     return PlanComparison(dropped, seed_text, seed, *evaluate(shortest.law))

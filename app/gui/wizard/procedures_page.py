@@ -197,8 +197,9 @@ class ProceduresPage(StepPage):
             return
         seed_law, iterations, population = self.seed_law(), self.search_iterations, self.search_population
         self.checked = False
-        self.run_job("shortest plan", lambda listener: compare_plans(
-            conditions, seed_law, search=True, iterations=iterations, population=population), self._take_shortest)
+        self.run_job("shortest plan", lambda listener: compare_plans(  # abortable: the worker reports it
+            conditions, seed_law, search=True, iterations=iterations, population=population,
+            should_stop=listener.should_stop), self._take_shortest)
 
     def _take_shortest(self, comparison: PlanComparison) -> None:
         self.comparison = comparison
