@@ -27,6 +27,14 @@ DEFAULT_LIMITS = StandLimits(peak_rate_rad_s=90 * DEG, peak_acc_rad_s2=120 * DEG
 MAX_BACKLOG_S = 30.0
 
 
+def due_samples(next_index: int, t0_s: float, rate_hz: float, now: float):
+    """(indices, times) of a stream's samples k >= next_index at t0_s + k / rate_hz that are
+    due by `now`, skipping what lies more than MAX_BACKLOG_S behind; both empty if none is due."""
+    last = int(np.floor((now - t0_s) * rate_hz))
+    k = np.arange(max(next_index, last - int(MAX_BACKLOG_S * rate_hz)), last + 1)
+    return k, t0_s + k / rate_hz
+
+
 class SimClock:
     """Simulated seconds since creation: the monotonic wall clock times time_scale."""
 

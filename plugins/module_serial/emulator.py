@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig
+from plugins.emulation.rig import EmulatedRig, due_samples
 
 from . import protocol as p
 
@@ -77,15 +77,12 @@ class ModuleSerialEmulator:
         return p.encode_ack(frame.type)
 
     def _write_samples(self, now: float) -> None:
-        last = int(np.floor((now - self._t0) * self.rate_hz))
-        first = max(self._seq, last - int(MAX_BACKLOG_S * self.rate_hz))
-        if last < first:
+        k, t = due_samples(self._seq, self._t0, self.rate_hz, now)
+        if not len(k):
             return
-        k = np.arange(first, last + 1)
-        t = self._t0 + k / self.rate_hz
         counts = np.round(self.rig.virtual.outputs(t) * (1e6 / self.lsb_nV)).astype(np.int64)
         frames = [p.encode_sample(int(kk), float(tt), c) for kk, tt, c in zip(k, t, counts)]
-        self._seq = last + 1
+        self._seq = int(k[-1]) + 1
         for i in range(min(self._corrupt, len(frames))):
             frames[i] = frames[i][:-1] + bytes([frames[i][-1] ^ 0xFF])
         self._corrupt -= min(self._corrupt, len(frames))

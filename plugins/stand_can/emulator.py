@@ -12,7 +12,7 @@ import can
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig, Rejected
+from plugins.emulation.rig import EmulatedRig, Rejected, due_samples
 
 from . import protocol as p
 
@@ -119,12 +119,9 @@ class StandCanEmulator:
         return p.encode_param_reply(self.node, request.index, request.sub, p.ST_OK, request.value)
 
     def _write_telemetry(self, now: float) -> None:
-        last = int(np.floor((now - self._t0) * self._rate_hz))
-        first = max(self._seq, last - int(MAX_BACKLOG_S * self._rate_hz))
-        if last < first:
+        k, t = due_samples(self._seq, self._t0, self._rate_hz, now)
+        if not len(k):
             return
-        k = np.arange(first, last + 1)
-        t = self._t0 + k / self._rate_hz
         readings = np.degrees(self.rig.virtual.angle_readings(t))
         for kk, tt, r in zip(k, t, readings):
             state = self.rig.stand.state(float(tt))
@@ -134,4 +131,4 @@ class StandCanEmulator:
                 l1 = p.CanFrame(l1.arbitration_id, l1.data[:7])
             self._send(l1)
             self._send(p.encode_angle(self.node, 1, int(kk), float(r[1])))
-        self._seq = last + 1
+        self._seq = int(k[-1]) + 1

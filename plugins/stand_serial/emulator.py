@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from plugins.api import ProtocolError
-from plugins.emulation.rig import MAX_BACKLOG_S, EmulatedRig, Rejected
+from plugins.emulation.rig import EmulatedRig, Rejected, due_samples
 
 from . import protocol as p
 
@@ -104,18 +104,14 @@ class StandSerialEmulator:
             return p.encode_err(name, REJECTION_CODES[exc.kind], str(exc))
 
     def _write_telemetry(self, now: float) -> None:
-        first = self._seq
-        last = int(np.floor((now - self._stream_t0) * self._rate_hz))
-        first = max(first, last - int(MAX_BACKLOG_S * self._rate_hz))
-        if last < first:
+        k, t = due_samples(self._seq, self._stream_t0, self._rate_hz, now)
+        if not len(k):
             return
-        k = np.arange(first, last + 1)
-        t = self._stream_t0 + k / self._rate_hz
         readings = np.degrees(self.rig.virtual.angle_readings(t))
         stand = self.rig.stand
         lines = [p.encode_telemetry(int(kk), float(tt), float(r[0]), float(r[1]), stand.state(float(tt)))
                  for kk, tt, r in zip(k, t, readings)]
-        self._seq = last + 1
+        self._seq = int(k[-1]) + 1
         if self._corrupt:
             for line in lines:
                 self._write(line)
