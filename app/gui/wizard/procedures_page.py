@@ -6,6 +6,8 @@ the table shows both side by side, and the chosen one is what the run step execu
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView,
@@ -148,8 +150,9 @@ class ProceduresPage(StepPage):
         devices = self.devices()
         if devices is None:
             return None
-        return PlanningConditions(self.controller.settings, devices.stand.limits, devices.module.sample_rate_hz,
-                                  self._measured_noise_mg())
+        # A copy of the settings: the worker reads them while this page may set the plans.
+        return PlanningConditions(replace(self.controller.settings), devices.stand.limits,
+                                  devices.module.sample_rate_hz, self._measured_noise_mg())
 
     def _check_plans(self) -> None:
         static, dynamic = self.plans()
