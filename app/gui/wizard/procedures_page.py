@@ -19,8 +19,8 @@ from estimator.trajectory import HarmonicLaw, StaticPlan
 from ..comparison import requirement_for
 from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin
-from .dynamic_plans import CONFIDENCE, PlanComparison, PlanningConditions, compare_plans, describe_law, \
-    level_sigma, planning_config
+from .dynamic_plans import CONFIDENCE, MAX_SEARCH_OSCILLATION_S, PlanComparison, PlanningConditions, \
+    compare_plans, describe_law, level_sigma, planning_config
 
 MAX_OSCILLATION_S = 600.0
 FAIL_COLOUR = QColor("#b00020")
@@ -215,8 +215,11 @@ class ProceduresPage(StepPage):
         self.shortest_label.setText(f"{describe_law(best.law)}; {verdict}")
         self._fill_table(comparison)
         self.checked = False
-        self.set_check(f"shortest plan found: {best.law.duration_s:.1f} s against the seed's law's "
-                       f"{comparison.seed.law.duration_s:.1f} s; now press Check plans", None)
+        found = ("shortest plan found" if best.met else
+                 f"no motion within the stand's limits meets the requirement in {MAX_SEARCH_OSCILLATION_S:.0f} s of "
+                 "oscillation; the best reachable")
+        self.set_check(f"{found}: {best.law.duration_s:.1f} s against the seed's law's "
+                       f"{comparison.seed.law.duration_s:.1f} s; now press Check plans", None if best.met else False)
 
     def _measured_noise_mg(self) -> float:
         check = getattr(self.wizard().page_by_name("connect"), "result", None)
