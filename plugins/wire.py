@@ -1,6 +1,7 @@
 """Machinery the wire-protocol drivers share: opening a pyserial URL, a reader thread
-whose transport errors always reach the caller, sequence-gap counting, and the buffer a
-stream of readings lands in between two reads.
+whose transport errors always reach the caller, a serial link that waits for each
+command's reply, sequence-gap counting, and the buffer a stream of readings lands in
+between two reads.
 
 Time stamps: the drivers stamp each reading with the DEVICE's time (the stand's
 telemetry time, the module's sample time), not the host's arrival time: at 75 deg/s a
@@ -85,6 +86,52 @@ class ByteReader:
         self._stopping.set()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
+
+
+class SerialLink:
+    """A driver's side of a serial line: the port on a pyserial URL, the ByteReader that
+    hands its bytes to on_bytes, and commands written one at a time, each waiting for its
+    reply. A transport error fails the driver's stream and the waiting command alike."""
+
+    def __init__(self, url: str, baudrate: int, device: str, on_bytes, stream: StreamBuffer,
+                 open_port=open_serial_url):
+        self.url, self.baudrate, self.device = url, baudrate, device
+        self.replies = Replies()
+        self._on_bytes, self._stream = on_bytes, stream
+        self._open_port = open_port  # (url, baudrate, device name) -> a pyserial port
+        self._port = None
+        self._reader: ByteReader | None = None
+        self._command_lock = threading.Lock()
+
+    @property
+    def is_open(self) -> bool:
+        return self._port is not None
+
+    def open(self) -> None:
+        self._port = self._open_port(self.url, self.baudrate, self.device)
+        self._reader = ByteReader(self._port, self._on_bytes, self._on_error, f"{self.device} reader")
+        self._reader.start()
+
+    def close(self) -> None:
+        self._reader.stop()
+        self._port.close()
+        self._port = None
+
+    def exchange(self, data: bytes, matches, what: str, timeout_s: float, refuse: DeviceError | None = None):
+        """Writes data and returns the first reply for which matches(reply) holds; on an open
+        link, `refuse` (the driver's stream error that forbids commands) is raised instead."""
+        if self._port is None:
+            raise DeviceDisconnected(f"{self.device}: not open")
+        if refuse is not None:
+            raise refuse
+        with self._command_lock:
+            write_port(self._port, data, self.device)
+            return self.replies.wait(matches, timeout_s, f"{self.device} {what}")
+
+    def _on_error(self, exc: Exception) -> None:
+        error = link_error(self.device, self.url, exc)
+        self._stream.fail(error)
+        self.replies.put(error)
 
 
 class Replies:

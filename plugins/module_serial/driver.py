@@ -2,12 +2,10 @@
 from __future__ import annotations
 
 import logging
-import threading
 
 from plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
     OutputBlock, ProtocolError
-from plugins.wire import ByteReader, DeviceTimeSync, Replies, SequenceCounter, StreamBuffer, link_error, \
-    open_serial_url, write_port
+from plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
 
@@ -37,23 +35,17 @@ class SerialModule(AccelerometerModule):
         self.sample_rate_hz = float("nan")  # read from the module by open()
         self._mV_per_count = float("nan")
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
-        self._open_port = open_port  # (url, baudrate, device name) -> a pyserial port
-        self._port = None
-        self._reader: ByteReader | None = None
-        self._replies = Replies()
-        self._command_lock = threading.Lock()
         self._decoder = p.FrameDecoder()
         self._seq = SequenceCounter(2**32)
         self._samples = StreamBuffer(3, name)
+        self._link = SerialLink(url, baudrate, name, self._on_bytes, self._samples, open_port)
 
     @property
     def corrupt_frames(self) -> int:
         return self._decoder.corrupt
 
     def open(self) -> None:
-        self._port = self._open_port(self.url, self.baudrate, self.name)
-        self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
-        self._reader.start()
+        self._link.open()
         try:
             if self.requested_rate_hz is not None:
                 self._command(p.encode_set_rate(self.requested_rate_hz), p.SET_RATE)
@@ -70,16 +62,14 @@ class SerialModule(AccelerometerModule):
         self._mV_per_count = info.lsb_nV * 1e-6
 
     def close(self) -> None:
-        if self._port is None:
+        if not self._link.is_open:
             return
         if self._samples.error is None and self._samples.expecting:
             try:
                 self.stop()
             except DeviceError as exc:
                 log.info("%s: could not stop the stream on close: %s", self.name, exc)
-        self._reader.stop()
-        self._port.close()
-        self._port = None
+        self._link.close()
 
     def start(self) -> None:
         self._seq.reset()
@@ -107,13 +97,9 @@ class SerialModule(AccelerometerModule):
                               f"{p.ACK_STATUS.get(status, f'status {status}')}")
 
     def _send(self, frame: bytes, matches, what: str) -> p.Frame:
-        if self._port is None:
-            raise DeviceDisconnected(f"{self.name}: not open")
-        if isinstance(self._samples.error, DeviceDisconnected):
-            raise self._samples.error
-        with self._command_lock:
-            write_port(self._port, frame, self.name)
-            return self._replies.wait(matches, self.timeout_s, f"{self.name} {what}")
+        error = self._samples.error
+        refuse = error if isinstance(error, DeviceDisconnected) else None  # a fault still lets STOP through
+        return self._link.exchange(frame, matches, what, self.timeout_s, refuse)
 
     def _on_bytes(self, data: bytes) -> None:
         self._samples.touch()
@@ -122,7 +108,7 @@ class SerialModule(AccelerometerModule):
             if frame.type == p.SAMPLE:
                 self._on_sample(frame)
             else:
-                self._replies.put(frame)
+                self._link.replies.put(frame)
         if self._decoder.corrupt > corrupt_before and self._decoder.corrupt > self.max_corrupt_frames:
             self._samples.fail(ProtocolError(
                 f"{self.name}: frame with a bad CRC from the module ({self._decoder.corrupt} so far, "
@@ -137,8 +123,3 @@ class SerialModule(AccelerometerModule):
         lost = self._seq.feed(sample.seq)
         if lost is not None:
             self._samples.append(self._time.to_host(sample.t_s), sample.counts, lost)
-
-    def _on_link_error(self, exc: Exception) -> None:
-        error = link_error(self.name, self.url, exc)
-        self._samples.fail(error)
-        self._replies.put(error)

@@ -2,15 +2,13 @@
 from __future__ import annotations
 
 import logging
-import threading
 
 import numpy as np
 
 from estimator.trajectory import Trajectory
 from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandStatus
-from plugins.wire import ByteReader, DeviceTimeSync, Replies, SequenceCounter, StreamBuffer, link_error, \
-    open_serial_url, write_port
+from plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
 
@@ -33,21 +31,15 @@ class SerialStand(Stand):
         self.limits = None  # read from the stand by open()
         self.corrupt_lines = 0
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
-        self._open_port = open_port  # (url, baudrate, device name) -> a pyserial port
-        self._port = None
-        self._reader: ByteReader | None = None
-        self._replies = Replies()
-        self._command_lock = threading.Lock()
         self._pending = b""
         self._seq = SequenceCounter(p.MAX_SEQ)
         self._angles = StreamBuffer(2, name)
+        self._link = SerialLink(url, baudrate, name, self._on_bytes, self._angles, open_port)
 
     # --- Stand API ---
 
     def open(self) -> None:
-        self._port = self._open_port(self.url, self.baudrate, self.name)
-        self._reader = ByteReader(self._port, self._on_bytes, self._on_link_error, f"{self.name} reader")
-        self._reader.start()
+        self._link.open()
         try:
             ident = self._command("ID").fields
             self.info = DeviceInfo("stand", PLUGIN, ident.get("model", ""), ident.get("serial", ""),
@@ -60,7 +52,7 @@ class SerialStand(Stand):
             raise
 
     def close(self) -> None:
-        if self._port is None:
+        if not self._link.is_open:
             return
         if self._angles.error is None and self._angles.expecting:
             try:
@@ -68,9 +60,7 @@ class SerialStand(Stand):
             except DeviceError as exc:
                 log.info("%s: could not stop the telemetry on close: %s", self.name, exc)
         self._angles.expect(False)
-        self._reader.stop()
-        self._port.close()
-        self._port = None
+        self._link.close()
 
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         self.limits.check_position(lambda1_rad, lambda2_rad)
@@ -115,14 +105,9 @@ class SerialStand(Stand):
         return self._send_and_wait(p.encode_command(name, *args), name, check_stream)
 
     def _send_and_wait(self, line: bytes, name: str, check_stream: bool = True) -> p.Reply:
-        if self._port is None:
-            raise DeviceDisconnected(f"{self.name}: not open")
         error = self._angles.error
-        if error is not None and (check_stream or isinstance(error, DeviceDisconnected)):
-            raise error
-        with self._command_lock:
-            write_port(self._port, line, self.name)
-            reply = self._replies.wait(lambda r: r.command == name, self.timeout_s, f"{self.name} {name}")
+        refuse = error if check_stream or isinstance(error, DeviceDisconnected) else None
+        reply = self._link.exchange(line, lambda r: r.command == name, name, self.timeout_s, refuse)
         if not reply.ok:
             text = f"{self.name}: {name} refused: {reply.code} {reply.message or p.ERROR_CODES.get(reply.code, '')}"
             raise (LimitError if reply.code in p.LIMIT_ERRORS else DeviceError)(text)
@@ -151,12 +136,7 @@ class SerialStand(Stand):
             if lost is not None:
                 self._angles.append(self._time.to_host(message.t_s), message.angles_deg, lost)
         elif isinstance(message, p.Reply):
-            self._replies.put(message)
+            self._link.replies.put(message)
         else:
             text = message.message or p.FAULT_CODES.get(message.code, "unknown fault")
             self._angles.fail(DeviceError(f"{self.name}: the stand reports fault {message.code}: {text}"))
-
-    def _on_link_error(self, exc: Exception) -> None:
-        error = link_error(self.name, self.url, exc)
-        self._angles.fail(error)
-        self._replies.put(error)

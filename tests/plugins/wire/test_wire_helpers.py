@@ -1,11 +1,12 @@
-"""plugins/wire.py: the shared device clock offset, sequence gaps and the stream buffer."""
+"""plugins/wire.py: the shared device clock offset, sequence gaps, the stream buffer and the serial link."""
 import time
 
 import numpy as np
 import pytest
+import serial
 
 from plugins.api import DeviceContext, DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
-from plugins.wire import DeviceTimeSync, Replies, SequenceCounter, StreamBuffer, device_time_sync
+from plugins.wire import DeviceTimeSync, Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
 
 
 def test_one_offset_for_every_device_of_a_context():
@@ -65,3 +66,44 @@ def test_replies_skip_what_does_not_match_and_raise_a_link_error():
         replies.wait(lambda r: True, 0.1, "x")
     with pytest.raises(DeviceTimeout, match="x: no reply within 0.05 s"):
         replies.wait(lambda r: True, 0.05, "x")
+
+
+class EchoPort:
+    """A loop:// port (what is written comes back) that can be unplugged."""
+
+    def __init__(self, *_):
+        self.port, self.unplugged = serial.serial_for_url("loop://", timeout=0.02), False
+
+    def read(self, size):
+        if self.unplugged:
+            raise serial.SerialException("device reports readiness to read but returned no data")
+        return self.port.read(size)
+
+    def write(self, data):
+        return self.port.write(data)
+
+    def close(self):
+        self.port.close()
+
+
+def test_a_serial_link_waits_for_its_reply_and_a_lost_link_fails_the_stream_and_the_wait():
+    stream, ports = StreamBuffer(1, "dev"), []
+    link = SerialLink("loop://", 9600, "dev", lambda data: link.replies.put(data), stream,
+                      open_port=lambda *a: ports.append(EchoPort()) or ports[-1])
+    with pytest.raises(DeviceDisconnected, match="dev: not open"):
+        link.exchange(b"PING", lambda r: True, "PING", 0.5)
+    link.open()
+    try:
+        assert link.is_open
+        assert link.exchange(b"PING", lambda r: r == b"PING", "PING", 2.0) == b"PING"  # the echo is the reply
+        with pytest.raises(DeviceTimeout, match="dev PONG: no reply within 0.1 s"):
+            link.exchange(b"PING", lambda r: r == b"PONG", "PONG", 0.1)
+        with pytest.raises(DeviceError, match="refused first"):
+            link.exchange(b"PING", lambda r: True, "PING", 0.5, refuse=DeviceError("refused first"))
+        ports[-1].unplugged = True
+        with pytest.raises(DeviceDisconnected, match="dev: the link to loop:// is gone"):
+            link.exchange(b"PING", lambda r: False, "PING", 2.0)
+        assert isinstance(stream.error, DeviceDisconnected)
+    finally:
+        link.close()
+    assert not link.is_open
