@@ -5,27 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from estimator.model import MISALIGNMENT_NAMES
+from estimator.deviation import Nominal, deviation, deviation_sigma
 from estimator.requirements import StandRequirements
 from estimator.results import CalibrationResult
 
-from .presentation import DISPLAYED, LABELS, UNITS, Nominal, sigma_to_display, to_display
+from .presentation import DISPLAYED, LABELS, UNITS
 
 AXES = "xyz"
-
-
-def requirement_for(name: str, requirement: StandRequirements) -> float | None:
-    """The required 1-sigma test accuracy of a parameter in report units; None for the
-    stand's own errors, which the requirement does not bound."""
-    if name.startswith("W0_"):
-        return requirement.dW0_mg
-    if name.startswith("K_") and len(name) == 3:
-        return requirement.dK_percent
-    if name in MISALIGNMENT_NAMES:
-        return requirement.dalpha_arcmin
-    if name.startswith("dR_"):
-        return requirement.dR_mm
-    return None
 
 
 @dataclass(frozen=True)
@@ -55,9 +41,9 @@ def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequire
     for name in DISPLAYED:
         if name not in values:
             continue
-        value = to_display(name, values[name], nominal)
-        sigma = sigma_to_display(name, sigmas.get(name), nominal)
-        limit = requirement_for(name, requirement)
+        value = deviation(name, values[name], nominal)
+        sigma = deviation_sigma(name, sigmas.get(name), nominal)
+        limit = requirement.required(name)
         passed = None
         if value is not None and sigma is not None and limit is not None:
             passed = sigma <= limit

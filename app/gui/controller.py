@@ -14,6 +14,7 @@ from typing import Callable
 from PySide6.QtCore import QObject, Signal
 
 from app.recording.recorder import Recorder
+from estimator.deviation import Nominal
 from estimator.dynamic import DynamicCalibrator
 from estimator.requirements import StandRequirements, stand_requirements
 from estimator.results import CalibrationResult
@@ -26,7 +27,6 @@ from .devices import ConnectedDevices
 from .estimate_history import EstimateHistory
 from .jobs import acquire_profile
 from .live_buffer import LiveBuffer
-from .presentation import Nominal
 from .profile import DeviceChoice, Profile
 from .workers import WorkerThread
 

@@ -11,7 +11,9 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor
 
-from .presentation import GROUPS, LABELS, Nominal, sigma_to_display, to_display
+from estimator.deviation import Nominal, deviation, deviation_sigma
+
+from .presentation import GROUPS, LABELS
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
@@ -199,8 +201,8 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 if name not in index:
                     continue
                 centre, upper, lower = self.curves[name]
-                v = _column_to_display(name, values[:, index[name]], nominal, to_display)
-                s = _column_to_display(name, sigma[:, index[name]], nominal, sigma_to_display)
+                v = _column_to_display(name, values[:, index[name]], nominal, deviation)
+                s = _column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
                 finite = np.isfinite(v)
                 centre.setData(t[finite], v[finite])
                 band = finite & np.isfinite(s)
@@ -225,7 +227,7 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         self._truths = {}
         for title, names in GROUPS.items():
             for name, colour in zip(names, _colours(len(names))):
-                value = to_display(name, truth.get(name), nominal)
+                value = deviation(name, truth.get(name), nominal)
                 if value is None:
                     continue
                 self._truths[name] = (value,)

@@ -5,10 +5,7 @@ dK in %, dW0 in mg (METHOD.md section 3). Angles stay in arcmin, dR in mm.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from estimator.model import MISALIGNMENT_NAMES
-from estimator.runfile import RunMeta
 
 AXES = "xyz"
 
@@ -32,40 +29,6 @@ UNITS = {**{f"W0_{a}": "mg" for a in AXES}, **{f"K_{a}": "%" for a in AXES},
          **{f"dR_{a}": "mm" for a in AXES}}
 
 DISPLAYED = tuple(name for names in GROUPS.values() for name in names)
-
-
-@dataclass(frozen=True)
-class Nominal:
-    K_mV_per_g: tuple[float, float, float] = (174.0, 174.0, 174.0)
-    W0_mV: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
-
-    @classmethod
-    def of(cls, meta: RunMeta) -> "Nominal":
-        return cls(tuple(meta.K_nominal_mV_per_g), tuple(meta.W0_nominal_mV))
-
-
-def to_display(name: str, value: float | None, nominal: Nominal) -> float | None:
-    """A flat value in report units: dK %, dW0 mg; others unchanged."""
-    if value is None:
-        return None
-    if name.startswith("K_") and len(name) == 3:
-        k = nominal.K_mV_per_g[AXES.index(name[2])]
-        return (value / k - 1.0) * 100.0
-    if name.startswith("W0_"):
-        i = AXES.index(name[3])
-        return (value - nominal.W0_mV[i]) / nominal.K_mV_per_g[i] * 1e3
-    return value
-
-
-def sigma_to_display(name: str, sigma: float | None, nominal: Nominal) -> float | None:
-    """A 1-sigma in report units (a scale, so no offset)."""
-    if sigma is None:
-        return None
-    if name.startswith("K_") and len(name) == 3:
-        return sigma / nominal.K_mV_per_g[AXES.index(name[2])] * 100.0
-    if name.startswith("W0_"):
-        return sigma / nominal.K_mV_per_g[AXES.index(name[3])] * 1e3
-    return sigma
 
 
 def format_value(value: float | None, sigma: float | None = None, digits: int = 3) -> str:

@@ -4,11 +4,12 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
+from estimator.deviation import Nominal
 from estimator.requirements import StandRequirements
 from estimator.results import CalibrationResult
 
 from .comparison import comparison_rows, judge, lever_arm_check, overall
-from .presentation import LABELS, UNITS, Nominal, format_value
+from .presentation import LABELS, UNITS, format_value
 
 PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
 METHOD_ORDER = ("static", "scalar", "dynamic", "truth")

@@ -13,12 +13,13 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QFormLayout, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QSpinBox, QTableWidget, QTableWidgetItem, QVBoxLayout)
 
+from estimator.deviation import Nominal, deviation
 from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
 from estimator.simulate import Truth, preset, triad_from_deviations, with_overrides
 from estimator.trajectory import HarmonicLaw, StaticPlan
 from plugins.registry import DEVICE_KINDS
 
-from .presentation import AXES, DISPLAYED, LABELS, UNITS, Nominal, to_display
+from .presentation import AXES, DISPLAYED, LABELS, UNITS
 from .profile import DeviceChoice
 from .wizard.common import spin
 
@@ -93,7 +94,7 @@ class VirtualLabDialog(QDialog):
                 item.setFlags(item.flags() & ~Qt.ItemIsEditable)
             label.setData(Qt.UserRole, name)
             self.truth_table.setItem(row, 0, label)
-            self.truth_table.setItem(row, 1, QTableWidgetItem(f"{to_display(name, truth[name], nominal):.3f}"))
+            self.truth_table.setItem(row, 1, QTableWidgetItem(f"{deviation(name, truth[name], nominal):.3f}"))
             self.truth_table.setItem(row, 2, unit)
 
     def table_values(self) -> dict[str, float]:

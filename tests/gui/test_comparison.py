@@ -2,7 +2,7 @@
 import pytest
 
 from app.gui.comparison import comparison_rows, judge, lever_arm_check, overall
-from app.gui.presentation import Nominal
+from estimator.deviation import Nominal
 from estimator.requirements import stand_requirements
 from estimator.results import CalibrationResult, ParameterSet
 

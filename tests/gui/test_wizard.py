@@ -1,5 +1,4 @@
 """The wizard end to end on the simulated devices in instant mode: static, dynamic, both."""
-import json
 
 import numpy as np
 import pytest

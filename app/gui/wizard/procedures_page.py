@@ -16,7 +16,6 @@ from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, 
 from estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
 from estimator.trajectory import HarmonicLaw, StaticPlan
 
-from ..comparison import requirement_for
 from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin
 from .dynamic_plans import CONFIDENCE, MAX_SEARCH_OSCILLATION_S, PlanComparison, PlanningConditions, \
@@ -248,7 +247,7 @@ class ProceduresPage(StepPage):
         requirement = self.controller.settings.requirement()
         out = []
         for name in DISPLAYED:
-            limit = requirement_for(name, requirement)
+            limit = requirement.required(name)
             if limit is not None and name in plan.bound.names:
                 value = plan.bound.deviation_sigma(name)
                 if value is None or value > limit:
@@ -288,7 +287,7 @@ class ProceduresPage(StepPage):
                                                 f"({p.ratios[p.binding]:.2f} of its limit)")))
         requirement = self.controller.settings.requirement()
         for name in DISPLAYED:
-            limit = requirement_for(name, requirement)
+            limit = requirement.required(name)
             if limit is None and name not in comparison.seed.bound.names:
                 continue
 
