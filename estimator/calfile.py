@@ -13,7 +13,6 @@ removes it by fixed-point iteration. See docs/calibration-file.md.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .jsonfile import read_json, write_json
 from .model import MISALIGNMENT_NAMES, TriadParams
 from .results import CalibrationResult, ResultFileError
 from .trajectory import STATIC_PLANS
@@ -172,18 +172,8 @@ class CalibrationFile:
             raise ResultFileError(f"{where}: {exc}") from None
 
     def save(self, path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=2) + "\n")
-        return path
+        return write_json(path, self.to_json())
 
     @classmethod
     def load(cls, path) -> "CalibrationFile":
-        path = Path(path)
-        if not path.exists():
-            raise ResultFileError(f"{path}: no such file")
-        try:
-            doc = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ResultFileError(f"{path.name}: not valid JSON ({exc})") from None
-        return cls.from_json(doc, path.name)
+        return cls.from_json(read_json(path, ResultFileError), Path(path).name)

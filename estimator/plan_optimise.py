@@ -14,7 +14,6 @@ StaticPlan in degrees and seconds, so that stand plugins and the wizard can run 
 """
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -25,6 +24,7 @@ from scipy.optimize import differential_evolution
 
 from .crlb import CramerRaoBound, STAND_NAMES, bound_in_report_units, cramer_rao, level_information, \
     output_jacobian, parameter_names
+from .jsonfile import read_json, write_json
 from .model import DEG, MISALIGNMENT_NAMES
 from .results import AXES
 from .simulate import SimulationConfig
@@ -351,16 +351,8 @@ def trajectory_from_motion_profile(doc: dict, where: str = "profile") -> Traject
 
 
 def load_motion_profile(path) -> Trajectory:
-    path = Path(path)
-    if not path.exists():
-        raise PlanError(f"{path}: no such file")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PlanError(f"{path.name}: not valid JSON ({exc})") from None
-    return trajectory_from_motion_profile(doc, path.name)
+    return trajectory_from_motion_profile(read_json(path, PlanError), Path(path).name)
 
 
 def save_motion_profile(path, trajectory: Trajectory, **extra) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(motion_profile_to_json(trajectory, **extra), indent=2) + "\n")
+    write_json(path, motion_profile_to_json(trajectory, **extra))

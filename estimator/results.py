@@ -3,13 +3,13 @@ METHOD.md section 8. A value a method cannot observe is None (JSON null), never 
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from .jsonfile import read_json, write_json
 from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, TriadParams
 
 RESULT_FORMAT = "accel-triad-result/1"
@@ -172,19 +172,11 @@ class CalibrationResult:
         )
 
     def save(self, path) -> None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(self.to_json(), indent=2) + "\n")
+        write_json(path, self.to_json())
 
     @classmethod
     def load(cls, path) -> "CalibrationResult":
-        path = Path(path)
-        if not path.exists():
-            raise ResultFileError(f"{path}: no such file")
-        try:
-            doc = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ResultFileError(f"{path.name}: not valid JSON ({exc})") from None
-        return cls.from_json(doc, path.name)
+        return cls.from_json(read_json(path, ResultFileError), Path(path).name)
 
     def triad(self) -> TriadParams:
         """The estimated sensor model, with unobservable angles taken as zero."""

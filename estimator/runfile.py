@@ -8,12 +8,13 @@ file, the row or key and what is wrong.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .jsonfile import read_json, write_json
 
 RUN_FORMAT = "accel-triad-run/1"
 CSV_HEADER = ("t_s", "lambda1_deg", "lambda2_deg", "wx_mV", "wy_mV", "wz_mV")
@@ -104,7 +105,7 @@ def write_run(csv_path, run: RunData) -> None:
             np.savetxt(out, table, fmt=["%.6f", "%.9f", "%.9f", "%.6f", "%.6f", "%.6f"], delimiter=",")
         else:
             np.savetxt(out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
-    sidecar_path(csv_path).write_text(json.dumps(run.meta.to_json(), indent=2) + "\n")
+    write_json(sidecar_path(csv_path), run.meta.to_json())
 
 
 def read_run(csv_path) -> RunData:
@@ -118,12 +119,7 @@ def read_run(csv_path) -> RunData:
 
 def read_meta(json_path: Path) -> RunMeta:
     name = json_path.name
-    if not json_path.exists():
-        raise RunFileError(f"{json_path}: missing sidecar (the run's JSON file with the same stem)")
-    try:
-        doc = json.loads(json_path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RunFileError(f"{name}: not valid JSON ({exc})") from None
+    doc = read_json(json_path, RunFileError, missing="missing sidecar (the run's JSON file with the same stem)")
     if not isinstance(doc, dict):
         raise RunFileError(f"{name}: the sidecar must be a JSON object")
     if doc.get("format") != RUN_FORMAT:
