@@ -224,28 +224,29 @@ class StreamBuffer:
     DeviceTimeout (the device stopped answering).
     """
 
-    def __init__(self, width: int, device: str, max_rows: int = 200_000):
+    def __init__(self, width: int, device: str, max_rows: int = 200_000, watchdog_clock=time.monotonic):
         self._width, self._device, self._max_rows = width, device, max_rows
+        self._now = watchdog_clock  # real time: the context's clock may run at an emulator's pace
         self._lock = threading.Lock()
         self._t: list[float] = []
         self._rows: list = []
         self._lost = 0
         self.error: DeviceError | None = None
-        self._last_rx = time.monotonic()
+        self._last_rx = self._now()
         self.expecting = False
 
     def touch(self) -> None:
         """Something arrived from the device: it is alive."""
-        self._last_rx = time.monotonic()
+        self._last_rx = self._now()
 
     def expect(self, on: bool) -> None:
         with self._lock:
             self.expecting = on
-            self._last_rx = time.monotonic()
+            self._last_rx = self._now()
 
     def append(self, t: float, row, lost: int = 0) -> None:
         with self._lock:
-            self._last_rx = time.monotonic()
+            self._last_rx = self._now()
             if self.error is not None:  # the stream ended with its error; what follows is not kept
                 return
             if len(self._t) >= self._max_rows:  # nobody reads: drop the oldest, count them as lost
@@ -267,13 +268,13 @@ class StreamBuffer:
         with self._lock:
             if not isinstance(self.error, DeviceDisconnected):
                 self.error = None
-                self._last_rx = time.monotonic()
+                self._last_rx = self._now()
 
     def take(self, silence_s: float):
         """(t (n,), rows (n, width), lost) since the last take; raises the stream's error once drained."""
         with self._lock:
             if (self.error is None and self.expecting
-                    and time.monotonic() - self._last_rx > silence_s):
+                    and self._now() - self._last_rx > silence_s):
                 self.error = DeviceTimeout(f"{self._device}: nothing received for {silence_s:g} s "
                                            f"(the device stopped answering)")
             t, rows, lost = self._t, self._rows, self._lost

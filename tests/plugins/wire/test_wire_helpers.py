@@ -1,12 +1,10 @@
 """plugins/wire.py: the shared device clock offset, sequence gaps, the stream buffer and the serial link."""
-import time
-
 import numpy as np
 import pytest
 import serial
 
 from plugins.api import DeviceContext, DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
-from plugins.wire import DeviceTimeSync, Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
+from plugins.wire import Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
 
 
 def test_one_offset_for_every_device_of_a_context():
@@ -45,10 +43,12 @@ def test_the_buffer_hands_over_everything_before_its_error():
 
 
 def test_silence_while_expecting_data_is_a_timeout_and_a_cleared_fault_resumes():
-    buffer = StreamBuffer(3, "dev")
+    now = [100.0]
+    buffer = StreamBuffer(3, "dev", watchdog_clock=lambda: now[0])
     assert buffer.take(silence_s=0.0)[0].shape == (0,)  # not expecting: no timeout
     buffer.expect(True)
-    time.sleep(0.02)  # real time is what the watchdog measures
+    assert buffer.take(silence_s=0.01)[0].shape == (0,)  # silent, but not for long yet
+    now[0] += 0.02
     with pytest.raises(DeviceTimeout, match="dev: nothing received for 0.01 s"):
         buffer.take(silence_s=0.01)
     buffer.clear_error()
