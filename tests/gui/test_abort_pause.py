@@ -42,24 +42,20 @@ def test_abort_mid_run(qtbot, window):
 def test_pause_holds_the_run_until_resumed(qtbot, window):
     c = prepared(window)
     progress = []
-
-    def pause_once(what, elapsed, total):
-        progress.append(elapsed)
-        if len(progress) == 2:
-            window.run_panel.pause.setChecked(True)
-
-    c.progress.connect(pause_once)
+    c.progress.connect(lambda what, elapsed, total: progress.append(elapsed))
     assert c.run_procedures(("dynamic",))
-    qtbot.waitUntil(lambda: len(progress) >= 2, timeout=10_000)
-    qtbot.wait(100)  # reports already in flight arrive
+    # Pause at once: waiting for a progress report first races the instant worker, which
+    # can finish the whole profile before a queued report reaches the GUI thread.
+    window.run_panel.pause.setChecked(True)
+    qtbot.wait(300)  # reports already in flight arrive
     held = len(progress)
     qtbot.wait(300)  # the event loop runs on; a paused job reports nothing more
     assert c.busy and len(progress) == held and window.run_panel.pause.text() == "Resume"
-    assert progress[-1] < 40.0
+    assert not progress or progress[-1] < 40.0
     with qtbot.waitSignal(c.job_finished, timeout=60_000) as blocker:
         window.run_panel.pause.setChecked(False)
     assert blocker.args[1], blocker.args[2]
-    assert "dynamic" in c.session.results and np.isfinite(progress[-1])
+    assert "dynamic" in c.session.results and len(progress) > held and np.isfinite(progress[-1])
 
 
 def test_steps_say_so_when_the_devices_are_gone(qtbot, window):
