@@ -21,17 +21,19 @@ def test_abort_mid_run(qtbot, window):
     c = prepared(window)
     seen = []
 
-    def abort_once(what, elapsed, total):
+    def abort_once(elapsed, total):
+        # Runs in the worker's thread (direct connection): a report queued to the GUI
+        # thread could arrive after the instant worker has finished the whole profile.
         seen.append(elapsed)
         if len(seen) == 3:
-            qtbot.mouseClick(window.run_panel.abort, Qt.LeftButton)
+            c.abort()
 
-    c.progress.connect(abort_once)
     with qtbot.waitSignal(c.job_finished, timeout=30_000) as blocker:
         assert c.run_procedures(("dynamic",))
+        c._job.worker.progress.connect(abort_once, Qt.DirectConnection)
     name, ok, message = blocker.args
     assert (name, ok, message) == ("calibration", False, "aborted")
-    assert max(seen) < 40.0  # stopped well before the profile's end
+    assert len(seen) >= 3 and max(seen) < 40.0  # stopped well before the profile's end
     assert "dynamic" not in c.session.results
     assert c.devices.stand.status().state == StandState.IDLE
     recording = next((c.recording_root).glob("*/dynamic"))
