@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.cli import CliError
 from estimator.calfile import CalibrationFile
 from estimator.runfile import read_run
 
@@ -24,8 +25,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     cal = CalibrationFile.load(args.calibration)
     data = read_run(args.run)
     if data.meta.output_unit != cal.record.output_unit:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.cli import CliError
 from estimator.deviation import Nominal
 from estimator.dwell import CalibrationInputError, describe
 from estimator.runfile import read_run
@@ -20,7 +21,6 @@ def _scalar(run, options):
 
 
 def _dynamic(run, options):
-    from app.cli import CliError
     try:
         from estimator.dynamic import DynamicOptions, calibrate_dynamic
     except ImportError:
@@ -71,8 +71,6 @@ def register(sub) -> None:
 
 
 def _options(args) -> dict:
-    from app.cli import CliError
-
     options = {}
     for flag, dest, _, _ in DWELL_OPTIONS:
         value = getattr(args, dest, None)
@@ -93,8 +91,6 @@ def _options(args) -> dict:
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     options = _options(args)
     if args.method == "dynamic":
         if options:

@@ -17,6 +17,7 @@ import threading
 
 import numpy as np
 
+from app.cli import CliError
 from estimator.model import DEG
 from estimator.simulate import PRESETS, preset, with_overrides
 from plugins.api import StandLimits
@@ -58,7 +59,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
     from plugins.api import DeviceError
     from plugins.stand_can.driver import open_bus
     from serial import SerialException
@@ -99,8 +99,6 @@ def run(args) -> int:
 
 
 def _span(values, option):
-    from app.cli import CliError
-
     if values is None:
         return None
     lo, hi = values

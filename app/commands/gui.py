@@ -1,6 +1,8 @@
 """`triadcal gui`: the desktop application (plain `triadcal` opens it too)."""
 from __future__ import annotations
 
+from app.cli import CliError
+
 
 def register(sub) -> None:
     p = sub.add_parser("gui", help="open the calibration application (default: simulated devices)",
@@ -13,7 +15,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
     from app.gui.profile import ProfileError, load_profile
 
     try:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.cli import CliError
 from app.history import HistoryError, HistoryStore, default_db_path
 from app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
 from estimator.calfile import CalibrationFile
@@ -32,8 +33,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     try:
         with HistoryStore(args.db or default_db_path()) as store:
             for path in args.add or []:

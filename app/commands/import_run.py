@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.cli import CliError
 from estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
@@ -38,8 +39,6 @@ def register(sub) -> None:
 
 
 def parse_columns(spec: str) -> list[str]:
-    from app.cli import CliError
-
     names = [c.strip() for c in spec.split(",")]
     unknown = [c for c in names if c not in COLUMN_NAMES and c != SKIP]
     if unknown:
@@ -63,8 +62,6 @@ def _detect_delimiter(line: str):
 
 def read_table(path: Path, n_columns: int, delimiter) -> np.ndarray:
     """The numeric rows (first n_columns cells of each), skipping header lines before the data."""
-    from app.cli import CliError
-
     if not path.exists():
         raise CliError(f"{path}: no such file")
     try:
@@ -100,8 +97,6 @@ def read_table(path: Path, n_columns: int, delimiter) -> np.ndarray:
 
 
 def _triple(values, name, default):
-    from app.cli import CliError
-
     if values is None:
         return default
     if len(values) == 1:
@@ -112,8 +107,6 @@ def _triple(values, name, default):
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     names = parse_columns(args.columns)
     with_angles = "lambda1_deg" in names
     if args.g <= 0:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.cli import CliError
 from estimator.crlb import CramerRaoBound, cramer_rao
 from estimator.results import unit_of
 from estimator.model import DEG
@@ -81,8 +82,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     try:
         return _run(args)
     except PlanError as exc:
@@ -90,8 +89,6 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    from app.cli import CliError
-
     if args.rate_hz <= 0 or args.noise_mg <= 0 or args.confidence <= 0 or args.max_oscillation_s <= 0:
         raise CliError("--rate-hz, --noise-mg, --confidence and --max-oscillation-s must be positive")
     level = None if args.no_level_check else args.level_sigma_arcmin
@@ -125,8 +122,6 @@ def _run(args) -> int:
 
 
 def _trajectory(args):
-    from app.cli import CliError
-
     law_options = {"A1_deg": args.A1_deg, "T1_s": args.T1_s, "A2_deg": args.A2_deg, "T2_s": args.T2_s,
                    "still_s": args.still_s, "oscillation_s": args.oscillation_s, "ramp_s": args.ramp_s}
     given = {k: v for k, v in law_options.items() if v is not None}
@@ -199,8 +194,6 @@ def _print_time_to_meet(text, confidence, oscillation_s, reached, requirements, 
 
 
 def _optimise(args, config, level, conditions) -> int:
-    from app.cli import CliError
-
     if not args.require:
         raise CliError('--optimise needs --require, e.g. --require "W0=0.6mg,angles=4arcmin,dR=3.5mm"')
     requirements = parse_requirements(args.require)

@@ -6,6 +6,7 @@ import signal
 import threading
 from pathlib import Path
 
+from app.cli import CliError
 from estimator.trajectory import HarmonicLaw, StaticPlan
 
 PROFILES = ("dynamic", "static-6", "static-12", "static-24")
@@ -34,8 +35,6 @@ def register(sub) -> None:
 
 
 def parse_settings(pairs: list[str], option: str) -> dict:
-    from app.cli import CliError
-
     settings = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
@@ -55,7 +54,6 @@ def build_profile(name: str, dwell_s: float):
 
 
 def run(args) -> int:
-    from app.cli import CliError
     from app.recording.reader import recording_to_run, read_recording
     from app.recording.recorder import Recorder
     from app.session.runner import ProcedureRunner

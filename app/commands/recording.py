@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.cli import CliError
+
 
 def register(sub) -> None:
     p = sub.add_parser("recording", help="show a run recording (also one cut short) and export it as a run file",
@@ -15,7 +17,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
     from app.recording.reader import RecordingError, read_recording, recording_to_run
     from estimator.runfile import write_run
 

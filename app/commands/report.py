@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.cli import CliError
 from app.commands.history import add_db_option
 from estimator.calfile import CalibrationFile, CalibrationRecord
 from estimator.requirements import stand_requirements
@@ -44,7 +45,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
     from app.history import HistoryError, HistoryStore, default_db_path
     from app.report import build_report
 

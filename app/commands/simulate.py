@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.cli import CliError
 from estimator.model import ARCMIN, StandErrors
 from estimator.results import CalibrationResult
 from estimator.runfile import write_run
@@ -43,8 +44,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CliError
-
     rng = np.random.default_rng(args.seed)
     config = preset(args.preset, rng)
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
@@ -87,8 +86,6 @@ def run(args) -> int:
 
 def truth_from_result(result: CalibrationResult) -> Truth:
     """A result file as simulation truth; its delta_theta_c becomes dtheta (dlambda1 = 0)."""
-    from app.cli import CliError
-
     try:
         triad = result.triad()
     except ValueError as exc:
