@@ -9,13 +9,14 @@ import argparse
 import importlib
 import sys
 
-from estimator.results import ResultFileError
-from estimator.runfile import RunFileError
+from triadcal import __version__
+from triadcal.estimator.results import ResultFileError
+from triadcal.estimator.runfile import RunFileError
 
 # Each module has register(subparsers); its parser sets `func` to the command's runner.
 COMMAND_MODULES = [
     "simulate", "import_run", "calibrate", "compare", "plan", "apply", "report", "history",
-    "record", "recording", "emulate", "plugins", "gui",
+    "record", "recording", "emulate", "plugins", "ports", "gui",
 ]
 
 
@@ -27,9 +28,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="triadcal", description=(
         "Calibrate a triad of MEMS accelerometers on a two-axis rotary stand: "
         "static, scalar and dynamic (Kalman) methods."))
+    parser.add_argument("--version", action="version", version=f"triadcal {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        importlib.import_module(f"app.commands.{name}").register(sub)
+        importlib.import_module(f"triadcal.app.commands.{name}").register(sub)
     return parser
 
 
@@ -47,7 +49,3 @@ def main(argv: list[str] | None = None) -> int:
     except (CliError, RunFileError, ResultFileError) as exc:
         print(f"triadcal {args.command}: error: {exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

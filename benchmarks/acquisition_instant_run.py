@@ -9,13 +9,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from app.recording.reader import read_recording, recording_to_run
-from app.recording.recorder import Recorder
-from app.session.runner import ProcedureRunner
-from estimator.trajectory import HarmonicLaw, StaticPlan
-from plugins.api import DeviceContext, ManualClock
-from plugins.manager import load_plugins
-from plugins.sim import plugin as sim_plugin
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.plugins.api import DeviceContext, ManualClock
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.sim import plugin as sim_plugin
 
 
 def one_run(registry, preset, profile, chunk_s, directory: Path | None):

@@ -19,12 +19,10 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one BLAS thread per worker process
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from estimator.crlb import cramer_rao  # noqa: E402
-from estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
-from estimator.dynamic.layout import PARAMETERS  # noqa: E402
-from estimator.simulate import preset, simulate  # noqa: E402
+from triadcal.estimator.crlb import cramer_rao  # noqa: E402
+from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
+from triadcal.estimator.dynamic.layout import PARAMETERS  # noqa: E402
+from triadcal.estimator.simulate import preset, simulate  # noqa: E402
 
 # |estimated - set| of the seed's Table 4 (METHOD.md section 7), in deviation units
 # (W0 mg, K %, others report units). Zero means the seed's rounding hid the error.

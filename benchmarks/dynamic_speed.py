@@ -17,10 +17,8 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # the filter is single-threaded; so is the timing
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic  # noqa: E402
-from estimator.simulate import preset, simulate, with_overrides  # noqa: E402
+from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic  # noqa: E402
+from triadcal.estimator.simulate import preset, simulate, with_overrides  # noqa: E402
 
 
 def main(argv=None) -> int:

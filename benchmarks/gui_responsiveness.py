@@ -21,8 +21,6 @@ from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 import numpy as np  # noqa: E402
 from PySide6.QtCore import QElapsedTimer, QEventLoop, Qt, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
@@ -31,9 +29,9 @@ PROBE_MS = 10
 
 
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
-    from app.gui.app import build_main_window
-    from estimator.runfile import LevelCheck
-    from estimator.trajectory import HarmonicLaw
+    from triadcal.app.gui.app import build_main_window
+    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.trajectory import HarmonicLaw
 
     window = build_main_window("sim", instant=instant, wizard=False,
                                recording_root=Path(tempfile.mkdtemp(prefix="triadcal-bench-")))
@@ -74,8 +72,8 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
 
 
 def redraw_rate(frames: int, rate_hz: float = 1000.0, window_s: float = 60.0) -> float:
-    from app.gui.live_buffer import LiveBuffer
-    from app.gui.plots import TracePlots
+    from triadcal.app.gui.live_buffer import LiveBuffer
+    from triadcal.app.gui.plots import TracePlots
 
     plots = TracePlots(window_s)
     plots.resize(1200, 800)

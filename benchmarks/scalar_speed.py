@@ -16,10 +16,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from estimator.runfile import RunData, RunMeta  # noqa: E402
-from estimator.scalar import calibrate_scalar  # noqa: E402
+from triadcal.estimator.runfile import RunData, RunMeta  # noqa: E402
+from triadcal.estimator.scalar import calibrate_scalar  # noqa: E402
 
 PEER = ROOT / ".." / "shared" / "peers" / "imu_tk"
 IMU_TK_SETTINGS = dict(init_still_s=50.0, window_samples=101, min_dwell_s=1.0, trim_s=0.0, first_samples=100)

@@ -26,13 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from estimator.crlb import CramerRaoBound, bound_from_fisher, cramer_rao, maximum_likelihood, \
+from triadcal.estimator.crlb import CramerRaoBound, bound_from_fisher, cramer_rao, maximum_likelihood, \
     parameters_of  # noqa: E402
-from estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
-from estimator.simulate import preset, simulate  # noqa: E402
-from estimator.trajectory import HarmonicLaw  # noqa: E402
+from triadcal.estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
+from triadcal.estimator.simulate import preset, simulate  # noqa: E402
+from triadcal.estimator.trajectory import HarmonicLaw  # noqa: E402
 
 PROFILE = Path(__file__).resolve().parents[1] / "resources" / "profiles" / "motion" / "shortest-table2-3sigma.json"
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)
@@ -73,7 +71,7 @@ def main(argv=None) -> int:
     parser.add_argument("--preset", default="table4-exp1")
     args = parser.parse_args(argv)
     try:
-        from estimator.dynamic import calibrate_dynamic
+        from triadcal.estimator.dynamic import calibrate_dynamic
     except ImportError as exc:
         print(f"dynamic estimator pending (not importable: {exc}); the ML reference alone follows")
         calibrate_dynamic = None

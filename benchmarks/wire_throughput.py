@@ -10,16 +10,16 @@ import time
 
 import numpy as np
 
-from estimator.simulate import preset, with_overrides
-from estimator.trajectory import HarmonicLaw
-from plugins.api import StandState
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.module_serial import protocol as module_p
-from plugins.module_serial.driver import SerialModule
-from plugins.stand_can import protocol as can_p
-from plugins.stand_serial import protocol as stand_p
-from plugins.stand_serial.driver import SerialStand
+from triadcal.estimator.simulate import preset, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import StandState
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.module_serial import protocol as module_p
+from triadcal.plugins.module_serial.driver import SerialModule
+from triadcal.plugins.stand_can import protocol as can_p
+from triadcal.plugins.stand_serial import protocol as stand_p
+from triadcal.plugins.stand_serial.driver import SerialStand
 
 N = 20_000
 

@@ -17,8 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
-from estimator.runfile import LevelCheck
-from estimator.trajectory import Trajectory, peak_rate_and_acceleration
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.trajectory import Trajectory, peak_rate_and_acceleration
 
 
 class DeviceError(Exception):

@@ -7,7 +7,7 @@ the wall clock, sets the pace and a 100 s run takes well under a second.
 """
 from __future__ import annotations
 
-from plugins.api import DeviceContext, ManualClock
+from triadcal.plugins.api import DeviceContext, ManualClock
 
 
 class Pacer:

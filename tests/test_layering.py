@@ -7,7 +7,7 @@ import importlib, pkgutil, sys
 import {package}
 for info in pkgutil.walk_packages({package}.__path__, "{package}."):
     importlib.import_module(info.name)
-bad = sorted(m for m in sys.modules if m.split(".")[0] in {forbidden!r})
+bad = sorted(m for m in sys.modules if m in {forbidden!r} or m.startswith(tuple(f + "." for f in {forbidden!r})))
 print(",".join(bad))
 """
 
@@ -19,8 +19,8 @@ def _forbidden_imports(package, forbidden):
 
 
 def test_estimator_imports_no_qt_no_plugin_and_no_app():
-    assert _forbidden_imports("estimator", ["PySide6", "pyqtgraph", "shiboken6", "plugins", "app"]) == ""
+    assert _forbidden_imports("triadcal.estimator", ["PySide6", "pyqtgraph", "shiboken6", "triadcal.plugins", "triadcal.app"]) == ""
 
 
 def test_plugins_import_no_qt_and_no_app():
-    assert _forbidden_imports("plugins", ["PySide6", "pyqtgraph", "shiboken6", "app"]) == ""
+    assert _forbidden_imports("triadcal.plugins", ["PySide6", "pyqtgraph", "shiboken6", "triadcal.app"]) == ""

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from plugins.api import AngleBlock, OutputBlock
+from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .interpolate import AngleTrack
 from .ring import RingBuffer

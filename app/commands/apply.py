@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 
-from app.cli import CliError
-from estimator.calfile import CalibrationFile
-from estimator.runfile import read_run
+from triadcal.app.cli import CliError
+from triadcal.estimator.calfile import CalibrationFile
+from triadcal.estimator.runfile import read_run
 
 OUTPUT_HEADER = "t_s,fx_g,fy_g,fz_g"
 

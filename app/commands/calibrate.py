@@ -3,26 +3,26 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.cli import CliError
-from estimator.deviation import Nominal
-from estimator.dwell import CalibrationInputError, describe
-from estimator.runfile import read_run
-from estimator.tables import result_table
+from triadcal.app.cli import CliError
+from triadcal.estimator.deviation import Nominal
+from triadcal.estimator.dwell import CalibrationInputError, describe
+from triadcal.estimator.runfile import read_run
+from triadcal.estimator.tables import result_table
 
 
 def _static(run, options):
-    from estimator.static import calibrate_static
+    from triadcal.estimator.static import calibrate_static
     return calibrate_static(run, **options)
 
 
 def _scalar(run, options):
-    from estimator.scalar import calibrate_scalar
+    from triadcal.estimator.scalar import calibrate_scalar
     return calibrate_scalar(run, **options)
 
 
 def _dynamic(run, options):
     try:
-        from estimator.dynamic import DynamicOptions, calibrate_dynamic
+        from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
     except ImportError:
         raise CliError("the dynamic method is not available in this build") from None
     return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
@@ -110,7 +110,7 @@ def run(args) -> int:
         print(describe(result.extra["dwells"]))
     print(result_table(result, Nominal.from_meta(run_data.meta)))
     if "budget" in result.extra:
-        from estimator.budget import MethodicalBudget
+        from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())
     if args.history is not None:
         print(f"wrote {args.history}")

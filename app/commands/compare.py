@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from estimator.results import CalibrationResult
-from estimator.triad_frame import to_scalar_convention
-from estimator.tables import comparison_table
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.triad_frame import to_scalar_convention
+from triadcal.estimator.tables import comparison_table
 
 
 def register(sub) -> None:

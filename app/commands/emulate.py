@@ -17,12 +17,12 @@ import threading
 
 import numpy as np
 
-from app.cli import CliError
-from estimator.model import DEG
-from estimator.simulate import PRESETS, preset, with_overrides
-from plugins.api import StandLimits
-from plugins.emulation.rig import DEFAULT_LIMITS, SimClock
-from plugins.emulation.serve import DEVICES, serve
+from triadcal.app.cli import CliError
+from triadcal.estimator.model import DEG
+from triadcal.estimator.simulate import PRESETS, preset, with_overrides
+from triadcal.plugins.api import StandLimits
+from triadcal.plugins.emulation.rig import DEFAULT_LIMITS, SimClock
+from triadcal.plugins.emulation.serve import DEVICES, serve
 
 
 def register(sub) -> None:
@@ -59,8 +59,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from plugins.api import DeviceError
-    from plugins.stand_can.driver import open_bus
+    from triadcal.plugins.api import DeviceError
+    from triadcal.plugins.stand_can.driver import open_bus
     from serial import SerialException
 
     if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):

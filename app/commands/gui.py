@@ -1,7 +1,7 @@
 """`triadcal gui`: the desktop application (plain `triadcal` opens it too)."""
 from __future__ import annotations
 
-from app.cli import CliError
+from triadcal.app.cli import CliError
 
 
 def register(sub) -> None:
@@ -15,12 +15,12 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.gui.profile import ProfileError, load_profile
+    from triadcal.app.gui.profile import ProfileError, load_profile
 
     try:
         load_profile(args.profile)  # a bad profile is a one-line error before any window opens
     except ProfileError as exc:
         raise CliError(str(exc)) from None
-    from app.gui.app import run_gui
+    from triadcal.app.gui.app import run_gui
 
     return run_gui(args.profile, instant=True if args.instant else None)

@@ -3,10 +3,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.cli import CliError
-from app.history import HistoryError, HistoryStore, default_db_path
-from app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
-from estimator.calfile import CalibrationFile
+from triadcal.app.cli import CliError
+from triadcal.app.history import HistoryError, HistoryStore
+from triadcal.app.userdirs import history_db_path
+from triadcal.app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
+from triadcal.estimator.calfile import CalibrationFile
 
 # Plotted when --param is not given: the parameters every method reports.
 DEFAULT_PLOT = ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y", "beta_x", "beta_z",
@@ -15,7 +16,7 @@ DEFAULT_PLOT = ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y
 
 def add_db_option(parser) -> None:
     parser.add_argument("--db", type=Path, help="history database (default: $TRIADCAL_HOME/history.sqlite, "
-                                                f"else {default_db_path()})")
+                                                f"else {history_db_path()})")
 
 
 def register(sub) -> None:
@@ -34,7 +35,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     try:
-        with HistoryStore(args.db or default_db_path()) as store:
+        with HistoryStore(args.db or history_db_path()) as store:
             for path in args.add or []:
                 cal = CalibrationFile.load(path)
                 print(f"stored {path.name} as calibration {store.add(cal)} of module {cal.record.serial}")
@@ -48,7 +49,7 @@ def run(args) -> int:
         raise CliError(str(exc)) from None
     if not calibrations:
         raise CliError(f"no calibrations of module {args.serial!r}"
-                       + (f" by the {args.method} method" if args.method else "") + f" in {args.db or default_db_path()}")
+                       + (f" by the {args.method} method" if args.method else "") + f" in {args.db or history_db_path()}")
     known = parameter_names(calibrations)
     unknown = [n for n in args.param or [] if n not in known]
     if unknown:

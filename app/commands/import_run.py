@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.cli import CliError
-from estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
+from triadcal.app.cli import CliError
+from triadcal.estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
 SKIP = "_"

@@ -14,19 +14,20 @@ from pathlib import Path
 
 import numpy as np
 
-from app.cli import CliError
-from estimator.crlb import CramerRaoBound, cramer_rao
-from estimator.results import unit_of
-from estimator.model import DEG
-from estimator.plan_optimise import PlanError, PlanResult, load_motion_profile, optimise_plan, \
+from triadcal.app.cli import CliError
+from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
+from triadcal.estimator.results import unit_of
+from triadcal.estimator.model import DEG
+from triadcal.estimator.plan_optimise import PlanError, PlanResult, load_motion_profile, optimise_plan, \
     parse_requirements, requirement_ratios, save_motion_profile, seed_law_plan, time_to_meet
-from estimator.simulate import PRESETS, preset, with_overrides
-from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from plugins.api import StandLimits
+from triadcal.estimator.simulate import PRESETS, preset, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.plugins.api import StandLimits
+from triadcal.resources import resource_dir
 
 SEED_LAW = HarmonicLaw()
 # Built-in motion profiles: `--profile NAME` looks here (device profiles live one level up).
-MOTION_PROFILE_DIR = Path(__file__).resolve().parents[2] / "resources" / "profiles" / "motion"
+MOTION_PROFILE_DIR = resource_dir("profiles", "motion")
 # Default limits: what the seed's own law asks of its stand (75.4 deg/s, 25.0 deg/s^2),
 # so that an optimised plan runs wherever the seed's law runs.
 DEFAULT_PEAK_RATE_DEG_S = 75.4

@@ -20,7 +20,7 @@ def format_table(statuses) -> str:
 
 
 def run(args) -> int:
-    from plugins.manager import load_plugins
+    from triadcal.plugins.manager import load_plugins
 
     plugins = load_plugins()
     if not plugins.statuses:

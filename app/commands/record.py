@@ -6,8 +6,8 @@ import signal
 import threading
 from pathlib import Path
 
-from app.cli import CliError
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.app.cli import CliError
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 PROFILES = ("dynamic", "static-6", "static-12", "static-24")
 
@@ -54,12 +54,12 @@ def build_profile(name: str, dwell_s: float):
 
 
 def run(args) -> int:
-    from app.recording.reader import recording_to_run, read_recording
-    from app.recording.recorder import Recorder
-    from app.session.runner import ProcedureRunner
-    from estimator.runfile import write_run
-    from plugins.api import DeviceContext, DeviceError, ManualClock
-    from plugins.manager import load_plugins
+    from triadcal.app.recording.reader import recording_to_run, read_recording
+    from triadcal.app.recording.recorder import Recorder
+    from triadcal.app.session.runner import ProcedureRunner
+    from triadcal.estimator.runfile import write_run
+    from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock
+    from triadcal.plugins.manager import load_plugins
 
     plugins = load_plugins()
     common = parse_settings(args.set, "--set")

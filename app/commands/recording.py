@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.cli import CliError
+from triadcal.app.cli import CliError
 
 
 def register(sub) -> None:
@@ -17,8 +17,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.recording.reader import RecordingError, read_recording, recording_to_run
-    from estimator.runfile import write_run
+    from triadcal.app.recording.reader import RecordingError, read_recording, recording_to_run
+    from triadcal.estimator.runfile import write_run
 
     try:
         recording = read_recording(args.directory)

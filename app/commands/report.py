@@ -3,12 +3,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.cli import CliError
-from app.commands.history import add_db_option
-from estimator.calfile import CalibrationFile, CalibrationRecord
-from estimator.requirements import stand_requirements
-from estimator.results import CalibrationResult
-from estimator.runfile import read_run
+from triadcal.app.cli import CliError
+from triadcal.app.commands.history import add_db_option
+from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.requirements import stand_requirements
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import read_run
 
 # The calibration file takes the best method of the session unless told otherwise.
 PREFERENCE = ("dynamic", "static", "scalar")
@@ -45,8 +45,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from app.history import HistoryError, HistoryStore, default_db_path
-    from app.report import build_report
+    from triadcal.app.history import HistoryError, HistoryStore
+    from triadcal.app.userdirs import history_db_path
+    from triadcal.app.report import build_report
 
     data = read_run(args.run)
     results = [CalibrationResult.load(path) for path in args.results]
@@ -74,7 +75,7 @@ def run(args) -> int:
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
         if not args.no_history:
             try:
-                with HistoryStore(args.db or default_db_path()) as store:
+                with HistoryStore(args.db or history_db_path()) as store:
                     number = store.add(cal, report_file=str(out.resolve()))
                     print(f"stored as calibration {number} in {store.path}")
             except HistoryError as exc:

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from app.cli import CliError
-from estimator.model import ARCMIN, StandErrors
-from estimator.results import CalibrationResult
-from estimator.runfile import write_run
-from estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.app.cli import CliError
+from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import write_run
+from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 
 def register(sub) -> None:

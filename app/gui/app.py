@@ -1,9 +1,13 @@
 """The composition root of the GUI: plugins, profile, controller, main window."""
 from __future__ import annotations
 
+import logging
+import logging.handlers
 import sys
 
-from plugins.manager import load_plugins
+from triadcal import __version__
+from triadcal.app.userdirs import logs_dir
+from triadcal.plugins.manager import load_plugins
 
 from .controller import SessionController
 from .profile import load_profile
@@ -12,7 +16,7 @@ from .profile import load_profile
 def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True,
                       recording_root=None):
     """The main window on a profile; `plugins` defaults to the installed ones (entry points);
-    runs are recorded under `recording_root` (default ~/triadcal/recordings)."""
+    runs are recorded under `recording_root` (default: the per-user recordings folder, app/userdirs.py)."""
     from .main_window import MainWindow
 
     profile = load_profile(profile_name)
@@ -23,11 +27,23 @@ def build_main_window(profile_name: str = "sim", *, instant: bool | None = None,
     return window
 
 
+def log_to_file() -> None:
+    """The session's log in the per-user logs folder, so a lab can send it with a fault report."""
+    folder = logs_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    handler = logging.handlers.RotatingFileHandler(folder / "triadcal.log", maxBytes=2_000_000, backupCount=3,
+                                                   encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    logging.basicConfig(level=logging.INFO, handlers=[handler], force=True)
+
+
 def run_gui(profile_name: str = "sim", instant: bool | None = None) -> int:
     from PySide6.QtWidgets import QApplication
 
+    log_to_file()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("triadcal")
     window = build_main_window(profile_name, instant=instant)
     window.show()
+    logging.getLogger(__name__).info("triadcal %s: main window open on profile %s", __version__, profile_name)
     return app.exec()

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from estimator.deviation import Nominal, deviation, deviation_sigma
-from estimator.requirements import StandRequirements
-from estimator.results import CalibrationResult
+from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma
+from triadcal.estimator.requirements import StandRequirements
+from triadcal.estimator.results import CalibrationResult
 
 from .presentation import DISPLAYED, LABELS, UNITS
 

@@ -13,15 +13,16 @@ from typing import Callable
 
 from PySide6.QtCore import QObject, Signal
 
-from app.recording.recorder import Recorder
-from estimator.deviation import Nominal
-from estimator.dynamic import DynamicCalibrator
-from estimator.requirements import StandRequirements, stand_requirements
-from estimator.results import CalibrationResult
-from estimator.runfile import LevelCheck, RunData, RunMeta
-from estimator.static import calibrate_static
-from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from plugins.manager import PluginSet
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.userdirs import recordings_dir
+from triadcal.estimator.deviation import Nominal
+from triadcal.estimator.dynamic import DynamicCalibrator
+from triadcal.estimator.requirements import StandRequirements, stand_requirements
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
+from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.plugins.manager import PluginSet
 
 from .devices import ConnectedDevices
 from .estimate_history import EstimateHistory
@@ -29,9 +30,6 @@ from .jobs import acquire_profile
 from .live_buffer import LiveBuffer
 from .profile import DeviceChoice, Profile
 from .workers import WorkerThread
-
-DEFAULT_RECORDINGS = Path.home() / "triadcal" / "recordings"
-
 
 @dataclass
 class SessionSettings:
@@ -97,7 +95,7 @@ class SessionController(QObject):
                  recording_root: Path | None = None, parent=None):
         super().__init__(parent)
         # Every run is recorded while it runs (crash-safe), one folder per session and method.
-        self.recording_root = recording_root or DEFAULT_RECORDINGS
+        self.recording_root = recording_root or recordings_dir()
         self.plugins = plugins
         self.profile = profile
         self.instant = profile.instant if instant is None else instant

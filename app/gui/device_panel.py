@@ -7,7 +7,7 @@ from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (QComboBox, QFormLayout, QGridLayout, QGroupBox, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
 
-from plugins.registry import DEVICE_KINDS, DeviceRegistry
+from triadcal.plugins.registry import DEVICE_KINDS, DeviceRegistry
 
 from .profile import DeviceChoice, Profile
 

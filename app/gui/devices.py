@@ -5,8 +5,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plugins.api import AccelerometerModule, DeviceContext, LevelInput, ManualClock, MonotonicClock, Stand
-from plugins.registry import DeviceRegistry
+from triadcal.plugins.api import AccelerometerModule, DeviceContext, LevelInput, ManualClock, MonotonicClock, Stand
+from triadcal.plugins.registry import DeviceRegistry
 
 from .profile import DeviceChoice
 

@@ -12,9 +12,9 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
-from app.history import HistoryStore, StoredCalibration
-from app.history.drift import parameter_names, series
-from estimator.results import unit_of
+from triadcal.app.history import HistoryStore, StoredCalibration
+from triadcal.app.history.drift import parameter_names, series
+from triadcal.estimator.results import unit_of
 
 COLUMNS = ("id", "date (UTC)", "method", "operator", "stand", "software", "duration, s")
 

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.acquisition.interpolate import AngleTrack
-from app.session.runner import ABORTED, ProcedureRunner
-from estimator.runfile import RunData, RunMeta
-from estimator.trajectory import Trajectory
-from plugins.api import DeviceError, StandState
+from triadcal.app.acquisition.interpolate import AngleTrack
+from triadcal.app.session.runner import ABORTED, ProcedureRunner
+from triadcal.estimator.runfile import RunData, RunMeta
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import DeviceError, StandState
 
 from .devices import ConnectedDevices
 

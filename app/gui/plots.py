@@ -11,7 +11,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor
 
-from estimator.deviation import Nominal, deviation, deviation_sigma
+from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma
 
 from .presentation import GROUPS, LABELS
 

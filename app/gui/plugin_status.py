@@ -4,7 +4,7 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QTreeWidget, QTreeWidgetItem
 
-from plugins.manager import PluginStatus
+from triadcal.plugins.manager import PluginStatus
 
 COLUMNS = ("plugin", "devices", "version", "status")
 

@@ -5,7 +5,7 @@ dK in %, dW0 in mg (METHOD.md section 3). Angles stay in arcmin, dR in mm.
 """
 from __future__ import annotations
 
-from estimator.model import MISALIGNMENT_NAMES
+from triadcal.estimator.model import MISALIGNMENT_NAMES
 
 AXES = "xyz"
 

@@ -9,9 +9,10 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from plugins.registry import DEVICE_KINDS
+from triadcal.plugins.registry import DEVICE_KINDS
+from triadcal.resources import resource_dir
 
-PROFILE_DIR = Path(__file__).resolve().parents[2] / "resources" / "profiles"
+PROFILE_DIR = resource_dir("profiles")
 
 
 class ProfileError(ValueError):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFormLayout, QHeaderView, QLabel, QTableWidget,
                                QTableWidgetItem, QVBoxLayout)
 
-from estimator.requirements import stand_requirements
+from triadcal.estimator.requirements import stand_requirements
 
 from .wizard.common import spin
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
-from estimator.deviation import Nominal
-from estimator.requirements import StandRequirements
-from estimator.results import CalibrationResult
+from triadcal.estimator.deviation import Nominal
+from triadcal.estimator.requirements import StandRequirements
+from triadcal.estimator.results import CalibrationResult
 
 from .comparison import comparison_rows, judge, lever_arm_check, overall
 from .presentation import LABELS, UNITS, format_value

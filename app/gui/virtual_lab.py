@@ -13,11 +13,11 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QFormLayout, QHBoxLayout, QHeaderView, QLabel,
                                QPushButton, QSpinBox, QTableWidget, QTableWidgetItem, QVBoxLayout)
 
-from estimator.deviation import Nominal, deviation
-from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
-from estimator.simulate import Truth, preset, triad_from_deviations, with_overrides
-from estimator.trajectory import HarmonicLaw, StaticPlan
-from plugins.registry import DEVICE_KINDS
+from triadcal.estimator.deviation import Nominal, deviation
+from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from triadcal.estimator.simulate import Truth, preset, triad_from_deviations, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.plugins.registry import DEVICE_KINDS
 
 from .presentation import AXES, DISPLAYED, LABELS, UNITS
 from .profile import DeviceChoice

@@ -5,7 +5,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from estimator.results import unit_of
+from triadcal.estimator.results import unit_of
 
 from .store import StoredCalibration
 

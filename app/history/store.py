@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from estimator.calfile import CalibrationFile
-from estimator.results import unit_of
+from triadcal.estimator.calfile import CalibrationFile
+from triadcal.estimator.results import unit_of
 
 from .migrations import LATEST_VERSION, MIGRATIONS
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from app.acquisition.stream import AcquisitionStream
-from estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
-from plugins.api import AngleBlock, OutputBlock
+from triadcal.app.acquisition.stream import AcquisitionStream
+from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
+from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .recorder import ANGLE_COLUMNS, ANGLES, EVENTS, FOOTER, HEADER, META, OUTPUT_COLUMNS, OUTPUTS, \
     RECORDING_FORMAT, ROW_DTYPE

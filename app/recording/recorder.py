@@ -26,8 +26,8 @@ from typing import Callable
 
 import numpy as np
 
-from estimator.runfile import LevelCheck, RunMeta
-from plugins.api import AngleBlock, OutputBlock
+from triadcal.estimator.runfile import LevelCheck, RunMeta
+from triadcal.plugins.api import AngleBlock, OutputBlock
 
 RECORDING_FORMAT = "triadcal-recording/1"
 HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",

@@ -11,10 +11,10 @@ from pathlib import Path
 
 from matplotlib.backends.backend_pdf import PdfPages
 
-from estimator.calfile import software_version
-from estimator.requirements import StandRequirements, stand_requirements
-from estimator.results import CalibrationResult
-from estimator.runfile import RunData
+from triadcal.estimator.calfile import software_version
+from triadcal.estimator.requirements import StandRequirements, stand_requirements
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData
 
 from .content import METHOD_TITLES, ConvergenceHistory, budget_rows, differences, overall, residuals, \
     table5_rows, truth_as_seen_by, verdicts

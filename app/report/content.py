@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from estimator.deviation import Nominal, deviation, deviation_sigma, deviation_unit
-from estimator.dwell import CalibrationInputError, find_dwells
-from estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
-from estimator.requirements import StandRequirements
-from estimator.results import CalibrationResult
-from estimator.runfile import RunData
-from estimator.triad_frame import to_scalar_convention
+from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma, deviation_unit
+from triadcal.estimator.dwell import CalibrationInputError, find_dwells
+from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
+from triadcal.estimator.requirements import StandRequirements
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData
+from triadcal.estimator.triad_frame import to_scalar_convention
 
 AXES = "xyz"
 METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
@@ -223,7 +223,7 @@ class ConvergenceHistory:
     @classmethod
     def from_csv(cls, path) -> "ConvergenceHistory":
         """The file of `triadcal calibrate --history`: t_s, regime, names..., sigma_names..."""
-        from estimator.results import ResultFileError
+        from triadcal.estimator.results import ResultFileError
 
         path = Path(path)
         if not path.exists():
@@ -274,7 +274,7 @@ def budget_rows(run: RunData, results: list[CalibrationResult]) -> tuple[list[li
 
 
 def _budget_for_run(run: RunData, result: CalibrationResult):
-    from estimator.budget import methodical_budget
+    from triadcal.estimator.budget import methodical_budget
 
     peak_rate = 0.0
     if run.angles_rad is not None and len(run.t) > 2:

@@ -42,10 +42,10 @@ from typing import Callable
 
 import numpy as np
 
-from app.acquisition.stream import AcquisitionStream, Chunk
-from estimator.runfile import LevelCheck
-from estimator.trajectory import Trajectory
-from plugins.api import (AccelerometerModule, Clock, DeviceError, DeviceTimeout, LevelInput, LimitError,
+from triadcal.app.acquisition.stream import AcquisitionStream, Chunk
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import (AccelerometerModule, Clock, DeviceError, DeviceTimeout, LevelInput, LimitError,
                          ManualClock, Stand, StandState)
 
 COMPLETE, ABORTED, FAULT = "complete", "aborted", "fault"

@@ -14,8 +14,6 @@ from pathlib import Path
 
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
-
 from PySide6.QtCore import QEventLoop, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
@@ -52,7 +50,7 @@ def shot(widget, name: str) -> None:
 
 
 def main() -> int:
-    from app.gui.app import build_main_window
+    from triadcal.app.gui.app import build_main_window
 
     app = QApplication.instance() or QApplication(sys.argv[:1])
     window = build_main_window("sim", instant=True, recording_root=Path(tempfile.mkdtemp(prefix="triadcal-shots-")))
@@ -107,14 +105,14 @@ def main() -> int:
     window.device_dock.raise_()
     shot(window, "main-window-devices-plugins")
 
-    from app.gui.requirements_dialog import RequirementsDialog
+    from triadcal.app.gui.requirements_dialog import RequirementsDialog
 
     dialog = RequirementsDialog(window)
     dialog.show()
     shot(dialog, "requirements-calculator")
     dialog.close()
     try:
-        from app.gui.virtual_lab import VirtualLabDialog
+        from triadcal.app.gui.virtual_lab import VirtualLabDialog
     except ImportError:
         VirtualLabDialog = None
     if VirtualLabDialog is not None:

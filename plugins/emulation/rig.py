@@ -12,11 +12,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from estimator.model import DEG
-from estimator.simulate import SimulationConfig, VirtualRig
-from estimator.trajectory import Trajectory
-from plugins.api import LimitError, StandLimits, StandState
-from plugins.sim.kinematics import StandTimeline
+from triadcal.estimator.model import DEG
+from triadcal.estimator.simulate import SimulationConfig, VirtualRig
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import LimitError, StandLimits, StandState
+from triadcal.plugins.sim.kinematics import StandTimeline
 
 log = logging.getLogger(__name__)
 

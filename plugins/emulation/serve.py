@@ -6,8 +6,8 @@ from typing import Callable
 
 import numpy as np
 
-from estimator.simulate import SimulationConfig
-from plugins.api import StandLimits
+from triadcal.estimator.simulate import SimulationConfig
+from triadcal.plugins.api import StandLimits
 
 from .links import PortLink, PtyLink, TcpLink
 from .rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
@@ -48,7 +48,7 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
     try:
         for device in devices:
             if device == "stand-can":
-                from plugins.stand_can.emulator import StandCanEmulator
+                from triadcal.plugins.stand_can.emulator import StandCanEmulator
                 if can_bus is None:
                     raise ValueError("stand-can needs a CAN bus (can_bus)")
                 emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
@@ -63,10 +63,10 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
                 byte_link = TcpLink(port=port) if link == "tcp" else PtyLink(next(symlinks, None))
             port = port + 1 if port else 0
             if device == "stand-serial":
-                from plugins.stand_serial.emulator import StandSerialEmulator
+                from triadcal.plugins.stand_serial.emulator import StandSerialEmulator
                 emulators[device] = StandSerialEmulator(rig, byte_link)
             else:
-                from plugins.module_serial.emulator import ModuleSerialEmulator
+                from triadcal.plugins.module_serial.emulator import ModuleSerialEmulator
                 emulators[device] = ModuleSerialEmulator(rig, byte_link)
             addresses[device] = byte_link.url
     except Exception:

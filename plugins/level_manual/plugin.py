@@ -1,9 +1,9 @@
 """The `level_manual` plugin: a LevelInput whose reading the operator types in."""
 from __future__ import annotations
 
-from estimator.runfile import LevelCheck
-from plugins.api import DeviceContext, DeviceInfo, LevelInput
-from plugins.hookspecs import hookimpl
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.plugins.api import DeviceContext, DeviceInfo, LevelInput
+from triadcal.plugins.hookspecs import hookimpl
 
 from .form import level_check
 

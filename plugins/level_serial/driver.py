@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from estimator.runfile import LevelCheck
-from plugins.api import DeviceContext, DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
-from plugins.wire import open_serial_url, write_port
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.plugins.api import DeviceContext, DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
+from triadcal.plugins.wire import open_serial_url, write_port
 
 from . import protocol as p
 

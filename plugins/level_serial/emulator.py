@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plugins.api import ProtocolError
+from triadcal.plugins.api import ProtocolError
 
 from . import protocol as p
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from plugins.api import DeviceError, ProtocolError
-from plugins.stand_serial.protocol import frame_line, parse_number, unframe_line
+from triadcal.plugins.api import DeviceError, ProtocolError
+from triadcal.plugins.stand_serial.protocol import frame_line, parse_number, unframe_line
 
 AXES = ("x", "y")
 

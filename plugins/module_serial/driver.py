@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import logging
 
-from plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
+from triadcal.plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
     OutputBlock, ProtocolError
-from plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
+from triadcal.plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
 

@@ -1,8 +1,8 @@
 """The `module_serial` plugin's hook: the serial module driver and its settings."""
 from __future__ import annotations
 
-from plugins.hookspecs import hookimpl
-from plugins.wire import device_time_sync
+from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins.wire import device_time_sync
 
 # sample_rate_hz 0 keeps the module's own rate.
 SETTINGS = {"url": "", "baudrate": 921600, "sample_rate_hz": 0.0, "timeout_s": 1.0, "max_corrupt_frames": 0}

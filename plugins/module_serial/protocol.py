@@ -12,7 +12,7 @@ import binascii
 import struct
 from dataclasses import dataclass
 
-from plugins.api import ProtocolError
+from triadcal.plugins.api import ProtocolError
 
 SYNC = b"\xa5\x5a"
 HEADER = 4  # sync, type, length

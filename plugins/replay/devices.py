@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from estimator.runfile import LevelCheck, RunData, read_run
-from estimator.trajectory import Motion
-from plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceError, DeviceInfo, LevelInput,
+from triadcal.estimator.runfile import LevelCheck, RunData, read_run
+from triadcal.estimator.trajectory import Motion
+from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceError, DeviceInfo, LevelInput,
                          OutputBlock, Stand, StandLimits, StandState, StandStatus)
-from plugins.pacing import Pacer
+from triadcal.plugins.pacing import Pacer
 
 PLUGIN = "replay"
 SETTINGS = {"path": "", "chunk_s": 0.1}

@@ -12,15 +12,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from estimator.model import ARCMIN, StandErrors
-from estimator.runfile import LevelCheck
-from estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
-from estimator.trajectory import Trajectory
-from plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceDisconnected, DeviceError,
+from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceDisconnected, DeviceError,
                          DeviceInfo, LevelInput, OutputBlock, Stand, StandLimits, StandState,
                          StandStatus)
 
-from plugins.pacing import Pacer
+from triadcal.plugins.pacing import Pacer
 
 from .kinematics import StandTimeline
 

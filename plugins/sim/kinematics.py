@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from estimator.trajectory import Motion, StaticPlan, Trajectory
-from plugins.api import LimitError, StandLimits, StandState
+from triadcal.estimator.trajectory import Motion, StaticPlan, Trajectory
+from triadcal.plugins.api import LimitError, StandLimits, StandState
 
 # Peaks of the quintic smoothstep over a move of length d and duration T:
 # rate 15/8 d/T, acceleration 10/sqrt(3) d/T^2.

@@ -16,10 +16,10 @@ from typing import Callable
 import can
 import numpy as np
 
-from estimator.trajectory import Trajectory
-from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandState, StandStatus
-from plugins.wire import DeviceTimeSync, Replies, SequenceCounter, StreamBuffer
+from triadcal.plugins.wire import DeviceTimeSync, Replies, SequenceCounter, StreamBuffer
 
 from . import protocol as p
 

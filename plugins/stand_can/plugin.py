@@ -4,8 +4,8 @@ The interface is configuration: socketcan in a lab, virtual in tests; bitrate 0 
 the interface's own."""
 from __future__ import annotations
 
-from plugins.hookspecs import hookimpl
-from plugins.wire import device_time_sync
+from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins.wire import device_time_sync
 
 SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,
             "timeout_s": 1.0}

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from estimator.trajectory import HarmonicLaw, StaticPlan, Trajectory
-from plugins.api import ProtocolError, StandLimits, StandState
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, Trajectory
+from triadcal.plugins.api import ProtocolError, StandLimits, StandState
 
 # Function codes (identifier = code + node).
 EMCY = 0x080  # stand -> host: a fault occurred

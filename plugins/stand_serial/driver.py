@@ -5,10 +5,10 @@ import logging
 
 import numpy as np
 
-from estimator.trajectory import Trajectory
-from plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
+from triadcal.estimator.trajectory import Trajectory
+from triadcal.plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
     MonotonicClock, ProtocolError, Stand, StandStatus
-from plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
+from triadcal.plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from plugins.api import ProtocolError
-from plugins.emulation.rig import EmulatedRig, Rejected, due_samples
+from triadcal.plugins.api import ProtocolError
+from triadcal.plugins.emulation.rig import EmulatedRig, Rejected, due_samples
 
 from . import protocol as p
 

@@ -12,8 +12,8 @@ from functools import reduce
 
 import numpy as np
 
-from estimator.trajectory import HarmonicLaw, StaticPlan, Trajectory
-from plugins.api import ProtocolError, StandLimits, StandState
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, Trajectory
+from triadcal.plugins.api import ProtocolError, StandLimits, StandState
 
 MAX_LINE = 1024  # bytes, terminator included
 MAX_SEQ = 2**32

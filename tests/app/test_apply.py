@@ -4,12 +4,12 @@ import json
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.calfile import CalibrationFile, CalibrationRecord
-from estimator.model import gravity_in_platter
-from estimator.runfile import write_run
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import StaticPlan
+from triadcal.app.cli import main
+from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.model import gravity_in_platter
+from triadcal.estimator.runfile import write_run
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import StaticPlan
 
 DWELL_S, SETTLE_S = 30.0, 1.0
 
@@ -21,7 +21,7 @@ def session(tmp_path_factory):
     config = with_overrides(preset("static-12", rng), trajectory=StaticPlan.standard(12, dwell_s=DWELL_S))
     sim = simulate(config, rng)
     try:
-        from estimator.static import calibrate_static
+        from triadcal.estimator.static import calibrate_static
         result = calibrate_static(sim.run)
     except ImportError:  # the static method is not in the tree yet: the truth stands in
         result = sim.truth

@@ -5,10 +5,10 @@ import sys
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.results import CalibrationResult
-from estimator.runfile import RunData, read_run, write_run
-from estimator.triad_frame import to_scalar_convention
+from triadcal.app.cli import main
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData, read_run, write_run
+from triadcal.estimator.triad_frame import to_scalar_convention
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, caps
 
 
 def test_dynamic_method_missing_from_the_build_is_a_clear_error(simulated, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "estimator.dynamic", None)  # import now raises ImportError
+    monkeypatch.setitem(sys.modules, "triadcal.estimator.dynamic", None)  # import now raises ImportError
     assert main(["calibrate", str(simulated / "run.csv"), "--method", "dynamic"]) == 2
     assert "the dynamic method is not available in this build" in capsys.readouterr().err
 

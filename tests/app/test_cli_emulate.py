@@ -1,8 +1,8 @@
 """`triadcal emulate`: addresses on stdout, one-line errors with exit status 2."""
 import re
 
-from app.cli import main
-from plugins.stand_serial.driver import SerialStand
+from triadcal.app.cli import main
+from triadcal.plugins.stand_serial.driver import SerialStand
 
 
 def test_serves_the_devices_and_prints_where(capsys):

@@ -4,12 +4,12 @@ import re
 
 import pytest
 
-from app.cli import main
-from estimator.crlb import cramer_rao
-from estimator.model import DEG
-from estimator.plan_optimise import load_motion_profile
-from estimator.simulate import preset
-from plugins.api import StandLimits
+from triadcal.app.cli import main
+from triadcal.estimator.crlb import cramer_rao
+from triadcal.estimator.model import DEG
+from triadcal.estimator.plan_optimise import load_motion_profile
+from triadcal.estimator.simulate import preset
+from triadcal.plugins.api import StandLimits
 
 
 def _row(out: str, name: str) -> list[str]:

@@ -3,9 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.results import CalibrationResult
-from estimator.runfile import read_run
+from triadcal.app.cli import main
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import read_run
 
 
 def test_simulate_table4_writes_run_sidecar_and_truth(tmp_path, capsys):

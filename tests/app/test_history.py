@@ -5,14 +5,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.cli import main
-from app.history import HistoryError, HistoryStore, default_db_path
-from app.history.drift import drifts
-from app.history.migrations import LATEST_VERSION, MIGRATIONS
-from estimator.calfile import CalibrationFile, CalibrationRecord
-from estimator.model import MISALIGNMENT_NAMES
-from estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model
-from estimator.simulate import random_triad
+from triadcal.app.cli import main
+import platformdirs
+
+from triadcal.app.history import HistoryError, HistoryStore
+from triadcal.app.userdirs import history_db_path, logs_dir, recordings_dir
+from triadcal.app.history.drift import drifts
+from triadcal.app.history.migrations import LATEST_VERSION, MIGRATIONS
+from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.model import MISALIGNMENT_NAMES
+from triadcal.estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model
+from triadcal.estimator.simulate import random_triad
 
 W0_STEP_MV = 0.35  # the simulated module's bias drift between calibrations
 SIGMA = ParameterSet(K_mV_per_g=(0.01,) * 3, W0_mV=(0.1,) * 3,
@@ -89,9 +92,17 @@ def test_calibrations_come_back_oldest_first_with_the_drift_of_each_parameter(tm
     assert by_name["alpha_x"].unit == "arcmin" and by_name["K_x"].unit == "mV/g"
 
 
-def test_default_path_follows_triadcal_home(tmp_path, monkeypatch):
+def test_user_folders_follow_triadcal_home(tmp_path, monkeypatch):
     monkeypatch.setenv("TRIADCAL_HOME", str(tmp_path / "home"))
-    assert default_db_path() == tmp_path / "home" / "history.sqlite"
+    assert history_db_path() == tmp_path / "home" / "history.sqlite"
+    assert recordings_dir() == tmp_path / "home" / "recordings"
+    assert logs_dir() == tmp_path / "home" / "logs"
+
+
+def test_user_folders_default_to_the_platforms(monkeypatch):
+    monkeypatch.delenv("TRIADCAL_HOME", raising=False)
+    assert history_db_path() == platformdirs.user_data_path("triadcal", appauthor=False) / "history.sqlite"
+    assert recordings_dir().parts[-2:] == ("triadcal", "recordings")
 
 
 def test_the_command_adds_lists_and_plots(tmp_path, monkeypatch, capsys):

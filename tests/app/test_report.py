@@ -7,17 +7,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.cli import main
-from app.history import HistoryStore
-from app.report import build_report
-from app.report.content import ConvergenceHistory, budget_rows, differences, format_angle, residuals, \
+from triadcal.app.cli import main
+from triadcal.app.history import HistoryStore
+from triadcal.app.report import build_report
+from triadcal.app.report.content import ConvergenceHistory, budget_rows, differences, format_angle, residuals, \
     table5_rows, truth_as_seen_by, verdicts
-from estimator.calfile import CalibrationFile
-from estimator.requirements import stand_requirements
-from estimator.results import CalibrationResult, ResultFileError
-from estimator.runfile import write_run
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import StaticPlan
+from triadcal.estimator.calfile import CalibrationFile
+from triadcal.estimator.requirements import stand_requirements
+from triadcal.estimator.results import CalibrationResult, ResultFileError
+from triadcal.estimator.runfile import write_run
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import StaticPlan
 
 
 def page_count(path) -> int:
@@ -129,7 +129,7 @@ def test_history_csv_is_read_and_bad_ones_named(tmp_path):
 
 
 def test_pdf_has_every_section_and_the_live_history(tmp_path, dynamic_session, static_session):
-    from estimator.dynamic import DynamicCalibrator
+    from triadcal.estimator.dynamic import DynamicCalibrator
 
     sim = dynamic_session
     calibrator = DynamicCalibrator(sim.run.meta)
@@ -193,7 +193,7 @@ def test_command_names_what_is_wrong(tmp_path, static_session, capsys, extra, me
 
 
 def test_scalar_errors_are_taken_against_the_truth_in_its_own_frame(static_session, tmp_path):
-    from estimator.triad_frame import to_scalar_convention
+    from triadcal.estimator.triad_frame import to_scalar_convention
 
     sim = static_session
     scalar = CalibrationResult("scalar", to_scalar_convention(sim.truth.values), None, 1.0, 1)

@@ -19,17 +19,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.recording.reader import read_recording, recording_to_run
-from app.recording.recorder import Recorder
-from app.session.runner import ProcedureRunner
-from estimator.dynamic import calibrate_dynamic
-from estimator.model import ARCMIN
-from estimator.runfile import LevelCheck
-from estimator.simulate import VirtualRig, preset, with_overrides
-from plugins.api import DeviceContext
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.manager import load_plugins
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.dynamic import calibrate_dynamic
+from triadcal.estimator.model import ARCMIN
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.simulate import VirtualRig, preset, with_overrides
+from triadcal.plugins.api import DeviceContext
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.manager import load_plugins
 
 TIME_SCALE = 25.0
 RATE_HZ = 200.0
@@ -84,7 +84,7 @@ def assert_truth_recovered(run, config):
 @pytest.fixture
 def emulator_process():
     """`triadcal emulate` on two ptys in its own process; yields {device: pty path}."""
-    command = [sys.executable, "-m", "app.cli", "emulate", "stand-serial", "module-serial", "--link", "pty",
+    command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
                "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                cwd=Path(__file__).resolve().parents[2])
@@ -124,7 +124,7 @@ def test_dynamic_procedure_with_the_can_stand_on_the_virtual_bus(tmp_path):
     channel = f"triadcal-e2e-{uuid.uuid4().hex[:8]}"
     clock = SimClock(TIME_SCALE)
     plugins = load_plugins()
-    from plugins.stand_can.driver import open_bus
+    from triadcal.plugins.stand_can.driver import open_bus
     with serve(["stand-can", "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
                can_bus=lambda: open_bus("virtual", channel)) as served:
         context = DeviceContext(clock=clock)

@@ -6,10 +6,10 @@ from datetime import datetime, timezone
 import numpy as np
 import pytest
 
-from estimator.calfile import CALIBRATION_FORMAT, CalibrationFile, CalibrationRecord, FirmwareCorrection
-from estimator.model import ARCMIN, TriadParams, sensor_output
-from estimator.results import CalibrationResult, ResultFileError, parameter_set_from_model
-from estimator.simulate import random_triad
+from triadcal.estimator.calfile import CALIBRATION_FORMAT, CalibrationFile, CalibrationRecord, FirmwareCorrection
+from triadcal.estimator.model import ARCMIN, TriadParams, sensor_output
+from triadcal.estimator.results import CalibrationResult, ResultFileError, parameter_set_from_model
+from triadcal.estimator.simulate import random_triad
 
 
 def make_file(triad, *, method="static", misalignment_override=None):

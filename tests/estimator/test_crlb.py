@@ -4,12 +4,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.crlb import bound_from_fisher, cramer_rao, fisher_information, maximum_likelihood, output_jacobian, \
+from triadcal.estimator.crlb import bound_from_fisher, cramer_rao, fisher_information, maximum_likelihood, output_jacobian, \
     parameter_names, parameters_of
-from estimator.model import ARCMIN, StandErrors, specific_force
-from estimator.plan_optimise import bound_along_run
-from estimator.simulate import VirtualRig, preset, simulate, with_overrides
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.estimator.model import ARCMIN, StandErrors, specific_force
+from triadcal.estimator.plan_optimise import bound_along_run
+from triadcal.estimator.simulate import VirtualRig, preset, simulate, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 # METHOD.md section 7: 1 kHz, 15 mg, 10 s still + 90 s, level reading 0.5', 1 sigma,
 # in the deviation units (mg, %, arcmin, mm).

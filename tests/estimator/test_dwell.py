@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from estimator.dwell import CalibrationInputError, MovingVariance, dwell_statistics, dwells_from_angles, \
+from triadcal.estimator.dwell import CalibrationInputError, MovingVariance, dwell_statistics, dwells_from_angles, \
     find_dwells, require_positions
-from estimator.runfile import RunData
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import StaticPlan
+from triadcal.estimator.runfile import RunData
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import StaticPlan
 
 
 @pytest.fixture(scope="module")

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from estimator.model import (ARCMIN, DEG, G_STANDARD, StandErrors, TriadParams, c_h2, gravity_in_platter,
+from triadcal.estimator.model import (ARCMIN, DEG, G_STANDARD, StandErrors, TriadParams, c_h2, gravity_in_platter,
                              kinematic_acceleration, misalignment_matrix, platter_acceleration, platter_rate,
                              rot_x, rot_y, rot_z, sensor_output, specific_force)
-from estimator.simulate import SimulationConfig, Truth, VirtualRig
-from estimator.trajectory import HarmonicLaw
+from triadcal.estimator.simulate import SimulationConfig, Truth, VirtualRig
+from triadcal.estimator.trajectory import HarmonicLaw
 
 R = np.array([0.133, 0.025, 0.036])
 

@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from estimator.model import ARCMIN, DEG, G_STANDARD
-from estimator.requirements import stand_requirements
+from triadcal.estimator.model import ARCMIN, DEG, G_STANDARD
+from triadcal.estimator.requirements import stand_requirements
 
 
 def test_reproduces_seed_table_2():

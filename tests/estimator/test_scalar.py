@@ -6,14 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.dwell import CalibrationInputError, MovingVariance
-from estimator.model import ARCMIN
-from estimator.runfile import RunData, read_run
-from estimator.scalar import calibrate_scalar
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import StaticPlan, angles_for_up_direction
-from estimator.triad_frame import axis_sensitivities, inter_axis_angles_arcmin, sensitivity_matrix, \
+from triadcal.app.cli import main
+from triadcal.estimator.dwell import CalibrationInputError, MovingVariance
+from triadcal.estimator.model import ARCMIN
+from triadcal.estimator.runfile import RunData, read_run
+from triadcal.estimator.scalar import calibrate_scalar
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import StaticPlan, angles_for_up_direction
+from triadcal.estimator.triad_frame import axis_sensitivities, inter_axis_angles_arcmin, sensitivity_matrix, \
     to_scalar_convention
 
 PEER = Path(__file__).resolve().parents[2] / ".." / "shared" / "peers" / "imu_tk"
@@ -59,7 +59,7 @@ def test_normalised_errors_over_20_seeds_are_honest():
 
 
 def test_noise_free_fit_is_exact_and_insensitive_to_levelling():
-    from estimator.model import StandErrors
+    from triadcal.estimator.model import StandErrors
     sim = static_run(1, noise_mg=0.0)
     tilted = replace(sim.config, truth=replace(sim.config.truth, stand=StandErrors(dpsi=60 * ARCMIN, dtheta=-45 * ARCMIN)))
     for run in (sim.run, simulate(tilted, np.random.default_rng(1)).run):

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from estimator.model import ARCMIN, ARCSEC
-from estimator.results import CalibrationResult
-from estimator.simulate import PRESETS, TABLE3_SIGMA, preset, random_triad, simulate, with_overrides
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.estimator.model import ARCMIN, ARCSEC
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.simulate import PRESETS, TABLE3_SIGMA, preset, random_triad, simulate, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 
 def _short(config, **changes):

@@ -5,14 +5,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.dwell import CalibrationInputError, find_dwells
-from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
-from estimator.results import CalibrationResult
-from estimator.runfile import RunData
-from estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
-from estimator.static import calibrate_static
-from estimator.deviation import Nominal
-from estimator.trajectory import StaticPlan
+from triadcal.estimator.dwell import CalibrationInputError, find_dwells
+from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData
+from triadcal.estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
+from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.deviation import Nominal
+from triadcal.estimator.trajectory import StaticPlan
 
 
 def static_run(seed=0, positions=12, stand=StandErrors(), **overrides):

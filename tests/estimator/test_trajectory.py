@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from estimator.model import gravity_in_platter
-from estimator.trajectory import (FunctionMotion, HarmonicLaw, StaticPlan, angles_for_up_direction,
+from triadcal.estimator.model import gravity_in_platter
+from triadcal.estimator.trajectory import (FunctionMotion, HarmonicLaw, StaticPlan, angles_for_up_direction,
                                   peak_rate_and_acceleration)
 
 

@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-import plugins.level_manual.plugin as level_manual_plugin
-import plugins.sim.plugin as sim_plugin
-from plugins.manager import load_plugins
+import triadcal.plugins.level_manual.plugin as level_manual_plugin
+import triadcal.plugins.sim.plugin as sim_plugin
+from triadcal.plugins.manager import load_plugins
 
 # Fast but faithful: 200 Hz instead of 1 kHz keeps every step of the filter and the dwells.
 SIM_SETTINGS = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": 200.0}
@@ -31,7 +31,7 @@ def test_profile(tmp_path):
 
 @pytest.fixture
 def window(qtbot, sim_plugins, test_profile, tmp_path):
-    from app.gui.app import build_main_window
+    from triadcal.app.gui.app import build_main_window
 
     win = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "recordings")
     qtbot.addWidget(win)

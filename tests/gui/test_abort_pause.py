@@ -2,10 +2,10 @@
 import numpy as np
 from PySide6.QtCore import Qt
 
-from app.recording.reader import read_recording
-from estimator.runfile import LevelCheck
-from estimator.trajectory import HarmonicLaw
-from plugins.api import StandState
+from triadcal.app.recording.reader import read_recording
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import StandState
 
 
 def prepared(window):

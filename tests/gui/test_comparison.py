@@ -1,10 +1,10 @@
 """Pass/fail, the Table 5 rows and the dR check, on results built from known numbers."""
 import pytest
 
-from app.gui.comparison import comparison_rows, judge, lever_arm_check, overall
-from estimator.deviation import Nominal
-from estimator.requirements import stand_requirements
-from estimator.results import CalibrationResult, ParameterSet
+from triadcal.app.gui.comparison import comparison_rows, judge, lever_arm_check, overall
+from triadcal.estimator.deviation import Nominal
+from triadcal.estimator.requirements import stand_requirements
+from triadcal.estimator.results import CalibrationResult, ParameterSet
 
 ANGLES = ("alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z")
 

@@ -5,12 +5,12 @@ from datetime import datetime, timezone
 import numpy as np
 import pytest
 
-from app.gui.history_view import HistoryView
-from app.history import HistoryStore
-from estimator.calfile import CalibrationFile, CalibrationRecord
-from estimator.model import MISALIGNMENT_NAMES
-from estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model
-from estimator.simulate import random_triad
+from triadcal.app.gui.history_view import HistoryView
+from triadcal.app.history import HistoryStore
+from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.model import MISALIGNMENT_NAMES
+from triadcal.estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model
+from triadcal.estimator.simulate import random_triad
 
 SIGMA = ParameterSet(K_mV_per_g=(0.02,) * 3, W0_mV=(0.1,) * 3, misalignment_arcmin={n: 0.4 for n in MISALIGNMENT_NAMES})
 

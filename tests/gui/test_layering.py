@@ -4,8 +4,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-QT_FREE = ["app.gui.jobs", "app.gui.devices", "app.gui.live_buffer", "app.gui.comparison", "app.gui.presentation",
-           "app.gui.profile", "app.gui.estimate_history", "estimator.requirements"]
+QT_FREE = [f"triadcal.{m}" for m in ["app.gui.jobs", "app.gui.devices", "app.gui.live_buffer", "app.gui.comparison",
+                                       "app.gui.presentation", "app.gui.profile", "app.gui.estimate_history",
+                                       "estimator.requirements"]]
 
 
 def test_qt_free_modules_import_no_qt():
@@ -22,6 +23,6 @@ def test_only_the_gui_and_its_command_import_app_gui():
         if rel.startswith("app/gui/") or rel == "app/commands/gui.py":
             continue
         text = path.read_text()
-        if "app.gui" in text or "from app import gui" in text:
+        if "triadcal.app.gui" in text or "from triadcal.app import gui" in text:
             offenders.append(rel)
     assert offenders == []

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from app.gui.live_buffer import LiveBuffer
-from app.gui.plots import peak_decimate
+from triadcal.app.gui.live_buffer import LiveBuffer
+from triadcal.app.gui.plots import peak_decimate
 
 
 def blocks(total, size, rate_hz=100.0):
@@ -52,7 +52,7 @@ def test_peak_decimation_keeps_every_peak():
 def test_estimate_history_version_never_repeats_after_a_clear():
     from types import SimpleNamespace
 
-    from app.gui.estimate_history import EstimateHistory
+    from triadcal.app.gui.estimate_history import EstimateHistory
 
     history = EstimateHistory()
     snap = SimpleNamespace(t_s=1.0, regime="still", values={"W0_x": 1500.0}, sigma={"W0_x": 0.1})

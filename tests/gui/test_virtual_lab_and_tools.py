@@ -2,9 +2,9 @@
 import pytest
 from PySide6.QtCore import Qt
 
-from app.gui.profile import ProfileError, load_profile
-from app.gui.requirements_dialog import RequirementsDialog
-from app.gui.virtual_lab import VirtualLabDialog
+from triadcal.app.gui.profile import ProfileError, load_profile
+from triadcal.app.gui.requirements_dialog import RequirementsDialog
+from triadcal.app.gui.virtual_lab import VirtualLabDialog
 
 
 def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
@@ -75,18 +75,18 @@ def test_plugin_list_and_profile(window, tmp_path):
 
 
 def test_gui_command_rejects_a_missing_profile(capsys):
-    from app.cli import main
+    from triadcal.app.cli import main
 
     assert main(["gui", "--profile", "no-such-profile"]) == 2
     assert "no such profile" in capsys.readouterr().err
 
 
 def test_plain_triadcal_and_gui_command_open_the_app(monkeypatch):
-    import app.gui.app
-    from app.cli import main
+    import triadcal.app.gui.app
+    from triadcal.app.cli import main
 
     calls = []
-    monkeypatch.setattr(app.gui.app, "run_gui", lambda profile, instant=None: calls.append((profile, instant)) or 0)
+    monkeypatch.setattr(triadcal.app.gui.app, "run_gui", lambda profile, instant=None: calls.append((profile, instant)) or 0)
     assert main([]) == 0
     assert main(["gui", "--profile", "sim", "--instant"]) == 0
     assert calls == [("sim", None), ("sim", True)]

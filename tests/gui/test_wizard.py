@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 
-from app.recording.reader import read_recording, recording_to_run
-from estimator.calfile import CalibrationFile
-from estimator.results import CalibrationResult
-from estimator.runfile import read_run
-from estimator.simulate import preset
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.estimator.calfile import CalibrationFile
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import read_run
+from triadcal.estimator.simulate import preset
 
 JOB_TIMEOUT_MS = 60_000
 
@@ -173,9 +173,9 @@ def test_dynamic_only_draws_converging_estimates(qtbot, window):
 
 
 def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
-    from estimator.plan_optimise import parse_requirements, seed_law_plan
+    from triadcal.estimator.plan_optimise import parse_requirements, seed_law_plan
 
-    from app.gui.wizard.dynamic_plans import CONFIDENCE, level_sigma, planning_config
+    from triadcal.app.gui.wizard.dynamic_plans import CONFIDENCE, level_sigma, planning_config
 
     drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", plan="shortest")
     controller = window.controller

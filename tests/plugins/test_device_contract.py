@@ -4,15 +4,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from estimator.runfile import LevelCheck, write_run
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import HarmonicLaw
-from plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, LevelInput, ManualClock, OutputBlock,
+from triadcal.estimator.runfile import LevelCheck, write_run
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, LevelInput, ManualClock, OutputBlock,
                          Stand, StandLimits, StandStatus)
-from plugins.level_manual import plugin as level_manual
-from plugins.manager import load_plugins
-from plugins.replay import plugin as replay
-from plugins.sim import plugin as sim
+from triadcal.plugins.level_manual import plugin as level_manual
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.replay import plugin as replay
+from triadcal.plugins.sim import plugin as sim
 
 KINDS = [("stand", "sim"), ("module", "sim"), ("level", "sim"), ("stand", "replay"), ("module", "replay"),
          ("level", "replay"), ("level", "manual")]

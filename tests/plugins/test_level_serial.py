@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from estimator.model import ARCMIN, DEG, StandErrors
-from plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError
-from plugins.level_serial import protocol as p
-from plugins.level_serial.driver import SETTINGS, SerialLevel
-from plugins.level_serial.emulator import InclinometerEmulator
-from plugins.stand_serial.protocol import frame_line
-from plugins.wire import open_serial_url
+from triadcal.estimator.model import ARCMIN, DEG, StandErrors
+from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError
+from triadcal.plugins.level_serial import protocol as p
+from triadcal.plugins.level_serial.driver import SETTINGS, SerialLevel
+from triadcal.plugins.level_serial.emulator import InclinometerEmulator
+from triadcal.plugins.stand_serial.protocol import frame_line
+from triadcal.plugins.wire import open_serial_url
 
 
 class MemoryPort:

@@ -4,8 +4,8 @@ import binascii
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from plugins.api import ProtocolError
-from plugins.module_serial import protocol as p
+from triadcal.plugins.api import ProtocolError
+from triadcal.plugins.module_serial import protocol as p
 
 
 def test_crc_is_ccitt_false():

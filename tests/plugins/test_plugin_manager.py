@@ -6,10 +6,10 @@ import textwrap
 
 import pytest
 
-from app.cli import main
-from plugins.api import DeviceContext, ManualClock
-from plugins.hookspecs import hookimpl
-from plugins.manager import DISABLE_ENV, load_plugins
+from triadcal.app.cli import main
+from triadcal.plugins.api import DeviceContext, ManualClock
+from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins.manager import DISABLE_ENV, load_plugins
 
 
 def make_distribution(root, dist_name, version, entry_points: dict[str, str], modules: dict[str, str]):
@@ -24,9 +24,9 @@ def make_distribution(root, dist_name, version, entry_points: dict[str, str], mo
 
 
 THIRD_PARTY = """
-    from plugins.api import LevelInput, DeviceInfo
-    from plugins.hookspecs import hookimpl
-    from estimator.runfile import LevelCheck
+    from triadcal.plugins.api import LevelInput, DeviceInfo
+    from triadcal.plugins.hookspecs import hookimpl
+    from triadcal.estimator.runfile import LevelCheck
 
     class FixedLevel(LevelInput):
         def __init__(self, settings, context):
@@ -163,7 +163,7 @@ def test_cli_lists_name_kind_version_status(site, capsys):
 def hookspecs():
     import inspect
 
-    from plugins import hookspecs as module
+    from triadcal.plugins import hookspecs as module
     return {name: inspect.signature(f) for name, f in vars(module).items()
             if callable(f) and hasattr(f, "triadcal_spec")}
 

@@ -4,15 +4,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.session.runner import ProcedureRunner
-from estimator.runfile import LevelCheck, RunData, RunFileError, write_run
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import HarmonicLaw
-from plugins.api import DeviceContext, DeviceError, ManualClock, StandState
-from plugins.level_manual.form import parse_level_entry, prompt_level
-from plugins.manager import load_plugins
-from plugins.level_manual import plugin as level_plugin
-from plugins.replay import plugin as replay_plugin
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.runfile import LevelCheck, RunData, RunFileError, write_run
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock, StandState
+from triadcal.plugins.level_manual.form import parse_level_entry, prompt_level
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.level_manual import plugin as level_plugin
+from triadcal.plugins.replay import plugin as replay_plugin
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +38,7 @@ def replay(registry, path, instant=True):
 
 
 def test_a_replayed_run_comes_out_of_the_runner_as_it_was_recorded(registry, run_file):
-    from estimator.runfile import read_run
+    from triadcal.estimator.runfile import read_run
     original = read_run(run_file)
     context, stand, module = replay(registry, run_file)
     chunks = []
@@ -69,7 +69,7 @@ def test_real_pace_replays_only_what_is_due(registry, run_file):
 
 
 def test_replay_needs_a_stand_run(registry, tmp_path, run_file):
-    from estimator.runfile import read_run
+    from triadcal.estimator.runfile import read_run
     run = read_run(run_file)
     write_run(tmp_path / "free.csv", RunData(run.t, None, run.outputs, run.meta))
     with pytest.raises(ValueError, match="free.csv has no angle readings"):

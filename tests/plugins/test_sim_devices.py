@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from estimator.model import DEG, gravity_in_platter, sensor_output
-from estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from plugins.api import DeviceContext, LimitError, ManualClock, MonotonicClock, StandState
-from plugins.sim.devices import SimLevel, SimModule, SimStand
-from plugins.sim.devices import MODULE_SETTINGS, STAND_SETTINGS, LEVEL_SETTINGS
-from plugins.sim.kinematics import smooth_move
+from triadcal.estimator.model import DEG, gravity_in_platter, sensor_output
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.plugins.api import DeviceContext, LimitError, ManualClock, MonotonicClock, StandState
+from triadcal.plugins.sim.devices import SimLevel, SimModule, SimStand
+from triadcal.plugins.sim.devices import MODULE_SETTINGS, STAND_SETTINGS, LEVEL_SETTINGS
+from triadcal.plugins.sim.kinematics import smooth_move
 
 
 def devices(instant=True, stand=None, module=None, **rig):

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from estimator.model import DEG
-from estimator.trajectory import FunctionMotion, HarmonicLaw, StaticPlan
-from plugins.api import ProtocolError, StandLimits, StandState
-from plugins.stand_serial import protocol as p
+from triadcal.estimator.model import DEG
+from triadcal.estimator.trajectory import FunctionMotion, HarmonicLaw, StaticPlan
+from triadcal.plugins.api import ProtocolError, StandLimits, StandState
+from triadcal.plugins.stand_serial import protocol as p
 
 
 def test_checksum_is_the_xor_of_the_body():

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from estimator.model import DEG
-from estimator.trajectory import HarmonicLaw
-from plugins.api import LimitError, StandLimits, StandState
-from plugins.emulation.rig import EmulatedStand, Rejected
-from plugins.sim.kinematics import StandTimeline, smooth_move
+from triadcal.estimator.model import DEG
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import LimitError, StandLimits, StandState
+from triadcal.plugins.emulation.rig import EmulatedStand, Rejected
+from triadcal.plugins.sim.kinematics import StandTimeline, smooth_move
 
 LIMITS = StandLimits(peak_rate_rad_s=90 * DEG, peak_acc_rad_s2=120 * DEG)
 

@@ -13,12 +13,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from estimator.model import TriadParams
-from estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, law_peaks, optimise_plan, \
+from triadcal.estimator.model import TriadParams
+from triadcal.estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, law_peaks, optimise_plan, \
     parse_requirements, time_to_meet
-from estimator.requirements import stand_requirements
-from estimator.simulate import Imperfections, SimulationConfig, Truth
-from estimator.trajectory import HarmonicLaw
+from triadcal.estimator.requirements import stand_requirements
+from triadcal.estimator.simulate import Imperfections, SimulationConfig, Truth
+from triadcal.estimator.trajectory import HarmonicLaw
 
 CONFIDENCE = 3.0
 MAX_SEARCH_OSCILLATION_S = 90.0  # the seed's own oscillation: a shortest plan is never longer

@@ -13,8 +13,8 @@ from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView,
                                QLabel, QPushButton, QRadioButton, QTableWidget, QTableWidgetItem)
 
-from estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
-from estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin

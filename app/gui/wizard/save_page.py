@@ -7,8 +7,9 @@ from pathlib import Path
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
                                QPushButton)
 
-from estimator.calfile import CalibrationFile, CalibrationRecord
-from estimator.runfile import write_run
+from triadcal.app.userdirs import sessions_dir
+from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.runfile import write_run
 
 from ..controller import safe_file_name
 from .common import StepPage
@@ -43,7 +44,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
         record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
         written.append(CalibrationFile(measured[chosen], record).save(folder / f"{stem}.cal.json"))
     if what.get("report"):
-        from app.report.build import build_report
+        from triadcal.app.report.build import build_report
 
         run = session.runs.get("dynamic") or session.runs.get("static")
         info = {"serial": serial, "operator": operator, "stand": stand,
@@ -60,7 +61,7 @@ class SavePage(StepPage):
         super().__init__(controller, "8. Save", (
             "Choose a folder and what to save: the calibration file (the module's parameters with the firmware form "
             "f = C (W - b)), the PDF report and the raw recordings. The results of each method are always saved."))
-        self.folder = QLineEdit(str(default_folder or Path.home() / "triadcal"))
+        self.folder = QLineEdit(str(default_folder or sessions_dir()))
         browse = QPushButton("Browse...")
         browse.clicked.connect(self._browse)
         self.source = QComboBox()

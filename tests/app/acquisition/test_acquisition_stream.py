@@ -4,11 +4,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.acquisition.interpolate import AngleTrack, interpolate_angles
-from app.acquisition.ring import RingBuffer
-from app.acquisition.stream import AcquisitionStream
-from estimator.trajectory import HarmonicLaw
-from plugins.api import AngleBlock, OutputBlock
+from triadcal.app.acquisition.interpolate import AngleTrack, interpolate_angles
+from triadcal.app.acquisition.ring import RingBuffer
+from triadcal.app.acquisition.stream import AcquisitionStream
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import AngleBlock, OutputBlock
 
 LAW = HarmonicLaw()  # 75 deg/s peak rate
 

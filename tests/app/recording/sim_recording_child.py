@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.recording.recorder import Recorder
-from app.session.runner import ProcedureRunner
-from estimator.runfile import RunMeta
-from estimator.trajectory import StaticPlan
-from plugins.api import DeviceContext, ManualClock
-from plugins.manager import load_plugins
-from plugins.sim import plugin as sim_plugin
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.runfile import RunMeta
+from triadcal.estimator.trajectory import StaticPlan
+from triadcal.plugins.api import DeviceContext, ManualClock
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.sim import plugin as sim_plugin
 
 
 def main() -> None:

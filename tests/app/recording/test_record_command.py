@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.runfile import read_run
-from estimator.simulate import preset
-from estimator.static import calibrate_static
+from triadcal.app.cli import main
+from triadcal.estimator.runfile import read_run
+from triadcal.estimator.simulate import preset
+from triadcal.estimator.static import calibrate_static
 
 
 def test_record_a_static_plan_instantly_and_calibrate_the_export(tmp_path, capsys):
@@ -45,7 +45,7 @@ def test_ctrl_c_becomes_the_runners_abort():
     import _thread
     import threading
 
-    from app.commands.record import _run_until_done_or_interrupted
+    from triadcal.app.commands.record import _run_until_done_or_interrupted
 
     class Runner:
         abort = threading.Event()

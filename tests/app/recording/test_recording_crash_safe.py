@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import app.recording.recorder as recorder_module
-from app.recording.reader import RecordingError, export_run, read_recording, recording_to_run
-from app.recording.recorder import ANGLES, OUTPUTS, Recorder
-from estimator.runfile import LevelCheck, RunMeta, read_run
-from estimator.simulate import preset
-from estimator.static import calibrate_static
-from plugins.api import AngleBlock, DeviceInfo, OutputBlock
+import triadcal.app.recording.recorder as recorder_module
+from triadcal.app.recording.reader import RecordingError, export_run, read_recording, recording_to_run
+from triadcal.app.recording.recorder import ANGLES, OUTPUTS, Recorder
+from triadcal.estimator.runfile import LevelCheck, RunMeta, read_run
+from triadcal.estimator.simulate import preset
+from triadcal.estimator.static import calibrate_static
+from triadcal.plugins.api import AngleBlock, DeviceInfo, OutputBlock
 
 CHILD = Path(__file__).with_name("sim_recording_child.py")
 ROOT = Path(__file__).resolve().parents[3]
@@ -118,7 +118,7 @@ def test_not_a_recording_is_a_clear_error(tmp_path):
 
 
 def test_cli_shows_and_exports_an_interrupted_recording(tmp_path, capsys):
-    from app.cli import main
+    from triadcal.app.cli import main
 
     small_recording(tmp_path / "rec")  # no footer: cut short
     assert main(["recording", str(tmp_path / "rec"), "--export", str(tmp_path / "out.csv")]) == 0

@@ -7,14 +7,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.recording.reader import read_recording, recording_to_run
-from app.recording.recorder import Recorder
-from app.session.runner import ABORTED, COMPLETE, FAULT, ProcedureRunner
-from estimator.static import calibrate_static
-from estimator.trajectory import HarmonicLaw, StaticPlan
-from plugins.api import DeviceContext, ManualClock, StandState
-from plugins.manager import load_plugins
-from plugins.sim import plugin as sim_plugin
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ABORTED, COMPLETE, FAULT, ProcedureRunner
+from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.plugins.api import DeviceContext, ManualClock, StandState
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.sim import plugin as sim_plugin
 
 SHORT_LAW = HarmonicLaw(still_s=2.0, oscillation_s=12.0)  # inside the 15 s ramp: below 75 deg/s
 

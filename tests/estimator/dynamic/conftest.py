@@ -4,7 +4,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.simulate import preset, simulate, with_overrides
 
 
 def _simulated_run(name="table4-exp1", seed=0, oscillation_s=None, still_s=None, **overrides):

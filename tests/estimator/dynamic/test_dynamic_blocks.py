@@ -1,13 +1,13 @@
 """B1, B2 and the error equations against physics and finite differences."""
 import numpy as np
 
-from estimator.dynamic import DynamicOptions
-from estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, platter_rate_of_readings, \
+from triadcal.estimator.dynamic import DynamicOptions
+from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, platter_rate_of_readings, \
     reading_rates, step_sums, velocity_increment
-from estimator.dynamic.errormodel import b1_jacobian, b2_linearised
-from estimator.dynamic.layout import N_PARAMS, PARAMETERS, Nominal
-from estimator.model import ARCMIN
-from estimator.runfile import RunMeta
+from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
+from triadcal.estimator.dynamic.layout import N_PARAMS, PARAMETERS, Nominal
+from triadcal.estimator.model import ARCMIN
+from triadcal.estimator.runfile import RunMeta
 
 
 

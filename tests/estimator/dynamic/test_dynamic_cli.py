@@ -2,8 +2,8 @@
 gives every parameter within 3 sigma of the truth, and writes the estimate history."""
 import csv
 
-from app.cli import main
-from estimator.results import CalibrationResult
+from triadcal.app.cli import main
+from triadcal.estimator.results import CalibrationResult
 
 
 def test_calibrate_table4_exp1_run_from_the_command_line(tmp_path, capsys):

@@ -4,11 +4,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from estimator.dynamic import calibrate_dynamic
-from estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.static import calibrate_static
-from estimator.trajectory import StaticPlan
+from triadcal.estimator.dynamic import calibrate_dynamic
+from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.trajectory import StaticPlan
 
 SENSOR = ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z") + MISALIGNMENT_NAMES
 LEVELLINGS = ((0.0, 0.0), (-55.0, 45.0), (58.0, -60.0))   # (dpsi, dtheta) in arcmin

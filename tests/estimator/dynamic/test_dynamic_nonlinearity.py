@@ -4,15 +4,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from app.cli import main
-from estimator.crlb import NONLINEARITY_NAMES, cramer_rao
-from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
-from estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, step_sums, velocity_increment
-from estimator.dynamic.errormodel import b1_jacobian, b2_linearised
-from estimator.dynamic.layout import SL_KIJ, Nominal
-from estimator.results import CalibrationResult
-from estimator.runfile import RunMeta, write_run
-from estimator.simulate import preset, simulate
+from triadcal.app.cli import main
+from triadcal.estimator.crlb import NONLINEARITY_NAMES, cramer_rao
+from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
+from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, step_sums, velocity_increment
+from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
+from triadcal.estimator.dynamic.layout import SL_KIJ, Nominal
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunMeta, write_run
+from triadcal.estimator.simulate import preset, simulate
 
 # A few 1e-3 /g, both signs, on and off the diagonal.
 TRUE_KIJ = np.array([[2.0, -1.0, 1.5], [1.0, -2.0, 0.5], [-1.5, 1.0, 2.5]]) * 1e-3

@@ -11,12 +11,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
-from estimator.dynamic.layout import LEVEL_DEPENDENT, NOT_SEPARABLE_NOTE
-from estimator.model import DEG
-from estimator.runfile import RunMeta
-from estimator.simulate import preset, simulate, with_overrides
-from estimator.trajectory import FunctionMotion, smoothstep5
+from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
+from triadcal.estimator.dynamic.layout import LEVEL_DEPENDENT, NOT_SEPARABLE_NOTE
+from triadcal.estimator.model import DEG
+from triadcal.estimator.runfile import RunMeta
+from triadcal.estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.trajectory import FunctionMotion, smoothstep5
 
 LIMIT = 3.5
 

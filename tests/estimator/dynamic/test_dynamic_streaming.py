@@ -4,10 +4,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
-from estimator.results import ParameterSet
-from estimator.runfile import RunData, RunFileError
-from estimator.simulate import preset, simulate, with_overrides
+from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
+from triadcal.estimator.results import ParameterSet
+from triadcal.estimator.runfile import RunData, RunFileError
+from triadcal.estimator.simulate import preset, simulate, with_overrides
 
 
 def _stream(run, chunk, options=DynamicOptions(refine=False)):

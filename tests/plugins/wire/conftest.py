@@ -6,7 +6,7 @@ import can
 import numpy as np
 import pytest
 
-from estimator.simulate import preset, with_overrides
+from triadcal.estimator.simulate import preset, with_overrides
 
 TIME_SCALE = 20.0  # simulated seconds per second: a 10 s profile takes half a second
 

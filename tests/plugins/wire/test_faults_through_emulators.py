@@ -7,18 +7,18 @@ import threading
 import numpy as np
 import pytest
 
-from app.recording.reader import read_recording, recording_to_run
-from app.recording.recorder import Recorder
-from app.session.runner import ProcedureRunner
-from estimator.model import DEG
-from estimator.trajectory import HarmonicLaw
-from plugins.api import DeviceContext, StandLimits, StandState
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.module_serial import plugin as module_serial
-from plugins.stand_can import plugin as stand_can
-from plugins.stand_can.driver import open_bus
-from plugins.stand_serial import plugin as stand_serial
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.model import DEG
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import DeviceContext, StandLimits, StandState
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.module_serial import plugin as module_serial
+from triadcal.plugins.stand_can import plugin as stand_can
+from triadcal.plugins.stand_can.driver import open_bus
+from triadcal.plugins.stand_serial import plugin as stand_serial
 
 TIME_SCALE = 20.0
 PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,

@@ -3,13 +3,13 @@ import numpy as np
 import pytest
 import serial
 
-from estimator.model import sensor_output, specific_force
-from plugins.api import DeviceDisconnected, DeviceTimeout, ManualClock, ProtocolError
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.module_serial import protocol as p
-from plugins.module_serial.driver import SerialModule
-from plugins.wire import DeviceTimeSync
+from triadcal.estimator.model import sensor_output, specific_force
+from triadcal.plugins.api import DeviceDisconnected, DeviceTimeout, ManualClock, ProtocolError
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.module_serial import protocol as p
+from triadcal.plugins.module_serial.driver import SerialModule
+from triadcal.plugins.wire import DeviceTimeSync
 
 TIME_SCALE = 20.0
 

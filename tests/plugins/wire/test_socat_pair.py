@@ -6,10 +6,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from estimator.model import DEG
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.stand_serial.driver import SerialStand
+from triadcal.estimator.model import DEG
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.stand_serial.driver import SerialStand
 
 
 @pytest.fixture

@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from estimator.model import DEG
-from estimator.trajectory import HarmonicLaw, StaticPlan
-from plugins.api import DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, StandLimits, StandState
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.stand_can.driver import CanStand
-from plugins.wire import DeviceTimeSync
+from triadcal.estimator.model import DEG
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.plugins.api import DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, StandLimits, StandState
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.stand_can.driver import CanStand
+from triadcal.plugins.wire import DeviceTimeSync
 
 TIME_SCALE = 20.0
 LIMITS = StandLimits(90 * DEG, 120 * DEG, (-10 * DEG, 190 * DEG), None)

@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from estimator.model import DEG
-from estimator.trajectory import HarmonicLaw
-from plugins.api import DeviceDisconnected, DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, \
+from triadcal.estimator.model import DEG
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import DeviceDisconnected, DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, \
     StandLimits, StandState
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.stand_serial.driver import SerialStand
-from plugins.wire import DeviceTimeSync
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.stand_serial.driver import SerialStand
+from triadcal.plugins.wire import DeviceTimeSync
 
 TIME_SCALE = 20.0  # simulated seconds per second
 

@@ -3,17 +3,17 @@ and run against their emulators."""
 import numpy as np
 import pytest
 
-import plugins.module_serial.plugin
-import plugins.stand_can.plugin
-import plugins.stand_serial.plugin
-from plugins.api import AccelerometerModule, AngleBlock, DeviceContext, OutputBlock, Stand, StandLimits, StandStatus
-from plugins.emulation.rig import SimClock
-from plugins.emulation.serve import serve
-from plugins.manager import load_plugins
-from plugins.stand_can.driver import open_bus
+import triadcal.plugins.module_serial.plugin
+import triadcal.plugins.stand_can.plugin
+import triadcal.plugins.stand_serial.plugin
+from triadcal.plugins.api import AccelerometerModule, AngleBlock, DeviceContext, OutputBlock, Stand, StandLimits, StandStatus
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.emulation.serve import serve
+from triadcal.plugins.manager import load_plugins
+from triadcal.plugins.stand_can.driver import open_bus
 
-PLUGINS = {"stand_serial": plugins.stand_serial.plugin, "stand_can": plugins.stand_can.plugin,
-           "module_serial": plugins.module_serial.plugin}
+PLUGINS = {"stand_serial": triadcal.plugins.stand_serial.plugin, "stand_can": triadcal.plugins.stand_can.plugin,
+           "module_serial": triadcal.plugins.module_serial.plugin}
 DEVICES = [("stand", "stand-serial"), ("stand", "stand-can"), ("module", "module-serial")]
 
 

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 import serial
 
-from plugins.api import DeviceContext, DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
-from plugins.wire import Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
+from triadcal.plugins.api import DeviceContext, DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
+from triadcal.plugins.wire import Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
 
 
 def test_one_offset_for_every_device_of_a_context():

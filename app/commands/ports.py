@@ -1,0 +1,23 @@
+"""`triadcal ports`: the serial ports of this computer, named as pyserial names them
+(COM3 on Windows, /dev/ttyUSB0 on Linux, /dev/cu.usbserial-… on macOS)."""
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    p = sub.add_parser("ports", help="list the serial ports a device profile can name",
+                       description="List this computer's serial ports (device, description, hardware id) "
+                                   "as a serial device's 'url' setting takes them.")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from serial.tools.list_ports import comports
+
+    ports = sorted(comports(), key=lambda port: port.device)
+    if not ports:
+        print("no serial ports found (a USB adapter may need its driver; sockets and loop:// need none)")
+        return 0
+    width = max(len(port.device) for port in ports)
+    for port in ports:
+        print(f"{port.device.ljust(width)}  {port.description}  [{port.hwid}]")
+    return 0

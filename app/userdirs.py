@@ -1,0 +1,36 @@
+"""The per-user folders: all under $TRIADCAL_HOME when it is set, else where the platform
+keeps such things (platformdirs: %LOCALAPPDATA% on Windows, ~/Library on macOS, XDG on Linux)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import platformdirs
+
+APP = "triadcal"
+
+
+def _home() -> Path | None:
+    home = os.environ.get("TRIADCAL_HOME")
+    return Path(home).expanduser() if home else None
+
+
+def history_db_path() -> Path:
+    home = _home()
+    return (home or platformdirs.user_data_path(APP, appauthor=False)) / "history.sqlite"
+
+
+def recordings_dir() -> Path:
+    home = _home()
+    return home / "recordings" if home else platformdirs.user_documents_path() / APP / "recordings"
+
+
+def sessions_dir() -> Path:
+    """Where the wizard's Save step proposes to put a session's files."""
+    home = _home()
+    return home / "sessions" if home else platformdirs.user_documents_path() / APP / "sessions"
+
+
+def logs_dir() -> Path:
+    home = _home()
+    return home / "logs" if home else platformdirs.user_log_path(APP, appauthor=False)

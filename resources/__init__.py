@@ -1,0 +1,11 @@
+"""The package's data: device profiles and motion profiles, read through importlib.resources."""
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+
+def resource_dir(*parts: str) -> Path:
+    """A folder of the package's data. A wheel installs unzipped, so the folder is a real one
+    (the profile readers glob and open paths)."""
+    return Path(str(files(__name__).joinpath(*parts)))
