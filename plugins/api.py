@@ -6,19 +6,26 @@ the level input of the extra step. Drivers know nothing of Qt; their transport
 stamps, so that tests run on a manual clock and simulated devices can run instantly.
 
 Angles are in rad and times in s throughout, as in the estimator.
+
+This module is the public API of a device plugin: the device classes to implement, the
+blocks their streams deliver, the errors they raise, the clocks and the DeviceContext a
+factory receives, and the factory and settings types the registry takes. What the
+methods promise is what `triadcal.plugins.testing` checks.
 """
 from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.runfile import LevelCheck
-from triadcal.estimator.trajectory import Trajectory, peak_rate_and_acceleration
+from triadcal.estimator.trajectory import Trajectory
 
 
 class DeviceError(Exception):
@@ -39,6 +46,18 @@ class ProtocolError(DeviceError):
 
 class LimitError(DeviceError):
     """A command outside the stand's limits (angle range, peak rate, peak acceleration)."""
+
+
+class SettingsError(ValueError):
+    """A setting the device does not take; the message names it and the ones it takes."""
+
+
+DeviceKindName = Literal["stand", "module", "level"]
+
+# A device's settings by name. The dict a plugin registers holds the defaults and is the
+# schema: the app's forms and profiles override them by name, and any other name is a
+# SettingsError. Profiles and recordings store settings as JSON, so values are JSON values.
+Settings = dict[str, Any]
 
 
 class Clock(Protocol):
@@ -67,47 +86,11 @@ class ManualClock:
 
 @dataclass(frozen=True)
 class DeviceInfo:
-    kind: str  # "stand", "module" or "level"
+    kind: DeviceKindName
     plugin: str
     model: str = ""
     serial_number: str = ""
     firmware: str = ""
-
-
-@dataclass(frozen=True)
-class StandLimits:
-    """What the stand can do; the planner and the wizard check profiles against it."""
-
-    peak_rate_rad_s: float
-    peak_acc_rad_s2: float
-    lambda1_range_rad: tuple[float, float] | None = None  # None: unlimited rotation
-    lambda2_range_rad: tuple[float, float] | None = None
-
-    def violations(self, trajectory: Trajectory) -> list[str]:
-        """Human-readable reasons why the stand cannot run this motion; empty if it can."""
-        problems = []
-        rate, acc = peak_rate_and_acceleration(trajectory)
-        if rate > self.peak_rate_rad_s * (1 + 1e-9):
-            problems.append(f"peak rate {np.degrees(rate):.1f} deg/s exceeds the stand's "
-                            f"{np.degrees(self.peak_rate_rad_s):.1f} deg/s")
-        if acc > self.peak_acc_rad_s2 * (1 + 1e-9):
-            problems.append(f"peak acceleration {np.degrees(acc):.1f} deg/s^2 exceeds the stand's "
-                            f"{np.degrees(self.peak_acc_rad_s2):.1f} deg/s^2")
-        t = np.arange(0.0, trajectory.duration_s, 0.01)
-        angles = trajectory.evaluate(t).angle
-        for axis, span in enumerate((self.lambda1_range_rad, self.lambda2_range_rad)):
-            if span is not None:
-                lo, hi = angles[:, axis].min(), angles[:, axis].max()
-                if lo < span[0] - 1e-9 or hi > span[1] + 1e-9:
-                    problems.append(f"lambda{axis + 1} spans {np.degrees(lo):.1f}..{np.degrees(hi):.1f} deg, "
-                                    f"outside the stand's {np.degrees(span[0]):.1f}..{np.degrees(span[1]):.1f} deg")
-        return problems
-
-    def check_position(self, lambda1: float, lambda2: float) -> None:
-        for axis, (value, span) in enumerate(((lambda1, self.lambda1_range_rad), (lambda2, self.lambda2_range_rad))):
-            if span is not None and not span[0] <= value <= span[1]:
-                raise LimitError(f"lambda{axis + 1} = {np.degrees(value):.3f} deg is outside the stand's range "
-                                 f"{np.degrees(span[0]):.1f}..{np.degrees(span[1]):.1f} deg")
 
 
 @dataclass(frozen=True)
@@ -120,7 +103,7 @@ class AngleBlock:
     lost: int = 0
 
     @classmethod
-    def empty(cls) -> "AngleBlock":
+    def empty(cls) -> AngleBlock:
         return cls(np.empty(0), np.empty((0, 2)))
 
 
@@ -134,7 +117,7 @@ class OutputBlock:
     lost: int = 0
 
     @classmethod
-    def empty(cls, unit: str = "mV") -> "OutputBlock":
+    def empty(cls, unit: str = "mV") -> OutputBlock:
         return cls(np.empty(0), np.empty((0, 3)), unit)
 
 
@@ -154,7 +137,12 @@ class StandStatus:
 
 class Stand(ABC):
     """A two-axis rotary stand. It runs a whole profile itself (a HarmonicLaw or a
-    StaticPlan of estimator.trajectory) and streams its angle readings meanwhile."""
+    StaticPlan of estimator.trajectory) and streams its angle readings meanwhile.
+
+    `limits` is valid after open(). Readings are stamped on the DeviceContext's clock,
+    in increasing order. When the link is lost, read_angles() raises DeviceDisconnected
+    (or DeviceTimeout for a device that fell silent), once every reading before it has
+    been returned."""
 
     info: DeviceInfo
     limits: StandLimits
@@ -163,7 +151,8 @@ class Stand(ABC):
     def open(self) -> None: ...
 
     @abstractmethod
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Release the link; safe to call twice and after the link was lost."""
 
     @abstractmethod
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
@@ -175,7 +164,8 @@ class Stand(ABC):
 
     @abstractmethod
     def stop(self) -> None:
-        """Stop all motion now. Must be safe to call at any time, also after a fault."""
+        """Stop all motion now: the stand is at rest within the time its plugin states.
+        Must be safe to call at any time, also after a fault."""
 
     @abstractmethod
     def status(self) -> StandStatus: ...
@@ -186,7 +176,13 @@ class Stand(ABC):
 
 
 class AccelerometerModule(ABC):
-    """The triad's ADC stream."""
+    """The triad's ADC stream.
+
+    `sample_rate_hz` is valid after open(). Samples flow between start() and stop() (and
+    again after the next start()), stamped on the DeviceContext's clock at 1 /
+    sample_rate_hz apart, in increasing order; `lost` counts the ones that never arrived.
+    When the link is lost, read_outputs() raises DeviceDisconnected (or DeviceTimeout for
+    a module that fell silent), once every sample before it has been returned."""
 
     info: DeviceInfo
     sample_rate_hz: float
@@ -196,13 +192,15 @@ class AccelerometerModule(ABC):
     def open(self) -> None: ...
 
     @abstractmethod
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Release the link; safe to call twice and after the link was lost."""
 
     @abstractmethod
     def start(self) -> None: ...
 
     @abstractmethod
-    def stop(self) -> None: ...
+    def stop(self) -> None:
+        """End the stream: reads after it return what arrived before, then nothing."""
 
     @abstractmethod
     def read_outputs(self) -> OutputBlock:
@@ -227,3 +225,11 @@ class DeviceContext:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng())
     instant: bool = False
     shared: dict = field(default_factory=dict)  # e.g. one virtual rig for the simulated stand and module
+
+
+Device = Stand | AccelerometerModule | LevelInput
+# What a plugin registers: factory(settings, context) builds the device. `settings` holds
+# the registered defaults with the caller's overrides; `context` is the session's.
+StandFactory = Callable[[Settings, DeviceContext], Stand]
+ModuleFactory = Callable[[Settings, DeviceContext], AccelerometerModule]
+LevelFactory = Callable[[Settings, DeviceContext], LevelInput]

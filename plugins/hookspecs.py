@@ -3,6 +3,8 @@
 A plugin is a module (or object) registered through the entry-point group
 `triadcal.plugins`, the built-in ones exactly like third-party ones. It implements
 
+    from triadcal.plugins import hookimpl
+
     @hookimpl
     def triadcal_register_devices(registry): ...
 
@@ -10,7 +12,12 @@ and calls registry.add_stand / add_module / add_level for each device it offers.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import pluggy
+
+if TYPE_CHECKING:  # the registry pulls in the device API (numpy, the estimator): not at import
+    from .registry import DeviceRegistry
 
 PROJECT = "triadcal"
 ENTRY_POINT_GROUP = "triadcal.plugins"
@@ -20,5 +27,5 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
-def triadcal_register_devices(registry) -> None:
-    """Add this plugin's device kinds to `registry` (a plugins.registry.DeviceRegistry)."""
+def triadcal_register_devices(registry: DeviceRegistry) -> None:
+    """Add this plugin's devices to `registry` (add_stand, add_module, add_level)."""

@@ -15,13 +15,14 @@ not even imported.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Iterable, Mapping
 
 import pluggy
 
 from . import hookspecs
+from .api import DeviceKindName
 from .registry import DEVICE_KINDS, DeviceRegistry
 
 DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
@@ -32,7 +33,7 @@ class PluginStatus:
     """One plugin as `triadcal plugins` shows it; status is 'loaded', 'failed: reason' or 'disabled'."""
 
     name: str
-    kinds: tuple[str, ...] = ()  # device kinds it registered: "stand", "module", "level"
+    kinds: tuple[DeviceKindName, ...] = ()  # device kinds it registered, in the order of DEVICE_KINDS
     version: str = ""
     status: str = "loaded"
     error: str | None = None

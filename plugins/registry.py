@@ -2,11 +2,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import get_args
 
-from .api import AccelerometerModule, DeviceContext, LevelInput, Stand
+from .api import (
+    Device,
+    DeviceContext,
+    DeviceKindName,
+    LevelFactory,
+    ModuleFactory,
+    Settings,
+    SettingsError,
+    StandFactory,
+)
 
-DEVICE_KINDS = ("stand", "module", "level")
+DEVICE_KINDS: tuple[DeviceKindName, ...] = get_args(DeviceKindName)  # in the order the app lists them
 
 
 @dataclass(frozen=True)
@@ -17,50 +26,55 @@ class DeviceKind:
     `settings` holds the defaults, which the app's forms and profiles override.
     """
 
-    kind: str
+    kind: DeviceKindName
     name: str
-    factory: Callable[[dict, DeviceContext], Any]
+    factory: StandFactory | ModuleFactory | LevelFactory
     description: str = ""
-    settings: dict = field(default_factory=dict)
+    settings: Settings = field(default_factory=dict)
     plugin: str = ""
 
-    def create(self, context: DeviceContext, **overrides) -> Stand | AccelerometerModule | LevelInput:
+    def create(self, context: DeviceContext, **overrides) -> Device:
         unknown = set(overrides) - set(self.settings)
         if unknown:
-            raise ValueError(f"{self.kind} '{self.name}' has no setting(s) {', '.join(sorted(unknown))}; "
-                             f"it takes {', '.join(sorted(self.settings)) or 'none'}")
+            raise SettingsError(f"{self.kind} '{self.name}' has no setting(s) {', '.join(sorted(unknown))}; "
+                                f"it takes {', '.join(sorted(self.settings)) or 'none'}")
         return self.factory({**self.settings, **overrides}, context)
 
 
 class DeviceRegistry:
+    """What `triadcal_register_devices(registry)` receives: a plugin adds each device it offers."""
+
     def __init__(self):
-        self._kinds: dict[tuple[str, str], DeviceKind] = {}
+        self._kinds: dict[tuple[DeviceKindName, str], DeviceKind] = {}
         self.current_plugin = ""
 
-    def _add(self, kind, name, factory, description, settings):
+    def _add(self, kind: DeviceKindName, name: str, factory, description: str, settings: Settings | None) -> None:
         key = (kind, name)
         if key in self._kinds:
             raise ValueError(f"{kind} '{name}' is registered twice (by {self._kinds[key].plugin} "
                              f"and {self.current_plugin})")
         self._kinds[key] = DeviceKind(kind, name, factory, description, dict(settings or {}), self.current_plugin)
 
-    def add_stand(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+    def add_stand(self, name: str, factory: StandFactory, *, description: str = "",
+                  settings: Settings | None = None) -> None:
         self._add("stand", name, factory, description, settings)
 
-    def add_module(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+    def add_module(self, name: str, factory: ModuleFactory, *, description: str = "",
+                   settings: Settings | None = None) -> None:
         self._add("module", name, factory, description, settings)
 
-    def add_level(self, name: str, factory, *, description: str = "", settings: dict | None = None) -> None:
+    def add_level(self, name: str, factory: LevelFactory, *, description: str = "",
+                  settings: Settings | None = None) -> None:
         self._add("level", name, factory, description, settings)
 
-    def get(self, kind: str, name: str) -> DeviceKind:
+    def get(self, kind: DeviceKindName, name: str) -> DeviceKind:
         try:
             return self._kinds[(kind, name)]
         except KeyError:
             names = ", ".join(self.names(kind)) or "none"
             raise KeyError(f"no {kind} named '{name}'; available: {names}") from None
 
-    def names(self, kind: str) -> list[str]:
+    def names(self, kind: DeviceKindName) -> list[str]:
         return sorted(n for k, n in self._kinds if k == kind)
 
     def all(self) -> list[DeviceKind]:

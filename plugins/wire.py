@@ -263,6 +263,15 @@ class StreamBuffer:
                 self.error = error
                 log.warning("%s", error)
 
+    def end_before_close(self, stop, what: str) -> None:
+        """Calls stop() to end what the device still sends, unless the stream already ended
+        with an error: closing must not fail on a device that no longer answers."""
+        if self.error is None and self.expecting:
+            try:
+                stop()
+            except DeviceError as exc:
+                log.info("%s: could not stop %s on close: %s", self._device, what, exc)
+
     def clear_error(self) -> None:
         """Forget a fault the device has cleared; a lost link stays lost."""
         with self._lock:

@@ -131,7 +131,7 @@ class EmulatorHost:
         self._stopping = threading.Event()
         self._thread = threading.Thread(target=self.serve, name="emulator host", daemon=True)
 
-    def start(self) -> "EmulatorHost":
+    def start(self) -> EmulatorHost:
         self._thread.start()
         return self
 
@@ -155,7 +155,7 @@ class EmulatorHost:
         if self.error is not None:
             raise RuntimeError(f"the emulator failed: {self.error!r}") from self.error
 
-    def __enter__(self) -> "EmulatorHost":
+    def __enter__(self) -> EmulatorHost:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -1,8 +1,8 @@
 """Start emulators on one shared rig: what `triadcal emulate` and the tests both use."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -25,7 +25,7 @@ class Served:
     def close(self) -> None:
         self.host.close()
 
-    def __enter__(self) -> "Served":
+    def __enter__(self) -> Served:
         return self
 
     def __exit__(self, *exc) -> None:

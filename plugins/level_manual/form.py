@@ -7,7 +7,7 @@ lambda1 = 90 deg, lambda2 = 0 (METHOD.md section 5) and types the reading and it
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from triadcal.estimator.runfile import LevelCheck
 

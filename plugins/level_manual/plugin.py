@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from triadcal.estimator.runfile import LevelCheck
+from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, DeviceInfo, LevelInput
-from triadcal.plugins.hookspecs import hookimpl
 
 from .form import level_check
 

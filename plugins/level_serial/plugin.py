@@ -1,7 +1,7 @@
 """The `level_serial` plugin's hook."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 
 from .driver import SETTINGS, SerialLevel
 

@@ -1,15 +1,18 @@
 """The serial accelerometer-module driver: the AccelerometerModule API over binary frames."""
 from __future__ import annotations
 
-import logging
-
-from triadcal.plugins.api import AccelerometerModule, DeviceDisconnected, DeviceError, DeviceInfo, MonotonicClock, \
-    OutputBlock, ProtocolError
+from triadcal.plugins.api import (
+    AccelerometerModule,
+    DeviceDisconnected,
+    DeviceError,
+    DeviceInfo,
+    MonotonicClock,
+    OutputBlock,
+    ProtocolError,
+)
 from triadcal.plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
-
-log = logging.getLogger(__name__)
 
 PLUGIN = "module_serial"  # the entry-point name, as DeviceInfo.plugin
 
@@ -64,11 +67,7 @@ class SerialModule(AccelerometerModule):
     def close(self) -> None:
         if not self._link.is_open:
             return
-        if self._samples.error is None and self._samples.expecting:
-            try:
-                self.stop()
-            except DeviceError as exc:
-                log.info("%s: could not stop the stream on close: %s", self.name, exc)
+        self._samples.end_before_close(self.stop, "the stream")
         self._link.close()
 
     def start(self) -> None:

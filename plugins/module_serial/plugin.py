@@ -1,7 +1,7 @@
 """The `module_serial` plugin's hook: the serial module driver and its settings."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 from triadcal.plugins.wire import device_time_sync
 
 # sample_rate_hz 0 keeps the module's own rate.

@@ -17,8 +17,19 @@ import numpy as np
 
 from triadcal.estimator.runfile import LevelCheck, RunData, read_run
 from triadcal.estimator.trajectory import Motion
-from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceError, DeviceInfo, LevelInput,
-                         OutputBlock, Stand, StandLimits, StandState, StandStatus)
+from triadcal.plugins.api import (
+    AccelerometerModule,
+    AngleBlock,
+    DeviceContext,
+    DeviceError,
+    DeviceInfo,
+    LevelInput,
+    OutputBlock,
+    Stand,
+    StandLimits,
+    StandState,
+    StandStatus,
+)
 from triadcal.plugins.pacing import Pacer
 
 PLUGIN = "replay"
@@ -63,7 +74,7 @@ class ReplaySession:
         self.origin_s: float | None = None  # host time of the recording's t = 0
 
     @classmethod
-    def shared(cls, settings: dict, context: DeviceContext) -> "ReplaySession":
+    def shared(cls, settings: dict, context: DeviceContext) -> ReplaySession:
         key = f"replay.session:{Path(settings['path']).resolve()}"
         if key not in context.shared:
             context.shared[key] = cls(settings, context)

@@ -1,7 +1,7 @@
 """The `replay` plugin's hook: a stand, module and level that play back one run file."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 
 from .devices import SETTINGS, ReplayLevel, ReplayModule, ReplayStand
 

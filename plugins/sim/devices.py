@@ -16,10 +16,20 @@ from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import Trajectory
-from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, DeviceDisconnected, DeviceError,
-                         DeviceInfo, LevelInput, OutputBlock, Stand, StandLimits, StandState,
-                         StandStatus)
-
+from triadcal.plugins.api import (
+    AccelerometerModule,
+    AngleBlock,
+    DeviceContext,
+    DeviceDisconnected,
+    DeviceError,
+    DeviceInfo,
+    LevelInput,
+    OutputBlock,
+    Stand,
+    StandLimits,
+    StandState,
+    StandStatus,
+)
 from triadcal.plugins.pacing import Pacer
 
 from .kinematics import StandTimeline
@@ -93,7 +103,7 @@ class SimSession:
         self.rig = VirtualRig(self.config, noise_rng)
 
     @classmethod
-    def shared(cls, settings: dict, context: DeviceContext) -> "SimSession":
+    def shared(cls, settings: dict, context: DeviceContext) -> SimSession:
         session = context.shared.get(SHARED_KEY)
         if session is None:
             session = context.shared[SHARED_KEY] = cls(settings, context)

@@ -25,7 +25,8 @@ MIN_MOVE_S = 0.1
 def smooth_move(start_rad, target_rad, limits: StandLimits) -> StaticPlan:
     """A quintic move of both axes from start to target, as fast as the stand's peak
     rate and acceleration allow (and no shorter than MIN_MOVE_S)."""
-    limits.check_position(*target_rad)
+    if problems := limits.position_violations(*target_rad):
+        raise LimitError("; ".join(problems))
     distance = float(np.max(np.abs(np.subtract(target_rad, start_rad))))
     duration = max(MIN_MOVE_S, _QUINTIC_PEAK_RATE * distance / limits.peak_rate_rad_s,
                    np.sqrt(_QUINTIC_PEAK_ACC * distance / limits.peak_acc_rad_s2))

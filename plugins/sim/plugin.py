@@ -1,7 +1,7 @@
 """The `sim` plugin's hook: registers the simulated stand, module and level."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 
 from .devices import LEVEL_SETTINGS, MODULE_SETTINGS, STAND_SETTINGS, SimLevel, SimModule, SimStand
 

@@ -11,14 +11,24 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 import can
 import numpy as np
 
 from triadcal.estimator.trajectory import Trajectory
-from triadcal.plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
-    MonotonicClock, ProtocolError, Stand, StandState, StandStatus
+from triadcal.plugins.api import (
+    AngleBlock,
+    DeviceDisconnected,
+    DeviceError,
+    DeviceInfo,
+    LimitError,
+    MonotonicClock,
+    ProtocolError,
+    Stand,
+    StandState,
+    StandStatus,
+)
 from triadcal.plugins.wire import DeviceTimeSync, Replies, SequenceCounter, StreamBuffer
 
 from . import protocol as p
@@ -79,11 +89,7 @@ class CanStand(Stand):
     def close(self) -> None:
         if self._thread is None:
             return
-        if self._angles.error is None and self._angles.expecting:
-            try:
-                self._command(p.OP_STREAM, 0)
-            except DeviceError as exc:
-                log.info("%s: could not stop the telemetry on close: %s", self.name, exc)
+        self._angles.end_before_close(lambda: self._command(p.OP_STREAM, 0), "the telemetry")
         self._angles.expect(False)
         self._running.clear()
         self._thread.join(timeout=2.0)
@@ -91,7 +97,8 @@ class CanStand(Stand):
         self.bus.shutdown()
 
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
-        self.limits.check_position(lambda1_rad, lambda2_rad)
+        if problems := self.limits.position_violations(lambda1_rad, lambda2_rad):
+            raise LimitError("; ".join(problems))
         self._write_param(p.P_TARGET, 0, p.angle_param(lambda1_rad, "lambda1"))
         self._write_param(p.P_TARGET, 1, p.angle_param(lambda2_rad, "lambda2"))
         self._command(p.OP_MOVE)

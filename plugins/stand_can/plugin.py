@@ -4,7 +4,7 @@ The interface is configuration: socketcan in a lab, virtual in tests; bitrate 0 
 the interface's own."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 from triadcal.plugins.wire import device_time_sync
 
 SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,

@@ -6,8 +6,17 @@ import logging
 import numpy as np
 
 from triadcal.estimator.trajectory import Trajectory
-from triadcal.plugins.api import AngleBlock, DeviceDisconnected, DeviceError, DeviceInfo, LimitError, \
-    MonotonicClock, ProtocolError, Stand, StandStatus
+from triadcal.plugins.api import (
+    AngleBlock,
+    DeviceDisconnected,
+    DeviceError,
+    DeviceInfo,
+    LimitError,
+    MonotonicClock,
+    ProtocolError,
+    Stand,
+    StandStatus,
+)
 from triadcal.plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
@@ -54,16 +63,13 @@ class SerialStand(Stand):
     def close(self) -> None:
         if not self._link.is_open:
             return
-        if self._angles.error is None and self._angles.expecting:
-            try:
-                self._command("STREAM", 0.0)
-            except DeviceError as exc:
-                log.info("%s: could not stop the telemetry on close: %s", self.name, exc)
+        self._angles.end_before_close(lambda: self._command("STREAM", 0.0), "the telemetry")
         self._angles.expect(False)
         self._link.close()
 
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
-        self.limits.check_position(lambda1_rad, lambda2_rad)
+        if problems := self.limits.position_violations(lambda1_rad, lambda2_rad):
+            raise LimitError("; ".join(problems))
         self._command("MOVE", float(np.degrees(lambda1_rad)), float(np.degrees(lambda2_rad)))
 
     def run_profile(self, profile: Trajectory) -> None:

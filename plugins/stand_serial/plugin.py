@@ -1,7 +1,7 @@
 """The `stand_serial` plugin's hook: the serial stand driver and its settings."""
 from __future__ import annotations
 
-from triadcal.plugins.hookspecs import hookimpl
+from triadcal.plugins import hookimpl
 from triadcal.plugins.wire import device_time_sync
 
 SETTINGS = {"url": "", "baudrate": 115200, "telemetry_hz": 100.0, "timeout_s": 1.0, "max_corrupt_lines": 0}

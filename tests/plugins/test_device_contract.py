@@ -1,22 +1,23 @@
-"""The interface contract, for every built-in device of this page that needs no hardware."""
+"""The conformance kit (triadcal.plugins.testing) run on every built-in device of the sim,
+replay and level_manual plugins: the kit's checks against devices whose truth is known."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from triadcal.estimator.runfile import LevelCheck, write_run
+from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import (AccelerometerModule, AngleBlock, DeviceContext, LevelInput, ManualClock, OutputBlock,
-                         Stand, StandLimits, StandStatus)
+from triadcal.plugins.api import DeviceContext, ManualClock
 from triadcal.plugins.level_manual import plugin as level_manual
 from triadcal.plugins.manager import load_plugins
 from triadcal.plugins.replay import plugin as replay
 from triadcal.plugins.sim import plugin as sim
+from triadcal.plugins.testing import Connection, LevelConformance, ModuleConformance, StandConformance
 
-KINDS = [("stand", "sim"), ("module", "sim"), ("level", "sim"), ("stand", "replay"), ("module", "replay"),
-         ("level", "replay"), ("level", "manual")]
-INTERFACE = {"stand": Stand, "module": AccelerometerModule, "level": LevelInput}
+
+def instant() -> DeviceContext:
+    return DeviceContext(clock=ManualClock(), instant=True)
 
 
 @pytest.fixture(scope="module")
@@ -28,44 +29,85 @@ def run_file(tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="module")
+class Instant:
+    clock_tolerance_s = 0.05  # stamped on the context clock itself, the latest within a period of now
+
+
+class Sim:
+    plugin_name, plugin, device_name = "sim", sim, "sim"
+
+
+class TestSimStand(Sim, Instant, StandConformance):
+    stop_within_s = 0.0  # the simulated servo brakes at once
+
+    @pytest.fixture
+    def connection(self):
+        context = instant()
+        return Connection(self.create(context), context)
+
+
+class TestSimModule(Sim, Instant, ModuleConformance):
+    @pytest.fixture
+    def connection(self):
+        context = instant()
+        module = self.create(context)
+        # The simulated link drops at the first read disconnect_at_s after start(): from now on.
+        return Connection(module, context, drop_link=lambda: setattr(module, "disconnect_at_s", 0.0))
+
+
+class TestSimLevel(Sim, LevelConformance):
+    @pytest.fixture
+    def connection(self):
+        context = instant()
+        return Connection(self.create(context), context)
+
+
+class Replay:
+    plugin_name, plugin, device_name = "replay", replay, "replay"
+
+
+class TestReplayStand(Replay, Instant, StandConformance):
+    stop_within_s = 0.0
+
+    def profile_for(self, stand):
+        return stand.recorded_profile()
+
+    @pytest.fixture
+    def connection(self, run_file):
+        context = instant()
+        return Connection(self.create(context, path=str(run_file)), context)
+
+
+class TestReplayModule(Replay, Instant, ModuleConformance):
+    @pytest.fixture
+    def connection(self, run_file):
+        context = instant()
+        stand = registry().get("stand", "replay").create(context, path=str(run_file))
+        return Connection(self.create(context, path=str(run_file)), context,
+                          after_start=lambda: stand.run_profile(stand.recorded_profile()))
+
+
+class TestReplayLevel(Replay, LevelConformance):
+    @pytest.fixture
+    def connection(self, run_file):
+        context = instant()
+        return Connection(self.create(context, path=str(run_file)), context)
+
+
+class TestManualLevel(LevelConformance):
+    plugin_name, plugin, device_name = "level_manual", level_manual, "manual"
+
+    @pytest.fixture
+    def connection(self):
+        context = instant()
+        return Connection(self.create(context, value_arcmin=-1.5), context)
+
+
 def registry():
     return load_plugins(discover=False, extra={"sim": sim, "replay": replay, "level_manual": level_manual}).registry
 
 
-def test_this_page_covers_every_device_of_these_plugins(registry):
-    assert sorted(KINDS) == sorted((k.kind, k.name) for k in registry.all())
-
-
-@pytest.mark.parametrize("kind,name", KINDS)
-def test_device_honours_the_interface(registry, run_file, kind, name):
-    context = DeviceContext(clock=ManualClock(), instant=True)
-    settings = {"path": str(run_file)} if name == "replay" else {}
-    device = registry.get(kind, name).create(context, **settings)
-    assert isinstance(device, INTERFACE[kind])
-    assert device.info.kind == kind and device.info.plugin == registry.get(kind, name).plugin
-    if kind == "level":
-        reading = device.read_level()
-        assert isinstance(reading, LevelCheck) and reading.sigma_arcmin > 0
-        return
-    device.open()
-    if kind == "stand":
-        assert isinstance(device.limits, StandLimits) and isinstance(device.status(), StandStatus)
-        device.stop()  # safe at any time
-        device.run_profile(device.recorded_profile() if name == "replay" else HarmonicLaw(1.0, 30.0, 1.0, 12.0,
-                                                                                           1.0, 2.0, 1.0))
-        blocks = [device.read_angles() for _ in range(20)]
-        assert all(isinstance(b, AngleBlock) and b.angles_rad.shape == (len(b.t_s), 2) for b in blocks)
-        device.stop()
-        device.stop()
-    else:
-        assert device.sample_rate_hz > 0 and device.unit in ("mV", "counts")
-        device.start()
-        if name == "replay":
-            registry.get("stand", "replay").create(context, **settings).run_profile(None)
-        blocks = [device.read_outputs() for _ in range(20)]
-        assert all(isinstance(b, OutputBlock) and b.outputs.shape == (len(b.t_s), 3) for b in blocks)
-        device.stop()
-    t = np.concatenate([b.t_s for b in blocks])
-    assert len(t) > 0 and np.all(np.diff(t) > 0) and t[-1] <= context.clock.now()
-    device.close()
+def test_this_page_runs_the_kit_on_every_device_of_these_plugins():
+    suites = [TestSimStand, TestSimModule, TestSimLevel, TestReplayStand, TestReplayModule, TestReplayLevel,
+              TestManualLevel]
+    assert sorted((s.kind, s.device_name) for s in suites) == sorted((k.kind, k.name) for k in registry().all())

@@ -6,7 +6,8 @@ import threading
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from triadcal.estimator.model import ARCMIN, DEG, StandErrors
 from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError

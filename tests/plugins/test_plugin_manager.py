@@ -7,8 +7,8 @@ import textwrap
 import pytest
 
 from triadcal.app.cli import main
+from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, ManualClock
-from triadcal.plugins.hookspecs import hookimpl
 from triadcal.plugins.manager import DISABLE_ENV, load_plugins
 
 
@@ -25,7 +25,7 @@ def make_distribution(root, dist_name, version, entry_points: dict[str, str], mo
 
 THIRD_PARTY = """
     from triadcal.plugins.api import LevelInput, DeviceInfo
-    from triadcal.plugins.hookspecs import hookimpl
+    from triadcal.plugins import hookimpl
     from triadcal.estimator.runfile import LevelCheck
 
     class FixedLevel(LevelInput):

@@ -9,9 +9,9 @@ from triadcal.estimator.runfile import LevelCheck, RunData, RunFileError, write_
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock, StandState
+from triadcal.plugins.level_manual import plugin as level_plugin
 from triadcal.plugins.level_manual.form import parse_level_entry, prompt_level
 from triadcal.plugins.manager import load_plugins
-from triadcal.plugins.level_manual import plugin as level_plugin
 from triadcal.plugins.replay import plugin as replay_plugin
 
 

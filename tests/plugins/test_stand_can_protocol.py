@@ -1,7 +1,8 @@
 """The CAN stand's frames: round trips, profiles and limits as parameters, random frames."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan

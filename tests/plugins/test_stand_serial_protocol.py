@@ -1,7 +1,8 @@
 """The serial stand's line protocol on bytes: round trips, checksums, and random input."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import FunctionMotion, HarmonicLaw, StaticPlan

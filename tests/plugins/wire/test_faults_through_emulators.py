@@ -30,16 +30,16 @@ TIMEOUT_S = 0.3  # the drivers' (real) timeout; the profile lasts 1.5 s of real 
 class Session:
     """Emulated stand and module, their drivers from the plugins' factories, a runner and a recorder."""
 
-    def __init__(self, stand_kind, rig_config, virtual_channel, tmp_path):
+    def __init__(self, stand_kind, rig_config, can_channel, tmp_path):
         clock = SimClock(TIME_SCALE)
         self.served = serve([stand_kind, "module-serial"], rig_config(noise_mg=15.0), np.random.default_rng(3),
-                            clock=clock, can_bus=lambda: open_bus("virtual", virtual_channel))
+                            clock=clock, can_bus=lambda: open_bus("virtual", can_channel))
         context = DeviceContext(clock=clock)
         module_url = self.served.addresses["module-serial"]
         self.module = module_serial.create({**module_serial.SETTINGS, "url": module_url, "timeout_s": TIMEOUT_S},
                                            context)
         if stand_kind == "stand-can":
-            self.stand = stand_can.create({**stand_can.SETTINGS, "interface": "virtual", "channel": virtual_channel,
+            self.stand = stand_can.create({**stand_can.SETTINGS, "interface": "virtual", "channel": can_channel,
                                            "timeout_s": TIMEOUT_S}, context)
         else:
             self.stand = stand_serial.create({**stand_serial.SETTINGS, "url": self.served.addresses[stand_kind],
@@ -75,11 +75,11 @@ class Session:
 
 
 @pytest.fixture
-def session(rig_config, virtual_channel, tmp_path):
+def session(rig_config, can_channel, tmp_path):
     sessions = []
 
     def make(stand_kind="stand-serial"):
-        sessions.append(Session(stand_kind, rig_config, virtual_channel, tmp_path))
+        sessions.append(Session(stand_kind, rig_config, can_channel, tmp_path))
         return sessions[-1]
 
     yield make

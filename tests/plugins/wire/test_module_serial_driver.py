@@ -1,10 +1,11 @@
-"""The serial module driver: scripted bytes on loop://, and its emulator over TCP and a pty."""
+"""The serial module driver: scripted bytes on loop://, and its emulator over TCP and a pty (a dropped
+link is the conformance kit's, in test_wire_contract.py)."""
 import numpy as np
 import pytest
 import serial
 
 from triadcal.estimator.model import sensor_output, specific_force
-from triadcal.plugins.api import DeviceDisconnected, DeviceTimeout, ManualClock, ProtocolError
+from triadcal.plugins.api import DeviceTimeout, ManualClock, ProtocolError
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.module_serial import protocol as p
@@ -87,13 +88,6 @@ def test_set_rate_is_applied(served):
         assert module.sample_rate_hz == 100.0
     finally:
         module.close()
-
-
-def test_a_disconnect_ends_the_stream(module, served, wait_until):
-    module.start()
-    served.emulators["module-serial"].disconnect()
-    with pytest.raises(DeviceDisconnected, match="module-serial: the link to .* is gone"):
-        wait_until(lambda: module.read_outputs() and False, what="the disconnect")
 
 
 def test_a_module_that_stops_answering_times_out(module, served, wait_until):

@@ -4,7 +4,15 @@ import pytest
 
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
-from triadcal.plugins.api import DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, StandLimits, StandState
+from triadcal.plugins.api import (
+    DeviceError,
+    DeviceTimeout,
+    LimitError,
+    ManualClock,
+    ProtocolError,
+    StandLimits,
+    StandState,
+)
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.stand_can.driver import CanStand
@@ -15,15 +23,15 @@ LIMITS = StandLimits(90 * DEG, 120 * DEG, (-10 * DEG, 190 * DEG), None)
 
 
 @pytest.fixture
-def served(rig_config, virtual_bus):
+def served(rig_config, can_bus):
     with serve(["stand-can"], rig_config(), np.random.default_rng(1), clock=SimClock(TIME_SCALE), limits=LIMITS,
-               can_bus=virtual_bus, can_node=0x21) as s:
+               can_bus=can_bus, can_node=0x21) as s:
         yield s
 
 
 @pytest.fixture
-def stand(served, virtual_bus):
-    driver = CanStand(virtual_bus, node=0x21, timeout_s=0.5, time_sync=DeviceTimeSync(ManualClock()))
+def stand(served, can_bus):
+    driver = CanStand(can_bus, node=0x21, timeout_s=0.5, time_sync=DeviceTimeSync(ManualClock()))
     driver.open()
     yield driver
     driver.close()

@@ -4,8 +4,16 @@ import pytest
 
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import DeviceDisconnected, DeviceError, DeviceTimeout, LimitError, ManualClock, ProtocolError, \
-    StandLimits, StandState
+from triadcal.plugins.api import (
+    DeviceDisconnected,
+    DeviceError,
+    DeviceTimeout,
+    LimitError,
+    ManualClock,
+    ProtocolError,
+    StandLimits,
+    StandState,
+)
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.stand_serial.driver import SerialStand

@@ -1,58 +1,76 @@
-"""The interface contract for the wire-protocol devices, built through their plugins' hook
-and run against their emulators."""
+"""The conformance kit (triadcal.plugins.testing) run on the wire-protocol devices, built
+through their plugins' hook and driven against their emulators over TCP, a pty and the
+python-can virtual bus."""
 import numpy as np
 import pytest
 
 import triadcal.plugins.module_serial.plugin
 import triadcal.plugins.stand_can.plugin
 import triadcal.plugins.stand_serial.plugin
-from triadcal.plugins.api import AccelerometerModule, AngleBlock, DeviceContext, OutputBlock, Stand, StandLimits, StandStatus
+from triadcal.plugins.api import DeviceContext, DeviceTimeout
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.manager import load_plugins
 from triadcal.plugins.stand_can.driver import open_bus
+from triadcal.plugins.testing import Connection, ModuleConformance, StandConformance
 
 PLUGINS = {"stand_serial": triadcal.plugins.stand_serial.plugin, "stand_can": triadcal.plugins.stand_can.plugin,
            "module_serial": triadcal.plugins.module_serial.plugin}
-DEVICES = [("stand", "stand-serial"), ("stand", "stand-can"), ("module", "module-serial")]
+TIME_SCALE = 5.0  # simulated seconds per second
+TIMEOUT_S = 0.5  # the drivers' own (real) timeout
 
 
-@pytest.fixture(scope="module")
-def registry():
-    return load_plugins(discover=False, extra=PLUGINS).registry
+class Emulated:
+    """A connection to the device's emulator on a SimClock, the context's clock too."""
+
+    link = "tcp"
+    clock_tolerance_s = 2.0  # the first reading's latency on a loaded machine, times TIME_SCALE
+
+    @pytest.fixture
+    def connection(self, rig_config, can_channel):
+        clock = SimClock(TIME_SCALE)
+        with serve([self.emulated], rig_config(), np.random.default_rng(0), link=self.link, clock=clock,
+                   can_bus=lambda: open_bus("virtual", can_channel)) as served:
+            context = DeviceContext(clock=clock)
+            where = {"interface": "virtual", "channel": can_channel} if self.emulated == "stand-can" \
+                else {"url": served.addresses[self.emulated]}
+            emulator = served.emulators[self.emulated]
+            yield Connection(self.create(context, timeout_s=TIMEOUT_S, **where), context,
+                             drop_link=self.dropper(emulator), poll_s=0.01)
+
+    def dropper(self, emulator):
+        return emulator.disconnect
 
 
-def test_the_hook_registers_every_wire_device(registry):
-    assert sorted((k.kind, k.name) for k in registry.all()) == sorted(DEVICES)
-    for kind in registry.all():
-        assert kind.description and "timeout_s" in kind.settings
+class TestStandSerialOverTcp(Emulated, StandConformance):
+    plugin_name, plugin, device_name, emulated = "stand_serial", PLUGINS["stand_serial"], "stand-serial", \
+        "stand-serial"
 
 
-@pytest.mark.parametrize("kind,name", DEVICES)
-def test_device_honours_the_interface(registry, rig_config, virtual_channel, collect, kind, name):
-    clock = SimClock(20.0)
-    emulated = [name] if kind == "module" else [name, "module-serial"]
-    with serve(emulated, rig_config(), np.random.default_rng(0), clock=clock,
-               can_bus=lambda: open_bus("virtual", virtual_channel)) as served:
-        settings = {"interface": "virtual", "channel": virtual_channel} if name == "stand-can" \
-            else {"url": served.addresses[name]}
-        device = registry.get(kind, name).create(DeviceContext(clock=clock), **settings)
-        assert isinstance(device, Stand if kind == "stand" else AccelerometerModule)
-        device.open()
-        try:
-            assert device.info.kind == kind and device.info.plugin == registry.get(kind, name).plugin
-            if kind == "stand":
-                assert isinstance(device.limits, StandLimits) and isinstance(device.status(), StandStatus)
-                assert isinstance(device.read_angles(), AngleBlock)
-                t, values, _ = collect(device.read_angles, lambda t, v: len(t) > 5)
-                assert values.shape == (len(t), 2)
-                device.stop()
-            else:
-                device.start()
-                assert isinstance(device.read_outputs(), OutputBlock)
-                t, values, _ = collect(device.read_outputs, lambda t, v: len(t) > 5)
-                assert values.shape == (len(t), 3) and device.unit == "mV"
-                device.stop()
-            assert np.all(np.diff(t) > 0)
-        finally:
-            device.close()
+class TestStandSerialOverPty(TestStandSerialOverTcp):
+    link = "pty"
+
+
+class TestStandCan(Emulated, StandConformance):
+    plugin_name, plugin, device_name, emulated = "stand_can", PLUGINS["stand_can"], "stand-can", "stand-can"
+    link_lost = DeviceTimeout  # a CAN node whose link is gone just falls silent
+
+    def dropper(self, emulator):
+        return lambda: setattr(emulator, "mute", True)
+
+
+class TestModuleSerialOverTcp(Emulated, ModuleConformance):
+    plugin_name, plugin, device_name, emulated = "module_serial", PLUGINS["module_serial"], "module-serial", \
+        "module-serial"
+    link_lost_match = "module-serial: the link to .* is gone"
+
+
+class TestModuleSerialOverPty(TestModuleSerialOverTcp):
+    link = "pty"
+
+
+def test_the_kit_runs_on_every_wire_device_and_each_takes_a_timeout():
+    registry = load_plugins(discover=False, extra=PLUGINS).registry
+    suites = [TestStandSerialOverTcp, TestStandCan, TestModuleSerialOverTcp]
+    assert sorted((s.kind, s.device_name) for s in suites) == sorted((k.kind, k.name) for k in registry.all())
+    assert all("timeout_s" in kind.settings for kind in registry.all())
