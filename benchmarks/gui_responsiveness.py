@@ -72,8 +72,8 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
 
 
 def redraw_rate(frames: int, rate_hz: float = 1000.0, window_s: float = 60.0) -> float:
-    from triadcal.app.gui.live_buffer import LiveBuffer
     from triadcal.app.gui.plots import TracePlots
+    from triadcal.app.session.live_buffer import LiveBuffer
 
     plots = TracePlots(window_s)
     plots.resize(1200, 800)

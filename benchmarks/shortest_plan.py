@@ -26,8 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.estimator.crlb import CramerRaoBound, bound_from_fisher, cramer_rao, maximum_likelihood, \
-    parameters_of  # noqa: E402
+from triadcal.estimator.crlb import (
+    CramerRaoBound,
+    bound_from_fisher,
+    cramer_rao,
+    maximum_likelihood,
+    parameters_of,  # noqa: E402
+)
 from triadcal.estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
 from triadcal.estimator.simulate import preset, simulate  # noqa: E402
 from triadcal.estimator.trajectory import HarmonicLaw  # noqa: E402

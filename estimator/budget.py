@@ -13,6 +13,7 @@ Three effects the filter's model leaves out, each as the bias error it causes, i
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 DRIFT_MG_PER_MIN = 0.2
 
@@ -30,13 +31,13 @@ class MethodicalBudget:
 
     @property
     def total_rss_mg(self) -> float:
-        return sum(i.mg**2 for i in self.items) ** 0.5
+        return float(sum(i.mg**2 for i in self.items) ** 0.5)
 
     @classmethod
-    def from_json(cls, doc: dict) -> "MethodicalBudget":
+    def from_json(cls, doc: dict[str, Any]) -> MethodicalBudget:
         return cls(tuple(BudgetItem(i["name"], float(i["mg"]), i["basis"]) for i in doc["items"]))
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"items": [{"name": i.name, "mg": i.mg, "basis": i.basis} for i in self.items],
                 "total_rss_mg": self.total_rss_mg}
 

@@ -4,7 +4,7 @@ The JSON is the result format of METHOD.md section 8 with one more key, `calibra
 that holds the record (serial number, operator, stand, date, software version), the
 units of every key and the compact firmware form
 
-    f = C · (W - b)        f in g, W in the run's output unit (mV), C in g/mV, b in mV
+    f = C · (W - b)        f in g, W in the run's output unit u (mV or counts), C in g/u, b in u
 
 with C = (diag(K)·M)^-1 and b = W0: the exact inverse of the linear part of the sensor
 model (METHOD.md section 3). The nonlinearity n(f) is not in the firmware form; the file
@@ -14,7 +14,7 @@ removes it by fixed-point iteration. See docs/calibration-file.md.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -27,9 +27,15 @@ from .trajectory import STATIC_PLANS
 
 CALIBRATION_KEY = "calibration"
 CALIBRATION_FORMAT = "accel-triad-calibration/1"
-UNITS = {"K_mV_per_g": "mV/g", "W0_mV": "mV", "misalignment_arcmin": "arcmin",
-         "nonlinearity_per_g": "1/g", "stand": "arcmin", "delta_R_mm": "mm",
-         "firmware.C_g_per_mV": "g/mV", "firmware.b_mV": "mV", "duration_s": "s"}
+
+
+def key_units(output_unit: str) -> dict[str, str]:
+    """The unit of every key, `output_unit` the module's (the result keys K_mV_per_g and W0_mV
+    keep METHOD.md section 8's names, which predate counts; their unit is the one given here)."""
+    return {"K_mV_per_g": f"{output_unit}/g", "W0_mV": output_unit, "misalignment_arcmin": "arcmin",
+            "nonlinearity_per_g": "1/g", "stand": "arcmin", "delta_R_mm": "mm",
+            "firmware.C": f"g/{output_unit}", "firmware.b": output_unit, "duration_s": "s"}
+
 # Fixed-point steps of the nonlinear inverse: each shrinks the error by about |K_ij|·|f|,
 # 1e-3 or less for a MEMS triad, so three steps reach float precision.
 NONLINEAR_ITERATIONS = 4
@@ -56,8 +62,8 @@ class CalibrationRecord:
 
     @classmethod
     def now(cls, serial: str, operator: str, stand: str, *, output_unit: str = "mV",
-            run_file: str | None = None, clock=lambda: datetime.now(timezone.utc)) -> "CalibrationRecord":
-        stamp = clock().astimezone(timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+            run_file: str | None = None, clock=lambda: datetime.now(UTC)) -> CalibrationRecord:
+        stamp = clock().astimezone(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
         return cls(serial, operator, stand, stamp, software_version(), output_unit, run_file)
 
 
@@ -69,7 +75,7 @@ class FirmwareCorrection:
     b: np.ndarray
 
     @classmethod
-    def from_triad(cls, triad: TriadParams) -> "FirmwareCorrection":
+    def from_triad(cls, triad: TriadParams) -> FirmwareCorrection:
         return cls(C=np.linalg.inv(np.diag(triad.K) @ triad.M), b=triad.W0.copy())
 
     def apply(self, outputs) -> np.ndarray:
@@ -135,19 +141,19 @@ class CalibrationFile:
             "serial": r.serial, "operator": r.operator, "stand": r.stand, "date_utc": r.date_utc,
             "software": {"name": "triadcal", "version": r.software_version},
             "output_unit": r.output_unit, "run_file": r.run_file,
-            "units": UNITS,
+            "units": key_units(r.output_unit),
             "unobservable_taken_as_zero": self.unobservable,
             "firmware": {
                 "model": "f_g = C * (W - b)  (matrix times vector)",
-                "C_g_per_mV": fw.C.tolist(),
-                "b_mV": fw.b.tolist(),
+                "C": fw.C.tolist(),
+                "b": fw.b.tolist(),
                 "nonlinearity_neglected_max_error_at_1g_mg": self.linear_error_at_1g_mg(),
             },
         }
         return doc
 
     @classmethod
-    def from_json(cls, doc, where: str = "calibration file") -> "CalibrationFile":
+    def from_json(cls, doc, where: str = "calibration file") -> CalibrationFile:
         if not isinstance(doc, dict):
             raise ResultFileError(f"{where}: a calibration file must be a JSON object")
         block = doc.get(CALIBRATION_KEY)
@@ -175,5 +181,5 @@ class CalibrationFile:
         return write_json(path, self.to_json())
 
     @classmethod
-    def load(cls, path) -> "CalibrationFile":
+    def load(cls, path) -> CalibrationFile:
         return cls.from_json(read_json(path, ResultFileError), Path(path).name)

@@ -22,14 +22,27 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, gravity_in_platter, kinematic_acceleration, \
-    platter_acceleration, platter_rate, rot_x, rot_y, rot_z, sensor_output
-from .deviation import Nominal, deviation_sigma, deviation_unit
-from .results import AXES, unit_of
+from .deviation import deviation_sigma, deviation_unit
+from .model import (
+    ARCMIN,
+    AXES,
+    MISALIGNMENT_NAMES,
+    NONLINEARITY_NAMES,
+    StandErrors,
+    gravity_in_platter,
+    kinematic_acceleration,
+    platter_acceleration,
+    platter_rate,
+    rot_x,
+    rot_y,
+    rot_z,
+    sensor_output,
+)
+from .nominal import Nominal
+from .results import unit_of
 from .simulate import SimulationConfig, VirtualRig
 
 STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
-NONLINEARITY_NAMES = tuple(f"K_{a}{b}" for a in AXES for b in AXES)
 # Report unit per SI unit of each parameter kind (rad -> arcmin, m -> mm).
 _REPORT_SCALE = {"arcmin": 1.0 / ARCMIN, "mm": 1e3, "mV/g": 1.0, "mV": 1.0, "1/g": 1.0}
 

@@ -6,40 +6,11 @@ dK_i = K_i / K_nom - 1 in %, dW0_i = (W0_i - W0_nom) / K_nom in mg (section 3). 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from .results import AXES, CalibrationResult, unit_of
-from .runfile import RunMeta
+from .model import AXES
+from .nominal import Nominal
+from .results import unit_of
 
 SCALE_FACTORS = ("K_x", "K_y", "K_z")
-
-
-@dataclass(frozen=True)
-class Nominal:
-    """The datasheet values deviations are reported against, and the unit of the outputs."""
-
-    K: tuple[float, float, float] = (174.0, 174.0, 174.0)
-    W0: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
-    output_unit: str = "mV"
-
-    @classmethod
-    def from_meta(cls, meta: RunMeta) -> "Nominal":
-        return cls(tuple(meta.K_nominal_mV_per_g), tuple(meta.W0_nominal_mV), meta.output_unit)
-
-    @classmethod
-    def from_result(cls, result: CalibrationResult) -> "Nominal | None":
-        doc = result.extra.get("nominal")
-        if not isinstance(doc, dict):
-            return None
-        try:
-            return cls(tuple(float(x) for x in doc["K"]), tuple(float(x) for x in doc["W0"]),
-                       str(result.extra.get("output_unit", "mV")))
-        except (KeyError, TypeError, ValueError):
-            return None
-
-    def to_extra(self) -> dict:
-        """What a result carries so that its tables can show deviations later."""
-        return {"nominal": {"K": list(self.K), "W0": list(self.W0)}, "output_unit": self.output_unit}
 
 
 def deviation(name: str, value: float | None, nominal: Nominal) -> float | None:

@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 
-def read_json(path, error: type[Exception], missing: str = "no such file"):
+def read_json(path: str | Path, error: type[Exception], missing: str = "no such file") -> Any:
     """The parsed document; raises `error` naming the file when it is missing or not JSON."""
     path = Path(path)
     if not path.exists():
@@ -16,7 +17,7 @@ def read_json(path, error: type[Exception], missing: str = "no such file"):
         raise error(f"{path.name}: not valid JSON ({exc})") from None
 
 
-def write_json(path, doc) -> Path:
+def write_json(path: str | Path, doc: Any) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(doc, indent=2) + "\n")

@@ -9,19 +9,23 @@ shape (n, 3) or (n, 3, 3); a scalar input gives shape (3,) or (3, 3).
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 G_STANDARD = 9.80665
 ARCMIN = np.pi / (180.0 * 60.0)
 ARCSEC = ARCMIN / 60.0
 DEG = np.pi / 180.0
 
+AXES = "xyz"   # the triad's axes, in the order of every per-axis tuple and flat name (K_x, W0_y, dR_z)
 MISALIGNMENT_NAMES = ("alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z")
+NONLINEARITY_NAMES = tuple(f"K_{a}{b}" for a in AXES for b in AXES)   # row-major K_xx, K_xy, ..., K_zz
 
 
-def _rotation(angle, build):
+def _rotation(angle: ArrayLike, build: Callable[..., list[list[np.ndarray]]]) -> np.ndarray:
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
     one, zero = np.ones_like(a), np.zeros_like(a)
@@ -29,20 +33,20 @@ def _rotation(angle, build):
     return np.moveaxis(np.array(rows, dtype=float), (0, 1), (-2, -1))
 
 
-def rot_x(a):
+def rot_x(a: ArrayLike) -> np.ndarray:
     """Rx(a): maps the rotated frame's coordinates into its parent's."""
     return _rotation(a, lambda c, s, one, zero: [[one, zero, zero], [zero, c, -s], [zero, s, c]])
 
 
-def rot_y(a):
+def rot_y(a: ArrayLike) -> np.ndarray:
     return _rotation(a, lambda c, s, one, zero: [[c, zero, s], [zero, one, zero], [-s, zero, c]])
 
 
-def rot_z(a):
+def rot_z(a: ArrayLike) -> np.ndarray:
     return _rotation(a, lambda c, s, one, zero: [[c, -s, zero], [s, c, zero], [zero, zero, one]])
 
 
-def c_h2(lambda1, lambda2, dpsi=0.0, dtheta=0.0):
+def c_h2(lambda1: ArrayLike, lambda2: ArrayLike, dpsi: ArrayLike = 0.0, dtheta: ArrayLike = 0.0) -> np.ndarray:
     """C_H2 = Rz(dpsi) Ry(dtheta) Ry(lambda1) Rx(lambda2), from true angles.
 
     Ry(dtheta) Ry(lambda1) = Ry(dtheta + lambda1): this is why dtheta and the outer
@@ -51,22 +55,14 @@ def c_h2(lambda1, lambda2, dpsi=0.0, dtheta=0.0):
     return rot_z(dpsi) @ rot_y(np.asarray(dtheta) + np.asarray(lambda1)) @ rot_x(lambda2)
 
 
-def true_angles(reading1, reading2, dlambda1=0.0, dlambda2=0.0):
-    """lambda_true = reading + dlambda (the sensors read true - dlambda)."""
-    return np.asarray(reading1) + dlambda1, np.asarray(reading2) + dlambda2
-
-
-def readings(lambda1, lambda2, dlambda1=0.0, dlambda2=0.0):
-    return np.asarray(lambda1) - dlambda1, np.asarray(lambda2) - dlambda2
-
-
-def platter_rate(lambda2, rate1, rate2):
+def platter_rate(lambda2: ArrayLike, rate1: ArrayLike, rate2: ArrayLike) -> np.ndarray:
     """Angular rate of the platter in frame 2: (l2', cos(l2) l1', -sin(l2) l1')."""
     l2, r1, r2 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (lambda2, rate1, rate2)))
     return np.stack([r2, np.cos(l2) * r1, -np.sin(l2) * r1], axis=-1)
 
 
-def platter_acceleration(lambda2, rate1, rate2, acc1, acc2):
+def platter_acceleration(lambda2: ArrayLike, rate1: ArrayLike, rate2: ArrayLike, acc1: ArrayLike,
+                         acc2: ArrayLike) -> np.ndarray:
     """Angular acceleration of the platter in frame 2 (METHOD.md section 4)."""
     l2, r1, r2, a1, a2 = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (lambda2, rate1, rate2, acc1, acc2)))
@@ -74,19 +70,21 @@ def platter_acceleration(lambda2, rate1, rate2, acc1, acc2):
     return np.stack([a2, c * a1 - s * r1 * r2, -s * a1 - c * r1 * r2], axis=-1)
 
 
-def gravity_in_platter(lambda1, lambda2, dpsi=0.0, dtheta=0.0):
+def gravity_in_platter(lambda1: ArrayLike, lambda2: ArrayLike, dpsi: ArrayLike = 0.0,
+                       dtheta: ArrayLike = 0.0) -> np.ndarray:
     """C_H2^T e_xi: the up direction in frame 2, i.e. the specific force at rest in g."""
     return np.swapaxes(c_h2(lambda1, lambda2, dpsi, dtheta), -1, -2)[..., :, 0]
 
 
-def kinematic_acceleration(lever_arm_m, w, wdot):
+def kinematic_acceleration(lever_arm_m: ArrayLike, w: np.ndarray, wdot: np.ndarray) -> np.ndarray:
     """w x (w x R) + w' x R in frame 2, m/s^2, for the lever arm R fixed in frame 2."""
     r = np.broadcast_to(np.asarray(lever_arm_m, dtype=float), np.shape(w))
     return np.cross(w, np.cross(w, r)) + np.cross(wdot, r)
 
 
-def specific_force(lambda1, lambda2, rate1, rate2, acc1, acc2, lever_arm_m,
-                   dpsi=0.0, dtheta=0.0, g=G_STANDARD):
+def specific_force(lambda1: ArrayLike, lambda2: ArrayLike, rate1: ArrayLike, rate2: ArrayLike, acc1: ArrayLike,
+                   acc2: ArrayLike, lever_arm_m: ArrayLike, dpsi: ArrayLike = 0.0, dtheta: ArrayLike = 0.0,
+                   g: float = G_STANDARD) -> np.ndarray:
     """Specific force at the triad in frame 2, in g (METHOD.md section 4).
 
     Angles, rates and accelerations are the true ones; lever_arm_m is the true R.
@@ -110,7 +108,7 @@ class TriadParams:
     gamma_z: float = 0.0
     nonlinearity: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "K", np.asarray(self.K, dtype=float).reshape(3))
         object.__setattr__(self, "W0", np.asarray(self.W0, dtype=float).reshape(3))
         object.__setattr__(self, "nonlinearity", np.asarray(self.nonlinearity, dtype=float).reshape(3, 3))
@@ -122,12 +120,15 @@ class TriadParams:
     def misalignment(self) -> dict[str, float]:
         return {name: float(getattr(self, name)) for name in MISALIGNMENT_NAMES}
 
-    def with_misalignment(self, angles: dict[str, float]) -> "TriadParams":
+    def with_misalignment(self, angles: dict[str, float]) -> TriadParams:
         return replace(self, **{k: float(v) for k, v in angles.items()})
 
     @classmethod
-    def ideal(cls, K_nominal=(174.0, 174.0, 174.0), W0_nominal=(1500.0, 1500.0, 1500.0)) -> "TriadParams":
-        return cls(K=np.array(K_nominal, float), W0=np.array(W0_nominal, float))
+    def ideal(cls, K_nominal: Sequence[float] | None = None, W0_nominal: Sequence[float] | None = None) -> TriadParams:
+        """The datasheet triad: nominal K and W0 (the defaults DEFAULT_NOMINAL's), no misalignment."""
+        from .nominal import DEFAULT_NOMINAL  # here, not at the top: nominal imports this module
+        return cls(K=np.array(DEFAULT_NOMINAL.K if K_nominal is None else K_nominal, float),
+                   W0=np.array(DEFAULT_NOMINAL.W0 if W0_nominal is None else W0_nominal, float))
 
 
 def misalignment_matrix(angles: dict[str, float]) -> np.ndarray:
@@ -140,7 +141,7 @@ def misalignment_matrix(angles: dict[str, float]) -> np.ndarray:
     ])
 
 
-def sensor_output(f_g, params: TriadParams, noise_mV=None):
+def sensor_output(f_g: ArrayLike, params: TriadParams, noise_mV: ArrayLike | None = None) -> np.ndarray:
     """W = diag(K) (M f + n(f)) + W0 + noise, with n_i(f) = f_i (K_i . f). f in g, W in mV."""
     f = np.asarray(f_g, dtype=float)
     nonlinear = f * (f @ params.nonlinearity.T)

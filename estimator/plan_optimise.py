@@ -15,18 +15,25 @@ StaticPlan in degrees and seconds, so that stand plugins and the wizard can run 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, Protocol
 
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from .crlb import CramerRaoBound, STAND_NAMES, bound_in_report_units, cramer_rao, level_information, \
-    output_jacobian, parameter_names
+from .crlb import (
+    STAND_NAMES,
+    CramerRaoBound,
+    bound_in_report_units,
+    cramer_rao,
+    level_information,
+    output_jacobian,
+    parameter_names,
+)
 from .jsonfile import read_json, write_json
-from .model import DEG, MISALIGNMENT_NAMES
-from .results import AXES
+from .limits import StandLimits
+from .model import AXES, DEG, MISALIGNMENT_NAMES
 from .simulate import SimulationConfig
 from .trajectory import HarmonicLaw, StaticPlan, Trajectory
 
@@ -93,15 +100,6 @@ def requirement_ratios(bound: CramerRaoBound, requirements: list[Requirement],
             s = bound.deviation_sigma(name)
             ratios[name] = np.inf if s is None else confidence * s / req.limit
     return ratios
-
-
-class Limits(Protocol):
-    """What the stand can do (plugins.api.StandLimits fits)."""
-
-    peak_rate_rad_s: float
-    peak_acc_rad_s2: float
-    lambda1_range_rad: tuple[float, float] | None
-    lambda2_range_rad: tuple[float, float] | None
 
 
 # ----------------------------------------------------------------------------------
@@ -200,7 +198,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], conf
     return float(run.ends_s[k] - law.still_s), run.bound(k)
 
 
-def _law_from_vector(x, limits: Limits, max_oscillation_s: float) -> HarmonicLaw:
+def _law_from_vector(x, limits: StandLimits, max_oscillation_s: float) -> HarmonicLaw:
     """Search variables -> law, rounded to what a profile states (0.1 deg, 0.01 s, 0.1 s).
 
     Periods follow from the fraction u of the rate limit used by each axis, so that the
@@ -222,7 +220,7 @@ def law_peaks(law: HarmonicLaw, rate_hz: float = 200.0) -> tuple[float, float]:
     return float(np.abs(motion.rate).max()), float(np.abs(motion.acc).max())
 
 
-def limit_excess(law: HarmonicLaw, limits: Limits) -> float:
+def limit_excess(law: HarmonicLaw, limits: StandLimits) -> float:
     """0 when the law is within the limits, else the largest relative overshoot."""
     rate, acc = law_peaks(law)
     excess = [rate / limits.peak_rate_rad_s - 1, acc / limits.peak_acc_rad_s2 - 1]
@@ -232,7 +230,7 @@ def limit_excess(law: HarmonicLaw, limits: Limits) -> float:
     return max(0.0, max(excess))
 
 
-def optimise_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, limits: Limits, *,
+def optimise_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, limits: StandLimits, *,
                   max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
                   rng: np.random.Generator | None = None, max_iterations: int = 40,
                   population: int = 12, should_stop: Callable[[], bool] | None = None) -> PlanResult:

@@ -22,8 +22,31 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 from .model import ARCMIN, DEG, G_STANDARD, MISALIGNMENT_NAMES
+
+
+class RequirementStatus(StrEnum):
+    """One estimate against its required accuracy, as the results step and the report show it."""
+
+    PASS = "pass"
+    FAIL = "fail"
+    NO_SIGMA = "no sigma"
+    NOT_OBSERVABLE = "not observable"
+    NOT_REQUIRED = "-"
+
+
+def requirement_status(value: float | None, sigma: float | None, required: float | None,
+                       coverage: float = 1.0) -> RequirementStatus:
+    """It passes when coverage x its 1-sigma is within the requirement (value, sigma, required in one unit)."""
+    if required is None:
+        return RequirementStatus.NOT_REQUIRED
+    if value is None:
+        return RequirementStatus.NOT_OBSERVABLE
+    if sigma is None:
+        return RequirementStatus.NO_SIGMA
+    return RequirementStatus.PASS if coverage * sigma <= required else RequirementStatus.FAIL
 
 
 @dataclass(frozen=True)

@@ -4,17 +4,16 @@ METHOD.md section 8. A value a method cannot observe is None (JSON null), never 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .jsonfile import read_json, write_json
-from .model import ARCMIN, MISALIGNMENT_NAMES, StandErrors, TriadParams
+from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
 
 RESULT_FORMAT = "accel-triad-result/1"
 METHODS = ("static", "scalar", "dynamic", "truth")
-AXES = "xyz"
 STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
 
 Number = float | None
@@ -67,7 +66,7 @@ class ParameterSet:
         }
 
     @classmethod
-    def from_json(cls, doc: dict, where: str) -> "ParameterSet":
+    def from_json(cls, doc: dict, where: str) -> ParameterSet:
         def triple(key, optional=False):
             value = doc.get(key)
             if value is None and optional:
@@ -130,9 +129,6 @@ class CalibrationResult:
             return {k: None for k in self.values.flat()}
         return self.sigma.flat()
 
-    def with_notes(self, *notes: str) -> "CalibrationResult":
-        return replace(self, notes=self.notes + tuple(notes))
-
     def to_json(self) -> dict:
         doc = {"format": RESULT_FORMAT, "method": self.method}
         doc.update(self.values.to_json())
@@ -145,7 +141,7 @@ class CalibrationResult:
         return doc
 
     @classmethod
-    def from_json(cls, doc: dict, where: str = "result") -> "CalibrationResult":
+    def from_json(cls, doc: dict, where: str = "result") -> CalibrationResult:
         if not isinstance(doc, dict):
             raise ResultFileError(f"{where}: a result must be a JSON object")
         if doc.get("format") != RESULT_FORMAT:
@@ -175,7 +171,7 @@ class CalibrationResult:
         write_json(path, self.to_json())
 
     @classmethod
-    def load(cls, path) -> "CalibrationResult":
+    def load(cls, path) -> CalibrationResult:
         return cls.from_json(read_json(path, ResultFileError), Path(path).name)
 
     def triad(self) -> TriadParams:
@@ -207,11 +203,12 @@ def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = Non
 
 
 # Units of the flat names, for tables.
-def unit_of(name: str) -> str:
+def unit_of(name: str, output_unit: str = "mV") -> str:
+    """The report unit of a flat name; K and W0 follow the module's output unit (mV or counts)."""
     if name.startswith("K_") and len(name) == 3:
-        return "mV/g"
+        return f"{output_unit}/g"
     if name.startswith("W0_"):
-        return "mV"
+        return output_unit
     if name.startswith("K_"):
         return "1/g"
     if name.startswith("dR_"):

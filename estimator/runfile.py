@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .jsonfile import read_json, write_json
+from .nominal import DEFAULT_NOMINAL
 
 RUN_FORMAT = "accel-triad-run/1"
 CSV_HEADER = ("t_s", "lambda1_deg", "lambda2_deg", "wx_mV", "wy_mV", "wz_mV")
@@ -39,10 +40,10 @@ class LevelCheck:
 
 @dataclass(frozen=True)
 class RunMeta:
-    R_nominal_mm: tuple[float, float, float] = (133.0, 25.0, 36.0)
-    K_nominal_mV_per_g: tuple[float, float, float] = (174.0, 174.0, 174.0)
-    W0_nominal_mV: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
-    g_mps2: float = 9.80665
+    R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
+    K_nominal_mV_per_g: tuple[float, float, float] = DEFAULT_NOMINAL.K
+    W0_nominal_mV: tuple[float, float, float] = DEFAULT_NOMINAL.W0
+    g_mps2: float = DEFAULT_NOMINAL.g_mps2
     level_check: LevelCheck | None = None
     output_unit: str = "mV"
     extra: dict = field(default_factory=dict)
@@ -82,7 +83,7 @@ class RunData:
     def sample_rate_hz(self) -> float:
         return (len(self.t) - 1) / self.duration_s if self.duration_s > 0 else float("nan")
 
-    def slice(self, start: int, stop: int) -> "RunData":
+    def slice(self, start: int, stop: int) -> RunData:
         angles = None if self.angles_rad is None else self.angles_rad[start:stop]
         return RunData(self.t[start:stop], angles, self.outputs[start:stop], self.meta)
 
@@ -161,7 +162,7 @@ def read_meta(json_path: Path) -> RunMeta:
         R_nominal_mm=triple("R_nominal_mm"),
         K_nominal_mV_per_g=K,
         W0_nominal_mV=triple("W0_nominal_mV"),
-        g_mps2=number("g_mps2", doc.get("g_mps2", 9.80665), positive=True),
+        g_mps2=number("g_mps2", doc.get("g_mps2", DEFAULT_NOMINAL.g_mps2), positive=True),
         level_check=level,
         output_unit=unit,
         extra={k: v for k, v in doc.items() if k not in known},

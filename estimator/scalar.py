@@ -18,12 +18,19 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
-from .dwell import (CalibrationInputError, DwellStatistics, MovingVariance, dwell_records, dwell_statistics,
-                    dwells_from_angles, require_positions)
+from .dwell import (
+    CalibrationInputError,
+    DwellStatistics,
+    MovingVariance,
+    dwell_records,
+    dwell_statistics,
+    dwells_from_angles,
+    require_positions,
+)
 from .model import ARCMIN
+from .nominal import Nominal
 from .results import CalibrationResult
 from .runfile import RunData
-from .deviation import Nominal
 from .triad_frame import parameter_set
 
 MIN_POSITIONS = 10  # nine parameters and at least one degree of freedom to check the fit

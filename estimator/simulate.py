@@ -10,8 +10,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .model import ARCMIN, ARCSEC, G_STANDARD, MISALIGNMENT_NAMES, StandErrors, TriadParams, \
-    sensor_output, specific_force
+from .model import ARCMIN, ARCSEC, MISALIGNMENT_NAMES, StandErrors, TriadParams, sensor_output, specific_force
+from .nominal import DEFAULT_NOMINAL, as_triple
 from .results import CalibrationResult, parameter_set_from_model
 from .runfile import LevelCheck, RunData, RunMeta
 from .trajectory import HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
@@ -45,10 +45,10 @@ class SimulationConfig:
     truth: Truth
     trajectory: Trajectory
     sample_rate_hz: float = 1000.0
-    R_nominal_m: tuple[float, float, float] = (0.133, 0.025, 0.036)
-    K_nominal: tuple[float, float, float] = (174.0, 174.0, 174.0)
-    W0_nominal: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
-    g: float = G_STANDARD
+    R_nominal_m: tuple[float, float, float] = as_triple(r / 1e3 for r in DEFAULT_NOMINAL.R_mm)
+    K_nominal: tuple[float, float, float] = DEFAULT_NOMINAL.K
+    W0_nominal: tuple[float, float, float] = DEFAULT_NOMINAL.W0
+    g: float = DEFAULT_NOMINAL.g_mps2
     imperfections: Imperfections = Imperfections()
     with_level_check: bool = True
 
@@ -134,7 +134,7 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
     return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples), config)
 
 
-def random_triad(rng: np.random.Generator, K_nominal=(174.0, 174.0, 174.0), W0_nominal=(1500.0, 1500.0, 1500.0),
+def random_triad(rng: np.random.Generator, K_nominal=DEFAULT_NOMINAL.K, W0_nominal=DEFAULT_NOMINAL.W0,
                  sigma=TABLE3_SIGMA) -> TriadParams:
     K = np.asarray(K_nominal, float) * (1 + rng.normal(0, sigma["K_percent"] / 100, 3))
     W0 = np.asarray(W0_nominal, float) + rng.normal(0, sigma["W0_mg"] / 1000, 3) * np.asarray(K_nominal, float)
@@ -142,8 +142,8 @@ def random_triad(rng: np.random.Generator, K_nominal=(174.0, 174.0, 174.0), W0_n
     return TriadParams(K=K, W0=W0).with_misalignment(angles)
 
 
-def triad_from_deviations(dW0_mg, dK_percent, angles_arcmin: dict, K_nominal=(174.0,) * 3,
-                          W0_nominal=(1500.0,) * 3) -> TriadParams:
+def triad_from_deviations(dW0_mg, dK_percent, angles_arcmin: dict, K_nominal=DEFAULT_NOMINAL.K,
+                          W0_nominal=DEFAULT_NOMINAL.W0) -> TriadParams:
     K_nom = np.asarray(K_nominal, float)
     return TriadParams(K=K_nom * (1 + np.asarray(dK_percent) / 100),
                        W0=np.asarray(W0_nominal, float) + np.asarray(dW0_mg) / 1000 * K_nom,

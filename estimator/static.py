@@ -17,13 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_dwells, require_positions
-from .model import ARCMIN, MISALIGNMENT_NAMES, gravity_in_platter
+from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, gravity_in_platter
+from .nominal import Nominal
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
-from .deviation import Nominal
 
 MIN_POSITIONS = 6
-AXES = "xyz"
 # Where each angle sits in M (METHOD.md section 3) and its sign there.
 ANGLE_IN_M = {"alpha_y": (0, 1, -1), "beta_z": (0, 2, 1), "alpha_x": (1, 0, 1),
               "gamma_z": (1, 2, -1), "beta_x": (2, 0, -1), "gamma_y": (2, 1, 1)}

@@ -6,18 +6,15 @@ side with their differences and, given the truth, each error in sigmas.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
-from .deviation import SCALE_FACTORS, Nominal, deviation, deviation_sigma, deviation_unit
+from .deviation import SCALE_FACTORS, deviation, deviation_sigma, deviation_unit
 from .model import MISALIGNMENT_NAMES
+from .nominal import Nominal
 from .results import CalibrationResult, ParameterSet, unit_of
 from .triad_frame import inter_axis_angles_arcmin
 
 MISSING = "-"
-
-
-def _unit(name: str, output_unit: str) -> str:
-    return unit_of(name).replace("mV", output_unit)
 
 
 def _fmt(value: float | None, unit: str) -> str:
@@ -67,7 +64,7 @@ def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> s
     values, sigmas = result.flat(), result.flat_sigma()
     rows = [["parameter", "value ± sigma", "unit", "deviation from nominal"]]
     for name, value in values.items():
-        unit = _unit(name, unit_name)
+        unit = unit_of(name, unit_name)
         rows.append([name, _value_sigma(value, sigmas.get(name), unit), unit,
                      _deviation(name, value, sigmas.get(name), nominal)])
     head = f"method {result.method}: {result.samples} samples, {result.duration_s:.1f} s"
@@ -108,7 +105,7 @@ def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: Ca
         header += ["truth"] + [f"{label} err/sigma" for label, _, _ in flats]
     rows = [header]
     for name in names:
-        unit = _unit(name, unit_name)
+        unit = unit_of(name, unit_name)
         row = [name, unit] + [_value_sigma(f.get(name), s.get(name), unit) for _, f, s in flats]
         base = flats[0][1].get(name)
         for k, (_, f, _) in enumerate(flats[1:], start=1):

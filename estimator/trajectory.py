@@ -7,8 +7,9 @@ continuous, since no stand jumps to 75 deg/s.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -133,7 +134,7 @@ class StaticPlan:
     move_s: float = 6.0
 
     @classmethod
-    def standard(cls, n_positions: int = 12, dwell_s: float = 60.0, move_s: float = 6.0) -> "StaticPlan":
+    def standard(cls, n_positions: int = 12, dwell_s: float = 60.0, move_s: float = 6.0) -> StaticPlan:
         if n_positions not in STATIC_PLANS:
             raise ValueError(f"static plans have {sorted(STATIC_PLANS)} positions, not {n_positions}")
         positions, lambda2 = [], 0.0

@@ -3,9 +3,8 @@
 Both devices stamp their blocks on the host's one time base (the DeviceContext clock).
 The stream moves them to run time (t - t0, t0 = the start of the profile), holds each
 accelerometer sample until angle readings bracket it, interpolates the angles to its
-time (app.acquisition.interpolate) and hands out `Chunk`s: to its subscribers (the
-live dynamic filter, the GUI) and into a ring buffer that the GUI's redraw timer
-copies out. Sequence gaps arrive as the blocks' `lost` counts and are totalled.
+time (app.acquisition.interpolate) and hands out `Chunk`s to its subscribers (the
+recording's caller, the live dynamic filter, the GUI's live buffer). Sequence gaps arrive as the blocks' `lost` counts and are totalled.
 
 Samples before the first angle reading or after `end_s` have no angle to pair with
 and are counted in `unpaired`, never emitted.
@@ -13,20 +12,17 @@ and are counted in `unpaired`, never emitted.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .interpolate import AngleTrack
-from .ring import RingBuffer
 
 # A sample at the profile's very end, rounded by the clock's arithmetic, still belongs to it.
 END_SLACK_S = 1e-6
-# Ring columns: t, lambda1, lambda2 (rad), three outputs.
-RING_COLUMNS = ("t_s", "lambda1_rad", "lambda2_rad", "wx", "wy", "wz")
 
 
 @dataclass(frozen=True)
@@ -55,11 +51,10 @@ class StreamTotals:
 
 
 class AcquisitionStream:
-    def __init__(self, t0_s: float, *, end_s: float = np.inf, unit: str = "mV", ring_capacity: int = 120_000):
+    def __init__(self, t0_s: float, *, end_s: float = np.inf, unit: str = "mV"):
         self.t0_s = float(t0_s)
         self.end_s = float(end_s)
         self.unit = unit
-        self.ring = RingBuffer(ring_capacity, len(RING_COLUMNS))
         self._track = AngleTrack()
         self._pending_t = np.empty(0)
         self._pending_w = np.empty((0, 3))
@@ -67,6 +62,7 @@ class AcquisitionStream:
         self._lock = threading.Lock()
         self._lost_angles = self._lost_outputs = 0  # since the last chunk
         self.samples = self.lost_angles = self.lost_outputs = self.unpaired = 0
+        self.last_t_s = np.nan  # run time of the newest aligned sample
 
     def subscribe(self, callback: Callable[[Chunk], None]) -> None:
         self._subscribers.append(callback)
@@ -117,7 +113,7 @@ class AcquisitionStream:
         oldest = self._pending_t[0] if len(self._pending_t) else t_ready[-1]
         self._track.forget_before(oldest)
         self.samples += len(chunk)
-        self.ring.append(np.hstack([chunk.t_s[:, None], chunk.angles_rad, chunk.outputs]))
+        self.last_t_s = float(t_ready[-1])
         return chunk
 
     def _publish(self, chunk: Chunk | None) -> list[Chunk]:

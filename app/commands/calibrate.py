@@ -4,8 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from triadcal.app.cli import CliError
-from triadcal.estimator.deviation import Nominal
 from triadcal.estimator.dwell import CalibrationInputError, describe
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.runfile import read_run
 from triadcal.estimator.tables import result_table
 
@@ -21,12 +21,9 @@ def _scalar(run, options):
 
 
 def _dynamic(run, options):
-    try:
-        from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
-    except ImportError:
-        raise CliError("the dynamic method is not available in this build") from None
+    from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
     return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                             history_csv=options.get("history"))
+                             track_csv=options.get("track"))
 
 
 # method name -> runner(run, options); options hold only what the user set on the command line.
@@ -63,8 +60,9 @@ def register(sub) -> None:
     g.add_argument("--detector", choices=("auto", "angles", "signal"),
                    help="scalar: find dwells from the angle readings or from the outputs alone (default auto)")
     g = p.add_argument_group("dynamic method")
-    g.add_argument("--history", type=Path, metavar="out.csv",
-                   help="write the estimate history: value and sigma of every parameter per filter step")
+    g.add_argument("--track", "--history", dest="track", type=Path, metavar="track.csv",
+                   help="write the estimate track: value and sigma of every parameter per filter step "
+                        "(--history is the old name)")
     g.add_argument("--nonlinearity", action="store_true",
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
     p.set_defaults(func=run)
@@ -95,10 +93,10 @@ def run(args) -> int:
     if args.method == "dynamic":
         if options:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
-        options["history"] = args.history
+        options["track"] = args.track
         options["nonlinearity"] = args.nonlinearity
-    elif args.history is not None:
-        raise CliError("--history applies to the dynamic method only")
+    elif args.track is not None:
+        raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:
         raise CliError("--nonlinearity applies to the dynamic method only")
     run_data = read_run(args.run_csv)
@@ -112,8 +110,8 @@ def run(args) -> int:
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())
-    if args.history is not None:
-        print(f"wrote {args.history}")
+    if args.track is not None:
+        print(f"wrote {args.track}")
     if args.output:
         result.save(args.output)
         print(f"wrote {args.output}")

@@ -4,8 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.triad_frame import to_scalar_convention
 from triadcal.estimator.tables import comparison_table
+from triadcal.estimator.triad_frame import to_scalar_convention
 
 
 def register(sub) -> None:

@@ -59,9 +59,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from serial import SerialException
+
     from triadcal.plugins.api import DeviceError
     from triadcal.plugins.stand_can.driver import open_bus
-    from serial import SerialException
 
     if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):
         raise CliError("name each device once, and at most one stand")

@@ -15,7 +15,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from triadcal.app.gui.profile import ProfileError, load_profile
+    from triadcal.app.session.profile import ProfileError, load_profile
 
     try:
         load_profile(args.profile)  # a bad profile is a one-line error before any window opens

@@ -5,8 +5,8 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.history import HistoryError, HistoryStore
-from triadcal.app.userdirs import history_db_path
 from triadcal.app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
+from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.calfile import CalibrationFile
 
 # Plotted when --param is not given: the parameters every method reports.

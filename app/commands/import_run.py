@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
@@ -25,7 +26,7 @@ def register(sub) -> None:
                    help="what the file's columns are, in order: t_s,wx,wy,wz[,lambda1_deg,lambda2_deg]; "
                         f"'{SKIP}' skips a column")
     p.add_argument("--unit", required=True, choices=OUTPUT_UNITS, help="unit of the outputs wx, wy, wz")
-    p.add_argument("--g", type=float, default=9.80665, help="local gravity in m/s^2 (default 9.80665)")
+    p.add_argument("--g", type=float, default=DEFAULT_NOMINAL.g_mps2, help="local gravity in m/s^2 (default 9.80665)")
     p.add_argument("--delimiter", choices=sorted(DELIMITERS), help="column separator (default: detected)")
     p.add_argument("--K-nominal", dest="K_nominal", type=float, nargs="+", metavar="K",
                    help="nominal scale factor per g, one value or three (default 174 for mV; "
@@ -116,10 +117,10 @@ def run(args) -> int:
                        "from the sensor's datasheet")
     if with_angles and args.R_nominal_mm is None:
         raise CliError("with angle columns give the stand's nominal lever arm --R-nominal-mm X Y Z")
-    K = _triple(args.K_nominal, "K-nominal", (174.0,) * 3)
+    K = _triple(args.K_nominal, "K-nominal", DEFAULT_NOMINAL.K)
     if min(abs(k) for k in K) == 0:
         raise CliError("--K-nominal: a scale factor cannot be zero")
-    W0 = _triple(args.W0_nominal, "W0-nominal", (1500.0,) * 3)
+    W0 = _triple(args.W0_nominal, "W0-nominal", DEFAULT_NOMINAL.W0)
 
     delimiter = False if args.delimiter is None else DELIMITERS[args.delimiter]
     table = read_table(args.file, len(names), delimiter)

@@ -16,10 +16,19 @@ import numpy as np
 
 from triadcal.app.cli import CliError
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
-from triadcal.estimator.results import unit_of
 from triadcal.estimator.model import DEG
-from triadcal.estimator.plan_optimise import PlanError, PlanResult, load_motion_profile, optimise_plan, \
-    parse_requirements, requirement_ratios, save_motion_profile, seed_law_plan, time_to_meet
+from triadcal.estimator.plan_optimise import (
+    PlanError,
+    PlanResult,
+    load_motion_profile,
+    optimise_plan,
+    parse_requirements,
+    requirement_ratios,
+    save_motion_profile,
+    seed_law_plan,
+    time_to_meet,
+)
+from triadcal.estimator.results import unit_of
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from triadcal.plugins.api import StandLimits

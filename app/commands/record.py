@@ -54,19 +54,20 @@ def build_profile(name: str, dwell_s: float):
 
 
 def run(args) -> int:
-    from triadcal.app.recording.reader import recording_to_run, read_recording
+    from triadcal.app.recording.reader import read_recording, recording_to_run
     from triadcal.app.recording.recorder import Recorder
+    from triadcal.app.session.devices import ConnectedDevices
+    from triadcal.app.session.profile import DeviceChoice
     from triadcal.app.session.runner import ProcedureRunner
     from triadcal.estimator.runfile import write_run
-    from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock
+    from triadcal.plugins.api import DeviceError
     from triadcal.plugins.manager import load_plugins
 
     plugins = load_plugins()
     common = parse_settings(args.set, "--set")
     chosen = {"stand": args.stand, "module": args.module, "level": args.level}
     own_settings = {kind: parse_settings(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
-    context = DeviceContext(clock=ManualClock(), instant=True) if args.instant else DeviceContext()
-    devices, used = {}, set()
+    choices, used = {}, set()
     for kind, name in chosen.items():
         if name is None:
             continue
@@ -74,36 +75,28 @@ def run(args) -> int:
             device_kind = plugins.registry.get(kind, name)
         except KeyError as exc:
             raise CliError(exc.args[0]) from None
-        own = own_settings[kind]
         shared = {k: v for k, v in common.items() if k in device_kind.settings}
         used |= set(shared)
-        try:
-            devices[kind] = device_kind.create(context, **shared, **own)
-        except (ValueError, DeviceError) as exc:
-            raise CliError(f"{kind} '{name}': {exc}") from None
+        choices[kind] = DeviceChoice(name, {**shared, **own_settings[kind]})
     unused = sorted(set(common) - used)
     if unused:
         raise CliError(f"--set {', '.join(unused)}: no chosen device has such a setting")
     if args.out.exists() and any(args.out.iterdir()):
         raise CliError(f"{args.out}: exists and is not empty; choose a new directory")
 
-    stand, module = devices["stand"], devices["module"]
     try:
-        stand.open()
-        module.open()
-    except DeviceError as exc:
+        devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant)
+    except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
     settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "instant": args.instant,
                 "set": common, "device_settings": own_settings}
     recorder = Recorder(args.out, settings=settings, plugins=plugins.versions())
-    runner = ProcedureRunner(stand, module, build_profile(args.profile, args.dwell_s), clock=context.clock,
-                             recorder=recorder, level=devices.get("level"))
-    outcome = _run_until_done_or_interrupted(runner)
-    for device in (module, stand):
-        try:
-            device.close()
-        except DeviceError:
-            pass
+    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s),
+                             clock=devices.context.clock, recorder=recorder, level=devices.level)
+    try:
+        outcome = _run_until_done_or_interrupted(runner)
+    finally:
+        devices.close()
     print(f"{outcome.status}: {outcome.message}; {outcome.samples} samples over {outcome.duration_s:.1f} s, "
           f"recorded in {args.out}")
     if args.export and outcome.samples:

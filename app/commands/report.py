@@ -23,8 +23,9 @@ def register(sub) -> None:
     p.add_argument("run", type=Path, metavar="RUN.csv")
     p.add_argument("--results", type=Path, nargs="+", required=True, metavar="RESULT.json")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="REPORT.pdf")
-    p.add_argument("--history", type=Path, metavar="HISTORY.csv",
-                   help="the dynamic filter's history (triadcal calibrate --history) for the convergence plots")
+    p.add_argument("--track", "--history", dest="track", type=Path, metavar="TRACK.csv",
+                   help="the dynamic filter's estimate track (triadcal calibrate --track) for the convergence "
+                        "plots (--history is the old name)")
     s = p.add_argument_group("session")
     s.add_argument("--serial", help="the module's serial number")
     s.add_argument("--operator", default="")
@@ -46,8 +47,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from triadcal.app.history import HistoryError, HistoryStore
-    from triadcal.app.userdirs import history_db_path
     from triadcal.app.report import build_report
+    from triadcal.app.userdirs import history_db_path
 
     data = read_run(args.run)
     results = [CalibrationResult.load(path) for path in args.results]
@@ -64,7 +65,7 @@ def run(args) -> int:
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
-               "run_file": args.run.name, "coverage": args.coverage, "history": args.history}
+               "run_file": args.run.name, "coverage": args.coverage, "track": args.track}
     out = build_report(data, results, args.out, session=session, requirement=requirement)
     print(f"wrote {out}")
     if args.calibration_file:

@@ -6,11 +6,11 @@ import logging.handlers
 import sys
 
 from triadcal import __version__
+from triadcal.app.session.profile import load_profile
 from triadcal.app.userdirs import logs_dir
 from triadcal.plugins.manager import load_plugins
 
 from .controller import SessionController
-from .profile import load_profile
 
 
 def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True,

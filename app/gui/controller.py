@@ -6,17 +6,23 @@ them on shutdown (quit + wait), so no QThread outlives the window.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Callable
 
+import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from triadcal.app.recording.recorder import Recorder
-from triadcal.app.userdirs import recordings_dir
-from triadcal.estimator.deviation import Nominal
-from triadcal.estimator.dynamic import DynamicCalibrator
+from triadcal.app.session.devices import ConnectedDevices
+from triadcal.app.session.jobs import StreamCheck, acquire_profile
+from triadcal.app.session.live_buffer import LiveBuffer
+from triadcal.app.session.profile import DeviceChoice, Profile
+from triadcal.app.session.report_units import DISPLAYED
+from triadcal.app.userdirs import history_db_path, recordings_dir
+from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
+from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
 from triadcal.estimator.requirements import StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
@@ -24,12 +30,12 @@ from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from triadcal.plugins.manager import PluginSet
 
-from .devices import ConnectedDevices
-from .estimate_history import EstimateHistory
-from .jobs import acquire_profile
-from .live_buffer import LiveBuffer
-from .profile import DeviceChoice, Profile
-from .workers import WorkerThread
+from .workers import Worker, WorkerThread
+
+# The noise the plans are predicted for until the connect step has measured it
+# (the simulated module's preset).
+ASSUMED_NOISE_MG = 15.0
+
 
 @dataclass
 class SessionSettings:
@@ -37,23 +43,28 @@ class SessionSettings:
 
     operator: str = ""
     serial: str = ""
-    K_nominal: tuple[float, float, float] = (174.0, 174.0, 174.0)
-    W0_nominal: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
-    R_nominal_mm: tuple[float, float, float] = (133.0, 25.0, 36.0)
+    K_nominal: tuple[float, float, float] = DEFAULT_NOMINAL.K
+    W0_nominal: tuple[float, float, float] = DEFAULT_NOMINAL.W0
+    R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
     accuracy_class_mg: float = 10.0
     range_g: float = 2.0
     known_dR_mm: tuple[float, float, float] | None = None  # the fixture's known chip offset, if given
     level_check: LevelCheck | None = None
     static_plan: StaticPlan | None = None
     dynamic_law: HarmonicLaw | None = None
+    dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
 
     @classmethod
-    def from_profile(cls, profile: Profile) -> "SessionSettings":
+    def from_profile(cls, profile: Profile) -> SessionSettings:
         s = profile.session
-        return cls(K_nominal=tuple(s.get("K_nominal_mV_per_g", (174.0,) * 3)),
-                   W0_nominal=tuple(s.get("W0_nominal_mV", (1500.0,) * 3)),
-                   R_nominal_mm=tuple(s.get("R_nominal_mm", (133.0, 25.0, 36.0))),
+        return cls(K_nominal=tuple(s.get("K_nominal_mV_per_g", DEFAULT_NOMINAL.K)),
+                   W0_nominal=tuple(s.get("W0_nominal_mV", DEFAULT_NOMINAL.W0)),
+                   R_nominal_mm=tuple(s.get("R_nominal_mm", DEFAULT_NOMINAL.R_mm)),
                    accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)))
+
+    def methods(self) -> tuple[str, ...]:
+        """The procedures with a plan, in the order they run (static first)."""
+        return tuple(m for m, plan in (("static", self.static_plan), ("dynamic", self.dynamic_law)) if plan is not None)
 
     @property
     def nominal(self) -> Nominal:
@@ -79,7 +90,7 @@ class SessionResults:
     runs: dict[str, RunData] = field(default_factory=dict)        # "static", "dynamic"
     recordings: dict[str, Path] = field(default_factory=dict)     # the crash-safe recording of each run
     results: dict[str, CalibrationResult] = field(default_factory=dict)
-    histories: dict[str, object] = field(default_factory=dict)    # the dynamic filter's history
+    tracks: dict[str, EstimateTrack] = field(default_factory=dict)  # the dynamic filter's, per step
 
 
 class SessionController(QObject):
@@ -92,10 +103,11 @@ class SessionController(QObject):
     job_finished = Signal(str, bool, str)  # name, succeeded, message
 
     def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None,
-                 recording_root: Path | None = None, parent=None):
+                 recording_root: Path | None = None, history_db: Path | None = None, parent=None):
         super().__init__(parent)
         # Every run is recorded while it runs (crash-safe), one folder per session and method.
         self.recording_root = recording_root or recordings_dir()
+        self.history_db = history_db or history_db_path()  # the calibration history (app.history)
         self.plugins = plugins
         self.profile = profile
         self.instant = profile.instant if instant is None else instant
@@ -103,7 +115,8 @@ class SessionController(QObject):
         self.settings = SessionSettings.from_profile(profile)
         self.session = SessionResults()
         self.buffer = LiveBuffer(120_000)
-        self.estimates = EstimateHistory()
+        self.estimates = EstimateTrack(DISPLAYED)
+        self.stream_check: StreamCheck | None = None  # the connect step's, for these devices
         self.truth: CalibrationResult | None = None  # known in the virtual lab only
         self._job: WorkerThread | None = None
         self._job_name = ""
@@ -114,6 +127,7 @@ class SessionController(QObject):
     # --- devices ------------------------------------------------------------------
     def connect_devices(self, choices: dict[str, DeviceChoice] | None = None) -> bool:
         self.disconnect_devices()
+        self.stream_check = None
         choices = choices or self.profile.devices
         try:
             self.devices = ConnectedDevices.open(self.plugins.registry, choices, instant=self.instant)
@@ -132,13 +146,24 @@ class SessionController(QObject):
         self.abort()
         self.devices.close()
         self.devices = None
+        self.stream_check = None
         self.log.emit("disconnected")
         self.connected_changed.emit(False)
+
+    @property
+    def noise_mg(self) -> float:
+        """The noise at rest the plans are predicted for: the stream check's mean over the axes."""
+        return float(np.mean(self.stream_check.noise_mg)) if self.stream_check is not None else ASSUMED_NOISE_MG
 
     # --- jobs -----------------------------------------------------------------------
     @property
     def busy(self) -> bool:
         return self._job is not None
+
+    @property
+    def running_worker(self) -> Worker | None:
+        """The running job's listener: its signals may be connected directly, to act in the job's thread."""
+        return self._job.worker if self._job is not None else None
 
     def start_job(self, name: str, job: Callable, on_success: Callable[[object], None] | None = None,
                   streams: bool = False) -> bool:
@@ -155,7 +180,8 @@ class SessionController(QObject):
         worker.message.connect(self._on_message)
         worker.latest.connect(self._on_latest)
         worker.progress.connect(self._on_progress)
-        worker.snapshot.connect(self._on_snapshot)
+        worker.estimate.connect(self._on_estimate)
+        worker.phase.connect(self._on_phase)
         worker.succeeded.connect(self._on_succeeded)
         worker.failed.connect(self._on_failed)
         worker.aborted.connect(self._on_aborted)
@@ -171,7 +197,10 @@ class SessionController(QObject):
     def _on_progress(self, elapsed: float, total: float) -> None:
         self.progress.emit(self._phase or self._job_name, elapsed, total)
 
-    def _on_snapshot(self, snapshot) -> None:
+    def _on_phase(self, name: str) -> None:
+        self._phase = name
+
+    def _on_estimate(self, snapshot) -> None:
         self.estimates.add(snapshot)
 
     def _on_succeeded(self, result) -> None:
@@ -245,7 +274,7 @@ class SessionController(QObject):
         def job(listener):
             out = SessionResults()
             for method in methods:
-                self._phase = f"{method} procedure"
+                listener.on_phase(f"{method} procedure")
                 listener.on_message(f"{method} procedure: started")
                 self.buffer.clear()
                 live = DynamicCalibrator(meta) if method == "dynamic" else None
@@ -257,7 +286,7 @@ class SessionController(QObject):
                 listener.on_message(f"{method}: estimating from {run.samples} samples")
                 if method == "dynamic":
                     out.results[method] = live.result()
-                    out.histories[method] = live.history
+                    out.tracks[method] = live.track
                 else:
                     out.results[method] = calibrate_static(run)
             return out

@@ -10,7 +10,16 @@ from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDialog,
+    QHBoxLayout,
+    QLabel,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
 
 from triadcal.app.history import HistoryStore, StoredCalibration
 from triadcal.app.history.drift import parameter_names, series
@@ -66,6 +75,11 @@ class HistoryView(QWidget):
             self.module_box.setCurrentText(previous)
         self.show_module(self.module_box.currentText())
 
+    def choose_module(self, serial: str) -> None:
+        """Show `serial`'s calibrations if the database has any; else keep the current choice."""
+        if self.module_box.findText(serial) >= 0:
+            self.module_box.setCurrentText(serial)
+
     def show_module(self, serial: str) -> None:
         if not serial:
             self.calibrations = []
@@ -103,3 +117,15 @@ class HistoryView(QWidget):
         self.error_bars.setData(x=x, y=y, height=2 * np.array([s or 0.0 for s in sigmas]))
         # The unit goes in the title: a left-axis label overlaps long tick labels such as 1497.6.
         self.plot.setTitle(f"{name}, {unit_of(name)} (± 1 sigma)", size="9pt")
+
+
+class HistoryDialog(QDialog):
+    """The main window's Tools entry: the history view, opened on the session's module."""
+
+    def __init__(self, db_path, serial: str, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setWindowTitle(f"Calibration history ({db_path})")
+        self.view = HistoryView(db_path, self)
+        self.view.choose_module(serial)
+        QVBoxLayout(self).addWidget(self.view)
+        self.resize(900, 640)

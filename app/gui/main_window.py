@@ -69,7 +69,8 @@ class MainWindow(QMainWindow):
     def _build_menu(self) -> None:
         tools = self.menuBar().addMenu("&Tools")
         for text, slot in (("Calibration &wizard", self.show_wizard), ("&Virtual lab...", self.show_virtual_lab),
-                           ("&Requirements calculator...", self.show_requirements)):
+                           ("&Requirements calculator...", self.show_requirements),
+                           ("Calibration &history...", self.show_history)):
             action = QAction(text, self)
             action.triggered.connect(slot)
             tools.addAction(action)
@@ -118,7 +119,7 @@ class MainWindow(QMainWindow):
         if (self.estimate_plots.isVisible() and version != self._drawn[1]
                 and (force or self._frame % ESTIMATE_FRAMES == 0)):
             t, names, values, sigma = c.estimates.arrays()
-            self.estimate_plots.show_history(t, names, values, sigma, c.settings.nominal)
+            self.estimate_plots.show_track(t, names, values, sigma, c.settings.nominal)
             spans = c.estimates.regime_spans()
             self.estimate_plots.regimes.set(spans)
             self.traces.regimes.set(spans)
@@ -151,6 +152,12 @@ class MainWindow(QMainWindow):
         from .requirements_dialog import RequirementsDialog
 
         RequirementsDialog(self).open()
+
+    def show_history(self) -> None:
+        """The calibration history database's calibrations of the session's module, in a dialog."""
+        from .history_view import HistoryDialog
+
+        HistoryDialog(self.controller.history_db, self.controller.settings.serial.strip(), self).open()
 
     def closeEvent(self, event) -> None:
         self.redraw_timer.stop()

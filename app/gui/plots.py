@@ -11,9 +11,9 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor
 
-from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma
-
-from .presentation import GROUPS, LABELS
+from triadcal.app.session.report_units import GROUPS, LABELS
+from triadcal.estimator.deviation import deviation, deviation_sigma
+from triadcal.estimator.nominal import Nominal
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
@@ -94,7 +94,7 @@ class TracePlots(pg.GraphicsLayoutWidget):
         self.regimes = RegimeMarks(self.plots)
 
     def show_samples(self, data: np.ndarray) -> None:
-        """Columns of app.gui.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz.
+        """Columns of app.session.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz.
 
         Only the window is drawn, peak-decimated for all channels at once to two points
         per pixel column (pyqtgraph's own peak downsampling, per curve, still acts when
@@ -153,12 +153,12 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
         self.sigma_curves: dict[str, pg.PlotDataItem] = {}
         self._truth_lines: list = []
-        self._truths: dict[str, tuple[float]] = {}  # kept in view by show_history
+        self._truths: dict[str, tuple[float]] = {}  # kept in view by show_track
         cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
         for index, (title, names) in enumerate(cells):
             plot = self.addPlot(row=index // 3, col=index % 3)
             _prepare(plot, title, "")
-            plot.enableAutoRange(x=True, y=not names)  # estimates: y set by show_history; sigmas: auto
+            plot.enableAutoRange(x=True, y=not names)  # estimates: y set by show_track; sigmas: auto
             plot.setLabel("bottom", "time", "s")
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
@@ -184,9 +184,9 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         for curve in self.sigma_curves.values():
             curve.clear()
 
-    def show_history(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
-                     nominal: Nominal) -> None:
-        """The filter's history: times (k,), flat names (p), values and sigmas (k, p) with NaN
+    def show_track(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
+                   nominal: Nominal) -> None:
+        """The filter's estimate track: times (k,), flat names (p), values and sigmas (k, p) with NaN
         where a value is not (yet) estimated."""
         if len(t) == 0:
             self.clear()

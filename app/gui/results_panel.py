@@ -4,12 +4,11 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
-from triadcal.estimator.deviation import Nominal
-from triadcal.estimator.requirements import StandRequirements
+from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check, overall
+from triadcal.app.session.report_units import LABELS, UNITS, format_value
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import RequirementStatus, StandRequirements
 from triadcal.estimator.results import CalibrationResult
-
-from .comparison import comparison_rows, judge, lever_arm_check, overall
-from .presentation import LABELS, UNITS, format_value
 
 PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
 METHOD_ORDER = ("static", "scalar", "dynamic", "truth")
@@ -66,10 +65,11 @@ class ResultsPanel(QWidget):
             self.verdicts[method] = overall(verdicts)
             for v in verdicts:
                 limit = "-" if v.limit is None else f"{v.limit:.3g}"
-                colour = {"pass": PASS, "FAIL": FAIL, "not observable": FAIL}.get(v.status)
+                colour = {RequirementStatus.PASS: PASS, RequirementStatus.FAIL: FAIL,
+                          RequirementStatus.NOT_OBSERVABLE: FAIL}.get(v.status)
                 _set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
                                           limit, v.status), colour, 5)
-        parts = [f"{m}: {'PASS' if ok else 'FAIL'}" for m, ok in self.verdicts.items()]
+        parts = [f"{m}: {RequirementStatus.PASS if ok else RequirementStatus.FAIL}" for m, ok in self.verdicts.items()]
         if "static" in self.verdicts:
             parts.append("(the static sigmas are the dwell noise only: the stand's levelling error adds to them "
                          "unseen, eq. 6)")

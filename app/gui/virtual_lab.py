@@ -10,17 +10,30 @@ from dataclasses import replace
 
 import numpy as np
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QFormLayout, QHBoxLayout, QHeaderView, QLabel,
-                               QPushButton, QSpinBox, QTableWidget, QTableWidgetItem, QVBoxLayout)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDialog,
+    QFormLayout,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QSpinBox,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+)
 
-from triadcal.estimator.deviation import Nominal, deviation
-from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from triadcal.app.session.profile import DeviceChoice
+from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
+from triadcal.estimator.deviation import deviation
+from triadcal.estimator.model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.simulate import Truth, preset, triad_from_deviations, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 from triadcal.plugins.registry import DEVICE_KINDS
 
-from .presentation import AXES, DISPLAYED, LABELS, UNITS
-from .profile import DeviceChoice
 from .wizard.common import spin
 
 LAB_PRESETS = ("table4-exp1", "table4-exp2", "table5-like", "random-dynamic")

@@ -1,51 +1,49 @@
 """Workers: Qt-free jobs (acquisition runs, calibrations) run in a QThread, reported by typed signals.
 
-A job is a plain callable `job(listener) -> result` that knows nothing of Qt. It calls
-the listener from its own thread (`samples`, `progress`, `snapshot`, `message`) and
-asks `listener.should_stop()` between chunks. The worker turns those calls into
-queued signals for the GUI thread; what it emits are copies or immutable objects,
-never views of buffers the job reuses. Abort is a threading.Event, since the worker's
-thread is busy inside the job and would not see a queued request until the job ends.
+The Worker is the GUI's JobListener (app.session.job_listener): it turns the job's calls
+into queued signals for the GUI thread; what it emits are copies or immutable objects,
+never views of buffers the job reuses. Abort and pause are threading.Events, since the
+worker's thread is busy inside the job and would not see a queued request until the job ends.
 """
 from __future__ import annotations
 
 import threading
 import traceback
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
 
-from .jobs import StopRequested
-from .live_buffer import LiveBuffer
-
+from triadcal.app.session.job_listener import JobAborted
+from triadcal.app.session.live_buffer import LiveBuffer
 
 SNAPSHOT_INTERVAL_S = 0.1  # run time between the snapshots and progress reports sent to the GUI
 
 
 class Worker(QObject):
-    """Runs one job in the thread it was moved to; emits its reports and its outcome."""
+    """Runs one job in the thread it was moved to, as its JobListener; emits its reports and its outcome."""
 
     latest = Signal(float, object, object)    # the newest sample: t, angle readings (2,) rad, outputs (3,)
     progress = Signal(float, float)           # elapsed s, total s
-    snapshot = Signal(object)                 # a DynamicSnapshot or any immutable estimate report
+    estimate = Signal(object)                 # a DynamicSnapshot or any immutable estimate report
     message = Signal(str)
+    phase = Signal(str)                       # what runs from now on
     succeeded = Signal(object)                # the job's result
     failed = Signal(str)                      # one line: what went wrong
     aborted = Signal()
     done = Signal()                           # after any of the three above
 
-    def __init__(self, job: Callable[["Worker"], object], name: str = "job", buffer: LiveBuffer | None = None):
+    def __init__(self, job: Callable[[Worker], object], name: str = "job", buffer: LiveBuffer | None = None):
         super().__init__()
         self._job = job
         self.name = name
         self.buffer = buffer
-        self._stop = self.stop_event = threading.Event()  # also handed to the procedure runner as its abort
+        self._stop = threading.Event()
         self._resumed = threading.Event()
         self._resumed.set()
         self._last_snapshot_t = self._last_progress_s = self._last_latest_t = -np.inf
 
-    # The listener interface the job calls (from the worker's thread).
+    # The JobListener the job calls (from the worker's thread).
     def on_samples(self, t_s, angles_rad, outputs) -> None:
         """Samples go into the live buffer here, in the worker's thread; the GUI's redraw
         timer copies them out. Only the newest sample travels as a signal, for the readouts."""
@@ -65,28 +63,36 @@ class Worker(QObject):
         self._last_progress_s = elapsed_s
         self.progress.emit(float(elapsed_s), float(total_s))
 
-    def on_snapshot(self, snapshot) -> None:
+    def on_estimate(self, snapshot) -> None:
         """Estimates change slowly: one snapshot per SNAPSHOT_INTERVAL_S of run time is
         plenty for the plots, and spares the GUI thread a hundred signals a second."""
         t = getattr(snapshot, "t_s", None)
         if t is not None and self._last_snapshot_t <= t < self._last_snapshot_t + SNAPSHOT_INTERVAL_S:
             return
         self._last_snapshot_t = -np.inf if t is None else t
-        self.snapshot.emit(snapshot)
+        self.estimate.emit(snapshot)
 
     def on_message(self, text: str) -> None:
         self.message.emit(text)
 
-    def should_stop(self) -> bool:
-        """The job's check between chunks; while paused it holds the job here (in the
-        worker's thread). Live streams queue meanwhile and are caught up on resume."""
+    def on_phase(self, name: str) -> None:
+        self.phase.emit(name)
+
+    def hold_while_paused(self) -> None:
+        """While paused, holds the job here (in the worker's thread) until resumed or aborted."""
         while not self._resumed.wait(0.05):
             if self._stop.is_set():
-                break
+                return
+
+    def should_stop(self) -> bool:
         return self._stop.is_set()
 
+    @property
+    def abort_event(self) -> threading.Event:
+        return self._stop
+
     def request_stop(self) -> None:
-        """Thread-safe: the job sees it at its next should_stop()."""
+        """Thread-safe: the job sees it at its next check; a paused job is released."""
         self._stop.set()
 
     def set_paused(self, paused: bool) -> None:
@@ -97,7 +103,7 @@ class Worker(QObject):
     def run(self) -> None:
         try:
             result = self._job(self)
-        except StopRequested:
+        except JobAborted:
             self.aborted.emit()
         except Exception as exc:  # a job's failure is shown as one line, and logged in full
             self.message.emit(f"{self.name} failed: {traceback.format_exc(limit=4).strip().splitlines()[-1]}")
@@ -126,9 +132,6 @@ class WorkerThread(QObject):
 
     def start(self) -> None:
         self.thread.start()
-
-    def is_running(self) -> bool:
-        return self.thread.isRunning()
 
     def stop(self, timeout_ms: int = 10000) -> bool:
         """Ask the job to stop and wait for the thread; True when it ended in time."""

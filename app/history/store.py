@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sqlite3
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from triadcal.estimator.calfile import CalibrationFile
@@ -35,7 +35,7 @@ class StoredCalibration:
 
     @property
     def date(self) -> datetime:
-        return datetime.fromisoformat(self.date_utc).astimezone(timezone.utc)
+        return datetime.fromisoformat(self.date_utc).astimezone(UTC)
 
 
 class HistoryStore:
@@ -61,7 +61,7 @@ class HistoryStore:
     def close(self) -> None:
         self._db.close()
 
-    def __enter__(self) -> "HistoryStore":
+    def __enter__(self) -> HistoryStore:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -135,4 +135,4 @@ class HistoryStore:
 
 
 def _now() -> str:
-    return datetime.now(timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+    return datetime.now(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")

@@ -11,8 +11,18 @@ from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
-from .recorder import ANGLE_COLUMNS, ANGLES, EVENTS, FOOTER, HEADER, META, OUTPUT_COLUMNS, OUTPUTS, \
-    RECORDING_FORMAT, ROW_DTYPE
+from .recorder import (
+    ANGLE_COLUMNS,
+    ANGLES,
+    EVENTS,
+    FOOTER,
+    HEADER,
+    META,
+    OUTPUT_COLUMNS,
+    OUTPUTS,
+    RECORDING_FORMAT,
+    ROW_DTYPE,
+)
 
 
 class RecordingError(ValueError):
@@ -103,8 +113,7 @@ def recording_to_run(recording: Recording) -> RunData:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
     t0 = recording.t0_host_s if recording.t0_host_s is not None else float(recording.outputs[0, 0])
     duration = (recording.header.get("profile") or {}).get("duration_s", np.inf)
-    stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit,
-                               ring_capacity=1)  # no display to feed
+    stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit)
     a, w = recording.angles, recording.outputs
     chunks = stream.feed_angles(AngleBlock(a[:, 0], a[:, 1:3], int(a[:, 3].sum())))
     chunks += stream.feed_outputs(OutputBlock(w[:, 0], w[:, 1:4], recording.meta.output_unit, int(w[:, 4].sum())))

@@ -6,18 +6,27 @@ comparison (seed Table 5), the methodical error budget, convergence and residual
 from __future__ import annotations
 
 import textwrap
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from matplotlib.backends.backend_pdf import PdfPages
 
 from triadcal.estimator.calfile import software_version
-from triadcal.estimator.requirements import StandRequirements, stand_requirements
+from triadcal.estimator.requirements import RequirementStatus, StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
 
-from .content import METHOD_TITLES, ConvergenceHistory, budget_rows, differences, overall, residuals, \
-    table5_rows, truth_as_seen_by, verdicts
+from .content import (
+    METHOD_TITLES,
+    ConvergenceTrack,
+    budget_rows,
+    differences,
+    overall,
+    residuals,
+    table5_rows,
+    truth_as_seen_by,
+    verdicts,
+)
 from .pages import convergence_page, fmt, key_values, page, residual_page, table, verdict_rows
 
 RESIDUAL_PLOTS_PER_PAGE = 4
@@ -30,8 +39,8 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     results: the session's results in any order; one with method "truth" (a simulated
     session) is shown as the reference and every error against it.
     session (all optional): serial, operator, stand, date_utc, run_file, coverage (k in
-    the pass rule k·sigma <= required, default 1), history (the dynamic calibrator's
-    EstimateHistory, a ConvergenceHistory or the path of a `calibrate --history` CSV),
+    the pass rule k·sigma <= required, default 1), track (the dynamic calibrator's
+    estimate track, a ConvergenceTrack or the path of a `calibrate --track` CSV),
     notes (list of text lines).
     requirement: the test accuracies to meet (default: seed Table 2, 10 mg class).
     """
@@ -44,7 +53,7 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
         raise ValueError("a report needs at least one result that is not the truth")
     serial = str(session.get("serial") or "unknown module")
     date = str(session.get("date_utc")
-               or datetime.now(timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z"))
+               or datetime.now(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z"))
     footer_base = f"triadcal {software_version()}  ·  module {serial}  ·  {date}"
     pages = []
 
@@ -56,9 +65,9 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     for result, vs in judged:
         pages.append(_result_page(result, vs, truth is not None, coverage, footer()))
     pages.append(_comparison_page(run, measured, truth, footer()))
-    history = _history(session.get("history"))
-    if history is not None:
-        pages.append(convergence_page(history.in_deviation_units(run), footer(), _history_source(session)))
+    track = _track(session.get("track"))
+    if track is not None:
+        pages.append(convergence_page(track.in_deviation_units(run), footer(), _track_source(session)))
     items = [(_residual_title(r, run), res) for r in measured if (res := residuals(r, run)) is not None]
     for start in range(0, len(items), RESIDUAL_PLOTS_PER_PAGE):
         pages.append(residual_page(items[start:start + RESIDUAL_PLOTS_PER_PAGE], footer(), RESIDUAL_PLOTS_PER_PAGE))
@@ -79,18 +88,18 @@ def _residual_title(result: CalibrationResult, run: RunData) -> str:
     return title
 
 
-def _history(source) -> ConvergenceHistory | None:
-    if source is None or isinstance(source, ConvergenceHistory):
+def _track(source) -> ConvergenceTrack | None:
+    if source is None or isinstance(source, ConvergenceTrack):
         return source
     if isinstance(source, (str, Path)):
-        return ConvergenceHistory.from_csv(source)
-    return ConvergenceHistory.from_estimate_history(source)
+        return ConvergenceTrack.from_csv(source)
+    return ConvergenceTrack.from_estimate_track(source)
 
 
-def _history_source(session: dict) -> str:
-    source = session.get("history")
+def _track_source(session: dict) -> str:
+    source = session.get("track")
     what = Path(source).name if isinstance(source, (str, Path)) else "the live filter"
-    return f"Filter history from {what}: deviations from nominal with ±1-sigma bands (left), the sigmas (right)."
+    return f"Filter estimates from {what}: deviations from nominal with ±1-sigma bands (left), the sigmas (right)."
 
 
 def _title_page(run, results, judged, session, serial, date, requirement, coverage, footer):
@@ -128,7 +137,7 @@ def _title_page(run, results, judged, session, serial, date, requirement, covera
     ], y, "Requirement (seed eqs. 6-8, Table 2)")
     rows = [["method", "duration", "samples", "verdict", "parameters failing or not assessed"]]
     for result, vs in judged:
-        bad = [v.name for v in vs if v.status not in ("", "PASS")]
+        bad = [v.name for v in vs if v.status not in (RequirementStatus.NOT_REQUIRED, RequirementStatus.PASS)]
         rows.append([METHOD_TITLES.get(result.method, result.method), f"{result.duration_s:.1f} s",
                      str(result.samples), overall(vs), ", ".join(bad) or "-"])
     if any(r.method == "truth" for r in results):

@@ -3,22 +3,21 @@ the convergence history and the methodical error budget. No plotting here.
 """
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
-from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma, deviation_unit
+from triadcal.estimator.deviation import deviation, deviation_sigma, deviation_unit
 from triadcal.estimator.dwell import CalibrationInputError, find_dwells
-from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
-from triadcal.estimator.requirements import StandRequirements
+from triadcal.estimator.dynamic import EstimateTrack, Regime
+from triadcal.estimator.model import ARCMIN, AXES, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import RequirementStatus, StandRequirements, requirement_status
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
 from triadcal.estimator.triad_frame import to_scalar_convention
 
-AXES = "xyz"
 METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
 
 
@@ -35,14 +34,8 @@ class Verdict:
     error: float | None = None  # against the truth, when the session has it
 
     @property
-    def status(self) -> str:
-        if self.required is None:
-            return ""
-        if self.value is None:
-            return "not observable"
-        if self.sigma is None:
-            return "no sigma"
-        return "PASS" if self.coverage * self.sigma <= self.required else "FAIL"
+    def status(self) -> RequirementStatus:
+        return requirement_status(self.value, self.sigma, self.required, self.coverage)
 
 
 def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, coverage: float,
@@ -69,10 +62,10 @@ def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None)
 
 def overall(vs: list[Verdict]) -> str:
     statuses = {v.status for v in vs if v.required is not None}
-    if "FAIL" in statuses:
-        return "FAIL"
-    if statuses <= {"PASS"} and statuses:
-        return "PASS"
+    if RequirementStatus.FAIL in statuses:
+        return RequirementStatus.FAIL
+    if statuses <= {RequirementStatus.PASS} and statuses:
+        return RequirementStatus.PASS
     return "INCOMPLETE" if statuses else "-"
 
 
@@ -194,10 +187,10 @@ def residuals(result: CalibrationResult, run: RunData, bin_s: float = 1.0) -> Re
                      rms / np.sqrt(np.median(counts[keep])))
 
 
-# --- convergence history --------------------------------------------------------------------------------
+# --- convergence track ----------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class ConvergenceHistory:
+class ConvergenceTrack:
     """Value and 1-sigma of each parameter per filter step, report units; NaN where not separable."""
 
     t: np.ndarray
@@ -205,49 +198,25 @@ class ConvergenceHistory:
     values: dict[str, np.ndarray]
     sigma: dict[str, np.ndarray]
 
-    def in_deviation_units(self, run: RunData) -> "ConvergenceHistory":
+    def in_deviation_units(self, run: RunData) -> ConvergenceTrack:
         """W0 in mg and K in % from nominal, as the requirements are stated; the rest unchanged."""
         nominal = Nominal.from_meta(run.meta)
-        return ConvergenceHistory(self.t, self.still,
-                                  {n: deviation(n, v, nominal) for n, v in self.values.items()},
-                                  {n: deviation_sigma(n, s, nominal) for n, s in self.sigma.items()})
+        return ConvergenceTrack(self.t, self.still,
+                                {n: deviation(n, v, nominal) for n, v in self.values.items()},
+                                {n: deviation_sigma(n, s, nominal) for n, s in self.sigma.items()})
 
     @classmethod
-    def from_estimate_history(cls, history) -> "ConvergenceHistory":
-        """From the dynamic calibrator's EstimateHistory (t, names, values, sigma, regime)."""
-        values, sigma = np.asarray(history.values), np.asarray(history.sigma)
-        return cls(np.asarray(history.t), np.array([r == "still" for r in history.regime]),
-                   {n: values[:, k] for k, n in enumerate(history.names)},
-                   {n: sigma[:, k] for k, n in enumerate(history.names)})
+    def from_estimate_track(cls, track) -> ConvergenceTrack:
+        """From an EstimateTrack (the dynamic calibrator's, or one read from its CSV)."""
+        values, sigma = np.asarray(track.values), np.asarray(track.sigma)
+        return cls(np.asarray(track.t), np.array([r is Regime.STILL for r in track.regimes]),
+                   {n: values[:, k] for k, n in enumerate(track.names)},
+                   {n: sigma[:, k] for k, n in enumerate(track.names)})
 
     @classmethod
-    def from_csv(cls, path) -> "ConvergenceHistory":
-        """The file of `triadcal calibrate --history`: t_s, regime, names..., sigma_names..."""
-        from triadcal.estimator.results import ResultFileError
-
-        path = Path(path)
-        if not path.exists():
-            raise ResultFileError(f"{path}: no such file")
-        with open(path, newline="") as src:
-            reader = csv.reader(src)
-            header = next(reader, None)
-            if not header or header[:2] != ["t_s", "regime"]:
-                raise ResultFileError(f"{path.name}: row 1 (header): expected t_s,regime,<parameters>,sigma_<...>")
-            rows = list(reader)
-        if not rows:
-            raise ResultFileError(f"{path.name}: no filter steps after the header")
-        names = [h for h in header[2:] if not h.startswith("sigma_")]
-        column = {h: k for k, h in enumerate(header)}
-        try:
-            table = np.array([[float(c) if c != "" else np.nan for c in r[2:]] for r in rows])
-        except ValueError as exc:
-            raise ResultFileError(f"{path.name}: a cell is not a number ({exc})") from None
-        if table.shape[1] != len(header) - 2:
-            raise ResultFileError(f"{path.name}: rows have {table.shape[1] + 2} cells, the header {len(header)}")
-        t = np.array([float(r[0]) for r in rows])
-        return cls(t, np.array([r[1] == "still" for r in rows]),
-                   {n: table[:, column[n] - 2] for n in names},
-                   {n: table[:, column[f"sigma_{n}"] - 2] for n in names if f"sigma_{n}" in column})
+    def from_csv(cls, path) -> ConvergenceTrack:
+        """The file of `triadcal calibrate --track` (EstimateTrack's CSV)."""
+        return cls.from_estimate_track(EstimateTrack.from_csv(path))
 
 
 # --- methodical error budget (METHOD.md section 5, item 4) ---------------------------------------------

@@ -7,11 +7,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 
-from .content import ConvergenceHistory, Residuals, Verdict
+from triadcal.estimator.requirements import RequirementStatus
+
+from .content import ConvergenceTrack, Residuals, Verdict
 
 A4 = (8.27, 11.69)
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
-STATUS_COLOURS = {"PASS": "#c8e6c9", "FAIL": "#ffcdd2", "not observable": "#eeeeee", "no sigma": "#fff3c4"}
+STATUS_COLOURS = {RequirementStatus.PASS: "#c8e6c9", RequirementStatus.FAIL: "#ffcdd2",
+                  RequirementStatus.NOT_OBSERVABLE: "#eeeeee", RequirementStatus.NO_SIGMA: "#fff3c4"}
 HEADER_COLOUR = "#dde3ea"
 MAX_CURVE_POINTS = 600
 
@@ -85,10 +88,10 @@ def verdict_rows(vs: list[Verdict], with_truth: bool) -> list[list[str]]:
     return rows
 
 
-def convergence_page(history: ConvergenceHistory, footer: str, source: str) -> Figure:
+def convergence_page(track: ConvergenceTrack, footer: str, source: str) -> Figure:
     """Estimates with ±sigma bands and the sigmas themselves, like the seed's Figs. 6-11.
 
-    The history is in deviation units (ConvergenceHistory.in_deviation_units).
+    The track is in deviation units (ConvergenceTrack.in_deviation_units).
     """
     fig = page("Convergence of the dynamic estimate", footer)
     fig.text(0.07, 0.935, source + "\nGrey band: regime I (still), then regime II (oscillation). The value axes "
@@ -99,19 +102,19 @@ def convergence_page(history: ConvergenceHistory, footer: str, source: str) -> F
               ("stand: dpsi, dtheta_c, dlambda2, arcmin", ["delta_psi", "delta_theta_c", "delta_lambda2"]),
               ("lever arm dR, mm", [f"dR_{a}" for a in "xyz"])]
     grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=0.88, bottom=0.07, hspace=0.55, wspace=0.28)
-    # A few hundred points per curve are all a printed page resolves; the full history would
+    # A few hundred points per curve are all a printed page resolves; the full track would
     # make a slow, multi-megabyte PDF.
-    every = max(1, len(history.t) // MAX_CURVE_POINTS)
-    t = history.t[::every]
-    still = history.still[::every]
+    every = max(1, len(track.t) // MAX_CURVE_POINTS)
+    t = track.t[::every]
+    still = track.still[::every]
     settled = t >= t[0] + 0.3 * (t[-1] - t[0])
     still_end = t[still].max() if still.any() else None
     colours = AXIS_COLOURS + ("#9467bd", "#ff7f0e", "#17becf")
     for row, (label, names) in enumerate(groups):
         value_ax, sigma_ax = fig.add_subplot(grid[row, 0]), fig.add_subplot(grid[row, 1])
         low, high = [], []
-        for k, name in enumerate(n for n in names if n in history.values):
-            v, s = history.values[name][::every], history.sigma.get(name)
+        for k, name in enumerate(n for n in names if n in track.values):
+            v, s = track.values[name][::every], track.sigma.get(name)
             s = None if s is None else s[::every]
             if np.all(np.isnan(v)):
                 continue

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from triadcal.estimator.deviation import Nominal, deviation, deviation_sigma
-from triadcal.estimator.requirements import StandRequirements
+from triadcal.estimator.deviation import deviation, deviation_sigma
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import RequirementStatus, StandRequirements, requirement_status
 from triadcal.estimator.results import CalibrationResult
 
-from .presentation import DISPLAYED, LABELS, UNITS
-
-AXES = "xyz"
+from .report_units import DISPLAYED, LABELS, UNITS
 
 
 @dataclass(frozen=True)
@@ -23,14 +22,8 @@ class Verdict:
     passed: bool | None   # None: not judged (no requirement, or nothing to judge)
 
     @property
-    def status(self) -> str:
-        if self.value is None:
-            return "not observable" if self.limit is not None else "-"
-        if self.limit is None:
-            return "-"
-        if self.sigma is None:
-            return "no sigma"
-        return "pass" if self.passed else "FAIL"
+    def status(self) -> RequirementStatus:
+        return requirement_status(self.value, self.sigma, self.limit)
 
 
 def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequirements) -> list[Verdict]:

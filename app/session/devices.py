@@ -1,4 +1,5 @@
-"""The devices of one session, opened from the registry by a profile's choices (Qt-free)."""
+"""The devices of one session, opened from the registry by a profile's choices (Qt-free):
+the GUI's and `triadcal record`'s one way to open and close them."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -15,15 +16,16 @@ from .profile import DeviceChoice
 class ConnectedDevices:
     stand: Stand
     module: AccelerometerModule
-    level: LevelInput
+    level: LevelInput | None  # a session may run without a level device
     context: DeviceContext
     choices: dict[str, DeviceChoice] = field(default_factory=dict)
 
     @classmethod
     def open(cls, registry: DeviceRegistry, choices: dict[str, DeviceChoice], *, instant: bool = False,
-             seed: int | None = None) -> "ConnectedDevices":
-        """Create and open the stand and module, create the level. Instant mode runs the
-        simulated devices on a manual clock that moves as fast as they are read."""
+             seed: int | None = None) -> ConnectedDevices:
+        """Create and open the stand and module, create the level (if chosen). Instant mode runs
+        the simulated devices on a manual clock that moves as fast as they are read. Raises
+        KeyError for an unknown device, ValueError or DeviceError for bad settings or a failed open."""
         clock = ManualClock() if instant else MonotonicClock()
         context = DeviceContext(clock=clock, rng=np.random.default_rng(seed), instant=instant)
         made = {kind: registry.get(kind, choice.device).create(context, **choice.settings)
@@ -35,7 +37,7 @@ class ConnectedDevices:
         except Exception:
             stand.close()
             raise
-        return cls(stand, module, made["level"], context, dict(choices))
+        return cls(stand, module, made.get("level"), context, dict(choices))
 
     def close(self) -> None:
         """Stop and close both streams; safe after a fault."""

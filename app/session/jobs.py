@@ -1,5 +1,5 @@
-"""The wizard's jobs on the devices, Qt-free: each runs in a worker thread and reports to a
-listener (app.gui.workers.Worker, or anything with the same on_* methods and should_stop).
+"""The jobs on the session's devices, Qt-free: each runs in a worker thread and reports to
+a JobListener (app.session.job_listener).
 
 On real-time devices a job waits between reads in its own thread; in instant mode the
 simulated devices move their manual clock on every read, so a job never waits at all.
@@ -13,31 +13,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from triadcal.app.acquisition.interpolate import AngleTrack
-from triadcal.app.session.runner import ABORTED, ProcedureRunner
 from triadcal.estimator.runfile import RunData, RunMeta
 from triadcal.estimator.trajectory import Trajectory
 from triadcal.plugins.api import DeviceError, StandState
 
 from .devices import ConnectedDevices
+from .job_listener import JobAborted, JobListener, check_abort
+from .runner import ProcedureRunner, RunStatus
 
 POLL_S = 0.02  # real-time pace between reads
 SETTLE_TIMEOUT_S = 120.0
 
 
-class StopRequested(Exception):
-    """Raised by a job that honours should_stop(); the worker reports it as aborted."""
-
-
-
-def _pause(devices: ConnectedDevices) -> None:
+def _wait_for_next_read(devices: ConnectedDevices) -> None:
     if not devices.context.instant:
         time.sleep(POLL_S)
 
 
-def _check_stop(devices: ConnectedDevices, listener) -> None:
-    if listener.should_stop():
+def _check_stop(devices: ConnectedDevices, listener: JobListener) -> None:
+    try:
+        check_abort(listener)
+    except JobAborted:
         devices.stand.stop()
-        raise StopRequested()
+        raise
 
 
 @dataclass(frozen=True)
@@ -70,7 +68,7 @@ class StreamCheck:
         return out
 
 
-def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener) -> StreamCheck:
+def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener: JobListener) -> StreamCheck:
     """Record both streams for `seconds` with the stand at rest."""
     module, stand, clock = devices.module, devices.stand, devices.context.clock
     module.start()
@@ -86,7 +84,7 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener)
         t_out.append(block.t_s), w_out.append(block.outputs), t_ang.append(angles.t_s)
         display.feed(block, angles)
         listener.on_progress(clock.now() - start, seconds)
-        _pause(devices)
+        _wait_for_next_read(devices)
     t = np.concatenate(t_out) if t_out else np.empty(0)
     w = np.vstack(w_out) if w_out else np.empty((0, 3))
     ta = np.concatenate(t_ang) if t_ang else np.empty(0)
@@ -101,7 +99,7 @@ class _Display:
     angles interpolated there (app.acquisition's AngleTrack). Samples past the newest
     reading wait for the next one, so the display never shows a held angle and a jump."""
 
-    def __init__(self, listener, start_s: float):
+    def __init__(self, listener: JobListener, start_s: float):
         self.listener, self.start_s = listener, start_s
         self.track = AngleTrack()
         self._t, self._w = np.empty(0), np.empty((0, 3))
@@ -116,7 +114,8 @@ class _Display:
             self.track.forget_before(float(t[ready][-1]))
 
 
-def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: float, listener) -> tuple[float, float]:
+def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: float,
+                    listener: JobListener) -> tuple[float, float]:
     """Command a move and wait until the stand holds still; returns its angles (rad).
     The streams go to the listener meanwhile, so the live plots show the move."""
     stand, module, clock = devices.stand, devices.module, devices.context.clock
@@ -138,27 +137,27 @@ def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: 
         if clock.now() - start > SETTLE_TIMEOUT_S:
             stand.stop()
             raise DeviceError(f"the stand did not reach its position within {SETTLE_TIMEOUT_S:.0f} s")
-        _pause(devices)
+        _wait_for_next_read(devices)
 
 
-def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMeta, listener,
+def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMeta, listener: JobListener,
                     estimator=None, label: str = "run", recorder=None) -> RunData:
     """Run `profile` through the procedure runner (app.session.runner) while the listener
     gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too;
     `recorder` (app.recording.recorder.Recorder) writes the raw streams to disk meanwhile.
     Times in the result start at the profile's start."""
     runner = ProcedureRunner(devices.stand, devices.module, profile, clock=devices.context.clock,
-                             recorder=recorder, level_check=meta.level_check, abort=listener.stop_event)
+                             recorder=recorder, level_check=meta.level_check, abort=listener.abort_event)
     chunks = []
 
     def on_chunk(chunk) -> None:
-        listener.should_stop()  # holds here while paused
+        listener.hold_while_paused()  # the runner waits here meanwhile; the stand runs on, the links queue
         chunks.append(chunk)
         listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs)
         if estimator is not None:
             snapshot = estimator.update(chunk.t_s, chunk.angles_rad, chunk.outputs)
             if snapshot is not None:
-                listener.on_snapshot(snapshot)
+                listener.on_estimate(snapshot)
         listener.on_progress(min(float(chunk.t_s[-1]), profile.duration_s), profile.duration_s)
 
     runner.subscribe(on_chunk)
@@ -166,8 +165,8 @@ def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMet
     outcome = runner.run()
     if outcome.recording is not None:
         listener.on_message(f"{label}: recorded in {outcome.recording}")
-    if outcome.status == ABORTED:
-        raise StopRequested()
+    if outcome.status == RunStatus.ABORTED:
+        raise JobAborted()
     if not outcome.complete:
         raise DeviceError(f"{label}: {outcome.message}")
     lost = outcome.lost_angles + outcome.lost_outputs

@@ -65,7 +65,3 @@ class LiveBuffer:
                 return self._data[:self._count].copy()
             start = self._count % self.capacity
             return np.vstack([self._data[start:], self._data[:start]])
-
-    @property
-    def samples_written(self) -> int:
-        return self._count

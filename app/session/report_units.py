@@ -5,9 +5,7 @@ dK in %, dW0 in mg (METHOD.md section 3). Angles stay in arcmin, dR in mm.
 """
 from __future__ import annotations
 
-from triadcal.estimator.model import MISALIGNMENT_NAMES
-
-AXES = "xyz"
+from triadcal.estimator.model import AXES, MISALIGNMENT_NAMES
 
 # Plot and table groups, in the order of the seed's Figs. 6-11.
 GROUPS: dict[str, tuple[str, ...]] = {

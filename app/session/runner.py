@@ -6,7 +6,7 @@
                              abort=threading.Event())
     runner.subscribe(on_chunk)                          # called with each app.acquisition.stream.Chunk
     outcome = runner.run()                              # blocks until done: call it from a worker thread
-    outcome.status in ("complete", "aborted", "fault"); outcome.message says what happened
+    outcome.status is a RunStatus (COMPLETE, ABORTED, FAULT); outcome.message says what happened
 
 The caller opens and closes the devices (they belong to the session, not to one run).
 `run()` then:
@@ -36,28 +36,42 @@ import dataclasses
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream, Chunk
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.trajectory import Trajectory
-from triadcal.plugins.api import (AccelerometerModule, Clock, DeviceError, DeviceTimeout, LevelInput, LimitError,
-                         ManualClock, Stand, StandState)
+from triadcal.plugins.api import (
+    AccelerometerModule,
+    Clock,
+    DeviceError,
+    DeviceTimeout,
+    LevelInput,
+    LimitError,
+    ManualClock,
+    Stand,
+    StandState,
+)
 
-COMPLETE, ABORTED, FAULT = "complete", "aborted", "fault"
+from .job_listener import JobAborted
 
 
-class _Aborted(Exception):
-    pass
+class RunStatus(StrEnum):
+    """How a run ended; the value is what the recording's footer says."""
+
+    COMPLETE = "complete"
+    ABORTED = "aborted"
+    FAULT = "fault"
 
 
 @dataclass(frozen=True)
 class RunOutcome:
-    status: str  # COMPLETE, ABORTED or FAULT
+    status: RunStatus
     message: str
     samples: int = 0  # aligned samples handed to the subscribers
     duration_s: float = 0.0  # run time covered by them
@@ -68,7 +82,7 @@ class RunOutcome:
 
     @property
     def complete(self) -> bool:
-        return self.status == COMPLETE
+        return self.status == RunStatus.COMPLETE
 
 
 def _near(angles_rad, target_rad, tolerance_rad: float = math.radians(0.05)) -> bool:
@@ -107,7 +121,7 @@ class ProcedureRunner:
             sleep = (lambda seconds: None) if isinstance(clock, ManualClock) else time.sleep
         self._sleep = sleep
         self._subscribers: list[Callable[[Chunk], None]] = []
-        self.stream: AcquisitionStream | None = None  # the current run's; its ring buffer feeds the GUI
+        self.stream: AcquisitionStream | None = None  # the current run's
 
     def subscribe(self, on_chunk: Callable[[Chunk], None]) -> None:
         self._subscribers.append(on_chunk)
@@ -115,7 +129,7 @@ class ProcedureRunner:
     # -- the procedure -----------------------------------------------------------------
 
     def run(self) -> RunOutcome:
-        status, message, error = COMPLETE, "", None
+        status, message, error = RunStatus.COMPLETE, "", None
         try:
             level = self.level.read_level() if self.level is not None else self.level_check
             if self.recorder is not None:
@@ -128,13 +142,13 @@ class ProcedureRunner:
             self._move_to_start()
             self._run_profile()
             message = f"run complete: {self.profile.duration_s:.1f} s profile"
-        except _Aborted:
-            status, message = ABORTED, "aborted by the operator"
+        except JobAborted:
+            status, message = RunStatus.ABORTED, "aborted by the operator"
         except DeviceError as exc:
-            status, message, error = FAULT, str(exc), exc
+            status, message, error = RunStatus.FAULT, str(exc), exc
         except Exception as exc:  # a fault is reported, never raised into the GUI's worker
-            status, message, error = FAULT, f"unexpected error: {type(exc).__name__}: {exc}", exc
-        if status != COMPLETE:
+            status, message, error = RunStatus.FAULT, f"unexpected error: {type(exc).__name__}: {exc}", exc
+        if status != RunStatus.COMPLETE:
             message += self._stop_everything()
         else:
             message += self._stop_module()
@@ -235,7 +249,7 @@ class ProcedureRunner:
 
     def _check_abort(self) -> None:
         if self.abort.is_set():
-            raise _Aborted()
+            raise JobAborted()
 
     def _stop_everything(self) -> str:
         """Command the stand to stop, whatever state the link is in; report what failed."""
@@ -253,18 +267,16 @@ class ProcedureRunner:
             return f"; stopping the module failed ({type(exc).__name__}: {exc})"
         return ""
 
-    def _finish(self, status: str, message: str, error: Exception | None) -> RunOutcome:
+    def _finish(self, status: RunStatus, message: str, error: Exception | None) -> RunOutcome:
         totals = self.stream.finish() if self.stream is not None else None
         samples = totals.samples if totals else 0
-        duration = 0.0
-        if self.stream is not None and len(self.stream.ring):
-            duration = float(self.stream.ring.copy_out(1)[0, 0])
+        duration = self.stream.last_t_s if self.stream is not None and samples else 0.0
         path = None
         if self.recorder is not None:
             try:
                 path = self.recorder.finish(status=status, message=message, totals=totals)
             except Exception as exc:
                 message += f"; the recording could not be finished ({type(exc).__name__}: {exc})"
-                status = FAULT if status == COMPLETE else status
+                status = RunStatus.FAULT if status == RunStatus.COMPLETE else status
         return RunOutcome(status, message, samples, duration, totals.lost_angles if totals else 0,
                           totals.lost_outputs if totals else 0, path, error)

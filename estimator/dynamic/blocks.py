@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import platter_rate, rot_x, rot_y
-from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0, Nominal
+from ..nominal import Nominal
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0
 
 
 @dataclass(frozen=True)
@@ -122,7 +123,7 @@ class Projection:
     kij: np.ndarray | None  # K_ij (1/g), None without the nonlinearity block
 
     @classmethod
-    def at(cls, p: np.ndarray, nominal: Nominal) -> "Projection":
+    def at(cls, p: np.ndarray, nominal: Nominal) -> Projection:
         rz, ry, b = _rz(p[I_DPSI]), _ry(p[I_DTHETA]), _rx(p[I_DLAMBDA2])
         ax, ay, bx, bz, gy, gz = p[SL_ANGLES]
         m_inv = np.linalg.inv(np.array([[1.0, -ay, bz], [ax, 1.0, -gz], [-bx, gy, 1.0]]))  # M of model.py

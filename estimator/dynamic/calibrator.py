@@ -3,24 +3,36 @@
 Filter steps sit on a fixed time grid (options.step_hz) from the first sample, each at
 the last sample not after its grid time, and a step runs once the data reach half a rate
 window past the step after it (its look-ahead). So the estimates depend on the data only,
-not on how they were chunked: a file and a live stream give the same history.
+not on how they were chunked: a file and a live stream give the same track.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..budget import MethodicalBudget, methodical_budget
 from ..model import ARCMIN, ARCSEC, DEG
+from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
 from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
-from .history import EstimateHistory
-from .layout import I_DLAMBDA2, NOT_SEPARABLE_NOTE, SL_ANGLES, Nominal, parameter_names, parameter_set, prior_sigma
+from .layout import (
+    I_DLAMBDA2,
+    LEVEL_DEPENDENT,
+    NOT_SEPARABLE_NOTE,
+    SL_ANGLES,
+    parameter_names,
+    parameter_set,
+    prior_sigma,
+    report_offset,
+    report_scale,
+)
 from .noise import NoiseMeter
+from .track import EstimateTrack, Regime
 
 
 @dataclass(frozen=True)
@@ -43,7 +55,7 @@ class DynamicOptions:
 @dataclass(frozen=True)
 class DynamicSnapshot:
     t_s: float
-    regime: str                          # "still" (I) or "oscillation" (II)
+    regime: Regime
     values: dict[str, float | None]      # ParameterSet.flat() names, report units
     sigma: dict[str, float | None]
 
@@ -68,7 +80,14 @@ class DynamicCalibrator:
         # The live filter keeps the raw data for the refinement pass of result().
         self._recorded: list | None = [] if (options.refine and reference is None) else None
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
-        self.history = EstimateHistory(self.nominal, meta.level_check is not None, names)
+        self.separable = meta.level_check is not None
+        self.track = EstimateTrack(names)
+        # Internal to report units, and NaN over what the motion alone cannot separate.
+        self._report_offset = report_offset(self.nominal, len(names))
+        self._report_scale = report_scale(self.nominal, len(names))
+        if not self.separable:
+            hidden = [names.index(n) for n in LEVEL_DEPENDENT]
+            self._report_offset[hidden] = self._report_scale[hidden] = np.nan
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
         self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
@@ -100,14 +119,14 @@ class DynamicCalibrator:
         self._t = np.concatenate([self._t, t])
         self._angles = np.concatenate([self._angles, angles])
         self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0])
-        steps_before = len(self.history)
+        steps_before = len(self.track)
         ends = self._ready_steps()
         if len(ends) and self._anchor is None:
             self._start(int(ends[0]))
             ends = ends[1:]
         if len(ends) > 1:
             self._run_steps(ends)
-        if len(self.history) == steps_before:
+        if len(self.track) == steps_before:
             return None
         self._trim()
         return self.snapshot()
@@ -181,7 +200,7 @@ class DynamicCalibrator:
         """Variance of the specific-force noise per axis, g^2 (the mean over the axes), per step."""
         if self.options.noise_mg is not None:
             return np.full(len(output_var), (self.options.noise_mg * 1e-3) ** 2)
-        return np.mean(output_var / self.nominal.K**2, axis=1)
+        return np.mean(output_var / np.square(self.nominal.K), axis=1)
 
     def _start(self, end: int) -> None:
         c0, w = self._b2_inputs(np.array([end]))
@@ -205,7 +224,7 @@ class DynamicCalibrator:
         ends = ends[:-1]
         c0, w = self._b2_inputs(ends)
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
-        q_v = self.nominal.g**2 * self._force_noise_var(out_var) * sums.dt2[:len(ends)]
+        q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * sums.dt2[:len(ends)]
         r_v = self._velocity_noise(ang_var)
         rates = np.linalg.norm(w, axis=1)
         f = self.filter
@@ -221,8 +240,9 @@ class DynamicCalibrator:
 
     def _record(self, end: int, rate: float) -> None:
         self._peak_rate = max(self._peak_rate, rate)
-        self.history.append(float(self._t[end]), self.filter.estimate, self.filter.sigma,
-                            rate < self.options.still_rate_deg_s * DEG)
+        regime = Regime.STILL if rate < self.options.still_rate_deg_s * DEG else Regime.OSCILLATION
+        self.track.append(float(self._t[end]), regime, self._report_offset + self.filter.estimate * self._report_scale,
+                          self.filter.sigma * self._report_scale)
 
     def _trim(self) -> None:
         """Drop samples no future step needs: keep a rate window and the difference stencils."""
@@ -236,9 +256,9 @@ class DynamicCalibrator:
 
     # --- results ---------------------------------------------------------------
     def snapshot(self) -> DynamicSnapshot | None:
-        if not len(self.history):
+        if not len(self.track):
             return None
-        return DynamicSnapshot(*self.history.last())
+        return DynamicSnapshot(*self.track.last())
 
     @property
     def noise_levels(self) -> dict[str, object]:
@@ -249,7 +269,7 @@ class DynamicCalibrator:
     def budget(self, duration_s: float) -> MethodicalBudget:
         p = self.filter.estimate
         return methodical_budget(duration_s, self._peak_rate, float(np.max(np.abs(p[SL_ANGLES]))),
-                                 float(p[I_DLAMBDA2]) if self.history.separable else None,
+                                 float(p[I_DLAMBDA2]) if self.separable else None,
                                  self.options.assumed_delay_s)
 
     def live_result(self) -> CalibrationResult:
@@ -257,9 +277,9 @@ class DynamicCalibrator:
         snap = self.snapshot()
         if snap is None:
             raise ValueError("no filter step yet: the run is shorter than the warm-up and one rate window")
-        notes = () if self.history.separable else (NOT_SEPARABLE_NOTE,)
+        notes = () if self.separable else (NOT_SEPARABLE_NOTE,)
         duration = float(self._t[-1] - self._t_first)
-        extra = {"filter": {"steps": len(self.history), "step_hz": self._step_hz,
+        extra = {"filter": {"steps": len(self.track), "step_hz": self._step_hz,
                             "loop": "closed" if self.filter.closed_loop else "open",
                             "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
                  "budget": self.budget(duration).to_json()}
@@ -283,14 +303,14 @@ class DynamicCalibrator:
 
 
 def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
-                      history_csv=None) -> CalibrationResult:
-    """The whole run at once (see DynamicCalibrator.result); history_csv: also write the live
-    filter's estimate history there."""
+                      track_csv: str | Path | None = None) -> CalibrationResult:
+    """The whole run at once (see DynamicCalibrator.result); track_csv: also write the live
+    filter's estimate track there."""
     if run.angles_rad is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
     calibrator = DynamicCalibrator(run.meta, options or DynamicOptions())
     calibrator.update(run.t, run.angles_rad, run.outputs)
     result = calibrator.result()
-    if history_csv is not None:
-        calibrator.history.to_csv(history_csv)
+    if track_csv is not None:
+        calibrator.track.to_csv(track_csv)
     return result

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, specific_force_sum, \
-    velocity_increment
-from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0, Nominal
+from ..nominal import Nominal
+from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, specific_force_sum, velocity_increment
+from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0
 
 _EX = np.array([1.0, 0.0, 0.0])
 _EY = np.array([0.0, 1.0, 0.0])
@@ -83,7 +83,7 @@ def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal,
     With u = T : Q - S0 Q dW0 and dV = g A u - g e_xi duration, each sensor parameter
     changes Q or dW0 (dQ is rank one), the stand angles rotate A or B.
     """
-    g = nominal.g
+    g = nominal.g_mps2
     n = _n_params(x)
     phi = np.zeros((3, n))
     u = specific_force_sum(S0, T, x, X)
@@ -120,7 +120,7 @@ def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal):
     motion differs by O(step / period), which only scales the error e that Phi multiplies.
     """
     X = sums.X
-    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g, None if X is None else X[j])
+    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g_mps2, None if X is None else X[j])
     scale = sums.duration[j] / sums.duration[j + 1]
     return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal,
                               None if X is None else X[j + 1] * scale)

@@ -10,6 +10,14 @@ state accumulates, and the estimate is p_ref - e_hat. With p_ref close to the tr
 error equations are linear to second order, so the pass is one Gauss-Newton step of the
 whole run, free of the live filter's early linearisation errors (made while its estimate
 is still far from the truth and its Jacobians are taken there).
+
+Every predict and update goes through filterpy's KalmanFilter, the level reading's 1-D
+update too (its own H and R given per call, as the velocity update's are): one update path,
+filterpy's Joseph form. What the filter does not model is left to this class: the start
+covariance (B1's velocity set to B2's correlates dV with the parameter errors) and the
+closed loop's feed-back, which moves the error state into the estimate and zeroes it.
+Routing the level update through filterpy costs nothing (it runs once a run), so the
+filter keeps the library the project names for it instead of a hand-written second path.
 """
 from __future__ import annotations
 
@@ -26,7 +34,6 @@ class ErrorStateFilter:
         n_state = 3 + len(self.p)                    # [dV, parameter errors]
         self.closed_loop = closed_loop
         self.kf = KalmanFilter(dim_x=n_state, dim_z=3)
-        self._eye = np.eye(n_state)
         # Reused every step: only Phi, H2, q_v and r_v change.
         self._F = np.eye(n_state)
         self._H = np.zeros((3, n_state))
@@ -36,7 +43,7 @@ class ErrorStateFilter:
 
     def start(self, h2: np.ndarray, r_v: float) -> None:
         """Covariance at the first step, where B1's velocity is set to B2's: dV = -H2 e + v."""
-        n_state = len(self._eye)
+        n_state = len(self._F)
         pe = np.diag(self.prior_sigma**2)
         P = np.zeros((n_state, n_state))
         P[3:, 3:] = pe
@@ -50,15 +57,10 @@ class ErrorStateFilter:
         """The extra step z = dpsi - dlambda2 (the error (dpsi_hat - dlambda2_hat) - z is e_dpsi - e_dlambda2).
 
         Returns the velocity correction for B1 to absorb, as `step` does."""
-        h = np.zeros((1, len(self._eye)))
+        h = np.zeros((1, len(self._F)))
         h[0, 3 + I_DPSI], h[0, 3 + I_DLAMBDA2] = 1.0, -1.0
-        kf = self.kf
-        innovation = (self.p[I_DPSI] - self.p[I_DLAMBDA2]) - measured_rad - float((h @ kf.x)[0, 0])
-        s = float((h @ kf.P @ h.T)[0, 0]) + sigma_rad**2
-        gain = kf.P @ h.T / s
-        i_kh = self._eye - gain @ h
-        kf.P = i_kh @ kf.P @ i_kh.T + gain @ gain.T * sigma_rad**2
-        kf.x = kf.x + gain * innovation
+        z = (self.p[I_DPSI] - self.p[I_DLAMBDA2]) - measured_rad
+        self.kf.update(np.array([[z]]), R=np.array([[sigma_rad**2]]), H=h)
         return self._feed_back()
 
     def step(self, phi: np.ndarray, q_v: float, z_v: np.ndarray, h2: np.ndarray, r_v: float) -> np.ndarray:
@@ -84,9 +86,9 @@ class ErrorStateFilter:
     @property
     def estimate(self) -> np.ndarray:
         """The parameter estimate, internal units."""
-        return self.p - self.kf.x[3:, 0]
+        return np.asarray(self.p - self.kf.x[3:, 0])
 
     @property
     def sigma(self) -> np.ndarray:
         """1-sigma of the parameter estimates, internal units."""
-        return np.sqrt(np.diag(self.kf.P)[3:])
+        return np.asarray(np.sqrt(np.diag(self.kf.P)[3:]))

@@ -7,21 +7,20 @@ nonlinearity of METHOD.md section 3) follow only with DynamicOptions(nonlinearit
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
 
 import numpy as np
 
-from ..crlb import NONLINEARITY_NAMES
-from ..model import ARCMIN, MISALIGNMENT_NAMES
-from ..results import AXES, ParameterSet
-from ..runfile import RunMeta
+from ..model import ARCMIN, AXES, MISALIGNMENT_NAMES, NONLINEARITY_NAMES
+from ..nominal import Nominal
+from ..results import ParameterSet
 
 PARAMETERS = ("delta_psi", "delta_theta_c", "delta_lambda2", "dR_x", "dR_y", "dR_z",
               "W0_x", "W0_y", "W0_z", "K_x", "K_y", "K_z") + MISALIGNMENT_NAMES
 N_PARAMS = len(PARAMETERS)
 I_DPSI, I_DTHETA, I_DLAMBDA2 = 0, 1, 2
 SL_DR, SL_W0, SL_K, SL_ANGLES = slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 18)
-SL_KIJ = slice(N_PARAMS, N_PARAMS + len(NONLINEARITY_NAMES))   # row-major K_xx, K_xy, ..., K_zz
+SL_KIJ = slice(N_PARAMS, N_PARAMS + len(NONLINEARITY_NAMES))
 # Without the level reading these three are not separable from the motion alone.
 LEVEL_DEPENDENT = ("delta_lambda2", "gamma_y", "gamma_z")
 NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable without the level reading "
@@ -47,46 +46,17 @@ def prior_sigma(nonlinearity: bool) -> np.ndarray:
     return np.concatenate([PRIOR_SIGMA, PRIOR_SIGMA_KIJ]) if nonlinearity else PRIOR_SIGMA
 
 
-@dataclass(frozen=True)
-class Nominal:
-    """The run's nominal values, from its metadata, in SI."""
-
-    R_m: np.ndarray
-    K: np.ndarray
-    W0: np.ndarray
-    g: float
-
-    @classmethod
-    def from_meta(cls, meta: RunMeta) -> "Nominal":
-        return cls(np.asarray(meta.R_nominal_mm, float) / 1e3, np.asarray(meta.K_nominal_mV_per_g, float),
-                   np.asarray(meta.W0_nominal_mV, float), float(meta.g_mps2))
-
-    def report_scale(self, n_params: int = N_PARAMS) -> np.ndarray:
-        """Report unit per internal unit of each parameter (arcmin, mm, mV, mV/g; K_ij are in 1/g)."""
-        return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, self.K, self.K, [1 / ARCMIN] * 6,
-                               np.ones(n_params - N_PARAMS)])
-
-    def report_offset(self, n_params: int = N_PARAMS) -> np.ndarray:
-        return np.concatenate([np.zeros(6), self.W0, self.K, np.zeros(6), np.zeros(n_params - N_PARAMS)])
-
-    def to_report(self, p: np.ndarray) -> np.ndarray:
-        """Values in report units, (..., n_params)."""
-        p = np.asarray(p)
-        n = p.shape[-1]
-        return self.report_offset(n) + p * self.report_scale(n)
+def report_scale(nominal: Nominal, n_params: int = N_PARAMS) -> np.ndarray:
+    """Report unit per internal unit of each parameter (arcmin, mm, output unit, output unit per g; K_ij in 1/g)."""
+    return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, nominal.K, nominal.K, [1 / ARCMIN] * 6,
+                           np.ones(n_params - N_PARAMS)])
 
 
-def flat_dicts(report_values: np.ndarray, report_sigma: np.ndarray, separable: bool):
-    """Flat-name dicts (ParameterSet.flat() names) with the unseparable ones as None."""
-    values, sigma = {}, {}
-    for name, v, s in zip(parameter_names(len(report_values) > N_PARAMS), report_values, report_sigma):
-        hidden = not separable and name in LEVEL_DEPENDENT
-        values[name] = None if hidden else float(v)
-        sigma[name] = None if hidden else float(s)
-    return values, sigma
+def report_offset(nominal: Nominal, n_params: int = N_PARAMS) -> np.ndarray:
+    return np.concatenate([np.zeros(6), nominal.W0, nominal.K, np.zeros(6), np.zeros(n_params - N_PARAMS)])
 
 
-def parameter_set(flat: dict) -> ParameterSet:
+def parameter_set(flat: Mapping[str, float | None]) -> ParameterSet:
     nonlinearity = (tuple(tuple(flat[f"K_{a}{b}"] for b in AXES) for a in AXES)
                     if NONLINEARITY_NAMES[0] in flat else None)
     return ParameterSet(

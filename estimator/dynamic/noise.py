@@ -18,13 +18,13 @@ def _backward_difference_squares(x: np.ndarray, stencil: np.ndarray, first: int,
     k = len(stencil) - 1
     window = x[first - k:last + 1]
     d = sum(c * window[k - i:len(window) - i] for i, c in enumerate(stencil))
-    return d**2
+    return np.asarray(d**2)
 
 
 class NoiseMeter:
     """Cumulative sums of squared differences of outputs (mV) and angle readings (rad)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.next_index = 3          # buffer index of the next sample to count
         self.output_sum = np.zeros(3)
         self.angle_sum = 0.0
@@ -33,7 +33,7 @@ class NoiseMeter:
     def shift(self, dropped: int) -> None:
         self.next_index -= dropped
 
-    def cumulative(self, outputs: np.ndarray, angles: np.ndarray, ends: np.ndarray):
+    def cumulative(self, outputs: np.ndarray, angles: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per end index: (output sigma^2 (m, 3) in mV^2, angle sigma^2 (m,) in rad^2), and advance."""
         first, last = self.next_index, int(ends[-1])
         if last < first:
@@ -51,6 +51,6 @@ class NoiseMeter:
         return self._levels(out_sum, ang_sum, n)
 
     @staticmethod
-    def _levels(out_sum, ang_sum, n):
+    def _levels(out_sum: np.ndarray, ang_sum: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = np.maximum(n, 1)
         return out_sum / (6.0 * n[:, None]), ang_sum / (2 * 20.0 * n)

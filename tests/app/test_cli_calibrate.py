@@ -1,6 +1,5 @@
 """`triadcal calibrate`, `compare` and `import` end to end, and their answers to bad input."""
 import json
-import sys
 
 import numpy as np
 import pytest
@@ -70,12 +69,6 @@ def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, caps
     assert f"{expected:+.2f}" in row
     assert f"{scalar.flat()['K_x'] - static.flat()['K_x']:.4f}" in row
     assert any(line.startswith("axes_xy ") for line in out.splitlines())
-
-
-def test_dynamic_method_missing_from_the_build_is_a_clear_error(simulated, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "triadcal.estimator.dynamic", None)  # import now raises ImportError
-    assert main(["calibrate", str(simulated / "run.csv"), "--method", "dynamic"]) == 2
-    assert "the dynamic method is not available in this build" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")

@@ -3,15 +3,14 @@ import sqlite3
 from dataclasses import replace
 
 import numpy as np
+import platformdirs
 import pytest
 
 from triadcal.app.cli import main
-import platformdirs
-
 from triadcal.app.history import HistoryError, HistoryStore
-from triadcal.app.userdirs import history_db_path, logs_dir, recordings_dir
 from triadcal.app.history.drift import drifts
 from triadcal.app.history.migrations import LATEST_VERSION, MIGRATIONS
+from triadcal.app.userdirs import history_db_path, logs_dir, recordings_dir
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.model import MISALIGNMENT_NAMES
 from triadcal.estimator.results import CalibrationResult, ParameterSet, parameter_set_from_model

@@ -10,10 +10,18 @@ import pytest
 from triadcal.app.cli import main
 from triadcal.app.history import HistoryStore
 from triadcal.app.report import build_report
-from triadcal.app.report.content import ConvergenceHistory, budget_rows, differences, format_angle, residuals, \
-    table5_rows, truth_as_seen_by, verdicts
+from triadcal.app.report.content import (
+    ConvergenceTrack,
+    budget_rows,
+    differences,
+    format_angle,
+    residuals,
+    table5_rows,
+    truth_as_seen_by,
+    verdicts,
+)
 from triadcal.estimator.calfile import CalibrationFile
-from triadcal.estimator.requirements import stand_requirements
+from triadcal.estimator.requirements import RequirementStatus, stand_requirements
 from triadcal.estimator.results import CalibrationResult, ResultFileError
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -80,13 +88,13 @@ def test_verdicts_follow_table2_and_the_coverage_factor(static_session):
     values = replace(sim.truth.values, misalignment_arcmin={**sim.truth.values.misalignment_arcmin, "beta_z": None})
     result = CalibrationResult("static", values, sigma, 100.0, 10)
     by_name = {v.name: v for v in verdicts(result, sim.run, requirement, 1.0, sim.truth)}
-    assert by_name["K_x"].status == "PASS" and by_name["K_y"].status == "FAIL"  # 0.01 % and 0.02 % vs 0.0116 %
-    assert by_name["W0_x"].sigma == pytest.approx(0.1) and by_name["W0_x"].status == "PASS"
-    assert by_name["alpha_x"].status == "PASS" and by_name["alpha_y"].status == "no sigma"
+    assert by_name["K_x"].status is RequirementStatus.PASS and by_name["K_y"].status is RequirementStatus.FAIL  # 0.01 % and 0.02 % vs 0.0116 %
+    assert by_name["W0_x"].sigma == pytest.approx(0.1) and by_name["W0_x"].status is RequirementStatus.PASS
+    assert by_name["alpha_x"].status is RequirementStatus.PASS and by_name["alpha_y"].status is RequirementStatus.NO_SIGMA
     assert by_name["beta_z"].status == "not observable"
     assert by_name["W0_x"].error == pytest.approx(0.0)
     tight = {v.name: v for v in verdicts(result, sim.run, requirement, 3.0)}
-    assert tight["alpha_x"].status == "FAIL" and tight["W0_x"].status == "PASS"  # 9' > 4'; 0.3 mg < 0.58 mg
+    assert tight["alpha_x"].status is RequirementStatus.FAIL and tight["W0_x"].status is RequirementStatus.PASS  # 9' > 4'; 0.3 mg < 0.58 mg
 
 
 def test_table5_layout_and_differences(dynamic_session):
@@ -115,20 +123,20 @@ def test_budget_is_the_dynamic_results_own_or_computed_for_the_run(static_sessio
     assert rows[1] == ["angle delay", "tau = 10 us", "0.010"] and "dynamic method" in source
 
 
-def test_history_csv_is_read_and_bad_ones_named(tmp_path):
+def test_track_csv_is_read_and_bad_ones_named(tmp_path):
     path = tmp_path / "h.csv"
     path.write_text("t_s,regime,W0_x,delta_lambda2,sigma_W0_x,sigma_delta_lambda2\n"
                     "0.5,still,1500,,17.4,\n1.0,oscillation,1501.5,,1.0,\n")
-    h = ConvergenceHistory.from_csv(path)
+    h = ConvergenceTrack.from_csv(path)
     assert list(h.t) == [0.5, 1.0] and list(h.still) == [True, False]
     assert list(h.values["W0_x"]) == [1500, 1501.5] and np.isnan(h.values["delta_lambda2"]).all()
     bad = tmp_path / "bad.csv"
     bad.write_text("time,W0_x\n1,2\n")
     with pytest.raises(ResultFileError, match="bad.csv: row 1"):
-        ConvergenceHistory.from_csv(bad)
+        ConvergenceTrack.from_csv(bad)
 
 
-def test_pdf_has_every_section_and_the_live_history(tmp_path, dynamic_session, static_session):
+def test_pdf_has_every_section_and_the_live_track(tmp_path, dynamic_session, static_session):
     from triadcal.estimator.dynamic import DynamicCalibrator
 
     sim = dynamic_session
@@ -137,7 +145,7 @@ def test_pdf_has_every_section_and_the_live_history(tmp_path, dynamic_session, s
     dynamic = calibrator.result()
     static = replace(static_session.truth, method="static", samples=static_session.run.samples)
     out = build_report(sim.run, [static, dynamic, sim.truth], tmp_path / "r.pdf",
-                       session={"serial": "SN-9", "history": calibrator.history})
+                       session={"serial": "SN-9", "track": calibrator.track})
     assert out.read_bytes()[:5] == b"%PDF-"
     # title, two result pages, comparison + budget, convergence, residuals
     assert page_count(out) == 6
@@ -179,7 +187,7 @@ def test_command_writes_report_calibration_file_and_history(tmp_path, static_ses
     (["--results", "STATIC", "--calibration-file", "c.json"], "--calibration-file needs --serial"),
     (["--results", "nowhere.json"], "nowhere.json: no such file"),
     (["--results", "STATIC", "--coverage", "0"], "--coverage must be positive"),
-    (["--results", "STATIC", "--history", "nowhere.csv"], "nowhere.csv: no such file"),
+    (["--results", "STATIC", "--track", "nowhere.csv"], "nowhere.csv: no such file"),
 ])
 def test_command_names_what_is_wrong(tmp_path, static_session, capsys, extra, message):
     write_run(tmp_path / "run.csv", static_session.run)

@@ -1,7 +1,7 @@
 """The calibration file: round trip, the firmware form as the exact inverse of the model."""
 import json
 from dataclasses import replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 import pytest
@@ -17,7 +17,7 @@ def make_file(triad, *, method="static", misalignment_override=None):
     if misalignment_override:
         values = replace(values, misalignment_arcmin={**values.misalignment_arcmin, **misalignment_override})
     result = CalibrationResult(method, values, None, 100.0, 1000)
-    clock = lambda: datetime(2026, 12, 13, 20, 0, 5, 123, tzinfo=timezone.utc)  # noqa: E731
+    clock = lambda: datetime(2026, 12, 13, 20, 0, 5, 123, tzinfo=UTC)  # noqa: E731
     return CalibrationFile(result, CalibrationRecord.now("SN-0042", "A. Engineer", "SDA-15", clock=clock))
 
 
@@ -64,7 +64,7 @@ def test_json_round_trip_keeps_values_record_and_firmware_block(tmp_path):
     assert block["date_utc"] == "2026-12-13T20:00:05Z"
     assert block["software"]["version"] not in ("", None)
     assert doc["format"] == "accel-triad-result/1" and doc["method"] == "static"
-    C = np.array(block["firmware"]["C_g_per_mV"])
+    C = np.array(block["firmware"]["C"])
     np.testing.assert_allclose(C, cal.firmware().C)
     back = CalibrationFile.load(path)
     assert back.record == cal.record

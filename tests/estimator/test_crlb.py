@@ -4,8 +4,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from triadcal.estimator.crlb import bound_from_fisher, cramer_rao, fisher_information, maximum_likelihood, output_jacobian, \
-    parameter_names, parameters_of
+from triadcal.estimator.crlb import (
+    bound_from_fisher,
+    cramer_rao,
+    fisher_information,
+    maximum_likelihood,
+    output_jacobian,
+    parameter_names,
+    parameters_of,
+)
 from triadcal.estimator.model import ARCMIN, StandErrors, specific_force
 from triadcal.estimator.plan_optimise import bound_along_run
 from triadcal.estimator.simulate import VirtualRig, preset, simulate, with_overrides

@@ -2,8 +2,14 @@
 import numpy as np
 import pytest
 
-from triadcal.estimator.dwell import CalibrationInputError, MovingVariance, dwell_statistics, dwells_from_angles, \
-    find_dwells, require_positions
+from triadcal.estimator.dwell import (
+    CalibrationInputError,
+    MovingVariance,
+    dwell_statistics,
+    dwells_from_angles,
+    find_dwells,
+    require_positions,
+)
 from triadcal.estimator.runfile import RunData
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import StaticPlan

@@ -2,9 +2,24 @@
 import numpy as np
 import pytest
 
-from triadcal.estimator.model import (ARCMIN, DEG, G_STANDARD, StandErrors, TriadParams, c_h2, gravity_in_platter,
-                             kinematic_acceleration, misalignment_matrix, platter_acceleration, platter_rate,
-                             rot_x, rot_y, rot_z, sensor_output, specific_force)
+from triadcal.estimator.model import (
+    ARCMIN,
+    DEG,
+    G_STANDARD,
+    StandErrors,
+    TriadParams,
+    c_h2,
+    gravity_in_platter,
+    kinematic_acceleration,
+    misalignment_matrix,
+    platter_acceleration,
+    platter_rate,
+    rot_x,
+    rot_y,
+    rot_z,
+    sensor_output,
+    specific_force,
+)
 from triadcal.estimator.simulate import SimulationConfig, Truth, VirtualRig
 from triadcal.estimator.trajectory import HarmonicLaw
 

@@ -6,13 +6,22 @@ import numpy as np
 import pytest
 
 from triadcal.estimator.crlb import cramer_rao
+from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import DEG
-from triadcal.estimator.plan_optimise import PlanError, bound_along_run, load_motion_profile, motion_profile_to_json, \
-    optimise_plan, parse_requirements, requirement_ratios, save_motion_profile, time_to_meet, \
-    trajectory_from_motion_profile
+from triadcal.estimator.plan_optimise import (
+    PlanError,
+    bound_along_run,
+    load_motion_profile,
+    motion_profile_to_json,
+    optimise_plan,
+    parse_requirements,
+    requirement_ratios,
+    save_motion_profile,
+    time_to_meet,
+    trajectory_from_motion_profile,
+)
 from triadcal.estimator.simulate import preset
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from triadcal.plugins.api import StandLimits
 
 TABLE2_WITHOUT_DK = "W0=0.6mg,angles=4arcmin,dR=3.5mm"
 

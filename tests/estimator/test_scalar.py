@@ -13,8 +13,12 @@ from triadcal.estimator.runfile import RunData, read_run
 from triadcal.estimator.scalar import calibrate_scalar
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import StaticPlan, angles_for_up_direction
-from triadcal.estimator.triad_frame import axis_sensitivities, inter_axis_angles_arcmin, sensitivity_matrix, \
-    to_scalar_convention
+from triadcal.estimator.triad_frame import (
+    axis_sensitivities,
+    inter_axis_angles_arcmin,
+    sensitivity_matrix,
+    to_scalar_convention,
+)
 
 PEER = Path(__file__).resolve().parents[2] / ".." / "shared" / "peers" / "imu_tk"
 

@@ -7,11 +7,11 @@ import pytest
 
 from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
 from triadcal.estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
 from triadcal.estimator.static import calibrate_static
-from triadcal.estimator.deviation import Nominal
 from triadcal.estimator.trajectory import StaticPlan
 
 

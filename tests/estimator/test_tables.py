@@ -1,6 +1,6 @@
 """Result tables: deviations from nominal by hand, and the comparison's differences and errors in sigmas."""
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult, ParameterSet
-from triadcal.estimator.deviation import Nominal
 from triadcal.estimator.tables import comparison_table, result_table
 
 ANGLES = {"alpha_x": -18.0, "alpha_y": 30.0, "beta_x": -24.0, "beta_z": -12.0, "gamma_y": 18.0, "gamma_z": -30.0}

@@ -2,8 +2,13 @@ import numpy as np
 import pytest
 
 from triadcal.estimator.model import gravity_in_platter
-from triadcal.estimator.trajectory import (FunctionMotion, HarmonicLaw, StaticPlan, angles_for_up_direction,
-                                  peak_rate_and_acceleration)
+from triadcal.estimator.trajectory import (
+    FunctionMotion,
+    HarmonicLaw,
+    StaticPlan,
+    angles_for_up_direction,
+    peak_rate_and_acceleration,
+)
 
 
 def _numeric_derivative(values, dt):

@@ -30,7 +30,7 @@ def test_abort_mid_run(qtbot, window):
 
     with qtbot.waitSignal(c.job_finished, timeout=30_000) as blocker:
         assert c.run_procedures(("dynamic",))
-        c._job.worker.progress.connect(abort_once, Qt.DirectConnection)
+        c.running_worker.progress.connect(abort_once, Qt.DirectConnection)
     name, ok, message = blocker.args
     assert (name, ok, message) == ("calibration", False, "aborted")
     assert len(seen) >= 3 and max(seen) < 40.0  # stopped well before the profile's end

@@ -1,11 +1,11 @@
 """The history view: a module's calibrations in the table and a parameter's drift in the plot."""
 from dataclasses import replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 import pytest
 
-from triadcal.app.gui.history_view import HistoryView
+from triadcal.app.gui.history_view import HistoryDialog, HistoryView
 from triadcal.app.history import HistoryStore
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.model import MISALIGNMENT_NAMES
@@ -50,7 +50,7 @@ def test_plot_shows_the_drift_of_the_chosen_parameter(qtbot, db):
     qtbot.addWidget(view)
     view.parameter_box.setCurrentText("W0_z")
     x, y = view.curve.getData()
-    years = [datetime(year, 3, 1, 9, tzinfo=timezone.utc).timestamp() for year in (2022, 2023, 2024)]
+    years = [datetime(year, 3, 1, 9, tzinfo=UTC).timestamp() for year in (2022, 2023, 2024)]
     np.testing.assert_allclose(x, years)
     # stored in the order 2024, 2022, 2023 with steps 0, 1, 2: by date the steps are 1, 2, 0
     np.testing.assert_allclose(y, triad.W0[2] + 0.5 * np.array([1, 2, 0]))
@@ -67,3 +67,14 @@ def test_an_empty_database_says_so_and_a_later_save_shows_up_on_refresh(qtbot, t
         store_module(store, "SN-C", [2026], 0.0)
     view.refresh()
     assert view.module_box.currentText() == "SN-C" and view.table.rowCount() == 1
+
+
+def test_the_tools_menu_shows_the_history_of_the_sessions_module(qtbot, window, db):
+    path, _ = db
+    window.controller.history_db = path
+    window.controller.settings.serial = "SN-B"
+    entry = next(a for a in window.menuBar().actions()[0].menu().actions() if "history" in a.text())
+    entry.trigger()
+    dialog = window.findChild(HistoryDialog)
+    assert dialog.isVisible() and dialog.view.module_box.currentText() == "SN-B"
+    assert dialog.view.table.rowCount() == 1 and "1 calibration(s) of SN-B" in dialog.view.status.text()

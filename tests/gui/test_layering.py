@@ -1,15 +1,16 @@
-"""The Qt-free parts of the GUI package import no Qt, and nothing outside app/gui imports app.gui."""
+"""Every module of the session layer (app/session) imports without Qt, and nothing outside app/gui imports app.gui."""
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-QT_FREE = [f"triadcal.{m}" for m in ["app.gui.jobs", "app.gui.devices", "app.gui.live_buffer", "app.gui.comparison",
-                                       "app.gui.presentation", "app.gui.profile", "app.gui.estimate_history",
-                                       "estimator.requirements"]]
+SESSION = sorted(f"triadcal.app.session.{p.stem}" for p in (ROOT / "app" / "session").glob("*.py")
+                 if p.stem != "__init__")
+QT_FREE = [*SESSION, "triadcal.estimator.requirements"]
 
 
 def test_qt_free_modules_import_no_qt():
+    assert "triadcal.app.session.jobs" in SESSION  # the glob found the session layer
     code = ("import sys; " + "; ".join(f"import {m}" for m in QT_FREE)
             + "; bad = [m for m in sys.modules if m.startswith(('PySide6', 'pyqtgraph'))]; print(bad)")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)

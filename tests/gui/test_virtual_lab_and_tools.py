@@ -2,9 +2,9 @@
 import pytest
 from PySide6.QtCore import Qt
 
-from triadcal.app.gui.profile import ProfileError, load_profile
 from triadcal.app.gui.requirements_dialog import RequirementsDialog
 from triadcal.app.gui.virtual_lab import VirtualLabDialog
+from triadcal.app.session.profile import ProfileError, load_profile
 
 
 def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):

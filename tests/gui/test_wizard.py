@@ -44,8 +44,8 @@ def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", sh
     assert not connect.isComplete()
     qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
     click_and_wait(qtbot, controller, connect.check_button)
-    assert connect.result.output_rate_hz == pytest.approx(200.0, rel=1e-3)
-    assert np.allclose(connect.result.noise_mg, 15.0, rtol=0.15)  # the preset's white noise
+    assert controller.stream_check.output_rate_hz == pytest.approx(200.0, rel=1e-3)
+    assert np.allclose(controller.stream_check.noise_mg, 15.0, rtol=0.15)  # the preset's white noise
     go_next(wizard)
 
     level = wizard.page_by_name("level")
@@ -112,7 +112,7 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     rows = table_cells(panel.estimates)
     shown = {(r[0], r[1]): r for r in rows}
     assert ("static", "dK x") in shown and ("dynamic", "dR x") in shown
-    assert shown[("dynamic", "dW0 x")][5] in ("pass", "FAIL")
+    assert shown[("dynamic", "dW0 x")][5] in ("pass", "fail")
     # Table 5 form: static, dynamic and their difference.
     comparison = table_cells(panel.comparison)
     header = [panel.comparison.horizontalHeaderItem(c).text() for c in range(panel.comparison.columnCount())]
@@ -137,7 +137,7 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     assert run.samples == controller.session.runs["dynamic"].samples
     assert run.meta.level_check is not None
     assert CalibrationResult.load(out / "SN_0042-static-result.json").flat()["K_x"] == pytest.approx(static["K_x"])
-    assert (out / "SN_0042-dynamic-history.csv").exists()
+    assert (out / "SN_0042-dynamic-track.csv").exists()
     # The crash-safe recording made while the run ran, complete, and the same samples as the run.
     recording = read_recording(out / "SN_0042-dynamic-recording")
     assert recording.complete
@@ -173,9 +173,8 @@ def test_dynamic_only_draws_converging_estimates(qtbot, window):
 
 
 def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
-    from triadcal.estimator.plan_optimise import parse_requirements, seed_law_plan
-
     from triadcal.app.gui.wizard.dynamic_plans import CONFIDENCE, level_sigma, planning_config
+    from triadcal.estimator.plan_optimise import parse_requirements, seed_law_plan
 
     drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", plan="shortest")
     controller = window.controller
@@ -186,7 +185,7 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     assert controller.devices.stand.limits.violations(best) == []
     # Shorter than the seed's law cut to its own requirement (dR's at its lower rate) at the same confidence.
     settings, rate = controller.settings, controller.devices.module.sample_rate_hz
-    config = planning_config(settings, best, rate, procedures._measured_noise_mg())
+    config = planning_config(settings, best, rate, controller.noise_mg)
     seed = seed_law_plan(config, parse_requirements(comparison.seed_requirement), CONFIDENCE,
                          level_sigma_arcmin=level_sigma(settings))
     assert best.duration_s < seed.law.duration_s

@@ -1,7 +1,7 @@
 """What every wizard page shares: an instruction, a check line, and jobs run by the controller."""
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from PySide6.QtWidgets import QDoubleSpinBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget, QWizardPage
 

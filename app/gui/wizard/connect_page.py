@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
-from ..jobs import stream_check
+from triadcal.app.session.jobs import stream_check
+
 from .common import StepPage
 
 CHECK_SECONDS = 2.0
@@ -22,7 +23,6 @@ class ConnectPage(StepPage):
         self.check_button.clicked.connect(self._check)
         self.report = QLabel("")
         self.report.setWordWrap(True)
-        self.result = None
         buttons = QHBoxLayout()
         buttons.addWidget(self.connect_button)
         buttons.addWidget(self.check_button)
@@ -37,7 +37,6 @@ class ConnectPage(StepPage):
 
     def _on_connected(self, connected: bool) -> None:
         self.check_button.setEnabled(connected)
-        self.result = None
         self.set_check("connected: now check the streams" if connected else "not connected", None)
 
     def _connect(self) -> None:
@@ -49,7 +48,7 @@ class ConnectPage(StepPage):
                      streams=True)
 
     def _show(self, result) -> None:
-        self.result = result
+        self.controller.stream_check = result
         rate = self.controller.devices.module.sample_rate_hz
         noise = ", ".join(f"{n:.1f}" for n in result.noise_mg)
         self.report.setText(
@@ -61,6 +60,5 @@ class ConnectPage(StepPage):
         self.set_check("streams OK" if not problems else "; ".join(problems), not problems)
 
     def is_done(self) -> bool:
-        devices = self.controller.devices
-        return devices is not None and self.result is not None and not self.result.problems(
-            devices.module.sample_rate_hz)
+        devices, result = self.controller.devices, self.controller.stream_check
+        return devices is not None and result is not None and not result.problems(devices.module.sample_rate_hz)

@@ -13,9 +13,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import TriadParams
-from triadcal.estimator.plan_optimise import PlanError, PlanResult, evaluate_plan, law_peaks, optimise_plan, \
-    parse_requirements, time_to_meet
+from triadcal.estimator.plan_optimise import (
+    PlanError,
+    PlanResult,
+    evaluate_plan,
+    law_peaks,
+    optimise_plan,
+    parse_requirements,
+    time_to_meet,
+)
 from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.simulate import Imperfections, SimulationConfig, Truth
 from triadcal.estimator.trajectory import HarmonicLaw
@@ -43,7 +51,7 @@ class PlanningConditions:
     """What both plans are bounded for; taken in the GUI thread, used in a worker."""
 
     settings: object          # app.gui.controller.SessionSettings
-    limits: object            # plugins.api.StandLimits of the connected stand
+    limits: StandLimits       # the connected stand's
     sample_rate_hz: float
     noise_mg: float
 

@@ -5,9 +5,9 @@ import math
 
 from PySide6.QtWidgets import QCheckBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton
 
+from triadcal.app.session.jobs import move_and_settle
 from triadcal.plugins.level_manual.form import SIGMA_LABEL, VALUE_LABEL, parse_level_entry
 
-from ..jobs import move_and_settle
 from .common import StepPage
 
 

@@ -10,16 +10,37 @@ from dataclasses import replace
 
 import numpy as np
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QHeaderView,
-                               QLabel, QPushButton, QRadioButton, QTableWidget, QTableWidgetItem)
+from PySide6.QtWidgets import (
+    QButtonGroup,
+    QCheckBox,
+    QComboBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QRadioButton,
+    QTableWidget,
+    QTableWidgetItem,
+)
 
+from triadcal.app.session.job_listener import should_stop_after_pause
+from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
 from triadcal.estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
-from ..presentation import DISPLAYED, LABELS, UNITS
 from .common import StepPage, spin
-from .dynamic_plans import CONFIDENCE, MAX_SEARCH_OSCILLATION_S, PlanComparison, PlanningConditions, \
-    compare_plans, describe_law, level_sigma, planning_config
+from .dynamic_plans import (
+    CONFIDENCE,
+    MAX_SEARCH_OSCILLATION_S,
+    PlanComparison,
+    PlanningConditions,
+    compare_plans,
+    describe_law,
+    level_sigma,
+    planning_config,
+)
 
 MAX_OSCILLATION_S = 600.0
 FAIL_COLOUR = QColor("#b00020")
@@ -151,7 +172,7 @@ class ProceduresPage(StepPage):
             return None
         # A copy of the settings: the worker reads them while this page may set the plans.
         return PlanningConditions(replace(self.controller.settings), devices.stand.limits,
-                                  devices.module.sample_rate_hz, self._measured_noise_mg())
+                                  devices.module.sample_rate_hz, self.controller.noise_mg)
 
     def _check_plans(self) -> None:
         static, dynamic = self.plans()
@@ -179,7 +200,7 @@ class ProceduresPage(StepPage):
         if self.devices() is None:
             return
         settings, rate = self.controller.settings, self.controller.devices.module.sample_rate_hz
-        law, noise_mg = HarmonicLaw(still_s=self.still.value()), self._measured_noise_mg()
+        law, noise_mg = HarmonicLaw(still_s=self.still.value()), self.controller.noise_mg
         self.run_job("shortest oscillation", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
                      self._take_cut)
 
@@ -201,7 +222,7 @@ class ProceduresPage(StepPage):
         self.checked = False
         self.run_job("shortest plan", lambda listener: compare_plans(  # abortable: the worker reports it
             conditions, seed_law, search=True, iterations=iterations, population=population,
-            should_stop=listener.should_stop), self._take_shortest)
+            should_stop=lambda: should_stop_after_pause(listener)), self._take_shortest)
 
     def _take_shortest(self, comparison: PlanComparison) -> None:
         self.comparison = comparison
@@ -219,10 +240,6 @@ class ProceduresPage(StepPage):
                  "oscillation; the best reachable")
         self.set_check(f"{found}: {best.law.duration_s:.1f} s against the seed's law's "
                        f"{comparison.seed.law.duration_s:.1f} s; now press Check plans", None if best.met else False)
-
-    def _measured_noise_mg(self) -> float:
-        check = getattr(self.wizard().page_by_name("connect"), "result", None)
-        return float(np.mean(check.noise_mg)) if check is not None else 15.0
 
     def _show_prediction(self, comparison: PlanComparison | None) -> None:
         self.comparison = comparison if comparison is not None else self.comparison
@@ -302,5 +319,7 @@ class ProceduresPage(StepPage):
         return self.checked
 
     def validatePage(self) -> bool:
-        self.controller.settings.static_plan, self.controller.settings.dynamic_law = self.plans()
+        settings = self.controller.settings
+        settings.static_plan, settings.dynamic_law = self.plans()
+        settings.dynamic_plan_name = self.dynamic_plan_name()
         return True

@@ -1,7 +1,6 @@
 """Step 7: estimates ± sigma with pass/fail; static and dynamic side by side; dR check."""
 from __future__ import annotations
 
-
 from ..results_panel import ResultsPanel
 from .common import StepPage
 

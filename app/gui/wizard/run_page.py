@@ -33,12 +33,11 @@ class RunPage(StepPage):
         controller.progress.connect(self._on_progress)
 
     def initializePage(self) -> None:
-        procedures = self.wizard().page_by_name("procedures")
         s = self.controller.settings
         plans = {"static": s.static_plan, "dynamic": s.dynamic_law}
-        names = {"static": "", "dynamic": f"{procedures.dynamic_plan_name()}, "}
+        names = {"static": "", "dynamic": f"{s.dynamic_plan_name}, "}
         self.plan_label.setText("To run: " + "; then ".join(
-            f"{m} ({names[m]}{plans[m].duration_s:.0f} s)" for m in procedures.methods()))
+            f"{m} ({names[m]}{plans[m].duration_s:.0f} s)" for m in s.methods()))
         self.set_check("press Start", None)
 
     def _on_progress(self, what: str, elapsed: float, total: float) -> None:
@@ -47,7 +46,7 @@ class RunPage(StepPage):
             self.panel.show_progress(elapsed, total)
 
     def _start(self) -> None:
-        methods = self.wizard().page_by_name("procedures").methods()
+        methods = self.controller.settings.methods()
         self.finished = False
         if self.controller.run_procedures(methods):
             self._pending["calibration"] = self._done

@@ -4,8 +4,16 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
-                               QPushButton)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFileDialog,
+    QFormLayout,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QPushButton,
+)
 
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
@@ -31,9 +39,9 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
             path = folder / f"{stem}-{method}-run.csv"
             write_run(path, run)
             written += [path, path.with_suffix(".json")]
-        for method, history in session.histories.items():
-            path = folder / f"{stem}-{method}-history.csv"
-            history.to_csv(path)
+        for method, track in session.tracks.items():
+            path = folder / f"{stem}-{method}-track.csv"
+            track.to_csv(path)
             written.append(path)
     for method, result in session.results.items():
         path = folder / f"{stem}-{method}-result.json"
@@ -48,7 +56,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
 
         run = session.runs.get("dynamic") or session.runs.get("static")
         info = {"serial": serial, "operator": operator, "stand": stand,
-                "history": session.histories.get("dynamic")}
+                "track": session.tracks.get("dynamic")}
         written.append(build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
                                     session=info, requirement=settings.requirement()))
     for path in written:
@@ -67,7 +75,7 @@ class SavePage(StepPage):
         self.source = QComboBox()
         self.calibration = QCheckBox("calibration file")
         self.report = QCheckBox("report (PDF)")
-        self.recording = QCheckBox("raw recordings (run format) and the filter's history")
+        self.recording = QCheckBox("raw recordings (run format) and the filter's estimate track")
         for box in (self.calibration, self.report, self.recording):
             box.setChecked(True)
         self.save_button = QPushButton("Save")

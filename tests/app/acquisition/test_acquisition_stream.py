@@ -1,11 +1,10 @@
-"""Acquisition: interpolation against the motion itself, pairing, gaps, the ring buffer."""
+"""Acquisition: interpolation against the motion itself, pairing, gaps."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from triadcal.app.acquisition.interpolate import AngleTrack, interpolate_angles
-from triadcal.app.acquisition.ring import RingBuffer
 from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import AngleBlock, OutputBlock
@@ -77,18 +76,5 @@ def test_samples_outside_the_readings_or_after_the_end_are_unpaired():
     totals = stream.finish()
     assert chunks[0].t_s[0] == pytest.approx(0.1) and chunks[0].t_s[-1] == pytest.approx(1.5)
     assert totals.unpaired == 99 + 500 and totals.lost_angles == 2
-    rows = stream.ring.copy_out()
-    assert rows.shape == (totals.samples, 6) and rows[-1, 0] == pytest.approx(1.5)
+    assert sum(len(c) for c in chunks) == totals.samples and stream.last_t_s == pytest.approx(1.5)
 
-
-def test_ring_buffer_wraps_and_copies_out():
-    ring = RingBuffer(5, 2)
-    ring.append(np.arange(6).reshape(3, 2))
-    ring.append(np.arange(6, 14).reshape(4, 2))
-    out = ring.copy_out()
-    np.testing.assert_array_equal(out[:, 0], [4, 6, 8, 10, 12])
-    np.testing.assert_array_equal(ring.copy_out(2)[:, 1], [11, 13])
-    out[:] = -1  # a copy: the buffer is untouched
-    assert ring.copy_out(1)[0, 0] == 12 and ring.total == 7 and len(ring) == 5
-    ring.append(np.arange(20).reshape(10, 2))  # more than the capacity at once
-    np.testing.assert_array_equal(ring.copy_out()[:, 0], [10, 12, 14, 16, 18])

@@ -1,9 +1,9 @@
 """Pass/fail, the Table 5 rows and the dR check, on results built from known numbers."""
 import pytest
 
-from triadcal.app.gui.comparison import comparison_rows, judge, lever_arm_check, overall
-from triadcal.estimator.deviation import Nominal
-from triadcal.estimator.requirements import stand_requirements
+from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check, overall
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import RequirementStatus, stand_requirements
 from triadcal.estimator.results import CalibrationResult, ParameterSet
 
 ANGLES = ("alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z")
@@ -25,10 +25,10 @@ def test_pass_and_fail_follow_the_requirement_in_report_units():
     # sigma(W0) 0.05 mV / 174 mV/g = 0.29 mg: pass; sigma(K) 0.05 mV/g = 0.029 %: fail.
     verdicts = {v.name: v for v in judge(result("dynamic", sK=0.05, dR=(1.0, 2.0, 3.0)), Nominal(), requirement)}
     assert verdicts["W0_x"].sigma == pytest.approx(0.05 / 174 * 1e3)
-    assert verdicts["W0_x"].status == "pass"
+    assert verdicts["W0_x"].status is RequirementStatus.PASS
     assert verdicts["K_x"].sigma == pytest.approx(0.05 / 174 * 100)
-    assert verdicts["K_x"].status == "FAIL"
-    assert verdicts["alpha_x"].status == "pass" and verdicts["dR_x"].status == "pass"
+    assert verdicts["K_x"].status is RequirementStatus.FAIL
+    assert verdicts["alpha_x"].status is RequirementStatus.PASS and verdicts["dR_x"].status is RequirementStatus.PASS
     assert verdicts["delta_psi"].status == "-"  # the stand's errors have no requirement
     assert not overall(list(verdicts.values()))
     assert overall(judge(result("dynamic", dR=(1.0, 2.0, 3.0)), Nominal(), requirement))

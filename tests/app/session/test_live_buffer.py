@@ -1,9 +1,8 @@
-"""The live buffer: time order across wrap-around, rates across blocks, copies not views."""
+"""The live buffer and the live estimate track: time order across wrap-around, rates across blocks, copies not views."""
 import numpy as np
 import pytest
 
-from triadcal.app.gui.live_buffer import LiveBuffer
-from triadcal.app.gui.plots import peak_decimate
+from triadcal.app.session.live_buffer import LiveBuffer
 
 
 def blocks(total, size, rate_hz=100.0):
@@ -38,28 +37,18 @@ def test_a_block_larger_than_the_buffer_and_a_clear():
     assert len(buffer.snapshot()) == 0
 
 
-def test_peak_decimation_keeps_every_peak():
-    t = np.arange(60_000) / 1000.0
-    y = np.zeros_like(t)
-    y[12_345], y[54_321] = 5.0, -7.0  # single-sample spikes
-    data = peak_decimate(np.column_stack([t, y]), 1000)
-    assert len(data) == 2000 and data[:, 1].max() == 5.0 and data[:, 1].min() == -7.0
-    assert np.all(np.diff(data[:, 0]) >= 0)
-    small = np.column_stack([t[:3000], y[:3000]])
-    assert peak_decimate(small, 1000) is small  # fewer than four samples per pixel: as is
-
-
-def test_estimate_history_version_never_repeats_after_a_clear():
+def test_live_estimate_track_version_never_repeats_after_a_clear():
     from types import SimpleNamespace
 
-    from triadcal.app.gui.estimate_history import EstimateHistory
+    from triadcal.app.session.report_units import DISPLAYED
+    from triadcal.estimator.dynamic import EstimateTrack
 
-    history = EstimateHistory()
+    estimates = EstimateTrack(DISPLAYED)
     snap = SimpleNamespace(t_s=1.0, regime="still", values={"W0_x": 1500.0}, sigma={"W0_x": 0.1})
-    history.add(snap)
-    drawn = history.version
-    history.clear()
-    history.add(snap)  # as many snapshots as before: a redraw timer must still see a change
-    assert history.version != drawn and len(history) == 1
-    t, names, values, sigma = history.arrays()
+    estimates.add(snap)
+    drawn = estimates.version
+    estimates.clear()
+    estimates.add(snap)  # as many snapshots as before: a redraw timer must still see a change
+    assert estimates.version != drawn and len(estimates) == 1
+    t, names, values, sigma = estimates.arrays()
     assert values[0, names.index("W0_x")] == 1500.0 and np.isnan(values[0, names.index("dR_x")])

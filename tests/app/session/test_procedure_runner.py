@@ -9,7 +9,7 @@ import pytest
 
 from triadcal.app.recording.reader import read_recording, recording_to_run
 from triadcal.app.recording.recorder import Recorder
-from triadcal.app.session.runner import ABORTED, COMPLETE, FAULT, ProcedureRunner
+from triadcal.app.session.runner import ProcedureRunner, RunStatus
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 from triadcal.plugins.api import DeviceContext, ManualClock, StandState
@@ -41,7 +41,7 @@ def test_a_static_run_is_recorded_and_calibrates_to_the_truth(registry, tmp_path
     runner = ProcedureRunner(stand, module, plan, clock=context.clock, recorder=recorder, level=level)
     runner.subscribe(chunks.append)
     outcome = runner.run()
-    assert outcome.status == COMPLETE, outcome.message
+    assert outcome.status == RunStatus.COMPLETE, outcome.message
     assert outcome.samples == sum(len(c) for c in chunks) == pytest.approx(100 * plan.duration_s, abs=2)
     run = recording_to_run(read_recording(outcome.recording))
     assert run.meta.extra["recording"]["complete"] and run.meta.level_check is not None
@@ -64,8 +64,7 @@ def test_a_dynamic_run_hands_out_the_law_at_the_sample_times(registry):
     angles = np.vstack([c.angles_rad for c in chunks])
     law = SHORT_LAW.evaluate(t).angle
     assert np.degrees(np.abs(angles - law).max()) * 3600 < 1.2  # the interpolation's bound at 100 Hz
-    ring = runner.stream.ring.copy_out()
-    np.testing.assert_allclose(ring[-1, :3], np.r_[t[-1], angles[-1]])
+    assert runner.stream.last_t_s == outcome.duration_s == t[-1]
 
 
 def assert_stopped(stand, context, module):
@@ -87,7 +86,7 @@ def test_profile_outside_the_limits_fails_before_anything_moves(registry, tmp_pa
     context, stand, module = rig(registry, stand={"peak_rate_deg_s": 20.0})
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, recorder=Recorder(tmp_path / "r")).run()
     assert "exceeds the stand's 20.0 deg/s" in outcome.message
-    recording = finished(outcome, FAULT)
+    recording = finished(outcome, RunStatus.FAULT)
     assert len(recording.outputs) == 0 and stand.status().state == StandState.IDLE
 
 
@@ -99,7 +98,7 @@ def test_operator_abort_stops_the_stand_and_keeps_the_recording(registry, tmp_pa
     runner.subscribe(lambda chunk: chunk.t_s[-1] > 5.0 and abort.set())
     outcome = runner.run()
     assert outcome.message == "aborted by the operator"
-    recording = finished(outcome, ABORTED)
+    recording = finished(outcome, RunStatus.ABORTED)
     assert 5.0 <= outcome.duration_s < 5.3 and len(recording.outputs) > 5000
     assert_stopped(stand, context, module)
 
@@ -108,7 +107,7 @@ def test_stand_fault_is_reported_and_the_stand_stopped(registry, tmp_path):
     context, stand, module = rig(registry, stand={"fault_at_s": 4.0})
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, recorder=Recorder(tmp_path / "r")).run()
     assert outcome.message == "stand fault: simulated servo fault on axis 1"
-    finished(outcome, FAULT)
+    finished(outcome, RunStatus.FAULT)
     assert 3.5 < outcome.duration_s <= 4.3  # the fault, seen at the next poll
     assert_stopped(stand, context, module)
 
@@ -118,7 +117,7 @@ def test_module_disconnect_is_reported_and_the_stand_stopped(registry, tmp_path)
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, recorder=Recorder(tmp_path / "r")).run()
     assert "simulated module: the link is gone" in outcome.message
     assert "stopping the module" not in outcome.message  # stop() after a disconnect is harmless
-    recording = finished(outcome, FAULT)
+    recording = finished(outcome, RunStatus.FAULT)
     assert 2.4 <= recording.outputs[-1, 0] - recording.t0_host_s <= 3.0  # 3 s after module.start()
     assert_stopped(stand, context, module)
 
@@ -128,7 +127,7 @@ def test_a_module_that_stops_answering_times_out(registry, tmp_path):
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, data_timeout_s=1.5,
                               recorder=Recorder(tmp_path / "r")).run()
     assert outcome.message.startswith("module: no samples for 1.") and "(timeout 1.5 s)" in outcome.message
-    finished(outcome, FAULT)
+    finished(outcome, RunStatus.FAULT)
     assert_stopped(stand, context, module)
 
 
@@ -143,7 +142,7 @@ def test_an_exception_in_a_subscriber_is_a_fault_not_a_crash(registry, tmp_path)
     outcome = runner.run()
     assert outcome.message == "unexpected error: ZeroDivisionError: division by zero"
     assert isinstance(outcome.error, ZeroDivisionError)
-    finished(outcome, FAULT)
+    finished(outcome, RunStatus.FAULT)
 
 
 def test_a_failing_stop_command_is_named_in_the_message(registry):
@@ -192,5 +191,5 @@ def test_idle_before_the_move_shows_up_is_not_arrival(registry):
     plan = replace(plan, positions_rad=plan.positions_rad[1:])  # starts at lambda1 = 180 deg
     stand.move_to = lambda l1, l2: None  # accepted, but the stand stays idle where it is
     outcome = ProcedureRunner(stand, module, plan, clock=context.clock, move_timeout_s=3.0).run()
-    assert outcome.status == FAULT
+    assert outcome.status == RunStatus.FAULT
     assert "stand: did not reach the start position (180.00, 0.00) deg within 3.0 s" in outcome.message

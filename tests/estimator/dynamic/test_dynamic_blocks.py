@@ -2,18 +2,25 @@
 import numpy as np
 
 from triadcal.estimator.dynamic import DynamicOptions
-from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, platter_rate_of_readings, \
-    reading_rates, step_sums, velocity_increment
+from triadcal.estimator.dynamic.blocks import (
+    Projection,
+    b2_velocity,
+    base_rotation,
+    platter_rate_of_readings,
+    reading_rates,
+    step_sums,
+    velocity_increment,
+)
 from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
-from triadcal.estimator.dynamic.layout import N_PARAMS, PARAMETERS, Nominal
+from triadcal.estimator.dynamic.layout import N_PARAMS, PARAMETERS, report_offset, report_scale
 from triadcal.estimator.model import ARCMIN
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.runfile import RunMeta
-
 
 
 def _truth_vector(sim, nominal):
     true = sim.truth.flat()
-    return (np.array([true[n] for n in PARAMETERS]) - nominal.report_offset()) / nominal.report_scale()
+    return (np.array([true[n] for n in PARAMETERS]) - report_offset(nominal)) / report_scale(nominal)
 
 
 def _central_difference(f, p, h=1e-6):
@@ -28,7 +35,7 @@ def test_jacobians_match_finite_differences():
     sums = step_sums(t, rng.normal(0, 1, (12, 2)), rng.normal(0, 200, (12, 3)), np.array([11]))
 
     def b1(q):
-        return velocity_increment(sums.S0[0], sums.T[0], sums.duration[0], Projection.at(q, nominal), nominal.g)
+        return velocity_increment(sums.S0[0], sums.T[0], sums.duration[0], Projection.at(q, nominal), nominal.g_mps2)
 
     phi = b1_jacobian(sums.S0[0], sums.T[0], Projection.at(p, nominal), nominal)
     assert np.allclose(phi, _central_difference(b1, p), atol=1e-9 * np.abs(phi).max())
@@ -47,7 +54,7 @@ def test_b1_and_b2_agree_at_the_truth_on_a_noise_free_run(simulated_run):
     ends = np.arange(50, run.samples - 50, 5)
     sums = step_sums(run.t[ends[0]:], run.angles_rad[ends[0]:], run.outputs[ends[0]:] - nominal.W0,
                      ends[1:] - ends[0])
-    increments = np.array([velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g)
+    increments = np.array([velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g_mps2)
                            for j in range(len(ends) - 1)])
     now, rate = reading_rates(run.t, run.angles_rad, run.t[ends], DynamicOptions().rate_half_window_s)
     c0, w = base_rotation(now), platter_rate_of_readings(now, rate)
@@ -66,6 +73,6 @@ def test_b1_and_b2_agree_at_the_truth_on_a_noise_free_run(simulated_run):
     p_tilt = _truth_vector(sim, nominal)
     p_tilt[PARAMETERS.index("delta_psi")] += 1 * ARCMIN
     x_tilt = Projection.at(p_tilt, nominal)
-    drift = sum(velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x_tilt, nominal.g)
+    drift = sum(velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x_tilt, nominal.g_mps2)
                 for j in range(len(ends) - 1))
     assert np.linalg.norm(drift - (v1[-1] - v1[0])) > 1e-2

@@ -8,9 +8,9 @@ from triadcal.estimator.results import CalibrationResult
 
 def test_calibrate_table4_exp1_run_from_the_command_line(tmp_path, capsys):
     assert main(["simulate", "--preset", "table4-exp1", "--seed", "4", "--out", str(tmp_path)]) == 0
-    out, history = tmp_path / "dynamic.json", tmp_path / "history.csv"
+    out, track = tmp_path / "dynamic.json", tmp_path / "track.csv"
     assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "dynamic", "-o", str(out),
-                 "--history", str(history)]) == 0
+                 "--track", str(track)]) == 0
     printed = capsys.readouterr().out
     assert "methodical error budget" in printed and "angle delay" in printed
 
@@ -28,14 +28,14 @@ def test_calibrate_table4_exp1_run_from_the_command_line(tmp_path, capsys):
     assert result.flat_sigma()["K_z"] / 174.0 * 100 < 0.02
     assert result.flat_sigma()["dR_x"] < 1.0
 
-    rows = list(csv.DictReader(history.open()))
+    rows = list(csv.DictReader(track.open()))
     assert len(rows) > 9000                                   # 100 Hz steps over 100 s
     assert rows[0]["regime"] == "still" and rows[-1]["regime"] == "oscillation"
     assert float(rows[-1]["sigma_dR_x"]) < 0.1 * float(rows[0]["sigma_dR_x"])   # the prior, 9 mm, to < 0.9 mm
 
 
-def test_history_only_with_the_dynamic_method(tmp_path, capsys):
+def test_track_only_with_the_dynamic_method(tmp_path, capsys):
     assert main(["simulate", "--preset", "static-12", "--seed", "1", "--dwell-s", "5", "--out", str(tmp_path)]) == 0
-    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--history",
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--track",
                  str(tmp_path / "h.csv")]) == 2
-    assert "--history applies to the dynamic method only" in capsys.readouterr().err
+    assert "--track applies to the dynamic method only" in capsys.readouterr().err

@@ -5,11 +5,13 @@ import numpy as np
 import pytest
 
 from triadcal.app.cli import main
-from triadcal.estimator.crlb import NONLINEARITY_NAMES, cramer_rao
+from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
 from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, step_sums, velocity_increment
 from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
-from triadcal.estimator.dynamic.layout import SL_KIJ, Nominal
+from triadcal.estimator.dynamic.layout import SL_KIJ
+from triadcal.estimator.model import NONLINEARITY_NAMES
+from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunMeta, write_run
 from triadcal.estimator.simulate import preset, simulate
@@ -52,7 +54,7 @@ def test_k_ij_columns_match_finite_differences():
         return np.stack([(f(p + h * e) - f(p - h * e)) / (2 * h) for e in np.eye(len(p))], axis=1)
 
     def b1(q):
-        return velocity_increment(sums.S0[0], sums.T[0], sums.duration[0], Projection.at(q, nominal), nominal.g,
+        return velocity_increment(sums.S0[0], sums.T[0], sums.duration[0], Projection.at(q, nominal), nominal.g_mps2,
                                   sums.X[0])
 
     phi = b1_jacobian(sums.S0[0], sums.T[0], Projection.at(p, nominal), nominal, sums.X[0])
@@ -120,7 +122,7 @@ def test_chunks_give_the_same_history_with_the_block(nonlinear_run):
         for start in range(0, run.samples, chunk):
             cal.update(run.t[start:start + chunk], run.angles_rad[start:start + chunk],
                        run.outputs[start:start + chunk])
-        histories.append(cal.history)
+        histories.append(cal.track)
     whole, streamed = histories
     assert whole.names[-9:] == NONLINEARITY_NAMES and whole.values.shape[1] == 27
     assert np.array_equal(streamed.t, whole.t)

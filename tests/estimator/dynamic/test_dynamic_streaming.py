@@ -34,12 +34,12 @@ def test_chunk_size_does_not_change_the_estimates(short_run):
     whole, _ = _stream(run, run.samples)
     for chunk in (1, 3, 137):
         cal, snapshots = _stream(run, chunk)
-        assert np.array_equal(cal.history.t, whole.history.t)
-        assert np.allclose(cal.history.values, whole.history.values, rtol=1e-10, atol=1e-9)
-        assert np.allclose(cal.history.sigma, whole.history.sigma, rtol=1e-9, atol=1e-12)
+        assert np.array_equal(cal.track.t, whole.track.t)
+        assert np.allclose(cal.track.values, whole.track.values, rtol=1e-10, atol=1e-9)
+        assert np.allclose(cal.track.sigma, whole.track.sigma, rtol=1e-9, atol=1e-12)
         # One snapshot per update that ran a filter step, None otherwise.
-        assert any(s is None for s in snapshots) == (chunk < run.samples / len(whole.history))
-    assert len(whole.history) > 500
+        assert any(s is None for s in snapshots) == (chunk < run.samples / len(whole.track))
+    assert len(whole.track) > 500
 
 
 def test_snapshot_names_units_and_regimes(short_run):
@@ -57,13 +57,13 @@ def test_snapshot_names_units_and_regimes(short_run):
 
 def test_history_csv_has_value_and_sigma_per_step(short_run, tmp_path):
     cal, _ = _stream(short_run.run, 500)
-    cal.history.to_csv(tmp_path / "h.csv")
+    cal.track.to_csv(tmp_path / "h.csv")
     lines = (tmp_path / "h.csv").read_text().splitlines()
     header = lines[0].split(",")
     assert header[:3] == ["t_s", "regime", "delta_psi"] and "sigma_K_z" in header
-    assert len(lines) == len(cal.history) + 1
+    assert len(lines) == len(cal.track) + 1
     last = dict(zip(header, lines[-1].split(",")))
-    assert float(last["K_y"]) == pytest.approx(cal.history.values[-1, cal.history.names.index("K_y")])
+    assert float(last["K_y"]) == pytest.approx(cal.track.values[-1, cal.track.names.index("K_y")])
 
 
 def test_missing_samples_in_the_stream(simulated_run, normalised_errors):
