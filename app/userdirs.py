@@ -34,3 +34,9 @@ def sessions_dir() -> Path:
 def logs_dir() -> Path:
     home = _home()
     return home / "logs" if home else platformdirs.user_log_path(APP, appauthor=False)
+
+
+def gui_settings_path() -> Path:
+    """The window's remembered state (QSettings in INI format): geometry, recent files, last folder."""
+    home = _home()
+    return (home or platformdirs.user_config_path(APP, appauthor=False)) / "gui.ini"

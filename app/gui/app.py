@@ -14,14 +14,15 @@ from .controller import SessionController
 
 
 def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True,
-                      recording_root=None):
+                      recording_root=None, memory=None):
     """The main window on a profile; `plugins` defaults to the installed ones (entry points);
-    runs are recorded under `recording_root` (default: the per-user recordings folder, app/userdirs.py)."""
+    runs are recorded under `recording_root` (default: the per-user recordings folder, app/userdirs.py);
+    `memory` is what the window remembers (default: app.gui.window_settings in the per-user config folder)."""
     from .main_window import MainWindow
 
     profile = load_profile(profile_name)
     plugins = plugins if plugins is not None else load_plugins()
-    window = MainWindow(SessionController(plugins, profile, instant, recording_root))
+    window = MainWindow(SessionController(plugins, profile, instant, recording_root), memory)
     if wizard:
         window.show_wizard()
     return window

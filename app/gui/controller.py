@@ -18,6 +18,8 @@ from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.jobs import StreamCheck, acquire_profile
 from triadcal.app.session.live_buffer import LiveBuffer
+from triadcal.app.session.live_static import LiveStatic, StaticSnapshot
+from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
 from triadcal.app.userdirs import history_db_path, recordings_dir
@@ -53,6 +55,7 @@ class SessionSettings:
     static_plan: StaticPlan | None = None
     dynamic_law: HarmonicLaw | None = None
     dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
+    static_first: bool = True  # the run order when both procedures run (the engineer's choice)
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -63,8 +66,9 @@ class SessionSettings:
                    accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)))
 
     def methods(self) -> tuple[str, ...]:
-        """The procedures with a plan, in the order they run (static first)."""
-        return tuple(m for m, plan in (("static", self.static_plan), ("dynamic", self.dynamic_law)) if plan is not None)
+        """The procedures with a plan, in the order they run (static first unless chosen otherwise)."""
+        order = (("static", self.static_plan), ("dynamic", self.dynamic_law))
+        return tuple(m for m, plan in (order if self.static_first else order[::-1]) if plan is not None)
 
     @property
     def nominal(self) -> Nominal:
@@ -100,6 +104,7 @@ class SessionController(QObject):
     readout = Signal(object, object)       # angles (deg, 2), outputs (mV, 3)
     progress = Signal(str, float, float)   # what runs, elapsed s, total s
     results_changed = Signal()
+    file_opened = Signal(object)           # an app.session.opened_file.OpenedFile, now shown
     job_finished = Signal(str, bool, str)  # name, succeeded, message
 
     def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None,
@@ -115,7 +120,8 @@ class SessionController(QObject):
         self.settings = SessionSettings.from_profile(profile)
         self.session = SessionResults()
         self.buffer = LiveBuffer(120_000)
-        self.estimates = EstimateTrack(DISPLAYED)
+        self.estimates = EstimateTrack(DISPLAYED)  # the dynamic filter's, per snapshot
+        self.static_estimates = EstimateTrack(DISPLAYED)  # the static method's, per completed position
         self.stream_check: StreamCheck | None = None  # the connect step's, for these devices
         self.truth: CalibrationResult | None = None  # known in the virtual lab only
         self._job: WorkerThread | None = None
@@ -201,7 +207,7 @@ class SessionController(QObject):
         self._phase = name
 
     def _on_estimate(self, snapshot) -> None:
-        self.estimates.add(snapshot)
+        (self.static_estimates if isinstance(snapshot, StaticSnapshot) else self.estimates).add(snapshot)
 
     def _on_succeeded(self, result) -> None:
         self._finish(True, "done", result)
@@ -252,8 +258,9 @@ class SessionController(QObject):
 
     # --- the calibration run ---------------------------------------------------------
     def run_procedures(self, methods: tuple[str, ...]) -> bool:
-        """Run the chosen procedures back to back (static first, as in the seed's Table 5),
-        each calibrated as soon as its recording ends; the dynamic filter runs live."""
+        """Run the chosen procedures back to back in the order given, each calibrated as soon
+        as its recording ends; both estimate live: the dynamic filter at every step, the static
+        method after every completed position (app.session.live_static), in the job's thread."""
         if self.devices is None:
             self.log.emit("connect the devices first")
             return False
@@ -265,6 +272,7 @@ class SessionController(QObject):
             return False
         self.buffer.clear()
         self.estimates.clear()
+        self.static_estimates.clear()
         self.session = SessionResults()
         meta = settings.meta()
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -277,7 +285,7 @@ class SessionController(QObject):
                 listener.on_phase(f"{method} procedure")
                 listener.on_message(f"{method} procedure: started")
                 self.buffer.clear()
-                live = DynamicCalibrator(meta) if method == "dynamic" else None
+                live = DynamicCalibrator(meta) if method == "dynamic" else LiveStatic(plans[method], meta)
                 recorder = Recorder(folder / method, meta=meta, plugins=versions,
                                     settings={"method": method, "devices": devices.describe()})
                 run = acquire_profile(devices, plans[method], meta, listener, live, label=method, recorder=recorder)
@@ -293,11 +301,44 @@ class SessionController(QObject):
 
         return self.start_job("calibration", job, self._take_results, streams=True)
 
+    # --- files opened without a stand ---------------------------------------------------
+    def open_file(self, path) -> bool:
+        """Read a run, a recording, a result or an estimate track in a worker, then show it in
+        the views a live run fills (the streams, the estimates, the results)."""
+        return self.start_job("open", lambda listener: open_file(path), self._show_opened)
+
+    def _show_opened(self, opened: OpenedFile) -> None:
+        if opened.run is not None:
+            run = opened.run
+            angles = run.angles_rad if run.angles_rad is not None else np.zeros((run.samples, 2))
+            self.buffer.clear()
+            self.buffer.append(run.t - run.t[0], angles, run.outputs)
+            self.settings.K_nominal = run.meta.K_nominal_mV_per_g
+            self.settings.W0_nominal = run.meta.W0_nominal_mV
+        elif opened.track is not None:
+            self.estimates.clear()
+            self.static_estimates.clear()
+            t, _, values, sigma = opened.track.arrays()
+            for k, regime in enumerate(opened.track.regimes):
+                self.estimates.append(t[k], regime, _columns(opened.track.names, values[k], self.estimates.names),
+                                      _columns(opened.track.names, sigma[k], self.estimates.names))
+        else:
+            self.session.results[opened.result.method] = opened.result
+            self.results_changed.emit()
+        self.log.emit(f"opened the {opened.kind} {opened.path}")
+        self.file_opened.emit(opened)
+
     def _take_results(self, out: SessionResults) -> None:
         self.session = out
         if self.truth is not None:
             out.results["truth"] = self.truth
         self.results_changed.emit()
+
+
+def _columns(names: tuple[str, ...], row: np.ndarray, wanted: tuple[str, ...]) -> np.ndarray:
+    """A track row's values in the order of `wanted`, NaN for a name the file lacks."""
+    index = {n: i for i, n in enumerate(names)}
+    return np.array([row[index[n]] if n in index else np.nan for n in wanted])
 
 
 def safe_file_name(name: str) -> str:

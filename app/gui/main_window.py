@@ -1,12 +1,18 @@
 """The main window: the wizard and the device panel on the left, live plots, results,
-plugins and the log in tabs, the run panel at the bottom. A redraw timer copies the live
-buffer out at its own pace; nothing here waits for a device or a calculation."""
+plugins and the log in tabs, the run panel at the bottom; File, Tools and Help menus. A
+redraw timer copies the live buffer out at its own pace; nothing here waits for a device
+or a calculation (files are read by a worker too)."""
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, QTimer
-from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QDockWidget, QMainWindow, QTabWidget, QVBoxLayout, QWidget
+from pathlib import Path
 
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtGui import QAction, QDesktopServices, QKeySequence
+from PySide6.QtWidgets import QDockWidget, QFileDialog, QMainWindow, QMessageBox, QTabWidget, QVBoxLayout, QWidget
+
+from triadcal.app.session.opened_file import OpenedFile
+
+from .about import docs_url, versions_text
 from .controller import SessionController
 from .device_panel import DevicePanel
 from .log_view import LogView
@@ -14,16 +20,20 @@ from .plots import EstimatePlots, TracePlots
 from .plugin_status import PluginStatusList
 from .results_panel import ResultsPanel
 from .run_panel import RunPanel
+from .window_settings import WindowSettings
 
 REDRAW_MS = 33  # about 30 frames per second for the streams
+OPEN_FILTER = "Runs, results and estimate tracks (*.csv *.json);;Recording header (header.json);;All files (*)"
 INSTANT_REDRAW_MS = 250  # instant runs end in seconds: paint less, so the worker keeps the interpreter
 ESTIMATE_FRAMES = 6  # estimates converge slowly: redrawn every sixth frame (5 per second)
 
 
 class MainWindow(QMainWindow):
-    def __init__(self, controller: SessionController, parent=None):
+    def __init__(self, controller: SessionController, memory: WindowSettings | None = None, parent=None):
         super().__init__(parent)
         self.controller = controller
+        self.memory = memory or WindowSettings()
+        self._recall_session()
         self.setWindowTitle(f"triadcal: MEMS accelerometer triad calibration ({controller.profile.name} profile)")
         self.traces = TracePlots()
         self.estimate_plots = EstimatePlots()
@@ -57,6 +67,7 @@ class MainWindow(QMainWindow):
         self.redraw_timer.timeout.connect(self.redraw)
         self.redraw_timer.start()
         self.resize(1500, 940)
+        self.memory.restore_window(self)
 
     def _dock(self, title: str, widget) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -67,14 +78,33 @@ class MainWindow(QMainWindow):
         return dock
 
     def _build_menu(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        for text, slot, keys in (("&Open run, result or track...", self.choose_file, QKeySequence.Open),
+                                 ("Open &recording...", self.choose_recording, None),
+                                 ("&Save session...", self.show_save_step, QKeySequence.Save)):
+            self._action(file_menu, text, slot, keys)
+        self.recent_menu = file_menu.addMenu("Recent &files")
+        self.recent_menu.aboutToShow.connect(self._fill_recent)
+        self._fill_recent()
+        file_menu.addSeparator()
+        self._action(file_menu, "&Quit", self.close, QKeySequence.Quit)
         tools = self.menuBar().addMenu("&Tools")
         for text, slot in (("Calibration &wizard", self.show_wizard), ("&Virtual lab...", self.show_virtual_lab),
                            ("&Requirements calculator...", self.show_requirements),
                            ("Calibration &history...", self.show_history)):
-            action = QAction(text, self)
-            action.triggered.connect(slot)
-            tools.addAction(action)
-            self.tabs.addAction(action)
+            self._action(tools, text, slot)
+        help_menu = self.menuBar().addMenu("&Help")
+        self._action(help_menu, "&Documentation", self.show_docs, QKeySequence.HelpContents)
+        self._action(help_menu, "&About triadcal", self.show_about)
+
+    def _action(self, menu, text: str, slot, keys=None) -> QAction:
+        action = QAction(text, self)
+        action.triggered.connect(slot)
+        if keys is not None:
+            action.setShortcut(keys)
+        menu.addAction(action)
+        self.tabs.addAction(action)
+        return action
 
     def _connect_controller(self) -> None:
         c = self.controller
@@ -84,6 +114,7 @@ class MainWindow(QMainWindow):
         c.busy_changed.connect(self._on_busy)
         c.connected_changed.connect(self._on_connected)
         c.results_changed.connect(self.show_results)
+        c.file_opened.connect(self._on_file_opened)
         c.job_finished.connect(self._on_job_finished)
         self.device_panel.connect_requested.connect(lambda: c.connect_devices(self.device_panel.choices()))
         self.device_panel.disconnect_requested.connect(c.disconnect_devices)
@@ -112,14 +143,14 @@ class MainWindow(QMainWindow):
         """Copy out what changed since the last frame and hand it to the visible plots."""
         c = self.controller
         self._frame += 1
-        written, version = c.buffer.version, c.estimates.version
+        written, version = c.buffer.version, (c.estimates.version, c.static_estimates.version)
         if self.traces.isVisible() and written != self._drawn[0]:
             self.traces.show_samples(c.buffer.snapshot())
             self._drawn = (written, self._drawn[1])
         if (self.estimate_plots.isVisible() and version != self._drawn[1]
                 and (force or self._frame % ESTIMATE_FRAMES == 0)):
-            t, names, values, sigma = c.estimates.arrays()
-            self.estimate_plots.show_track(t, names, values, sigma, c.settings.nominal)
+            self.estimate_plots.show_static(*c.static_estimates.arrays(), c.settings.nominal)
+            self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal)
             spans = c.estimates.regime_spans()
             self.estimate_plots.regimes.set(spans)
             self.traces.regimes.set(spans)
@@ -132,14 +163,73 @@ class MainWindow(QMainWindow):
         if c.truth is not None:
             self.estimate_plots.show_truth(c.truth.flat(), c.settings.nominal)
 
+    def show_results_tab(self) -> None:
+        """Where the results are shown (once): the wizard's results step points here."""
+        self.tabs.setCurrentWidget(self.results)
+
+    # --- files ------------------------------------------------------------------------
+    def choose_file(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Open a run, a result or an estimate track",
+                                              self.memory.last_folder(), OPEN_FILTER)
+        if path:
+            self.open_path(path)
+
+    def choose_recording(self) -> None:
+        path = QFileDialog.getExistingDirectory(self, "Open a recording (its folder)", self.memory.last_folder())
+        if path:
+            self.open_path(path)
+
+    def open_path(self, path) -> bool:
+        """Read a file in a worker and show it where a live run would (no stand needed)."""
+        self.memory.add_recent(path)
+        return self.controller.open_file(Path(path))
+
+    def _fill_recent(self) -> None:
+        self.recent_menu.clear()
+        files = self.memory.recent_files()
+        for path in files:
+            action = self.recent_menu.addAction(path)
+            action.triggered.connect(lambda checked=False, p=path: self.open_path(p))
+        self.recent_menu.setEnabled(bool(files))
+
+    def _on_file_opened(self, opened: OpenedFile) -> None:
+        view = self.traces if opened.run is not None else self.estimate_plots if opened.track is not None \
+            else self.results
+        self.tabs.setCurrentWidget(view)
+        self.redraw(force=True)
+
+    def show_save_step(self) -> None:
+        """The wizard's save step: the calibration file, results, report, runs and track."""
+        self.show_wizard()
+        if self.controller.session.results:
+            while self.wizard.currentId() != self.wizard.pageIds()[-1] and self.wizard.currentPage().isComplete():
+                self.wizard.next()
+        else:
+            self.controller.log.emit("nothing to save yet: run a calibration (or open a result) first")
+
+    # --- help -------------------------------------------------------------------------
+    def show_docs(self) -> None:
+        url = docs_url()
+        if url is None or not QDesktopServices.openUrl(url):
+            QMessageBox.information(self, "Documentation", "The documentation is the docs/ folder of triadcal's "
+                                    "source (docs/gui.md for this window); this installation carries no copy.")
+
+    def about_text(self) -> str:
+        return versions_text(self.controller.plugins)
+
+    def show_about(self) -> None:
+        QMessageBox.about(self, "About triadcal", self.about_text())
+
     # --- tools ------------------------------------------------------------------------
     def show_wizard(self) -> None:
         from .wizard import CalibrationWizard
 
         if self.wizard is None:
             self.wizard = CalibrationWizard(self.controller, self)
+            self.wizard.results_tab_requested.connect(self.show_results_tab)
             self.wizard_dock = self._dock("Calibration wizard", self.wizard)
-            self.tabifyDockWidget(self.device_dock, self.wizard_dock)
+            if not self.restoreDockWidget(self.wizard_dock):  # where the last session left it, else beside Devices
+                self.tabifyDockWidget(self.device_dock, self.wizard_dock)
         self.wizard_dock.show()
         self.wizard_dock.raise_()
 
@@ -159,7 +249,23 @@ class MainWindow(QMainWindow):
 
         HistoryDialog(self.controller.history_db, self.controller.settings.serial.strip(), self).open()
 
+    def _recall_session(self) -> None:
+        """The last session's operator, accuracy class, range and run order (not the serial: a new module)."""
+        s, m = self.controller.settings, self.memory
+        s.operator = m.value("operator", s.operator)
+        s.accuracy_class_mg = float(m.value("accuracy_class_mg", str(s.accuracy_class_mg)))
+        s.range_g = float(m.value("range_g", str(s.range_g)))
+        s.static_first = m.value("static_first", str(s.static_first)) == "True"
+
+    def _remember_session(self) -> None:
+        s = self.controller.settings
+        for key in ("operator", "accuracy_class_mg", "range_g", "static_first"):
+            self.memory.set_value(key, getattr(s, key))
+
     def closeEvent(self, event) -> None:
+        self._remember_session()
+        self.memory.save_window(self)
+        self.memory.sync()
         self.redraw_timer.stop()
         self.controller.shutdown()
         super().closeEvent(event)

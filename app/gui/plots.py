@@ -19,6 +19,7 @@ AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
 CONVERGED_FRACTION = 0.25  # estimate plots scale to the last 75 % of the run so far
 REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
+LEGEND_BRUSH = QColor(255, 255, 255, 200)  # translucent: a curve under the legend still shows
 
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
 
@@ -27,7 +28,7 @@ def _colours(count: int):
     return (AXIS_COLOURS + EXTRA_COLOURS)[:count]
 
 
-def _prepare(plot: pg.PlotItem, title: str, y_label: str) -> None:
+def _prepare(plot: pg.PlotItem, title: str, y_label: str, legend_columns: int = 1) -> None:
     plot.setTitle(title, size="9pt")
     plot.setLabel("left", y_label)
     plot.showGrid(x=True, y=True, alpha=0.25)
@@ -38,7 +39,9 @@ def _prepare(plot: pg.PlotItem, title: str, y_label: str) -> None:
         axis.enableAutoSIPrefix(False)  # "deg (x0.001)" and "time (ms)" confuse more than help
         axis.setStyle(maxTickLevel=1)  # major and minor ticks only: a lighter grid, and cheaper to draw
     plot.enableAutoRange(x=False, y=True)
-    plot.addLegend(offset=(-4, 4), labelTextSize="8pt", verSpacing=-6)
+    # One row per curve at a normal spacing (a negative one stacked wy over wx), on a translucent ground.
+    plot.addLegend(offset=(-4, 4), labelTextSize="8pt", colCount=legend_columns, brush=LEGEND_BRUSH,
+                   pen=pg.mkPen("#bbb"))
 
 
 class RegimeMarks:
@@ -79,7 +82,7 @@ class TracePlots(pg.GraphicsLayoutWidget):
         self.curves: list[pg.PlotDataItem] = []
         for row, (title, unit, names) in enumerate(specs):
             plot = self.addPlot(row=row, col=0)
-            _prepare(plot, title, unit)
+            _prepare(plot, title, unit, legend_columns=len(names))  # a legend one line high
             plot.getAxis("left").setWidth(64)  # aligned plots, whatever the tick labels
             plot.enableAutoRange(x=False, y=False)  # show_samples sets both ranges itself
             if self.plots:
@@ -144,22 +147,26 @@ def peak_decimate(data: np.ndarray, columns: int) -> np.ndarray:
 
 
 class EstimatePlots(pg.GraphicsLayoutWidget):
-    """The seed's Figs. 6-11 live: each group of estimates with its ±1-sigma band, and the
-    sigma curves on a log scale. Optional truth lines for the virtual lab."""
+    """The seed's Figs. 6-11 live, both methods on the same axes: each group of the dynamic
+    filter's estimates with its ±1-sigma band over time, the static method's estimates as
+    points with 1-sigma error bars at the time each position completed, and the sigma
+    curves on a log scale. Optional truth lines for the virtual lab."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.plots: dict[str, pg.PlotItem] = {}
         self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
+        self.static_points: dict[str, tuple[pg.ScatterPlotItem, pg.ErrorBarItem]] = {}
         self.sigma_curves: dict[str, pg.PlotDataItem] = {}
         self._truth_lines: list = []
         self._truths: dict[str, tuple[float]] = {}  # kept in view by show_track
+        self._static_extent: dict[str, tuple[float, float]] = {}  # likewise
         cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
         for index, (title, names) in enumerate(cells):
             plot = self.addPlot(row=index // 3, col=index % 3)
             _prepare(plot, title, "")
             plot.enableAutoRange(x=True, y=not names)  # estimates: y set by show_track; sigmas: auto
-            plot.setLabel("bottom", "time", "s")
+            plot.setLabel("bottom", "time since the procedure's start", "s")
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
                 pen = pg.mkPen(colour, width=1)
@@ -171,9 +178,17 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 plot.addItem(pg.FillBetweenItem(upper, lower, brush=fill))
                 centre = plot.plot(pen=pen, name=LABELS[name])
                 self.curves[name] = (centre, upper, lower)
+                bars = pg.ErrorBarItem(x=np.empty(0), y=np.empty(0), pen=pg.mkPen(colour, width=1.5), beam=0.0)
+                points = pg.ScatterPlotItem(symbol="o", size=7, pen=pg.mkPen("k", width=0.8), brush=colour)
+                plot.addItem(bars)
+                plot.addItem(points)
+                self.static_points[name] = (points, bars)
+            if names:
+                key = pg.ScatterPlotItem(symbol="o", size=7, pen=pg.mkPen("k", width=0.8), brush="w")
+                plot.legend.addItem(key, "static ± 1σ")  # the curves are the dynamic filter's
         self.sigma_plot = self.plots["sigma (1-sigma, report units)"]
         self.sigma_plot.setLogMode(y=True)
-        for title, names in GROUPS.items():
+        for names in GROUPS.values():
             for name, colour in zip(names, _colours(len(names))):
                 self.sigma_curves[name] = self.sigma_plot.plot(pen=pg.mkPen(colour, width=1))
         self.regimes = RegimeMarks(list(self.plots.values()))
@@ -190,6 +205,7 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         where a value is not (yet) estimated."""
         if len(t) == 0:
             self.clear()
+            self._fit_y({})
             return
         index = {name: i for i, name in enumerate(names)}
         # The y ranges follow the later part of the run: the first seconds' estimates start from
@@ -213,11 +229,41 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 shown = recent & band
                 if shown.any():
                     span = spans.setdefault(title, [np.inf, -np.inf])
-                    span[0] = min(span[0], float(np.min((v - s)[shown])), *self._truths.get(name, ()))
-                    span[1] = max(span[1], float(np.max((v + s)[shown])), *self._truths.get(name, ()))
-        for title, (lo, hi) in spans.items():
-            margin = 0.1 * (hi - lo) or 1e-3
-            self.plots[title].setYRange(lo - margin, hi + margin, padding=0.0)
+                    span[0] = min(span[0], float(np.min((v - s)[shown])))
+                    span[1] = max(span[1], float(np.max((v + s)[shown])))
+        self._fit_y(spans)
+
+    def show_static(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
+                    nominal: Nominal) -> None:
+        """The static method's estimates after each completed position (same layout as show_track;
+        NaN rows where the positions so far did not yet determine the model)."""
+        index = {name: i for i, name in enumerate(names)}
+        self._static_extent = {}
+        for name, (points, bars) in self.static_points.items():
+            if name not in index or len(t) == 0:
+                points.clear()
+                bars.setData(x=np.empty(0), y=np.empty(0), height=np.empty(0))
+                continue
+            v = _column_to_display(name, values[:, index[name]], nominal, deviation)
+            s = _column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
+            shown = np.isfinite(v) & np.isfinite(s)
+            points.setData(t[shown], v[shown])
+            bars.setData(x=t[shown], y=v[shown], height=2 * s[shown])
+            if shown.any():
+                # The latest point decides the range: the earlier ones come from fewer positions.
+                last = np.flatnonzero(shown)[-1]
+                self._static_extent[name] = (float(v[last] - s[last]), float(v[last] + s[last]))
+
+    def _fit_y(self, spans: dict[str, list[float]]) -> None:
+        """y ranges of the estimate groups: the dynamic spans with the static estimates and the truth."""
+        for title, group in GROUPS.items():
+            extra = [x for name in group for x in (*self._truths.get(name, ()), *self._static_extent.get(name, ()))]
+            lo, hi = spans.get(title, (np.inf, -np.inf))
+            if extra:
+                lo, hi = min(lo, *extra), max(hi, *extra)
+            if np.isfinite(lo) and np.isfinite(hi):
+                margin = 0.1 * (hi - lo) or 1e-3
+                self.plots[title].setYRange(lo - margin, hi + margin, padding=0.0)
 
     def show_truth(self, truth: dict[str, float | None], nominal: Nominal) -> None:
         """Dashed lines at the true values (virtual lab)."""

@@ -2,7 +2,16 @@
 from __future__ import annotations
 
 from PySide6.QtGui import QBrush, QColor
-from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (
+    QAbstractScrollArea,
+    QHeaderView,
+    QLabel,
+    QSizePolicy,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
 
 from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check, overall
 from triadcal.app.session.report_units import LABELS, UNITS, format_value
@@ -45,13 +54,16 @@ class ResultsPanel(QWidget):
         self.estimates = _table(("method", "parameter", "estimate ± 1-sigma", "unit", "required 1-sigma", "verdict"))
         self.comparison_title = QLabel("")
         self.comparison = _table(("parameter", "unit"))
+        # As high as its rows, no higher: the estimates table above takes the rest.
+        self.comparison.setSizeAdjustPolicy(QAbstractScrollArea.AdjustToContents)
+        self.comparison.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
         self.lever_arm = QLabel("")
         self.lever_arm.setWordWrap(True)
         layout = QVBoxLayout(self)
         layout.addWidget(self.summary)
         layout.addWidget(self.estimates, 3)
         layout.addWidget(self.comparison_title)
-        layout.addWidget(self.comparison, 2)
+        layout.addWidget(self.comparison)
         layout.addWidget(self.lever_arm)
         self.verdicts: dict[str, bool] = {}
 

@@ -157,8 +157,9 @@ class VirtualLabDialog(QDialog):
         s.static_plan = StaticPlan.standard(12, dwell_s=self.dwell.value())
         s.dynamic_law = HarmonicLaw()
         c.truth = config.truth.as_result()
-        started = c.run_procedures(("static", "dynamic"))
-        self.status.setText("running static, then dynamic..." if started else "could not start: see the log")
+        methods = s.methods()  # both, in the session's order
+        started = c.run_procedures(methods)
+        self.status.setText(f"running {', then '.join(methods)}..." if started else "could not start: see the log")
         self.run_button.setEnabled(not started)
         return started
 

@@ -11,6 +11,13 @@ from triadcal.plugins.manager import load_plugins
 SIM_SETTINGS = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": 200.0}
 
 
+@pytest.fixture(autouse=True)
+def per_user_folders(tmp_path, monkeypatch):
+    """Every per-user folder, the window's QSettings among them, in the test's own folder: never the user's."""
+    monkeypatch.setenv("TRIADCAL_HOME", str(tmp_path / "home"))
+    return tmp_path / "home"
+
+
 @pytest.fixture
 def sim_plugins():
     return load_plugins(discover=False, extra={"sim": sim_plugin, "level_manual": level_manual_plugin})

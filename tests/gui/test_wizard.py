@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QTableWidget
 
 from triadcal.app.recording.reader import read_recording, recording_to_run
 from triadcal.estimator.calfile import CalibrationFile
@@ -108,7 +109,10 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     static = controller.session.results["static"].flat()
     assert static["K_x"] == pytest.approx(truth["K_x"], rel=2e-3)
 
-    panel = results.panel
+    # Shown once, in the Results tab; the wizard's step says the verdicts and points there.
+    panel = window.results
+    assert window.tabs.currentWidget() is panel and not results.findChildren(QTableWidget)
+    assert results.verdicts.keys() == {"static", "dynamic"} and "static: " in results.verdict.text()
     rows = table_cells(panel.estimates)
     shown = {(r[0], r[1]): r for r in rows}
     assert ("static", "dK x") in shown and ("dynamic", "dR x") in shown
@@ -147,11 +151,11 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
 
 def test_static_only_has_no_comparison_and_estimates_shown(qtbot, window):
     results = drive_to_results(qtbot, window, ("static",))
-    panel = results.panel
+    panel = window.results
     assert not panel.comparison.isVisible()
     rows = table_cells(panel.estimates)
     assert {r[0] for r in rows} == {"static"}
-    assert panel.verdicts.keys() == {"static"}
+    assert panel.verdicts.keys() == {"static"} == results.verdicts.keys()
     # Live plots got the run: the redraw timer copied the buffer out.
     window.redraw()
     x, y = window.traces.curves[0].getData()

@@ -1,7 +1,7 @@
 """The calibration wizard: one page per step, each with an instruction and a check before Next."""
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QWizard
 
 from .connect_page import ConnectPage
@@ -16,7 +16,10 @@ PAGE_NAMES = ("session", "connect", "level", "extra", "procedures", "run", "resu
 
 
 class CalibrationWizard(QWizard):
-    """Embedded in the main window's dock (a widget, not a dialog), beside the live plots."""
+    """Embedded in the main window's dock (a widget, not a dialog), beside the live plots.
+    Keyboard: Enter (or Return) is Next once the step's check has passed, Esc is Back."""
+
+    results_tab_requested = Signal()
 
     def __init__(self, controller, main_window=None, save_folder=None):
         super().__init__(main_window)
@@ -31,6 +34,7 @@ class CalibrationWizard(QWizard):
         self._pages = dict(zip(PAGE_NAMES, pages))
         for page in pages:
             self.addPage(page)
+        self._pages["results"].show_results_requested.connect(self.results_tab_requested)
         controller.busy_changed.connect(self._on_busy)
         self.setMinimumWidth(560)
 
@@ -41,3 +45,17 @@ class CalibrationWizard(QWizard):
         # Back is off while a job runs: no step may change the devices under it.
         self.button(QWizard.BackButton).setEnabled(not busy)
         self.currentPage().completeChanged.emit()
+
+    def keyPressEvent(self, event) -> None:
+        # A QDialog's Esc would reject (hide) the docked wizard, and its Enter press the focused button.
+        key = event.key()
+        if key in (Qt.Key_Return, Qt.Key_Enter):
+            if self.currentPage().isComplete() and self.currentId() != self.pageIds()[-1]:
+                self.next()
+            event.accept()
+        elif key == Qt.Key_Escape:
+            if self.button(QWizard.BackButton).isEnabled() and self.currentId() != self.startId():
+                self.back()
+            event.accept()
+        else:
+            super().keyPressEvent(event)

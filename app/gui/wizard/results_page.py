@@ -1,24 +1,45 @@
-"""Step 7: estimates ± sigma with pass/fail; static and dynamic side by side; dR check."""
+"""Step 7: the verdict per method; the results themselves are shown once, in the main window's Results tab."""
 from __future__ import annotations
 
-from ..results_panel import ResultsPanel
+from PySide6.QtCore import Signal
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
+
+from triadcal.app.session.comparison import judge, overall
+from triadcal.estimator.requirements import RequirementStatus
+
 from .common import StepPage
 
 
 class ResultsPage(StepPage):
+    show_results_requested = Signal()
+
     def __init__(self, controller):
         super().__init__(controller, "7. Results", (
-            "Each estimate with its 1-sigma against the required accuracy (pass when the sigma is within it). When "
-            "both methods ran they stand side by side as in the seed's Table 5, with their differences; with a known "
-            "fixture offset the dynamic dR is checked against it."))
-        self.panel = ResultsPanel()
+            "The Results tab shows each estimate with its 1-sigma against the required accuracy (pass when the sigma "
+            "is within it); when both methods ran they stand side by side as in the seed's Table 5, with their "
+            "differences; with a known fixture offset the dynamic dR is checked against it."))
+        self.verdict = QLabel("")
+        self.verdict.setWordWrap(True)
+        self.show_button = QPushButton("Show the &Results tab")
+        self.show_button.clicked.connect(self.show_results_requested)
+        self.verdicts: dict[str, bool] = {}
+        row = QHBoxLayout()
+        row.addWidget(self.show_button)
+        row.addStretch(1)
         layout = self.body()
-        layout.addWidget(self.panel, 1)
+        layout.addWidget(self.verdict)
+        layout.addLayout(row)
+        layout.addStretch(1)
         layout.addWidget(self.check)
 
     def initializePage(self) -> None:
         c = self.controller
-        self.panel.show_results(c.session.results, c.settings.nominal, c.settings.requirement(), c.settings.known_dR_mm)
-        verdicts = self.panel.verdicts
-        self.set_check("all methods pass" if verdicts and all(verdicts.values()) else
-                       "some parameters miss the requirement: see the table (you may still save)", all(verdicts.values()))
+        nominal, requirement = c.settings.nominal, c.settings.requirement()
+        self.verdicts = {m: overall(judge(r, nominal, requirement)) for m, r in c.session.results.items()
+                         if m != "truth"}
+        self.verdict.setText("   ".join(f"{m}: {RequirementStatus.PASS if ok else RequirementStatus.FAIL}"
+                                        for m, ok in self.verdicts.items()) or "no results")
+        self.show_results_requested.emit()
+        self.set_check("all methods pass" if self.verdicts and all(self.verdicts.values()) else
+                       "some parameters miss the requirement: see the Results tab (you may still save)",
+                       bool(self.verdicts) and all(self.verdicts.values()))

@@ -52,3 +52,25 @@ def test_live_estimate_track_version_never_repeats_after_a_clear():
     assert estimates.version != drawn and len(estimates) == 1
     t, names, values, sigma = estimates.arrays()
     assert values[0, names.index("W0_x")] == 1500.0 and np.isnan(values[0, names.index("dR_x")])
+
+
+def test_rates_of_interpolated_readings_are_smooth_not_a_staircase():
+    """Angles read at 100 Hz and interpolated to 1 kHz samples: the rate follows the true one
+    (lagging half the difference span) instead of stepping once per reading."""
+    from triadcal.app.session.live_buffer import RATE_SPAN_S
+
+    readings_t = np.arange(0.0, 2.0001, 0.01)
+    t = np.arange(0.0, 2.0, 0.001)
+    omega, amplitude = 2 * np.pi * 0.5, np.radians(30.0)
+    angle = np.interp(t, readings_t, amplitude * np.sin(omega * readings_t))
+    buffer = LiveBuffer(5000)
+    for start in range(0, len(t), 37):
+        part = slice(start, start + 37)
+        buffer.append(t[part], np.column_stack([angle[part], -angle[part]]), np.zeros((len(t[part]), 3)))
+    data = buffer.snapshot()[100:]
+    true_rate = np.degrees(amplitude * omega * np.cos(omega * (data[:, 0] - RATE_SPAN_S / 2)))
+    peak = np.degrees(amplitude * omega)
+    assert np.max(np.abs(data[:, 3] - true_rate)) < 0.01 * peak
+    assert np.allclose(data[:, 4], -data[:, 3])
+    # A staircase jumps by up to peak * omega * 10 ms once per reading; these steps are five times smaller.
+    assert np.max(np.abs(np.diff(data[:, 3]))) < 0.2 * peak * omega * 0.01

@@ -1,0 +1,55 @@
+"""A file opened without a stand (Qt-free): a run, a recording, a result or an estimate track.
+
+The window shows each in the view it would have filled live: a run or a recording in the
+stream plots, a dynamic track in the estimate plots, a result in the results table.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import HEADER
+from triadcal.estimator.dynamic import EstimateTrack
+from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData, read_run
+
+TRACK_HEADER = "t_s,regime"  # the first cells of EstimateTrack.to_csv's header
+
+
+class OpenFileError(ValueError):
+    """A file that is none of the kinds the window opens; the message says which it takes."""
+
+
+@dataclass(frozen=True)
+class OpenedFile:
+    path: Path
+    run: RunData | None = None
+    result: CalibrationResult | None = None
+    track: EstimateTrack | None = None
+
+    @property
+    def kind(self) -> str:
+        return "run" if self.run is not None else "result" if self.result is not None else "estimate track"
+
+
+def open_file(path) -> OpenedFile:
+    """A recording folder (or its header file), a result JSON, a track CSV or a run CSV;
+    raises OpenFileError, or the reader's own error (a ValueError naming the file and the problem)."""
+    path = Path(path)
+    if path.name == HEADER:
+        path = path.parent
+    if path.is_dir():
+        return OpenedFile(path, run=recording_to_run(read_recording(path)))
+    if not path.exists():
+        raise OpenFileError(f"{path}: no such file")
+    if path.suffix == ".json":
+        return OpenedFile(path, result=CalibrationResult.load(path))
+    if path.suffix == ".csv":
+        with open(path, encoding="utf-8", errors="replace") as src:
+            first = src.readline()
+        if first.startswith(TRACK_HEADER):
+            return OpenedFile(path, track=EstimateTrack.from_csv(path))
+        return OpenedFile(path, run=read_run(path))
+    raise OpenFileError(f"{path.name}: not a run (.csv with its .json sidecar), a result (.json), an estimate "
+                        f"track (.csv) or a recording (folder)")
