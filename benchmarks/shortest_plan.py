@@ -96,7 +96,7 @@ def main(argv=None) -> int:
         req = requirements.get(name)
         line = f"{name:<14}{CramerRaoBound.deviation_unit(name):<7}"
         line += f"{req.limit / CONFIDENCE:>8.4g}" if req else f"{'':>8}"
-        for (label, _), (bound, dyn, ml) in zip(plans, results):
+        for bound, dyn, ml in results:
             b = bound.deviation_sigma(name)
             d = None if dyn is None or np.isnan(dyn[i]) else dyn[i]
             line += f" | {b:>15.3g}{_fmt(None if d is None else d * b):>8}{_fmt(d):>7}{ml[i]:>6.2f}"

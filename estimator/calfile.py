@@ -13,12 +13,15 @@ removes it by fixed-point iteration. See docs/calibration-file.md.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .jsonfile import read_json, write_json
 from .model import MISALIGNMENT_NAMES, TriadParams
@@ -62,7 +65,8 @@ class CalibrationRecord:
 
     @classmethod
     def now(cls, serial: str, operator: str, stand: str, *, output_unit: str = "mV",
-            run_file: str | None = None, clock=lambda: datetime.now(UTC)) -> CalibrationRecord:
+            run_file: str | None = None,
+            clock: Callable[[], datetime] = lambda: datetime.now(UTC)) -> CalibrationRecord:
         stamp = clock().astimezone(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
         return cls(serial, operator, stand, stamp, software_version(), output_unit, run_file)
 
@@ -78,8 +82,9 @@ class FirmwareCorrection:
     def from_triad(cls, triad: TriadParams) -> FirmwareCorrection:
         return cls(C=np.linalg.inv(np.diag(triad.K) @ triad.M), b=triad.W0.copy())
 
-    def apply(self, outputs) -> np.ndarray:
-        return (np.asarray(outputs, dtype=float) - self.b) @ self.C.T
+    def apply(self, outputs: npt.ArrayLike) -> np.ndarray:
+        f: np.ndarray = (np.asarray(outputs, dtype=float) - self.b) @ self.C.T
+        return f
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,7 @@ class CalibrationFile:
     result: CalibrationResult
     record: CalibrationRecord
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.triad()  # a file that cannot correct outputs is refused at once
 
     def triad(self) -> TriadParams:
@@ -104,7 +109,7 @@ class CalibrationFile:
     def firmware(self) -> FirmwareCorrection:
         return FirmwareCorrection.from_triad(self.triad())
 
-    def apply(self, outputs, *, nonlinear: bool = True) -> np.ndarray:
+    def apply(self, outputs: npt.ArrayLike, *, nonlinear: bool = True) -> np.ndarray:
         """Specific force in g from outputs (n, 3): the firmware form, then the nonlinearity removed.
 
         From W = diag(K)(M f + n(f)) + W0:  f = M^-1 (diag(K)^-1 (W - W0) - n(f)), iterated from the
@@ -132,7 +137,7 @@ class CalibrationFile:
         outputs = (up @ triad.M.T + up * (up @ triad.nonlinearity.T)) * triad.K + triad.W0
         return float(np.abs(self.firmware().apply(outputs) - up).max() * 1e3)
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         doc = self.result.to_json()
         fw = self.firmware()
         r = self.record
@@ -153,7 +158,7 @@ class CalibrationFile:
         return doc
 
     @classmethod
-    def from_json(cls, doc, where: str = "calibration file") -> CalibrationFile:
+    def from_json(cls, doc: Any, where: str = "calibration file") -> CalibrationFile:
         if not isinstance(doc, dict):
             raise ResultFileError(f"{where}: a calibration file must be a JSON object")
         block = doc.get(CALIBRATION_KEY)
@@ -167,7 +172,7 @@ class CalibrationFile:
         for key in ("serial", "operator", "stand", "date_utc"):
             if not isinstance(block.get(key), str):
                 raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
-        software = block.get("software") if isinstance(block.get("software"), dict) else {}
+        software: Any = block.get("software") if isinstance(block.get("software"), dict) else {}
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),
                                    block.get("run_file"))
@@ -177,9 +182,9 @@ class CalibrationFile:
         except ResultFileError as exc:
             raise ResultFileError(f"{where}: {exc}") from None
 
-    def save(self, path) -> Path:
+    def save(self, path: str | Path) -> Path:
         return write_json(path, self.to_json())
 
     @classmethod
-    def load(cls, path) -> CalibrationFile:
+    def load(cls, path: str | Path) -> CalibrationFile:
         return cls.from_json(read_json(path, ResultFileError), Path(path).name)

@@ -18,9 +18,12 @@ a component along a null direction of J is not observable and gets None.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 
 from .deviation import deviation_sigma, deviation_unit
 from .model import (
@@ -38,7 +41,7 @@ from .model import (
     rot_z,
     sensor_output,
 )
-from .nominal import Nominal
+from .nominal import Nominal, Triple
 from .results import unit_of
 from .simulate import SimulationConfig, VirtualRig
 
@@ -182,7 +185,7 @@ def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, 
     what is left is regular; the others' bound is then the one with those held fixed.
     """
     d = np.sqrt(np.clip(np.diag(J), 0.0, None))
-    keep = d > 0
+    keep: npt.NDArray[np.bool_] = d > 0
     while keep.any():
         idx = np.flatnonzero(keep)
         Jn = J[np.ix_(idx, idx)] / np.outer(d[idx], d[idx])
@@ -191,7 +194,7 @@ def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, 
         if not null.any():
             break
         share = eigvec[:, null] ** 2
-        carriers = (share >= _NULL_SHARE).any(axis=1)
+        carriers = cast(npt.NDArray[np.bool_], (share >= _NULL_SHARE).any(axis=1))  # stubs: any(axis) -> array
         carriers[np.argmax(share.max(axis=1))] = True
         keep[idx[carriers]] = False
     variance = np.full(len(names), np.nan)
@@ -216,11 +219,11 @@ def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0
     return bound_in_report_units(J, names, tuple(config.K_nominal), float(len(t) / config.sample_rate_hz), len(t))
 
 
-def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal, duration_s: float,
+def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal: Sequence[float], duration_s: float,
                           samples: int) -> CramerRaoBound:
     sigma_si, unobservable = bound_from_fisher(J, names)
     sigma = {n: (None if s is None else s * _REPORT_SCALE[unit_of(n)]) for n, s in sigma_si.items()}
-    return CramerRaoBound(names, sigma, J, unobservable, tuple(K_nominal), duration_s, samples)
+    return CramerRaoBound(names, sigma, J, unobservable, cast(Triple, tuple(K_nominal)), duration_s, samples)
 
 
 def config_with_parameters(config: SimulationConfig, theta: np.ndarray,

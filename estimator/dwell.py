@@ -9,8 +9,10 @@ still period (Tedaldi, Pretto & Menegatti 2014; imu_tk's staticIntervalsDetector
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from .model import DEG
@@ -45,8 +47,8 @@ def _dwell(t: np.ndarray, start: int, stop: int) -> Dwell:
     return Dwell(start, stop, float(t[start]), float(t[stop - 1] - t[start]))
 
 
-def dwells_from_angles(t, angles_rad, tolerance_deg: float = 0.01, min_dwell_s: float = 5.0,
-                       settle_s: float = 1.0, window_s: float = 0.5) -> list[Dwell]:
+def dwells_from_angles(t: npt.ArrayLike, angles_rad: npt.ArrayLike, tolerance_deg: float = 0.01,
+                       min_dwell_s: float = 5.0, settle_s: float = 1.0, window_s: float = 0.5) -> list[Dwell]:
     """Positions where both angle readings stay within tolerance_deg for at least min_dwell_s.
 
     A sample is steady when the readings within +-window_s/2 of it span no more than the
@@ -78,7 +80,8 @@ class MovingVariance:
     Computed once per run, so that a sweep over threshold multipliers costs nothing more.
     """
 
-    def __init__(self, t, outputs, init_still_s: float = 30.0, window_samples: int = 101):
+    def __init__(self, t: npt.ArrayLike, outputs: npt.ArrayLike, init_still_s: float = 30.0,
+                 window_samples: int = 101) -> None:
         t = np.asarray(t, float)
         w = np.asarray(outputs, float)
         window = max(11, int(window_samples) | 1)
@@ -139,12 +142,12 @@ def require_positions(dwells: list[Dwell], needed: int, method: str) -> None:
                                     f"least {needed}")
 
 
-def dwell_records(dwells: list[Dwell]) -> list[dict]:
+def dwell_records(dwells: list[Dwell]) -> list[dict[str, Any]]:
     """The dwells as a result file keeps them (result.extra["dwells"])."""
     return [{"start_s": d.start_s, "length_s": d.length_s, "samples": d.samples} for d in dwells]
 
 
-def describe(records: list[dict]) -> str:
+def describe(records: list[dict[str, Any]]) -> str:
     """One line per dwell record: what the detector found, for the user to check."""
     lines = [f"{len(records)} dwell(s):"]
     lines += [f"  {k + 1:3d}  start {d['start_s']:9.2f} s  length {d['length_s']:7.2f} s  ({d['samples']} samples)"
@@ -163,7 +166,7 @@ class DwellStatistics:
     samples: int
 
 
-def dwell_statistics(values, dwells: list[Dwell], first_samples: int | None = None) -> DwellStatistics:
+def dwell_statistics(values: npt.ArrayLike, dwells: list[Dwell], first_samples: int | None = None) -> DwellStatistics:
     """Statistics of `values` (n, m) over each dwell, or over its first `first_samples` only."""
     values = np.asarray(values, float)
     means, covs, counts, ss = [], [], [], np.zeros(values.shape[1])

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 G_STANDARD = 9.80665
@@ -25,7 +27,7 @@ MISALIGNMENT_NAMES = ("alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamm
 NONLINEARITY_NAMES = tuple(f"K_{a}{b}" for a in AXES for b in AXES)   # row-major K_xx, K_xy, ..., K_zz
 
 
-def _rotation(angle: ArrayLike, build: Callable[..., list[list[np.ndarray]]]) -> np.ndarray:
+def _rotation(angle: ArrayLike, build: Callable[..., list[list[np.ndarray]]]) -> npt.NDArray[np.float64]:
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
     one, zero = np.ones_like(a), np.zeros_like(a)
@@ -33,16 +35,16 @@ def _rotation(angle: ArrayLike, build: Callable[..., list[list[np.ndarray]]]) ->
     return np.moveaxis(np.array(rows, dtype=float), (0, 1), (-2, -1))
 
 
-def rot_x(a: ArrayLike) -> np.ndarray:
+def rot_x(a: ArrayLike) -> npt.NDArray[np.float64]:
     """Rx(a): maps the rotated frame's coordinates into its parent's."""
     return _rotation(a, lambda c, s, one, zero: [[one, zero, zero], [zero, c, -s], [zero, s, c]])
 
 
-def rot_y(a: ArrayLike) -> np.ndarray:
+def rot_y(a: ArrayLike) -> npt.NDArray[np.float64]:
     return _rotation(a, lambda c, s, one, zero: [[c, zero, s], [zero, one, zero], [-s, zero, c]])
 
 
-def rot_z(a: ArrayLike) -> np.ndarray:
+def rot_z(a: ArrayLike) -> npt.NDArray[np.float64]:
     return _rotation(a, lambda c, s, one, zero: [[c, -s, zero], [s, c, zero], [zero, zero, one]])
 
 
@@ -71,12 +73,12 @@ def platter_acceleration(lambda2: ArrayLike, rate1: ArrayLike, rate2: ArrayLike,
 
 
 def gravity_in_platter(lambda1: ArrayLike, lambda2: ArrayLike, dpsi: ArrayLike = 0.0,
-                       dtheta: ArrayLike = 0.0) -> np.ndarray:
+                       dtheta: ArrayLike = 0.0) -> npt.NDArray[np.float64]:
     """C_H2^T e_xi: the up direction in frame 2, i.e. the specific force at rest in g."""
     return np.swapaxes(c_h2(lambda1, lambda2, dpsi, dtheta), -1, -2)[..., :, 0]
 
 
-def kinematic_acceleration(lever_arm_m: ArrayLike, w: np.ndarray, wdot: np.ndarray) -> np.ndarray:
+def kinematic_acceleration(lever_arm_m: ArrayLike, w: np.ndarray, wdot: np.ndarray) -> npt.NDArray[np.float64]:
     """w x (w x R) + w' x R in frame 2, m/s^2, for the lever arm R fixed in frame 2."""
     r = np.broadcast_to(np.asarray(lever_arm_m, dtype=float), np.shape(w))
     return np.cross(w, np.cross(w, r)) + np.cross(wdot, r)
@@ -114,14 +116,15 @@ class TriadParams:
         object.__setattr__(self, "nonlinearity", np.asarray(self.nonlinearity, dtype=float).reshape(3, 3))
 
     @property
-    def M(self) -> np.ndarray:
+    def M(self) -> npt.NDArray[np.float64]:
         return misalignment_matrix(self.misalignment())
 
     def misalignment(self) -> dict[str, float]:
         return {name: float(getattr(self, name)) for name in MISALIGNMENT_NAMES}
 
     def with_misalignment(self, angles: dict[str, float]) -> TriadParams:
-        return replace(self, **{k: float(v) for k, v in angles.items()})
+        changes: dict[str, Any] = {k: float(v) for k, v in angles.items()}
+        return replace(self, **changes)
 
     @classmethod
     def ideal(cls, K_nominal: Sequence[float] | None = None, W0_nominal: Sequence[float] | None = None) -> TriadParams:
@@ -131,7 +134,7 @@ class TriadParams:
                    W0=np.array(DEFAULT_NOMINAL.W0 if W0_nominal is None else W0_nominal, float))
 
 
-def misalignment_matrix(angles: dict[str, float]) -> np.ndarray:
+def misalignment_matrix(angles: dict[str, float]) -> npt.NDArray[np.float64]:
     """M of seed eq. 1: row i is the sensitive axis of accelerometer i."""
     a = {name: float(angles.get(name, 0.0)) for name in MISALIGNMENT_NAMES}
     return np.array([
@@ -143,9 +146,9 @@ def misalignment_matrix(angles: dict[str, float]) -> np.ndarray:
 
 def sensor_output(f_g: ArrayLike, params: TriadParams, noise_mV: ArrayLike | None = None) -> np.ndarray:
     """W = diag(K) (M f + n(f)) + W0 + noise, with n_i(f) = f_i (K_i . f). f in g, W in mV."""
-    f = np.asarray(f_g, dtype=float)
+    f: npt.NDArray[np.float64] = np.asarray(f_g, dtype=float)
     nonlinear = f * (f @ params.nonlinearity.T)
-    w = (f @ params.M.T + nonlinear) * params.K + params.W0
+    w: np.ndarray = (f @ params.M.T + nonlinear) * params.K + params.W0
     if noise_mV is not None:
         w = w + noise_mV
     return w

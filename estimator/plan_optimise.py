@@ -18,6 +18,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -116,7 +117,7 @@ class BoundAlongRun:
     fisher: np.ndarray          # (len(ends_s), p, p)
     names: tuple[str, ...]
     level: np.ndarray | None    # the level row's information, added at every end time
-    K_nominal: tuple[float, float, float]
+    K_nominal: tuple[float, ...]
     sample_rate_hz: float
 
     def bound(self, k: int) -> CramerRaoBound:
@@ -124,13 +125,13 @@ class BoundAlongRun:
         return bound_in_report_units(J, self.names, self.K_nominal, float(self.ends_s[k]),
                                      int(round(self.ends_s[k] * self.sample_rate_hz)))
 
-    def shortest(self, requirements, confidence, after_s: float = 0.0) -> int | None:
+    def shortest(self, requirements: list[Requirement], confidence: float, after_s: float = 0.0) -> int | None:
         """Index of the first end time >= after_s whose bound meets every requirement.
 
         The search keeps a margin of 0.1 % for the decimated sum, so that the plan it
         finds also meets the requirement by the full-rate bound.
         """
-        def met(k):
+        def met(k: int) -> bool:
             return max(requirement_ratios(self.bound(k), requirements, confidence).values()) <= _SEARCH_MARGIN
         lo, hi = int(np.searchsorted(self.ends_s, after_s - 1e-9)), len(self.ends_s) - 1
         if hi < lo or not met(hi):
@@ -160,7 +161,8 @@ def bound_along_run(config: SimulationConfig, *, step_s: float = 0.5, evaluation
     increments = np.einsum("kmp,kmq->kpq", G, G, optimize=True) * (config.sample_rate_hz / rate)
     with_level = level_sigma_arcmin is not None and config.with_level_check
     return BoundAlongRun(step_s * np.arange(1, n_steps + 1), np.cumsum(increments, axis=0), names,
-                         level_information(names, level_sigma_arcmin) if with_level else None,
+                         level_information(names, level_sigma_arcmin)
+                         if with_level and level_sigma_arcmin is not None else None,
                          tuple(config.K_nominal), config.sample_rate_hz)
 
 
@@ -198,7 +200,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], conf
     return float(run.ends_s[k] - law.still_s), run.bound(k)
 
 
-def _law_from_vector(x, limits: StandLimits, max_oscillation_s: float) -> HarmonicLaw:
+def _law_from_vector(x: np.ndarray, limits: StandLimits, max_oscillation_s: float) -> HarmonicLaw:
     """Search variables -> law, rounded to what a profile states (0.1 deg, 0.01 s, 0.1 s).
 
     Periods follow from the fraction u of the rate limit used by each axis, so that the
@@ -249,7 +251,7 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
         raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
     bounds = [(5.0, max_amp[0]), (0.3, 1.0), (5.0, max_amp[1]), (0.3, 1.0), (1.0, 30.0), (0.0, 20.0)]
 
-    def cost(x):
+    def cost(x: np.ndarray) -> float:
         law = _law_from_vector(x, limits, max_oscillation_s)
         excess = limit_excess(law, limits)
         if excess > 0:
@@ -293,7 +295,7 @@ def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list
     """The bound of a law at the configuration's full sample rate, against the requirements."""
     bound = cramer_rao(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
     ratios = requirement_ratios(bound, requirements, confidence)
-    binding = max(ratios, key=ratios.get)
+    binding = max(ratios, key=ratios.__getitem__)
     rate, acc = law_peaks(law)
     return PlanResult(law, bound, ratios, ratios[binding] <= 1.0, binding, rate, acc)
 
@@ -302,7 +304,7 @@ def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list
 # Profiles
 
 
-def motion_profile_to_json(trajectory: Trajectory, **extra) -> dict:
+def motion_profile_to_json(trajectory: Trajectory, **extra: Any) -> dict[str, Any]:
     """A runnable description of a HarmonicLaw or StaticPlan in degrees and seconds."""
     if isinstance(trajectory, HarmonicLaw):
         doc = {"format": PROFILE_FORMAT, "law": "harmonic",
@@ -321,12 +323,12 @@ def motion_profile_to_json(trajectory: Trajectory, **extra) -> dict:
     return doc
 
 
-def trajectory_from_motion_profile(doc: dict, where: str = "profile") -> Trajectory:
+def trajectory_from_motion_profile(doc: Any, where: str = "profile") -> Trajectory:
     """The motion a profile describes; PlanError names the key that is wrong."""
     if not isinstance(doc, dict) or doc.get("format") != PROFILE_FORMAT:
         raise PlanError(f"{where}: key 'format' must be {PROFILE_FORMAT!r}")
 
-    def number(key, minimum=0.0, default=None):
+    def number(key: str, minimum: float = 0.0, default: float | None = None) -> float:
         value = doc.get(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < minimum:
             raise PlanError(f"{where}: key '{key}' must be a number >= {minimum:g}")
@@ -338,7 +340,7 @@ def trajectory_from_motion_profile(doc: dict, where: str = "profile") -> Traject
                            number("still_s"), number("oscillation_s"), number("ramp_s", default=15.0))
     if doc.get("law") == "static":
         positions = doc.get("positions_deg")
-        def pair(p):
+        def pair(p: object) -> bool:
             return isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) for v in p)
 
         if not (isinstance(positions, list) and positions and all(pair(p) for p in positions)):
@@ -348,9 +350,9 @@ def trajectory_from_motion_profile(doc: dict, where: str = "profile") -> Traject
     raise PlanError(f"{where}: key 'law' must be 'harmonic' or 'static'")
 
 
-def load_motion_profile(path) -> Trajectory:
+def load_motion_profile(path: str | Path) -> Trajectory:
     return trajectory_from_motion_profile(read_json(path, PlanError), Path(path).name)
 
 
-def save_motion_profile(path, trajectory: Trajectory, **extra) -> None:
+def save_motion_profile(path: str | Path, trajectory: Trajectory, **extra: Any) -> None:
     write_json(path, motion_profile_to_json(trajectory, **extra))

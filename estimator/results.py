@@ -4,8 +4,10 @@ METHOD.md section 8. A value a method cannot observe is None (JSON null), never 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -27,12 +29,12 @@ class ResultFileError(ValueError):
 class ParameterSet:
     """One full set of the model's parameters in report units (mV/g, mV, arcmin, 1/g, mm)."""
 
-    K_mV_per_g: tuple[Number, Number, Number]
-    W0_mV: tuple[Number, Number, Number]
-    misalignment_arcmin: dict[str, Number]
+    K_mV_per_g: tuple[Number, ...]
+    W0_mV: tuple[Number, ...]
+    misalignment_arcmin: Mapping[str, Number]
     nonlinearity_per_g: tuple[tuple[Number, ...], ...] | None = None
     stand: dict[str, Number] | None = None
-    delta_R_mm: tuple[Number, Number, Number] | None = None
+    delta_R_mm: tuple[Number, ...] | None = None
 
     def flat(self) -> dict[str, Number]:
         """Every scalar by a short name: K_x, W0_y, alpha_x, K_xy, delta_psi, dR_z, ..."""
@@ -55,19 +57,24 @@ class ParameterSet:
                 out[f"dR_{axis}"] = self.delta_R_mm[i]
         return out
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {
             "K_mV_per_g": list(self.K_mV_per_g),
             "W0_mV": list(self.W0_mV),
             "misalignment_arcmin": {name: self.misalignment_arcmin.get(name) for name in MISALIGNMENT_NAMES},
-            "nonlinearity_per_g": None if self.nonlinearity_per_g is None else [list(r) for r in self.nonlinearity_per_g],
+            "nonlinearity_per_g": (None if self.nonlinearity_per_g is None
+                                   else [list(r) for r in self.nonlinearity_per_g]),
             "stand": None if self.stand is None else {k: self.stand.get(k) for k in STAND_KEYS},
             "delta_R_mm": None if self.delta_R_mm is None else list(self.delta_R_mm),
         }
 
     @classmethod
-    def from_json(cls, doc: dict, where: str) -> ParameterSet:
-        def triple(key, optional=False):
+    def from_json(cls, doc: dict[str, Any], where: str) -> ParameterSet:
+        @overload
+        def triple(key: str, optional: Literal[False] = ...) -> tuple[Number, ...]: ...
+        @overload
+        def triple(key: str, optional: bool) -> tuple[Number, ...] | None: ...
+        def triple(key: str, optional: bool = False) -> tuple[Number, ...] | None:
             value = doc.get(key)
             if value is None and optional:
                 return None
@@ -99,7 +106,7 @@ class ParameterSet:
         )
 
 
-def _number(value, where: str) -> Number:
+def _number(value: object, where: str) -> Number:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -115,9 +122,9 @@ class CalibrationResult:
     duration_s: float
     samples: int
     notes: tuple[str, ...] = ()
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; expected one of {METHODS}")
 
@@ -129,8 +136,8 @@ class CalibrationResult:
             return {k: None for k in self.values.flat()}
         return self.sigma.flat()
 
-    def to_json(self) -> dict:
-        doc = {"format": RESULT_FORMAT, "method": self.method}
+    def to_json(self) -> dict[str, Any]:
+        doc: dict[str, Any] = {"format": RESULT_FORMAT, "method": self.method}
         doc.update(self.values.to_json())
         doc["sigma"] = None if self.sigma is None else self.sigma.to_json()
         doc["duration_s"] = self.duration_s
@@ -141,7 +148,7 @@ class CalibrationResult:
         return doc
 
     @classmethod
-    def from_json(cls, doc: dict, where: str = "result") -> CalibrationResult:
+    def from_json(cls, doc: dict[str, Any], where: str = "result") -> CalibrationResult:
         if not isinstance(doc, dict):
             raise ResultFileError(f"{where}: a result must be a JSON object")
         if doc.get("format") != RESULT_FORMAT:
@@ -167,11 +174,11 @@ class CalibrationResult:
             extra={k: v for k, v in doc.items() if k not in known},
         )
 
-    def save(self, path) -> None:
+    def save(self, path: str | Path) -> None:
         write_json(path, self.to_json())
 
     @classmethod
-    def load(cls, path) -> CalibrationResult:
+    def load(cls, path: str | Path) -> CalibrationResult:
         return cls.from_json(read_json(path, ResultFileError), Path(path).name)
 
     def triad(self) -> TriadParams:
@@ -186,13 +193,14 @@ class CalibrationResult:
 
 
 def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = None,
-                             delta_R_m=None, with_nonlinearity: bool = True) -> ParameterSet:
+                             delta_R_m: Iterable[float] | None = None, with_nonlinearity: bool = True) -> ParameterSet:
     """Report units from the model's SI/rad units."""
     return ParameterSet(
         K_mV_per_g=tuple(float(k) for k in triad.K),
         W0_mV=tuple(float(w) for w in triad.W0),
         misalignment_arcmin={n: float(getattr(triad, n)) / ARCMIN for n in MISALIGNMENT_NAMES},
-        nonlinearity_per_g=tuple(tuple(float(x) for x in row) for row in triad.nonlinearity) if with_nonlinearity else None,
+        nonlinearity_per_g=(tuple(tuple(float(x) for x in row) for row in triad.nonlinearity)
+                            if with_nonlinearity else None),
         stand=None if stand is None else {
             "delta_psi_arcmin": stand.dpsi / ARCMIN,
             "delta_theta_c_arcmin": stand.dtheta_c / ARCMIN,

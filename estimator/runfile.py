@@ -11,6 +11,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,22 +34,22 @@ class LevelCheck:
     delta_psi_minus_delta_lambda2_arcmin: float
     sigma_arcmin: float = 0.5
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"delta_psi_minus_delta_lambda2_arcmin": self.delta_psi_minus_delta_lambda2_arcmin,
                 "sigma_arcmin": self.sigma_arcmin}
 
 
 @dataclass(frozen=True)
 class RunMeta:
-    R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
-    K_nominal_mV_per_g: tuple[float, float, float] = DEFAULT_NOMINAL.K
-    W0_nominal_mV: tuple[float, float, float] = DEFAULT_NOMINAL.W0
+    R_nominal_mm: tuple[float, ...] = DEFAULT_NOMINAL.R_mm
+    K_nominal_mV_per_g: tuple[float, ...] = DEFAULT_NOMINAL.K
+    W0_nominal_mV: tuple[float, ...] = DEFAULT_NOMINAL.W0
     g_mps2: float = DEFAULT_NOMINAL.g_mps2
     level_check: LevelCheck | None = None
     output_unit: str = "mV"
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         doc = {"format": RUN_FORMAT,
                "R_nominal_mm": list(self.R_nominal_mm),
                "K_nominal_mV_per_g": list(self.K_nominal_mV_per_g),
@@ -92,7 +93,7 @@ def sidecar_path(csv_path: Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
-def write_run(csv_path, run: RunData) -> None:
+def write_run(csv_path: str | Path, run: RunData) -> None:
     csv_path = Path(csv_path)
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     columns = [run.t[:, None]]
@@ -109,7 +110,7 @@ def write_run(csv_path, run: RunData) -> None:
     write_json(sidecar_path(csv_path), run.meta.to_json())
 
 
-def read_run(csv_path) -> RunData:
+def read_run(csv_path: str | Path) -> RunData:
     csv_path = Path(csv_path)
     if not csv_path.exists():
         raise RunFileError(f"{csv_path}: no such file")
@@ -126,7 +127,7 @@ def read_meta(json_path: Path) -> RunMeta:
     if doc.get("format") != RUN_FORMAT:
         raise RunFileError(f"{name}: key 'format' is {doc.get('format')!r}, expected {RUN_FORMAT!r}")
 
-    def triple(key, default=None):
+    def triple(key: str, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
         if key not in doc:
             if default is None:
                 raise RunFileError(f"{name}: missing key '{key}'")
@@ -137,7 +138,7 @@ def read_meta(json_path: Path) -> RunMeta:
             raise RunFileError(f"{name}: key '{key}' must be a list of three finite numbers, got {value!r}")
         return tuple(float(v) for v in value)
 
-    def number(key, value, positive=False):
+    def number(key: str, value: Any, positive: bool = False) -> float:
         if not _is_finite_number(value) or (positive and value <= 0):
             kind = "a positive number" if positive else "a finite number"
             raise RunFileError(f"{name}: key '{key}' must be {kind}, got {value!r}")
@@ -169,11 +170,11 @@ def read_meta(json_path: Path) -> RunMeta:
     )
 
 
-def _is_finite_number(value) -> bool:
+def _is_finite_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def _read_table(path: Path):
+def _read_table(path: Path) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     name = path.name
     try:
         text = path.read_text()
@@ -228,7 +229,7 @@ def _read_table(path: Path):
     return t, angles, table[:, 3:6].copy()
 
 
-def _read_table_fast(text: str):
+def _read_table_fast(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The common case, a clean file with every column filled, read by numpy.
 
     Anything unusual returns None, and the careful reader then finds and names it.

@@ -15,11 +15,13 @@ residual only when the misfit is significant (chi^2 above its 99 % point).
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
 from .dwell import (
     CalibrationInputError,
+    Dwell,
     DwellStatistics,
     MovingVariance,
     dwell_records,
@@ -44,7 +46,8 @@ def _triangular(p: np.ndarray) -> np.ndarray:
     return np.array([[kx, 0.0, 0.0], [ky * ax, ky, 0.0], [-kz * bx, kz * gy, kz]])
 
 
-def _model(p, means):
+def _model(p: np.ndarray,
+           means: np.ndarray) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """|A^-1 (W - W0)| - 1 per dwell, its Jacobian in p, and u = A^-T n (the gradient in W)."""
     A_inv = np.linalg.inv(_triangular(p))  # 3 x 3: cheaper than a triangular solve per call
     v = (means - p[6:9]) @ A_inv.T
@@ -58,9 +61,10 @@ def _model(p, means):
     return norm - 1.0, J, u
 
 
-def _projected_sigma(p, stats: DwellStatistics) -> np.ndarray:
+def _projected_sigma(p: np.ndarray, stats: DwellStatistics) -> np.ndarray:
     _, _, u = _model(p, stats.mean)
-    return np.sqrt(np.einsum("ki,kij,kj->k", u, stats.mean_cov, u))
+    sigma: np.ndarray = np.sqrt(np.einsum("ki,kij,kj->k", u, stats.mean_cov, u))
+    return sigma
 
 
 def _initial_guess(means: np.ndarray, nominal: Nominal) -> np.ndarray:
@@ -77,24 +81,23 @@ def _initial_guess(means: np.ndarray, nominal: Nominal) -> np.ndarray:
     return np.concatenate([nominal.K, np.zeros(3), nominal.W0])
 
 
-def _fit(stats: DwellStatistics, p0: np.ndarray):
+def _fit(stats: DwellStatistics, p0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Two weighted passes: weights from the starting point, then from the first solution."""
     p = p0
+    def fun(q: np.ndarray, sigma: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        return _model(q, stats.mean)[0] / sigma
+
+    def jac(q: np.ndarray, sigma: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        return _model(q, stats.mean)[1] / sigma[:, None]
+
     for _ in range(2):
         sigma = np.maximum(_projected_sigma(p, stats), 1e-12)
-
-        def fun(q):
-            return _model(q, stats.mean)[0] / sigma
-
-        def jac(q):
-            return _model(q, stats.mean)[1] / sigma[:, None]
-
-        p = least_squares(fun, p, jac=jac, method="lm", x_scale="jac").x
+        p = least_squares(fun, p, jac=jac, method="lm", x_scale="jac", args=(sigma,)).x
     r, J, _ = _model(p, stats.mean)
     return p, r / sigma, J / sigma[:, None]
 
 
-def _solve(stats: DwellStatistics, nominal: Nominal):
+def _solve(stats: DwellStatistics, nominal: Nominal) -> tuple[np.ndarray, np.ndarray, float, int]:
     p, rw, Jw = _fit(stats, _initial_guess(stats.mean, nominal))
     chi2 = float(rw @ rw)
     dof = len(rw) - len(p)
@@ -116,6 +119,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
     nominal = Nominal.from_meta(run.meta)
+    candidates: list[tuple[float | None, list[Dwell]]]
     if run.angles_rad is not None and detector != "signal":
         dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
         candidates = [(None, dwells)]
@@ -128,7 +132,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
         multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
         candidates = [(m, mv.dwells(m, min_samples, int(round(trim_s * rate)))) for m in multipliers]
 
-    best = None
+    best: tuple[float | None, list[Dwell], np.ndarray, np.ndarray, float, int] | None = None
     for multiplier, dwells in candidates:
         if len(dwells) < MIN_POSITIONS:
             continue
@@ -138,6 +142,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
             best = (multiplier, dwells, p, Jw, chi2, dof)
     if best is None:
         require_positions(max((d for _, d in candidates), key=len), MIN_POSITIONS, "scalar")
+    assert best is not None  # require_positions raised
     multiplier, dwells, p, Jw, chi2, dof = best
     # singular values of the column-normalised Jacobian: about 0.6 or more for a 12-position plan,
     # below 1e-5 when the gravity directions lie in one plane

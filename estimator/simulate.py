@@ -6,9 +6,12 @@ devices chunk by chunk. Nothing here reads the wall clock.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .model import ARCMIN, ARCSEC, MISALIGNMENT_NAMES, StandErrors, TriadParams, sensor_output, specific_force
 from .nominal import DEFAULT_NOMINAL, as_triple
@@ -54,7 +57,8 @@ class SimulationConfig:
 
     @property
     def lever_arm_m(self) -> np.ndarray:
-        return np.asarray(self.R_nominal_m) + self.truth.delta_R_m
+        arm: np.ndarray = np.asarray(self.R_nominal_m) + self.truth.delta_R_m
+        return arm
 
     def sample_times(self) -> np.ndarray:
         n = int(round(self.trajectory.duration_s * self.sample_rate_hz))
@@ -64,24 +68,25 @@ class SimulationConfig:
 class VirtualRig:
     """The stand, its angle sensors and the triad, evaluated at requested times."""
 
-    def __init__(self, config: SimulationConfig, rng: np.random.Generator):
+    def __init__(self, config: SimulationConfig, rng: np.random.Generator | None) -> None:
         self.config = config
         self.rng = rng
 
-    def angle_readings(self, t) -> np.ndarray:
+    def angle_readings(self, t: npt.ArrayLike) -> np.ndarray:
         """What the angle sensors report (rad, (n, 2)): delayed, offset, noisy, quantised."""
         c, imp = self.config, self.config.imperfections
         readings = c.trajectory.evaluate(np.asarray(t) - imp.angle_delay_s).angle.copy()
         # The servo follows the readings, so the law is in readings and true = reading + dlambda;
         # a delayed sensor shows an earlier true angle minus its offset.
         if imp.angle_noise_arcsec > 0:
+            assert self.rng is not None  # only specific_force() goes without one
             readings += self.rng.normal(0.0, imp.angle_noise_arcsec * ARCSEC, readings.shape)
         if imp.angle_quantum_arcsec > 0:
             q = imp.angle_quantum_arcsec * ARCSEC
             readings = np.round(readings / q) * q
         return readings
 
-    def specific_force(self, t) -> np.ndarray:
+    def specific_force(self, t: npt.ArrayLike) -> np.ndarray:
         c = self.config
         motion = c.trajectory.evaluate(np.asarray(t))
         s = c.truth.stand
@@ -90,13 +95,15 @@ class VirtualRig:
         return specific_force(l1, l2, motion.rate[:, 0], motion.rate[:, 1], motion.acc[:, 0], motion.acc[:, 1],
                               c.lever_arm_m, s.dpsi, s.dtheta, c.g)
 
-    def outputs(self, t) -> np.ndarray:
+    def outputs(self, t: npt.ArrayLike) -> np.ndarray:
         """The triad's outputs in mV, (n, 3)."""
         f = self.specific_force(t)
-        noise = self.rng.normal(0.0, 1.0, f.shape) * (self.config.imperfections.noise_mg * 1e-3) * self.config.truth.triad.K
+        noise_g = self.config.imperfections.noise_mg * 1e-3
+        assert self.rng is not None  # only specific_force() goes without one
+        noise = self.rng.normal(0.0, 1.0, f.shape) * noise_g * self.config.truth.triad.K
         return sensor_output(f, self.config.truth.triad, noise)
 
-    def sample(self, t):
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Readings and outputs at times t: what one acquisition chunk holds."""
         return self.angle_readings(t), self.outputs(t)
 
@@ -104,10 +111,11 @@ class VirtualRig:
         """The extra step: dpsi - dlambda2 as a level or quadrant reads it."""
         imp = self.config.imperfections
         truth = self.config.truth.stand.level_check
+        assert self.rng is not None  # only specific_force() goes without one
         measured = truth + self.rng.normal(0.0, imp.level_sigma_arcsec * ARCSEC)
         return LevelCheck(measured / ARCMIN, imp.level_sigma_arcsec / 60.0)
 
-    def meta(self, level: LevelCheck | None, extra: dict | None = None) -> RunMeta:
+    def meta(self, level: LevelCheck | None, extra: dict[str, Any] | None = None) -> RunMeta:
         c = self.config
         return RunMeta(R_nominal_mm=tuple(1e3 * x for x in c.R_nominal_m), K_nominal_mV_per_g=tuple(c.K_nominal),
                        W0_nominal_mV=tuple(c.W0_nominal), g_mps2=c.g, level_check=level, extra=extra or {})
@@ -134,16 +142,18 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
     return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples), config)
 
 
-def random_triad(rng: np.random.Generator, K_nominal=DEFAULT_NOMINAL.K, W0_nominal=DEFAULT_NOMINAL.W0,
-                 sigma=TABLE3_SIGMA) -> TriadParams:
+def random_triad(rng: np.random.Generator, K_nominal: Sequence[float] = DEFAULT_NOMINAL.K,
+                 W0_nominal: Sequence[float] = DEFAULT_NOMINAL.W0,
+                 sigma: Mapping[str, float] = TABLE3_SIGMA) -> TriadParams:
     K = np.asarray(K_nominal, float) * (1 + rng.normal(0, sigma["K_percent"] / 100, 3))
     W0 = np.asarray(W0_nominal, float) + rng.normal(0, sigma["W0_mg"] / 1000, 3) * np.asarray(K_nominal, float)
     angles = dict(zip(MISALIGNMENT_NAMES, rng.normal(0, np.radians(sigma["angle_deg"]), 6)))
     return TriadParams(K=K, W0=W0).with_misalignment(angles)
 
 
-def triad_from_deviations(dW0_mg, dK_percent, angles_arcmin: dict, K_nominal=DEFAULT_NOMINAL.K,
-                          W0_nominal=DEFAULT_NOMINAL.W0) -> TriadParams:
+def triad_from_deviations(dW0_mg: npt.ArrayLike, dK_percent: npt.ArrayLike, angles_arcmin: Mapping[str, float],
+                          K_nominal: Sequence[float] = DEFAULT_NOMINAL.K,
+                          W0_nominal: Sequence[float] = DEFAULT_NOMINAL.W0) -> TriadParams:
     K_nom = np.asarray(K_nominal, float)
     return TriadParams(K=K_nom * (1 + np.asarray(dK_percent) / 100),
                        W0=np.asarray(W0_nominal, float) + np.asarray(dW0_mg) / 1000 * K_nom,
@@ -151,12 +161,12 @@ def triad_from_deviations(dW0_mg, dK_percent, angles_arcmin: dict, K_nominal=DEF
 
 
 # Seed Table 4's module (both experiments use it).
-TABLE4_TRIAD = dict(dW0_mg=(10.0, 6.8, -6.0), dK_percent=(0.5, 1.0, -1.5),
+TABLE4_TRIAD: dict[str, Any] = dict(dW0_mg=(10.0, 6.8, -6.0), dK_percent=(0.5, 1.0, -1.5),
                     angles_arcmin={"alpha_x": -18, "alpha_y": 30, "beta_x": -24, "beta_z": -12,
                                    "gamma_y": 18, "gamma_z": -30})
 
 
-def _table4(dpsi, dtheta, dR_mm) -> SimulationConfig:
+def _table4(dpsi: float, dtheta: float, dR_mm: tuple[float, float, float]) -> SimulationConfig:
     truth = Truth(triad_from_deviations(**TABLE4_TRIAD),
                   StandErrors(dpsi=dpsi * ARCMIN, dtheta=dtheta * ARCMIN),
                   np.asarray(dR_mm, float) / 1e3)
@@ -197,7 +207,7 @@ def preset(name: str, rng: np.random.Generator) -> SimulationConfig:
     return PRESETS[name](rng)
 
 
-def with_overrides(config: SimulationConfig, **changes) -> SimulationConfig:
+def with_overrides(config: SimulationConfig, **changes: Any) -> SimulationConfig:
     """A copy with imperfection or top-level fields changed by name."""
     imperfection_fields = set(Imperfections.__dataclass_fields__)
     imp = {k: v for k, v in changes.items() if k in imperfection_fields}

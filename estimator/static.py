@@ -14,6 +14,8 @@ rest on all samples. Levelling errors are not observable here and bias the resul
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_dwells, require_positions
@@ -34,10 +36,12 @@ def _adds_rank(X: np.ndarray, column: np.ndarray) -> bool:
         return False
     scaled = np.column_stack([X, column])
     scaled = scaled / np.maximum(np.linalg.norm(scaled, axis=0), 1e-300)
-    return np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]
+    adds: bool = np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]
+    return adds
 
 
-def _fit_axis(f, y, counts, within_ss, axis, nonlinearity):
+def _fit_axis(f: np.ndarray, y: np.ndarray, counts: np.ndarray, within_ss: float, axis: int,
+              nonlinearity: bool) -> tuple[np.ndarray, np.ndarray, list[int], np.ndarray]:
     """Weighted LS of one axis; returns parameters, their covariance and the nonlinear columns used."""
     X = np.column_stack([f, np.ones(len(f))])
     used = []
@@ -60,7 +64,7 @@ def _fit_axis(f, y, counts, within_ss, axis, nonlinearity):
     return theta, cov, used, residual
 
 
-def _decompose(theta, cov, axis):
+def _decompose(theta: np.ndarray, cov: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
     """From (a_i, W0_i, c_i...) to (K_i, m_ij, W0_i, K_ij...): divide all but K_i and W0_i by K_i."""
     K = theta[axis]
     out = theta.copy()
@@ -75,7 +79,7 @@ def _decompose(theta, cov, axis):
 
 
 def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
-                     **detection) -> CalibrationResult:
+                     **detection: Any) -> CalibrationResult:
     """The standard method on a run with angle readings. detection: options of find_dwells."""
     if run.angles_rad is None:
         raise CalibrationInputError("the static method needs the stand's angle readings and this run has none; "
@@ -88,8 +92,8 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
 
     K, W0, sK, sW0 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     m, sm = np.eye(3), np.zeros((3, 3))
-    nl = [[None] * 3 for _ in range(3)]
-    snl = [[None] * 3 for _ in range(3)]
+    nl: list[list[float | None]] = [[None] * 3 for _ in range(3)]
+    snl: list[list[float | None]] = [[None] * 3 for _ in range(3)]
     rms = []
     for i in range(3):
         theta, cov, used, residual = _fit_axis(f, stats.mean[:, i], stats.count, stats.within_ss[i], i, nonlinearity)
@@ -103,7 +107,7 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
             nl[i][j], snl[i][j] = float(values[4 + k]), float(sig[4 + k])
         rms.append(float(np.sqrt(np.mean(residual**2)) / K[i] * 1e3))
 
-    def angles_of(matrix):
+    def angles_of(matrix: np.ndarray) -> dict[str, float]:
         return {n: float(ANGLE_IN_M[n][2] * matrix[ANGLE_IN_M[n][0], ANGLE_IN_M[n][1]] / ARCMIN)
                 for n in MISALIGNMENT_NAMES}
 

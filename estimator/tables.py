@@ -25,7 +25,7 @@ def _fmt(value: float | None, unit: str) -> str:
     return f"{value:.4f}" if unit.endswith("/g") or unit in ("mV", "counts") else f"{value:.2f}"
 
 
-def _deviation(name: str, value, sigma, nominal: Nominal | None) -> str:
+def _deviation(name: str, value: float | None, sigma: float | None, nominal: Nominal | None) -> str:
     """Deviation from nominal: dK in %, dW0 in mg, an angle (nominal 0) in arcmin."""
     if value is None or (nominal is None and name in SCALE_FACTORS + ("W0_x", "W0_y", "W0_z")):
         return ""
@@ -51,7 +51,7 @@ def _layout(rows: list[list[str]], right_from: int = 1) -> str:
     return "\n".join(lines)
 
 
-def _value_sigma(value, sigma, unit) -> str:
+def _value_sigma(value: float | None, sigma: float | None, unit: str) -> str:
     if value is None:
         return MISSING
     return _fmt(value, unit) + ("" if sigma is None else f" ± {_fmt(sigma, unit)}")
@@ -72,7 +72,7 @@ def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> s
     return head + "\n" + _layout(rows, right_from=1) + notes
 
 
-def _with_axis_angles(values: ParameterSet, flat: dict) -> dict:
+def _with_axis_angles(values: ParameterSet, flat: dict[str, float | None]) -> dict[str, float | None]:
     if any(k is None for k in values.K_mV_per_g):
         return flat
     return flat | {f"axes_{pair}": v for pair, v in inter_axis_angles_arcmin(values).items()}
@@ -113,9 +113,10 @@ def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: Ca
             other_frame = name in MISALIGNMENT_NAMES and scalar_frame[k] != scalar_frame[0]
             row.append(MISSING if v is None or base is None or other_frame else _fmt(v - base, unit))
         if truth is not None:
+            assert truth_flat is not None and truths is not None  # both set with truth
             row.append(_fmt(truth_flat.get(name), unit))
             for (_, f, s), t in zip(flats, truths):
                 v, sg, tv = f.get(name), s.get(name), t.get(name)
-                row.append(MISSING if None in (v, sg, tv) or sg == 0 else f"{(v - tv) / sg:+.2f}")
+                row.append(MISSING if v is None or sg is None or tv is None or sg == 0 else f"{(v - tv) / sg:+.2f}")
         rows.append(row)
     return _layout(rows, right_from=2)

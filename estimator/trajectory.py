@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from .model import DEG
 
@@ -27,12 +28,13 @@ class Motion:
 
 
 class Trajectory(Protocol):
-    duration_s: float
+    @property
+    def duration_s(self) -> float: ...
 
     def evaluate(self, t: np.ndarray) -> Motion: ...
 
 
-def smoothstep5(u):
+def smoothstep5(u: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quintic 0->1 with zero first and second derivatives at both ends; returns s, s', s''."""
     u = np.clip(u, 0.0, 1.0)
     s = u**3 * (10 - 15 * u + 6 * u**2)
@@ -61,7 +63,7 @@ class HarmonicLaw:
     def duration_s(self) -> float:
         return self.still_s + self.oscillation_s
 
-    def evaluate(self, t) -> Motion:
+    def evaluate(self, t: npt.ArrayLike) -> Motion:
         t = np.asarray(t, dtype=float)
         tau = t - self.still_s
         moving = tau > 0
@@ -86,11 +88,11 @@ class HarmonicLaw:
 # Gravity directions (the up direction in frame 2) of the static plans. Each takes
 # every axis through +g, -g and 0; the 12- and 24-position plans add directions
 # between the axes, which excite the cross-coupling terms K_ij.
-_FACES = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
-_EDGES_6 = [(1, 1, 0), (-1, 1, 0), (1, 0, 1), (-1, 0, -1), (0, 1, 1), (0, -1, 1)]
+_FACES: list[tuple[int, ...]] = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
+_EDGES_6: list[tuple[int, ...]] = [(1, 1, 0), (-1, 1, 0), (1, 0, 1), (-1, 0, -1), (0, 1, 1), (0, -1, 1)]
 
 
-def _edges(i, j):
+def _edges(i: int, j: int) -> list[tuple[int, ...]]:
     """The four directions halfway between axes i and j."""
     out = []
     for si in (1, -1):
@@ -102,16 +104,16 @@ def _edges(i, j):
 
 
 _EDGES_12 = _edges(0, 1) + _edges(0, 2) + _edges(1, 2)
-_CORNERS_6 = [(1, 1, 1), (-1, -1, -1), (1, -1, 1), (-1, 1, -1), (1, 1, -1), (-1, -1, 1)]
+_CORNERS_6: list[tuple[int, ...]] = [(1, 1, 1), (-1, -1, -1), (1, -1, 1), (-1, 1, -1), (1, 1, -1), (-1, -1, 1)]
 
-STATIC_PLANS = {
+STATIC_PLANS: dict[int, list[tuple[int, ...]]] = {
     6: _FACES,
     12: _FACES + _EDGES_6,
     24: _FACES + _EDGES_12 + _CORNERS_6,
 }
 
 
-def angles_for_up_direction(up, previous_lambda2=0.0):
+def angles_for_up_direction(up: npt.ArrayLike, previous_lambda2: float = 0.0) -> tuple[float, float]:
     """Stand angles (lambda1, lambda2) that put the unit vector `up` of frame 2 vertical.
 
     At rest, level, the up direction in frame 2 is (cos l1, sin l1 sin l2, sin l1 cos l2).
@@ -137,6 +139,7 @@ class StaticPlan:
     def standard(cls, n_positions: int = 12, dwell_s: float = 60.0, move_s: float = 6.0) -> StaticPlan:
         if n_positions not in STATIC_PLANS:
             raise ValueError(f"static plans have {sorted(STATIC_PLANS)} positions, not {n_positions}")
+        positions: list[tuple[float, float]]
         positions, lambda2 = [], 0.0
         for up in STATIC_PLANS[n_positions]:
             lambda1, lambda2 = angles_for_up_direction(up, lambda2)
@@ -155,7 +158,7 @@ class StaticPlan:
         period = self.dwell_s + self.move_s
         return [(k * period, k * period + self.dwell_s) for k in range(len(self.positions_rad))]
 
-    def evaluate(self, t) -> Motion:
+    def evaluate(self, t: npt.ArrayLike) -> Motion:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         p = np.asarray(self.positions_rad, dtype=float)
         period = self.dwell_s + self.move_s
@@ -176,18 +179,18 @@ class FunctionMotion:
     duration_s: float
     step_s: float = 1e-3
 
-    def _angles(self, t):
+    def _angles(self, t: np.ndarray) -> np.ndarray:
         a1, a2 = self.function(t)
         return np.stack(np.broadcast_arrays(np.asarray(a1, float), np.asarray(a2, float)), axis=-1)
 
-    def evaluate(self, t) -> Motion:
+    def evaluate(self, t: npt.ArrayLike) -> Motion:
         t = np.asarray(t, dtype=float)
         h = self.step_s
         before, now, after = self._angles(t - h), self._angles(t), self._angles(t + h)
         return Motion(t, now, (after - before) / (2 * h), (after - 2 * now + before) / h**2)
 
 
-def peak_rate_and_acceleration(trajectory: Trajectory, rate_hz: float = 200.0):
+def peak_rate_and_acceleration(trajectory: Trajectory, rate_hz: float = 200.0) -> tuple[float, float]:
     """Largest |rate| (rad/s) and |acceleration| (rad/s^2) of either axis."""
     t = np.arange(0.0, trajectory.duration_s, 1.0 / rate_hz)
     motion = trajectory.evaluate(t)

@@ -6,6 +6,9 @@ different frame conventions (or from other tools) can be compared on.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
+from typing import Any
+
 import numpy as np
 
 from .model import ARCMIN, MISALIGNMENT_NAMES, misalignment_matrix
@@ -14,7 +17,7 @@ from .results import ParameterSet
 PAIRS = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
-def parameter_set(K, W0, angles: dict) -> ParameterSet:
+def parameter_set(K: Iterable[Any], W0: Iterable[Any], angles: Mapping[str, float | None]) -> ParameterSet:
     """K, W0 and the named angles (arcmin); angles not given are null."""
     return ParameterSet(tuple(float(k) for k in K), tuple(float(w) for w in W0),
                         {n: angles.get(n) for n in MISALIGNMENT_NAMES})
@@ -41,7 +44,8 @@ def to_scalar_convention(values: ParameterSet) -> ParameterSet:
 
 def axis_sensitivities(values: ParameterSet) -> np.ndarray:
     """|row i of A|: output per g along each sensitive axis, the same in every frame."""
-    return np.linalg.norm(sensitivity_matrix(values), axis=1)
+    norms: np.ndarray = np.linalg.norm(sensitivity_matrix(values), axis=1)
+    return norms
 
 
 def inter_axis_angles_arcmin(values: ParameterSet) -> dict[str, float]:

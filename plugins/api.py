@@ -224,7 +224,7 @@ class DeviceContext:
     clock: Clock = field(default_factory=MonotonicClock)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng())
     instant: bool = False
-    shared: dict = field(default_factory=dict)  # e.g. one virtual rig for the simulated stand and module
+    shared: dict[str, Any] = field(default_factory=dict)  # e.g. one virtual rig for the simulated stand and module
 
 
 Device = Stand | AccelerometerModule | LevelInput

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import get_args
+from typing import Any, get_args
 
 from .api import (
     Device,
@@ -33,7 +33,7 @@ class DeviceKind:
     settings: Settings = field(default_factory=dict)
     plugin: str = ""
 
-    def create(self, context: DeviceContext, **overrides) -> Device:
+    def create(self, context: DeviceContext, **overrides: Any) -> Device:
         unknown = set(overrides) - set(self.settings)
         if unknown:
             raise SettingsError(f"{self.kind} '{self.name}' has no setting(s) {', '.join(sorted(unknown))}; "
@@ -44,11 +44,12 @@ class DeviceKind:
 class DeviceRegistry:
     """What `triadcal_register_devices(registry)` receives: a plugin adds each device it offers."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._kinds: dict[tuple[DeviceKindName, str], DeviceKind] = {}
         self.current_plugin = ""
 
-    def _add(self, kind: DeviceKindName, name: str, factory, description: str, settings: Settings | None) -> None:
+    def _add(self, kind: DeviceKindName, name: str, factory: StandFactory | ModuleFactory | LevelFactory,
+             description: str, settings: Settings | None) -> None:
         key = (kind, name)
         if key in self._kinds:
             raise ValueError(f"{kind} '{name}' is registered twice (by {self._kinds[key].plugin} "

@@ -19,7 +19,8 @@ def _forbidden_imports(package, forbidden):
 
 
 def test_estimator_imports_no_qt_no_plugin_and_no_app():
-    assert _forbidden_imports("triadcal.estimator", ["PySide6", "pyqtgraph", "shiboken6", "triadcal.plugins", "triadcal.app"]) == ""
+    forbidden = ["PySide6", "pyqtgraph", "shiboken6", "triadcal.plugins", "triadcal.app"]
+    assert _forbidden_imports("triadcal.estimator", forbidden) == ""
 
 
 def test_plugins_import_no_qt_and_no_app():

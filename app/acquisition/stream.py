@@ -4,7 +4,8 @@ Both devices stamp their blocks on the host's one time base (the DeviceContext c
 The stream moves them to run time (t - t0, t0 = the start of the profile), holds each
 accelerometer sample until angle readings bracket it, interpolates the angles to its
 time (app.acquisition.interpolate) and hands out `Chunk`s to its subscribers (the
-recording's caller, the live dynamic filter, the GUI's live buffer). Sequence gaps arrive as the blocks' `lost` counts and are totalled.
+recording's caller, the live dynamic filter, the GUI's live buffer). Sequence gaps arrive as the
+blocks' `lost` counts and are totalled.
 
 Samples before the first angle reading or after `end_s` have no angle to pair with
 and are counted in `unpaired`, never emitted.

@@ -49,7 +49,8 @@ def run(args) -> int:
         raise CliError(str(exc)) from None
     if not calibrations:
         raise CliError(f"no calibrations of module {args.serial!r}"
-                       + (f" by the {args.method} method" if args.method else "") + f" in {args.db or history_db_path()}")
+                       + (f" by the {args.method} method" if args.method else "")
+                       + f" in {args.db or history_db_path()}")
     known = parameter_names(calibrations)
     unknown = [n for n in args.param or [] if n not in known]
     if unknown:

@@ -79,7 +79,8 @@ def run(args) -> int:
     sim = result.run.meta.extra["simulated"]
     print(f"wrote {out / 'run.csv'}, {out / 'run.json'}, {out / 'truth.json'}: "
           f"{result.run.samples} samples, {result.run.duration_s:.1f} s at {config.sample_rate_hz:g} Hz; "
-          f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
+          f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, "
+          f"peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
           f"({time.perf_counter() - start:.2f} s)")
     return 0
 

@@ -173,7 +173,7 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 self.curves[name] = (centre, upper, lower)
         self.sigma_plot = self.plots["sigma (1-sigma, report units)"]
         self.sigma_plot.setLogMode(y=True)
-        for title, names in GROUPS.items():
+        for names in GROUPS.values():
             for name, colour in zip(names, _colours(len(names))):
                 self.sigma_curves[name] = self.sigma_plot.plot(pen=pg.mkPen(colour, width=1))
         self.regimes = RegimeMarks(list(self.plots.values()))

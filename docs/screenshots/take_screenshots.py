@@ -52,7 +52,7 @@ def shot(widget, name: str) -> None:
 def main() -> int:
     from triadcal.app.gui.app import build_main_window
 
-    app = QApplication.instance() or QApplication(sys.argv[:1])
+    QApplication.instance() or QApplication(sys.argv[:1])
     window = build_main_window("sim", instant=True, recording_root=Path(tempfile.mkdtemp(prefix="triadcal-shots-")))
     window.resize(1600, 1000)
     window.show()

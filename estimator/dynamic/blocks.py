@@ -24,8 +24,9 @@ neglected term is O(K_ij^2) ~ 1e-5 g. n(f_lin) is quadratic in the outputs, so o
 sum keeps the step's cost independent of the estimates:
 
     X = sum w_s C0_s (x) w_s (x) w_s,   w_s = W_s - W0_nom,     u -= sum_ij K_ij (G[:, :, i, j] P[:, i]),
-    G[a, b, i, j] = sum w_s C0_s[a, b] f_lin_i f_lin_j = N_ik N_jl Xc[a, b, k, l]   (Xc: X about W0_hat). B2 gives the velocity of O from the
-readings (rates from differences of readings) and the estimated lever arm,
+    G[a, b, i, j] = sum w_s C0_s[a, b] f_lin_i f_lin_j = N_ik N_jl Xc[a, b, k, l]   (Xc: X about W0_hat).
+
+B2 gives the velocity of O from the readings (rates from differences of readings) and the estimated lever arm,
 
     V_B2 = A C0 (w_reading x B R),   w_reading = (l2', cos(l2_r) l1', -sin(l2_r) l1'),
 
@@ -135,22 +136,25 @@ class Projection:
 
 def centred_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, dw0: np.ndarray) -> np.ndarray:
     """Xc = sum w_s C0_s (x) (w_s - dW0) (x) (w_s - dW0) from the sums about W0_nom."""
-    return (X - T[:, :, :, None] * dw0 - T[:, :, None, :] * dw0[:, None]
+    xc: np.ndarray = (X - T[:, :, :, None] * dw0 - T[:, :, None, :] * dw0[:, None]
             + S0[:, :, None, None] * (dw0[:, None] * dw0))
+    return xc
 
 
 def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) -> np.ndarray:
     # Matrix products, not einsum: einsum's path search costs more than the whole step.
     """G[a, b, i, j] = sum w_s C0_s[a, b] f_lin_i f_lin_j, g^2 s."""
-    return x.N @ centred_products(S0, T, X, x.dw0) @ x.N.T
+    g: np.ndarray = x.N @ centred_products(S0, T, X, x.dw0) @ x.N.T
+    return g
 
 
 def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarray | None = None) -> np.ndarray:
     """u = T : Q - S0 Q dW0 = sum w_s C0_s B f_hat_s: the step's integrated specific force, g s.
 
     With the nonlinearity block (x.kij set, X given) less sum w_s C0_s P n(f_lin_s)."""
-    u = np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
+    u: np.ndarray = np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
     if x.kij is not None:
+        assert X is not None  # the nonlinearity block comes with its sums
         u -= force_products(S0, T, X, x).reshape(3, 27) @ (x.P[:, :, None] * x.kij).reshape(27)
     return u
 
@@ -158,16 +162,20 @@ def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarr
 def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float, x: Projection, g: float,
                        X: np.ndarray | None = None) -> np.ndarray:
     """B1's velocity increment (m/s, H frame) of a step with data sums S0, T (and X, nonlinearity only)."""
-    return g * (x.A @ specific_force_sum(S0, T, x, X)) - np.array([g * duration, 0.0, 0.0])  # g_H = (-g, 0, 0)
+    dv: np.ndarray = (g * (x.A @ specific_force_sum(S0, T, x, X))
+                      - np.array([g * duration, 0.0, 0.0]))  # g_H = (-g, 0, 0)
+    return dv
 
 
-def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window_s: float):
+def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray,
+                  half_window_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Readings at times `at` and their rates from the difference of readings +-half_window_s away.
 
     Readings are interpolated linearly, so missing samples and any sample rate work.
     """
-    def interp(times, axis):
-        return np.interp(times, t, angles[:, axis])
+    def interp(times: np.ndarray, axis: int) -> np.ndarray:
+        r: np.ndarray = np.interp(times, t, angles[:, axis])
+        return r
 
     now = np.stack([interp(at, 0), interp(at, 1)], axis=-1)
     rate = np.stack([(interp(at + half_window_s, k) - interp(at - half_window_s, k)) / (2 * half_window_s)
@@ -177,7 +185,8 @@ def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window
 
 def b2_velocity(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> np.ndarray:
     """V of point O in H (m/s) from the readings and the estimated lever arm."""
-    return x.A @ (c0 @ cross3(w_reading, x.B @ x.lever))
+    v: np.ndarray = x.A @ (c0 @ cross3(w_reading, x.B @ x.lever))
+    return v
 
 
 def platter_rate_of_readings(angle_now: np.ndarray, rate: np.ndarray) -> np.ndarray:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from ..budget import MethodicalBudget, methodical_budget
 from ..model import ARCMIN, ARCSEC, DEG
@@ -78,7 +79,8 @@ class DynamicCalibrator:
                                        closed_loop=reference is None)
         self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
         # The live filter keeps the raw data for the refinement pass of result().
-        self._recorded: list | None = [] if (options.refine and reference is None) else None
+        self._recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
+            [] if (options.refine and reference is None) else None)
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.separable = meta.level_check is not None
         self.track = EstimateTrack(names)
@@ -101,7 +103,8 @@ class DynamicCalibrator:
         self._levels = (np.zeros(3), 0.0)
 
     # --- streaming -------------------------------------------------------------
-    def update(self, t_s, angles_rad, outputs) -> DynamicSnapshot | None:
+    def update(self, t_s: npt.ArrayLike, angles_rad: npt.ArrayLike,
+               outputs: npt.ArrayLike) -> DynamicSnapshot | None:
         t = np.asarray(t_s, dtype=float).reshape(-1)
         angles = np.asarray(angles_rad, dtype=float).reshape(-1, 2)
         outputs = np.asarray(outputs, dtype=float).reshape(-1, 3)
@@ -131,13 +134,15 @@ class DynamicCalibrator:
         self._trim()
         return self.snapshot()
 
-    def _step_time(self, k):
+    def _step_time(self, k: int | np.ndarray) -> float | np.ndarray:
         o = self.options
+        assert self._t_first is not None and self._step_hz is not None  # set by the warm-up
         return self._t_first + max(o.warmup_s, o.rate_half_window_s) + k / self._step_hz
 
     def _choose_step_rate(self) -> bool:
         """options.step_hz, or fewer steps if the warm-up's sample rate gives too few samples a step."""
         o = self.options
+        assert self._t_first is not None  # set by the first chunk
         first_step = self._t_first + max(o.warmup_s, o.rate_half_window_s)
         if self._t[-1] <= first_step:
             return False
@@ -170,7 +175,7 @@ class DynamicCalibrator:
     def _projection(self) -> Projection:
         return self._fixed_projection or Projection.at(self.filter.p, self.nominal)
 
-    def _b2_inputs(self, ends: np.ndarray):
+    def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # A reading at t shows the angle of t - tau: the angle at t is the reading at t + tau.
         at = self._t[ends] + self.options.angle_delay_s
         now, rate = reading_rates(self._t, self._angles, at, self.options.rate_half_window_s)
@@ -200,7 +205,8 @@ class DynamicCalibrator:
         """Variance of the specific-force noise per axis, g^2 (the mean over the axes), per step."""
         if self.options.noise_mg is not None:
             return np.full(len(output_var), (self.options.noise_mg * 1e-3) ** 2)
-        return np.mean(output_var / np.square(self.nominal.K), axis=1)
+        var: np.ndarray = np.mean(output_var / np.square(self.nominal.K), axis=1)
+        return var
 
     def _start(self, end: int) -> None:
         c0, w = self._b2_inputs(np.array([end]))
@@ -219,6 +225,7 @@ class DynamicCalibrator:
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
         a, stop = self._anchor, ends[-1] + 1
+        assert a is not None  # set by _start
         sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a,
                          quadratic=self.options.nonlinearity)
         ends = ends[:-1]
@@ -246,6 +253,7 @@ class DynamicCalibrator:
 
     def _trim(self) -> None:
         """Drop samples no future step needs: keep a rate window and the difference stencils."""
+        assert self._anchor is not None  # set by _start
         a = self._anchor
         keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s)) - 1
         keep_from = max(0, min(keep_from, a - 3))

@@ -63,6 +63,7 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     dP[SL_ANGLES] = signs * x.P[:, _ANGLE_ROWS].T[:, :, None] * x.m_inv[_ANGLE_COLS][:, None, :]
     dN[SL_ANGLES] = signs * x.m_inv[:, _ANGLE_ROWS].T[:, :, None] * x.N[_ANGLE_COLS][:, None, :]
     xc = centred_products(S0, T, X, x.dw0)
+    assert x.kij is not None  # only called with the nonlinearity block
     kp = x.P[:, :, None] * x.kij                                   # kp[b, i, j] = P_bi K_ij
     wt = x.N.T @ kp @ x.N                                          # Wt[b] = N^T kp[b] N
     dkp = dP[:, :, :, None] * x.kij
@@ -70,7 +71,7 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     # dXc = -T (x) dd - dd (x) T + S0 (dd (x) dW0 + dW0 (x) dd), contracted with Wt.
     sym = wt + wt.transpose(0, 2, 1)
     dxc_wt = (-(T.reshape(3, 9) @ sym.reshape(9, 3)) + S0 @ (sym @ x.dw0)) @ dd.T
-    cols = -(xc.reshape(3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
+    cols: np.ndarray = -(xc.reshape(3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
     g_prod = x.N @ xc @ x.N.T                                      # blocks.force_products
     cols[:, SL_KIJ] = -(g_prod * x.P[None, :, :, None]).sum(axis=1).reshape(3, 9)
     return cols
@@ -104,12 +105,13 @@ def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal,
     ndw = x.N @ x.dw0
     du[:, SL_ANGLES] = -_ANGLE_SIGNS * (U[:, _ANGLE_ROWS, _ANGLE_COLS] - sp[:, _ANGLE_ROWS] * ndw[_ANGLE_COLS])
     if x.kij is not None:
+        assert X is not None  # the nonlinearity block comes with its sums
         du += _nonlinear_columns(S0, T, X, x, nominal)
     phi[:, I_DLAMBDA2:] = g * (x.A @ du[:, I_DLAMBDA2:])
     return phi
 
 
-def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal):
+def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal) -> tuple[np.ndarray, np.ndarray]:
     """B1's velocity increment of step j at the estimate, and Phi_j.
 
     Phi_j is built from the NEXT step's sums, scaled to this step's length. Built from
@@ -126,7 +128,7 @@ def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal):
                               None if X is None else X[j + 1] * scale)
 
 
-def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection):
+def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> tuple[np.ndarray, np.ndarray]:
     """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, n_params)."""
     arm = x.B @ x.lever
     v = b2_velocity(c0, w_reading, x)

@@ -78,7 +78,7 @@ class ErrorStateFilter:
         if not self.closed_loop:
             return np.zeros(3)
         kf = self.kf
-        dv = kf.x[:3, 0].copy()
+        dv: np.ndarray = kf.x[:3, 0].copy()
         self.p -= kf.x[3:, 0]
         kf.x[:] = 0.0
         return dv
@@ -86,7 +86,8 @@ class ErrorStateFilter:
     @property
     def estimate(self) -> np.ndarray:
         """The parameter estimate, internal units."""
-        return np.asarray(self.p - self.kf.x[3:, 0])
+        p: np.ndarray = np.asarray(self.p - self.kf.x[3:, 0])
+        return p
 
     @property
     def sigma(self) -> np.ndarray:

@@ -90,7 +90,8 @@ class EstimateTrack:
         return self.t, list(self.names), self.values, self.sigma
 
     def last(self) -> tuple[float, Regime, Flat, Flat]:
-        """(t, regime, values, sigma) of the last step; values and sigma as flat-name dicts, None where not estimated."""
+        """(t, regime, values, sigma) of the last step; values and sigma as flat-name dicts,
+        None where not estimated."""
         return self._t[-1], self._regimes[-1], _flat(self.names, self._values[-1]), _flat(self.names, self._sigma[-1])
 
     def regime_spans(self) -> list[tuple[float, float, str]]:

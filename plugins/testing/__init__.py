@@ -25,11 +25,11 @@ import pytest
 pytest.register_assert_rewrite(*(f"{__name__}.{module}" for module in
                                  ("conformance", "harness", "level", "links", "module", "stand")))
 
-from .harness import Connection, collect, read_apart, read_until_error, wait_until
-from .instant import InstantLink
-from .level import LevelConformance
-from .module import ModuleConformance
-from .stand import StandConformance
+from .harness import Connection, collect, read_apart, read_until_error, wait_until  # noqa: E402
+from .instant import InstantLink  # noqa: E402
+from .level import LevelConformance  # noqa: E402
+from .module import ModuleConformance  # noqa: E402
+from .stand import StandConformance  # noqa: E402
 
 __all__ = ["Connection", "InstantLink", "LevelConformance", "ModuleConformance", "StandConformance", "collect",
            "read_apart", "read_until_error", "wait_until"]

@@ -13,7 +13,7 @@ from triadcal.plugins.api import StandLimits
 
 
 def _row(out: str, name: str) -> list[str]:
-    line = next(l for l in out.splitlines() if l.split() and l.split()[0] == name)
+    line = next(row for row in out.splitlines() if row.split() and row.split()[0] == name)
     return line.split()
 
 

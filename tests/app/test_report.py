@@ -88,13 +88,16 @@ def test_verdicts_follow_table2_and_the_coverage_factor(static_session):
     values = replace(sim.truth.values, misalignment_arcmin={**sim.truth.values.misalignment_arcmin, "beta_z": None})
     result = CalibrationResult("static", values, sigma, 100.0, 10)
     by_name = {v.name: v for v in verdicts(result, sim.run, requirement, 1.0, sim.truth)}
-    assert by_name["K_x"].status is RequirementStatus.PASS and by_name["K_y"].status is RequirementStatus.FAIL  # 0.01 % and 0.02 % vs 0.0116 %
+    # 0.01 % and 0.02 % vs 0.0116 %
+    assert by_name["K_x"].status is RequirementStatus.PASS and by_name["K_y"].status is RequirementStatus.FAIL
     assert by_name["W0_x"].sigma == pytest.approx(0.1) and by_name["W0_x"].status is RequirementStatus.PASS
-    assert by_name["alpha_x"].status is RequirementStatus.PASS and by_name["alpha_y"].status is RequirementStatus.NO_SIGMA
+    assert by_name["alpha_x"].status is RequirementStatus.PASS
+    assert by_name["alpha_y"].status is RequirementStatus.NO_SIGMA
     assert by_name["beta_z"].status == "not observable"
     assert by_name["W0_x"].error == pytest.approx(0.0)
     tight = {v.name: v for v in verdicts(result, sim.run, requirement, 3.0)}
-    assert tight["alpha_x"].status is RequirementStatus.FAIL and tight["W0_x"].status is RequirementStatus.PASS  # 9' > 4'; 0.3 mg < 0.58 mg
+    # 9' > 4'; 0.3 mg < 0.58 mg
+    assert tight["alpha_x"].status is RequirementStatus.FAIL and tight["W0_x"].status is RequirementStatus.PASS
 
 
 def test_table5_layout_and_differences(dynamic_session):

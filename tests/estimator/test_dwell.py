@@ -83,7 +83,8 @@ def test_too_few_positions_names_found_and_needed():
     run = simulate(with_overrides(preset("static-12", rng), trajectory=plan), rng).run
     dwells = find_dwells(run)
     assert len(dwells) == 6
-    with pytest.raises(CalibrationInputError, match=r"found 6 dwell position\(s\); the scalar method needs at least 10"):
+    needs_ten = r"found 6 dwell position\(s\); the scalar method needs at least 10"
+    with pytest.raises(CalibrationInputError, match=needs_ten):
         require_positions(dwells, 10, "scalar")
 
 

@@ -143,7 +143,8 @@ def test_sensor_model_misalignment_rows_and_nonlinearity_follow_seed_eq_1():
     m = misalignment_matrix(angles)
     np.testing.assert_allclose(m, [[1, -0.02, 0.04], [0.01, 1, 0.06], [0.03, 0.05, 1]])
     kij = np.arange(9.0).reshape(3, 3) * 1e-3
-    triad = TriadParams(K=[170.0, 172.0, 178.0], W0=[1500.0, 1490.0, 1510.0], nonlinearity=kij).with_misalignment(angles)
+    triad = TriadParams(K=[170.0, 172.0, 178.0], W0=[1500.0, 1490.0, 1510.0], nonlinearity=kij)
+    triad = triad.with_misalignment(angles)
     f = np.array([0.3, -0.5, 0.8])
     expected = [triad.K[i] * (m[i] @ f + f[i] * sum(kij[i, j] * f[j] for j in range(3))) + triad.W0[i]
                 for i in range(3)]

@@ -59,7 +59,8 @@ def _replace_line(path, index, line):
 
 
 @pytest.mark.parametrize("damage, message", [
-    (lambda p: _replace_line(p, 0, "t_s,lambda1_deg,lambda2_deg,wx_mV,wy_mV"), r"run\.csv: row 1 \(header\): missing column\(s\) wz_mV"),
+    (lambda p: _replace_line(p, 0, "t_s,lambda1_deg,lambda2_deg,wx_mV,wy_mV"),
+     r"run\.csv: row 1 \(header\): missing column\(s\) wz_mV"),
     (lambda p: _replace_line(p, 5, "0.04,1,2,3,abc,5"), r"run\.csv: row 6, column wy_mV: not a number: 'abc'"),
     (lambda p: _replace_line(p, 5, "0.01,1,2,3,4,5"), r"run\.csv: row 6, column t_s: time not strictly increasing"),
     (lambda p: _replace_line(p, 7, "0.06,1,2,nan,4,5"), r"run\.csv: row 8, column wx_mV: nan is not a finite number"),

@@ -65,7 +65,8 @@ def test_normalised_errors_over_20_seeds_are_honest():
 def test_noise_free_fit_is_exact_and_insensitive_to_levelling():
     from triadcal.estimator.model import StandErrors
     sim = static_run(1, noise_mg=0.0)
-    tilted = replace(sim.config, truth=replace(sim.config.truth, stand=StandErrors(dpsi=60 * ARCMIN, dtheta=-45 * ARCMIN)))
+    misleveled = StandErrors(dpsi=60 * ARCMIN, dtheta=-45 * ARCMIN)
+    tilted = replace(sim.config, truth=replace(sim.config.truth, stand=misleveled))
     for run in (sim.run, simulate(tilted, np.random.default_rng(1)).run):
         result = calibrate_scalar(run)
         truth = to_scalar_convention(sim.truth.values).flat()
@@ -107,7 +108,8 @@ def test_counts_run_scales_K_and_W0_and_keeps_the_angles():
 
 def test_six_positions_are_too_few():
     sim = static_run(4, trajectory=StaticPlan.standard(6, dwell_s=20.0))
-    with pytest.raises(CalibrationInputError, match=r"found 6 dwell position\(s\); the scalar method needs at least 10"):
+    needs_ten = r"found 6 dwell position\(s\); the scalar method needs at least 10"
+    with pytest.raises(CalibrationInputError, match=needs_ten):
         calibrate_scalar(sim.run)
 
 

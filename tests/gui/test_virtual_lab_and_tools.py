@@ -86,7 +86,8 @@ def test_plain_triadcal_and_gui_command_open_the_app(monkeypatch):
     from triadcal.app.cli import main
 
     calls = []
-    monkeypatch.setattr(triadcal.app.gui.app, "run_gui", lambda profile, instant=None: calls.append((profile, instant)) or 0)
+    monkeypatch.setattr(triadcal.app.gui.app, "run_gui",
+                        lambda profile, instant=None: calls.append((profile, instant)) or 0)
     assert main([]) == 0
     assert main(["gui", "--profile", "sim", "--instant"]) == 0
     assert calls == [("sim", None), ("sim", True)]

@@ -67,7 +67,8 @@ def test_limits_round_trip(limits):
     back = p.parse_limits(reply.fields)
     assert back.peak_rate_rad_s == pytest.approx(limits.peak_rate_rad_s)
     assert back.peak_acc_rad_s2 == pytest.approx(limits.peak_acc_rad_s2)
-    for a, b in zip((back.lambda1_range_rad, back.lambda2_range_rad), (limits.lambda1_range_rad, limits.lambda2_range_rad)):
+    ranges = zip((back.lambda1_range_rad, back.lambda2_range_rad), (limits.lambda1_range_rad, limits.lambda2_range_rad))
+    for a, b in ranges:
         assert (a is None) == (b is None) and (a is None or np.allclose(a, b))
 
 

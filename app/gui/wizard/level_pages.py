@@ -124,7 +124,8 @@ class ExtraStepPage(StepPage):
         self.value.setText(f"{reading.delta_psi_minus_delta_lambda2_arcmin:.2f}")
         self.sigma.setText(f"{reading.sigma_arcmin:.2f}")
         self.reading_label.setText(f"level reading {how}: dpsi - dlambda2 = "
-                                   f"{reading.delta_psi_minus_delta_lambda2_arcmin:.2f} ± {reading.sigma_arcmin:.2f} arcmin")
+                                   f"{reading.delta_psi_minus_delta_lambda2_arcmin:.2f} "
+                                   f"± {reading.sigma_arcmin:.2f} arcmin")
         self.controller.log.emit(self.reading_label.text())
         self.set_check("reading taken", True)
 

@@ -308,7 +308,7 @@ class ProceduresPage(StepPage):
             if limit is None and name not in comparison.seed.bound.names:
                 continue
 
-            def sigma(p):
+            def sigma(p, name=name):
                 value = p.bound.deviation_sigma(name) if name in p.bound.names else None
                 return "not observable" if value is None else f"{value:.3g}"
             fails = tuple(p is not None and p.ratios.get(name, 0.0) > 1.0 for p in plans)

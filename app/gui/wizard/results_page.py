@@ -21,4 +21,5 @@ class ResultsPage(StepPage):
         self.panel.show_results(c.session.results, c.settings.nominal, c.settings.requirement(), c.settings.known_dR_mm)
         verdicts = self.panel.verdicts
         self.set_check("all methods pass" if verdicts and all(verdicts.values()) else
-                       "some parameters miss the requirement: see the table (you may still save)", all(verdicts.values()))
+                       "some parameters miss the requirement: see the table (you may still save)",
+                       all(verdicts.values()))
