@@ -67,7 +67,7 @@ class MainWindow(QMainWindow):
         self.redraw_timer.timeout.connect(self.redraw)
         self.redraw_timer.start()
         self.resize(1500, 940)
-        self._layout_restored = self.memory.restore_window(self)
+        self.memory.restore_window(self)
 
     def _dock(self, title: str, widget) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -228,8 +228,8 @@ class MainWindow(QMainWindow):
             self.wizard = CalibrationWizard(self.controller, self)
             self.wizard.results_tab_requested.connect(self.show_results_tab)
             self.wizard_dock = self._dock("Calibration wizard", self.wizard)
-            # Where the last session left it, else beside Devices.
-            if not (self._layout_restored and self.restoreDockWidget(self.wizard_dock)):
+            # The saved layout again, now that it can place this dock too; else beside Devices.
+            if not self.memory.restore_window(self):
                 self.tabifyDockWidget(self.device_dock, self.wizard_dock)
         self.wizard_dock.show()
         self.wizard_dock.raise_()

@@ -73,7 +73,8 @@ def test_the_tools_menu_shows_the_history_of_the_sessions_module(qtbot, window, 
     path, _ = db
     window.controller.history_db = path
     window.controller.settings.serial = "SN-B"
-    entry = next(a for a in window.menuBar().actions()[0].menu().actions() if "history" in a.text())
+    tools = next(a.menu() for a in window.menuBar().actions() if a.text() == "&Tools")
+    entry = next(a for a in tools.actions() if "history" in a.text())
     entry.trigger()
     dialog = window.findChild(HistoryDialog)
     assert dialog.isVisible() and dialog.view.module_box.currentText() == "SN-B"
