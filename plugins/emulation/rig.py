@@ -85,11 +85,7 @@ class EmulatedStand:
             kind = "rate" if problems[0].startswith("peak rate") else \
                 "acc" if problems[0].startswith("peak acceleration") else "range"
             raise Rejected(kind, "; ".join(problems))
-        start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
-        begin = now
-        if np.max(np.abs(np.subtract(start, self.timeline.position(now)))) > 1e-9:  # not there yet: move first
-            begin = self.timeline.move_to(now, start, self.limits)
-        return self.timeline.run_profile(begin, profile, self.limits) - now
+        return self.timeline.start_profile(now, profile, self.limits) - now
 
     def stop(self, now: float) -> None:
         self.timeline.stop(now)

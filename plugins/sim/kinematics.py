@@ -86,6 +86,21 @@ class StandTimeline:
         self._append(_Segment(t_s, profile, (float(end[0]), float(end[1])), "profile"))
         return t_s + profile.duration_s
 
+    def start_profile(self, t_s: float, profile: Trajectory, limits: StandLimits) -> float:
+        """Move to the profile's first position (if not there yet), then run it; returns its end."""
+        check_profile(profile, limits)
+        start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
+        begin = t_s
+        if np.max(np.abs(np.subtract(start, self.position(t_s)))) > 1e-9:
+            begin = self.move_to(t_s, start, limits)
+        return self.run_profile(begin, profile, limits)
+
+    def follow(self, t_s: float, track: Trajectory) -> None:
+        """From t_s on, follow a track of set-points a host streams (cyclic synchronous position);
+        the drive, not the planner, watches its limits."""
+        first = track.evaluate(np.zeros(1)).angle[0]  # held only if the track ends, which it does not
+        self._append(_Segment(t_s, track, (float(first[0]), float(first[1])), "profile"))
+
     def stop(self, t_s: float) -> None:
         """Hold where the stand is at t_s (an emergency stop: the servo brakes at once)."""
         self._append(_Segment(t_s, None, self.position(t_s), "hold"))
@@ -123,4 +138,43 @@ class StandTimeline:
             angle[mask] = np.where(running[:, None], motion.angle, seg.hold_rad)
             rate[mask] = np.where(running[:, None], motion.rate, 0.0)
             acc[mask] = np.where(running[:, None], motion.acc, 0.0)
+        return Motion(t, angle, rate, acc)
+
+
+class SetpointTrack:
+    """The motion of drives that follow set-points streamed at a fixed period (CiA 402 cyclic
+    synchronous position): a C1 cubic through the set-points (rates from central differences,
+    accelerations linear between second differences), holding the last one beyond it.
+    A Trajectory whose end is open; set-points are appended while it is evaluated (thread-safe)."""
+
+    duration_s = float("inf")
+
+    def __init__(self, t0_s: float, period_s: float, first_rad):
+        self.t0_s, self.period_s = float(t0_s), float(period_s)
+        self._lock = threading.Lock()
+        self._points = [tuple(map(float, first_rad))]
+
+    def append(self, setpoint_rad) -> None:
+        """The set-point for t0_s + n * period_s, n the number appended so far."""
+        with self._lock:
+            self._points.append(tuple(map(float, setpoint_rad)))
+
+    def evaluate(self, t) -> Motion:
+        """Local time: t = 0 is t0_s (the timeline evaluates a segment from its start)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        with self._lock:
+            p = np.array(self._points)
+        h, n = self.period_s, len(p)
+        padded = np.vstack([p[:1], p, p[-1:]])
+        v = (padded[2:] - padded[:-2]) / (2 * h)  # rate at each set-point
+        a = (padded[2:] - 2 * padded[1:-1] + padded[:-2]) / h**2
+        x = np.clip(t / h, 0.0, n - 1)
+        i = np.minimum(x.astype(int), max(n - 2, 0))
+        j = np.minimum(i + 1, n - 1)
+        s = (x - i)[:, None]
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        angle = h00 * p[i] + h10 * h * v[i] + h01 * p[j] + h11 * h * v[j]
+        beyond = ((t / h) > n - 1)[:, None]
+        rate = np.where(beyond, 0.0, (1 - s) * v[i] + s * v[j])
+        acc = np.where(beyond, 0.0, (1 - s) * a[i] + s * a[j])
         return Motion(t, angle, rate, acc)
