@@ -12,7 +12,8 @@ from triadcal.plugins.api import StandLimits
 from .links import PortLink, PtyLink, TcpLink
 from .rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
 
-DEVICES = ("stand-serial", "stand-can", "module-serial")
+DEVICES = ("stand-serial", "stand-can", "stand-canopen", "module-serial")
+STANDS = {"stand-serial", "stand-can", "stand-canopen"}
 
 
 @dataclass
@@ -38,21 +39,26 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
     """Emulators for `devices` (names of DEVICES, at most one stand) on one rig, polled by a
     started EmulatorHost. Serial devices get a TcpLink (link "tcp", from `port`, 0: chosen
     by the OS), a PtyLink ("pty") or the next of `serial_ports` ("serial": (url, peer)
-    pairs); stand-can gets the bus `can_bus()` returns."""
+    pairs); stand-can and stand-canopen (its drives at nodes 0x21, 0x22) get the bus `can_bus()` returns."""
     unknown = set(devices) - set(DEVICES)
-    if unknown or len(set(devices)) != len(devices) or {"stand-serial", "stand-can"} <= set(devices):
+    if unknown or len(set(devices)) != len(devices) or len(STANDS & set(devices)) > 1:
         raise ValueError(f"devices must be distinct names of {', '.join(DEVICES)} with at most one stand, "
                          f"got {', '.join(devices)}")
     rig = EmulatedRig(config, rng, limits=limits, clock=clock)
     emulators, addresses, symlinks, ports = {}, {}, iter(pty_symlinks), iter(serial_ports)
     try:
         for device in devices:
-            if device == "stand-can":
-                from triadcal.plugins.stand_can.emulator import StandCanEmulator
+            if device in ("stand-can", "stand-canopen"):
                 if can_bus is None:
-                    raise ValueError("stand-can needs a CAN bus (can_bus)")
-                emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
-                addresses[device] = f"node 0x{can_node:02X}"
+                    raise ValueError(f"{device} needs a CAN bus (can_bus)")
+                if device == "stand-can":
+                    from triadcal.plugins.stand_can.emulator import StandCanEmulator
+                    emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
+                    addresses[device] = f"node 0x{can_node:02X}"
+                else:
+                    from triadcal.plugins.stand_canopen.emulator import StandCanopenEmulator
+                    emulators[device] = StandCanopenEmulator(rig, can_bus())
+                    addresses[device] = "nodes 0x21, 0x22"
                 continue
             if link == "serial":
                 url, peer = next(ports, (None, None))

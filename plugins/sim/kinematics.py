@@ -154,10 +154,13 @@ class SetpointTrack:
         self._lock = threading.Lock()
         self._points = [tuple(map(float, first_rad))]
 
-    def append(self, setpoint_rad) -> None:
-        """The set-point for t0_s + n * period_s, n the number appended so far."""
+    def append(self, index: int, setpoint_rad) -> None:
+        """The set-point for t0_s + index * period_s; the ones of skipped cycles lie on the line to it."""
+        point = np.array(setpoint_rad, dtype=float)
         with self._lock:
-            self._points.append(tuple(map(float, setpoint_rad)))
+            last, gap = np.array(self._points[-1]), index - (len(self._points) - 1)
+            for k in range(1, max(gap, 1) + 1):
+                self._points.append(tuple(last + (point - last) * k / max(gap, 1)))
 
     def evaluate(self, t) -> Motion:
         """Local time: t = 0 is t0_s (the timeline evaluates a segment from its start)."""

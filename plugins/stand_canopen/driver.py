@@ -4,8 +4,8 @@ python-can bus (docs/protocols/stand-canopen.md).
 open() reads each drive's identity, encoder resolution and limits by SDO, sets the SYNC
 period, the heartbeat and TPDO1 (0x6064 and 0x6041 on every SYNC), enables the drives in
 cyclic synchronous position mode and starts them with NMT. The host is the SYNC producer:
-a thread sends, each period of the context clock, both drives' set-points (RPDO1 0x607A)
-taken from the stand's commanded motion, then the SYNC; each drive's TPDO answers that
+a thread sends, each period of the context clock, both drives' set-points (RPDO1: 0x607A
+and the next SYNC's time as 0x1013) taken from the stand's commanded motion, then the SYNC; each drive's TPDO answers that
 SYNC, and the reading is stamped with the SYNC's time. Moves and profiles are planned on
 the simulator's planner (plugins.sim.kinematics.StandTimeline), so a move is the same
 quintic as on every other stand.
@@ -52,6 +52,7 @@ log = logging.getLogger(__name__)
 PLUGIN = "stand_canopen"
 SYNC_IDLE_S = 0.0005  # real seconds the SYNC thread sleeps between looks at the clock
 HEARTBEAT_MS = 100
+OPEN_SYNCS = 10  # open() returns once both drives answered this many SYNCs
 
 
 class CanopenStand(Stand):
@@ -77,6 +78,9 @@ class CanopenStand(Stand):
         self._half: list[dict] = [{}, {}]  # SYNC time -> counts, per axis, until both are in
         self._heard = [0.0, 0.0]  # real time of each drive's last heartbeat
         self._fault: str | None = None
+        self._quick_stopped = False
+        self._readings = 0
+        self._answered = threading.Event()  # OPEN_SYNCS readings arrived
         self._last_angles = (0.0, 0.0)
         self._running = threading.Event()
         self._thread: threading.Thread | None = None
@@ -116,15 +120,15 @@ class CanopenStand(Stand):
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         if problems := self.limits.position_violations(lambda1_rad, lambda2_rad):
             raise LimitError("; ".join(problems))
-        self._refuse_in_fault()
+        self._ready_to_move()
         self._timeline.move_to(self.clock.now(), (lambda1_rad, lambda2_rad), self.limits)
 
     def run_profile(self, profile: Trajectory) -> None:
-        self._refuse_in_fault()
         try:
             check_profile(profile, self.limits)
         except LimitError as exc:
             raise LimitError(f"{self.name}: {exc}") from None
+        self._ready_to_move()
         self._timeline.start_profile(self.clock.now(), profile, self.limits)
 
     def stop(self) -> None:
@@ -133,6 +137,7 @@ class CanopenStand(Stand):
             self._timeline.stop(self.clock.now())
         if self.network is not None:
             self._send_all(p.CW_QUICK_STOP, quiet=True)
+            self._quick_stopped = True
 
     def status(self) -> StandStatus:
         error = self._angles.error
@@ -153,7 +158,7 @@ class CanopenStand(Stand):
         self._send_all(p.CW_FAULT_RESET)
         for word in p.ENABLE_SEQUENCE:
             self._send_all(word)
-        self._fault = None
+        self._fault, self._quick_stopped = None, False
         self._angles.clear_error()
 
     # --- set-up ---
@@ -203,6 +208,9 @@ class CanopenStand(Stand):
         self._running.set()
         self._thread = threading.Thread(target=self._sync_loop, name=f"{self.name} SYNC", daemon=True)
         self._thread.start()
+        if not self._answered.wait(self.timeout_s + OPEN_SYNCS / self.sync_hz):
+            raise DeviceTimeout(f"{self.name}: the drives answer no SYNC with their TPDO1 (nodes "
+                                f"{self.nodes[0]}, {self.nodes[1]})")
 
     # --- the SYNC producer ---
 
@@ -220,7 +228,8 @@ class CanopenStand(Stand):
             try:
                 targets = self._timeline.position(next_t + period)
                 for drive, angle, counts in zip(self._drives, targets, self._counts):
-                    self.network.send_message(p.RPDO1 + drive.id, p.encode_rpdo(p.to_counts(angle, counts)))
+                    setpoint = p.Setpoint(p.to_counts(angle, counts), p.stamp_us(next_t + period))
+                    self.network.send_message(p.RPDO1 + drive.id, p.encode_rpdo(setpoint))
                 counter += 1
                 with self._lock:
                     for pending in self._pending:
@@ -277,34 +286,40 @@ class CanopenStand(Stand):
         angles = (float(p.to_rad(counts[0], self._counts[0])), float(p.to_rad(counts[1], self._counts[1])))
         self._last_angles = angles
         self._angles.append(t, angles, lost)
+        self._readings += 1
+        if self._readings >= OPEN_SYNCS:
+            self._answered.set()
 
     def _halt(self, error: DeviceError) -> None:
         """Both drives quick-stopped, the set-points held, the stream ended with the error."""
-        if self._fault is None:
+        first = self._fault is None
+        if first:
             self._fault = str(error)
             log.warning("%s", error)
         self._timeline.stop(self.clock.now())
-        self._send_all(p.CW_QUICK_STOP, quiet=True, by_pdo_thread=True)
         self._angles.fail(error)
+        if first:  # an SDO waits for the notifier's thread, which may be this one: from another
+            threading.Thread(target=self._send_all, args=(p.CW_QUICK_STOP, True), daemon=True).start()
 
-    def _send_all(self, controlword: int, quiet: bool = False, by_pdo_thread: bool = False) -> None:
-        """The controlword to both drives, by SDO (expedited; from the notifier's thread, unconfirmed)."""
+    def _send_all(self, controlword: int, quiet: bool = False) -> None:
+        """The controlword to both drives, by SDO; quiet: a failure is logged, not raised."""
         for drive in self._drives:
             try:
-                if by_pdo_thread:  # an SDO waits for the notifier: from within it, send the request only
-                    self.network.send_message(0x600 + drive.id, bytes([0x2B, 0x40, 0x60, 0x00])
-                                              + int(controlword).to_bytes(2, "little") + b"\0\0")
-                else:
-                    drive.sdo[p.OD_CONTROLWORD].raw = controlword
-            except (SdoError, can.CanError, OSError) as exc:
+                drive.sdo[p.OD_CONTROLWORD].raw = controlword
+            except (SdoError, can.CanError, OSError, AttributeError) as exc:  # AttributeError: closed meanwhile
                 if not quiet:
                     raise DeviceError(f"{self.name}: controlword 0x{controlword:04X} to node {drive.id} "
                                       f"failed: {exc}") from None
                 log.warning("%s: controlword 0x%04X to node %d failed: %s", self.name, controlword, drive.id, exc)
 
-    def _refuse_in_fault(self) -> None:
+    def _ready_to_move(self) -> None:
+        """Refuses in a fault; after a quick stop, enables the drives again where they hold."""
         if self._fault is not None:
             raise DeviceError(f"{self.name}: fault active ({self._fault}); clear it first")
+        if self._quick_stopped:
+            for word in p.ENABLE_SEQUENCE:
+                self._send_all(word)
+            self._quick_stopped = False
 
 
 def eds_path(setting: str) -> str:

@@ -3,10 +3,10 @@ bus, moving the shared EmulatedRig's stand.
 
 Each drive keeps its state machine (controlword 0x6040, statusword 0x6041) and, while
 operation is enabled in cyclic synchronous position mode, takes the target position of
-its RPDO1 as the set-point of the next SYNC; the pair's set-points become the rig's
-motion (plugins.sim.kinematics.SetpointTrack), so the module on the platter feels what
-the drives do. On every SYNC each drive answers with TPDO1: position actual value
-(encoder counts) and statusword. The SYNC counter keeps the drives on the host's grid.
+its RPDO1 as the set-point of the next SYNC, at the time stamp beside it (0x1013); the
+pair's set-points become the rig's motion (plugins.sim.kinematics.SetpointTrack), so the
+module on the platter feels what the drives do, on the host's own time base. On every
+SYNC each drive answers with TPDO1: position actual value (encoder counts) and statusword.
 
 Fault knobs, safe from any thread: `inject_emcy(axis, code)` (the drive faults and sends
 EMCY), `trip_limit_switch(axis)` (the digital input and the statusword's internal limit),
@@ -29,7 +29,6 @@ from . import protocol as p
 from .driver import eds_path
 
 COUNTS_PER_TURN = 2**20  # the generic EDS's encoder: 1048576 increments per turn
-GRID_SETTLE_SYNCS = 20  # SYNCs that find the host's grid before the drives follow set-points
 
 
 class _Drive:
@@ -39,7 +38,7 @@ class _Drive:
         self.node, self.axis = node, axis
         self.state = "switch on disabled"
         self.extra_bits = 0  # following error, internal limit
-        self.target = 0
+        self.setpoint: p.Setpoint | None = None  # the latest RPDO1
 
     def statusword(self) -> int:
         return p.STATUSWORDS[self.state] | self.extra_bits
@@ -90,7 +89,6 @@ class StandCanopenEmulator:
             node.nmt.state = "PRE-OPERATIONAL"  # boot-up
         self.network.subscribe(p.SYNC_ID, self._on_sync)
         self._track: SetpointTrack | None = None
-        self._grid: tuple[float, int, int] | None = None  # (time, counter, SYNCs since) of the host's grid
         self._pending_emcy: list[tuple[int, int]] = []
 
     # --- fault knobs ---
@@ -121,10 +119,10 @@ class StandCanopenEmulator:
             pending, self._pending_emcy = self._pending_emcy, []
         for axis, code in pending:
             drive = self.drives[axis]
-            drive.state = "fault"
             drive.node.sdo[p.OD_ERROR_CODE].raw = code
+            drive.node.emcy.send(code, 0x01)  # first, as a drive does: its statusword follows
+            drive.state = "fault"
             self._hold(now)
-            drive.node.emcy.send(code, 0x01)
 
     def close(self) -> None:
         for drive in self.drives:
@@ -147,56 +145,41 @@ class StandCanopenEmulator:
             drive.controlword(int.from_bytes(data[:2], "little"))
             if before == "operation enabled" and drive.state != before:
                 self._hold(self.rig.clock.now())
-        elif index == p.OD_TARGET_POSITION:
-            drive.target = int.from_bytes(data[:4], "little", signed=True)
 
     def _on_rpdo(self, drive: _Drive, data: bytes) -> None:
         try:
-            drive.target = p.decode_rpdo(data)
+            drive.setpoint = p.decode_rpdo(data)
         except ProtocolError:
             pass  # a drive ignores a PDO of the wrong length (and would send EMCY 0x8210)
 
     def _on_sync(self, cob_id: int, data: bytes, timestamp: float) -> None:
         try:
-            counter = p.sync_counter(data)
+            p.sync_counter(data)
         except ProtocolError:
             return
-        t = self._grid_time(counter)
-        enabled = all(d.state == "operation enabled" for d in self.drives)
-        if enabled and (self._track is not None or self._grid[2] >= GRID_SETTLE_SYNCS):
-            self._follow(t)
-        elif self._track is not None:
-            self._hold(t)
+        now = self.rig.clock.now()
+        setpoints = [d.setpoint for d in self.drives]
+        enabled = all(d.state == "operation enabled" for d in self.drives) and None not in setpoints
+        if enabled:  # this SYNC's time: the stamp of the next one's set-point, less one period
+            t_next = p.unwrap_stamp(setpoints[0].stamp_us, now)
+            t = t_next - self._period()
+            if self._track is None:
+                self._track = SetpointTrack(t, self._period(), self.rig.timeline.position(t))
+                self.rig.timeline.follow(t, self._track)
+            self._track.append(round((t_next - self._track.t0_s) / self._period()),
+                               [float(p.to_rad(s.target_counts, COUNTS_PER_TURN)) for s in setpoints])
+        else:
+            t = now
+            if self._track is not None:
+                self._hold(t)
         actual = self._position_counts(t)
         for drive, counts in zip(self.drives, actual):
             if drive.node.nmt.state == "OPERATIONAL":
                 self.network.send_message(p.TPDO1 + drive.node.id,
                                           p.encode_tpdo(p.DriveSample(counts, drive.statusword())))
 
-    def _grid_time(self, counter: int | None) -> float:
-        """The SYNC's time on the host's grid: one cycle period per count from the grid's origin,
-        the earliest arrival less its count of periods (the least delayed SYNC) until the drives
-        start following, fixed from then on."""
-        now = self.rig.clock.now()
-        if self._grid is None or counter is None:
-            self._grid = (now, counter or 0, 0)
-            return now
-        t0, last, since = self._grid
-        since += (counter - last) % 240 or 240
-        if self._track is None:
-            t0 = min(t0, now - since * self._period())
-        self._grid = (t0, counter, since)
-        return t0 + since * self._period()
-
     def _period(self) -> float:
-        return self.drives[0].node.sdo[p.OD_CYCLE_PERIOD].raw * 1e-6
-
-    def _follow(self, t: float) -> None:
-        """The drives' set-points: the next SYNC's targets join the track the rig follows."""
-        if self._track is None:
-            self._track = SetpointTrack(t, self._period(), self.rig.timeline.position(t))
-            self.rig.timeline.follow(t, self._track)
-        self._track.append([float(p.to_rad(d.target, COUNTS_PER_TURN)) for d in self.drives])
+        return int.from_bytes(self.drives[0].node.get_data(p.OD_CYCLE_PERIOD, 0)[:4], "little") * 1e-6
 
     def _hold(self, t: float) -> None:
         self._track = None

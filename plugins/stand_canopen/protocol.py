@@ -189,16 +189,33 @@ def encode_tpdo(sample: DriveSample) -> bytes:
     return struct.pack("<iH", sample.position_counts, sample.statusword & 0xFFFF)
 
 
-def decode_rpdo(data: bytes) -> int:
-    """RPDO1: target position (counts)."""
+@dataclass(frozen=True)
+class Setpoint:
+    """RPDO1, sent before each SYNC: the target position (counts) for the next SYNC and that
+    SYNC's time on the host's clock (0x1013 high resolution time stamp, us, wrapping at 2^32)."""
+    target_counts: int
+    stamp_us: int
+
+
+def decode_rpdo(data: bytes) -> Setpoint:
     data = bytes(data)
-    if len(data) != 4:
-        raise ProtocolError(f"RPDO1 has {len(data)} data bytes, expected 4 (0x607A i32)")
-    return struct.unpack("<i", data)[0]
+    if len(data) != 8:
+        raise ProtocolError(f"RPDO1 has {len(data)} data bytes, expected 8 (0x607A i32, 0x1013 u32)")
+    return Setpoint(*struct.unpack("<iI", data))
 
 
-def encode_rpdo(target_counts: int) -> bytes:
-    return struct.pack("<i", target_counts)
+def encode_rpdo(setpoint: Setpoint) -> bytes:
+    return struct.pack("<iI", setpoint.target_counts, setpoint.stamp_us % 2**32)
+
+
+def stamp_us(t_s: float) -> int:
+    return round(t_s * 1e6) % 2**32
+
+
+def unwrap_stamp(stamp: int, near_s: float) -> float:
+    """The time in s of a wrapping us stamp, the one nearest to near_s."""
+    delta = (stamp - stamp_us(near_s) + 2**31) % 2**32 - 2**31
+    return near_s + delta * 1e-6
 
 
 def encode_sync(counter: int) -> bytes:

@@ -132,3 +132,23 @@ def test_dynamic_procedure_with_the_can_stand_on_the_virtual_bus(tmp_path):
         module = plugins.registry.get("module", "module-serial").create(context, url=served.addresses["module-serial"])
         run = run_procedure(stand, module, config, clock, tmp_path / "can")
     assert_truth_recovered(run, config)
+
+
+def test_dynamic_procedure_with_the_canopen_stand_on_the_virtual_bus(tmp_path):
+    """Two CiA 402 drives (canopen LocalNodes) following the law in cyclic synchronous position
+    mode, 25 SYNCs a simulated second (625 a real one)."""
+    config = truth_config()
+    channel = f"triadcal-e2e-{uuid.uuid4().hex[:8]}"
+    clock = SimClock(TIME_SCALE)
+    plugins = load_plugins()
+    from triadcal.plugins.stand_can.driver import open_bus
+    with serve(["stand-canopen", "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
+               can_bus=lambda: open_bus("virtual", channel)) as served:
+        context = DeviceContext(clock=clock)
+        stand = plugins.registry.get("stand", "stand-canopen").create(context, interface="virtual", channel=channel,
+                                                                     sync_hz=25.0)
+        module = plugins.registry.get("module", "module-serial").create(context, url=served.addresses["module-serial"])
+        run = run_procedure(stand, module, config, clock, tmp_path / "canopen")
+    law = config.trajectory.evaluate(run.t - run.t[0]).angle
+    print("angles vs law (deg)", np.degrees(np.abs(run.angles_rad - law).max(axis=0)) if hasattr(run, "angles_rad") else "")
+    assert_truth_recovered(run, config)

@@ -18,6 +18,7 @@ from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.module_serial import plugin as module_serial
 from triadcal.plugins.stand_can import plugin as stand_can
 from triadcal.plugins.stand_can.driver import open_bus
+from triadcal.plugins.stand_canopen import plugin as stand_canopen
 from triadcal.plugins.stand_serial import plugin as stand_serial
 
 TIME_SCALE = 20.0
@@ -38,7 +39,10 @@ class Session:
         module_url = self.served.addresses["module-serial"]
         self.module = module_serial.create({**module_serial.SETTINGS, "url": module_url, "timeout_s": TIMEOUT_S},
                                            context)
-        if stand_kind == "stand-can":
+        if stand_kind == "stand-canopen":  # 10 SYNCs a second: 200 a real second at TIME_SCALE
+            self.stand = stand_canopen.create({**stand_canopen.SETTINGS, "interface": "virtual", "channel": can_channel,
+                                               "timeout_s": TIMEOUT_S, "sync_hz": 10.0}, context)
+        elif stand_kind == "stand-can":
             self.stand = stand_can.create({**stand_can.SETTINGS, "interface": "virtual", "channel": can_channel,
                                            "timeout_s": TIMEOUT_S}, context)
         else:
@@ -172,3 +176,43 @@ def test_a_can_stand_drive_fault(session):
     # fault state of the status ("stand fault: 0x02 following error"), whichever the runner sees first.
     assert re.search(r"fault:? 0x02 \(?following error", outcome.message), outcome.message
     assert_stopped_and_kept_incomplete(s, outcome)
+
+
+def assert_drives_stopped_and_kept_incomplete(s, outcome):
+    """Both drives out of operation (quick stop or fault), the rig holding, the recording kept."""
+    assert outcome.status == "fault"
+    states = [drive.state for drive in s.stand_emulator.drives]
+    assert all(state in ("quick stop active", "fault") for state in states), states
+    rig = s.served.rig
+    assert rig.stand.state(rig.clock.now()) == StandState.IDLE  # holding, no longer following set-points
+    recording = read_recording(outcome.recording)
+    assert not recording.complete and recording.status == "fault"
+    run = recording_to_run(recording)
+    assert FAULT_AT_S - 1.0 < run.t[-1] < PROFILE.duration_s - 2.0  # what came before the fault is kept
+
+
+def test_a_canopen_drive_sends_an_emcy(session):
+    s = session("stand-canopen")
+    outcome = s.run(lambda: s.stand_emulator.inject_emcy(1, 0x8611))
+    assert "stand-canopen: the lambda2 drive (node 34) sent EMCY 0x8611 following error (error register 0x01): " \
+           "both axes quick-stopped" in outcome.message, outcome.message
+    assert [d.state for d in s.stand_emulator.drives] == ["quick stop active", "fault"]
+    assert_drives_stopped_and_kept_incomplete(s, outcome)
+
+
+def test_a_canopen_drives_heartbeat_is_lost(session):
+    s = session("stand-canopen")
+    outcome = s.run(s.stand_emulator.disconnect)
+    assert re.search(r"stand-canopen: heartbeat of the lambda\d drive \(node 3[34]\) lost for more than 0.3 s", 
+                     outcome.message), outcome.message
+    recording = read_recording(outcome.recording)
+    assert not recording.complete and recording.status == "fault" and len(recording.angles) > 0
+
+
+@pytest.mark.parametrize("fault, reported", [("following_error", "following error (statusword 0x2237)"),
+                                             ("trip_limit_switch", "internal limit active (limit switch")])
+def test_a_canopen_drives_statusword_reports_a_problem(session, fault, reported):
+    s = session("stand-canopen")
+    outcome = s.run(lambda: getattr(s.stand_emulator, fault)(0))
+    assert f"stand-canopen: the lambda1 drive (node 33) reports {reported}" in outcome.message, outcome.message
+    assert_drives_stopped_and_kept_incomplete(s, outcome)

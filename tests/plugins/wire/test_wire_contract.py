@@ -6,6 +6,7 @@ import pytest
 
 import triadcal.plugins.module_serial.plugin
 import triadcal.plugins.stand_can.plugin
+import triadcal.plugins.stand_canopen.plugin
 import triadcal.plugins.stand_serial.plugin
 from triadcal.plugins.api import DeviceContext, DeviceTimeout
 from triadcal.plugins.emulation.rig import SimClock
@@ -15,6 +16,7 @@ from triadcal.plugins.stand_can.driver import open_bus
 from triadcal.plugins.testing import Connection, ModuleConformance, StandConformance
 
 PLUGINS = {"stand_serial": triadcal.plugins.stand_serial.plugin, "stand_can": triadcal.plugins.stand_can.plugin,
+           "stand_canopen": triadcal.plugins.stand_canopen.plugin,
            "module_serial": triadcal.plugins.module_serial.plugin}
 TIME_SCALE = 5.0  # simulated seconds per second
 TIMEOUT_S = 0.5  # the drivers' own (real) timeout
@@ -32,7 +34,7 @@ class Emulated:
         with serve([self.emulated], rig_config(), np.random.default_rng(0), link=self.link, clock=clock,
                    can_bus=lambda: open_bus("virtual", can_channel)) as served:
             context = DeviceContext(clock=clock)
-            where = {"interface": "virtual", "channel": can_channel} if self.emulated == "stand-can" \
+            where = {"interface": "virtual", "channel": can_channel} if self.emulated.startswith("stand-can") \
                 else {"url": served.addresses[self.emulated]}
             emulator = served.emulators[self.emulated]
             yield Connection(self.create(context, timeout_s=TIMEOUT_S, **where), context,
@@ -59,6 +61,13 @@ class TestStandCan(Emulated, StandConformance):
         return lambda: setattr(emulator, "mute", True)
 
 
+class TestStandCanopen(Emulated, StandConformance):
+    plugin_name, plugin, device_name, emulated = "stand_canopen", PLUGINS["stand_canopen"], "stand-canopen", \
+        "stand-canopen"
+    link_lost = DeviceTimeout  # drives whose link is gone fall silent: their heartbeat is lost
+    link_lost_match = "heartbeat of the lambda1 drive .* lost"
+
+
 class TestModuleSerialOverTcp(Emulated, ModuleConformance):
     plugin_name, plugin, device_name, emulated = "module_serial", PLUGINS["module_serial"], "module-serial", \
         "module-serial"
@@ -71,6 +80,6 @@ class TestModuleSerialOverPty(TestModuleSerialOverTcp):
 
 def test_the_kit_runs_on_every_wire_device_and_each_takes_a_timeout():
     registry = load_plugins(discover=False, extra=PLUGINS).registry
-    suites = [TestStandSerialOverTcp, TestStandCan, TestModuleSerialOverTcp]
+    suites = [TestStandSerialOverTcp, TestStandCan, TestStandCanopen, TestModuleSerialOverTcp]
     assert sorted((s.kind, s.device_name) for s in suites) == sorted((k.kind, k.name) for k in registry.all())
     assert all("timeout_s" in kind.settings for kind in registry.all())
