@@ -88,7 +88,6 @@ class StandTimeline:
 
     def start_profile(self, t_s: float, profile: Trajectory, limits: StandLimits) -> float:
         """Move to the profile's first position (if not there yet), then run it; returns its end."""
-        check_profile(profile, limits)
         start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
         begin = t_s
         if np.max(np.abs(np.subtract(start, self.position(t_s)))) > 1e-9:

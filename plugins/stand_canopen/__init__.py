@@ -1,1 +1,1 @@
-"""Built-in plugin `stand_canopen`: the two-axis stand of two CiA 402 drives on CANopen (docs/protocols/stand-canopen.md)."""
+"""Built-in plugin `stand_canopen`: two CiA 402 drives on CANopen (docs/protocols/stand-canopen.md)."""

@@ -5,9 +5,9 @@ open() reads each drive's identity, encoder resolution and limits by SDO, sets t
 period, the heartbeat and TPDO1 (0x6064 and 0x6041 on every SYNC), enables the drives in
 cyclic synchronous position mode and starts them with NMT. The host is the SYNC producer:
 a thread sends, each period of the context clock, both drives' set-points (RPDO1: 0x607A
-and the next SYNC's time as 0x1013) taken from the stand's commanded motion, then the SYNC; each drive's TPDO answers that
-SYNC, and the reading is stamped with the SYNC's time. Moves and profiles are planned on
-the simulator's planner (plugins.sim.kinematics.StandTimeline), so a move is the same
+and the next SYNC's time as 0x1013) taken from the stand's commanded motion, then the
+SYNC; each drive's TPDO answers that SYNC, and the reading is stamped with the SYNC's time.
+Moves and profiles are planned on the simulator's planner (plugins.sim.kinematics.StandTimeline), so a move is the same
 quintic as on every other stand.
 
 A lost heartbeat, an EMCY, a statusword with a fault, a following error or an internal
@@ -42,7 +42,7 @@ from triadcal.plugins.api import (
     StandState,
     StandStatus,
 )
-from triadcal.plugins.sim.kinematics import StandTimeline, check_profile
+from triadcal.plugins.sim.kinematics import StandTimeline
 from triadcal.plugins.wire import StreamBuffer
 
 from . import protocol as p
@@ -124,10 +124,8 @@ class CanopenStand(Stand):
         self._timeline.move_to(self.clock.now(), (lambda1_rad, lambda2_rad), self.limits)
 
     def run_profile(self, profile: Trajectory) -> None:
-        try:
-            check_profile(profile, self.limits)
-        except LimitError as exc:
-            raise LimitError(f"{self.name}: {exc}") from None
+        if problems := self.limits.violations(profile):
+            raise LimitError(f"{self.name}: the stand cannot run this profile: {'; '.join(problems)}")
         self._ready_to_move()
         self._timeline.start_profile(self.clock.now(), profile, self.limits)
 

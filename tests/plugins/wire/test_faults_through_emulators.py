@@ -203,7 +203,7 @@ def test_a_canopen_drive_sends_an_emcy(session):
 def test_a_canopen_drives_heartbeat_is_lost(session):
     s = session("stand-canopen")
     outcome = s.run(s.stand_emulator.disconnect)
-    assert re.search(r"stand-canopen: heartbeat of the lambda\d drive \(node 3[34]\) lost for more than 0.3 s", 
+    assert re.search(r"stand-canopen: heartbeat of the lambda\d drive \(node 3[34]\) lost for more than 0.3 s",
                      outcome.message), outcome.message
     recording = read_recording(outcome.recording)
     assert not recording.complete and recording.status == "fault" and len(recording.angles) > 0
