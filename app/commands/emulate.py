@@ -22,11 +22,11 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.plugins.api import StandLimits
 from triadcal.plugins.emulation.rig import DEFAULT_LIMITS, SimClock
-from triadcal.plugins.emulation.serve import DEVICES, serve
+from triadcal.plugins.emulation.serve import DEVICES, STANDS, serve
 
 
 def register(sub) -> None:
-    p = sub.add_parser("emulate", help="serve emulated devices (stand-serial, stand-can, module-serial)",
+    p = sub.add_parser("emulate", help="serve emulated devices (stand-serial, stand-can, stand-canopen, module-serial)",
                        description="Serve wire-protocol emulators backed by the simulator, on a pty or a TCP "
                                    "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
     p.add_argument("devices", nargs="+", choices=DEVICES, metavar="DEVICE",
@@ -51,7 +51,7 @@ def register(sub) -> None:
     p.add_argument("--lambda1-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
     p.add_argument("--lambda2-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
     p.add_argument("--can-interface", default="udp_multicast",
-                   help="python-can interface for stand-can (default udp_multicast; virtual is in-process only)")
+                   help="python-can interface of the CAN stands (default udp_multicast; virtual is in-process only)")
     p.add_argument("--can-channel", default="239.74.163.2")
     p.add_argument("--can-node", type=int, default=0x10)
     p.add_argument("--serve-s", type=float, help="stop after this many seconds (default: until interrupted)")
@@ -64,7 +64,7 @@ def run(args) -> int:
     from triadcal.plugins.api import DeviceError
     from triadcal.plugins.stand_can.driver import open_bus
 
-    if len(set(args.devices)) != len(args.devices) or {"stand-serial", "stand-can"} <= set(args.devices):
+    if len(set(args.devices)) != len(args.devices) or len(STANDS & set(args.devices)) > 1:
         raise CliError("name each device once, and at most one stand")
     if args.time_scale <= 0 or args.rate_hz <= 0 or args.peak_rate_deg_s <= 0 or args.peak_acc_deg_s2 <= 0:
         raise CliError("--time-scale, --rate-hz, --peak-rate-deg-s and --peak-acc-deg-s2 must be positive")
