@@ -120,18 +120,27 @@ def test_dynamic_procedure_over_ptys_with_the_emulator_in_its_own_process(emulat
     assert_truth_recovered(run, config)
 
 
-def test_dynamic_procedure_with_the_can_stand_on_the_virtual_bus(tmp_path):
-    config = truth_config()
+def run_on_the_virtual_bus(stand_kind, config, time_scale, directory, **stand_settings):
+    """The procedure with a CAN stand's emulator on a virtual bus and the serial module over
+    TCP; the run, the recording's raw angle readings and the rig's motion at their stamps."""
     channel = f"triadcal-e2e-{uuid.uuid4().hex[:8]}"
-    clock = SimClock(TIME_SCALE)
+    clock = SimClock(time_scale)
     plugins = load_plugins()
     from triadcal.plugins.stand_can.driver import open_bus
-    with serve(["stand-can", "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
+    with serve([stand_kind, "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
                can_bus=lambda: open_bus("virtual", channel)) as served:
         context = DeviceContext(clock=clock)
-        stand = plugins.registry.get("stand", "stand-can").create(context, interface="virtual", channel=channel)
+        stand = plugins.registry.get("stand", stand_kind).create(context, interface="virtual", channel=channel,
+                                                                **stand_settings)
         module = plugins.registry.get("module", "module-serial").create(context, url=served.addresses["module-serial"])
-        run = run_procedure(stand, module, config, clock, tmp_path / "can")
+        run = run_procedure(stand, module, config, clock, directory)
+        angles = read_recording(directory).angles
+        return run, angles, served.rig.timeline.evaluate(angles[:, 0]).angle
+
+
+def test_dynamic_procedure_with_the_can_stand_on_the_virtual_bus(tmp_path):
+    config = truth_config()
+    run, _, _ = run_on_the_virtual_bus("stand-can", config, TIME_SCALE, tmp_path / "can")
     assert_truth_recovered(run, config)
 
 
@@ -140,19 +149,8 @@ def test_dynamic_procedure_with_the_canopen_stand_on_the_virtual_bus(tmp_path):
     mode; the host's SYNCs at 25 Hz of simulated time, CANOPEN_TIME_SCALE times real time
     (125 a real second: what a loaded 2-core machine keeps up with in Python)."""
     config = truth_config()
-    channel = f"triadcal-e2e-{uuid.uuid4().hex[:8]}"
-    clock = SimClock(CANOPEN_TIME_SCALE)
-    plugins = load_plugins()
-    from triadcal.plugins.stand_can.driver import open_bus
-    with serve(["stand-canopen", "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
-               can_bus=lambda: open_bus("virtual", channel)) as served:
-        context = DeviceContext(clock=clock)
-        stand = plugins.registry.get("stand", "stand-canopen").create(context, interface="virtual", channel=channel,
-                                                                     sync_hz=25.0)
-        module = plugins.registry.get("module", "module-serial").create(context, url=served.addresses["module-serial"])
-        run = run_procedure(stand, module, config, clock, tmp_path / "canopen")
-        # Each reading (stamped with its SYNC) is where the drives were, the motion the module felt.
-        angles = read_recording(tmp_path / "canopen").angles
-        truth = served.rig.timeline.evaluate(angles[:, 0]).angle
+    run, angles, truth = run_on_the_virtual_bus("stand-canopen", config, CANOPEN_TIME_SCALE, tmp_path / "canopen",
+                                                sync_hz=25.0)
+    # Each reading (stamped with its SYNC) is where the drives were, the motion the module felt.
     assert np.abs(angles[:, 1:3] - truth).max() < 0.001 * DEG
     assert np.ptp(run.angles_rad[:, 0]) > 0.9 * 2 * config.trajectory.A1_rad  # the law's swing was run
