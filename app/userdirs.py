@@ -15,9 +15,17 @@ def _home() -> Path | None:
     return Path(home).expanduser() if home else None
 
 
+def data_dir() -> Path:
+    return _home() or platformdirs.user_data_path(APP, appauthor=False)
+
+
 def history_db_path() -> Path:
-    home = _home()
-    return (home or platformdirs.user_data_path(APP, appauthor=False)) / "history.sqlite"
+    return data_dir() / "history.sqlite"
+
+
+def offline_queue_dir() -> Path:
+    """Calibrations saved while the history's server was unreachable, one SQLite file per server."""
+    return data_dir() / "offline-queue"
 
 
 def recordings_dir() -> Path:

@@ -35,6 +35,17 @@ UNITS = {"K_mV_per_g": "mV/g", "W0_mV": "mV", "misalignment_arcmin": "arcmin",
 NONLINEAR_ITERATIONS = 4
 
 
+def parse_date_utc(text: str) -> datetime:
+    """A record's date: ISO 8601 with a UTC offset of zero (`2026-12-13T20:00:05Z`); ValueError otherwise."""
+    try:
+        date = datetime.fromisoformat(text)
+    except (TypeError, ValueError):
+        date = None
+    if date is None or date.utcoffset() is None or date.utcoffset().total_seconds() != 0:
+        raise ValueError(f"{text!r} is not an ISO 8601 UTC date such as 2026-12-13T20:00:05Z")
+    return date.astimezone(timezone.utc)
+
+
 def software_version() -> str:
     try:
         return version("triadcal")
@@ -161,6 +172,10 @@ class CalibrationFile:
         for key in ("serial", "operator", "stand", "date_utc"):
             if not isinstance(block.get(key), str):
                 raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
+        try:
+            parse_date_utc(block["date_utc"])
+        except ValueError as exc:
+            raise ResultFileError(f"{where}: key 'calibration.date_utc' is {exc}") from None
         software = block.get("software") if isinstance(block.get("software"), dict) else {}
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),

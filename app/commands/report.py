@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from triadcal.app.cli import CliError
-from triadcal.app.commands.history import add_db_option
+from triadcal.app.commands.history import add_db_options
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
@@ -39,14 +39,14 @@ def register(sub) -> None:
                    help="also write the module's calibration file (needs --serial) and store it in the history")
     c.add_argument("--calibrate-with", choices=PREFERENCE,
                    help="the result the calibration file holds (default: dynamic, else static, else scalar)")
-    add_db_option(c)
+    add_db_options(c)
     c.add_argument("--no-history", action="store_true", help="do not store the calibration in the history")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from triadcal.app.history import HistoryError, HistoryStore
-    from triadcal.app.userdirs import history_db_path
+    from triadcal.app.history import HistoryError
+    from triadcal.app.history.offline import save_calibration
     from triadcal.app.report import build_report
 
     data = read_run(args.run)
@@ -75,9 +75,7 @@ def run(args) -> int:
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
         if not args.no_history:
             try:
-                with HistoryStore(args.db or history_db_path()) as store:
-                    number = store.add(cal, report_file=str(out.resolve()))
-                    print(f"stored as calibration {number} in {store.path}")
+                save_calibration(cal, args.db, station=args.station, report_file=str(out.resolve()), run_file=args.run)
             except HistoryError as exc:
                 raise CliError(str(exc)) from None
     return 0

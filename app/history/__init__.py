@@ -1,4 +1,7 @@
-"""The local history of calibrations: every calibration file stored in SQLite, per module."""
-from .store import HistoryError, HistoryStore, StoredCalibration
+"""The history of calibrations, per module: SQLite by default, PostgreSQL shared by a lab."""
+from .errors import HistoryError, ServerUnreachable
+from .store import HistoryStore, Record, Stored, StoredCalibration
+from .target import Target, parse_target, station_name
 
-__all__ = ["HistoryError", "HistoryStore", "StoredCalibration"]
+__all__ = ["HistoryError", "HistoryStore", "Record", "ServerUnreachable", "Stored", "StoredCalibration", "Target",
+           "parse_target", "station_name"]

@@ -54,10 +54,11 @@ _FORMATS = {"mV/g": ".3f", "mV": ".3f", "arcmin": ".2f", "mm": ".2f"}
 
 def listing_text(serial: str, calibrations: list[StoredCalibration]) -> str:
     lines = [f"module {serial}: {len(calibrations)} calibration(s)",
-             f"{'id':>4}  {'date (UTC)':<20}  {'method':<8}  {'operator':<16}  {'stand':<12}  {'software':<9}  duration"]
+             f"{'id':>4}  {'date (UTC)':<20}  {'method':<8}  {'operator':<16}  {'stand':<12}  {'station':<12}  "
+             f"{'software':<9}  duration"]
     for c in calibrations:
         lines.append(f"{c.id:>4}  {c.date_utc:<20}  {c.method:<8}  {c.operator[:16]:<16}  {c.stand[:12]:<12}  "
-                     f"{c.software_version[:9]:<9}  {c.duration_s:.0f} s")
+                     f"{(c.station or '-')[:12]:<12}  {c.software_version[:9]:<9}  {c.duration_s:.0f} s")
     return "\n".join(lines)
 
 

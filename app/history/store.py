@@ -1,20 +1,36 @@
-"""The history database: store calibration files, list a module's calibrations, drift."""
+"""The history database: store calibration files, list a module's calibrations, copy records.
+
+One API over SQLite and PostgreSQL (SQLAlchemy Core). Opening brings the schema up to
+date (migrate.py). A calibration file is stored once, however often it is added: its
+content hash is unique.
+"""
 from __future__ import annotations
 
-import json
-import sqlite3
 from dataclasses import dataclass
-from datetime import datetime, timezone
-from pathlib import Path
+from datetime import datetime
 
-from triadcal.estimator.calfile import CalibrationFile
+from sqlalchemy import delete, func, select
+from sqlalchemy.dialects.postgresql import insert as postgresql_insert
+from sqlalchemy.dialects.sqlite import insert as sqlite_insert
+from sqlalchemy.engine import Connection
+from sqlalchemy.exc import SQLAlchemyError
+
+from triadcal.estimator.calfile import CalibrationFile, parse_date_utc
 from triadcal.estimator.results import unit_of
 
-from .migrations import LATEST_VERSION, MIGRATIONS
+from .backup import backup_path, refresh_backup
+from .engine import BUSY_TIMEOUT_S, history_engine
+from .errors import HistoryError, translate
+from .fingerprint import document_sha256
+from .migrate import current_revision, migrate
+from .schema import calibrations, modules, parameters
+from .target import Target, as_target, station_name
 
-
-class HistoryError(ValueError):
-    """A history database that cannot be used; the message names the file."""
+# A transaction that meets another station's lock waits BUSY_TIMEOUT_S (SQLite's busy
+# handler), then is retried; after this many attempts the user is told.
+LOCK_ATTEMPTS = 3
+LISTED = ("id", "serial", "date_utc", "method", "operator", "stand", "software_version", "duration_s", "samples",
+          "run_file", "report_file", "station", "run_sha256", "content_sha256")
 
 
 @dataclass(frozen=True)
@@ -30,36 +46,55 @@ class StoredCalibration:
     samples: int
     run_file: str | None
     report_file: str | None
+    station: str | None
+    run_sha256: str | None
+    content_sha256: str | None
     values: dict[str, float | None]
     sigmas: dict[str, float | None]
 
     @property
     def date(self) -> datetime:
-        return datetime.fromisoformat(self.date_utc).astimezone(timezone.utc)
+        return parse_date_utc(self.date_utc)
+
+
+@dataclass(frozen=True)
+class Stored:
+    id: int
+    new: bool  # False: the same calibration file was already there, under this id
+
+
+@dataclass(frozen=True)
+class Record:
+    """A calibration as its rows, to copy it from one database into another without loss."""
+
+    module: dict
+    calibration: dict  # every column but the id
+    parameters: list[dict]  # every column but the calibration's id
 
 
 class HistoryStore:
-    """One SQLite file; opening it brings its schema up to date."""
+    """One history database (a SQLite file or a PostgreSQL URL); see target.parse_target."""
 
-    def __init__(self, path):
-        self.path = Path(path)
+    def __init__(self, target: Target | str | None = None, *, station: str | None = None):
+        self.target = as_target(target)
+        self.station = station_name(station)
+        self._backup = None if self.target.is_server else backup_path(self.target.path)
+        self._engine = history_engine(self.target)
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._db = sqlite3.connect(self.path)
-        except (OSError, sqlite3.Error) as exc:
-            raise HistoryError(f"{self.path}: cannot open the history database ({exc})") from None
-        try:
-            self._db.execute("PRAGMA foreign_keys = ON")
-            self._migrate()
-        except sqlite3.DatabaseError as exc:
-            self._db.close()
-            raise HistoryError(f"{self.path}: not a triadcal history database ({exc})") from None
+            migrate(self._engine, self.target, self._backup)
+            if self._backup is not None:
+                refresh_backup(self._engine, self.target.path)
+            self._connection = self._engine.connect()
+        except SQLAlchemyError as exc:
+            self._engine.dispose()
+            raise self._translate(exc) from None
         except HistoryError:
-            self._db.close()
+            self._engine.dispose()
             raise
 
     def close(self) -> None:
-        self._db.close()
+        self._connection.close()
+        self._engine.dispose()
 
     def __enter__(self) -> "HistoryStore":
         return self
@@ -67,72 +102,131 @@ class HistoryStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def schema_version(self) -> int:
-        return self._db.execute("SELECT MAX(version) FROM schema_version").fetchone()[0] or 0
+    def _translate(self, exc: SQLAlchemyError) -> HistoryError:
+        return translate(exc, self.target, locked_for_s=BUSY_TIMEOUT_S * LOCK_ATTEMPTS, backup=self._backup)
 
-    def _migrate(self) -> None:
-        with self._db:
-            self._db.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER PRIMARY KEY, "
-                             "description TEXT NOT NULL, applied_utc TEXT NOT NULL)")
-        current = self.schema_version()
-        if current > LATEST_VERSION:
-            raise HistoryError(f"{self.path}: schema version {current} is newer than this triadcal "
-                               f"knows ({LATEST_VERSION}); update triadcal")
-        for version, description, sql in MIGRATIONS:
-            if version <= current:
-                continue
-            # SQLite's DDL is transactional: each migration lands whole or not at all.
+    def _run(self, work):
+        """work(connection) in one transaction; driver errors become one-line HistoryErrors."""
+        for attempt in range(1, LOCK_ATTEMPTS + 1):
             try:
-                self._db.executescript("BEGIN;\n" + sql)
-                self._db.execute("INSERT INTO schema_version VALUES (?, ?, ?)", (version, description, _now()))
-                self._db.commit()
-            except sqlite3.Error:
-                self._db.rollback()
-                raise
+                with self._connection.begin():
+                    return work(self._connection)
+            except SQLAlchemyError as exc:
+                if attempt == LOCK_ATTEMPTS or "database is locked" not in str(exc):
+                    raise self._translate(exc) from None
 
-    def add(self, cal: CalibrationFile, *, report_file: str | None = None) -> int:
-        """Store one calibration; returns its id."""
+    def revision(self) -> str | None:
+        return self._run(current_revision)
+
+    def add(self, cal: CalibrationFile, *, report_file: str | None = None, run_sha256: str | None = None) -> Stored:
+        """Store one calibration file, named by this store's station (once: see Stored.new)."""
         r, res = cal.record, cal.result
-        values, sigmas = res.flat(), res.flat_sigma()
-        with self._db:
-            self._db.execute("INSERT OR IGNORE INTO modules VALUES (?, ?)", (r.serial, r.date_utc))
-            cursor = self._db.execute(
-                "INSERT INTO calibrations (serial, date_utc, method, operator, stand, software_version, "
-                "duration_s, samples, run_file, document, report_file) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
-                (r.serial, r.date_utc, res.method, r.operator, r.stand, r.software_version, res.duration_s,
-                 res.samples, r.run_file, json.dumps(cal.to_json()), report_file))
-            calibration_id = cursor.lastrowid
-            self._db.executemany("INSERT INTO parameters VALUES (?, ?, ?, ?, ?)",
-                                 [(calibration_id, name, value, sigmas.get(name), unit_of(name))
-                                  for name, value in values.items()])
-        return calibration_id
+        self._check_date(r.date_utc, f"calibration file of {r.serial}")
+        document = cal.to_json()
+        sigmas = res.flat_sigma()
+        record = Record(
+            module={"serial": r.serial, "first_seen_utc": r.date_utc},
+            calibration={"serial": r.serial, "date_utc": r.date_utc, "method": res.method, "operator": r.operator,
+                         "stand": r.stand, "software_version": r.software_version, "duration_s": res.duration_s,
+                         "samples": res.samples, "run_file": r.run_file, "document": document,
+                         "report_file": report_file, "station": self.station, "run_sha256": run_sha256,
+                         "content_sha256": document_sha256(document)},
+            parameters=[{"name": name, "value": value, "sigma": sigmas.get(name), "unit": unit_of(name),
+                         "position": position} for position, (name, value) in enumerate(res.flat().items())])
+        return self.put(record)
+
+    def put(self, record: Record) -> Stored:
+        """Store a record as another store's records() gave it; a content hash already here is not stored again."""
+        return self._run(lambda connection: _insert(connection, record))
+
+    def records(self) -> list[Record]:
+        def work(connection: Connection) -> list[Record]:
+            first_seen = dict(connection.execute(select(modules.c.serial, modules.c.first_seen_utc)).all())
+            rows = connection.execute(select(calibrations).order_by(calibrations.c.id)).mappings().all()
+            by_calibration = _parameters_of(connection, [row["id"] for row in rows])
+            return [Record({"serial": row["serial"], "first_seen_utc": first_seen[row["serial"]]},
+                           {k: v for k, v in row.items() if k != "id"},
+                           [{k: v for k, v in p.items() if k != "calibration_id"} for p in by_calibration[row["id"]]])
+                    for row in rows]
+
+        return self._run(work)
+
+    def remove(self, content_hashes: list[str]) -> None:
+        def work(connection: Connection) -> None:
+            doomed = select(calibrations.c.id).where(calibrations.c.content_sha256.in_(content_hashes))
+            connection.execute(delete(parameters).where(parameters.c.calibration_id.in_(doomed)))
+            connection.execute(delete(calibrations).where(calibrations.c.content_sha256.in_(content_hashes)))
+
+        self._run(work)
+
+    def count(self) -> int:
+        return self._run(lambda connection: connection.execute(select(func.count()).select_from(calibrations))
+                         .scalar_one())
+
+    def count_of(self, content_hashes: list[str]) -> int:
+        """How many of these calibration files are stored here."""
+        return self._run(lambda connection: connection.execute(
+            select(func.count()).where(calibrations.c.content_sha256.in_(content_hashes))).scalar_one())
 
     def serials(self) -> list[str]:
-        return [row[0] for row in self._db.execute("SELECT serial FROM modules ORDER BY serial")]
+        return self._run(lambda connection: list(connection.execute(
+            select(modules.c.serial).order_by(modules.c.serial)).scalars()))
 
     def calibrations(self, serial: str, method: str | None = None) -> list[StoredCalibration]:
         """A module's calibrations, oldest first."""
-        query = ("SELECT id, serial, date_utc, method, operator, stand, software_version, duration_s, samples, "
-                 "run_file, report_file FROM calibrations WHERE serial = ?")
-        args: tuple = (serial,)
+        query = select(*(calibrations.c[name] for name in LISTED)).where(calibrations.c.serial == serial)
         if method:
-            query += " AND method = ?"
-            args += (method,)
-        rows = self._db.execute(query + " ORDER BY date_utc, id", args).fetchall()
-        out = []
-        for row in rows:
-            params = self._db.execute("SELECT name, value, sigma FROM parameters WHERE calibration_id = ? "
-                                      "ORDER BY rowid", (row[0],)).fetchall()
-            out.append(StoredCalibration(*row, values={n: v for n, v, _ in params},
-                                         sigmas={n: s for n, _, s in params}))
-        return out
+            query = query.where(calibrations.c.method == method)
+
+        def work(connection: Connection) -> list[StoredCalibration]:
+            rows = connection.execute(query.order_by(calibrations.c.date_utc, calibrations.c.id)).mappings().all()
+            by_calibration = _parameters_of(connection, [row["id"] for row in rows])
+            return [self._listed(row, by_calibration[row["id"]]) for row in rows]
+
+        return self._run(work)
+
+    def latest(self, serial: str) -> StoredCalibration | None:
+        listed = self.calibrations(serial)
+        return listed[-1] if listed else None
 
     def document(self, calibration_id: int) -> CalibrationFile:
-        row = self._db.execute("SELECT document FROM calibrations WHERE id = ?", (calibration_id,)).fetchone()
-        if row is None:
-            raise HistoryError(f"{self.path}: no calibration with id {calibration_id}")
-        return CalibrationFile.from_json(json.loads(row[0]), f"{self.path.name}: calibration {calibration_id}")
+        document = self._run(lambda connection: connection.execute(
+            select(calibrations.c.document).where(calibrations.c.id == calibration_id)).scalar())
+        if document is None:
+            raise HistoryError(f"{self.target}: no calibration with id {calibration_id}")
+        return CalibrationFile.from_json(document, f"{self.target}: calibration {calibration_id}")
+
+    def _listed(self, row, params: list[dict]) -> StoredCalibration:
+        self._check_date(row["date_utc"], f"calibration {row['id']} of {row['serial']}")
+        return StoredCalibration(**row, values={p["name"]: p["value"] for p in params},
+                                 sigmas={p["name"]: p["sigma"] for p in params})
+
+    def _check_date(self, date_utc: str, what: str) -> None:
+        try:
+            parse_date_utc(date_utc)
+        except ValueError as exc:
+            raise HistoryError(f"{self.target}: {what}: date_utc {exc}; correct or remove it") from None
 
 
-def _now() -> str:
-    return datetime.now(timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+def _parameters_of(connection: Connection, calibration_ids: list[int]) -> dict[int, list[dict]]:
+    out: dict[int, list[dict]] = {i: [] for i in calibration_ids}
+    rows = connection.execute(select(parameters).where(parameters.c.calibration_id.in_(calibration_ids))
+                              .order_by(parameters.c.calibration_id, parameters.c.position)).mappings()
+    for row in rows:
+        out[row["calibration_id"]].append(dict(row))
+    return out
+
+
+def _insert(connection: Connection, record: Record) -> Stored:
+    insert = sqlite_insert if connection.dialect.name == "sqlite" else postgresql_insert
+    connection.execute(insert(modules).values(record.module).on_conflict_do_nothing())
+    digest = record.calibration["content_sha256"]
+    new_id = connection.execute(insert(calibrations).values(record.calibration)
+                                .on_conflict_do_nothing(index_elements=["content_sha256"])
+                                .returning(calibrations.c.id)).scalar()
+    if new_id is None:
+        return Stored(connection.execute(select(calibrations.c.id).where(calibrations.c.content_sha256 == digest))
+                      .scalar_one(), new=False)
+    if record.parameters:
+        connection.execute(parameters.insert(), [dict(p, calibration_id=new_id) for p in record.parameters])
+    return Stored(new_id, new=True)
