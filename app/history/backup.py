@@ -7,6 +7,7 @@ file does not overwrite the last good copy.
 from __future__ import annotations
 
 import os
+import sqlite3
 import time
 from pathlib import Path
 
@@ -26,7 +27,10 @@ def refresh_backup(engine: Engine, db: Path) -> None:
     pooled = engine.raw_connection()  # VACUUM cannot run inside the transaction SQLAlchemy would begin
     try:
         sqlite = pooled.driver_connection
-        if sqlite.execute("PRAGMA quick_check").fetchone()[0] != "ok":
+        try:
+            if sqlite.execute("PRAGMA quick_check").fetchone()[0] != "ok":
+                return
+        except sqlite3.DatabaseError:  # damaged beyond the check: the next query says so
             return
         partial = backup.with_name(f"{backup.name}.{os.getpid()}.tmp")
         partial.unlink(missing_ok=True)  # left by a run that died at this step

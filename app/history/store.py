@@ -19,16 +19,17 @@ from triadcal.estimator.calfile import CalibrationFile, parse_date_utc
 from triadcal.estimator.results import unit_of
 
 from .backup import backup_path, refresh_backup
-from .engine import BUSY_TIMEOUT_S, history_engine
+from .engine import SQLITE_LOCK, history_engine
 from .errors import HistoryError, translate
 from .fingerprint import document_sha256
 from .migrate import current_revision, migrate
 from .schema import calibrations, modules, parameters
 from .target import Target, as_target, station_name
 
-# A transaction that meets another station's lock waits BUSY_TIMEOUT_S (SQLite's busy
-# handler), then is retried; after this many attempts the user is told.
+# A transaction that meets another program's lock waits (SQLite's busy handler), then is
+# retried; after LOCK_ATTEMPTS waits that add up to the store's lock_wait_s the user is told.
 LOCK_ATTEMPTS = 3
+LOCK_WAIT_S = 15.0
 LISTED = ("id", "serial", "date_utc", "method", "operator", "stand", "software_version", "duration_s", "samples",
           "run_file", "report_file", "station", "run_sha256", "content_sha256")
 
@@ -75,22 +76,24 @@ class Record:
 class HistoryStore:
     """One history database (a SQLite file or a PostgreSQL URL); see target.parse_target."""
 
-    def __init__(self, target: Target | str | None = None, *, station: str | None = None):
+    def __init__(self, target: Target | str | None = None, *, station: str | None = None,
+                 lock_wait_s: float = LOCK_WAIT_S):
         self.target = as_target(target)
         self.station = station_name(station)
+        self._lock_wait_s = lock_wait_s
         self._backup = None if self.target.is_server else backup_path(self.target.path)
-        self._engine = history_engine(self.target)
+        self._engine = history_engine(self.target, busy_timeout_s=lock_wait_s / LOCK_ATTEMPTS)
         try:
-            migrate(self._engine, self.target, self._backup)
-            if self._backup is not None:
-                refresh_backup(self._engine, self.target.path)
-            self._connection = self._engine.connect()
-        except SQLAlchemyError as exc:
-            self._engine.dispose()
-            raise self._translate(exc) from None
+            self._retrying(self._open)
         except HistoryError:
             self._engine.dispose()
             raise
+
+    def _open(self) -> None:
+        migrate(self._engine, self.target, self._backup)
+        if self._backup is not None:
+            refresh_backup(self._engine, self.target.path)
+        self._connection = self._engine.connect()
 
     def close(self) -> None:
         self._connection.close()
@@ -102,18 +105,23 @@ class HistoryStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _translate(self, exc: SQLAlchemyError) -> HistoryError:
-        return translate(exc, self.target, locked_for_s=BUSY_TIMEOUT_S * LOCK_ATTEMPTS, backup=self._backup)
-
-    def _run(self, work):
-        """work(connection) in one transaction; driver errors become one-line HistoryErrors."""
+    def _retrying(self, step):
+        """step(), retried while another program holds the lock; driver errors become one-line HistoryErrors."""
         for attempt in range(1, LOCK_ATTEMPTS + 1):
             try:
-                with self._connection.begin():
-                    return work(self._connection)
+                return step()
             except SQLAlchemyError as exc:
                 if attempt == LOCK_ATTEMPTS or "database is locked" not in str(exc):
-                    raise self._translate(exc) from None
+                    raise translate(exc, self.target, locked_for_s=self._lock_wait_s, backup=self._backup) from None
+
+    def _run(self, work, *, writes: bool = False):
+        """work(connection) in one transaction."""
+        def transaction():
+            connection = self._connection.execution_options(**{SQLITE_LOCK: "IMMEDIATE" if writes else "DEFERRED"})
+            with connection.begin():
+                return work(connection)
+
+        return self._retrying(transaction)
 
     def revision(self) -> str | None:
         return self._run(current_revision)
@@ -137,7 +145,7 @@ class HistoryStore:
 
     def put(self, record: Record) -> Stored:
         """Store a record as another store's records() gave it; a content hash already here is not stored again."""
-        return self._run(lambda connection: _insert(connection, record))
+        return self._run(lambda connection: _insert(connection, record), writes=True)
 
     def records(self) -> list[Record]:
         def work(connection: Connection) -> list[Record]:
@@ -157,7 +165,7 @@ class HistoryStore:
             connection.execute(delete(parameters).where(parameters.c.calibration_id.in_(doomed)))
             connection.execute(delete(calibrations).where(calibrations.c.content_sha256.in_(content_hashes)))
 
-        self._run(work)
+        self._run(work, writes=True)
 
     def count(self) -> int:
         return self._run(lambda connection: connection.execute(select(func.count()).select_from(calibrations))
