@@ -97,3 +97,11 @@ def history_db(request, tmp_path):
     if request.param == "sqlite":
         return str(tmp_path / "history.sqlite")
     return request.getfixturevalue("postgres_url")
+
+
+@pytest.fixture
+def own_postgres_server():
+    """A server of the test's own, which it may stop and start again (removed afterwards)."""
+    server = PostgresServer().start()
+    yield server
+    server.remove()

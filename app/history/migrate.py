@@ -9,11 +9,6 @@ from __future__ import annotations
 
 from importlib.resources import files
 
-from alembic import command
-from alembic.config import Config
-from alembic.runtime.migration import MigrationContext
-from alembic.script import ScriptDirectory
-from alembic.util import CommandError
 from sqlalchemy import inspect, text
 from sqlalchemy.engine import Connection, Engine
 
@@ -21,36 +16,47 @@ from .engine import SQLITE_LOCK
 from .errors import HistoryError, damaged
 from .schema import TABLES
 
+# The newest file in migrations/versions (a test checks): a database at it opens without
+# loading Alembic, which is only imported when there is something to migrate.
+HEAD_REVISION = "0003"
 # triadcal 0.2's schema_version -> the revision that has the same tables.
 LEGACY_REVISIONS = {1: "0001", 2: "0002"}
 # Any constant: it names this application's migration lock among the server's advisory locks.
 ADVISORY_LOCK_KEY = 0x7472696164
 
 
-def _config(connection: Connection) -> Config:
+def _config(connection: Connection | None):
+    from alembic.config import Config
+
     config = Config()
     config.set_main_option("script_location", str(files("triadcal.app.history") / "migrations"))
     config.attributes["connection"] = connection
     return config
 
 
-def head_revision() -> str:
+def scripts_head() -> str:
+    from alembic.script import ScriptDirectory
+
     return ScriptDirectory.from_config(_config(None)).get_current_head()
 
 
 def current_revision(connection: Connection) -> str | None:
-    return MigrationContext.configure(connection).get_current_revision()
+    if not inspect(connection).has_table("alembic_version"):
+        return None
+    return connection.execute(text("SELECT version_num FROM alembic_version")).scalar()
 
 
 def migrate(engine: Engine, where, backup=None) -> None:
     """Upgrade to the head revision; `where` names the database in errors, `backup` is offered
     when the database turns out damaged."""
-    head = head_revision()
     with engine.connect() as connection:
         with connection.begin():
-            if current_revision(connection) == head:  # the usual case: no lock needed
+            if current_revision(connection) == HEAD_REVISION:  # the usual case: no lock needed
                 _check_tables(connection, where, backup)
                 return
+    from alembic import command
+    from alembic.util import CommandError
+
     with engine.connect().execution_options(**{SQLITE_LOCK: "EXCLUSIVE"}) as connection:
         with connection.begin():
             if connection.dialect.name == "postgresql":
@@ -60,7 +66,7 @@ def migrate(engine: Engine, where, backup=None) -> None:
                 command.upgrade(_config(connection), "head")
             except CommandError as exc:
                 raise HistoryError(f"{where}: made by a newer triadcal (schema revision "
-                                   f"{current_revision(connection)!r}, this one knows up to {head!r}); "
+                                   f"{current_revision(connection)!r}, this one knows up to {HEAD_REVISION!r}); "
                                    f"update triadcal") from None
             _check_tables(connection, where, backup)
 
@@ -72,6 +78,8 @@ def _stamp_legacy(connection: Connection, where) -> None:
     version = connection.execute(text("SELECT MAX(version) FROM schema_version")).scalar()
     if version not in LEGACY_REVISIONS:
         raise HistoryError(f"{where}: schema version {version} is newer than this triadcal knows; update triadcal")
+    from alembic import command
+
     command.stamp(_config(connection), LEGACY_REVISIONS[version])
 
 

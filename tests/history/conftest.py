@@ -30,6 +30,6 @@ class DriftingModule:
         return CalibrationFile(result, CalibrationRecord(serial, "op", "SDA-15", date, "0.1.0"))
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def module():
     return DriftingModule()

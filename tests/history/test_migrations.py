@@ -9,7 +9,7 @@ from alembic.runtime.migration import MigrationContext
 from sqlalchemy import create_engine, text
 
 from triadcal.app.history import HistoryError, HistoryStore, parse_target
-from triadcal.app.history.migrate import head_revision
+from triadcal.app.history.migrate import HEAD_REVISION, scripts_head
 from triadcal.app.history.schema import metadata
 
 # Made by triadcal 0.2's own store (commit 527200c): SN-OLD calibrated in 2021, 2020 and 2022
@@ -19,7 +19,7 @@ LEGACY = Path(__file__).with_name("data") / "history-0.2.sqlite"
 
 def test_a_new_database_is_at_the_newest_revision_and_matches_the_schema(history_db):
     with HistoryStore(history_db) as store:
-        assert store.revision() == head_revision() == "0003"
+        assert store.revision() == HEAD_REVISION == scripts_head()
     engine = create_engine(parse_target(history_db).url or f"sqlite:///{history_db}")
     with engine.connect() as connection:
         differences = compare_metadata(MigrationContext.configure(connection), metadata)
@@ -36,7 +36,7 @@ def test_a_history_of_triadcal_0_2_is_upgraded_without_loss(tmp_path):
                                     "ORDER BY calibration_id, rowid").fetchall()
     before.close()
     with HistoryStore(str(path)) as store:
-        assert store.revision() == head_revision()
+        assert store.revision() == HEAD_REVISION
         listed = store.calibrations("SN-OLD")
         assert [(c.id, c.date_utc[:4]) for c in listed] == [(2, "2020"), (1, "2021"), (3, "2022")]
         assert [c.report_file for c in listed] == [f"/lab/reports/SN-OLD-{k}.pdf" for k in (0, 1, 2)]
