@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# One-shot set-up on a fresh Debian machine: Qt's system libraries where missing,
-# a virtual environment in .venv and triadcal installed in it with its dev extra.
+# One-shot set-up on a fresh Debian machine: Qt's system libraries and the tools the tests use
+# (socat, Xvfb, a PostgreSQL server for the history tests) where missing, a virtual environment
+# in .venv and triadcal installed in it with its dev extra.
 set -euo pipefail
 cd "$(dirname "$0")"
 
 qt_libs=(libegl1 libgl1 libxkbcommon0 libfontconfig1 libdbus-1-3 libglib2.0-0
          libxcb-icccm4 libxcb-keysyms1 libxcb-cursor0 libxkbcommon-x11-0 libxcb-shape0
          libxcb-render-util0 libxcb-image0 libxcb-randr0 libxcb-xinerama0)
-tools=(socat xvfb xauth)
+tools=(socat xvfb xauth postgresql)
 missing=()
 for pkg in "${qt_libs[@]}" "${tools[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

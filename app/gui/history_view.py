@@ -1,29 +1,29 @@
 """A module's calibrations over time: a table and a drift plot of one chosen parameter.
 
-Self-contained: give it the history database's path. The database is read when the view
-is built and on refresh(): a few rows from a local file, opened and closed each time so
-that no SQLite connection outlives the call.
+Self-contained: give it the history database, a SQLite path or a PostgreSQL URL (None: the
+default, as `triadcal history`). The database is read when the view is built and on
+refresh(): a few rows, opened and closed each time so that no connection outlives the call.
+A database that cannot be read (a server down, a damaged file) is said in the status line.
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
-from triadcal.app.history import HistoryStore, StoredCalibration
+from triadcal.app.history import HistoryError, HistoryStore, StoredCalibration
 from triadcal.app.history.drift import parameter_names, series
 from triadcal.estimator.results import unit_of
 
-COLUMNS = ("id", "date (UTC)", "method", "operator", "stand", "software", "duration, s")
+COLUMNS = ("id", "date (UTC)", "method", "operator", "stand", "station", "software", "duration, s")
 
 
 class HistoryView(QWidget):
-    def __init__(self, db_path, parent: QWidget | None = None):
+    def __init__(self, db=None, parent: QWidget | None = None):
         super().__init__(parent)
-        self.db_path = Path(db_path)
+        self.db = None if db is None else str(db)
         self.calibrations: list[StoredCalibration] = []
+        self.empty_text = ""  # the status without a module: where the history is, or why it cannot be read
         self.module_box = QComboBox()
         self.parameter_box = QComboBox()
         self.status = QLabel()
@@ -56,8 +56,11 @@ class HistoryView(QWidget):
     def refresh(self) -> None:
         """Re-read the module list (e.g. after a Save), keeping the chosen module if it is still there."""
         previous = self.module_box.currentText()
-        with HistoryStore(self.db_path) as store:
-            serials = store.serials()
+        try:
+            with HistoryStore(self.db) as store:
+                serials, self.empty_text = store.serials(), f"no calibrations yet in {store.target}"
+        except HistoryError as exc:
+            serials, self.empty_text = [], str(exc)
         self.module_box.blockSignals(True)
         self.module_box.clear()
         self.module_box.addItems(serials)
@@ -67,16 +70,19 @@ class HistoryView(QWidget):
         self.show_module(self.module_box.currentText())
 
     def show_module(self, serial: str) -> None:
-        if not serial:
-            self.calibrations = []
-        else:
-            with HistoryStore(self.db_path) as store:
-                self.calibrations = store.calibrations(serial)
-        self.status.setText(f"{len(self.calibrations)} calibration(s) of {serial}" if serial
-                            else f"no calibrations yet in {self.db_path}")
+        self.calibrations, status = [], self.empty_text
+        if serial:
+            try:
+                with HistoryStore(self.db) as store:
+                    self.calibrations = store.calibrations(serial)
+                status = f"{len(self.calibrations)} calibration(s) of {serial}"
+            except HistoryError as exc:
+                status = str(exc)
+        self.status.setText(status)
         self.table.setRowCount(len(self.calibrations))
         for row, c in enumerate(self.calibrations):
-            cells = (str(c.id), c.date_utc, c.method, c.operator, c.stand, c.software_version, f"{c.duration_s:.0f}")
+            cells = (str(c.id), c.date_utc, c.method, c.operator, c.stand, c.station or "-", c.software_version,
+                     f"{c.duration_s:.0f}")
             for column, text in enumerate(cells):
                 self.table.setItem(row, column, QTableWidgetItem(text))
         self.table.resizeColumnsToContents()

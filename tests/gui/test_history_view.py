@@ -25,12 +25,12 @@ def store_module(store, serial, years, w0_step_mV):
 
 
 @pytest.fixture
-def db(tmp_path):
-    path = tmp_path / "h.sqlite"
-    with HistoryStore(path) as store:
+def db(history_db):
+    """Two modules' calibrations, on either backend."""
+    with HistoryStore(history_db) as store:
         triad = store_module(store, "SN-A", [2024, 2022, 2023], 0.5)
         store_module(store, "SN-B", [2025], 0.0)
-    return path, triad
+    return history_db, triad
 
 
 def test_table_lists_the_chosen_module_oldest_first(qtbot, db):
@@ -58,12 +58,18 @@ def test_plot_shows_the_drift_of_the_chosen_parameter(qtbot, db):
     assert "W0_z, mV" in view.plot.plotItem.titleLabel.text
 
 
-def test_an_empty_database_says_so_and_a_later_save_shows_up_on_refresh(qtbot, tmp_path):
-    path = tmp_path / "empty.sqlite"
-    view = HistoryView(path)
+def test_an_empty_database_says_so_and_a_later_save_shows_up_on_refresh(qtbot, history_db):
+    view = HistoryView(history_db)
     qtbot.addWidget(view)
     assert view.table.rowCount() == 0 and "no calibrations yet" in view.status.text()
-    with HistoryStore(path) as store:
+    with HistoryStore(history_db) as store:
         store_module(store, "SN-C", [2026], 0.0)
     view.refresh()
     assert view.module_box.currentText() == "SN-C" and view.table.rowCount() == 1
+
+
+def test_a_server_that_cannot_be_reached_is_said_in_the_status_line(qtbot, tmp_path):
+    view = HistoryView(f"postgresql://lab@/history?host={tmp_path}")
+    qtbot.addWidget(view)
+    assert view.table.rowCount() == 0 and view.module_box.count() == 0
+    assert "the server is unreachable" in view.status.text()

@@ -1,4 +1,5 @@
-"""Step 8: save the calibration file, the report and the raw recordings (in a worker: file I/O)."""
+"""Step 8: save the calibration file, the report and the raw recordings, and store the
+calibration in the history (in a worker: file and database I/O)."""
 from __future__ import annotations
 
 import shutil
@@ -7,6 +8,8 @@ from pathlib import Path
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit,
                                QPushButton)
 
+from triadcal.app.history import HistoryError, parse_target
+from triadcal.app.history.offline import save_calibration
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.runfile import write_run
@@ -16,8 +19,9 @@ from .common import StepPage
 
 
 def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: str, session, settings,
-                 what: dict[str, bool], listener) -> list[Path]:
-    """Write what was asked for; returns the paths written."""
+                 what: dict[str, bool], listener, history_db: str | None = None) -> list[Path]:
+    """Write what was asked for and store the calibration in the history (`history_db`: a path
+    or URL, None for the default); returns the paths written."""
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     stem = safe_file_name(serial) or "module"
@@ -39,21 +43,34 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
         path = folder / f"{stem}-{method}-result.json"
         result.save(path)
         written.append(path)
+    calibration = report = None
+    run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
     if what.get("calibration"):
-        run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
-        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
-        written.append(CalibrationFile(measured[chosen], record).save(folder / f"{stem}.cal.json"))
+        calibration = CalibrationFile(measured[chosen], CalibrationRecord.now(serial, operator, stand, run_file=run_name))
+        written.append(calibration.save(folder / f"{stem}.cal.json"))
     if what.get("report"):
         from triadcal.app.report.build import build_report
 
         run = session.runs.get("dynamic") or session.runs.get("static")
         info = {"serial": serial, "operator": operator, "stand": stand,
                 "history": session.histories.get("dynamic")}
-        written.append(build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
-                                    session=info, requirement=settings.requirement()))
+        report = build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
+                              session=info, requirement=settings.requirement())
+        written.append(report)
     for path in written:
         listener.on_message(f"saved {path}")
+    if calibration is not None and what.get("history"):
+        save_calibration(calibration, history_db, report_file=str(report) if report else None,
+                         run_file=folder / run_name if run_name else None, say=listener.on_message)
     return written
+
+
+def history_label() -> str:
+    """The history checkbox's text: where the calibration goes (never with a password)."""
+    try:
+        return f"store the calibration in the history ({parse_target(None)})"
+    except HistoryError as exc:
+        return f"store the calibration in the history ({exc})"
 
 
 class SavePage(StepPage):
@@ -68,7 +85,8 @@ class SavePage(StepPage):
         self.calibration = QCheckBox("calibration file")
         self.report = QCheckBox("report (PDF)")
         self.recording = QCheckBox("raw recordings (run format) and the filter's history")
-        for box in (self.calibration, self.report, self.recording):
+        self.history = QCheckBox(history_label())
+        for box in (self.calibration, self.report, self.recording, self.history):
             box.setChecked(True)
         self.save_button = QPushButton("Save")
         self.save_button.clicked.connect(self._save)
@@ -83,7 +101,7 @@ class SavePage(StepPage):
         form.addRow("calibration from", self.source)
         layout = self.body()
         layout.addLayout(form)
-        for box in (self.calibration, self.report, self.recording):
+        for box in (self.calibration, self.report, self.recording, self.history):
             layout.addWidget(box)
         row = QHBoxLayout()
         row.addWidget(self.save_button)
@@ -107,7 +125,7 @@ class SavePage(StepPage):
     def _save(self) -> None:
         c = self.controller
         what = {"calibration": self.calibration.isChecked(), "report": self.report.isChecked(),
-                "recording": self.recording.isChecked()}
+                "recording": self.recording.isChecked(), "history": self.history.isChecked()}
         args = (Path(self.folder.text()), c.settings.serial, c.settings.operator,
                 c.devices.describe() if c.devices else c.profile.name, self.source.currentText(), c.session,
                 c.settings, what)
