@@ -47,9 +47,13 @@ class PostgresServer:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+def _in_ci() -> bool:
+    return os.environ.get("CI", "").lower() in ("true", "1")
+
+
 def _no_server(reason: str):
     """In CI a missing server is a failure (the PostgreSQL tests must run there); elsewhere a skip."""
-    if os.environ.get("CI") == "true":
+    if _in_ci():
         pytest.fail(reason, pytrace=False)
     pytest.skip(reason)
 
@@ -60,7 +64,7 @@ def postgres_server():
     if os.environ.get("TRIADCAL_TEST_PG_URL"):
         yield os.environ["TRIADCAL_TEST_PG_URL"]
         return
-    if os.environ.get("CI") == "true":
+    if _in_ci():
         _no_server("PostgreSQL tests: TRIADCAL_TEST_PG_URL is not set (.ci/run starts the server)")
     server = PostgresServer().start()
     yield server.url

@@ -102,7 +102,7 @@ def test_a_bad_date_stored_by_triadcal_0_2_is_named_in_one_line(tmp_path, capsys
     ("{tmp}/plain-file/h.sqlite", "plain-file does not exist"),
     ("postgresql:/oops/typo", "not a database URL"),
     ("mysql://lab/history", "mysql://: unsupported database"),
-    ("postgresql://nobody@/history?host={tmp}/no-server", "the server is unreachable"),
+    ("postgresql://nobody:s3cret@/history?host={tmp}/no-server", "the server is unreachable"),
 ])
 def test_a_mistyped_db_is_one_line_and_creates_nothing(tmp_path, monkeypatch, capsys, db, message):
     (tmp_path / "plain-file").write_text("")
@@ -110,7 +110,7 @@ def test_a_mistyped_db_is_one_line_and_creates_nothing(tmp_path, monkeypatch, ca
     before = sorted(tmp_path.rglob("*"))
     assert main(["history", "SN-1", "--db", db.format(tmp=tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1
+    assert message in err and err.count("\n") == 1 and "s3cret" not in err
     assert sorted(tmp_path.rglob("*")) == before  # no folder named postgresql:, no empty database
 
 
