@@ -2,8 +2,8 @@
 
 SQLite: WAL (readers never wait for the writer), a busy timeout and foreign keys on. A
 transaction that writes begins IMMEDIATE (it takes the write lock first, so it never fails
-half-way on upgrading a read lock), the migration EXCLUSIVE; reads begin DEFERRED. PostgreSQL: psycopg 3 with a connect timeout, so an
-unreachable server is reported in seconds.
+half-way on upgrading a read lock), the migration EXCLUSIVE; reads begin DEFERRED.
+PostgreSQL: psycopg 3 with a connect timeout, so an unreachable server is reported in seconds.
 """
 from __future__ import annotations
 

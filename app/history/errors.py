@@ -50,7 +50,8 @@ def damaged(where, reason: str, backup) -> HistoryError:
     if backup is None:
         remedy = "restore it from the server's backup"
     elif backup.exists():
-        remedy = f"restore the backup triadcal keeps ({backup}: copy it over the damaged file) or move the file away to start a new one"
+        remedy = (f"restore the backup triadcal keeps ({backup}: copy it over the damaged file) "
+                  f"or move the file away to start a new one")
     else:
         remedy = "move the file away to start a new one (there is no backup yet)"
     return HistoryError(f"{where}: the history database is damaged ({reason}); {remedy}")

@@ -28,14 +28,21 @@ def test_the_command_adds_lists_and_plots(history_db, module, tmp_path, capsys):
     assert (tmp_path / "drift.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_the_default_database_is_triadcal_db_else_the_users_file(tmp_path, module, monkeypatch, capsys):
+def test_the_default_database_is_triadcal_db_else_the_users_file(history_db, module, tmp_path, monkeypatch, capsys):
     path = module.calibration(0).save(tmp_path / "cal.json")
     assert main(["history", "--add", str(path)]) == 0
     assert (tmp_path / "home" / "history.sqlite").exists()
-    monkeypatch.setenv("TRIADCAL_DB", str(tmp_path / "lab.sqlite"))
+    monkeypatch.setenv("TRIADCAL_DB", history_db)  # a path or a postgresql:// URL
     assert main(["history", "--add", str(path)]) == 0
-    with HistoryStore(str(tmp_path / "lab.sqlite")) as store:
+    with HistoryStore(history_db) as store:
         assert store.count() == 1
+
+
+def test_a_file_that_is_not_a_database_is_named(tmp_path, capsys):
+    (tmp_path / "notes.sqlite").write_text("shopping list\n" * 100)
+    assert main(["history", "--db", str(tmp_path / "notes.sqlite")]) == 2
+    err = capsys.readouterr().err
+    assert "notes.sqlite: not a triadcal history database" in err and err.count("\n") == 1
 
 
 def test_the_latest_calibration_for_a_flashing_station(history_db, module, tmp_path, capsys):

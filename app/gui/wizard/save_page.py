@@ -46,7 +46,8 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
     calibration = report = None
     run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
     if what.get("calibration"):
-        calibration = CalibrationFile(measured[chosen], CalibrationRecord.now(serial, operator, stand, run_file=run_name))
+        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
+        calibration = CalibrationFile(measured[chosen], record)
         written.append(calibration.save(folder / f"{stem}.cal.json"))
     if what.get("report"):
         from triadcal.app.report.build import build_report
