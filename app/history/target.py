@@ -36,8 +36,10 @@ class Target:
         return self.url is not None
 
     def __str__(self) -> str:
-        # Never show a password, even one the user typed into the URL.
-        return self.url.render_as_string(hide_password=True) if self.url is not None else str(self.path)
+        # As the user wrote it (without the driver's name), and never with a password.
+        if self.url is None:
+            return str(self.path)
+        return self.url.set(drivername="postgresql").render_as_string(hide_password=True)
 
     def key(self) -> str:
         """A short name of this database that holds no credentials (names its offline queue)."""
