@@ -46,7 +46,7 @@ class Target:
         return hashlib.sha256(str(self).encode()).hexdigest()[:12]
 
 
-def as_target(given: "Target | str | os.PathLike | None") -> Target:
+def as_target(given: Target | str | os.PathLike | None) -> Target:
     return given if isinstance(given, Target) else parse_target(given)
 
 
