@@ -44,6 +44,18 @@ def key_units(output_unit: str) -> dict[str, str]:
 NONLINEAR_ITERATIONS = 4
 
 
+def parse_date_utc(text: str) -> datetime:
+    """A record's date: ISO 8601 with a UTC offset of zero (`2026-12-13T20:00:05Z`); ValueError otherwise."""
+    try:
+        date = datetime.fromisoformat(text)
+    except (TypeError, ValueError):
+        date = None
+    offset = date.utcoffset() if date is not None else None
+    if date is None or offset is None or offset.total_seconds() != 0:
+        raise ValueError(f"{text!r} is not an ISO 8601 UTC date such as 2026-12-13T20:00:05Z")
+    return date.astimezone(UTC)
+
+
 def software_version() -> str:
     try:
         return version("triadcal")
@@ -172,6 +184,10 @@ class CalibrationFile:
         for key in ("serial", "operator", "stand", "date_utc"):
             if not isinstance(block.get(key), str):
                 raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
+        try:
+            parse_date_utc(block["date_utc"])
+        except ValueError as exc:
+            raise ResultFileError(f"{where}: key 'calibration.date_utc' is {exc}") from None
         software: Any = block.get("software") if isinstance(block.get("software"), dict) else {}
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),
