@@ -1,7 +1,8 @@
 """The shortest dynamic test for a required accuracy, designed from the Cramér–Rao bound.
 
-A requirement such as "W0=0.6mg,K=0.012%,angles=4arcmin,dR=3.5mm" at a confidence c
-is met when c times the bound of every parameter it names is within its limit. For a
+A requirement such as "W0=0.6mg,K=0.012%,angles=4arcmin,dR=3.5mm" at a coverage factor k
+is met when k times the bound of every parameter it names is within its limit: the
+results' pass rule U = k u (METHOD.md section 10) with the bound as u. For a
 motion shape (seed eq. 9: A1, T1, A2, T2, the smooth-start ramp and the still time)
 the oscillation time enters only as the end of the run: the Fisher information grows
 with it sample by sample, so one pass over the longest allowed run gives the bound at
@@ -92,13 +93,13 @@ def parse_requirements(text: str) -> list[Requirement]:
 
 
 def requirement_ratios(bound: CramerRaoBound, requirements: list[Requirement],
-                       confidence: float) -> dict[str, float]:
-    """confidence x bound / limit per parameter named (inf where unobservable); <= 1 is met."""
+                       coverage_k: float) -> dict[str, float]:
+    """coverage_k x bound / limit per parameter named (inf where unobservable); <= 1 is met."""
     ratios = {}
     for req in requirements:
         for name in req.names:
             s = bound.deviation_sigma(name)
-            ratios[name] = np.inf if s is None else confidence * s / req.limit
+            ratios[name] = np.inf if s is None else coverage_k * s / req.limit
     return ratios
 
 
@@ -124,14 +125,14 @@ class BoundAlongRun:
         return bound_in_report_units(J, self.names, self.K_nominal, float(self.ends_s[k]),
                                      int(round(self.ends_s[k] * self.sample_rate_hz)))
 
-    def shortest(self, requirements, confidence, after_s: float = 0.0) -> int | None:
+    def shortest(self, requirements, coverage_k, after_s: float = 0.0) -> int | None:
         """Index of the first end time >= after_s whose bound meets every requirement.
 
         The search keeps a margin of 0.1 % for the decimated sum, so that the plan it
         finds also meets the requirement by the full-rate bound.
         """
         def met(k):
-            return max(requirement_ratios(self.bound(k), requirements, confidence).values()) <= _SEARCH_MARGIN
+            return max(requirement_ratios(self.bound(k), requirements, coverage_k).values()) <= _SEARCH_MARGIN
         lo, hi = int(np.searchsorted(self.ends_s, after_s - 1e-9)), len(self.ends_s) - 1
         if hi < lo or not met(hi):
             return None
@@ -172,14 +173,14 @@ def bound_along_run(config: SimulationConfig, *, step_s: float = 0.5, evaluation
 class PlanResult:
     law: HarmonicLaw
     bound: CramerRaoBound
-    ratios: dict[str, float]   # confidence x bound / limit per required parameter
+    ratios: dict[str, float]   # coverage_k x bound / limit per required parameter
     met: bool
     binding: str               # the parameter with the largest ratio
     peak_rate_rad_s: float
     peak_acc_rad_s2: float
 
 
-def time_to_meet(config: SimulationConfig, requirements: list[Requirement], confidence: float, *,
+def time_to_meet(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, *,
                  max_oscillation_s: float = 300.0, step_s: float = 0.5, level_sigma_arcmin: float | None = 0.5,
                  include_nonlinearity: bool = False) -> tuple[float | None, CramerRaoBound]:
     """Shortest oscillation time of config's HarmonicLaw shape that meets the requirements.
@@ -192,7 +193,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], conf
     run = bound_along_run(replace(config, trajectory=replace(law, oscillation_s=max_oscillation_s)),
                           step_s=step_s, level_sigma_arcmin=level_sigma_arcmin,
                           include_nonlinearity=include_nonlinearity)
-    k = run.shortest(requirements, confidence, after_s=law.still_s + law.ramp_s)  # not mid-start
+    k = run.shortest(requirements, coverage_k, after_s=law.still_s + law.ramp_s)  # not mid-start
     if k is None:
         return None, run.bound(len(run.ends_s) - 1)
     return float(run.ends_s[k] - law.still_s), run.bound(k)
@@ -230,12 +231,12 @@ def limit_excess(law: HarmonicLaw, limits: StandLimits) -> float:
     return max(0.0, max(excess))
 
 
-def optimise_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, limits: StandLimits, *,
+def optimise_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, limits: StandLimits, *,
                   max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
                   rng: np.random.Generator | None = None, max_iterations: int = 40,
                   population: int = 12, should_stop: Callable[[], bool] | None = None) -> PlanResult:
     """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
-    at the confidence within the limits; when no shape does within max_oscillation_s, the
+    at the coverage_k within the limits; when no shape does within max_oscillation_s, the
     one whose worst ratio at max_oscillation_s is least (the best reachable).
 
     `should_stop` is asked after every generation (a GUI worker's abort); when it says
@@ -255,44 +256,44 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], con
         if excess > 0:
             return 1e4 * (1 + excess)
         run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
-        k = run.shortest(requirements, confidence, after_s=law.still_s + law.ramp_s)
+        k = run.shortest(requirements, coverage_k, after_s=law.still_s + law.ramp_s)
         if k is not None:  # between grid times, where the worst ratio crosses the margin
             if k == 0:
                 return float(run.ends_s[0])
-            before, at = (max(requirement_ratios(run.bound(j), requirements, confidence).values())
+            before, at = (max(requirement_ratios(run.bound(j), requirements, coverage_k).values())
                           for j in (k - 1, k))
             fraction = (before - _SEARCH_MARGIN) / (before - at) if np.isfinite(before) and before > at else 1.0
             return float(run.ends_s[k - 1] + fraction * (run.ends_s[k] - run.ends_s[k - 1]))
-        worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, confidence).values())
+        worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, coverage_k).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
     found = differential_evolution(cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
                                    polish=False, tol=1e-3, init="latinhypercube",
                                    callback=None if should_stop is None else lambda xk, convergence=None: should_stop())
     law = _law_from_vector(found.x, limits, max_oscillation_s)
-    oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, confidence,
+    oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
                                     max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)
     return evaluate_plan(config, replace(law, oscillation_s=oscillation_s or max_oscillation_s), requirements,
-                         confidence, level_sigma_arcmin=level_sigma_arcmin)
+                         coverage_k, level_sigma_arcmin=level_sigma_arcmin)
 
 
-def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], confidence: float, *,
+def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, *,
                   max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
     """The seed's law (eq. 9) with the oscillation time that meets the requirements, for
     comparison beside an optimised plan; the 90 s law when it does not meet them."""
     seed = HarmonicLaw()
-    oscillation_s, _ = time_to_meet(replace(config, trajectory=seed), requirements, confidence,
+    oscillation_s, _ = time_to_meet(replace(config, trajectory=seed), requirements, coverage_k,
                                     max_oscillation_s=max(max_oscillation_s, seed.oscillation_s),
                                     level_sigma_arcmin=level_sigma_arcmin)
     law = replace(seed, oscillation_s=oscillation_s) if oscillation_s else seed
-    return evaluate_plan(config, law, requirements, confidence, level_sigma_arcmin=level_sigma_arcmin)
+    return evaluate_plan(config, law, requirements, coverage_k, level_sigma_arcmin=level_sigma_arcmin)
 
 
-def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list[Requirement], confidence: float,
+def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list[Requirement], coverage_k: float,
                   *, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
     """The bound of a law at the configuration's full sample rate, against the requirements."""
     bound = cramer_rao(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
-    ratios = requirement_ratios(bound, requirements, confidence)
+    ratios = requirement_ratios(bound, requirements, coverage_k)
     binding = max(ratios, key=ratios.get)
     rate, acc = law_peaks(law)
     return PlanResult(law, bound, ratios, ratios[binding] <= 1.0, binding, rate, acc)

@@ -38,15 +38,15 @@ class RequirementStatus(StrEnum):
 
 
 def requirement_status(value: float | None, sigma: float | None, required: float | None,
-                       coverage: float = 1.0) -> RequirementStatus:
-    """It passes when coverage x its 1-sigma is within the requirement (value, sigma, required in one unit)."""
+                       k: float) -> RequirementStatus:
+    """It passes when U = k u is within the requirement (value, u, required in one unit; METHOD.md section 10)."""
     if required is None:
         return RequirementStatus.NOT_REQUIRED
     if value is None:
         return RequirementStatus.NOT_OBSERVABLE
     if sigma is None:
         return RequirementStatus.NO_SIGMA
-    return RequirementStatus.PASS if coverage * sigma <= required else RequirementStatus.FAIL
+    return RequirementStatus.PASS if k * sigma <= required else RequirementStatus.FAIL
 
 
 @dataclass(frozen=True)
@@ -71,11 +71,12 @@ class StandRequirements:
                 ("bias dW0", self.dW0_mg, "mg"),
                 ("scale factor dK", self.dK_percent, "%"),
                 ("misalignment dalpha", self.dalpha_arcmin, "arcmin"),
-                ("lever arm dR", self.dR_mm, "mm")]
+                (f"lever arm dR (at {self.peak_rate_deg_s:.3g} deg/s)", self.dR_mm, "mm")]
 
     def required(self, name: str) -> float | None:
-        """The required 1-sigma test accuracy of a flat parameter in deviation units (dW0 mg,
-        dK %, arcmin, mm); None for the stand's own errors, which the requirement does not bound."""
+        """The required test accuracy of a flat parameter in deviation units (dW0 mg, dK %, arcmin,
+        mm), which U = k u must be within; None for the stand's own errors, which it does not bound.
+        dR's depends on the peak rate (eq. 8): show peak_rate_deg_s beside it."""
         if name.startswith("W0_"):
             return self.dW0_mg
         if name in ("K_x", "K_y", "K_z"):

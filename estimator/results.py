@@ -11,6 +11,7 @@ import numpy as np
 
 from .jsonfile import read_json, write_json
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
+from .uncertainty import UncertaintyBudget, UncertaintyInputError
 
 RESULT_FORMAT = "accel-triad-result/1"
 METHODS = ("static", "scalar", "dynamic", "truth")
@@ -54,6 +55,22 @@ class ParameterSet:
             for i, axis in enumerate(AXES):
                 out[f"dR_{axis}"] = self.delta_R_mm[i]
         return out
+
+    def with_flat(self, updates: dict[str, float]) -> ParameterSet:
+        """A copy with the named scalars (flat names, see flat) replaced."""
+        def pick(name, old):
+            return updates.get(name, old)
+        nl = self.nonlinearity_per_g
+        return ParameterSet(
+            K_mV_per_g=tuple(pick(f"K_{a}", v) for a, v in zip(AXES, self.K_mV_per_g)),
+            W0_mV=tuple(pick(f"W0_{a}", v) for a, v in zip(AXES, self.W0_mV)),
+            misalignment_arcmin={n: pick(n, v) for n, v in self.misalignment_arcmin.items()},
+            nonlinearity_per_g=None if nl is None else tuple(
+                tuple(pick(f"K_{a}{b}", v) for b, v in zip(AXES, row)) for a, row in zip(AXES, nl)),
+            stand=None if self.stand is None else {
+                k: pick(k.removesuffix("_arcmin"), v) for k, v in self.stand.items()},
+            delta_R_mm=None if self.delta_R_mm is None else tuple(
+                pick(f"dR_{a}", v) for a, v in zip(AXES, self.delta_R_mm)))
 
     def to_json(self) -> dict:
         return {
@@ -116,6 +133,8 @@ class CalibrationResult:
     samples: int
     notes: tuple[str, ...] = ()
     extra: dict = field(default_factory=dict)
+    # How sigma (the combined standard uncertainty u) is made up; None in results written before it.
+    uncertainty_budget: UncertaintyBudget | None = None
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -137,6 +156,8 @@ class CalibrationResult:
         doc["samples"] = self.samples
         if self.notes:
             doc["notes"] = list(self.notes)
+        if self.uncertainty_budget is not None:
+            doc["uncertainty_budget"] = self.uncertainty_budget.to_json()
         doc.update({k: v for k, v in self.extra.items() if k not in doc})
         return doc
 
@@ -152,11 +173,17 @@ class CalibrationResult:
         if sigma is not None and not isinstance(sigma, dict):
             raise ResultFileError(f"{where}: key 'sigma' must be an object or null")
         known = {"format", "method", "K_mV_per_g", "W0_mV", "misalignment_arcmin", "nonlinearity_per_g",
-                 "stand", "delta_R_mm", "sigma", "duration_s", "samples", "notes"}
+                 "stand", "delta_R_mm", "sigma", "duration_s", "samples", "notes",
+                 "uncertainty_budget"}
         duration = _number(doc.get("duration_s", 0.0), f"{where}: key 'duration_s'")
         samples = doc.get("samples", 0)
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
             raise ResultFileError(f"{where}: key 'samples' must be a non-negative whole number")
+        budget = doc.get("uncertainty_budget")
+        try:
+            budget = None if budget is None else UncertaintyBudget.from_json(budget, f"{where}: uncertainty_budget")
+        except UncertaintyInputError as exc:
+            raise ResultFileError(str(exc)) from None
         return cls(
             method=doc["method"],
             values=ParameterSet.from_json(doc, where),
@@ -165,6 +192,7 @@ class CalibrationResult:
             samples=samples,
             notes=tuple(str(n) for n in doc.get("notes", [])),
             extra={k: v for k, v in doc.items() if k not in known},
+            uncertainty_budget=budget,
         )
 
     def save(self, path) -> None:

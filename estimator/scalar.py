@@ -32,9 +32,13 @@ from .nominal import Nominal
 from .results import CalibrationResult
 from .runfile import RunData
 from .triad_frame import parameter_set
+from .uncertainty import UncertaintyBudget
 
 MIN_POSITIONS = 10  # nine parameters and at least one degree of freedom to check the fit
 SCALAR_ANGLES = ("alpha_x", "beta_x", "gamma_y")
+# |f| = 1 g needs no stand: neither its levelling nor its angle sensors enter the scalar fit.
+SCALAR_BUDGET_NOTE = ("type A only: the scalar fit (|f| = 1 g) uses neither the stand's levelling nor its angle "
+                      "sensors; a misfit significant at 99 % scales it")
 THRESHOLD_SWEEP = tuple(range(2, 11))  # imu_tk's multipliers of the initial still variance
 
 
@@ -159,6 +163,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     extra.update({"dwells": dwell_records(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
     if multiplier is not None:
         extra["threshold_multiplier"] = multiplier
-    return CalibrationResult("scalar", parameter_set(p[:3], p[6:9], angle_values),
-                             parameter_set(sig[:3], sig[6:9], angle_sigmas), run.duration_s, run.samples,
-                             notes=tuple(notes), extra=extra)
+    sigma = parameter_set(sig[:3], sig[6:9], angle_sigmas)
+    budget = UncertaintyBudget.type_a_only(sigma.flat(), SCALAR_BUDGET_NOTE)
+    return CalibrationResult("scalar", parameter_set(p[:3], p[6:9], angle_values), sigma, run.duration_s,
+                             run.samples, notes=tuple(notes), extra=extra, uncertainty_budget=budget)

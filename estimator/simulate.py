@@ -15,6 +15,7 @@ from .nominal import DEFAULT_NOMINAL, as_triple
 from .results import CalibrationResult, parameter_set_from_model
 from .runfile import LevelCheck, RunData, RunMeta
 from .trajectory import HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
+from .uncertainty import StandAccuracy
 
 # Seed Table 3: sigmas of the errors drawn for a module.
 TABLE3_SIGMA = {"W0_mg": 15.0, "K_percent": 1.0, "angle_deg": 1.0, "noise_mg": 15.0}
@@ -51,6 +52,8 @@ class SimulationConfig:
     g: float = DEFAULT_NOMINAL.g_mps2
     imperfections: Imperfections = Imperfections()
     with_level_check: bool = True
+    # What the virtual stand's spec sheet claims (the sidecar's stand_accuracy); None: it states none.
+    stand_accuracy: StandAccuracy | None = None
 
     @property
     def lever_arm_m(self) -> np.ndarray:
@@ -109,8 +112,11 @@ class VirtualRig:
 
     def meta(self, level: LevelCheck | None, extra: dict | None = None) -> RunMeta:
         c = self.config
+        extra = dict(extra or {})
+        if c.stand_accuracy is not None:
+            extra["stand_accuracy"] = c.stand_accuracy.to_json()
         return RunMeta(R_nominal_mm=tuple(1e3 * x for x in c.R_nominal_m), K_nominal_mV_per_g=tuple(c.K_nominal),
-                       W0_nominal_mV=tuple(c.W0_nominal), g_mps2=c.g, level_check=level, extra=extra or {})
+                       W0_nominal_mV=tuple(c.W0_nominal), g_mps2=c.g, level_check=level, extra=extra)
 
 
 @dataclass(frozen=True)

@@ -9,18 +9,24 @@ one independent fit per axis. A nonlinear term enters only where the plan excite
 (its column is not a combination of the others), else K_ij is null. The fit is the
 per-sample least squares done on sufficient statistics: weights are the dwells' sample
 counts and the residual variance includes the scatter within each dwell, so the sigmas
-rest on all samples. Levelling errors are not observable here and bias the result
-(seed eq. 6; docs/static_scalar.md).
+rest on all samples: that is type A. Levelling errors are not observable here and bias the
+result (seed eq. 6; docs/static_scalar.md): they and the angle sensors' errors enter as
+type B, propagated through this same fit for the plan run (METHOD.md section 10), unless
+a dynamic run on the same stand measured them (`correction`), which takes them out.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_dwells, require_positions
+from .levelling import STAND_NAMES, StandCorrection
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, gravity_in_platter
 from .nominal import Nominal
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
+from .uncertainty import ParameterUncertainty, StandAccuracy, TypeBSource, UncertaintyBudget, UncertaintyInputError
 
 MIN_POSITIONS = 6
 # Where each angle sits in M (METHOD.md section 3) and its sign there.
@@ -37,11 +43,16 @@ def _adds_rank(X: np.ndarray, column: np.ndarray) -> bool:
     return np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]
 
 
-def _fit_axis(f, y, counts, within_ss, axis, nonlinearity):
-    """Weighted LS of one axis; returns parameters, their covariance and the nonlinear columns used."""
+def _fit_axis(f, y, counts, within_ss, axis, nonlinearity, forced=None):
+    """Weighted LS of one axis; returns parameters, their covariance and the nonlinear columns used.
+    forced: the nonlinear columns to use (a perturbed re-fit keeps the model of the first)."""
     X = np.column_stack([f, np.ones(len(f))])
     used = []
-    if nonlinearity:
+    if forced is not None:
+        for j in forced:
+            X = np.column_stack([X, f[:, axis] * f[:, j]])
+        used = list(forced)
+    elif nonlinearity:
         for j in range(3):
             column = f[:, axis] * f[:, j]
             if len(f) > X.shape[1] + 1 and _adds_rank(X, column):
@@ -74,25 +85,29 @@ def _decompose(theta, cov, axis):
     return out, J @ cov @ J.T
 
 
-def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
-                     **detection) -> CalibrationResult:
-    """The standard method on a run with angle readings. detection: options of find_dwells."""
-    if run.angles_rad is None:
-        raise CalibrationInputError("the static method needs the stand's angle readings and this run has none; "
-                                    "use the scalar method for free-hand data")
-    dwells = find_dwells(run, detector="angles", **detection)
-    require_positions(dwells, MIN_POSITIONS, "static")
-    stats = dwell_statistics(run.outputs, dwells, first_samples)
-    angles = dwell_statistics(run.angles_rad, dwells, first_samples).mean
-    f = gravity_in_platter(angles[:, 0], angles[:, 1])
+@dataclass(frozen=True)
+class _Fit:
+    values: ParameterSet
+    type_a: ParameterSet
+    used: list[list[int]]
+    rms_mg: list[float]
 
+
+def _angles_of(matrix) -> dict[str, float]:
+    return {n: float(ANGLE_IN_M[n][2] * matrix[ANGLE_IN_M[n][0], ANGLE_IN_M[n][1]] / ARCMIN)
+            for n in MISALIGNMENT_NAMES}
+
+
+def _fit(f, stats, nonlinearity: bool, forced=None) -> _Fit:
+    """All three axes on the specific force f (g) of each dwell."""
     K, W0, sK, sW0 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     m, sm = np.eye(3), np.zeros((3, 3))
     nl = [[None] * 3 for _ in range(3)]
     snl = [[None] * 3 for _ in range(3)]
-    rms = []
+    rms, used_all = [], []
     for i in range(3):
-        theta, cov, used, residual = _fit_axis(f, stats.mean[:, i], stats.count, stats.within_ss[i], i, nonlinearity)
+        theta, cov, used, residual = _fit_axis(f, stats.mean[:, i], stats.count, stats.within_ss[i], i, nonlinearity,
+                                               None if forced is None else forced[i])
         values, vcov = _decompose(theta, cov, i)
         sig = np.sqrt(np.diag(vcov))
         K[i], sK[i], W0[i], sW0[i] = values[i], sig[i], values[3], sig[3]
@@ -102,18 +117,119 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
         for k, j in enumerate(used):
             nl[i][j], snl[i][j] = float(values[4 + k]), float(sig[4 + k])
         rms.append(float(np.sqrt(np.mean(residual**2)) / K[i] * 1e3))
-
-    def angles_of(matrix):
-        return {n: float(ANGLE_IN_M[n][2] * matrix[ANGLE_IN_M[n][0], ANGLE_IN_M[n][1]] / ARCMIN)
-                for n in MISALIGNMENT_NAMES}
-
+        used_all.append(used)
     any_nl = any(v is not None for row in nl for v in row)
-    values = ParameterSet(tuple(map(float, K)), tuple(map(float, W0)), angles_of(m),
+    values = ParameterSet(tuple(map(float, K)), tuple(map(float, W0)), _angles_of(m),
                           tuple(map(tuple, nl)) if any_nl else None)
     sigma = ParameterSet(tuple(map(float, sK)), tuple(map(float, sW0)),
-                         {n: abs(v) for n, v in angles_of(sm).items()},
+                         {n: abs(v) for n, v in _angles_of(sm).items()},
                          tuple(map(tuple, snl)) if any_nl else None)
+    return _Fit(values, sigma, used_all, rms)
+
+
+class _Model:
+    """The fitted parameters as a function of the angles the fit assumes: readings plus the
+    stand's errors (dpsi, dtheta_c, dlambda2), which give the sensitivities of type B."""
+
+    def __init__(self, readings, stats, first: _Fit, stand_rad=(0.0, 0.0, 0.0)):
+        self.readings, self.stats, self.used, self.stand = readings, stats, first.used, np.asarray(stand_rad, float)
+        self.names = [n for n, v in first.values.flat().items() if v is not None]
+
+    def flat(self, readings=None, stand=None) -> np.ndarray:
+        r = self.readings if readings is None else readings
+        dpsi, dtheta_c, dlambda2 = self.stand if stand is None else stand
+        f = gravity_in_platter(r[:, 0], r[:, 1] + dlambda2, dpsi, dtheta_c)
+        values = _fit(f, self.stats, False, self.used).values.flat()
+        return np.array([values[n] for n in self.names])
+
+    def stand_jacobian(self) -> np.ndarray:
+        """d parameter / d (dpsi, dtheta_c, dlambda2), parameter unit per arcmin; central differences."""
+        cols = []
+        for k in range(3):
+            step = np.zeros(3)
+            step[k] = _STEP_ARCMIN * ARCMIN
+            cols.append((self.flat(stand=self.stand + step) - self.flat(stand=self.stand - step)) / (2 * _STEP_ARCMIN))
+        return np.column_stack(cols)
+
+    def readings_jacobian(self) -> np.ndarray:
+        """d parameter / d each position's two readings, (parameters, 2 x positions), per arcmin."""
+        cols = []
+        for index in np.ndindex(self.readings.shape):
+            step = np.zeros_like(self.readings)
+            step[index] = _STEP_ARCMIN * ARCMIN
+            cols.append((self.flat(self.readings + step) - self.flat(self.readings - step)) / (2 * _STEP_ARCMIN))
+        return np.column_stack(cols)
+
+
+_STEP_ARCMIN = 1.0  # the model is smooth on this scale; the sensitivities change by < 1e-6 relative
+
+
+def _budget(model: _Model, type_a: dict[str, float], accuracy: StandAccuracy,
+            correction: StandCorrection | None, found_misleveled: float | None) -> UncertaintyBudget:
+    """Type A from the fit; type B: levelling (or the dynamic run's stand errors) and each
+    position's angle readings, propagated through the model for the plan run.
+    found_misleveled: the level reading (arcmin) where it exceeds the levelling spec."""
+    stand_J, reading_J = model.stand_jacobian(), model.readings_jacobian()
+    levelling = accuracy.levelling_sigma_arcmin if found_misleveled is None else found_misleveled
+    parameters = {}
+    for row, name in enumerate(model.names):
+        sensor = TypeBSource("angle sensors, each position", accuracy.angle_sensor_sigma_arcmin,
+                             float(np.linalg.norm(reading_J[row])))
+        if correction is None:
+            stand_sources = (TypeBSource("levelling dpsi", levelling, float(stand_J[row, 0])),
+                             TypeBSource("levelling dtheta", levelling, float(stand_J[row, 1])))
+            correlated = 0.0
+        else:
+            cov = correction.covariance_arcmin2
+            stand_sources = tuple(TypeBSource(f"{n} from the {correction.source}", float(np.sqrt(cov[k, k])),
+                                              float(stand_J[row, k])) for k, n in enumerate(STAND_NAMES))
+            full = float(stand_J[row] @ cov @ stand_J[row])
+            correlated = full - sum(s.contribution**2 for s in stand_sources)
+        parameters[name] = ParameterUncertainty(type_a[name], (*stand_sources, sensor), correlated)
+    if correction is None:
+        origin = "the sidecar's stand_accuracy" if accuracy.stated else "Table 2's: the sidecar states none"
+        note = (f"type B: the stand's levelling {accuracy.levelling_sigma_arcmin:g}' and angle sensors "
+                f"{accuracy.angle_sensor_sigma_arcmin:g}' (1-sigma, {origin})")
+        if found_misleveled is not None:
+            note += (f"; the level reading found the stand {found_misleveled:.1f}' off level, beyond that spec, so "
+                     f"the levelling is taken as {found_misleveled:.1f}' about both axes")
+    else:
+        note = (f"type B: the stand's errors as the {correction.source} estimated them (with their covariance) and the "
+                f"angle sensors {accuracy.angle_sensor_sigma_arcmin:g}'")
+    return UncertaintyBudget(parameters, note)
+
+
+def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
+                     correction: StandCorrection | None = None, **detection) -> CalibrationResult:
+    """The standard method on a run with angle readings. detection: options of find_dwells.
+    correction: the stand's errors from a dynamic run on the same stand, taken out of the fit."""
+    if run.angles_rad is None:
+        raise CalibrationInputError("the static method needs the stand's angle readings and this run has none; "
+                                    "use the scalar method for free-hand data")
+    try:
+        accuracy = StandAccuracy.from_meta(run.meta)
+    except UncertaintyInputError as exc:
+        raise CalibrationInputError(str(exc)) from None
+    dwells = find_dwells(run, detector="angles", **detection)
+    require_positions(dwells, MIN_POSITIONS, "static")
+    stats = dwell_statistics(run.outputs, dwells, first_samples)
+    readings = dwell_statistics(run.angles_rad, dwells, first_samples).mean
+    stand = (0.0, 0.0, 0.0) if correction is None else tuple(v * ARCMIN for v in correction.values_arcmin)
+    level = gravity_in_platter(readings[:, 0], readings[:, 1] + stand[2], stand[0], stand[1])
+    fit = _fit(level, stats, nonlinearity)
+    model = _Model(readings, stats, fit, stand)
+    budget = _budget(model, fit.type_a.flat(), accuracy, correction, accuracy.contradicted_by(run.meta.level_check))
+    sigma = fit.type_a.with_flat(budget.combined())
+
     extra = Nominal.from_meta(run.meta).to_extra()
-    extra.update({"dwells": dwell_records(dwells), "dwell_residual_rms_mg": rms})
-    return CalibrationResult("static", values, sigma, run.duration_s, run.samples, extra=extra, notes=(
-        f"{len(dwells)} dwell positions; stand assumed level: its levelling errors bias W0 and the angles",))
+    extra.update({"dwells": dwell_records(dwells), "dwell_residual_rms_mg": fit.rms_mg})
+    if correction is None:
+        notes = (f"{len(dwells)} dwell positions; stand assumed level: its levelling errors bias W0 and the angles "
+                 "and are in the uncertainty as type B",)
+    else:
+        extra["levelling_from"] = {"source": correction.source, "stand_arcmin": dict(zip(STAND_NAMES,
+                                                                                         correction.values_arcmin))}
+        notes = (f"{len(dwells)} dwell positions; corrected for the stand's errors from the {correction.source}: "
+                 + ", ".join(f"{n} {v:+.2f}'" for n, v in zip(STAND_NAMES, correction.values_arcmin)),)
+    return CalibrationResult("static", fit.values, sigma, run.duration_s, run.samples, extra=extra, notes=notes,
+                             uncertainty_budget=budget)

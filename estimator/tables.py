@@ -13,6 +13,7 @@ from .model import MISALIGNMENT_NAMES
 from .nominal import Nominal
 from .results import CalibrationResult, ParameterSet, unit_of
 from .triad_frame import inter_axis_angles_arcmin
+from .verdict import Verdict, overall, rule_text
 
 MISSING = "-"
 
@@ -70,6 +71,35 @@ def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> s
     head = f"method {result.method}: {result.samples} samples, {result.duration_s:.1f} s"
     notes = "".join(f"\nnote: {n}" for n in result.notes)
     return head + "\n" + _layout(rows, right_from=1) + notes
+
+
+def budget_table(result: CalibrationResult, output_unit: str = "mV") -> str:
+    """The result's uncertainty budget: per parameter type A, each type-B source's share
+    (sensitivity per arcmin in brackets) and u, in the result's units."""
+    budget = result.uncertainty_budget
+    if budget is None:
+        return "no uncertainty budget in this result (written before they were kept): sigma as stated"
+    units = {name: unit_of(name, output_unit) for name in budget.parameters}
+    head = "uncertainty budget (u = root sum of squares of the parts)"
+    return head + "\n" + _layout(budget.rows(units), right_from=2) + (f"\nnote: {budget.note}" if budget.note else "")
+
+
+def verdict_table(verdicts: Sequence[Verdict], requirement) -> str:
+    """Each required parameter: deviation, u, U = k u against the requirement, the verdict."""
+    judged = [v for v in verdicts if v.required is not None]
+    if not judged:
+        return "nothing this result holds is required"
+    rows = [["parameter", "deviation", "u", "U = k u", "required", "unit", "verdict"]]
+    for v in judged:
+        rows.append([v.name, _fmt_dev(v.value), _fmt_dev(v.sigma), _fmt_dev(v.expanded), _fmt_dev(v.required),
+                     v.unit, str(v.status)])
+    k = judged[0].k
+    return (f"verdict: {overall(list(verdicts))} ({rule_text(k, requirement)})\n"
+            + _layout(rows, right_from=1))
+
+
+def _fmt_dev(value: float | None) -> str:
+    return MISSING if value is None else f"{value:.4g}"
 
 
 def _with_axis_angles(values: ParameterSet, flat: dict) -> dict:

@@ -4,15 +4,27 @@ from __future__ import annotations
 from pathlib import Path
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.runfile import read_run
-from triadcal.estimator.tables import result_table
+from triadcal.estimator.tables import budget_table, result_table, verdict_table
+from triadcal.estimator.verdict import judge
 
 
 def _static(run, options):
     from triadcal.estimator.static import calibrate_static
     return calibrate_static(run, **options)
+
+
+def _correction(path: Path):
+    """The stand's errors of a dynamic result, to correct the static fit with."""
+    from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
+    from triadcal.estimator.results import CalibrationResult, ResultFileError
+    try:
+        return StandCorrection.from_result(CalibrationResult.load(path), f"dynamic run {path.name}")
+    except (ResultFileError, LevellingSourceError) as exc:
+        raise CliError(f"--levelling-from: {exc}") from None
 
 
 def _scalar(run, options):
@@ -59,12 +71,16 @@ def register(sub) -> None:
         g.add_argument(flag, dest=dest, type=kind, help=text)
     g.add_argument("--detector", choices=("auto", "angles", "signal"),
                    help="scalar: find dwells from the angle readings or from the outputs alone (default auto)")
+    p.add_argument("--levelling-from", type=Path, metavar="DYNAMIC.json",
+                   help="static: correct for the stand's dpsi, dtheta_c and dlambda2 as this dynamic result "
+                        "(same stand) estimated them; their covariance enters the uncertainty")
     g = p.add_argument_group("dynamic method")
     g.add_argument("--track", "--history", dest="track", type=Path, metavar="track.csv",
                    help="write the estimate track: value and sigma of every parameter per filter step "
                         "(--history is the old name)")
     g.add_argument("--nonlinearity", action="store_true",
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
+    add_requirement_options(p)
     p.set_defaults(func=run)
 
 
@@ -90,6 +106,11 @@ def _options(args) -> dict:
 
 def run(args) -> int:
     options = _options(args)
+    requirement, k = requirement_from(args), coverage_k(args)
+    if args.levelling_from is not None:
+        if args.method != "static":
+            raise CliError("--levelling-from corrects the static method; use it with --method static")
+        options["correction"] = _correction(args.levelling_from)
     if args.method == "dynamic":
         if options:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
@@ -106,7 +127,10 @@ def run(args) -> int:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
-    print(result_table(result, Nominal.from_meta(run_data.meta)))
+    nominal = Nominal.from_meta(run_data.meta)
+    print(result_table(result, nominal))
+    print(budget_table(result, nominal.output_unit))
+    print(verdict_table(judge(result, nominal, requirement, k), requirement))
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())

@@ -4,7 +4,7 @@ Without --optimise it prints the bound of every parameter for a profile (a profi
 file, the seed's law with any of its parameters changed, or a static plan), which
 parameters the plan cannot observe and, with --target, how long to oscillate. With
 --optimise it searches the harmonic laws within the stand's limits for the shortest
-test that meets --require at --confidence and writes it as a profile (--out).
+test that meets --require at --coverage-k (U = k x bound) and writes it as a profile (--out).
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
@@ -72,7 +73,7 @@ def register(sub) -> None:
     s.add_argument("--nonlinearity", action="store_true", help="include the K_ij terms")
     r = p.add_argument_group("requirements")
     r.add_argument("--target", help='accuracy to reach, e.g. "W0=0.6mg,K=0.012%%,angles=4arcmin,dR=3.5mm"')
-    r.add_argument("--confidence", type=float, default=1.0, help="sigmas that must fit in the target (default 1)")
+    add_coverage_option(r, "--confidence")
     r.add_argument("--max-oscillation-s", type=float, default=90.0,
                    help="longest oscillation to consider (default 90)")
     o = p.add_argument_group("optimisation (issue: the shortest test)")
@@ -99,8 +100,9 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    if args.rate_hz <= 0 or args.noise_mg <= 0 or args.confidence <= 0 or args.max_oscillation_s <= 0:
-        raise CliError("--rate-hz, --noise-mg, --confidence and --max-oscillation-s must be positive")
+    coverage_k(args)
+    if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
+        raise CliError("--rate-hz, --noise-mg and --max-oscillation-s must be positive")
     level = None if args.no_level_check else args.level_sigma_arcmin
     if level is not None and level <= 0:
         raise CliError("--level-sigma-arcmin must be positive (or use --no-level-check)")
@@ -123,10 +125,10 @@ def _run(args) -> int:
     _print_bound(bound)
     if args.target:
         requirements = parse_requirements(args.target)
-        oscillation_s, reached = time_to_meet(config, requirements, args.confidence,
+        oscillation_s, reached = time_to_meet(config, requirements, args.coverage_k,
                                               max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level,
                                               include_nonlinearity=args.nonlinearity)
-        _print_time_to_meet(args.target, args.confidence, oscillation_s, reached, requirements,
+        _print_time_to_meet(args.target, args.coverage_k, oscillation_s, reached, requirements,
                             args.max_oscillation_s, trajectory.still_s)
     return 0
 
@@ -191,15 +193,15 @@ def _print_bound(bound: CramerRaoBound) -> None:
         print("every parameter is observable")
 
 
-def _print_time_to_meet(text, confidence, oscillation_s, reached, requirements, max_s, still_s) -> None:
-    ratios = requirement_ratios(reached, requirements, confidence)
+def _print_time_to_meet(text, k, oscillation_s, reached, requirements, max_s, still_s) -> None:
+    ratios = requirement_ratios(reached, requirements, k)
     binding = max(ratios, key=ratios.get)
     if oscillation_s is None:
         worst = "not observable" if np.isinf(ratios[binding]) else f"at {ratios[binding]:.2f} x its limit"
-        print(f"target {text} at {confidence:g} sigma: not reached within {max_s:g} s of oscillation; "
+        print(f"target {text} at k = {k:g}: not reached within {max_s:g} s of oscillation; "
               f"the worst is {binding}, {worst}")
     else:
-        print(f"target {text} at {confidence:g} sigma: oscillate {oscillation_s:.1f} s "
+        print(f"target {text} at k = {k:g}: oscillate {oscillation_s:.1f} s "
               f"(test {still_s + oscillation_s:.1f} s with the still time); binding: {binding}")
 
 
@@ -220,16 +222,16 @@ def _optimise(args, config, level, conditions) -> int:
             raise CliError(f"--lambda{axis + 1}-range-deg must contain 0 (the law swings about it)")
     limits = StandLimits(rate_limit * DEG, args.peak_acc_deg_s2 * DEG, *spans)
     start = time.perf_counter()
-    best = optimise_plan(config, requirements, args.confidence, limits, max_oscillation_s=args.max_oscillation_s,
+    best = optimise_plan(config, requirements, args.coverage_k, limits, max_oscillation_s=args.max_oscillation_s,
                          level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
                          max_iterations=args.iterations, population=args.population)
     problems = limits.violations(best.law)
     if problems:  # the search checks the same limits; this guards the written profile
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
-    seed = seed_law_plan(config, requirements, args.confidence, max_oscillation_s=args.max_oscillation_s,
+    seed = seed_law_plan(config, requirements, args.coverage_k, max_oscillation_s=args.max_oscillation_s,
                          level_sigma_arcmin=level)
 
-    print(f"requirement {args.require} at {args.confidence:g} sigma; {conditions}; limits: "
+    print(f"requirement {args.require} at k = {args.coverage_k:g}; {conditions}; limits: "
           f"{rate_limit:g} deg/s, {args.peak_acc_deg_s2:g} deg/s^2"
           + "".join(f", lambda{i + 1} {r[0]:g}..{r[1]:g} deg"
                     for i, r in enumerate((args.lambda1_range_deg, args.lambda2_range_deg)) if r)
@@ -237,7 +239,7 @@ def _optimise(args, config, level, conditions) -> int:
     print("shortest plan: " + _describe(best.law))
     print("seed's law:    " + _describe(seed.law)
           + ("" if seed.met else f"  [does not meet the requirement in {max(args.max_oscillation_s, 90):g} s]"))
-    _print_comparison(best, seed, requirements, args.confidence)
+    _print_comparison(best, seed, requirements, args.coverage_k)
     if best.met:
         print(f"binding requirement: {best.binding} ({best.ratios[best.binding]:.2f} of its limit)")
     else:
@@ -251,12 +253,12 @@ def _optimise(args, config, level, conditions) -> int:
     return 0
 
 
-def _print_comparison(best: PlanResult, seed: PlanResult, requirements, confidence: float) -> None:
+def _print_comparison(best: PlanResult, seed: PlanResult, requirements, k: float) -> None:
     def cell(bound, name):
         s = bound.deviation_sigma(name)
-        return "unobservable" if s is None else f"{confidence * s:.4g}"
+        return "unobservable" if s is None else f"{k * s:.4g}"
 
-    print(f"{'parameter':<15}{'limit':>12}{'shortest plan':>16}{'seed law':>12}   ({confidence:g} x bound)")
+    print(f"{'parameter':<15}{'limit':>12}{'shortest plan':>16}{'seed law':>12}   (U = {k:g} x bound)")
     for req in requirements:
         for name in req.names:
             print(f"{name:<15}{req.limit:>9.4g} {req.unit:<3}{cell(best.bound, name):>15}{cell(seed.bound, name):>12}")
@@ -266,7 +268,7 @@ def _print_comparison(best: PlanResult, seed: PlanResult, requirements, confiden
 def _profile_extra(best: PlanResult, args, requirements, rate_limit, level) -> dict:
     return {
         "name": "shortest plan for " + args.require,
-        "design": {"requirement": args.require, "confidence": args.confidence, "met": bool(best.met),
+        "design": {"requirement": args.require, "coverage_k": args.coverage_k, "met": bool(best.met),
                    "binding": best.binding, "sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
                    "level_sigma_arcmin": level, "preset": args.preset,
                    "limits": {"peak_rate_deg_s": rate_limit, "peak_acc_deg_s2": args.peak_acc_deg_s2,

@@ -5,8 +5,8 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.commands.history import add_db_option
+from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
-from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import read_run
 
@@ -30,11 +30,7 @@ def register(sub) -> None:
     s.add_argument("--serial", help="the module's serial number")
     s.add_argument("--operator", default="")
     s.add_argument("--stand", default="")
-    r = p.add_argument_group("requirement (seed eqs. 6-8)")
-    r.add_argument("--class-mg", type=float, default=10.0, help="accuracy class of the triad (default 10 mg)")
-    r.add_argument("--range-g", type=float, default=2.0, help="measuring range +-n g (default 2)")
-    r.add_argument("--peak-rate", type=float, default=75.0, help="the stand's peak rate, deg/s (default 75)")
-    r.add_argument("--coverage", type=float, default=1.0, help="k in the pass rule k*sigma <= required (default 1)")
+    add_requirement_options(p, "--coverage")
     c = p.add_argument_group("calibration file")
     c.add_argument("--calibration-file", type=Path, metavar="CAL.json",
                    help="also write the module's calibration file (needs --serial) and store it in the history")
@@ -56,16 +52,11 @@ def run(args) -> int:
         raise CliError("--results: every result is the truth; give at least one static, scalar or dynamic result")
     if args.calibration_file and not args.serial:
         raise CliError("--calibration-file needs --serial: the file is issued to one module")
-    try:
-        requirement = stand_requirements(args.class_mg, args.range_g, args.peak_rate)
-    except ValueError as exc:
-        raise CliError(f"requirement: {exc}") from None
-    if not args.coverage > 0:
-        raise CliError(f"--coverage must be positive, got {args.coverage:g}")
+    requirement, k = requirement_from(args), coverage_k(args)
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
-               "run_file": args.run.name, "coverage": args.coverage, "track": args.track}
+               "run_file": args.run.name, "coverage_k": k, "track": args.track}
     out = build_report(data, results, args.out, session=session, requirement=requirement)
     print(f"wrote {out}")
     if args.calibration_file:

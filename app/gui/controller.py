@@ -28,6 +28,7 @@ from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.plugins.manager import PluginSet
 
 from .workers import Worker, WorkerThread
@@ -48,6 +49,7 @@ class SessionSettings:
     R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
     accuracy_class_mg: float = 10.0
     range_g: float = 2.0
+    coverage_k: float = DEFAULT_COVERAGE_K  # U = k u in every verdict and in the planner (METHOD.md section 10)
     known_dR_mm: tuple[float, float, float] | None = None  # the fixture's known chip offset, if given
     level_check: LevelCheck | None = None
     static_plan: StaticPlan | None = None
@@ -60,7 +62,8 @@ class SessionSettings:
         return cls(K_nominal=tuple(s.get("K_nominal_mV_per_g", DEFAULT_NOMINAL.K)),
                    W0_nominal=tuple(s.get("W0_nominal_mV", DEFAULT_NOMINAL.W0)),
                    R_nominal_mm=tuple(s.get("R_nominal_mm", DEFAULT_NOMINAL.R_mm)),
-                   accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)))
+                   accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)),
+                   coverage_k=float(s.get("coverage_k", DEFAULT_COVERAGE_K)))
 
     def methods(self) -> tuple[str, ...]:
         """The procedures with a plan, in the order they run (static first)."""
@@ -74,7 +77,8 @@ class SessionSettings:
         return RunMeta(R_nominal_mm=self.R_nominal_mm, K_nominal_mV_per_g=self.K_nominal,
                        W0_nominal_mV=self.W0_nominal, level_check=self.level_check,
                        extra={"session": {"operator": self.operator, "serial": self.serial,
-                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g}})
+                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g,
+                                          "coverage_k": self.coverage_k}})
 
     def requirement(self) -> StandRequirements:
         """Seed eqs. 6-8 for this class and range, at the peak rate of the chosen dynamic law

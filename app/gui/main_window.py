@@ -128,7 +128,7 @@ class MainWindow(QMainWindow):
     def show_results(self) -> None:
         c = self.controller
         self.results.show_results(c.session.results, c.settings.nominal, c.settings.requirement(),
-                                  c.settings.known_dR_mm)
+                                  c.settings.known_dR_mm, c.settings.coverage_k)
         if c.truth is not None:
             self.estimate_plots.show_truth(c.truth.flat(), c.settings.nominal)
 

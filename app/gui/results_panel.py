@@ -4,11 +4,13 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget
 
-from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check, overall
+from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
 from triadcal.app.session.report_units import LABELS, UNITS, format_value
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import RequirementStatus, StandRequirements
 from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
+from triadcal.estimator.verdict import overall, rule_text
 
 PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
 METHOD_ORDER = ("static", "scalar", "dynamic", "truth")
@@ -42,7 +44,7 @@ class ResultsPanel(QWidget):
         super().__init__(parent)
         self.summary = QLabel("no results yet")
         self.summary.setWordWrap(True)
-        self.estimates = _table(("method", "parameter", "estimate ± 1-sigma", "unit", "required 1-sigma", "verdict"))
+        self.estimates = _table(("method", "parameter", "estimate ± u", "unit", "U = k·u", "required", "verdict"))
         self.comparison_title = QLabel("")
         self.comparison = _table(("parameter", "unit"))
         self.lever_arm = QLabel("")
@@ -53,31 +55,29 @@ class ResultsPanel(QWidget):
         layout.addWidget(self.comparison_title)
         layout.addWidget(self.comparison, 2)
         layout.addWidget(self.lever_arm)
-        self.verdicts: dict[str, bool] = {}
+        self.verdicts: dict[str, str] = {}
 
     def show_results(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
-                     known_dR_mm=None) -> None:
+                     known_dR_mm=None, k: float = DEFAULT_COVERAGE_K) -> None:
         self.estimates.setRowCount(0)
         self.verdicts = {}
         measured = [m for m in METHOD_ORDER if m in results and m != "truth"]
         for method in measured:
-            verdicts = judge(results[method], nominal, requirement)
+            verdicts = judge(results[method], nominal, requirement, k)
             self.verdicts[method] = overall(verdicts)
             for v in verdicts:
-                limit = "-" if v.limit is None else f"{v.limit:.3g}"
                 colour = {RequirementStatus.PASS: PASS, RequirementStatus.FAIL: FAIL,
                           RequirementStatus.NOT_OBSERVABLE: FAIL}.get(v.status)
                 _set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
-                                          limit, v.status), colour, 5)
-        parts = [f"{m}: {RequirementStatus.PASS if ok else RequirementStatus.FAIL}" for m, ok in self.verdicts.items()]
-        if "static" in self.verdicts:
-            parts.append("(the static sigmas are the dwell noise only: the stand's levelling error adds to them "
-                         "unseen, eq. 6)")
+                                          "-" if v.expanded is None else f"{v.expanded:.3g}",
+                                          "-" if v.required is None else f"{v.required:.3g}", v.status), colour, 6)
+        parts = [f"{m}: {verdict}" for m, verdict in self.verdicts.items()]
         self.summary.setText(
             f"Requirement for a {requirement.accuracy_class_mg:g} mg triad, ±{requirement.range_g:g} g: "
             f"dW0 {requirement.dW0_mg:.2g} mg, dK {requirement.dK_percent:.2g} %, angles "
-            f"{requirement.dalpha_arcmin:.2g}', dR {requirement.dR_mm:.2g} mm (1-sigma).   "
-            + ("   ".join(parts) if parts else "no results yet"))
+            f"{requirement.dalpha_arcmin:.2g}', dR {requirement.dR_mm:.2g} mm at a peak rate of "
+            f"{requirement.peak_rate_deg_s:.3g} deg/s; {rule_text(k)}, u the combined standard uncertainty "
+            "(type A and B).   " + ("   ".join(parts) if parts else "no results yet"))
         self._show_comparison(results)
         self.lever_arm.setText("")
         if "dynamic" in results and known_dR_mm is not None:

@@ -15,19 +15,20 @@ from triadcal.estimator.calfile import software_version
 from triadcal.estimator.requirements import RequirementStatus, StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
+from triadcal.estimator.verdict import overall, rule_text
 
 from .content import (
     METHOD_TITLES,
     ConvergenceTrack,
     budget_rows,
     differences,
-    overall,
     residuals,
     table5_rows,
     truth_as_seen_by,
     verdicts,
 )
-from .pages import convergence_page, fmt, key_values, page, residual_page, table, verdict_rows
+from .pages import budget_table_rows, convergence_page, fmt, key_values, page, residual_page, table, verdict_rows
 
 RESIDUAL_PLOTS_PER_PAGE = 4
 
@@ -38,15 +39,15 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
 
     results: the session's results in any order; one with method "truth" (a simulated
     session) is shown as the reference and every error against it.
-    session (all optional): serial, operator, stand, date_utc, run_file, coverage (k in
-    the pass rule k·sigma <= required, default 1), track (the dynamic calibrator's
+    session (all optional): serial, operator, stand, date_utc, run_file, coverage_k (k in
+    the pass rule U = k·u <= required, default 2), track (the dynamic calibrator's
     estimate track, a ConvergenceTrack or the path of a `calibrate --track` CSV),
     notes (list of text lines).
     requirement: the test accuracies to meet (default: seed Table 2, 10 mg class).
     """
     session = dict(session or {})
     requirement = requirement or stand_requirements()
-    coverage = float(session.get("coverage", 1.0))
+    coverage = float(session.get("coverage_k", DEFAULT_COVERAGE_K))
     truth = next((r for r in results if r.method == "truth"), None)
     measured = [r for r in results if r.method != "truth"]
     if not measured:
@@ -63,7 +64,7 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     judged = [(r, verdicts(r, run, requirement, coverage, truth_as_seen_by(r, truth))) for r in measured]
     pages.append(_title_page(run, results, judged, session, serial, date, requirement, coverage, footer()))
     for result, vs in judged:
-        pages.append(_result_page(result, vs, truth is not None, coverage, footer()))
+        pages.append(_result_page(result, vs, truth is not None, coverage, requirement, footer()))
     pages.append(_comparison_page(run, measured, truth, footer()))
     track = _track(session.get("track"))
     if track is not None:
@@ -131,9 +132,10 @@ def _title_page(run, results, judged, session, serial, date, requirement, covera
         ("accuracy class", f"{requirement.accuracy_class_mg:g} mg, range ±{requirement.range_g:g} g, "
                            f"peak rate {requirement.peak_rate_deg_s:g} °/s"),
         ("required test accuracy", f"dW0 {requirement.dW0_mg:.2f} mg, dK {requirement.dK_percent:.4f} %, "
-                                   f"angles {requirement.dalpha_arcmin:.1f}', dR {requirement.dR_mm:.1f} mm"),
+                                   f"angles {requirement.dalpha_arcmin:.1f}', dR {requirement.dR_mm:.1f} mm "
+                                   f"(at the peak rate {requirement.peak_rate_deg_s:.3g} °/s, eq. 8)"),
         ("stand", f"levelling {requirement.levelling_arcmin:g}', angle sensors {requirement.angle_sensor_arcmin:g}'"),
-        ("pass rule", f"k·sigma ≤ required, k = {coverage:g}"),
+        ("pass rule", rule_text(coverage) + ", u the combined standard uncertainty (type A and B)"),
     ], y, "Requirement (seed eqs. 6-8, Table 2)")
     rows = [["method", "duration", "samples", "verdict", "parameters failing or not assessed"]]
     for result, vs in judged:
@@ -155,16 +157,28 @@ def _wrap(text: str, width: int, indent: str = "") -> str:
     return "\n".join(textwrap.wrap(text, width, subsequent_indent=indent))
 
 
-def _result_page(result, vs, with_truth, coverage, footer):
+def _result_page(result, vs, with_truth, coverage, requirement, footer):
     fig = page(f"Results: {METHOD_TITLES.get(result.method, result.method)} method", footer)
     fig.text(0.07, 0.935, _wrap(f"{result.samples} samples, {result.duration_s:.1f} s. Deviations from nominal: "
                                 f"dK in %, dW0 in mg; angles, levelling (arcmin) and dR (mm) as estimated. "
-                                f"Verdict: k·sigma ≤ required test accuracy, k = {coverage:g}.", 125),
+                                f"Verdict: {rule_text(coverage, requirement)}.", 125),
              fontsize=8, color="#444444", va="top")
     rows = verdict_rows(vs, with_truth)
+    budget = result.uncertainty_budget
+    share = 0.45 if budget is not None else 0.8
     widths = [0.16, 0.09, 0.14, 0.12, 0.14, 0.22, 0.13] if with_truth else [0.17, 0.1, 0.16, 0.14, 0.27, 0.16]
     y = table(fig, rows, 0.9, status_col=len(rows[0]) - 1, col_widths=widths,
-              row_height=min(0.022, 0.8 / len(rows)))
+              row_height=min(0.022, share / len(rows)))
+    if budget is not None:
+        rows = budget_table_rows(budget, vs)
+        first = 0.16
+        widths = [first, 0.08] + [(1 - first - 0.08) / (len(rows[0]) - 2)] * (len(rows[0]) - 2)
+        y = table(fig, rows, y, title="Uncertainty budget (u per part: type A, each type-B source as "
+                                      "sensitivity x its sigma; deviation units)", col_widths=widths,
+                  row_height=min(0.016, 0.3 / len(rows)), fontsize=6.5)
+        if budget.note:
+            fig.text(0.07, y + 0.008, _wrap(budget.note, 130), fontsize=7, color="#444444", va="top")
+            y -= 0.02
     if result.notes:
         fig.text(0.07, y, "\n".join(_wrap(f"note: {n}", 120, "    ") for n in result.notes), fontsize=7.5, va="top")
     return fig

@@ -13,44 +13,21 @@ from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.dynamic import EstimateTrack, Regime
 from triadcal.estimator.model import ARCMIN, AXES, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.requirements import RequirementStatus, StandRequirements, requirement_status
+from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
 from triadcal.estimator.triad_frame import to_scalar_convention
+from triadcal.estimator.verdict import Verdict, judge
 
 METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
 
 
 # --- deviations from nominal and pass/fail ---------------------------------------------------------
 
-@dataclass(frozen=True)
-class Verdict:
-    name: str
-    unit: str               # deviation unit
-    value: float | None     # deviation from nominal
-    sigma: float | None
-    required: float | None
-    coverage: float
-    error: float | None = None  # against the truth, when the session has it
-
-    @property
-    def status(self) -> RequirementStatus:
-        return requirement_status(self.value, self.sigma, self.required, self.coverage)
-
-
-def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, coverage: float,
+def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, k: float,
              truth: CalibrationResult | None = None) -> list[Verdict]:
-    values, sigmas = result.flat(), result.flat_sigma()
-    true = truth.flat() if truth is not None else {}
-    nominal = Nominal.from_meta(run.meta)
-    out = []
-    for name, value in values.items():
-        dev = deviation(name, value, nominal)
-        t = deviation(name, true.get(name), nominal)
-        out.append(Verdict(name, deviation_unit(name), dev, deviation_sigma(name, sigmas.get(name), nominal),
-                           requirement.required(name), coverage,
-                           None if dev is None or t is None else dev - t))
-    return out
+    """Every parameter of the result by the one rule (estimator.verdict), against the run's nominal."""
+    return judge(result, Nominal.from_meta(run.meta), requirement, k, truth)
 
 
 def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None) -> CalibrationResult | None:
@@ -58,15 +35,6 @@ def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None)
     if truth is None or result.method != "scalar":
         return truth
     return replace(truth, values=to_scalar_convention(truth.values))
-
-
-def overall(vs: list[Verdict]) -> str:
-    statuses = {v.status for v in vs if v.required is not None}
-    if RequirementStatus.FAIL in statuses:
-        return RequirementStatus.FAIL
-    if statuses <= {RequirementStatus.PASS} and statuses:
-        return RequirementStatus.PASS
-    return "INCOMPLETE" if statuses else "-"
 
 
 # --- seed Table 5 -----------------------------------------------------------------------------------

@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 
 from triadcal.estimator.requirements import RequirementStatus
+from triadcal.estimator.uncertainty import UncertaintyBudget
 
 from .content import ConvergenceTrack, Residuals, Verdict
 
@@ -74,18 +75,38 @@ def fmt(value: float | None, unit: str) -> str:
 
 
 def verdict_rows(vs: list[Verdict], with_truth: bool) -> list[list[str]]:
-    header = ["parameter", "unit", "deviation", "sigma", "k·sigma ≤ required", "verdict"]
+    header = ["parameter", "unit", "deviation", "u", "U = k·u ≤ required", "verdict"]
     if with_truth:
         header.insert(4, "error vs truth")
     rows = [header]
     for v in vs:
-        need = "" if v.required is None else f"{fmt(None if v.sigma is None else v.coverage * v.sigma, v.unit)}" \
-                                              f" ≤ {fmt(v.required, v.unit)}"
+        need = "" if v.required is None else f"{fmt(v.expanded, v.unit)} ≤ {fmt(v.required, v.unit)}"
         row = [v.name, v.unit, fmt(v.value, v.unit), fmt(v.sigma, v.unit), need, v.status]
         if with_truth:
             row.insert(4, fmt(v.error, v.unit))
         rows.append(row)
     return rows
+
+
+def budget_table_rows(budget: UncertaintyBudget, vs: list[Verdict]) -> list[list[str]]:
+    """The budget in the verdicts' deviation units: type A, each source's share, u."""
+    scale = {v.name: v.sigma / s for v in vs if v.sigma and (s := _combined(budget, v.name))}
+    sources = budget.sources()
+    rows = [["parameter", "unit", "type A", *sources, "u"]]
+    for v in vs:
+        part = budget.parameters.get(v.name)
+        if part is None or v.name not in scale:
+            continue
+        k = scale[v.name]
+        shares = {s.source: s.contribution * k for s in part.type_b}
+        rows.append([v.name, v.unit, fmt(part.type_a * k, v.unit),
+                     *(fmt(shares.get(s), v.unit) for s in sources), fmt(v.sigma, v.unit)])
+    return rows
+
+
+def _combined(budget: UncertaintyBudget, name: str) -> float | None:
+    part = budget.parameters.get(name)
+    return None if part is None or part.combined == 0 else part.combined
 
 
 def convergence_page(track: ConvergenceTrack, footer: str, source: str) -> Figure:

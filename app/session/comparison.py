@@ -1,53 +1,25 @@
-"""What the results step shows, computed without Qt: pass/fail against the requirement,
-static and dynamic side by side in the form of seed Table 5, the dR consistency check.
+"""What the results step shows, computed without Qt: pass/fail against the requirement
+(estimator.verdict's one rule), static and dynamic side by side in the form of seed
+Table 5, the dR consistency check.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from triadcal.estimator.deviation import deviation, deviation_sigma
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.requirements import RequirementStatus, StandRequirements, requirement_status
+from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
+from triadcal.estimator.verdict import Verdict
+from triadcal.estimator.verdict import judge as verdicts_of
 
 from .report_units import DISPLAYED, LABELS, UNITS
 
 
-@dataclass(frozen=True)
-class Verdict:
-    name: str
-    value: float | None   # report units (dK %, dW0 mg, arcmin, mm)
-    sigma: float | None
-    limit: float | None
-    passed: bool | None   # None: not judged (no requirement, or nothing to judge)
-
-    @property
-    def status(self) -> RequirementStatus:
-        return requirement_status(self.value, self.sigma, self.limit)
-
-
-def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequirements) -> list[Verdict]:
-    """Each parameter the method reports: value ± 1-sigma in report units against the
-    required accuracy; it passes when its sigma is within the requirement."""
-    values, sigmas = result.flat(), result.flat_sigma()
-    out = []
-    for name in DISPLAYED:
-        if name not in values:
-            continue
-        value = deviation(name, values[name], nominal)
-        sigma = deviation_sigma(name, sigmas.get(name), nominal)
-        limit = requirement.required(name)
-        passed = None
-        if value is not None and sigma is not None and limit is not None:
-            passed = sigma <= limit
-        out.append(Verdict(name, value, sigma, limit, passed))
-    return out
-
-
-def overall(verdicts: list[Verdict]) -> bool:
-    """Passes when every judged parameter passes and no required one is unobservable."""
-    judged = [v for v in verdicts if v.limit is not None]
-    return bool(judged) and all(v.passed for v in judged)
+def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequirements,
+          k: float = DEFAULT_COVERAGE_K) -> list[Verdict]:
+    """The results step's verdicts: the parameters it displays, by the one rule (estimator.verdict)."""
+    return verdicts_of(result, nominal, requirement, k, names=DISPLAYED)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ not on how they were chunked: a file and a live stream give the same track.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -17,11 +17,13 @@ from ..model import ARCMIN, ARCSEC, DEG
 from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
+from ..uncertainty import UncertaintyBudget
 from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .layout import (
     I_DLAMBDA2,
+    I_DPSI,
     LEVEL_DEPENDENT,
     NOT_SEPARABLE_NOTE,
     SL_ANGLES,
@@ -33,6 +35,11 @@ from .layout import (
 )
 from .noise import NoiseMeter
 from .track import EstimateTrack, Regime
+
+# The stand's levelling and sensor offsets are states of the filter and the level reading's
+# sigma is its measurement noise: what a static method takes as type B is inside this type A.
+DYNAMIC_BUDGET_NOTE = ("type A: the filter's covariance, which already holds the stand's levelling, its sensor "
+                       "offsets (estimated states) and the level reading's sigma")
 
 
 @dataclass(frozen=True)
@@ -272,6 +279,12 @@ class DynamicCalibrator:
                                  float(p[I_DLAMBDA2]) if self.separable else None,
                                  self.options.assumed_delay_s)
 
+    def _stand_covariance(self) -> np.ndarray:
+        """Covariance of (dpsi, dtheta_c, dlambda2) in arcmin^2: what a static run on this stand is corrected with."""
+        stand = slice(3 + I_DPSI, 3 + I_DLAMBDA2 + 1)  # the filter's state is (dV, parameters)
+        scale = self._report_scale[I_DPSI:I_DLAMBDA2 + 1]
+        return np.asarray(self.filter.kf.P[stand, stand]) * np.outer(scale, scale)
+
     def live_result(self) -> CalibrationResult:
         """The filter's current estimate as a result (no refinement)."""
         snap = self.snapshot()
@@ -282,9 +295,11 @@ class DynamicCalibrator:
         extra = {"filter": {"steps": len(self.track), "step_hz": self._step_hz,
                             "loop": "closed" if self.filter.closed_loop else "open",
                             "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
-                 "budget": self.budget(duration).to_json()}
-        return CalibrationResult("dynamic", parameter_set(snap.values), parameter_set(snap.sigma),
-                                 duration, self._samples, notes, extra)
+                 "budget": self.budget(duration).to_json(),
+                 "stand_covariance_arcmin2": self._stand_covariance().tolist()}
+        sigma = parameter_set(snap.sigma)
+        return CalibrationResult("dynamic", parameter_set(snap.values), sigma, duration, self._samples, notes, extra,
+                                 UncertaintyBudget.type_a_only(sigma.flat(), DYNAMIC_BUDGET_NOTE))
 
     def result(self) -> CalibrationResult:
         """The result of the data so far: with options.refine, the open-loop pass over all of it
@@ -298,8 +313,7 @@ class DynamicCalibrator:
         result = refined.live_result()
         extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
                      refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
-        return CalibrationResult(result.method, result.values, result.sigma, result.duration_s, result.samples,
-                                 result.notes, extra)
+        return replace(result, extra=extra)
 
 
 def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,

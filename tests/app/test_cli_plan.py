@@ -58,7 +58,7 @@ def test_plan_optimise_writes_a_runnable_profile_within_the_limits(tmp_path, cap
     law = load_motion_profile(out)
     assert StandLimits(70 * DEG, 30 * DEG, None, (-120 * DEG, 120 * DEG)).violations(law) == []
     doc = json.loads(out.read_text())
-    assert doc["design"]["confidence"] == 3.0 and doc["design"]["met"] is True
+    assert doc["design"]["coverage_k"] == 3.0 and doc["design"]["met"] is True
     assert set(doc["predicted_sigma"]) >= {"W0_x", "dR_z", "alpha_x"}
 
 

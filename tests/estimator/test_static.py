@@ -13,6 +13,11 @@ from triadcal.estimator.runfile import RunData
 from triadcal.estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import StaticPlan
+from triadcal.estimator.uncertainty import StandAccuracy
+
+
+# The virtual stand is level and its angle readings exact: its spec sheet may say so.
+PERFECT_STAND = StandAccuracy(0.0, 0.0, stated=True)
 
 
 def static_run(seed=0, positions=12, stand=StandErrors(), **overrides):
@@ -23,11 +28,17 @@ def static_run(seed=0, positions=12, stand=StandErrors(), **overrides):
     return simulate(config, rng)
 
 
+def type_a(result):
+    """The method's own sigma: the type A part of its uncertainty."""
+    return {n: p.type_a for n, p in result.uncertainty_budget.parameters.items()}
+
+
 def test_normalised_errors_over_20_seeds_are_honest():
-    """Level stand, 12 positions, 60 s dwell, 100 Hz, 15 mg: (estimate - truth)/sigma ~ N(0, 1)."""
+    """Level stand that states so (type B nil), 12 positions, 60 s dwell, 100 Hz, 15 mg:
+    (estimate - truth)/sigma ~ N(0, 1)."""
     errors = {}
     for seed in range(20):
-        sim = static_run(seed)
+        sim = static_run(seed, stand_accuracy=PERFECT_STAND)
         result = calibrate_static(sim.run)
         values, sigmas, truth = result.flat(), result.flat_sigma(), sim.truth.flat()
         for name, value in values.items():
@@ -131,7 +142,7 @@ def test_levelling_errors_bias_the_static_method_as_first_order_physics_predicts
     sim = static_run(3, stand=StandErrors(dpsi=DPSI, dtheta=DTHETA), noise_mg=0.5)
     result = calibrate_static(sim.run)
     predicted = predicted_bias(sim, result, DPSI, DTHETA)
-    values, sigmas, truth = result.flat(), result.flat_sigma(), sim.truth.flat()
+    values, sigmas, truth = result.flat(), type_a(result), sim.truth.flat()
     for name, bias in predicted.items():
         error = values[name] - truth[name]
         assert error == pytest.approx(bias, abs=second_order(name) + 4 * sigmas[name]), name

@@ -173,7 +173,7 @@ def test_dynamic_only_draws_converging_estimates(qtbot, window):
 
 
 def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
-    from triadcal.app.gui.wizard.dynamic_plans import CONFIDENCE, level_sigma, planning_config
+    from triadcal.app.gui.wizard.dynamic_plans import level_sigma, planning_config
     from triadcal.estimator.plan_optimise import parse_requirements, seed_law_plan
 
     drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", plan="shortest")
@@ -186,7 +186,7 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     # Shorter than the seed's law cut to its own requirement (dR's at its lower rate) at the same confidence.
     settings, rate = controller.settings, controller.devices.module.sample_rate_hz
     config = planning_config(settings, best, rate, controller.noise_mg)
-    seed = seed_law_plan(config, parse_requirements(comparison.seed_requirement), CONFIDENCE,
+    seed = seed_law_plan(config, parse_requirements(comparison.seed_requirement), settings.coverage_k,
                          level_sigma_arcmin=level_sigma(settings))
     assert best.duration_s < seed.law.duration_s
     # Both plans side by side in the table: durations, then the predicted sigmas.

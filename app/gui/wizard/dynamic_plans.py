@@ -2,10 +2,11 @@
 shortest plan for this accuracy (issue 8), both bounded for this module.
 
 The shortest plan is estimator.plan_optimise's search for the session's requirement
-(seed eqs. 6-8 from the accuracy class) at CONFIDENCE sigma, within the connected
+(seed eqs. 6-8 from the accuracy class) at the session's coverage factor k (U = k x bound,
+the results step's rule), within the connected
 stand's limits, at the module's sample rate and measured noise. Like `triadcal plan
 --optimise` for Table 2, dK is left out when even the seed's longest law cannot reach it
-at that confidence (15 mg of noise cannot: METHOD.md section 7); the page says so.
+at that k (15 mg of noise cannot: METHOD.md section 7); the page says so.
 """
 from __future__ import annotations
 
@@ -28,7 +29,6 @@ from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.simulate import Imperfections, SimulationConfig, Truth
 from triadcal.estimator.trajectory import HarmonicLaw
 
-CONFIDENCE = 3.0
 MAX_SEARCH_OSCILLATION_S = 90.0  # the seed's own oscillation: a shortest plan is never longer
 
 
@@ -69,10 +69,11 @@ def requirement_text(settings, peak_rate_rad_s: float, dropped: tuple[str, ...])
 
 
 def unreachable_groups(conditions: PlanningConditions) -> tuple[str, ...]:
-    """("K",) when even the seed's law over the longest search time cannot reach dK at CONFIDENCE."""
+    """("K",) when even the seed's law over the longest search time cannot reach dK at the session's k."""
     r = stand_requirements(conditions.settings.accuracy_class_mg, conditions.settings.range_g)
     longest = replace(HarmonicLaw(), oscillation_s=MAX_SEARCH_OSCILLATION_S)
-    seconds, _ = time_to_meet(conditions.config(longest), parse_requirements(f"K={r.dK_percent:.4g}%"), CONFIDENCE,
+    seconds, _ = time_to_meet(conditions.config(longest), parse_requirements(f"K={r.dK_percent:.4g}%"),
+                              conditions.settings.coverage_k,
                               max_oscillation_s=MAX_SEARCH_OSCILLATION_S,
                               level_sigma_arcmin=level_sigma(conditions.settings))
     return ("K",) if seconds is None else ()
@@ -80,7 +81,7 @@ def unreachable_groups(conditions: PlanningConditions) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class PlanComparison:
-    """Both plans, each against the requirement at its own peak rate, at CONFIDENCE;
+    """Both plans, each against the requirement at its own peak rate, at the session's k;
     shortest is None until searched."""
 
     dropped: tuple[str, ...]
@@ -103,7 +104,8 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
 
     def evaluate(law):
         text = requirement_text(conditions.settings, law_peaks(law)[0], dropped)
-        return text, evaluate_plan(conditions.config(law), law, parse_requirements(text), CONFIDENCE,
+        return text, evaluate_plan(conditions.config(law), law, parse_requirements(text),
+                                   conditions.settings.coverage_k,
                                    level_sigma_arcmin=sigma)
 
     seed_text, seed = evaluate(seed_law)
@@ -112,7 +114,7 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
         if not (np.isfinite(rate) and rate > 0):
             raise PlanError("the connected stand states no peak rate: the search needs the stand's limits")
         wanted = parse_requirements(requirement_text(conditions.settings, rate, dropped))
-        shortest = optimise_plan(conditions.config(seed_law), wanted, CONFIDENCE, conditions.limits,
+        shortest = optimise_plan(conditions.config(seed_law), wanted, conditions.settings.coverage_k, conditions.limits,
                                  max_oscillation_s=MAX_SEARCH_OSCILLATION_S, level_sigma_arcmin=sigma,
                                  rng=np.random.default_rng(0) if rng is None else rng,
                                  max_iterations=iterations, population=population, should_stop=should_stop)

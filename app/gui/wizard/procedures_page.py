@@ -32,7 +32,6 @@ from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 from .common import StepPage, spin
 from .dynamic_plans import (
-    CONFIDENCE,
     MAX_SEARCH_OSCILLATION_S,
     PlanComparison,
     PlanningConditions,
@@ -47,12 +46,12 @@ FAIL_COLOUR = QColor("#b00020")
 
 
 def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> float | None:
-    """The shortest oscillation of this law whose bound meets the requirement at 1 sigma
-    (the results step's pass rule); None when MAX_OSCILLATION_S is not enough."""
+    """The shortest oscillation of this law whose bound meets the requirement at the session's k
+    (the results step's pass rule, U = k x bound); None when MAX_OSCILLATION_S is not enough."""
     r = settings.requirement()
     wanted = parse_requirements(f"W0={r.dW0_mg:.6g}mg,K={r.dK_percent:.6g}%,angles={r.dalpha_arcmin:.6g}arcmin,"
                                 f"dR={r.dR_mm:.6g}mm")
-    seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, 1.0,
+    seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, settings.coverage_k,
                               max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=level_sigma(settings))
     return seconds
 
@@ -66,8 +65,9 @@ class ProceduresPage(StepPage):
         super().__init__(controller, "5. Choose procedures", (
             "Choose the static method, the dynamic method or both (both: the results step shows them side by side). "
             "The dynamic method runs the seed's law as set here (Cut the seed's law: the shortest oscillation that "
-            f"meets the requirement) or the shortest plan for this accuracy (Find the shortest plan: the planner "
-            f"searches the motions within the stand's limits that meet the requirement at {CONFIDENCE:g} sigma). "
+            "meets the requirement) or the shortest plan for this accuracy (Find the shortest plan: the planner "
+            "searches the motions within the stand's limits that meet the requirement with U = k x bound, k the "
+            "session's coverage factor). "
             "Press Check plans: the stand's limits are checked and both plans' accuracies are predicted "
             "(Cramér-Rao bound) against the requirement."))
         self.static = QCheckBox("static (standard) method")
@@ -114,7 +114,7 @@ class ProceduresPage(StepPage):
         self.search_button = QPushButton("Find the shortest plan")
         self.search_button.clicked.connect(self._search_shortest)
         self.table = QTableWidget(0, 5)
-        self.table.setHorizontalHeaderLabels(("", "unit", "required 1-sigma", "seed's law", "shortest plan"))
+        self.table.setHorizontalHeaderLabels(("", "unit", "required (U = k·bound)", "seed's law", "shortest plan"))
         self.table.verticalHeader().setVisible(False)
         header = self.table.horizontalHeader()
         header.setSectionResizeMode(QHeaderView.Stretch)
@@ -229,7 +229,8 @@ class ProceduresPage(StepPage):
         best = comparison.shortest
         self.use_shortest.setEnabled(True)
         self.use_shortest.setChecked(True)
-        verdict = (f"meets {comparison.shortest_requirement} at {CONFIDENCE:g} sigma" if best.met else
+        k = self.controller.settings.coverage_k
+        verdict = (f"meets {comparison.shortest_requirement} at k = {k:g}" if best.met else
                    f"best reachable: {LABELS.get(best.binding, best.binding)} at {best.ratios[best.binding]:.2f} x "
                    "its limit")
         self.shortest_label.setText(f"{describe_law(best.law)}; {verdict}")
@@ -250,29 +251,30 @@ class ProceduresPage(StepPage):
         text = "plans within the stand's limits; durations " + ", ".join(parts)
         chosen = None if comparison is None else (
             comparison.shortest if self.use_shortest.isChecked() and comparison.shortest else comparison.seed)
-        failing = [] if chosen is None else self._failing_at_one_sigma(chosen)
+        failing = [] if chosen is None else self._failing(chosen)
         if failing:
             text += "; predicted above the requirement: " + ", ".join(failing) + " (a longer oscillation helps)"
         if comparison is not None and comparison.dropped:
-            text += (f"; dK is left out of the {CONFIDENCE:g}-sigma requirement: not reachable in the seed's "
+            k = self.controller.settings.coverage_k
+            text += (f"; dK is left out of the requirement at k = {k:g}: not reachable in the seed's "
                      "longest law at this noise")
         self.checked = True
         self.set_check(text, True)
 
-    def _failing_at_one_sigma(self, plan: PlanResult) -> list[str]:
-        """The results step's rule: the 1-sigma bound within the requirement."""
-        requirement = self.controller.settings.requirement()
+    def _failing(self, plan: PlanResult) -> list[str]:
+        """The results step's rule: U = k x bound within the requirement."""
+        requirement, k = self.controller.settings.requirement(), self.controller.settings.coverage_k
         out = []
         for name in DISPLAYED:
             limit = requirement.required(name)
             if limit is not None and name in plan.bound.names:
                 value = plan.bound.deviation_sigma(name)
-                if value is None or value > limit:
+                if value is None or k * value > limit:
                     out.append(LABELS[name])
         return out
 
     def _fill_table(self, comparison: PlanComparison | None) -> None:
-        """Both plans side by side: durations, peaks, the verdict, then every parameter's 1-sigma."""
+        """Both plans side by side: durations, peaks, the verdict, then every parameter's U = k x bound."""
         self.table.setRowCount(0)
         if comparison is None:
             return
@@ -296,7 +298,8 @@ class ProceduresPage(StepPage):
         add(("peak rate", "deg/s", "", *each(lambda p: f"{np.degrees(p.peak_rate_rad_s):.1f}")))
         add(("peak acceleration", "deg/s^2", "", *each(lambda p: f"{np.degrees(p.peak_acc_rad_s2):.1f}")))
         without = "".join(f", without d{group}" for group in comparison.dropped)
-        add((f"requirement at {CONFIDENCE:g} sigma{without}", "", "", *each(lambda p: "met" if p.met else "not met")),
+        k = self.controller.settings.coverage_k
+        add((f"requirement at k = {k:g}{without}", "", "", *each(lambda p: "met" if p.met else "not met")),
             tuple(p is not None and not p.met for p in plans),
             tip=f"seed's law: {comparison.seed_requirement}; shortest plan: {comparison.shortest_requirement or '-'} "
                 "(dR's requirement follows each plan's peak rate, seed eq. 8)")
@@ -310,7 +313,7 @@ class ProceduresPage(StepPage):
 
             def sigma(p):
                 value = p.bound.deviation_sigma(name) if name in p.bound.names else None
-                return "not observable" if value is None else f"{value:.3g}"
+                return "not observable" if value is None else f"{k * value:.3g}"
             fails = tuple(p is not None and p.ratios.get(name, 0.0) > 1.0 for p in plans)
             add((LABELS[name], UNITS[name], "-" if limit is None else f"{limit:.3g}", *each(sigma)),
                 fails)

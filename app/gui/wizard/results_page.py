@@ -1,6 +1,8 @@
 """Step 7: estimates ± sigma with pass/fail; static and dynamic side by side; dR check."""
 from __future__ import annotations
 
+from triadcal.estimator.requirements import RequirementStatus
+
 from ..results_panel import ResultsPanel
 from .common import StepPage
 
@@ -8,7 +10,8 @@ from .common import StepPage
 class ResultsPage(StepPage):
     def __init__(self, controller):
         super().__init__(controller, "7. Results", (
-            "Each estimate with its 1-sigma against the required accuracy (pass when the sigma is within it). When "
+            "Each estimate with its combined standard uncertainty u (type A and B) against the required accuracy: it "
+            "passes when the expanded uncertainty U = k·u is within it, k the session's coverage factor. When "
             "both methods ran they stand side by side as in the seed's Table 5, with their differences; with a known "
             "fixture offset the dynamic dR is checked against it."))
         self.panel = ResultsPanel()
@@ -18,7 +21,9 @@ class ResultsPage(StepPage):
 
     def initializePage(self) -> None:
         c = self.controller
-        self.panel.show_results(c.session.results, c.settings.nominal, c.settings.requirement(), c.settings.known_dR_mm)
+        self.panel.show_results(c.session.results, c.settings.nominal, c.settings.requirement(), c.settings.known_dR_mm,
+                                c.settings.coverage_k)
         verdicts = self.panel.verdicts
-        self.set_check("all methods pass" if verdicts and all(verdicts.values()) else
-                       "some parameters miss the requirement: see the table (you may still save)", all(verdicts.values()))
+        passed = bool(verdicts) and all(v == RequirementStatus.PASS for v in verdicts.values())
+        self.set_check("all methods pass" if passed else
+                       "some parameters miss the requirement: see the table (you may still save)", passed)

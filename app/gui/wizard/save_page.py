@@ -56,7 +56,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
 
         run = session.runs.get("dynamic") or session.runs.get("static")
         info = {"serial": serial, "operator": operator, "stand": stand,
-                "track": session.tracks.get("dynamic")}
+                "track": session.tracks.get("dynamic"), "coverage_k": settings.coverage_k}
         written.append(build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
                                     session=info, requirement=settings.requirement()))
     for path in written:

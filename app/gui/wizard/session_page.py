@@ -25,6 +25,9 @@ class SessionPage(StepPage):
         self.accuracy.addItems([f"{a:g} mg" for a in ACCURACY_CLASSES_MG])
         self.accuracy.setCurrentText(f"{s.accuracy_class_mg:g} mg")
         self.range_g = spin(s.range_g, 0.5, 200.0, 1, "g")
+        self.coverage_k = spin(s.coverage_k, 1.0, 3.0, 1, "", 0.5)
+        self.coverage_k.setToolTip("every verdict passes when U = k·u is within the requirement; the planner designs "
+                                   "with the same k (2: about 95 %, the ISO/IEC 17025 habit)")
         self.known_offset = QCheckBox("the fixture's chip offset dR is known (consistency check of the dynamic dR)")
         self.dR_row, self.dR, _ = triple((-7.0, 15.0, -4.0), -200.0, 200.0, 1, "mm")
         self.dR_row.setEnabled(False)
@@ -37,6 +40,7 @@ class SessionPage(StepPage):
         form.addRow("lever arm R from the fixture", self.R_row)
         form.addRow("required accuracy class", self.accuracy)
         form.addRow("measurement range ±", self.range_g)
+        form.addRow("coverage factor k (U = k·u)", self.coverage_k)
         form.addRow(self.known_offset)
         form.addRow("known dR = -(dH, dW, dL)", self.dR_row)
         layout = self.body()
@@ -62,8 +66,10 @@ class SessionPage(StepPage):
         s.K_nominal, s.W0_nominal, s.R_nominal_mm = self.K(), self.W0(), self.R()
         s.accuracy_class_mg = float(self.accuracy.currentText().split()[0])
         s.range_g = self.range_g.value()
+        s.coverage_k = self.coverage_k.value()
         s.known_dR_mm = self.dR() if self.known_offset.isChecked() else None
         r = s.requirement()
         self.controller.log.emit(f"session: {s.operator}, module {s.serial}, class {s.accuracy_class_mg:g} mg; "
-                                 f"stand must be level within {r.levelling_arcmin:.2g} arcmin")
+                                 f"stand must be level within {r.levelling_arcmin:.2g} arcmin; "
+                                 f"verdicts at k = {s.coverage_k:g}")
         return True

@@ -1,10 +1,11 @@
 """Pass/fail, the Table 5 rows and the dR check, on results built from known numbers."""
 import pytest
 
-from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check, overall
+from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import RequirementStatus, stand_requirements
 from triadcal.estimator.results import CalibrationResult, ParameterSet
+from triadcal.estimator.verdict import overall
 
 ANGLES = ("alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z")
 
@@ -22,7 +23,7 @@ def result(method, K=(174.0, 174.0, 174.0), W0=(1500.0, 1500.0, 1500.0), dR=None
 
 def test_pass_and_fail_follow_the_requirement_in_report_units():
     requirement = stand_requirements(10.0, 2.0, 75.0)  # 0.58 mg, 0.0116 %, 4', 3.3 mm
-    # sigma(W0) 0.05 mV / 174 mV/g = 0.29 mg: pass; sigma(K) 0.05 mV/g = 0.029 %: fail.
+    # At k = 2: U(W0) = 2 x 0.05 mV / 174 mV/g = 0.57 mg: pass; U(K) = 2 x 0.05 mV/g = 0.057 %: fail.
     verdicts = {v.name: v for v in judge(result("dynamic", sK=0.05, dR=(1.0, 2.0, 3.0)), Nominal(), requirement)}
     assert verdicts["W0_x"].sigma == pytest.approx(0.05 / 174 * 1e3)
     assert verdicts["W0_x"].status is RequirementStatus.PASS
@@ -30,8 +31,8 @@ def test_pass_and_fail_follow_the_requirement_in_report_units():
     assert verdicts["K_x"].status is RequirementStatus.FAIL
     assert verdicts["alpha_x"].status is RequirementStatus.PASS and verdicts["dR_x"].status is RequirementStatus.PASS
     assert verdicts["delta_psi"].status == "-"  # the stand's errors have no requirement
-    assert not overall(list(verdicts.values()))
-    assert overall(judge(result("dynamic", dR=(1.0, 2.0, 3.0)), Nominal(), requirement))
+    assert overall(list(verdicts.values())) == RequirementStatus.FAIL
+    assert overall(judge(result("dynamic", dR=(1.0, 2.0, 3.0)), Nominal(), requirement)) == RequirementStatus.PASS
 
 
 def test_deviation_units_from_nominal():

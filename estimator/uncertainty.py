@@ -1,0 +1,173 @@
+"""Uncertainty as a calibration lab states it (METHOD.md section 10).
+
+Each parameter's combined standard uncertainty u is the root sum of squares of its type A
+part (the data's scatter, from the fit) and of each type-B source (what the data cannot
+show: the stand's levelling and angle-sensor errors for the static method) times its
+sensitivity. The budget keeps the parts, so a certificate can list them; a result's
+`sigma` is u. Units are the result's (mV/g, mV, arcmin, 1/g, mm) per parameter and arcmin
+for the sources.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .model import ARCMIN
+
+DEFAULT_COVERAGE_K = 2.0   # ISO/IEC 17025 habit: U = 2u, about 95 %
+TABLE2_LEVELLING_ARCMIN = 2.0
+TABLE2_ANGLE_SENSOR_ARCMIN = 2.0
+
+
+class UncertaintyInputError(ValueError):
+    """A stand accuracy or budget that cannot be used; the message names the key."""
+
+
+def _positive(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise UncertaintyInputError(f"{where} must be a non-negative number, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class StandAccuracy:
+    """What the stand's spec sheet promises, 1-sigma in arcmin (the run sidecar's `stand_accuracy`)."""
+
+    levelling_sigma_arcmin: float = TABLE2_LEVELLING_ARCMIN
+    angle_sensor_sigma_arcmin: float = TABLE2_ANGLE_SENSOR_ARCMIN
+    stated: bool = False   # False: Table 2's defaults, the sidecar said nothing
+
+    @classmethod
+    def from_meta(cls, meta) -> StandAccuracy:
+        doc = meta.extra.get("stand_accuracy")
+        if doc is None:
+            return cls()
+        if not isinstance(doc, dict):
+            raise UncertaintyInputError("the sidecar's 'stand_accuracy' must be an object")
+        return cls(_positive(doc.get("levelling_sigma_arcmin", TABLE2_LEVELLING_ARCMIN),
+                             "stand_accuracy.levelling_sigma_arcmin"),
+                   _positive(doc.get("angle_sensor_sigma_arcmin", TABLE2_ANGLE_SENSOR_ARCMIN),
+                             "stand_accuracy.angle_sensor_sigma_arcmin"), True)
+
+    def contradicted_by(self, level_check) -> float | None:
+        """The level reading |dpsi - dlambda2| (arcmin) when it exceeds the levelling spec, else None.
+        A stand found misleveled beyond its spec is not within it: the reading bounds the levelling then."""
+        if level_check is None:
+            return None
+        reading = abs(level_check.delta_psi_minus_delta_lambda2_arcmin)
+        return reading if reading > self.levelling_sigma_arcmin else None
+
+    def to_json(self) -> dict:
+        return {"levelling_sigma_arcmin": self.levelling_sigma_arcmin,
+                "angle_sensor_sigma_arcmin": self.angle_sensor_sigma_arcmin}
+
+    @property
+    def levelling_rad(self) -> float:
+        return self.levelling_sigma_arcmin * ARCMIN
+
+    @property
+    def angle_sensor_rad(self) -> float:
+        return self.angle_sensor_sigma_arcmin * ARCMIN
+
+
+@dataclass(frozen=True)
+class TypeBSource:
+    """One source's share: its 1-sigma (arcmin) and the parameter's sensitivity to it
+    (parameter unit per arcmin; for a source with many inputs, such as each position's
+    angle readings, the root sum of squares of their sensitivities)."""
+
+    source: str
+    sigma_arcmin: float
+    sensitivity: float
+
+    @property
+    def contribution(self) -> float:
+        return abs(self.sensitivity) * self.sigma_arcmin
+
+    def to_json(self) -> dict:
+        return {"source": self.source, "sigma_arcmin": self.sigma_arcmin, "sensitivity_per_arcmin": self.sensitivity,
+                "contribution": self.contribution}
+
+    @classmethod
+    def from_json(cls, doc, where: str) -> TypeBSource:
+        if not isinstance(doc, dict) or not isinstance(doc.get("source"), str):
+            raise UncertaintyInputError(f"{where}: a type-B source must be an object with a 'source' name")
+        return cls(doc["source"], _positive(doc.get("sigma_arcmin"), f"{where}.sigma_arcmin"),
+                   float(_finite(doc.get("sensitivity_per_arcmin"), f"{where}.sensitivity_per_arcmin")))
+
+
+def _finite(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise UncertaintyInputError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class ParameterUncertainty:
+    """One parameter's budget: type A and the type-B sources, in the parameter's unit."""
+
+    type_a: float
+    type_b: tuple[TypeBSource, ...] = ()
+    # 2 sum_{i<j} c_i c_j cov_ij of correlated sources (the dynamic run's stand errors), unit^2.
+    correlation_variance: float = 0.0
+
+    @property
+    def combined(self) -> float:
+        """u: the root sum of squares of every part (GUM eq. 13 with the correlations)."""
+        return math.sqrt(max(0.0, self.type_a**2 + sum(s.contribution**2 for s in self.type_b)
+                             + self.correlation_variance))
+
+    def to_json(self) -> dict:
+        return {"type_a": self.type_a, "type_b": [s.to_json() for s in self.type_b],
+                "correlation_variance": self.correlation_variance, "combined": self.combined}
+
+    @classmethod
+    def from_json(cls, doc, where: str) -> ParameterUncertainty:
+        if not isinstance(doc, dict) or not isinstance(doc.get("type_b", []), list):
+            raise UncertaintyInputError(f"{where}: must be an object with 'type_a' and a list 'type_b'")
+        return cls(_positive(doc.get("type_a"), f"{where}.type_a"),
+                   tuple(TypeBSource.from_json(s, f"{where}.type_b[{k}]") for k, s in enumerate(doc.get("type_b", []))),
+                   _finite(doc.get("correlation_variance", 0.0), f"{where}.correlation_variance"))
+
+
+@dataclass(frozen=True)
+class UncertaintyBudget:
+    """Per flat parameter name (K_x, W0_y, gamma_y, ...) its parts; `note` says what applies."""
+
+    parameters: dict[str, ParameterUncertainty]
+    note: str = ""
+
+    def combined(self) -> dict[str, float]:
+        return {name: p.combined for name, p in self.parameters.items()}
+
+    def sources(self) -> list[str]:
+        return list(dict.fromkeys(s.source for p in self.parameters.values() for s in p.type_b))
+
+    def to_json(self) -> dict:
+        return {"note": self.note, "parameters": {n: p.to_json() for n, p in self.parameters.items()}}
+
+    @classmethod
+    def from_json(cls, doc, where: str = "uncertainty_budget") -> UncertaintyBudget:
+        if not isinstance(doc, dict) or not isinstance(doc.get("parameters"), dict):
+            raise UncertaintyInputError(f"{where}: must be an object with 'parameters'")
+        return cls({str(n): ParameterUncertainty.from_json(p, f"{where}.parameters.{n}")
+                    for n, p in doc["parameters"].items()}, str(doc.get("note", "")))
+
+    @classmethod
+    def type_a_only(cls, sigmas: dict[str, float | None], note: str) -> UncertaintyBudget:
+        """A budget whose every part is the fit's own (scalar and dynamic methods)."""
+        return cls({n: ParameterUncertainty(float(s)) for n, s in sigmas.items() if s is not None}, note)
+
+    def rows(self, units: dict[str, str] | None = None) -> list[list[str]]:
+        """Header plus a row per parameter: type A, each source's sensitivity x sigma, u."""
+        sources = self.sources()
+        rows = [["parameter", "unit", "type A", *(f"{s} (sens. /arcmin)" for s in sources), "u combined"]]
+        for name, p in self.parameters.items():
+            by_source = {s.source: s for s in p.type_b}
+            cells = [name, (units or {}).get(name, ""), f"{p.type_a:.3g}"]
+            for source in sources:
+                s = by_source.get(source)
+                cells.append("-" if s is None else f"{s.contribution:.3g} ({s.sensitivity:.3g})")
+            cells.append(f"{p.combined:.3g}")
+            rows.append(cells)
+        return rows
