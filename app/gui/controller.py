@@ -15,6 +15,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.comparison import corrected_static
 from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.jobs import StreamCheck, acquire_profile
 from triadcal.app.session.live_buffer import LiveBuffer
@@ -293,6 +294,10 @@ class SessionController(QObject):
                     out.tracks[method] = live.track
                 else:
                     out.results[method] = calibrate_static(run)
+            if {"static", "dynamic"} <= out.results.keys():
+                corrected = corrected_static(out.runs["static"], out.results["dynamic"])
+                if corrected is not None:
+                    out.results["static corrected"] = corrected
             return out
 
         return self.start_job("calibration", job, self._take_results, streams=True)

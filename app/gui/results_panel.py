@@ -13,7 +13,8 @@ from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import overall, rule_text
 
 PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
-METHOD_ORDER = ("static", "scalar", "dynamic", "truth")
+# "static corrected": the static run corrected by the dynamic run's levelling (both ran in the session)
+METHOD_ORDER = ("static", "static corrected", "scalar", "dynamic", "truth")
 
 
 def _table(headers) -> QTableWidget:
@@ -87,16 +88,16 @@ class ResultsPanel(QWidget):
                 self.lever_arm.setStyleSheet(f"color: {(PASS if check.passed else FAIL).name()}")
 
     def _show_comparison(self, results: dict[str, CalibrationResult]) -> None:
-        methods = tuple(m for m in ("static", "dynamic", "truth") if m in results)
-        pair = len([m for m in methods if m != "truth"]) == 2
+        methods = tuple(m for m in ("static", "static corrected", "dynamic", "truth") if m in results)
         self.comparison.setVisible(len(methods) >= 2)
         self.comparison_title.setVisible(len(methods) >= 2)
         if len(methods) < 2:
             return
         measured = [m for m in methods if m != "truth"]
+        # each static column's difference from the last measured one (the dynamic, when it ran)
+        pairs = [(measured[-1], m) for m in measured[:-1]]
         headers = ["parameter", "unit", *methods]
-        if pair:
-            headers.append(f"{measured[1]} - {measured[0]}")
+        headers += [f"{a} - {b}" for a, b in pairs]
         if "truth" in methods:
             headers += [f"{m} - truth" for m in measured]
         self.comparison.setColumnCount(len(headers))
@@ -109,8 +110,9 @@ class ResultsPanel(QWidget):
             for m in methods:
                 cells.append(format_value(row.values[m], row.sigmas[m] if m != "truth" else None, 2)
                              if row.values[m] is not None else "-")
-            if pair:
-                cells.append("-" if row.difference is None else f"{row.difference:+.2f}")
+            for a, b in pairs:
+                va, vb = row.values[a], row.values[b]
+                cells.append("-" if va is None or vb is None else f"{va - vb:+.2f}")
             if "truth" in methods:
                 truth = row.values["truth"]
                 cells += ["-" if row.values[m] is None or truth is None else f"{row.values[m] - truth:+.2f}"

@@ -19,10 +19,10 @@ from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import overall, rule_text
 
 from .content import (
-    METHOD_TITLES,
     ConvergenceTrack,
     budget_rows,
     differences,
+    method_title,
     residuals,
     table5_rows,
     truth_as_seen_by,
@@ -83,7 +83,7 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
 
 
 def _residual_title(result: CalibrationResult, run: RunData) -> str:
-    title = f"{METHOD_TITLES.get(result.method, result.method)} model"
+    title = f"{method_title(result)} model"
     if result.samples != run.samples:  # e.g. the static result of the session's static run, on the dynamic run
         title += " (calibrated on another run of the session)"
     return title
@@ -140,7 +140,7 @@ def _title_page(run, results, judged, session, serial, date, requirement, covera
     rows = [["method", "duration", "samples", "verdict", "parameters failing or not assessed"]]
     for result, vs in judged:
         bad = [v.name for v in vs if v.status not in (RequirementStatus.NOT_REQUIRED, RequirementStatus.PASS)]
-        rows.append([METHOD_TITLES.get(result.method, result.method), f"{result.duration_s:.1f} s",
+        rows.append([method_title(result), f"{result.duration_s:.1f} s",
                      str(result.samples), overall(vs), ", ".join(bad) or "-"])
     if any(r.method == "truth" for r in results):
         rows.append(["truth", "-", "-", "reference", "simulated session: errors against it are shown"])
@@ -158,7 +158,7 @@ def _wrap(text: str, width: int, indent: str = "") -> str:
 
 
 def _result_page(result, vs, with_truth, coverage, requirement, footer):
-    fig = page(f"Results: {METHOD_TITLES.get(result.method, result.method)} method", footer)
+    fig = page(f"Results: {method_title(result)} method", footer)
     fig.text(0.07, 0.935, _wrap(f"{result.samples} samples, {result.duration_s:.1f} s. Deviations from nominal: "
                                 f"dK in %, dW0 in mg; angles, levelling (arcmin) and dR (mm) as estimated. "
                                 f"Verdict: {rule_text(coverage, requirement)}.", 125),

@@ -22,6 +22,12 @@ from triadcal.estimator.verdict import Verdict, judge
 METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
 
 
+def method_title(result: CalibrationResult) -> str:
+    """The method's name; a static result corrected by a dynamic run's levelling says so."""
+    title = METHOD_TITLES.get(result.method, result.method)
+    return f"{title}, corrected" if "levelling_from" in result.extra else title
+
+
 # --- deviations from nominal and pass/fail ---------------------------------------------------------
 
 def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, k: float,
@@ -61,7 +67,7 @@ def _triple(values, fmt: str) -> str:
 
 def table5_rows(results: list[CalibrationResult]) -> list[list[str]]:
     """Header plus the rows of seed Table 5, one column per result."""
-    rows = [["", *(METHOD_TITLES.get(r.method, r.method) for r in results)]]
+    rows = [["", *(method_title(r) for r in results)]]
     flats = [r.flat() for r in results]
     rows.append(["K x; y; z, mV/g", *(_triple([f.get(f"K_{a}") for a in AXES], ".2f") for f in flats)])
     rows.append(["W0 x; y; z, mV", *(_triple([f.get(f"W0_{a}") for a in AXES], ".1f") for f in flats)])

@@ -1,19 +1,32 @@
 """What the results step shows, computed without Qt: pass/fail against the requirement
-(estimator.verdict's one rule), static and dynamic side by side in the form of seed
-Table 5, the dR consistency check.
+(estimator.verdict's one rule), static, static corrected by the dynamic run's levelling
+and dynamic side by side in the form of seed Table 5, the dR consistency check.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import RunData
+from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import Verdict
 from triadcal.estimator.verdict import judge as verdicts_of
 
 from .report_units import DISPLAYED, LABELS, UNITS
+
+
+def corrected_static(static_run: RunData, dynamic: CalibrationResult) -> CalibrationResult | None:
+    """The static run corrected for the stand's errors the session's dynamic run estimated;
+    None when that run could not separate them (no level reading)."""
+    try:
+        correction = StandCorrection.from_result(dynamic, "dynamic run of this session")
+    except LevellingSourceError:
+        return None
+    return calibrate_static(static_run, correction=correction)
 
 
 def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequirements,

@@ -56,6 +56,17 @@ def test_calibrate_prints_values_sigmas_units_and_deviations(simulated, capsys):
     assert next(line for line in out.splitlines() if line.startswith("gamma_z ")).endswith("arcmin")
 
 
+def test_calibrate_prints_the_budget_and_the_verdict_at_the_session_k(simulated, capsys):
+    assert main(["calibrate", str(simulated / "run.csv"), "--method", "static", "--coverage-k", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "uncertainty budget" in out and "levelling dpsi (sens. /arcmin)" in out
+    assert "U = k·u ≤ required, k = 3" in out and "dR required 3.3 mm at a peak rate of 75 deg/s" in out
+    lines = out.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("verdict:"))
+    row = next(line.split() for line in lines[start:] if line.startswith("W0_x "))
+    assert float(row[3]) == pytest.approx(3 * float(row[2]), rel=2e-3)  # U = 3 u
+
+
 def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, capsys):
     assert main(["compare", str(results["static"]), str(results["scalar"]), "--truth",
                  str(simulated / "truth.json")]) == 0
@@ -92,6 +103,11 @@ def bad_inputs(simulated, results, tmp_path_factory):
     (["calibrate", "{run}", "--method", "static", "--threshold-multiplier", "3"], "applies to the scalar method only"),
     (["calibrate", "{short}", "--method", "scalar"], "found 3 dwell position(s); the scalar method needs at least 10"),
     (["calibrate", "{free}", "--method", "static"], "needs the stand's angle readings"),
+    (["calibrate", "{run}", "--method", "static", "--coverage-k", "0"], "--coverage-k must be a positive number"),
+    (["calibrate", "{run}", "--method", "scalar", "--levelling-from", "{static}"], "use it with --method static"),
+    (["calibrate", "{run}", "--method", "static", "--levelling-from", "{static}"],
+     "the levelling comes from a dynamic one"),
+    (["calibrate", "{run}", "--method", "static", "--levelling-from", "missing.json"], "missing.json: no such file"),
     (["compare", "{bad_json}"], "not valid JSON"),
     (["compare", "{run_json}"], "key 'format'"),
     (["compare", "{static}", "--truth", "missing.json"], "missing.json: no such file"),

@@ -186,7 +186,7 @@ def test_command_writes_report_calibration_file_and_history(tmp_path, static_ses
     (["--results", "TRUTH"], "every result is the truth"),
     (["--results", "STATIC", "--calibration-file", "c.json"], "--calibration-file needs --serial"),
     (["--results", "nowhere.json"], "nowhere.json: no such file"),
-    (["--results", "STATIC", "--coverage", "0"], "--coverage must be positive"),
+    (["--results", "STATIC", "--coverage", "0"], "--coverage-k must be a positive number"),
     (["--results", "STATIC", "--track", "nowhere.csv"], "nowhere.csv: no such file"),
 ])
 def test_command_names_what_is_wrong(tmp_path, static_session, capsys, extra, message):
@@ -209,3 +209,19 @@ def test_scalar_errors_are_taken_against_the_truth_in_its_own_frame(static_sessi
     truth = truth_as_seen_by(scalar, sim.truth)
     errors = [v.error for v in verdicts(scalar, sim.run, stand_requirements(), 1.0, truth) if v.error is not None]
     assert len(errors) == 9 and max(abs(e) for e in errors) < 1e-9  # K, W0 and the three angles it observes
+
+
+def test_the_result_page_s_budget_shows_each_part_in_deviation_units(static_session):
+    from triadcal.app.report.pages import budget_table_rows
+    from triadcal.estimator.static import calibrate_static
+
+    result = calibrate_static(static_session.run)
+    vs = verdicts(result, static_session.run, stand_requirements(), 2.0)
+    rows = budget_table_rows(result.uncertainty_budget, vs)
+    assert rows[0] == ["parameter", "unit", "type A", "levelling dpsi", "levelling dtheta",
+                       "angle sensors, each position", "u"]
+    w0 = next(r for r in rows if r[0] == "W0_x")
+    by_name = {v.name: v for v in vs}
+    assert w0[1] == "mg" and float(w0[-1]) == pytest.approx(by_name["W0_x"].sigma, abs=1e-3)
+    parts = [float(x) for x in w0[2:-1]]
+    assert np.sqrt(np.sum(np.square(parts))) == pytest.approx(by_name["W0_x"].sigma, abs=2e-3)  # u = RSS of its parts

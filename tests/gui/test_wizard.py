@@ -88,7 +88,9 @@ def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", sh
 
     run = wizard.page_by_name("run")
     click_and_wait(qtbot, controller, run.start_button)
-    assert set(controller.session.results) == set(methods)
+    # with both, the static run corrected by the dynamic run's levelling too
+    corrected = {"static corrected"} if {"static", "dynamic"} <= set(methods) else set()
+    assert set(controller.session.results) == set(methods) | corrected
     go_next(wizard)
     return wizard.page_by_name("results")
 
@@ -112,13 +114,19 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     rows = table_cells(panel.estimates)
     shown = {(r[0], r[1]): r for r in rows}
     assert ("static", "dK x") in shown and ("dynamic", "dR x") in shown
-    assert shown[("dynamic", "dW0 x")][5] in ("pass", "fail")
-    # Table 5 form: static, dynamic and their difference.
+    assert shown[("dynamic", "dW0 x")][6] in ("pass", "fail")
+    # U = k u with the session's k (2 by default) beside the requirement
+    u = controller.session.results["dynamic"].flat_sigma()["W0_x"] / controller.settings.K_nominal[0] * 1e3
+    assert float(shown[("dynamic", "dW0 x")][4]) == pytest.approx(2 * u, rel=5e-3)
+    # The static run corrected by the dynamic run's levelling is in the session, closer to the truth.
+    corrected = controller.session.results["static corrected"].flat()
+    assert abs(corrected["gamma_y"] - truth["gamma_y"]) < abs(static["gamma_y"] - truth["gamma_y"]) / 5
+    # Table 5 form: static, static corrected, dynamic and the differences from the dynamic.
     comparison = table_cells(panel.comparison)
     header = [panel.comparison.horizontalHeaderItem(c).text() for c in range(panel.comparison.columnCount())]
-    assert header[2:] == ["static", "dynamic", "dynamic - static"]
+    assert header[2:] == ["static", "static corrected", "dynamic", "dynamic - static", "dynamic - static corrected"]
     k_x = next(r for r in comparison if r[0] == "K x")
-    assert float(k_x[4]) == pytest.approx(dynamic["K_x"] - static["K_x"], abs=0.01)
+    assert float(k_x[5]) == pytest.approx(dynamic["K_x"] - static["K_x"], abs=0.01)
     # The dR check against the fixture offset given on page 1 (the true dR): it shows estimate - known.
     dR_est = controller.session.results["dynamic"].values.delta_R_mm
     expected = ", ".join(f"{e - k:+.1f}" for e, k in zip(dR_est, (15.0, 9.0, 5.0)))
@@ -196,7 +204,9 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     # The stand ran that profile: its duration, and its swing of lambda1 rather than the seed's 360 deg.
     run = controller.session.runs["dynamic"]
     assert run.t[-1] == pytest.approx(best.duration_s, abs=2.0 / rate)
-    assert np.abs(run.angles_rad[:, 0]).max() == pytest.approx(best.A1_rad, abs=np.radians(0.5))
+    planned = np.abs(best.evaluate(run.t).angle[:, 0]).max()  # A1, or less when the plan ends before its peak
+    assert planned > np.radians(20.0)
+    assert np.abs(run.angles_rad[:, 0]).max() == pytest.approx(planned, abs=np.radians(0.5))
 
 
 def test_the_search_for_the_shortest_plan_can_be_aborted(qtbot, window):

@@ -44,7 +44,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
             track.to_csv(path)
             written.append(path)
     for method, result in session.results.items():
-        path = folder / f"{stem}-{method}-result.json"
+        path = folder / f"{stem}-{safe_file_name(method)}-result.json"
         result.save(path)
         written.append(path)
     if what.get("calibration"):
