@@ -73,8 +73,9 @@ def corrected_errors():
     sim = static_on(config, rng, 30.0)
     nominal, truth = Nominal.from_meta(sim.run.meta), sim.truth.flat()
     out = {}
+    correction = StandCorrection.from_result(dynamic)
     for label, result in (("static", calibrate_static(sim.run)),
-                          ("static corrected", calibrate_static(sim.run, correction=StandCorrection.from_result(dynamic)))):
+                          ("static corrected", calibrate_static(sim.run, correction=correction))):
         w0 = max(abs(deviation(n, result.flat()[n], nominal) - deviation(n, truth[n], nominal))
                  for n in ("W0_x", "W0_y", "W0_z"))
         angles = max(abs(result.flat()[n] - truth[n]) for n in MISALIGNMENT_NAMES)

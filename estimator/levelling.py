@@ -44,4 +44,5 @@ class StandCorrection:
         cov = np.asarray(cov, dtype=float)
         if cov.shape != (3, 3) or not np.all(np.isfinite(cov)):
             raise LevellingSourceError(f"{source}: 'stand_covariance_arcmin2' must be a 3x3 matrix of numbers")
-        return cls(tuple(float(v) for v in values), cov, source)
+        dpsi, dtheta_c, dlambda2 = (float(v) for v in values if v is not None)
+        return cls((dpsi, dtheta_c, dlambda2), cov, source)

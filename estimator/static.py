@@ -17,10 +17,18 @@ a dynamic run on the same stand measured them (`correction`), which takes them o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .dwell import CalibrationInputError, dwell_records, dwell_statistics, find_dwells, require_positions
+from .dwell import (
+    CalibrationInputError,
+    DwellStatistics,
+    dwell_records,
+    dwell_statistics,
+    find_dwells,
+    require_positions,
+)
 from .levelling import STAND_NAMES, StandCorrection
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, gravity_in_platter
 from .nominal import Nominal
@@ -40,10 +48,12 @@ def _adds_rank(X: np.ndarray, column: np.ndarray) -> bool:
         return False
     scaled = np.column_stack([X, column])
     scaled = scaled / np.maximum(np.linalg.norm(scaled, axis=0), 1e-300)
-    return np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]
+    adds: bool = np.linalg.matrix_rank(scaled, tol=1e-6) > X.shape[1]
+    return adds
 
 
-def _fit_axis(f, y, counts, within_ss, axis, nonlinearity, forced=None):
+def _fit_axis(f: np.ndarray, y: np.ndarray, counts: np.ndarray, within_ss: float, axis: int, nonlinearity: bool,
+              forced: list[int] | None = None) -> tuple[np.ndarray, np.ndarray, list[int], np.ndarray]:
     """Weighted LS of one axis; returns parameters, their covariance and the nonlinear columns used.
     forced: the nonlinear columns to use (a perturbed re-fit keeps the model of the first)."""
     X = np.column_stack([f, np.ones(len(f))])
@@ -71,7 +81,7 @@ def _fit_axis(f, y, counts, within_ss, axis, nonlinearity, forced=None):
     return theta, cov, used, residual
 
 
-def _decompose(theta, cov, axis):
+def _decompose(theta: np.ndarray, cov: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
     """From (a_i, W0_i, c_i...) to (K_i, m_ij, W0_i, K_ij...): divide all but K_i and W0_i by K_i."""
     K = theta[axis]
     out = theta.copy()
@@ -93,18 +103,19 @@ class _Fit:
     rms_mg: list[float]
 
 
-def _angles_of(matrix) -> dict[str, float]:
+def _angles_of(matrix: np.ndarray) -> dict[str, float]:
     return {n: float(ANGLE_IN_M[n][2] * matrix[ANGLE_IN_M[n][0], ANGLE_IN_M[n][1]] / ARCMIN)
             for n in MISALIGNMENT_NAMES}
 
 
-def _fit(f, stats, nonlinearity: bool, forced=None) -> _Fit:
+def _fit(f: np.ndarray, stats: DwellStatistics, nonlinearity: bool, forced: list[list[int]] | None = None) -> _Fit:
     """All three axes on the specific force f (g) of each dwell."""
     K, W0, sK, sW0 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     m, sm = np.eye(3), np.zeros((3, 3))
-    nl = [[None] * 3 for _ in range(3)]
-    snl = [[None] * 3 for _ in range(3)]
-    rms, used_all = [], []
+    nl: list[list[float | None]] = [[None] * 3 for _ in range(3)]
+    snl: list[list[float | None]] = [[None] * 3 for _ in range(3)]
+    rms: list[float] = []
+    used_all: list[list[int]] = []
     for i in range(3):
         theta, cov, used, residual = _fit_axis(f, stats.mean[:, i], stats.count, stats.within_ss[i], i, nonlinearity,
                                                None if forced is None else forced[i])
@@ -131,11 +142,12 @@ class _Model:
     """The fitted parameters as a function of the angles the fit assumes: readings plus the
     stand's errors (dpsi, dtheta_c, dlambda2), which give the sensitivities of type B."""
 
-    def __init__(self, readings, stats, first: _Fit, stand_rad=(0.0, 0.0, 0.0)):
+    def __init__(self, readings: np.ndarray, stats: DwellStatistics, first: _Fit,
+                 stand_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         self.readings, self.stats, self.used, self.stand = readings, stats, first.used, np.asarray(stand_rad, float)
         self.names = [n for n, v in first.values.flat().items() if v is not None]
 
-    def flat(self, readings=None, stand=None) -> np.ndarray:
+    def flat(self, readings: np.ndarray | None = None, stand: np.ndarray | None = None) -> np.ndarray:
         r = self.readings if readings is None else readings
         dpsi, dtheta_c, dlambda2 = self.stand if stand is None else stand
         f = gravity_in_platter(r[:, 0], r[:, 1] + dlambda2, dpsi, dtheta_c)
@@ -164,7 +176,7 @@ class _Model:
 _STEP_ARCMIN = 1.0  # the model is smooth on this scale; the sensitivities change by < 1e-6 relative
 
 
-def _budget(model: _Model, type_a: dict[str, float], accuracy: StandAccuracy,
+def _budget(model: _Model, type_a: dict[str, float | None], accuracy: StandAccuracy,
             correction: StandCorrection | None, found_misleveled: float | None) -> UncertaintyBudget:
     """Type A from the fit; type B: levelling (or the dynamic run's stand errors) and each
     position's angle readings, propagated through the model for the plan run.
@@ -185,7 +197,7 @@ def _budget(model: _Model, type_a: dict[str, float], accuracy: StandAccuracy,
                                               float(stand_J[row, k])) for k, n in enumerate(STAND_NAMES))
             full = float(stand_J[row] @ cov @ stand_J[row])
             correlated = full - sum(s.contribution**2 for s in stand_sources)
-        parameters[name] = ParameterUncertainty(type_a[name], (*stand_sources, sensor), correlated)
+        parameters[name] = ParameterUncertainty(float(type_a[name] or 0.0), (*stand_sources, sensor), correlated)
     if correction is None:
         origin = "the sidecar's stand_accuracy" if accuracy.stated else "Table 2's: the sidecar states none"
         note = (f"type B: the stand's levelling {accuracy.levelling_sigma_arcmin:g}' and angle sensors "
@@ -200,7 +212,7 @@ def _budget(model: _Model, type_a: dict[str, float], accuracy: StandAccuracy,
 
 
 def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
-                     correction: StandCorrection | None = None, **detection) -> CalibrationResult:
+                     correction: StandCorrection | None = None, **detection: Any) -> CalibrationResult:
     """The standard method on a run with angle readings. detection: options of find_dwells.
     correction: the stand's errors from a dynamic run on the same stand, taken out of the fit."""
     if run.angles_rad is None:
@@ -214,7 +226,8 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     require_positions(dwells, MIN_POSITIONS, "static")
     stats = dwell_statistics(run.outputs, dwells, first_samples)
     readings = dwell_statistics(run.angles_rad, dwells, first_samples).mean
-    stand = (0.0, 0.0, 0.0) if correction is None else tuple(v * ARCMIN for v in correction.values_arcmin)
+    dpsi, dtheta_c, dlambda2 = (0.0, 0.0, 0.0) if correction is None else correction.values_arcmin
+    stand = (dpsi * ARCMIN, dtheta_c * ARCMIN, dlambda2 * ARCMIN)
     level = gravity_in_platter(readings[:, 0], readings[:, 1] + stand[2], stand[0], stand[1])
     fit = _fit(level, stats, nonlinearity)
     model = _Model(readings, stats, fit, stand)

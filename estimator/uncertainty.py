@@ -10,9 +10,12 @@ for the sources.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from .model import ARCMIN
+from .runfile import LevelCheck, RunMeta
 
 DEFAULT_COVERAGE_K = 2.0   # ISO/IEC 17025 habit: U = 2u, about 95 %
 TABLE2_LEVELLING_ARCMIN = 2.0
@@ -23,7 +26,7 @@ class UncertaintyInputError(ValueError):
     """A stand accuracy or budget that cannot be used; the message names the key."""
 
 
-def _positive(value, where: str) -> float:
+def _positive(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
         raise UncertaintyInputError(f"{where} must be a non-negative number, got {value!r}")
     return float(value)
@@ -38,7 +41,7 @@ class StandAccuracy:
     stated: bool = False   # False: Table 2's defaults, the sidecar said nothing
 
     @classmethod
-    def from_meta(cls, meta) -> StandAccuracy:
+    def from_meta(cls, meta: RunMeta) -> StandAccuracy:
         doc = meta.extra.get("stand_accuracy")
         if doc is None:
             return cls()
@@ -49,7 +52,7 @@ class StandAccuracy:
                    _positive(doc.get("angle_sensor_sigma_arcmin", TABLE2_ANGLE_SENSOR_ARCMIN),
                              "stand_accuracy.angle_sensor_sigma_arcmin"), True)
 
-    def contradicted_by(self, level_check) -> float | None:
+    def contradicted_by(self, level_check: LevelCheck | None) -> float | None:
         """The level reading |dpsi - dlambda2| (arcmin) when it exceeds the levelling spec, else None.
         A stand found misleveled beyond its spec is not within it: the reading bounds the levelling then."""
         if level_check is None:
@@ -57,7 +60,7 @@ class StandAccuracy:
         reading = abs(level_check.delta_psi_minus_delta_lambda2_arcmin)
         return reading if reading > self.levelling_sigma_arcmin else None
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"levelling_sigma_arcmin": self.levelling_sigma_arcmin,
                 "angle_sensor_sigma_arcmin": self.angle_sensor_sigma_arcmin}
 
@@ -84,19 +87,19 @@ class TypeBSource:
     def contribution(self) -> float:
         return abs(self.sensitivity) * self.sigma_arcmin
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"source": self.source, "sigma_arcmin": self.sigma_arcmin, "sensitivity_per_arcmin": self.sensitivity,
                 "contribution": self.contribution}
 
     @classmethod
-    def from_json(cls, doc, where: str) -> TypeBSource:
+    def from_json(cls, doc: Any, where: str) -> TypeBSource:
         if not isinstance(doc, dict) or not isinstance(doc.get("source"), str):
             raise UncertaintyInputError(f"{where}: a type-B source must be an object with a 'source' name")
         return cls(doc["source"], _positive(doc.get("sigma_arcmin"), f"{where}.sigma_arcmin"),
                    float(_finite(doc.get("sensitivity_per_arcmin"), f"{where}.sensitivity_per_arcmin")))
 
 
-def _finite(value, where: str) -> float:
+def _finite(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise UncertaintyInputError(f"{where} must be a finite number, got {value!r}")
     return float(value)
@@ -117,12 +120,12 @@ class ParameterUncertainty:
         return math.sqrt(max(0.0, self.type_a**2 + sum(s.contribution**2 for s in self.type_b)
                              + self.correlation_variance))
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"type_a": self.type_a, "type_b": [s.to_json() for s in self.type_b],
                 "correlation_variance": self.correlation_variance, "combined": self.combined}
 
     @classmethod
-    def from_json(cls, doc, where: str) -> ParameterUncertainty:
+    def from_json(cls, doc: Any, where: str) -> ParameterUncertainty:
         if not isinstance(doc, dict) or not isinstance(doc.get("type_b", []), list):
             raise UncertaintyInputError(f"{where}: must be an object with 'type_a' and a list 'type_b'")
         return cls(_positive(doc.get("type_a"), f"{where}.type_a"),
@@ -143,18 +146,18 @@ class UncertaintyBudget:
     def sources(self) -> list[str]:
         return list(dict.fromkeys(s.source for p in self.parameters.values() for s in p.type_b))
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"note": self.note, "parameters": {n: p.to_json() for n, p in self.parameters.items()}}
 
     @classmethod
-    def from_json(cls, doc, where: str = "uncertainty_budget") -> UncertaintyBudget:
+    def from_json(cls, doc: Any, where: str = "uncertainty_budget") -> UncertaintyBudget:
         if not isinstance(doc, dict) or not isinstance(doc.get("parameters"), dict):
             raise UncertaintyInputError(f"{where}: must be an object with 'parameters'")
         return cls({str(n): ParameterUncertainty.from_json(p, f"{where}.parameters.{n}")
                     for n, p in doc["parameters"].items()}, str(doc.get("note", "")))
 
     @classmethod
-    def type_a_only(cls, sigmas: dict[str, float | None], note: str) -> UncertaintyBudget:
+    def type_a_only(cls, sigmas: Mapping[str, float | None], note: str) -> UncertaintyBudget:
         """A budget whose every part is the fit's own (scalar and dynamic methods)."""
         return cls({n: ParameterUncertainty(float(s)) for n, s in sigmas.items() if s is not None}, note)
 

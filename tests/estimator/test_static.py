@@ -15,7 +15,6 @@ from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import StaticPlan
 from triadcal.estimator.uncertainty import StandAccuracy
 
-
 # The virtual stand is level and its angle readings exact: its spec sheet may say so.
 PERFECT_STAND = StandAccuracy(0.0, 0.0, stated=True)
 
