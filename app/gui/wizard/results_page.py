@@ -4,8 +4,9 @@ from __future__ import annotations
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
-from triadcal.app.session.comparison import judge, overall
+from triadcal.app.session.comparison import judge
 from triadcal.estimator.requirements import RequirementStatus
+from triadcal.estimator.verdict import overall
 
 from .common import StepPage
 
@@ -15,14 +16,15 @@ class ResultsPage(StepPage):
 
     def __init__(self, controller):
         super().__init__(controller, "7. Results", (
-            "The Results tab shows each estimate with its 1-sigma against the required accuracy (pass when the sigma "
-            "is within it); when both methods ran they stand side by side as in the seed's Table 5, with their "
+            "The Results tab shows each estimate with its combined standard uncertainty u (type A and B) against "
+            "the required accuracy: it passes when the expanded uncertainty U = k·u is within it, k the session's "
+            "coverage factor. When both methods ran they stand side by side as in the seed's Table 5, with their "
             "differences; with a known fixture offset the dynamic dR is checked against it."))
         self.verdict = QLabel("")
         self.verdict.setWordWrap(True)
         self.show_button = QPushButton("Show the &Results tab")
         self.show_button.clicked.connect(self.show_results_requested)
-        self.verdicts: dict[str, bool] = {}
+        self.verdicts: dict[str, str] = {}
         row = QHBoxLayout()
         row.addWidget(self.show_button)
         row.addStretch(1)
@@ -34,12 +36,11 @@ class ResultsPage(StepPage):
 
     def initializePage(self) -> None:
         c = self.controller
-        nominal, requirement = c.settings.nominal, c.settings.requirement()
-        self.verdicts = {m: overall(judge(r, nominal, requirement)) for m, r in c.session.results.items()
+        nominal, requirement, k = c.settings.nominal, c.settings.requirement(), c.settings.coverage_k
+        self.verdicts = {m: overall(judge(r, nominal, requirement, k)) for m, r in c.session.results.items()
                          if m != "truth"}
-        self.verdict.setText("   ".join(f"{m}: {RequirementStatus.PASS if ok else RequirementStatus.FAIL}"
-                                        for m, ok in self.verdicts.items()) or "no results")
+        self.verdict.setText("   ".join(f"{m}: {v}" for m, v in self.verdicts.items()) or "no results")
         self.show_results_requested.emit()
-        self.set_check("all methods pass" if self.verdicts and all(self.verdicts.values()) else
-                       "some parameters miss the requirement: see the Results tab (you may still save)",
-                       bool(self.verdicts) and all(self.verdicts.values()))
+        passed = bool(self.verdicts) and all(v == RequirementStatus.PASS for v in self.verdicts.values())
+        self.set_check("all methods pass" if passed else
+                       "some parameters miss the requirement: see the Results tab (you may still save)", passed)
