@@ -10,6 +10,7 @@ import importlib
 import sys
 
 from triadcal import __version__
+from triadcal.estimator.atomic import WriteError
 from triadcal.estimator.results import ResultFileError
 from triadcal.estimator.runfile import RunFileError
 
@@ -46,6 +47,6 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         return int(args.func(args) or 0)
-    except (CliError, RunFileError, ResultFileError) as exc:
+    except (CliError, RunFileError, ResultFileError, WriteError) as exc:
         print(f"triadcal {args.command}: error: {exc}", file=sys.stderr)
         return 2

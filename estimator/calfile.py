@@ -39,6 +39,8 @@ def key_units(output_unit: str) -> dict[str, str]:
 # Fixed-point steps of the nonlinear inverse: each shrinks the error by about |K_ij|·|f|,
 # 1e-3 or less for a MEMS triad, so three steps reach float precision.
 NONLINEAR_ITERATIONS = 4
+CONVERGED_G = 1e-6  # the last step of a converging iteration is about 1e-12 g; a larger one means divergence
+MAX_CONDITION = 1e8  # of diag(K)·M: a real triad's is about max(K)/min(K); far above it the inverse is noise
 
 
 def software_version() -> str:
@@ -46,6 +48,15 @@ def software_version() -> str:
         return version("triadcal")
     except PackageNotFoundError:
         return "unknown"
+
+
+def parse_utc(text: str) -> datetime | None:
+    """An ISO 8601 time with its zone (a naive one is taken as UTC), or None when it is not one."""
+    try:
+        stamp = datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError:
+        return None
+    return stamp if stamp.tzinfo else stamp.replace(tzinfo=UTC)
 
 
 @dataclass(frozen=True)
@@ -92,9 +103,13 @@ class CalibrationFile:
 
     def triad(self) -> TriadParams:
         try:
-            return self.result.triad()
+            triad = self.result.triad()
         except ValueError as exc:
             raise ResultFileError(f"calibration of {self.record.serial}: {exc}") from None
+        if np.linalg.cond(np.diag(triad.K) @ triad.M) > MAX_CONDITION:
+            raise ResultFileError(f"calibration of {self.record.serial}: the scale factors and misalignment "
+                                  "angles make a singular matrix; the outputs cannot be corrected")
+        return triad
 
     @property
     def unobservable(self) -> list[str]:
@@ -118,7 +133,15 @@ class CalibrationFile:
         scaled = (np.asarray(outputs, dtype=float) - triad.W0) / triad.K
         f = f_linear
         for _ in range(NONLINEAR_ITERATIONS):
-            f = (scaled - f * (f @ triad.nonlinearity.T)) @ m_inv.T
+            f, previous = (scaled - f * (f @ triad.nonlinearity.T)) @ m_inv.T, f
+        step = np.abs(f - previous).max(axis=1)
+        diverged = ~(step <= CONVERGED_G)
+        if diverged.any():
+            row = int(np.argmax(diverged))
+            raise ResultFileError(
+                f"calibration of {self.record.serial}: its nonlinearity (largest |K_ij| "
+                f"{np.abs(triad.nonlinearity).max():.3g} 1/g) makes the correction diverge at sample {row + 1} "
+                f"(|f| {np.linalg.norm(f_linear[row]):.3g} g); refusing to write an output that is not specific force")
         return f
 
     def linear_error_at_1g_mg(self) -> float:
@@ -167,6 +190,9 @@ class CalibrationFile:
         for key in ("serial", "operator", "stand", "date_utc"):
             if not isinstance(block.get(key), str):
                 raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
+        if parse_utc(block["date_utc"]) is None:
+            raise ResultFileError(f"{where}: key 'calibration.date_utc' is {block['date_utc']!r:.40}, "
+                                  "expected an ISO 8601 time such as 2026-01-31T12:00:00Z")
         software = block.get("software") if isinstance(block.get("software"), dict) else {}
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),

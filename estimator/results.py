@@ -157,13 +157,24 @@ class CalibrationResult:
         samples = doc.get("samples", 0)
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
             raise ResultFileError(f"{where}: key 'samples' must be a non-negative whole number")
+        notes = doc.get("notes", [])
+        if not isinstance(notes, list) or not all(isinstance(n, str) for n in notes):
+            raise ResultFileError(f"{where}: key 'notes' must be a list of strings, got {notes!r:.60}")
+        values = ParameterSet.from_json(doc, where)
+        zero = [axis for axis, k in zip(AXES, values.K_mV_per_g) if k == 0]
+        if zero:
+            raise ResultFileError(f"{where}: key 'K_mV_per_g': the scale factor of axis {', '.join(zero)} is zero")
+        sigmas = None if sigma is None else ParameterSet.from_json(sigma, f"{where}: sigma")
+        negative = [] if sigmas is None else [n for n, s in sigmas.flat().items() if s is not None and s < 0]
+        if negative:
+            raise ResultFileError(f"{where}: key 'sigma': {', '.join(negative)} negative; a sigma is >= 0")
         return cls(
             method=doc["method"],
-            values=ParameterSet.from_json(doc, where),
-            sigma=None if sigma is None else ParameterSet.from_json(sigma, f"{where}: sigma"),
+            values=values,
+            sigma=sigmas,
             duration_s=duration or 0.0,
             samples=samples,
-            notes=tuple(str(n) for n in doc.get("notes", [])),
+            notes=tuple(notes),
             extra={k: v for k, v in doc.items() if k not in known},
         )
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import WriteError, atomic_open, check_writable
 from .jsonfile import read_json, write_json
 from .nominal import DEFAULT_NOMINAL
 
@@ -92,21 +93,63 @@ def sidecar_path(csv_path: Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
-def write_run(csv_path, run: RunData) -> None:
+def check_run_output(csv_path, *, inputs=(), what: str = "") -> Path:
+    """Check, before any work, that a run (the CSV and its sidecar) can be written there and is no input."""
     csv_path = Path(csv_path)
-    csv_path.parent.mkdir(parents=True, exist_ok=True)
-    columns = [run.t[:, None]]
-    if run.angles_rad is not None:
-        columns.append(np.degrees(run.angles_rad))
-    columns.append(run.outputs)
-    table = np.hstack(columns)
-    with open(csv_path, "w", newline="") as out:
-        out.write(",".join(CSV_HEADER) + "\n")
-        if run.angles_rad is not None:
-            np.savetxt(out, table, fmt=["%.6f", "%.9f", "%.9f", "%.6f", "%.6f", "%.6f"], delimiter=",")
+    if csv_path.suffix.lower() == ".json":
+        raise WriteError(f"{what} {csv_path}: a run's CSV cannot end in .json: its sidecar is the .json file".strip())
+    for path in (csv_path, sidecar_path(csv_path)):
+        check_writable(path, inputs=inputs, what=what)
+    return csv_path
+
+
+def write_run(csv_path, run: RunData) -> None:
+    """The CSV and its sidecar, each written atomically; a non-finite value is refused before either."""
+    with RunWriter(csv_path, run.meta, with_angles=run.angles_rad is not None) as writer:
+        writer.write(run.t, run.angles_rad, run.outputs)
+
+
+class RunWriter:
+    """A run written block by block, so a long one never has to be in memory whole.
+
+    `with RunWriter(path, meta, with_angles=True) as w: w.write(t, angles_rad, outputs)`; the
+    CSV appears (atomically) when the block ends without error, then its sidecar.
+    """
+
+    def __init__(self, csv_path, meta: RunMeta, *, with_angles: bool):
+        self.path = Path(csv_path)
+        self.meta = meta
+        self.with_angles = with_angles
+        self.rows = 0
+        self._open = atomic_open(self.path, newline="")
+
+    def __enter__(self) -> RunWriter:
+        self._out = self._open.__enter__()
+        self._out.write(",".join(CSV_HEADER) + "\n")
+        return self
+
+    def write(self, t, angles_rad, outputs) -> None:
+        columns = [np.asarray(t, dtype=float)[:, None]]
+        if self.with_angles:
+            columns.append(np.degrees(angles_rad))
+        columns.append(outputs)
+        table = np.hstack(columns)
+        finite = np.isfinite(table)
+        if not finite.all():
+            row, col = np.argwhere(~finite)[0]
+            column = CSV_HEADER[col if self.with_angles or col == 0 else col + 2]
+            raise WriteError(f"{self.path}: not written: row {self.rows + row + 2}, column {column} "
+                             f"is {table[row, col]}")
+        if self.with_angles:
+            np.savetxt(self._out, table, fmt=["%.6f", "%.9f", "%.9f", "%.6f", "%.6f", "%.6f"], delimiter=",")
         else:
-            np.savetxt(out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
-    write_json(sidecar_path(csv_path), run.meta.to_json())
+            np.savetxt(self._out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
+        self.rows += len(table)
+
+    def __exit__(self, *exc_info) -> None:
+        self._open.__exit__(*exc_info)
+        if exc_info[0] is None:
+            write_json(sidecar_path(self.path), self.meta.to_json())
 
 
 def read_run(csv_path) -> RunData:

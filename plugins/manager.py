@@ -9,7 +9,9 @@ call it with `discover=False` and their own plugin objects in `extra`.
 
 Each entry point is loaded on its own (pluggy's load_setuptools_entrypoints stops at
 the first broken one), so one broken plugin is listed with its error and the others
-still load. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
+still load; one that calls sys.exit() at import is marked failed too. The built-in
+plugins load first, so a third-party plugin registering a device name they already use
+is the one marked failed. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
 not even imported.
 """
 from __future__ import annotations
@@ -26,6 +28,7 @@ from .api import DeviceKindName
 from .registry import DEVICE_KINDS, DeviceRegistry
 
 DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
+BUILTIN_PACKAGE = f"{__package__}."  # triadcal.plugins.
 
 
 @dataclass(frozen=True)
@@ -80,10 +83,15 @@ def _new_manager() -> pluggy.PluginManager:
 def _entry_points() -> list[metadata.EntryPoint]:
     seen, unique = set(), []
     for ep in metadata.entry_points(group=hookspecs.ENTRY_POINT_GROUP):
-        if ep.name not in seen:  # the same distribution found twice on sys.path
-            seen.add(ep.name)
+        if (ep.name, ep.value) not in seen:  # the same distribution found twice on sys.path
+            seen.add((ep.name, ep.value))
             unique.append(ep)
-    return sorted(unique, key=lambda ep: ep.name)
+    # The built-in plugins first, so that they win a device-name clash and the intruder is the one that fails.
+    return sorted(unique, key=lambda ep: (not _is_builtin(ep), ep.name))
+
+
+def _is_builtin(ep: metadata.EntryPoint) -> bool:
+    return ep.value.startswith(BUILTIN_PACKAGE)
 
 
 def _candidates(discover: bool, extra) -> list[tuple[str, str, object]]:
@@ -135,7 +143,9 @@ def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str
         try:
             _register(pm, name, loader)
             _call_register_devices(pm, name, registry)
-        except Exception as exc:  # any plugin defect is shown, never swallowed
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # any plugin defect, sys.exit() at import too, is shown, never swallowed
             if pm.has_plugin(name):
                 pm.unregister(name=name)
             registry.discard_plugin(name)

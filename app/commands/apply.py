@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.calfile import CalibrationFile
 from triadcal.estimator.runfile import read_run
 
@@ -33,9 +34,9 @@ def run(args) -> int:
     if args.out.resolve() == args.run.resolve():
         raise CliError(f"-o {args.out}: would overwrite the run itself; choose another file")
     f = cal.apply(data.outputs, nonlinear=not args.linear)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(args.out, np.column_stack([data.t, f]), fmt=["%.6f", "%.7f", "%.7f", "%.7f"],
-               delimiter=",", header=OUTPUT_HEADER, comments="")
+    with atomic_open(args.out) as out:
+        np.savetxt(out, np.column_stack([data.t, f]), fmt=["%.6f", "%.7f", "%.7f", "%.7f"],
+                   delimiter=",", header=OUTPUT_HEADER, comments="")
     print(f"wrote {args.out}: {data.samples} samples corrected with the {cal.result.method} calibration "
           f"of module {cal.record.serial} ({cal.record.date_utc})")
     return 0

@@ -1,12 +1,16 @@
 """`triadcal calibrate`: run one method on a run file, print the result table, write the result JSON."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from triadcal.app.cli import CliError
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
+from triadcal.estimator.jsonfile import first_non_finite
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.runfile import read_run
+from triadcal.estimator.plausibility import check_run
+from triadcal.estimator.runfile import read_run, sidecar_path
 from triadcal.estimator.tables import result_table
 
 
@@ -99,11 +103,20 @@ def run(args) -> int:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:
         raise CliError("--nonlinearity applies to the dynamic method only")
+    inputs = (args.run_csv, sidecar_path(args.run_csv))
+    for flag, path in (("-o", args.output), ("--track", args.track)):
+        if path is not None:
+            check_writable(path, inputs=inputs, what=flag)
     run_data = read_run(args.run_csv)
     try:
+        for warning in check_run(run_data):
+            print(f"warning: {args.run_csv.name}: {warning}", file=sys.stderr)
         result = METHODS[args.method](run_data, options)
     except CalibrationInputError as exc:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
+    bad = first_non_finite(result.to_json())
+    if bad is not None:
+        raise CliError(f"{args.run_csv.name}: the {args.method} method gave {bad}; no result written")
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
     print(result_table(result, Nominal.from_meta(run_data.meta)))

@@ -8,7 +8,7 @@ import numpy as np
 
 from triadcal.app.cli import CliError
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
-from triadcal.estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, write_run
+from triadcal.estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, check_run_output, write_run
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
 SKIP = "_"
@@ -122,6 +122,7 @@ def run(args) -> int:
         raise CliError("--K-nominal: a scale factor cannot be zero")
     W0 = _triple(args.W0_nominal, "W0-nominal", DEFAULT_NOMINAL.W0)
 
+    check_run_output(args.output, inputs=(args.file,), what="-o")
     delimiter = False if args.delimiter is None else DELIMITERS[args.delimiter]
     table = read_table(args.file, len(names), delimiter)
     col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}

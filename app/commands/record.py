@@ -55,14 +55,16 @@ def build_profile(name: str, dwell_s: float):
 
 def run(args) -> int:
     from triadcal.app.recording.reader import read_recording, recording_to_run
-    from triadcal.app.recording.recorder import Recorder
+    from triadcal.app.recording.recorder import RECORDING_FILES, Recorder
     from triadcal.app.session.devices import ConnectedDevices
     from triadcal.app.session.profile import DeviceChoice
     from triadcal.app.session.runner import ProcedureRunner
-    from triadcal.estimator.runfile import write_run
+    from triadcal.estimator.runfile import check_run_output, write_run
     from triadcal.plugins.api import DeviceError
     from triadcal.plugins.manager import load_plugins
 
+    if args.export:  # before the run: a result with nowhere to go is found out now, not after it
+        check_run_output(args.export, inputs=[args.out / name for name in RECORDING_FILES], what="--export")
     plugins = load_plugins()
     common = parse_settings(args.set, "--set")
     chosen = {"stand": args.stand, "module": args.module, "level": args.level}

@@ -18,8 +18,11 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from triadcal.app.recording.reader import RecordingError, read_recording, recording_to_run
-    from triadcal.estimator.runfile import write_run
+    from triadcal.app.recording.recorder import RECORDING_FILES
+    from triadcal.estimator.runfile import check_run_output, write_run
 
+    if args.export:
+        check_run_output(args.export, inputs=[args.directory / name for name in RECORDING_FILES], what="--export")
     try:
         recording = read_recording(args.directory)
         data = recording_to_run(recording)

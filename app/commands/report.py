@@ -1,14 +1,16 @@
 """`triadcal report`: the session's PDF report, and optionally its calibration file and history entry."""
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.commands.history import add_db_option
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import read_run
+from triadcal.estimator.runfile import read_run, sidecar_path
 
 # The calibration file takes the best method of the session unless told otherwise.
 PREFERENCE = ("dynamic", "static", "scalar")
@@ -46,6 +48,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Validate every input and output first, then write: a failure leaves no file behind."""
     from triadcal.app.history import HistoryError, HistoryStore
     from triadcal.app.report import build_report
     from triadcal.app.userdirs import history_db_path
@@ -62,25 +65,35 @@ def run(args) -> int:
         raise CliError(f"requirement: {exc}") from None
     if not args.coverage > 0:
         raise CliError(f"--coverage must be positive, got {args.coverage:g}")
+    chosen = _chosen(results, args.calibrate_with) if args.calibration_file else None
+    if args.calibration_file and chosen is None:
+        raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
+    inputs = [args.run, sidecar_path(args.run), *args.results, *([args.track] if args.track else [])]
+    check_writable(args.out, inputs=inputs, what="-o")
+    if args.calibration_file:
+        check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
                "run_file": args.run.name, "coverage": args.coverage, "track": args.track}
-    out = build_report(data, results, args.out, session=session, requirement=requirement)
-    print(f"wrote {out}")
-    if args.calibration_file:
-        chosen = _chosen(results, args.calibrate_with)
-        if chosen is None:
-            raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
-        cal = CalibrationFile(chosen, record)
-        print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
-        if not args.no_history:
+    with contextlib.ExitStack() as stack:
+        store = None
+        if args.calibration_file and not args.no_history:
             try:
-                with HistoryStore(args.db or history_db_path()) as store:
-                    number = store.add(cal, report_file=str(out.resolve()))
-                    print(f"stored as calibration {number} in {store.path}")
+                store = stack.enter_context(HistoryStore(args.db or history_db_path()))
             except HistoryError as exc:
                 raise CliError(str(exc)) from None
+        out = build_report(data, results, args.out, session=session, requirement=requirement)
+        print(f"wrote {out}")
+        if args.calibration_file:
+            cal = CalibrationFile(chosen, record)
+            print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
+        if store is not None:
+            try:
+                number = store.add(cal, report_file=str(out.resolve()))
+            except HistoryError as exc:
+                raise CliError(str(exc)) from None
+            print(f"stored as calibration {number} in {store.path}")
     return 0
 
 

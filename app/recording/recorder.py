@@ -26,12 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
+from triadcal.estimator.atomic import write_text
 from triadcal.estimator.runfile import LevelCheck, RunMeta
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
 RECORDING_FORMAT = "triadcal-recording/1"
 HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",
                                                  "outputs.f64", "footer.json")
+RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER)
 ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost")
 OUTPUT_COLUMNS = ("t_host_s", "w1", "w2", "w3", "lost")
 ROW_DTYPE = np.dtype("<f8")
@@ -42,13 +44,7 @@ def _utc_now() -> str:
 
 
 def _write_json_atomically(path: Path, doc: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w") as out:
-        json.dump(doc, out, indent=2, default=str)
-        out.write("\n")
-        out.flush()
-        os.fsync(out.fileno())
-    os.replace(tmp, path)
+    write_text(path, json.dumps(doc, indent=2, default=str) + "\n")
 
 
 def _jsonable(value):

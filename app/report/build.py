@@ -11,6 +11,7 @@ from pathlib import Path
 
 from matplotlib.backends.backend_pdf import PdfPages
 
+from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.calfile import software_version
 from triadcal.estimator.requirements import RequirementStatus, StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
@@ -73,9 +74,8 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
         pages.append(residual_page(items[start:start + RESIDUAL_PLOTS_PER_PAGE], footer(), RESIDUAL_PLOTS_PER_PAGE))
 
     out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    with PdfPages(out_path, metadata={"Title": f"Calibration report, module {serial}",
-                                      "Creator": f"triadcal {software_version()}"}) as pdf:
+    with atomic_open(out_path, "wb") as out, PdfPages(out, metadata={
+            "Title": f"Calibration report, module {serial}", "Creator": f"triadcal {software_version()}"}) as pdf:
         for fig in pages:
             pdf.savefig(fig)
     return out_path

@@ -13,6 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ..atomic import atomic_open
 from ..results import ResultFileError
 
 Flat = dict[str, float | None]
@@ -105,9 +106,7 @@ class EstimateTrack:
 
     # --- the file: t_s, regime, <names>, sigma_<names>; an empty cell where not estimated ---------------
     def to_csv(self, path: str | Path) -> None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "w", newline="") as out:
+        with atomic_open(path, newline="") as out:
             writer = csv.writer(out)
             writer.writerow(["t_s", "regime", *self.names, *(f"sigma_{n}" for n in self.names)])
             for t, regime, values, sigma in zip(self._t, self._regimes, self._values, self._sigma):

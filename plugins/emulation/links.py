@@ -23,6 +23,8 @@ log = logging.getLogger(__name__)
 WRITE_WAIT_S = 1.0
 
 
+PTY_FOLDERS = ("/dev/pts/", "/dev/ttys", "/dev/pty")  # where openpty() puts the slave end (Linux, macOS, BSD)
+
 class TcpLink:
     """Serves one client at a time; a new connection is a new session."""
 
@@ -97,11 +99,13 @@ class PtyLink:
     """
 
     def __init__(self, symlink: str | os.PathLike | None = None):
+        self.symlink = Path(symlink) if symlink else None
+        if self.symlink:
+            _check_replaceable(self.symlink)
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line discipline: a clean byte pipe
         os.set_blocking(self._master, False)
         self.path = os.ttyname(self._slave)
-        self.symlink = Path(symlink) if symlink else None
         if self.symlink:
             self.symlink.unlink(missing_ok=True)
             self.symlink.symlink_to(self.path)
@@ -151,8 +155,16 @@ class PtyLink:
 
     def close(self) -> None:
         self.drop()
-        if self.symlink:
-            self.symlink.unlink(missing_ok=True)
+        if self.symlink and self.symlink.is_symlink() and os.readlink(self.symlink) == self.path:
+            self.symlink.unlink()  # only the link this emulator made
+
+
+def _check_replaceable(symlink: Path) -> None:
+    """A --pty-link may replace a stale link to a pty, never a file or a link to anything else."""
+    if symlink.is_symlink() and os.readlink(symlink).startswith(PTY_FOLDERS):
+        return
+    if os.path.lexists(symlink):
+        raise ValueError(f"--pty-link {symlink}: exists and is not a link to a pty; refusing to replace it")
 
 
 class PortLink:

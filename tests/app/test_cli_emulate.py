@@ -1,4 +1,5 @@
 """`triadcal emulate`: addresses on stdout, one-line errors with exit status 2."""
+import os
 import re
 
 from triadcal.app.cli import main
@@ -48,3 +49,21 @@ def test_errors_are_one_line_with_status_2(capsys):
     assert len(err) == 1 and "cannot open CAN interface 'nope'" in err[0]
     assert main(["emulate", "module-serial", "--lambda1-range", "10", "-10"]) == 2
     assert "--lambda1-range: LO must be below HI" in capsys.readouterr().err
+
+
+def test_a_pty_link_never_replaces_a_file_and_only_its_own_link_is_removed(capsys, tmp_path):
+    from triadcal.plugins.emulation.links import PtyLink
+
+    precious = tmp_path / "notes.txt"
+    precious.write_text("keep me")
+    assert main(["emulate", "stand-serial", "--pty-link", str(precious), "--serve-s", "0"]) == 2
+    assert "exists and is not a link to a pty" in capsys.readouterr().err
+    assert precious.read_text() == "keep me"
+    stale = tmp_path / "ttyStale"
+    stale.symlink_to("/dev/pts/999")  # left by an emulator that was killed: replaced
+    link = PtyLink(stale)
+    assert os.readlink(stale) == link.path
+    os.unlink(stale)
+    stale.symlink_to(precious)  # someone else's link made meanwhile: not ours to remove
+    link.close()
+    assert stale.is_symlink() and precious.read_text() == "keep me"

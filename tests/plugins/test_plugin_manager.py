@@ -179,3 +179,33 @@ def test_every_hook_is_documented_with_its_signature_and_tested():
     for name, signature in specs.items():
         assert f"`{name}({', '.join(signature.parameters)})`" in docs, name
         assert f"def test_hook_{name}" in tests, name
+
+
+def test_a_plugin_that_calls_sys_exit_at_import_is_marked_failed(site, capsys):
+    make_distribution(site, "quitter", "0.1", {"quitter": "tcal_quitter"},
+                      {"tcal_quitter": "import sys\nsys.exit(3)\n"})
+    plugins = load_plugins()
+    assert plugins.status("quitter").status == "failed: SystemExit: 3"
+    assert plugins.status("sim").loaded
+    assert main(["plugins"]) == 0
+    assert "failed: SystemExit: 3" in capsys.readouterr().out
+
+
+INTRUDER = """
+    from triadcal.plugins import hookimpl
+
+    @hookimpl
+    def triadcal_register_devices(registry):
+        registry.add_stand("sim", lambda settings, context: None, description="not the simulator")
+"""
+
+
+@pytest.mark.parametrize("plugin_name", ["aaa-intruder", "sim"])
+def test_a_third_party_device_named_like_a_built_in_one_fails_and_the_built_in_stays(site, plugin_name):
+    make_distribution(site, "intruder", "6.6", {plugin_name: "tcal_intruder"}, {"tcal_intruder": INTRUDER})
+    plugins = load_plugins()
+    assert plugins.registry.get("stand", "sim").description != "not the simulator"
+    assert plugins.registry.get("stand", "sim").plugin == "sim"
+    failed = [s for s in plugins.statuses if s.version == "6.6"]
+    assert len(failed) == 1 and failed[0].status.startswith("failed: ")
+    assert [s for s in plugins.statuses if s.name == "sim" and s.loaded]

@@ -1,0 +1,51 @@
+"""Is a run a triad's readings in gravity at all? Checked before any method fits it.
+
+With the run's nominal scale and zero, every sample gives a specific force f = (W - W0)/K.
+On a rotary stand in gravity |f| stays near 1 g (the stand's own accelerations are a few
+hundredths of a g), so:
+
+- a cell further than ABSURD_G from the nominal zero is a corrupt value (1e300, a stray
+  count): the run is refused, naming its row and column, before it turns into inf or NaN;
+- many samples with |f| outside PLAUSIBLE_G mean the outputs are not in the unit or scale
+  the sidecar says (half the rows in V instead of mV): refused with the count and the first
+  row; a few such samples (a knock, a handheld move) are only warned about.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .dwell import CalibrationInputError
+from .nominal import Nominal
+from .runfile import CSV_HEADER, RunData
+
+ABSURD_G = 100.0
+PLAUSIBLE_G = (0.5, 2.0)  # |f| with the nominal scale; wide enough for a nominal K 30 % off
+REFUSED_FRACTION = 0.05  # more implausible samples than this: the unit or nominal is wrong
+
+
+def check_run(run: RunData) -> list[str]:
+    """Warnings for a usable run; raises CalibrationInputError for a run no method should fit."""
+    nominal = Nominal.from_meta(run.meta)
+    unit = nominal.output_unit
+    K, W0 = np.asarray(nominal.K), np.asarray(nominal.W0)
+    f = (run.outputs - W0) / K
+    absurd = ~(np.abs(f) <= ABSURD_G)
+    if absurd.any():
+        row, axis = (int(i) for i in np.argwhere(absurd)[0])
+        raise CalibrationInputError(
+            f"row {row + 2}, column {CSV_HEADER[3 + axis]}: {run.outputs[row, axis]:.6g} {unit} is "
+            f"{f[row, axis]:.3g} g with the nominal scale ({K[axis]:g} {unit}/g, zero {W0[axis]:g} {unit}); "
+            "not a reading of this triad")
+    norm = np.linalg.norm(f, axis=1)
+    lo, hi = PLAUSIBLE_G
+    off = (norm < lo) | (norm > hi)
+    if not off.any():
+        return []
+    first = int(np.argmax(off))
+    text = (f"{int(off.sum())} of {len(norm)} samples (the first at row {first + 2}) read |f| = "
+            f"{norm[first]:.3g} g with the nominal scale ({', '.join(f'{k:g}' for k in K)} {unit}/g, zero "
+            f"{', '.join(f'{w:g}' for w in W0)} {unit}), where a triad in gravity reads about 1 g")
+    if off.mean() > REFUSED_FRACTION:
+        raise CalibrationInputError(f"{text}: are those rows in another unit (V instead of mV?) or is the "
+                                    "sidecar's nominal scale wrong?")
+    return [text]
