@@ -19,12 +19,14 @@ from .nominal import Nominal
 from .runfile import CSV_HEADER, RunData
 
 ABSURD_G = 100.0
-PLAUSIBLE_G = (0.5, 2.0)  # |f| with the nominal scale; wide enough for a nominal K 30 % off
+PLAUSIBLE_G = (0.2, 3.0)  # |f| with the nominal scale and zero; wide: a datasheet zero may be off by half a g
 REFUSED_FRACTION = 0.05  # more implausible samples than this: the unit or nominal is wrong
 
 
-def check_run(run: RunData) -> list[str]:
-    """Warnings for a usable run; raises CalibrationInputError for a run no method should fit."""
+def check_run(run: RunData, first_row: int = 2) -> list[str]:
+    """Warnings for a usable run; raises CalibrationInputError for a run no method should fit.
+
+    first_row: the file's row number of the run's first sample (for a block of a longer run)."""
     nominal = Nominal.from_meta(run.meta)
     unit = nominal.output_unit
     K, W0 = np.asarray(nominal.K), np.asarray(nominal.W0)
@@ -33,7 +35,7 @@ def check_run(run: RunData) -> list[str]:
     if absurd.any():
         row, axis = (int(i) for i in np.argwhere(absurd)[0])
         raise CalibrationInputError(
-            f"row {row + 2}, column {CSV_HEADER[3 + axis]}: {run.outputs[row, axis]:.6g} {unit} is "
+            f"row {row + first_row}, column {CSV_HEADER[3 + axis]}: {run.outputs[row, axis]:.6g} {unit} is "
             f"{f[row, axis]:.3g} g with the nominal scale ({K[axis]:g} {unit}/g, zero {W0[axis]:g} {unit}); "
             "not a reading of this triad")
     norm = np.linalg.norm(f, axis=1)
@@ -42,7 +44,7 @@ def check_run(run: RunData) -> list[str]:
     if not off.any():
         return []
     first = int(np.argmax(off))
-    text = (f"{int(off.sum())} of {len(norm)} samples (the first at row {first + 2}) read |f| = "
+    text = (f"{int(off.sum())} of {len(norm)} samples (the first at row {first + first_row}) read |f| = "
             f"{norm[first]:.3g} g with the nominal scale ({', '.join(f'{k:g}' for k in K)} {unit}/g, zero "
             f"{', '.join(f'{w:g}' for w in W0)} {unit}), where a triad in gravity reads about 1 g")
     if off.mean() > REFUSED_FRACTION:

@@ -8,7 +8,9 @@ file, the row or key and what is wrong.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -156,9 +158,10 @@ def read_run(csv_path) -> RunData:
     csv_path = Path(csv_path)
     if not csv_path.exists():
         raise RunFileError(f"{csv_path}: no such file")
-    meta = read_meta(sidecar_path(csv_path))
-    t, angles, outputs = _read_table(csv_path)
-    return RunData(t, angles, outputs, meta)
+    meta, blocks = read_run_blocks(csv_path)
+    parts = list(blocks)
+    angles = None if parts[0].angles_rad is None else np.concatenate([b.angles_rad for b in parts])
+    return RunData(np.concatenate([b.t for b in parts]), angles, np.concatenate([b.outputs for b in parts]), meta)
 
 
 def read_meta(json_path: Path) -> RunMeta:
@@ -216,72 +219,118 @@ def _is_finite_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def _read_table(path: Path):
+BLOCK_ROWS = 100_000  # rows parsed at a time: a long run is read in pieces of a few MB
+
+
+def read_run_blocks(csv_path, block_rows: int = BLOCK_ROWS) -> tuple[RunMeta, Iterator[RunData]]:
+    """The sidecar, and the run's rows as RunData blocks read lazily from the file, checked as
+    read_run checks them (the whole run is never in memory; each block is at most block_rows)."""
+    csv_path = Path(csv_path)
+    if not csv_path.exists():
+        raise RunFileError(f"{csv_path}: no such file")
+    meta = read_meta(sidecar_path(csv_path))
+    return meta, (RunData(t, angles, outputs, meta) for t, angles, outputs in _table_blocks(csv_path, block_rows))
+
+
+def _table_blocks(path: Path, block_rows: int):
     name = path.name
-    try:
-        text = path.read_text()
-    except UnicodeDecodeError:
-        raise RunFileError(f"{name}: not a text file") from None
-    fast = _read_table_fast(text)
-    if fast is not None:
-        return fast
-    lines = text.splitlines()
-    if not lines:
-        raise RunFileError(f"{name}: empty file, expected the header {','.join(CSV_HEADER)}")
-    header = [h.strip() for h in lines[0].split(",")]
-    missing = [c for c in CSV_HEADER if c not in header]
-    if missing:
-        raise RunFileError(f"{name}: row 1 (header): missing column(s) {', '.join(missing)}")
-    index = [header.index(c) for c in CSV_HEADER]
-    rows = [line for line in lines[1:] if line.strip()]
-    if not rows:
+    with open(path, newline="") as src:
+        try:
+            first = src.readline()
+            if not first:
+                raise RunFileError(f"{name}: empty file, expected the header {','.join(CSV_HEADER)}")
+            header = [h.strip() for h in first.rstrip("\r\n").split(",")]
+            missing = [c for c in CSV_HEADER if c not in header]
+            if missing:
+                raise RunFileError(f"{name}: row 1 (header): missing column(s) {', '.join(missing)}")
+            columns = _Columns(name, header)
+            row_no = 2
+            while True:
+                lines = list(itertools.islice(src, block_rows))
+                if not lines:
+                    break
+                block = columns.parse(lines, row_no)
+                row_no += len(lines)
+                if block is not None:
+                    yield block
+        except UnicodeDecodeError:
+            raise RunFileError(f"{name}: not a text file") from None
+    if columns.last_t is None:
         raise RunFileError(f"{name}: no data rows after the header")
-    table = np.full((len(rows), 6), np.nan)
-    has_angle = np.zeros(len(rows), dtype=bool)
-    for r, cells in enumerate(csv.reader(rows)):
-        row_no = r + 2
-        if len(cells) != len(header):
-            raise RunFileError(f"{name}: row {row_no}: {len(cells)} cells, the header has {len(header)}")
-        picked = [cells[i].strip() for i in index]
-        for c, cell in enumerate(picked):
-            if cell == "" and c in (1, 2):
-                continue
-            try:
-                value = float(cell)
-            except ValueError:
-                raise RunFileError(f"{name}: row {row_no}, column {CSV_HEADER[c]}: "
-                                   f"not a number: {cell!r}") from None
-            if not math.isfinite(value):
-                raise RunFileError(f"{name}: row {row_no}, column {CSV_HEADER[c]}: {cell} is not a finite number")
-            table[r, c] = value
-        angle_cells = (picked[1] != "", picked[2] != "")
-        if angle_cells[0] != angle_cells[1]:
-            raise RunFileError(f"{name}: row {row_no}: one lambda column is empty and the other is not")
-        has_angle[r] = angle_cells[0]
-    if has_angle.any() and not has_angle.all():
-        first = int(np.argmin(has_angle)) + 2 if has_angle[0] else int(np.argmax(has_angle)) + 2
-        raise RunFileError(f"{name}: row {first}: the lambda columns must be filled in every row or in none")
-    t = table[:, 0]
-    steps = np.diff(t)
-    if (steps <= 0).any():
-        bad = int(np.argmax(steps <= 0)) + 3
-        raise RunFileError(f"{name}: row {bad}, column t_s: time not strictly increasing "
-                           f"({t[bad - 3]:g} then {t[bad - 2]:g})")
-    angles = np.radians(table[:, 1:3]) if has_angle.all() else None
-    return t, angles, table[:, 3:6].copy()
 
 
-def _read_table_fast(text: str):
-    """The common case, a clean file with every column filled, read by numpy.
+class _Columns:
+    """Parses blocks of data lines: numpy for a clean block, row by row to name the defect otherwise;
+    keeps what must hold across blocks (time increasing, angle columns filled in all rows or none)."""
 
-    Anything unusual returns None, and the careful reader then finds and names it.
-    """
-    if not text.startswith(",".join(CSV_HEADER) + "\n") or text.count("\n") < 2:
-        return None
-    try:
-        table = np.loadtxt(text.splitlines()[1:], delimiter=",", ndmin=2)
-    except ValueError:
-        return None
-    if table.shape[1] != 6 or len(table) == 0 or not np.isfinite(table).all() or (np.diff(table[:, 0]) <= 0).any():
-        return None
-    return table[:, 0].copy(), np.radians(table[:, 1:3]), table[:, 3:6].copy()
+    def __init__(self, name: str, header: list[str]):
+        self.name = name
+        self.header = header
+        self.index = [header.index(c) for c in CSV_HEADER]
+        self.plain = header == list(CSV_HEADER)
+        self.last_t: float | None = None
+        self.with_angles: bool | None = None
+
+    def parse(self, lines: list[str], row_no: int):
+        table = self._fast(lines) if self.plain else None
+        if table is None:
+            table, has_angle, numbers = self._careful(lines, row_no)
+            if not len(table):
+                return None
+        else:
+            has_angle, numbers = np.ones(len(table), dtype=bool), np.arange(row_no, row_no + len(table))
+        name = self.name
+        if self.with_angles is None:
+            self.with_angles = bool(has_angle[0])
+        mixed = has_angle != self.with_angles
+        if mixed.any():
+            raise RunFileError(f"{name}: row {numbers[int(np.argmax(mixed))]}: the lambda columns must be filled "
+                               "in every row or in none")
+        t = table[:, 0]
+        seq = t if self.last_t is None else np.concatenate([[self.last_t], t])
+        steps = np.diff(seq)
+        if (steps <= 0).any():
+            k = int(np.argmax(steps <= 0))
+            later = k + 1 if self.last_t is None else k  # index in t of seq[k + 1]
+            raise RunFileError(f"{name}: row {numbers[later]}, column t_s: time not strictly increasing "
+                               f"({seq[k]:g} then {seq[k + 1]:g})")
+        self.last_t = float(t[-1])
+        angles = np.radians(table[:, 1:3]) if self.with_angles else None
+        return t.copy(), angles, table[:, 3:6].copy()
+
+    @staticmethod
+    def _fast(lines: list[str]):
+        """The common case, every cell filled with a finite number; anything else returns None."""
+        try:
+            table = np.loadtxt(lines, delimiter=",", ndmin=2)
+        except ValueError:
+            return None
+        if table.shape[1] != 6 or len(table) != len(lines) or not np.isfinite(table).all():
+            return None
+        return table
+
+    def _careful(self, lines: list[str], row_no: int):
+        name, index, header = self.name, self.index, self.header
+        rows = [(n, line) for n, line in enumerate(lines, start=row_no) if line.strip()]
+        table = np.full((len(rows), 6), np.nan)
+        has_angle = np.zeros(len(rows), dtype=bool)
+        for r, ((number, _), cells) in enumerate(zip(rows, csv.reader(line for _, line in rows))):
+            if len(cells) != len(header):
+                raise RunFileError(f"{name}: row {number}: {len(cells)} cells, the header has {len(header)}")
+            picked = [cells[i].strip() for i in index]
+            for c, cell in enumerate(picked):
+                if cell == "" and c in (1, 2):
+                    continue
+                try:
+                    value = float(cell)
+                except ValueError:
+                    raise RunFileError(f"{name}: row {number}, column {CSV_HEADER[c]}: "
+                                       f"not a number: {cell!r}") from None
+                if not math.isfinite(value):
+                    raise RunFileError(f"{name}: row {number}, column {CSV_HEADER[c]}: {cell} is not a finite number")
+                table[r, c] = value
+            angle_cells = (picked[1] != "", picked[2] != "")
+            if angle_cells[0] != angle_cells[1]:
+                raise RunFileError(f"{name}: row {number}: one lambda column is empty and the other is not")
+            has_angle[r] = angle_cells[0]
+        return table, has_angle, np.array([n for n, _ in rows], dtype=int)

@@ -10,7 +10,7 @@ from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.plausibility import check_run
-from triadcal.estimator.runfile import read_run, sidecar_path
+from triadcal.estimator.runfile import read_run, read_run_blocks, sidecar_path
 from triadcal.estimator.tables import result_table
 
 
@@ -48,6 +48,37 @@ DWELL_OPTIONS = (
     ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
 )
 SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")
+
+
+def _dynamic_from_file(path: Path, options: dict):
+    """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
+    of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
+    from triadcal.estimator.dynamic import DynamicOptions
+    from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
+
+    meta, _ = read_run_blocks(path)
+    passes = 0
+
+    def blocks():
+        nonlocal passes
+        passes += 1
+        row = 2
+        for block in read_run_blocks(path)[1]:
+            if block.angles_rad is None:
+                raise CalibrationInputError("the run has no angle readings (lambda columns empty): "
+                                            "the dynamic method needs them")
+            if passes == 1:
+                _warn(path, check_run(block, first_row=row))
+            row += block.samples
+            yield block.t, block.angles_rad, block.outputs
+
+    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False))
+    return meta, calibrate_dynamic_blocks(meta, blocks, options_, track_csv=options.get("track"))
+
+
+def _warn(path: Path, warnings: list[str]) -> None:
+    for warning in warnings:
+        print(f"warning: {path.name}: {warning}", file=sys.stderr)
 
 
 def register(sub) -> None:
@@ -107,11 +138,13 @@ def run(args) -> int:
     for flag, path in (("-o", args.output), ("--track", args.track)):
         if path is not None:
             check_writable(path, inputs=inputs, what=flag)
-    run_data = read_run(args.run_csv)
     try:
-        for warning in check_run(run_data):
-            print(f"warning: {args.run_csv.name}: {warning}", file=sys.stderr)
-        result = METHODS[args.method](run_data, options)
+        if args.method == "dynamic":
+            meta, result = _dynamic_from_file(args.run_csv, options)
+        else:
+            run_data = read_run(args.run_csv)
+            _warn(args.run_csv, check_run(run_data))
+            meta, result = run_data.meta, METHODS[args.method](run_data, options)
     except CalibrationInputError as exc:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
     bad = first_non_finite(result.to_json())
@@ -119,7 +152,7 @@ def run(args) -> int:
         raise CliError(f"{args.run_csv.name}: the {args.method} method gave {bad}; no result written")
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
-    print(result_table(result, Nominal.from_meta(run_data.meta)))
+    print(result_table(result, Nominal.from_meta(meta)))
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())

@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from triadcal.app.cli import CliError
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
-from triadcal.estimator.runfile import OUTPUT_UNITS, RunData, RunMeta, check_run_output, write_run
+from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
 SKIP = "_"
@@ -61,39 +62,67 @@ def _detect_delimiter(line: str):
     return ";" if ";" in line else "," if "," in line else None
 
 
-def read_table(path: Path, n_columns: int, delimiter) -> np.ndarray:
-    """The numeric rows (first n_columns cells of each), skipping header lines before the data."""
+BLOCK_LINES = 100_000  # lines parsed at a time: a long recording is never in memory whole
+
+
+def read_table(path: Path, n_columns: int, delimiter, block_lines: int = BLOCK_LINES) -> Iterator[np.ndarray]:
+    """The numeric rows (first n_columns cells of each) in blocks, skipping header lines before the data."""
     if not path.exists():
         raise CliError(f"{path}: no such file")
+    started = False
+    block: list[tuple[int, str]] = []
     try:
-        lines = path.read_text().splitlines()
+        with open(path) as src:
+            for number, line in enumerate(src, start=1):
+                text = line.strip()
+                if not text or text.startswith(COMMENT_PREFIXES):
+                    continue
+                if not started:
+                    # header lines may be separated differently: settle on the first data line
+                    guess = _detect_delimiter(text) if delimiter is False else delimiter
+                    if _values(text, n_columns, guess) is None:
+                        continue  # a header line
+                    started, delimiter = True, guess
+                block.append((number, text))
+                if len(block) == block_lines:
+                    yield _parse_block(path, block, n_columns, delimiter)
+                    block = []
     except UnicodeDecodeError:
         raise CliError(f"{path.name}: not a text file") from None
-    rows, started = [], False
-    detect = delimiter is False
-    for number, line in enumerate(lines, start=1):
-        text = line.strip()
-        if not text or text.startswith(COMMENT_PREFIXES):
-            continue
-        if detect and not started:  # header lines may be separated differently: settle on the first data line
-            delimiter = _detect_delimiter(text)
-        cells = [c.strip() for c in text.split(delimiter)]
-        try:
-            values = [float(c) for c in cells[:n_columns]]
-        except ValueError:
-            if not started:
-                continue  # a header line
-            raise CliError(f"{path.name}: line {number}: not a number in {text[:60]!r}") from None
-        if len(values) < n_columns:
-            if not started:
-                continue
+    if block:
+        yield _parse_block(path, block, n_columns, delimiter)
+    if not started:
+        raise CliError(f"{path.name}: no data lines with {n_columns} numeric columns")
+
+
+def _values(text: str, n_columns: int, delimiter) -> list[float] | None:
+    cells = [c.strip() for c in text.split(delimiter)]
+    try:
+        values = [float(c) for c in cells[:n_columns]]
+    except ValueError:
+        return None
+    return values if len(values) == n_columns else None
+
+
+def _parse_block(path: Path, block: list[tuple[int, str]], n_columns: int, delimiter) -> np.ndarray:
+    """numpy for a clean block; line by line, to name the defect, otherwise."""
+    try:
+        table = np.loadtxt([text for _, text in block], delimiter=delimiter, usecols=range(n_columns), ndmin=2)
+        if len(table) == len(block) and np.isfinite(table).all():
+            return table
+    except ValueError:
+        pass
+    rows = []
+    for number, text in block:
+        values = _values(text, n_columns, delimiter)
+        if values is None:
+            cells = text.split(delimiter)
+            if _values(text, len(cells[:n_columns]), delimiter) is None:
+                raise CliError(f"{path.name}: line {number}: not a number in {text[:60]!r}")
             raise CliError(f"{path.name}: line {number}: {len(cells)} columns, --columns names {n_columns}")
         if not all(math.isfinite(v) for v in values):
             raise CliError(f"{path.name}: line {number}: a value is not finite in {text[:60]!r}")
-        started = True
         rows.append(values)
-    if not rows:
-        raise CliError(f"{path.name}: no data lines with {n_columns} numeric columns")
     return np.array(rows)
 
 
@@ -124,21 +153,28 @@ def run(args) -> int:
 
     check_run_output(args.output, inputs=(args.file,), what="-o")
     delimiter = False if args.delimiter is None else DELIMITERS[args.delimiter]
-    table = read_table(args.file, len(names), delimiter)
-    col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
-    t = col["t_s"]
-    steps = np.diff(t)
-    if (steps <= 0).any():
-        k = int(np.argmax(steps <= 0))
-        raise CliError(f"{args.file.name}: data row {k + 2}: time not strictly increasing ({t[k]:g} then {t[k + 1]:g})")
-    outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
-    angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
     meta = RunMeta(R_nominal_mm=tuple(args.R_nominal_mm or (0.0, 0.0, 0.0)), K_nominal_mV_per_g=K,
                    W0_nominal_mV=W0, g_mps2=args.g, output_unit=args.unit,
                    extra={"imported_from": args.file.name, "columns": args.columns})
-    write_run(args.output, RunData(t, angles, outputs, meta))
-    rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else float("nan")
-    print(f"wrote {args.output} and {args.output.with_suffix('.json').name}: {len(t)} samples, "
-          f"{t[-1] - t[0]:.1f} s at {rate:.1f} Hz, outputs in {args.unit}"
+    rows, first_t, last_t = 0, None, None
+    with RunWriter(args.output, meta, with_angles=with_angles) as writer:
+        for table in read_table(args.file, len(names), delimiter):
+            col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
+            t = col["t_s"]
+            seq = t if last_t is None else np.concatenate([[last_t], t])
+            steps = np.diff(seq)
+            if (steps <= 0).any():
+                k = int(np.argmax(steps <= 0))
+                raise CliError(f"{args.file.name}: data row {rows + k + (2 if last_t is None else 1)}: time not "
+                               f"strictly increasing ({seq[k]:g} then {seq[k + 1]:g})")
+            outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
+            angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
+            writer.write(t, angles, outputs)
+            first_t = t[0] if first_t is None else first_t
+            rows, last_t = rows + len(t), float(t[-1])
+    duration = last_t - first_t
+    rate = (rows - 1) / duration if rows > 1 else float("nan")
+    print(f"wrote {args.output} and {args.output.with_suffix('.json').name}: {rows} samples, "
+          f"{duration:.1f} s at {rate:.1f} Hz, outputs in {args.unit}"
           + ("" if with_angles else ", no angle readings (free-hand data)"))
     return 0

@@ -7,6 +7,8 @@ not on how they were chunked: a file and a live stream give the same track.
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -289,12 +291,18 @@ class DynamicCalibrator:
     def result(self) -> CalibrationResult:
         """The result of the data so far: with options.refine, the open-loop pass over all of it
         linearised at the live estimate (one Gauss-Newton step); the live result is in extra["live"]."""
-        live = self.live_result()
         if self._recorded is None:
-            return live
-        t, angles, outputs = (np.concatenate(parts) for parts in zip(*self._recorded))
+            return self.live_result()
+        return self.refined_result(self._recorded)
+
+    def refined_result(self, blocks: Iterable[tuple]) -> CalibrationResult:
+        """The refinement pass over `blocks` of (t, angles, outputs), the data this filter saw again:
+        fed block by block, as the live pass was (the filter's buffer, and so its cost, stays one
+        rate window whatever the run's length)."""
+        live = self.live_result()
         refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate)
-        refined.update(t, angles, outputs)
+        for t, angles, outputs in blocks:
+            refined.update(t, angles, outputs)
         result = refined.live_result()
         extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
                      refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
@@ -308,9 +316,28 @@ def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
     filter's estimate track there."""
     if run.angles_rad is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
-    calibrator = DynamicCalibrator(run.meta, options or DynamicOptions())
-    calibrator.update(run.t, run.angles_rad, run.outputs)
-    result = calibrator.result()
+    return calibrate_dynamic_blocks(run.meta, lambda: _blocks(run), options, track_csv=track_csv)
+
+
+def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[tuple]],
+                             options: DynamicOptions | None = None, *,
+                             track_csv: str | Path | None = None) -> CalibrationResult:
+    """The same from `blocks()`, an iterable of (t, angles, outputs) called once a pass: a run read
+    from its file block by block is never in memory whole."""
+    options = options or DynamicOptions()
+    calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False))
+    for t, angles, outputs in blocks():
+        calibrator.update(t, angles, outputs)
+    result = calibrator.refined_result(blocks()) if options.refine else calibrator.result()
     if track_csv is not None:
         calibrator.track.to_csv(track_csv)
     return result
+
+
+BLOCK_SAMPLES = 10_000  # 10 s at 1 kHz: the filter's cost per sample no longer depends on the run's length
+
+
+def _blocks(run: RunData) -> Iterator[tuple]:
+    for start in range(0, run.samples, BLOCK_SAMPLES):
+        block = run.slice(start, start + BLOCK_SAMPLES)
+        yield block.t, block.angles_rad, block.outputs

@@ -45,7 +45,8 @@ def test_calibrate_refuses_to_write_onto_its_run(session, capsys, target):
 ])
 def test_calibrate_names_an_unwritable_output_before_computing(session, capsys, monkeypatch, flag, where, reason):
     import triadcal.app.commands.calibrate as calibrate
-    monkeypatch.setattr(calibrate, "read_run", lambda *_: pytest.fail("read the run before checking the output"))
+    for reader in ("read_run", "read_run_blocks"):
+        monkeypatch.setattr(calibrate, reader, lambda *_: pytest.fail("read the run before checking the output"))
     args = ["calibrate", str(session / "run.csv"), "--method", "dynamic", flag, str(where(session))]
     assert main(args) == 2
     one_line_error(capsys, flag, reason)
