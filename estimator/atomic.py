@@ -12,7 +12,7 @@ import os
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 
 class WriteError(ValueError):
@@ -70,7 +70,7 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 @contextlib.contextmanager
-def atomic_open(path: str | Path, mode: str = "w", **open_args) -> Iterator[IO]:
+def atomic_open(path: str | Path, mode: str = "w", **open_args: Any) -> Iterator[IO[Any]]:
     """`with atomic_open(path) as out: out.write(...)`: the file appears whole when the block ends.
 
     On any failure (an exception in the block, a full disk) the temporary file is removed,

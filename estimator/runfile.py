@@ -10,9 +10,10 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -36,22 +37,22 @@ class LevelCheck:
     delta_psi_minus_delta_lambda2_arcmin: float
     sigma_arcmin: float = 0.5
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"delta_psi_minus_delta_lambda2_arcmin": self.delta_psi_minus_delta_lambda2_arcmin,
                 "sigma_arcmin": self.sigma_arcmin}
 
 
 @dataclass(frozen=True)
 class RunMeta:
-    R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
-    K_nominal_mV_per_g: tuple[float, float, float] = DEFAULT_NOMINAL.K
-    W0_nominal_mV: tuple[float, float, float] = DEFAULT_NOMINAL.W0
+    R_nominal_mm: tuple[float, ...] = DEFAULT_NOMINAL.R_mm
+    K_nominal_mV_per_g: tuple[float, ...] = DEFAULT_NOMINAL.K
+    W0_nominal_mV: tuple[float, ...] = DEFAULT_NOMINAL.W0
     g_mps2: float = DEFAULT_NOMINAL.g_mps2
     level_check: LevelCheck | None = None
     output_unit: str = "mV"
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         doc = {"format": RUN_FORMAT,
                "R_nominal_mm": list(self.R_nominal_mm),
                "K_nominal_mV_per_g": list(self.K_nominal_mV_per_g),
@@ -95,17 +96,17 @@ def sidecar_path(csv_path: Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
-def check_run_output(csv_path, *, inputs=(), what: str = "") -> Path:
+def check_run_output(csv_path: str | Path, *, inputs: Iterable[str | Path] = (), what: str = "") -> Path:
     """Check, before any work, that a run (the CSV and its sidecar) can be written there and is no input."""
-    csv_path = Path(csv_path)
+    csv_path, sources = Path(csv_path), list(inputs)
     if csv_path.suffix.lower() == ".json":
         raise WriteError(f"{what} {csv_path}: a run's CSV cannot end in .json: its sidecar is the .json file".strip())
     for path in (csv_path, sidecar_path(csv_path)):
-        check_writable(path, inputs=inputs, what=what)
+        check_writable(path, inputs=sources, what=what)
     return csv_path
 
 
-def write_run(csv_path, run: RunData) -> None:
+def write_run(csv_path: str | Path, run: RunData) -> None:
     """The CSV and its sidecar, each written atomically; a non-finite value is refused before either."""
     with RunWriter(csv_path, run.meta, with_angles=run.angles_rad is not None) as writer:
         writer.write(run.t, run.angles_rad, run.outputs)
@@ -118,7 +119,7 @@ class RunWriter:
     CSV appears (atomically) when the block ends without error, then its sidecar.
     """
 
-    def __init__(self, csv_path, meta: RunMeta, *, with_angles: bool):
+    def __init__(self, csv_path: str | Path, meta: RunMeta, *, with_angles: bool) -> None:
         self.path = Path(csv_path)
         self.meta = meta
         self.with_angles = with_angles
@@ -130,9 +131,11 @@ class RunWriter:
         self._out.write(",".join(CSV_HEADER) + "\n")
         return self
 
-    def write(self, t, angles_rad, outputs) -> None:
+    def write(self, t: np.ndarray, angles_rad: np.ndarray | None, outputs: np.ndarray) -> None:
         columns = [np.asarray(t, dtype=float)[:, None]]
         if self.with_angles:
+            if angles_rad is None:
+                raise ValueError(f"{self.path}: a run with angle readings needs them in every block")
             columns.append(np.degrees(angles_rad))
         columns.append(outputs)
         table = np.hstack(columns)
@@ -148,13 +151,13 @@ class RunWriter:
             np.savetxt(self._out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
         self.rows += len(table)
 
-    def __exit__(self, *exc_info) -> None:
+    def __exit__(self, *exc_info: Any) -> None:
         self._open.__exit__(*exc_info)
         if exc_info[0] is None:
             write_json(sidecar_path(self.path), self.meta.to_json())
 
 
-def read_run(csv_path) -> RunData:
+def read_run(csv_path: str | Path) -> RunData:
     csv_path = Path(csv_path)
     if not csv_path.exists():
         raise RunFileError(f"{csv_path}: no such file")
@@ -172,7 +175,7 @@ def read_meta(json_path: Path) -> RunMeta:
     if doc.get("format") != RUN_FORMAT:
         raise RunFileError(f"{name}: key 'format' is {doc.get('format')!r}, expected {RUN_FORMAT!r}")
 
-    def triple(key, default=None):
+    def triple(key: str, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
         if key not in doc:
             if default is None:
                 raise RunFileError(f"{name}: missing key '{key}'")
@@ -183,7 +186,7 @@ def read_meta(json_path: Path) -> RunMeta:
             raise RunFileError(f"{name}: key '{key}' must be a list of three finite numbers, got {value!r}")
         return tuple(float(v) for v in value)
 
-    def number(key, value, positive=False):
+    def number(key: str, value: Any, positive: bool = False) -> float:
         if not _is_finite_number(value) or (positive and value <= 0):
             kind = "a positive number" if positive else "a finite number"
             raise RunFileError(f"{name}: key '{key}' must be {kind}, got {value!r}")
@@ -215,14 +218,15 @@ def read_meta(json_path: Path) -> RunMeta:
     )
 
 
-def _is_finite_number(value) -> bool:
+def _is_finite_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+Table = tuple[np.ndarray, np.ndarray | None, np.ndarray]  # t, angles in rad (or None), outputs
 BLOCK_ROWS = 100_000  # rows parsed at a time: a long run is read in pieces of a few MB
 
 
-def read_run_blocks(csv_path, block_rows: int = BLOCK_ROWS) -> tuple[RunMeta, Iterator[RunData]]:
+def read_run_blocks(csv_path: str | Path, block_rows: int = BLOCK_ROWS) -> tuple[RunMeta, Iterator[RunData]]:
     """The sidecar, and the run's rows as RunData blocks read lazily from the file, checked as
     read_run checks them (the whole run is never in memory; each block is at most block_rows)."""
     csv_path = Path(csv_path)
@@ -232,7 +236,7 @@ def read_run_blocks(csv_path, block_rows: int = BLOCK_ROWS) -> tuple[RunMeta, It
     return meta, (RunData(t, angles, outputs, meta) for t, angles, outputs in _table_blocks(csv_path, block_rows))
 
 
-def _table_blocks(path: Path, block_rows: int):
+def _table_blocks(path: Path, block_rows: int) -> Iterator[Table]:
     name = path.name
     with open(path, newline="") as src:
         try:
@@ -271,7 +275,7 @@ class _Columns:
         self.last_t: float | None = None
         self.with_angles: bool | None = None
 
-    def parse(self, lines: list[str], row_no: int):
+    def parse(self, lines: list[str], row_no: int) -> Table | None:
         table = self._fast(lines) if self.plain else None
         if table is None:
             table, has_angle, numbers = self._careful(lines, row_no)
@@ -299,7 +303,7 @@ class _Columns:
         return t.copy(), angles, table[:, 3:6].copy()
 
     @staticmethod
-    def _fast(lines: list[str]):
+    def _fast(lines: list[str]) -> np.ndarray | None:
         """The common case, every cell filled with a finite number; anything else returns None."""
         try:
             table = np.loadtxt(lines, delimiter=",", ndmin=2)
@@ -309,7 +313,7 @@ class _Columns:
             return None
         return table
 
-    def _careful(self, lines: list[str], row_no: int):
+    def _careful(self, lines: list[str], row_no: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         name, index, header = self.name, self.index, self.header
         rows = [(n, line) for n, line in enumerate(lines, start=row_no) if line.strip()]
         table = np.full((len(rows), 6), np.nan)
