@@ -46,20 +46,23 @@ CONVERGED_G = 1e-6  # the last step of a converging iteration is about 1e-12 g; 
 MAX_CONDITION = 1e8  # of diag(K)·M: a real triad's is about max(K)/min(K); far above it the inverse is noise
 
 
+def parse_date_utc(text: str) -> datetime:
+    """A record's date: ISO 8601 with a UTC offset of zero (`2026-12-13T20:00:05Z`); ValueError otherwise."""
+    try:
+        date = datetime.fromisoformat(text)
+    except (TypeError, ValueError):
+        date = None
+    offset = date.utcoffset() if date is not None else None
+    if date is None or offset is None or offset.total_seconds() != 0:
+        raise ValueError(f"{text!r} is not an ISO 8601 UTC date such as 2026-12-13T20:00:05Z")
+    return date.astimezone(UTC)
+
+
 def software_version() -> str:
     try:
         return version("triadcal")
     except PackageNotFoundError:
         return "unknown"
-
-
-def parse_utc(text: str) -> datetime | None:
-    """An ISO 8601 time with its zone (a naive one is taken as UTC), or None when it is not one."""
-    try:
-        stamp = datetime.fromisoformat(text.replace("Z", "+00:00"))
-    except ValueError:
-        return None
-    return stamp if stamp.tzinfo else stamp.replace(tzinfo=UTC)
 
 
 @dataclass(frozen=True)
@@ -195,9 +198,10 @@ class CalibrationFile:
         for key in ("serial", "operator", "stand", "date_utc"):
             if not isinstance(block.get(key), str):
                 raise ResultFileError(f"{where}: key 'calibration.{key}' must be a string")
-        if parse_utc(block["date_utc"]) is None:
-            raise ResultFileError(f"{where}: key 'calibration.date_utc' is {block['date_utc']!r:.40}, "
-                                  "expected an ISO 8601 time such as 2026-01-31T12:00:00Z")
+        try:
+            parse_date_utc(block["date_utc"])
+        except ValueError as exc:
+            raise ResultFileError(f"{where}: key 'calibration.date_utc' is {exc}") from None
         software: Any = block.get("software") if isinstance(block.get("software"), dict) else {}
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),

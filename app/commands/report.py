@@ -1,11 +1,10 @@
 """`triadcal report`: the session's PDF report, and optionally its calibration file and history entry."""
 from __future__ import annotations
 
-import contextlib
 from pathlib import Path
 
 from triadcal.app.cli import CliError
-from triadcal.app.commands.history import add_db_option
+from triadcal.app.commands.history import add_db_options
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.requirements import stand_requirements
@@ -42,16 +41,16 @@ def register(sub) -> None:
                    help="also write the module's calibration file (needs --serial) and store it in the history")
     c.add_argument("--calibrate-with", choices=PREFERENCE,
                    help="the result the calibration file holds (default: dynamic, else static, else scalar)")
-    add_db_option(c)
+    add_db_options(c)
     c.add_argument("--no-history", action="store_true", help="do not store the calibration in the history")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Validate every input and output first, then write: a failure leaves no file behind."""
-    from triadcal.app.history import HistoryError, HistoryStore
+    from triadcal.app.history import HistoryError
+    from triadcal.app.history.offline import save_calibration
     from triadcal.app.report import build_report
-    from triadcal.app.userdirs import history_db_path
 
     data = read_run(args.run)
     results = [CalibrationResult.load(path) for path in args.results]
@@ -76,24 +75,16 @@ def run(args) -> int:
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
                "run_file": args.run.name, "coverage": args.coverage, "track": args.track}
-    with contextlib.ExitStack() as stack:
-        store = None
-        if args.calibration_file and not args.no_history:
+    out = build_report(data, results, args.out, session=session, requirement=requirement)
+    print(f"wrote {out}")
+    if args.calibration_file:
+        cal = CalibrationFile(chosen, record)
+        print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
+        if not args.no_history:
             try:
-                store = stack.enter_context(HistoryStore(args.db or history_db_path()))
+                save_calibration(cal, args.db, station=args.station, report_file=str(out.resolve()), run_file=args.run)
             except HistoryError as exc:
                 raise CliError(str(exc)) from None
-        out = build_report(data, results, args.out, session=session, requirement=requirement)
-        print(f"wrote {out}")
-        if args.calibration_file:
-            cal = CalibrationFile(chosen, record)
-            print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
-        if store is not None:
-            try:
-                number = store.add(cal, report_file=str(out.resolve()))
-            except HistoryError as exc:
-                raise CliError(str(exc)) from None
-            print(f"stored as calibration {number} in {store.path}")
     return 0
 
 

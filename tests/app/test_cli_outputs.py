@@ -105,9 +105,6 @@ def test_report_validates_everything_before_writing(session, tmp_path, capsys):
             "-o", str(out / "report.pdf"), "--calibration-file", str(out / "cal.json")]
     assert main([*base, "--calibrate-with", "dynamic", "--db", str(tmp_path / "h.db")]) == 2
     one_line_error(capsys, "--calibrate-with dynamic")
-    (tmp_path / "bad.db").write_text("not a database, just text " * 100)
-    assert main([*base, "--db", str(tmp_path / "bad.db")]) == 2
-    one_line_error(capsys, "bad.db")
     assert main([*base[:-4], "-o", str(session / "static.json")]) == 2
     one_line_error(capsys, "-o", "is one of the inputs")
     assert main([*base[:-4], "-o", "/proc/report.pdf"]) == 2

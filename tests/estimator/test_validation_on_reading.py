@@ -61,7 +61,7 @@ def test_json_nested_100k_deep_is_one_line(tmp_path):
 def test_a_date_that_is_no_time_is_refused(tmp_path):
     doc = calibration_doc()
     doc["calibration"]["date_utc"] = "yesterday"
-    with pytest.raises(ResultFileError, match="'calibration.date_utc' is 'yesterday', expected an ISO 8601 time"):
+    with pytest.raises(ResultFileError, match="'calibration.date_utc' is 'yesterday' is not an ISO 8601 UTC date"):
         CalibrationFile.load(write(tmp_path / "c.json", doc))
 
 
