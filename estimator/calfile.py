@@ -42,6 +42,8 @@ def key_units(output_unit: str) -> dict[str, str]:
 # Fixed-point steps of the nonlinear inverse: each shrinks the error by about |K_ij|·|f|,
 # 1e-3 or less for a MEMS triad, so three steps reach float precision.
 NONLINEAR_ITERATIONS = 4
+CONVERGED_G = 1e-6  # the last step of a converging iteration is about 1e-12 g; a larger one means divergence
+MAX_CONDITION = 1e8  # of diag(K)·M: a real triad's is about max(K)/min(K); far above it the inverse is noise
 
 
 def parse_date_utc(text: str) -> datetime:
@@ -109,9 +111,13 @@ class CalibrationFile:
 
     def triad(self) -> TriadParams:
         try:
-            return self.result.triad()
+            triad = self.result.triad()
         except ValueError as exc:
             raise ResultFileError(f"calibration of {self.record.serial}: {exc}") from None
+        if np.linalg.cond(np.diag(triad.K) @ triad.M) > MAX_CONDITION:
+            raise ResultFileError(f"calibration of {self.record.serial}: the scale factors and misalignment "
+                                  "angles make a singular matrix; the outputs cannot be corrected")
+        return triad
 
     @property
     def unobservable(self) -> list[str]:
@@ -135,7 +141,15 @@ class CalibrationFile:
         scaled = (np.asarray(outputs, dtype=float) - triad.W0) / triad.K
         f = f_linear
         for _ in range(NONLINEAR_ITERATIONS):
-            f = (scaled - f * (f @ triad.nonlinearity.T)) @ m_inv.T
+            f, previous = (scaled - f * (f @ triad.nonlinearity.T)) @ m_inv.T, f
+        step = np.abs(f - previous).max(axis=1)
+        diverged = ~(step <= CONVERGED_G)
+        if diverged.any():
+            row = int(np.argmax(diverged))
+            raise ResultFileError(
+                f"calibration of {self.record.serial}: its nonlinearity (largest |K_ij| "
+                f"{np.abs(triad.nonlinearity).max():.3g} 1/g) makes the correction diverge at sample {row + 1} "
+                f"(|f| {np.linalg.norm(f_linear[row]):.3g} g); refusing to write an output that is not specific force")
         return f
 
     def linear_error_at_1g_mg(self) -> float:

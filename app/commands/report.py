@@ -6,9 +6,10 @@ from pathlib import Path
 from triadcal.app.cli import CliError
 from triadcal.app.commands.history import add_db_options
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import read_run
+from triadcal.estimator.runfile import read_run, sidecar_path
 
 # The calibration file takes the best method of the session unless told otherwise.
 PREFERENCE = ("dynamic", "static", "scalar")
@@ -42,6 +43,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Validate every input and output first, then write: a failure leaves no file behind."""
     from triadcal.app.history import HistoryError
     from triadcal.app.history.offline import save_calibration
     from triadcal.app.report import build_report
@@ -53,6 +55,13 @@ def run(args) -> int:
     if args.calibration_file and not args.serial:
         raise CliError("--calibration-file needs --serial: the file is issued to one module")
     requirement, k = requirement_from(args), coverage_k(args)
+    chosen = _chosen(results, args.calibrate_with) if args.calibration_file else None
+    if args.calibration_file and chosen is None:
+        raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
+    inputs = [args.run, sidecar_path(args.run), *args.results, *([args.track] if args.track else [])]
+    check_writable(args.out, inputs=inputs, what="-o")
+    if args.calibration_file:
+        check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
@@ -60,9 +69,6 @@ def run(args) -> int:
     out = build_report(data, results, args.out, session=session, requirement=requirement)
     print(f"wrote {out}")
     if args.calibration_file:
-        chosen = _chosen(results, args.calibrate_with)
-        if chosen is None:
-            raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
         cal = CalibrationFile(chosen, record)
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
         if not args.no_history:
