@@ -26,7 +26,7 @@ def session_with_a_dynamic_result():
     rng = np.random.default_rng(1)
     simulated = simulate(with_overrides(preset("static-12", rng), trajectory=StaticPlan.standard(12, dwell_s=1.0)), rng)
     result = CalibrationResult("dynamic", simulated.truth.values, None, 100.0, simulated.run.samples)
-    return SimpleNamespace(results={"dynamic": result}, runs={"dynamic": simulated.run}, recordings={}, histories={})
+    return SimpleNamespace(results={"dynamic": result}, runs={"dynamic": simulated.run}, recordings={}, tracks={})
 
 
 def test_save_stores_the_calibration_with_the_run_hash(history_db, tmp_path):

@@ -21,20 +21,22 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
         qtbot.mouseClick(lab.run_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     results = window.controller.session.results
-    assert set(results) == {"static", "dynamic", "truth"}
+    assert set(results) == {"static", "static corrected", "dynamic", "truth"}
     truth, dynamic, sigma = results["truth"].flat(), results["dynamic"].flat(), results["dynamic"].flat_sigma()
     assert truth["K_y"] == pytest.approx(174.0 * 1.025) and truth["dR_z"] == pytest.approx(12.0)
     assert abs(dynamic["K_y"] - truth["K_y"]) < 5 * sigma["K_y"]
     for name in ("W0_y", "K_x", "beta_x", "delta_psi", "delta_theta_c"):
         assert abs(dynamic[name] - truth[name]) < 5 * sigma[name], name
     # The static method assumes a level stand (eq. 6: d(beta_x) = -dtheta_c): with dtheta_c = 30' its beta_x
-    # is off by far more than its sigma, the dynamic one is not.
+    # is off by far more than the dynamic one's sigma; its combined uncertainty (type B from the
+    # levelling, METHOD.md section 10) now covers that error instead of hiding it.
     static_error = abs(results["static"].flat()["beta_x"] - truth["beta_x"])
-    assert static_error > 10 * results["static"].flat_sigma()["beta_x"]
+    assert static_error > 10 * sigma["beta_x"]
+    assert static_error < 3 * results["static"].flat_sigma()["beta_x"]
     assert static_error > 5 * abs(dynamic["beta_x"] - truth["beta_x"])
     header = [window.results.comparison.horizontalHeaderItem(c).text()
               for c in range(window.results.comparison.columnCount())]
-    assert header[2:5] == ["static", "dynamic", "truth"]
+    assert header[2:6] == ["static", "static corrected", "dynamic", "truth"]
     assert "fixture offset" in window.results.lever_arm.text()
     # The device panel shows what the lab connected: its scenario, not the profile's.
     window.device_panel.kind_shown.setCurrentText("module")

@@ -114,7 +114,7 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     # Shown once, in the Results tab; the wizard's step says the verdicts and points there.
     panel = window.results
     assert window.tabs.currentWidget() is panel and not results.findChildren(QTableWidget)
-    assert results.verdicts.keys() == {"static", "dynamic"} and "static: " in results.verdict.text()
+    assert results.verdicts.keys() == {"static", "static corrected", "dynamic"} and "static: " in results.verdict.text()
     rows = table_cells(panel.estimates)
     shown = {(r[0], r[1]): r for r in rows}
     assert ("static", "dK x") in shown and ("dynamic", "dR x") in shown
