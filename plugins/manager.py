@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from importlib import metadata
 
 import pluggy
@@ -31,20 +32,31 @@ DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
 BUILTIN_PACKAGE = f"{__package__}."  # triadcal.plugins.
 
 
+class PluginState(StrEnum):
+    LOADED = "loaded"
+    FAILED = "failed"
+    DISABLED = "disabled"
+
+
 @dataclass(frozen=True)
 class PluginStatus:
-    """One plugin as `triadcal plugins` shows it; status is 'loaded', 'failed: reason' or 'disabled'."""
+    """One plugin as `triadcal plugins` shows it: its state and, when it failed, why."""
 
     name: str
     kinds: tuple[DeviceKindName, ...] = ()  # device kinds it registered, in the order of DEVICE_KINDS
     version: str = ""
-    status: str = "loaded"
-    error: str | None = None
+    state: PluginState = PluginState.LOADED
+    error: str | None = None  # the reason, when FAILED
     devices: tuple[str, ...] = ()  # "stand:sim", "module:sim", ...
 
     @property
     def loaded(self) -> bool:
-        return self.status == "loaded"
+        return self.state is PluginState.LOADED
+
+    @property
+    def status(self) -> str:
+        """The state as a person reads it: 'loaded', 'disabled' or 'failed: reason'."""
+        return f"{self.state}: {self.error}" if self.state is PluginState.FAILED else str(self.state)
 
 
 @dataclass
@@ -134,11 +146,11 @@ def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str
     statuses = []
     for name, version, loader in _candidates(discover, extra):
         if name in disabled:
-            statuses.append(PluginStatus(name, version=version, status="disabled"))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.DISABLED))
             continue
         if pm.has_plugin(name):
-            statuses.append(PluginStatus(name, version=version, status=f"failed: a plugin named '{name}' is "
-                                         "already loaded", error="duplicate plugin name"))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.FAILED,
+                                         error=f"a plugin named '{name}' is already loaded"))
             continue
         try:
             _register(pm, name, loader)
@@ -150,7 +162,7 @@ def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str
                 pm.unregister(name=name)
             registry.discard_plugin(name)
             reason = _reason(exc)
-            statuses.append(PluginStatus(name, version=version, status=f"failed: {reason}", error=reason))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.FAILED, error=reason))
             continue
         devices = registry.of_plugin(name)
         kinds = tuple(k for k in DEVICE_KINDS if any(d.kind == k for d in devices))

@@ -4,7 +4,7 @@ from __future__ import annotations
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QTreeWidget, QTreeWidgetItem
 
-from triadcal.plugins.manager import PluginStatus
+from triadcal.plugins.manager import PluginState, PluginStatus
 
 COLUMNS = ("plugin", "devices", "version", "status")
 
@@ -21,7 +21,7 @@ class PluginStatusList(QTreeWidget):
         for s in statuses:
             item = QTreeWidgetItem([s.name, ", ".join(s.devices) or "-", s.version or "-", s.status])
             if not s.loaded:
-                item.setForeground(3, QBrush(QColor("#b00020" if s.status.startswith("failed") else "#777")))
+                item.setForeground(3, QBrush(QColor("#b00020" if s.state is PluginState.FAILED else "#777")))
                 item.setToolTip(3, s.error or s.status)
             self.addTopLevelItem(item)
         for col in range(len(COLUMNS)):

@@ -75,8 +75,8 @@ class Conformance:
     def registered(self) -> DeviceKind:
         """The device as the plugin's hook registers it, on a plugin manager of this plugin alone."""
         plugins = load_plugins(discover=False, extra={self.plugin_name: self.plugin}, disabled=())
-        status = plugins.status(self.plugin_name).status
-        assert status == "loaded", f"the plugin {self.plugin_name} did not load: {status}"
+        status = plugins.status(self.plugin_name)
+        assert status.loaded, f"the plugin {self.plugin_name} did not load: {status.status}"
         return plugins.registry.get(self.kind, self.device_name)
 
     def create(self, context: DeviceContext, **settings) -> Device:

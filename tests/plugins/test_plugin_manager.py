@@ -9,7 +9,7 @@ import pytest
 from triadcal.app.cli import main
 from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, ManualClock
-from triadcal.plugins.manager import DISABLE_ENV, load_plugins
+from triadcal.plugins.manager import DISABLE_ENV, PluginState, load_plugins
 
 
 def make_distribution(root, dist_name, version, entry_points: dict[str, str], modules: dict[str, str]):
@@ -89,7 +89,8 @@ def test_disabled_by_environment_variable_is_never_imported(site, monkeypatch):
     make_distribution(site, "acme_triadcal", "1.2.3", {"acme": "tcal_acme"}, {"tcal_acme": "raise SystemError\n"})
     monkeypatch.setenv(DISABLE_ENV, " acme , sim")
     plugins = load_plugins()
-    assert plugins.status("acme").status == "disabled" and plugins.status("sim").status == "disabled"
+    assert plugins.status("acme").state is PluginState.DISABLED and plugins.status("sim").state is PluginState.DISABLED
+    assert plugins.status("acme").status == "disabled"
     assert "sim" not in plugins.registry.names("stand") and plugins.status("level_manual").loaded
 
 
