@@ -46,6 +46,7 @@ def run(args) -> int:
     """Validate every input and output first, then write: a failure leaves no file behind."""
     from triadcal.app.history import HistoryError
     from triadcal.app.history.offline import save_calibration
+    from triadcal.app.history.target import parse_target
     from triadcal.app.report import build_report
 
     data = read_run(args.run)
@@ -62,6 +63,10 @@ def run(args) -> int:
     check_writable(args.out, inputs=inputs, what="-o")
     if args.calibration_file:
         check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
+    try:  # a mistyped --db is said before anything is written; an unreachable server queues later
+        history = None if not args.calibration_file or args.no_history else parse_target(args.db)
+    except HistoryError as exc:
+        raise CliError(str(exc)) from None
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
@@ -71,9 +76,9 @@ def run(args) -> int:
     if args.calibration_file:
         cal = CalibrationFile(chosen, record)
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
-        if not args.no_history:
+        if history is not None:
             try:
-                save_calibration(cal, args.db, station=args.station, report_file=str(out.resolve()), run_file=args.run)
+                save_calibration(cal, history, station=args.station, report_file=str(out.resolve()), run_file=args.run)
             except HistoryError as exc:
                 raise CliError(str(exc)) from None
     return 0

@@ -160,7 +160,7 @@ def test_report_never_imports_pyplot(tmp_path, static_session):
     write_run(tmp_path / "run.csv", static_session.run)
     static_session.truth.save(tmp_path / "truth.json")
     replace(static_session.truth, method="static").save(tmp_path / "static.json")
-    code = ("import sys; from app.cli import main; "
+    code = ("import sys; from triadcal.app.cli import main; "
             f"assert main(['report', r'{tmp_path / 'run.csv'}', '--results', r'{tmp_path / 'static.json'}', "
             f"'-o', r'{tmp_path / 'r.pdf'}']) == 0; "
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
@@ -191,6 +191,8 @@ def test_command_writes_report_calibration_file_and_history(tmp_path, static_ses
     (["--results", "nowhere.json"], "nowhere.json: no such file"),
     (["--results", "STATIC", "--coverage", "0"], "--coverage-k must be a positive number"),
     (["--results", "STATIC", "--track", "nowhere.csv"], "nowhere.csv: no such file"),
+    (["--results", "STATIC", "--serial", "SN-5", "--calibration-file", "c.json", "--db", "no/such/folder/h.sqlite"],
+     "no/such/folder does not exist"),
 ])
 def test_command_names_what_is_wrong(tmp_path, static_session, capsys, extra, message):
     write_run(tmp_path / "run.csv", static_session.run)
@@ -201,6 +203,7 @@ def test_command_names_what_is_wrong(tmp_path, static_session, capsys, extra, me
     assert main(["report", str(tmp_path / "run.csv"), *extra, "-o", str(tmp_path / "r.pdf")]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "r.pdf").exists()  # everything is checked before anything is written
 
 
 def test_scalar_errors_are_taken_against_the_truth_in_its_own_frame(static_session, tmp_path):
