@@ -64,8 +64,10 @@ class TestStandCan(Emulated, StandConformance):
 class TestStandCanopen(Emulated, StandConformance):
     plugin_name, plugin, device_name, emulated = "stand_canopen", PLUGINS["stand_canopen"], "stand-canopen", \
         "stand-canopen"
-    link_lost = DeviceTimeout  # drives whose link is gone fall silent: their heartbeat is lost
-    link_lost_match = "heartbeat of the lambda1 drive .* lost"
+    # Drives whose link is gone fall silent together: whichever heartbeat the watchdog misses
+    # first is named.
+    link_lost = DeviceTimeout
+    link_lost_match = "heartbeat of the lambda[12] drive .* lost"
 
 
 class TestModuleSerialOverTcp(Emulated, ModuleConformance):
