@@ -7,6 +7,7 @@ not on how they were chunked: a file and a live stream give the same track.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from ..atomic import atomic_open
 from ..budget import MethodicalBudget, methodical_budget
 from ..model import ARCMIN, ARCSEC, DEG
 from ..nominal import Nominal
@@ -37,7 +39,7 @@ from .layout import (
     report_scale,
 )
 from .noise import NoiseMeter
-from .track import EstimateTrack, Regime
+from .track import EstimateTrack, LatestStep, Regime, StepLog, TrackCsvWriter
 
 # The stand's levelling and sensor offsets are states of the filter and the level reading's
 # sigma is its measurement noise: what a static method takes as type B is inside this type A.
@@ -72,9 +74,11 @@ class DynamicSnapshot:
 
 
 class DynamicCalibrator:
-    def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None):
+    def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None,
+                 track: StepLog | None = None):
         """The live filter (closed loop from the nominal values), or with `reference` (internal
-        units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there."""
+        units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there.
+        track: where the steps go (default: an EstimateTrack, every step kept)."""
         if not 0.0 <= options.angle_delay_s < options.rate_half_window_s:
             raise ValueError(f"angle_delay_s must be between 0 and the rate window "
                              f"({options.rate_half_window_s:g} s), got {options.angle_delay_s:g}")
@@ -93,7 +97,7 @@ class DynamicCalibrator:
             [] if (options.refine and reference is None) else None)
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.separable = meta.level_check is not None
-        self.track = EstimateTrack(names)
+        self.track: StepLog = EstimateTrack(names) if track is None else track
         # Internal to report units, and NaN over what the motion alone cannot separate.
         self._report_offset = report_offset(self.nominal, len(names))
         self._report_scale = report_scale(self.nominal, len(names))
@@ -324,8 +328,9 @@ class DynamicCalibrator:
         fed block by block, as the live pass was (the filter's buffer, and so its cost, stays one
         rate window whatever the run's length)."""
         live = self.live_result()
-        refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate)
-        for t, angles, outputs in blocks:
+        refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate,
+                                    track=LatestStep(self.track.names))
+        for t, angles, outputs in _in_chunks(blocks):
             refined.update(t, angles, outputs)
         result = refined.live_result()
         extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
@@ -340,28 +345,33 @@ def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
     angles = run.angles_rad
     if angles is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
-    return calibrate_dynamic_blocks(run.meta, lambda: _blocks(run, angles), options, track_csv=track_csv)
+    return calibrate_dynamic_blocks(run.meta, lambda: [(run.t, angles, run.outputs)], options, track_csv=track_csv)
 
 
 def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[Samples]],
                              options: DynamicOptions | None = None, *,
                              track_csv: str | Path | None = None) -> CalibrationResult:
     """The same from `blocks()`, an iterable of (t, angles, outputs) called once a pass: a run read
-    from its file block by block is never in memory whole."""
+    from its file block by block is never in memory whole, and neither is its track (streamed to
+    track_csv, which appears whole once the result is computed)."""
     options = options or DynamicOptions()
-    calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False))
-    for t, angles, outputs in blocks():
-        calibrator.update(t, angles, outputs)
-    result = calibrator.refined_result(blocks()) if options.refine else calibrator.result()
-    if track_csv is not None:
-        calibrator.track.to_csv(track_csv)
-    return result
+    names = parameter_names(options.nonlinearity)
+    with contextlib.ExitStack() as files:
+        track = (LatestStep(names) if track_csv is None
+                 else TrackCsvWriter(files.enter_context(atomic_open(track_csv, newline="")), names))
+        calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False), track=track)
+        for t, angles, outputs in _in_chunks(blocks()):
+            calibrator.update(t, angles, outputs)
+        return calibrator.refined_result(blocks()) if options.refine else calibrator.result()
 
 
-BLOCK_SAMPLES = 10_000  # 10 s at 1 kHz: the filter's cost per sample no longer depends on the run's length
+# Samples per update, 10 s at 1 kHz: the cost per sample does not depend on the run's length, and
+# the temporaries of a step's sums stay about 40 MB (a 100k-sample block would take 150 MB).
+BLOCK_SAMPLES = 10_000
 
 
-def _blocks(run: RunData, angles_rad: np.ndarray) -> Iterator[Samples]:
-    for start in range(0, run.samples, BLOCK_SAMPLES):
-        stop = start + BLOCK_SAMPLES
-        yield run.t[start:stop], angles_rad[start:stop], run.outputs[start:stop]
+def _in_chunks(blocks: Iterable[Samples]) -> Iterator[Samples]:
+    for t, angles, outputs in blocks:
+        for start in range(0, len(t), BLOCK_SAMPLES):
+            stop = start + BLOCK_SAMPLES
+            yield t[start:stop], angles[start:stop], outputs[start:stop]

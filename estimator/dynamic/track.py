@@ -2,6 +2,9 @@
 
 One class for both ends: the calibrator appends every filter step, the app gathers the
 snapshots it is sent (for the seed's Figs. 6-11 live), and the file is written and read here.
+A pass that needs no track (the refinement, a run of hours) keeps only its last step
+(LatestStep), or streams every step to the file as it comes (TrackCsvWriter): at 100 steps
+a second a kept track grows by about 57 kB a second of run.
 """
 from __future__ import annotations
 
@@ -9,7 +12,7 @@ import csv
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
-from typing import Protocol
+from typing import IO, Protocol
 
 import numpy as np
 
@@ -37,6 +40,54 @@ class Snapshot(Protocol):
     regime: Regime
     values: Flat
     sigma: Flat
+
+
+class StepLog(Protocol):
+    """Where a calibrator puts its filter steps: all of them (EstimateTrack) or the last one."""
+
+    names: tuple[str, ...]
+
+    def append(self, t_s: float, regime: Regime, values: np.ndarray, sigma: np.ndarray) -> None: ...
+
+    def __len__(self) -> int: ...
+
+    def last(self) -> tuple[float, Regime, Flat, Flat]: ...
+
+
+class LatestStep:
+    """The number of steps and the last one: what a pass needs that keeps no track."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+        self.steps = 0
+        self._last: tuple[float, Regime, np.ndarray, np.ndarray] | None = None
+
+    def append(self, t_s: float, regime: Regime, values: np.ndarray, sigma: np.ndarray) -> None:
+        self._last = (float(t_s), regime, np.array(values, dtype=float), np.array(sigma, dtype=float))
+        self.steps += 1
+
+    def __len__(self) -> int:
+        return self.steps
+
+    def last(self) -> tuple[float, Regime, Flat, Flat]:
+        if self._last is None:
+            raise IndexError("no filter step yet")
+        t, regime, values, sigma = self._last
+        return t, regime, _flat(self.names, values), _flat(self.names, sigma)
+
+
+class TrackCsvWriter(LatestStep):
+    """Every step written to `out` (a text file opened with newline="") as it comes: the track's
+    CSV (EstimateTrack.to_csv) with none of it kept in memory."""
+
+    def __init__(self, out: IO[str], names: tuple[str, ...]) -> None:
+        super().__init__(names)
+        self._writer = csv.writer(out)
+        self._writer.writerow(_csv_header(names))
+
+    def append(self, t_s: float, regime: Regime, values: np.ndarray, sigma: np.ndarray) -> None:
+        super().append(t_s, regime, values, sigma)
+        self._writer.writerow(_csv_row(t_s, regime, values, sigma))
 
 
 @dataclass(eq=False)
@@ -108,11 +159,9 @@ class EstimateTrack:
     # --- the file: t_s, regime, <names>, sigma_<names>; an empty cell where not estimated ---------------
     def to_csv(self, path: str | Path) -> None:
         with atomic_open(path, newline="") as out:
-            writer = csv.writer(out)
-            writer.writerow(["t_s", "regime", *self.names, *(f"sigma_{n}" for n in self.names)])
-            for t, regime, values, sigma in zip(self._t, self._regimes, self._values, self._sigma):
-                cells = [("" if np.isnan(x) else f"{x:.9g}") for x in (*values, *sigma)]
-                writer.writerow([f"{t:.6f}", regime.value, *cells])
+            writer = TrackCsvWriter(out, self.names)
+            for step in zip(self._t, self._regimes, self._values, self._sigma):
+                writer.append(*step)
 
     @classmethod
     def from_csv(cls, path: str | Path) -> EstimateTrack:
@@ -144,6 +193,15 @@ class EstimateTrack:
         for k, r in enumerate(rows):
             track.append(float(r[0]), regimes[k], values[k], sigma[k])
         return track
+
+
+def _csv_header(names: tuple[str, ...]) -> list[str]:
+    return ["t_s", "regime", *names, *(f"sigma_{n}" for n in names)]
+
+
+def _csv_row(t_s: float, regime: Regime, values: np.ndarray, sigma: np.ndarray) -> list[str]:
+    cells = [("" if np.isnan(x) else f"{x:.9g}") for x in (*values, *sigma)]
+    return [f"{t_s:.6f}", regime.value, *cells]
 
 
 def _row(flat: Flat, names: tuple[str, ...]) -> np.ndarray:
