@@ -9,18 +9,26 @@ hundredths of a g), so:
 - many samples with |f| outside PLAUSIBLE_G mean the outputs are not in the unit or scale
   the sidecar says (half the rows in V instead of mV): refused with the count and the first
   row; a few such samples (a knock, a handheld move) are only warned about.
+
+After a static or scalar fit, each dwell's mean must sit on the fit within what the run's
+noise explains (check_fit_residuals): the noise of a mean is the per-sample noise over the
+root of its samples, and MISFIT_FLOOR_G covers the stand's angle sensors and the model.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from .dwell import CalibrationInputError
+from .dwell import CalibrationInputError, Dwell
 from .nominal import Nominal
 from .runfile import CSV_HEADER, RunData
 
 ABSURD_G = 100.0
 PLAUSIBLE_G = (0.2, 3.0)  # |f| with the nominal scale and zero; wide: a datasheet zero may be off by half a g
 REFUSED_FRACTION = 0.05  # more implausible samples than this: the unit or nominal is wrong
+MISFIT_FLOOR_G = 1e-3  # a dwell mean may miss the fit by this much: 2' of angle-sensor error is 0.6 mg
+MISFIT_WARNED, MISFIT_REFUSED = 5.0, 50.0  # a dwell's misfit over what noise and the floor explain
 
 
 def check_run(run: RunData, first_row: int = 2) -> list[str]:
@@ -50,4 +58,37 @@ def check_run(run: RunData, first_row: int = 2) -> list[str]:
     if off.mean() > REFUSED_FRACTION:
         raise CalibrationInputError(f"{text}: are those rows in another unit (V instead of mV?) or is the "
                                     "sidecar's nominal scale wrong?")
+    return [text]
+
+
+def output_noise(outputs: np.ndarray) -> np.ndarray:
+    """The outputs' white noise per sample and axis, from second differences (var = 6 sigma^2); the
+    median keeps moves, steps and a few bad rows out of it."""
+    d2 = np.abs(np.diff(outputs, n=2, axis=0))
+    noise: np.ndarray = 1.4826 * np.median(d2, axis=0) / np.sqrt(6.0)
+    return noise
+
+
+def check_fit_residuals(misfit_g: np.ndarray, noise_g: np.ndarray, dwells: Sequence[Dwell], counts: np.ndarray,
+                        what: Sequence[str]) -> list[str]:
+    """A warning, or CalibrationInputError, when a dwell's mean misses the fit by far more than noise explains.
+
+    misfit_g: (dwells, len(what)) each dwell's residual in g, for each of `what` (an axis, or |f|);
+    noise_g: the per-sample noise of each, g; counts: the samples each dwell's mean rests on."""
+    misfit = np.abs(np.asarray(misfit_g, float)).reshape(len(dwells), len(what))
+    explained = np.sqrt(np.square(noise_g)[None, :] / np.asarray(counts)[:, None] + MISFIT_FLOOR_G**2)
+    ratio = misfit / explained
+    k, axis = (int(i) for i in np.unravel_index(np.argmax(ratio), ratio.shape))
+    if ratio[k, axis] <= MISFIT_WARNED:
+        return []
+    d = dwells[k]
+    off = int((ratio.max(axis=1) > MISFIT_WARNED).sum())
+    text = (f"dwell {k + 1} of {len(dwells)} (rows {d.start + 2}-{d.stop + 1}, from {d.start_s:.1f} s): "
+            f"{what[axis]} misses the fit by {misfit[k, axis] * 1e3:.3g} mg, {ratio[k, axis]:.0f} times the "
+            f"{explained[k, axis] * 1e3:.2g} mg that noise explains (the run's {noise_g[axis] * 1e3:.3g} mg a sample "
+            f"over {int(counts[k])} samples, and {MISFIT_FLOOR_G * 1e3:g} mg for the model); {off} dwell(s) beyond "
+            f"{MISFIT_WARNED:g} times")
+    if ratio[k, axis] > MISFIT_REFUSED:
+        raise CalibrationInputError(f"{text}: rows in another unit, a position the angle readings do not show, "
+                                    "or motion within the dwell?")
     return [text]

@@ -31,6 +31,7 @@ from .dwell import (
 )
 from .model import ARCMIN
 from .nominal import Nominal
+from .plausibility import check_fit_residuals, output_noise
 from .results import CalibrationResult
 from .runfile import RunData
 from .triad_frame import parameter_set
@@ -136,28 +137,32 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
         multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
         candidates = [(m, mv.dwells(m, min_samples, int(round(trim_s * rate)))) for m in multipliers]
 
-    best: tuple[float | None, list[Dwell], np.ndarray, np.ndarray, float, int] | None = None
+    best: tuple[float | None, list[Dwell], DwellStatistics, np.ndarray, np.ndarray, float, int] | None = None
     for multiplier, dwells in candidates:
         if len(dwells) < MIN_POSITIONS:
             continue
         stats = dwell_statistics(run.outputs, dwells, first_samples)
         p, Jw, chi2, dof = _solve(stats, nominal)
-        if best is None or chi2 / dof < best[4] / best[5]:
-            best = (multiplier, dwells, p, Jw, chi2, dof)
+        if best is None or chi2 / dof < best[5] / best[6]:
+            best = (multiplier, dwells, stats, p, Jw, chi2, dof)
     if best is None:
         require_positions(max((d for _, d in candidates), key=len), MIN_POSITIONS, "scalar")
     assert best is not None  # require_positions raised
-    multiplier, dwells, p, Jw, chi2, dof = best
+    multiplier, dwells, stats, p, Jw, chi2, dof = best
     # singular values of the column-normalised Jacobian: about 0.6 or more for a 12-position plan,
     # below 1e-5 when the gravity directions lie in one plane
     if np.linalg.svd(Jw / np.linalg.norm(Jw, axis=0), compute_uv=False).min() < 1e-3:
         raise CalibrationInputError(f"the {len(dwells)} dwell positions do not determine the nine scalar "
                                     "parameters: the gravity directions must spread over the whole sphere")
 
+    # |f|'s noise a sample is about one axis's: the RMS over the axes, in g
+    noise_g = float(np.sqrt(np.mean(np.square(output_noise(run.outputs) / np.asarray(nominal.K)))))
+    misfit = check_fit_residuals(_model(p, stats.mean)[0][:, None], np.array([noise_g]), dwells, stats.count, ["|f|"])
     cov = np.linalg.inv(Jw.T @ Jw)
     notes = [f"{len(dwells)} dwell positions"
              + ("" if multiplier is None else f" (threshold {multiplier:g} x the initial still variance)"),
-             "frame: x sensitive axis is x, y sensitive axis in the x-y plane; alpha_y, beta_z, gamma_z not observable"]
+             "frame: x sensitive axis is x, y sensitive axis in the x-y plane; alpha_y, beta_z, gamma_z not observable",
+             *misfit]
     if chi2 > chi2_dist.ppf(0.99, dof):
         cov *= chi2 / dof
         notes.append(f"misfit chi2/dof = {chi2 / dof:.2f} is significant; sigmas scaled by its square root")

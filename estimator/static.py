@@ -32,6 +32,7 @@ from .dwell import (
 from .levelling import STAND_NAMES, StandCorrection
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, gravity_in_platter
 from .nominal import Nominal
+from .plausibility import check_fit_residuals, output_noise
 from .results import CalibrationResult, ParameterSet
 from .runfile import RunData
 from .uncertainty import ParameterUncertainty, StandAccuracy, TypeBSource, UncertaintyBudget, UncertaintyInputError
@@ -101,6 +102,7 @@ class _Fit:
     type_a: ParameterSet
     used: list[list[int]]
     rms_mg: list[float]
+    residual: np.ndarray  # (dwells, 3): each dwell mean's misfit, output units
 
 
 def _angles_of(matrix: np.ndarray) -> dict[str, float]:
@@ -116,6 +118,7 @@ def _fit(f: np.ndarray, stats: DwellStatistics, nonlinearity: bool, forced: list
     snl: list[list[float | None]] = [[None] * 3 for _ in range(3)]
     rms: list[float] = []
     used_all: list[list[int]] = []
+    residuals = []
     for i in range(3):
         theta, cov, used, residual = _fit_axis(f, stats.mean[:, i], stats.count, stats.within_ss[i], i, nonlinearity,
                                                None if forced is None else forced[i])
@@ -129,13 +132,14 @@ def _fit(f: np.ndarray, stats: DwellStatistics, nonlinearity: bool, forced: list
             nl[i][j], snl[i][j] = float(values[4 + k]), float(sig[4 + k])
         rms.append(float(np.sqrt(np.mean(residual**2)) / K[i] * 1e3))
         used_all.append(used)
+        residuals.append(residual)
     any_nl = any(v is not None for row in nl for v in row)
     values = ParameterSet(tuple(map(float, K)), tuple(map(float, W0)), _angles_of(m),
                           tuple(map(tuple, nl)) if any_nl else None)
     sigma = ParameterSet(tuple(map(float, sK)), tuple(map(float, sW0)),
                          {n: abs(v) for n, v in _angles_of(sm).items()},
                          tuple(map(tuple, snl)) if any_nl else None)
-    return _Fit(values, sigma, used_all, rms)
+    return _Fit(values, sigma, used_all, rms, np.column_stack(residuals))
 
 
 class _Model:
@@ -230,6 +234,9 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     stand = (dpsi * ARCMIN, dtheta_c * ARCMIN, dlambda2 * ARCMIN)
     level = gravity_in_platter(readings[:, 0], readings[:, 1] + stand[2], stand[0], stand[1])
     fit = _fit(level, stats, nonlinearity)
+    K_nominal = np.asarray(Nominal.from_meta(run.meta).K)
+    misfit = check_fit_residuals(fit.residual / K_nominal, output_noise(run.outputs) / K_nominal, dwells,
+                                 stats.count, [f"the {a} output" for a in AXES])
     model = _Model(readings, stats, fit, stand)
     budget = _budget(model, fit.type_a.flat(), accuracy, correction, accuracy.contradicted_by(run.meta.level_check))
     sigma = fit.type_a.with_flat(budget.combined())
@@ -238,11 +245,11 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     extra.update({"dwells": dwell_records(dwells), "dwell_residual_rms_mg": fit.rms_mg})
     if correction is None:
         notes = (f"{len(dwells)} dwell positions; stand assumed level: its levelling errors bias W0 and the angles "
-                 "and are in the uncertainty as type B",)
+                 "and are in the uncertainty as type B", *misfit)
     else:
         extra["levelling_from"] = {"source": correction.source, "stand_arcmin": dict(zip(STAND_NAMES,
                                                                                          correction.values_arcmin))}
         notes = (f"{len(dwells)} dwell positions; corrected for the stand's errors from the {correction.source}: "
-                 + ", ".join(f"{n} {v:+.2f}'" for n, v in zip(STAND_NAMES, correction.values_arcmin)),)
+                 + ", ".join(f"{n} {v:+.2f}'" for n, v in zip(STAND_NAMES, correction.values_arcmin)), *misfit)
     return CalibrationResult("static", fit.values, sigma, run.duration_s, run.samples, extra=extra, notes=notes,
                              uncertainty_budget=budget)

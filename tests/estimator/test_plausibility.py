@@ -6,9 +6,11 @@ from dataclasses import replace
 import pytest
 
 from triadcal.app.cli import main
-from triadcal.estimator.dwell import CalibrationInputError
+from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.plausibility import check_run
 from triadcal.estimator.runfile import read_run, write_run
+from triadcal.estimator.scalar import calibrate_scalar
+from triadcal.estimator.static import calibrate_static
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +54,52 @@ def test_calibrate_refuses_a_run_with_a_1e300_cell_and_writes_nothing(simulated,
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "row 502, column wx_mV" in err
     assert not (tmp_path / "r.json").exists()
+
+
+def _dwell_changed(run, change):
+    """The run with `change(outputs)` applied to the rows of its fourth dwell; that dwell."""
+    dwell = find_dwells(run, detector="angles")[3]
+    outputs = run.outputs.copy()
+    change(outputs[dwell.start:dwell.stop])
+    return replace(run, outputs=outputs), dwell
+
+
+def test_clean_fits_sit_on_the_dwell_means_within_the_noise(simulated):
+    for result in (calibrate_static(simulated), calibrate_scalar(simulated)):
+        assert not any("misses the fit" in note for note in result.notes), result.notes
+
+
+def _half_in_volts(rows):
+    rows[:len(rows) // 2] /= 1000.0
+
+
+def test_half_a_dwell_in_volts_passes_the_run_check_and_is_refused_by_the_fit(simulated, tmp_path, capsys):
+    run, dwell = _dwell_changed(simulated, _half_in_volts)
+    assert len(check_run(run)) == 1  # 3.7 % of the samples: alone only a warning
+    write_run(tmp_path / "run.csv", run)
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "-o", str(tmp_path / "r.json")]) == 2
+    warning, error = capsys.readouterr().err.strip().splitlines()  # the run check's warning, then the refusal
+    assert warning.startswith("warning: run.csv: 2937 of 78600 samples")
+    rows = f"rows {dwell.start + 2}-{dwell.stop + 1}"
+    assert error.startswith(f"triadcal calibrate: error: run.csv: dwell 4 of 12 ({rows}")
+    assert "misses the fit by" in error and "rows in another unit" in error
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_the_scalar_fit_refuses_half_a_dwell_in_volts_too(simulated):
+    run, _ = _dwell_changed(simulated, _half_in_volts)
+    with pytest.raises(CalibrationInputError, match=r"^dwell 4 of 12 .*: \|f\| misses the fit by 6.8e\+03 mg"):
+        calibrate_scalar(run)
+
+
+def test_a_dwell_off_by_30_mg_is_a_warning_in_the_result(simulated):
+    # 30 mg on x at one of 12 dwells: the fit spreads it, so the dwell misses by about half of it,
+    # tens of times the 1 mg its 5900 samples of 15 mg noise and the model explain.
+    def offset(rows):
+        rows[:, 0] += 0.030 * 174.0
+
+    run, _ = _dwell_changed(simulated, offset)
+    warnings = [n for n in calibrate_static(run).notes if "misses the fit" in n]
+    assert len(warnings) == 1 and warnings[0].startswith("dwell 4 of 12") and "the x output" in warnings[0]
+    missed_mg = float(warnings[0].split("misses the fit by ")[1].split(" mg")[0])
+    assert 10.0 < missed_mg < 30.0
