@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -97,6 +98,13 @@ def atomic_open(path: str | Path, mode: str = "w", **open_args: Any) -> Iterator
         if isinstance(exc, OSError):
             raise WriteError(f"{path}: not written ({_reason(exc)})") from None
         raise
+
+
+def copy_file(source: str | Path, target: str | Path) -> Path:
+    """`source`'s bytes at `target`, written atomically (a copy_function for shutil.copytree)."""
+    with open(source, "rb") as src, atomic_open(target, "wb") as out:
+        shutil.copyfileobj(src, out)
+    return Path(target)
 
 
 def write_text(path: str | Path, text: str) -> Path:

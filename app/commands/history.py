@@ -7,10 +7,19 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.history import HistoryError, HistoryStore
-from triadcal.app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
+from triadcal.app.history.drift import (
+    PLOT_FORMATS,
+    drift_text,
+    drifts,
+    listing_text,
+    parameter_names,
+    plot_drift,
+    plot_format,
+)
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.userdirs import history_db_path
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile
 
 # Plotted when --param is not given: the parameters every method reports.
@@ -53,6 +62,10 @@ def register(sub) -> None:
 def run(args) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
+    if args.plot is not None:
+        check_writable(args.plot, what="--plot")
+        if plot_format(args.plot) is None:
+            raise CliError(f"--plot {args.plot}: not an image file name; use {', '.join(PLOT_FORMATS)}")
     try:
         if args.copy_to:
             return _copy(args)

@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.results import unit_of
 
 from .store import StoredCalibration
@@ -97,6 +98,18 @@ def plot_drift(serial: str, calibrations: list[StoredCalibration], names: list[s
         ax.xaxis.set_major_locator(locator)
         ax.xaxis.set_major_formatter(ConciseDateFormatter(locator))
     out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=110)
+    image_format = plot_format(out_path)
+    if image_format is None:
+        raise ValueError(f"{out_path}: not an image file name (use {', '.join(PLOT_FORMATS)})")
+    with atomic_open(out_path, "wb") as out:
+        fig.savefig(out, format=image_format, dpi=110)
     return out_path
+
+
+PLOT_FORMATS = (".png", ".pdf", ".svg")
+
+
+def plot_format(path: Path) -> str | None:
+    """The image format a plot's file name asks for (png without a suffix); None for a suffix not plotted."""
+    suffix = path.suffix.lower() or ".png"
+    return suffix[1:] if suffix in PLOT_FORMATS else None

@@ -1,12 +1,16 @@
 """The wizard's Save step stores the calibration in the history, on either backend, with the
 report's path and the run's hash; with the server down it goes to the offline queue."""
+import errno
+import os
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from triadcal.app.gui.wizard.save_page import save_session
 from triadcal.app.history import HistoryStore
 from triadcal.app.history.fingerprint import file_sha256
+from triadcal.estimator.atomic import WriteError
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import read_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -51,3 +55,24 @@ def test_save_with_the_server_down_keeps_the_calibration_in_the_offline_queue(tm
     [queue] = (tmp_path / "home" / "offline-queue").glob("*.sqlite")
     with HistoryStore(str(queue)) as waiting:
         assert [c.serial for c in waiting.calibrations("SN 8")] == ["SN 8"]
+
+
+def test_a_recording_is_copied_file_by_file_whole_or_not_at_all(tmp_path, monkeypatch):
+    recording = tmp_path / "recording"
+    recording.mkdir()
+    (recording / "outputs.f64").write_bytes(np.arange(5000.0).tobytes())
+    (recording / "meta.json").write_text('{"method": "dynamic"}\n')
+    session = SimpleNamespace(results={}, runs={}, recordings={"dynamic": recording}, tracks={})
+
+    def save(folder):
+        save_session(folder, "SN 9", "op", "SDA-15", "dynamic", session, None, {"recording": True}, Listener())
+        return folder / "SN_9-dynamic-recording"
+
+    def contents(folder):
+        return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+    assert contents(save(tmp_path / "saved")) == contents(recording)
+    monkeypatch.setattr(os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left")))
+    with pytest.raises(WriteError, match="not written \\(No space left\\)"):
+        save(tmp_path / "full")
+    assert contents(tmp_path / "full" / "SN_9-dynamic-recording") == {}

@@ -1,6 +1,8 @@
 """`triadcal history` on both backends: list, drift, --latest for a flashing station, --copy-to,
 and one line for every bad input."""
+import errno
 import json
+import os
 import shutil
 import sqlite3
 from pathlib import Path
@@ -137,3 +139,34 @@ def test_copy_to_moves_a_sqlite_history_into_postgresql_without_loss(tmp_path, p
     assert main(["history", "--db", str(path), "--copy-to", postgres_url]) == 0  # again: nothing twice
     again = capsys.readouterr().out
     assert "copied 0 calibration(s)" in again and "(5 already there)" in again
+
+
+def _stored(module, tmp_path):
+    db = str(tmp_path / "history.sqlite")
+    paths = [module.calibration(k).save(tmp_path / f"cal{k}.json") for k in range(2)]
+    assert main(["history", "--db", db, "--add", *map(str, paths)]) == 0
+    return db
+
+
+def test_a_full_disk_leaves_the_old_drift_plot_and_no_partial_one(module, tmp_path, capsys, monkeypatch):
+    db = _stored(module, tmp_path)
+    plot = tmp_path / "plots" / "drift.png"
+    plot.parent.mkdir()
+    plot.write_bytes(b"last year's plot")
+    monkeypatch.setattr(os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left")))
+    capsys.readouterr()
+    assert main(["history", "SN-1", "--db", db, "--param", "W0_x", "--plot", str(plot)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "drift.png: not written (No space left)" in err
+    assert [p.name for p in plot.parent.iterdir()] == ["drift.png"] and plot.read_bytes() == b"last year's plot"
+
+
+@pytest.mark.parametrize("plot, reason", [("drift.json", "not an image file name; use .png, .pdf, .svg"),
+                                          ("/proc/drift.png", "cannot write in /proc")])
+def test_a_plot_that_cannot_be_written_is_named_before_the_history_is_touched(module, tmp_path, capsys, plot, reason):
+    path = module.calibration(0).save(tmp_path / "cal.json")
+    db = tmp_path / "history.sqlite"
+    assert main(["history", "SN-1", "--db", str(db), "--add", str(path), "--plot", plot]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"--plot {plot}: {reason}" in err
+    assert not db.exists()

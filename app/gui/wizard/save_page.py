@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
 from triadcal.app.history import HistoryError, parse_target
 from triadcal.app.history.offline import save_calibration
 from triadcal.app.userdirs import sessions_dir
+from triadcal.estimator.atomic import copy_file
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.runfile import write_run
 
@@ -37,7 +38,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
     if what.get("recording"):
         for method, directory in session.recordings.items():  # the raw streams as recorded
             target = folder / f"{stem}-{method}-recording"
-            shutil.copytree(directory, target, dirs_exist_ok=True)
+            shutil.copytree(directory, target, dirs_exist_ok=True, copy_function=copy_file)
             written.append(target)
         for method, run in session.runs.items():
             path = folder / f"{stem}-{method}-run.csv"
