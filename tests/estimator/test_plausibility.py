@@ -56,6 +56,18 @@ def test_calibrate_refuses_a_run_with_a_1e300_cell_and_writes_nothing(simulated,
     assert not (tmp_path / "r.json").exists()
 
 
+@pytest.mark.parametrize("method", ["static", "dynamic"])
+def test_calibrate_refuses_a_run_with_half_the_rows_in_volts_and_writes_nothing(simulated, tmp_path, capsys, method):
+    # Before: static K_x = -79.4 mV/g and dynamic K = -524777, both with exit 0.
+    outputs = simulated.outputs.copy()
+    outputs[::2] /= 1000.0
+    write_run(tmp_path / "run.csv", replace(simulated, outputs=outputs))
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", method, "-o", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "39300 of 78600 samples (the first at row 2)" in err
+    assert "(V instead of mV?)" in err and not (tmp_path / "r.json").exists()
+
+
 def _dwell_changed(run, change):
     """The run with `change(outputs)` applied to the rows of its fourth dwell; that dwell."""
     dwell = find_dwells(run, detector="angles")[3]
