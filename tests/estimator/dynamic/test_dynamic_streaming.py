@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
+from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
 from triadcal.estimator.results import ParameterSet
 from triadcal.estimator.runfile import RunData, RunFileError
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -97,3 +98,35 @@ def test_a_run_without_angle_readings_is_refused(short_run):
     run = short_run.run
     with pytest.raises(RunFileError, match="no angle readings"):
         calibrate_dynamic(RunData(run.t, None, run.outputs, run.meta))
+
+
+def _blocks(run, size=700):
+    for start in range(0, run.samples, size):
+        stop = start + size
+        yield run.t[start:stop], run.angles_rad[start:stop], run.outputs[start:stop]
+
+
+def test_the_streamed_track_file_is_the_kept_tracks_file(short_run, tmp_path):
+    run = short_run.run.slice(0, 1600)  # 8 s: still, then the start of the oscillation
+    kept = DynamicCalibrator(run.meta, DynamicOptions(refine=False))
+    for block in _blocks(run):
+        kept.update(*block)
+    kept.track.to_csv(tmp_path / "kept.csv")
+    result = calibrate_dynamic_blocks(run.meta, lambda: _blocks(run), DynamicOptions(refine=False),
+                                      track_csv=tmp_path / "streamed.csv")
+    assert (tmp_path / "streamed.csv").read_text() == (tmp_path / "kept.csv").read_text()
+    # The streaming log keeps only the last step, and counts them all.
+    assert result.extra["filter"]["steps"] == len(kept.track) > 100
+    assert result.flat() == kept.live_result().flat()
+
+
+def test_a_run_that_fails_half_way_leaves_no_track_file(short_run, tmp_path):
+    run = short_run.run
+
+    def blocks():
+        yield from list(_blocks(run))[:2]  # 7 s: the filter has been stepping (and writing) for 6 s
+        raise ValueError("row 2102: not a number")
+
+    with pytest.raises(ValueError, match="row 2102"):
+        calibrate_dynamic_blocks(run.meta, blocks, track_csv=tmp_path / "track.csv")
+    assert list(tmp_path.iterdir()) == []
