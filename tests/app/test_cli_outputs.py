@@ -1,6 +1,7 @@
 """Never onto an input, never a traceback for an unwritable output, validated before any write."""
 from __future__ import annotations
 
+import errno
 import os
 
 import pytest
@@ -110,3 +111,18 @@ def test_report_validates_everything_before_writing(session, tmp_path, capsys):
     assert main([*base[:-4], "-o", "/proc/report.pdf"]) == 2
     one_line_error(capsys, "-o", "cannot write in /proc")
     assert not out.exists() or os.listdir(out) == []
+
+
+@pytest.mark.parametrize("command", [
+    lambda d, out: ["calibrate", str(d["session"] / "run.csv"), "--method", "static", "-o", str(out)],
+    lambda d, out: ["import", str(d["session"] / "run.csv"), "--columns", "t_s,_,_,wx,wy,wz", "--unit", "mV",
+                    "-o", str(out)],
+    lambda d, out: ["recording", str(d["recording"]), "--export", str(out)],
+], ids=["calibrate", "import", "recording --export"])
+def test_a_full_disk_is_one_line_and_leaves_no_file(session, recording, tmp_path, capsys, monkeypatch, command):
+    out = tmp_path / "full" / "out.csv"
+    out.parent.mkdir()
+    monkeypatch.setattr(os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))))
+    assert main(command({"session": session, "recording": recording}, out)) == 2
+    one_line_error(capsys, "out.csv: not written (No space left on device)")
+    assert os.listdir(out.parent) == []
