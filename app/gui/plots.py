@@ -1,4 +1,6 @@
 """Live plots: raw streams (outputs, angles, rates) and estimates converging with ±sigma bands.
+A plot the user zoomed or panned keeps that view while data arrives; a double click
+hands the tab's plots back to the data (app.gui.plot_zoom).
 
 Both widgets only draw what they are handed; the redraw timer of the owner copies the
 data out of the live buffer or the filter's history. Long traces rely on pyqtgraph's
@@ -14,6 +16,8 @@ from PySide6.QtGui import QColor
 from triadcal.app.session.report_units import GROUPS, LABELS
 from triadcal.estimator.deviation import deviation, deviation_sigma
 from triadcal.estimator.nominal import Nominal
+
+from .plot_zoom import ZoomMemory
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
@@ -95,6 +99,8 @@ class TracePlots(pg.GraphicsLayoutWidget):
             self.plots.append(plot)
         self.plots[-1].setLabel("bottom", "time", "s")
         self.regimes = RegimeMarks(self.plots)
+        self._extent: tuple[float, float, list[tuple[float, float]]] | None = None  # the last frame's data
+        self.zoom = ZoomMemory(self, self.plots, self._follow_again)
 
     def show_samples(self, data: np.ndarray) -> None:
         """Columns of app.session.live_buffer: t, lambda1, lambda2, rate1, rate2, wx, wy, wz.
@@ -112,21 +118,35 @@ class TracePlots(pg.GraphicsLayoutWidget):
         start = max(float(t[0]), end - self.window_s)
         data = peak_decimate(data[np.searchsorted(t, start):], max(200, int(self.plots[0].vb.width())))
         t = data[:, 0]
-        # update=False: the views apply the new ranges once, just before they render.
-        self.plots[0].setXRange(start, max(end, start + 1e-3), padding=0.0, update=False)
-        for plot, cols in zip(self.plots, self.PLOT_COLUMNS):
-            _follow_y(plot, float(data[:, cols].min()), float(data[:, cols].max()))
+        self._extent = (start, end, [(float(data[:, cols].min()), float(data[:, cols].max()))
+                                     for cols in self.PLOT_COLUMNS])
+        self._follow(force=False)
         for curve, col in zip(self.curves, self.CURVE_COLUMNS):
             curve.setData(t, data[:, col], skipFiniteCheck=True)
 
+    def _follow(self, force: bool) -> None:
+        """The window's time span (linked: all plots or none) and each plot's y, where not zoomed."""
+        if self._extent is None:
+            return
+        start, end, y_spans = self._extent
+        # update=False: the views apply the new ranges once, just before they render.
+        if not self.zoom.any_zoomed:
+            self.plots[0].setXRange(start, max(end, start + 1e-3), padding=0.0, update=False)
+        for plot, (lo, hi) in zip(self.plots, y_spans):
+            if self.zoom.follows(plot):
+                _follow_y(plot, lo, hi, force)
 
-def _follow_y(plot: pg.PlotItem, lo: float, hi: float) -> None:
+    def _follow_again(self) -> None:
+        self._follow(force=True)
+
+
+def _follow_y(plot: pg.PlotItem, lo: float, hi: float, force: bool = False) -> None:
     """Keep the data in view with hysteresis: a y axis that changes every frame is
     re-ticked and re-labelled every frame, which costs more than the curves."""
     (view_lo, view_hi) = plot.vb.viewRange()[1]
     span = max(hi - lo, 1e-9)
     inside = view_lo <= lo and hi <= view_hi
-    if inside and span >= 0.5 * (view_hi - view_lo):
+    if inside and span >= 0.5 * (view_hi - view_lo) and not force:
         return
     margin = 0.1 * span if span > 1e-9 else 1.0
     plot.setYRange(lo - margin, hi + margin, padding=0.0, update=False)
@@ -161,11 +181,12 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         self._truth_lines: list = []
         self._truths: dict[str, tuple[float]] = {}  # kept in view by show_track
         self._static_extent: dict[str, tuple[float, float]] = {}  # likewise
+        self._spans: dict[str, list[float]] = {}  # the dynamic estimates' y span per group, last drawn
         cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
         for index, (title, names) in enumerate(cells):
             plot = self.addPlot(row=index // 3, col=index % 3)
             _prepare(plot, title, "")
-            plot.enableAutoRange(x=True, y=not names)  # estimates: y set by show_track; sigmas: auto
+            _auto_range_estimates(plot, title)
             plot.setLabel("bottom", "time since the procedure's start", "s")
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
@@ -192,6 +213,12 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
             for name, colour in zip(names, _colours(len(names))):
                 self.sigma_curves[name] = self.sigma_plot.plot(pen=pg.mkPen(colour, width=1))
         self.regimes = RegimeMarks(list(self.plots.values()))
+        self.zoom = ZoomMemory(self, list(self.plots.values()), self._follow_again)
+
+    def _follow_again(self) -> None:
+        for title, plot in self.plots.items():
+            _auto_range_estimates(plot, title)
+        self._fit_y(self._spans)
 
     def clear(self) -> None:
         for centre, upper, lower in self.curves.values():
@@ -256,7 +283,10 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
 
     def _fit_y(self, spans: dict[str, list[float]]) -> None:
         """y ranges of the estimate groups: the dynamic spans with the static estimates and the truth."""
+        self._spans = spans
         for title, group in GROUPS.items():
+            if not self.zoom.follows(self.plots[title]):
+                continue
             extra = [x for name in group for x in (*self._truths.get(name, ()), *self._static_extent.get(name, ()))]
             lo, hi = spans.get(title, (np.inf, -np.inf))
             if extra:
@@ -280,6 +310,11 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 line = pg.InfiniteLine(value, angle=0, pen=pg.mkPen(colour, width=1, style=pg.QtCore.Qt.DashLine))
                 self.plots[title].addItem(line)
                 self._truth_lines.append((self.plots[title], line))
+
+
+def _auto_range_estimates(plot: pg.PlotItem, title: str) -> None:
+    """Time follows the track; y is set by show_track for the estimates, automatic for the sigmas."""
+    plot.enableAutoRange(x=True, y=title not in GROUPS)
 
 
 def _column_to_display(name, column, nominal, convert) -> np.ndarray:
