@@ -20,6 +20,7 @@ from .plots import EstimatePlots, TracePlots
 from .plugin_status import PluginStatusList
 from .results_panel import ResultsPanel
 from .run_panel import RunPanel
+from .session_memory import recall_devices, recall_session, remember_devices, remember_session
 from .window_settings import WindowSettings
 
 REDRAW_MS = 33  # about 30 frames per second for the streams
@@ -33,7 +34,7 @@ class MainWindow(QMainWindow):
         super().__init__(parent)
         self.controller = controller
         self.memory = memory or WindowSettings()
-        self._recall_session()
+        recall_session(controller.settings, self.memory)
         self.setWindowTitle(f"triadcal: MEMS accelerometer triad calibration ({controller.profile.name} profile)")
         self.traces = TracePlots()
         self.estimate_plots = EstimatePlots()
@@ -53,7 +54,9 @@ class MainWindow(QMainWindow):
         layout.addWidget(self.run_panel)
         self.setCentralWidget(central)
 
-        self.device_panel = DevicePanel(controller.plugins.registry, controller.profile)
+        registry = controller.plugins.registry
+        self.device_panel = DevicePanel(registry, controller.profile)
+        self.device_panel.show_choices(recall_devices(controller.profile.name, self.memory, registry))
         self.device_dock = self._dock("Devices", self.device_panel)
         self.wizard_dock: QDockWidget | None = None
         self.wizard = None
@@ -116,10 +119,17 @@ class MainWindow(QMainWindow):
         c.results_changed.connect(self.show_results)
         c.file_opened.connect(self._on_file_opened)
         c.job_finished.connect(self._on_job_finished)
-        self.device_panel.connect_requested.connect(lambda: c.connect_devices(self.device_panel.choices()))
+        self.device_panel.connect_requested.connect(lambda: c.connect_devices(self.device_choices()))
         self.device_panel.disconnect_requested.connect(c.disconnect_devices)
         self.run_panel.abort_requested.connect(c.abort)
         self.run_panel.pause_toggled.connect(c.pause)
+
+    def device_choices(self):
+        """The Devices panel's choices, as the engineer connects them (the panel or the wizard's
+        connect step; not the virtual lab's own): remembered for the next start of this profile."""
+        choices = self.device_panel.choices()
+        remember_devices(choices, self.controller.profile.name, self.memory)
+        return choices
 
     def _on_connected(self, connected: bool) -> None:
         devices = self.controller.devices
@@ -250,21 +260,8 @@ class MainWindow(QMainWindow):
 
         HistoryDialog(self.controller.history_db, self.controller.settings.serial.strip(), self).open()
 
-    def _recall_session(self) -> None:
-        """The last session's operator, accuracy class, range and run order (not the serial: a new module)."""
-        s, m = self.controller.settings, self.memory
-        s.operator = m.value("operator", s.operator)
-        s.accuracy_class_mg = float(m.value("accuracy_class_mg", str(s.accuracy_class_mg)))
-        s.range_g = float(m.value("range_g", str(s.range_g)))
-        s.static_first = m.value("static_first", str(s.static_first)) == "True"
-
-    def _remember_session(self) -> None:
-        s = self.controller.settings
-        for key in ("operator", "accuracy_class_mg", "range_g", "static_first"):
-            self.memory.set_value(key, getattr(s, key))
-
     def closeEvent(self, event) -> None:
-        self._remember_session()
+        remember_session(self.controller.settings, self.memory)
         self.memory.save_window(self)
         self.memory.sync()
         self.redraw_timer.stop()

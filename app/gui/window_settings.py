@@ -1,7 +1,7 @@
 """What the window remembers between sessions (QSettings, INI format, in the per-user config
 folder of app.userdirs, under $TRIADCAL_HOME when set): geometry and dock layout, recent
-files, the last folder of a file dialog, the last session's operator and accuracy class
-and the run order."""
+files, the last folder of a file dialog, the last profile; the last session's fields and
+device choices through app.gui.session_memory."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -51,9 +51,9 @@ class WindowSettings:
     def last_folder(self) -> str:
         return str(self._store.value("files/last_folder", "") or "")
 
-    # --- the session ------------------------------------------------------------------
-    def value(self, key: str, default: str = "") -> str:
-        return str(self._store.value(f"session/{key}", default))
+    # --- the session and its devices -----------------------------------------------
+    def value(self, key: str, default: str = "", group: str = "session") -> str:
+        return str(self._store.value(f"{group}/{key}", default))
 
-    def set_value(self, key: str, value) -> None:
-        self._store.setValue(f"session/{key}", str(value))
+    def set_value(self, key: str, value, group: str = "session") -> None:
+        self._store.setValue(f"{group}/{key}", str(value))

@@ -1,11 +1,16 @@
 """The window around the wizard: keyboard navigation, the File and Help menus, what it remembers."""
+import json
+
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QWizard
 
 from triadcal import __version__
+from triadcal.app.gui.controller import SessionSettings
+from triadcal.app.gui.session_memory import recall_devices, recall_session, remember_devices
 from triadcal.app.gui.window_settings import WindowSettings
+from triadcal.app.session.profile import DeviceChoice
 from triadcal.estimator.dynamic import EstimateTrack, Regime
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -119,8 +124,8 @@ def test_a_recording_opens_like_a_run(qtbot, window, tmp_path):
     assert len(controller.buffer.snapshot()) == pytest.approx(samples, abs=2)
 
 
-def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_plugins, test_profile, tmp_path,
-                                                                     per_user_folders):
+def test_the_window_remembers_its_geometry_recent_files_session_and_devices(qtbot, sim_plugins, test_profile,
+                                                                              tmp_path, per_user_folders):
     from triadcal.app.gui.app import build_main_window
 
     first = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "rec")
@@ -131,8 +136,13 @@ def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_p
     size = (first.width(), first.height())
     assert size != (1500, 940)  # not the default size
     first.memory.add_recent(tmp_path / "a.csv")
-    first.controller.settings.operator = "R. Emember"
-    first.controller.settings.static_first = False
+    settings = first.controller.settings
+    settings.operator, settings.serial, settings.static_first = "R. Emember", "SN 9", False
+    settings.K_nominal, settings.known_dR_mm, settings.coverage_k = (170.0, 171.0, 172.0), (1.0, 2.0, 3.0), 3.0
+    manual_level = DeviceChoice("manual", {"value_arcmin": 1.5, "sigma_arcmin": 0.25})
+    first.device_panel.show_choices({"level": manual_level})
+    qtbot.mouseClick(first.device_panel.connect_button, Qt.LeftButton)  # what is connected is remembered
+    assert first.controller.devices is not None
     state = first.saveState()
     first.close()
     second = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "rec")
@@ -141,11 +151,37 @@ def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_p
     assert second.height() == size[1] != 940
     assert second.saveState() == state
     assert second.memory.recent_files() == [str((tmp_path / "a.csv").resolve())]
-    assert second.controller.settings.operator == "R. Emember"
-    assert second.wizard.page_by_name("session").operator.text() == "R. Emember"
-    assert second.controller.settings.static_first is False
+    recalled = second.controller.settings
+    assert (recalled.operator, recalled.serial, recalled.static_first) == ("R. Emember", "SN 9", False)
+    assert (recalled.K_nominal, recalled.known_dR_mm, recalled.coverage_k) == ((170.0, 171.0, 172.0), (1.0, 2.0, 3.0),
+                                                                               3.0)
+    session = second.wizard.page_by_name("session")
+    assert (session.operator.text(), session.serial.text()) == ("R. Emember", "SN 9")
+    assert session.K() == (170.0, 171.0, 172.0)
+    assert session.known_offset.isChecked() and session.dR() == (1.0, 2.0, 3.0)
+    choices = second.device_panel.choices()
+    assert choices["level"] == manual_level and choices["stand"].device == "sim"
     assert WindowSettings(per_user_folders / "gui.ini").recent_files() == second.memory.recent_files()
     second.close()
+
+
+def test_what_is_recalled_skips_what_no_longer_fits(sim_plugins, tmp_path):
+    """An injected settings file: a plugin since removed, a setting it lost, a value of the wrong type."""
+    memory = WindowSettings(tmp_path / "lab.ini")
+    remember_devices({"stand": DeviceChoice("serial-stand", {"port": "/dev/ttyUSB0"}),
+                      "level": DeviceChoice("manual", {"value_arcmin": 2.0, "gone": 1, "config": object()})},
+                     "lab", memory)
+    memory.set_value("range_g", json.dumps("two"))
+    memory.set_value("operator", "not JSON")
+    memory.set_value("serial", json.dumps("SN 3"))
+    memory.sync()
+    again = WindowSettings(tmp_path / "lab.ini")
+    recalled = recall_devices("lab", again, sim_plugins.registry)
+    assert recalled == {"level": DeviceChoice("manual", {"value_arcmin": 2.0})}
+    assert recall_devices("another profile", again, sim_plugins.registry) == {}
+    settings = SessionSettings(operator="default")
+    recall_session(settings, again)
+    assert (settings.operator, settings.serial, settings.range_g) == ("default", "SN 3", 2.0)
 
 
 def test_help_about_names_every_version(window):

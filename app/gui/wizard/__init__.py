@@ -27,7 +27,7 @@ class CalibrationWizard(QWizard):
         self.setWizardStyle(QWizard.ClassicStyle)
         self.setOption(QWizard.NoCancelButton, True)
         self.setOption(QWizard.NoBackButtonOnLastPage, True)
-        choices = main_window.device_panel.choices if main_window is not None else lambda: controller.profile.devices
+        choices = main_window.device_choices if main_window is not None else lambda: controller.profile.devices
         pages = (SessionPage(controller), ConnectPage(controller, choices), LevelHomePage(controller),
                  ExtraStepPage(controller), ProceduresPage(controller), RunPage(controller), ResultsPage(controller),
                  SavePage(controller, save_folder))

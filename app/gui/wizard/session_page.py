@@ -29,9 +29,10 @@ class SessionPage(StepPage):
         self.coverage_k.setToolTip("every verdict passes when U = k·u is within the requirement; the planner designs "
                                    "with the same k (2: about 95 %, the ISO/IEC 17025 habit)")
         self.known_offset = QCheckBox("the fixture's chip offset dR is known (consistency check of the dynamic dR)")
-        self.dR_row, self.dR, _ = triple((-7.0, 15.0, -4.0), -200.0, 200.0, 1, "mm")
-        self.dR_row.setEnabled(False)
+        self.dR_row, self.dR, _ = triple(s.known_dR_mm or (-7.0, 15.0, -4.0), -200.0, 200.0, 1, "mm")
         self.known_offset.toggled.connect(self.dR_row.setEnabled)
+        self.known_offset.setChecked(s.known_dR_mm is not None)
+        self.dR_row.setEnabled(self.known_offset.isChecked())
         form = QFormLayout()
         form.addRow("operator", self.operator)
         form.addRow("module serial number", self.serial)
@@ -50,6 +51,12 @@ class SessionPage(StepPage):
         for edit in (self.operator, self.serial):
             edit.textChanged.connect(self._update_check)
         self._update_check()
+
+    def initializePage(self) -> None:
+        # A serial recalled from the last session is selected: the next module's, typed, replaces it.
+        if self.serial.text():
+            self.serial.setFocus()
+            self.serial.selectAll()
 
     def _update_check(self) -> None:
         missing = [name for name, edit in (("operator", self.operator), ("serial number", self.serial))
