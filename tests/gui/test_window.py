@@ -1,10 +1,11 @@
 """The window around the wizard: keyboard navigation, the File and Help menus, what it remembers."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QWizard
+from PySide6.QtWidgets import QApplication
 
 from triadcal import __version__
 from triadcal.app.gui.controller import SessionSettings
@@ -20,37 +21,120 @@ from triadcal.estimator.trajectory import StaticPlan
 JOB_TIMEOUT_MS = 60_000
 
 
-def press(qtbot, widget, key):
-    qtbot.keyClick(widget, key)
+def focused():
+    return QApplication.focusWidget()
 
 
-def test_the_wizard_walks_with_the_keyboard_only(qtbot, window):
+def press(qtbot, key):
+    """A key as the keyboard sends it: to the widget that has the focus."""
+    qtbot.keyClick(focused(), key)
+
+
+def type_in(qtbot, text):
+    qtbot.keyClicks(focused(), text)
+
+
+def tab_to(qtbot, target, presses=40):
+    """Tab through the focus chain until `target` has the focus."""
+    for _ in range(presses):
+        if focused() is target:
+            return
+        press(qtbot, Qt.Key_Tab)
+    chain = [focused()]
+    while chain[-1].parentWidget() is not None:
+        chain.append(chain[-1].parentWidget())
+    assert focused() is target, f"Tab never reached {target}: {[type(w).__name__ for w in chain]}"
+
+
+def press_and_wait(qtbot, controller, key=Qt.Key_Space):
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        press(qtbot, key)
+    assert blocker.args[1], blocker.args
+
+
+def test_the_wizard_walks_with_the_keyboard_only(qtbot, window, tmp_path):
+    """Every step, static method only, with Tab, Space, typed text, Enter = Next and Esc = Back."""
     wizard, controller = window.wizard, window.controller
+    window.activateWindow()
+    qtbot.waitUntil(lambda: focused() is not None and wizard.isAncestorOf(focused()), timeout=10_000)
     session = wizard.page_by_name("session")
-    session.operator.setFocus()
-    qtbot.keyClicks(session.operator, "K. Board")
-    session.serial.setFocus()
-    qtbot.keyClicks(session.serial, "SN 7")
-    press(qtbot, session.serial, Qt.Key_Return)  # Enter = Next
+    tab_to(qtbot, session.operator)
+    type_in(qtbot, "K. Board")
+    tab_to(qtbot, session.serial)
+    type_in(qtbot, "SN 7")
+    press(qtbot, Qt.Key_Return)  # Enter = Next
     connect = wizard.page_by_name("connect")
     assert wizard.currentPage() is connect and controller.settings.serial == "SN 7"
-    press(qtbot, wizard, Qt.Key_Return)  # the check has not passed: Enter does nothing
-    assert wizard.currentPage() is connect
-    connect.connect_button.setFocus()
-    press(qtbot, connect.connect_button, Qt.Key_Space)  # a focused button: Space presses it
-    connect.check_button.setFocus()
-    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS):
-        press(qtbot, connect.check_button, Qt.Key_Space)
-    assert connect.isComplete()
-    press(qtbot, wizard, Qt.Key_Enter)
-    assert wizard.currentPage() is wizard.page_by_name("level")
-    press(qtbot, wizard, Qt.Key_Escape)  # Esc = Back, and the docked wizard stays
+    tab_to(qtbot, connect.connect_button)
+    press(qtbot, Qt.Key_Space)  # a focused button: Space presses it
+    press(qtbot, Qt.Key_Return)  # the check has not passed: Enter does nothing (and presses no button)
+    assert wizard.currentPage() is connect and controller.stream_check is None
+    tab_to(qtbot, connect.check_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Enter)
+    level = wizard.page_by_name("level")
+    assert wizard.currentPage() is level
+    press(qtbot, Qt.Key_Escape)  # Esc = Back, and the docked wizard stays
     assert wizard.currentPage() is connect and wizard.isVisible()
-    press(qtbot, wizard, Qt.Key_Escape)
-    assert wizard.currentPage() is session
-    press(qtbot, wizard, Qt.Key_Escape)  # on the first page there is no back: nothing happens
-    assert wizard.currentPage() is session and wizard.isVisible()
-    assert wizard.button(QWizard.BackButton).isEnabled() is False or wizard.currentId() == wizard.startId()
+    press(qtbot, Qt.Key_Return)
+    assert wizard.currentPage() is level
+
+    tab_to(qtbot, level.levelled)
+    press(qtbot, Qt.Key_Space)
+    tab_to(qtbot, level.home_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Return)
+    extra = wizard.page_by_name("extra")
+    tab_to(qtbot, extra.turn_button)
+    press_and_wait(qtbot, controller)
+    tab_to(qtbot, extra.value)
+    press(qtbot, Qt.Key_End)
+    for _ in range(3):
+        press(qtbot, Qt.Key_Backspace)
+    type_in(qtbot, "1.5")
+    tab_to(qtbot, extra.accept_button)
+    press(qtbot, Qt.Key_Space)
+    assert controller.settings.level_check.delta_psi_minus_delta_lambda2_arcmin == 1.5
+    press(qtbot, Qt.Key_Return)
+
+    procedures = wizard.page_by_name("procedures")
+    assert wizard.currentPage() is procedures
+    tab_to(qtbot, procedures.positions)
+    press(qtbot, Qt.Key_Up)  # 12 -> 6 positions
+    tab_to(qtbot, procedures.dwell)  # a spin box reached by Tab has its text selected: typing replaces it
+    type_in(qtbot, "8")
+    tab_to(qtbot, procedures.move)
+    type_in(qtbot, "4")  # the fastest move within the stand's 100 deg/s
+    tab_to(qtbot, procedures.dynamic)
+    press(qtbot, Qt.Key_Space)  # the static method only
+    tab_to(qtbot, procedures.check_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Return)
+    assert controller.settings.static_plan.duration_s == 68.0 and controller.settings.dynamic_law is None
+
+    run = wizard.page_by_name("run")
+    assert wizard.currentPage() is run
+    tab_to(qtbot, run.start_button)
+    press_and_wait(qtbot, controller)
+    assert set(controller.session.results) == {"static"}
+    press(qtbot, Qt.Key_Return)
+    assert wizard.currentPage() is wizard.page_by_name("results")
+    assert window.tabs.currentWidget() is window.results
+    press(qtbot, Qt.Key_Return)
+
+    save = wizard.page_by_name("save")
+    assert wizard.currentPage() is save
+    tab_to(qtbot, save.folder)
+    press(qtbot, Qt.Key_End)
+    type_in(qtbot, "-keyboard")
+    for what in (save.report, save.recording, save.history):  # the calibration file alone: the rest has its tests
+        tab_to(qtbot, what)
+        press(qtbot, Qt.Key_Space)
+    tab_to(qtbot, save.save_button)
+    press_and_wait(qtbot, controller)
+    assert save.isComplete() and (Path(save.folder.text()) / "SN_7.cal.json").exists()
+    press(qtbot, Qt.Key_Return)  # the last step: Enter does nothing
+    assert wizard.currentPage() is save
 
 
 @pytest.fixture

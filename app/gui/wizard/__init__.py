@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import QWizard
+from PySide6.QtWidgets import QApplication, QPushButton, QWizard
 
 from .connect_page import ConnectPage
 from .level_pages import ExtraStepPage, LevelHomePage
@@ -17,7 +17,8 @@ PAGE_NAMES = ("session", "connect", "level", "extra", "procedures", "run", "resu
 
 class CalibrationWizard(QWizard):
     """Embedded in the main window's dock (a widget, not a dialog), beside the live plots.
-    Keyboard: Enter (or Return) is Next once the step's check has passed, Esc is Back."""
+    Keyboard: Enter (or Return) is Next once the step's check has passed, Esc is Back, Tab
+    cycles through the step."""
 
     results_tab_requested = Signal()
 
@@ -34,6 +35,9 @@ class CalibrationWizard(QWizard):
         self._pages = dict(zip(PAGE_NAMES, pages))
         for page in pages:
             self.addPage(page)
+        # Enter is Next on every page: a focused button takes Space, never Enter (a dialog's buttons would).
+        for button in self.findChildren(QPushButton):
+            button.setAutoDefault(False)
         self._pages["results"].show_results_requested.connect(self.results_tab_requested)
         controller.busy_changed.connect(self._on_busy)
         self.setMinimumWidth(560)
@@ -45,6 +49,21 @@ class CalibrationWizard(QWizard):
         # Back is off while a job runs: no step may change the devices under it.
         self.button(QWizard.BackButton).setEnabled(not busy)
         self.currentPage().completeChanged.emit()
+
+    def focusNextPrevChild(self, next: bool) -> bool:
+        # Tab cycles through the step and the wizard's buttons, as in a dialog: never off into the
+        # docks and tabs around it (a tabified dock's hidden panel would take the focus out of sight).
+        start = QApplication.focusWidget()
+        if start is None or not self.isAncestorOf(start):
+            return super().focusNextPrevChild(next)
+        widget = start.nextInFocusChain() if next else start.previousInFocusChain()
+        while widget is not start:
+            if (self.isAncestorOf(widget) and widget.isVisible() and widget.isEnabled()
+                    and widget.focusPolicy() & Qt.TabFocus and widget.focusProxy() is None):
+                widget.setFocus(Qt.TabFocusReason if next else Qt.BacktabFocusReason)
+                return True
+            widget = widget.nextInFocusChain() if next else widget.previousInFocusChain()
+        return False
 
     def keyPressEvent(self, event) -> None:
         # A QDialog's Esc would reject (hide) the docked wizard, and its Enter press the focused button.

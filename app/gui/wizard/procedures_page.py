@@ -116,6 +116,7 @@ class ProceduresPage(StepPage):
         self.table = QTableWidget(0, 5)
         self.table.setHorizontalHeaderLabels(("", "unit", "required (U = k·bound)", "seed's law", "shortest plan"))
         self.table.verticalHeader().setVisible(False)
+        self.table.setTabKeyNavigation(False)  # read only: one Tab stop, not one per cell
         header = self.table.horizontalHeader()
         header.setSectionResizeMode(QHeaderView.Stretch)
         for column in (0, 1):
