@@ -16,6 +16,7 @@ a dynamic run on the same stand measured them (`correction`), which takes them o
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +24,7 @@ import numpy as np
 
 from .dwell import (
     CalibrationInputError,
+    Dwell,
     DwellStatistics,
     dwell_records,
     dwell_statistics,
@@ -140,18 +142,17 @@ def _fit(f: np.ndarray, stats: DwellStatistics, nonlinearity: bool, forced: list
 
 class _Model:
     """The fitted parameters as a function of the angles the fit assumes: readings plus the
-    stand's errors (dpsi, dtheta_c, dlambda2), which give the sensitivities of type B."""
+    stand's errors (dpsi, dtheta_c, dlambda2), which give the sensitivities of type B.
+    fit: the specific force of each dwell (g) to the flat values of `names`."""
 
-    def __init__(self, readings: np.ndarray, stats: DwellStatistics, first: _Fit,
+    def __init__(self, readings: np.ndarray, names: list[str], fit: Callable[[np.ndarray], Mapping[str, float | None]],
                  stand_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)):
-        self.readings, self.stats, self.used, self.stand = readings, stats, first.used, np.asarray(stand_rad, float)
-        self.names = [n for n, v in first.values.flat().items() if v is not None]
+        self.readings, self.names, self.fit, self.stand = readings, names, fit, np.asarray(stand_rad, float)
 
     def flat(self, readings: np.ndarray | None = None, stand: np.ndarray | None = None) -> np.ndarray:
         r = self.readings if readings is None else readings
         dpsi, dtheta_c, dlambda2 = self.stand if stand is None else stand
-        f = gravity_in_platter(r[:, 0], r[:, 1] + dlambda2, dpsi, dtheta_c)
-        values = _fit(f, self.stats, False, self.used).values.flat()
+        values = self.fit(gravity_in_platter(r[:, 0], r[:, 1] + dlambda2, dpsi, dtheta_c))
         return np.array([values[n] for n in self.names])
 
     def stand_jacobian(self) -> np.ndarray:
@@ -211,10 +212,9 @@ def _budget(model: _Model, type_a: dict[str, float | None], accuracy: StandAccur
     return UncertaintyBudget(parameters, note)
 
 
-def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
-                     correction: StandCorrection | None = None, **detection: Any) -> CalibrationResult:
-    """The standard method on a run with angle readings. detection: options of find_dwells.
-    correction: the stand's errors from a dynamic run on the same stand, taken out of the fit."""
+def _dwell_inputs(run: RunData, first_samples: int | None, detection: dict[str, Any],
+                  needed: int) -> tuple[StandAccuracy, list[Dwell], DwellStatistics, np.ndarray]:
+    """The stand's stated accuracy, the dwells, their output statistics and mean angle readings."""
     if run.angles_rad is None:
         raise CalibrationInputError("the static method needs the stand's angle readings and this run has none; "
                                     "use the scalar method for free-hand data")
@@ -223,14 +223,22 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     except UncertaintyInputError as exc:
         raise CalibrationInputError(str(exc)) from None
     dwells = find_dwells(run, detector="angles", **detection)
-    require_positions(dwells, MIN_POSITIONS, "static")
+    require_positions(dwells, needed, "static")
     stats = dwell_statistics(run.outputs, dwells, first_samples)
-    readings = dwell_statistics(run.angles_rad, dwells, first_samples).mean
+    return accuracy, dwells, stats, dwell_statistics(run.angles_rad, dwells, first_samples).mean
+
+
+def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: int | None = None,
+                     correction: StandCorrection | None = None, **detection: Any) -> CalibrationResult:
+    """The standard method on a run with angle readings. detection: options of find_dwells.
+    correction: the stand's errors from a dynamic run on the same stand, taken out of the fit."""
+    accuracy, dwells, stats, readings = _dwell_inputs(run, first_samples, detection, MIN_POSITIONS)
     dpsi, dtheta_c, dlambda2 = (0.0, 0.0, 0.0) if correction is None else correction.values_arcmin
     stand = (dpsi * ARCMIN, dtheta_c * ARCMIN, dlambda2 * ARCMIN)
     level = gravity_in_platter(readings[:, 0], readings[:, 1] + stand[2], stand[0], stand[1])
     fit = _fit(level, stats, nonlinearity)
-    model = _Model(readings, stats, fit, stand)
+    names = [n for n, v in fit.values.flat().items() if v is not None]
+    model = _Model(readings, names, lambda f: _fit(f, stats, False, fit.used).values.flat(), stand)
     budget = _budget(model, fit.type_a.flat(), accuracy, correction, accuracy.contradicted_by(run.meta.level_check))
     sigma = fit.type_a.with_flat(budget.combined())
 
@@ -246,3 +254,72 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
                  + ", ".join(f"{n} {v:+.2f}'" for n, v in zip(STAND_NAMES, correction.values_arcmin)),)
     return CalibrationResult("static", fit.values, sigma, run.duration_s, run.samples, extra=extra, notes=notes,
                              uncertainty_budget=budget)
+
+
+# Directions of the regressors weaker than this fraction of the strongest are not excited: a
+# position's few arcsec of angle noise must not make an axis it never turned look observed.
+EXCITED_FRACTION = 1e-3
+_ANGLE_AT = {(row, col): (name, sign) for name, (row, col, sign) in ANGLE_IN_M.items()}
+
+
+@dataclass(frozen=True)
+class DeterminedSoFar:
+    """What the dwells so far determine of the static model before all of it is: value and u
+    (type A and B, as calibrate_static states them) by ParameterSet.flat() name."""
+
+    positions: int
+    values: dict[str, float]
+    sigma: dict[str, float]
+
+
+def _fit_determined(f: np.ndarray, stats: DwellStatistics,
+                    ranks: list[int] | None = None) -> tuple[dict[str, float], dict[str, float], list[int]]:
+    """Per axis the model W_i = a_i . f + W0_i + c_ii f_i^2 (the axis's own second-order term, which
+    one orientation of the axis cannot tell from its scale factor); of its parameters those the
+    dwells determine (e_k in the row space of the regressors: an estimable function), as W0_i,
+    K_i = a_ii and the angles m_ij = a_ij / K_i, with type A sigmas. ranks: the directions to keep
+    per axis (a perturbed re-fit keeps those of the first)."""
+    values: dict[str, float] = {}
+    sigma: dict[str, float] = {}
+    kept = []
+    for i, axis in enumerate(AXES):
+        X = np.column_stack([f, np.ones(len(f)), f[:, i] ** 2])
+        _, s, vt = np.linalg.svd(X * np.sqrt(stats.count)[:, None], full_matrices=False)
+        rank = int(np.sum(s > EXCITED_FRACTION * s[0])) if ranks is None else ranks[i]
+        kept.append(rank)
+        basis = vt[:rank]
+        determined = np.einsum("rk,rk->k", basis, basis) > 1 - 1e-6  # the projector's diagonal
+        normal_inverse = basis.T @ np.diag(s[:rank] ** -2.0) @ basis  # a generalised inverse of X' W X
+        y = stats.mean[:, i]
+        theta = normal_inverse @ (X * stats.count[:, None]).T @ y
+        dof = int(stats.count.sum()) - rank
+        cov = (stats.within_ss[i] + float(stats.count @ (y - X @ theta) ** 2)) / dof * normal_inverse
+        if determined[3]:
+            values[f"W0_{axis}"], sigma[f"W0_{axis}"] = float(theta[3]), float(np.sqrt(cov[3, 3]))
+        if not determined[i]:
+            continue
+        K = theta[i]
+        values[f"K_{axis}"], sigma[f"K_{axis}"] = float(K), float(np.sqrt(cov[i, i]))
+        for j in np.flatnonzero(determined[:3]):
+            if j == i:
+                continue
+            name, sign = _ANGLE_AT[(i, int(j))]
+            gradient = np.zeros(len(theta))
+            gradient[j], gradient[i] = 1.0 / K, -theta[j] / K**2
+            values[name] = float(sign * theta[j] / K / ARCMIN)
+            sigma[name] = float(np.sqrt(gradient @ cov @ gradient) / ARCMIN)
+    return values, sigma, kept
+
+
+def static_so_far(run: RunData, *, first_samples: int | None = None, **detection: Any) -> DeterminedSoFar:
+    """The static method on fewer positions than calibrate_static needs (its live estimate
+    before the sixth): what is already determined, e.g. after +x and -x K_x and the biases of
+    y and z, after +y and -y too K_y, W0_x and the angles between x and y. Nothing while
+    nothing is."""
+    accuracy, dwells, stats, readings = _dwell_inputs(run, first_samples, detection, 1)
+    values, type_a, ranks = _fit_determined(gravity_in_platter(readings[:, 0], readings[:, 1]), stats)
+    if not values:
+        return DeterminedSoFar(len(dwells), {}, {})
+    model = _Model(readings, list(values), lambda f: _fit_determined(f, stats, ranks)[0])
+    budget = _budget(model, dict(type_a), accuracy, None, accuracy.contradicted_by(run.meta.level_check))
+    return DeterminedSoFar(len(dwells), values, budget.combined())

@@ -5,8 +5,9 @@ procedure runner's chunks reach it the same way (app.session.jobs.acquire_profil
 the job's thread. When the run time passes the end of a dwell of the plan, the static
 method (estimator.static.calibrate_static) is run again on all the data so far: the same
 least squares and sigmas the results step states. Until the dwells so far determine the
-model (six positions that show every axis +g, -g and 0), the snapshot says "not yet":
-every value is None.
+whole model (six positions that show every axis +g, -g and 0), the snapshot holds what they
+already determine (estimator.static.static_so_far: after +x and -x, K_x and the biases of y
+and z), with the same kind of u; it says "not yet" while that is nothing.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from triadcal.estimator.dwell import CalibrationInputError
 from triadcal.estimator.dynamic import Regime
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, RunMeta
-from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.static import calibrate_static, static_so_far
 from triadcal.estimator.trajectory import StaticPlan
 
 
@@ -28,7 +29,7 @@ class StaticSnapshot:
 
     t_s: float
     positions: int
-    values: dict[str, float | None]  # ParameterSet.flat() names; empty while not yet determined
+    values: dict[str, float | None]  # ParameterSet.flat() names; only those determined so far
     sigma: dict[str, float | None]
     regime: Regime = Regime.STILL  # the stand stands still at every dwell
     not_yet: str = ""  # why there is no estimate yet, when there is none
@@ -73,9 +74,20 @@ class LiveStatic:
         return RunData(np.concatenate(self._t), np.vstack(self._angles), np.vstack(self._outputs), self.meta)
 
     def _estimate(self, t_s: float, positions: int) -> StaticSnapshot:
+        run = self.run()
         try:
-            result = calibrate_static(self.run())
+            result = calibrate_static(run)
         except CalibrationInputError as exc:
-            return StaticSnapshot(t_s, positions, {}, {}, not_yet=str(exc))
+            return self._so_far(run, t_s, positions, str(exc))
         self.latest = result
         return StaticSnapshot(t_s, positions, result.flat(), result.flat_sigma())
+
+    @staticmethod
+    def _so_far(run: RunData, t_s: float, positions: int, why_not_all: str) -> StaticSnapshot:
+        try:
+            so_far = static_so_far(run)
+        except CalibrationInputError as exc:
+            return StaticSnapshot(t_s, positions, {}, {}, not_yet=str(exc))
+        if not so_far.values:
+            return StaticSnapshot(t_s, positions, {}, {}, not_yet=why_not_all)
+        return StaticSnapshot(t_s, positions, dict(so_far.values), dict(so_far.sigma))

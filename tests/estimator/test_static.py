@@ -11,7 +11,7 @@ from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
 from triadcal.estimator.simulate import preset, simulate, triad_from_deviations, with_overrides
-from triadcal.estimator.static import calibrate_static
+from triadcal.estimator.static import calibrate_static, static_so_far
 from triadcal.estimator.trajectory import StaticPlan
 from triadcal.estimator.uncertainty import StandAccuracy
 
@@ -188,3 +188,41 @@ def test_too_few_positions_says_how_many():
     short = sim.run.slice(0, int(4 * 66 * 100))
     with pytest.raises(CalibrationInputError, match=r"found 4 dwell position\(s\); the static method needs at least 6"):
         calibrate_static(short)
+
+
+def first_positions(sim, plan, positions):
+    """The run up to just after the end of its positions-th dwell, as the live method has it then."""
+    run = sim.run
+    end = plan.dwell_intervals()[positions - 1][1]
+    n = int(np.searchsorted(run.t - run.t[0], end + 0.5))
+    return RunData(run.t[:n], run.angles_rad[:n], run.outputs[:n], run.meta)
+
+
+# The standard plan shows +x, -x, +y, -y, +z, -z: what each prefix of it determines.
+DETERMINED_AFTER = {1: set(), 2: {"K_x", "W0_y", "W0_z"},
+                    3: {"K_x", "W0_y", "W0_z"},  # +y alone cannot tell K_y from its second-order term
+                    4: {"K_x", "K_y", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y"},
+                    5: {"K_x", "K_y", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y", "beta_z", "gamma_z"}}
+
+
+def test_before_the_sixth_position_what_is_determined_meets_the_truth_within_u():
+    """6 seeds of static-12's triad on the 6-position plan, levelling and angle sensors stated
+    (type B): (estimate - truth)/u of everything determined after 2 to 5 positions is N(0, 1)-like."""
+    plan = StaticPlan.standard(6, dwell_s=8.0, move_s=4.0)
+    errors = []
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        sim = simulate(with_overrides(preset("static-12", rng), trajectory=plan, sample_rate_hz=100.0), rng)
+        truth = sim.truth.flat()
+        for positions, names in DETERMINED_AFTER.items():
+            so_far = static_so_far(first_positions(sim, plan, positions))
+            assert so_far.positions == positions and set(so_far.values) == names, positions
+            errors += [(value - truth[name]) / so_far.sigma[name] for name, value in so_far.values.items()]
+    errors = np.array(errors)
+    assert len(errors) == 6 * 22 and np.abs(errors).max() < 4.0
+    assert 0.6 <= np.sqrt(np.mean(errors**2)) <= 1.4
+    # At six positions it is the full method: the same values and u.
+    full, so_far = calibrate_static(sim.run), static_so_far(sim.run)
+    for name, value in so_far.values.items():
+        assert value == pytest.approx(full.flat()[name], rel=1e-9), name
+        assert so_far.sigma[name] == pytest.approx(full.flat_sigma()[name], rel=1e-6), name

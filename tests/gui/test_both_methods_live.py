@@ -24,13 +24,15 @@ def test_virtual_lab_shows_both_methods_converging_live(qtbot, window):
     started = [line for line in log if line.endswith("procedure: started")]
     assert started == ["dynamic procedure: started", "static procedure: started"]
 
-    # The static estimate after each of the 12 positions, at the time it completed; "not yet" before the 6th.
+    # The static estimate after each of the 12 positions, at the time it completed: K_x once +x and -x
+    # are seen, K_z once -z is (the 6th), nothing after the first.
     plan = controller.settings.static_plan
     static = controller.static_estimates
     t, names, values, sigma = static.arrays()
     assert list(t) == pytest.approx([end for _, end in plan.dwell_intervals()])
-    k_x = names.index("K_x")
-    assert np.all(np.isnan(values[:5, k_x])) and np.all(np.isfinite(values[5:, k_x]))
+    k_x, k_z = names.index("K_x"), names.index("K_z")
+    assert np.isnan(values[0, k_x]) and np.all(np.isfinite(values[1:, k_x]))
+    assert np.all(np.isnan(values[:5, k_z])) and np.all(np.isfinite(values[5:, k_z]))
     final = controller.session.results["static"]
     assert values[-1, k_x] == pytest.approx(final.flat()["K_x"], rel=1e-6)
     assert sigma[-1, k_x] == pytest.approx(final.flat_sigma()["K_x"], rel=1e-6)
@@ -42,7 +44,7 @@ def test_virtual_lab_shows_both_methods_converging_live(qtbot, window):
     nominal = controller.settings.nominal
     points, bars = plots.static_points["K_x"]
     x, y = points.getData()
-    assert len(x) == 7 and x[-1] == pytest.approx(t[-1])
+    assert len(x) == 11 and x[-1] == pytest.approx(t[-1])
     assert y[-1] == pytest.approx(deviation("K_x", final.flat()["K_x"], nominal))
     assert bars.opts["height"][-1] == pytest.approx(2 * 100 * final.flat_sigma()["K_x"] / nominal.K[0])
     centre = plots.curves["K_x"][0]

@@ -29,16 +29,20 @@ def test_a_snapshot_per_completed_position_until_the_final_estimate(static_run):
     ends = [end for _, end in plan.dwell_intervals()]
     assert [s.positions for s in snapshots] == list(range(1, 13))
     assert [s.t_s for s in snapshots] == ends  # at the time each position completed
-    # Fewer than six positions determine nothing yet: said, not guessed.
-    for s in snapshots[:MIN_POSITIONS - 1]:
-        assert not s.determined and s.values == {} and "dwell position" in s.not_yet
-    assert snapshots[-1].determined
+    # Before the sixth position, what the positions so far determine: nothing after +x alone
+    # (said, not guessed), K_x and the biases of y and z once -x is seen, and so on.
+    assert not snapshots[0].determined and snapshots[0].values == {} and snapshots[0].not_yet
+    assert set(snapshots[1].values) == {"K_x", "W0_y", "W0_z"}
+    assert len(snapshots[4].values) == 9 and "K_z" not in snapshots[4].values
+    truth = sim.truth.flat()
+    for s in snapshots[1:MIN_POSITIONS - 1]:
+        assert all(abs(v - truth[name]) < 5 * s.sigma[name] for name, v in s.values.items()), s.positions
+    assert all(s.determined for s in snapshots[1:])
     # The last one is the final estimate (the same method on the same dwells), and it meets the truth.
-    final, truth = calibrate_static(run).flat(), sim.truth.flat()
+    final = calibrate_static(run).flat()
     last, sigma = snapshots[-1].values, snapshots[-1].sigma
     for name in ("K_x", "W0_y", "alpha_x", "gamma_z"):
         assert last[name] == pytest.approx(final[name], rel=1e-9, abs=1e-9), name
         assert abs(last[name] - truth[name]) < 5 * sigma[name], name
     # More positions, smaller sigmas.
-    first = next(s for s in snapshots if s.determined)
-    assert sigma["K_x"] < first.sigma["K_x"]
+    assert sigma["K_x"] < snapshots[1].sigma["K_x"]
