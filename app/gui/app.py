@@ -11,6 +11,7 @@ from triadcal.app.userdirs import logs_dir
 from triadcal.plugins.manager import load_plugins
 
 from .controller import SessionController
+from .high_dpi import app_icon, pass_scale_through
 
 
 def build_main_window(profile_name: str = "sim", *, instant: bool | None = None, plugins=None, wizard: bool = True,
@@ -42,8 +43,10 @@ def run_gui(profile_name: str = "sim", instant: bool | None = None) -> int:
     from PySide6.QtWidgets import QApplication
 
     log_to_file()
+    pass_scale_through()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("triadcal")
+    app.setWindowIcon(app_icon())
     window = build_main_window(profile_name, instant=instant)
     window.show()
     logging.getLogger(__name__).info("triadcal %s: main window open on profile %s", __version__, profile_name)
