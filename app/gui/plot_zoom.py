@@ -13,13 +13,15 @@ import pyqtgraph as pg
 
 class ZoomMemory:
     """Which plots of one GraphicsLayoutWidget the user zoomed or panned. A double click
-    anywhere on the widget hands all of them back to the data (`on_reset` redraws them)."""
+    anywhere on the widget, or a plot's auto-range button, hands all of them back to the
+    data (`on_reset` sets their ranges again)."""
 
     def __init__(self, widget: pg.GraphicsLayoutWidget, plots: list[pg.PlotItem], on_reset: Callable[[], None]):
         self._zoomed: set[pg.PlotItem] = set()
         self._on_reset = on_reset
         for plot in plots:
             plot.vb.sigRangeChangedManually.connect(lambda _mask, p=plot: self._zoomed.add(p))
+            plot.autoBtn.clicked.connect(lambda _button: self.reset())  # the "A" a zoomed plot shows
         widget.scene().sigMouseClicked.connect(self._on_click)
 
     def follows(self, plot: pg.PlotItem) -> bool:

@@ -137,6 +137,8 @@ class TracePlots(pg.GraphicsLayoutWidget):
                 _follow_y(plot, lo, hi, force)
 
     def _follow_again(self) -> None:
+        for plot in self.plots:
+            plot.enableAutoRange(x=False, y=False)  # undo the auto-range button: ranges are set here
         self._follow(force=True)
 
 
