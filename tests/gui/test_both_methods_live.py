@@ -18,7 +18,8 @@ def test_virtual_lab_shows_both_methods_converging_live(qtbot, window):
     qtbot.addWidget(lab)
     lab.rate.setValue(200.0)
     lab.dwell.setValue(8.0)
-    with qtbot.waitSignal(controller.job_finished, timeout=90_000) as blocker:
+    # Generous: both procedures, twelve static re-fits and the live filter take minutes on a loaded machine.
+    with qtbot.waitSignal(controller.job_finished, timeout=300_000) as blocker:
         qtbot.mouseClick(lab.run_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     started = [line for line in log if line.endswith("procedure: started")]
