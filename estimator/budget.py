@@ -58,7 +58,9 @@ def methodical_budget(duration_s: float, peak_rate_rad_s: float, largest_angle_r
         BudgetItem("temperature", drift_mg_per_min * duration_s / 60.0,
                    f"{drift_mg_per_min:g} mg/min (10 degC/h) over {duration_s:.0f} s"),
         BudgetItem("angle delay", 1e3 * peak_rate_rad_s * delay_s,
-                   f"tau = {delay_s * 1e6:g} us at the peak rate {peak_rate_rad_s * 57.29578:.1f} deg/s"),
+                   f"tau = {delay_s * 1e6:g} us at the platter's peak angular rate |w| = "
+                   f"{peak_rate_rad_s * 57.29578:.1f} deg/s (both axes' rates combined; each axis alone "
+                   "peaks lower, as simulate and plan report)"),
         BudgetItem("linearisation", 1e3 * (a**2 / 2 + a * dl2),
                    f"first-order model, angles up to {a * 3437.747:.0f}' and dlambda2 {dl2 * 3437.747:.0f}' "
                    "(relinearised here)"),

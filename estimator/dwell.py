@@ -17,6 +17,10 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from .model import DEG
 from .runfile import RunData
+from .trajectory import STATIC_PLAN_KEY
+
+DEFAULT_MIN_DWELL_S = 5.0
+DEFAULT_SETTLE_S = 1.0
 
 
 class CalibrationInputError(ValueError):
@@ -121,10 +125,32 @@ class MovingVariance:
         return [_dwell(self.t, a, b) for a, b in runs if b - a >= max(2, min_samples)]
 
 
-def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 0.01, min_dwell_s: float = 5.0,
-                settle_s: float = 1.0, init_still_s: float = 30.0, window_samples: int = 101,
-                threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
-    """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal")."""
+def plan_dwell_s(run: RunData) -> float | None:
+    """The dwell of the static plan the run followed, where its sidecar says (key `static_plan`)."""
+    plan = run.meta.extra.get(STATIC_PLAN_KEY)
+    dwell = plan.get("dwell_s") if isinstance(plan, dict) else None
+    if isinstance(dwell, bool) or not isinstance(dwell, (int, float)) or not dwell > 0:
+        return None
+    return float(dwell)
+
+
+def angle_detection_defaults(run: RunData) -> tuple[float, float]:
+    """(min_dwell_s, settle_s) for the angle detector: 5 s and 1 s, shortened to half and a quarter
+    of the plan's dwell when the sidecar names a shorter one, so a 5 s plan's dwells are found."""
+    dwell = plan_dwell_s(run)
+    if dwell is None:
+        return DEFAULT_MIN_DWELL_S, DEFAULT_SETTLE_S
+    return min(DEFAULT_MIN_DWELL_S, dwell / 2), min(DEFAULT_SETTLE_S, dwell / 4)
+
+
+def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 0.01,
+                min_dwell_s: float | None = None, settle_s: float | None = None, init_still_s: float = 30.0,
+                window_samples: int = 101, threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
+    """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal").
+    min_dwell_s and settle_s default to angle_detection_defaults(run)."""
+    plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
+    min_dwell_s = plan_min_dwell_s if min_dwell_s is None else min_dwell_s
+    settle_s = plan_settle_s if settle_s is None else settle_s
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
     if detector == "angles" and run.angles_rad is None:
@@ -138,8 +164,10 @@ def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 
 
 def require_positions(dwells: list[Dwell], needed: int, method: str) -> None:
     if len(dwells) < needed:
+        shorter = "--min-dwell-s and --settle-s" if method == "static" else "--min-dwell-s and --trim-s"
         raise CalibrationInputError(f"found {len(dwells)} dwell position(s); the {method} method needs at "
-                                    f"least {needed}")
+                                    f"least {needed} (dwells shorter than the detection's minimum are dropped: "
+                                    f"see {shorter})")
 
 
 def dwell_records(dwells: list[Dwell]) -> list[dict[str, Any]]:

@@ -17,7 +17,7 @@ from .model import ARCMIN, ARCSEC, MISALIGNMENT_NAMES, StandErrors, TriadParams,
 from .nominal import DEFAULT_NOMINAL, as_triple
 from .results import CalibrationResult, parameter_set_from_model
 from .runfile import LevelCheck, RunData, RunMeta
-from .trajectory import HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
+from .trajectory import STATIC_PLAN_KEY, HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
 from .uncertainty import StandAccuracy
 
 # Seed Table 3: sigmas of the errors drawn for a module.
@@ -144,6 +144,8 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
                            "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
                            "noise_mg": config.imperfections.noise_mg,
                            "sample_rate_hz": config.sample_rate_hz}}
+    if isinstance(config.trajectory, StaticPlan):
+        extra[STATIC_PLAN_KEY] = config.trajectory.sidecar_entry()
     run = RunData(t, readings, outputs, rig.meta(level, extra))
     return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples), config)
 

@@ -127,6 +127,9 @@ def angles_for_up_direction(up: npt.ArrayLike, previous_lambda2: float = 0.0) ->
     return lambda1, float(np.arctan2(u[1], u[2]))
 
 
+STATIC_PLAN_KEY = "static_plan"   # the run sidecar's record of the plan a static run followed
+
+
 @dataclass(frozen=True)
 class StaticPlan:
     """Dwell at each position, then move to the next with a quintic profile."""
@@ -152,6 +155,10 @@ class StaticPlan:
     def duration_s(self) -> float:
         n = len(self.positions_rad)
         return n * self.dwell_s + (n - 1) * self.move_s
+
+    def sidecar_entry(self) -> dict[str, float]:
+        """What the run's sidecar keeps of the plan (key STATIC_PLAN_KEY): dwell detection sizes itself by it."""
+        return {"positions": len(self.positions_rad), "dwell_s": self.dwell_s, "move_s": self.move_s}
 
     def dwell_intervals(self) -> list[tuple[float, float]]:
         """(start, end) of each dwell in seconds."""

@@ -14,6 +14,9 @@ from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
+RUN_FILES = ("run.csv", "run.json", "truth.json")
+DEFAULT_DWELL_S = 60.0
+
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="write a simulated run (run.csv, run.json) and its truth (truth.json)",
@@ -22,6 +25,7 @@ def register(sub) -> None:
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS))
     p.add_argument("--seed", type=int, default=0, help="random seed for noise and any random truth (default 0)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--overwrite", action="store_true", help="replace a run already in DIR")
     g = p.add_argument_group("overrides")
     g.add_argument("--rate-hz", type=float, help="sample rate")
     g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
@@ -37,7 +41,7 @@ def register(sub) -> None:
     g.add_argument("--stand-arcmin", type=float, nargs=4, metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
                    help="levelling errors and angle-sensor offsets")
     g.add_argument("--positions", type=int, choices=(6, 12, 24), help="static plan instead of the preset's motion")
-    g.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position")
+    g.add_argument("--dwell-s", type=float, help=f"dwell per static position (default {DEFAULT_DWELL_S:g} s)")
     g.add_argument("--oscillation-s", type=float, help="oscillation time of the dynamic law")
     g.add_argument("--still-s", type=float, help="still time before the dynamic law")
     p.set_defaults(func=run)
@@ -59,21 +63,32 @@ def run(args) -> int:
     if args.stand_arcmin:
         dpsi, dtheta, dl1, dl2 = (a * ARCMIN for a in args.stand_arcmin)
         changes["truth"] = replace(changes.get("truth", config.truth), stand=StandErrors(dpsi, dtheta, dl1, dl2))
-    if args.positions:
-        changes["trajectory"] = StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
+    static_preset = isinstance(config.trajectory, StaticPlan)
+    if args.dwell_s is not None and not (args.positions or static_preset):
+        raise CliError(f"preset {args.preset} is dynamic; --dwell-s applies to a static plan (add --positions)")
+    if args.positions or (static_preset and args.dwell_s is not None):
+        positions = args.positions or len(config.trajectory.positions_rad)
+        changes["trajectory"] = StaticPlan.standard(positions, dwell_s=args.dwell_s or DEFAULT_DWELL_S)
     elif args.oscillation_s is not None or args.still_s is not None:
         if not isinstance(config.trajectory, HarmonicLaw):
             raise CliError(f"preset {args.preset} is static; --oscillation-s and --still-s apply to the dynamic law")
         law = config.trajectory
-        changes["trajectory"] = replace(law, oscillation_s=args.oscillation_s or law.oscillation_s,
-                                        still_s=law.still_s if args.still_s is None else args.still_s)
+        changes["trajectory"] = replace(
+            law, oscillation_s=law.oscillation_s if args.oscillation_s is None else args.oscillation_s,
+            still_s=law.still_s if args.still_s is None else args.still_s)
     if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
         raise CliError("--rate-hz must be positive and --noise-mg not negative")
+    if min(args.oscillation_s or 0.0, args.still_s or 0.0) < 0 or (args.dwell_s is not None and args.dwell_s <= 0):
+        raise CliError("--oscillation-s and --still-s must not be negative, --dwell-s must be positive")
+    out: Path = args.out
+    present = [name for name in RUN_FILES if (out / name).exists()]
+    if present and not args.overwrite:
+        raise CliError(f"--out {out}: holds a run already ({', '.join(present)}); choose a new folder or "
+                       "pass --overwrite")
     config = with_overrides(config, **changes)
 
     start = time.perf_counter()
     result = simulate(config, rng)
-    out: Path = args.out
     write_run(out / "run.csv", result.run)
     result.truth.save(out / "truth.json")
     sim = result.run.meta.extra["simulated"]

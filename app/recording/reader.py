@@ -9,6 +9,7 @@ import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
+from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .recorder import (
@@ -129,7 +130,11 @@ def recording_to_run(recording: Recording) -> RunData:
             "lost_angles": totals.lost_angles + recording.lost_events["angles"],
             "lost_outputs": totals.lost_outputs + recording.lost_events["outputs"],
             "unpaired_samples": totals.unpaired}
-    meta = replace(recording.meta, extra={**recording.meta.extra, "recording": info})
+    extra = {**recording.meta.extra, "recording": info}
+    profile = info["profile"]
+    if isinstance(profile, dict) and profile.get("type") == StaticPlan.__name__:
+        extra[STATIC_PLAN_KEY] = {k: profile.get(k) for k in ("dwell_s", "move_s")}
+    meta = replace(recording.meta, extra=extra)
     return RunData(t, angles, outputs, meta)
 
 

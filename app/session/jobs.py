@@ -14,7 +14,7 @@ import numpy as np
 
 from triadcal.app.acquisition.interpolate import AngleTrack
 from triadcal.estimator.runfile import RunData, RunMeta
-from triadcal.estimator.trajectory import Trajectory
+from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan, Trajectory
 from triadcal.plugins.api import DeviceError, StandState
 
 from .devices import ConnectedDevices
@@ -173,6 +173,8 @@ def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMet
     listener.on_message(f"{label}: {outcome.message}; {outcome.samples} samples"
                         + (f", {lost} lost on the links" if lost else ""))
     extra = dict(meta.extra, lost_samples=lost, devices=devices.describe())
+    if isinstance(profile, StaticPlan):
+        extra[STATIC_PLAN_KEY] = profile.sidecar_entry()
     meta = RunMeta(meta.R_nominal_mm, meta.K_nominal_mV_per_g, meta.W0_nominal_mV, meta.g_mps2,
                    meta.level_check, devices.module.unit, extra)
     return RunData(np.concatenate([c.t_s for c in chunks]), np.vstack([c.angles_rad for c in chunks]),

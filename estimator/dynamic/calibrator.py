@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..budget import MethodicalBudget, methodical_budget
+from ..dwell import CalibrationInputError
 from ..model import ARCMIN, ARCSEC, DEG
 from ..nominal import Nominal
 from ..results import CalibrationResult
@@ -296,6 +297,19 @@ class DynamicCalibrator:
         scale = self._report_scale[I_DPSI:I_DLAMBDA2 + 1]
         return np.asarray(self.filter.kf.P[stand, stand]) * np.outer(scale, scale)
 
+    def require_oscillation(self) -> None:
+        """CalibrationInputError unless the run reached regime II: a run too short for one filter
+        step, or one whose platter never turned, is not a dynamic run (its result is the prior)."""
+        if not len(self.track):
+            raise CalibrationInputError(f"the run's {self._samples} samples are fewer than the dynamic filter's "
+                                        f"warm-up ({self.options.warmup_s:g} s) and one rate window need: "
+                                        "not a dynamic run")
+        if Regime.OSCILLATION not in self.track.regimes:
+            raise CalibrationInputError(
+                f"not a dynamic run: the platter never turned faster than {self.options.still_rate_deg_s:g} deg/s "
+                f"(peak {self._peak_rate / DEG:.2g} deg/s); the dynamic method needs the oscillation of "
+                "METHOD.md section 5 (a static run: use --method static or scalar)")
+
     def live_result(self) -> CalibrationResult:
         """The filter's current estimate as a result (no refinement)."""
         snap = self.snapshot()
@@ -352,6 +366,7 @@ def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[Sample
     calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False))
     for t, angles, outputs in blocks():
         calibrator.update(t, angles, outputs)
+    calibrator.require_oscillation()
     result = calibrator.refined_result(blocks()) if options.refine else calibrator.result()
     if track_csv is not None:
         calibrator.track.to_csv(track_csv)
