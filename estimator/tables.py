@@ -99,6 +99,33 @@ def verdict_table(verdicts: Sequence[Verdict], requirement: StandRequirements) -
             + _layout(rows, right_from=1))
 
 
+def verdict_comparison_table(columns: Sequence[tuple[str, Sequence[Verdict]]], requirement: StandRequirements) -> str:
+    """Several results' verdicts side by side: per required parameter each one's U = k u and
+    verdict, and with the truth whether it lies within value +- U; the overall verdicts below."""
+    if not columns:
+        raise ValueError("nothing to judge")
+    by_label = [(label, {v.name: v for v in verdicts}) for label, verdicts in columns]
+    names = list(dict.fromkeys(v.name for _, verdicts in columns for v in verdicts if v.required is not None))
+    if not names:
+        return "nothing these results hold is required"
+    rows = [["parameter", "unit", "required", *(f"{label} U = k u" for label, _ in by_label)]]
+    for name in names:
+        first = next(v[name] for _, v in by_label if name in v)
+        cells = [name, first.unit, _fmt_dev(first.required)]
+        for _, verdicts in by_label:
+            v = verdicts.get(name)
+            cells.append(MISSING if v is None else f"{_fmt_dev(v.expanded)} {v.status}" + _inside(v))
+        rows.append(cells)
+    k = next(v.k for _, verdicts in columns for v in verdicts)
+    overall_line = "   ".join(f"{label}: {overall(list(verdicts))}" for label, verdicts in columns)
+    return f"verdicts ({rule_text(k, requirement)})\n" + _layout(rows, right_from=2) + f"\noverall: {overall_line}"
+
+
+def _inside(verdict: Verdict) -> str:
+    inside = verdict.truth_inside
+    return "" if inside is None else (", truth inside U" if inside else ", truth OUTSIDE U")
+
+
 def _fmt_dev(value: float | None) -> str:
     return MISSING if value is None else f"{value:.4g}"
 

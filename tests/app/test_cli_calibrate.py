@@ -5,9 +5,12 @@ import numpy as np
 import pytest
 
 from triadcal.app.cli import main
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, read_run, write_run
 from triadcal.estimator.triad_frame import to_scalar_convention
+from triadcal.estimator.verdict import judge, overall
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +85,40 @@ def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, caps
     assert any(line.startswith("axes_xy ") for line in out.splitlines())
 
 
+def test_compare_judges_every_result_by_the_one_rule_with_k_in_the_header(simulated, results, capsys):
+    assert main(["compare", str(results["static"]), str(results["scalar"]), "--truth",
+                 str(simulated / "truth.json"), "--coverage-k", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    header = next(line for line in lines if line.startswith("verdicts ("))
+    assert "k = 3" in header and "peak rate of 75 deg/s" in header
+    static, truth = CalibrationResult.load(results["static"]), CalibrationResult.load(simulated / "truth.json")
+    nominal = Nominal.from_result(static)
+    expected = judge(static, nominal, stand_requirements(), 3.0, truth)
+    w0 = next(v for v in expected if v.name == "W0_x")
+    assert w0.expanded == pytest.approx(3 * static.flat_sigma()["W0_x"] / nominal.K[0] * 1e3)
+    row = next(line for line in lines[lines.index(header):] if line.startswith("W0_x "))
+    inside = "truth inside U" if w0.truth_inside else "truth OUTSIDE U"
+    assert f"{w0.expanded:.4g} {w0.status}, {inside}" in row
+    assert "not observable" in next(line for line in lines[lines.index(header):] if line.startswith("gamma_z "))
+    assert lines[-1] == f"overall: static: {overall(expected)}   scalar: " + lines[-1].split("scalar: ")[1]
+
+
+def test_a_static_run_of_5_s_dwells_is_found_from_its_sidecars_plan(tmp_path, capsys):
+    assert main(["simulate", "--preset", "static-12", "--dwell-s", "5", "--rate-hz", "50", "--out", str(tmp_path)]) == 0
+    sidecar = tmp_path / "run.json"
+    assert json.loads(sidecar.read_text())["static_plan"]["dwell_s"] == 5.0
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static"]) == 0
+    assert "12 dwell(s):" in capsys.readouterr().out
+    # A sidecar that does not say (another tool's run): the message names the options to change
+    doc = json.loads(sidecar.read_text())
+    del doc["static_plan"]
+    sidecar.write_text(json.dumps(doc))
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static"]) == 2
+    err = capsys.readouterr().err
+    assert "found 0 dwell position(s)" in err and "--min-dwell-s and --settle-s" in err and err.count("\n") == 1
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--min-dwell-s", "2.5"]) == 0
+
+
 @pytest.fixture(scope="module")
 def bad_inputs(simulated, results, tmp_path_factory):
     """Files for the bad-input cases, by the names the cases use."""
@@ -111,6 +148,7 @@ def bad_inputs(simulated, results, tmp_path_factory):
     (["compare", "{bad_json}"], "not valid JSON"),
     (["compare", "{run_json}"], "key 'format'"),
     (["compare", "{static}", "--truth", "missing.json"], "missing.json: no such file"),
+    (["compare", "{static}", "--coverage-k", "0"], "--coverage-k must be a positive number"),
 ])
 def test_bad_input_gets_one_line_and_exit_2(bad_inputs, capsys, args, message):
     argv = [a.format(**bad_inputs) for a in args]
