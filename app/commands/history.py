@@ -9,6 +9,7 @@ from triadcal.app.cli import CliError
 from triadcal.app.history import HistoryError, HistoryStore
 from triadcal.app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
+from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.calfile import CalibrationFile
@@ -50,9 +51,23 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _require_existing_sqlite(db: str | None) -> None:
+    """A --db file that does not exist is a typo unless --add is to store into it: reading never creates one."""
+    if db is None:
+        return   # the per-user default: made on first use
+    try:
+        target = parse_target(db)
+    except HistoryError as exc:
+        raise CliError(str(exc)) from None
+    if target.path is not None and not target.path.exists():
+        raise CliError(f"--db {target.path}: no such history database (a new one is made only by --add)")
+
+
 def run(args) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
+    if not args.add:
+        _require_existing_sqlite(args.db)
     try:
         if args.copy_to:
             return _copy(args)

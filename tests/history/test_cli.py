@@ -121,6 +121,15 @@ def test_a_mistyped_db_is_one_line_and_creates_nothing(tmp_path, monkeypatch, ca
     assert sorted(tmp_path.rglob("*")) == before  # no folder named postgresql:, no empty database
 
 
+@pytest.mark.parametrize("argv", [[], ["SN-1"], ["--latest", "SN-1"], ["--sync"]])
+def test_reading_a_db_file_that_does_not_exist_names_it_and_creates_nothing(tmp_path, capsys, argv):
+    typo = tmp_path / "histroy.sqlite"
+    assert main(["history", *argv, "--db", str(typo)]) == 2
+    err = capsys.readouterr().err
+    assert f"--db {typo}: no such history database" in err and err.count("\n") == 1
+    assert not any(tmp_path.glob("histroy*"))  # no empty database, no backup of one
+
+
 def test_copy_to_moves_a_sqlite_history_into_postgresql_without_loss(tmp_path, postgres_url, module, capsys):
     path = tmp_path / "history.sqlite"
     shutil.copy(LEGACY, path)
