@@ -1,4 +1,5 @@
-"""The results panel: estimates ± sigma with pass/fail, and static vs dynamic side by side."""
+"""The results panel: estimates ± u with pass/fail, static vs dynamic side by side, and each
+method's uncertainty budget (type A, each type-B source with its sensitivity)."""
 from __future__ import annotations
 
 from PySide6.QtGui import QBrush, QColor
@@ -9,6 +10,7 @@ from PySide6.QtWidgets import (
     QSizePolicy,
     QTableWidget,
     QTableWidgetItem,
+    QTabWidget,
     QVBoxLayout,
     QWidget,
 )
@@ -17,13 +19,15 @@ from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_ch
 from triadcal.app.session.report_units import LABELS, UNITS, format_value
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import RequirementStatus, StandRequirements
-from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.results import CalibrationResult, unit_of
 from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import overall, rule_text
 
 PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
 # "static corrected": the static run corrected by the dynamic run's levelling (both ran in the session)
 METHOD_ORDER = ("static", "static corrected", "scalar", "dynamic", "truth")
+BUDGET_NOTE = ("u is the root sum of squares of type A and each type-B source's contribution (its sensitivity "
+               "per arcmin in brackets), in the result's units.")
 
 
 def _table(headers) -> QTableWidget:
@@ -62,9 +66,12 @@ class ResultsPanel(QWidget):
         self.comparison.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
         self.lever_arm = QLabel("")
         self.lever_arm.setWordWrap(True)
+        # The verdicts, then a tab per method with its uncertainty budget
+        self.views = QTabWidget()
+        self.views.addTab(self.estimates, "verdicts")
         layout = QVBoxLayout(self)
         layout.addWidget(self.summary)
-        layout.addWidget(self.estimates, 3)
+        layout.addWidget(self.views, 3)
         layout.addWidget(self.comparison_title)
         layout.addWidget(self.comparison)
         layout.addWidget(self.lever_arm)
@@ -92,6 +99,7 @@ class ResultsPanel(QWidget):
             f"{requirement.peak_rate_deg_s:.3g} deg/s; {rule_text(k)}, u the combined standard uncertainty "
             "(type A and B).   " + ("   ".join(parts) if parts else "no results yet"))
         self._show_comparison(results)
+        self._show_budgets({m: results[m] for m in measured}, nominal.output_unit)
         self.lever_arm.setText("")
         if "dynamic" in results and known_dR_mm is not None:
             check = lever_arm_check(results["dynamic"], known_dR_mm, requirement.dR_mm)
@@ -130,3 +138,25 @@ class ResultsPanel(QWidget):
                 cells += ["-" if row.values[m] is None or truth is None else f"{row.values[m] - truth:+.2f}"
                           for m in measured]
             _set_row(self.comparison, cells)
+
+    def _show_budgets(self, results: dict[str, CalibrationResult], output_unit: str) -> None:
+        while self.views.count() > 1:
+            page = self.views.widget(1)
+            self.views.removeTab(1)
+            page.deleteLater()
+        for method, result in results.items():
+            budget = result.uncertainty_budget
+            if budget is None:
+                continue   # a result written before budgets were kept
+            rows = budget.rows({name: unit_of(name, output_unit) for name in budget.parameters})
+            table = _table(rows[0])
+            for cells in rows[1:]:
+                _set_row(table, cells)
+            note = QLabel(BUDGET_NOTE + (f" {budget.note}" if budget.note else ""))
+            note.setWordWrap(True)
+            page = QWidget()
+            page_layout = QVBoxLayout(page)
+            page_layout.setContentsMargins(0, 0, 0, 0)
+            page_layout.addWidget(table)
+            page_layout.addWidget(note)
+            self.views.addTab(page, f"u budget: {method}")
