@@ -17,7 +17,7 @@ from triadcal.estimator.runfile import RunFileError
 # Each module has register(subparsers); its parser sets `func` to the command's runner.
 COMMAND_MODULES = [
     "simulate", "import_run", "calibrate", "compare", "plan", "apply", "report", "history",
-    "record", "recording", "emulate", "plugins", "ports", "gui",
+    "record", "recording", "emulate", "plugins", "ports", "study", "gui",
 ]
 
 
