@@ -23,6 +23,13 @@ PLAUSIBLE_G = (0.2, 3.0)  # |f| with the nominal scale and zero; wide: a datashe
 REFUSED_FRACTION = 0.05  # more implausible samples than this: the unit or nominal is wrong
 
 
+def implausible(norm_g: np.ndarray) -> np.ndarray:
+    """Which samples' |f| (g, with the nominal scale and zero) a triad in gravity would not read."""
+    lo, hi = PLAUSIBLE_G
+    off: np.ndarray = (norm_g < lo) | (norm_g > hi)
+    return off
+
+
 def check_run(run: RunData, first_row: int = 2) -> list[str]:
     """Warnings for a usable run; raises CalibrationInputError for a run no method should fit.
 
@@ -39,8 +46,7 @@ def check_run(run: RunData, first_row: int = 2) -> list[str]:
             f"{f[row, axis]:.3g} g with the nominal scale ({K[axis]:g} {unit}/g, zero {W0[axis]:g} {unit}); "
             "not a reading of this triad")
     norm = np.linalg.norm(f, axis=1)
-    lo, hi = PLAUSIBLE_G
-    off = (norm < lo) | (norm > hi)
+    off = implausible(norm)
     if not off.any():
         return []
     first = int(np.argmax(off))

@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.import_checks import ImportChecks
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output
 
@@ -30,10 +33,11 @@ def register(sub) -> None:
     p.add_argument("--g", type=float, default=DEFAULT_NOMINAL.g_mps2, help="local gravity in m/s^2 (default 9.80665)")
     p.add_argument("--delimiter", choices=sorted(DELIMITERS), help="column separator (default: detected)")
     p.add_argument("--K-nominal", dest="K_nominal", type=float, nargs="+", metavar="K",
-                   help="nominal scale factor per g, one value or three (default 174 for mV; "
-                        "required for counts)")
+                   help="nominal scale factor per g, one value or three (default 174 for mV; for counts: "
+                        "half each output's range in the data)")
     p.add_argument("--W0-nominal", dest="W0_nominal", type=float, nargs="+", metavar="W0",
-                   help="nominal zero-g output, one value or three (default 1500 for mV; required for counts)")
+                   help="nominal zero-g output, one value or three (default 1500 for mV; for counts: the "
+                        "middle of each output's range in the data)")
     p.add_argument("--R-nominal-mm", dest="R_nominal_mm", type=float, nargs=3, metavar=("X", "Y", "Z"),
                    help="nominal lever arm; required with angle columns (default 0 0 0 for free-hand data)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="run.csv")
@@ -136,14 +140,21 @@ def _triple(values, name, default):
     return tuple(float(v) for v in values)
 
 
+def _nominal_from(checks: ImportChecks):
+    constant = checks.constant()
+    if constant:
+        raise CliError(f"--unit counts without --K-nominal/--W0-nominal: the nominal cannot be taken from the data, "
+                       f"{', '.join(constant)} is constant; give the datasheet's --K-nominal and --W0-nominal")
+    return checks.nominal_from_data()
+
+
 def run(args) -> int:
     names = parse_columns(args.columns)
     with_angles = "lambda1_deg" in names
     if args.g <= 0:
         raise CliError(f"--g must be positive, got {args.g:g}")
-    if args.unit == "counts" and (args.K_nominal is None or args.W0_nominal is None):
-        raise CliError("--unit counts needs --K-nominal (counts per g) and --W0-nominal (zero-g counts) "
-                       "from the sensor's datasheet")
+    # counts have no default datasheet: without one the nominal comes from the data (the scalar method needs none)
+    from_data = args.unit == "counts" and (args.K_nominal is None or args.W0_nominal is None)
     if with_angles and args.R_nominal_mm is None:
         raise CliError("with angle columns give the stand's nominal lever arm --R-nominal-mm X Y Z")
     K = _triple(args.K_nominal, "K-nominal", DEFAULT_NOMINAL.K)
@@ -157,6 +168,7 @@ def run(args) -> int:
                    W0_nominal_mV=W0, g_mps2=args.g, output_unit=args.unit,
                    extra={"imported_from": args.file.name, "columns": args.columns})
     rows, first_t, last_t = 0, None, None
+    checks = ImportChecks(None if from_data else K, None if from_data else W0)
     with RunWriter(args.output, meta, with_angles=with_angles) as writer:
         for table in read_table(args.file, len(names), delimiter):
             col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
@@ -170,8 +182,19 @@ def run(args) -> int:
             outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
             angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
             writer.write(t, angles, outputs)
+            checks.add(col)
             first_t = t[0] if first_t is None else first_t
             rows, last_t = rows + len(t), float(t[-1])
+        if from_data:
+            K_data, W0_data = _nominal_from(checks)
+            writer.meta = replace(meta, K_nominal_mV_per_g=K_data, W0_nominal_mV=W0_data)
+    for warning in checks.warnings(args.unit):
+        print(f"warning: {args.file.name}: {warning}", file=sys.stderr)
+    if from_data:
+        K, W0 = writer.meta.K_nominal_mV_per_g, writer.meta.W0_nominal_mV
+        print(f"note: no --K-nominal/--W0-nominal for counts: taken from the data (half the range and the middle "
+              f"of each output): K {', '.join(f'{k:.6g}' for k in K)} counts/g, W0 {', '.join(f'{w:.6g}' for w in W0)}"
+              " counts; deviations are against these (the scalar method needs no nominal)")
     duration = last_t - first_t
     rate = (rows - 1) / duration if rows > 1 else float("nan")
     print(f"wrote {args.output} and {args.output.with_suffix('.json').name}: {rows} samples, "

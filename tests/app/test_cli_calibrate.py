@@ -197,7 +197,7 @@ def test_import_with_angle_columns_in_another_order_and_a_skipped_column(tmp_pat
     (["0 1 2 3"], {"--columns": ["t_s,wx,wy"]}, "missing wz"),
     (["0 1 2 3"], {"--columns": ["t_s,wx,wy,wq"]}, "unknown column(s) 'wq'"),
     (["0 1 2 3 4"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg"]}, "both lambda1_deg and lambda2_deg"),
-    (["0 1 2 3"], {"--unit": ["counts"]}, "--unit counts needs --K-nominal"),
+    (["0 1 2 3"], {"--unit": ["counts"]}, "wx, wy, wz is constant; give the datasheet's --K-nominal"),
     (["0 1 2 3 4 5"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg,lambda2_deg"]}, "--R-nominal-mm"),
     (["0 1 2 3"], {"--K-nominal": ["1", "2"]}, "one value or three"),
 ])
@@ -209,6 +209,36 @@ def test_import_bad_input_gets_one_line_and_exit_2(tmp_path, capsys, lines, opti
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run.csv").exists()
+
+
+def test_import_warns_on_a_constant_channel_outputs_in_degrees_and_angles_that_look_like_outputs(tmp_path, capsys):
+    # the column map swapped: the outputs' columns hold angles in degrees (one of them constant), the
+    # angle columns hold the outputs in mV
+    rows = [f"{0.01 * k} {10.0 * k % 360} {45.0} {90 - k % 90} {1500 + k % 7} {1490 - k % 5}" for k in range(200)]
+    src = write_text(tmp_path / "rec.txt", rows)
+    assert main(["import", str(src), "--columns", "t_s,wx,wy,wz,lambda1_deg,lambda2_deg", "--unit", "mV",
+                 "--R-nominal-mm", "133", "25", "36", "-o", str(tmp_path / "run.csv")]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning: rec.txt: ")]
+    assert any("column wy is constant (45 mV) in all 200 rows" in w for w in warnings)
+    # |f| = |W - 1500 mV| / 174 mV/g is far below 1 g for outputs of 0..360 "mV"
+    assert any("200 of 200 samples read |f| outside 0.2..3 g" in w for w in warnings)
+    assert any("column lambda1_deg reaches 1506" in w and "looks like an output" in w for w in warnings)
+    assert len(warnings) == 4
+
+
+def test_import_counts_without_a_datasheet_takes_the_nominal_from_the_data(simulated, tmp_path, capsys):
+    run = read_run(simulated / "run.csv")
+    counts = 32768 + (run.outputs - 1500) * (4096 / 174)
+    np.savetxt(tmp_path / "rec.txt", np.column_stack([run.t, counts]), fmt="%.3f")
+    out = tmp_path / "run.csv"
+    assert main(["import", str(tmp_path / "rec.txt"), "--columns", "t_s,wx,wy,wz", "--unit", "counts",
+                 "-o", str(out)]) == 0
+    assert "taken from the data" in capsys.readouterr().out
+    meta = read_run(out).meta
+    # each axis of static-12 sees +-1 g: half its range is its scale, its middle the zero, to the triad's errors
+    assert meta.K_nominal_mV_per_g == pytest.approx((4096,) * 3, rel=0.05)
+    assert meta.W0_nominal_mV == pytest.approx((32768,) * 3, abs=0.05 * 4096)
+    assert main(["calibrate", str(out), "--method", "scalar"]) == 0
 
 
 def test_import_missing_file(tmp_path, capsys):
