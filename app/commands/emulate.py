@@ -33,12 +33,13 @@ def register(sub) -> None:
                    help=f"one or more of {', '.join(DEVICES)}; together they share one rig")
     p.add_argument("--link", choices=("pty", "tcp", "serial"), default="pty",
                    help="serial link: a new pty, a TCP socket, or existing serial ports (--serial-port); default pty")
-    p.add_argument("--serial-port", metavar="URL", action="append", default=[],
+    p.add_argument("--serial-port", metavar="URL", nargs="+", action="extend", default=[],
                    help="with --link serial: the emulator's port for each serial device in order (a device path, "
                         "e.g. one end of a socat pty pair, or a null-modem cable to the host)")
     p.add_argument("--port", type=int, default=0, help="first TCP port (default 0: chosen by the OS)")
-    p.add_argument("--pty-link", metavar="PATH", action="append", default=[],
-                   help="a symlink to create for each pty, in device order (e.g. /tmp/ttyStand)")
+    p.add_argument("--pty-link", metavar="PATH", nargs="+", action="extend", default=[],
+                   help="a symlink to create for each pty, in device order (e.g. --pty-link /tmp/ttyStand "
+                        "/tmp/ttyModule)")
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS), help="the rig's truth")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--time-scale", type=float, default=1.0,

@@ -32,6 +32,12 @@ from .content import (
 from .pages import budget_table_rows, convergence_page, fmt, key_values, page, residual_page, table, verdict_rows
 
 RESIDUAL_PLOTS_PER_PAGE = 4
+NO_SERIAL = "not given"
+
+
+def module_label(serial: str) -> str:
+    """The module as the report names it: module SN-1, or a module without a serial number."""
+    return "a module without a serial number" if serial == NO_SERIAL else f"module {serial}"
 
 
 def build_report(run: RunData, results: list[CalibrationResult], out_path, *, session: dict | None = None,
@@ -53,10 +59,10 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     measured = [r for r in results if r.method != "truth"]
     if not measured:
         raise ValueError("a report needs at least one result that is not the truth")
-    serial = str(session.get("serial") or "unknown module")
+    serial = str(session.get("serial") or NO_SERIAL)
     date = str(session.get("date_utc")
                or datetime.now(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z"))
-    footer_base = f"triadcal {software_version()}  ·  module {serial}  ·  {date}"
+    footer_base = f"triadcal {software_version()}  ·  {module_label(serial)}  ·  {date}"
     pages = []
 
     def footer() -> str:
@@ -75,8 +81,8 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
         pages.append(residual_page(items[start:start + RESIDUAL_PLOTS_PER_PAGE], footer(), RESIDUAL_PLOTS_PER_PAGE))
 
     out_path = Path(out_path)
-    with atomic_open(out_path, "wb") as out, PdfPages(out, metadata={
-            "Title": f"Calibration report, module {serial}", "Creator": f"triadcal {software_version()}"}) as pdf:
+    metadata = {"Title": f"Calibration report, {module_label(serial)}", "Creator": f"triadcal {software_version()}"}
+    with atomic_open(out_path, "wb") as out, PdfPages(out, metadata=metadata) as pdf:
         for fig in pages:
             pdf.savefig(fig)
     return out_path
@@ -104,7 +110,7 @@ def _track_source(session: dict) -> str:
 
 
 def _title_page(run, results, judged, session, serial, date, requirement, coverage, footer):
-    fig = page(f"Calibration report: module {serial}", footer)
+    fig = page(f"Calibration report: {module_label(serial)}", footer)
     y = key_values(fig, [
         ("module serial number", serial),
         ("operator", str(session.get("operator") or "-")),

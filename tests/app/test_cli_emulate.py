@@ -67,3 +67,16 @@ def test_a_pty_link_never_replaces_a_file_and_only_its_own_link_is_removed(capsy
     stale.symlink_to(precious)  # someone else's link made meanwhile: not ours to remove
     link.close()
     assert stale.is_symlink() and precious.read_text() == "keep me"
+
+
+def test_pty_links_and_serial_ports_take_one_flag_with_several_paths_or_the_flag_repeated():
+    from triadcal.app.cli import build_parser
+    parse = build_parser().parse_args
+    devices = ["emulate", "stand-serial", "module-serial"]
+    once = parse([*devices, "--pty-link", "/tmp/ttyA", "/tmp/ttyB", "--serial-port", "/dev/pts/7", "/dev/pts/9"])
+    twice = parse([*devices, "--pty-link", "/tmp/ttyA", "--pty-link", "/tmp/ttyB",
+                   "--serial-port", "/dev/pts/7", "--serial-port", "/dev/pts/9"])
+    assert once.pty_link == twice.pty_link == ["/tmp/ttyA", "/tmp/ttyB"]
+    assert once.serial_port == twice.serial_port == ["/dev/pts/7", "/dev/pts/9"]
+    assert once.devices == devices[1:]
+

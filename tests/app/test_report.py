@@ -156,6 +156,14 @@ def test_pdf_has_every_section_and_the_live_track(tmp_path, dynamic_session, sta
     assert page_count(without) == 4  # title, result, comparison + budget, residuals
 
 
+def test_a_report_without_a_serial_says_so_instead_of_unknown_module(tmp_path, static_session):
+    static = replace(static_session.truth, method="static", samples=static_session.run.samples)
+    pdf = build_report(static_session.run, [static], tmp_path / "r.pdf").read_bytes()
+    assert b"(Calibration report, a module without a serial number)" in pdf and b"unknown module" not in pdf
+    named = build_report(static_session.run, [static], tmp_path / "n.pdf", session={"serial": "SN-3"}).read_bytes()
+    assert b"(Calibration report, module SN-3)" in named
+
+
 def test_report_never_imports_pyplot(tmp_path, static_session):
     write_run(tmp_path / "run.csv", static_session.run)
     static_session.truth.save(tmp_path / "truth.json")
