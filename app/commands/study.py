@@ -8,17 +8,7 @@ import time
 from pathlib import Path
 
 from triadcal.app.cli import CliError
-from triadcal.app.report.study_figure import save_study_figure
 from triadcal.estimator.atomic import check_writable
-from triadcal.estimator.study import (
-    StudyInputError,
-    StudyRow,
-    StudySettings,
-    duration_points,
-    levelling_points,
-    run_study,
-    write_csv,
-)
 
 TITLES = {"levelling": "Error and stated uncertainty vs the stand's levelling error",
           "duration": "Error and stated uncertainty vs the test's duration (stand levelled within 2')"}
@@ -69,6 +59,17 @@ def _progress(done: int, total: int) -> None:
 
 
 def run(args) -> int:
+    # the methods and matplotlib are imported here, not at every start of the command line
+    from triadcal.app.report.study_figure import save_study_figure
+    from triadcal.estimator.study import (
+        StudyInputError,
+        StudySettings,
+        duration_points,
+        levelling_points,
+        run_study,
+        write_csv,
+    )
+
     csv_path, png_path = args.out / f"{args.study}.csv", args.out / f"{args.study}.png"
     for path in (csv_path, png_path):
         check_writable(path, what="--out")
@@ -91,7 +92,8 @@ def run(args) -> int:
     return 0
 
 
-def summary(rows: list[StudyRow]) -> str:
+def summary(rows) -> str:
+    """One line per point (estimator.study.StudyRow): RMS error / RMS u per group, and the share within U."""
     lines = [f"{'method':8} {'levelling':>9} {'duration':>9}  {'W0 err/u mg':>15} {'dK err/u %':>17} "
              f"{'angles err/u':>15} {'within U':>8}"]
     for r in rows:

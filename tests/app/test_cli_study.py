@@ -46,6 +46,7 @@ def test_study_points_cover_both_methods_and_the_durations():
     (["duration", "--oscillation-s", "0"], "oscillation time must be positive"),
     (["duration", "--rate-hz", "0"], "sample rate must be positive"),
     (["duration", "--processes", "0"], "processes must be at least 1"),
+    (["duration", "--noise-mg", "0"], "output noise must be positive"),
 ])
 def test_bad_study_settings_give_one_line_and_exit_2(tmp_path, capsys, argv, message):
     out = tmp_path / "never"
