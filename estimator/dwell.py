@@ -21,6 +21,8 @@ from .trajectory import STATIC_PLAN_KEY
 
 DEFAULT_MIN_DWELL_S = 5.0
 DEFAULT_SETTLE_S = 1.0
+FREE_HAND_MIN_DWELL_S = 0.5   # hand-held six-side data: still periods of 0.5 to 3 s (imu_tk finds them too)
+MAX_TRIM_FRACTION = 0.2
 
 
 class CalibrationInputError(ValueError):
@@ -111,7 +113,8 @@ class MovingVariance:
         self.norm[self.half:len(w) - self.half] = np.linalg.norm(var, axis=1)
 
     def dwells(self, threshold_multiplier: float, min_samples: int = 100, trim_samples: int = 0) -> list[Dwell]:
-        """Runs of still samples, each shortened by trim_samples at both ends, of min_samples or more.
+        """Runs of still samples, each shortened by trim_samples (at most a fifth of the run) at both
+        ends, of min_samples or more. The fifth keeps the short still periods of free-hand data.
 
         The variance of a window stays under the threshold for the first and last half second
         or so of a smooth move; trimming keeps that creep out of the dwell means (imu_tk does
@@ -121,7 +124,8 @@ class MovingVariance:
             raise CalibrationInputError("the outputs do not vary at all in the initial still period; "
                                         "cannot set a threshold")
         still = self.norm < threshold_multiplier * self.base
-        runs = [(a + trim_samples, b - trim_samples) for a, b in _runs(still)]
+        trims = [min(trim_samples, int(MAX_TRIM_FRACTION * (b - a))) for a, b in _runs(still)]
+        runs = [(a + trim, b - trim) for (a, b), trim in zip(_runs(still), trims)]
         return [_dwell(self.t, a, b) for a, b in runs if b - a >= max(2, min_samples)]
 
 
@@ -147,18 +151,20 @@ def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 
                 min_dwell_s: float | None = None, settle_s: float | None = None, init_still_s: float = 30.0,
                 window_samples: int = 101, threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
     """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal").
-    min_dwell_s and settle_s default to angle_detection_defaults(run)."""
-    plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
-    min_dwell_s = plan_min_dwell_s if min_dwell_s is None else min_dwell_s
-    settle_s = plan_settle_s if settle_s is None else settle_s
+    min_dwell_s and settle_s default to angle_detection_defaults(run) with angle readings, to
+    FREE_HAND_MIN_DWELL_S from the signal (free-hand data holds still for 0.5 to 3 s)."""
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
     if detector == "angles" and run.angles_rad is None:
         raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
     if run.angles_rad is not None and detector != "signal":
-        return dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
+        plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
+        return dwells_from_angles(run.t, run.angles_rad, tolerance_deg,
+                                  plan_min_dwell_s if min_dwell_s is None else min_dwell_s,
+                                  plan_settle_s if settle_s is None else settle_s)
     rate = run.sample_rate_hz
     mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
+    min_dwell_s = FREE_HAND_MIN_DWELL_S if min_dwell_s is None else min_dwell_s
     return mv.dwells(threshold_multiplier, int(round(min_dwell_s * rate)), int(round(trim_s * rate)))
 
 

@@ -20,10 +20,12 @@ from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
 from .dwell import (
+    FREE_HAND_MIN_DWELL_S,
     CalibrationInputError,
     Dwell,
     DwellStatistics,
     MovingVariance,
+    angle_detection_defaults,
     dwell_records,
     dwell_statistics,
     dwells_from_angles,
@@ -109,15 +111,17 @@ def _solve(stats: DwellStatistics, nominal: Nominal) -> tuple[np.ndarray, np.nda
 
 
 def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multiplier: float | None = None,
-                     first_samples: int | None = None, min_dwell_s: float = 5.0, init_still_s: float = 30.0,
+                     first_samples: int | None = None, min_dwell_s: float | None = None, init_still_s: float = 30.0,
                      window_samples: int = 101, trim_s: float = 1.0, tolerance_deg: float = 0.01,
-                     settle_s: float = 1.0) -> CalibrationResult:
+                     settle_s: float | None = None) -> CalibrationResult:
     """The scalar method on any multi-position run, with or without angle readings.
 
     Dwells come from the angle readings where present ("auto"), else from the outputs'
     moving variance; without a threshold_multiplier the multipliers 2..10 are swept and
     the one whose fit has the smallest chi^2 per degree of freedom is kept (imu_tk keeps
-    the smallest cost). Signal-based dwells lose trim_s at both ends (imu_tk: 0).
+    the smallest cost). Signal-based dwells lose trim_s at both ends, at most a fifth of each
+    (imu_tk: 0), and are kept from 0.5 s (free-hand data); min_dwell_s and settle_s default as
+    in dwell.find_dwells.
     first_samples: use only the first samples of each dwell.
     """
     if detector not in ("auto", "angles", "signal"):
@@ -125,14 +129,18 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     nominal = Nominal.from_meta(run.meta)
     candidates: list[tuple[float | None, list[Dwell]]]
     if run.angles_rad is not None and detector != "signal":
-        dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
+        plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
+        dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg,
+                                    plan_min_dwell_s if min_dwell_s is None else min_dwell_s,
+                                    plan_settle_s if settle_s is None else settle_s)
         candidates = [(None, dwells)]
     elif detector == "angles":
         raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
     else:
         mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
         rate = run.sample_rate_hz
-        min_samples = max(int(round(min_dwell_s * rate)), first_samples or 0)
+        min_samples = max(int(round((FREE_HAND_MIN_DWELL_S if min_dwell_s is None else min_dwell_s) * rate)),
+                          first_samples or 0)
         multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
         candidates = [(m, mv.dwells(m, min_samples, int(round(trim_s * rate)))) for m in multipliers]
 

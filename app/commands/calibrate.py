@@ -47,8 +47,10 @@ METHODS = {"static": _static, "scalar": _scalar, "dynamic": _dynamic}
 
 # Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
 DWELL_OPTIONS = (
-    ("--min-dwell-s", "min_dwell_s", float, "shortest dwell kept (default 5 s)"),
-    ("--settle-s", "settle_s", float, "time dropped after each move, with angle readings (default 1 s)"),
+    ("--min-dwell-s", "min_dwell_s", float, "shortest dwell kept (default 5 s, or half the dwell of the plan "
+                                            "the sidecar names; without angle readings 0.5 s)"),
+    ("--settle-s", "settle_s", float, "time dropped after each move, with angle readings (default 1 s, or a "
+                                      "quarter of the plan's dwell)"),
     ("--tolerance-deg", "tolerance_deg", float, "how still the angle readings must be (default 0.01 deg)"),
     ("--init-still-s", "init_still_s", float, "initial still period that sets the threshold, without angle "
                                               "readings (default 30 s)"),
@@ -56,7 +58,7 @@ DWELL_OPTIONS = (
     ("--threshold-multiplier", "threshold_multiplier", float,
      "still threshold in multiples of the initial variance (scalar default: sweep 2..10)"),
     ("--trim-s", "trim_s", float, "time dropped at both ends of each dwell, without angle readings "
-                                  "(default 1 s; imu_tk: 0)"),
+                                  "(default 1 s, at most a fifth of the dwell; imu_tk: 0)"),
     ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
 )
 SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")

@@ -11,8 +11,9 @@ from triadcal.estimator.dwell import (
     require_positions,
 )
 from triadcal.estimator.runfile import RunData
+from triadcal.estimator.scalar import calibrate_scalar
 from triadcal.estimator.simulate import preset, simulate, with_overrides
-from triadcal.estimator.trajectory import StaticPlan
+from triadcal.estimator.trajectory import FunctionMotion, StaticPlan
 
 
 @pytest.fixture(scope="module")
@@ -95,3 +96,26 @@ def test_no_still_start_and_unknown_detector_are_refused(sim):
         find_dwells(sim.run, detector="magic")
     with pytest.raises(CalibrationInputError, match="no angle readings"):
         find_dwells(RunData(sim.run.t, None, sim.run.outputs, sim.run.meta), detector="angles")
+
+
+def test_free_hand_still_periods_of_a_second_and_a_half_are_found_with_the_defaults():
+    """Hand-held six-side data: 30 s still, then 12 orientations held 1.5 s each, no angle readings.
+    The signal detector's defaults (0.5 s, trim at most a fifth) find every one, as imu_tk's do;
+    the former 5 s minimum found none of them."""
+    plan = StaticPlan.standard(12, dwell_s=1.5, move_s=1.5)
+
+    def hand(t):
+        angles = plan.evaluate(np.clip(np.asarray(t, float) - 30.0, 0.0, None)).angle
+        return angles[:, 0], angles[:, 1]
+
+    rng = np.random.default_rng(3)
+    config = with_overrides(preset("static-12", rng), trajectory=FunctionMotion(hand, 30.0 + plan.duration_s),
+                            sample_rate_hz=100.0)
+    sim = simulate(config, rng)
+    free = RunData(sim.run.t, None, sim.run.outputs, sim.run.meta)
+    result = calibrate_scalar(free)
+    assert len(result.extra["dwells"]) == 12   # the first orientation is held from the start
+    with pytest.raises(CalibrationInputError, match="found 1 dwell position"):
+        calibrate_scalar(free, min_dwell_s=5.0)   # the initial still period alone
+    for name in ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z"):
+        assert abs(result.flat()[name] - sim.truth.flat()[name]) < 4 * result.flat_sigma()[name], name
