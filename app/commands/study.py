@@ -94,11 +94,11 @@ def run(args) -> int:
 
 def summary(rows) -> str:
     """One line per point (estimator.study.StudyRow): RMS error / RMS u per group, and the share within U."""
-    lines = [f"{'method':8} {'levelling':>9} {'duration':>9}  {'W0 err/u mg':>15} {'dK err/u %':>17} "
-             f"{'angles err/u':>15} {'within U':>8}"]
+    lines = [f"{'method':8} {'levelling':>9} {'duration':>9}  {'W0 err/u mg':>17} {'dK err/u %':>17} "
+             f"{'angles err/u':>17} {'within U':>8}"]
     for r in rows:
-        cells = [f"{g.rms_error:.3g}/{g.rms_u:.3g}" for g in (r.groups.get(n) for n in ("W0", "dK", "angles"))
-                 if g is not None]
+        cells = ["-" if g is None else f"{g.rms_error:.3g}/{g.rms_u:.3g}"
+                 for g in (r.groups.get(n) for n in ("W0", "dK", "angles"))]
         lines.append(f"{r.point.method:8} {r.point.levelling_arcmin:8g}' {r.point.duration_s:8.0f}s  "
-                     + " ".join(f"{c:>15}" for c in cells) + f" {r.within_U:8.0%}")
+                     + " ".join(f"{c:>17}" for c in cells) + f" {r.within_U:8.0%}")
     return "\n".join(lines)
