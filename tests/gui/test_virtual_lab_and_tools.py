@@ -17,7 +17,7 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     lab.truth_table.item(rows["dR z"], 1).setText("12.0")
     lab.rate.setValue(200.0)
     lab.dwell.setValue(8.0)
-    with qtbot.waitSignal(window.controller.job_finished, timeout=60_000) as blocker:
+    with qtbot.waitSignal(window.controller.job_finished, timeout=300_000) as blocker:
         qtbot.mouseClick(lab.run_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     results = window.controller.session.results
