@@ -7,6 +7,12 @@ the motion the stand executes) and one simulated clock.
     module-serial socket://127.0.0.1:40322
     ready
 
+    triadcal emulate stand-canopen level-canopen module-mavlink --link udp --mavlink-to 14560
+    stand-canopen nodes 0x21, 0x22
+    level-canopen node 0x30
+    module-mavlink udpin:127.0.0.1:14560
+    ready
+
 One line per device gives the URL (or pty path) its driver opens, then `ready`; it serves
 until interrupted (Ctrl-C, SIGTERM) or for --serve-s seconds.
 """
@@ -26,13 +32,17 @@ from triadcal.plugins.emulation.serve import DEVICES, STANDS, serve
 
 
 def register(sub) -> None:
-    p = sub.add_parser("emulate", help="serve emulated devices (stand-serial, stand-can, stand-canopen, module-serial)",
+    p = sub.add_parser("emulate", help=f"serve emulated devices ({', '.join(DEVICES)})",
                        description="Serve wire-protocol emulators backed by the simulator, on a pty or a TCP "
                                    "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
     p.add_argument("devices", nargs="+", choices=DEVICES, metavar="DEVICE",
                    help=f"one or more of {', '.join(DEVICES)}; together they share one rig")
-    p.add_argument("--link", choices=("pty", "tcp", "serial"), default="pty",
-                   help="serial link: a new pty, a TCP socket, or existing serial ports (--serial-port); default pty")
+    p.add_argument("--link", choices=("pty", "tcp", "serial", "udp"), default="pty",
+                   help="serial link: a new pty, a TCP socket, or existing serial ports (--serial-port); UDP for "
+                        "module-mavlink alone; default pty")
+    p.add_argument("--mavlink-to", type=int, metavar="PORT",
+                   help="with --link udp: module-mavlink sends to 127.0.0.1:PORT, where its driver listens "
+                        "(url=udpin:127.0.0.1:PORT); default: it waits on a port of its own (url=udpout:...)")
     p.add_argument("--serial-port", metavar="URL", action="append", default=[],
                    help="with --link serial: the emulator's port for each serial device in order (a device path, "
                         "e.g. one end of a socat pty pair, or a null-modem cable to the host)")
@@ -51,7 +61,7 @@ def register(sub) -> None:
     p.add_argument("--lambda1-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
     p.add_argument("--lambda2-range", type=float, nargs=2, metavar=("LO", "HI"), help="deg; default unlimited")
     p.add_argument("--can-interface", default="udp_multicast",
-                   help="python-can interface of the CAN stands (default udp_multicast; virtual is in-process only)")
+                   help="python-can interface of the CAN devices (default udp_multicast; virtual is in-process only)")
     p.add_argument("--can-channel", default="239.74.163.2")
     p.add_argument("--can-node", type=int, default=0x10)
     p.add_argument("--serve-s", type=float, help="stop after this many seconds (default: until interrupted)")
@@ -66,6 +76,8 @@ def run(args) -> int:
 
     if len(set(args.devices)) != len(args.devices) or len(STANDS & set(args.devices)) > 1:
         raise CliError("name each device once, and at most one stand")
+    if args.mavlink_to is not None and args.link != "udp":
+        raise CliError("--mavlink-to needs --link udp")
     if args.time_scale <= 0 or args.rate_hz <= 0 or args.peak_rate_deg_s <= 0 or args.peak_acc_deg_s2 <= 0:
         raise CliError("--time-scale, --rate-hz, --peak-rate-deg-s and --peak-acc-deg-s2 must be positive")
     rng = np.random.default_rng(args.seed)
@@ -75,12 +87,12 @@ def run(args) -> int:
                          _span(args.lambda1_range, "--lambda1-range"), _span(args.lambda2_range, "--lambda2-range"))
 
     def can_bus():
-        return open_bus(args.can_interface, args.can_channel, device="emulated stand-can")
+        return open_bus(args.can_interface, args.can_channel, device="emulated CAN device")
 
     try:
         served = serve(args.devices, config, rng, link=args.link, clock=SimClock(args.time_scale), limits=limits,
                        port=args.port, pty_symlinks=args.pty_link, serial_ports=[(u, "") for u in args.serial_port],
-                       can_bus=can_bus, can_node=args.can_node)
+                       can_bus=can_bus, can_node=args.can_node, mavlink_to=args.mavlink_to)
     except (DeviceError, OSError, ValueError, SerialException) as exc:
         raise CliError(str(exc)) from None
     stop = threading.Event()

@@ -1,7 +1,8 @@
 """Byte links an emulator serves a serial protocol on: a TCP socket on 127.0.0.1 (the
-driver opens `socket://127.0.0.1:PORT`), a pseudo-terminal (the driver opens the pty's
-device path like any serial port), or a serial port of its own (a real one wired to the
-host's by a null-modem cable, or one end of a `socat` pty pair). Both are non-blocking for the emulator: read() returns
+driver opens `socket://127.0.0.1:PORT`), UDP datagrams on 127.0.0.1 (MAVLink's usual
+link), a pseudo-terminal (the driver opens the pty's device path like any serial port),
+or a serial port of its own (a real one wired to the host's by a null-modem cable, or one
+end of a `socat` pty pair). All are non-blocking for the emulator: read() returns
 what has arrived, write() gives up after a bounded wait and drops the rest, as a UART
 whose host stopped reading loses bytes.
 """
@@ -89,6 +90,59 @@ class TcpLink:
     def close(self) -> None:
         self.drop()
         self._server.close()
+
+
+class UdpLink:
+    """A UDP socket on 127.0.0.1: each write() is one datagram to the peer, the address the last
+    datagram came from, or `target` from the start (a vehicle that sends to its ground station).
+
+    `url` is pymavlink's for the driver: udpout:HOST:PORT to this socket, or udpin:HOST:PORT
+    on the target's port when there is one."""
+
+    MAX_DATAGRAM = 65507
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, target: tuple[str, int] | None = None):
+        self._socket: socket.socket | None = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._socket.bind((host, port))
+        self._socket.setblocking(False)
+        self.host, self.port = self._socket.getsockname()[:2]
+        self.target, self.peer = target, target
+        self.session = 1
+        self.dropped_bytes = 0
+
+    @property
+    def url(self) -> str:
+        return f"udpin:{self.target[0]}:{self.target[1]}" if self.target else f"udpout:{self.host}:{self.port}"
+
+    @property
+    def connected(self) -> bool:
+        return self._socket is not None
+
+    def read(self) -> bytes:
+        data = bytearray()
+        while self._socket is not None:
+            try:
+                datagram, self.peer = self._socket.recvfrom(self.MAX_DATAGRAM)
+            except OSError:  # nothing waiting, or an ICMP "refused" of an earlier datagram
+                break
+            data += datagram
+        return bytes(data)
+
+    def write(self, data: bytes) -> None:
+        if self._socket is None or self.peer is None:
+            return
+        try:
+            self._socket.sendto(data, self.peer)
+        except OSError:  # a full buffer or nobody listening: UDP loses it
+            self.dropped_bytes += len(data)
+
+    def drop(self) -> None:
+        if self._socket is not None:
+            self._socket.close()
+            self._socket = None
+
+    def close(self) -> None:
+        self.drop()
 
 
 class PtyLink:

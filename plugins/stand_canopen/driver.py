@@ -20,7 +20,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import can
 import canopen
@@ -42,6 +41,7 @@ from triadcal.plugins.api import (
     StandState,
     StandStatus,
 )
+from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, open_network
 from triadcal.plugins.sim.kinematics import StandTimeline
 from triadcal.plugins.wire import StreamBuffer
 
@@ -53,6 +53,7 @@ PLUGIN = "stand_canopen"
 SYNC_IDLE_S = 0.0005  # real seconds the SYNC thread sleeps between looks at the clock
 HEARTBEAT_MS = 100
 OPEN_SYNCS = 10  # open() returns once both drives answered this many SYNCs
+EDS = "cia402_drive.eds"  # the generic drive's, in resources/eds
 
 
 class CanopenStand(Stand):
@@ -76,7 +77,7 @@ class CanopenStand(Stand):
         self._lock = threading.Lock()
         self._pending: list[collections.deque] = [collections.deque(), collections.deque()]  # SYNC times unanswered
         self._half: list[dict] = [{}, {}]  # SYNC time -> counts, per axis, until both are in
-        self._heard = [0.0, 0.0]  # real time of each drive's last heartbeat
+        self._heartbeats = HeartbeatWatch()
         self._fault: str | None = None
         self._quick_stopped = False
         self._readings = 0
@@ -88,12 +89,7 @@ class CanopenStand(Stand):
     # --- Stand API ---
 
     def open(self) -> None:
-        try:
-            bus = self._bus_factory()
-        except (can.CanError, ImportError, NotImplementedError, OSError, ValueError) as exc:
-            raise DeviceDisconnected(f"{self.name}: cannot open the CAN bus: {exc}") from None
-        self.network = canopen.Network(bus)
-        self.network.notifier = can.Notifier(bus, self.network.listeners, 0.05)
+        self.network = open_network(self._bus_factory, self.name)
         try:
             self._configure()
         except (SdoError, ProtocolError, DeviceError) as exc:
@@ -114,8 +110,7 @@ class CanopenStand(Stand):
                 drive.nmt.send_command(0x80)  # back to pre-operational: no more PDOs
         self._angles.expect(False)
         network, self.network = self.network, None
-        network.notifier.stop(0.5)
-        network.bus.shutdown()
+        close_network(network)
 
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         if problems := self.limits.position_violations(lambda1_rad, lambda2_rad):
@@ -193,10 +188,8 @@ class CanopenStand(Stand):
         self._counts = (counts[0], counts[1])
         self.limits = p.stand_limits((axes[0], axes[1]), self._counts)
         self._last_angles = (start[0], start[1])
-        now = time.monotonic()
         for axis, drive in enumerate(self._drives):
-            self._heard[axis] = now
-            drive.nmt.add_heartbeat_callback(lambda state, axis=axis: self._on_heartbeat(axis, state))
+            self._heartbeats.watch(drive)
             drive.emcy.add_callback(lambda emcy, axis=axis: self._on_emcy(axis, emcy))
             self.network.subscribe(p.TPDO1 + drive.id, lambda cob, data, ts, axis=axis: self._on_tpdo(axis, data))
         self._timeline = StandTimeline(self.clock.now(), self._last_angles)
@@ -239,17 +232,14 @@ class CanopenStand(Stand):
             next_t += period
 
     def _check_heartbeats(self) -> None:
-        silent = [axis for axis in range(2) if time.monotonic() - self._heard[axis] > self.timeout_s]
+        silent = self._heartbeats.silent(self.timeout_s)
         if silent and self._fault is None:
-            axis = silent[0]
+            axis = self.nodes.index(silent[0])
             self._halt(DeviceTimeout(f"{self.name}: heartbeat of the lambda{axis + 1} drive (node "
                                      f"{self.nodes[axis]}) lost for more than {self.timeout_s:g} s: both axes "
                                      "quick-stopped"))
 
     # --- what the drives send (the notifier's thread) ---
-
-    def _on_heartbeat(self, axis: int, state: int) -> None:
-        self._heard[axis] = time.monotonic()
 
     def _on_emcy(self, axis: int, emcy) -> None:
         if emcy.code == 0:
@@ -319,12 +309,3 @@ class CanopenStand(Stand):
                 self._send_all(word)
             self._quick_stopped = False
 
-
-def eds_path(setting: str) -> str:
-    """The EDS a setting names; empty: the generic CiA 402 drive's that triadcal ships."""
-    if setting:
-        if not Path(setting).is_file():
-            raise ValueError(f"EDS file {setting!r} not found")
-        return setting
-    from importlib.resources import files
-    return str(files("triadcal.resources") / "eds" / "cia402_drive.eds")

@@ -22,11 +22,12 @@ import canopen
 import numpy as np
 
 from triadcal.plugins.api import ProtocolError
+from triadcal.plugins.canopen_bus import close_network, eds_path, open_network
 from triadcal.plugins.emulation.rig import EmulatedRig
 from triadcal.plugins.sim.kinematics import SetpointTrack
 
 from . import protocol as p
-from .driver import eds_path
+from .driver import EDS
 
 COUNTS_PER_TURN = 2**20  # the generic EDS's encoder: 1048576 increments per turn
 
@@ -64,13 +65,12 @@ class _Drive:
 class StandCanopenEmulator:
     def __init__(self, rig: EmulatedRig, bus: can.BusABC, *, nodes=(0x21, 0x22), serial_number: int = 1):
         self.rig = rig
-        self.network = canopen.Network(bus)
-        self.network.notifier = can.Notifier(bus, self.network.listeners, 0.05)
+        self.network = open_network(lambda: bus, "emulated stand-canopen")
         self._lock = threading.Lock()
         self.drives: list[_Drive] = []
         limits = rig.stand.limits
         for axis, node_id in enumerate(nodes):
-            node = canopen.LocalNode(p.check_node(node_id), eds_path(""))
+            node = canopen.LocalNode(p.check_node(node_id), eds_path("", EDS))
             self.network.add_node(node)
             drive = _Drive(node, axis)
             self.drives.append(drive)
@@ -127,8 +127,7 @@ class StandCanopenEmulator:
     def close(self) -> None:
         for drive in self.drives:
             drive.node.nmt.stop_heartbeat()
-        self.network.notifier.stop(0.5)
-        self.network.bus.shutdown()
+        close_network(self.network)
 
     # --- the bus (the notifier's thread) ---
 

@@ -11,9 +11,10 @@ SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node_lam
 
 
 def create(settings: dict, context):
+    from triadcal.plugins.canopen_bus import eds_path
     from triadcal.plugins.stand_can.driver import open_bus
 
-    from .driver import CanopenStand, eds_path
+    from .driver import EDS, CanopenStand
 
     def bus():
         return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None,
@@ -23,7 +24,7 @@ def create(settings: dict, context):
     if not 1.0 <= sync_hz <= 1000.0:
         raise ValueError(f"sync_hz must be 1..1000 Hz, got {sync_hz:g}")
     return CanopenStand(bus, nodes=(int(settings["node_lambda1"]), int(settings["node_lambda2"])),
-                        eds=(eds_path(settings["eds_lambda1"]), eds_path(settings["eds_lambda2"])),
+                        eds=(eds_path(settings["eds_lambda1"], EDS), eds_path(settings["eds_lambda2"], EDS)),
                         sync_hz=sync_hz, timeout_s=float(settings["timeout_s"]), clock=context.clock)
 
 

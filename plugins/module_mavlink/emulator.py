@@ -1,0 +1,143 @@
+"""An emulated flight controller: the triad on the shared EmulatedRig's platter as the IMU of a
+MAVLink vehicle, on any byte link (a UdpLink, a PtyLink, a TcpLink), encoded by pymavlink.
+
+It sends its HEARTBEAT every second of the rig's clock and answers MAV_CMD_SET_MESSAGE_INTERVAL
+for the IMU messages of `messages` (others are UNSUPPORTED): each one it is asked for streams
+at that interval, time_usec on the rig's clock. Accelerations are the VirtualRig's outputs
+(mV) less their nominal zero offset, at the message's nominal scale: `to_units(name, mV)`
+maps them, and so the rig's truth, into the message's units (a flight controller's
+nominal offset is 0).
+
+Fault knobs, safe from any thread: `mute` (the IMU stream stops, heartbeats go on),
+`send_garbage(n)` (n random bytes at the next poll), `skip_next(n)` (n IMU messages never
+sent, their sequence numbers used: a gap), `disconnect()` (drops the link at the next poll).
+"""
+from __future__ import annotations
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
+from triadcal.plugins.emulation.rig import EmulatedRig, due_samples
+
+from . import protocol as p
+
+DATAGRAM_BYTES = 1400  # writes of whole messages up to this size (one UDP datagram each)
+HEARTBEAT_S = 1.0
+
+
+class ModuleMavlinkEmulator:
+    def __init__(self, rig: EmulatedRig, link, *, messages=tuple(p.IMU_MESSAGES), raw_per_g: float = 4096.0,
+                 system: int = 1, component: int = mavlink.MAV_COMP_ID_AUTOPILOT1):
+        self.rig, self.link = rig, link
+        self.messages = {name: p.IMU_MESSAGES[name] for name in messages}
+        per_mV = 1.0 / np.asarray(rig.config.K_nominal, dtype=float)
+        self.scale_per_mV = {name: (m.nominal_per_g or raw_per_g) * per_mV for name, m in self.messages.items()}
+        self._zero_mV = np.asarray(rig.config.W0_nominal, dtype=float)
+        self.system, self.component = system, component
+        self.mute = False
+        self._garbage = 0
+        self._skip = 0
+        self._drop = False
+        self._rng = np.random.default_rng(rig.virtual.rng.integers(2**63))  # its own: garbage draws
+        self._session = None
+        self._reset()
+
+    def _reset(self) -> None:
+        self._encoder = p.Encoder(self.system, self.component)
+        self._decoder = p.Decoder()
+        self._streams: dict[int, list] = {}  # message id -> [t0, rate_hz, next index]
+        self._next_heartbeat = -np.inf
+
+    # --- fault knobs ---
+
+    def send_garbage(self, n: int = 64) -> None:
+        self._garbage += n
+
+    def skip_next(self, n: int = 1) -> None:
+        self._skip += n
+
+    def disconnect(self) -> None:
+        self._drop = True
+
+    # --- the host's polling ---
+
+    def poll(self, now: float) -> None:
+        if self._drop:
+            self._drop = False
+            self.link.drop()
+        data = self.link.read()
+        if self.link.session != self._session:
+            self._session = self.link.session
+            self._reset()
+        out = [self._answer(msg, now) for msg in self._decoder.feed(data) if msg.get_type() == "COMMAND_LONG"]
+        if now >= self._next_heartbeat:
+            out.append(self._encoder.encode(p.heartbeat(gcs=False)))
+            self._next_heartbeat = now + HEARTBEAT_S
+        if self._garbage:
+            out.append(self._rng.integers(0, 256, self._garbage, dtype=np.uint8).tobytes())
+            self._garbage = 0
+        if not self.mute:
+            for message_id, stream in self._streams.items():
+                out += self._imu(message_id, stream, now)
+        self._write(out)
+
+    def close(self) -> None:
+        self.link.close()
+
+    # --- the vehicle ---
+
+    def _answer(self, msg, now: float) -> bytes:
+        if msg.command != mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            result = mavlink.MAV_RESULT_UNSUPPORTED
+        elif (imu := p.IMU_BY_ID.get(int(msg.param1))) is None or imu.name not in self.messages:
+            result = mavlink.MAV_RESULT_UNSUPPORTED
+        elif msg.param2 < 0:
+            self._streams.pop(imu.id, None)
+            result = mavlink.MAV_RESULT_ACCEPTED
+        else:
+            rate = self.rig.config.sample_rate_hz if msg.param2 == 0 else 1e6 / msg.param2
+            self._streams[imu.id] = [now, rate, 0]
+            result = mavlink.MAV_RESULT_ACCEPTED
+        return self._encoder.encode(mavlink.MAVLink_command_ack_message(msg.command, result, 0, 0, msg.get_srcSystem(),
+                                                                        msg.get_srcComponent()))
+
+    def _imu(self, message_id: int, stream: list, now: float) -> list[bytes]:
+        t0, rate, start = stream
+        k, t = due_samples(start, t0, rate, now)
+        if not len(k):
+            return []
+        stream[2] = int(k[-1]) + 1
+        imu = p.IMU_BY_ID[message_id]
+        acc = self.to_units(imu.name, self.rig.virtual.outputs(t))
+        frames = []
+        for tt, (x, y, z) in zip(t, acc):
+            msg = self._message(imu, float(tt), float(x), float(y), float(z))
+            if self._skip:
+                self._skip -= 1
+                self._encoder.encode(msg)  # its sequence number is used: the host sees a gap
+                continue
+            frames.append(self._encoder.encode(msg))
+        return frames
+
+    def to_units(self, name: str, mV):
+        """Outputs (or offsets) in mV as the message `name` carries them."""
+        return (np.asarray(mV) - self._zero_mV) * self.scale_per_mV[name]
+
+    @staticmethod
+    def _message(imu: p.ImuMessage, t: float, x: float, y: float, z: float):
+        if imu.name == "HIGHRES_IMU":
+            return mavlink.MAVLink_highres_imu_message(round(t * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, 0, 0, 20.0, 0b111)
+        counts = [int(np.clip(round(v), -32768, 32767)) for v in (x, y, z)]
+        if imu.name == "SCALED_IMU":
+            return mavlink.MAVLink_scaled_imu_message(round(t * 1e3), *counts, 0, 0, 0, 0, 0, 0)
+        return mavlink.MAVLink_raw_imu_message(round(t * 1e6), *counts, 0, 0, 0, 0, 0, 0)
+
+    def _write(self, frames: list[bytes]) -> None:
+        batch = b""
+        for frame in frames:
+            if batch and len(batch) + len(frame) > DATAGRAM_BYTES:
+                self.link.write(batch)
+                batch = b""
+            batch += frame
+        if batch:
+            self.link.write(batch)

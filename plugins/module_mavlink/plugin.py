@@ -1,0 +1,29 @@
+"""The `module_mavlink` plugin's hook: a flight controller's IMU over MAVLink, and its settings."""
+from __future__ import annotations
+
+from triadcal.plugins import hookimpl
+
+SETTINGS = {"url": "",  # a serial port, udpin:HOST:PORT (the vehicle sends there), udpout:HOST:PORT or tcp:HOST:PORT
+            "baudrate": 115200,
+            "message": "auto",  # auto (HIGHRES_IMU, else SCALED_IMU, else RAW_IMU) or one of them
+            "rate_hz": 200.0,  # requested with MAV_CMD_SET_MESSAGE_INTERVAL
+            "raw_per_g": 4096.0,  # RAW_IMU's nominal scale (the vehicle's sensor's counts per g)
+            "timeout_s": 1.0,
+            "max_bad_messages": 10}  # garbage or CRC errors tolerated before the stream ends
+
+
+def create(settings: dict, context):
+    from triadcal.plugins.wire import device_time_sync
+
+    from .driver import MavlinkModule
+
+    return MavlinkModule(settings["url"], baudrate=int(settings["baudrate"]), message=settings["message"],
+                         rate_hz=float(settings["rate_hz"]), raw_per_g=float(settings["raw_per_g"]),
+                         timeout_s=float(settings["timeout_s"]), max_bad_messages=int(settings["max_bad_messages"]),
+                         time_sync=device_time_sync(context))
+
+
+@hookimpl
+def triadcal_register_devices(registry) -> None:
+    registry.add_module("mavlink", create, settings=SETTINGS,
+                        description="Flight controller's IMU over MAVLink (pymavlink): serial, UDP or TCP")
