@@ -187,6 +187,9 @@ class AccelerometerModule(ABC):
     info: DeviceInfo
     sample_rate_hz: float
     unit: str  # "mV" or "counts"
+    # Outputs per g (zero offset 0) where the device states its scale, as a flight controller's
+    # IMU message does; None: the session's nominal (the profile's) applies.
+    nominal_per_g: float | None = None
 
     @abstractmethod
     def open(self) -> None: ...

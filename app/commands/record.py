@@ -92,7 +92,7 @@ def run(args) -> int:
         raise CliError(f"cannot connect: {exc}") from None
     settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "instant": args.instant,
                 "set": common, "device_settings": own_settings}
-    recorder = Recorder(args.out, settings=settings, plugins=plugins.versions())
+    recorder = Recorder(args.out, meta=module_meta(devices.module), settings=settings, plugins=plugins.versions())
     runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s),
                              clock=devices.context.clock, recorder=recorder, level=devices.level)
     try:
@@ -105,6 +105,15 @@ def run(args) -> int:
         write_run(args.export, recording_to_run(read_recording(args.out)))
         print(f"wrote {args.export} and {args.export.with_suffix('.json')}")
     return 0 if outcome.complete else 1
+
+
+def module_meta(module):
+    """The run's unit and, where the module states it, its nominal scale (offset 0)."""
+    from triadcal.estimator.runfile import RunMeta
+
+    if module.nominal_per_g is None:
+        return RunMeta(output_unit=module.unit)
+    return RunMeta(K_nominal_mV_per_g=(module.nominal_per_g,) * 3, W0_nominal_mV=(0.0,) * 3, output_unit=module.unit)
 
 
 def _run_until_done_or_interrupted(runner):

@@ -71,7 +71,7 @@ class MavlinkModule(AccelerometerModule):
 
     def __init__(self, url: str, *, baudrate: int = 115200, message: str = "auto", rate_hz: float = 200.0,
                  raw_per_g: float = 4096.0, timeout_s: float = 1.0, max_bad_messages: int = 10,
-                 time_sync: DeviceTimeSync | None = None, open_port=open_mavlink_port, name: str = "module-mavlink"):
+                 time_sync: DeviceTimeSync | None = None, open_port=open_mavlink_port, name: str = "mavlink"):
         if message != "auto" and message not in p.IMU_MESSAGES:
             raise ValueError(f"{name}: setting 'message' must be auto or one of {', '.join(p.IMU_MESSAGES)}, "
                              f"got {message!r}")
@@ -83,7 +83,7 @@ class MavlinkModule(AccelerometerModule):
         self.info = DeviceInfo("module", PLUGIN)
         self.sample_rate_hz = float("nan")  # set by open()
         self.message: p.ImuMessage | None = None  # the one the vehicle sends, chosen by open()
-        self.nominal_per_g = float("nan")  # outputs per g of that message's unit
+        self.nominal_per_g: float | None = None  # outputs per g of that message's unit, set by open()
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
         self._decoder = p.Decoder()
         self._encoder = p.Encoder(GCS_SYSTEM, GCS_COMPONENT)

@@ -103,7 +103,7 @@ class ModuleMavlinkEmulator:
 
     def _imu(self, message_id: int, stream: list, now: float) -> list[bytes]:
         t0, rate, start = stream
-        k, t = due_samples(start, t0, rate, now)
+        k, t = due_samples(start, t0, rate, self.rig.timeline.final_until(now))
         if not len(k):
             return []
         stream[2] = int(k[-1]) + 1

@@ -77,7 +77,7 @@ class ModuleSerialEmulator:
         return p.encode_ack(frame.type)
 
     def _write_samples(self, now: float) -> None:
-        k, t = due_samples(self._seq, self._t0, self.rate_hz, now)
+        k, t = due_samples(self._seq, self._t0, self.rate_hz, self.rig.timeline.final_until(now))
         if not len(k):
             return
         counts = np.round(self.rig.virtual.outputs(t) * (1e6 / self.lsb_nV)).astype(np.int64)

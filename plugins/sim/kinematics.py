@@ -100,6 +100,13 @@ class StandTimeline:
         first = track.evaluate(np.zeros(1)).angle[0]  # held only if the track ends, which it does not
         self._append(_Segment(t_s, track, (float(first[0]), float(first[1])), "profile"))
 
+    def final_until(self, now: float) -> float:
+        """The latest time up to which the motion is final: `now`, or less while the stand
+        follows a track whose latest set-points are still to come."""
+        with self._lock:
+            last = self._segments[-1].trajectory
+        return min(now, last.final_until_s) if isinstance(last, SetpointTrack) else now
+
     def stop(self, t_s: float) -> None:
         """Hold where the stand is at t_s (an emergency stop: the servo brakes at once)."""
         self._append(_Segment(t_s, None, self.position(t_s), "hold"))
@@ -160,6 +167,13 @@ class SetpointTrack:
             last, gap = np.array(self._points[-1]), index - (len(self._points) - 1)
             for k in range(1, max(gap, 1) + 1):
                 self._points.append(tuple(last + (point - last) * k / max(gap, 1)))
+
+    @property
+    def final_until_s(self) -> float:
+        """The motion up to here is final: each set-point's rate and acceleration need the next one's."""
+        with self._lock:
+            n = len(self._points)
+        return self.t0_s + max(0, n - 2) * self.period_s
 
     def evaluate(self, t) -> Motion:
         """Local time: t = 0 is t0_s (the timeline evaluates a segment from its start)."""
