@@ -22,7 +22,7 @@ from canopen.sdo.exceptions import SdoError
 
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.plugins.api import DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
-from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, open_network
+from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, eds_path, open_network
 from triadcal.plugins.stand_canopen.protocol import Emergency, check_node
 
 from . import protocol as p
@@ -47,7 +47,7 @@ class CanopenLevel(LevelInput):
             raise ValueError(f"{name}: 'sign' must be +1 or -1, 'settle_s' and 'sigma_arcmin' positive and "
                              f"'rate_hz' 1..1000")
         self._bus_factory, self.name = bus_factory, name
-        self.node, self.eds = check_node(node), eds
+        self.node, self.eds = check_node(node), eds_path(eds, EDS)  # empty: the generic one
         self.axis, self.sign, self.zero_arcmin = axis, float(sign), float(zero_arcmin)
         self.settle_s, self.rate_hz, self.sigma_arcmin = float(settle_s), float(rate_hz), float(sigma_arcmin)
         self.timeout_s = float(timeout_s)

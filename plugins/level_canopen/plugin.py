@@ -17,16 +17,15 @@ SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0
 
 
 def create(settings: dict, context):
-    from triadcal.plugins.canopen_bus import eds_path
     from triadcal.plugins.stand_can.driver import open_bus
 
-    from .driver import EDS, CanopenLevel
+    from .driver import CanopenLevel
 
     def bus():
         return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None,
                         device="level-canopen")
 
-    return CanopenLevel(bus, node=int(settings["node"]), eds=eds_path(settings["eds"], EDS), axis=settings["axis"],
+    return CanopenLevel(bus, node=int(settings["node"]), eds=settings["eds"], axis=settings["axis"],
                         sign=settings["sign"], zero_arcmin=float(settings["zero_arcmin"]),
                         settle_s=float(settings["settle_s"]), rate_hz=float(settings["rate_hz"]),
                         sigma_arcmin=float(settings["sigma_arcmin"]), timeout_s=float(settings["timeout_s"]))

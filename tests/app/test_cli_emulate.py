@@ -67,3 +67,36 @@ def test_a_pty_link_never_replaces_a_file_and_only_its_own_link_is_removed(capsy
     stale.symlink_to(precious)  # someone else's link made meanwhile: not ours to remove
     link.close()
     assert stale.is_symlink() and precious.read_text() == "keep me"
+
+
+def test_the_canopen_inclinometer_and_the_mavlink_vehicle_are_served(capsys):
+    import threading
+    import uuid
+
+    from triadcal.plugins.level_canopen.driver import CanopenLevel
+    from triadcal.plugins.stand_can.driver import open_bus
+
+    channel = f"triadcal-{uuid.uuid4().hex[:8]}"
+    ready, result = threading.Event(), {}
+
+    def serve():
+        result["rc"] = main(["emulate", "level-canopen", "module-mavlink", "--link", "udp", "--can-interface",
+                             "virtual", "--can-channel", channel, "--time-scale", "10", "--serve-s", "2"])
+
+    thread = threading.Thread(target=serve)
+    thread.start()
+    try:
+        for _ in range(500):
+            if "ready" in (out := capsys.readouterr().out):
+                ready.set()
+                break
+            thread.join(0.01)
+        assert ready.is_set(), "the emulator did not start"
+        reading = CanopenLevel(lambda: open_bus("virtual", channel), settle_s=0.2).read_level()
+        assert abs(reading.delta_psi_minus_delta_lambda2_arcmin - 30.0) < 4 * reading.sigma_arcmin  # table4-exp1's
+    finally:
+        thread.join()
+    assert result["rc"] == 0 and re.search(r"module-mavlink udpout:127\.0\.0\.1:\d+", out)
+    assert "level-canopen node 0x30" in out
+    assert main(["emulate", "module-serial", "--link", "udp"]) == 2
+    assert "module-serial speaks over a pty, tcp or a serial port, not udp" in capsys.readouterr().err

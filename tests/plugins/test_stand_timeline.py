@@ -61,3 +61,19 @@ def test_the_emulated_stand_refuses_what_its_limits_forbid():
     assert stand.state(1.0) == StandState.FAULT
     with pytest.raises(Rejected, match="fault F02 active"):
         stand.move_to(2.0, (0.0, 0.0))
+
+
+def test_the_motion_is_final_only_where_the_next_set_points_are_known():
+    from triadcal.plugins.sim.kinematics import SetpointTrack
+
+    timeline = StandTimeline(0.0)
+    assert timeline.final_until(5.0) == 5.0  # a planned motion is known for good
+    track = SetpointTrack(1.0, 0.1, (0.0, 0.0))
+    timeline.follow(1.0, track)
+    for k in range(1, 6):
+        track.append(k, (0.01 * k**2, 0.0))
+    before = timeline.evaluate(np.array([1.2, 1.3])).acc.copy()
+    assert timeline.final_until(5.0) == pytest.approx(1.4)  # up to the last set-point but one
+    track.append(6, (0.36, 0.0))
+    assert timeline.evaluate(np.array([1.2, 1.3])).acc == pytest.approx(before)  # a later set-point changes nothing
+    assert timeline.evaluate(np.array([1.2])).acc[0, 0] == pytest.approx(2.0)  # the parabola's 0.02 / 0.01
