@@ -257,3 +257,26 @@ class PortLink:
 
     def close(self) -> None:
         self.drop()
+
+
+class LinkReader:
+    """An emulator's reading of its byte link: disconnect() (safe from any thread) drops the link
+    at the next read, and each read says whether a new session began (a new client), on which
+    the emulator starts afresh."""
+
+    def __init__(self, link):
+        self.link = link
+        self._drop = False
+        self._session = None
+
+    def disconnect(self) -> None:
+        self._drop = True
+
+    def read(self) -> tuple[bytes, bool]:
+        """(what arrived, whether it is a new session's)."""
+        if self._drop:
+            self._drop = False
+            self.link.drop()
+        data = self.link.read()
+        fresh, self._session = self.link.session != self._session, self.link.session
+        return data, fresh

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from triadcal.plugins.emulation.links import LinkReader
 from triadcal.plugins.emulation.rig import EmulatedRig, due_samples
 
 from . import protocol as p
@@ -29,6 +30,7 @@ class ModuleMavlinkEmulator:
     def __init__(self, rig: EmulatedRig, link, *, messages=tuple(p.IMU_MESSAGES), raw_per_g: float = 4096.0,
                  system: int = 1, component: int = mavlink.MAV_COMP_ID_AUTOPILOT1):
         self.rig, self.link = rig, link
+        self._reader = LinkReader(link)
         self.messages = {name: p.IMU_MESSAGES[name] for name in messages}
         per_mV = 1.0 / np.asarray(rig.config.K_nominal, dtype=float)
         self.scale_per_mV = {name: (m.nominal_per_g or raw_per_g) * per_mV for name, m in self.messages.items()}
@@ -37,9 +39,7 @@ class ModuleMavlinkEmulator:
         self.mute = False
         self._garbage = 0
         self._skip = 0
-        self._drop = False
         self._rng = np.random.default_rng(rig.virtual.rng.integers(2**63))  # its own: garbage draws
-        self._session = None
         self._reset()
 
     def _reset(self) -> None:
@@ -57,17 +57,13 @@ class ModuleMavlinkEmulator:
         self._skip += n
 
     def disconnect(self) -> None:
-        self._drop = True
+        self._reader.disconnect()
 
     # --- the host's polling ---
 
     def poll(self, now: float) -> None:
-        if self._drop:
-            self._drop = False
-            self.link.drop()
-        data = self.link.read()
-        if self.link.session != self._session:
-            self._session = self.link.session
+        data, fresh = self._reader.read()
+        if fresh:
             self._reset()
         out = [self._answer(msg, now) for msg in self._decoder.feed(data) if msg.get_type() == "COMMAND_LONG"]
         if now >= self._next_heartbeat:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from triadcal.plugins.api import ProtocolError
+from triadcal.plugins.emulation.links import LinkReader
 from triadcal.plugins.emulation.rig import EmulatedRig, due_samples
 
 from . import protocol as p
@@ -21,13 +22,12 @@ class ModuleSerialEmulator:
     def __init__(self, rig: EmulatedRig, link, *, rate_hz: float | None = None, lsb_nV: int = 1000,
                  model: str = "EMU-ADXL325x3"):
         self.rig, self.link = rig, link
+        self._reader = LinkReader(link)
         self.rate_hz = float(rate_hz or rig.config.sample_rate_hz)
         self.lsb_nV, self.model = lsb_nV, model
         self.commands: list[str] = []
         self.mute = False
         self._corrupt = 0
-        self._drop = False
-        self._session = None
         self._decoder = p.FrameDecoder()
         self._streaming = False
         self._t0 = 0.0
@@ -37,15 +37,12 @@ class ModuleSerialEmulator:
         self._corrupt += n
 
     def disconnect(self) -> None:
-        self._drop = True
+        self._reader.disconnect()
 
     def poll(self, now: float) -> None:
-        if self._drop:
-            self._drop = False
-            self.link.drop()
-        data = self.link.read()
-        if self.link.session != self._session:
-            self._session, self._decoder, self._streaming = self.link.session, p.FrameDecoder(), False
+        data, fresh = self._reader.read()
+        if fresh:
+            self._decoder, self._streaming = p.FrameDecoder(), False
         for frame in self._decoder.feed(data):
             reply = self._handle(frame, now)
             if not self.mute:

@@ -142,32 +142,29 @@ def test_dropped_messages_are_counted_from_the_sequence_numbers(vehicle):
     assert lost == 7 and module.lost_messages == 7
 
 
-def test_garbage_beyond_the_tolerance_ends_the_stream_and_is_counted(vehicle):
-    v = vehicle()
-    module = v.module(max_bad_messages=0)
+def error_after(v, fault, **settings):
+    """(the module, the error its stream ends with after fault() strikes while it streams)."""
+    module = v.module(**settings)
     module.open()
     try:
         module.start()
         samples(module, 5)
-        v.emulator.send_garbage(200)
-        error = read_until_error(module.read_outputs, 5.0, 0.01)
+        fault()
+        return module, read_until_error(module.read_outputs, 5.0, 0.01)
     finally:
         module.close()
+
+
+def test_garbage_beyond_the_tolerance_ends_the_stream_and_is_counted(vehicle):
+    v = vehicle()
+    module, error = error_after(v, lambda: v.emulator.send_garbage(200), max_bad_messages=0)
     assert isinstance(error, ProtocolError) and module.bad_messages >= 1
     assert re.fullmatch(r"mavlink: \d+ bad MAVLink messages \(garbage or CRC errors\), 0 tolerated", str(error))
 
 
 def test_a_stream_that_stops_while_heartbeats_go_on_is_a_timeout(vehicle):
     v = vehicle()
-    module = v.module()
-    module.open()
-    try:
-        module.start()
-        samples(module, 5)
-        v.emulator.mute = True
-        error = read_until_error(module.read_outputs, 5.0, 0.01)
-    finally:
-        module.close()
+    _, error = error_after(v, lambda: setattr(v.emulator, "mute", True))
     assert isinstance(error, DeviceTimeout)
     assert str(error) == "mavlink: nothing received for 0.5 s (the device stopped answering)"
 
