@@ -6,7 +6,7 @@ session, recorded, read back and calibrated in the IMU's own units (m/s^2), must
 the rig's truth within 4 sigma.
 
 Simulated time runs 5 times faster than real time (the CANopen stand's SYNCs at 25 Hz: 125 a
-real second), so the 24 s session takes 5 s.
+real second), so the 18 s session takes 3.6 s.
 """
 import uuid
 from dataclasses import replace
@@ -28,9 +28,9 @@ from triadcal.plugins.stand_can.driver import open_bus
 from triadcal.plugins.wire import device_time_sync
 
 TIME_SCALE = 5.0
-RATE_HZ = 200.0
-SESSION = HarmonicLaw(A1_rad=150 * DEG, T1_s=15.0, A2_rad=50 * DEG, T2_s=6.0, still_s=4.0, oscillation_s=20.0,
-                      ramp_s=4.0)  # within the emulated drives' 90 deg/s
+RATE_HZ = 100.0
+SESSION = HarmonicLaw(A1_rad=140 * DEG, T1_s=15.0, A2_rad=50 * DEG, T2_s=6.0, still_s=3.0, oscillation_s=15.0,
+                      ramp_s=3.0)  # within the emulated drives' 90 deg/s
 
 
 def test_dynamic_session_on_the_canopen_stand_and_inclinometer_and_a_mavlink_imu(tmp_path):
@@ -48,7 +48,7 @@ def test_dynamic_session_on_the_canopen_stand_and_inclinometer_and_a_mavlink_imu
         # offset zero, not by its first message's latency (a sync line's job in a lab).
         device_time_sync(context).to_host(clock.now())
         stand = plugins.registry.get("stand", "stand-canopen").create(context, sync_hz=25.0, **on_the_bus)
-        level = plugins.registry.get("level", "level-canopen").create(context, settle_s=1.0, **on_the_bus)
+        level = plugins.registry.get("level", "level-canopen").create(context, settle_s=0.5, **on_the_bus)
         module = plugins.registry.get("module", "mavlink").create(context, rate_hz=RATE_HZ,
                                                                   url=served.addresses["module-mavlink"])
         vehicle = served.emulators["module-mavlink"]
