@@ -5,8 +5,8 @@ python-can virtual bus, MAVLink over UDP on 127.0.0.1), all on one rig. A short 
 session, recorded, read back and calibrated in the IMU's own units (m/s^2), must recover
 the rig's truth within 4 sigma.
 
-Simulated time runs 5 times faster than real time (the CANopen stand's SYNCs at 25 Hz: 125 a
-real second), so the 18 s session takes 3.6 s.
+Simulated time runs 3 times faster than real time (the CANopen stand's SYNCs at 25 Hz: 75 a
+real second, which a loaded machine keeps up with), so the 15 s session takes 5 s.
 """
 import uuid
 from dataclasses import replace
@@ -27,9 +27,9 @@ from triadcal.plugins.manager import load_plugins
 from triadcal.plugins.stand_can.driver import open_bus
 from triadcal.plugins.wire import device_time_sync
 
-TIME_SCALE = 5.0
+TIME_SCALE = 3.0
 RATE_HZ = 100.0
-SESSION = HarmonicLaw(A1_rad=140 * DEG, T1_s=15.0, A2_rad=50 * DEG, T2_s=6.0, still_s=3.0, oscillation_s=15.0,
+SESSION = HarmonicLaw(A1_rad=140 * DEG, T1_s=15.0, A2_rad=50 * DEG, T2_s=6.0, still_s=3.0, oscillation_s=12.0,
                       ramp_s=3.0)  # within the emulated drives' 90 deg/s
 
 

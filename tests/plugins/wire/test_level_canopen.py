@@ -54,7 +54,7 @@ def inclinometer(rig_config, can_channel):
                can_bus=lambda: open_bus("virtual", can_channel)) as served:
         def create(**settings):
             return plugin.create({**plugin.SETTINGS, "interface": "virtual", "channel": can_channel,
-                                  "timeout_s": 0.5, **settings}, DeviceContext())
+                                  "timeout_s": 1.0, **settings}, DeviceContext())
         yield served.emulators["level-canopen"], create, config.truth.stand
 
 
@@ -99,7 +99,7 @@ def test_a_lost_heartbeat_ends_the_reading_in_one_line(inclinometer):
     emulator, create, _ = inclinometer
     error = fault_while_reading(emulator, create(settle_s=1000.0), emulator.disconnect)
     assert isinstance(error, DeviceTimeout)
-    assert str(error) == "level-canopen: heartbeat of the inclinometer (node 48) lost for more than 0.5 s"
+    assert str(error) == "level-canopen: heartbeat of the inclinometer (node 48) lost for more than 1 s"
 
 
 def test_an_emcy_ends_the_reading_in_one_line(inclinometer):

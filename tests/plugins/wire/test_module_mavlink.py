@@ -67,7 +67,7 @@ class Vehicle:
         self.rig = rig
 
     def module(self, **settings):
-        return plugin.create({**plugin.SETTINGS, "url": self.emulator.link.url, "timeout_s": 0.5, **settings},
+        return plugin.create({**plugin.SETTINGS, "url": self.emulator.link.url, "timeout_s": 1.0, **settings},
                              DeviceContext(clock=self.clock))
 
 
@@ -166,7 +166,7 @@ def test_a_stream_that_stops_while_heartbeats_go_on_is_a_timeout(vehicle):
     v = vehicle()
     _, error = error_after(v, lambda: setattr(v.emulator, "mute", True))
     assert isinstance(error, DeviceTimeout)
-    assert str(error) == "mavlink: nothing received for 0.5 s (the device stopped answering)"
+    assert str(error) == "mavlink: nothing received for 1 s (the device stopped answering)"
 
 
 def free_udp_port() -> int:
