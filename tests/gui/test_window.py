@@ -1,11 +1,17 @@
 """The window around the wizard: keyboard navigation, the File and Help menus, what it remembers."""
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QWizard
+from PySide6.QtWidgets import QApplication
 
 from triadcal import __version__
+from triadcal.app.gui.controller import SessionSettings
+from triadcal.app.gui.session_memory import recall_devices, recall_session, remember_devices
 from triadcal.app.gui.window_settings import WindowSettings
+from triadcal.app.session.profile import DeviceChoice
 from triadcal.estimator.dynamic import EstimateTrack, Regime
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -15,37 +21,120 @@ from triadcal.estimator.trajectory import StaticPlan
 JOB_TIMEOUT_MS = 60_000
 
 
-def press(qtbot, widget, key):
-    qtbot.keyClick(widget, key)
+def focused():
+    return QApplication.focusWidget()
 
 
-def test_the_wizard_walks_with_the_keyboard_only(qtbot, window):
+def press(qtbot, key):
+    """A key as the keyboard sends it: to the widget that has the focus."""
+    qtbot.keyClick(focused(), key)
+
+
+def type_in(qtbot, text):
+    qtbot.keyClicks(focused(), text)
+
+
+def tab_to(qtbot, target, presses=40):
+    """Tab through the focus chain until `target` has the focus."""
+    for _ in range(presses):
+        if focused() is target:
+            return
+        press(qtbot, Qt.Key_Tab)
+    chain = [focused()]
+    while chain[-1].parentWidget() is not None:
+        chain.append(chain[-1].parentWidget())
+    assert focused() is target, f"Tab never reached {target}: {[type(w).__name__ for w in chain]}"
+
+
+def press_and_wait(qtbot, controller, key=Qt.Key_Space):
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        press(qtbot, key)
+    assert blocker.args[1], blocker.args
+
+
+def test_the_wizard_walks_with_the_keyboard_only(qtbot, window, tmp_path):
+    """Every step, static method only, with Tab, Space, typed text, Enter = Next and Esc = Back."""
     wizard, controller = window.wizard, window.controller
+    window.activateWindow()
+    qtbot.waitUntil(lambda: focused() is not None and wizard.isAncestorOf(focused()), timeout=10_000)
     session = wizard.page_by_name("session")
-    session.operator.setFocus()
-    qtbot.keyClicks(session.operator, "K. Board")
-    session.serial.setFocus()
-    qtbot.keyClicks(session.serial, "SN 7")
-    press(qtbot, session.serial, Qt.Key_Return)  # Enter = Next
+    tab_to(qtbot, session.operator)
+    type_in(qtbot, "K. Board")
+    tab_to(qtbot, session.serial)
+    type_in(qtbot, "SN 7")
+    press(qtbot, Qt.Key_Return)  # Enter = Next
     connect = wizard.page_by_name("connect")
     assert wizard.currentPage() is connect and controller.settings.serial == "SN 7"
-    press(qtbot, wizard, Qt.Key_Return)  # the check has not passed: Enter does nothing
-    assert wizard.currentPage() is connect
-    connect.connect_button.setFocus()
-    press(qtbot, connect.connect_button, Qt.Key_Space)  # a focused button: Space presses it
-    connect.check_button.setFocus()
-    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS):
-        press(qtbot, connect.check_button, Qt.Key_Space)
-    assert connect.isComplete()
-    press(qtbot, wizard, Qt.Key_Enter)
-    assert wizard.currentPage() is wizard.page_by_name("level")
-    press(qtbot, wizard, Qt.Key_Escape)  # Esc = Back, and the docked wizard stays
+    tab_to(qtbot, connect.connect_button)
+    press(qtbot, Qt.Key_Space)  # a focused button: Space presses it
+    press(qtbot, Qt.Key_Return)  # the check has not passed: Enter does nothing (and presses no button)
+    assert wizard.currentPage() is connect and controller.stream_check is None
+    tab_to(qtbot, connect.check_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Enter)
+    level = wizard.page_by_name("level")
+    assert wizard.currentPage() is level
+    press(qtbot, Qt.Key_Escape)  # Esc = Back, and the docked wizard stays
     assert wizard.currentPage() is connect and wizard.isVisible()
-    press(qtbot, wizard, Qt.Key_Escape)
-    assert wizard.currentPage() is session
-    press(qtbot, wizard, Qt.Key_Escape)  # on the first page there is no back: nothing happens
-    assert wizard.currentPage() is session and wizard.isVisible()
-    assert wizard.button(QWizard.BackButton).isEnabled() is False or wizard.currentId() == wizard.startId()
+    press(qtbot, Qt.Key_Return)
+    assert wizard.currentPage() is level
+
+    tab_to(qtbot, level.levelled)
+    press(qtbot, Qt.Key_Space)
+    tab_to(qtbot, level.home_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Return)
+    extra = wizard.page_by_name("extra")
+    tab_to(qtbot, extra.turn_button)
+    press_and_wait(qtbot, controller)
+    tab_to(qtbot, extra.value)
+    press(qtbot, Qt.Key_End)
+    for _ in range(3):
+        press(qtbot, Qt.Key_Backspace)
+    type_in(qtbot, "1.5")
+    tab_to(qtbot, extra.accept_button)
+    press(qtbot, Qt.Key_Space)
+    assert controller.settings.level_check.delta_psi_minus_delta_lambda2_arcmin == 1.5
+    press(qtbot, Qt.Key_Return)
+
+    procedures = wizard.page_by_name("procedures")
+    assert wizard.currentPage() is procedures
+    tab_to(qtbot, procedures.positions)
+    press(qtbot, Qt.Key_Up)  # 12 -> 6 positions
+    tab_to(qtbot, procedures.dwell)  # a spin box reached by Tab has its text selected: typing replaces it
+    type_in(qtbot, "8")
+    tab_to(qtbot, procedures.move)
+    type_in(qtbot, "4")  # the fastest move within the stand's 100 deg/s
+    tab_to(qtbot, procedures.dynamic)
+    press(qtbot, Qt.Key_Space)  # the static method only
+    tab_to(qtbot, procedures.check_button)
+    press_and_wait(qtbot, controller)
+    press(qtbot, Qt.Key_Return)
+    assert controller.settings.static_plan.duration_s == 68.0 and controller.settings.dynamic_law is None
+
+    run = wizard.page_by_name("run")
+    assert wizard.currentPage() is run
+    tab_to(qtbot, run.start_button)
+    press_and_wait(qtbot, controller)
+    assert set(controller.session.results) == {"static"}
+    press(qtbot, Qt.Key_Return)
+    assert wizard.currentPage() is wizard.page_by_name("results")
+    assert window.tabs.currentWidget() is window.results
+    press(qtbot, Qt.Key_Return)
+
+    save = wizard.page_by_name("save")
+    assert wizard.currentPage() is save
+    tab_to(qtbot, save.folder)
+    press(qtbot, Qt.Key_End)
+    type_in(qtbot, "-keyboard")
+    for what in (save.report, save.recording, save.history):  # the calibration file alone: the rest has its tests
+        tab_to(qtbot, what)
+        press(qtbot, Qt.Key_Space)
+    tab_to(qtbot, save.save_button)
+    press_and_wait(qtbot, controller)
+    assert save.isComplete() and (Path(save.folder.text()) / "SN_7.cal.json").exists()
+    press(qtbot, Qt.Key_Return)  # the last step: Enter does nothing
+    assert wizard.currentPage() is save
 
 
 @pytest.fixture
@@ -119,8 +208,8 @@ def test_a_recording_opens_like_a_run(qtbot, window, tmp_path):
     assert len(controller.buffer.snapshot()) == pytest.approx(samples, abs=2)
 
 
-def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_plugins, test_profile, tmp_path,
-                                                                     per_user_folders):
+def test_the_window_remembers_its_geometry_recent_files_session_and_devices(qtbot, sim_plugins, test_profile,
+                                                                              tmp_path, per_user_folders):
     from triadcal.app.gui.app import build_main_window
 
     first = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "rec")
@@ -131,8 +220,13 @@ def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_p
     size = (first.width(), first.height())
     assert size != (1500, 940)  # not the default size
     first.memory.add_recent(tmp_path / "a.csv")
-    first.controller.settings.operator = "R. Emember"
-    first.controller.settings.static_first = False
+    settings = first.controller.settings
+    settings.operator, settings.serial, settings.static_first = "R. Emember", "SN 9", False
+    settings.K_nominal, settings.known_dR_mm, settings.coverage_k = (170.0, 171.0, 172.0), (1.0, 2.0, 3.0), 3.0
+    manual_level = DeviceChoice("manual", {"value_arcmin": 1.5, "sigma_arcmin": 0.25})
+    first.device_panel.show_choices({"level": manual_level})
+    qtbot.mouseClick(first.device_panel.connect_button, Qt.LeftButton)  # what is connected is remembered
+    assert first.controller.devices is not None
     state = first.saveState()
     first.close()
     second = build_main_window(str(test_profile), plugins=sim_plugins, recording_root=tmp_path / "rec")
@@ -141,11 +235,37 @@ def test_the_window_remembers_its_geometry_recent_files_and_session(qtbot, sim_p
     assert second.height() == size[1] != 940
     assert second.saveState() == state
     assert second.memory.recent_files() == [str((tmp_path / "a.csv").resolve())]
-    assert second.controller.settings.operator == "R. Emember"
-    assert second.wizard.page_by_name("session").operator.text() == "R. Emember"
-    assert second.controller.settings.static_first is False
+    recalled = second.controller.settings
+    assert (recalled.operator, recalled.serial, recalled.static_first) == ("R. Emember", "SN 9", False)
+    assert (recalled.K_nominal, recalled.known_dR_mm, recalled.coverage_k) == ((170.0, 171.0, 172.0), (1.0, 2.0, 3.0),
+                                                                               3.0)
+    session = second.wizard.page_by_name("session")
+    assert (session.operator.text(), session.serial.text()) == ("R. Emember", "SN 9")
+    assert session.K() == (170.0, 171.0, 172.0)
+    assert session.known_offset.isChecked() and session.dR() == (1.0, 2.0, 3.0)
+    choices = second.device_panel.choices()
+    assert choices["level"] == manual_level and choices["stand"].device == "sim"
     assert WindowSettings(per_user_folders / "gui.ini").recent_files() == second.memory.recent_files()
     second.close()
+
+
+def test_what_is_recalled_skips_what_no_longer_fits(sim_plugins, tmp_path):
+    """An injected settings file: a plugin since removed, a setting it lost, a value of the wrong type."""
+    memory = WindowSettings(tmp_path / "lab.ini")
+    remember_devices({"stand": DeviceChoice("serial-stand", {"port": "/dev/ttyUSB0"}),
+                      "level": DeviceChoice("manual", {"value_arcmin": 2.0, "gone": 1, "config": object()})},
+                     "lab", memory)
+    memory.set_value("range_g", json.dumps("two"))
+    memory.set_value("operator", "not JSON")
+    memory.set_value("serial", json.dumps("SN 3"))
+    memory.sync()
+    again = WindowSettings(tmp_path / "lab.ini")
+    recalled = recall_devices("lab", again, sim_plugins.registry)
+    assert recalled == {"level": DeviceChoice("manual", {"value_arcmin": 2.0})}
+    assert recall_devices("another profile", again, sim_plugins.registry) == {}
+    settings = SessionSettings(operator="default")
+    recall_session(settings, again)
+    assert (settings.operator, settings.serial, settings.range_g) == ("default", "SN 3", 2.0)
 
 
 def test_help_about_names_every_version(window):
