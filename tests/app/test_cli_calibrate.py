@@ -229,7 +229,7 @@ def test_import_warns_on_a_constant_channel_outputs_in_degrees_and_angles_that_l
 def test_import_counts_without_a_datasheet_takes_the_nominal_from_the_data(simulated, tmp_path, capsys):
     run = read_run(simulated / "run.csv")
     counts = 32768 + (run.outputs - 1500) * (4096 / 174)
-    np.savetxt(tmp_path / "rec.txt", np.column_stack([run.t, counts]), fmt="%.3f")
+    np.savetxt(tmp_path / "rec.txt", np.column_stack([run.t, counts])[::4], fmt="%.3f")  # 25 Hz: every position
     out = tmp_path / "run.csv"
     assert main(["import", str(tmp_path / "rec.txt"), "--columns", "t_s,wx,wy,wz", "--unit", "counts",
                  "-o", str(out)]) == 0
