@@ -14,6 +14,7 @@ from .api import (
     SettingsError,
     StandFactory,
 )
+from .settings import SettingsSchema
 
 DEVICE_KINDS: tuple[DeviceKindName, ...] = get_args(DeviceKindName)  # in the order the app lists them
 
@@ -23,22 +24,31 @@ class DeviceKind:
     """One device a plugin offers: how to build it and which settings it takes.
 
     `factory(settings, context)` returns a Stand, an AccelerometerModule or a LevelInput;
-    `settings` holds the defaults, which the app's forms and profiles override.
+    `schema` types its settings, whose defaults the app's forms and profiles override.
     """
 
     kind: DeviceKindName
     name: str
     factory: StandFactory | ModuleFactory | LevelFactory
     description: str = ""
-    settings: Settings = field(default_factory=dict)
+    schema: SettingsSchema = field(default_factory=lambda: SettingsSchema(()))
     plugin: str = ""
 
+    @property
+    def settings(self) -> Settings:
+        """The defaults, by name."""
+        return self.schema.defaults()
+
+    def resolve(self, overrides: dict[str, Any]) -> Settings:
+        """The settings the device gets: defaults and checked overrides; a SettingsError names
+        the device, the setting and what it takes."""
+        try:
+            return self.schema.resolve(overrides)
+        except SettingsError as exc:
+            raise SettingsError(f"{self.kind} '{self.name}': {exc}") from None
+
     def create(self, context: DeviceContext, **overrides: Any) -> Device:
-        unknown = set(overrides) - set(self.settings)
-        if unknown:
-            raise SettingsError(f"{self.kind} '{self.name}' has no setting(s) {', '.join(sorted(unknown))}; "
-                                f"it takes {', '.join(sorted(self.settings)) or 'none'}")
-        return self.factory({**self.settings, **overrides}, context)
+        return self.factory(self.resolve(overrides), context)
 
 
 class DeviceRegistry:
@@ -49,23 +59,24 @@ class DeviceRegistry:
         self.current_plugin = ""
 
     def _add(self, kind: DeviceKindName, name: str, factory: StandFactory | ModuleFactory | LevelFactory,
-             description: str, settings: Settings | None) -> None:
+             description: str, settings: SettingsSchema | Settings | None) -> None:
         key = (kind, name)
         if key in self._kinds:
             raise ValueError(f"{kind} '{name}' is registered twice (by {self._kinds[key].plugin} "
                              f"and {self.current_plugin})")
-        self._kinds[key] = DeviceKind(kind, name, factory, description, dict(settings or {}), self.current_plugin)
+        schema = settings if isinstance(settings, SettingsSchema) else SettingsSchema.from_defaults(settings or {})
+        self._kinds[key] = DeviceKind(kind, name, factory, description, schema, self.current_plugin)
 
     def add_stand(self, name: str, factory: StandFactory, *, description: str = "",
-                  settings: Settings | None = None) -> None:
+                  settings: SettingsSchema | Settings | None = None) -> None:
         self._add("stand", name, factory, description, settings)
 
     def add_module(self, name: str, factory: ModuleFactory, *, description: str = "",
-                   settings: Settings | None = None) -> None:
+                   settings: SettingsSchema | Settings | None = None) -> None:
         self._add("module", name, factory, description, settings)
 
     def add_level(self, name: str, factory: LevelFactory, *, description: str = "",
-                  settings: Settings | None = None) -> None:
+                  settings: SettingsSchema | Settings | None = None) -> None:
         self._add("level", name, factory, description, settings)
 
     def get(self, kind: DeviceKindName, name: str) -> DeviceKind:

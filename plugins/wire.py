@@ -26,10 +26,35 @@ import numpy as np
 import serial
 
 from .api import DeviceDisconnected, DeviceError, DeviceTimeout
+from .settings import Setting
 
 log = logging.getLogger(__name__)
 
 READ_TIMEOUT_S = 0.02  # one blocking read; bounds the reader thread's reaction time
+
+
+# The settings of a link, shared by the wire drivers' schemas.
+def url_setting() -> Setting:
+    return Setting("url", "", "serial port or pyserial URL (COM3, /dev/ttyUSB0, socket://HOST:PORT, rfc2217://...)",
+                   "serial-port")
+
+
+def baudrate_setting(default: int) -> Setting:
+    return Setting("baudrate", default, "line speed of a serial port (ignored by socket:// links)",
+                   unit="Bd", minimum=300, maximum=12_000_000)
+
+
+def timeout_setting(doc: str = "how long the device may stay silent before it counts as lost") -> Setting:
+    return Setting("timeout_s", 1.0, doc, unit="s", minimum=0.05, maximum=60.0)
+
+
+def can_bus_settings() -> tuple[Setting, ...]:
+    return (Setting("interface", "socketcan", "python-can interface (socketcan in a lab, virtual in tests)",
+                    "can-interface"),
+            Setting("channel", "can0", "the interface's channel (can0, PCAN_USBBUS1, a virtual channel name)",
+                    "can-channel"),
+            Setting("bitrate", 0, "bus bit rate; 0 keeps the interface's own", unit="bit/s", minimum=0,
+                    maximum=8_000_000))
 
 
 def open_serial_url(url: str, baudrate: int, device: str):

@@ -1,7 +1,6 @@
 """`triadcal record`: run a procedure on any plugin's devices and record it, without the GUI."""
 from __future__ import annotations
 
-import json
 import signal
 import threading
 from pathlib import Path
@@ -34,17 +33,25 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def parse_settings(pairs: list[str], option: str) -> dict:
-    settings = {}
+def setting_texts(pairs: list[str], option: str) -> dict[str, str]:
+    """KEY=VALUE pairs as typed; each device's schema parses the values."""
+    texts = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
         if not sep or not key.strip():
             raise CliError(f"{option} {pair!r}: expected KEY=VALUE")
-        try:
-            settings[key.strip()] = json.loads(text)
-        except json.JSONDecodeError:
-            settings[key.strip()] = text
-    return settings
+        texts[key.strip()] = text
+    return texts
+
+
+def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> dict:
+    """The texts parsed and checked by the device's schema; one line naming the setting and what it takes."""
+    from triadcal.plugins.api import SettingsError
+
+    try:
+        return device_kind.schema.parse(texts)
+    except SettingsError as exc:
+        raise CliError(f"{option}: {device_kind.kind} '{device_kind.name}': {exc}") from None
 
 
 def build_profile(name: str, dwell_s: float):
@@ -66,10 +73,10 @@ def run(args) -> int:
     if args.export:  # before the run: a result with nowhere to go is found out now, not after it
         check_run_output(args.export, inputs=[args.out / name for name in RECORDING_FILES], what="--export")
     plugins = load_plugins()
-    common = parse_settings(args.set, "--set")
+    common = setting_texts(args.set, "--set")
     chosen = {"stand": args.stand, "module": args.module, "level": args.level}
-    own_settings = {kind: parse_settings(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
-    choices, used = {}, set()
+    own_texts = {kind: setting_texts(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
+    choices, used, own_settings = {}, set(), {}
     for kind, name in chosen.items():
         if name is None:
             continue
@@ -77,9 +84,11 @@ def run(args) -> int:
             device_kind = plugins.registry.get(kind, name)
         except KeyError as exc:
             raise CliError(exc.args[0]) from None
-        shared = {k: v for k, v in common.items() if k in device_kind.settings}
+        shared = {k: v for k, v in common.items() if k in device_kind.schema}
         used |= set(shared)
-        choices[kind] = DeviceChoice(name, {**shared, **own_settings[kind]})
+        own_settings[kind] = parse_device_settings(device_kind, own_texts[kind], f"--{kind}-set")
+        choices[kind] = DeviceChoice(name, {**parse_device_settings(device_kind, shared, "--set"),
+                                            **own_settings[kind]})
     unused = sorted(set(common) - used)
     if unused:
         raise CliError(f"--set {', '.join(unused)}: no chosen device has such a setting")

@@ -4,10 +4,14 @@ from __future__ import annotations
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, DeviceInfo, LevelInput
+from triadcal.plugins.settings import Setting, SettingsSchema
 
-from .form import level_check
+from .form import MAX_READING_ARCMIN, level_check
 
-SETTINGS = {"value_arcmin": 0.0, "sigma_arcmin": 0.5}
+SETTINGS = SettingsSchema.of(
+    Setting("value_arcmin", 0.0, "the reading dpsi - dlambda2 at lambda1 = 90 deg, lambda2 = 0", unit="arcmin",
+            minimum=-MAX_READING_ARCMIN, maximum=MAX_READING_ARCMIN),
+    Setting("sigma_arcmin", 0.5, "its 1-sigma", unit="arcmin", minimum=0.001, maximum=MAX_READING_ARCMIN))
 
 
 class ManualLevel(LevelInput):

@@ -8,31 +8,27 @@ import numpy as np
 
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.plugins.api import DeviceContext, DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
-from triadcal.plugins.wire import open_serial_url, write_port
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import baudrate_setting, open_serial_url, timeout_setting, url_setting, write_port
 
 from . import protocol as p
 
 NAME = "level-serial"
-SETTINGS = {
-    "url": "",  # a device path or any pyserial URL (socket://127.0.0.1:PORT, loop://...)
-    "baudrate": 9600,
-    "axis": "y",  # the inclinometer axis that lies along the platter's y2 axis
-    "sign": 1.0,  # +1 or -1: how the inclinometer is mounted
-    "zero_arcmin": 0.0,  # the inclinometer's own zero offset
-    "samples": 10,  # readings averaged
-    "sigma_arcmin": 0.5,  # the instrument's accuracy (1-sigma)
-    "timeout_s": 1.0,
-}
+SETTINGS = SettingsSchema.of(
+    url_setting(), baudrate_setting(9600),
+    Setting("axis", "y", "the inclinometer axis that lies along the platter's y2 axis", choices=p.AXES),
+    Setting("sign", 1.0, "how the inclinometer is mounted: +1, or -1 when turned round", choices=(1.0, -1.0)),
+    Setting("zero_arcmin", 0.0, "the inclinometer's own zero offset", unit="arcmin", minimum=-600.0, maximum=600.0),
+    Setting("samples", 10, "readings averaged", minimum=1, maximum=10_000),
+    Setting("sigma_arcmin", 0.5, "the instrument's accuracy (1-sigma)", unit="arcmin", minimum=0.001, maximum=600.0),
+    timeout_setting("how long a reply may take"))
 
 
 class SerialLevel(LevelInput):
-    """Opens the link for each reading and closes it after: a level is read once per run."""
+    """Opens the link for each reading and closes it after: a level is read once per run.
+    `settings` are the schema's, checked (SETTINGS.resolve)."""
 
     def __init__(self, settings: dict, context: DeviceContext, open_port=open_serial_url):
-        if settings["axis"] not in p.AXES:
-            raise ValueError(f"{NAME}: setting 'axis' must be one of {p.AXES}, got {settings['axis']!r}")
-        if settings["sign"] not in (1, -1) or int(settings["samples"]) < 1 or not settings["sigma_arcmin"] > 0:
-            raise ValueError(f"{NAME}: 'sign' must be +1 or -1, 'samples' at least 1 and 'sigma_arcmin' positive")
         self.settings = dict(settings)
         self.info = DeviceInfo("level", "level_serial", model="serial inclinometer")
         self._open_port = open_port

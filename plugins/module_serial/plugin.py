@@ -2,10 +2,16 @@
 from __future__ import annotations
 
 from triadcal.plugins import hookimpl
-from triadcal.plugins.wire import device_time_sync
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import baudrate_setting, device_time_sync, timeout_setting, url_setting
 
-# sample_rate_hz 0 keeps the module's own rate.
-SETTINGS = {"url": "", "baudrate": 921600, "sample_rate_hz": 0.0, "timeout_s": 1.0, "max_corrupt_frames": 0}
+SETTINGS = SettingsSchema.of(
+    url_setting(), baudrate_setting(921600),
+    Setting("sample_rate_hz", 0.0, "sample rate to ask the module for; 0 keeps the module's own",
+            unit="Hz", minimum=0.0, maximum=10_000.0),
+    timeout_setting(),
+    Setting("max_corrupt_frames", 0, "frames with a bad CRC tolerated before the stream ends",
+            minimum=0, maximum=1_000_000))
 
 
 def create(settings: dict, context):

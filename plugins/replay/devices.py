@@ -31,9 +31,13 @@ from triadcal.plugins.api import (
     StandStatus,
 )
 from triadcal.plugins.pacing import Pacer
+from triadcal.plugins.settings import Setting, SettingsSchema
 
 PLUGIN = "replay"
-SETTINGS = {"path": "", "chunk_s": 0.1}
+SETTINGS = SettingsSchema.of(
+    Setting("path", "", "the run file to play (run.csv, with its run.json beside it)", "file"),
+    Setting("chunk_s", 0.1, "instant mode: simulated seconds each read brings", unit="s", minimum=0.001,
+            maximum=60.0))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.runfile import LevelCheck
-from triadcal.estimator.simulate import SimulationConfig, VirtualRig, preset, with_overrides
+from triadcal.estimator.simulate import PRESETS, SimulationConfig, VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import Trajectory
 from triadcal.plugins.api import (
     AccelerometerModule,
@@ -31,6 +31,7 @@ from triadcal.plugins.api import (
     StandStatus,
 )
 from triadcal.plugins.pacing import Pacer
+from triadcal.plugins.settings import Setting, SettingsSchema
 
 from .kinematics import StandTimeline
 
@@ -38,34 +39,45 @@ PLUGIN = "sim"
 SHARED_KEY = "sim.session"
 
 # Settings that define the virtual rig; the stand, module and level must agree on them.
-RIG_SETTINGS = {
-    "preset": "table4-exp1",  # a name of estimator.simulate.PRESETS
-    "seed": 0,  # None: draw from the context's generator (a new rig each session)
-    "config": None,  # a SimulationConfig instead of the preset (its trajectory is ignored)
-    "sample_rate_hz": None,  # None: the preset's
-    "noise_mg": None,
-    "angle_noise_arcsec": None,
-    "angle_quantum_arcsec": None,
-    "angle_delay_s": None,
-    "level_sigma_arcsec": None,
-    "stand_arcmin": None,  # [dpsi, dtheta, dlambda1, dlambda2]
-    "chunk_s": 0.25,  # instant mode: clock step per read (the data per poll)
-}
-STAND_SETTINGS = {
-    **RIG_SETTINGS,
-    "angle_rate_hz": 100.0,  # telemetry rate of the angle sensors
-    "peak_rate_deg_s": 100.0,
-    "peak_acc_deg_s2": 200.0,
-    "lambda1_range_deg": None,  # None: unlimited rotation
-    "lambda2_range_deg": None,
-    "fault_at_s": None,  # a servo fault this long after a profile starts (for fault tests)
-}
-MODULE_SETTINGS = {
-    **RIG_SETTINGS,
-    "drop_probability": 0.0,  # chance that a sample is lost on the link (sequence gaps)
-    "disconnect_at_s": None,  # the link drops this long after start() (for fault tests)
-}
-LEVEL_SETTINGS = dict(RIG_SETTINGS)
+# None keeps the preset's value.
+RIG_SETTINGS = SettingsSchema.of(
+    Setting("preset", "table4-exp1", "the simulated experiment (estimator.simulate presets)", choices=tuple(PRESETS)),
+    Setting("seed", 0, "seed of the truth and the noise; none draws a new rig each session", minimum=0,
+            optional=True),
+    Setting("config", None, "a SimulationConfig instead of the preset (the virtual lab's; its trajectory is ignored)",
+            "object"),
+    Setting("sample_rate_hz", None, "the module's sample rate; none: the preset's", "float", unit="Hz",
+            minimum=1.0, maximum=100_000.0, optional=True),
+    Setting("noise_mg", None, "white noise of each accelerometer; none: the preset's", "float", unit="mg",
+            minimum=0.0, maximum=1000.0, optional=True),
+    Setting("angle_noise_arcsec", None, "noise of the angle sensors; none: the preset's", "float", unit="arcsec",
+            minimum=0.0, maximum=3600.0, optional=True),
+    Setting("angle_quantum_arcsec", None, "resolution of the angle sensors; none: the preset's", "float",
+            unit="arcsec", minimum=0.0, maximum=3600.0, optional=True),
+    Setting("angle_delay_s", None, "delay of the angle readings; none: the preset's", "float", unit="s",
+            minimum=-1.0, maximum=1.0, optional=True),
+    Setting("level_sigma_arcsec", None, "1-sigma of the level reading; none: the preset's", "float", unit="arcsec",
+            minimum=0.0, maximum=36_000.0, optional=True),
+    Setting("stand_arcmin", None, "the stand's errors dpsi, dtheta, dlambda1, dlambda2; none: the preset's",
+            "floats", unit="arcmin", minimum=-600.0, maximum=600.0, length=4, optional=True),
+    Setting("chunk_s", 0.25, "instant mode: simulated seconds each read brings", unit="s", minimum=0.001,
+            maximum=60.0))
+STAND_SETTINGS = RIG_SETTINGS.with_settings(
+    Setting("angle_rate_hz", 100.0, "telemetry rate of the angle sensors", unit="Hz", minimum=1.0, maximum=10_000.0),
+    Setting("peak_rate_deg_s", 100.0, "the stand's peak rate", unit="deg/s", minimum=1.0, maximum=3600.0),
+    Setting("peak_acc_deg_s2", 200.0, "the stand's peak acceleration", unit="deg/s2", minimum=1.0, maximum=36_000.0),
+    Setting("lambda1_range_deg", None, "lambda1's travel [low, high]; none: unlimited rotation", "floats",
+            unit="deg", length=2, optional=True),
+    Setting("lambda2_range_deg", None, "lambda2's travel [low, high]; none: unlimited rotation", "floats",
+            unit="deg", length=2, optional=True),
+    Setting("fault_at_s", None, "a servo fault this long after a profile starts (fault tests); none: never",
+            "float", unit="s", minimum=0.0, optional=True))
+MODULE_SETTINGS = RIG_SETTINGS.with_settings(
+    Setting("drop_probability", 0.0, "chance that a sample is lost on the link (sequence gaps)", minimum=0.0,
+            maximum=1.0),
+    Setting("disconnect_at_s", None, "the link drops this long after start() (fault tests); none: never", "float",
+            unit="s", minimum=0.0, optional=True))
+LEVEL_SETTINGS = RIG_SETTINGS
 
 
 def rig_config(settings: dict, rng: np.random.Generator) -> SimulationConfig:
@@ -85,7 +97,7 @@ class SimSession:
 
     def __init__(self, settings: dict, context: DeviceContext):
         self.pacer = Pacer(context, settings["chunk_s"], "simulated devices")
-        self.rig_settings = {k: settings[k] for k in RIG_SETTINGS}
+        self.rig_settings = {k: settings[k] for k in RIG_SETTINGS.names()}
         self.context = context
         # Separate streams for the truth, the rig's noise and the link's losses, so that
         # changing one setting does not reshuffle the others. The truth's stream is the one
@@ -108,10 +120,10 @@ class SimSession:
         if session is None:
             session = context.shared[SHARED_KEY] = cls(settings, context)
         else:
-            mine = {k: settings[k] for k in RIG_SETTINGS}
+            mine = {k: settings[k] for k in RIG_SETTINGS.names()}
             theirs = session.rig_settings
             # A SimulationConfig holds arrays: the same object or a different rig.
-            differ = sorted(k for k in RIG_SETTINGS if mine[k] is not theirs[k]
+            differ = sorted(k for k in RIG_SETTINGS.names() if mine[k] is not theirs[k]
                             and (k == "config" or mine[k] != theirs[k]))
             if differ:
                 raise ValueError("the simulated devices share one rig, but their settings differ in "

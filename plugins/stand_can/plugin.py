@@ -5,10 +5,14 @@ the interface's own."""
 from __future__ import annotations
 
 from triadcal.plugins import hookimpl
-from triadcal.plugins.wire import device_time_sync
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import can_bus_settings, device_time_sync, timeout_setting
 
-SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node": 0x10, "telemetry_hz": 100,
-            "timeout_s": 1.0}
+SETTINGS = SettingsSchema.of(
+    *can_bus_settings(),
+    Setting("node", 0x10, "the stand controller's node id", minimum=1, maximum=127),
+    Setting("telemetry_hz", 100, "rate of the angle telemetry frames", unit="Hz", minimum=1, maximum=1000),
+    timeout_setting())
 
 
 def create(settings: dict, context):

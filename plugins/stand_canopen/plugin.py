@@ -5,9 +5,18 @@ interface's own. An empty EDS is the generic CiA 402 drive's that triadcal ships
 from __future__ import annotations
 
 from triadcal.plugins import hookimpl
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import can_bus_settings, timeout_setting
 
-SETTINGS = {"interface": "socketcan", "channel": "can0", "bitrate": 0, "node_lambda1": 0x21, "node_lambda2": 0x22,
-            "eds_lambda1": "", "eds_lambda2": "", "sync_hz": 100.0, "timeout_s": 1.0}
+SETTINGS = SettingsSchema.of(
+    *can_bus_settings(),
+    Setting("node_lambda1", 0x21, "node id of the lambda1 (outer axis) drive", minimum=1, maximum=127),
+    Setting("node_lambda2", 0x22, "node id of the lambda2 (inner axis) drive", minimum=1, maximum=127),
+    Setting("eds_lambda1", "", "EDS file of the lambda1 drive; empty: the generic CiA 402 drive's", "file"),
+    Setting("eds_lambda2", "", "EDS file of the lambda2 drive; empty: the generic CiA 402 drive's", "file"),
+    Setting("sync_hz", 100.0, "SYNC rate, and so the rate of the position readings", unit="Hz",
+            minimum=1.0, maximum=1000.0),
+    timeout_setting("how long a drive's heartbeat or reply may be missing before it counts as lost"))
 
 
 def create(settings: dict, context):
@@ -19,12 +28,9 @@ def create(settings: dict, context):
         return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None,
                         device="stand-canopen")
 
-    sync_hz = float(settings["sync_hz"])
-    if not 1.0 <= sync_hz <= 1000.0:
-        raise ValueError(f"sync_hz must be 1..1000 Hz, got {sync_hz:g}")
     return CanopenStand(bus, nodes=(int(settings["node_lambda1"]), int(settings["node_lambda2"])),
                         eds=(eds_path(settings["eds_lambda1"]), eds_path(settings["eds_lambda2"])),
-                        sync_hz=sync_hz, timeout_s=float(settings["timeout_s"]), clock=context.clock)
+                        sync_hz=float(settings["sync_hz"]), timeout_s=float(settings["timeout_s"]), clock=context.clock)
 
 
 @hookimpl

@@ -2,9 +2,15 @@
 from __future__ import annotations
 
 from triadcal.plugins import hookimpl
-from triadcal.plugins.wire import device_time_sync
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import baudrate_setting, device_time_sync, timeout_setting, url_setting
 
-SETTINGS = {"url": "", "baudrate": 115200, "telemetry_hz": 100.0, "timeout_s": 1.0, "max_corrupt_lines": 0}
+SETTINGS = SettingsSchema.of(
+    url_setting(), baudrate_setting(115200),
+    Setting("telemetry_hz", 100.0, "rate of the stand's angle telemetry", unit="Hz", minimum=1.0, maximum=1000.0),
+    timeout_setting(),
+    Setting("max_corrupt_lines", 0, "corrupt telemetry lines tolerated before the stream ends",
+            minimum=0, maximum=1_000_000))
 
 
 def create(settings: dict, context):

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from triadcal.estimator.model import ARCMIN, DEG, StandErrors
-from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError
+from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError, SettingsError
 from triadcal.plugins.level_serial import protocol as p
 from triadcal.plugins.level_serial.driver import SETTINGS, SerialLevel
 from triadcal.plugins.level_serial.emulator import InclinometerEmulator
@@ -40,7 +40,7 @@ class MemoryPort:
 
 
 def level(port, **overrides):
-    return SerialLevel({**SETTINGS, "url": "memory", **overrides}, DeviceContext(), open_port=lambda *a: port)
+    return SerialLevel(SETTINGS.resolve({"url": "memory", **overrides}), DeviceContext(), open_port=lambda *a: port)
 
 
 def test_reading_is_the_truths_dpsi_minus_dlambda2_within_its_sigma():
@@ -68,8 +68,8 @@ def test_device_errors_and_silence_are_clear():
         level(MemoryPort(emulator)).read_level()
     with pytest.raises(DeviceTimeout, match="level-serial: no reply to ID within 0.05 s"):
         level(MemoryPort(emulator, silent=True), timeout_s=0.05).read_level()
-    with pytest.raises(ValueError, match="'axis' must be one of"):
-        level(MemoryPort(emulator), axis="z")
+    with pytest.raises(SettingsError, match="setting 'axis' = 'z': not allowed; it takes one of x, y"):
+        SETTINGS.resolve({"axis": "z"})
 
 
 def test_over_a_real_tcp_byte_stream():
@@ -85,7 +85,7 @@ def test_over_a_real_tcp_byte_stream():
     thread = threading.Thread(target=serve, daemon=True)
     thread.start()
     url = f"socket://127.0.0.1:{server.getsockname()[1]}"
-    device = SerialLevel({**SETTINGS, "url": url, "samples": 3}, DeviceContext(), open_port=open_serial_url)
+    device = SerialLevel(SETTINGS.resolve({"url": url, "samples": 3}), DeviceContext(), open_port=open_serial_url)
     assert device.read_level().delta_psi_minus_delta_lambda2_arcmin == pytest.approx(-15.0)
     thread.join(timeout=5)
     server.close()

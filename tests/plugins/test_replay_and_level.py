@@ -8,7 +8,7 @@ from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.runfile import LevelCheck, RunData, RunFileError, write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock, StandState
+from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock, SettingsError, StandState
 from triadcal.plugins.level_manual import plugin as level_plugin
 from triadcal.plugins.level_manual.form import parse_level_entry, prompt_level
 from triadcal.plugins.manager import load_plugins
@@ -83,7 +83,8 @@ def test_replay_needs_a_stand_run(registry, tmp_path, run_file):
 def test_manual_level_device_returns_the_entered_reading(registry):
     level = registry.get("level", "manual").create(DeviceContext(), value_arcmin=-1.5, sigma_arcmin=0.25)
     assert level.read_level() == LevelCheck(-1.5, 0.25)
-    with pytest.raises(ValueError, match=r"1-sigma \(arcmin\): must be a positive number, got 0"):
+    with pytest.raises(SettingsError, match=r"level 'manual': setting 'sigma_arcmin' = 0.0: below 0.001; "
+                                            r"it takes a number 0.001..600 arcmin"):
         registry.get("level", "manual").create(DeviceContext(), sigma_arcmin=0.0)
 
 

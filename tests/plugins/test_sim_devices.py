@@ -15,8 +15,8 @@ from triadcal.plugins.sim.kinematics import smooth_move
 
 def devices(instant=True, stand=None, module=None, **rig):
     context = DeviceContext(clock=ManualClock(), instant=instant)
-    s = SimStand({**STAND_SETTINGS, **rig, **(stand or {})}, context)
-    m = SimModule({**MODULE_SETTINGS, **rig, **(module or {})}, context)
+    s = SimStand({**STAND_SETTINGS.defaults(), **rig, **(stand or {})}, context)
+    m = SimModule({**MODULE_SETTINGS.defaults(), **rig, **(module or {})}, context)
     s.open(), m.open(), m.start()
     return context, s, m
 
@@ -115,14 +115,14 @@ def test_real_time_pace_returns_only_samples_whose_time_has_passed():
 
 def test_instant_mode_needs_a_manual_clock():
     with pytest.raises(ValueError, match="ManualClock"):
-        SimStand(STAND_SETTINGS, DeviceContext(clock=MonotonicClock(), instant=True))
+        SimStand(STAND_SETTINGS.defaults(), DeviceContext(clock=MonotonicClock(), instant=True))
 
 
 def test_stand_and_module_must_share_one_rig():
     context = DeviceContext(clock=ManualClock(), instant=True)
-    SimStand({**STAND_SETTINGS, "seed": 1}, context)
+    SimStand({**STAND_SETTINGS.defaults(), "seed": 1}, context)
     with pytest.raises(ValueError, match="settings differ in seed"):
-        SimModule({**MODULE_SETTINGS, "seed": 2}, context)
+        SimModule({**MODULE_SETTINGS.defaults(), "seed": 2}, context)
 
 
 def test_lost_samples_are_counted_in_the_blocks():
@@ -138,7 +138,7 @@ def test_same_seed_same_data_and_level_reading_from_the_truth():
     runs = []
     for _ in range(2):
         context, stand, module = devices(level_sigma_arcsec=0.001, stand_arcmin=[3.0, -2.0, 1.0, 5.0])
-        level = SimLevel(LEVEL_SETTINGS | {"level_sigma_arcsec": 0.001, "stand_arcmin": [3.0, -2.0, 1.0, 5.0]},
+        level = SimLevel(LEVEL_SETTINGS.resolve({"level_sigma_arcsec": 0.001, "stand_arcmin": [3.0, -2.0, 1.0, 5.0]}),
                          context)
         runs.append((module.read_outputs().outputs, level.read_level()))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
@@ -148,7 +148,7 @@ def test_same_seed_same_data_and_level_reading_from_the_truth():
 def test_no_seed_draws_from_the_contexts_generator():
     def first_outputs(seed):
         context = DeviceContext(clock=ManualClock(), rng=np.random.default_rng(seed), instant=True)
-        module = SimModule({**MODULE_SETTINGS, "seed": None, "preset": "random-dynamic"}, context)
+        module = SimModule({**MODULE_SETTINGS.defaults(), "seed": None, "preset": "random-dynamic"}, context)
         module.open(), module.start()
         return module.session.config.truth.triad.K, module.read_outputs().outputs
 

@@ -30,7 +30,11 @@ def test_record_a_static_plan_instantly_and_calibrate_the_export(tmp_path, capsy
     (["--stand", "nope"], "no stand named 'nope'; available: "),
     (["--set", "colour=red"], "--set colour: no chosen device has such a setting"),
     (["--stand-set", "angle_rate_hz"], "--stand-set 'angle_rate_hz': expected KEY=VALUE"),
-    (["--instant", "--module-set", "drop_probability=2", "--stand-set", "peak_rate_deg_s=10"], None),
+    (["--module-set", "drop_probability=2"],
+     "--module-set: module 'sim': setting 'drop_probability' = 2.0: above 1; it takes a number 0..1"),
+    (["--stand-set", "preset=table9"], "--stand-set: stand 'sim': setting 'preset' = 'table9': not allowed; "
+                                       "it takes one of table4-exp1, "),
+    (["--instant", "--module-set", "drop_probability=0.5", "--stand-set", "peak_rate_deg_s=10"], None),
 ])
 def test_bad_input_is_one_clear_line(tmp_path, capsys, args, message):
     code = main(["record", "--out", str(tmp_path / "rec"), *args])

@@ -37,17 +37,17 @@ class Session:
                             clock=clock, can_bus=lambda: open_bus("virtual", can_channel))
         context = DeviceContext(clock=clock)
         module_url = self.served.addresses["module-serial"]
-        self.module = module_serial.create({**module_serial.SETTINGS, "url": module_url, "timeout_s": TIMEOUT_S},
+        self.module = module_serial.create(module_serial.SETTINGS.resolve({"url": module_url, "timeout_s": TIMEOUT_S}),
                                            context)
         if stand_kind == "stand-canopen":  # 10 SYNCs a second: 200 a real second at TIME_SCALE
-            self.stand = stand_canopen.create({**stand_canopen.SETTINGS, "interface": "virtual", "channel": can_channel,
-                                               "timeout_s": TIMEOUT_S, "sync_hz": 10.0}, context)
+            self.stand = stand_canopen.create(stand_canopen.SETTINGS.resolve(
+                {"interface": "virtual", "channel": can_channel, "timeout_s": TIMEOUT_S, "sync_hz": 10.0}), context)
         elif stand_kind == "stand-can":
-            self.stand = stand_can.create({**stand_can.SETTINGS, "interface": "virtual", "channel": can_channel,
-                                           "timeout_s": TIMEOUT_S}, context)
+            self.stand = stand_can.create(stand_can.SETTINGS.resolve({"interface": "virtual", "channel": can_channel,
+                                           "timeout_s": TIMEOUT_S}), context)
         else:
-            self.stand = stand_serial.create({**stand_serial.SETTINGS, "url": self.served.addresses[stand_kind],
-                                              "timeout_s": TIMEOUT_S}, context)
+            self.stand = stand_serial.create(stand_serial.SETTINGS.resolve({"url": self.served.addresses[stand_kind],
+                                              "timeout_s": TIMEOUT_S}), context)
         self.stand.open()
         self.module.open()
         self.stand_emulator = self.served.emulators[stand_kind]

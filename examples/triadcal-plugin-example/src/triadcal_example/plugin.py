@@ -8,13 +8,19 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from triadcal.plugins import hookimpl
+from triadcal.plugins.settings import Setting, SettingsSchema
 
 if TYPE_CHECKING:
     from triadcal.plugins.api import AccelerometerModule, DeviceContext, Settings
     from triadcal.plugins.registry import DeviceRegistry
 
-# The defaults are the schema: the app's forms and profiles override them by name.
-SETTINGS: Settings = {"url": "", "baudrate": 115200, "timeout_s": 1.0}
+# The schema: each setting's type, unit, range and one-line doc. The registry checks the app's
+# forms, profiles and `--module-set` against it; the factory gets the checked values.
+SETTINGS = SettingsSchema.of(
+    Setting("url", "", "serial port or pyserial URL (COM3, /dev/ttyUSB0, socket://HOST:PORT)", "serial-port"),
+    Setting("baudrate", 115200, "line speed", unit="Bd", minimum=300, maximum=4_000_000),
+    Setting("timeout_s", 1.0, "how long the module may stay silent before it counts as lost", unit="s",
+            minimum=0.05, maximum=60.0))
 
 
 def create(settings: Settings, context: DeviceContext) -> AccelerometerModule:
