@@ -5,7 +5,7 @@ import pytest
 
 from triadcal.estimator.simulate import preset, with_overrides
 from triadcal.plugins.testing import harness
-from triadcal.plugins.testing.links import can_bus, can_channel  # noqa: F401 - fixtures
+from triadcal.plugins.testing.links import can_bus, can_channel, pty_link, tcp_link  # noqa: F401 - fixtures
 
 
 @pytest.fixture

@@ -1,0 +1,1 @@
+"""The configurable stream module: a board that prints lines or sends fixed binary frames."""
