@@ -21,6 +21,7 @@ def register(sub) -> None:
     p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")
     p.add_argument("--profile", default="dynamic", choices=PROFILES)
     p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--move-s", type=float, default=6.0, help="time of each move between static positions (default 6)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting for every chosen device that has it (value as JSON, else text), "
                         "e.g. --set preset=static-12; repeatable")
@@ -54,10 +55,10 @@ def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> di
         raise CliError(f"{option}: {device_kind.kind} '{device_kind.name}': {exc}") from None
 
 
-def build_profile(name: str, dwell_s: float):
+def build_profile(name: str, dwell_s: float, move_s: float):
     if name == "dynamic":
         return HarmonicLaw()
-    return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s)
+    return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s, move_s=move_s)
 
 
 def run(args) -> int:
@@ -99,10 +100,11 @@ def run(args) -> int:
         devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant)
     except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
-    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "instant": args.instant,
+    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "move_s": args.move_s,
+                "instant": args.instant,
                 "set": common, "device_settings": own_settings}
     recorder = Recorder(args.out, settings=settings, plugins=plugins.versions())
-    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s),
+    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s, args.move_s),
                              clock=devices.context.clock, recorder=recorder, level=devices.level)
     try:
         outcome = _run_until_done_or_interrupted(runner)
