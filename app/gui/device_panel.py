@@ -1,7 +1,5 @@
-"""The device panel: plugin choice per device kind, connection settings, status, live readouts."""
+"""The device panel: plugin choice per device kind, its settings as a typed form, status, live readouts."""
 from __future__ import annotations
-
-import json
 
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (
@@ -10,17 +8,17 @@ from PySide6.QtWidgets import (
     QGridLayout,
     QGroupBox,
     QHBoxLayout,
-    QHeaderView,
     QLabel,
     QPushButton,
-    QTableWidget,
-    QTableWidgetItem,
+    QScrollArea,
     QVBoxLayout,
     QWidget,
 )
 
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.plugins.registry import DEVICE_KINDS, DeviceRegistry
+
+from .settings_form import SettingsForm
 
 
 class DevicePanel(QWidget):
@@ -44,12 +42,13 @@ class DevicePanel(QWidget):
         self.kind_shown = QComboBox()
         self.kind_shown.addItems(DEVICE_KINDS)
         self.kind_shown.currentTextChanged.connect(self._show_settings)
-        self.settings = QTableWidget(0, 2)
-        self.settings.setHorizontalHeaderLabels(("setting", "value (JSON)"))
-        self.settings.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeToContents)
-        self.settings.horizontalHeader().setSectionResizeMode(1, QHeaderView.Stretch)
-        self.settings.verticalHeader().setVisible(False)
-        self.settings.itemChanged.connect(self._on_setting_edited)
+        self.settings = SettingsForm()
+        self.settings.edited.connect(self._on_setting_edited)
+        self.settings.refused.connect(lambda _name, reason: self.status.setText(f"{self.kind_shown.currentText()} "
+                                                                                f"{reason}"))
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(self.settings)
         self.connect_button = QPushButton("Connect")
         self.connect_button.clicked.connect(self.connect_requested)
         self.disconnect_button = QPushButton("Disconnect")
@@ -67,7 +66,7 @@ class DevicePanel(QWidget):
         settings_box = QGroupBox("Connection settings")
         settings_layout = QVBoxLayout(settings_box)
         settings_layout.addWidget(self.kind_shown)
-        settings_layout.addWidget(self.settings)
+        settings_layout.addWidget(scroll)
         buttons = QHBoxLayout()
         buttons.addWidget(self.connect_button)
         buttons.addWidget(self.disconnect_button)
@@ -104,30 +103,13 @@ class DevicePanel(QWidget):
         if kind not in self.combos:
             return
         self.kind_shown.setCurrentText(kind)
-        defaults = self.registry.get(kind, self.combos[kind].currentText()).settings
-        self.settings.blockSignals(True)
-        self.settings.setRowCount(0)
-        for key, default in defaults.items():
-            if key == "config":  # a SimulationConfig object: set by the virtual lab, not typed in
-                continue
-            row = self.settings.rowCount()
-            self.settings.insertRow(row)
-            name = QTableWidgetItem(key)
-            name.setFlags(name.flags() & ~name.flags().ItemIsEditable)
-            self.settings.setItem(row, 0, name)
-            self.settings.setItem(row, 1, QTableWidgetItem(json.dumps(self._settings[kind].get(key, default))))
-        self.settings.blockSignals(False)
+        schema = self.registry.get(kind, self.combos[kind].currentText()).schema
+        self.settings.show_schema(schema, self._settings[kind])
 
-    def _on_setting_edited(self, item: QTableWidgetItem) -> None:
-        if item.column() != 1:
-            return
+    def _on_setting_edited(self, key: str, value) -> None:
         kind = self.kind_shown.currentText()
-        key = self.settings.item(item.row(), 0).text()
-        try:
-            self._settings[kind][key] = json.loads(item.text())
-            self.status.setText(f"{kind} setting {key} = {item.text()}")
-        except json.JSONDecodeError:
-            self.status.setText(f"{kind} setting {key}: not valid JSON: {item.text()!r} (strings need quotes)")
+        self._settings[kind][key] = value
+        self.status.setText(f"{kind} setting {key} = {value!r}")
 
     def set_connected(self, connected: bool, text: str | None = None) -> None:
         self.connect_button.setEnabled(not connected)

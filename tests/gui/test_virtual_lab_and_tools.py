@@ -40,9 +40,7 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     assert "fixture offset" in window.results.lever_arm.text()
     # The device panel shows what the lab connected: its scenario, not the profile's.
     window.device_panel.kind_shown.setCurrentText("module")
-    shown = {window.device_panel.settings.item(r, 0).text(): window.device_panel.settings.item(r, 1).text()
-             for r in range(window.device_panel.settings.rowCount())}
-    assert shown["preset"] == '"table4-exp2"'
+    assert window.device_panel.settings.values()["preset"] == "table4-exp2"
     assert "connected: stand: sim" in window.device_panel.status.text()
 
 
