@@ -13,6 +13,7 @@ counts what does not decode as garbage and resynchronises.
 from __future__ import annotations
 
 import binascii
+import math
 import re
 import struct
 from dataclasses import dataclass
@@ -182,7 +183,7 @@ def parse_line(fmt: StreamFormat, line: bytes) -> Sample:
             value = float(part)
         except (TypeError, ValueError):
             raise ProtocolError(f"line {shown!r}: {name} {part!r} is not a number") from None
-        if value != value or value in (float("inf"), float("-inf")):
+        if not math.isfinite(value):
             raise ProtocolError(f"line {shown!r}: {name} is not finite")
         values[name] = value
     return _sample(fmt, values)
@@ -291,6 +292,6 @@ class FrameDecoder:
         for i in self._packed:
             unpacked[i] = _unpack_packed(unpacked[i], fmt.packed_bits)
         values = {name: float(v) for name, v in zip(fmt.fields, unpacked) if name != SKIP}
-        if any(v != v or v in (float("inf"), float("-inf")) for v in values.values()):
+        if not all(math.isfinite(v) for v in values.values()):
             return None  # a float field with a NaN: noise on the line
         return _sample(fmt, values)

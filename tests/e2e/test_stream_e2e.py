@@ -29,8 +29,15 @@ class CsvServer:
         self._thread.start()
 
     def _serve(self) -> None:
-        self._server.settimeout(10.0)
-        client, _ = self._server.accept()
+        self._server.settimeout(0.2)  # to look at the stop flag while nobody connects
+        while not self._stop.is_set():
+            try:
+                client, _ = self._server.accept()
+                break
+            except TimeoutError:
+                continue
+        else:
+            return
         start, k = time.monotonic(), 0
         with client:
             while not self._stop.wait(0.005):  # pacing the stream, not a test waiting
@@ -57,6 +64,7 @@ def test_record_a_board_printing_csv_over_a_socket(tmp_path, capsys):
                      "--dwell-s", "0.3", "--move-s", "0.2",
                      "--module", "stream", "--module-set", f"url=socket://127.0.0.1:{server.port}",
                      "--module-set", "format=csv", "--module-set", f"sample_rate_hz={RATE_HZ}",
+                     "--module-set", "timeout_s=5",
                      "--out", str(tmp_path / "rec")])
     finally:
         server.close()

@@ -67,3 +67,13 @@ def test_every_built_in_device_documents_each_setting_with_a_type():
     for kind in registry.all():
         undocumented = [s.name for s in kind.schema if not s.doc]
         assert not undocumented, f"{kind.kind} '{kind.name}': no doc for {', '.join(undocumented)}"
+
+
+def test_every_shipped_profiles_settings_are_taken_by_its_devices():
+    from triadcal.app.session.profile import PROFILE_DIR, load_profile
+
+    registry = load_plugins(disabled=()).registry
+    for path in sorted(PROFILE_DIR.glob("*.json")):
+        for kind, choice in load_profile(str(path)).devices.items():
+            checked = registry.get(kind, choice.device).resolve(choice.settings)  # a SettingsError names a bad one
+            assert {name: checked[name] for name in choice.settings} == choice.settings, (path.name, kind)

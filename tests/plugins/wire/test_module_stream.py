@@ -27,7 +27,7 @@ from triadcal.resources import resource_dir
 
 TIME_SCALE = 5.0  # simulated seconds per second
 RATE_HZ = 200.0  # the rig's (make_config's)
-TIMEOUT_S = 0.5
+TIMEOUT_S = 2.0  # real seconds of silence before the driver gives up: generous on a loaded machine
 CSV = {"format": "csv", "fields": "t,wx,wy,wz", "time_unit": "s", "unit": "mV", "sample_rate_hz": RATE_HZ}
 
 
@@ -139,11 +139,11 @@ def test_start_and_stop_commands_reach_the_board(rig_config, tcp_link):
 
 # --- faults of a run: the serial stand and the stream board on one rig ---
 
-FAULT_TIME_SCALE = 20.0
+FAULT_TIME_SCALE = 10.0  # the 30 s profile lasts 3 s of real time
 PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
                       ramp_s=4.0)
 FAULT_AT_S = 2.0
-FAULT_TIMEOUT_S = 0.3
+FAULT_TIMEOUT_S = 1.0  # real seconds: a silent stream is found 10 s of run time after it fell silent
 
 
 @pytest.fixture
@@ -195,7 +195,7 @@ def run_with_fault(rig_config, tmp_path):
 
 def test_a_stream_that_stops_stops_the_stand_and_keeps_the_recording(run_with_fault):
     outcome, _ = run_with_fault(lambda board: setattr(board, "mute", True))
-    assert outcome.message.startswith("stream: nothing received for 0.3 s (the device stopped answering)")
+    assert outcome.message.startswith("stream: nothing received for 1 s (the device stopped answering)")
 
 
 def test_garbage_beyond_the_tolerance_stops_the_stand_and_keeps_the_recording(run_with_fault):
