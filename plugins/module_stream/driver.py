@@ -172,7 +172,8 @@ class StreamModule(AccelerometerModule):
             else:
                 index = self._seq.index if sample.seq is not None else self._received - 1
                 t_device = index / self.sample_rate_hz
-        self._samples.append(self._time.to_host(t_device), sample.raw, lost)
+            # Under the lock: once stop() has returned, no sample taken before it can still land.
+            self._samples.append(self._time.to_host(t_device), sample.raw, lost)
 
     def garbage_seen(self, error: ProtocolError) -> None:
         self.garbage_frames += 1
