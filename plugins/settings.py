@@ -111,6 +111,8 @@ class Setting:
             if not isinstance(value, bool):
                 raise self._refuse(value)
             checked = value
+        elif self.kind == "can-channel" and isinstance(value, int) and not isinstance(value, bool):
+            checked = value  # Kvaser and others number their channels
         else:
             if not isinstance(value, str):
                 raise self._refuse(value)

@@ -18,6 +18,8 @@ def test_values_are_checked_and_given_their_type():
     assert SCHEMA.resolve({"rate_hz": 200, "node": 5.0, "errors": (1, 2)}) == \
         {"rate_hz": 200.0, "node": 5, "axis": "y", "errors": [1.0, 2.0], "fast": False}
     assert isinstance(SCHEMA.resolve({"rate_hz": 200})["rate_hz"], float)
+    channel = Setting("channel", "can0", "the CAN interface's channel", "can-channel")
+    assert channel.check(0) == 0 and channel.check("PCAN_USBBUS1") == "PCAN_USBBUS1"
 
 
 @pytest.mark.parametrize("overrides,message", [
