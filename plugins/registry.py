@@ -48,7 +48,11 @@ class DeviceKind:
             raise SettingsError(f"{self.kind} '{self.name}': {exc}") from None
 
     def create(self, context: DeviceContext, **overrides: Any) -> Device:
-        return self.factory(self.resolve(overrides), context)
+        settings = self.resolve(overrides)
+        try:
+            return self.factory(settings, context)
+        except SettingsError as exc:  # settings that do not fit together, found by the factory
+            raise SettingsError(f"{self.kind} '{self.name}': {exc}") from None
 
 
 class DeviceRegistry:

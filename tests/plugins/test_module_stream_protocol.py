@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from triadcal.plugins.api import ProtocolError, SettingsError
+from triadcal.plugins.module_stream import plugin as stream_plugin
 from triadcal.plugins.module_stream import protocol as p
 from triadcal.plugins.module_stream.plugin import SETTINGS
 from triadcal.resources import resource_dir
@@ -98,6 +99,15 @@ def test_settings_that_do_not_describe_a_stream_are_one_line(overrides, message)
     with pytest.raises(SettingsError) as raised:
         stream_format(**overrides)
     assert message in str(raised.value) and "\n" not in str(raised.value)
+
+
+def test_the_registry_names_the_device_whose_settings_do_not_fit():
+    from triadcal.plugins.api import DeviceContext
+    from triadcal.plugins.manager import load_plugins
+
+    kind = load_plugins(discover=False, extra={"module_stream": stream_plugin}).registry.get("module", "stream")
+    with pytest.raises(SettingsError, match=r"^module 'stream': setting 'fields': no wy, wz; "):
+        kind.create(DeviceContext(), url="socket://127.0.0.1:9", fields="t,wx")
 
 
 @settings(max_examples=100, deadline=None)
