@@ -1,7 +1,6 @@
 """`triadcal record`: run a procedure on any plugin's devices and record it, without the GUI."""
 from __future__ import annotations
 
-import json
 import signal
 import threading
 from pathlib import Path
@@ -22,6 +21,7 @@ def register(sub) -> None:
     p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")
     p.add_argument("--profile", default="dynamic", choices=PROFILES)
     p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--move-s", type=float, default=6.0, help="time of each move between static positions (default 6)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting for every chosen device that has it (value as JSON, else text), "
                         "e.g. --set preset=static-12; repeatable")
@@ -34,23 +34,31 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def parse_settings(pairs: list[str], option: str) -> dict:
-    settings = {}
+def setting_texts(pairs: list[str], option: str) -> dict[str, str]:
+    """KEY=VALUE pairs as typed; each device's schema parses the values."""
+    texts = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
         if not sep or not key.strip():
             raise CliError(f"{option} {pair!r}: expected KEY=VALUE")
-        try:
-            settings[key.strip()] = json.loads(text)
-        except json.JSONDecodeError:
-            settings[key.strip()] = text
-    return settings
+        texts[key.strip()] = text
+    return texts
 
 
-def build_profile(name: str, dwell_s: float):
+def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> dict:
+    """The texts parsed and checked by the device's schema; one line naming the setting and what it takes."""
+    from triadcal.plugins.api import SettingsError
+
+    try:
+        return device_kind.schema.parse(texts)
+    except SettingsError as exc:
+        raise CliError(f"{option}: {device_kind.kind} '{device_kind.name}': {exc}") from None
+
+
+def build_profile(name: str, dwell_s: float, move_s: float):
     if name == "dynamic":
         return HarmonicLaw()
-    return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s)
+    return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s, move_s=move_s)
 
 
 def run(args) -> int:
@@ -66,10 +74,10 @@ def run(args) -> int:
     if args.export:  # before the run: a result with nowhere to go is found out now, not after it
         check_run_output(args.export, inputs=[args.out / name for name in RECORDING_FILES], what="--export")
     plugins = load_plugins()
-    common = parse_settings(args.set, "--set")
+    common = setting_texts(args.set, "--set")
     chosen = {"stand": args.stand, "module": args.module, "level": args.level}
-    own_settings = {kind: parse_settings(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
-    choices, used = {}, set()
+    own_texts = {kind: setting_texts(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
+    choices, used, own_settings = {}, set(), {}
     for kind, name in chosen.items():
         if name is None:
             continue
@@ -77,9 +85,11 @@ def run(args) -> int:
             device_kind = plugins.registry.get(kind, name)
         except KeyError as exc:
             raise CliError(exc.args[0]) from None
-        shared = {k: v for k, v in common.items() if k in device_kind.settings}
+        shared = {k: v for k, v in common.items() if k in device_kind.schema}
         used |= set(shared)
-        choices[kind] = DeviceChoice(name, {**shared, **own_settings[kind]})
+        own_settings[kind] = parse_device_settings(device_kind, own_texts[kind], f"--{kind}-set")
+        choices[kind] = DeviceChoice(name, {**parse_device_settings(device_kind, shared, "--set"),
+                                            **own_settings[kind]})
     unused = sorted(set(common) - used)
     if unused:
         raise CliError(f"--set {', '.join(unused)}: no chosen device has such a setting")
@@ -90,10 +100,11 @@ def run(args) -> int:
         devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant)
     except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
-    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "instant": args.instant,
+    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "move_s": args.move_s,
+                "instant": args.instant,
                 "set": common, "device_settings": own_settings}
     recorder = Recorder(args.out, meta=module_meta(devices.module), settings=settings, plugins=plugins.versions())
-    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s),
+    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s, args.move_s),
                              clock=devices.context.clock, recorder=recorder, level=devices.level)
     try:
         outcome = _run_until_done_or_interrupted(runner)

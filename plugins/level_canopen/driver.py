@@ -41,11 +41,6 @@ class CanopenLevel(LevelInput):
                  axis: str = "lateral", sign: float = 1.0, zero_arcmin: float = 0.0, settle_s: float = 2.0,
                  rate_hz: float = 50.0, sigma_arcmin: float = 0.5, timeout_s: float = 1.0,
                  name: str = "level-canopen"):
-        if axis not in p.AXES:
-            raise ValueError(f"{name}: setting 'axis' must be one of {', '.join(p.AXES)}, got {axis!r}")
-        if sign not in (1, -1) or not settle_s > 0 or not 1 <= rate_hz <= 1000 or not sigma_arcmin > 0:
-            raise ValueError(f"{name}: 'sign' must be +1 or -1, 'settle_s' and 'sigma_arcmin' positive and "
-                             f"'rate_hz' 1..1000")
         self._bus_factory, self.name = bus_factory, name
         self.node, self.eds = check_node(node), eds_path(eds, EDS)  # empty: the generic one
         self.axis, self.sign, self.zero_arcmin = axis, float(sign), float(zero_arcmin)

@@ -2,14 +2,24 @@
 from __future__ import annotations
 
 from triadcal.plugins import hookimpl
+from triadcal.plugins.settings import Setting, SettingsSchema
+from triadcal.plugins.wire import baudrate_setting, timeout_setting
 
-SETTINGS = {"url": "",  # a serial port, udpin:HOST:PORT (the vehicle sends there), udpout:HOST:PORT or tcp:HOST:PORT
-            "baudrate": 115200,
-            "message": "auto",  # auto (HIGHRES_IMU, else SCALED_IMU, else RAW_IMU) or one of them
-            "rate_hz": 200.0,  # requested with MAV_CMD_SET_MESSAGE_INTERVAL
-            "raw_per_g": 4096.0,  # RAW_IMU's nominal scale (the vehicle's sensor's counts per g)
-            "timeout_s": 1.0,
-            "max_bad_messages": 10}  # garbage or CRC errors tolerated before the stream ends
+from .protocol import IMU_MESSAGES
+
+SETTINGS = SettingsSchema.of(
+    Setting("url", "", "a serial port, udpin:HOST:PORT (the vehicle sends there), udpout:HOST:PORT or "
+            "tcp:HOST:PORT", "serial-port"),
+    baudrate_setting(115200),
+    Setting("message", "auto", "the IMU message: auto (HIGHRES_IMU, else SCALED_IMU, else RAW_IMU) or one of them",
+            choices=("auto", *IMU_MESSAGES)),
+    Setting("rate_hz", 200.0, "the rate requested with MAV_CMD_SET_MESSAGE_INTERVAL", unit="Hz", minimum=1.0,
+            maximum=10_000.0),
+    Setting("raw_per_g", 4096.0, "RAW_IMU's nominal scale (the vehicle's sensor's counts per g)", unit="counts/g",
+            minimum=1.0, maximum=1e7),
+    timeout_setting(),
+    Setting("max_bad_messages", 10, "garbage or CRC errors tolerated before the stream ends", minimum=0,
+            maximum=1_000_000))
 
 
 def create(settings: dict, context):

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from triadcal.estimator.model import ARCMIN
-from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError
+from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError, SettingsError
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.level_canopen import plugin
@@ -53,8 +53,8 @@ def inclinometer(rig_config, can_channel):
     with serve(["level-canopen"], config, np.random.default_rng(5), clock=SimClock(TIME_SCALE),
                can_bus=lambda: open_bus("virtual", can_channel)) as served:
         def create(**settings):
-            return plugin.create({**plugin.SETTINGS, "interface": "virtual", "channel": can_channel,
-                                  "timeout_s": 1.0, **settings}, DeviceContext())
+            return plugin.create(plugin.SETTINGS.resolve({"interface": "virtual", "channel": can_channel,
+                                                          "timeout_s": 1.0, **settings}), DeviceContext())
         yield served.emulators["level-canopen"], create, config.truth.stand
 
 
@@ -112,5 +112,5 @@ def test_no_inclinometer_on_the_bus_and_bad_settings_are_one_line(inclinometer):
     _, create, _ = inclinometer
     with pytest.raises(DeviceTimeout, match=r"level-canopen: the inclinometer \(node 49\) does not answer by SDO"):
         create(node=49).read_level()
-    with pytest.raises(ValueError, match="setting 'axis' must be one of long, lateral, got 'z'"):
+    with pytest.raises(SettingsError, match="setting 'axis' = 'z': not allowed; it takes one of long, lateral"):
         create(axis="z")
