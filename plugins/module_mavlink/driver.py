@@ -72,11 +72,6 @@ class MavlinkModule(AccelerometerModule):
     def __init__(self, url: str, *, baudrate: int = 115200, message: str = "auto", rate_hz: float = 200.0,
                  raw_per_g: float = 4096.0, timeout_s: float = 1.0, max_bad_messages: int = 10,
                  time_sync: DeviceTimeSync | None = None, open_port=open_mavlink_port, name: str = "mavlink"):
-        if message != "auto" and message not in p.IMU_MESSAGES:
-            raise ValueError(f"{name}: setting 'message' must be auto or one of {', '.join(p.IMU_MESSAGES)}, "
-                             f"got {message!r}")
-        if not rate_hz > 0 or not raw_per_g > 0:
-            raise ValueError(f"{name}: 'rate_hz' and 'raw_per_g' must be positive")
         self.url, self.name, self.timeout_s = url, name, float(timeout_s)
         self.wanted, self.rate_hz, self.raw_per_g = message, float(rate_hz), float(raw_per_g)
         self.max_bad_messages = int(max_bad_messages)

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError
+from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError, SettingsError
 from triadcal.plugins.emulation.links import UdpLink
 from triadcal.plugins.emulation.rig import EmulatedRig, EmulatorHost, SimClock
 from triadcal.plugins.module_mavlink import plugin
@@ -67,7 +67,7 @@ class Vehicle:
         self.rig = rig
 
     def module(self, **settings):
-        return plugin.create({**plugin.SETTINGS, "url": self.emulator.link.url, "timeout_s": 1.0, **settings},
+        return plugin.create(plugin.SETTINGS.resolve({"url": self.emulator.link.url, "timeout_s": 1.0, **settings}),
                              DeviceContext(clock=self.clock))
 
 
@@ -124,7 +124,8 @@ def test_a_vehicle_without_the_wanted_message_is_one_line(vehicle):
     with pytest.raises(DeviceError, match=r"^mavlink: the vehicle sends no IMU message it was asked for "
                                           r"\(HIGHRES_IMU MAV_RESULT_UNSUPPORTED\)$"):
         module.open()
-    with pytest.raises(ValueError, match="setting 'message' must be auto or one of HIGHRES_IMU, SCALED_IMU, RAW_IMU"):
+    with pytest.raises(SettingsError, match="setting 'message' = 'IMU': not allowed; it takes one of auto, "
+                                            "HIGHRES_IMU, SCALED_IMU, RAW_IMU"):
         v.module(message="IMU")
 
 
@@ -200,7 +201,8 @@ def test_triadcal_record_records_a_vehicle_that_sends_to_its_udpin_port(rig_conf
     from triadcal.estimator.runfile import read_run
     from triadcal.estimator.trajectory import HarmonicLaw
 
-    monkeypatch.setattr(record, "build_profile", lambda name, dwell_s: HarmonicLaw(still_s=0.5, oscillation_s=0.5))
+    short_law = HarmonicLaw(still_s=0.5, oscillation_s=0.5)
+    monkeypatch.setattr(record, "build_profile", lambda name, dwell_s, move_s: short_law)
     port = free_udp_port()
     rig = EmulatedRig(rig_config(), np.random.default_rng(4), clock=SimClock(1.0))
     emulator = ModuleMavlinkEmulator(rig, UdpLink(target=("127.0.0.1", port)))
