@@ -17,6 +17,12 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from .model import DEG
 from .runfile import RunData
+from .trajectory import STATIC_PLAN_KEY
+
+DEFAULT_MIN_DWELL_S = 5.0
+DEFAULT_SETTLE_S = 1.0
+FREE_HAND_MIN_DWELL_S = 0.5   # hand-held six-side data: still periods of 0.5 to 3 s (imu_tk finds them too)
+MAX_TRIM_FRACTION = 0.2
 
 
 class CalibrationInputError(ValueError):
@@ -107,7 +113,8 @@ class MovingVariance:
         self.norm[self.half:len(w) - self.half] = np.linalg.norm(var, axis=1)
 
     def dwells(self, threshold_multiplier: float, min_samples: int = 100, trim_samples: int = 0) -> list[Dwell]:
-        """Runs of still samples, each shortened by trim_samples at both ends, of min_samples or more.
+        """Runs of still samples, each shortened by trim_samples (at most a fifth of the run) at both
+        ends, of min_samples or more. The fifth keeps the short still periods of free-hand data.
 
         The variance of a window stays under the threshold for the first and last half second
         or so of a smooth move; trimming keeps that creep out of the dwell means (imu_tk does
@@ -117,29 +124,56 @@ class MovingVariance:
             raise CalibrationInputError("the outputs do not vary at all in the initial still period; "
                                         "cannot set a threshold")
         still = self.norm < threshold_multiplier * self.base
-        runs = [(a + trim_samples, b - trim_samples) for a, b in _runs(still)]
+        trims = [min(trim_samples, int(MAX_TRIM_FRACTION * (b - a))) for a, b in _runs(still)]
+        runs = [(a + trim, b - trim) for (a, b), trim in zip(_runs(still), trims)]
         return [_dwell(self.t, a, b) for a, b in runs if b - a >= max(2, min_samples)]
 
 
-def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 0.01, min_dwell_s: float = 5.0,
-                settle_s: float = 1.0, init_still_s: float = 30.0, window_samples: int = 101,
-                threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
-    """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal")."""
+def plan_dwell_s(run: RunData) -> float | None:
+    """The dwell of the static plan the run followed, where its sidecar says (key `static_plan`)."""
+    plan = run.meta.extra.get(STATIC_PLAN_KEY)
+    dwell = plan.get("dwell_s") if isinstance(plan, dict) else None
+    if isinstance(dwell, bool) or not isinstance(dwell, (int, float)) or not dwell > 0:
+        return None
+    return float(dwell)
+
+
+def angle_detection_defaults(run: RunData) -> tuple[float, float]:
+    """(min_dwell_s, settle_s) for the angle detector: 5 s and 1 s, shortened to half and a quarter
+    of the plan's dwell when the sidecar names a shorter one, so a 5 s plan's dwells are found."""
+    dwell = plan_dwell_s(run)
+    if dwell is None:
+        return DEFAULT_MIN_DWELL_S, DEFAULT_SETTLE_S
+    return min(DEFAULT_MIN_DWELL_S, dwell / 2), min(DEFAULT_SETTLE_S, dwell / 4)
+
+
+def find_dwells(run: RunData, *, detector: str = "auto", tolerance_deg: float = 0.01,
+                min_dwell_s: float | None = None, settle_s: float | None = None, init_still_s: float = 30.0,
+                window_samples: int = 101, threshold_multiplier: float = 6.0, trim_s: float = 1.0) -> list[Dwell]:
+    """Dwells from the angle readings where present ("auto"/"angles"), else from the outputs ("signal").
+    min_dwell_s and settle_s default to angle_detection_defaults(run) with angle readings, to
+    FREE_HAND_MIN_DWELL_S from the signal (free-hand data holds still for 0.5 to 3 s)."""
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
     if detector == "angles" and run.angles_rad is None:
         raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
     if run.angles_rad is not None and detector != "signal":
-        return dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
+        plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
+        return dwells_from_angles(run.t, run.angles_rad, tolerance_deg,
+                                  plan_min_dwell_s if min_dwell_s is None else min_dwell_s,
+                                  plan_settle_s if settle_s is None else settle_s)
     rate = run.sample_rate_hz
     mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
+    min_dwell_s = FREE_HAND_MIN_DWELL_S if min_dwell_s is None else min_dwell_s
     return mv.dwells(threshold_multiplier, int(round(min_dwell_s * rate)), int(round(trim_s * rate)))
 
 
 def require_positions(dwells: list[Dwell], needed: int, method: str) -> None:
     if len(dwells) < needed:
+        shorter = "--min-dwell-s and --settle-s" if method == "static" else "--min-dwell-s and --trim-s"
         raise CalibrationInputError(f"found {len(dwells)} dwell position(s); the {method} method needs at "
-                                    f"least {needed}")
+                                    f"least {needed} (dwells shorter than the detection's minimum are dropped: "
+                                    f"see {shorter})")
 
 
 def dwell_records(dwells: list[Dwell]) -> list[dict[str, Any]]:
