@@ -31,6 +31,13 @@ MISFIT_FLOOR_G = 1e-3  # a dwell mean may miss the fit by this much: 2' of angle
 MISFIT_WARNED, MISFIT_REFUSED = 5.0, 50.0  # a dwell's misfit over what noise and the floor explain
 
 
+def implausible(norm_g: np.ndarray) -> np.ndarray:
+    """Which samples' |f| (g, with the nominal scale and zero) a triad in gravity would not read."""
+    lo, hi = PLAUSIBLE_G
+    off: np.ndarray = (norm_g < lo) | (norm_g > hi)
+    return off
+
+
 def check_run(run: RunData, first_row: int = 2) -> list[str]:
     """Warnings for a usable run; raises CalibrationInputError for a run no method should fit.
 
@@ -47,8 +54,7 @@ def check_run(run: RunData, first_row: int = 2) -> list[str]:
             f"{f[row, axis]:.3g} g with the nominal scale ({K[axis]:g} {unit}/g, zero {W0[axis]:g} {unit}); "
             "not a reading of this triad")
     norm = np.linalg.norm(f, axis=1)
-    lo, hi = PLAUSIBLE_G
-    off = (norm < lo) | (norm > hi)
+    off = implausible(norm)
     if not off.any():
         return []
     first = int(np.argmax(off))

@@ -17,6 +17,7 @@ from triadcal.app.history.drift import (
     plot_format,
 )
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
+from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.atomic import check_writable
@@ -59,6 +60,18 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _require_existing_sqlite(db: str | None) -> None:
+    """A --db file that does not exist is a typo unless --add is to store into it: reading never creates one."""
+    if db is None:
+        return   # the per-user default: made on first use
+    try:
+        target = parse_target(db)
+    except HistoryError as exc:
+        raise CliError(str(exc)) from None
+    if target.path is not None and not target.path.exists():
+        raise CliError(f"--db {target.path}: no such history database (a new one is made only by --add)")
+
+
 def run(args) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
@@ -66,6 +79,8 @@ def run(args) -> int:
         check_writable(args.plot, what="--plot")
         if plot_format(args.plot) is None:
             raise CliError(f"--plot {args.plot}: not an image file name; use {', '.join(PLOT_FORMATS)}")
+    if not args.add:
+        _require_existing_sqlite(args.db)
     try:
         if args.copy_to:
             return _copy(args)
