@@ -15,6 +15,7 @@ from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
 RESULT_FORMAT = "accel-triad-result/1"
 METHODS = ("static", "scalar", "dynamic", "truth")
 STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
+TIMING_KEYS = ("offset_ms", "drift_ppm")   # the two clocks of METHOD.md section 9
 
 Number = float | None
 
@@ -33,6 +34,7 @@ class ParameterSet:
     nonlinearity_per_g: tuple[tuple[Number, ...], ...] | None = None
     stand: dict[str, Number] | None = None
     delta_R_mm: tuple[Number, Number, Number] | None = None
+    timing: dict[str, Number] | None = None
 
     def flat(self) -> dict[str, Number]:
         """Every scalar by a short name: K_x, W0_y, alpha_x, K_xy, delta_psi, dR_z, ..."""
@@ -53,6 +55,9 @@ class ParameterSet:
         if self.delta_R_mm is not None:
             for i, axis in enumerate(AXES):
                 out[f"dR_{axis}"] = self.delta_R_mm[i]
+        if self.timing is not None:
+            for key in TIMING_KEYS:
+                out[key] = self.timing.get(key)
         return out
 
     def to_json(self) -> dict:
@@ -63,6 +68,7 @@ class ParameterSet:
             "nonlinearity_per_g": None if self.nonlinearity_per_g is None else [list(r) for r in self.nonlinearity_per_g],
             "stand": None if self.stand is None else {k: self.stand.get(k) for k in STAND_KEYS},
             "delta_R_mm": None if self.delta_R_mm is None else list(self.delta_R_mm),
+            "timing": None if self.timing is None else {k: self.timing.get(k) for k in TIMING_KEYS},
         }
 
     @classmethod
@@ -88,6 +94,11 @@ class ParameterSet:
             if not isinstance(stand, dict):
                 raise ResultFileError(f"{where}: key 'stand' must be an object or null")
             stand = {k: _number(stand.get(k), f"{where}: key 'stand.{k}'") for k in STAND_KEYS}
+        timing = doc.get("timing")   # absent in results written before METHOD.md section 9
+        if timing is not None:
+            if not isinstance(timing, dict):
+                raise ResultFileError(f"{where}: key 'timing' must be an object or null")
+            timing = {k: _number(timing.get(k), f"{where}: key 'timing.{k}'") for k in TIMING_KEYS}
         return cls(
             K_mV_per_g=triple("K_mV_per_g"),
             W0_mV=triple("W0_mV"),
@@ -96,6 +107,7 @@ class ParameterSet:
             nonlinearity_per_g=nl,
             stand=stand,
             delta_R_mm=triple("delta_R_mm", optional=True),
+            timing=timing,
         )
 
 
@@ -152,7 +164,7 @@ class CalibrationResult:
         if sigma is not None and not isinstance(sigma, dict):
             raise ResultFileError(f"{where}: key 'sigma' must be an object or null")
         known = {"format", "method", "K_mV_per_g", "W0_mV", "misalignment_arcmin", "nonlinearity_per_g",
-                 "stand", "delta_R_mm", "sigma", "duration_s", "samples", "notes"}
+                 "stand", "delta_R_mm", "timing", "sigma", "duration_s", "samples", "notes"}
         duration = _number(doc.get("duration_s", 0.0), f"{where}: key 'duration_s'")
         samples = doc.get("samples", 0)
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
@@ -186,8 +198,9 @@ class CalibrationResult:
 
 
 def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = None,
-                             delta_R_m=None, with_nonlinearity: bool = True) -> ParameterSet:
-    """Report units from the model's SI/rad units."""
+                             delta_R_m=None, with_nonlinearity: bool = True,
+                             timing: tuple[float, float] | None = None) -> ParameterSet:
+    """Report units from the model's SI/rad units; `timing` is (offset_ms, drift_ppm)."""
     return ParameterSet(
         K_mV_per_g=tuple(float(k) for k in triad.K),
         W0_mV=tuple(float(w) for w in triad.W0),
@@ -199,6 +212,7 @@ def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = Non
             "delta_lambda2_arcmin": stand.dlambda2 / ARCMIN,
         },
         delta_R_mm=None if delta_R_m is None else tuple(float(x) * 1e3 for x in delta_R_m),
+        timing=None if timing is None else dict(zip(TIMING_KEYS, map(float, timing))),
     )
 
 
@@ -213,4 +227,6 @@ def unit_of(name: str, output_unit: str = "mV") -> str:
         return "1/g"
     if name.startswith("dR_"):
         return "mm"
+    if name in TIMING_KEYS:
+        return name.rsplit("_", 1)[1]
     return "arcmin"

@@ -25,8 +25,24 @@ class Imperfections:
     noise_mg: float = 15.0
     angle_noise_arcsec: float = 0.0
     angle_quantum_arcsec: float = 0.0
-    angle_delay_s: float = 0.0
+    # The two clocks (METHOD.md section 9): a row's angles were read offset_ms before the
+    # module's clock stamp, and that clock runs clock_drift_ppm fast.
+    angle_offset_ms: float = 0.0
+    clock_drift_ppm: float = 0.0
     level_sigma_arcsec: float = 30.0
+
+    @property
+    def timing(self) -> tuple[float, float]:
+        """(offset_ms, drift_ppm), the truth of a dynamic result's timing."""
+        return self.angle_offset_ms, self.clock_drift_ppm
+
+    def true_time_of_sample(self, t_s):
+        """When (true time) the module took the sample it stamped t_s."""
+        return np.asarray(t_s) * (1.0 - self.clock_drift_ppm * 1e-6)
+
+    def true_time_of_reading(self, t_s):
+        """When (true time) the stand read the angles a row stamped t_s holds."""
+        return np.asarray(t_s) - self.angle_offset_ms * 1e-3
 
 
 @dataclass(frozen=True)
@@ -35,8 +51,11 @@ class Truth:
     stand: StandErrors = StandErrors()
     delta_R_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
-    def as_result(self, duration_s: float = 0.0, samples: int = 0) -> CalibrationResult:
-        return CalibrationResult("truth", parameter_set_from_model(self.triad, self.stand, self.delta_R_m),
+    def as_result(self, duration_s: float = 0.0, samples: int = 0,
+                  timing: tuple[float, float] | None = None) -> CalibrationResult:
+        """The truth as a result; `timing` (offset_ms, drift_ppm) for a run's two clocks."""
+        return CalibrationResult("truth", parameter_set_from_model(self.triad, self.stand, self.delta_R_m,
+                                                                   timing=timing),
                                  None, duration_s, samples)
 
 
@@ -69,11 +88,11 @@ class VirtualRig:
         self.rng = rng
 
     def angle_readings(self, t) -> np.ndarray:
-        """What the angle sensors report (rad, (n, 2)): delayed, offset, noisy, quantised."""
+        """What the angle sensors report in the rows stamped t (rad, (n, 2)): read offset_ms
+        earlier, offset by dlambda, noisy, quantised."""
         c, imp = self.config, self.config.imperfections
-        readings = c.trajectory.evaluate(np.asarray(t) - imp.angle_delay_s).angle.copy()
-        # The servo follows the readings, so the law is in readings and true = reading + dlambda;
-        # a delayed sensor shows an earlier true angle minus its offset.
+        readings = c.trajectory.evaluate(imp.true_time_of_reading(t)).angle.copy()
+        # The servo follows the readings, so the law is in readings and true = reading + dlambda.
         if imp.angle_noise_arcsec > 0:
             readings += self.rng.normal(0.0, imp.angle_noise_arcsec * ARCSEC, readings.shape)
         if imp.angle_quantum_arcsec > 0:
@@ -82,8 +101,9 @@ class VirtualRig:
         return readings
 
     def specific_force(self, t) -> np.ndarray:
+        """At the samples the module stamped t (taken at its clock's true time)."""
         c = self.config
-        motion = c.trajectory.evaluate(np.asarray(t))
+        motion = c.trajectory.evaluate(c.imperfections.true_time_of_sample(t))
         s = c.truth.stand
         l1 = motion.angle[:, 0] + s.dlambda1
         l2 = motion.angle[:, 1] + s.dlambda2
@@ -131,7 +151,8 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
                            "noise_mg": config.imperfections.noise_mg,
                            "sample_rate_hz": config.sample_rate_hz}}
     run = RunData(t, readings, outputs, rig.meta(level, extra))
-    return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples), config)
+    return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples, config.imperfections.timing),
+                        config)
 
 
 def random_triad(rng: np.random.Generator, K_nominal=DEFAULT_NOMINAL.K, W0_nominal=DEFAULT_NOMINAL.W0,

@@ -27,7 +27,9 @@ def register(sub) -> None:
     g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
     g.add_argument("--angle-noise-arcsec", type=float)
     g.add_argument("--angle-quantum-arcsec", type=float)
-    g.add_argument("--angle-delay-s", type=float, help="angle-sensor delay tau")
+    g.add_argument("--angle-offset-ms", type=float,
+                   help="the angles of a row were read this long before the module stamped it (METHOD.md 9)")
+    g.add_argument("--clock-drift-ppm", type=float, help="the module's clock runs this fast (METHOD.md 9)")
     g.add_argument("--level-sigma-arcsec", type=float, help="error of the level reading (default 30)")
     g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
     g.add_argument("--truth", type=Path, metavar="TRUTH.json",
@@ -48,7 +50,8 @@ def run(args) -> int:
     config = preset(args.preset, rng)
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
                "angle_noise_arcsec": args.angle_noise_arcsec, "angle_quantum_arcsec": args.angle_quantum_arcsec,
-               "angle_delay_s": args.angle_delay_s, "level_sigma_arcsec": args.level_sigma_arcsec}
+               "angle_offset_ms": args.angle_offset_ms, "clock_drift_ppm": args.clock_drift_ppm,
+               "level_sigma_arcsec": args.level_sigma_arcsec}
     changes = {k: v for k, v in changes.items() if v is not None}
     if args.truth:
         changes["truth"] = truth_from_result(CalibrationResult.load(args.truth))

@@ -145,11 +145,16 @@ def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) 
     return x.N @ centred_products(S0, T, X, x.dw0) @ x.N.T
 
 
+def projected_sum(S0: np.ndarray, T: np.ndarray, Q: np.ndarray, dw0: np.ndarray) -> np.ndarray:
+    """sum w_s C0_s Q (W_s - W0_hat) = T : Q - S0 Q dW0 from the sums about W0_nom."""
+    return np.einsum("ijk,jk->i", T, Q) - S0 @ (Q @ dw0)
+
+
 def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarray | None = None) -> np.ndarray:
     """u = T : Q - S0 Q dW0 = sum w_s C0_s B f_hat_s: the step's integrated specific force, g s.
 
     With the nonlinearity block (x.kij set, X given) less sum w_s C0_s P n(f_lin_s)."""
-    u = np.einsum("ijk,jk->i", T, x.Q) - S0 @ (x.Q @ x.dw0)
+    u = projected_sum(S0, T, x.Q, x.dw0)
     if x.kij is not None:
         u -= force_products(S0, T, X, x).reshape(3, 27) @ (x.P[:, :, None] * x.kij).reshape(27)
     return u
@@ -166,13 +171,18 @@ def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window
 
     Readings are interpolated linearly, so missing samples and any sample rate work.
     """
-    def interp(times, axis):
-        return np.interp(times, t, angles[:, axis])
+    return reading_motion(t, angles, at, half_window_s)[:2]
 
-    now = np.stack([interp(at, 0), interp(at, 1)], axis=-1)
-    rate = np.stack([(interp(at + half_window_s, k) - interp(at - half_window_s, k)) / (2 * half_window_s)
-                     for k in (0, 1)], axis=-1)
-    return now, rate
+
+def reading_motion(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window_s: float):
+    """reading_rates and the second differences of the same readings (rad/s^2), each (m, 2)."""
+    h = half_window_s
+
+    def interp(times):
+        return np.stack([np.interp(times, t, angles[:, k]) for k in (0, 1)], axis=-1)
+
+    before, now, after = interp(at - h), interp(at), interp(at + h)
+    return now, (after - before) / (2 * h), (after - 2 * now + before) / h**2
 
 
 def b2_velocity(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> np.ndarray:

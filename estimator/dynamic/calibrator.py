@@ -13,18 +13,20 @@ from pathlib import Path
 import numpy as np
 
 from ..budget import MethodicalBudget, methodical_budget
-from ..model import ARCMIN, ARCSEC, DEG
+from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
 from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
-from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
+from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_motion, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .layout import (
     I_DLAMBDA2,
     LEVEL_DEPENDENT,
     NOT_SEPARABLE_NOTE,
+    N_TIMING,
     SL_ANGLES,
+    TIMING_NAMES,
     parameter_names,
     parameter_set,
     prior_sigma,
@@ -32,6 +34,7 @@ from .layout import (
     report_scale,
 )
 from .noise import NoiseMeter
+from .timing import MAX_LAG_S, REFRESH_S, LagLine, b1_lag_rate, b2_lag_rate, timing_columns
 from .track import EstimateTrack, Regime
 
 
@@ -46,8 +49,10 @@ class DynamicOptions:
     velocity_floor_mps: float = 1e-5    # B1/B2 mismatch floor in z_V's noise
     refine: bool = True                 # result(): an open-loop pass over the recorded data at the live estimate
     min_samples_per_step: int = 5       # fewer filter steps at low sample rates
-    angle_delay_s: float = 0.0          # known angle-sensor delay, compensated (readings shifted by it)
-    assumed_delay_s: float = 1e-5       # uncompensated angle-sensor delay for the error budget (seed: 10 us)
+    estimate_timing: bool = True        # estimate the two clocks' offset and drift (METHOD.md 9)
+    angle_offset_ms: float = 0.0        # the offset's start value (with estimate_timing=False: the known one)
+    clock_drift_ppm: float = 0.0        # the drift's start value (likewise)
+    assumed_delay_s: float = 1e-5       # residual angle delay for the error budget without estimate_timing (seed: 10 us)
     prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
     nonlinearity: bool = False          # estimate the nine K_ij too (27 parameters; docs/dynamic.md)
 
@@ -64,30 +69,38 @@ class DynamicCalibrator:
     def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None):
         """The live filter (closed loop from the nominal values), or with `reference` (internal
         units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there."""
-        if not 0.0 <= options.angle_delay_s < options.rate_half_window_s:
-            raise ValueError(f"angle_delay_s must be between 0 and the rate window "
-                             f"({options.rate_half_window_s:g} s), got {options.angle_delay_s:g}")
+        if abs(options.angle_offset_ms) * 1e-3 >= MAX_LAG_S:
+            raise ValueError(f"angle_offset_ms must be within +-{MAX_LAG_S * 1e3:g} ms, got {options.angle_offset_ms:g}")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
         names = parameter_names(options.nonlinearity)
         if reference is not None and len(reference) != len(names):
             raise ValueError(f"reference has {len(reference)} parameters, the options ask for {len(names)}")
-        self.filter = ErrorStateFilter(np.zeros(len(names)) if reference is None else reference,
-                                       prior_sigma(options.nonlinearity) * options.prior_scale,
-                                       closed_loop=reference is None)
-        self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
+        start = np.concatenate([np.zeros(len(names) - N_TIMING),
+                                [options.angle_offset_ms * 1e-3, options.clock_drift_ppm * 1e-6]])
+        prior = prior_sigma(options.nonlinearity) * options.prior_scale
+        if not options.estimate_timing:
+            prior[-N_TIMING:] = 0.0       # held at the given values
+        self.filter = ErrorStateFilter(start if reference is None else reference, prior, closed_loop=reference is None)
+        self._fixed_projection = None if reference is None else Projection.at(self.filter.p[:-N_TIMING], self.nominal)
+        self._lag = LagLine(*self.filter.p[-N_TIMING:])
+        self.lag_clipped = False              # the lag line reached +-MAX_LAG_S
+        self._nis = [0.0, 0]                  # sum and count of the z_V innovations' NIS in regime II
         # The live filter keeps the raw data for the refinement pass of result().
         self._recorded: list | None = [] if (options.refine and reference is None) else None
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.separable = meta.level_check is not None
         self.track = EstimateTrack(names)
         # Internal to report units, and NaN over what the motion alone cannot separate.
-        self._report_offset = report_offset(self.nominal, len(names))
-        self._report_scale = report_scale(self.nominal, len(names))
+        self._report_offset = report_offset(self.nominal, names)
+        self._report_scale = report_scale(self.nominal, names)
+        self._sigma_scale = self._report_scale.copy()
         if not self.separable:
             hidden = [names.index(n) for n in LEVEL_DEPENDENT]
-            self._report_offset[hidden] = self._report_scale[hidden] = np.nan
+            self._report_offset[hidden] = self._report_scale[hidden] = self._sigma_scale[hidden] = np.nan
+        if not options.estimate_timing:
+            self._sigma_scale[-N_TIMING:] = np.nan   # given, not estimated: no sigma
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
         self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
@@ -155,7 +168,7 @@ class DynamicCalibrator:
         o = self.options
         if self._step_hz is None and not self._choose_step_rate():
             return np.empty(0, dtype=int)
-        latest = (self._t[-1] - o.rate_half_window_s) - self._step_time(0)
+        latest = (self._t[-1] - o.rate_half_window_s - MAX_LAG_S) - self._step_time(0)
         last_k = int(np.floor(latest * self._step_hz + 1e-9))
         if last_k < self._next_grid:
             return np.empty(0, dtype=int)
@@ -168,25 +181,27 @@ class DynamicCalibrator:
         return ends
 
     def _projection(self) -> Projection:
-        return self._fixed_projection or Projection.at(self.filter.p, self.nominal)
+        return self._fixed_projection or Projection.at(self.filter.p[:-N_TIMING], self.nominal)
 
     def _b2_inputs(self, ends: np.ndarray):
-        # A reading at t shows the angle of t - tau: the angle at t is the reading at t + tau.
-        at = self._t[ends] + self.options.angle_delay_s
-        now, rate = reading_rates(self._t, self._angles, at, self.options.rate_half_window_s)
+        """C0, the platter rate and its derivative at the step ends, from the readings along the lag line."""
+        at, clipped = self._lag.reading_times(self._t[ends])
+        self.lag_clipped |= clipped
+        now, rate, acc = reading_motion(self._t, self._angles, at, self.options.rate_half_window_s)
         w = platter_rate_of_readings(now, rate)
-        return base_rotation(now), w
+        w_dot = platter_acceleration(now[:, 1], rate[:, 0], rate[:, 1], acc[:, 0], acc[:, 1])
+        return base_rotation(now), w, w_dot
 
     def _angles_at_samples(self, start: int, stop: int) -> np.ndarray:
-        """The angles at the sample times start..stop-1, with the known delay compensated.
+        """The readings that belong to samples start..stop-1: at t + L_b(t), interpolated.
 
-        Steps use samples at least a rate window before the last one, so t + tau is always
-        inside the buffer: interpolation, never extrapolation, whatever the chunking."""
-        tau = self.options.angle_delay_s
-        if tau == 0.0:
+        Steps use samples at least a rate window and MAX_LAG_S before the last one, so the
+        times are inside the buffer: interpolation, never extrapolation, whatever the chunking."""
+        if self._lag.offset_s == 0.0 and self._lag.drift == 0.0:
             return self._angles[start:stop]
-        t = self._t[start:stop] + tau
-        return np.stack([np.interp(t, self._t, self._angles[:, k]) for k in (0, 1)], axis=-1)
+        at, clipped = self._lag.reading_times(self._t[start:stop])
+        self.lag_clipped |= clipped
+        return np.stack([np.interp(at, self._t, self._angles[:, k]) for k in (0, 1)], axis=-1)
 
     def _velocity_noise(self, angle_var: np.ndarray) -> np.ndarray:
         """Variance of each component of B2's velocity error, (m/s)^2, per step."""
@@ -203,10 +218,12 @@ class DynamicCalibrator:
         return np.mean(output_var / np.square(self.nominal.K), axis=1)
 
     def _start(self, end: int) -> None:
-        c0, w = self._b2_inputs(np.array([end]))
+        c0, w, w_dot = self._b2_inputs(np.array([end]))
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
-        v2, h2 = b2_linearised(c0[0], w[0], self._projection())
+        x = self._projection()
+        v2, h2 = b2_linearised(c0[0], w[0], x)
+        h2 = np.hstack([h2, timing_columns(b2_lag_rate(c0[0], w[0], w_dot[0], x), float(self._t[end]))])
         self.filter.start(h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
         level = self.meta.level_check
@@ -216,38 +233,82 @@ class DynamicCalibrator:
         self._anchor = end
         self._record(end, float(np.linalg.norm(w[0])))
 
+    # Steps per batch of data sums: bounds what a move of the lag line recomputes.
+    _BATCH_STEPS = 50
+
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
-        a, stop = self._anchor, ends[-1] + 1
-        sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a,
-                         quadratic=self.options.nonlinearity)
-        ends = ends[:-1]
-        c0, w = self._b2_inputs(ends)
-        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
-        q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * sums.dt2[:len(ends)]
+        steps = ends[:-1]
+        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, steps)
+        q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * self._dt2(steps)
         r_v = self._velocity_noise(ang_var)
-        rates = np.linalg.norm(w, axis=1)
-        f = self.filter
-        for j, end in enumerate(ends):
-            x = self._projection()
-            dv1, phi = b1_linearised(sums, j, x, self.nominal)
-            self._v1 += dv1
-            v2, h2 = b2_linearised(c0[j], w[j], x)
-            self._v1 -= f.step(phi, float(q_v[j]), self._v1 - v2, h2, float(r_v[j]))
-            self._record(int(end), float(rates[j]))
+        done = 0
+        while done < len(steps):
+            done = self._run_batch(ends, done, min(done + self._BATCH_STEPS, len(steps)), q_v, r_v)
         self._levels = (out_var[-1], float(ang_var[-1]))
-        self._anchor = int(ends[-1])
+        self._anchor = int(steps[-1])
+
+    def _dt2(self, steps: np.ndarray) -> np.ndarray:
+        """Sum of dt^2 over each step's intervals (the noise of B1's integral), s^2."""
+        a = self._anchor
+        return np.add.reduceat(np.diff(self._t[a:steps[-1] + 1]) ** 2, np.concatenate([[0], steps[:-1] - a]))
+
+    def _run_batch(self, ends: np.ndarray, first: int, stop: int, q_v: np.ndarray, r_v: np.ndarray) -> int:
+        """Steps first..stop-1 on data sums along the current lag line; returns the next step
+        to run (earlier than stop when the lag line moved to the estimate)."""
+        a = int(ends[first - 1]) if first else self._anchor
+        window = ends[first:stop + 1]                       # the steps and their look-ahead
+        sums = step_sums(self._t[a:window[-1] + 1], self._angles_at_samples(a, window[-1] + 1),
+                         self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
+        c0, w, w_dot = self._b2_inputs(np.concatenate([[a], window]))
+        w_mean = 0.5 * (w[:-1] + w[1:])                    # per step of the window
+        t = self._t
+        g = self.nominal.g_mps2
+        f = self.filter
+        for j in range(stop - first):
+            end, k = int(window[j]), first + j
+            x = self._projection()
+            offset, drift = f.p[-N_TIMING:]
+            t_mid = 0.5 * (t[a if j == 0 else window[j - 1]] + t[end])
+            dv1, phi = b1_linearised(sums, j, x, self.nominal)
+            own = b1_lag_rate(sums.S0[j], sums.T[j], x, w_mean[j], g)
+            scale = sums.duration[j] / sums.duration[j + 1]
+            ahead = b1_lag_rate(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, w_mean[j + 1], g)
+            stretch = (1.0 - drift) ** 2                     # the module's seconds (timing.py)
+            kinematic = dv1 + own * self._lag.parts_from(offset, drift, t_mid)
+            phi_t = timing_columns(ahead, t_mid)
+            phi_t[:, 1] -= 2.0 * (1.0 - drift) * kinematic
+            self._v1 += stretch * kinematic
+            v2, h2 = b2_linearised(c0[j + 1], w[j + 1], x)
+            lag_rate = b2_lag_rate(c0[j + 1], w[j + 1], w_dot[j + 1], x)
+            v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, float(t[end]))
+            h2 = np.hstack([h2, timing_columns(lag_rate, float(t[end]))])
+            self._v1 -= f.step(np.hstack([stretch * phi, phi_t]), float(q_v[k]), self._v1 - v2, h2, float(r_v[k]))
+            rate = float(np.linalg.norm(w[j + 1]))
+            self._count_innovation(rate)
+            self._record(end, rate)
+            if abs(self._lag.parts_from(*f.p[-N_TIMING:], float(t[end]))) > REFRESH_S:
+                self._lag = LagLine(*f.p[-N_TIMING:])
+                return k + 1
+        return stop
+
+    def _count_innovation(self, rate: float) -> None:
+        """NIS of the last z_V update (3 expected), in regime II, where the timing shows."""
+        if rate >= self.options.still_rate_deg_s * DEG:
+            y, si = self.filter.kf.y, self.filter.kf.SI
+            self._nis[0] += float((y.T @ si @ y)[0, 0])
+            self._nis[1] += 1
 
     def _record(self, end: int, rate: float) -> None:
         self._peak_rate = max(self._peak_rate, rate)
         regime = Regime.STILL if rate < self.options.still_rate_deg_s * DEG else Regime.OSCILLATION
         self.track.append(float(self._t[end]), regime, self._report_offset + self.filter.estimate * self._report_scale,
-                          self.filter.sigma * self._report_scale)
+                          self.filter.sigma * self._sigma_scale)
 
     def _trim(self) -> None:
         """Drop samples no future step needs: keep a rate window and the difference stencils."""
         a = self._anchor
-        keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s)) - 1
+        keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s - MAX_LAG_S)) - 1
         keep_from = max(0, min(keep_from, a - 3))
         if keep_from:
             self._t, self._angles, self._outputs = (x[keep_from:] for x in (self._t, self._angles, self._outputs))

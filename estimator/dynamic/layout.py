@@ -4,6 +4,8 @@ Internal units keep the state well scaled: angles in rad, lengths in m, biases a
 dW0 / K_nom in g, scale factors as dK / K_nom (a fraction). The order is the seed's
 eq. 5 without dV (which the filter keeps in front of these); the nine K_ij (1/g, the
 nonlinearity of METHOD.md section 3) follow only with DynamicOptions(nonlinearity=True).
+The two clocks' offset (s) and drift (a fraction; METHOD.md section 9) come last, after
+the model's parameters, so the blocks see the same vector with or without them.
 """
 from __future__ import annotations
 
@@ -21,6 +23,8 @@ N_PARAMS = len(PARAMETERS)
 I_DPSI, I_DTHETA, I_DLAMBDA2 = 0, 1, 2
 SL_DR, SL_W0, SL_K, SL_ANGLES = slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 18)
 SL_KIJ = slice(N_PARAMS, N_PARAMS + len(NONLINEARITY_NAMES))
+TIMING_NAMES = ("offset_ms", "drift_ppm")
+N_TIMING = len(TIMING_NAMES)
 # Without the level reading these three are not separable from the motion alone.
 LEVEL_DEPENDENT = ("delta_lambda2", "gamma_y", "gamma_z")
 NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable without the level reading "
@@ -36,24 +40,37 @@ NOT_SEPARABLE_NOTE = ("delta_lambda2, gamma_y and gamma_z are not separable with
 PRIOR_SIGMA = np.array([0.6 * np.pi / 180] * 3 + [9e-3] * 3 + [0.03] * 3 + [0.015] * 3 + [1.5 * np.pi / 180] * 6)
 # K_ij of MEMS accelerometers are a few 1e-3 /g at most (0.1-0.5 % of 1 g full scale): 1e-2 /g.
 PRIOR_SIGMA_KIJ = np.full(len(NONLINEARITY_NAMES), 1e-2)
+# The clocks: a USB link adds 1-16 ms, an MCU crystal is off by 20-100 ppm (METHOD.md 9).
+# 10 ms and 100 ppm put 20 ms and 200 ppm at 2 sigma, which the filter pulls in from zero
+# (docs/dynamic.md section 8); the prior bounds the lag the live filter tries early on.
+PRIOR_SIGMA_TIMING = np.array([10e-3, 100e-6])
+_EXTRA_SCALE = {**dict.fromkeys(NONLINEARITY_NAMES, 1.0), "offset_ms": 1e3, "drift_ppm": 1e6}
 
 
-def parameter_names(nonlinearity: bool) -> tuple[str, ...]:
+def model_names(nonlinearity: bool) -> tuple[str, ...]:
+    """The model's parameters, which the blocks take (without the timing)."""
     return PARAMETERS + NONLINEARITY_NAMES if nonlinearity else PARAMETERS
 
 
+def parameter_names(nonlinearity: bool) -> tuple[str, ...]:
+    """Everything the filter estimates: the model's parameters, then offset and drift."""
+    return model_names(nonlinearity) + TIMING_NAMES
+
+
 def prior_sigma(nonlinearity: bool) -> np.ndarray:
-    return np.concatenate([PRIOR_SIGMA, PRIOR_SIGMA_KIJ]) if nonlinearity else PRIOR_SIGMA
+    model = np.concatenate([PRIOR_SIGMA, PRIOR_SIGMA_KIJ]) if nonlinearity else PRIOR_SIGMA
+    return np.concatenate([model, PRIOR_SIGMA_TIMING])
 
 
-def report_scale(nominal: Nominal, n_params: int = N_PARAMS) -> np.ndarray:
-    """Report unit per internal unit of each parameter (arcmin, mm, output unit, output unit per g; K_ij in 1/g)."""
-    return np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, nominal.K, nominal.K, [1 / ARCMIN] * 6,
-                           np.ones(n_params - N_PARAMS)])
+def report_scale(nominal: Nominal, names: tuple[str, ...] = PARAMETERS) -> np.ndarray:
+    """Report unit per internal unit of each of `names` (arcmin, mm, output unit, output unit
+    per g; K_ij in 1/g; offset in ms, drift in ppm)."""
+    scale = np.concatenate([[1 / ARCMIN] * 3, [1e3] * 3, nominal.K, nominal.K, [1 / ARCMIN] * 6])
+    return np.concatenate([scale, [_EXTRA_SCALE[n] for n in names[N_PARAMS:]]])
 
 
-def report_offset(nominal: Nominal, n_params: int = N_PARAMS) -> np.ndarray:
-    return np.concatenate([np.zeros(6), nominal.W0, nominal.K, np.zeros(6), np.zeros(n_params - N_PARAMS)])
+def report_offset(nominal: Nominal, names: tuple[str, ...] = PARAMETERS) -> np.ndarray:
+    return np.concatenate([np.zeros(6), nominal.W0, nominal.K, np.zeros(6), np.zeros(len(names) - N_PARAMS)])
 
 
 def parameter_set(flat: Mapping[str, float | None]) -> ParameterSet:
@@ -66,4 +83,5 @@ def parameter_set(flat: Mapping[str, float | None]) -> ParameterSet:
         nonlinearity_per_g=nonlinearity,
         stand={f"{k}_arcmin": flat[k] for k in ("delta_psi", "delta_theta_c", "delta_lambda2")},
         delta_R_mm=tuple(flat[f"dR_{a}"] for a in AXES),
+        timing={n: flat[n] for n in TIMING_NAMES} if TIMING_NAMES[0] in flat else None,
     )

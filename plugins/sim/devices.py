@@ -46,7 +46,8 @@ RIG_SETTINGS = {
     "noise_mg": None,
     "angle_noise_arcsec": None,
     "angle_quantum_arcsec": None,
-    "angle_delay_s": None,
+    "angle_offset_ms": None,  # the two clocks of METHOD.md section 9
+    "clock_drift_ppm": None,
     "level_sigma_arcsec": None,
     "stand_arcmin": None,  # [dpsi, dtheta, dlambda1, dlambda2]
     "chunk_s": 0.25,  # instant mode: clock step per read (the data per poll)
@@ -72,7 +73,8 @@ def rig_config(settings: dict, rng: np.random.Generator) -> SimulationConfig:
     """The SimulationConfig the rig settings describe; rng draws any random truth."""
     config = settings["config"] or preset(settings["preset"], rng)
     changes = {k: settings[k] for k in ("sample_rate_hz", "noise_mg", "angle_noise_arcsec",
-                                        "angle_quantum_arcsec", "angle_delay_s", "level_sigma_arcsec")
+                                        "angle_quantum_arcsec", "angle_offset_ms", "clock_drift_ppm",
+                                        "level_sigma_arcsec")
                if settings[k] is not None}
     if settings["stand_arcmin"] is not None:
         dpsi, dtheta, dl1, dl2 = (float(a) * ARCMIN for a in settings["stand_arcmin"])

@@ -71,12 +71,18 @@ def test_random_truth_draws_with_table3_sigmas():
     assert angles.std() == pytest.approx(TABLE3_SIGMA["angle_deg"], rel=0.1)
 
 
-def test_angle_sensor_delay_quantisation_and_noise():
+def test_angle_offset_clock_drift_quantisation_and_noise():
     base = _short(preset("table4-exp1", None), noise_mg=0.0)
     ideal = simulate(base, np.random.default_rng(0)).run
-    delayed = simulate(with_overrides(base, angle_delay_s=1e-3), np.random.default_rng(0)).run
-    # The delayed sensor reads one sample (1 ms) late.
-    np.testing.assert_allclose(delayed.angles_rad[1:], ideal.angles_rad[:-1], atol=1e-12)
+    delayed = simulate(with_overrides(base, angle_offset_ms=1.0), np.random.default_rng(0))
+    # The angles of a row were read 1 ms (one sample) before the module's stamp.
+    np.testing.assert_allclose(delayed.run.angles_rad[1:], ideal.angles_rad[:-1], atol=1e-12)
+    np.testing.assert_array_equal(delayed.run.outputs, ideal.outputs)
+    assert delayed.truth.values.timing == {"offset_ms": 1.0, "drift_ppm": 0.0}
+    # A module clock 1e5 ppm (10 %) fast stamps sample 10 at 11 ms: it holds the force of 10 ms.
+    fast = simulate(with_overrides(base, clock_drift_ppm=1e5), np.random.default_rng(0)).run
+    np.testing.assert_allclose(fast.outputs[11::11][:20], ideal.outputs[10::10][:20], atol=1e-9)
+    np.testing.assert_array_equal(fast.angles_rad, ideal.angles_rad)
     q = 2.0
     quantised = simulate(with_overrides(base, angle_quantum_arcsec=q), np.random.default_rng(0)).run
     steps = quantised.angles_rad / (q * ARCSEC)
