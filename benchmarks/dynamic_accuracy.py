@@ -6,6 +6,12 @@ the bound, RMS/bound, the RMS of the normalised errors (error / reported sigma) 
 seed's Table 4 error on the same settings, for the refined result and the live filter.
 
     .venv/bin/python benchmarks/dynamic_accuracy.py --seeds 50 --markdown docs/dynamic_accuracy.md
+
+With --timing (issue 11): table4-exp1 runs whose angles lag by an offset drawn in 0-20 ms
+and whose module clock drifts by +-200 ppm (METHOD.md section 9), each calibrated with the
+timing estimated (the default) and without (offset and drift held at 0), side by side.
+
+    .venv/bin/python benchmarks/dynamic_accuracy.py --timing --seeds 30
 """
 from __future__ import annotations
 
@@ -21,8 +27,8 @@ import numpy as np  # noqa: E402
 
 from triadcal.estimator.crlb import cramer_rao  # noqa: E402
 from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
-from triadcal.estimator.dynamic.layout import PARAMETERS  # noqa: E402
-from triadcal.estimator.simulate import preset, simulate  # noqa: E402
+from triadcal.estimator.dynamic.layout import PARAMETERS, TIMING_NAMES  # noqa: E402
+from triadcal.estimator.simulate import preset, simulate, with_overrides  # noqa: E402
 
 # |estimated - set| of the seed's Table 4 (METHOD.md section 7), in deviation units
 # (W0 mg, K %, others report units). Zero means the seed's rounding hid the error.
@@ -42,6 +48,8 @@ def deviation_scale(name: str, K_nominal) -> tuple[float, str]:
         return 1e3 / K_nominal["xyz".index(name[-1])], "mg"
     if name in ("K_x", "K_y", "K_z"):
         return 100.0 / K_nominal["xyz".index(name[-1])], "%"
+    if name in TIMING_NAMES:
+        return 1.0, name.rsplit("_", 1)[1]
     return 1.0, "mm" if name.startswith("dR_") else "arcmin"
 
 
@@ -58,6 +66,48 @@ def one_run(job):
         value, sigma = result.flat()[p], result.flat_sigma()[p]
         rows[p] = (value - truth[p], sigma, live["values"][p] - truth[p], live["sigma"][p])
     return name, rows
+
+
+def one_timing_run(job):
+    """(estimated, not estimated) errors and sigmas of one run with drawn timing errors."""
+    seed, step_hz = job
+    rng = np.random.default_rng(seed)
+    offset_ms, drift_ppm = rng.uniform(0.0, 20.0), rng.uniform(-200.0, 200.0)
+    sim = simulate(with_overrides(preset("table4-exp1", rng), angle_offset_ms=offset_ms, clock_drift_ppm=drift_ppm),
+                   rng)
+    truth = sim.truth.flat()
+    rows = {}
+    for estimate in (True, False):
+        result = calibrate_dynamic(sim.run, DynamicOptions(step_hz=step_hz, estimate_timing=estimate))
+        for p in PARAMETERS + (TIMING_NAMES if estimate else ()):
+            rows.setdefault(p, []).extend([result.flat()[p] - truth[p], result.flat_sigma()[p]])
+    return rows
+
+
+def render_timing(runs, bound, K_nominal, step_hz) -> str:
+    lines = [f"### table4-exp1 with offset U(0, 20) ms and drift U(-200, 200) ppm: {len(runs)} seeds, 1 kHz, 15 mg, "
+             f"filter steps at {step_hz:g} Hz", "",
+             "| parameter | unit | CRLB | RMS/CRLB estimated | RMS(err/sigma) estimated | RMS/CRLB not estimated "
+             "| RMS(err/sigma) not estimated |", "|---|---|---|---|---|---|---|"]
+    ratios, ratios_without = [], []
+    for p in PARAMETERS + TIMING_NAMES:
+        scale, unit = deviation_scale(p, K_nominal)
+        cells = np.array([r[p] for r in runs]) * scale
+        crlb = bound.sigma[p] * scale
+        ratio = np.sqrt(np.mean(cells[:, 0] ** 2)) / crlb
+        norm = np.sqrt(np.mean((cells[:, 0] / cells[:, 1]) ** 2))
+        ratios.append(ratio)
+        row = f"| {p} | {unit} | {crlb:.4g} | {ratio:.2f} | {norm:.2f} |"
+        if cells.shape[1] == 4:
+            ratios_without.append(np.sqrt(np.mean(cells[:, 2] ** 2)) / crlb)
+            row += f" {ratios_without[-1]:.2f} | {np.sqrt(np.mean((cells[:, 2] / cells[:, 3]) ** 2)):.2f} |"
+        else:
+            row += " - | - |"
+        lines.append(row)
+    lines += ["", f"pooled RMS/CRLB: estimated {np.sqrt(np.mean(np.square(ratios))):.3f} (all 20), "
+                  f"{np.sqrt(np.mean(np.square(ratios[:len(PARAMETERS)]))):.3f} (the 18); "
+                  f"not estimated {np.sqrt(np.mean(np.square(ratios_without))):.3f} (the 18)", ""]
+    return "\n".join(lines)
 
 
 def summarise(name, runs, bound, K_nominal):
@@ -100,9 +150,21 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--step-hz", type=float, default=DynamicOptions().step_hz)
     parser.add_argument("--markdown", type=Path, help="also write the tables to this file")
+    parser.add_argument("--timing", action="store_true", help="runs with drawn offset and drift (issue 11)")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
+    if args.timing:
+        with Pool(args.workers) as pool:
+            runs = pool.map(one_timing_run, [(args.first_seed + k, args.step_hz) for k in range(args.seeds)])
+        config = preset("table4-exp1", np.random.default_rng(0))
+        bound = cramer_rao(config, level_sigma_arcmin=config.imperfections.level_sigma_arcsec / 60.0)
+        text = render_timing(runs, bound, config.K_nominal, args.step_hz)
+        print(text)
+        print(f"({len(runs)} runs, each twice, in {time.perf_counter() - start:.0f} s on {args.workers} workers)")
+        if args.markdown:
+            args.markdown.write_text(text + "\n")
+        return 0
     # Independent noise for each preset: seeds first_seed + 10000 * preset index + k.
     jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz)
             for i, name in enumerate(args.presets) for k in range(args.seeds)]

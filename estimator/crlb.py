@@ -7,7 +7,13 @@ true lever arm. The parameters are
 
     theta = (K(3), W0(3), alpha_x..gamma_z, [K_ij(9)], dpsi, dtheta_c, dlambda2, dR(3))
 
-in the order of `ParameterSet.flat()`. With the noise covariance Sigma = diag(sigma_i^2)
+in the order of `ParameterSet.flat()`, then the two clocks' offset and drift (METHOD.md
+section 9): the outputs of row t belong to the readings at t + L, L = o - d t, so
+
+    dW/do = dW/dt (along the motion),   dW/dd = -t dW/dt + 2 dW/df f_kin
+
+(the drift's second term: in the module's seconds the rates are (1 - d) times the true
+ones, which scales the kinematic force f_kin by (1 - d)^2). With the noise covariance Sigma = diag(sigma_i^2)
 (sigma_i = noise in mg times K_i), the Fisher information is
 
     J = sum_t G_t^T Sigma^-1 G_t  (+ h h^T / sigma_z^2 for the level reading z = dpsi - dlambda2)
@@ -44,7 +50,10 @@ from .simulate import SimulationConfig, VirtualRig
 
 STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
 # Report unit per SI unit of each parameter kind (rad -> arcmin, m -> mm).
-_REPORT_SCALE = {"arcmin": 1.0 / ARCMIN, "mm": 1e3, "mV/g": 1.0, "mV": 1.0, "1/g": 1.0}
+_REPORT_SCALE = {"arcmin": 1.0 / ARCMIN, "mm": 1e3, "mV/g": 1.0, "mV": 1.0, "1/g": 1.0, "ms": 1e3, "ppm": 1e6}
+TIMING_NAMES = ("offset_ms", "drift_ppm")
+# Half-step of the central difference for dW/dt, s: its error (h w)^2 / 6 is ~1e-8 relative.
+_TIME_STEP = 1e-4
 
 # Null directions of the normalised Fisher matrix: eigenvalues below this fraction of
 # the largest one. Exact degeneracies (dlambda2 vs gamma_y, gamma_z without the level
@@ -60,11 +69,12 @@ _NULL_SHARE = 1e-3
 _BLOCK = 20000
 
 
-def parameter_names(include_nonlinearity: bool = False) -> tuple[str, ...]:
+def parameter_names(include_nonlinearity: bool = False, include_timing: bool = True) -> tuple[str, ...]:
     names = [f"K_{a}" for a in AXES] + [f"W0_{a}" for a in AXES] + list(MISALIGNMENT_NAMES)
     if include_nonlinearity:
         names += NONLINEARITY_NAMES
-    return tuple(names + list(STAND_NAMES) + [f"dR_{a}" for a in AXES])
+    names += list(STAND_NAMES) + [f"dR_{a}" for a in AXES]
+    return tuple(names + list(TIMING_NAMES) if include_timing else names)
 
 
 @dataclass(frozen=True)
@@ -86,8 +96,9 @@ class CramerRaoBound:
     deviation_unit = staticmethod(deviation_unit)
 
 
-def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearity: bool = False) -> np.ndarray:
-    """dW/dtheta at times t: shape (n, 3, p) in SI units, columns in `parameter_names` order."""
+def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearity: bool = False,
+                    include_timing: bool = True) -> np.ndarray:
+    """dW/dtheta at times t: shape (n, 3, p) in SI units (offset s, drift 1), columns in `parameter_names` order."""
     truth = config.truth
     triad, stand = truth.triad, truth.stand
     motion = config.trajectory.evaluate(t)
@@ -148,20 +159,32 @@ def output_jacobian(config: SimulationConfig, t: np.ndarray, include_nonlinearit
         cols.append(nl)
     cols.append(dW_df @ df_stand)
     cols.append(dW_df @ df_R)
+    if include_timing:
+        cols.append(_timing_columns(config, t, dW_df, kinematic_acceleration(R, w, wdot) / g))
     return np.concatenate(cols, axis=-1)
 
 
+def _timing_columns(config: SimulationConfig, t: np.ndarray, dW_df: np.ndarray, f_kin: np.ndarray) -> np.ndarray:
+    """dW/d offset and dW/d drift (module docstring), (n, 3, 2)."""
+    rig = VirtualRig(config, None)
+    triad = config.truth.triad
+    w_rate = (sensor_output(rig.specific_force(t + _TIME_STEP), triad)
+              - sensor_output(rig.specific_force(t - _TIME_STEP), triad)) / (2 * _TIME_STEP)
+    return np.stack([w_rate, -t[:, None] * w_rate + 2.0 * np.einsum("nij,nj->ni", dW_df, f_kin)], axis=-1)
+
+
 def fisher_information(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0.5,
-                       include_nonlinearity: bool = False) -> np.ndarray:
+                       include_nonlinearity: bool = False, include_timing: bool = True) -> np.ndarray:
     """J in SI units over every sample of the configuration's run (plus the level row)."""
-    names = parameter_names(include_nonlinearity)
+    names = parameter_names(include_nonlinearity, include_timing)
     sigma_mV = config.imperfections.noise_mg * 1e-3 * config.truth.triad.K
     if np.any(sigma_mV <= 0):
         raise ValueError("the output noise must be positive for a finite Fisher information")
     t_all = config.sample_times()
     J = np.zeros((len(names), len(names)))
     for start in range(0, len(t_all), _BLOCK):
-        G = output_jacobian(config, t_all[start:start + _BLOCK], include_nonlinearity) / sigma_mV[None, :, None]
+        G = output_jacobian(config, t_all[start:start + _BLOCK], include_nonlinearity,
+                            include_timing) / sigma_mV[None, :, None]
         J += np.einsum("nip,niq->pq", G, G, optimize=True)
     if level_sigma_arcmin is not None and config.with_level_check:
         J += level_information(names, level_sigma_arcmin)
@@ -202,16 +225,17 @@ def bound_from_fisher(J: np.ndarray, names: tuple[str, ...]) -> tuple[dict[str, 
 
 
 def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0.5,
-               include_nonlinearity: bool = False) -> CramerRaoBound:
+               include_nonlinearity: bool = False, include_timing: bool = True) -> CramerRaoBound:
     """The bound of every parameter for the configuration's trajectory, rate and noise.
 
     The level reading z = dpsi - dlambda2 with sigma level_sigma_arcmin is one more
     measurement; None (or a config without the level check) leaves it out, and then
-    dlambda2, gamma_y and gamma_z come out unobservable.
+    dlambda2, gamma_y and gamma_z come out unobservable. With include_timing the two clocks'
+    offset and drift are estimated too (a static plan cannot observe them: None).
     """
-    names = parameter_names(include_nonlinearity)
+    names = parameter_names(include_nonlinearity, include_timing)
     J = fisher_information(config, level_sigma_arcmin=level_sigma_arcmin,
-                           include_nonlinearity=include_nonlinearity)
+                           include_nonlinearity=include_nonlinearity, include_timing=include_timing)
     t = config.sample_times()
     return bound_in_report_units(J, names, tuple(config.K_nominal), float(len(t) / config.sample_rate_hz), len(t))
 
@@ -226,7 +250,7 @@ def bound_in_report_units(J: np.ndarray, names: tuple[str, ...], K_nominal, dura
 def config_with_parameters(config: SimulationConfig, theta: np.ndarray,
                            include_nonlinearity: bool = False) -> SimulationConfig:
     """config with its truth set to theta (SI, `parameter_names` order); dtheta_c goes to dtheta."""
-    names = parameter_names(include_nonlinearity)
+    names = parameter_names(include_nonlinearity, include_timing=False)
     v = dict(zip(names, np.asarray(theta, dtype=float)))
     triad = config.truth.triad
     triad = replace(triad, K=np.array([v[f"K_{a}"] for a in AXES]), W0=np.array([v[f"W0_{a}"] for a in AXES]),
@@ -254,15 +278,16 @@ def maximum_likelihood(config: SimulationConfig, outputs: np.ndarray, level_arcm
 
     Gauss–Newton on the output-error model from config's truth (the linearisation
     point) with outputs recorded at config.sample_times() along config's commanded
-    motion. Not a calibration method: it knows the motion exactly. Returns theta (SI).
+    motion. Not a calibration method: it knows the motion exactly (so no timing to estimate).
+    Returns theta (SI, without the timing).
     """
     t = config.sample_times()
-    names = parameter_names()
+    names = parameter_names(include_timing=False)
     sigma_mV = config.imperfections.noise_mg * 1e-3 * config.truth.triad.K
     theta = parameters_of(config)
     for _ in range(iterations):
         at = config_with_parameters(config, theta)
-        G = output_jacobian(at, t) / sigma_mV[None, :, None]
+        G = output_jacobian(at, t, include_timing=False) / sigma_mV[None, :, None]
         predicted = sensor_output(VirtualRig(at, None).specific_force(t), at.truth.triad)
         r = (outputs - predicted) / sigma_mV
         J = np.einsum("nip,niq->pq", G, G, optimize=True)

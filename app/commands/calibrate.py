@@ -21,9 +21,13 @@ def _scalar(run, options):
 
 
 def _dynamic(run, options):
-    from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
-    return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                             track_csv=options.get("track"))
+    from triadcal.estimator.dynamic import DynamicOptions, TimingError, calibrate_dynamic
+    try:
+        return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False),
+                                                     angle_offset_ms=options.get("angle_offset_ms") or 0.0),
+                                 track_csv=options.get("track"))
+    except TimingError as exc:
+        raise CalibrationInputError(str(exc)) from None
 
 
 # method name -> runner(run, options); options hold only what the user set on the command line.
@@ -65,6 +69,8 @@ def register(sub) -> None:
                         "(--history is the old name)")
     g.add_argument("--nonlinearity", action="store_true",
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
+    g.add_argument("--angle-offset-ms", type=float,
+                   help="the offset the filter starts from (METHOD.md 9), when it is known to be large")
     p.set_defaults(func=run)
 
 
@@ -95,6 +101,9 @@ def run(args) -> int:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
         options["track"] = args.track
         options["nonlinearity"] = args.nonlinearity
+        options["angle_offset_ms"] = args.angle_offset_ms
+    elif args.angle_offset_ms is not None:
+        raise CliError("--angle-offset-ms applies to the dynamic method only")
     elif args.track is not None:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:

@@ -1,5 +1,6 @@
 """The dynamic method (METHOD.md section 5): the seed's Kalman filter, streaming."""
-from .calibrator import DynamicCalibrator, DynamicOptions, DynamicSnapshot, calibrate_dynamic
+from .calibrator import DynamicCalibrator, DynamicOptions, DynamicSnapshot, TimingError, calibrate_dynamic
 from .track import EstimateTrack, Regime
 
-__all__ = ["DynamicCalibrator", "DynamicOptions", "DynamicSnapshot", "EstimateTrack", "Regime", "calibrate_dynamic"]
+__all__ = ["DynamicCalibrator", "DynamicOptions", "DynamicSnapshot", "EstimateTrack", "Regime", "TimingError",
+           "calibrate_dynamic"]

@@ -38,6 +38,16 @@ from .timing import MAX_LAG_S, REFRESH_S, LagLine, b1_lag_rate, b2_lag_rate, tim
 from .track import EstimateTrack, Regime
 
 
+class TimingError(ValueError):
+    """The two streams' timing is beyond what the filter can pull in; the message says what to fix."""
+
+
+# Bad timing shows as innovations far above their expected size (mean NIS per component; an
+# honest run is near 1) or a drift beyond any crystal's (an RC oscillator's 1 %).
+NIS_LIMIT = 10.0
+DRIFT_LIMIT = 2e-3
+
+
 @dataclass(frozen=True)
 class DynamicOptions:
     step_hz: float = 100.0              # filter steps per second (B1 integrates at the sample rate)
@@ -327,17 +337,39 @@ class DynamicCalibrator:
         return {"output_noise_mg": [float(x) for x in np.sqrt(out_var) / self.nominal.K * 1e3],
                 "angle_noise_arcsec": float(np.sqrt(ang_var) / ARCSEC)}
 
+    def residual_lag_s(self) -> float:
+        """The lag's 1-sigma left after the estimation, the larger of the run's two ends (L = o - d t
+        is linear in t, so its variance is largest at an end); options.assumed_delay_s without it."""
+        if not self.options.estimate_timing:
+            return self.options.assumed_delay_s
+        cov = self.filter.kf.P[-N_TIMING:, -N_TIMING:]
+        return float(max(np.sqrt(np.array([1.0, -t]) @ cov @ np.array([1.0, -t])) for t in (self._t_first, self._t[-1])))
+
     def budget(self, duration_s: float) -> MethodicalBudget:
         p = self.filter.estimate
         return methodical_budget(duration_s, self._peak_rate, float(np.max(np.abs(p[SL_ANGLES]))),
-                                 float(p[I_DLAMBDA2]) if self.separable else None,
-                                 self.options.assumed_delay_s)
+                                 float(p[I_DLAMBDA2]) if self.separable else None, self.residual_lag_s())
+
+    def check_timing(self) -> None:
+        """TimingError when the streams' timing is beyond what the filter pulls in."""
+        if not self.options.estimate_timing:
+            return
+        offset, drift = self.filter.estimate[-N_TIMING:]
+        nis = self._nis[0] / max(self._nis[1], 1) / 3.0
+        if not (self.lag_clipped or nis > NIS_LIMIT or abs(drift) > DRIFT_LIMIT):
+            return
+        raise TimingError(f"the angle and output streams disagree in time beyond what the filter can pull in "
+                          f"(offset estimate {offset * 1e3:.0f} ms, drift {drift * 1e6:.0f} ppm, innovations "
+                          f"{nis:.0f}x their expected size; it follows +-{MAX_LAG_S * 1e3:.0f} ms and clocks within "
+                          f"{DRIFT_LIMIT * 100:g} %): align the streams' time stamps or give the known offset "
+                          f"(--angle-offset-ms), and stamp t_s with the module's own clock at its measured rate")
 
     def live_result(self) -> CalibrationResult:
         """The filter's current estimate as a result (no refinement)."""
         snap = self.snapshot()
         if snap is None:
             raise ValueError("no filter step yet: the run is shorter than the warm-up and one rate window")
+        self.check_timing()
         notes = () if self.separable else (NOT_SEPARABLE_NOTE,)
         duration = float(self._t[-1] - self._t_first)
         extra = {"filter": {"steps": len(self.track), "step_hz": self._step_hz,

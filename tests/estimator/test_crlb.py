@@ -13,7 +13,7 @@ from triadcal.estimator.crlb import (
     parameter_names,
     parameters_of,
 )
-from triadcal.estimator.model import ARCMIN, StandErrors, specific_force
+from triadcal.estimator.model import ARCMIN, StandErrors, sensor_output, specific_force
 from triadcal.estimator.plan_optimise import bound_along_run
 from triadcal.estimator.simulate import VirtualRig, preset, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
@@ -44,8 +44,8 @@ def test_analytic_jacobian_matches_finite_differences_of_the_simulator():
     config = with_overrides(replace(config, truth=replace(config.truth, triad=triad)), noise_mg=0.0,
                             truth=replace(config.truth, triad=triad, stand=StandErrors(0.01, -0.02, 0.005, 0.015)))
     t = np.linspace(0.0, 100.0, 801)
-    G = output_jacobian(config, t, include_nonlinearity=True)
-    names = parameter_names(include_nonlinearity=True)
+    G = output_jacobian(config, t, include_nonlinearity=True, include_timing=False)
+    names = parameter_names(include_nonlinearity=True, include_timing=False)   # the timing: test below
 
     def outputs(cfg):
         return VirtualRig(cfg, np.random.default_rng(0)).outputs(t)
@@ -124,8 +124,15 @@ def test_bound_shrinks_as_one_over_root_duration_for_long_runs():
     base = with_overrides(preset("table4-exp1", None), sample_rate_hz=50.0)
     short = cramer_rao(replace(base, trajectory=HarmonicLaw(still_s=0.0, oscillation_s=240.0)), level_sigma_arcmin=0.5)
     long = cramer_rao(replace(base, trajectory=HarmonicLaw(still_s=0.0, oscillation_s=960.0)), level_sigma_arcmin=0.25)
-    for name in short.names:  # the smooth start makes the scaling approximate (3 % here)
+    for name in without_timing(short.names):  # the smooth start makes the scaling approximate (3 % here)
         assert long.sigma[name] / short.sigma[name] == pytest.approx(0.5, rel=0.04), name
+    # The offset like the others (4.2 % here); the drift is the slope of a lag ramp: T^-3/2.
+    assert long.sigma["offset_ms"] / short.sigma["offset_ms"] == pytest.approx(0.5, rel=0.05)
+    assert long.sigma["drift_ppm"] / short.sigma["drift_ppm"] == pytest.approx(0.125, rel=0.05)
+
+
+def without_timing(names):
+    return [n for n in names if n not in ("offset_ms", "drift_ppm")]
 
 
 def test_without_the_level_reading_dlambda2_and_gamma_y_gamma_z_are_not_observable():
@@ -170,7 +177,7 @@ def test_the_maximum_likelihood_estimate_reaches_the_bound_on_dynamic_runs():
     # Monte-Carlo of the full nonlinear case: simulated runs, the efficient estimator, errors / bound.
     config = replace(with_overrides(preset("table4-exp1", None), sample_rate_hz=100.0),
                      trajectory=HarmonicLaw(oscillation_s=40.0))
-    bound = cramer_rao(config)
+    bound = cramer_rao(config, include_timing=False)   # the estimator knows the motion, so the timing
     sigma_si, _ = bound_from_fisher(bound.fisher, bound.names)
     sigma = np.array([sigma_si[n] for n in bound.names])
     truth = parameters_of(config)
@@ -183,3 +190,23 @@ def test_the_maximum_likelihood_estimate_reaches_the_bound_on_dynamic_runs():
     # 40 draws estimate an RMS to 11 % (1 sigma): 0.6..1.45 per parameter, 0.88..1.12 pooled
     assert np.all((rms > 0.6) & (rms < 1.45)), dict(zip(bound.names, rms.round(2)))
     assert 0.88 < np.sqrt(np.mean(np.square(normalised))) < 1.12
+
+
+def test_the_two_clocks_bounds_and_their_cost_to_the_others():
+    """METHOD.md section 9: offset 0.13 ms and drift 2.1 ppm on table4-exp1; the others move under 1 %."""
+    config = preset("table4-exp1", None)
+    with_timing, without = cramer_rao(config), cramer_rao(config, include_timing=False)
+    assert with_timing.sigma["offset_ms"] == pytest.approx(0.13, rel=0.1)
+    assert with_timing.sigma["drift_ppm"] == pytest.approx(2.1, rel=0.1)
+    for name in without.names:
+        assert 1.0 <= with_timing.sigma[name] / without.sigma[name] < 1.01, name
+    # dW/d offset is the outputs' rate along the motion: a lag of 1 us moves them by 1 us of motion.
+    t = np.linspace(20.0, 21.0, 11)
+    G = output_jacobian(config, t)
+    rig = VirtualRig(config, None)
+    moved = sensor_output(rig.specific_force(t + 1e-6), config.truth.triad) - \
+        sensor_output(rig.specific_force(t), config.truth.triad)
+    np.testing.assert_allclose(G[:, :, -2] * 1e-6, moved, rtol=1e-3, atol=1e-9)
+    # A static plan cannot see either.
+    static = cramer_rao(preset("static-12", np.random.default_rng(0)))
+    assert {"offset_ms", "drift_ppm"} <= set(static.unobservable)

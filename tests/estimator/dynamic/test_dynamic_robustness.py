@@ -36,34 +36,37 @@ def test_angle_sensor_noise(simulated_run, normalised_errors, noise_arcsec):
     assert result.extra["filter"]["angle_noise_arcsec"] == pytest.approx(noise_arcsec, rel=0.05)
 
 
-@pytest.mark.parametrize("delay_s", [1e-5, 1e-3])
-def test_angle_sensor_delay_and_its_budget(simulated_run, normalised_errors, delay_s):
-    sim = simulated_run(seed=32, oscillation_s=40.0, sample_rate_hz=500.0, angle_delay_s=delay_s)
-    result = calibrate_dynamic(sim.run, DynamicOptions(assumed_delay_s=delay_s))
+@pytest.mark.parametrize("offset_ms", [0.01, 1.0])
+def test_angle_offset_and_its_budget(simulated_run, normalised_errors, offset_ms):
+    sim = simulated_run(seed=32, oscillation_s=40.0, sample_rate_hz=500.0, angle_offset_ms=offset_ms)
+    result = calibrate_dynamic(sim.run)
     worst, name = _worst(normalised_errors(result, sim.truth))
     assert worst < LIMIT, (name, worst)
-    # The budget shows the seed's bound for this delay at the run's own peak rate.
-    budget = {item["name"]: item["mg"] for item in result.extra["budget"]["items"]}
+    # The budget's angle delay is the lag the estimation leaves (its sigma), at the run's own peak rate.
+    budget = {item["name"]: item for item in result.extra["budget"]["items"]}
     peak = result.extra["filter"]["peak_rate_deg_s"] * DEG
-    assert budget["angle delay"] == pytest.approx(1e3 * peak * delay_s)
+    tau_s = budget["angle delay"]["mg"] / (1e3 * peak)
+    assert result.flat_sigma()["offset_ms"] * 1e-3 <= tau_s < 3 * result.flat_sigma()["offset_ms"] * 1e-3
     assert 85 < result.extra["filter"]["peak_rate_deg_s"] < 95   # |w| of the seed's law: 75 and 47 deg/s axes
 
 
-def test_a_known_angle_delay_is_compensated(simulated_run):
-    """1 ms of delay shifts the estimates (same noise); compensating it brings them back."""
-    def estimates(delay_s, compensated_s):
-        sim = simulated_run(seed=36, oscillation_s=40.0, angle_delay_s=delay_s)
-        return calibrate_dynamic(sim.run, DynamicOptions(angle_delay_s=compensated_s))
+def test_a_known_angle_offset_is_compensated(simulated_run):
+    """1 ms of offset held at 0 shifts the estimates (same noise); holding it at 1 ms brings them back."""
+    def estimates(offset_ms, given_ms):
+        sim = simulated_run(seed=36, oscillation_s=40.0, angle_offset_ms=offset_ms)
+        return calibrate_dynamic(sim.run, DynamicOptions(estimate_timing=False, angle_offset_ms=given_ms))
 
     reference = estimates(0.0, 0.0)
 
     def largest_shift(result):
-        return max(abs(result.flat()[k] - reference.flat()[k]) / reference.flat_sigma()[k] for k in result.flat())
+        return max(abs(result.flat()[k] - reference.flat()[k]) / reference.flat_sigma()[k] for k in result.flat()
+                   if reference.flat_sigma()[k] is not None)
 
-    assert largest_shift(estimates(1e-3, 0.0)) > 0.5
-    assert largest_shift(estimates(1e-3, 1e-3)) < 0.02
-    with pytest.raises(ValueError, match="angle_delay_s"):
-        DynamicCalibrator(RunMeta(), DynamicOptions(angle_delay_s=0.1))   # beyond the rate window
+    assert largest_shift(estimates(1.0, 0.0)) > 0.5
+    assert largest_shift(estimates(1.0, 1.0)) < 0.02
+    assert reference.flat_sigma()["offset_ms"] is None        # given, not estimated
+    with pytest.raises(ValueError, match="angle_offset_ms"):
+        DynamicCalibrator(RunMeta(), DynamicOptions(angle_offset_ms=150.0))   # beyond the lag the filter follows
 
 
 @pytest.mark.parametrize("rate_hz, oscillation_s", [(100.0, 60.0), (2000.0, 30.0)])
