@@ -46,8 +46,8 @@ def test_snapshot_names_units_and_regimes(short_run):
     run = short_run.run
     cal, snapshots = _stream(run, 100)
     snaps = [s for s in snapshots if s is not None]
-    names = set(ParameterSet((0, 0, 0), (0, 0, 0), {}, None, {}, (0, 0, 0)).flat())
-    assert set(snaps[-1].values) <= names and len(snaps[-1].values) == 18
+    names = set(ParameterSet((0, 0, 0), (0, 0, 0), {}, None, {}, (0, 0, 0), {}).flat())
+    assert set(snaps[-1].values) <= names and len(snaps[-1].values) == 20   # 18 and the timing
     assert snaps[0].regime == "still" and snaps[-1].regime == "oscillation"
     # Report units: K in mV/g near 174, W0 in mV near 1500; sigmas shrink as the motion excites the model.
     assert 170 < snaps[-1].values["K_x"] < 178 and 1490 < snaps[-1].values["W0_x"] < 1510

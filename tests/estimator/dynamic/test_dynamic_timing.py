@@ -18,8 +18,8 @@ def test_table4_exp1_with_8_ms_offset_and_minus_60_ppm_drift(simulated_run, norm
     errors = normalised_errors(result, sim.truth)
     assert {"offset_ms", "drift_ppm"} <= set(errors)
     assert max(abs(e) for e in errors.values()) < 3.0, errors
-    # The sigmas are near the bound (crlb of the 100 s run: 0.138 ms, 2.18 ppm), not just wide.
-    assert result.flat_sigma()["offset_ms"] < 0.3 and result.flat_sigma()["drift_ppm"] < 10.0
+    # Sigmas of the order of the bound (0.138 ms, 2.18 ppm for the 100 s run; this one is 50 s), not just wide.
+    assert result.flat_sigma()["offset_ms"] < 0.5 and result.flat_sigma()["drift_ppm"] < 10.0
 
 
 @pytest.mark.parametrize("drift_ppm", [200.0, -200.0])
