@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from ..budget import MethodicalBudget, methodical_budget
 from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
@@ -23,10 +24,9 @@ from .filter import ErrorStateFilter
 from .layout import (
     I_DLAMBDA2,
     LEVEL_DEPENDENT,
-    NOT_SEPARABLE_NOTE,
     N_TIMING,
+    NOT_SEPARABLE_NOTE,
     SL_ANGLES,
-    TIMING_NAMES,
     parameter_names,
     parameter_set,
     prior_sigma,
@@ -62,7 +62,7 @@ class DynamicOptions:
     estimate_timing: bool = True        # estimate the two clocks' offset and drift (METHOD.md 9)
     angle_offset_ms: float = 0.0        # the offset's start value (with estimate_timing=False: the known one)
     clock_drift_ppm: float = 0.0        # the drift's start value (likewise)
-    assumed_delay_s: float = 1e-5       # residual angle delay for the error budget without estimate_timing (seed: 10 us)
+    assumed_delay_s: float = 1e-5       # residual angle delay for the budget without estimate_timing (seed: 10 us)
     prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
     nonlinearity: bool = False          # estimate the nine K_ij too (27 parameters; docs/dynamic.md)
 
@@ -80,7 +80,8 @@ class DynamicCalibrator:
         """The live filter (closed loop from the nominal values), or with `reference` (internal
         units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there."""
         if abs(options.angle_offset_ms) * 1e-3 >= MAX_LAG_S:
-            raise ValueError(f"angle_offset_ms must be within +-{MAX_LAG_S * 1e3:g} ms, got {options.angle_offset_ms:g}")
+            raise ValueError(f"angle_offset_ms must be within +-{MAX_LAG_S * 1e3:g} ms, "
+                             f"got {options.angle_offset_ms:g}")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
@@ -98,7 +99,8 @@ class DynamicCalibrator:
         self.lag_clipped = False              # the lag line reached +-MAX_LAG_S
         self._nis = [0.0, 0]                  # sum and count of the z_V innovations' NIS in regime II
         # The live filter keeps the raw data for the refinement pass of result().
-        self._recorded: list | None = [] if (options.refine and reference is None) else None
+        self._recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
+            [] if (options.refine and reference is None) else None)
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.separable = meta.level_check is not None
         self.track = EstimateTrack(names)
@@ -124,7 +126,8 @@ class DynamicCalibrator:
         self._levels = (np.zeros(3), 0.0)
 
     # --- streaming -------------------------------------------------------------
-    def update(self, t_s, angles_rad, outputs) -> DynamicSnapshot | None:
+    def update(self, t_s: npt.ArrayLike, angles_rad: npt.ArrayLike,
+               outputs: npt.ArrayLike) -> DynamicSnapshot | None:
         t = np.asarray(t_s, dtype=float).reshape(-1)
         angles = np.asarray(angles_rad, dtype=float).reshape(-1, 2)
         outputs = np.asarray(outputs, dtype=float).reshape(-1, 3)
@@ -154,13 +157,15 @@ class DynamicCalibrator:
         self._trim()
         return self.snapshot()
 
-    def _step_time(self, k):
+    def _step_time(self, k: int | np.ndarray) -> float | np.ndarray:
         o = self.options
+        assert self._t_first is not None and self._step_hz is not None  # set by the warm-up
         return self._t_first + max(o.warmup_s, o.rate_half_window_s) + k / self._step_hz
 
     def _choose_step_rate(self) -> bool:
         """options.step_hz, or fewer steps if the warm-up's sample rate gives too few samples a step."""
         o = self.options
+        assert self._t_first is not None  # set by the first chunk
         first_step = self._t_first + max(o.warmup_s, o.rate_half_window_s)
         if self._t[-1] <= first_step:
             return False
@@ -225,7 +230,8 @@ class DynamicCalibrator:
         """Variance of the specific-force noise per axis, g^2 (the mean over the axes), per step."""
         if self.options.noise_mg is not None:
             return np.full(len(output_var), (self.options.noise_mg * 1e-3) ** 2)
-        return np.mean(output_var / np.square(self.nominal.K), axis=1)
+        var: np.ndarray = np.mean(output_var / np.square(self.nominal.K), axis=1)
+        return var
 
     def _start(self, end: int) -> None:
         c0, w, w_dot = self._b2_inputs(np.array([end]))
@@ -317,6 +323,7 @@ class DynamicCalibrator:
 
     def _trim(self) -> None:
         """Drop samples no future step needs: keep a rate window and the difference stencils."""
+        assert self._anchor is not None  # set by _start
         a = self._anchor
         keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s - MAX_LAG_S)) - 1
         keep_from = max(0, min(keep_from, a - 3))
@@ -343,7 +350,8 @@ class DynamicCalibrator:
         if not self.options.estimate_timing:
             return self.options.assumed_delay_s
         cov = self.filter.kf.P[-N_TIMING:, -N_TIMING:]
-        return float(max(np.sqrt(np.array([1.0, -t]) @ cov @ np.array([1.0, -t])) for t in (self._t_first, self._t[-1])))
+        ends = (np.array([1.0, -t]) for t in (self._t_first, self._t[-1]))
+        return float(max(np.sqrt(e @ cov @ e) for e in ends))
 
     def budget(self, duration_s: float) -> MethodicalBudget:
         p = self.filter.estimate
