@@ -234,7 +234,7 @@ def cramer_rao(config: SimulationConfig, *, level_sigma_arcmin: float | None = 0
     The level reading z = dpsi - dlambda2 with sigma level_sigma_arcmin is one more
     measurement; None (or a config without the level check) leaves it out, and then
     dlambda2, gamma_y and gamma_z come out unobservable. With include_timing the two clocks'
-    offset and drift are estimated too (a static plan cannot observe them: None).
+    offset and drift are estimated too (only the motion shows them).
     """
     names = parameter_names(include_nonlinearity, include_timing)
     J = fisher_information(config, level_sigma_arcmin=level_sigma_arcmin,

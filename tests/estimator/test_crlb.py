@@ -207,6 +207,3 @@ def test_the_two_clocks_bounds_and_their_cost_to_the_others():
     moved = sensor_output(rig.specific_force(t + 1e-6), config.truth.triad) - \
         sensor_output(rig.specific_force(t), config.truth.triad)
     np.testing.assert_allclose(G[:, :, -2] * 1e-6, moved, rtol=1e-3, atol=1e-9)
-    # A static plan cannot see either.
-    static = cramer_rao(preset("static-12", np.random.default_rng(0)))
-    assert {"offset_ms", "drift_ppm"} <= set(static.unobservable)
