@@ -9,7 +9,9 @@ call it with `discover=False` and their own plugin objects in `extra`.
 
 Each entry point is loaded on its own (pluggy's load_setuptools_entrypoints stops at
 the first broken one), so one broken plugin is listed with its error and the others
-still load. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
+still load; one that calls sys.exit() at import is marked failed too. The built-in
+plugins load first, so a third-party plugin registering a device name they already use
+is the one marked failed. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
 not even imported.
 """
 from __future__ import annotations
@@ -17,6 +19,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from importlib import metadata
 
 import pluggy
@@ -26,22 +29,34 @@ from .api import DeviceKindName
 from .registry import DEVICE_KINDS, DeviceRegistry
 
 DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
+BUILTIN_PACKAGE = f"{__package__}."  # triadcal.plugins.
+
+
+class PluginState(StrEnum):
+    LOADED = "loaded"
+    FAILED = "failed"
+    DISABLED = "disabled"
 
 
 @dataclass(frozen=True)
 class PluginStatus:
-    """One plugin as `triadcal plugins` shows it; status is 'loaded', 'failed: reason' or 'disabled'."""
+    """One plugin as `triadcal plugins` shows it: its state and, when it failed, why."""
 
     name: str
     kinds: tuple[DeviceKindName, ...] = ()  # device kinds it registered, in the order of DEVICE_KINDS
     version: str = ""
-    status: str = "loaded"
-    error: str | None = None
+    state: PluginState = PluginState.LOADED
+    error: str | None = None  # the reason, when FAILED
     devices: tuple[str, ...] = ()  # "stand:sim", "module:sim", ...
 
     @property
     def loaded(self) -> bool:
-        return self.status == "loaded"
+        return self.state is PluginState.LOADED
+
+    @property
+    def status(self) -> str:
+        """The state as a person reads it: 'loaded', 'disabled' or 'failed: reason'."""
+        return f"{self.state}: {self.error}" if self.state is PluginState.FAILED else str(self.state)
 
 
 @dataclass
@@ -80,10 +95,15 @@ def _new_manager() -> pluggy.PluginManager:
 def _entry_points() -> list[metadata.EntryPoint]:
     seen, unique = set(), []
     for ep in metadata.entry_points(group=hookspecs.ENTRY_POINT_GROUP):
-        if ep.name not in seen:  # the same distribution found twice on sys.path
-            seen.add(ep.name)
+        if (ep.name, ep.value) not in seen:  # the same distribution found twice on sys.path
+            seen.add((ep.name, ep.value))
             unique.append(ep)
-    return sorted(unique, key=lambda ep: ep.name)
+    # The built-in plugins first, so that they win a device-name clash and the intruder is the one that fails.
+    return sorted(unique, key=lambda ep: (not _is_builtin(ep), ep.name))
+
+
+def _is_builtin(ep: metadata.EntryPoint) -> bool:
+    return ep.value.startswith(BUILTIN_PACKAGE)
 
 
 def _candidates(discover: bool, extra) -> list[tuple[str, str, object]]:
@@ -126,21 +146,23 @@ def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str
     statuses = []
     for name, version, loader in _candidates(discover, extra):
         if name in disabled:
-            statuses.append(PluginStatus(name, version=version, status="disabled"))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.DISABLED))
             continue
         if pm.has_plugin(name):
-            statuses.append(PluginStatus(name, version=version, status=f"failed: a plugin named '{name}' is "
-                                         "already loaded", error="duplicate plugin name"))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.FAILED,
+                                         error=f"a plugin named '{name}' is already loaded"))
             continue
         try:
             _register(pm, name, loader)
             _call_register_devices(pm, name, registry)
-        except Exception as exc:  # any plugin defect is shown, never swallowed
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # any plugin defect, sys.exit() at import too, is shown, never swallowed
             if pm.has_plugin(name):
                 pm.unregister(name=name)
             registry.discard_plugin(name)
             reason = _reason(exc)
-            statuses.append(PluginStatus(name, version=version, status=f"failed: {reason}", error=reason))
+            statuses.append(PluginStatus(name, version=version, state=PluginState.FAILED, error=reason))
             continue
         devices = registry.of_plugin(name)
         kinds = tuple(k for k in DEVICE_KINDS if any(d.kind == k for d in devices))

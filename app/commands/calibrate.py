@@ -1,13 +1,19 @@
 """`triadcal calibrate`: run one method on a run file, print the result table, write the result JSON."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
+from triadcal.estimator.jsonfile import first_non_finite
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.runfile import read_run
-from triadcal.estimator.tables import result_table
+from triadcal.estimator.plausibility import check_run
+from triadcal.estimator.runfile import read_run, read_run_blocks, sidecar_path
+from triadcal.estimator.tables import budget_table, result_table, verdict_table
+from triadcal.estimator.verdict import judge
 
 
 def _static(run, options):
@@ -15,23 +21,24 @@ def _static(run, options):
     return calibrate_static(run, **options)
 
 
+def _correction(path: Path):
+    """The stand's errors of a dynamic result, to correct the static fit with."""
+    from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
+    from triadcal.estimator.results import CalibrationResult, ResultFileError
+    try:
+        return StandCorrection.from_result(CalibrationResult.load(path), f"dynamic run {path.name}")
+    except (ResultFileError, LevellingSourceError) as exc:
+        raise CliError(f"--levelling-from: {exc}") from None
+
+
 def _scalar(run, options):
     from triadcal.estimator.scalar import calibrate_scalar
     return calibrate_scalar(run, **options)
 
 
-def _dynamic(run, options):
-    from triadcal.estimator.dynamic import DynamicOptions, TimingError, calibrate_dynamic
-    try:
-        return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False),
-                                                     angle_offset_ms=options.get("angle_offset_ms") or 0.0),
-                                 track_csv=options.get("track"))
-    except TimingError as exc:
-        raise CalibrationInputError(str(exc)) from None
-
-
 # method name -> runner(run, options); options hold only what the user set on the command line.
-METHODS = {"static": _static, "scalar": _scalar, "dynamic": _dynamic}
+# The dynamic method reads its file block by block (_dynamic_from_file).
+METHODS = {"static": _static, "scalar": _scalar}
 
 # Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
 DWELL_OPTIONS = (
@@ -50,19 +57,57 @@ DWELL_OPTIONS = (
 SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")
 
 
+def _dynamic_from_file(path: Path, options: dict):
+    """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
+    of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
+    from triadcal.estimator.dynamic import DynamicOptions, TimingError
+    from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
+
+    meta, _ = read_run_blocks(path)
+    passes = 0
+
+    def blocks():
+        nonlocal passes
+        passes += 1
+        row = 2
+        for block in read_run_blocks(path)[1]:
+            if block.angles_rad is None:
+                raise CalibrationInputError("the run has no angle readings (lambda columns empty): "
+                                            "the dynamic method needs them")
+            if passes == 1:
+                _warn(path, check_run(block, first_row=row))
+            row += block.samples
+            yield block.t, block.angles_rad, block.outputs
+
+    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
+                              angle_offset_ms=options.get("angle_offset_ms") or 0.0)
+    try:
+        return meta, calibrate_dynamic_blocks(meta, blocks, options_, track_csv=options.get("track"))
+    except TimingError as exc:
+        raise CalibrationInputError(str(exc)) from None
+
+
+def _warn(path: Path, warnings: list[str]) -> None:
+    for warning in warnings:
+        print(f"warning: {path.name}: {warning}", file=sys.stderr)
+
+
 def register(sub) -> None:
     p = sub.add_parser("calibrate", help="estimate the triad's errors from a run file",
                        description="Run the static, scalar or dynamic method on RUN.csv (with its JSON sidecar), "
                                    "print value ± sigma, unit and the deviation from nominal, and write the "
                                    "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv")
-    p.add_argument("--method", required=True, choices=sorted(METHODS))
+    p.add_argument("--method", required=True, choices=sorted([*METHODS, "dynamic"]))
     p.add_argument("-o", "--output", type=Path, metavar="result.json", help="write the result here")
     g = p.add_argument_group("dwell detection (static and scalar)")
     for flag, dest, kind, text in DWELL_OPTIONS:
         g.add_argument(flag, dest=dest, type=kind, help=text)
     g.add_argument("--detector", choices=("auto", "angles", "signal"),
                    help="scalar: find dwells from the angle readings or from the outputs alone (default auto)")
+    p.add_argument("--levelling-from", type=Path, metavar="DYNAMIC.json",
+                   help="static: correct for the stand's dpsi, dtheta_c and dlambda2 as this dynamic result "
+                        "(same stand) estimated them; their covariance enters the uncertainty")
     g = p.add_argument_group("dynamic method")
     g.add_argument("--track", "--history", dest="track", type=Path, metavar="track.csv",
                    help="write the estimate track: value and sigma of every parameter per filter step "
@@ -71,6 +116,7 @@ def register(sub) -> None:
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
     g.add_argument("--angle-offset-ms", type=float,
                    help="the offset the filter starts from (METHOD.md 9), when it is known to be large")
+    add_requirement_options(p)
     p.set_defaults(func=run)
 
 
@@ -96,6 +142,11 @@ def _options(args) -> dict:
 
 def run(args) -> int:
     options = _options(args)
+    requirement, k = requirement_from(args), coverage_k(args)
+    if args.levelling_from is not None:
+        if args.method != "static":
+            raise CliError("--levelling-from corrects the static method; use it with --method static")
+        options["correction"] = _correction(args.levelling_from)
     if args.method == "dynamic":
         if options:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
@@ -108,14 +159,28 @@ def run(args) -> int:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:
         raise CliError("--nonlinearity applies to the dynamic method only")
-    run_data = read_run(args.run_csv)
+    inputs = (args.run_csv, sidecar_path(args.run_csv))
+    for flag, path in (("-o", args.output), ("--track", args.track)):
+        if path is not None:
+            check_writable(path, inputs=inputs, what=flag)
     try:
-        result = METHODS[args.method](run_data, options)
+        if args.method == "dynamic":
+            meta, result = _dynamic_from_file(args.run_csv, options)
+        else:
+            run_data = read_run(args.run_csv)
+            _warn(args.run_csv, check_run(run_data))
+            meta, result = run_data.meta, METHODS[args.method](run_data, options)
     except CalibrationInputError as exc:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
+    bad = first_non_finite(result.to_json())
+    if bad is not None:
+        raise CliError(f"{args.run_csv.name}: the {args.method} method gave {bad}; no result written")
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
-    print(result_table(result, Nominal.from_meta(run_data.meta)))
+    nominal = Nominal.from_meta(meta)
+    print(result_table(result, nominal))
+    print(budget_table(result, nominal.output_unit))
+    print(verdict_table(judge(result, nominal, requirement, k), requirement))
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())

@@ -5,10 +5,11 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.commands.history import add_db_options
+from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
-from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import read_run
+from triadcal.estimator.runfile import read_run, sidecar_path
 
 # The calibration file takes the best method of the session unless told otherwise.
 PREFERENCE = ("dynamic", "static", "scalar")
@@ -30,11 +31,7 @@ def register(sub) -> None:
     s.add_argument("--serial", help="the module's serial number")
     s.add_argument("--operator", default="")
     s.add_argument("--stand", default="")
-    r = p.add_argument_group("requirement (seed eqs. 6-8)")
-    r.add_argument("--class-mg", type=float, default=10.0, help="accuracy class of the triad (default 10 mg)")
-    r.add_argument("--range-g", type=float, default=2.0, help="measuring range +-n g (default 2)")
-    r.add_argument("--peak-rate", type=float, default=75.0, help="the stand's peak rate, deg/s (default 75)")
-    r.add_argument("--coverage", type=float, default=1.0, help="k in the pass rule k*sigma <= required (default 1)")
+    add_requirement_options(p, "--coverage")
     c = p.add_argument_group("calibration file")
     c.add_argument("--calibration-file", type=Path, metavar="CAL.json",
                    help="also write the module's calibration file (needs --serial) and store it in the history")
@@ -46,8 +43,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Validate every input and output first, then write: a failure leaves no file behind."""
     from triadcal.app.history import HistoryError
     from triadcal.app.history.offline import save_calibration
+    from triadcal.app.history.target import parse_target
     from triadcal.app.report import build_report
 
     data = read_run(args.run)
@@ -56,27 +55,30 @@ def run(args) -> int:
         raise CliError("--results: every result is the truth; give at least one static, scalar or dynamic result")
     if args.calibration_file and not args.serial:
         raise CliError("--calibration-file needs --serial: the file is issued to one module")
-    try:
-        requirement = stand_requirements(args.class_mg, args.range_g, args.peak_rate)
-    except ValueError as exc:
-        raise CliError(f"requirement: {exc}") from None
-    if not args.coverage > 0:
-        raise CliError(f"--coverage must be positive, got {args.coverage:g}")
+    requirement, k = requirement_from(args), coverage_k(args)
+    chosen = _chosen(results, args.calibrate_with) if args.calibration_file else None
+    if args.calibration_file and chosen is None:
+        raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
+    inputs = [args.run, sidecar_path(args.run), *args.results, *([args.track] if args.track else [])]
+    check_writable(args.out, inputs=inputs, what="-o")
+    if args.calibration_file:
+        check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
+    try:  # a mistyped --db is said before anything is written; an unreachable server queues later
+        history = None if not args.calibration_file or args.no_history else parse_target(args.db)
+    except HistoryError as exc:
+        raise CliError(str(exc)) from None
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
-               "run_file": args.run.name, "coverage": args.coverage, "track": args.track}
+               "run_file": args.run.name, "coverage_k": k, "track": args.track}
     out = build_report(data, results, args.out, session=session, requirement=requirement)
     print(f"wrote {out}")
     if args.calibration_file:
-        chosen = _chosen(results, args.calibrate_with)
-        if chosen is None:
-            raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
         cal = CalibrationFile(chosen, record)
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
-        if not args.no_history:
+        if history is not None:
             try:
-                save_calibration(cal, args.db, station=args.station, report_file=str(out.resolve()), run_file=args.run)
+                save_calibration(cal, history, station=args.station, report_file=str(out.resolve()), run_file=args.run)
             except HistoryError as exc:
                 raise CliError(str(exc)) from None
     return 0

@@ -15,9 +15,12 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.comparison import corrected_static
 from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.jobs import StreamCheck, acquire_profile
 from triadcal.app.session.live_buffer import LiveBuffer
+from triadcal.app.session.live_static import LiveStatic, StaticSnapshot
+from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
 from triadcal.app.userdirs import history_db_path, recordings_dir
@@ -28,6 +31,7 @@ from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.plugins.manager import PluginSet
 
 from .workers import Worker, WorkerThread
@@ -48,11 +52,13 @@ class SessionSettings:
     R_nominal_mm: tuple[float, float, float] = DEFAULT_NOMINAL.R_mm
     accuracy_class_mg: float = 10.0
     range_g: float = 2.0
+    coverage_k: float = DEFAULT_COVERAGE_K  # U = k u in every verdict and in the planner (METHOD.md section 10)
     known_dR_mm: tuple[float, float, float] | None = None  # the fixture's known chip offset, if given
     level_check: LevelCheck | None = None
     static_plan: StaticPlan | None = None
     dynamic_law: HarmonicLaw | None = None
     dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
+    static_first: bool = True  # the run order when both procedures run (the engineer's choice)
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -60,11 +66,13 @@ class SessionSettings:
         return cls(K_nominal=tuple(s.get("K_nominal_mV_per_g", DEFAULT_NOMINAL.K)),
                    W0_nominal=tuple(s.get("W0_nominal_mV", DEFAULT_NOMINAL.W0)),
                    R_nominal_mm=tuple(s.get("R_nominal_mm", DEFAULT_NOMINAL.R_mm)),
-                   accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)))
+                   accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)),
+                   coverage_k=float(s.get("coverage_k", DEFAULT_COVERAGE_K)))
 
     def methods(self) -> tuple[str, ...]:
-        """The procedures with a plan, in the order they run (static first)."""
-        return tuple(m for m, plan in (("static", self.static_plan), ("dynamic", self.dynamic_law)) if plan is not None)
+        """The procedures with a plan, in the order they run (static first unless chosen otherwise)."""
+        order = (("static", self.static_plan), ("dynamic", self.dynamic_law))
+        return tuple(m for m, plan in (order if self.static_first else order[::-1]) if plan is not None)
 
     @property
     def nominal(self) -> Nominal:
@@ -74,7 +82,8 @@ class SessionSettings:
         return RunMeta(R_nominal_mm=self.R_nominal_mm, K_nominal_mV_per_g=self.K_nominal,
                        W0_nominal_mV=self.W0_nominal, level_check=self.level_check,
                        extra={"session": {"operator": self.operator, "serial": self.serial,
-                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g}})
+                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g,
+                                          "coverage_k": self.coverage_k}})
 
     def requirement(self) -> StandRequirements:
         """Seed eqs. 6-8 for this class and range, at the peak rate of the chosen dynamic law
@@ -100,6 +109,7 @@ class SessionController(QObject):
     readout = Signal(object, object)       # angles (deg, 2), outputs (mV, 3)
     progress = Signal(str, float, float)   # what runs, elapsed s, total s
     results_changed = Signal()
+    file_opened = Signal(object)           # an app.session.opened_file.OpenedFile, now shown
     job_finished = Signal(str, bool, str)  # name, succeeded, message
 
     def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None,
@@ -115,7 +125,8 @@ class SessionController(QObject):
         self.settings = SessionSettings.from_profile(profile)
         self.session = SessionResults()
         self.buffer = LiveBuffer(120_000)
-        self.estimates = EstimateTrack(DISPLAYED)
+        self.estimates = EstimateTrack(DISPLAYED)  # the dynamic filter's, per snapshot
+        self.static_estimates = EstimateTrack(DISPLAYED)  # the static method's, per completed position
         self.stream_check: StreamCheck | None = None  # the connect step's, for these devices
         self.truth: CalibrationResult | None = None  # known in the virtual lab only
         self._job: WorkerThread | None = None
@@ -201,7 +212,7 @@ class SessionController(QObject):
         self._phase = name
 
     def _on_estimate(self, snapshot) -> None:
-        self.estimates.add(snapshot)
+        (self.static_estimates if isinstance(snapshot, StaticSnapshot) else self.estimates).add(snapshot)
 
     def _on_succeeded(self, result) -> None:
         self._finish(True, "done", result)
@@ -252,8 +263,9 @@ class SessionController(QObject):
 
     # --- the calibration run ---------------------------------------------------------
     def run_procedures(self, methods: tuple[str, ...]) -> bool:
-        """Run the chosen procedures back to back (static first, as in the seed's Table 5),
-        each calibrated as soon as its recording ends; the dynamic filter runs live."""
+        """Run the chosen procedures back to back in the order given, each calibrated as soon
+        as its recording ends; both estimate live: the dynamic filter at every step, the static
+        method after every completed position (app.session.live_static), in the job's thread."""
         if self.devices is None:
             self.log.emit("connect the devices first")
             return False
@@ -265,6 +277,7 @@ class SessionController(QObject):
             return False
         self.buffer.clear()
         self.estimates.clear()
+        self.static_estimates.clear()
         self.session = SessionResults()
         meta = settings.meta()
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -277,7 +290,7 @@ class SessionController(QObject):
                 listener.on_phase(f"{method} procedure")
                 listener.on_message(f"{method} procedure: started")
                 self.buffer.clear()
-                live = DynamicCalibrator(meta) if method == "dynamic" else None
+                live = DynamicCalibrator(meta) if method == "dynamic" else LiveStatic(plans[method], meta)
                 recorder = Recorder(folder / method, meta=meta, plugins=versions,
                                     settings={"method": method, "devices": devices.describe()})
                 run = acquire_profile(devices, plans[method], meta, listener, live, label=method, recorder=recorder)
@@ -289,15 +302,52 @@ class SessionController(QObject):
                     out.tracks[method] = live.track
                 else:
                     out.results[method] = calibrate_static(run)
+            if {"static", "dynamic"} <= out.results.keys():
+                corrected = corrected_static(out.runs["static"], out.results["dynamic"])
+                if corrected is not None:
+                    out.results["static corrected"] = corrected
             return out
 
         return self.start_job("calibration", job, self._take_results, streams=True)
+
+    # --- files opened without a stand ---------------------------------------------------
+    def open_file(self, path) -> bool:
+        """Read a run, a recording, a result or an estimate track in a worker, then show it in
+        the views a live run fills (the streams, the estimates, the results)."""
+        return self.start_job("open", lambda listener: open_file(path), self._show_opened)
+
+    def _show_opened(self, opened: OpenedFile) -> None:
+        if opened.run is not None:
+            run = opened.run
+            angles = run.angles_rad if run.angles_rad is not None else np.zeros((run.samples, 2))
+            self.buffer.clear()
+            self.buffer.append(run.t - run.t[0], angles, run.outputs)
+            self.settings.K_nominal = run.meta.K_nominal_mV_per_g
+            self.settings.W0_nominal = run.meta.W0_nominal_mV
+        elif opened.track is not None:
+            self.estimates.clear()
+            self.static_estimates.clear()
+            t, _, values, sigma = opened.track.arrays()
+            for k, regime in enumerate(opened.track.regimes):
+                self.estimates.append(t[k], regime, _columns(opened.track.names, values[k], self.estimates.names),
+                                      _columns(opened.track.names, sigma[k], self.estimates.names))
+        else:
+            self.session.results[opened.result.method] = opened.result
+            self.results_changed.emit()
+        self.log.emit(f"opened the {opened.kind} {opened.path}")
+        self.file_opened.emit(opened)
 
     def _take_results(self, out: SessionResults) -> None:
         self.session = out
         if self.truth is not None:
             out.results["truth"] = self.truth
         self.results_changed.emit()
+
+
+def _columns(names: tuple[str, ...], row: np.ndarray, wanted: tuple[str, ...]) -> np.ndarray:
+    """A track row's values in the order of `wanted`, NaN for a name the file lacks."""
+    index = {n: i for i, n in enumerate(names)}
+    return np.array([row[index[n]] if n in index else np.nan for n in wanted])
 
 
 def safe_file_name(name: str) -> str:

@@ -7,7 +7,9 @@ not on how they were chunked: a file and a live stream give the same track.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,11 +20,13 @@ from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
 from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
+from ..uncertainty import UncertaintyBudget
 from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_motion, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .layout import (
     I_DLAMBDA2,
+    I_DPSI,
     LEVEL_DEPENDENT,
     N_TIMING,
     NOT_SEPARABLE_NOTE,
@@ -36,6 +40,13 @@ from .layout import (
 from .noise import NoiseMeter
 from .timing import MAX_LAG_S, REFRESH_S, LagLine, b1_lag_rate, b2_lag_rate, timing_columns
 from .track import EstimateTrack, Regime
+
+# The stand's levelling and sensor offsets are states of the filter and the level reading's
+# sigma is its measurement noise: what a static method takes as type B is inside this type A.
+DYNAMIC_BUDGET_NOTE = ("type A: the filter's covariance, which already holds the stand's levelling, its sensor "
+                       "offsets (estimated states) and the level reading's sigma")
+
+Samples = tuple[np.ndarray, np.ndarray, np.ndarray]  # t (n,), angles in rad (n, 2), outputs (n, 3)
 
 
 class TimingError(ValueError):
@@ -372,6 +383,12 @@ class DynamicCalibrator:
                           f"{DRIFT_LIMIT * 100:g} %): align the streams' time stamps or give the known offset "
                           f"(--angle-offset-ms), and stamp t_s with the module's own clock at its measured rate")
 
+    def _stand_covariance(self) -> np.ndarray:
+        """Covariance of (dpsi, dtheta_c, dlambda2) in arcmin^2: what a static run on this stand is corrected with."""
+        stand = slice(3 + I_DPSI, 3 + I_DLAMBDA2 + 1)  # the filter's state is (dV, parameters)
+        scale = self._report_scale[I_DPSI:I_DLAMBDA2 + 1]
+        return np.asarray(self.filter.kf.P[stand, stand]) * np.outer(scale, scale)
+
     def live_result(self) -> CalibrationResult:
         """The filter's current estimate as a result (no refinement)."""
         snap = self.snapshot()
@@ -383,35 +400,62 @@ class DynamicCalibrator:
         extra = {"filter": {"steps": len(self.track), "step_hz": self._step_hz,
                             "loop": "closed" if self.filter.closed_loop else "open",
                             "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
-                 "budget": self.budget(duration).to_json()}
-        return CalibrationResult("dynamic", parameter_set(snap.values), parameter_set(snap.sigma),
-                                 duration, self._samples, notes, extra)
+                 "budget": self.budget(duration).to_json(),
+                 "stand_covariance_arcmin2": self._stand_covariance().tolist()}
+        sigma = parameter_set(snap.sigma)
+        return CalibrationResult("dynamic", parameter_set(snap.values), sigma, duration, self._samples, notes, extra,
+                                 UncertaintyBudget.type_a_only(sigma.flat(), DYNAMIC_BUDGET_NOTE))
 
     def result(self) -> CalibrationResult:
         """The result of the data so far: with options.refine, the open-loop pass over all of it
         linearised at the live estimate (one Gauss-Newton step); the live result is in extra["live"]."""
-        live = self.live_result()
         if self._recorded is None:
-            return live
-        t, angles, outputs = (np.concatenate(parts) for parts in zip(*self._recorded))
+            return self.live_result()
+        return self.refined_result(self._recorded)
+
+    def refined_result(self, blocks: Iterable[Samples]) -> CalibrationResult:
+        """The refinement pass over `blocks` of (t, angles, outputs), the data this filter saw again:
+        fed block by block, as the live pass was (the filter's buffer, and so its cost, stays one
+        rate window whatever the run's length)."""
+        live = self.live_result()
         refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate)
-        refined.update(t, angles, outputs)
+        for t, angles, outputs in blocks:
+            refined.update(t, angles, outputs)
         result = refined.live_result()
         extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
                      refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
-        return CalibrationResult(result.method, result.values, result.sigma, result.duration_s, result.samples,
-                                 result.notes, extra)
+        return replace(result, extra=extra)
 
 
 def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
                       track_csv: str | Path | None = None) -> CalibrationResult:
     """The whole run at once (see DynamicCalibrator.result); track_csv: also write the live
     filter's estimate track there."""
-    if run.angles_rad is None:
+    angles = run.angles_rad
+    if angles is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
-    calibrator = DynamicCalibrator(run.meta, options or DynamicOptions())
-    calibrator.update(run.t, run.angles_rad, run.outputs)
-    result = calibrator.result()
+    return calibrate_dynamic_blocks(run.meta, lambda: _blocks(run, angles), options, track_csv=track_csv)
+
+
+def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[Samples]],
+                             options: DynamicOptions | None = None, *,
+                             track_csv: str | Path | None = None) -> CalibrationResult:
+    """The same from `blocks()`, an iterable of (t, angles, outputs) called once a pass: a run read
+    from its file block by block is never in memory whole."""
+    options = options or DynamicOptions()
+    calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False))
+    for t, angles, outputs in blocks():
+        calibrator.update(t, angles, outputs)
+    result = calibrator.refined_result(blocks()) if options.refine else calibrator.result()
     if track_csv is not None:
         calibrator.track.to_csv(track_csv)
     return result
+
+
+BLOCK_SAMPLES = 10_000  # 10 s at 1 kHz: the filter's cost per sample no longer depends on the run's length
+
+
+def _blocks(run: RunData, angles_rad: np.ndarray) -> Iterator[Samples]:
+    for start in range(0, run.samples, BLOCK_SAMPLES):
+        stop = start + BLOCK_SAMPLES
+        yield run.t[start:stop], angles_rad[start:stop], run.outputs[start:stop]

@@ -48,7 +48,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
             track.to_csv(path)
             written.append(path)
     for method, result in session.results.items():
-        path = folder / f"{stem}-{method}-result.json"
+        path = folder / f"{stem}-{safe_file_name(method)}-result.json"
         result.save(path)
         written.append(path)
     calibration = report = None
@@ -62,7 +62,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
 
         run = session.runs.get("dynamic") or session.runs.get("static")
         info = {"serial": serial, "operator": operator, "stand": stand,
-                "track": session.tracks.get("dynamic")}
+                "track": session.tracks.get("dynamic"), "coverage_k": settings.coverage_k}
         report = build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
                               session=info, requirement=settings.requirement())
         written.append(report)
