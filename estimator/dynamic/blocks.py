@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import platter_rate, rot_x, rot_y
+from ..model import platter_rate
 from ..nominal import Nominal
 from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0
 
@@ -56,8 +56,15 @@ class StepSums:
 
 
 def base_rotation(angles: np.ndarray) -> np.ndarray:
-    """C0 = Ry(l1) Rx(l2) of the readings, (n, 3, 3)."""
-    return rot_y(angles[:, 0]) @ rot_x(angles[:, 1])
+    """C0 = Ry(l1) Rx(l2) of the readings, (n, 3, 3), written out: model.rot_y @ rot_x build
+    general stacks of rotations and cost more than a live chunk's filter step."""
+    c1, s1 = np.cos(angles[:, 0]), np.sin(angles[:, 0])
+    c2, s2 = np.cos(angles[:, 1]), np.sin(angles[:, 1])
+    c0 = np.empty((len(angles), 3, 3))
+    c0[:, 0, 0], c0[:, 0, 1], c0[:, 0, 2] = c1, s1 * s2, s1 * c2
+    c0[:, 1, 0], c0[:, 1, 1], c0[:, 1, 2] = 0.0, c2, -s2
+    c0[:, 2, 0], c0[:, 2, 1], c0[:, 2, 2] = -s1, c1 * s2, c1 * c2
+    return c0
 
 
 def step_sums(t: np.ndarray, angles: np.ndarray, outputs_minus_nominal: np.ndarray, ends: np.ndarray,
@@ -101,6 +108,15 @@ def _rz(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def inverse3(m: np.ndarray) -> np.ndarray:
+    """The inverse of a 3x3 matrix by its adjugate; np.linalg.inv's overhead is ~4x this."""
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    ca, cb, cc = e * i - f * h, f * g - d * i, d * h - e * g
+    inverse: np.ndarray = np.array([[ca, c * h - b * i, b * f - c * e], [cb, a * i - c * g, c * d - a * f],
+                                    [cc, b * g - a * h, a * e - b * d]]) / (a * ca + b * cb + c * cc)
+    return inverse
+
+
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b of two 3-vectors; np.cross's generality costs ~40 us a call."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
@@ -127,7 +143,7 @@ class Projection:
     def at(cls, p: np.ndarray, nominal: Nominal) -> Projection:
         rz, ry, b = _rz(p[I_DPSI]), _ry(p[I_DTHETA]), _rx(p[I_DLAMBDA2])
         ax, ay, bx, bz, gy, gz = p[SL_ANGLES]
-        m_inv = np.linalg.inv(np.array([[1.0, -ay, bz], [ax, 1.0, -gz], [-bx, gy, 1.0]]))  # M of model.py
+        m_inv = inverse3(np.array([[1.0, -ay, bz], [ax, 1.0, -gz], [-bx, gy, 1.0]]))  # M of model.py
         n = m_inv / (nominal.K * (1.0 + p[SL_K]))
         kij = p[SL_KIJ].reshape(3, 3) if len(p) > N_PARAMS else None
         return cls(rz, ry, rz @ ry, b, b @ m_inv, n, b @ n, p[SL_W0] * nominal.K, 1.0 / (1.0 + p[SL_K]),
@@ -150,7 +166,8 @@ def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) 
 
 def projected_sum(S0: np.ndarray, T: np.ndarray, Q: np.ndarray, dw0: np.ndarray) -> np.ndarray:
     """sum w_s C0_s Q (W_s - W0_hat) = T : Q - S0 Q dW0 from the sums about W0_nom."""
-    return np.einsum("ijk,jk->i", T, Q) - S0 @ (Q @ dw0)
+    u: np.ndarray = np.einsum("ijk,jk->i", T, Q) - S0 @ (Q @ dw0)
+    return u
 
 
 def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarray | None = None) -> np.ndarray:
@@ -181,14 +198,13 @@ def reading_rates(t: np.ndarray, angles: np.ndarray, at: np.ndarray,
     return reading_motion(t, angles, at, half_window_s)[:2]
 
 
-def reading_motion(t: np.ndarray, angles: np.ndarray, at: np.ndarray, half_window_s: float):
+def reading_motion(t: np.ndarray, angles: np.ndarray, at: np.ndarray,
+                   half_window_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """reading_rates and the second differences of the same readings (rad/s^2), each (m, 2)."""
     h = half_window_s
 
-    def interp(times):
-        return np.stack([np.interp(times, t, angles[:, k]) for k in (0, 1)], axis=-1)
-
-    before, now, after = interp(at - h), interp(at), interp(at + h)
+    times = np.concatenate([at - h, at, at + h])
+    before, now, after = np.stack([np.interp(times, t, angles[:, k]) for k in (0, 1)], axis=-1).reshape(3, -1, 2)
     return now, (after - before) / (2 * h), (after - 2 * now + before) / h**2
 
 

@@ -38,7 +38,7 @@ from .layout import (
     report_scale,
 )
 from .noise import NoiseMeter
-from .timing import MAX_LAG_S, REFRESH_S, LagLine, b1_lag_rate, b2_lag_rate, timing_columns
+from .timing import MAX_LAG_S, REFRESH_S, LaggedSums, LagLine, b2_lag_rate, timing_columns
 from .track import EstimateTrack, Regime
 
 # The stand's levelling and sensor offsets are states of the filter and the level reading's
@@ -91,8 +91,9 @@ class DynamicCalibrator:
         """The live filter (closed loop from the nominal values), or with `reference` (internal
         units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there."""
         if abs(options.angle_offset_ms) * 1e-3 >= MAX_LAG_S:
-            raise ValueError(f"angle_offset_ms must be within +-{MAX_LAG_S * 1e3:g} ms, "
-                             f"got {options.angle_offset_ms:g}")
+            raise TimingError(f"the start offset angle_offset_ms (--angle-offset-ms) must be within "
+                              f"+-{MAX_LAG_S * 1e3:g} ms, the lag the filter follows; got {options.angle_offset_ms:g}: "
+                              f"shift the angle stamps by the known part first")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
@@ -106,7 +107,9 @@ class DynamicCalibrator:
             prior[-N_TIMING:] = 0.0       # held at the given values
         self.filter = ErrorStateFilter(start if reference is None else reference, prior, closed_loop=reference is None)
         self._fixed_projection = None if reference is None else Projection.at(self.filter.p[:-N_TIMING], self.nominal)
-        self._lag = LagLine(*self.filter.p[-N_TIMING:])
+        self._lag = LagLine(float(self.filter.p[-N_TIMING]), float(self.filter.p[-1]))
+        # Phi and H2 of a step, timing columns last, filled in place.
+        self._phi, self._h2 = np.zeros((3, len(names))), np.zeros((3, len(names)))
         self.lag_clipped = False              # the lag line reached +-MAX_LAG_S
         self._nis = [0.0, 0]                  # sum and count of the z_V innovations' NIS in regime II
         # The live filter keeps the raw data for the refinement pass of result().
@@ -209,7 +212,7 @@ class DynamicCalibrator:
     def _projection(self) -> Projection:
         return self._fixed_projection or Projection.at(self.filter.p[:-N_TIMING], self.nominal)
 
-    def _b2_inputs(self, ends: np.ndarray):
+    def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """C0, the platter rate and its derivative at the step ends, from the readings along the lag line."""
         at, clipped = self._lag.reading_times(self._t[ends])
         self.lag_clipped |= clipped
@@ -249,9 +252,9 @@ class DynamicCalibrator:
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
         x = self._projection()
-        v2, h2 = b2_linearised(c0[0], w[0], x)
-        h2 = np.hstack([h2, timing_columns(b2_lag_rate(c0[0], w[0], w_dot[0], x), float(self._t[end]))])
-        self.filter.start(h2, float(self._velocity_noise(ang_var)[0]))
+        v2, self._h2[:, :-N_TIMING] = b2_linearised(c0[0], w[0], x)
+        timing_columns(b2_lag_rate(c0[0], w[0], w_dot[0], x), float(self._t[end]), self._h2[:, -N_TIMING:])
+        self.filter.start(self._h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
         level = self.meta.level_check
         if level is not None:
@@ -260,8 +263,11 @@ class DynamicCalibrator:
         self._anchor = end
         self._record(end, float(np.linalg.norm(w[0])))
 
-    # Steps per batch of data sums: bounds what a move of the lag line recomputes.
+    # Steps per batch of data sums: bounds what a move of the lag line recomputes. Each batch is
+    # twice the steps the last one ran, so after a move (the estimate is still moving) batches
+    # are short, and the sums of steps that a move discards are little wasted work.
     _BATCH_STEPS = 50
+    _MIN_BATCH_STEPS = 4
 
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
@@ -269,9 +275,12 @@ class DynamicCalibrator:
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, steps)
         q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * self._dt2(steps)
         r_v = self._velocity_noise(ang_var)
-        done = 0
+        done, batch = 0, self._BATCH_STEPS
         while done < len(steps):
-            done = self._run_batch(ends, done, min(done + self._BATCH_STEPS, len(steps)), q_v, r_v)
+            stop = min(done + batch, len(steps))
+            ran = self._run_batch(ends, done, stop, q_v, r_v) - done
+            batch = min(self._BATCH_STEPS, max(self._MIN_BATCH_STEPS, 2 * ran))
+            done += ran
         self._levels = (out_var[-1], float(ang_var[-1]))
         self._anchor = int(steps[-1])
 
@@ -284,38 +293,40 @@ class DynamicCalibrator:
         """Steps first..stop-1 on data sums along the current lag line; returns the next step
         to run (earlier than stop when the lag line moved to the estimate)."""
         a = int(ends[first - 1]) if first else self._anchor
+        assert a is not None  # set by _start
         window = ends[first:stop + 1]                       # the steps and their look-ahead
         sums = step_sums(self._t[a:window[-1] + 1], self._angles_at_samples(a, window[-1] + 1),
                          self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
         c0, w, w_dot = self._b2_inputs(np.concatenate([[a], window]))
-        w_mean = 0.5 * (w[:-1] + w[1:])                    # per step of the window
+        lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
         t = self._t
         g = self.nominal.g_mps2
         f = self.filter
+        phi_full, h2_full = self._phi, self._h2
         for j in range(stop - first):
             end, k = int(window[j]), first + j
+            t_end = float(t[end])
             x = self._projection()
-            offset, drift = f.p[-N_TIMING:]
-            t_mid = 0.5 * (t[a if j == 0 else window[j - 1]] + t[end])
-            dv1, phi = b1_linearised(sums, j, x, self.nominal)
-            own = b1_lag_rate(sums.S0[j], sums.T[j], x, w_mean[j], g)
-            scale = sums.duration[j] / sums.duration[j + 1]
-            ahead = b1_lag_rate(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, w_mean[j + 1], g)
+            offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
+            t_mid = 0.5 * (float(t[a if j == 0 else window[j - 1]]) + t_end)
+            own = lagged.shifted(j, self._lag.parts_from(offset, drift, t_mid))
+            dv1, phi = b1_linearised(sums, j, x, self.nominal, own)
             stretch = (1.0 - drift) ** 2                     # the module's seconds (timing.py)
-            kinematic = dv1 + own * self._lag.parts_from(offset, drift, t_mid)
-            phi_t = timing_columns(ahead, t_mid)
-            phi_t[:, 1] -= 2.0 * (1.0 - drift) * kinematic
-            self._v1 += stretch * kinematic
-            v2, h2 = b2_linearised(c0[j + 1], w[j + 1], x)
+            np.multiply(phi, stretch, out=phi_full[:, :-N_TIMING])
+            timing_columns(lagged.lag_rate_ahead(j, x, g), t_mid, phi_full[:, -N_TIMING:])
+            phi_full[:, -1] -= 2.0 * (1.0 - drift) * dv1
+            self._v1 += stretch * dv1
+            v2, h2_full[:, :-N_TIMING] = b2_linearised(c0[j + 1], w[j + 1], x)
             lag_rate = b2_lag_rate(c0[j + 1], w[j + 1], w_dot[j + 1], x)
-            v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, float(t[end]))
-            h2 = np.hstack([h2, timing_columns(lag_rate, float(t[end]))])
-            self._v1 -= f.step(np.hstack([stretch * phi, phi_t]), float(q_v[k]), self._v1 - v2, h2, float(r_v[k]))
+            timing_columns(lag_rate, t_end, h2_full[:, -N_TIMING:])
+            v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, t_end)
+            self._v1 -= f.step(phi_full, float(q_v[k]), self._v1 - v2, h2_full, float(r_v[k]))
             rate = float(np.linalg.norm(w[j + 1]))
             self._count_innovation(rate)
             self._record(end, rate)
-            if abs(self._lag.parts_from(*f.p[-N_TIMING:], float(t[end]))) > REFRESH_S:
-                self._lag = LagLine(*f.p[-N_TIMING:])
+            offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
+            if abs(self._lag.parts_from(offset, drift, t_end)) > REFRESH_S:
+                self._lag = LagLine(offset, drift)
                 return k + 1
         return stop
 
@@ -360,8 +371,9 @@ class DynamicCalibrator:
         is linear in t, so its variance is largest at an end); options.assumed_delay_s without it."""
         if not self.options.estimate_timing:
             return self.options.assumed_delay_s
+        assert self._t_first is not None  # a result needs a step
         cov = self.filter.kf.P[-N_TIMING:, -N_TIMING:]
-        ends = (np.array([1.0, -t]) for t in (self._t_first, self._t[-1]))
+        ends = (np.array([1.0, -t]) for t in (self._t_first, float(self._t[-1])))
         return float(max(np.sqrt(e @ cov @ e) for e in ends))
 
     def budget(self, duration_s: float) -> MethodicalBudget:

@@ -111,8 +111,10 @@ def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal,
     return phi
 
 
-def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal) -> tuple[np.ndarray, np.ndarray]:
-    """B1's velocity increment of step j at the estimate, and Phi_j.
+def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal,
+                  own: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """B1's velocity increment of step j at the estimate, and Phi_j; `own`: step j's S0 and T
+    when they differ from sums' (the readings' lag corrected, timing.LaggedSums).
 
     Phi_j is built from the NEXT step's sums, scaled to this step's length. Built from
     step j's own outputs it would carry the very noise w_j it is regressed on; from an
@@ -122,7 +124,8 @@ def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal) -> tu
     motion differs by O(step / period), which only scales the error e that Phi multiplies.
     """
     X = sums.X
-    value = velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x, nominal.g_mps2, None if X is None else X[j])
+    S0, T = (sums.S0[j], sums.T[j]) if own is None else own
+    value = velocity_increment(S0, T, sums.duration[j], x, nominal.g_mps2, None if X is None else X[j])
     scale = sums.duration[j] / sums.duration[j + 1]
     return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal,
                               None if X is None else X[j + 1] * scale)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from .blocks import inverse3
 from .layout import I_DLAMBDA2, I_DPSI
 
 
@@ -34,6 +35,7 @@ class ErrorStateFilter:
         n_state = 3 + len(self.p)                    # [dV, parameter errors]
         self.closed_loop = closed_loop
         self.kf = KalmanFilter(dim_x=n_state, dim_z=3)
+        self.kf.inv = _inverse
         # Reused every step: only Phi, H2, q_v and r_v change.
         self._F = np.eye(n_state)
         self._H = np.zeros((3, n_state))
@@ -93,3 +95,8 @@ class ErrorStateFilter:
     def sigma(self) -> np.ndarray:
         """1-sigma of the parameter estimates, internal units."""
         return np.asarray(np.sqrt(np.diag(self.kf.P)[3:]))
+
+
+def _inverse(s: np.ndarray) -> np.ndarray:
+    """S^-1 of an update: the velocity update's 3x3 in closed form, the level reading's 1x1 by numpy."""
+    return inverse3(s) if s.shape == (3, 3) else np.asarray(np.linalg.inv(s))

@@ -12,6 +12,10 @@ one vectorised pass; what is left, L_hat - L_b, enters to first order through
     d V_B1/dL = g A sum_s w_s C0_s [w]x Q (W_s - W0_hat)   (w held at the step's mean)
     d V_B2/dL = A C0 (w x (w x B R) + w' x B R)
 
+B1's is B1 itself on the sums with C0 replaced by C0 [w]x (LaggedSums), which depend on the
+data only: one vectorised pass a batch, and a step's corrected increment is B1 on S0 + dL S0',
+T + dL T'.
+
 and d/dd = -t d/dL. The module's clock also stretches time: in its seconds the velocity
 is (1 - d) V and its rate (1 - d)^2 a, so B1's increment is scaled by (1 - d)^2.
 """
@@ -21,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blocks import Projection, cross3, projected_sum
+from .blocks import Projection, StepSums, cross3, projected_sum
 
 # The largest lag the filter follows (s): steps wait for readings this far past their time,
 # and a lag beyond it is a run the filter cannot pull in (calibrator.TimingError).
@@ -32,7 +36,11 @@ REFRESH_S = 5e-4
 
 
 def skew(w: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    """[w]x of one 3-vector (3, 3), or of each row of an (m, 3) array (m, 3, 3)."""
+    k = np.zeros((*w.shape[:-1], 3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
+    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
+    return k
 
 
 @dataclass
@@ -42,32 +50,48 @@ class LagLine:
     offset_s: float
     drift: float
 
-    def at(self, t: np.ndarray | float) -> np.ndarray:
-        return self.offset_s - self.drift * np.asarray(t)
-
     def reading_times(self, t: np.ndarray) -> tuple[np.ndarray, bool]:
         """t + L_b(t) within +-MAX_LAG_S, and whether the bound clipped it."""
-        lag = self.at(t)
-        clipped = bool(np.any(np.abs(lag) > MAX_LAG_S))
-        return t + np.clip(lag, -MAX_LAG_S, MAX_LAG_S), clipped
+        lag = self.offset_s - self.drift * t
+        clipped = max(abs(float(lag[0])), abs(float(lag[-1]))) > MAX_LAG_S   # a line: largest at an end
+        return t + (np.clip(lag, -MAX_LAG_S, MAX_LAG_S) if clipped else lag), clipped
 
     def parts_from(self, offset_s: float, drift: float, t: float) -> float:
         """The estimate's lag less this line's at t, s."""
-        return (offset_s - drift * t) - float(self.at(t))
+        return (offset_s - self.offset_s) - (drift - self.drift) * t
 
 
-def b1_lag_rate(S0: np.ndarray, T: np.ndarray, x: Projection, w_mean: np.ndarray, g: float) -> np.ndarray:
-    """d(B1's velocity increment)/dL for one step's sums at its mean platter rate, m/s per s."""
-    # The K_ij term is O(K_ij) of this small correction: left out.
-    return g * (x.A @ projected_sum(S0, T, skew(w_mean) @ x.Q, x.dw0))
+class LaggedSums:
+    """B1's data sums of a batch of steps and their derivatives by the lag, S0' = S0 [w]x and
+    T'[i, l, k] = sum_j T[i, j, k] [w]x[j, l] at each step's mean platter rate w."""
+
+    def __init__(self, sums: StepSums, w_mean: np.ndarray) -> None:
+        k = skew(w_mean)
+        self.sums = sums
+        self.dS0 = sums.S0 @ k
+        self.dT = np.einsum("mijk,mjl->milk", sums.T, k)
+
+    def shifted(self, j: int, lag_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Step j's S0 and T with the readings taken lag_s later, to first order."""
+        return self.sums.S0[j] + lag_s * self.dS0[j], self.sums.T[j] + lag_s * self.dT[j]
+
+    def lag_rate_ahead(self, j: int, x: Projection, g: float) -> np.ndarray:
+        """d(B1's increment of step j)/dL, m/s per s, from the next step's sums scaled to step j's
+        length, as Phi_j is (errormodel.b1_linearised). The K_ij term is O(K_ij) of this small
+        correction: left out."""
+        scale = self.sums.duration[j] / self.sums.duration[j + 1]
+        u: np.ndarray = g * scale * (x.A @ projected_sum(self.dS0[j + 1], self.dT[j + 1], x.Q, x.dw0))
+        return u
 
 
 def b2_lag_rate(c0: np.ndarray, w: np.ndarray, w_dot: np.ndarray, x: Projection) -> np.ndarray:
     """d V_B2/dL at one step's end, m/s per s."""
     arm = x.B @ x.lever
-    return x.A @ (c0 @ (cross3(w, cross3(w, arm)) + cross3(w_dot, arm)))
+    rate: np.ndarray = x.A @ (c0 @ (cross3(w, cross3(w, arm)) + cross3(w_dot, arm)))
+    return rate
 
 
-def timing_columns(lag_rate: np.ndarray, t_s: float) -> np.ndarray:
-    """(3, 2): derivatives by the offset (s) and the drift (fraction) of a lag effect at t."""
-    return np.stack([lag_rate, -t_s * lag_rate], axis=1)
+def timing_columns(lag_rate: np.ndarray, t_s: float, out: np.ndarray) -> None:
+    """Into out (3, 2): the derivatives by the offset (s) and the drift (a fraction) of a lag effect at t."""
+    out[:, 0] = lag_rate
+    out[:, 1] = -t_s * lag_rate
