@@ -25,6 +25,7 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one BLAS thread per worker process
 import numpy as np  # noqa: E402
 
+from triadcal.estimator.atomic import write_text  # noqa: E402
 from triadcal.estimator.crlb import cramer_rao  # noqa: E402
 from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
 from triadcal.estimator.dynamic.layout import PARAMETERS, TIMING_NAMES  # noqa: E402
@@ -163,7 +164,7 @@ def main(argv=None) -> int:
         print(text)
         print(f"({len(runs)} runs, each twice, in {time.perf_counter() - start:.0f} s on {args.workers} workers)")
         if args.markdown:
-            args.markdown.write_text(text + "\n")
+            write_text(args.markdown, text + "\n")
         return 0
     # Independent noise for each preset: seeds first_seed + 10000 * preset index + k.
     jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz)
@@ -181,7 +182,7 @@ def main(argv=None) -> int:
     print(f"({len(jobs)} runs in {time.perf_counter() - start:.0f} s on {args.workers} workers)")
     if args.markdown:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(text + "\n")
+        write_text(args.markdown, text + "\n")
     return 0
 
 

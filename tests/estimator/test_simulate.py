@@ -79,9 +79,11 @@ def test_angle_offset_clock_drift_quantisation_and_noise():
     np.testing.assert_allclose(delayed.run.angles_rad[1:], ideal.angles_rad[:-1], atol=1e-12)
     np.testing.assert_array_equal(delayed.run.outputs, ideal.outputs)
     assert delayed.truth.values.timing == {"offset_ms": 1.0, "drift_ppm": 0.0}
-    # A module clock 1e5 ppm (10 %) fast stamps sample 10 at 11 ms: it holds the force of 10 ms.
+    # A module clock 1e5 ppm (10 %) fast: the row it stamps 10n ms holds the force of true time
+    # 10n (1 - 0.1) = 9n ms. In the motion (3-5 s), where the two differ.
     fast = simulate(with_overrides(base, clock_drift_ppm=1e5), np.random.default_rng(0)).run
-    np.testing.assert_allclose(fast.outputs[11::11][:20], ideal.outputs[10::10][:20], atol=1e-9)
+    np.testing.assert_allclose(fast.outputs[3000:5000:10], ideal.outputs[2700:4500:9], atol=1e-9)
+    assert np.abs(fast.outputs[3000:5000:10] - ideal.outputs[3000:5000:10]).max() > 1.0   # mV
     np.testing.assert_array_equal(fast.angles_rad, ideal.angles_rad)
     q = 2.0
     quantised = simulate(with_overrides(base, angle_quantum_arcsec=q), np.random.default_rng(0)).run
