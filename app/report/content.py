@@ -79,6 +79,9 @@ def table5_rows(results: list[CalibrationResult]) -> list[list[str]]:
     rows.append(["dR estimated, mm",
                  *("-" if f.get("dR_x") is None else "(" + "; ".join(f"{f[f'dR_{a}']:.1f}" for a in AXES) + ")"
                    for f in flats)])
+    rows.append(["angle offset, ms; clock drift, ppm",   # METHOD.md section 9, dynamic only
+                 *("-" if f.get("offset_ms") is None else f"{f['offset_ms']:.2f}; {f.get('drift_ppm') or 0.0:.1f}"
+                   for f in flats)])
     rows.append(["duration", *(_duration(r.duration_s) for r in results)])
     return rows
 

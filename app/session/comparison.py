@@ -16,7 +16,7 @@ from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import Verdict
 from triadcal.estimator.verdict import judge as verdicts_of
 
-from .report_units import DISPLAYED, LABELS, UNITS
+from .report_units import LABELS, RESULT_ROWS, UNITS
 
 
 def corrected_static(static_run: RunData, dynamic: CalibrationResult) -> CalibrationResult | None:
@@ -32,7 +32,7 @@ def corrected_static(static_run: RunData, dynamic: CalibrationResult) -> Calibra
 def judge(result: CalibrationResult, nominal: Nominal, requirement: StandRequirements,
           k: float = DEFAULT_COVERAGE_K) -> list[Verdict]:
     """The results step's verdicts: the parameters it displays, by the one rule (estimator.verdict)."""
-    return verdicts_of(result, nominal, requirement, k, names=DISPLAYED)
+    return verdicts_of(result, nominal, requirement, k, names=RESULT_ROWS)
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ def comparison_rows(results: dict[str, CalibrationResult], methods: tuple[str, .
     the difference is methods[1] - methods[0] where both have a value."""
     present = [m for m in methods if m in results]
     rows = []
-    for name in DISPLAYED:
+    for name in RESULT_ROWS:
         values = {m: results[m].flat().get(name) for m in present}
         if all(v is None for v in values.values()):
             continue

@@ -27,6 +27,11 @@ UNITS = {**{f"W0_{a}": "mg" for a in AXES}, **{f"K_{a}": "%" for a in AXES},
          **{f"dR_{a}": "mm" for a in AXES}}
 
 DISPLAYED = tuple(name for names in GROUPS.values() for name in names)
+# The two clocks (METHOD.md section 9): a dynamic result's, shown with its results, not plotted.
+TIMING = ("offset_ms", "drift_ppm")
+LABELS |= {"offset_ms": "angle offset", "drift_ppm": "clock drift"}
+UNITS |= {"offset_ms": "ms", "drift_ppm": "ppm"}
+RESULT_ROWS = DISPLAYED + TIMING
 
 
 def format_value(value: float | None, sigma: float | None = None, digits: int = 3) -> str:

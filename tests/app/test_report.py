@@ -108,9 +108,10 @@ def test_table5_layout_and_differences(dynamic_session):
     rows = table5_rows([dynamic, sim.truth])
     assert [r[0] for r in rows] == ["", "K x; y; z, mV/g", "W0 x; y; z, mV", "alpha_y; beta_z; alpha_x",
                                     "gamma_z; beta_x; gamma_y", "dpsi; dtheta_c estimated", "dR estimated, mm",
-                                    "duration"]
+                                    "angle offset, ms; clock drift, ppm", "duration"]
     assert rows[3][1] == "30.0'; -12.0'; -18.0'"  # Table 4's alpha_y, beta_z, alpha_x
     assert rows[5][1] == "30.0'; -20.0'" and rows[6][1] == "(15.0; 9.0; 5.0)"
+    assert rows[7][1] == "0.00; 0.0"                 # the simulated run's clocks agree (METHOD.md section 9)
     assert all(d == pytest.approx(0.0) for _, _, d, _ in differences(dynamic, sim.truth, sim.run))
 
 

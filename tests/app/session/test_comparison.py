@@ -1,4 +1,6 @@
 """Pass/fail, the Table 5 rows and the dR check, on results built from known numbers."""
+from dataclasses import replace
+
 import pytest
 
 from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
@@ -49,6 +51,19 @@ def test_table5_rows_absolute_values_and_difference():
     assert rows["K_y"].unit == "mV/g" and rows["K_y"].difference == pytest.approx(-0.1)
     assert rows["W0_z"].difference == pytest.approx(8.8)
     assert rows["dR_x"].values == {"static": None, "dynamic": -9.0} and rows["dR_x"].difference is None
+    assert "offset_ms" not in rows                   # neither result has the two clocks
+
+
+def test_the_dynamic_results_two_clocks_are_shown_with_their_sigma():
+    dynamic = result("dynamic", dR=(1.0, 2.0, 3.0))
+    dynamic = CalibrationResult("dynamic", replace(dynamic.values, timing={"offset_ms": 8.1, "drift_ppm": -61.0}),
+                                replace(dynamic.sigma, timing={"offset_ms": 0.14, "drift_ppm": 2.2}), 100.0, 1000)
+    rows = {r.name: r for r in comparison_rows({"static": result("static"), "dynamic": dynamic},
+                                               ("static", "dynamic"))}
+    assert (rows["offset_ms"].label, rows["offset_ms"].unit) == ("angle offset", "ms")
+    assert rows["drift_ppm"].values == {"static": None, "dynamic": -61.0} and rows["drift_ppm"].sigmas["dynamic"] == 2.2
+    verdicts = {v.name: v for v in judge(dynamic, Nominal(), stand_requirements())}
+    assert verdicts["offset_ms"].value == 8.1 and verdicts["offset_ms"].required is None   # no requirement on them
 
 
 def test_lever_arm_check_against_a_known_offset():
