@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from triadcal.app.cli import main
-from triadcal.estimator.crlb import cramer_rao
+from triadcal.estimator.crlb import bound_in_report_units, cramer_rao
 from triadcal.estimator.dynamic import DynamicCalibrator, DynamicOptions, calibrate_dynamic
 from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rotation, step_sums, velocity_increment
 from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
-from triadcal.estimator.dynamic.layout import SL_KIJ
+from triadcal.estimator.dynamic.layout import PRIOR_SIGMA_TIMING, SL_KIJ, TIMING_NAMES
 from triadcal.estimator.model import NONLINEARITY_NAMES
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult
@@ -77,10 +77,16 @@ def test_block_recovers_k_ij_at_the_cramer_rao_bound(nonlinear_run, results):
     result = results[True]
     assert result.values.nonlinearity_per_g is not None
     z = _z(result, sim.truth)
-    assert len(z) == 27 and all(name in z for name in NONLINEARITY_NAMES)
+    assert len(z) == 29 and all(name in z for name in NONLINEARITY_NAMES + TIMING_NAMES)   # 27 and the two clocks
     assert max(abs(v) for v in z.values()) < 3.5, z
-    ratio = {k: result.flat_sigma()[k] / bound.sigma[k] for k in z}
-    # Every parameter, K_ij included (bound ~1e-3 /g on this short run, ~2e-4 on the full preset).
+    # On this short run the data alone leave the drift at 120 ppm, wider than the filter's prior
+    # (100 ppm), so the bound to meet is the one with that prior's information added.
+    fisher = bound.fisher.copy()
+    timing = [bound.names.index(n) for n in TIMING_NAMES]
+    fisher[timing, timing] += PRIOR_SIGMA_TIMING ** -2.0
+    with_prior = bound_in_report_units(fisher, bound.names, bound.K_nominal, bound.duration_s, bound.samples)
+    ratio = {k: result.flat_sigma()[k] / with_prior.sigma[k] for k in z}
+    # Every parameter, K_ij and the clocks included (bound ~1e-3 /g on this short run, ~2e-4 on the full preset).
     assert all(0.7 < r < 1.3 for r in ratio.values()), ratio
 
 
@@ -124,7 +130,7 @@ def test_chunks_give_the_same_history_with_the_block(nonlinear_run):
                        run.outputs[start:start + chunk])
         histories.append(cal.track)
     whole, streamed = histories
-    assert whole.names[-9:] == NONLINEARITY_NAMES and whole.values.shape[1] == 27
+    assert whole.names[-11:] == NONLINEARITY_NAMES + TIMING_NAMES and whole.values.shape[1] == 29
     assert np.array_equal(streamed.t, whole.t)
     assert np.allclose(streamed.values, whole.values, rtol=1e-10, atol=1e-9)
     assert np.allclose(streamed.sigma, whole.sigma, rtol=1e-9, atol=1e-12)
