@@ -38,7 +38,7 @@ from .layout import (
     report_scale,
 )
 from .noise import NoiseMeter
-from .timing import MAX_LAG_S, REFRESH_S, LaggedSums, LagLine, b2_lag_rate, timing_columns
+from .timing import MAX_LAG_S, REFRESH_S, LaggedSums, LagLine, b2_lag_matrices, b2_lag_rate, timing_columns
 from .track import EstimateTrack, Regime
 
 # The stand's levelling and sensor offsets are states of the filter and the level reading's
@@ -213,13 +213,15 @@ class DynamicCalibrator:
         return self._fixed_projection or Projection.at(self.filter.p[:-N_TIMING], self.nominal)
 
     def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """C0, the platter rate and its derivative at the step ends, from the readings along the lag line."""
+        """C0, the platter rate and B2's lag matrices (timing.b2_lag_matrices) at the step ends, from the
+        readings along the lag line."""
         at, clipped = self._lag.reading_times(self._t[ends])
         self.lag_clipped |= clipped
         now, rate, acc = reading_motion(self._t, self._angles, at, self.options.rate_half_window_s)
         w = platter_rate_of_readings(now, rate)
         w_dot = platter_acceleration(now[:, 1], rate[:, 0], rate[:, 1], acc[:, 0], acc[:, 1])
-        return base_rotation(now), w, w_dot
+        c0 = base_rotation(now)
+        return c0, w, b2_lag_matrices(c0, w, w_dot)
 
     def _angles_at_samples(self, start: int, stop: int) -> np.ndarray:
         """The readings that belong to samples start..stop-1: at t + L_b(t), interpolated.
@@ -248,12 +250,12 @@ class DynamicCalibrator:
         return var
 
     def _start(self, end: int) -> None:
-        c0, w, w_dot = self._b2_inputs(np.array([end]))
+        c0, w, lag_matrices = self._b2_inputs(np.array([end]))
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
         x = self._projection()
         v2, self._h2[:, :-N_TIMING] = b2_linearised(c0[0], w[0], x)
-        timing_columns(b2_lag_rate(c0[0], w[0], w_dot[0], x), float(self._t[end]), self._h2[:, -N_TIMING:])
+        timing_columns(b2_lag_rate(lag_matrices[0], x), float(self._t[end]), self._h2[:, -N_TIMING:])
         self.filter.start(self._h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
         level = self.meta.level_check
@@ -297,7 +299,7 @@ class DynamicCalibrator:
         window = ends[first:stop + 1]                       # the steps and their look-ahead
         sums = step_sums(self._t[a:window[-1] + 1], self._angles_at_samples(a, window[-1] + 1),
                          self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
-        c0, w, w_dot = self._b2_inputs(np.concatenate([[a], window]))
+        c0, w, lag_matrices = self._b2_inputs(np.concatenate([[a], window]))
         lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
         t = self._t
         g = self.nominal.g_mps2
@@ -317,7 +319,7 @@ class DynamicCalibrator:
             phi_full[:, -1] -= 2.0 * (1.0 - drift) * dv1
             self._v1 += stretch * dv1
             v2, h2_full[:, :-N_TIMING] = b2_linearised(c0[j + 1], w[j + 1], x)
-            lag_rate = b2_lag_rate(c0[j + 1], w[j + 1], w_dot[j + 1], x)
+            lag_rate = b2_lag_rate(lag_matrices[j + 1], x)
             timing_columns(lag_rate, t_end, h2_full[:, -N_TIMING:])
             v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, t_end)
             self._v1 -= f.step(phi_full, float(q_v[k]), self._v1 - v2, h2_full, float(r_v[k]))

@@ -12,12 +12,12 @@ one vectorised pass; what is left, L_hat - L_b, enters to first order through
     d V_B1/dL = g A sum_s w_s C0_s [w]x Q (W_s - W0_hat)   (w held at the step's mean)
     d V_B2/dL = A C0 (w x (w x B R) + w' x B R)
 
-B1's is B1 itself on the sums with C0 replaced by C0 [w]x (LaggedSums), which depend on the
-data only: one vectorised pass a batch, and a step's corrected increment is B1 on S0 + dL S0',
-T + dL T'.
-
 and d/dd = -t d/dL. The module's clock also stretches time: in its seconds the velocity
 is (1 - d) V and its rate (1 - d)^2 a, so B1's increment is scaled by (1 - d)^2.
+
+The data's parts are computed once a batch: B1's derivative is B1 itself on the sums with
+C0 replaced by C0 [w]x (LaggedSums), so a step's corrected increment is B1 on S0 + dL S0',
+T + dL T'; B2's is A (C0 ([w]x^2 + [w']x)) B R with the bracket per step end (b2_lag_matrices).
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blocks import Projection, StepSums, cross3, projected_sum
+from .blocks import Projection, StepSums, projected_sum
 
 # The largest lag the filter follows (s): steps wait for readings this far past their time,
 # and a lag beyond it is a run the filter cannot pull in (calibrator.TimingError).
@@ -84,10 +84,16 @@ class LaggedSums:
         return u
 
 
-def b2_lag_rate(c0: np.ndarray, w: np.ndarray, w_dot: np.ndarray, x: Projection) -> np.ndarray:
-    """d V_B2/dL at one step's end, m/s per s."""
-    arm = x.B @ x.lever
-    rate: np.ndarray = x.A @ (c0 @ (cross3(w, cross3(w, arm)) + cross3(w_dot, arm)))
+def b2_lag_matrices(c0: np.ndarray, w: np.ndarray, w_dot: np.ndarray) -> np.ndarray:
+    """C0 ([w]x [w]x + [w']x) at each step end, (m, 3, 3): the data's part of d V_B2/dL."""
+    k = skew(w)
+    matrices: np.ndarray = c0 @ (k @ k + skew(w_dot))
+    return matrices
+
+
+def b2_lag_rate(lag_matrix: np.ndarray, x: Projection) -> np.ndarray:
+    """d V_B2/dL at one step's end, m/s per s: A C0 (w x (w x B R) + w' x B R)."""
+    rate: np.ndarray = x.A @ (lag_matrix @ (x.B @ x.lever))
     return rate
 
 
