@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.dynamic import TimingError, calibrate_dynamic
 from triadcal.estimator.results import CalibrationResult
 
@@ -18,8 +19,11 @@ def test_table4_exp1_with_8_ms_offset_and_minus_60_ppm_drift(simulated_run, norm
     errors = normalised_errors(result, sim.truth)
     assert {"offset_ms", "drift_ppm"} <= set(errors)
     assert max(abs(e) for e in errors.values()) < 3.0, errors
-    # Sigmas of the order of the bound (0.138 ms, 2.18 ppm for the 100 s run; this one is 50 s), not just wide.
-    assert result.flat_sigma()["offset_ms"] < 0.5 and result.flat_sigma()["drift_ppm"] < 10.0
+    # Honest and no wider than need be: the sigmas are this run's Cramér–Rao bound (0.33 ms and 10 ppm;
+    # 0.138 ms and 2.18 ppm for the full 100 s run, where the filter reports 0.138 and 2.19).
+    bound = cramer_rao(sim.config, level_sigma_arcmin=sim.config.imperfections.level_sigma_arcsec / 60.0)
+    for name in ("offset_ms", "drift_ppm"):
+        assert 0.9 < result.flat_sigma()[name] / bound.sigma[name] < 1.1, (name, result.flat_sigma()[name])
 
 
 @pytest.mark.parametrize("drift_ppm", [200.0, -200.0])
