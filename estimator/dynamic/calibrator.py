@@ -217,7 +217,8 @@ class DynamicCalibrator:
         readings along the lag line."""
         at, clipped = self._lag.reading_times(self._t[ends])
         self.lag_clipped |= clipped
-        now, rate, acc = reading_motion(self._t, self._angles, at, self.options.rate_half_window_s)
+        h = self.options.rate_half_window_s
+        now, rate, acc = reading_motion(*self._readings_around(at, h), at, h)
         w = platter_rate_of_readings(now, rate)
         w_dot = platter_acceleration(now[:, 1], rate[:, 0], rate[:, 1], acc[:, 0], acc[:, 1])
         c0 = base_rotation(now)
@@ -232,7 +233,15 @@ class DynamicCalibrator:
             return self._angles[start:stop]
         at, clipped = self._lag.reading_times(self._t[start:stop])
         self.lag_clipped |= clipped
-        return np.stack([np.interp(at, self._t, self._angles[:, k]) for k in (0, 1)], axis=-1)
+        t, angles = self._readings_around(at, 0.0)
+        return np.stack([np.interp(at, t, angles[:, k]) for k in (0, 1)], axis=-1)
+
+    def _readings_around(self, at: np.ndarray, margin_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The buffer's times and readings that interpolation at `at` +- margin_s needs: np.interp
+        copies a column of all it is given, and a whole file's buffer is a whole file."""
+        lo = max(int(np.searchsorted(self._t, float(at.min()) - margin_s)) - 1, 0)
+        hi = int(np.searchsorted(self._t, float(at.max()) + margin_s)) + 1
+        return self._t[lo:hi], self._angles[lo:hi]
 
     def _velocity_noise(self, angle_var: np.ndarray) -> np.ndarray:
         """Variance of each component of B2's velocity error, (m/s)^2, per step."""
