@@ -89,7 +89,7 @@ def test_without_level_reading_three_values_are_null(simulated_run, normalised_e
     assert result.to_json()["stand"]["delta_lambda2_arcmin"] is None
     worst, name = _worst(normalised_errors(result, sim.truth))
     assert worst < LIMIT, (name, worst)
-    assert len(normalised_errors(result, sim.truth)) == 15
+    assert len(normalised_errors(result, sim.truth)) == 17   # 18 less the three, and the two clocks
 
 
 def test_any_smooth_motion_not_only_the_seed_law(normalised_errors):
