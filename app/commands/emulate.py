@@ -43,12 +43,13 @@ def register(sub) -> None:
     p.add_argument("--mavlink-to", type=int, metavar="PORT",
                    help="with --link udp: module-mavlink sends to 127.0.0.1:PORT, where its driver listens "
                         "(url=udpin:127.0.0.1:PORT); default: it waits on a port of its own (url=udpout:...)")
-    p.add_argument("--serial-port", metavar="URL", action="append", default=[],
+    p.add_argument("--serial-port", metavar="URL", nargs="+", action="extend", default=[],
                    help="with --link serial: the emulator's port for each serial device in order (a device path, "
                         "e.g. one end of a socat pty pair, or a null-modem cable to the host)")
     p.add_argument("--port", type=int, default=0, help="first TCP port (default 0: chosen by the OS)")
-    p.add_argument("--pty-link", metavar="PATH", action="append", default=[],
-                   help="a symlink to create for each pty, in device order (e.g. /tmp/ttyStand)")
+    p.add_argument("--pty-link", metavar="PATH", nargs="+", action="extend", default=[],
+                   help="a symlink to create for each pty, in device order (e.g. --pty-link /tmp/ttyStand "
+                        "/tmp/ttyModule)")
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS), help="the rig's truth")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--time-scale", type=float, default=1.0,

@@ -5,9 +5,12 @@ import numpy as np
 import pytest
 
 from triadcal.app.cli import main
+from triadcal.estimator.nominal import Nominal
+from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, read_run, write_run
 from triadcal.estimator.triad_frame import to_scalar_convention
+from triadcal.estimator.verdict import judge, overall
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +85,40 @@ def test_compare_shows_differences_and_errors_in_sigmas(simulated, results, caps
     assert any(line.startswith("axes_xy ") for line in out.splitlines())
 
 
+def test_compare_judges_every_result_by_the_one_rule_with_k_in_the_header(simulated, results, capsys):
+    assert main(["compare", str(results["static"]), str(results["scalar"]), "--truth",
+                 str(simulated / "truth.json"), "--coverage-k", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    header = next(line for line in lines if line.startswith("verdicts ("))
+    assert "k = 3" in header and "peak rate of 75 deg/s" in header
+    static, truth = CalibrationResult.load(results["static"]), CalibrationResult.load(simulated / "truth.json")
+    nominal = Nominal.from_result(static)
+    expected = judge(static, nominal, stand_requirements(), 3.0, truth)
+    w0 = next(v for v in expected if v.name == "W0_x")
+    assert w0.expanded == pytest.approx(3 * static.flat_sigma()["W0_x"] / nominal.K[0] * 1e3)
+    row = next(line for line in lines[lines.index(header):] if line.startswith("W0_x "))
+    inside = "truth inside U" if w0.truth_inside else "truth OUTSIDE U"
+    assert f"{w0.expanded:.4g} {w0.status}, {inside}" in row
+    assert "not observable" in next(line for line in lines[lines.index(header):] if line.startswith("gamma_z "))
+    assert lines[-1] == f"overall: static: {overall(expected)}   scalar: " + lines[-1].split("scalar: ")[1]
+
+
+def test_a_static_run_of_5_s_dwells_is_found_from_its_sidecars_plan(tmp_path, capsys):
+    assert main(["simulate", "--preset", "static-12", "--dwell-s", "5", "--rate-hz", "50", "--out", str(tmp_path)]) == 0
+    sidecar = tmp_path / "run.json"
+    assert json.loads(sidecar.read_text())["static_plan"]["dwell_s"] == 5.0
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static"]) == 0
+    assert "12 dwell(s):" in capsys.readouterr().out
+    # A sidecar that does not say (another tool's run): the message names the options to change
+    doc = json.loads(sidecar.read_text())
+    del doc["static_plan"]
+    sidecar.write_text(json.dumps(doc))
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static"]) == 2
+    err = capsys.readouterr().err
+    assert "found 0 dwell position(s)" in err and "--min-dwell-s and --settle-s" in err and err.count("\n") == 1
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--method", "static", "--min-dwell-s", "2.5"]) == 0
+
+
 @pytest.fixture(scope="module")
 def bad_inputs(simulated, results, tmp_path_factory):
     """Files for the bad-input cases, by the names the cases use."""
@@ -111,6 +148,7 @@ def bad_inputs(simulated, results, tmp_path_factory):
     (["compare", "{bad_json}"], "not valid JSON"),
     (["compare", "{run_json}"], "key 'format'"),
     (["compare", "{static}", "--truth", "missing.json"], "missing.json: no such file"),
+    (["compare", "{static}", "--coverage-k", "0"], "--coverage-k must be a positive number"),
 ])
 def test_bad_input_gets_one_line_and_exit_2(bad_inputs, capsys, args, message):
     argv = [a.format(**bad_inputs) for a in args]
@@ -159,7 +197,7 @@ def test_import_with_angle_columns_in_another_order_and_a_skipped_column(tmp_pat
     (["0 1 2 3"], {"--columns": ["t_s,wx,wy"]}, "missing wz"),
     (["0 1 2 3"], {"--columns": ["t_s,wx,wy,wq"]}, "unknown column(s) 'wq'"),
     (["0 1 2 3 4"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg"]}, "both lambda1_deg and lambda2_deg"),
-    (["0 1 2 3"], {"--unit": ["counts"]}, "--unit counts needs --K-nominal"),
+    (["0 1 2 3"], {"--unit": ["counts"]}, "wx, wy, wz is constant; give the datasheet's --K-nominal"),
     (["0 1 2 3 4 5"], {"--columns": ["t_s,wx,wy,wz,lambda1_deg,lambda2_deg"]}, "--R-nominal-mm"),
     (["0 1 2 3"], {"--K-nominal": ["1", "2"]}, "one value or three"),
 ])
@@ -171,6 +209,36 @@ def test_import_bad_input_gets_one_line_and_exit_2(tmp_path, capsys, lines, opti
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run.csv").exists()
+
+
+def test_import_warns_on_a_constant_channel_outputs_in_degrees_and_angles_that_look_like_outputs(tmp_path, capsys):
+    # the column map swapped: the outputs' columns hold angles in degrees (one of them constant), the
+    # angle columns hold the outputs in mV
+    rows = [f"{0.01 * k} {10.0 * k % 360} {45.0} {90 - k % 90} {1500 + k % 7} {1490 - k % 5}" for k in range(200)]
+    src = write_text(tmp_path / "rec.txt", rows)
+    assert main(["import", str(src), "--columns", "t_s,wx,wy,wz,lambda1_deg,lambda2_deg", "--unit", "mV",
+                 "--R-nominal-mm", "133", "25", "36", "-o", str(tmp_path / "run.csv")]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning: rec.txt: ")]
+    assert any("column wy is constant (45 mV) in all 200 rows" in w for w in warnings)
+    # |f| = |W - 1500 mV| / 174 mV/g is far below 1 g for outputs of 0..360 "mV"
+    assert any("200 of 200 samples read |f| outside 0.2..3 g" in w for w in warnings)
+    assert any("column lambda1_deg reaches 1506" in w and "looks like an output" in w for w in warnings)
+    assert len(warnings) == 4
+
+
+def test_import_counts_without_a_datasheet_takes_the_nominal_from_the_data(simulated, tmp_path, capsys):
+    run = read_run(simulated / "run.csv")
+    counts = 32768 + (run.outputs - 1500) * (4096 / 174)
+    np.savetxt(tmp_path / "rec.txt", np.column_stack([run.t, counts])[::4], fmt="%.3f")  # 25 Hz: every position
+    out = tmp_path / "run.csv"
+    assert main(["import", str(tmp_path / "rec.txt"), "--columns", "t_s,wx,wy,wz", "--unit", "counts",
+                 "-o", str(out)]) == 0
+    assert "taken from the data" in capsys.readouterr().out
+    meta = read_run(out).meta
+    # each axis of static-12 sees +-1 g: half its range is its scale, its middle the zero, to the triad's errors
+    assert meta.K_nominal_mV_per_g == pytest.approx((4096,) * 3, rel=0.05)
+    assert meta.W0_nominal_mV == pytest.approx((32768,) * 3, abs=0.05 * 4096)
+    assert main(["calibrate", str(out), "--method", "scalar"]) == 0
 
 
 def test_import_missing_file(tmp_path, capsys):
