@@ -36,14 +36,9 @@ def _scalar(run, options):
     return calibrate_scalar(run, **options)
 
 
-def _dynamic(run, options):
-    from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
-    return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                             track_csv=options.get("track"))
-
-
 # method name -> runner(run, options); options hold only what the user set on the command line.
-METHODS = {"static": _static, "scalar": _scalar, "dynamic": _dynamic}
+# The dynamic method reads its file block by block (_dynamic_from_file).
+METHODS = {"static": _static, "scalar": _scalar}
 
 # Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
 DWELL_OPTIONS = (
@@ -67,7 +62,7 @@ SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multipli
 def _dynamic_from_file(path: Path, options: dict):
     """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
     of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
-    from triadcal.estimator.dynamic import DynamicOptions
+    from triadcal.estimator.dynamic import DynamicOptions, TimingError
     from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
 
     meta, _ = read_run_blocks(path)
@@ -86,8 +81,12 @@ def _dynamic_from_file(path: Path, options: dict):
             row += block.samples
             yield block.t, block.angles_rad, block.outputs
 
-    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False))
-    return meta, calibrate_dynamic_blocks(meta, blocks, options_, track_csv=options.get("track"))
+    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
+                              angle_offset_ms=options.get("angle_offset_ms") or 0.0)
+    try:
+        return meta, calibrate_dynamic_blocks(meta, blocks, options_, track_csv=options.get("track"))
+    except TimingError as exc:
+        raise CalibrationInputError(str(exc)) from None
 
 
 def _warn(path: Path, warnings: list[str]) -> None:
@@ -101,7 +100,7 @@ def register(sub) -> None:
                                    "print value ± sigma, unit and the deviation from nominal, and write the "
                                    "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv")
-    p.add_argument("--method", required=True, choices=sorted(METHODS))
+    p.add_argument("--method", required=True, choices=sorted([*METHODS, "dynamic"]))
     p.add_argument("-o", "--output", type=Path, metavar="result.json", help="write the result here")
     g = p.add_argument_group("dwell detection (static and scalar)")
     for flag, dest, kind, text in DWELL_OPTIONS:
@@ -117,6 +116,8 @@ def register(sub) -> None:
                         "(--history is the old name)")
     g.add_argument("--nonlinearity", action="store_true",
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
+    g.add_argument("--angle-offset-ms", type=float,
+                   help="the offset the filter starts from (METHOD.md 9), when it is known to be large")
     add_requirement_options(p)
     p.set_defaults(func=run)
 
@@ -153,6 +154,9 @@ def run(args) -> int:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
         options["track"] = args.track
         options["nonlinearity"] = args.nonlinearity
+        options["angle_offset_ms"] = args.angle_offset_ms
+    elif args.angle_offset_ms is not None:
+        raise CliError("--angle-offset-ms applies to the dynamic method only")
     elif args.track is not None:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:

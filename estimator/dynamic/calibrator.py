@@ -19,18 +19,19 @@ import numpy.typing as npt
 from ..atomic import atomic_open
 from ..budget import MethodicalBudget, methodical_budget
 from ..dwell import CalibrationInputError
-from ..model import ARCMIN, ARCSEC, DEG
+from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
 from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
 from ..uncertainty import UncertaintyBudget
-from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_rates, step_sums
+from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_motion, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .layout import (
     I_DLAMBDA2,
     I_DPSI,
     LEVEL_DEPENDENT,
+    N_TIMING,
     NOT_SEPARABLE_NOTE,
     SL_ANGLES,
     parameter_names,
@@ -40,6 +41,7 @@ from .layout import (
     report_scale,
 )
 from .noise import NoiseMeter
+from .timing import MAX_LAG_S, REFRESH_S, LaggedSums, LagLine, b2_lag_matrices, b2_lag_rate, timing_columns
 from .track import EstimateTrack, LatestStep, Regime, StepLog, TrackCsvWriter
 
 # The stand's levelling and sensor offsets are states of the filter and the level reading's
@@ -48,6 +50,17 @@ DYNAMIC_BUDGET_NOTE = ("type A: the filter's covariance, which already holds the
                        "offsets (estimated states) and the level reading's sigma")
 
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]  # t (n,), angles in rad (n, 2), outputs (n, 3)
+
+
+class TimingError(ValueError):
+    """The two streams' timing is beyond what the filter can pull in; the message says what to fix."""
+
+
+# Bad timing shows as innovations far above their expected size (mean NIS per component; an
+# honest run is near 1) or a drift beyond any crystal's (an RC oscillator's 1 %).
+NIS_LIMIT = 10.0
+DRIFT_LIMIT = 2e-3
+
 
 @dataclass(frozen=True)
 class DynamicOptions:
@@ -60,8 +73,10 @@ class DynamicOptions:
     velocity_floor_mps: float = 1e-5    # B1/B2 mismatch floor in z_V's noise
     refine: bool = True                 # result(): an open-loop pass over the recorded data at the live estimate
     min_samples_per_step: int = 5       # fewer filter steps at low sample rates
-    angle_delay_s: float = 0.0          # known angle-sensor delay, compensated (readings shifted by it)
-    assumed_delay_s: float = 1e-5       # uncompensated angle-sensor delay for the error budget (seed: 10 us)
+    estimate_timing: bool = True        # estimate the two clocks' offset and drift (METHOD.md 9)
+    angle_offset_ms: float = 0.0        # the offset's start value (with estimate_timing=False: the known one)
+    clock_drift_ppm: float = 0.0        # the drift's start value (likewise)
+    assumed_delay_s: float = 1e-5       # residual angle delay for the budget without estimate_timing (seed: 10 us)
     prior_scale: float = 1.0            # widens layout.PRIOR_SIGMA (the deviations expected before the run)
     nonlinearity: bool = False          # estimate the nine K_ij too (27 parameters; docs/dynamic.md)
 
@@ -80,19 +95,28 @@ class DynamicCalibrator:
         """The live filter (closed loop from the nominal values), or with `reference` (internal
         units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there.
         track: where the steps go (default: an EstimateTrack, every step kept)."""
-        if not 0.0 <= options.angle_delay_s < options.rate_half_window_s:
-            raise ValueError(f"angle_delay_s must be between 0 and the rate window "
-                             f"({options.rate_half_window_s:g} s), got {options.angle_delay_s:g}")
+        if abs(options.angle_offset_ms) * 1e-3 >= MAX_LAG_S:
+            raise TimingError(f"the start offset angle_offset_ms (--angle-offset-ms) must be within "
+                              f"+-{MAX_LAG_S * 1e3:g} ms, the lag the filter follows; got {options.angle_offset_ms:g}: "
+                              f"shift the angle stamps by the known part first")
         self.meta = meta
         self.options = options
         self.nominal = Nominal.from_meta(meta)
         names = parameter_names(options.nonlinearity)
         if reference is not None and len(reference) != len(names):
             raise ValueError(f"reference has {len(reference)} parameters, the options ask for {len(names)}")
-        self.filter = ErrorStateFilter(np.zeros(len(names)) if reference is None else reference,
-                                       prior_sigma(options.nonlinearity) * options.prior_scale,
-                                       closed_loop=reference is None)
-        self._fixed_projection = None if reference is None else Projection.at(self.filter.p, self.nominal)
+        start = np.concatenate([np.zeros(len(names) - N_TIMING),
+                                [options.angle_offset_ms * 1e-3, options.clock_drift_ppm * 1e-6]])
+        prior = prior_sigma(options.nonlinearity) * options.prior_scale
+        if not options.estimate_timing:
+            prior[-N_TIMING:] = 0.0       # held at the given values
+        self.filter = ErrorStateFilter(start if reference is None else reference, prior, closed_loop=reference is None)
+        self._fixed_projection = None if reference is None else Projection.at(self.filter.p[:-N_TIMING], self.nominal)
+        self._lag = LagLine(float(self.filter.p[-N_TIMING]), float(self.filter.p[-1]))
+        # Phi and H2 of a step, timing columns last, filled in place.
+        self._phi, self._h2 = np.zeros((3, len(names))), np.zeros((3, len(names)))
+        self.lag_clipped = False              # the lag line reached +-MAX_LAG_S
+        self._nis = [0.0, 0]                  # sum and count of the z_V innovations' NIS in regime II
         # The live filter keeps the raw data for the refinement pass of result().
         self._recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
             [] if (options.refine and reference is None) else None)
@@ -100,11 +124,14 @@ class DynamicCalibrator:
         self.separable = meta.level_check is not None
         self.track: StepLog = EstimateTrack(names) if track is None else track
         # Internal to report units, and NaN over what the motion alone cannot separate.
-        self._report_offset = report_offset(self.nominal, len(names))
-        self._report_scale = report_scale(self.nominal, len(names))
+        self._report_offset = report_offset(self.nominal, names)
+        self._report_scale = report_scale(self.nominal, names)
+        self._sigma_scale = self._report_scale.copy()
         if not self.separable:
             hidden = [names.index(n) for n in LEVEL_DEPENDENT]
-            self._report_offset[hidden] = self._report_scale[hidden] = np.nan
+            self._report_offset[hidden] = self._report_scale[hidden] = self._sigma_scale[hidden] = np.nan
+        if not options.estimate_timing:
+            self._sigma_scale[-N_TIMING:] = np.nan   # given, not estimated: no sigma
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
         self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
@@ -175,7 +202,7 @@ class DynamicCalibrator:
         o = self.options
         if self._step_hz is None and not self._choose_step_rate():
             return np.empty(0, dtype=int)
-        latest = (self._t[-1] - o.rate_half_window_s) - self._step_time(0)
+        latest = (self._t[-1] - o.rate_half_window_s - MAX_LAG_S) - self._step_time(0)
         last_k = int(np.floor(latest * self._step_hz + 1e-9))
         if last_k < self._next_grid:
             return np.empty(0, dtype=int)
@@ -188,25 +215,38 @@ class DynamicCalibrator:
         return ends
 
     def _projection(self) -> Projection:
-        return self._fixed_projection or Projection.at(self.filter.p, self.nominal)
+        return self._fixed_projection or Projection.at(self.filter.p[:-N_TIMING], self.nominal)
 
-    def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # A reading at t shows the angle of t - tau: the angle at t is the reading at t + tau.
-        at = self._t[ends] + self.options.angle_delay_s
-        now, rate = reading_rates(self._t, self._angles, at, self.options.rate_half_window_s)
+    def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """C0, the platter rate and B2's lag matrices (timing.b2_lag_matrices) at the step ends, from the
+        readings along the lag line."""
+        at, clipped = self._lag.reading_times(self._t[ends])
+        self.lag_clipped |= clipped
+        h = self.options.rate_half_window_s
+        now, rate, acc = reading_motion(*self._readings_around(at, h), at, h)
         w = platter_rate_of_readings(now, rate)
-        return base_rotation(now), w
+        w_dot = platter_acceleration(now[:, 1], rate[:, 0], rate[:, 1], acc[:, 0], acc[:, 1])
+        c0 = base_rotation(now)
+        return c0, w, b2_lag_matrices(c0, w, w_dot)
 
     def _angles_at_samples(self, start: int, stop: int) -> np.ndarray:
-        """The angles at the sample times start..stop-1, with the known delay compensated.
+        """The readings that belong to samples start..stop-1: at t + L_b(t), interpolated.
 
-        Steps use samples at least a rate window before the last one, so t + tau is always
-        inside the buffer: interpolation, never extrapolation, whatever the chunking."""
-        tau = self.options.angle_delay_s
-        if tau == 0.0:
+        Steps use samples at least a rate window and MAX_LAG_S before the last one, so the
+        times are inside the buffer: interpolation, never extrapolation, whatever the chunking."""
+        if self._lag.offset_s == 0.0 and self._lag.drift == 0.0:
             return self._angles[start:stop]
-        t = self._t[start:stop] + tau
-        return np.stack([np.interp(t, self._t, self._angles[:, k]) for k in (0, 1)], axis=-1)
+        at, clipped = self._lag.reading_times(self._t[start:stop])
+        self.lag_clipped |= clipped
+        t, angles = self._readings_around(at, 0.0)
+        return np.stack([np.interp(at, t, angles[:, k]) for k in (0, 1)], axis=-1)
+
+    def _readings_around(self, at: np.ndarray, margin_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The buffer's times and readings that interpolation at `at` +- margin_s needs: np.interp
+        copies a column of all it is given, and a whole file's buffer is a whole file."""
+        lo = max(int(np.searchsorted(self._t, float(at.min()) - margin_s)) - 1, 0)
+        hi = int(np.searchsorted(self._t, float(at.max()) + margin_s)) + 1
+        return self._t[lo:hi], self._angles[lo:hi]
 
     def _velocity_noise(self, angle_var: np.ndarray) -> np.ndarray:
         """Variance of each component of B2's velocity error, (m/s)^2, per step."""
@@ -224,11 +264,13 @@ class DynamicCalibrator:
         return var
 
     def _start(self, end: int) -> None:
-        c0, w = self._b2_inputs(np.array([end]))
+        c0, w, lag_matrices = self._b2_inputs(np.array([end]))
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
-        v2, h2 = b2_linearised(c0[0], w[0], self._projection())
-        self.filter.start(h2, float(self._velocity_noise(ang_var)[0]))
+        x = self._projection()
+        v2, self._h2[:, :-N_TIMING] = b2_linearised(c0[0], w[0], x)
+        timing_columns(b2_lag_rate(lag_matrices[0], x), float(self._t[end]), self._h2[:, -N_TIMING:])
+        self.filter.start(self._h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
         level = self.meta.level_check
         if level is not None:
@@ -237,40 +279,91 @@ class DynamicCalibrator:
         self._anchor = end
         self._record(end, float(np.linalg.norm(w[0])))
 
+    # Steps per batch of data sums: bounds what a move of the lag line recomputes. Each batch is
+    # twice the steps the last one ran, so after a move (the estimate is still moving) batches
+    # are short, and the sums of steps that a move discards are little wasted work.
+    _BATCH_STEPS = 50
+    _MIN_BATCH_STEPS = 4
+
     def _run_steps(self, ends: np.ndarray) -> None:
         """Filter steps ending at ends[:-1]; ends[-1] is the look-ahead."""
-        a, stop = self._anchor, ends[-1] + 1
-        assert a is not None  # set by _start
-        sums = step_sums(self._t[a:stop], self._angles_at_samples(a, stop), self._outputs[a:stop], ends - a,
-                         quadratic=self.options.nonlinearity)
-        ends = ends[:-1]
-        c0, w = self._b2_inputs(ends)
-        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, ends)
-        q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * sums.dt2[:len(ends)]
+        steps = ends[:-1]
+        out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, steps)
+        q_v = self.nominal.g_mps2**2 * self._force_noise_var(out_var) * self._dt2(steps)
         r_v = self._velocity_noise(ang_var)
-        rates = np.linalg.norm(w, axis=1)
-        f = self.filter
-        for j, end in enumerate(ends):
-            x = self._projection()
-            dv1, phi = b1_linearised(sums, j, x, self.nominal)
-            self._v1 += dv1
-            v2, h2 = b2_linearised(c0[j], w[j], x)
-            self._v1 -= f.step(phi, float(q_v[j]), self._v1 - v2, h2, float(r_v[j]))
-            self._record(int(end), float(rates[j]))
+        done, batch = 0, self._BATCH_STEPS
+        while done < len(steps):
+            stop = min(done + batch, len(steps))
+            ran = self._run_batch(ends, done, stop, q_v, r_v) - done
+            batch = min(self._BATCH_STEPS, max(self._MIN_BATCH_STEPS, 2 * ran))
+            done += ran
         self._levels = (out_var[-1], float(ang_var[-1]))
-        self._anchor = int(ends[-1])
+        self._anchor = int(steps[-1])
+
+    def _dt2(self, steps: np.ndarray) -> np.ndarray:
+        """Sum of dt^2 over each step's intervals (the noise of B1's integral), s^2."""
+        a = self._anchor
+        return np.add.reduceat(np.diff(self._t[a:steps[-1] + 1]) ** 2, np.concatenate([[0], steps[:-1] - a]))
+
+    def _run_batch(self, ends: np.ndarray, first: int, stop: int, q_v: np.ndarray, r_v: np.ndarray) -> int:
+        """Steps first..stop-1 on data sums along the current lag line; returns the next step
+        to run (earlier than stop when the lag line moved to the estimate)."""
+        a = int(ends[first - 1]) if first else self._anchor
+        assert a is not None  # set by _start
+        window = ends[first:stop + 1]                       # the steps and their look-ahead
+        sums = step_sums(self._t[a:window[-1] + 1], self._angles_at_samples(a, window[-1] + 1),
+                         self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
+        c0, w, lag_matrices = self._b2_inputs(np.concatenate([[a], window]))
+        lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
+        t = self._t
+        g = self.nominal.g_mps2
+        f = self.filter
+        phi_full, h2_full = self._phi, self._h2
+        for j in range(stop - first):
+            end, k = int(window[j]), first + j
+            t_end = float(t[end])
+            x = self._projection()
+            offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
+            t_mid = 0.5 * (float(t[a if j == 0 else window[j - 1]]) + t_end)
+            own = lagged.shifted(j, self._lag.parts_from(offset, drift, t_mid))
+            dv1, phi = b1_linearised(sums, j, x, self.nominal, own)
+            stretch = (1.0 - drift) ** 2                     # the module's seconds (timing.py)
+            np.multiply(phi, stretch, out=phi_full[:, :-N_TIMING])
+            timing_columns(lagged.lag_rate_ahead(j, x, g), t_mid, phi_full[:, -N_TIMING:])
+            phi_full[:, -1] -= 2.0 * (1.0 - drift) * dv1
+            self._v1 += stretch * dv1
+            v2, h2_full[:, :-N_TIMING] = b2_linearised(c0[j + 1], w[j + 1], x)
+            lag_rate = b2_lag_rate(lag_matrices[j + 1], x)
+            timing_columns(lag_rate, t_end, h2_full[:, -N_TIMING:])
+            v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, t_end)
+            self._v1 -= f.step(phi_full, float(q_v[k]), self._v1 - v2, h2_full, float(r_v[k]))
+            rate = float(np.linalg.norm(w[j + 1]))
+            self._count_innovation(rate)
+            self._record(end, rate)
+            offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
+            if abs(self._lag.parts_from(offset, drift, t_end)) > REFRESH_S:
+                self._lag = LagLine(offset, drift)
+                return k + 1
+        return stop
+
+    def _count_innovation(self, rate: float) -> None:
+        """NIS of the last z_V update (3 expected), in regime II, where the timing shows."""
+        if rate >= self.options.still_rate_deg_s * DEG:
+            y, si = self.filter.kf.y, self.filter.kf.SI
+            self._nis[0] += float((y.T @ si @ y)[0, 0])
+            self._nis[1] += 1
 
     def _record(self, end: int, rate: float) -> None:
         self._peak_rate = max(self._peak_rate, rate)
         regime = Regime.STILL if rate < self.options.still_rate_deg_s * DEG else Regime.OSCILLATION
         self.track.append(float(self._t[end]), regime, self._report_offset + self.filter.estimate * self._report_scale,
-                          self.filter.sigma * self._report_scale)
+                          self.filter.sigma * self._sigma_scale)
 
     def _trim(self) -> None:
         """Drop samples no future step needs: keep a rate window and the difference stencils."""
         assert self._anchor is not None  # set by _start
         a = self._anchor
-        keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s)) - 1
+        keep_from = int(np.searchsorted(self._t, self._t[a] - self.options.rate_half_window_s - MAX_LAG_S)) - 1
         keep_from = max(0, min(keep_from, a - 3))
         if keep_from:
             self._t, self._angles, self._outputs = (x[keep_from:] for x in (self._t, self._angles, self._outputs))
@@ -289,11 +382,34 @@ class DynamicCalibrator:
         return {"output_noise_mg": [float(x) for x in np.sqrt(out_var) / self.nominal.K * 1e3],
                 "angle_noise_arcsec": float(np.sqrt(ang_var) / ARCSEC)}
 
+    def residual_lag_s(self) -> float:
+        """The lag's 1-sigma left after the estimation, the larger of the run's two ends (L = o - d t
+        is linear in t, so its variance is largest at an end); options.assumed_delay_s without it."""
+        if not self.options.estimate_timing:
+            return self.options.assumed_delay_s
+        assert self._t_first is not None  # a result needs a step
+        cov = self.filter.kf.P[-N_TIMING:, -N_TIMING:]
+        ends = (np.array([1.0, -t]) for t in (self._t_first, float(self._t[-1])))
+        return float(max(np.sqrt(e @ cov @ e) for e in ends))
+
     def budget(self, duration_s: float) -> MethodicalBudget:
         p = self.filter.estimate
         return methodical_budget(duration_s, self._peak_rate, float(np.max(np.abs(p[SL_ANGLES]))),
-                                 float(p[I_DLAMBDA2]) if self.separable else None,
-                                 self.options.assumed_delay_s)
+                                 float(p[I_DLAMBDA2]) if self.separable else None, self.residual_lag_s())
+
+    def check_timing(self) -> None:
+        """TimingError when the streams' timing is beyond what the filter pulls in."""
+        if not self.options.estimate_timing:
+            return
+        offset, drift = self.filter.estimate[-N_TIMING:]
+        nis = self._nis[0] / max(self._nis[1], 1) / 3.0
+        if not (self.lag_clipped or nis > NIS_LIMIT or abs(drift) > DRIFT_LIMIT):
+            return
+        raise TimingError(f"the angle and output streams disagree in time beyond what the filter can pull in "
+                          f"(offset estimate {offset * 1e3:.0f} ms, drift {drift * 1e6:.0f} ppm, innovations "
+                          f"{nis:.0f}x their expected size; it follows +-{MAX_LAG_S * 1e3:.0f} ms and clocks within "
+                          f"{DRIFT_LIMIT * 100:g} %): align the streams' time stamps or give the known offset "
+                          f"(--angle-offset-ms), and stamp t_s with the module's own clock at its measured rate")
 
     def _stand_covariance(self) -> np.ndarray:
         """Covariance of (dpsi, dtheta_c, dlambda2) in arcmin^2: what a static run on this stand is corrected with."""
@@ -319,6 +435,7 @@ class DynamicCalibrator:
         snap = self.snapshot()
         if snap is None:
             raise ValueError("no filter step yet: the run is shorter than the warm-up and one rate window")
+        self.check_timing()
         notes = () if self.separable else (NOT_SEPARABLE_NOTE,)
         duration = float(self._t[-1] - self._t_first)
         extra = {"filter": {"steps": len(self.track), "step_hz": self._step_hz,

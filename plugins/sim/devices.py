@@ -54,8 +54,10 @@ RIG_SETTINGS = SettingsSchema.of(
             minimum=0.0, maximum=3600.0, optional=True),
     Setting("angle_quantum_arcsec", None, "resolution of the angle sensors; none: the preset's", "float",
             unit="arcsec", minimum=0.0, maximum=3600.0, optional=True),
-    Setting("angle_delay_s", None, "delay of the angle readings; none: the preset's", "float", unit="s",
-            minimum=-1.0, maximum=1.0, optional=True),
+    Setting("angle_offset_ms", None, "the angle readings' lag behind the module's stamps (METHOD.md section 9); "
+            "none: the preset's", "float", unit="ms", minimum=-1000.0, maximum=1000.0, optional=True),
+    Setting("clock_drift_ppm", None, "how fast the module's clock runs (METHOD.md section 9); none: the preset's",
+            "float", unit="ppm", minimum=-1e5, maximum=1e5, optional=True),
     Setting("level_sigma_arcsec", None, "1-sigma of the level reading; none: the preset's", "float", unit="arcsec",
             minimum=0.0, maximum=36_000.0, optional=True),
     Setting("stand_arcmin", None, "the stand's errors dpsi, dtheta, dlambda1, dlambda2; none: the preset's",
@@ -84,7 +86,8 @@ def rig_config(settings: dict, rng: np.random.Generator) -> SimulationConfig:
     """The SimulationConfig the rig settings describe; rng draws any random truth."""
     config = settings["config"] or preset(settings["preset"], rng)
     changes = {k: settings[k] for k in ("sample_rate_hz", "noise_mg", "angle_noise_arcsec",
-                                        "angle_quantum_arcsec", "angle_delay_s", "level_sigma_arcsec")
+                                        "angle_quantum_arcsec", "angle_offset_ms", "clock_drift_ppm",
+                                        "level_sigma_arcsec")
                if settings[k] is not None}
     if settings["stand_arcmin"] is not None:
         dpsi, dtheta, dl1, dl2 = (float(a) * ARCMIN for a in settings["stand_arcmin"])
