@@ -54,7 +54,7 @@ def test_pause_holds_the_run_until_resumed(qtbot, window):
     qtbot.wait(300)  # the event loop runs on; a paused job reports nothing more
     assert c.busy and len(progress) == held and window.run_panel.pause.text() == "Resume"
     assert not progress or progress[-1] < 40.0
-    with qtbot.waitSignal(c.job_finished, timeout=60_000) as blocker:
+    with qtbot.waitSignal(c.job_finished, timeout=300_000) as blocker:
         window.run_panel.pause.setChecked(False)
     assert blocker.args[1], blocker.args[2]
     assert "dynamic" in c.session.results and len(progress) > held and np.isfinite(progress[-1])

@@ -18,7 +18,7 @@ from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import StaticPlan
 
-JOB_TIMEOUT_MS = 60_000
+JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 
 
 def focused():

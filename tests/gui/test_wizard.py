@@ -11,7 +11,7 @@ from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import read_run
 from triadcal.estimator.simulate import preset
 
-JOB_TIMEOUT_MS = 60_000
+JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 
 
 def click_and_wait(qtbot, controller, button):

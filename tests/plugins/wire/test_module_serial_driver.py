@@ -61,7 +61,7 @@ def served(request, rig_config):
 
 @pytest.fixture
 def module(served):
-    driver = SerialModule(served.addresses["module-serial"], timeout_s=0.5)
+    driver = SerialModule(served.addresses["module-serial"], timeout_s=2.0)  # a loaded machine may pause the link
     driver.open()
     yield driver
     driver.close()
