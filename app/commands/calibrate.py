@@ -11,7 +11,7 @@ from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.plausibility import check_run
-from triadcal.estimator.runfile import read_run, read_run_blocks, sidecar_path
+from triadcal.estimator.runfile import read_run, sidecar_path
 from triadcal.estimator.tables import budget_table, result_table, verdict_table
 from triadcal.estimator.verdict import judge
 
@@ -65,27 +65,13 @@ SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multipli
 def _dynamic_from_file(path: Path, options: dict):
     """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
     of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
+    from triadcal.estimator.checked_blocks import CheckedBlocks
     from triadcal.estimator.dynamic import DynamicOptions
     from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
 
-    meta, _ = read_run_blocks(path)
-    passes = 0
-
-    def blocks():
-        nonlocal passes
-        passes += 1
-        row = 2
-        for block in read_run_blocks(path)[1]:
-            if block.angles_rad is None:
-                raise CalibrationInputError("the run has no angle readings (lambda columns empty): "
-                                            "the dynamic method needs them")
-            if passes == 1:
-                _warn(path, check_run(block, first_row=row))
-            row += block.samples
-            yield block.t, block.angles_rad, block.outputs
-
+    blocks = CheckedBlocks(path, warn=lambda warning: _warn(path, [warning]))
     options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False))
-    return meta, calibrate_dynamic_blocks(meta, blocks, options_, track_csv=options.get("track"))
+    return blocks.meta, calibrate_dynamic_blocks(blocks.meta, blocks, options_, track_csv=options.get("track"))
 
 
 def _warn(path: Path, warnings: list[str]) -> None:
@@ -98,9 +84,12 @@ def register(sub) -> None:
                        description="Run the static, scalar or dynamic method on RUN.csv (with its JSON sidecar), "
                                    "print value ± sigma, unit and the deviation from nominal, and write the "
                                    "result JSON with -o.")
-    p.add_argument("run_csv", type=Path, metavar="RUN.csv")
+    p.add_argument("run_csv", type=Path, metavar="RUN.csv",
+                   help="a run, or a session folder (session.json and one run per module)")
     p.add_argument("--method", required=True, choices=sorted(METHODS))
-    p.add_argument("-o", "--output", type=Path, metavar="result.json", help="write the result here")
+    p.add_argument("-o", "--output", type=Path, metavar="result.json",
+                   help="write the result here; for a session a folder: OUTDIR/<serial>.json per module "
+                        "and, for the dynamic method, OUTDIR/stand.json (the shared stand errors)")
     g = p.add_argument_group("dwell detection (static and scalar)")
     for flag, dest, kind, text in DWELL_OPTIONS:
         g.add_argument(flag, dest=dest, type=kind, help=text)
@@ -155,6 +144,9 @@ def run(args) -> int:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:
         raise CliError("--nonlinearity applies to the dynamic method only")
+    if args.run_csv.is_dir():
+        from triadcal.app.commands.calibrate_session import run_session
+        return run_session(args, options, requirement, k)
     inputs = (args.run_csv, sidecar_path(args.run_csv))
     for flag, path in (("-o", args.output), ("--track", args.track)):
         if path is not None:
@@ -163,14 +155,30 @@ def run(args) -> int:
         if args.method == "dynamic":
             meta, result = _dynamic_from_file(args.run_csv, options)
         else:
-            run_data = read_run(args.run_csv)
-            _warn(args.run_csv, check_run(run_data))
-            meta, result = run_data.meta, METHODS[args.method](run_data, options)
+            meta, result = run_method(args.method, args.run_csv, options)
     except CalibrationInputError as exc:
         raise CliError(f"{args.run_csv.name}: {exc}") from None
+    print_result(result, meta, args.run_csv.name, requirement, k)
+    if args.track is not None:
+        print(f"wrote {args.track}")
+    if args.output:
+        result.save(args.output)
+        print(f"wrote {args.output}")
+    return 0
+
+
+def run_method(method: str, csv_path: Path, options: dict):
+    """The static or scalar method on a run file read whole."""
+    run_data = read_run(csv_path)
+    _warn(csv_path, check_run(run_data))
+    return run_data.meta, METHODS[method](run_data, options)
+
+
+def print_result(result, meta, name: str, requirement, k: float) -> None:
+    """The result's tables (value, budget, verdict, methodical budget); refuses a result with a NaN."""
     bad = first_non_finite(result.to_json())
     if bad is not None:
-        raise CliError(f"{args.run_csv.name}: the {args.method} method gave {bad}; no result written")
+        raise CliError(f"{name}: the {result.method} method gave {bad}; no result written")
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
     nominal = Nominal.from_meta(meta)
@@ -180,9 +188,3 @@ def run(args) -> int:
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())
-    if args.track is not None:
-        print(f"wrote {args.track}")
-    if args.output:
-        result.save(args.output)
-        print(f"wrote {args.output}")
-    return 0

@@ -8,7 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.multi.session import check_session_output, write_session
+from triadcal.estimator.multi.simulate import serial_names, simulate_session
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
@@ -22,6 +25,9 @@ def register(sub) -> None:
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS))
     p.add_argument("--seed", type=int, default=0, help="random seed for noise and any random truth (default 0)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--modules", type=int, metavar="N",
+                   help="a session of N modules on the stand instead (DIR/SN-1.csv ... and DIR/session.json; "
+                        "their truth in DIR/truth/): each its own random errors and position on the platter")
     g = p.add_argument_group("overrides")
     g.add_argument("--rate-hz", type=float, help="sample rate")
     g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
@@ -70,6 +76,11 @@ def run(args) -> int:
     if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
         raise CliError("--rate-hz must be positive and --noise-mg not negative")
     config = with_overrides(config, **changes)
+    if args.modules is not None:
+        if args.truth or args.random_truth:
+            raise CliError("--truth and --random-truth set one module's truth; "
+                           "with --modules each module draws its own")
+        return _session(args, config, rng)
 
     start = time.perf_counter()
     result = simulate(config, rng)
@@ -82,6 +93,29 @@ def run(args) -> int:
           f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, "
           f"peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
           f"({time.perf_counter() - start:.2f} s)")
+    return 0
+
+
+MAX_MODULES = 64
+
+
+def _session(args, config, rng) -> int:
+    if not 1 <= args.modules <= MAX_MODULES:
+        raise CliError(f"--modules must be between 1 and {MAX_MODULES}, got {args.modules}")
+    out: Path = args.out
+    serials = serial_names(args.modules)
+    check_session_output(out, serials, what="--out")
+    for serial in serials:
+        check_writable(out / "truth" / f"{serial}.json", what="--out")
+    start = time.perf_counter()
+    session = simulate_session(config, args.modules, rng)
+    write_session(out, session.runs)
+    for serial, truth in session.truths.items():
+        truth.save(out / "truth" / f"{serial}.json")
+    run = session.runs[serials[0]]
+    print(f"wrote {out / 'session.json'} and {args.modules} runs ({', '.join(f'{s}.csv' for s in serials)}), "
+          f"their truth in {out / 'truth'}: {run.samples} samples each, {run.duration_s:.1f} s at "
+          f"{config.sample_rate_hz:g} Hz ({time.perf_counter() - start:.2f} s)")
     return 0
 
 

@@ -1,0 +1,69 @@
+"""`triadcal calibrate DIR`: a session folder, every module's result and, dynamic, the stand's.
+
+The dynamic method runs each module's filter in its own process and fuses the stand's
+errors from all of them (estimator/multi); static and scalar run per module.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from triadcal.app.cli import CliError
+from triadcal.app.commands.calibrate import print_result, run_method
+from triadcal.estimator.atomic import check_writable
+from triadcal.estimator.dwell import CalibrationInputError
+from triadcal.estimator.multi.session import Session, read_session
+
+STAND_FILE = "stand.json"
+
+
+def run_session(args, options: dict, requirement, k: float) -> int:
+    if args.track is not None:
+        raise CliError("--track applies to one run; a session's modules have one track each (not written)")
+    session = read_session(args.run_csv)
+    outputs = _check_outputs(args.output, session, args.method == "dynamic")
+    try:
+        if args.method == "dynamic":
+            results, stand = _dynamic(session, options)
+        else:
+            results, stand = {m.serial: run_method(args.method, m.csv_path, options)[1] for m in session.modules}, None
+    except CalibrationInputError as exc:
+        raise CliError(f"{session.folder.name}: {exc}") from None
+    for module in session.modules:
+        print(f"== module {module.serial}")
+        print_result(results[module.serial], module.meta, module.csv_path.name, requirement, k)
+    if stand is not None:
+        print(stand.table())
+    if outputs is None:
+        return 0
+    for serial, result in results.items():
+        result.save(outputs / f"{serial}.json")
+    if stand is not None:
+        stand.save(outputs / STAND_FILE)
+    print(f"wrote {len(results)} results{' and ' + STAND_FILE if stand else ''} in {outputs}")
+    return 0
+
+
+def _check_outputs(folder: Path | None, session: Session, with_stand: bool) -> Path | None:
+    """OUTDIR/<serial>.json (and stand.json), checked before any work; never onto a session file."""
+    if folder is None:
+        return None
+    if folder.exists() and not folder.is_dir():
+        raise CliError(f"-o {folder}: a session's results go in a folder, one file per module; this is a file")
+    names = [f"{s}.json" for s in session.serials] + ([STAND_FILE] if with_stand else [])
+    for name in names:
+        check_writable(folder / name, inputs=session.inputs, what="-o")
+    return folder
+
+
+def _dynamic(session: Session, options: dict):
+    from triadcal.estimator.dynamic import DynamicOptions
+    from triadcal.estimator.multi.joint import calibrate_session
+
+    joint = calibrate_session(session, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
+                              processes=min(len(session.modules), os.cpu_count() or 1))
+    for serial, warnings in joint.warnings.items():
+        for warning in warnings:
+            print(f"warning: {serial}: {warning}", file=sys.stderr)
+    return joint.modules, joint.stand

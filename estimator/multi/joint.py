@@ -1,0 +1,183 @@
+"""The dynamic method on a session: every module's own filter, then the stand's errors fused.
+
+Each module's run goes through the single-module filter unchanged (live pass and
+refinement, as calibrate_dynamic does), in parallel processes; the modules' estimates
+and covariances are then fused (fusion.py): the stand's errors once, from every module's
+data, and each module's own parameters conditioned on them. `SessionCalibrator` does the
+same live, on the modules' closed-loop filters, for a display during the run.
+"""
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from ..checked_blocks import CheckedBlocks
+from ..dwell import CalibrationInputError
+from ..dynamic import DynamicCalibrator, DynamicOptions
+from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE
+from ..dynamic.layout import LEVEL_DEPENDENT, parameter_names, parameter_set, prior_sigma, report_offset, report_scale
+from ..model import ARCMIN
+from ..nominal import Nominal
+from ..results import CalibrationResult
+from ..runfile import LevelCheck, RunMeta
+from ..uncertainty import UncertaintyBudget
+from .fusion import STAND, JointEstimate, ModuleEstimate, StandKnowledge, fuse
+from .session import Session
+from .stand_result import StandResult
+
+SESSION_NOTE = ("session of {n} modules: the stand's errors fused from every module's filter by information, "
+                "this module's parameters conditioned on them (docs/multi_module.md)")
+
+
+@dataclass(frozen=True)
+class ModulePass:
+    """One module's run through the single-module filter: its own result and its Gaussian estimate."""
+
+    serial: str
+    result: CalibrationResult     # the module alone
+    estimate: ModuleEstimate      # internal units (layout.parameter_names)
+    columns: str                  # digest of the t_s and angle columns, to check they are the session's
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SessionResult:
+    modules: dict[str, CalibrationResult]
+    stand: StandResult
+    alone: dict[str, CalibrationResult]   # each module's own result, before the fusion
+    warnings: dict[str, tuple[str, ...]]  # each run's plausibility warnings
+
+
+def filter_estimate(calibrator: DynamicCalibrator) -> ModuleEstimate:
+    """The filter's parameter estimate and covariance (its state is (dV, parameters))."""
+    f = calibrator.filter
+    prior_centre = np.zeros(len(f.p)) if f.closed_loop else f.p.copy()
+    return ModuleEstimate(f.estimate.copy(), np.array(f.kf.P[3:, 3:]), prior_centre)
+
+
+def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModulePass:
+    """Live pass and refinement over the run file read block by block (calibrate_dynamic's two passes)."""
+    blocks = CheckedBlocks(csv_path)
+    digest = hashlib.sha256()
+    live = DynamicCalibrator(blocks.meta, replace(options, refine=False))
+    for t, angles, outputs in blocks():
+        digest.update(t.tobytes())
+        digest.update(angles.tobytes())
+        live.update(t, angles, outputs)
+    final = live
+    if options.refine:
+        final = DynamicCalibrator(blocks.meta, options, reference=live.filter.estimate)
+        for samples in blocks():
+            final.update(*samples)
+    result = final.live_result()
+    if options.refine:
+        alone = live.live_result()
+        result = replace(result, extra=dict(result.extra, live={"values": alone.flat(), "sigma": alone.flat_sigma()}))
+    return ModulePass(serial, result, filter_estimate(final), digest.hexdigest(), tuple(blocks.warnings))
+
+
+def stand_knowledge(level: LevelCheck | None, options: DynamicOptions) -> StandKnowledge:
+    """The stand prior every module's filter started from and the session's level reading, internal units."""
+    prior = prior_sigma(options.nonlinearity)[STAND] * options.prior_scale
+    if level is None:
+        return StandKnowledge(prior)
+    return StandKnowledge(prior, (level.delta_psi_minus_delta_lambda2_arcmin * ARCMIN, level.sigma_arcmin * ARCMIN))
+
+
+def _report(meta: RunMeta, options: DynamicOptions, m: ModuleEstimate) -> tuple[dict[str, float | None], ...]:
+    """Values and sigmas in report units by name; None where the motion alone cannot separate them."""
+    names = parameter_names(options.nonlinearity)
+    nominal = Nominal.from_meta(meta)
+    scale, offset = report_scale(nominal, len(names)), report_offset(nominal, len(names))
+    values = offset + scale * m.estimate
+    sigma = scale * np.sqrt(np.clip(np.diag(m.covariance), 0.0, None))
+    hidden = set(LEVEL_DEPENDENT) if meta.level_check is None else set()
+    return tuple({n: (None if n in hidden else float(x)) for n, x in zip(names, row)} for row in (values, sigma))
+
+
+def session_module_result(alone: CalibrationResult, meta: RunMeta, options: DynamicOptions,
+                          fused: ModuleEstimate, joint: JointEstimate, modules: int) -> CalibrationResult:
+    """The module's result with the session's estimate: the fused stand, its parameters conditioned on it."""
+    values, sigma = _report(meta, options, fused)
+    sigma_set = parameter_set(sigma)
+    extra = dict(alone.extra, stand_covariance_arcmin2=(joint.stand_covariance / ARCMIN**2).tolist(),
+                 session={"modules": modules, "alone": {"values": alone.flat(), "sigma": alone.flat_sigma()}})
+    return replace(alone, values=parameter_set(values), sigma=sigma_set, notes=alone.notes + (
+        SESSION_NOTE.format(n=modules),), extra=extra,
+        uncertainty_budget=UncertaintyBudget.type_a_only(sigma_set.flat(), DYNAMIC_BUDGET_NOTE))
+
+
+def combine(session: Session, passes: Sequence[ModulePass], options: DynamicOptions) -> SessionResult:
+    """The session's result from its modules' passes (in the session's order)."""
+    first = passes[0]
+    for p in passes[1:]:
+        if p.columns != first.columns:
+            raise CalibrationInputError(f"{p.serial}: its t_s or angle columns differ from {first.serial}'s: "
+                                        "a session's runs share one time base and the stand's readings")
+    joint = fuse([p.estimate for p in passes], stand_knowledge(session.level_check, options))
+    modules = {}
+    for p, m, fused in zip(passes, session.modules, joint.modules):
+        modules[p.serial] = session_module_result(p.result, m.meta, options, fused, joint, len(passes))
+    stand = StandResult.from_joint(joint, session.level_check is not None, session.serials,
+                                   {p.serial: p.result for p in passes}, first.result.duration_s,
+                                   first.result.samples)
+    return SessionResult(modules, stand, {p.serial: p.result for p in passes}, {p.serial: p.warnings for p in passes})
+
+
+def calibrate_session(session: Session, options: DynamicOptions | None = None, *, processes: int = 1) -> SessionResult:
+    """Every module's filter (in `processes` worker processes), then the fusion."""
+    options = options or DynamicOptions()
+    jobs = [(m.serial, m.csv_path, options) for m in session.modules]
+    if processes > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=min(processes, len(jobs))) as pool:
+            passes = list(pool.map(module_pass, *zip(*jobs)))
+    else:
+        passes = [module_pass(*job) for job in jobs]
+    return combine(session, passes, options)
+
+
+@dataclass(frozen=True)
+class SessionSnapshot:
+    stand: StandResult
+    modules: dict[str, dict[str, float | None]]   # each module's values (flat names, report units)
+    sigma: dict[str, dict[str, float | None]]
+
+
+class SessionCalibrator:
+    """The modules' live filters side by side and their fused estimate, for a display during the run.
+
+    Every module sees the same times and angle readings; update() takes each one's outputs."""
+
+    def __init__(self, metas: Mapping[str, RunMeta], options: DynamicOptions | None = None) -> None:
+        levels = {repr(m.level_check) for m in metas.values()}
+        if len(levels) > 1:
+            raise ValueError("the modules' metadata must carry the same level reading (the stand's)")
+        self.metas = dict(metas)
+        self.options = options or DynamicOptions()
+        self.calibrators = {s: DynamicCalibrator(m, self.options) for s, m in self.metas.items()}
+        self._level = next(iter(self.metas.values())).level_check
+
+    def update(self, t_s: npt.ArrayLike, angles_rad: npt.ArrayLike,
+               outputs: Mapping[str, npt.ArrayLike]) -> SessionSnapshot | None:
+        stepped = [self.calibrators[s].update(t_s, angles_rad, outputs[s]) for s in self.calibrators]
+        return self.snapshot() if any(x is not None for x in stepped) else None
+
+    def snapshot(self) -> SessionSnapshot | None:
+        if any(c.snapshot() is None for c in self.calibrators.values()):
+            return None
+        estimates = [filter_estimate(c) for c in self.calibrators.values()]
+        joint = fuse(estimates, stand_knowledge(self._level, self.options))
+        values, sigma = {}, {}
+        for (serial, meta), fused in zip(self.metas.items(), joint.modules):
+            values[serial], sigma[serial] = _report(meta, self.options, fused)
+        latest = next(iter(self.calibrators.values())).snapshot()
+        assert latest is not None  # every calibrator has a snapshot (checked above)
+        stand = StandResult.from_joint(joint, self._level is not None, tuple(self.metas), {}, latest.t_s, 0)
+        return SessionSnapshot(stand, values, sigma)
+

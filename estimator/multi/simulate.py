@@ -1,0 +1,71 @@
+"""A simulated session: N modules on one virtual stand, one motion, one set of angle readings.
+
+Each module has its own random errors (the seed's Table 3 sigmas), its own lever-arm
+error and its own nominal position on the platter; the stand's errors, the motion, the
+angle readings and the level reading are the stand's, shared by all.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..model import StandErrors
+from ..results import CalibrationResult
+from ..runfile import RunData
+from ..simulate import SimulationConfig, Truth, VirtualRig, random_triad
+from ..trajectory import peak_rate_and_acceleration
+
+# Lever-arm errors drawn per module (1-sigma per axis), as the random-dynamic preset draws them.
+DELTA_R_SIGMA_M = 10e-3
+
+
+def platter_positions(modules: int, R_first_m: tuple[float, float, float]) -> list[tuple[float, float, float]]:
+    """Nominal lever arms of `modules` modules spread evenly round the platter axis (x2), the first at R_first."""
+    x, y, z = R_first_m
+    radius, start = float(np.hypot(y, z)), float(np.arctan2(z, y))
+    angles = start + 2 * np.pi * np.arange(modules) / modules
+    return [(x, radius * float(np.cos(a)), radius * float(np.sin(a))) for a in angles]
+
+
+def serial_names(modules: int) -> list[str]:
+    return [f"SN-{k + 1}" for k in range(modules)]
+
+
+@dataclass(frozen=True)
+class SimulatedSession:
+    runs: dict[str, RunData]
+    truths: dict[str, CalibrationResult]
+    configs: dict[str, SimulationConfig]
+    stand: StandErrors
+
+
+def module_configs(base: SimulationConfig, modules: int, rng: np.random.Generator) -> dict[str, SimulationConfig]:
+    """base's stand, motion and imperfections; per module a random triad, lever-arm error and position."""
+    configs = {}
+    for serial, R in zip(serial_names(modules), platter_positions(modules, base.R_nominal_m)):
+        truth = Truth(random_triad(rng, base.K_nominal, base.W0_nominal), base.truth.stand,
+                      rng.normal(0.0, DELTA_R_SIGMA_M, 3))
+        configs[serial] = replace(base, truth=truth, R_nominal_m=R)
+    return configs
+
+
+def simulate_session(base: SimulationConfig, modules: int, rng: np.random.Generator) -> SimulatedSession:
+    if modules < 1:
+        raise ValueError(f"a session needs at least one module, got {modules}")
+    configs = module_configs(base, modules, rng)
+    stand_rig = VirtualRig(base, rng)
+    level = stand_rig.level_reading() if base.with_level_check else None
+    t = base.sample_times()
+    readings = stand_rig.angle_readings(t)
+    peak_rate, peak_acc = peak_rate_and_acceleration(base.trajectory)
+    runs, truths = {}, {}
+    for k, (serial, config) in enumerate(configs.items()):
+        extra = {"simulated": {"peak_rate_deg_s": float(np.degrees(peak_rate)),
+                               "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
+                               "noise_mg": config.imperfections.noise_mg, "sample_rate_hz": config.sample_rate_hz,
+                               "module": k + 1, "modules": modules}}
+        rig = VirtualRig(config, rng)
+        runs[serial] = RunData(t, readings, rig.outputs(t), rig.meta(level, extra))
+        truths[serial] = config.truth.as_result(runs[serial].duration_s, len(t))
+    return SimulatedSession(runs, truths, configs, base.truth.stand)
