@@ -23,13 +23,10 @@ def run_session(args, options: dict, requirement, k: float) -> int:
         raise CliError("--track applies to one run; a session's modules have one track each (not written)")
     session = read_session(args.run_csv)
     outputs = _check_outputs(args.output, session, args.method == "dynamic")
-    try:
-        if args.method == "dynamic":
-            results, stand = _dynamic(session, options)
-        else:
-            results, stand = {m.serial: run_method(args.method, m.csv_path, options)[1] for m in session.modules}, None
-    except CalibrationInputError as exc:
-        raise CliError(f"{session.folder.name}: {exc}") from None
+    if args.method == "dynamic":
+        results, stand = _dynamic(session, options)
+    else:
+        results, stand = {m.serial: _per_module(args.method, m.csv_path, options) for m in session.modules}, None
     for module in session.modules:
         print(f"== module {module.serial}")
         print_result(results[module.serial], module.meta, module.csv_path.name, requirement, k)
@@ -57,12 +54,22 @@ def _check_outputs(folder: Path | None, session: Session, with_stand: bool) -> P
     return folder
 
 
+def _per_module(method: str, csv_path: Path, options: dict):
+    try:
+        return run_method(method, csv_path, options)[1]
+    except CalibrationInputError as exc:
+        raise CliError(f"{csv_path.name}: {exc}") from None
+
+
 def _dynamic(session: Session, options: dict):
     from triadcal.estimator.dynamic import DynamicOptions
     from triadcal.estimator.multi.joint import calibrate_session
 
-    joint = calibrate_session(session, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                              processes=min(len(session.modules), os.cpu_count() or 1))
+    try:
+        joint = calibrate_session(session, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
+                                  processes=min(len(session.modules), os.cpu_count() or 1))
+    except CalibrationInputError as exc:   # names the module
+        raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():
         for warning in warnings:
             print(f"warning: {serial}: {warning}", file=sys.stderr)

@@ -10,7 +10,7 @@ import numpy as np
 from triadcal.app.cli import CliError
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.model import ARCMIN, StandErrors
-from triadcal.estimator.multi.session import check_session_output, write_session
+from triadcal.estimator.multi.session import MAX_MODULES, check_session_output, write_session
 from triadcal.estimator.multi.simulate import serial_names, simulate_session
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import write_run
@@ -94,9 +94,6 @@ def run(args) -> int:
           f"peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
           f"({time.perf_counter() - start:.2f} s)")
     return 0
-
-
-MAX_MODULES = 64
 
 
 def _session(args, config, rng) -> int:

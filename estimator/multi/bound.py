@@ -26,16 +26,23 @@ def _stand_information(J: np.ndarray, stand: list[int], own: list[int]) -> np.nd
     return information
 
 
+def module_fishers(configs: Sequence[SimulationConfig], include_nonlinearity: bool = False) -> list[np.ndarray]:
+    """Each module's Fisher matrix of its own data (no level reading: that is the stand's, added once)."""
+    return [fisher_information(c, level_sigma_arcmin=None, include_nonlinearity=include_nonlinearity)
+            for c in configs]
+
+
 def session_bounds(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: float | None = 0.5,
-                   include_nonlinearity: bool = False) -> list[CramerRaoBound]:
-    """Each module's bound in the joint estimate, in the order of `configs` (one stand, one motion)."""
+                   include_nonlinearity: bool = False, fishers: Sequence[np.ndarray] | None = None,
+                   ) -> list[CramerRaoBound]:
+    """Each module's bound in the joint estimate, in the order of `configs` (one stand, one motion);
+    `fishers`: module_fishers(configs) when already computed."""
     if not configs:
         raise ValueError("a session needs at least one module")
     names = bound_names(include_nonlinearity)
     stand = [names.index(n) for n in STAND_NAMES]
     own = [i for i in range(len(names)) if i not in stand]
-    fishers = [fisher_information(c, level_sigma_arcmin=None, include_nonlinearity=include_nonlinearity)
-               for c in configs]
+    fishers = module_fishers(configs, include_nonlinearity) if fishers is None else fishers
     shares = [_stand_information(J, stand, own) for J in fishers]
     level = (level_information(names, level_sigma_arcmin)[np.ix_(stand, stand)]
              if level_sigma_arcmin is not None and configs[0].with_level_check else 0.0)
@@ -48,3 +55,12 @@ def session_bounds(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: f
         bounds.append(bound_in_report_units(joint, names, tuple(config.K_nominal),
                                             float(len(t) / config.sample_rate_hz), len(t)))
     return bounds
+
+
+def bounds_as_added(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: float | None = 0.5,
+                    include_nonlinearity: bool = False) -> list[list[CramerRaoBound]]:
+    """session_bounds with the first 1, 2, ..., N of the fixture's modules on the platter."""
+    fishers = module_fishers(configs, include_nonlinearity)
+    return [session_bounds(configs[:n], level_sigma_arcmin=level_sigma_arcmin,
+                           include_nonlinearity=include_nonlinearity, fishers=fishers[:n])
+            for n in range(1, len(configs) + 1)]

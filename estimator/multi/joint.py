@@ -9,7 +9,7 @@ same live, on the modules' closed-loop filters, for a display during the run.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -20,7 +20,7 @@ import numpy.typing as npt
 from ..checked_blocks import CheckedBlocks
 from ..dwell import CalibrationInputError
 from ..dynamic import DynamicCalibrator, DynamicOptions
-from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE
+from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE, Samples
 from ..dynamic.layout import LEVEL_DEPENDENT, parameter_names, parameter_set, prior_sigma, report_offset, report_scale
 from ..model import ARCMIN
 from ..nominal import Nominal
@@ -62,24 +62,33 @@ def filter_estimate(calibrator: DynamicCalibrator) -> ModuleEstimate:
 
 
 def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModulePass:
-    """Live pass and refinement over the run file read block by block (calibrate_dynamic's two passes)."""
+    """The module's run file read block by block (each block checked for plausibility) through its filter."""
     blocks = CheckedBlocks(csv_path)
+    try:
+        return module_pass_blocks(serial, blocks.meta, blocks, options, blocks.warnings)  # filled by the first pass
+    except CalibrationInputError as exc:
+        raise CalibrationInputError(f"{csv_path.name}: {exc}") from None
+
+
+def module_pass_blocks(serial: str, meta: RunMeta, blocks: Callable[[], Iterable[Samples]], options: DynamicOptions,
+                       warnings: Sequence[str] = ()) -> ModulePass:
+    """Live pass and refinement (calibrate_dynamic's two passes) over `blocks()`, called once a pass."""
     digest = hashlib.sha256()
-    live = DynamicCalibrator(blocks.meta, replace(options, refine=False))
+    live = DynamicCalibrator(meta, replace(options, refine=False))
     for t, angles, outputs in blocks():
         digest.update(t.tobytes())
         digest.update(angles.tobytes())
         live.update(t, angles, outputs)
     final = live
     if options.refine:
-        final = DynamicCalibrator(blocks.meta, options, reference=live.filter.estimate)
+        final = DynamicCalibrator(meta, options, reference=live.filter.estimate)
         for samples in blocks():
             final.update(*samples)
     result = final.live_result()
     if options.refine:
         alone = live.live_result()
         result = replace(result, extra=dict(result.extra, live={"values": alone.flat(), "sigma": alone.flat_sigma()}))
-    return ModulePass(serial, result, filter_estimate(final), digest.hexdigest(), tuple(blocks.warnings))
+    return ModulePass(serial, result, filter_estimate(final), digest.hexdigest(), tuple(warnings))
 
 
 def stand_knowledge(level: LevelCheck | None, options: DynamicOptions) -> StandKnowledge:
@@ -113,18 +122,19 @@ def session_module_result(alone: CalibrationResult, meta: RunMeta, options: Dyna
         uncertainty_budget=UncertaintyBudget.type_a_only(sigma_set.flat(), DYNAMIC_BUDGET_NOTE))
 
 
-def combine(session: Session, passes: Sequence[ModulePass], options: DynamicOptions) -> SessionResult:
-    """The session's result from its modules' passes (in the session's order)."""
+def combine(metas: Sequence[RunMeta], passes: Sequence[ModulePass], options: DynamicOptions) -> SessionResult:
+    """The session's result from its modules' passes and their runs' metadata (in the same order)."""
     first = passes[0]
     for p in passes[1:]:
         if p.columns != first.columns:
             raise CalibrationInputError(f"{p.serial}: its t_s or angle columns differ from {first.serial}'s: "
                                         "a session's runs share one time base and the stand's readings")
-    joint = fuse([p.estimate for p in passes], stand_knowledge(session.level_check, options))
+    level = metas[0].level_check
+    joint = fuse([p.estimate for p in passes], stand_knowledge(level, options))
     modules = {}
-    for p, m, fused in zip(passes, session.modules, joint.modules):
-        modules[p.serial] = session_module_result(p.result, m.meta, options, fused, joint, len(passes))
-    stand = StandResult.from_joint(joint, session.level_check is not None, session.serials,
+    for p, meta, fused in zip(passes, metas, joint.modules):
+        modules[p.serial] = session_module_result(p.result, meta, options, fused, joint, len(passes))
+    stand = StandResult.from_joint(joint, level is not None, tuple(p.serial for p in passes),
                                    {p.serial: p.result for p in passes}, first.result.duration_s,
                                    first.result.samples)
     return SessionResult(modules, stand, {p.serial: p.result for p in passes}, {p.serial: p.warnings for p in passes})
@@ -139,7 +149,7 @@ def calibrate_session(session: Session, options: DynamicOptions | None = None, *
             passes = list(pool.map(module_pass, *zip(*jobs)))
     else:
         passes = [module_pass(*job) for job in jobs]
-    return combine(session, passes, options)
+    return combine([m.meta for m in session.modules], passes, options)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from ..runfile import LevelCheck, RunData, RunFileError, RunMeta, check_run_outp
 
 SESSION_FORMAT = "accel-triad-session/1"
 SESSION_FILE = "session.json"
+MAX_MODULES = 64   # a platter's worth, and a bound on what one typo can ask for
 
 
 class SessionFileError(RunFileError):

@@ -1,0 +1,79 @@
+"""simulate --modules, calibrate on a session folder and plan --modules, from the command line."""
+import json
+
+import pytest
+
+from triadcal.app.cli import main
+from triadcal.estimator.multi.stand_result import StandResult
+from triadcal.estimator.results import CalibrationResult
+
+SHORT = ["--rate-hz", "100", "--still-s", "2", "--oscillation-s", "12"]
+
+
+@pytest.fixture(scope="module")
+def dynamic_session(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cli") / "session"
+    assert main(["simulate", "--modules", "2", "--seed", "4", "--out", str(folder), *SHORT]) == 0
+    return folder
+
+
+def test_dynamic_session_writes_one_result_per_module_and_the_stand(dynamic_session, tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main(["calibrate", str(dynamic_session), "--method", "dynamic", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "== module SN-1" in printed and "== module SN-2" in printed
+    assert "stand errors (arcmin), fused from 2 modules" in printed
+    stand = StandResult.load(out / "stand.json")
+    assert stand.modules == ("SN-1", "SN-2") and set(stand.alone) == {"SN-1", "SN-2"}
+    for serial in stand.modules:
+        result = CalibrationResult.load(out / f"{serial}.json")
+        truth = CalibrationResult.load(dynamic_session / "truth" / f"{serial}.json")
+        assert result.method == "dynamic" and result.values.stand == pytest.approx(stand.values)
+        assert result.values.delta_R_mm != truth.values.delta_R_mm   # each module's own lever arm
+        alone = result.extra["session"]["alone"]["sigma"]["delta_theta_c"]
+        assert stand.sigma["delta_theta_c_arcmin"] < alone
+    truth_stand = CalibrationResult.load(dynamic_session / "truth" / "SN-1.json").values.stand
+    for key, value in stand.values.items():
+        assert abs(value - truth_stand[key]) < 4 * stand.sigma[key]
+
+
+def test_static_session_runs_per_module(tmp_path, capsys):
+    folder = tmp_path / "static"
+    assert main(["simulate", "--modules", "2", "--positions", "6", "--dwell-s", "10", "--rate-hz", "50",
+                 "--out", str(folder)]) == 0
+    out = tmp_path / "static-results"
+    assert main(["calibrate", str(folder), "--method", "static", "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["SN-1.json", "SN-2.json"]
+    assert CalibrationResult.load(out / "SN-2.json").method == "static"
+    assert "wrote 2 results in" in capsys.readouterr().out
+
+
+def test_plan_shows_the_stand_bounds_shrinking(capsys):
+    assert main(["plan", "--modules", "4", "--rate-hz", "50", "--oscillation-s", "20"]) == 0
+    printed = capsys.readouterr().out
+    rows = [line.split() for line in printed.splitlines() if line[:1] in "1234" and len(line.split()) == 7]
+    assert [r[0] for r in rows] == ["1", "2", "3", "4"]
+    dtheta = [float(r[2]) for r in rows]
+    assert dtheta[3] == pytest.approx(dtheta[0] / 2, rel=0.1)
+    assert all(abs(float(r[col]) - 1) < 0.1 for r in rows for col in (4, 5))   # dpsi, dtheta_c x sqrt(N)
+    assert "module 1 of 4 in the joint estimate" in printed
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["calibrate", "{empty}", "--method", "dynamic"], "no session.json"),
+    (["calibrate", "{session}", "--method", "dynamic", "--track", "{tmp}/t.csv"], "--track applies to one run"),
+    (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}/SN-1.csv"], "this is a file"),
+    (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}"], "is one of the inputs"),
+    (["simulate", "--modules", "0", "--out", "{tmp}/x"], "--modules must be between 1 and 64"),
+    (["simulate", "--modules", "2", "--random-truth", "--out", "{tmp}/x"], "each module draws its own"),
+    (["plan", "--modules", "2", "--target", "W0=1mg"], "--target applies to one module"),
+])
+def test_bad_input_is_one_line_and_exit_2(dynamic_session, tmp_path, capsys, argv, message):
+    (tmp_path / "empty").mkdir()
+    names = {"empty": tmp_path / "empty", "session": dynamic_session, "tmp": tmp_path}
+    before = sorted(p.name for p in dynamic_session.iterdir())
+    assert main([a.format(**names) for a in argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert sorted(p.name for p in dynamic_session.iterdir()) == before
+    assert json.loads((dynamic_session / "session.json").read_text())["modules"] == ["SN-1.csv", "SN-2.csv"]
