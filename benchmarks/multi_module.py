@@ -57,7 +57,7 @@ def one_seed(job):
     sim = simulate_session(base, modules, np.random.default_rng(1000 + seed))
     options = DynamicOptions()
     passes = [module_pass_blocks(s, run.meta, _whole(run), options) for s, run in sim.runs.items()]
-    bounds = bounds_as_added(list(sim.configs.values()))
+    bounds = bounds_as_added(list(sim.configs.values()), sum_rate_hz=100.0)
     metas = [run.meta for run in sim.runs.values()]
     out = {}
     for n in SIZES:

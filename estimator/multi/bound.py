@@ -11,6 +11,7 @@ parameters as for one module; the stand's block is the same in all of them.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -26,10 +27,19 @@ def _stand_information(J: np.ndarray, stand: list[int], own: list[int]) -> np.nd
     return information
 
 
-def module_fishers(configs: Sequence[SimulationConfig], include_nonlinearity: bool = False) -> list[np.ndarray]:
-    """Each module's Fisher matrix of its own data (no level reading: that is the stand's, added once)."""
-    return [fisher_information(c, level_sigma_arcmin=None, include_nonlinearity=include_nonlinearity)
-            for c in configs]
+def module_fishers(configs: Sequence[SimulationConfig], include_nonlinearity: bool = False,
+                   sum_rate_hz: float | None = None) -> list[np.ndarray]:
+    """Each module's Fisher matrix of its own data (no level reading: that is the stand's, added once).
+
+    sum_rate_hz: sum over samples at this lower rate and scale to the run's (for smooth motion
+    the bound then differs by < 0.05 % at 100 Hz for 1 kHz, docs/planning.md section 3)."""
+    fishers = []
+    for c in configs:
+        rate = c.sample_rate_hz if sum_rate_hz is None else min(sum_rate_hz, c.sample_rate_hz)
+        J = fisher_information(replace(c, sample_rate_hz=rate), level_sigma_arcmin=None,
+                               include_nonlinearity=include_nonlinearity)
+        fishers.append(J * (c.sample_rate_hz / rate))
+    return fishers
 
 
 def session_bounds(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: float | None = 0.5,
@@ -58,9 +68,9 @@ def session_bounds(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: f
 
 
 def bounds_as_added(configs: Sequence[SimulationConfig], *, level_sigma_arcmin: float | None = 0.5,
-                    include_nonlinearity: bool = False) -> list[list[CramerRaoBound]]:
+                    include_nonlinearity: bool = False, sum_rate_hz: float | None = None) -> list[list[CramerRaoBound]]:
     """session_bounds with the first 1, 2, ..., N of the fixture's modules on the platter."""
-    fishers = module_fishers(configs, include_nonlinearity)
+    fishers = module_fishers(configs, include_nonlinearity, sum_rate_hz)
     return [session_bounds(configs[:n], level_sigma_arcmin=level_sigma_arcmin,
                            include_nonlinearity=include_nonlinearity, fishers=fishers[:n])
             for n in range(1, len(configs) + 1)]
