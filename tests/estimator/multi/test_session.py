@@ -5,6 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from triadcal.estimator.dwell import CalibrationInputError
+from triadcal.estimator.dynamic import DynamicOptions
+from triadcal.estimator.multi.joint import ModulePass, combine
 from triadcal.estimator.multi.session import read_session, write_session
 from triadcal.estimator.multi.simulate import platter_positions, simulate_session
 from triadcal.estimator.multi.stand_result import StandResult
@@ -89,3 +92,10 @@ def test_stand_result_round_trips_and_is_validated(tmp_path):
     doc["sigma"]["delta_psi_arcmin"] = -1.0
     with pytest.raises(ResultFileError, match="a sigma is >= 0"):
         StandResult.from_json(doc)
+
+
+def test_runs_with_other_readings_are_refused_naming_the_module(tiny):
+    metas = [r.meta for r in tiny.runs.values()][:2]
+    passes = [ModulePass("SN-1", None, None, "digest-a"), ModulePass("SN-2", None, None, "digest-b")]
+    with pytest.raises(CalibrationInputError, match="SN-2: its t_s or angle columns differ from SN-1's"):
+        combine(metas, passes, DynamicOptions())
