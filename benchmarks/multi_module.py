@@ -39,7 +39,7 @@ from triadcal.estimator.multi.joint import (  # noqa: E402
     module_pass_blocks,
 )
 from triadcal.estimator.multi.session import read_session, write_session  # noqa: E402
-from triadcal.estimator.multi.simulate import simulate_session  # noqa: E402
+from triadcal.estimator.multi.simulate import evenly, simulate_session  # noqa: E402
 from triadcal.estimator.simulate import preset, with_overrides  # noqa: E402
 
 SIZES = (1, 2, 4, 8)
@@ -54,7 +54,7 @@ def one_seed(job):
     """Normalised errors of every session size of one seed: {n: {param: [(err/bound, err/sigma), ...]}}."""
     name, rate_hz, seed, modules = job
     base = _base(name, rate_hz)
-    sim = simulate_session(base, modules, np.random.default_rng(1000 + seed))
+    sim = simulate_session(base, evenly(base, modules), np.random.default_rng(1000 + seed))
     options = DynamicOptions()
     passes = [module_pass_blocks(s, run.meta, _whole(run), options) for s, run in sim.runs.items()]
     bounds = bounds_as_added(list(sim.configs.values()), sum_rate_hz=100.0)
@@ -117,7 +117,7 @@ def _base(name: str, rate_hz: float):
 
 def speed(args) -> str:
     base = _base(args.preset, args.rate_hz)
-    sim = simulate_session(base, 8, np.random.default_rng(7))
+    sim = simulate_session(base, evenly(base, 8), np.random.default_rng(7))
     with tempfile.TemporaryDirectory() as folder:
         write_session(folder, sim.runs)
         session = read_session(Path(folder))

@@ -74,6 +74,8 @@ def register(sub) -> None:
     s.add_argument("--modules", type=int, metavar="N",
                    help="N modules on the platter (each its own errors and position): how the stand's "
                         "errors' bounds shrink as modules are added, and each module's bound with all N")
+    s.add_argument("--fixture", type=Path, metavar="FIXTURE.json",
+                   help="the same for the modules of a fixture file (serials and positions on the platter)")
     r = p.add_argument_group("requirements")
     r.add_argument("--target", help='accuracy to reach, e.g. "W0=0.6mg,K=0.012%%,angles=4arcmin,dR=3.5mm"')
     add_coverage_option(r, "--confidence")
@@ -120,7 +122,7 @@ def _run(args) -> int:
     if args.target and not isinstance(trajectory, HarmonicLaw):
         raise CliError("--target asks how long to oscillate; it applies to a harmonic law, not a static plan")
     config = replace(config, trajectory=trajectory)
-    if args.modules is not None:
+    if args.modules is not None or args.fixture is not None:
         if args.target:
             raise CliError("--target applies to one module; with --modules the plan prints the session's bounds")
         return _session(args, config, level, conditions)
@@ -142,19 +144,18 @@ def _run(args) -> int:
 
 def _session(args, config, level, conditions) -> int:
     """The stand's bounds with 1..N modules on the platter, then module 1's bound with all N."""
+    from triadcal.app.commands.simulate import session_fixture
     from triadcal.estimator.crlb import STAND_NAMES
     from triadcal.estimator.multi.bound import bounds_as_added
-    from triadcal.estimator.multi.session import MAX_MODULES
     from triadcal.estimator.multi.simulate import module_configs
 
-    if not 1 <= args.modules <= MAX_MODULES:
-        raise CliError(f"--modules must be between 1 and {MAX_MODULES}, got {args.modules}")
-    configs = list(module_configs(config, args.modules, np.random.default_rng(0)).values())
+    fixture = session_fixture(args, config)
+    configs = list(module_configs(config, fixture, np.random.default_rng(0)).values())
     start = time.perf_counter()
     added = bounds_as_added(configs, level_sigma_arcmin=level, include_nonlinearity=args.nonlinearity)
     stand = [bounds[0].sigma for bounds in added]
     print(_describe(config.trajectory))
-    print(f"at {conditions}, modules evenly round the platter (bounds computed in "
+    print(f"at {conditions}, {fixture.name or 'the fixture'} (bounds computed in "
           f"{time.perf_counter() - start:.2f} s); the stand's errors as modules are added, 1 sigma in arcmin:")
     print(f"{'modules':<9}" + "".join(f"{n:>15}" for n in STAND_NAMES) + "   x sqrt(N) / one module's")
     for n, row in enumerate(stand, start=1):
@@ -164,7 +165,7 @@ def _session(args, config, level, conditions) -> int:
         print(f"{n:<9}{cells}   {shrink}")
     print("(1.00 in the last columns: 1/sqrt(N); delta_lambda2 shrinks less, since only the level reading "
           "separates it from every module's gamma_y and gamma_z)")
-    print(f"module 1 of {args.modules} in the joint estimate:")
+    print(f"module {fixture.serials[0]}, 1 of {len(fixture)}, in the joint estimate:")
     _print_bound(added[-1][0])
     return 0
 

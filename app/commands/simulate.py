@@ -10,8 +10,9 @@ import numpy as np
 from triadcal.app.cli import CliError
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.session import MAX_MODULES, check_session_output, write_session
-from triadcal.estimator.multi.simulate import serial_names, simulate_session
+from triadcal.estimator.multi.simulate import evenly, simulate_session
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
@@ -27,7 +28,10 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
     p.add_argument("--modules", type=int, metavar="N",
                    help="a session of N modules on the stand instead (DIR/SN-1.csv ... and DIR/session.json; "
-                        "their truth in DIR/truth/): each its own random errors and position on the platter")
+                        "their truth in DIR/truth/): each its own random errors, evenly round the platter")
+    p.add_argument("--fixture", type=Path, metavar="FIXTURE.json",
+                   help="a session of the fixture's modules (serials and positions on the platter, "
+                        "triadcal-fixture/1), each its own random errors")
     g = p.add_argument_group("overrides")
     g.add_argument("--rate-hz", type=float, help="sample rate")
     g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
@@ -76,7 +80,7 @@ def run(args) -> int:
     if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
         raise CliError("--rate-hz must be positive and --noise-mg not negative")
     config = with_overrides(config, **changes)
-    if args.modules is not None:
+    if args.modules is not None or args.fixture is not None:
         if args.truth or args.random_truth:
             raise CliError("--truth and --random-truth set one module's truth; "
                            "with --modules each module draws its own")
@@ -97,23 +101,37 @@ def run(args) -> int:
 
 
 def _session(args, config, rng) -> int:
-    if not 1 <= args.modules <= MAX_MODULES:
-        raise CliError(f"--modules must be between 1 and {MAX_MODULES}, got {args.modules}")
+    fixture = session_fixture(args, config)
     out: Path = args.out
-    serials = serial_names(args.modules)
+    serials = fixture.serials
     check_session_output(out, serials, what="--out")
     for serial in serials:
         check_writable(out / "truth" / f"{serial}.json", what="--out")
     start = time.perf_counter()
-    session = simulate_session(config, args.modules, rng)
+    session = simulate_session(config, fixture, rng)
     write_session(out, session.runs)
     for serial, truth in session.truths.items():
         truth.save(out / "truth" / f"{serial}.json")
     run = session.runs[serials[0]]
-    print(f"wrote {out / 'session.json'} and {args.modules} runs ({', '.join(f'{s}.csv' for s in serials)}), "
+    print(f"wrote {out / 'session.json'} and {len(fixture)} runs ({', '.join(f'{s}.csv' for s in serials)}), "
           f"their truth in {out / 'truth'}: {run.samples} samples each, {run.duration_s:.1f} s at "
           f"{config.sample_rate_hz:g} Hz ({time.perf_counter() - start:.2f} s)")
     return 0
+
+
+def session_fixture(args, config) -> Fixture:
+    """The modules of --fixture, or --modules N evenly round the platter; one line for what does not fit."""
+    if args.fixture is not None:
+        fixture = Fixture.load(args.fixture)
+        if args.modules is not None and args.modules != len(fixture):
+            raise CliError(f"--modules {args.modules}: the fixture {args.fixture.name} holds {len(fixture)} modules")
+    elif not 1 <= args.modules <= MAX_MODULES:
+        raise CliError(f"--modules must be between 1 and {MAX_MODULES}, got {args.modules}")
+    else:
+        fixture = evenly(config, args.modules)
+    if len(fixture) > MAX_MODULES:
+        raise CliError(f"the fixture holds {len(fixture)} modules; a session takes at most {MAX_MODULES}")
+    return fixture
 
 
 def truth_from_result(result: CalibrationResult) -> Truth:

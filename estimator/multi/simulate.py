@@ -15,21 +15,10 @@ from ..results import CalibrationResult
 from ..runfile import RunData
 from ..simulate import SimulationConfig, Truth, VirtualRig, random_triad
 from ..trajectory import peak_rate_and_acceleration
+from .fixture import Fixture
 
 # Lever-arm errors drawn per module (1-sigma per axis), as the random-dynamic preset draws them.
 DELTA_R_SIGMA_M = 10e-3
-
-
-def platter_positions(modules: int, R_first_m: tuple[float, float, float]) -> list[tuple[float, float, float]]:
-    """Nominal lever arms of `modules` modules spread evenly round the platter axis (x2), the first at R_first."""
-    x, y, z = R_first_m
-    radius, start = float(np.hypot(y, z)), float(np.arctan2(z, y))
-    angles = start + 2 * np.pi * np.arange(modules) / modules
-    return [(x, radius * float(np.cos(a)), radius * float(np.sin(a))) for a in angles]
-
-
-def serial_names(modules: int) -> list[str]:
-    return [f"SN-{k + 1}" for k in range(modules)]
 
 
 @dataclass(frozen=True)
@@ -40,20 +29,29 @@ class SimulatedSession:
     stand: StandErrors
 
 
-def module_configs(base: SimulationConfig, modules: int, rng: np.random.Generator) -> dict[str, SimulationConfig]:
-    """base's stand, motion and imperfections; per module a random triad, lever-arm error and position."""
+def evenly(base: SimulationConfig, modules: int) -> Fixture:
+    """`modules` modules evenly round the platter, the first at base's nominal lever arm."""
+    if modules < 1:
+        raise ValueError(f"a session needs at least one module, got {modules}")
+    x, y, z = (1e3 * r for r in base.R_nominal_m)
+    return Fixture.evenly(modules, (x, y, z))
+
+
+def module_configs(base: SimulationConfig, fixture: Fixture, rng: np.random.Generator) -> dict[str, SimulationConfig]:
+    """base's stand, motion and imperfections; per module of the fixture its position, a random
+    triad and a random lever-arm error."""
     configs = {}
-    for serial, R in zip(serial_names(modules), platter_positions(modules, base.R_nominal_m)):
+    for serial, R_mm in zip(fixture.serials, fixture.R_nominal_mm):
         truth = Truth(random_triad(rng, base.K_nominal, base.W0_nominal), base.truth.stand,
                       rng.normal(0.0, DELTA_R_SIGMA_M, 3))
-        configs[serial] = replace(base, truth=truth, R_nominal_m=R)
+        x, y, z = (r / 1e3 for r in R_mm)
+        configs[serial] = replace(base, truth=truth, R_nominal_m=(x, y, z))
     return configs
 
 
-def simulate_session(base: SimulationConfig, modules: int, rng: np.random.Generator) -> SimulatedSession:
-    if modules < 1:
-        raise ValueError(f"a session needs at least one module, got {modules}")
-    configs = module_configs(base, modules, rng)
+def simulate_session(base: SimulationConfig, fixture: Fixture, rng: np.random.Generator) -> SimulatedSession:
+    configs = module_configs(base, fixture, rng)
+    modules = len(fixture)
     stand_rig = VirtualRig(base, rng)
     level = stand_rig.level_reading() if base.with_level_check else None
     t = base.sample_times()

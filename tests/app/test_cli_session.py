@@ -4,8 +4,11 @@ import json
 import pytest
 
 from triadcal.app.cli import main
+from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.session import read_session
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import CalibrationResult
+from triadcal.resources import resource_dir
 
 SHORT = ["--rate-hz", "100", "--still-s", "2", "--oscillation-s", "12"]
 
@@ -56,7 +59,20 @@ def test_plan_shows_the_stand_bounds_shrinking(capsys):
     dtheta = [float(r[2]) for r in rows]
     assert dtheta[3] == pytest.approx(dtheta[0] / 2, rel=0.1)
     assert all(abs(float(r[col]) - 1) < 0.1 for r in rows for col in (4, 5))   # dpsi, dtheta_c x sqrt(N)
-    assert "module 1 of 4 in the joint estimate" in printed
+    assert "module SN-1, 1 of 4, in the joint estimate" in printed
+
+
+def test_simulate_and_plan_take_a_fixture_file(tmp_path, capsys):
+    example = resource_dir("fixtures") / "example-8.json"
+    fixture = Fixture.load(example)
+    folder = tmp_path / "plate"
+    assert main(["simulate", "--fixture", str(example), "--rate-hz", "20", "--still-s", "1", "--oscillation-s", "1",
+                 "--out", str(folder)]) == 0
+    session = read_session(folder)
+    assert session.serials == fixture.serials
+    assert [m.meta.R_nominal_mm for m in session.modules] == list(fixture.R_nominal_mm)
+    assert main(["plan", "--fixture", str(example), "--rate-hz", "20", "--oscillation-s", "20"]) == 0
+    assert "module ADXL-001, 1 of 8, in the joint estimate" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -67,10 +83,12 @@ def test_plan_shows_the_stand_bounds_shrinking(capsys):
     (["simulate", "--modules", "0", "--out", "{tmp}/x"], "--modules must be between 1 and 64"),
     (["simulate", "--modules", "2", "--random-truth", "--out", "{tmp}/x"], "each module draws its own"),
     (["plan", "--modules", "2", "--target", "W0=1mg"], "--target applies to one module"),
+    (["simulate", "--modules", "3", "--fixture", "{example}", "--out", "{tmp}/x"], "holds 8 modules"),
 ])
 def test_bad_input_is_one_line_and_exit_2(dynamic_session, tmp_path, capsys, argv, message):
     (tmp_path / "empty").mkdir()
-    names = {"empty": tmp_path / "empty", "session": dynamic_session, "tmp": tmp_path}
+    names = {"empty": tmp_path / "empty", "session": dynamic_session, "tmp": tmp_path,
+             "example": resource_dir("fixtures") / "example-8.json"}
     before = sorted(p.name for p in dynamic_session.iterdir())
     assert main([a.format(**names) for a in argv]) == 2
     err = capsys.readouterr().err.strip()

@@ -8,7 +8,7 @@ import pytest
 from triadcal.estimator.multi.bound import session_bounds
 from triadcal.estimator.multi.joint import SessionCalibrator, calibrate_session
 from triadcal.estimator.multi.session import read_session, write_session
-from triadcal.estimator.multi.simulate import module_configs, simulate_session
+from triadcal.estimator.multi.simulate import evenly, module_configs, simulate_session
 from triadcal.estimator.simulate import preset, with_overrides
 
 STAND = ("delta_psi", "delta_theta_c", "delta_lambda2")
@@ -23,7 +23,8 @@ def _short_law(seed=0):
 
 @pytest.fixture(scope="module")
 def four_modules(tmp_path_factory):
-    sim = simulate_session(_short_law(), 4, np.random.default_rng(21))
+    base = _short_law()
+    sim = simulate_session(base, evenly(base, 4), np.random.default_rng(21))
     folder = tmp_path_factory.mktemp("session")
     write_session(folder, sim.runs)
     return sim, calibrate_session(read_session(folder), processes=2)
@@ -80,7 +81,8 @@ def test_the_bound_of_the_stand_shrinks_as_one_over_root_n():
     base = _short_law()
     single = session_bounds([base])[0].sigma
     for n in (2, 4, 8):
-        shared = session_bounds(list(module_configs(base, n, np.random.default_rng(n)).values()))[0].sigma
+        configs = module_configs(base, evenly(base, n), np.random.default_rng(n))
+        shared = session_bounds(list(configs.values()))[0].sigma
         for name in ("delta_psi", "delta_theta_c"):
             assert shared[name] * np.sqrt(n) == pytest.approx(single[name], rel=0.1)
         assert shared["delta_lambda2"] < single["delta_lambda2"]

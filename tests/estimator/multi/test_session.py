@@ -7,13 +7,15 @@ import pytest
 
 from triadcal.estimator.dwell import CalibrationInputError
 from triadcal.estimator.dynamic import DynamicOptions
+from triadcal.estimator.multi.fixture import Fixture, FixtureFileError
 from triadcal.estimator.multi.joint import ModulePass, combine
 from triadcal.estimator.multi.session import read_session, write_session
-from triadcal.estimator.multi.simulate import platter_positions, simulate_session
+from triadcal.estimator.multi.simulate import evenly, simulate_session
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import ResultFileError
 from triadcal.estimator.runfile import RunFileError
 from triadcal.estimator.simulate import preset, with_overrides
+from triadcal.resources import resource_dir
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +24,7 @@ def tiny():
     config = preset("table4-exp1", np.random.default_rng(0))
     config = replace(with_overrides(config, sample_rate_hz=50.0),
                      trajectory=replace(config.trajectory, still_s=1.0, oscillation_s=1.0))
-    return simulate_session(config, 3, np.random.default_rng(5))
+    return simulate_session(config, evenly(config, 3), np.random.default_rng(5))
 
 
 def test_simulated_modules_share_the_stand_and_differ_in_their_own(tiny):
@@ -37,7 +39,9 @@ def test_simulated_modules_share_the_stand_and_differ_in_their_own(tiny):
 
 
 def test_positions_keep_the_radius_and_spread_round_the_platter_axis():
-    arms = np.array(platter_positions(4, (0.133, 0.025, 0.036)))
+    fixture = Fixture.evenly(4, (133.0, 25.0, 36.0))
+    assert fixture.serials == ("SN-1", "SN-2", "SN-3", "SN-4")
+    arms = np.array(fixture.R_nominal_mm) / 1e3
     assert np.allclose(arms[0], (0.133, 0.025, 0.036))
     assert np.allclose(np.hypot(arms[:, 1], arms[:, 2]), np.hypot(0.025, 0.036))
     assert np.allclose(arms[:, 1:].sum(axis=0), 0.0, atol=1e-12)
@@ -99,3 +103,23 @@ def test_runs_with_other_readings_are_refused_naming_the_module(tiny):
     passes = [ModulePass("SN-1", None, None, "digest-a"), ModulePass("SN-2", None, None, "digest-b")]
     with pytest.raises(CalibrationInputError, match="SN-2: its t_s or angle columns differ from SN-1's"):
         combine(metas, passes, DynamicOptions())
+
+
+def test_the_example_fixture_loads_and_round_trips(tmp_path):
+    fixture = Fixture.load(resource_dir("fixtures") / "example-8.json")
+    assert len(fixture) == 8 and fixture.serials[0] == "ADXL-001"
+    fixture.save(tmp_path / "f.json")
+    assert Fixture.load(tmp_path / "f.json") == fixture
+
+
+@pytest.mark.parametrize("modules, message", [
+    ([], "non-empty list"),
+    ([{"serial": "a/b", "R_nominal_mm": [1, 2, 3]}], "module 1: 'serial' must be"),
+    ([{"serial": "A", "R_nominal_mm": [1, 2, 3]}, {"serial": "A", "R_nominal_mm": [1, 2, 3]}], "listed twice"),
+    ([{"serial": "A", "R_nominal_mm": [1, 2]}], "module A: 'R_nominal_mm' must be three finite numbers"),
+])
+def test_fixture_defects_are_one_line(tmp_path, modules, message):
+    path = tmp_path / "fixture.json"
+    path.write_text(json.dumps({"format": "triadcal-fixture/1", "modules": modules}))
+    with pytest.raises(FixtureFileError, match=message):
+        Fixture.load(path)
