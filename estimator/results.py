@@ -18,6 +18,7 @@ from .uncertainty import UncertaintyBudget, UncertaintyInputError
 RESULT_FORMAT = "accel-triad-result/1"
 METHODS = ("static", "scalar", "dynamic", "truth")
 STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
+TIMING_KEYS = ("offset_ms", "drift_ppm")   # the two clocks of METHOD.md section 9
 
 Number = float | None
 
@@ -36,6 +37,7 @@ class ParameterSet:
     nonlinearity_per_g: tuple[tuple[Number, ...], ...] | None = None
     stand: dict[str, Number] | None = None
     delta_R_mm: tuple[Number, ...] | None = None
+    timing: dict[str, Number] | None = None
 
     def flat(self) -> dict[str, Number]:
         """Every scalar by a short name: K_x, W0_y, alpha_x, K_xy, delta_psi, dR_z, ..."""
@@ -56,6 +58,9 @@ class ParameterSet:
         if self.delta_R_mm is not None:
             for i, axis in enumerate(AXES):
                 out[f"dR_{axis}"] = self.delta_R_mm[i]
+        if self.timing is not None:
+            for key in TIMING_KEYS:
+                out[key] = self.timing.get(key)
         return out
 
     def with_flat(self, updates: dict[str, float]) -> ParameterSet:
@@ -72,7 +77,8 @@ class ParameterSet:
             stand=None if self.stand is None else {
                 k: pick(k.removesuffix("_arcmin"), v) for k, v in self.stand.items()},
             delta_R_mm=None if self.delta_R_mm is None else tuple(
-                pick(f"dR_{a}", v) for a, v in zip(AXES, self.delta_R_mm)))
+                pick(f"dR_{a}", v) for a, v in zip(AXES, self.delta_R_mm)),
+            timing=None if self.timing is None else {k: pick(k, v) for k, v in self.timing.items()})
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -83,6 +89,7 @@ class ParameterSet:
                                    else [list(r) for r in self.nonlinearity_per_g]),
             "stand": None if self.stand is None else {k: self.stand.get(k) for k in STAND_KEYS},
             "delta_R_mm": None if self.delta_R_mm is None else list(self.delta_R_mm),
+            "timing": None if self.timing is None else {k: self.timing.get(k) for k in TIMING_KEYS},
         }
 
     @classmethod
@@ -112,6 +119,11 @@ class ParameterSet:
             if not isinstance(stand, dict):
                 raise ResultFileError(f"{where}: key 'stand' must be an object or null")
             stand = {k: _number(stand.get(k), f"{where}: key 'stand.{k}'") for k in STAND_KEYS}
+        timing = doc.get("timing")   # absent in results written before METHOD.md section 9
+        if timing is not None:
+            if not isinstance(timing, dict):
+                raise ResultFileError(f"{where}: key 'timing' must be an object or null")
+            timing = {k: _number(timing.get(k), f"{where}: key 'timing.{k}'") for k in TIMING_KEYS}
         return cls(
             K_mV_per_g=triple("K_mV_per_g"),
             W0_mV=triple("W0_mV"),
@@ -120,6 +132,7 @@ class ParameterSet:
             nonlinearity_per_g=nl,
             stand=stand,
             delta_R_mm=triple("delta_R_mm", optional=True),
+            timing=timing,
         )
 
 
@@ -180,7 +193,7 @@ class CalibrationResult:
         if sigma is not None and not isinstance(sigma, dict):
             raise ResultFileError(f"{where}: key 'sigma' must be an object or null")
         known = {"format", "method", "K_mV_per_g", "W0_mV", "misalignment_arcmin", "nonlinearity_per_g",
-                 "stand", "delta_R_mm", "sigma", "duration_s", "samples", "notes",
+                 "stand", "delta_R_mm", "timing", "sigma", "duration_s", "samples", "notes",
                  "uncertainty_budget"}
         duration = _number(doc.get("duration_s", 0.0), f"{where}: key 'duration_s'")
         samples = doc.get("samples", 0)
@@ -232,8 +245,9 @@ class CalibrationResult:
 
 
 def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = None,
-                             delta_R_m: Iterable[float] | None = None, with_nonlinearity: bool = True) -> ParameterSet:
-    """Report units from the model's SI/rad units."""
+                             delta_R_m: Iterable[float] | None = None, with_nonlinearity: bool = True,
+                             timing: tuple[float, float] | None = None) -> ParameterSet:
+    """Report units from the model's SI/rad units; `timing` is (offset_ms, drift_ppm)."""
     return ParameterSet(
         K_mV_per_g=tuple(float(k) for k in triad.K),
         W0_mV=tuple(float(w) for w in triad.W0),
@@ -246,6 +260,7 @@ def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = Non
             "delta_lambda2_arcmin": stand.dlambda2 / ARCMIN,
         },
         delta_R_mm=None if delta_R_m is None else tuple(float(x) * 1e3 for x in delta_R_m),
+        timing=None if timing is None else dict(zip(TIMING_KEYS, map(float, timing))),
     )
 
 
@@ -260,4 +275,6 @@ def unit_of(name: str, output_unit: str = "mV") -> str:
         return "1/g"
     if name.startswith("dR_"):
         return "mm"
+    if name in TIMING_KEYS:
+        return name.rsplit("_", 1)[1]
     return "arcmin"

@@ -20,10 +20,12 @@ from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
 from .dwell import (
+    FREE_HAND_MIN_DWELL_S,
     CalibrationInputError,
     Dwell,
     DwellStatistics,
     MovingVariance,
+    angle_detection_defaults,
     dwell_records,
     dwell_statistics,
     dwells_from_angles,
@@ -31,6 +33,7 @@ from .dwell import (
 )
 from .model import ARCMIN
 from .nominal import Nominal
+from .plausibility import check_fit_residuals, output_noise
 from .results import CalibrationResult
 from .runfile import RunData
 from .triad_frame import parameter_set
@@ -109,15 +112,17 @@ def _solve(stats: DwellStatistics, nominal: Nominal) -> tuple[np.ndarray, np.nda
 
 
 def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multiplier: float | None = None,
-                     first_samples: int | None = None, min_dwell_s: float = 5.0, init_still_s: float = 30.0,
+                     first_samples: int | None = None, min_dwell_s: float | None = None, init_still_s: float = 30.0,
                      window_samples: int = 101, trim_s: float = 1.0, tolerance_deg: float = 0.01,
-                     settle_s: float = 1.0) -> CalibrationResult:
+                     settle_s: float | None = None) -> CalibrationResult:
     """The scalar method on any multi-position run, with or without angle readings.
 
     Dwells come from the angle readings where present ("auto"), else from the outputs'
     moving variance; without a threshold_multiplier the multipliers 2..10 are swept and
     the one whose fit has the smallest chi^2 per degree of freedom is kept (imu_tk keeps
-    the smallest cost). Signal-based dwells lose trim_s at both ends (imu_tk: 0).
+    the smallest cost). Signal-based dwells lose trim_s at both ends, at most a fifth of each
+    (imu_tk: 0), and are kept from 0.5 s (free-hand data); min_dwell_s and settle_s default as
+    in dwell.find_dwells.
     first_samples: use only the first samples of each dwell.
     """
     if detector not in ("auto", "angles", "signal"):
@@ -125,39 +130,47 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     nominal = Nominal.from_meta(run.meta)
     candidates: list[tuple[float | None, list[Dwell]]]
     if run.angles_rad is not None and detector != "signal":
-        dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg, min_dwell_s, settle_s)
+        plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
+        dwells = dwells_from_angles(run.t, run.angles_rad, tolerance_deg,
+                                    plan_min_dwell_s if min_dwell_s is None else min_dwell_s,
+                                    plan_settle_s if settle_s is None else settle_s)
         candidates = [(None, dwells)]
     elif detector == "angles":
         raise CalibrationInputError("the run has no angle readings; detect dwells from the signal instead")
     else:
         mv = MovingVariance(run.t, run.outputs, init_still_s, window_samples)
         rate = run.sample_rate_hz
-        min_samples = max(int(round(min_dwell_s * rate)), first_samples or 0)
+        min_samples = max(int(round((FREE_HAND_MIN_DWELL_S if min_dwell_s is None else min_dwell_s) * rate)),
+                          first_samples or 0)
         multipliers = THRESHOLD_SWEEP if threshold_multiplier is None else (threshold_multiplier,)
         candidates = [(m, mv.dwells(m, min_samples, int(round(trim_s * rate)))) for m in multipliers]
 
-    best: tuple[float | None, list[Dwell], np.ndarray, np.ndarray, float, int] | None = None
+    best: tuple[float | None, list[Dwell], DwellStatistics, np.ndarray, np.ndarray, float, int] | None = None
     for multiplier, dwells in candidates:
         if len(dwells) < MIN_POSITIONS:
             continue
         stats = dwell_statistics(run.outputs, dwells, first_samples)
         p, Jw, chi2, dof = _solve(stats, nominal)
-        if best is None or chi2 / dof < best[4] / best[5]:
-            best = (multiplier, dwells, p, Jw, chi2, dof)
+        if best is None or chi2 / dof < best[5] / best[6]:
+            best = (multiplier, dwells, stats, p, Jw, chi2, dof)
     if best is None:
         require_positions(max((d for _, d in candidates), key=len), MIN_POSITIONS, "scalar")
     assert best is not None  # require_positions raised
-    multiplier, dwells, p, Jw, chi2, dof = best
+    multiplier, dwells, stats, p, Jw, chi2, dof = best
     # singular values of the column-normalised Jacobian: about 0.6 or more for a 12-position plan,
     # below 1e-5 when the gravity directions lie in one plane
     if np.linalg.svd(Jw / np.linalg.norm(Jw, axis=0), compute_uv=False).min() < 1e-3:
         raise CalibrationInputError(f"the {len(dwells)} dwell positions do not determine the nine scalar "
                                     "parameters: the gravity directions must spread over the whole sphere")
 
+    # |f|'s noise a sample is about one axis's: the RMS over the axes, in g
+    noise_g = float(np.sqrt(np.mean(np.square(output_noise(run.outputs) / np.asarray(nominal.K)))))
+    misfit = check_fit_residuals(_model(p, stats.mean)[0][:, None], np.array([noise_g]), dwells, stats.count, ["|f|"])
     cov = np.linalg.inv(Jw.T @ Jw)
     notes = [f"{len(dwells)} dwell positions"
              + ("" if multiplier is None else f" (threshold {multiplier:g} x the initial still variance)"),
-             "frame: x sensitive axis is x, y sensitive axis in the x-y plane; alpha_y, beta_z, gamma_z not observable"]
+             "frame: x sensitive axis is x, y sensitive axis in the x-y plane; alpha_y, beta_z, gamma_z not observable",
+             *misfit]
     if chi2 > chi2_dist.ppf(0.99, dof):
         cov *= chi2 / dof
         notes.append(f"misfit chi2/dof = {chi2 / dof:.2f} is significant; sigmas scaled by its square root")

@@ -36,19 +36,16 @@ def _scalar(run, options):
     return calibrate_scalar(run, **options)
 
 
-def _dynamic(run, options):
-    from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic
-    return calibrate_dynamic(run, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                             track_csv=options.get("track"))
-
-
 # method name -> runner(run, options); options hold only what the user set on the command line.
-METHODS = {"static": _static, "scalar": _scalar, "dynamic": _dynamic}
+# The dynamic method reads its file block by block (_dynamic_from_file).
+METHODS = {"static": _static, "scalar": _scalar}
 
 # Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
 DWELL_OPTIONS = (
-    ("--min-dwell-s", "min_dwell_s", float, "shortest dwell kept (default 5 s)"),
-    ("--settle-s", "settle_s", float, "time dropped after each move, with angle readings (default 1 s)"),
+    ("--min-dwell-s", "min_dwell_s", float, "shortest dwell kept (default 5 s, or half the dwell of the plan "
+                                            "the sidecar names; without angle readings 0.5 s)"),
+    ("--settle-s", "settle_s", float, "time dropped after each move, with angle readings (default 1 s, or a "
+                                      "quarter of the plan's dwell)"),
     ("--tolerance-deg", "tolerance_deg", float, "how still the angle readings must be (default 0.01 deg)"),
     ("--init-still-s", "init_still_s", float, "initial still period that sets the threshold, without angle "
                                               "readings (default 30 s)"),
@@ -56,7 +53,7 @@ DWELL_OPTIONS = (
     ("--threshold-multiplier", "threshold_multiplier", float,
      "still threshold in multiples of the initial variance (scalar default: sweep 2..10)"),
     ("--trim-s", "trim_s", float, "time dropped at both ends of each dwell, without angle readings "
-                                  "(default 1 s; imu_tk: 0)"),
+                                  "(default 1 s, at most a fifth of the dwell; imu_tk: 0)"),
     ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
 )
 SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")
@@ -66,12 +63,16 @@ def _dynamic_from_file(path: Path, options: dict):
     """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
     of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
     from triadcal.estimator.checked_blocks import CheckedBlocks
-    from triadcal.estimator.dynamic import DynamicOptions
+    from triadcal.estimator.dynamic import DynamicOptions, TimingError
     from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
 
     blocks = CheckedBlocks(path, warn=lambda warning: _warn(path, [warning]))
-    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False))
-    return blocks.meta, calibrate_dynamic_blocks(blocks.meta, blocks, options_, track_csv=options.get("track"))
+    options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
+                              angle_offset_ms=options.get("angle_offset_ms") or 0.0)
+    try:
+        return blocks.meta, calibrate_dynamic_blocks(blocks.meta, blocks, options_, track_csv=options.get("track"))
+    except TimingError as exc:
+        raise CalibrationInputError(str(exc)) from None
 
 
 def _warn(path: Path, warnings: list[str]) -> None:
@@ -86,7 +87,7 @@ def register(sub) -> None:
                                    "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv",
                    help="a run, or a session folder (session.json and one run per module)")
-    p.add_argument("--method", required=True, choices=sorted(METHODS))
+    p.add_argument("--method", required=True, choices=sorted([*METHODS, "dynamic"]))
     p.add_argument("-o", "--output", type=Path, metavar="result.json",
                    help="write the result here; for a session a folder: OUTDIR/<serial>.json per module "
                         "and, for the dynamic method, OUTDIR/stand.json (the shared stand errors)")
@@ -104,6 +105,8 @@ def register(sub) -> None:
                         "(--history is the old name)")
     g.add_argument("--nonlinearity", action="store_true",
                    help="also estimate the nonlinearity / cross-coupling K_ij (1/g): 9 more parameters")
+    g.add_argument("--angle-offset-ms", type=float,
+                   help="the offset the filter starts from (METHOD.md 9), when it is known to be large")
     add_requirement_options(p)
     p.set_defaults(func=run)
 
@@ -140,6 +143,9 @@ def run(args) -> int:
             raise CliError("the dwell-detection options apply to the static and scalar methods only")
         options["track"] = args.track
         options["nonlinearity"] = args.nonlinearity
+        options["angle_offset_ms"] = args.angle_offset_ms
+    elif args.angle_offset_ms is not None:
+        raise CliError("--angle-offset-ms applies to the dynamic method only")
     elif args.track is not None:
         raise CliError("--track applies to the dynamic method only")
     elif args.nonlinearity:

@@ -65,9 +65,10 @@ def _dynamic(session: Session, options: dict):
     from triadcal.estimator.dynamic import DynamicOptions
     from triadcal.estimator.multi.joint import calibrate_session
 
+    dynamic_options = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
+                                     angle_offset_ms=options.get("angle_offset_ms") or 0.0)
     try:
-        joint = calibrate_session(session, DynamicOptions(nonlinearity=options.get("nonlinearity", False)),
-                                  processes=min(len(session.modules), os.cpu_count() or 1))
+        joint = calibrate_session(session, dynamic_options, processes=min(len(session.modules), os.cpu_count() or 1))
     except CalibrationInputError as exc:   # names the module
         raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():

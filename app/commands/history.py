@@ -7,10 +7,20 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.history import HistoryError, HistoryStore
-from triadcal.app.history.drift import drift_text, drifts, listing_text, parameter_names, plot_drift
+from triadcal.app.history.drift import (
+    PLOT_FORMATS,
+    drift_text,
+    drifts,
+    listing_text,
+    parameter_names,
+    plot_drift,
+    plot_format,
+)
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
+from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.userdirs import history_db_path
+from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile
 
 # Plotted when --param is not given: the parameters every method reports.
@@ -50,9 +60,27 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _require_existing_sqlite(db: str | None) -> None:
+    """A --db file that does not exist is a typo unless --add is to store into it: reading never creates one."""
+    if db is None:
+        return   # the per-user default: made on first use
+    try:
+        target = parse_target(db)
+    except HistoryError as exc:
+        raise CliError(str(exc)) from None
+    if target.path is not None and not target.path.exists():
+        raise CliError(f"--db {target.path}: no such history database (a new one is made only by --add)")
+
+
 def run(args) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
+    if args.plot is not None:
+        check_writable(args.plot, what="--plot")
+        if plot_format(args.plot) is None:
+            raise CliError(f"--plot {args.plot}: not an image file name; use {', '.join(PLOT_FORMATS)}")
+    if not args.add:
+        _require_existing_sqlite(args.db)
     try:
         if args.copy_to:
             return _copy(args)

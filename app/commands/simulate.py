@@ -18,6 +18,9 @@ from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
+RUN_FILES = ("run.csv", "run.json", "truth.json")
+DEFAULT_DWELL_S = 60.0
+
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="write a simulated run (run.csv, run.json) and its truth (truth.json)",
@@ -32,12 +35,15 @@ def register(sub) -> None:
     p.add_argument("--fixture", type=Path, metavar="FIXTURE.json",
                    help="a session of the fixture's modules (serials and positions on the platter, "
                         "triadcal-fixture/1), each its own random errors")
+    p.add_argument("--overwrite", action="store_true", help="replace a run already in DIR")
     g = p.add_argument_group("overrides")
     g.add_argument("--rate-hz", type=float, help="sample rate")
     g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
     g.add_argument("--angle-noise-arcsec", type=float)
     g.add_argument("--angle-quantum-arcsec", type=float)
-    g.add_argument("--angle-delay-s", type=float, help="angle-sensor delay tau")
+    g.add_argument("--angle-offset-ms", type=float,
+                   help="the angles of a row were read this long before the module stamped it (METHOD.md 9)")
+    g.add_argument("--clock-drift-ppm", type=float, help="the module's clock runs this fast (METHOD.md 9)")
     g.add_argument("--level-sigma-arcsec", type=float, help="error of the level reading (default 30)")
     g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
     g.add_argument("--truth", type=Path, metavar="TRUTH.json",
@@ -47,7 +53,7 @@ def register(sub) -> None:
     g.add_argument("--stand-arcmin", type=float, nargs=4, metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
                    help="levelling errors and angle-sensor offsets")
     g.add_argument("--positions", type=int, choices=(6, 12, 24), help="static plan instead of the preset's motion")
-    g.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position")
+    g.add_argument("--dwell-s", type=float, help=f"dwell per static position (default {DEFAULT_DWELL_S:g} s)")
     g.add_argument("--oscillation-s", type=float, help="oscillation time of the dynamic law")
     g.add_argument("--still-s", type=float, help="still time before the dynamic law")
     p.set_defaults(func=run)
@@ -58,7 +64,8 @@ def run(args) -> int:
     config = preset(args.preset, rng)
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
                "angle_noise_arcsec": args.angle_noise_arcsec, "angle_quantum_arcsec": args.angle_quantum_arcsec,
-               "angle_delay_s": args.angle_delay_s, "level_sigma_arcsec": args.level_sigma_arcsec}
+               "angle_offset_ms": args.angle_offset_ms, "clock_drift_ppm": args.clock_drift_ppm,
+               "level_sigma_arcsec": args.level_sigma_arcsec}
     changes = {k: v for k, v in changes.items() if v is not None}
     if args.truth:
         changes["truth"] = truth_from_result(CalibrationResult.load(args.truth))
@@ -69,16 +76,28 @@ def run(args) -> int:
     if args.stand_arcmin:
         dpsi, dtheta, dl1, dl2 = (a * ARCMIN for a in args.stand_arcmin)
         changes["truth"] = replace(changes.get("truth", config.truth), stand=StandErrors(dpsi, dtheta, dl1, dl2))
-    if args.positions:
-        changes["trajectory"] = StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
+    static_preset = isinstance(config.trajectory, StaticPlan)
+    if args.dwell_s is not None and not (args.positions or static_preset):
+        raise CliError(f"preset {args.preset} is dynamic; --dwell-s applies to a static plan (add --positions)")
+    if args.positions or (static_preset and args.dwell_s is not None):
+        positions = args.positions or len(config.trajectory.positions_rad)
+        changes["trajectory"] = StaticPlan.standard(positions, dwell_s=args.dwell_s or DEFAULT_DWELL_S)
     elif args.oscillation_s is not None or args.still_s is not None:
         if not isinstance(config.trajectory, HarmonicLaw):
             raise CliError(f"preset {args.preset} is static; --oscillation-s and --still-s apply to the dynamic law")
         law = config.trajectory
-        changes["trajectory"] = replace(law, oscillation_s=args.oscillation_s or law.oscillation_s,
-                                        still_s=law.still_s if args.still_s is None else args.still_s)
+        changes["trajectory"] = replace(
+            law, oscillation_s=law.oscillation_s if args.oscillation_s is None else args.oscillation_s,
+            still_s=law.still_s if args.still_s is None else args.still_s)
     if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
         raise CliError("--rate-hz must be positive and --noise-mg not negative")
+    if min(args.oscillation_s or 0.0, args.still_s or 0.0) < 0 or (args.dwell_s is not None and args.dwell_s <= 0):
+        raise CliError("--oscillation-s and --still-s must not be negative, --dwell-s must be positive")
+    out: Path = args.out
+    present = [name for name in RUN_FILES if (out / name).exists()]
+    if present and not args.overwrite:
+        raise CliError(f"--out {out}: holds a run already ({', '.join(present)}); choose a new folder or "
+                       "pass --overwrite")
     config = with_overrides(config, **changes)
     if args.modules is not None or args.fixture is not None:
         if args.truth or args.random_truth:
@@ -88,7 +107,6 @@ def run(args) -> int:
 
     start = time.perf_counter()
     result = simulate(config, rng)
-    out: Path = args.out
     write_run(out / "run.csv", result.run)
     result.truth.save(out / "truth.json")
     sim = result.run.meta.extra["simulated"]

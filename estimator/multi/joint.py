@@ -20,7 +20,7 @@ import numpy.typing as npt
 from ..checked_blocks import CheckedBlocks
 from ..dwell import CalibrationInputError
 from ..dynamic import DynamicCalibrator, DynamicOptions
-from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE, Samples
+from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE, Samples, TimingError
 from ..dynamic.layout import LEVEL_DEPENDENT, parameter_names, parameter_set, prior_sigma, report_offset, report_scale
 from ..model import ARCMIN
 from ..nominal import Nominal
@@ -66,7 +66,7 @@ def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModuleP
     blocks = CheckedBlocks(csv_path)
     try:
         return module_pass_blocks(serial, blocks.meta, blocks, options, blocks.warnings)  # filled by the first pass
-    except CalibrationInputError as exc:
+    except (CalibrationInputError, TimingError) as exc:
         raise CalibrationInputError(f"{csv_path.name}: {exc}") from None
 
 
@@ -103,7 +103,7 @@ def _report(meta: RunMeta, options: DynamicOptions, m: ModuleEstimate) -> tuple[
     """Values and sigmas in report units by name; None where the motion alone cannot separate them."""
     names = parameter_names(options.nonlinearity)
     nominal = Nominal.from_meta(meta)
-    scale, offset = report_scale(nominal, len(names)), report_offset(nominal, len(names))
+    scale, offset = report_scale(nominal, names), report_offset(nominal, names)
     values = offset + scale * m.estimate
     sigma = scale * np.sqrt(np.clip(np.diag(m.covariance), 0.0, None))
     hidden = set(LEVEL_DEPENDENT) if meta.level_check is None else set()

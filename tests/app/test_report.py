@@ -10,6 +10,7 @@ import pytest
 from triadcal.app.cli import main
 from triadcal.app.history import HistoryStore
 from triadcal.app.report import build_report
+from triadcal.app.report.build import module_label
 from triadcal.app.report.content import (
     ConvergenceTrack,
     budget_rows,
@@ -108,9 +109,10 @@ def test_table5_layout_and_differences(dynamic_session):
     rows = table5_rows([dynamic, sim.truth])
     assert [r[0] for r in rows] == ["", "K x; y; z, mV/g", "W0 x; y; z, mV", "alpha_y; beta_z; alpha_x",
                                     "gamma_z; beta_x; gamma_y", "dpsi; dtheta_c estimated", "dR estimated, mm",
-                                    "duration"]
+                                    "angle offset, ms; clock drift, ppm", "duration"]
     assert rows[3][1] == "30.0'; -12.0'; -18.0'"  # Table 4's alpha_y, beta_z, alpha_x
     assert rows[5][1] == "30.0'; -20.0'" and rows[6][1] == "(15.0; 9.0; 5.0)"
+    assert rows[7][1] == "0.00; 0.0"                 # the simulated run's clocks agree (METHOD.md section 9)
     assert all(d == pytest.approx(0.0) for _, _, d, _ in differences(dynamic, sim.truth, sim.run))
 
 
@@ -154,6 +156,13 @@ def test_pdf_has_every_section_and_the_live_track(tmp_path, dynamic_session, sta
     assert page_count(out) == 6
     without = build_report(sim.run, [dynamic], tmp_path / "r1.pdf")
     assert page_count(without) == 4  # title, result, comparison + budget, residuals
+
+
+def test_a_report_without_a_serial_says_so_instead_of_unknown_module(tmp_path, static_session):
+    static = replace(static_session.truth, method="static", samples=static_session.run.samples)
+    pdf = build_report(static_session.run, [static], tmp_path / "r.pdf").read_bytes()
+    assert b"(Calibration report, a module without a serial number)" in pdf and b"unknown module" not in pdf
+    assert module_label("SN-3") == "module SN-3"
 
 
 def test_report_never_imports_pyplot(tmp_path, static_session):
