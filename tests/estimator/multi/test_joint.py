@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from triadcal.estimator.dynamic.layout import PARAMETERS
 from triadcal.estimator.multi.bound import session_bounds
 from triadcal.estimator.multi.joint import SessionCalibrator, calibrate_session
 from triadcal.estimator.multi.session import read_session, write_session
@@ -32,7 +33,7 @@ def four_modules(tmp_path_factory):
 
 def _errors_in_sigma(result, truth):
     values, sigma, true = result.flat(), result.flat_sigma(), truth.flat()
-    return {k: (values[k] - true[k]) / sigma[k] for k in values if values[k] is not None}
+    return {k: (values[k] - true[k]) / sigma[k] for k in values if values[k] is not None and k in true}
 
 
 def test_every_module_within_3_sigma_of_its_truth(four_modules):
@@ -41,7 +42,7 @@ def test_every_module_within_3_sigma_of_its_truth(four_modules):
     pooled = []
     for serial, result in joint.modules.items():
         z = _errors_in_sigma(result, sim.truths[serial])
-        assert len(z) == 18
+        assert set(PARAMETERS) <= set(z)
         assert max(abs(v) for v in z.values()) < 3.0, (serial, z)
         pooled += list(z.values())
         # Every module reports the one fused stand.
@@ -59,8 +60,10 @@ def test_fused_stand_agrees_with_the_truth_and_the_joint_bound(four_modules):
         # The filters' prior adds a little information on a 22 s run: sigma a few % under the bound.
         assert 0.85 < joint.stand.sigma[key] / bounds[0].sigma[name] < 1.05
     for (serial, result), bound in zip(joint.modules.items(), bounds):
-        ratios = [result.flat_sigma()[n] / bound.sigma[n] for n in bound.names]
-        assert 0.8 < min(ratios) and max(ratios) < 1.05, serial
+        ratios = {n: result.flat_sigma()[n] / bound.sigma[n] for n in PARAMETERS}
+        assert 0.8 < min(ratios.values()) and max(ratios.values()) < 1.05, (serial, ratios)
+        # The clocks' offset and drift: their prior weighs more on so short a run.
+        assert all(0.6 < result.flat_sigma()[n] / bound.sigma[n] < 1.05 for n in bound.names), serial
 
 
 def test_stand_sigma_shrinks_as_one_over_root_n(four_modules):
