@@ -46,8 +46,9 @@ def test_calibrate_refuses_to_write_onto_its_run(session, capsys, target):
 ])
 def test_calibrate_names_an_unwritable_output_before_computing(session, capsys, monkeypatch, flag, where, reason):
     import triadcal.app.commands.calibrate as calibrate
-    for reader in ("read_run", "read_run_blocks"):
-        monkeypatch.setattr(calibrate, reader, lambda *_: pytest.fail("read the run before checking the output"))
+    import triadcal.estimator.checked_blocks as checked_blocks
+    for module, reader in ((calibrate, "read_run"), (checked_blocks, "read_run_blocks")):
+        monkeypatch.setattr(module, reader, lambda *_: pytest.fail("read the run before checking the output"))
     args = ["calibrate", str(session / "run.csv"), "--method", "dynamic", flag, str(where(session))]
     assert main(args) == 2
     one_line_error(capsys, flag, reason)
