@@ -93,7 +93,7 @@ def test_set_rate_is_applied(served):
 def test_a_module_that_stops_answering_times_out(module, served, wait_until):
     module.start()
     served.emulators["module-serial"].mute = True
-    with pytest.raises(DeviceTimeout, match="module-serial: nothing received for 0.5 s"):
+    with pytest.raises(DeviceTimeout, match="module-serial: nothing received for 2 s"):
         wait_until(lambda: module.read_outputs() and False, what="the timeout")
 
 
