@@ -46,6 +46,10 @@ class StandCanEmulator:
         self._requested_fault = fault
 
     def poll(self, now: float) -> None:
+        # The readings due up to now go out first, as a real stand would have sent them by now:
+        # a late poll must not stamp a state from before a fault or a RUN after the EMCY or the reply.
+        if self._rate_hz and not self.mute:
+            self._write_telemetry(now)
         if self._requested_fault:
             self._fault, self._requested_fault = self._requested_fault, 0
             code = next((k for k, v in FAULT_BY_CODE.items() if v == self._fault), "F01")
@@ -64,8 +68,6 @@ class StandCanEmulator:
                     self._send(reply)
         if self.mute:
             return
-        if self._rate_hz:
-            self._write_telemetry(now)
         if now >= self._next_heartbeat:
             self._next_heartbeat = now + 1.0 / self.heartbeat_hz
             self._send(p.encode_heartbeat(self.node, self.rig.stand.state(now), self._fault))
