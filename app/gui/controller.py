@@ -39,6 +39,7 @@ from .workers import Worker, WorkerThread
 # The noise the plans are predicted for until the connect step has measured it
 # (the simulated module's preset).
 ASSUMED_NOISE_MG = 15.0
+THREAD_END_MS = 5000  # a job's thread ends right after its outcome; longer is a job that left work behind
 
 
 @dataclass
@@ -227,9 +228,14 @@ class SessionController(QObject):
         thread, name, on_success = self._job, self._job_name, self._on_success
         if thread is None:
             return
-        thread.thread.wait()  # the worker emitted its outcome last; its thread is ending now
+        # The worker emitted its outcome last, so its thread is ending now; bounded all the same,
+        # since a GUI thread blocked in C++ is a window that never answers again.
+        if not thread.thread.wait(THREAD_END_MS):
+            self.log.emit(f"{name}: its thread did not end within {THREAD_END_MS / 1000:g} s of its outcome; "
+                          "it is stopped when the window closes")
         self._job = None
-        self._finished_jobs = [thread]  # keep the QObjects alive until the next job
+        # Keep the QObjects alive until the next job, and any thread still running until it ends.
+        self._finished_jobs = [t for t in self._finished_jobs if t.thread.isRunning()] + [thread]
         if ok and on_success is not None:
             on_success(result)
         self.log.emit(f"{name}: {message}")
