@@ -1,6 +1,6 @@
 """The shortest plan, verified by simulation: the bound versus what estimators achieve.
 
-For the optimised profile (resources/profiles/motion/shortest-table2-3sigma.json), the
+For the optimised trajectory (resources/trajectories/shortest-table2-3sigma.json), the
 seed's law (10 s still + 90 s of seed eq. 9) and the seed's law cut to the optimised
 test's duration, simulates >= 20 runs each (table4-exp1 truth, 1 kHz, 15 mg, level
 reading 0.5') and estimates every run twice:
@@ -14,7 +14,7 @@ reading 0.5') and estimates every run twice:
 Per parameter it prints the predicted bound, the RMS errors achieved and their ratio to
 the bound, in mg, %, arcmin and mm, with the requirement (limit / 3) and the durations.
 
-    .venv/bin/python benchmarks/shortest_plan.py [--seeds 20] [--profile PATH]
+    .venv/bin/python benchmarks/shortest_plan.py [--seeds 20] [--trajectory PATH]
 """
 from __future__ import annotations
 
@@ -33,11 +33,11 @@ from triadcal.estimator.crlb import (
     maximum_likelihood,
     parameters_of,  # noqa: E402
 )
-from triadcal.estimator.plan_optimise import load_motion_profile, parse_requirements  # noqa: E402
+from triadcal.estimator.plan_optimise import load_trajectory, parse_requirements  # noqa: E402
 from triadcal.estimator.simulate import preset, simulate  # noqa: E402
 from triadcal.estimator.trajectory import HarmonicLaw  # noqa: E402
 
-PROFILE = Path(__file__).resolve().parents[1] / "resources" / "profiles" / "motion" / "shortest-table2-3sigma.json"
+TRAJECTORY = Path(__file__).resolve().parents[1] / "resources" / "trajectories" / "shortest-table2-3sigma.json"
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)
 CONFIDENCE = 3.0
 
@@ -72,7 +72,7 @@ def verify(label, trajectory, seeds, preset_name, dynamic):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--profile", type=Path, default=PROFILE)
+    parser.add_argument("--trajectory", type=Path, default=TRAJECTORY)
     parser.add_argument("--preset", default="table4-exp1")
     args = parser.parse_args(argv)
     try:
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
         print(f"dynamic estimator pending (not importable: {exc}); the ML reference alone follows")
         calibrate_dynamic = None
     requirements = {n: r for r in parse_requirements(REQUIREMENT) for n in r.names}
-    optimised = load_motion_profile(args.profile)
+    optimised = load_trajectory(args.trajectory)
     cut = HarmonicLaw(oscillation_s=optimised.duration_s - HarmonicLaw().still_s)
     plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed, same time", cut)]
     results = [verify(label, law, args.seeds, args.preset, calibrate_dynamic) for label, law in plans]

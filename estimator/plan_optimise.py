@@ -10,7 +10,7 @@ every shorter end time, and the shortest time that meets the requirement is foun
 bisection (the bound only shrinks as samples are added). The shapes are searched by
 differential evolution within the stand's peak rate, peak acceleration and angle ranges.
 
-Profiles (JSON, format `triadcal-motion-profile/1`) describe a HarmonicLaw or a
+Trajectory files (JSON, format `triadcal-motion-profile/1`) describe a HarmonicLaw or a
 StaticPlan in degrees and seconds, so that stand plugins and the wizard can run them.
 """
 from __future__ import annotations
@@ -39,7 +39,8 @@ from .model import AXES, DEG, MISALIGNMENT_NAMES
 from .simulate import SimulationConfig
 from .trajectory import HarmonicLaw, StaticPlan, Trajectory
 
-PROFILE_FORMAT = "triadcal-motion-profile/1"
+# The name that written files and resources/trajectories carry; "profile" here is the motion (historical).
+TRAJECTORY_FORMAT = "triadcal-motion-profile/1"
 
 # Requirement groups: a name in a requirement string -> the flat parameter names.
 GROUPS = {
@@ -55,7 +56,7 @@ UNITS = {"mg": ("mg", 1.0), "%": ("%", 1.0), "ppm": ("%", 1e-4), "arcmin": ("arc
 
 
 class PlanError(ValueError):
-    """A requirement, limit or profile that cannot be used; the message names it."""
+    """A requirement, limit or trajectory that cannot be used; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -202,7 +203,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], cove
 
 
 def _law_from_vector(x: np.ndarray, limits: StandLimits, max_oscillation_s: float) -> HarmonicLaw:
-    """Search variables -> law, rounded to what a profile states (0.1 deg, 0.01 s, 0.1 s).
+    """Search variables -> law, rounded to what a trajectory file states (0.1 deg, 0.01 s, 0.1 s).
 
     Periods follow from the fraction u of the rate limit used by each axis, so that the
     oscillation's plateau is within the rate limit by construction.
@@ -302,32 +303,32 @@ def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list
 
 
 # ----------------------------------------------------------------------------------
-# Profiles
+# Trajectory files
 
 
-def motion_profile_to_json(trajectory: Trajectory, **extra: Any) -> dict[str, Any]:
+def trajectory_to_json(trajectory: Trajectory, **extra: Any) -> dict[str, Any]:
     """A runnable description of a HarmonicLaw or StaticPlan in degrees and seconds."""
     if isinstance(trajectory, HarmonicLaw):
-        doc = {"format": PROFILE_FORMAT, "law": "harmonic",
+        doc = {"format": TRAJECTORY_FORMAT, "law": "harmonic",
                "A1_deg": np.degrees(trajectory.A1_rad), "T1_s": trajectory.T1_s,
                "A2_deg": np.degrees(trajectory.A2_rad), "T2_s": trajectory.T2_s,
                "still_s": trajectory.still_s, "oscillation_s": trajectory.oscillation_s,
                "ramp_s": trajectory.ramp_s}
     elif isinstance(trajectory, StaticPlan):
-        doc = {"format": PROFILE_FORMAT, "law": "static",
+        doc = {"format": TRAJECTORY_FORMAT, "law": "static",
                "positions_deg": [[float(np.degrees(a)), float(np.degrees(b))] for a, b in trajectory.positions_rad],
                "dwell_s": trajectory.dwell_s, "move_s": trajectory.move_s}
     else:
-        raise PlanError(f"a {type(trajectory).__name__} cannot be written as a profile")
+        raise PlanError(f"a {type(trajectory).__name__} cannot be written as a trajectory file")
     doc = {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in doc.items()}
     doc.update({k: v for k, v in extra.items() if k not in doc})
     return doc
 
 
-def trajectory_from_motion_profile(doc: Any, where: str = "profile") -> Trajectory:
-    """The motion a profile describes; PlanError names the key that is wrong."""
-    if not isinstance(doc, dict) or doc.get("format") != PROFILE_FORMAT:
-        raise PlanError(f"{where}: key 'format' must be {PROFILE_FORMAT!r}")
+def trajectory_from_json(doc: Any, where: str = "trajectory") -> Trajectory:
+    """The trajectory a JSON document describes; PlanError names the key that is wrong."""
+    if not isinstance(doc, dict) or doc.get("format") != TRAJECTORY_FORMAT:
+        raise PlanError(f"{where}: key 'format' must be {TRAJECTORY_FORMAT!r}")
 
     def number(key: str, minimum: float = 0.0, default: float | None = None) -> float:
         value = doc.get(key, default)
@@ -351,9 +352,9 @@ def trajectory_from_motion_profile(doc: Any, where: str = "profile") -> Trajecto
     raise PlanError(f"{where}: key 'law' must be 'harmonic' or 'static'")
 
 
-def load_motion_profile(path: str | Path) -> Trajectory:
-    return trajectory_from_motion_profile(read_json(path, PlanError), Path(path).name)
+def load_trajectory(path: str | Path) -> Trajectory:
+    return trajectory_from_json(read_json(path, PlanError), Path(path).name)
 
 
-def save_motion_profile(path: str | Path, trajectory: Trajectory, **extra: Any) -> None:
-    write_json(path, motion_profile_to_json(trajectory, **extra))
+def save_trajectory(path: str | Path, trajectory: Trajectory, **extra: Any) -> None:
+    write_json(path, trajectory_to_json(trajectory, **extra))

@@ -1,4 +1,4 @@
-"""The package's data: device profiles and motion profiles, read through importlib.resources."""
+"""The package's data (device profiles, trajectories, EDS files, fixtures, the icon), through importlib.resources."""
 from __future__ import annotations
 
 from importlib.resources import files
@@ -7,5 +7,5 @@ from pathlib import Path
 
 def resource_dir(*parts: str) -> Path:
     """A folder of the package's data. A wheel installs unzipped, so the folder is a real one
-    (the profile readers glob and open paths)."""
+    (the profile and trajectory readers glob and open paths)."""
     return Path(str(files(__name__).joinpath(*parts)))

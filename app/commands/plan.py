@@ -1,10 +1,10 @@
 """`triadcal plan`: the Cramér–Rao bound of a planned test, and the shortest test for a requirement.
 
-Without --optimise it prints the bound of every parameter for a profile (a profile
+Without --optimise it prints the bound of every parameter for a trajectory (a trajectory
 file, the seed's law with any of its parameters changed, or a static plan), which
 parameters the plan cannot observe and, with --target, how long to oscillate. With
 --optimise it searches the harmonic laws within the stand's limits for the shortest
-test that meets --require at --coverage-k (U = k x bound) and writes it as a profile (--out).
+test that meets --require at --coverage-k (U = k x bound) and writes it as a trajectory file (--out).
 """
 from __future__ import annotations
 
@@ -21,11 +21,11 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
     PlanError,
     PlanResult,
-    load_motion_profile,
+    load_trajectory,
     optimise_plan,
     parse_requirements,
     requirement_ratios,
-    save_motion_profile,
+    save_trajectory,
     seed_law_plan,
     time_to_meet,
 )
@@ -36,8 +36,8 @@ from triadcal.plugins.api import StandLimits
 from triadcal.resources import resource_dir
 
 SEED_LAW = HarmonicLaw()
-# Built-in motion profiles: `--profile NAME` looks here (device profiles live one level up).
-MOTION_PROFILE_DIR = resource_dir("profiles", "motion")
+# Built-in trajectories: `--trajectory NAME` looks here.
+TRAJECTORY_DIR = resource_dir("trajectories")
 # Default limits: what the seed's own law asks of its stand (75.4 deg/s, 25.0 deg/s^2),
 # so that an optimised plan runs wherever the seed's law runs.
 DEFAULT_PEAK_RATE_DEG_S = 75.4
@@ -49,11 +49,11 @@ def register(sub) -> None:
                        description="Print the Cramér–Rao bound of every parameter for a planned test, the "
                                    "parameters it cannot observe and, with --target, how long to oscillate. "
                                    "With --optimise, find the shortest harmonic test that meets --require "
-                                   "within the stand's limits and write it as a profile (--out).")
+                                   "within the stand's limits and write it as a trajectory file (--out).")
     m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
-    built_in = ", ".join(sorted(p.stem for p in MOTION_PROFILE_DIR.glob("*.json")))
-    m.add_argument("--profile", help="a motion profile JSON (triadcal-motion-profile/1) or the name of a "
-                                      f"built-in one (resources/profiles/motion: {built_in})")
+    built_in = ", ".join(sorted(p.stem for p in TRAJECTORY_DIR.glob("*.json")))
+    m.add_argument("--trajectory", help="a trajectory JSON (format triadcal-motion-profile/1) or the name of a "
+                                        f"built-in one (resources/trajectories: {built_in})")
     m.add_argument("--A1-deg", type=float, dest="A1_deg")
     m.add_argument("--T1-s", type=float, dest="T1_s")
     m.add_argument("--A2-deg", type=float, dest="A2_deg")
@@ -93,7 +93,7 @@ def register(sub) -> None:
     o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
     o.add_argument("--population", type=int, default=12, help="candidates per generation and variable (default 12)")
     o.add_argument("--seed", type=int, default=0, help="random seed of the search (default 0)")
-    o.add_argument("--out", type=Path, help="write the plan as a profile JSON")
+    o.add_argument("--out", type=Path, help="write the plan as a trajectory JSON")
     p.set_defaults(func=run)
 
 
@@ -174,15 +174,15 @@ def _trajectory(args):
     law_options = {"A1_deg": args.A1_deg, "T1_s": args.T1_s, "A2_deg": args.A2_deg, "T2_s": args.T2_s,
                    "still_s": args.still_s, "oscillation_s": args.oscillation_s, "ramp_s": args.ramp_s}
     given = {k: v for k, v in law_options.items() if v is not None}
-    if args.positions and (given or args.profile):
-        raise CliError("--positions is a static plan; it cannot be combined with --profile or harmonic-law options")
+    if args.positions and (given or args.trajectory):
+        raise CliError("--positions is a static plan; it cannot be combined with --trajectory or harmonic-law options")
     if args.positions:
         return StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
-    base = load_motion_profile(motion_profile_path(args.profile)) if args.profile else SEED_LAW
+    base = load_trajectory(trajectory_path(args.trajectory)) if args.trajectory else SEED_LAW
     if not given:
         return base
     if not isinstance(base, HarmonicLaw):
-        raise CliError(f"{args.profile}: a static profile has no harmonic-law parameters to change")
+        raise CliError(f"{args.trajectory}: a static plan has no harmonic-law parameters to change")
     if any(v < 0 for v in given.values()) or any(given.get(k) == 0 for k in ("T1_s", "T2_s")):
         raise CliError("harmonic-law options must not be negative, and periods must be positive")
     for key in ("A1_deg", "A2_deg"):
@@ -191,12 +191,12 @@ def _trajectory(args):
     return replace(base, **given)
 
 
-def motion_profile_path(name_or_path: str) -> Path:
-    """A path as given, or a built-in motion profile by name."""
+def trajectory_path(name_or_path: str) -> Path:
+    """A path as given, or a built-in trajectory by name."""
     path = Path(name_or_path)
     if path.suffix == ".json" or path.exists():
         return path
-    return MOTION_PROFILE_DIR / f"{name_or_path}.json"
+    return TRAJECTORY_DIR / f"{name_or_path}.json"
 
 
 def _describe(trajectory) -> str:
@@ -263,7 +263,7 @@ def _optimise(args, config, level, conditions) -> int:
                          level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
                          max_iterations=args.iterations, population=args.population)
     problems = limits.violations(best.law)
-    if problems:  # the search checks the same limits; this guards the written profile
+    if problems:  # the search checks the same limits; this guards the written file
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
     seed = seed_law_plan(config, requirements, args.coverage_k, max_oscillation_s=args.max_oscillation_s,
                          level_sigma_arcmin=level)
@@ -285,7 +285,7 @@ def _optimise(args, config, level, conditions) -> int:
     if best.bound.unobservable:
         print(f"not observable with this plan: {', '.join(best.bound.unobservable)}")
     if args.out:
-        save_motion_profile(args.out, best.law, **_profile_extra(best, args, requirements, rate_limit, level))
+        save_trajectory(args.out, best.law, **_trajectory_extra(best, args, requirements, rate_limit, level))
         print(f"wrote {args.out}")
     return 0
 
@@ -302,7 +302,7 @@ def _print_comparison(best: PlanResult, seed: PlanResult, requirements, k: float
     print(f"{'test duration':<15}{'':>12}{best.law.duration_s:>14.1f} s{seed.law.duration_s:>10.1f} s")
 
 
-def _profile_extra(best: PlanResult, args, requirements, rate_limit, level) -> dict:
+def _trajectory_extra(best: PlanResult, args, requirements, rate_limit, level) -> dict:
     return {
         "name": "shortest plan for " + args.require,
         "design": {"requirement": args.require, "coverage_k": args.coverage_k, "met": bool(best.met),

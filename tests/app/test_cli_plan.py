@@ -1,4 +1,4 @@
-"""`triadcal plan`: the bound table, observability, time to a target, the optimised profile."""
+"""`triadcal plan`: the bound table, observability, time to a target, the optimised trajectory."""
 import json
 import re
 
@@ -7,7 +7,7 @@ import pytest
 from triadcal.app.cli import main
 from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.model import DEG
-from triadcal.estimator.plan_optimise import load_motion_profile
+from triadcal.estimator.plan_optimise import load_trajectory
 from triadcal.estimator.simulate import preset
 from triadcal.plugins.api import StandLimits
 
@@ -48,29 +48,29 @@ def test_plan_target_out_of_reach_says_so(capsys):
     assert "not reached within 90 s of oscillation" in capsys.readouterr().out
 
 
-def test_plan_optimise_writes_a_runnable_profile_within_the_limits(tmp_path, capsys):
+def test_plan_optimise_writes_a_runnable_trajectory_within_the_limits(tmp_path, capsys):
     out = tmp_path / "short.json"
     assert main(["plan", "--optimise", "--require", "W0=0.6mg,angles=4arcmin,dR=3.5mm", "--confidence", "3",
                  "--peak-rate-deg-s", "70", "--peak-acc-deg-s2", "30", "--lambda2-range-deg", "-120", "120",
                  "--max-oscillation-s", "60", "--iterations", "2", "--population", "4", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "binding requirement:" in text and "seed's law" in text and f"wrote {out}" in text
-    law = load_motion_profile(out)
+    law = load_trajectory(out)
     assert StandLimits(70 * DEG, 30 * DEG, None, (-120 * DEG, 120 * DEG)).violations(law) == []
     doc = json.loads(out.read_text())
     assert doc["design"]["coverage_k"] == 3.0 and doc["design"]["met"] is True
     assert set(doc["predicted_sigma"]) >= {"W0_x", "dR_z", "alpha_x"}
 
 
-def test_plan_reads_a_built_in_profile_by_name(capsys):
-    assert main(["plan", "--profile", "shortest-table2-3sigma", "--rate-hz", "100"]) == 0
+def test_plan_reads_a_built_in_trajectory_by_name(capsys):
+    assert main(["plan", "--trajectory", "shortest-table2-3sigma", "--rate-hz", "100"]) == 0
     assert "harmonic law: A1" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, fragment", [
     (["plan", "--target", "W0=0.6parsec"], "unknown unit 'parsec'"),
     (["plan", "--optimise"], "--optimise needs --require"),
-    (["plan", "--profile", "/nonexistent/p.json"], "no such file"),
+    (["plan", "--trajectory", "/nonexistent/p.json"], "no such file"),
     (["plan", "--positions", "6", "--target", "W0=1mg"], "applies to a harmonic law"),
     (["plan", "--rate-hz", "0"], "must be positive"),
 ])

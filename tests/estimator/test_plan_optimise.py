@@ -1,4 +1,4 @@
-"""The shortest-plan search: requirements, time to meet, limits and profiles."""
+"""The shortest-plan search: requirements, time to meet, limits and trajectories."""
 import json
 from dataclasses import replace
 
@@ -11,14 +11,14 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
     PlanError,
     bound_along_run,
-    load_motion_profile,
-    motion_profile_to_json,
+    load_trajectory,
     optimise_plan,
     parse_requirements,
     requirement_ratios,
-    save_motion_profile,
+    save_trajectory,
     time_to_meet,
-    trajectory_from_motion_profile,
+    trajectory_from_json,
+    trajectory_to_json,
 )
 from triadcal.estimator.simulate import preset
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
@@ -116,16 +116,16 @@ def test_optimiser_stops_after_the_generation_in_which_it_is_asked_to(config):
     assert StandLimits(75.4 * DEG, 25.1 * DEG).violations(best.law) == []
 
 
-def test_motion_profiles_round_trip(tmp_path):
+def test_trajectories_round_trip(tmp_path):
     law = HarmonicLaw(A1_rad=240 * DEG, T1_s=20.0, A2_rad=300 * DEG, T2_s=46.0, still_s=1.7, oscillation_s=35.5,
                       ramp_s=14.8)
-    save_motion_profile(tmp_path / "p.json", law, name="test", predicted_sigma={"dR_x": 1.1})
-    back = load_motion_profile(tmp_path / "p.json")
+    save_trajectory(tmp_path / "p.json", law, name="test", predicted_sigma={"dR_x": 1.1})
+    back = load_trajectory(tmp_path / "p.json")
     assert back.duration_s == pytest.approx(law.duration_s)
     t = np.linspace(0, law.duration_s, 500)
     np.testing.assert_allclose(back.evaluate(t).angle, law.evaluate(t).angle, atol=1e-12)
     plan = StaticPlan.standard(6, dwell_s=5.0, move_s=2.0)
-    again = trajectory_from_motion_profile(json.loads(json.dumps(motion_profile_to_json(plan))))
+    again = trajectory_from_json(json.loads(json.dumps(trajectory_to_json(plan))))
     np.testing.assert_allclose(np.array(again.positions_rad), np.array(plan.positions_rad), atol=1e-12)
 
 
@@ -136,18 +136,18 @@ def test_motion_profiles_round_trip(tmp_path):
     ({"format": "triadcal-motion-profile/1", "law": "static", "positions_deg": [[0]], "dwell_s": 1, "move_s": 1},
      "key 'positions_deg'"),
 ])
-def test_bad_profiles_name_the_key(doc, fragment):
+def test_bad_trajectories_name_the_key(doc, fragment):
     with pytest.raises(PlanError, match=fragment):
-        trajectory_from_motion_profile(doc, "p.json")
+        trajectory_from_json(doc, "p.json")
 
 
 @pytest.mark.parametrize("name, confidence", [("shortest-table2-3sigma", 3.0),
                                               ("shortest-table2-3sigma-margin10", 3.3)])
-def test_shipped_shortest_profiles_meet_table2_without_dk_in_45_s_of_oscillation(config, name, confidence):
+def test_shipped_shortest_trajectories_meet_table2_without_dk_in_45_s_of_oscillation(config, name, confidence):
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "resources" / "profiles" / "motion" / f"{name}.json"
-    law = load_motion_profile(path)
+    path = Path(__file__).resolve().parents[2] / "resources" / "trajectories" / f"{name}.json"
+    law = load_trajectory(path)
     assert law.oscillation_s <= 45.0
     assert StandLimits(75.4 * DEG, 25.1 * DEG).violations(law) == []
     bound = cramer_rao(replace(config, trajectory=law))
