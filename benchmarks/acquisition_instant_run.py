@@ -18,14 +18,14 @@ from triadcal.plugins.manager import load_plugins
 from triadcal.plugins.sim import plugin as sim_plugin
 
 
-def one_run(registry, preset, profile, chunk_s, directory: Path | None):
+def one_run(registry, preset, trajectory, chunk_s, directory: Path | None):
     context = DeviceContext(clock=ManualClock(), instant=True)
     stand = registry.get("stand", "sim").create(context, preset=preset, chunk_s=chunk_s)
     module = registry.get("module", "sim").create(context, preset=preset, chunk_s=chunk_s)
     stand.open(), module.open()
     recorder = Recorder(directory) if directory else None
     start = time.perf_counter()
-    outcome = ProcedureRunner(stand, module, profile, clock=context.clock, recorder=recorder).run()
+    outcome = ProcedureRunner(stand, module, trajectory, clock=context.clock, recorder=recorder).run()
     elapsed = time.perf_counter() - start
     assert outcome.complete, outcome.message
     export = None
@@ -43,11 +43,11 @@ def main() -> None:
     print(f"{'run':42s} {'chunk':>6s} {'recorder':>8s} {'samples':>8s} {'run s':>7s} {'wall s':>7s} "
           f"{'x real':>7s} {'read back s':>11s}")
     with tempfile.TemporaryDirectory() as tmp:
-        for label, preset, profile in cases:
+        for label, preset, trajectory in cases:
             for chunk_s in (0.1, 0.25, 0.5):
                 for record in (False, True):
                     directory = Path(tmp) / f"{preset}-{chunk_s}-{record}" if record else None
-                    outcome, elapsed, export = one_run(registry, preset, profile, chunk_s, directory)
+                    outcome, elapsed, export = one_run(registry, preset, trajectory, chunk_s, directory)
                     print(f"{label:42s} {chunk_s:6.2f} {str(record):>8s} {outcome.samples:8d} "
                           f"{outcome.duration_s:7.1f} {elapsed:7.2f} {outcome.duration_s / elapsed:7.0f} "
                           f"{'' if export is None else f'{export:.2f}':>11s}")

@@ -54,7 +54,7 @@ def link(time_scale: float, link_kind: str, seconds: float = 3.0) -> None:
         module = SerialModule(served.addresses["module-serial"])
         stand.open(), module.open()
         module.start()
-        stand.run_profile(HarmonicLaw())
+        stand.run_trajectory(HarmonicLaw())
         got = lost = 0
         start = time.monotonic()
         while time.monotonic() - start < seconds:

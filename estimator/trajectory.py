@@ -132,7 +132,7 @@ STATIC_PLAN_KEY = "static_plan"   # the run sidecar's record of the plan a stati
 
 @dataclass(frozen=True)
 class StaticPlan:
-    """Dwell at each position, then move to the next with a quintic profile."""
+    """Dwell at each position, then move to the next along a quintic."""
 
     positions_rad: tuple[tuple[float, float], ...]
     dwell_s: float = 60.0

@@ -124,7 +124,7 @@ class OutputBlock:
 class StandState(Enum):
     IDLE = "idle"
     MOVING = "moving"
-    RUNNING = "running"  # executing a profile
+    RUNNING = "running"  # executing a trajectory
     FAULT = "fault"
 
 
@@ -136,7 +136,7 @@ class StandStatus:
 
 
 class Stand(ABC):
-    """A two-axis rotary stand. It runs a whole profile itself (a HarmonicLaw or a
+    """A two-axis rotary stand. It runs a whole trajectory itself (a HarmonicLaw or a
     StaticPlan of estimator.trajectory) and streams its angle readings meanwhile.
 
     `limits` is valid after open(). Readings are stamped on the DeviceContext's clock,
@@ -159,8 +159,8 @@ class Stand(ABC):
         """Start a move; raises LimitError for a target outside the limits."""
 
     @abstractmethod
-    def run_profile(self, profile: Trajectory) -> None:
-        """Start a profile from its first position; raises LimitError if the stand cannot run it."""
+    def run_trajectory(self, trajectory: Trajectory) -> None:
+        """Start a trajectory from its first position; raises LimitError if the stand cannot run it."""
 
     @abstractmethod
     def stop(self) -> None:
@@ -188,7 +188,7 @@ class AccelerometerModule(ABC):
     sample_rate_hz: float
     unit: str  # "mV" or "counts"
     # Outputs per g (zero offset 0) where the device states its scale, as a flight controller's
-    # IMU message does; None: the session's nominal (the profile's) applies.
+    # IMU message does; None: the session's nominal (the device profile's) applies.
     nominal_per_g: float | None = None
 
     @abstractmethod

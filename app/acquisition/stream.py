@@ -1,7 +1,7 @@
 """The acquisition stream: raw device blocks in, aligned chunks out.
 
 Both devices stamp their blocks on the host's one time base (the DeviceContext clock).
-The stream moves them to run time (t - t0, t0 = the start of the profile), holds each
+The stream moves them to run time (t - t0, t0 = the start of the trajectory), holds each
 accelerometer sample until angle readings bracket it, interpolates the angles to its
 time (app.acquisition.interpolate) and hands out `Chunk`s to its subscribers (the
 recording's caller, the live dynamic filter, the GUI's live buffer). Sequence gaps arrive as the
@@ -22,7 +22,7 @@ from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .interpolate import AngleTrack
 
-# A sample at the profile's very end, rounded by the clock's arithmetic, still belongs to it.
+# A sample at the trajectory's very end, rounded by the clock's arithmetic, still belongs to it.
 END_SLACK_S = 1e-6
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from triadcal.app.cli import CliError
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
-PROFILES = ("dynamic", "static-6", "static-12", "static-24")
+TRAJECTORIES = ("dynamic", "static-6", "static-12", "static-24")
 
 
 def register(sub) -> None:
@@ -19,7 +19,8 @@ def register(sub) -> None:
     p.add_argument("--stand", default="sim", help="stand device name (default sim)")
     p.add_argument("--module", default="sim", help="module device name (default sim)")
     p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")
-    p.add_argument("--profile", default="dynamic", choices=PROFILES)
+    p.add_argument("--trajectory", default="dynamic", choices=TRAJECTORIES,
+                   help="the dynamic law (seed eq. 9) or a static plan of 6, 12 or 24 positions (default dynamic)")
     p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
     p.add_argument("--move-s", type=float, default=6.0, help="time of each move between static positions (default 6)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -55,7 +56,7 @@ def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> di
         raise CliError(f"{option}: {device_kind.kind} '{device_kind.name}': {exc}") from None
 
 
-def build_profile(name: str, dwell_s: float, move_s: float):
+def build_trajectory(name: str, dwell_s: float, move_s: float):
     if name == "dynamic":
         return HarmonicLaw()
     return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s, move_s=move_s)
@@ -100,11 +101,13 @@ def run(args) -> int:
         devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant)
     except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
-    settings = {"devices": chosen, "profile": args.profile, "dwell_s": args.dwell_s, "move_s": args.move_s,
+    # "profile" in the recording's settings is the trajectory: the key recordings already carry.
+    settings = {"devices": chosen, "profile": args.trajectory, "dwell_s": args.dwell_s, "move_s": args.move_s,
                 "instant": args.instant,
                 "set": common, "device_settings": own_settings}
     recorder = Recorder(args.out, meta=module_meta(devices.module), settings=settings, plugins=plugins.versions())
-    runner = ProcedureRunner(devices.stand, devices.module, build_profile(args.profile, args.dwell_s, args.move_s),
+    trajectory = build_trajectory(args.trajectory, args.dwell_s, args.move_s)
+    runner = ProcedureRunner(devices.stand, devices.module, trajectory,
                              clock=devices.context.clock, recorder=recorder, level=devices.level)
     try:
         outcome = _run_until_done_or_interrupted(runner)

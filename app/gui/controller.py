@@ -17,7 +17,7 @@ from PySide6.QtCore import QObject, Signal
 from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.comparison import corrected_static
 from triadcal.app.session.devices import ConnectedDevices
-from triadcal.app.session.jobs import StreamCheck, acquire_profile
+from triadcal.app.session.jobs import StreamCheck, acquire_trajectory
 from triadcal.app.session.live_buffer import LiveBuffer
 from triadcal.app.session.live_static import LiveStatic, StaticSnapshot
 from triadcal.app.session.opened_file import OpenedFile, open_file
@@ -293,7 +293,7 @@ class SessionController(QObject):
                 live = DynamicCalibrator(meta) if method == "dynamic" else LiveStatic(plans[method], meta)
                 recorder = Recorder(folder / method, meta=meta, plugins=versions,
                                     settings={"method": method, "devices": devices.describe()})
-                run = acquire_profile(devices, plans[method], meta, listener, live, label=method, recorder=recorder)
+                run = acquire_trajectory(devices, plans[method], meta, listener, live, label=method, recorder=recorder)
                 out.runs[method] = run
                 out.recordings[method] = recorder.directory
                 listener.on_message(f"{method}: estimating from {run.samples} samples")

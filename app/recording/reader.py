@@ -37,7 +37,7 @@ class Recording:
     meta: RunMeta
     angles: np.ndarray  # raw rows (t_host_s, lambda1, lambda2, lost)
     outputs: np.ndarray  # raw rows (t_host_s, w1, w2, w3, lost)
-    t0_host_s: float | None  # start of the profile, None if the run never got there
+    t0_host_s: float | None  # start of the trajectory, None if the run never got there
     footer: dict | None  # None: the recording was cut short
     lost_events: dict
 
@@ -84,7 +84,7 @@ def _events(path: Path):
             event = json.loads(line)
         except json.JSONDecodeError:
             continue  # a torn last line
-        if event.get("event") == "profile_started":
+        if event.get("event") == "profile_started":  # the trajectory's start (historical name)
             t0 = float(event["t0_host_s"])
         elif event.get("event") == "lost":
             lost[event["stream"]] += int(event["count"])
@@ -108,12 +108,13 @@ def read_recording(directory) -> Recording:
 
 
 def recording_to_run(recording: Recording) -> RunData:
-    """The aligned run (angles interpolated to the sample times, t from the profile's start),
+    """The aligned run (angles interpolated to the sample times, t from the trajectory's start),
     through the same stream as the live acquisition. Its meta says whether it is complete."""
     if len(recording.outputs) == 0 or len(recording.angles) == 0:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
     t0 = recording.t0_host_s if recording.t0_host_s is not None else float(recording.outputs[0, 0])
-    duration = (recording.header.get("profile") or {}).get("duration_s", np.inf)
+    trajectory = recording.header.get("profile")  # the header's key for the trajectory (historical)
+    duration = (trajectory or {}).get("duration_s", np.inf)
     stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit)
     a, w = recording.angles, recording.outputs
     chunks = stream.feed_angles(AngleBlock(a[:, 0], a[:, 1:3], int(a[:, 3].sum())))
@@ -126,14 +127,13 @@ def recording_to_run(recording: Recording) -> RunData:
     outputs = np.vstack([c.outputs for c in chunks])
     info = {"complete": recording.complete, "status": recording.status, "message": recording.message,
             "plugins": recording.header.get("plugins", {}), "settings": recording.header.get("settings", {}),
-            "devices": recording.header.get("devices", {}), "profile": recording.header.get("profile"),
+            "devices": recording.header.get("devices", {}), "profile": trajectory,
             "lost_angles": totals.lost_angles + recording.lost_events["angles"],
             "lost_outputs": totals.lost_outputs + recording.lost_events["outputs"],
             "unpaired_samples": totals.unpaired}
     extra = {**recording.meta.extra, "recording": info}
-    profile = info["profile"]
-    if isinstance(profile, dict) and profile.get("type") == StaticPlan.__name__:
-        extra[STATIC_PLAN_KEY] = {k: profile.get(k) for k in ("dwell_s", "move_s")}
+    if isinstance(trajectory, dict) and trajectory.get("type") == StaticPlan.__name__:
+        extra[STATIC_PLAN_KEY] = {k: trajectory.get(k) for k in ("dwell_s", "move_s")}
     meta = replace(recording.meta, extra=extra)
     return RunData(t, angles, outputs, meta)
 

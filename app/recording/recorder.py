@@ -3,9 +3,9 @@
 A recording is a directory:
 
     header.json    written first (then renamed into place): format, settings, plugin
-                   versions, devices, profile
+                   versions, devices, profile (the trajectory; the key's name is historical)
     meta.json      the run format's sidecar (estimator.runfile), with the level reading
-    events.jsonl   one JSON object a line: the profile's start time t0, lost samples
+    events.jsonl   one JSON object a line: the trajectory's start time t0, lost samples
     angles.f64     raw angle readings, little-endian float64 rows (t_host_s, lambda1, lambda2, lost)
     outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost)
     footer.json    written last: status, message, totals; its absence means incomplete
@@ -67,7 +67,7 @@ class Recorder:
         self._last_sync = -float("inf")
         self.started = self.finished = False
 
-    def start(self, *, devices: dict | None = None, profile: dict | None = None,
+    def start(self, *, devices: dict | None = None, trajectory: dict | None = None,
               level: LevelCheck | None = None) -> None:
         if self.started:
             raise RuntimeError(f"{self.directory}: recording already started")
@@ -79,13 +79,14 @@ class Recorder:
         _write_json_atomically(self.directory / HEADER, {
             "format": RECORDING_FORMAT, "created_utc": _utc_now(), "settings": self.settings,
             "plugins": self.plugins, "devices": {k: _jsonable(v) for k, v in (devices or {}).items()},
-            "profile": profile, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS})
+            "profile": trajectory, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS})
         for name in (EVENTS, ANGLES, OUTPUTS):
             self._files[name] = open(self.directory / name, "ab", buffering=0)
         self.started = True
         self._sync()
 
-    def profile_started(self, t0_host_s: float) -> None:
+    def trajectory_started(self, t0_host_s: float) -> None:
+        # The event's name is the one recordings already carry ("profile": the trajectory).
         self._event({"event": "profile_started", "t0_host_s": float(t0_host_s)})
 
     def write_angles(self, block: AngleBlock) -> None:

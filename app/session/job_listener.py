@@ -5,7 +5,7 @@ nothing of Qt; it reports to and asks its `JobListener` from that thread. The GU
 listener is app.gui.workers.Worker; a test may pass any object with these methods.
 
 Pause holds the job's processing, not the stand: a real stand keeps moving while the job
-is paused (a profile cannot be resumed halfway through its law), the devices' links queue
+is paused (a trajectory cannot be resumed halfway through its law), the devices' links queue
 the streams meanwhile and the job catches up on resume; a pause longer than the links
 can buffer loses samples, counted as lost. Nothing is commanded to the stand on pause:
 abort is the way to stop it. (With the simulated devices in instant mode the clock moves

@@ -140,13 +140,13 @@ def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: 
         _wait_for_next_read(devices)
 
 
-def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMeta, listener: JobListener,
-                    estimator=None, label: str = "run", recorder=None) -> RunData:
-    """Run `profile` through the procedure runner (app.session.runner) while the listener
+def acquire_trajectory(devices: ConnectedDevices, trajectory: Trajectory, meta: RunMeta, listener: JobListener,
+                       estimator=None, label: str = "run", recorder=None) -> RunData:
+    """Run `trajectory` through the procedure runner (app.session.runner) while the listener
     gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too;
     `recorder` (app.recording.recorder.Recorder) writes the raw streams to disk meanwhile.
-    Times in the result start at the profile's start."""
-    runner = ProcedureRunner(devices.stand, devices.module, profile, clock=devices.context.clock,
+    Times in the result start at the trajectory's start."""
+    runner = ProcedureRunner(devices.stand, devices.module, trajectory, clock=devices.context.clock,
                              recorder=recorder, level_check=meta.level_check, abort=listener.abort_event)
     chunks = []
 
@@ -158,10 +158,10 @@ def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMet
             snapshot = estimator.update(chunk.t_s, chunk.angles_rad, chunk.outputs)
             if snapshot is not None:
                 listener.on_estimate(snapshot)
-        listener.on_progress(min(float(chunk.t_s[-1]), profile.duration_s), profile.duration_s)
+        listener.on_progress(min(float(chunk.t_s[-1]), trajectory.duration_s), trajectory.duration_s)
 
     runner.subscribe(on_chunk)
-    listener.on_message(f"{label}: moving to the start, then a profile of {profile.duration_s:.0f} s")
+    listener.on_message(f"{label}: moving to the start, then a trajectory of {trajectory.duration_s:.0f} s")
     outcome = runner.run()
     if outcome.recording is not None:
         listener.on_message(f"{label}: recorded in {outcome.recording}")
@@ -173,8 +173,8 @@ def acquire_profile(devices: ConnectedDevices, profile: Trajectory, meta: RunMet
     listener.on_message(f"{label}: {outcome.message}; {outcome.samples} samples"
                         + (f", {lost} lost on the links" if lost else ""))
     extra = dict(meta.extra, lost_samples=lost, devices=devices.describe())
-    if isinstance(profile, StaticPlan):
-        extra[STATIC_PLAN_KEY] = profile.sidecar_entry()
+    if isinstance(trajectory, StaticPlan):
+        extra[STATIC_PLAN_KEY] = trajectory.sidecar_entry()
     meta = RunMeta(meta.R_nominal_mm, meta.K_nominal_mV_per_g, meta.W0_nominal_mV, meta.g_mps2,
                    meta.level_check, devices.module.unit, extra)
     return RunData(np.concatenate([c.t_s for c in chunks]), np.vstack([c.angles_rad for c in chunks]),

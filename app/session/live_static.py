@@ -1,7 +1,7 @@
 """The static method live: its estimate after every completed position (Qt-free).
 
 `LiveStatic` has the live DynamicCalibrator's `update(t, angles, outputs)`, so the
-procedure runner's chunks reach it the same way (app.session.jobs.acquire_profile), in
+procedure runner's chunks reach it the same way (app.session.jobs.acquire_trajectory), in
 the job's thread. When the run time passes the end of a dwell of the plan, the static
 method (estimator.static.calibrate_static) is run again on all the data so far: the same
 least squares and sigmas the results step states. Until the dwells so far determine the
@@ -60,7 +60,7 @@ class LiveStatic:
         if len(t_s) > 1:
             self._dt = float(t_s[-1] - t_s[-2])
         # A dwell is complete with its last sample: the one within a sample interval of its end
-        # (a run's last sample may come just before the profile's end).
+        # (a run's last sample may come just before the trajectory's end).
         reached = float(t_s[-1]) + 1.01 * self._dt
         completed = self._done
         while completed < len(self._dwell_ends) and reached >= self._dwell_ends[completed]:

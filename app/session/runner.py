@@ -1,6 +1,6 @@
 """The procedure runner: one calibration run from the first move to the last sample. Qt-free.
 
-    runner = ProcedureRunner(stand, module, profile, clock=context.clock,
+    runner = ProcedureRunner(stand, module, trajectory, clock=context.clock,
                              recorder=Recorder(run_dir, meta=RunMeta(...), settings=..., plugins=plugins.versions()),
                              level=level_device,        # or level_check=LevelCheck(...), or neither
                              abort=threading.Event())
@@ -11,13 +11,13 @@
 The caller opens and closes the devices (they belong to the session, not to one run).
 `run()` then:
 1. reads the level (if a LevelInput was given) and starts the recording (header first);
-2. checks the profile against `stand.limits` (LimitError before anything moves);
-3. moves the stand to the profile's first position and waits until it is idle;
-4. starts the module, notes t0 = clock.now() in the recording and starts the profile;
+2. checks the trajectory against `stand.limits` (LimitError before anything moves);
+3. moves the stand to the trajectory's first position and waits until it is idle;
+4. starts the module, notes t0 = clock.now() in the recording and starts the trajectory;
 5. polls both devices every `poll_interval_s`: raw blocks go to the recorder, aligned
    chunks (angles interpolated to the sample times, run time t - t0) to the subscribers;
    the stand's status is polled every `status_interval_s`;
-6. ends when the stand reports idle at the profile's end; stops the module.
+6. ends when the stand reports idle at the trajectory's end; stops the module.
 
 On any fault (DeviceError and its kinds: DeviceTimeout, DeviceDisconnected,
 ProtocolError, LimitError; a stand status FAULT; no data for `data_timeout_s`; an
@@ -91,24 +91,24 @@ def _near(angles_rad, target_rad, tolerance_rad: float = math.radians(0.05)) -> 
     return bool(np.all(np.abs(wrapped) <= tolerance_rad))
 
 
-def describe_profile(profile: Trajectory) -> dict:
-    """A JSON-ready description of a profile, for the recording's header."""
-    doc = {"type": type(profile).__name__, "duration_s": float(profile.duration_s)}
-    if dataclasses.is_dataclass(profile):
-        for f in dataclasses.fields(profile):
-            value = getattr(profile, f.name)
+def describe_trajectory(trajectory: Trajectory) -> dict:
+    """A JSON-ready description of a trajectory, for the recording's header."""
+    doc = {"type": type(trajectory).__name__, "duration_s": float(trajectory.duration_s)}
+    if dataclasses.is_dataclass(trajectory):
+        for f in dataclasses.fields(trajectory):
+            value = getattr(trajectory, f.name)
             if isinstance(value, (int, float, str, tuple, list)):
                 doc[f.name] = value
     return doc
 
 
 class ProcedureRunner:
-    def __init__(self, stand: Stand, module: AccelerometerModule, profile: Trajectory, *, clock: Clock,
+    def __init__(self, stand: Stand, module: AccelerometerModule, trajectory: Trajectory, *, clock: Clock,
                  recorder=None, level: LevelInput | None = None, level_check: LevelCheck | None = None,
                  abort: threading.Event | None = None, poll_interval_s: float = 0.02,
                  status_interval_s: float = 0.2, data_timeout_s: float = 2.0, move_timeout_s: float | None = None,
                  sleep: Callable[[float], None] | None = None):
-        self.stand, self.module, self.profile = stand, module, profile
+        self.stand, self.module, self.trajectory = stand, module, trajectory
         self.clock = clock
         self.recorder = recorder
         self.level, self.level_check = level, level_check
@@ -135,13 +135,13 @@ class ProcedureRunner:
             if self.recorder is not None:
                 self.recorder.start(devices={"stand": self.stand.info, "module": self.module.info,
                                              **({"level": self.level.info} if self.level is not None else {})},
-                                    profile=describe_profile(self.profile), level=level)
-            problems = self.stand.limits.violations(self.profile)
+                                    trajectory=describe_trajectory(self.trajectory), level=level)
+            problems = self.stand.limits.violations(self.trajectory)
             if problems:
-                raise LimitError("the profile exceeds the stand's limits: " + "; ".join(problems))
+                raise LimitError("the trajectory exceeds the stand's limits: " + "; ".join(problems))
             self._move_to_start()
-            self._run_profile()
-            message = f"run complete: {self.profile.duration_s:.1f} s profile"
+            self._run_trajectory()
+            message = f"run complete: {self.trajectory.duration_s:.1f} s trajectory"
         except JobAborted:
             status, message = RunStatus.ABORTED, "aborted by the operator"
         except DeviceError as exc:
@@ -155,7 +155,7 @@ class ProcedureRunner:
         return self._finish(status, message, error)
 
     def _move_to_start(self) -> None:
-        start = self.profile.evaluate(np.array([0.0])).angle[0]
+        start = self.trajectory.evaluate(np.array([0.0])).angle[0]
         here = self._stand_status().angles_rad  # a stand still in fault from before stops the run here
         distance = float(np.max(np.abs(np.subtract(start, here))))
         timeout = self.move_timeout_s or 10.0 + 3.0 * distance / self.stand.limits.peak_rate_rad_s
@@ -165,7 +165,7 @@ class ProcedureRunner:
         seen_moving = False
         while True:
             self._check_abort()
-            self.module.read_outputs()  # drained: nothing before the profile is recorded
+            self.module.read_outputs()  # drained: nothing before the trajectory is recorded
             self.stand.read_angles()
             now = self.clock.now()
             if now >= next_status:
@@ -181,19 +181,19 @@ class ProcedureRunner:
                                     f"within {timeout:.1f} s")
             self._sleep(self.poll_interval_s)
 
-    def _run_profile(self) -> None:
+    def _run_trajectory(self) -> None:
         self.module.start()
         self.module.read_outputs()  # samples from before t0 are dropped
         readings_before = self.stand.read_angles()
         t0 = self.clock.now()
-        duration = self.profile.duration_s
+        duration = self.trajectory.duration_s
         stream = self.stream = AcquisitionStream(t0, end_s=duration, unit=self.module.unit)
         for callback in self._subscribers:
             stream.subscribe(callback)
         if self.recorder is not None:
-            self.recorder.profile_started(t0)
+            self.recorder.trajectory_started(t0)
         self._take_angles(readings_before)  # they bracket the first samples after t0
-        self.stand.run_profile(self.profile)
+        self.stand.run_trajectory(self.trajectory)
         last_angles = last_outputs = t0
         next_status = t0 + self.status_interval_s
         seen_running = False
@@ -220,11 +220,11 @@ class ProcedureRunner:
                 seen_running |= state == StandState.RUNNING
                 if state == StandState.IDLE and (seen_running or now - t0 > tolerance):
                     if now - t0 < duration - tolerance:
-                        raise DeviceError(f"stand: stopped at t = {now - t0:.1f} s, before the profile's "
+                        raise DeviceError(f"stand: stopped at t = {now - t0:.1f} s, before the trajectory's "
                                           f"end at {duration:.1f} s")
                     break
             if now - t0 > duration + tolerance + self.data_timeout_s:
-                raise DeviceTimeout(f"stand: still running {now - t0 - duration:.1f} s after the profile's end")
+                raise DeviceTimeout(f"stand: still running {now - t0 - duration:.1f} s after the trajectory's end")
             self._sleep(self.poll_interval_s)
         self._take_outputs(self.module.read_outputs())  # the tail up to the end
         self._take_angles(self.stand.read_angles())

@@ -77,15 +77,15 @@ class EmulatedStand:
         except LimitError as exc:
             raise Rejected("range", str(exc)) from None
 
-    def run_profile(self, now: float, profile: Trajectory) -> float:
-        """Moves to the profile's first position, then runs it; returns the total duration."""
+    def run_trajectory(self, now: float, trajectory: Trajectory) -> float:
+        """Moves to the trajectory's first position, then runs it; returns the total duration."""
         self._refuse_in_fault()
-        problems = self.limits.violations(profile)
+        problems = self.limits.violations(trajectory)
         if problems:
             kind = "rate" if problems[0].startswith("peak rate") else \
                 "acc" if problems[0].startswith("peak acceleration") else "range"
             raise Rejected(kind, "; ".join(problems))
-        return self.timeline.start_profile(now, profile, self.limits) - now
+        return self.timeline.start_trajectory(now, trajectory, self.limits) - now
 
     def stop(self, now: float) -> None:
         self.timeline.stop(now)

@@ -1,8 +1,8 @@
 """Replay: a recorded run (the run format of METHOD.md) played back as if live.
 
 The replay stand streams the recorded angle readings and the replay module the
-recorded outputs, both re-timed from the moment the stand starts its profile; the
-profile itself is the recording (`ReplayStand.recorded_profile()` gives it to the
+recorded outputs, both re-timed from the moment the stand starts its trajectory; the
+trajectory itself is the recording (`ReplayStand.recorded_trajectory()` gives it to the
 runner, whose checks and end detection then work as with a real stand). Moves are
 accepted and take no time: a replay cannot be anywhere but where the recording was.
 Pacing, real time or instant, is plugins.pacing's.
@@ -107,7 +107,7 @@ class ReplayStand(Stand):
         self._last = -math.inf
         self._stopped = False
 
-    def recorded_profile(self) -> RecordedMotion:
+    def recorded_trajectory(self) -> RecordedMotion:
         return RecordedMotion(self.session.run.t, self.session.run.angles_rad)
 
     def open(self) -> None:
@@ -119,7 +119,7 @@ class ReplayStand(Stand):
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         pass
 
-    def run_profile(self, profile) -> None:
+    def run_trajectory(self, trajectory) -> None:
         if self.session.origin_s is not None:
             raise DeviceError(f"replay: {self.session.path.name} has been played already; create a new replay")
         self.session.start()

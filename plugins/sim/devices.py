@@ -72,7 +72,7 @@ STAND_SETTINGS = RIG_SETTINGS.with_settings(
             unit="deg", length=2, optional=True),
     Setting("lambda2_range_deg", None, "lambda2's travel [low, high]; none: unlimited rotation", "floats",
             unit="deg", length=2, optional=True),
-    Setting("fault_at_s", None, "a servo fault this long after a profile starts (fault tests); none: never",
+    Setting("fault_at_s", None, "a servo fault this long after a trajectory starts (fault tests); none: never",
             "float", unit="s", minimum=0.0, optional=True))
 MODULE_SETTINGS = RIG_SETTINGS.with_settings(
     Setting("drop_probability", 0.0, "chance that a sample is lost on the link (sequence gaps)", minimum=0.0,
@@ -158,7 +158,7 @@ class SimStand(Stand):
         self.fault_at_s = settings["fault_at_s"]
         self._open = False
         self._origin = self._last = context.clock.now()
-        self._profile_start = None
+        self._trajectory_start = None
         self._fault = None
 
     def open(self) -> None:
@@ -173,28 +173,28 @@ class SimStand(Stand):
             raise DeviceError("simulated stand: not connected (call open() first)")
 
     def _check_fault(self, now: float) -> None:
-        if (self._fault is None and self.fault_at_s is not None and self._profile_start is not None
-                and now >= self._profile_start + self.fault_at_s):
+        if (self._fault is None and self.fault_at_s is not None and self._trajectory_start is not None
+                and now >= self._trajectory_start + self.fault_at_s):
             self._fault = "simulated servo fault on axis 1"
-            self.session.timeline.stop(self._profile_start + self.fault_at_s)
+            self.session.timeline.stop(self._trajectory_start + self.fault_at_s)
 
     def move_to(self, lambda1_rad: float, lambda2_rad: float) -> None:
         self._require_open()
         now = self.session.context.clock.now()
         self.session.timeline.move_to(now, (lambda1_rad, lambda2_rad), self.limits)
-        self._profile_start = None
+        self._trajectory_start = None
 
-    def run_profile(self, profile: Trajectory) -> None:
+    def run_trajectory(self, trajectory: Trajectory) -> None:
         self._require_open()
         now = self.session.context.clock.now()
-        first = profile.evaluate(np.array([0.0])).angle[0]
+        first = trajectory.evaluate(np.array([0.0])).angle[0]
         here = self.session.timeline.position(now)
         if np.max(np.abs(np.subtract(first, here))) > 1e-6:
-            raise DeviceError(f"simulated stand: the profile starts at ({math.degrees(first[0]):.3f}, "
+            raise DeviceError(f"simulated stand: the trajectory starts at ({math.degrees(first[0]):.3f}, "
                               f"{math.degrees(first[1]):.3f}) deg but the stand is at ({math.degrees(here[0]):.3f}, "
                               f"{math.degrees(here[1]):.3f}) deg; move there first")
-        self.session.timeline.run_profile(now, profile, self.limits)
-        self._profile_start = now
+        self.session.timeline.run_trajectory(now, trajectory, self.limits)
+        self._trajectory_start = now
         self._fault = None
 
     def stop(self) -> None:

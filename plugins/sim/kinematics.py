@@ -1,4 +1,4 @@
-"""What a simulated stand's servo does over host time: moves, profiles, holds and stops.
+"""What a simulated stand's servo does over host time: moves, trajectories, holds and stops.
 
 `StandTimeline` is itself a trajectory (estimator.trajectory.Trajectory) on the host's
 time axis, so the simulator's VirtualRig evaluates the angle readings and the triad's
@@ -34,10 +34,10 @@ def smooth_move(start_rad, target_rad, limits: StandLimits) -> StaticPlan:
     return StaticPlan(positions, dwell_s=0.0, move_s=duration)
 
 
-def check_profile(profile: Trajectory, limits: StandLimits) -> None:
-    problems = limits.violations(profile)
+def check_trajectory(trajectory: Trajectory, limits: StandLimits) -> None:
+    problems = limits.violations(trajectory)
     if problems:
-        raise LimitError("the stand cannot run this profile: " + "; ".join(problems))
+        raise LimitError("the stand cannot run this trajectory: " + "; ".join(problems))
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class _Segment:
     start_s: float
     trajectory: Trajectory | None  # None: hold `hold_rad`
     hold_rad: tuple[float, float]
-    kind: str  # "move", "profile" or "hold"
+    kind: str  # "move", "trajectory" or "hold"
 
 
 class StandTimeline:
@@ -63,7 +63,7 @@ class StandTimeline:
 
     def _append(self, segment: _Segment) -> None:
         with self._lock:
-            # A command replaces whatever was planned from its time on (a profile queued
+            # A command replaces whatever was planned from its time on (a trajectory queued
             # behind the move to its start, which a stop cancels); none starts before the timeline.
             start = max(segment.start_s, self._segments[0].start_s)
             kept = [s for s in self._segments if s.start_s < start] or self._segments[:1]
@@ -79,26 +79,26 @@ class StandTimeline:
         self._append(_Segment(t_s, move, tuple(map(float, target_rad)), "move"))
         return t_s + move.duration_s
 
-    def run_profile(self, t_s: float, profile: Trajectory, limits: StandLimits) -> float:
-        """Start a profile at t_s (the stand must already be at its first position); returns its end."""
-        check_profile(profile, limits)
-        end = profile.evaluate(np.array([profile.duration_s])).angle[0]
-        self._append(_Segment(t_s, profile, (float(end[0]), float(end[1])), "profile"))
-        return t_s + profile.duration_s
+    def run_trajectory(self, t_s: float, trajectory: Trajectory, limits: StandLimits) -> float:
+        """Start a trajectory at t_s (the stand must already be at its first position); returns its end."""
+        check_trajectory(trajectory, limits)
+        end = trajectory.evaluate(np.array([trajectory.duration_s])).angle[0]
+        self._append(_Segment(t_s, trajectory, (float(end[0]), float(end[1])), "trajectory"))
+        return t_s + trajectory.duration_s
 
-    def start_profile(self, t_s: float, profile: Trajectory, limits: StandLimits) -> float:
-        """Move to the profile's first position (if not there yet), then run it; returns its end."""
-        start = tuple(float(a) for a in profile.evaluate(np.zeros(1)).angle[0])
+    def start_trajectory(self, t_s: float, trajectory: Trajectory, limits: StandLimits) -> float:
+        """Move to the trajectory's first position (if not there yet), then run it; returns its end."""
+        start = tuple(float(a) for a in trajectory.evaluate(np.zeros(1)).angle[0])
         begin = t_s
         if np.max(np.abs(np.subtract(start, self.position(t_s)))) > 1e-9:
             begin = self.move_to(t_s, start, limits)
-        return self.run_profile(begin, profile, limits)
+        return self.run_trajectory(begin, trajectory, limits)
 
     def follow(self, t_s: float, track: Trajectory) -> None:
         """From t_s on, follow a track of set-points a host streams (cyclic synchronous position);
         the drive, not the planner, watches its limits."""
         first = track.evaluate(np.zeros(1)).angle[0]  # held only if the track ends, which it does not
-        self._append(_Segment(t_s, track, (float(first[0]), float(first[1])), "profile"))
+        self._append(_Segment(t_s, track, (float(first[0]), float(first[1])), "trajectory"))
 
     def final_until(self, now: float) -> float:
         """The latest time up to which the motion is final: `now`, or less while the stand
@@ -112,11 +112,11 @@ class StandTimeline:
         self._append(_Segment(t_s, None, self.position(t_s), "hold"))
 
     def state(self, t_s: float) -> StandState:
-        """MOVING, RUNNING (a profile) or IDLE at time t_s; faults are the stand's to add."""
-        return {"move": StandState.MOVING, "profile": StandState.RUNNING}.get(self.activity(t_s), StandState.IDLE)
+        """MOVING, RUNNING (a trajectory) or IDLE at time t_s; faults are the stand's to add."""
+        return {"move": StandState.MOVING, "trajectory": StandState.RUNNING}.get(self.activity(t_s), StandState.IDLE)
 
     def activity(self, t_s: float) -> str:
-        """'move', 'profile' or 'hold' at time t_s."""
+        """'move', 'trajectory' or 'hold' at time t_s."""
         with self._lock:
             segments = list(self._segments)
         for seg in reversed(segments):

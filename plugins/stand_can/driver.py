@@ -104,12 +104,12 @@ class CanStand(Stand):
         self._command(p.OP_MOVE)
         self._state = StandState.MOVING  # until a later heartbeat says otherwise
 
-    def run_profile(self, profile: Trajectory) -> None:
-        problems = self.limits.violations(profile)
+    def run_trajectory(self, trajectory: Trajectory) -> None:
+        problems = self.limits.violations(trajectory)
         if problems:
-            raise LimitError(f"{self.name}: the stand cannot run this profile: {'; '.join(problems)}")
+            raise LimitError(f"{self.name}: the stand cannot run this trajectory: {'; '.join(problems)}")
         try:
-            op, writes = p.profile_params(profile)
+            op, writes = p.trajectory_params(trajectory)
         except ProtocolError as exc:
             raise DeviceError(f"{self.name}: {exc}") from None
         for index, sub, value in writes:

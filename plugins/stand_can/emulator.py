@@ -88,7 +88,7 @@ class StandCanEmulator:
                           np.radians(self._params.get((p.P_TARGET, 1), 0) * p.PARAM_ANGLE_LSB_DEG))
                 self.rig.stand.move_to(now, target)
             elif op in (p.OP_RUN_HARMONIC, p.OP_RUN_PLAN):
-                self.rig.stand.run_profile(now, p.profile_from_params(op, self._params))
+                self.rig.stand.run_trajectory(now, p.trajectory_from_params(op, self._params))
             elif op == p.OP_STOP:
                 self.rig.stand.stop(now)
             elif op == p.OP_STREAM:

@@ -60,7 +60,7 @@ STATUS_TEXT = {
     0x11: "peak rate above the limit",
     0x12: "peak acceleration above the limit",
     0x20: "fault active: clear it first",
-    0x21: "profile parameters incomplete",
+    0x21: "trajectory parameters incomplete",
 }
 LIMIT_STATUS = (0x10, 0x11, 0x12)
 
@@ -215,7 +215,7 @@ _LAYOUTS = {
 }
 
 
-# --- profiles as parameters ----------------------------------------------------------
+# --- trajectories as parameters ----------------------------------------------------------
 
 def angle_param(rad: float, what: str) -> int:
     return _i32(np.degrees(rad) / PARAM_ANGLE_LSB_DEG, what)
@@ -225,29 +225,30 @@ def time_param(s: float, what: str) -> int:
     return _i32(s / PARAM_TIME_LSB_S, what)
 
 
-def profile_params(profile: Trajectory) -> tuple[int, list[tuple[int, int, int]]]:
-    """The (index, sub, value) writes that load this profile, and the op that runs it."""
-    if isinstance(profile, HarmonicLaw):
-        p = profile
+def trajectory_params(trajectory: Trajectory) -> tuple[int, list[tuple[int, int, int]]]:
+    """The (index, sub, value) writes that load this trajectory, and the op that runs it."""
+    if isinstance(trajectory, HarmonicLaw):
+        p = trajectory
         values = (angle_param(p.A1_rad, "A1"), time_param(p.T1_s, "T1"), angle_param(p.A2_rad, "A2"),
                   time_param(p.T2_s, "T2"), time_param(p.still_s, "still"), time_param(p.oscillation_s, "oscillation"),
                   time_param(p.ramp_s, "ramp"))
         return OP_RUN_HARMONIC, [(P_HARMONIC, sub, v) for sub, v in enumerate(values)]
-    if isinstance(profile, StaticPlan):
-        n = len(profile.positions_rad)
+    if isinstance(trajectory, StaticPlan):
+        n = len(trajectory.positions_rad)
         if n > MAX_PLAN_POSITIONS:
             raise ProtocolError(f"the CAN stand takes plans of at most {MAX_PLAN_POSITIONS} positions, not {n}")
-        writes = [(P_PLAN, 0, time_param(profile.dwell_s, "dwell")), (P_PLAN, 1, time_param(profile.move_s, "move")),
+        writes = [(P_PLAN, 0, time_param(trajectory.dwell_s, "dwell")),
+                  (P_PLAN, 1, time_param(trajectory.move_s, "move")),
                   (P_PLAN, 2, n)]
-        for k, (a, b) in enumerate(profile.positions_rad):
+        for k, (a, b) in enumerate(trajectory.positions_rad):
             writes += [(P_PLAN_POSITION, 2 * k, angle_param(a, f"position {k + 1}")),
                        (P_PLAN_POSITION, 2 * k + 1, angle_param(b, f"position {k + 1}"))]
         return OP_RUN_PLAN, writes
-    raise ProtocolError(f"the CAN stand runs HarmonicLaw and StaticPlan profiles, not {type(profile).__name__}")
+    raise ProtocolError(f"the CAN stand runs a HarmonicLaw or a StaticPlan, not a {type(trajectory).__name__}")
 
 
-def profile_from_params(op: int, params: dict) -> HarmonicLaw | StaticPlan:
-    """The profile an op runs, from the stand's parameter table {(index, sub): value}."""
+def trajectory_from_params(op: int, params: dict) -> HarmonicLaw | StaticPlan:
+    """The trajectory an op runs, from the stand's parameter table {(index, sub): value}."""
     def get(index, sub):
         if (index, sub) not in params:
             raise ProtocolError(f"parameter 0x{index:02X}.{sub} not set")
@@ -271,7 +272,7 @@ def profile_from_params(op: int, params: dict) -> HarmonicLaw | StaticPlan:
             raise ProtocolError("plan needs 1..127 positions, a dwell not negative and a positive move time")
         positions = tuple((angle(P_PLAN_POSITION, 2 * k), angle(P_PLAN_POSITION, 2 * k + 1)) for k in range(n))
         return StaticPlan(positions, time(P_PLAN, 0), time(P_PLAN, 1))
-    raise ProtocolError(f"op 0x{op:02X} runs no profile")
+    raise ProtocolError(f"op 0x{op:02X} runs no trajectory")
 
 
 # --- limits as parameters --------------------------------------------------------

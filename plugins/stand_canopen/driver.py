@@ -7,8 +7,8 @@ cyclic synchronous position mode and starts them with NMT. The host is the SYNC 
 a thread sends, each period of the context clock, both drives' set-points (RPDO1: 0x607A
 and the next SYNC's time as 0x1013) taken from the stand's commanded motion, then the
 SYNC; each drive's TPDO answers that SYNC, and the reading is stamped with the SYNC's time.
-Moves and profiles are planned on the simulator's planner (plugins.sim.kinematics.StandTimeline), so a move is the same
-quintic as on every other stand.
+Moves and trajectories are planned on the simulator's planner (plugins.sim.kinematics.StandTimeline),
+so a move is the same quintic as on every other stand.
 
 A lost heartbeat, an EMCY, a statusword with a fault, a following error or an internal
 limit (limit switch) quick-stops both drives and ends the stream with one line saying what.
@@ -118,11 +118,11 @@ class CanopenStand(Stand):
         self._ready_to_move()
         self._timeline.move_to(self.clock.now(), (lambda1_rad, lambda2_rad), self.limits)
 
-    def run_profile(self, profile: Trajectory) -> None:
-        if problems := self.limits.violations(profile):
-            raise LimitError(f"{self.name}: the stand cannot run this profile: {'; '.join(problems)}")
+    def run_trajectory(self, trajectory: Trajectory) -> None:
+        if problems := self.limits.violations(trajectory):
+            raise LimitError(f"{self.name}: the stand cannot run this trajectory: {'; '.join(problems)}")
         self._ready_to_move()
-        self._timeline.start_profile(self.clock.now(), profile, self.limits)
+        self._timeline.start_trajectory(self.clock.now(), trajectory, self.limits)
 
     def stop(self) -> None:
         """Quick stop of both drives, and the set-points hold where the stand is."""

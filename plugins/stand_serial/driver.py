@@ -72,12 +72,12 @@ class SerialStand(Stand):
             raise LimitError("; ".join(problems))
         self._command("MOVE", float(np.degrees(lambda1_rad)), float(np.degrees(lambda2_rad)))
 
-    def run_profile(self, profile: Trajectory) -> None:
-        problems = self.limits.violations(profile)
+    def run_trajectory(self, trajectory: Trajectory) -> None:
+        problems = self.limits.violations(trajectory)
         if problems:
-            raise LimitError(f"{self.name}: the stand cannot run this profile: {'; '.join(problems)}")
+            raise LimitError(f"{self.name}: the stand cannot run this trajectory: {'; '.join(problems)}")
         try:
-            line = p.profile_command(profile)
+            line = p.trajectory_command(trajectory)
         except ProtocolError as exc:
             raise DeviceError(f"{self.name}: {exc}") from None
         self._send_and_wait(line, line.split(b" ")[0].decode())

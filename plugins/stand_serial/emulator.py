@@ -35,8 +35,8 @@ class StandSerialEmulator:
         self._stream_t0 = 0.0
         self._seq = 0
         self._handlers = {"ID": self._id, "LIMITS": self._limits, "STATUS": self._status, "MOVE": self._move,
-                          "HARM": self._profile, "PLAN": self._profile, "STOP": self._stop, "CLEAR": self._clear,
-                          "STREAM": self._stream}
+                          "HARM": self._run_trajectory, "PLAN": self._run_trajectory, "STOP": self._stop,
+                          "CLEAR": self._clear, "STREAM": self._stream}
 
     # --- knobs ---
 
@@ -137,8 +137,8 @@ class StandSerialEmulator:
         target = tuple(np.radians(p.parse_number(a, f"MOVE lambda{i + 1}")) for i, a in enumerate(args))
         return p.encode_ok(name, s=self.rig.stand.move_to(now, target))
 
-    def _profile(self, name, args, now):
-        return p.encode_ok(name, s=self.rig.stand.run_profile(now, p.parse_profile(name, args)))
+    def _run_trajectory(self, name, args, now):
+        return p.encode_ok(name, s=self.rig.stand.run_trajectory(now, p.parse_trajectory(name, args)))
 
     def _stop(self, name, args, now):
         self.rig.stand.stop(now)

@@ -136,20 +136,20 @@ def parse_command(line: bytes) -> tuple[str, list[str]]:
     return tokens[0].upper(), tokens[1:]
 
 
-def profile_command(profile: Trajectory) -> bytes:
-    """HARM or PLAN command that makes the stand run this profile."""
-    if isinstance(profile, HarmonicLaw):
-        p = profile
+def trajectory_command(trajectory: Trajectory) -> bytes:
+    """HARM or PLAN command that makes the stand run this trajectory."""
+    if isinstance(trajectory, HarmonicLaw):
+        p = trajectory
         return encode_command("HARM", np.degrees(p.A1_rad), p.T1_s, np.degrees(p.A2_rad), p.T2_s,
                               p.still_s, p.ramp_s, p.oscillation_s)
-    if isinstance(profile, StaticPlan):
-        positions = [f"{_num(np.degrees(a))},{_num(np.degrees(b))}" for a, b in profile.positions_rad]
-        return encode_command("PLAN", profile.dwell_s, profile.move_s, *positions)
-    raise ProtocolError(f"the serial stand runs HarmonicLaw and StaticPlan profiles, not {type(profile).__name__}")
+    if isinstance(trajectory, StaticPlan):
+        positions = [f"{_num(np.degrees(a))},{_num(np.degrees(b))}" for a, b in trajectory.positions_rad]
+        return encode_command("PLAN", trajectory.dwell_s, trajectory.move_s, *positions)
+    raise ProtocolError(f"the serial stand runs a HarmonicLaw or a StaticPlan, not a {type(trajectory).__name__}")
 
 
-def parse_profile(name: str, args: list[str]) -> HarmonicLaw | StaticPlan:
-    """The profile of a HARM or PLAN command's arguments (the inverse of profile_command)."""
+def parse_trajectory(name: str, args: list[str]) -> HarmonicLaw | StaticPlan:
+    """The trajectory of a HARM or PLAN command's arguments (the inverse of trajectory_command)."""
     if name == "HARM":
         keys = ("A1_deg", "T1_s", "A2_deg", "T2_s", "still_s", "ramp_s", "duration_s")
         if len(args) != len(keys):
@@ -171,7 +171,7 @@ def parse_profile(name: str, args: list[str]) -> HarmonicLaw | StaticPlan:
                 raise ProtocolError(f"PLAN position {k + 1}: expected l1,l2 in deg, got {token!r}")
             positions.append(tuple(np.radians(parse_number(p, f"PLAN position {k + 1}")) for p in parts))
         return StaticPlan(tuple(positions), dwell, move)
-    raise ProtocolError(f"{name} is not a profile command")
+    raise ProtocolError(f"{name} is not a trajectory command")
 
 
 # --- stand -> host ---------------------------------------------------------------

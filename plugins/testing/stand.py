@@ -1,4 +1,4 @@
-"""The conformance suite of a Stand: limits and status, a profile's readings on the
+"""The conformance suite of a Stand: limits and status, a trajectory's readings on the
 context's clock, the stop that brings it to rest in the time its plugin states, and the
 error a dropped link ends the stream with."""
 from __future__ import annotations
@@ -22,23 +22,23 @@ class StandConformance(StreamConformance):
     """Subclass it with plugin_name, plugin, device_name and the fixture `connection`; override
     what your stand states:
 
-    profile: the motion the tests run (within the stand's limits).
+    trajectory: the motion the tests run (within the stand's limits).
     stop_within_s: context seconds from stop() until the stand is at rest.
     hold_tolerance_rad: how much the readings of a stand at rest spread (noise, quantum).
     and what StreamConformance lists.
     """
 
     kind = "stand"
-    profile: Trajectory = HarmonicLaw(A1_rad=30 * DEG, T1_s=10.0, A2_rad=20 * DEG, T2_s=6.0, still_s=0.5,
-                                      oscillation_s=30.0, ramp_s=2.0)
+    trajectory: Trajectory = HarmonicLaw(A1_rad=30 * DEG, T1_s=10.0, A2_rad=20 * DEG, T2_s=6.0, still_s=0.5,
+                                         oscillation_s=30.0, ramp_s=2.0)
     stop_within_s = 1.0
     hold_s = 1.0  # how long after that the stand is watched holding still
     hold_tolerance_rad = 0.1 * DEG
     readings = 20
 
-    def profile_for(self, stand: Stand) -> Trajectory:
-        """The profile to run on this stand (a replay stand can only run its recording)."""
-        return self.profile
+    def trajectory_for(self, stand: Stand) -> Trajectory:
+        """The trajectory to run on this stand (a replay stand can only run its recording)."""
+        return self.trajectory
 
     def collect(self, connection: Connection, stand: Stand, predicate):
         """(t, angles, lost) of readings until predicate(t, angles), each block checked against the API."""
@@ -60,12 +60,13 @@ class StandConformance(StreamConformance):
 
         wait_until(arrived, connection.timeout_s, "the end of the move", connection.poll_s)
 
-    def start_profile(self, connection: Connection, stand: Stand) -> None:
-        profile = self.profile_for(stand)
-        problems = stand.limits.violations(profile)
-        assert not problems, f"the suite's profile is beyond this stand's limits ({'; '.join(problems)}): set `profile`"
-        self.go_to(connection, stand, profile.evaluate(np.zeros(1)).angle[0])
-        stand.run_profile(profile)
+    def start_trajectory(self, connection: Connection, stand: Stand) -> None:
+        trajectory = self.trajectory_for(stand)
+        problems = stand.limits.violations(trajectory)
+        assert not problems, (f"the suite's trajectory is beyond this stand's limits ({'; '.join(problems)}): "
+                              "set `trajectory`")
+        self.go_to(connection, stand, trajectory.evaluate(np.zeros(1)).angle[0])
+        stand.run_trajectory(trajectory)
 
     def test_it_states_its_limits_and_status_and_stops_at_rest(self, device):
         assert isinstance(device.limits, StandLimits) and isinstance(device.status(), StandStatus)
@@ -73,16 +74,16 @@ class StandConformance(StreamConformance):
         device.stop()
         assert device.status().state not in IN_MOTION
 
-    def test_a_profile_streams_readings_with_increasing_stamps_on_the_context_clock(self, device, connection):
-        self.start_profile(connection, device)
+    def test_a_trajectory_streams_readings_with_increasing_stamps_on_the_context_clock(self, device, connection):
+        self.start_trajectory(connection, device)
         t, angles, _ = self.collect(connection, device, lambda t, a: len(t) >= self.readings)
         assert np.all(np.isfinite(angles))
         self.check_stamps(connection, t)
         assert device.status().state == StandState.RUNNING
 
-    def test_stop_brings_a_running_profile_to_rest_within_stop_within_s(self, device, connection):
+    def test_stop_brings_a_running_trajectory_to_rest_within_stop_within_s(self, device, connection):
         clock = connection.context.clock
-        self.start_profile(connection, device)
+        self.start_trajectory(connection, device)
         # The stand must be seen moving, or holding still afterwards proves nothing.
         self.collect(connection, device, lambda t, a: np.ptp(a, axis=0).max() > 2 * self.hold_tolerance_rad)
         stopped_at = clock.now()
@@ -94,7 +95,7 @@ class StandConformance(StreamConformance):
             f"the stand still moves {self.stop_within_s} s after stop(): readings span {np.ptp(held, axis=0)} rad"
         assert device.status().state not in IN_MOTION
 
-    def test_a_profile_beyond_the_peak_rate_is_refused_with_a_limit_error(self, device, connection):
+    def test_a_trajectory_beyond_the_peak_rate_is_refused_with_a_limit_error(self, device, connection):
         rate = device.limits.peak_rate_rad_s
         if not math.isfinite(rate):
             pytest.skip("this stand states no peak rate")
@@ -103,7 +104,7 @@ class StandConformance(StreamConformance):
                                still_s=0.0, oscillation_s=period_s, ramp_s=0.0)  # twice the peak rate
         self.go_to(connection, device, (0.0, 0.0))
         with pytest.raises(LimitError, match="peak rate"):
-            device.run_profile(too_fast)
+            device.run_trajectory(too_fast)
 
     def test_a_dropped_link_ends_the_stream_with_link_lost(self, device, connection):
         if connection.drop_link is None:

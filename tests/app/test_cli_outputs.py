@@ -82,7 +82,7 @@ def test_import_names_an_unwritable_output(tmp_path, capsys, target, reason):
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
     out = tmp_path_factory.mktemp("rec") / "rec"
-    assert main(["record", "--instant", "--profile", "static-6", "--dwell-s", "2", "--out", str(out)]) == 0
+    assert main(["record", "--instant", "--trajectory", "static-6", "--dwell-s", "2", "--out", str(out)]) == 0
     return out
 
 

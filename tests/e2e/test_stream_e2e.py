@@ -60,7 +60,7 @@ def test_record_a_board_printing_csv_over_a_socket(tmp_path, capsys):
     server = CsvServer()
     try:
         code = main(["record", "--stand", "sim", "--stand-set", "peak_rate_deg_s=3600",
-                     "--stand-set", "peak_acc_deg_s2=36000", "--profile", "static-6",
+                     "--stand-set", "peak_acc_deg_s2=36000", "--trajectory", "static-6",
                      "--dwell-s", "0.3", "--move-s", "0.2",
                      "--module", "stream", "--module-set", f"url=socket://127.0.0.1:{server.port}",
                      "--module-set", "format=csv", "--module-set", f"sample_rate_hz={RATE_HZ}",

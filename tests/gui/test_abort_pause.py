@@ -23,7 +23,7 @@ def test_abort_mid_run(qtbot, window):
 
     def abort_once(elapsed, total):
         # Runs in the worker's thread (direct connection): a report queued to the GUI
-        # thread could arrive after the instant worker has finished the whole profile.
+        # thread could arrive after the instant worker has finished the whole trajectory.
         seen.append(elapsed)
         if len(seen) == 3:
             c.abort()
@@ -33,7 +33,7 @@ def test_abort_mid_run(qtbot, window):
         c.running_worker.progress.connect(abort_once, Qt.DirectConnection)
     name, ok, message = blocker.args
     assert (name, ok, message) == ("calibration", False, "aborted")
-    assert len(seen) >= 3 and max(seen) < 40.0  # stopped well before the profile's end
+    assert len(seen) >= 3 and max(seen) < 40.0  # stopped well before the trajectory's end
     assert "dynamic" not in c.session.results
     assert c.devices.stand.status().state == StandState.IDLE
     recording = next((c.recording_root).glob("*/dynamic"))
@@ -47,7 +47,7 @@ def test_pause_holds_the_run_until_resumed(qtbot, window):
     c.progress.connect(lambda what, elapsed, total: progress.append(elapsed))
     assert c.run_procedures(("dynamic",))
     # Pause at once: waiting for a progress report first races the instant worker, which
-    # can finish the whole profile before a queued report reaches the GUI thread.
+    # can finish the whole trajectory before a queued report reaches the GUI thread.
     window.run_panel.pause.setChecked(True)
     qtbot.wait(300)  # reports already in flight arrive
     held = len(progress)

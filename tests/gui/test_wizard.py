@@ -205,7 +205,7 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     first = [procedures.table.item(0, c).text() for c in range(5)]
     assert first[3].endswith(f"= {comparison.seed.law.duration_s:.1f}")
     assert first[4].endswith(f"= {best.duration_s:.1f}")
-    # The stand ran that profile: its duration, and its swing of lambda1 rather than the seed's 360 deg.
+    # The stand ran that trajectory: its duration, and its swing of lambda1 rather than the seed's 360 deg.
     run = controller.session.runs["dynamic"]
     assert run.t[-1] == pytest.approx(best.duration_s, abs=2.0 / rate)
     planned = np.abs(best.evaluate(run.t).angle[:, 0]).max()  # A1, or less when the plan ends before its peak

@@ -69,8 +69,8 @@ class Replay:
 class TestReplayStand(Replay, Instant, StandConformance):
     stop_within_s = 0.0
 
-    def profile_for(self, stand):
-        return stand.recorded_profile()
+    def trajectory_for(self, stand):
+        return stand.recorded_trajectory()
 
     @pytest.fixture
     def connection(self, run_file):
@@ -84,7 +84,7 @@ class TestReplayModule(Replay, Instant, ModuleConformance):
         context = instant()
         stand = registry().get("stand", "replay").create(context, path=str(run_file))
         return Connection(self.create(context, path=str(run_file)), context,
-                          after_start=lambda: stand.run_profile(stand.recorded_profile()))
+                          after_start=lambda: stand.run_trajectory(stand.recorded_trajectory()))
 
 
 class TestReplayLevel(Replay, LevelConformance):

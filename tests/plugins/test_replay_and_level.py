@@ -43,7 +43,7 @@ def test_a_replayed_run_comes_out_of_the_runner_as_it_was_recorded(registry, run
     context, stand, module = replay(registry, run_file)
     chunks = []
     level = registry.get("level", "replay").create(context, path=str(run_file))
-    runner = ProcedureRunner(stand, module, stand.recorded_profile(), clock=context.clock, level=level)
+    runner = ProcedureRunner(stand, module, stand.recorded_trajectory(), clock=context.clock, level=level)
     runner.subscribe(chunks.append)
     outcome = runner.run()
     assert outcome.complete, outcome.message
@@ -57,7 +57,7 @@ def test_a_replayed_run_comes_out_of_the_runner_as_it_was_recorded(registry, run
 def test_real_pace_replays_only_what_is_due(registry, run_file):
     context, stand, module = replay(registry, run_file, instant=False)
     module.start()
-    stand.run_profile(stand.recorded_profile())
+    stand.run_trajectory(stand.recorded_trajectory())
     assert stand.status().state == StandState.RUNNING
     context.clock.advance(1.0)
     block = module.read_outputs()
@@ -65,7 +65,7 @@ def test_real_pace_replays_only_what_is_due(registry, run_file):
     context.clock.advance(20.0)
     assert stand.status().state == StandState.IDLE
     with pytest.raises(DeviceError, match="played already"):
-        stand.run_profile(stand.recorded_profile())
+        stand.run_trajectory(stand.recorded_trajectory())
 
 
 def test_replay_needs_a_stand_run(registry, tmp_path, run_file):

@@ -35,7 +35,7 @@ def run_until_idle(stand, module):
 def test_instant_mode_runs_a_100_s_law_on_the_manual_clock():
     context, stand, module = devices()
     law = HarmonicLaw()
-    stand.run_profile(law)
+    stand.run_trajectory(law)
     angles, outputs, _ = run_until_idle(stand, module)
     assert law.duration_s <= context.clock.now() < law.duration_s + 0.2
     assert len(outputs) == pytest.approx(1000 * law.duration_s, abs=200)  # 1 kHz, the preset's rate
@@ -50,12 +50,12 @@ def test_outputs_at_rest_are_the_truth_model_within_the_noise():
     plan = StaticPlan.standard(6, dwell_s=2.0, move_s=4.0)
     stand.move_to(*plan.positions_rad[0])
     run_until_idle(stand, module)
-    stand.run_profile(plan)
+    stand.run_trajectory(plan)
     _, outputs, _ = run_until_idle(stand, module)
     truth = stand.session.config.truth
     K = truth.triad.K
     for (start, end), position in zip(plan.dwell_intervals(), plan.positions_rad):
-        t0 = stand._profile_start
+        t0 = stand._trajectory_start
         inside = (outputs[:, 0] > t0 + start + 0.1) & (outputs[:, 0] < t0 + end - 0.1)
         expected = sensor_output(gravity_in_platter(*position), truth.triad)
         mean = outputs[inside, 1:].mean(axis=0)
@@ -63,10 +63,10 @@ def test_outputs_at_rest_are_the_truth_model_within_the_noise():
         assert np.all(np.abs(mean - expected) < 5 * sigma_mean)
 
 
-def test_profile_beyond_the_peak_rate_raises_a_clear_limit_error():
+def test_trajectory_beyond_the_peak_rate_raises_a_clear_limit_error():
     _, stand, _ = devices(stand={"peak_rate_deg_s": 50.0})
     with pytest.raises(LimitError, match=r"peak rate 75\.\d deg/s exceeds the stand's 50\.0 deg/s"):
-        stand.run_profile(HarmonicLaw())
+        stand.run_trajectory(HarmonicLaw())
 
 
 def test_move_outside_the_angle_range_raises():
@@ -97,11 +97,11 @@ def test_stop_holds_the_stand_where_it_is():
     assert stand.status().state == StandState.IDLE and stand.status().angles_rad == here
 
 
-def test_a_profile_must_start_where_the_stand_is():
+def test_a_trajectory_must_start_where_the_stand_is():
     _, stand, _ = devices()
     plan = StaticPlan.standard(6, dwell_s=1.0)
     with pytest.raises(Exception, match="move there first"):
-        stand.run_profile(StaticPlan(plan.positions_rad[1:], 1.0))
+        stand.run_trajectory(StaticPlan(plan.positions_rad[1:], 1.0))
 
 
 def test_real_time_pace_returns_only_samples_whose_time_has_passed():

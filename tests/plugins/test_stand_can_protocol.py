@@ -1,4 +1,4 @@
-"""The CAN stand's frames: round trips, profiles and limits as parameters, random frames."""
+"""The CAN stand's frames: round trips, trajectories and limits as parameters, random frames."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -43,25 +43,25 @@ def test_malformed_frames_raise_protocol_error():
         p.decode(NODE, p.CanFrame(0x710, bytes([9]) + bytes(7)))
 
 
-@pytest.mark.parametrize("profile", [HarmonicLaw(), StaticPlan.standard(24, dwell_s=3.0, move_s=2.0),
-                                     HarmonicLaw(100 * DEG, 20.0, 30 * DEG, 7.5, 1.0, 20.0, 3.0)])
-def test_profiles_as_parameters_round_trip(profile):
-    op, writes = p.profile_params(profile)
-    back = p.profile_from_params(op, {(i, s): v for i, s, v in writes})
-    t = np.linspace(0, profile.duration_s, 1001)
-    assert back.duration_s == pytest.approx(profile.duration_s, abs=1e-6)
-    np.testing.assert_allclose(back.evaluate(t).angle, profile.evaluate(t).angle, atol=np.radians(2e-6) * 1000)
+@pytest.mark.parametrize("trajectory", [HarmonicLaw(), StaticPlan.standard(24, dwell_s=3.0, move_s=2.0),
+                                        HarmonicLaw(100 * DEG, 20.0, 30 * DEG, 7.5, 1.0, 20.0, 3.0)])
+def test_trajectories_as_parameters_round_trip(trajectory):
+    op, writes = p.trajectory_params(trajectory)
+    back = p.trajectory_from_params(op, {(i, s): v for i, s, v in writes})
+    t = np.linspace(0, trajectory.duration_s, 1001)
+    assert back.duration_s == pytest.approx(trajectory.duration_s, abs=1e-6)
+    np.testing.assert_allclose(back.evaluate(t).angle, trajectory.evaluate(t).angle, atol=np.radians(2e-6) * 1000)
 
 
-def test_incomplete_profile_parameters():
-    op, writes = p.profile_params(HarmonicLaw())
+def test_incomplete_trajectory_parameters():
+    op, writes = p.trajectory_params(HarmonicLaw())
     with pytest.raises(ProtocolError, match="0x10.6 not set"):
-        p.profile_from_params(op, {(i, s): v for i, s, v in writes[:-1]})
+        p.trajectory_from_params(op, {(i, s): v for i, s, v in writes[:-1]})
 
 
 def test_a_value_too_large_for_its_field():
     with pytest.raises(ProtocolError, match="32-bit"):
-        p.profile_params(StaticPlan(((0.0, 0.0),), dwell_s=3000.0, move_s=1.0))
+        p.trajectory_params(StaticPlan(((0.0, 0.0),), dwell_s=3000.0, move_s=1.0))
 
 
 @pytest.mark.parametrize("limits", [StandLimits(1.5, 2.0), StandLimits(1.2, 0.8, (-np.pi, np.pi), (-0.5, 2.0))])
@@ -89,6 +89,6 @@ def test_random_frames_raise_only_protocol_error(arbitration_id, data):
                        st.integers(-2**31, 2**31 - 1), max_size=20))
 def test_random_parameter_tables_raise_only_protocol_error(op, params):
     try:
-        p.profile_from_params(op, params)
+        p.trajectory_from_params(op, params)
     except ProtocolError:
         pass

@@ -37,20 +37,20 @@ def test_replies_and_faults_round_trip():
     assert p.parse_stand_line(p.encode_fault("F02", "following error")) == p.FaultReport("F02", "following error")
 
 
-@pytest.mark.parametrize("profile", [HarmonicLaw(), HarmonicLaw(200 * DEG, 20.0, 45 * DEG, 8.0, 2.0, 30.0, 5.0),
-                                     StaticPlan.standard(24, dwell_s=5.0, move_s=2.0)])
-def test_profiles_serialise_into_commands_and_back(profile):
-    name, args = p.parse_command(p.profile_command(profile))
-    back = p.parse_profile(name, args)
-    assert type(back) is type(profile)
-    t = np.linspace(0, profile.duration_s, 2001)
-    assert back.duration_s == pytest.approx(profile.duration_s, abs=1e-9)
-    np.testing.assert_allclose(back.evaluate(t).angle, profile.evaluate(t).angle, atol=1e-10)
+@pytest.mark.parametrize("trajectory", [HarmonicLaw(), HarmonicLaw(200 * DEG, 20.0, 45 * DEG, 8.0, 2.0, 30.0, 5.0),
+                                        StaticPlan.standard(24, dwell_s=5.0, move_s=2.0)])
+def test_trajectories_serialise_into_commands_and_back(trajectory):
+    name, args = p.parse_command(p.trajectory_command(trajectory))
+    back = p.parse_trajectory(name, args)
+    assert type(back) is type(trajectory)
+    t = np.linspace(0, trajectory.duration_s, 2001)
+    assert back.duration_s == pytest.approx(trajectory.duration_s, abs=1e-9)
+    np.testing.assert_allclose(back.evaluate(t).angle, trajectory.evaluate(t).angle, atol=1e-10)
 
 
-def test_a_profile_the_stand_cannot_run_is_refused():
+def test_a_trajectory_the_stand_cannot_run_is_refused():
     with pytest.raises(ProtocolError, match="FunctionMotion"):
-        p.profile_command(FunctionMotion(lambda t: (t, t), 1.0))
+        p.trajectory_command(FunctionMotion(lambda t: (t, t), 1.0))
 
 
 @pytest.mark.parametrize("args, reason", [(["1", "2"], "7 arguments"),
@@ -58,7 +58,7 @@ def test_a_profile_the_stand_cannot_run_is_refused():
                                           (["360", "30", "nan", "12", "1", "1", "1"], "not finite")])
 def test_bad_harmonic_arguments(args, reason):
     with pytest.raises(ProtocolError, match=reason):
-        p.parse_profile("HARM", args)
+        p.parse_trajectory("HARM", args)
 
 
 @pytest.mark.parametrize("limits", [StandLimits(1.5, 2.0), StandLimits(1.2, 0.8, (-np.pi, np.pi), (-0.5, 2.0))])
@@ -113,8 +113,8 @@ def test_random_bodies_with_a_valid_checksum_raise_only_protocol_error(body):
 
 @settings(max_examples=300, deadline=200)
 @given(st.sampled_from(["HARM", "PLAN"]), st.lists(st.text(alphabet="0123456789.,-+eE naif", max_size=12), max_size=10))
-def test_random_profile_arguments_raise_only_protocol_error(name, args):
+def test_random_trajectory_arguments_raise_only_protocol_error(name, args):
     try:
-        p.parse_profile(name, args)
+        p.parse_trajectory(name, args)
     except ProtocolError:
         pass

@@ -20,11 +20,11 @@ def test_a_smooth_move_reaches_its_peak_rate_or_acceleration_without_exceeding_e
     np.testing.assert_allclose(motion.angle[-1], (120 * DEG, -30 * DEG), atol=1e-12)
 
 
-def test_a_stop_cancels_the_profile_queued_behind_the_move_to_its_start():
+def test_a_stop_cancels_the_trajectory_queued_behind_the_move_to_its_start():
     timeline = StandTimeline(0.0)
     start = (90 * DEG, 0.0)
     arrival = timeline.move_to(1.0, start, LIMITS)
-    timeline.run_profile(arrival, HarmonicLaw(), LIMITS)
+    timeline.run_trajectory(arrival, HarmonicLaw(), LIMITS)
     assert timeline.state(arrival - 0.01) == StandState.MOVING
     assert timeline.state(arrival + 0.01) == StandState.RUNNING
     halfway = (1.0 + arrival) / 2
@@ -36,13 +36,13 @@ def test_a_stop_cancels_the_profile_queued_behind_the_move_to_its_start():
     assert where == pytest.approx((45 * DEG, 0.0), abs=1e-9)  # a quintic is symmetric about its middle
 
 
-def test_the_emulated_stand_moves_to_a_profiles_start_before_running_it():
+def test_the_emulated_stand_moves_to_a_trajectory_start_before_running_it():
     stand = EmulatedStand(StandTimeline(0.0), LIMITS)
-    profile = HarmonicLaw(A1_rad=0.0, A2_rad=0.0)
-    first = profile.evaluate(np.zeros(1)).angle[0]
+    trajectory = HarmonicLaw(A1_rad=0.0, A2_rad=0.0)
+    first = trajectory.evaluate(np.zeros(1)).angle[0]
     stand.move_to(0.0, (first[0] + 60 * DEG, first[1]))
-    total = stand.run_profile(10.0, profile)
-    move_s = total - profile.duration_s
+    total = stand.run_trajectory(10.0, trajectory)
+    move_s = total - trajectory.duration_s
     assert move_s == pytest.approx(smooth_move((first[0] + 60 * DEG, first[1]), first, LIMITS).duration_s)
     assert stand.state(10.0 + move_s / 2) == StandState.MOVING
     assert stand.state(10.0 + move_s + 1.0) == StandState.RUNNING

@@ -95,7 +95,7 @@ class RunPage(StepPage):
         durations = self._durations()
         for m in order[order.index(method):]:
             if m != method:
-                left += durations[m]  # the later procedures' profiles (their moves to the start come on top)
+                left += durations[m]  # the later procedures' trajectories (their moves to the start come on top)
             self.finish_labels[m].setText(self._predicted(left, m == method, total - elapsed))
 
     def _predicted(self, until_end_s: float, current: bool, own_left_s: float) -> str:

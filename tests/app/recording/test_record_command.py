@@ -11,11 +11,11 @@ from triadcal.estimator.static import calibrate_static
 
 
 def test_record_a_static_plan_instantly_and_calibrate_the_export(tmp_path, capsys):
-    args = ["record", "--instant", "--profile", "static-6", "--dwell-s", "10", "--level", "sim",
+    args = ["record", "--instant", "--trajectory", "static-6", "--dwell-s", "10", "--level", "sim",
             "--set", "preset=static-12", "--set", "seed=5", "--set", "noise_mg=2", "--stand-set", "angle_rate_hz=50",
             "--out", str(tmp_path / "rec"), "--export", str(tmp_path / "run.csv")]
     assert main(args) == 0
-    assert "complete: run complete: 90.0 s profile; 9000 samples" in capsys.readouterr().out
+    assert "complete: run complete: 90.0 s trajectory; 9000 samples" in capsys.readouterr().out
     run = read_run(tmp_path / "run.csv")
     info = run.meta.extra["recording"]
     assert info["complete"] and info["settings"]["device_settings"]["stand"] == {"angle_rate_hz": 50}
@@ -39,7 +39,7 @@ def test_record_a_static_plan_instantly_and_calibrate_the_export(tmp_path, capsy
 def test_bad_input_is_one_clear_line(tmp_path, capsys, args, message):
     code = main(["record", "--out", str(tmp_path / "rec"), *args])
     err = capsys.readouterr()
-    if message is None:  # a profile beyond the stand's limits: a fault, recorded, exit 1
+    if message is None:  # a trajectory beyond the stand's limits: a fault, recorded, exit 1
         assert code == 1 and "exceeds the stand's 10.0 deg/s" in err.out
     else:
         assert code == 2 and message in err.err and len(err.err.strip().splitlines()) == 1

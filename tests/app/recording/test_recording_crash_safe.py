@@ -62,9 +62,9 @@ def test_sigkill_mid_run_loses_at_most_the_last_second_and_still_calibrates(tmp_
 def small_recording(directory, **kwargs) -> Recorder:
     rec = Recorder(directory, meta=RunMeta(R_nominal_mm=(130.0, 20.0, 30.0)), settings={"rate": 100},
                    plugins={"sim": "9.9"}, **kwargs)
-    rec.start(devices={"stand": DeviceInfo("stand", "sim")}, profile={"type": "StaticPlan", "duration_s": 1.0},
+    rec.start(devices={"stand": DeviceInfo("stand", "sim")}, trajectory={"type": "StaticPlan", "duration_s": 1.0},
               level=LevelCheck(1.25, 0.5))
-    rec.profile_started(10.0)
+    rec.trajectory_started(10.0)
     t = 10.0 + np.arange(101) / 100
     rec.write_angles(AngleBlock(t, np.column_stack([0.1 * (t - 10), np.zeros_like(t)]), lost=2))
     rec.write_outputs(OutputBlock(t[1:], np.column_stack([t[1:], t[1:], t[1:]]), lost=1))

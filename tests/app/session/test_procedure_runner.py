@@ -82,7 +82,7 @@ def finished(outcome, status):
     return recording
 
 
-def test_profile_outside_the_limits_fails_before_anything_moves(registry, tmp_path):
+def test_trajectory_outside_the_limits_fails_before_anything_moves(registry, tmp_path):
     context, stand, module = rig(registry, stand={"peak_rate_deg_s": 20.0})
     outcome = ProcedureRunner(stand, module, SHORT_LAW, clock=context.clock, recorder=Recorder(tmp_path / "r")).run()
     assert "exceeds the stand's 20.0 deg/s" in outcome.message
@@ -156,7 +156,7 @@ def test_a_failing_stop_command_is_named_in_the_message(registry):
     assert outcome.message.endswith("; the stop command to the stand failed too (OSError: port closed)")
 
 
-def test_the_stand_moves_to_the_profile_start_first(registry):
+def test_the_stand_moves_to_the_trajectory_start_first(registry):
     context, stand, module = rig(registry)
     plan = StaticPlan.standard(6, dwell_s=1.0, move_s=4.0)
     plan = replace(plan, positions_rad=plan.positions_rad[1:])  # starts at lambda1 = 180 deg

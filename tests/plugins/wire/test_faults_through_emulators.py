@@ -22,10 +22,10 @@ from triadcal.plugins.stand_canopen import plugin as stand_canopen
 from triadcal.plugins.stand_serial import plugin as stand_serial
 
 TIME_SCALE = 20.0
-PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
-                      ramp_s=4.0)
+TRAJECTORY = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
+                         ramp_s=4.0)
 FAULT_AT_S = 2.0  # run time at which the fault strikes
-TIMEOUT_S = 0.3  # the drivers' (real) timeout; the profile lasts 1.5 s of real time
+TIMEOUT_S = 0.3  # the drivers' (real) timeout; the trajectory lasts 1.5 s of real time
 
 
 class Session:
@@ -53,12 +53,12 @@ class Session:
         self.stand_emulator = self.served.emulators[stand_kind]
         self.module_emulator = self.served.emulators["module-serial"]
         self.abort = threading.Event()
-        self.runner = ProcedureRunner(self.stand, self.module, PROFILE, clock=clock, abort=self.abort,
+        self.runner = ProcedureRunner(self.stand, self.module, TRAJECTORY, clock=clock, abort=self.abort,
                                       recorder=Recorder(tmp_path / "run", meta=self.served.rig.virtual.meta(None)),
                                       poll_interval_s=0.01, data_timeout_s=20.0)
 
     def run(self, fault):
-        """Runs the profile; `fault()` is called once, when the run time passes FAULT_AT_S."""
+        """Runs the trajectory; `fault()` is called once, when the run time passes FAULT_AT_S."""
         struck = []
 
         def on_chunk(chunk):
@@ -96,12 +96,12 @@ def assert_stopped_and_kept_incomplete(s, outcome, status="fault"):
     commands = s.stand_emulator.commands
     assert "STOP" in commands[[c in ("HARM", "RUN_HARMONIC") for c in commands].index(True):]  # after the start
     now = s.served.rig.clock.now()
-    assert s.served.rig.stand.state(now) in (StandState.IDLE, StandState.FAULT)  # not running the profile any more
+    assert s.served.rig.stand.state(now) in (StandState.IDLE, StandState.FAULT)  # not running the trajectory any more
     recording = read_recording(outcome.recording)
     assert not recording.complete and recording.status == status
     run = recording_to_run(recording)
     assert run.meta.extra["recording"]["complete"] is False
-    assert FAULT_AT_S - 1.0 < run.t[-1] < PROFILE.duration_s - 2.0  # what came before the fault is kept
+    assert FAULT_AT_S - 1.0 < run.t[-1] < TRAJECTORY.duration_s - 2.0  # what came before the fault is kept
     return run
 
 
@@ -188,7 +188,7 @@ def assert_drives_stopped_and_kept_incomplete(s, outcome):
     recording = read_recording(outcome.recording)
     assert not recording.complete and recording.status == "fault"
     run = recording_to_run(recording)
-    assert FAULT_AT_S - 1.0 < run.t[-1] < PROFILE.duration_s - 2.0  # what came before the fault is kept
+    assert FAULT_AT_S - 1.0 < run.t[-1] < TRAJECTORY.duration_s - 2.0  # what came before the fault is kept
 
 
 def test_a_canopen_drive_sends_an_emcy(session):

@@ -202,7 +202,7 @@ def test_triadcal_record_records_a_vehicle_that_sends_to_its_udpin_port(rig_conf
     from triadcal.estimator.trajectory import HarmonicLaw
 
     short_law = HarmonicLaw(still_s=0.5, oscillation_s=0.5)
-    monkeypatch.setattr(record, "build_profile", lambda name, dwell_s, move_s: short_law)
+    monkeypatch.setattr(record, "build_trajectory", lambda name, dwell_s, move_s: short_law)
     port = free_udp_port()
     rig = EmulatedRig(rig_config(), np.random.default_rng(4), clock=SimClock(1.0))
     emulator = ModuleMavlinkEmulator(rig, UdpLink(target=("127.0.0.1", port)))

@@ -139,16 +139,16 @@ def test_start_and_stop_commands_reach_the_board(rig_config, tcp_link):
 
 # --- faults of a run: the serial stand and the stream board on one rig ---
 
-FAULT_TIME_SCALE = 10.0  # the 30 s profile lasts 3 s of real time
-PROFILE = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
-                      ramp_s=4.0)
+FAULT_TIME_SCALE = 10.0  # the 30 s trajectory lasts 3 s of real time
+TRAJECTORY = HarmonicLaw(A1_rad=90 * DEG, T1_s=10.0, A2_rad=30 * DEG, T2_s=6.0, still_s=1.0, oscillation_s=29.0,
+                         ramp_s=4.0)
 FAULT_AT_S = 2.0
 FAULT_TIMEOUT_S = 1.0  # real seconds: a silent stream is found 10 s of run time after it fell silent
 
 
 @pytest.fixture
 def run_with_fault(rig_config, tmp_path):
-    """Runs PROFILE on the serial stand and the stream board; `fault(board)` strikes at FAULT_AT_S."""
+    """Runs TRAJECTORY on the serial stand and the stream board; `fault(board)` strikes at FAULT_AT_S."""
     rig = EmulatedRig(rig_config(noise_mg=15.0), np.random.default_rng(3), clock=SimClock(FAULT_TIME_SCALE))
     stand_link, board_link = TcpLink(), TcpLink()
     stand_emulator = StandSerialEmulator(rig, stand_link)
@@ -164,7 +164,7 @@ def run_with_fault(rig_config, tmp_path):
     def run(fault):
         stand.open()
         module.open()
-        runner = ProcedureRunner(stand, module, PROFILE, clock=rig.clock, abort=threading.Event(),
+        runner = ProcedureRunner(stand, module, TRAJECTORY, clock=rig.clock, abort=threading.Event(),
                                  recorder=Recorder(tmp_path / "run", meta=rig.virtual.meta(None)),
                                  poll_interval_s=0.01, data_timeout_s=20.0)
         struck = []
@@ -181,7 +181,8 @@ def run_with_fault(rig_config, tmp_path):
         assert rig.stand.state(rig.clock.now()) in (StandState.IDLE, StandState.FAULT)
         recording = read_recording(outcome.recording)
         assert outcome.status == "fault" and not recording.complete and recording.status == "fault"
-        assert FAULT_AT_S - 1.0 < recording_to_run(recording).t[-1] < PROFILE.duration_s - 2.0  # kept up to the fault
+        # What came before the fault is kept.
+        assert FAULT_AT_S - 1.0 < recording_to_run(recording).t[-1] < TRAJECTORY.duration_s - 2.0
         return outcome, module
 
     yield run

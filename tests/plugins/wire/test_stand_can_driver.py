@@ -50,7 +50,7 @@ def test_open_reads_identity_and_limits(stand):
 
 def test_a_static_plan_runs_through_its_positions(stand, collect):
     plan = StaticPlan(((0.0, 0.0), (90 * DEG, 0.0), (90 * DEG, -300 * DEG)), dwell_s=1.0, move_s=8.0)
-    stand.run_profile(plan)
+    stand.run_trajectory(plan)
     assert stand.status().state == StandState.RUNNING
     dwell_readings = 0.9 * plan.dwell_s * stand.telemetry_hz
 
@@ -71,13 +71,13 @@ def test_a_static_plan_runs_through_its_positions(stand, collect):
 
 def test_limits_are_checked_locally_and_by_the_stand(stand, served):
     with pytest.raises(LimitError, match="lambda1 spans"):
-        stand.run_profile(HarmonicLaw())
+        stand.run_trajectory(HarmonicLaw())
     assert "RUN_HARMONIC" not in emulator(served).commands
     with pytest.raises(LimitError, match="lambda1 = 200.000 deg is outside"):
         stand.move_to(200 * DEG, 0.0)
     served.rig.stand.limits = StandLimits(10 * DEG, 120 * DEG, (-10 * DEG, 190 * DEG), None)
     with pytest.raises(LimitError, match="RUN_PLAN refused: 0x11 peak rate above the limit"):
-        stand.run_profile(StaticPlan(((0.0, 0.0), (60 * DEG, 0.0)), dwell_s=1.0, move_s=2.0))  # 56 deg/s
+        stand.run_trajectory(StaticPlan(((0.0, 0.0), (60 * DEG, 0.0)), dwell_s=1.0, move_s=2.0))  # 56 deg/s
 
 
 def test_a_silent_stand_times_out_and_still_gets_the_stop(stand, served, wait_until):

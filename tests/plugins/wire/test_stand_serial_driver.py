@@ -63,16 +63,16 @@ def test_a_move_streams_readings_that_obey_the_limits_and_reach_the_target(stand
     assert stand.status().angles_rad == pytest.approx(target, abs=1e-8)
 
 
-def test_a_profile_outside_the_limits_is_refused_before_anything_is_sent(stand, served):
+def test_a_trajectory_outside_the_limits_is_refused_before_anything_is_sent(stand, served):
     with pytest.raises(LimitError, match="lambda2 spans -200.0..200.0 deg"):
-        stand.run_profile(HarmonicLaw(A2_rad=200 * DEG))
+        stand.run_trajectory(HarmonicLaw(A2_rad=200 * DEG))
     assert "HARM" not in emulator(served).commands
 
 
 def test_the_stands_own_refusal_is_a_limit_error_with_its_code(stand, served):
     served.rig.stand.limits = StandLimits(10 * DEG, 120 * DEG)  # the stand's limits changed since open()
     with pytest.raises(LimitError, match="HARM refused: E11 peak rate 75.4 deg/s exceeds"):
-        stand.run_profile(HarmonicLaw())
+        stand.run_trajectory(HarmonicLaw())
     assert served.rig.stand.state(served.rig.clock.now()) == StandState.IDLE
 
 
