@@ -3,7 +3,7 @@ A plot the user zoomed or panned keeps that view while data arrives; a double cl
 hands the tab's plots back to the data (app.gui.plot_zoom).
 
 Both widgets only draw what they are handed; the redraw timer of the owner copies the
-data out of the live buffer or the filter's history. Long traces rely on pyqtgraph's
+data out of the live buffer or the filter's estimate track. Long traces rely on pyqtgraph's
 peak downsampling and clip-to-view, set on the PlotItem (addItem would overwrite a
 curve's own settings), with the x range set by hand (clip-to-view needs x auto-range off).
 """
