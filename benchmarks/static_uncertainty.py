@@ -66,9 +66,7 @@ def wrong_passes(seeds=20):
 
 def corrected_errors():
     rng = np.random.default_rng(11)
-    config = preset("table4-exp1", rng)
-    stand = StandErrors(dpsi=30 * ARCMIN, dtheta=-20 * ARCMIN, dlambda1=4 * ARCMIN, dlambda2=6 * ARCMIN)
-    config = replace(config, truth=replace(config.truth, stand=stand))
+    config = preset("table4-exp1-offsets", rng)
     dynamic = calibrate_dynamic(simulate(config, rng).run)
     sim = static_on(config, rng, 30.0)
     nominal, truth = Nominal.from_meta(sim.run.meta), sim.truth.flat()

@@ -195,9 +195,11 @@ TABLE4_TRIAD: dict[str, Any] = dict(dW0_mg=(10.0, 6.8, -6.0), dK_percent=(0.5, 1
                                    "gamma_y": 18, "gamma_z": -30})
 
 
-def _table4(dpsi: float, dtheta: float, dR_mm: tuple[float, float, float]) -> SimulationConfig:
+def _table4(dpsi: float, dtheta: float, dR_mm: tuple[float, float, float],
+            sensor_offsets_arcmin: tuple[float, float] = (0.0, 0.0)) -> SimulationConfig:
+    dlambda1, dlambda2 = (a * ARCMIN for a in sensor_offsets_arcmin)
     truth = Truth(triad_from_deviations(**TABLE4_TRIAD),
-                  StandErrors(dpsi=dpsi * ARCMIN, dtheta=dtheta * ARCMIN),
+                  StandErrors(dpsi=dpsi * ARCMIN, dtheta=dtheta * ARCMIN, dlambda1=dlambda1, dlambda2=dlambda2),
                   np.asarray(dR_mm, float) / 1e3)
     return SimulationConfig(truth, HarmonicLaw())
 
@@ -223,6 +225,9 @@ def _random_dynamic(rng: np.random.Generator) -> SimulationConfig:
 PRESETS = {
     "table4-exp1": lambda rng: _table4(30.0, -20.0, (15.0, 9.0, 5.0)),
     "table4-exp2": lambda rng: _table4(-60.0, 30.0, (10.0, 5.0, -6.0)),
+    # Experiment 1 with angle sensors whose zeros are off by 4' and 6': the stand a static run
+    # cannot see past, which the dynamic run's levelling corrects (issue 12).
+    "table4-exp1-offsets": lambda rng: _table4(30.0, -20.0, (15.0, 9.0, 5.0), sensor_offsets_arcmin=(4.0, 6.0)),
     "static-12": _static_12,
     "table5-like": lambda rng: _table5_like(),
     "random-dynamic": _random_dynamic,

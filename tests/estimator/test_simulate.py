@@ -41,6 +41,12 @@ def test_table4_presets_hold_the_seed_values():
     exp2 = preset("table4-exp2", None)
     assert exp2.truth.stand.dpsi / ARCMIN == pytest.approx(-60.0)
     assert exp2.sample_rate_hz == 1000.0 and exp2.imperfections.noise_mg == 15.0
+    offsets = preset("table4-exp1-offsets", None).truth
+    exp1 = preset("table4-exp1", None).truth
+    assert offsets.as_result().flat()["gamma_z"] == exp1.as_result().flat()["gamma_z"]
+    assert np.array_equal(offsets.triad.K, exp1.triad.K) and np.array_equal(offsets.delta_R_m, exp1.delta_R_m)
+    assert offsets.stand.dtheta_c / ARCMIN == pytest.approx(-16.0)  # -20' + 4'
+    assert offsets.stand.level_check / ARCMIN == pytest.approx(24.0)  # what the extra step reads: 30' - 6'
 
 
 def test_every_preset_builds_and_names_its_truth():

@@ -107,9 +107,7 @@ def test_no_verdict_passes_where_the_truth_is_outside_U_on_the_misleveled_table5
 def misleveled_stand():
     """One triad on a stand misleveled 30'/-20' with sensor offsets 4'/6': a dynamic and a static run."""
     rng = np.random.default_rng(11)
-    config = preset("table4-exp1", rng)
-    stand = StandErrors(dpsi=30 * ARCMIN, dtheta=-20 * ARCMIN, dlambda1=4 * ARCMIN, dlambda2=6 * ARCMIN)
-    config = replace(config, truth=replace(config.truth, stand=stand))
+    config = preset("table4-exp1-offsets", rng)
     dynamic = calibrate_dynamic(simulate(config, rng).run)
     static = static_on(config, rng)
     return dynamic, static
