@@ -32,6 +32,9 @@ from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.manager import load_plugins
 
 TIME_SCALE = 25.0
+# The CAN emulators run in the test's own process and share its GIL with the drivers: a slower
+# pace, so that a thread held up for a while under load stays inside the drivers' 1 s timeouts.
+CAN_TIME_SCALE = 10.0
 CANOPEN_TIME_SCALE = 5.0
 RATE_HZ = 200.0
 PRESET, SEED = "table4-exp1", 0
@@ -140,7 +143,7 @@ def run_on_the_virtual_bus(stand_kind, config, time_scale, directory, **stand_se
 
 def test_dynamic_procedure_with_the_can_stand_on_the_virtual_bus(tmp_path):
     config = truth_config()
-    run, _, _ = run_on_the_virtual_bus("stand-can", config, TIME_SCALE, tmp_path / "can")
+    run, _, _ = run_on_the_virtual_bus("stand-can", config, CAN_TIME_SCALE, tmp_path / "can")
     assert_truth_recovered(run, config)
 
 
