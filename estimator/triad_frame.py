@@ -18,8 +18,8 @@ PAIRS = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
 def parameter_set(K: Iterable[Any], W0: Iterable[Any], angles: Mapping[str, float | None]) -> ParameterSet:
-    """K, W0 and the named angles (arcmin); angles not given are null."""
-    return ParameterSet(tuple(float(k) for k in K), tuple(float(w) for w in W0),
+    """K, W0 and the named angles (arcmin); angles not given are null, as is a null W0."""
+    return ParameterSet(tuple(float(k) for k in K), tuple(None if w is None else float(w) for w in W0),
                         {n: angles.get(n) for n in MISALIGNMENT_NAMES})
 
 

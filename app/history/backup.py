@@ -35,6 +35,8 @@ def refresh_backup(engine: Engine, db: Path) -> None:
         partial = backup.with_name(f"{backup.name}.{os.getpid()}.tmp")
         partial.unlink(missing_ok=True)  # left by a run that died at this step
         sqlite.execute("VACUUM INTO ?", (str(partial),))
+        with open(partial, "rb") as written:  # on disk before it replaces the last good copy
+            os.fsync(written.fileno())
         os.replace(partial, backup)
     finally:
         pooled.close()

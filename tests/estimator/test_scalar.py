@@ -43,6 +43,9 @@ def test_scalar_convention_keeps_what_no_rotation_changes():
     assert np.allclose(axis_sensitivities(scalar), axis_sensitivities(truth), rtol=1e-12)
     for pair, angle in inter_axis_angles_arcmin(truth).items():
         assert inter_axis_angles_arcmin(scalar)[pair] == pytest.approx(angle, abs=1e-9)
+    # A result that leaves W0 null rotates all the same (it raised a TypeError).
+    without_W0 = to_scalar_convention(replace(truth, W0_mV=(None, None, None)))
+    assert without_W0.W0_mV == (None, None, None) and without_W0.K_mV_per_g == pytest.approx(scalar.K_mV_per_g)
 
 
 def test_normalised_errors_over_20_seeds_are_honest():
