@@ -3,4 +3,6 @@ import sys
 
 from triadcal.app.cli import main
 
-sys.exit(main())
+# Guarded: a process spawned for a session's modules (multiprocessing "spawn") imports this module again.
+if __name__ == "__main__":
+    sys.exit(main())

@@ -5,7 +5,6 @@ errors from all of them (estimator/multi); static and scalar run per module.
 """
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -62,13 +61,11 @@ def _per_module(method: str, csv_path: Path, options: dict):
 
 
 def _dynamic(session: Session, options: dict):
-    from triadcal.estimator.dynamic import DynamicOptions
-    from triadcal.estimator.multi.joint import calibrate_session
+    from triadcal.app.session.multi_module import calibrate_session_folder
 
-    dynamic_options = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
-                                     angle_offset_ms=options.get("angle_offset_ms") or 0.0)
     try:
-        joint = calibrate_session(session, dynamic_options, processes=min(len(session.modules), os.cpu_count() or 1))
+        joint = calibrate_session_folder(session, nonlinearity=options.get("nonlinearity", False),
+                                         angle_offset_ms=options.get("angle_offset_ms") or 0.0).result
     except CalibrationInputError as exc:   # names the module
         raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():

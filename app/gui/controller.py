@@ -20,6 +20,7 @@ from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.jobs import StreamCheck, acquire_trajectory
 from triadcal.app.session.live_buffer import LiveBuffer
 from triadcal.app.session.live_static import LiveStatic, StaticSnapshot
+from triadcal.app.session.multi_module import CalibratedSession
 from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
@@ -101,6 +102,7 @@ class SessionResults:
     recordings: dict[str, Path] = field(default_factory=dict)     # the crash-safe recording of each run
     results: dict[str, CalibrationResult] = field(default_factory=dict)
     tracks: dict[str, EstimateTrack] = field(default_factory=dict)  # the dynamic filter's, per step
+    modules: CalibratedSession | None = None   # a multi-module session's results, instead of the above
 
 
 class SessionController(QObject):
@@ -323,7 +325,9 @@ class SessionController(QObject):
         return self.start_job("open", lambda listener: open_file(path), self._show_opened)
 
     def _show_opened(self, opened: OpenedFile) -> None:
-        if opened.run is not None:
+        if opened.session is not None:
+            self._take_modules(opened.session)
+        elif opened.run is not None:
             run = opened.run
             angles = run.angles_rad if run.angles_rad is not None else np.zeros((run.samples, 2))
             self.buffer.clear()
@@ -342,6 +346,13 @@ class SessionController(QObject):
             self.results_changed.emit()
         self.log.emit(f"opened the {opened.kind} {opened.path}")
         self.file_opened.emit(opened)
+
+    def _take_modules(self, calibrated: CalibratedSession) -> None:
+        self.session = SessionResults(modules=calibrated)
+        for serial, warnings in calibrated.result.warnings.items():
+            for warning in warnings:
+                self.log.emit(f"warning: {serial}: {warning}")
+        self.results_changed.emit()
 
     def _take_results(self, out: SessionResults) -> None:
         self.session = out

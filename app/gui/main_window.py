@@ -24,7 +24,8 @@ from .session_memory import recall_devices, recall_session, remember_devices, re
 from .window_settings import WindowSettings
 
 REDRAW_MS = 33  # about 30 frames per second for the streams
-OPEN_FILTER = "Runs, results and estimate tracks (*.csv *.json);;Recording header (header.json);;All files (*)"
+OPEN_FILTER = ("Runs, results and estimate tracks (*.csv *.json);;Recording header (header.json);;"
+               "Multi-module session (session.json);;All files (*)")
 INSTANT_REDRAW_MS = 250  # instant runs end in seconds: paint less, so the worker keeps the interpreter
 ESTIMATE_FRAMES = 6  # estimates converge slowly: redrawn every sixth frame (5 per second)
 
@@ -83,7 +84,7 @@ class MainWindow(QMainWindow):
     def _build_menu(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
         for text, slot, keys in (("&Open run, result or track...", self.choose_file, QKeySequence.Open),
-                                 ("Open &recording...", self.choose_recording, None),
+                                 ("Open &recording or session folder...", self.choose_recording, None),
                                  ("&Save session...", self.show_save_step, QKeySequence.Save)):
             self._action(file_menu, text, slot, keys)
         self.recent_menu = file_menu.addMenu("Recent &files")
@@ -168,6 +169,9 @@ class MainWindow(QMainWindow):
 
     def show_results(self) -> None:
         c = self.controller
+        if c.session.modules is not None:
+            self.results.show_session(c.session.modules, c.settings.requirement(), c.settings.coverage_k)
+            return
         self.results.show_results(c.session.results, c.settings.nominal, c.settings.requirement(),
                                   c.settings.known_dR_mm, c.settings.coverage_k)
         if c.truth is not None:
@@ -185,7 +189,8 @@ class MainWindow(QMainWindow):
             self.open_path(path)
 
     def choose_recording(self) -> None:
-        path = QFileDialog.getExistingDirectory(self, "Open a recording (its folder)", self.memory.last_folder())
+        path = QFileDialog.getExistingDirectory(self, "Open a recording or a multi-module session (its folder)",
+                                                self.memory.last_folder())
         if path:
             self.open_path(path)
 
@@ -211,7 +216,8 @@ class MainWindow(QMainWindow):
     def show_save_step(self) -> None:
         """The wizard's save step: the calibration file, results, report, runs and track."""
         self.show_wizard()
-        if self.controller.session.results:
+        session = self.controller.session
+        if session.results or session.modules is not None:
             while self.wizard.currentId() != self.wizard.pageIds()[-1] and self.wizard.currentPage().isComplete():
                 self.wizard.next()
         else:

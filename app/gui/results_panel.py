@@ -2,65 +2,37 @@
 method's uncertainty budget (type A, each type-B source with its sensitivity)."""
 from __future__ import annotations
 
-from PySide6.QtGui import QBrush, QColor
-from PySide6.QtWidgets import (
-    QAbstractScrollArea,
-    QHeaderView,
-    QLabel,
-    QSizePolicy,
-    QTableWidget,
-    QTableWidgetItem,
-    QTabWidget,
-    QVBoxLayout,
-    QWidget,
-)
+from PySide6.QtWidgets import QAbstractScrollArea, QLabel, QSizePolicy, QTabWidget, QVBoxLayout, QWidget
 
 from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
+from triadcal.app.session.multi_module import CalibratedSession, module_verdicts
 from triadcal.app.session.report_units import LABELS, UNITS, format_value
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.requirements import RequirementStatus, StandRequirements
+from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult, unit_of
 from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import overall, rule_text
 
-PASS, FAIL = QColor("#1b7f3b"), QColor("#b00020")
+from .session_results import SessionResultsView
+from .table_rows import FAIL, PASS, STATUS_COLOURS, make_table, set_row
+
 # "static corrected": the static run corrected by the dynamic run's levelling (both ran in the session)
 METHOD_ORDER = ("static", "static corrected", "scalar", "dynamic", "truth")
 BUDGET_NOTE = ("u is the root sum of squares of type A and each type-B source's contribution (its sensitivity "
                "per arcmin in brackets), in the result's units.")
 
 
-def _table(headers) -> QTableWidget:
-    table = QTableWidget(0, len(headers))
-    table.setHorizontalHeaderLabels(headers)
-    table.verticalHeader().setVisible(False)
-    table.setEditTriggers(QTableWidget.NoEditTriggers)
-    table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
-    table.horizontalHeader().setStretchLastSection(True)
-    table.setAlternatingRowColors(True)
-    return table
-
-
-def _set_row(table: QTableWidget, cells, colour: QColor | None = None, colour_column: int | None = None) -> None:
-    row = table.rowCount()
-    table.insertRow(row)
-    for col, text in enumerate(cells):
-        item = QTableWidgetItem(text)
-        if colour is not None and col == colour_column:
-            item.setForeground(QBrush(colour))
-        table.setItem(row, col, item)
-
-
 class ResultsPanel(QWidget):
-    """Shows one or more CalibrationResults. `verdict` tells the overall pass/fail."""
+    """Shows one or more CalibrationResults of one module, or a multi-module session (a row per
+    module, the stand's errors, one module's verdicts in detail). `verdicts` tells the overall pass/fail."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.summary = QLabel("no results yet")
         self.summary.setWordWrap(True)
-        self.estimates = _table(("method", "parameter", "estimate ± u", "unit", "U = k·u", "required", "verdict"))
+        self.estimates = make_table(("method", "parameter", "estimate ± u", "unit", "U = k·u", "required", "verdict"))
         self.comparison_title = QLabel("")
-        self.comparison = _table(("parameter", "unit"))
+        self.comparison = make_table(("parameter", "unit"))
         # As high as its rows, no higher: the estimates table above takes the rest.
         self.comparison.setSizeAdjustPolicy(QAbstractScrollArea.AdjustToContents)
         self.comparison.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
@@ -69,29 +41,56 @@ class ResultsPanel(QWidget):
         # The verdicts, then a tab per method with its uncertainty budget
         self.views = QTabWidget()
         self.views.addTab(self.estimates, "verdicts")
+        self.session_view = SessionResultsView()
+        self.session_view.module_chosen.connect(self._show_module)
+        self.session_view.hide()
+        self._session: tuple[CalibratedSession, StandRequirements, float] | None = None
         layout = QVBoxLayout(self)
         layout.addWidget(self.summary)
+        layout.addWidget(self.session_view, 3)
         layout.addWidget(self.views, 3)
         layout.addWidget(self.comparison_title)
         layout.addWidget(self.comparison)
         layout.addWidget(self.lever_arm)
         self.verdicts: dict[str, str] = {}
 
+    def show_session(self, calibrated: CalibratedSession, requirement: StandRequirements,
+                     k: float = DEFAULT_COVERAGE_K) -> None:
+        """A row per module and the stand's errors; the first module's verdicts and budget below."""
+        self.session_view.show()
+        self.verdicts = self.session_view.show_session(calibrated, module_verdicts(calibrated, requirement, k))
+        self._session = (calibrated, requirement, k)
+        self._show_module(calibrated.serials[0])
+
+    def _show_module(self, serial: str) -> None:
+        if self._session is None:
+            return
+        calibrated, requirement, k = self._session
+        self._show_methods({"dynamic": calibrated.module_result(serial)}, calibrated.nominal(serial), requirement,
+                           None, k, f"module {serial}, ")
+
     def show_results(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
                      known_dR_mm=None, k: float = DEFAULT_COVERAGE_K) -> None:
+        """One module's results (a session's view hidden)."""
+        self.session_view.hide()
+        self._session = None
+        self.verdicts = self._show_methods(results, nominal, requirement, known_dR_mm, k)
+
+    def _show_methods(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
+                      known_dR_mm, k: float, prefix: str = "") -> dict[str, str]:
+        """The verdicts table, the comparison and the budgets; returns each method's overall verdict."""
         self.estimates.setRowCount(0)
-        self.verdicts = {}
+        verdict_of: dict[str, str] = {}
         measured = [m for m in METHOD_ORDER if m in results and m != "truth"]
         for method in measured:
             verdicts = judge(results[method], nominal, requirement, k)
-            self.verdicts[method] = overall(verdicts)
+            verdict_of[method] = overall(verdicts)
             for v in verdicts:
-                colour = {RequirementStatus.PASS: PASS, RequirementStatus.FAIL: FAIL,
-                          RequirementStatus.NOT_OBSERVABLE: FAIL}.get(v.status)
-                _set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
-                                          "-" if v.expanded is None else f"{v.expanded:.3g}",
-                                          "-" if v.required is None else f"{v.required:.3g}", v.status), colour, 6)
-        parts = [f"{m}: {verdict}" for m, verdict in self.verdicts.items()]
+                set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
+                                         "-" if v.expanded is None else f"{v.expanded:.3g}",
+                                         "-" if v.required is None else f"{v.required:.3g}", v.status),
+                        {6: STATUS_COLOURS.get(v.status)})
+        parts = [f"{prefix}{m}: {verdict}" for m, verdict in verdict_of.items()]
         self.summary.setText(
             f"Requirement for a {requirement.accuracy_class_mg:g} mg triad, ±{requirement.range_g:g} g: "
             f"dW0 {requirement.dW0_mg:.2g} mg, dK {requirement.dK_percent:.2g} %, angles "
@@ -106,6 +105,7 @@ class ResultsPanel(QWidget):
             if check is not None:
                 self.lever_arm.setText(check.text())
                 self.lever_arm.setStyleSheet(f"color: {(PASS if check.passed else FAIL).name()}")
+        return verdict_of
 
     def _show_comparison(self, results: dict[str, CalibrationResult]) -> None:
         methods = tuple(m for m in ("static", "static corrected", "dynamic", "truth") if m in results)
@@ -137,7 +137,7 @@ class ResultsPanel(QWidget):
                 truth = row.values["truth"]
                 cells += ["-" if row.values[m] is None or truth is None else f"{row.values[m] - truth:+.2f}"
                           for m in measured]
-            _set_row(self.comparison, cells)
+            set_row(self.comparison, cells)
 
     def _show_budgets(self, results: dict[str, CalibrationResult], output_unit: str) -> None:
         while self.views.count() > 1:
@@ -149,9 +149,9 @@ class ResultsPanel(QWidget):
             if budget is None:
                 continue   # a result written before budgets were kept
             rows = budget.rows({name: unit_of(name, output_unit) for name in budget.parameters})
-            table = _table(rows[0])
+            table = make_table(rows[0])
             for cells in rows[1:]:
-                _set_row(table, cells)
+                set_row(table, cells)
             note = QLabel(BUDGET_NOTE + (f" {budget.note}" if budget.note else ""))
             note.setWordWrap(True)
             page = QWidget()

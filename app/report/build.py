@@ -71,7 +71,7 @@ def build_report(run: RunData, results: list[CalibrationResult], out_path, *, se
     judged = [(r, verdicts(r, run, requirement, coverage, truth_as_seen_by(r, truth))) for r in measured]
     pages.append(_title_page(run, results, judged, session, serial, date, requirement, coverage, footer()))
     for result, vs in judged:
-        pages.append(_result_page(result, vs, truth is not None, coverage, requirement, footer()))
+        pages.append(result_page(result, vs, truth is not None, coverage, requirement, footer()))
     pages.append(_comparison_page(run, measured, truth, footer()))
     track = _track(session.get("track"))
     if track is not None:
@@ -163,8 +163,9 @@ def _wrap(text: str, width: int, indent: str = "") -> str:
     return "\n".join(textwrap.wrap(text, width, subsequent_indent=indent))
 
 
-def _result_page(result, vs, with_truth, coverage, requirement, footer):
-    fig = page(f"Results: {method_title(result)} method", footer)
+def result_page(result, vs, with_truth, coverage, requirement, footer, title: str | None = None):
+    """One result's verdicts and uncertainty budget (a multi-module session's report has one per module)."""
+    fig = page(title or f"Results: {method_title(result)} method", footer)
     fig.text(0.07, 0.935, _wrap(f"{result.samples} samples, {result.duration_s:.1f} s. Deviations from nominal: "
                                 f"dK in %, dW0 in mg; angles, levelling (arcmin) and dR (mm) as estimated. "
                                 f"Verdict: {rule_text(coverage, requirement)}.", 125),

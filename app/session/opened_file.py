@@ -1,7 +1,10 @@
-"""A file opened without a stand (Qt-free): a run, a recording, a result or an estimate track.
+"""A file opened without a stand (Qt-free): a run, a recording, a result, an estimate track
+or a multi-module session folder.
 
 The window shows each in the view it would have filled live: a run or a recording in the
-stream plots, a dynamic track in the estimate plots, a result in the results table.
+stream plots, a dynamic track in the estimate plots, a result in the results table. A
+session folder is calibrated on opening (the dynamic method, as `triadcal calibrate DIR`
+does), since it is its modules' results and the stand's errors that the window shows.
 """
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from pathlib import Path
 
 from triadcal.app.recording.reader import read_recording, recording_to_run
 from triadcal.app.recording.recorder import HEADER
+from triadcal.app.session.multi_module import CalibratedSession, calibrate_session_folder, is_session_folder
 from triadcal.estimator.dynamic import EstimateTrack
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, read_run
@@ -27,16 +31,24 @@ class OpenedFile:
     run: RunData | None = None
     result: CalibrationResult | None = None
     track: EstimateTrack | None = None
+    session: CalibratedSession | None = None
 
     @property
     def kind(self) -> str:
+        if self.session is not None:
+            return f"session of {len(self.session.serials)} modules"
         return "run" if self.run is not None else "result" if self.result is not None else "estimate track"
 
 
 def open_file(path) -> OpenedFile:
-    """A recording folder (or its header file), a result JSON, a track CSV or a run CSV;
-    raises OpenFileError, or the reader's own error (a ValueError naming the file and the problem)."""
+    """A session folder (or its session.json), a recording folder (or its header file), a result
+    JSON, a track CSV or a run CSV; raises OpenFileError, or the reader's own error (a ValueError
+    naming the file and the problem)."""
     path = Path(path)
+    if is_session_folder(path):
+        # Its modules' filters run in processes spawned afresh: this runs in a Qt worker thread.
+        calibrated = calibrate_session_folder(path, start_method="spawn")
+        return OpenedFile(calibrated.session.folder, session=calibrated)
     if path.name == HEADER:
         path = path.parent
     if path.is_dir():
@@ -52,4 +64,4 @@ def open_file(path) -> OpenedFile:
             return OpenedFile(path, track=EstimateTrack.from_csv(path))
         return OpenedFile(path, run=read_run(path))
     raise OpenFileError(f"{path.name}: not a run (.csv with its .json sidecar), a result (.json), an estimate "
-                        f"track (.csv) or a recording (folder)")
+                        f"track (.csv), a recording or a session (folder)")

@@ -9,6 +9,7 @@ same live, on the modules' closed-loop filters, for a display during the run.
 from __future__ import annotations
 
 import hashlib
+import multiprocessing
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -140,12 +141,15 @@ def combine(metas: Sequence[RunMeta], passes: Sequence[ModulePass], options: Dyn
     return SessionResult(modules, stand, {p.serial: p.result for p in passes}, {p.serial: p.warnings for p in passes})
 
 
-def calibrate_session(session: Session, options: DynamicOptions | None = None, *, processes: int = 1) -> SessionResult:
-    """Every module's filter (in `processes` worker processes), then the fusion."""
+def calibrate_session(session: Session, options: DynamicOptions | None = None, *, processes: int = 1,
+                      start_method: str | None = None) -> SessionResult:
+    """Every module's filter (in `processes` worker processes, started by multiprocessing's
+    `start_method`, its default when None), then the fusion."""
     options = options or DynamicOptions()
     jobs = [(m.serial, m.csv_path, options) for m in session.modules]
     if processes > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=min(processes, len(jobs))) as pool:
+        context = multiprocessing.get_context(start_method)
+        with ProcessPoolExecutor(max_workers=min(processes, len(jobs)), mp_context=context) as pool:
             passes = list(pool.map(module_pass, *zip(*jobs)))
     else:
         passes = [module_pass(*job) for job in jobs]

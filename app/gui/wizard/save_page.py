@@ -18,6 +18,7 @@ from PySide6.QtWidgets import (
 
 from triadcal.app.history import HistoryError, parse_target
 from triadcal.app.history.offline import save_calibration
+from triadcal.app.session.save_modules import save_modules
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.atomic import copy_file
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
@@ -122,7 +123,10 @@ class SavePage(StepPage):
         layout.addWidget(self.check)
 
     def initializePage(self) -> None:
-        methods = [m for m in ("dynamic", "static") if m in self.controller.session.results]
+        session = self.controller.session
+        # A multi-module session is calibrated with the dynamic method (its raw runs are its folder).
+        methods = ["dynamic"] if session.modules is not None else [m for m in ("dynamic", "static")
+                                                                    if m in session.results]
         self.source.clear()
         self.source.addItems(methods)
         self.set_check("press Save", None)
@@ -136,8 +140,14 @@ class SavePage(StepPage):
         c = self.controller
         what = {"calibration": self.calibration.isChecked(), "report": self.report.isChecked(),
                 "recording": self.recording.isChecked(), "history": self.history.isChecked()}
+        stand = c.devices.describe() if c.devices else c.profile.name
+        if c.session.modules is not None:
+            modules = (Path(self.folder.text()), c.session.modules, c.settings.operator, stand,
+                       c.settings.requirement(), c.settings.coverage_k, what)
+            self.run_job("saving", lambda listener: save_modules(*modules, listener), self._saved)
+            return
         args = (Path(self.folder.text()), c.settings.serial, c.settings.operator,
-                c.devices.describe() if c.devices else c.profile.name, self.source.currentText(), c.session,
+                stand, self.source.currentText(), c.session,
                 c.settings, what)
         self.run_job("saving", lambda listener: save_session(*args, listener), self._saved)
 

@@ -1,0 +1,77 @@
+"""A multi-module session folder in the window: opened (calibrated in a worker), a row per
+module within a few sigma of its truth, the shared stand errors, and Save's files."""
+import math
+
+import pytest
+from PySide6.QtCore import Qt
+
+from triadcal.app.cli import main
+from triadcal.app.history import HistoryStore
+from triadcal.app.session.multi_module import MODULE_COLUMNS
+from triadcal.app.userdirs import history_db_path
+from triadcal.estimator.multi.stand_result import StandResult
+from triadcal.estimator.results import STAND_KEYS, CalibrationResult
+
+JOB_TIMEOUT_MS = 60_000
+MODULES = ("SN-1", "SN-2", "SN-3")
+# Short but whole: the still phases and the oscillation at 200 Hz (about 10 s to calibrate).
+SHORT = ["--rate-hz", "200", "--still-s", "2", "--oscillation-s", "12"]
+
+
+@pytest.fixture(scope="module")
+def session_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("multi") / "session"
+    assert main(["simulate", "--modules", str(len(MODULES)), "--seed", "4", "--out", str(folder), *SHORT]) == 0
+    return folder
+
+
+def open_and_wait(qtbot, window, path):
+    with qtbot.waitSignal(window.controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        assert window.open_path(path)
+    name, ok, message = blocker.args
+    assert ok, f"{name}: {message}"
+
+
+def errors_in_sigma(result: CalibrationResult, truth: CalibrationResult) -> dict[str, float]:
+    values, sigma, true = result.flat(), result.flat_sigma(), truth.flat()
+    return {n: abs(values[n] - true[n]) / sigma[n] for n in values
+            if values[n] is not None and true.get(n) is not None and sigma.get(n)}
+
+
+def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_module(qtbot, window, session_folder,
+                                                                                  tmp_path):
+    open_and_wait(qtbot, window, session_folder)
+    modules = window.controller.session.modules
+    view = window.results.session_view
+    assert window.tabs.currentWidget() is window.results and view.isVisible()
+    assert [view.modules.item(r, 0).text() for r in range(view.modules.rowCount())] == list(MODULES)
+    assert view.modules.columnCount() == 2 + len(MODULE_COLUMNS)
+    assert set(window.results.verdicts) == set(MODULES)
+    for serial in MODULES:
+        truth = CalibrationResult.load(session_folder / "truth" / f"{serial}.json")
+        worst = max(errors_in_sigma(modules.module_result(serial), truth).items(), key=lambda kv: kv[1])
+        assert worst[1] < 4, f"{serial}: {worst[0]} is {worst[1]:.1f} sigma from its truth"
+    stand, truth_stand = modules.result.stand, truth.values.stand
+    for key in STAND_KEYS:
+        assert abs(stand.values[key] - truth_stand[key]) < 3 * stand.sigma[key], key
+    assert [view.stand.item(r, 0).text() for r in range(3)] == ["dpsi", "dtheta_c", "dlambda2"]
+    # The module selector shows that module's verdicts in detail.
+    view.choice.setCurrentText("SN-2")
+    assert "module SN-2, dynamic" in window.results.summary.text()
+
+    # The save step itself (the wizard's walk to it stops at the connect step without a stand).
+    window.show_wizard()
+    save = window.wizard.page(window.wizard.pageIds()[-1])
+    save.initializePage()
+    assert save.source.currentText() == "dynamic"
+    out = tmp_path / "saved"
+    save.folder.setText(str(out))
+    with qtbot.waitSignal(window.controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        qtbot.mouseClick(save.save_button, Qt.LeftButton)
+    assert blocker.args[1], blocker.args[2]
+    expected = {f"{s}{suffix}" for s in MODULES for suffix in ("-dynamic-result.json", ".cal.json")}
+    assert {p.name for p in out.iterdir()} == expected | {"stand.json", "session-report.pdf"}
+    assert StandResult.load(out / "stand.json").modules == MODULES
+    with HistoryStore(str(history_db_path())) as store:
+        assert all(len(store.calibrations(s)) == 1 for s in MODULES)
+    assert not math.isnan(CalibrationResult.load(out / "SN-3-dynamic-result.json").values.stand["delta_psi_arcmin"])
