@@ -47,7 +47,8 @@ class ResultsPanel(QWidget):
         self._session: tuple[CalibratedSession, StandRequirements, float] | None = None
         layout = QVBoxLayout(self)
         layout.addWidget(self.summary)
-        layout.addWidget(self.session_view, 3)
+        layout.addWidget(self.session_view, 4)   # a session's rows first; one module's detail below
+
         layout.addWidget(self.views, 3)
         layout.addWidget(self.comparison_title)
         layout.addWidget(self.comparison)

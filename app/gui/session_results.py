@@ -11,7 +11,7 @@ from triadcal.app.session.report_units import LABELS, UNITS, format_value
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.verdict import Verdict, overall
 
-from .table_rows import PASS, STATUS_COLOURS, make_table, set_row
+from .table_rows import STATUS_COLOURS, make_table, set_row
 
 
 class SessionResultsView(QWidget):
@@ -72,7 +72,7 @@ class SessionResultsView(QWidget):
         self.stand.setRowCount(0)
         for row in stand_rows(stand):
             set_row(self.stand, (row.label, "arcmin", format_value(row.value, row.sigma),
-                                 *(format_value(*row.alone[s]) for s in serials)), {2: PASS})
+                                 *(format_value(*row.alone[s]) for s in serials)))
         self.stand_title.setText(f"The stand's errors, shared by the {len(stand.modules)} modules: estimated once "
                                  f"from every module's data ({stand.samples} samples, {stand.duration_s:.1f} s), "
                                  "beside each module's own estimate of them")
