@@ -24,6 +24,7 @@ from triadcal.app.session.multi_module import CalibratedSession
 from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
+from triadcal.app.session.simulated_session import SESSION_ON_SIMULATOR_ONLY, SIMULATED_DEVICE, simulate_fixture_session
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
@@ -61,6 +62,7 @@ class SessionSettings:
     dynamic_law: HarmonicLaw | None = None
     dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
     static_first: bool = True  # the run order when both procedures run (the engineer's choice)
+    fixture_path: Path | None = None  # several modules on the platter (triadcal-fixture/1): a session
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -277,6 +279,8 @@ class SessionController(QObject):
         if self.devices is None:
             self.log.emit("connect the devices first")
             return False
+        if self.settings.fixture_path is not None:
+            return self._run_fixture_session()
         settings, devices = self.settings, self.devices
         plans = {"static": settings.static_plan, "dynamic": settings.dynamic_law}
         missing = [m for m in methods if plans.get(m) is None]
@@ -317,6 +321,24 @@ class SessionController(QObject):
             return out
 
         return self.start_job("calibration", job, self._take_results, streams=True)
+
+    def _run_fixture_session(self) -> bool:
+        """The fixture's modules in one dynamic run, simulated (SESSION_ON_SIMULATOR_ONLY), then calibrated jointly."""
+        settings, module = self.settings, self.devices.choices["module"]
+        if module.device != SIMULATED_DEVICE:
+            self.log.emit(f"{SESSION_ON_SIMULATOR_ONLY}: connect the simulated devices, or clear the fixture")
+            return False
+        if settings.dynamic_law is None:
+            self.log.emit("a fixture's session runs the dynamic procedure: choose a dynamic plan")
+            return False
+        if settings.static_plan is not None:
+            self.log.emit("a fixture's session runs the dynamic procedure only; the static plan is not run")
+        self.session = SessionResults()
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        folder = self.recording_root / f"{stamp}-session"
+        fixture, law, module_settings = settings.fixture_path, settings.dynamic_law, dict(module.settings)
+        return self.start_job("calibration", lambda listener: simulate_fixture_session(
+            fixture, module_settings, law, folder, listener), self._take_modules)
 
     # --- files opened without a stand ---------------------------------------------------
     def open_file(self, path) -> bool:

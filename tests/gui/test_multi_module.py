@@ -1,16 +1,21 @@
 """A multi-module session folder in the window: opened (calibrated in a worker), a row per
 module within a few sigma of its truth, the shared stand errors, and Save's files."""
 import math
+from dataclasses import replace
 
+import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 
 from triadcal.app.cli import main
+from triadcal.app.gui.wizard.session_page import EXAMPLE_FIXTURE
 from triadcal.app.history import HistoryStore
 from triadcal.app.session.multi_module import MODULE_COLUMNS
 from triadcal.app.userdirs import history_db_path
+from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import STAND_KEYS, CalibrationResult
+from triadcal.estimator.simulate import preset
 
 JOB_TIMEOUT_MS = 60_000
 MODULES = ("SN-1", "SN-2", "SN-3")
@@ -75,3 +80,31 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
     with HistoryStore(str(history_db_path())) as store:
         assert all(len(store.calibrations(s)) == 1 for s in MODULES)
     assert not math.isnan(CalibrationResult.load(out / "SN-3-dynamic-result.json").values.stand["delta_psi_arcmin"])
+
+
+def test_the_session_step_takes_a_fixture_and_the_run_simulates_and_calibrates_its_modules(qtbot, window, tmp_path):
+    fixture = Fixture.load(EXAMPLE_FIXTURE)
+    two = Fixture(fixture.serials[:2], fixture.R_nominal_mm[:2], "two of the example's")
+    two.save(tmp_path / "two.json")
+    window.show_wizard()
+    step = window.wizard.currentPage()
+    step.operator.setText("op")
+    step.serial.setText("platter")
+    step.fixture.setText(str(tmp_path / "two.json"))
+    assert step.validatePage() and window.controller.settings.fixture_path == tmp_path / "two.json"
+    controller = window.controller
+    assert controller.connect_devices()
+    law = preset("table4-exp1", np.random.default_rng(0)).trajectory
+    controller.settings.dynamic_law = replace(law, oscillation_s=12.0, still_s=2.0)
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        assert controller.run_procedures(("dynamic",))
+    assert blocker.args[1], blocker.args[2]
+    modules = controller.session.modules
+    assert modules.serials == two.serials
+    assert window.results.session_view.modules.rowCount() == 2
+    folder = modules.session.folder
+    for serial in two.serials:
+        truth = CalibrationResult.load(folder / "truth" / f"{serial}.json")
+        worst = max(errors_in_sigma(modules.module_result(serial), truth).items(), key=lambda kv: kv[1])
+        assert worst[1] < 4, f"{serial}: {worst[0]} is {worst[1]:.1f} sigma from its truth"
+    assert any("simulated devices only" in line for line in window.log_view.lines())

@@ -5,6 +5,7 @@ from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
 from triadcal.app.session.comparison import judge
+from triadcal.app.session.multi_module import module_verdicts
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.verdict import overall
 
@@ -37,8 +38,11 @@ class ResultsPage(StepPage):
     def initializePage(self) -> None:
         c = self.controller
         nominal, requirement, k = c.settings.nominal, c.settings.requirement(), c.settings.coverage_k
-        self.verdicts = {m: overall(judge(r, nominal, requirement, k)) for m, r in c.session.results.items()
-                         if m != "truth"}
+        if c.session.modules is not None:   # a session: each module's verdict
+            self.verdicts = {s: overall(vs) for s, vs in module_verdicts(c.session.modules, requirement, k).items()}
+        else:
+            self.verdicts = {m: overall(judge(r, nominal, requirement, k)) for m, r in c.session.results.items()
+                             if m != "truth"}
         self.verdict.setText("   ".join(f"{m}: {v}" for m, v in self.verdicts.items()) or "no results")
         self.show_results_requested.emit()
         passed = bool(self.verdicts) and all(v == RequirementStatus.PASS for v in self.verdicts.values())

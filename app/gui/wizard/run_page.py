@@ -122,7 +122,8 @@ class RunPage(StepPage):
             for m in self.bars:
                 self.bars[m].setValue(1000)
                 self.finish_labels[m].setText("done")
-            got = ", ".join(self.controller.session.results)
+            session = self.controller.session
+            got = f"{len(session.modules.serials)} modules" if session.modules else ", ".join(session.results)
             self.set_check(f"finished: results of {got}", True)
 
     def is_done(self) -> bool:

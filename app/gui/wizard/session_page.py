@@ -1,9 +1,26 @@
-"""Step 1: who calibrates which module, its nominal values, the fixture and the accuracy class."""
+"""Step 1: who calibrates which module, its nominal values, the fixture and the accuracy class;
+optionally a fixture file of several modules (their serials and lever arms) for a session."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLineEdit
+from pathlib import Path
+
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFileDialog,
+    QFormLayout,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QPushButton,
+)
+
+from triadcal.app.session.simulated_session import SESSION_ON_SIMULATOR_ONLY
+from triadcal.resources import resource_dir
 
 from .common import StepPage, spin, triple
+
+EXAMPLE_FIXTURE = resource_dir() / "fixtures" / "example-8.json"
 
 ACCURACY_CLASSES_MG = (1.0, 3.0, 10.0, 30.0, 100.0)
 
@@ -33,6 +50,18 @@ class SessionPage(StepPage):
         self.known_offset.toggled.connect(self.dR_row.setEnabled)
         self.known_offset.setChecked(s.known_dR_mm is not None)
         self.dR_row.setEnabled(self.known_offset.isChecked())
+        self.fixture = QLineEdit(str(s.fixture_path or ""))
+        self.fixture.setPlaceholderText("none: one module")
+        fixture_browse = QPushButton("Browse...")
+        fixture_browse.clicked.connect(self._browse_fixture)
+        fixture_example = QPushButton("Example (8 modules)")
+        fixture_example.clicked.connect(lambda: self.fixture.setText(str(EXAMPLE_FIXTURE)))
+        fixture_row = QHBoxLayout()
+        for widget in (self.fixture, fixture_browse, fixture_example):
+            fixture_row.addWidget(widget)
+        fixture_note = QLabel(f"With a fixture, every module on it is calibrated in one dynamic run, the stand's "
+                              f"errors jointly; {SESSION_ON_SIMULATOR_ONLY}.")
+        fixture_note.setWordWrap(True)
         form = QFormLayout()
         form.addRow("operator", self.operator)
         form.addRow("module serial number", self.serial)
@@ -44,6 +73,8 @@ class SessionPage(StepPage):
         form.addRow("coverage factor k (U = k·u)", self.coverage_k)
         form.addRow(self.known_offset)
         form.addRow("known dR = -(dH, dW, dL)", self.dR_row)
+        form.addRow("fixture of several modules", fixture_row)
+        form.addRow(fixture_note)
         layout = self.body()
         layout.addLayout(form)
         layout.addStretch(1)
@@ -57,6 +88,12 @@ class SessionPage(StepPage):
         if self.serial.text():
             self.serial.setFocus()
             self.serial.selectAll()
+
+    def _browse_fixture(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "A fixture: the modules' serials and lever arms",
+                                              str(EXAMPLE_FIXTURE.parent), "Fixtures (*.json);;All files (*)")
+        if path:
+            self.fixture.setText(path)
 
     def _update_check(self) -> None:
         missing = [name for name, edit in (("operator", self.operator), ("serial number", self.serial))
@@ -75,6 +112,8 @@ class SessionPage(StepPage):
         s.range_g = self.range_g.value()
         s.coverage_k = self.coverage_k.value()
         s.known_dR_mm = self.dR() if self.known_offset.isChecked() else None
+        # Read by the run's worker (no file I/O here); a defect in it is reported there, in one line.
+        s.fixture_path = Path(self.fixture.text().strip()) if self.fixture.text().strip() else None
         r = s.requirement()
         self.controller.log.emit(f"session: {s.operator}, module {s.serial}, class {s.accuracy_class_mg:g} mg; "
                                  f"stand must be level within {r.levelling_arcmin:.2g} arcmin; "
