@@ -46,5 +46,6 @@ class ResultsPage(StepPage):
         self.verdict.setText("   ".join(f"{m}: {v}" for m, v in self.verdicts.items()) or "no results")
         self.show_results_requested.emit()
         passed = bool(self.verdicts) and all(v == RequirementStatus.PASS for v in self.verdicts.values())
-        self.set_check("all methods pass" if passed else
+        what = "modules" if c.session.modules is not None else "methods"
+        self.set_check(f"all {what} pass" if passed else
                        "some parameters miss the requirement: see the Results tab (you may still save)", passed)
