@@ -52,7 +52,7 @@ def _summary_page(calibrated, verdicts, requirement, k, operator, stand_name, da
     rows = [["module", "verdict", "parameters failing or not assessed"]]
     for serial, vs in verdicts.items():
         bad = [v.name for v in vs if v.status not in (RequirementStatus.NOT_REQUIRED, RequirementStatus.PASS)]
-        rows.append([serial, overall(vs), ", ".join(bad) or "-"])
+        rows.append([serial, overall(vs), _listed(bad)])
     y = table(fig, rows, y, title="Modules", col_widths=[0.2, 0.15, 0.65], status_col=1,
               row_height=min(0.022, 0.4 / len(rows)))
     serials = list(stand.alone)
@@ -64,3 +64,10 @@ def _summary_page(calibrated, verdicts, requirement, k, operator, stand_name, da
     table(fig, rows, y, title="The stand's errors, shared: fused from every module's data", col_widths=widths,
           fontsize=6.5 if len(serials) > 4 else 7.5, row_height=0.022)
     return fig
+
+
+def _listed(names: list[str], most: int = 6) -> str:
+    """The names, or the first few and how many in all: one table row holds one line."""
+    if len(names) <= most:
+        return ", ".join(names) or "-"
+    return f"{len(names)}: {', '.join(names[:most])}, ... (see the module's page)"
