@@ -64,10 +64,11 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
     view.choice.setCurrentText("SN-2")
     assert "module SN-2, dynamic" in window.results.summary.text()
 
-    # The save step itself (the wizard's walk to it stops at the connect step without a stand).
+    # File > Save: without a stand the wizard goes from the session step (the operator) to Save.
     window.show_wizard()
-    save = window.wizard.page(window.wizard.pageIds()[-1])
-    save.initializePage()
+    window.wizard.currentPage().operator.setText("op")
+    window.show_save_step()
+    save = window.wizard.currentPage()
     assert save.source.currentText() == "dynamic"
     out = tmp_path / "saved"
     save.folder.setText(str(out))

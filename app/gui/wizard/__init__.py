@@ -33,6 +33,7 @@ class CalibrationWizard(QWizard):
                  ExtraStepPage(controller), ProceduresPage(controller), RunPage(controller), ResultsPage(controller),
                  SavePage(controller, save_folder))
         self._pages = dict(zip(PAGE_NAMES, pages))
+        self._controller = controller
         for page in pages:
             self.addPage(page)
         # Enter is Next on every page: a focused button takes Space, never Enter (a dialog's buttons would).
@@ -41,6 +42,13 @@ class CalibrationWizard(QWizard):
         self._pages["results"].show_results_requested.connect(self.results_tab_requested)
         controller.busy_changed.connect(self._on_busy)
         self.setMinimumWidth(560)
+
+    def nextId(self) -> int:
+        # A session folder opened without a stand has nothing to connect, level or run: Save is next.
+        c = self._controller
+        if self.currentPage() is self._pages["session"] and c.session.modules is not None and c.devices is None:
+            return self.pageIds()[-1]
+        return super().nextId()
 
     def page_by_name(self, name: str):
         return self._pages[name]

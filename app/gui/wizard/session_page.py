@@ -84,6 +84,7 @@ class SessionPage(StepPage):
         self._update_check()
 
     def initializePage(self) -> None:
+        self._update_check()   # a session opened since asks for no serial number
         # A serial recalled from the last session is selected: the next module's, typed, replaces it.
         if self.serial.text():
             self.serial.setFocus()
@@ -96,13 +97,17 @@ class SessionPage(StepPage):
             self.fixture.setText(path)
 
     def _update_check(self) -> None:
-        missing = [name for name, edit in (("operator", self.operator), ("serial number", self.serial))
-                   if not edit.text().strip()]
+        asked = (("operator", self.operator),) + ((("serial number", self.serial),) if self._one_module() else ())
+        missing = [name for name, edit in asked if not edit.text().strip()]
         self.set_check(f"to go on, enter the {' and the '.join(missing)}" if missing else "session complete",
                        None if missing else True)
 
+    def _one_module(self) -> bool:
+        """False with a multi-module session's results: each module's serial is its run's."""
+        return self.controller.session.modules is None
+
     def is_done(self) -> bool:
-        return bool(self.operator.text().strip() and self.serial.text().strip())
+        return bool(self.operator.text().strip() and (self.serial.text().strip() or not self._one_module()))
 
     def validatePage(self) -> bool:
         s = self.controller.settings
