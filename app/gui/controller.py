@@ -20,9 +20,11 @@ from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.jobs import StreamCheck, acquire_trajectory
 from triadcal.app.session.live_buffer import LiveBuffer
 from triadcal.app.session.live_static import LiveStatic, StaticSnapshot
+from triadcal.app.session.multi_module import CalibratedSession
 from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
+from triadcal.app.session.simulated_session import SESSION_ON_SIMULATOR_ONLY, SIMULATED_DEVICE, simulate_fixture_session
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
@@ -60,6 +62,7 @@ class SessionSettings:
     dynamic_law: HarmonicLaw | None = None
     dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
     static_first: bool = True  # the run order when both procedures run (the engineer's choice)
+    fixture_path: Path | None = None  # several modules on the platter (triadcal-fixture/1): a session
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -101,6 +104,7 @@ class SessionResults:
     recordings: dict[str, Path] = field(default_factory=dict)     # the crash-safe recording of each run
     results: dict[str, CalibrationResult] = field(default_factory=dict)
     tracks: dict[str, EstimateTrack] = field(default_factory=dict)  # the dynamic filter's, per step
+    modules: CalibratedSession | None = None   # a multi-module session's results, instead of the above
 
 
 class SessionController(QObject):
@@ -275,6 +279,8 @@ class SessionController(QObject):
         if self.devices is None:
             self.log.emit("connect the devices first")
             return False
+        if self.settings.fixture_path is not None:
+            return self._run_fixture_session()
         settings, devices = self.settings, self.devices
         plans = {"static": settings.static_plan, "dynamic": settings.dynamic_law}
         missing = [m for m in methods if plans.get(m) is None]
@@ -316,6 +322,24 @@ class SessionController(QObject):
 
         return self.start_job("calibration", job, self._take_results, streams=True)
 
+    def _run_fixture_session(self) -> bool:
+        """The fixture's modules in one dynamic run, simulated (SESSION_ON_SIMULATOR_ONLY), then calibrated jointly."""
+        settings, module = self.settings, self.devices.choices["module"]
+        if module.device != SIMULATED_DEVICE:
+            self.log.emit(f"{SESSION_ON_SIMULATOR_ONLY}: connect the simulated devices, or clear the fixture")
+            return False
+        if settings.dynamic_law is None:
+            self.log.emit("a fixture's session runs the dynamic procedure: choose a dynamic plan")
+            return False
+        if settings.static_plan is not None:
+            self.log.emit("a fixture's session runs the dynamic procedure only; the static plan is not run")
+        self.session = SessionResults()
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        folder = self.recording_root / f"{stamp}-session"
+        fixture, law, module_settings = settings.fixture_path, settings.dynamic_law, dict(module.settings)
+        return self.start_job("calibration", lambda listener: simulate_fixture_session(
+            fixture, module_settings, law, folder, listener), self._take_modules)
+
     # --- files opened without a stand ---------------------------------------------------
     def open_file(self, path) -> bool:
         """Read a run, a recording, a result or an estimate track in a worker, then show it in
@@ -323,7 +347,9 @@ class SessionController(QObject):
         return self.start_job("open", lambda listener: open_file(path), self._show_opened)
 
     def _show_opened(self, opened: OpenedFile) -> None:
-        if opened.run is not None:
+        if opened.session is not None:
+            self._take_modules(opened.session)
+        elif opened.run is not None:
             run = opened.run
             angles = run.angles_rad if run.angles_rad is not None else np.zeros((run.samples, 2))
             self.buffer.clear()
@@ -342,6 +368,13 @@ class SessionController(QObject):
             self.results_changed.emit()
         self.log.emit(f"opened the {opened.kind} {opened.path}")
         self.file_opened.emit(opened)
+
+    def _take_modules(self, calibrated: CalibratedSession) -> None:
+        self.session = SessionResults(modules=calibrated)
+        for serial, warnings in calibrated.result.warnings.items():
+            for warning in warnings:
+                self.log.emit(f"warning: {serial}: {warning}")
+        self.results_changed.emit()
 
     def _take_results(self, out: SessionResults) -> None:
         self.session = out
