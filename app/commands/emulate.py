@@ -28,7 +28,8 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.plugins.api import StandLimits
 from triadcal.plugins.emulation.rig import DEFAULT_LIMITS, SimClock
-from triadcal.plugins.emulation.serve import DEVICES, STANDS, serve
+from triadcal.plugins.emulation.serve import DEVICES, STANDS, TIMED, serve
+from triadcal.plugins.emulation.timing import IDEAL, LinkTiming
 
 
 def register(sub) -> None:
@@ -65,6 +66,14 @@ def register(sub) -> None:
                    help="python-can interface of the CAN devices (default udp_multicast; virtual is in-process only)")
     p.add_argument("--can-channel", default="239.74.163.2")
     p.add_argument("--can-node", type=int, default=0x10)
+    p.add_argument("--latency-ms", type=float, default=5.0,
+                   help="the serial and CAN links' delay of the streams (default 5; 0 with --jitter-ms 0 and "
+                        "clock errors 0 is an exact link on one clock)")
+    p.add_argument("--jitter-ms", type=float, default=2.0, help="mean random delay on top of the latency (default 2)")
+    p.add_argument("--stand-clock-ppm", type=float, default=80.0,
+                   help="how fast the stand's clock runs against true time (default 80)")
+    p.add_argument("--module-clock-ppm", type=float, default=-40.0,
+                   help="how fast the serial module's clock runs (default -40)")
     p.add_argument("--serve-s", type=float, help="stop after this many seconds (default: until interrupted)")
     p.set_defaults(func=run)
 
@@ -87,13 +96,19 @@ def run(args) -> int:
     limits = StandLimits(args.peak_rate_deg_s * DEG, args.peak_acc_deg_s2 * DEG,
                          _span(args.lambda1_range, "--lambda1-range"), _span(args.lambda2_range, "--lambda2-range"))
 
+    try:
+        timing = {device: _link_timing(args, device, rng) for device in args.devices if device in TIMED}
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+
     def can_bus():
         return open_bus(args.can_interface, args.can_channel, device="emulated CAN device")
 
     try:
         served = serve(args.devices, config, rng, link=args.link, clock=SimClock(args.time_scale), limits=limits,
                        port=args.port, pty_symlinks=args.pty_link, serial_ports=[(u, "") for u in args.serial_port],
-                       can_bus=can_bus, can_node=args.can_node, mavlink_to=args.mavlink_to)
+                       can_bus=can_bus, can_node=args.can_node, mavlink_to=args.mavlink_to,
+                       timing=timing)
     except (DeviceError, OSError, ValueError, SerialException) as exc:
         raise CliError(str(exc)) from None
     stop = threading.Event()
@@ -110,6 +125,16 @@ def run(args) -> int:
             signal.signal(sig, handler)
         served.close()
     return 0
+
+
+def _link_timing(args, device: str, rng: np.random.Generator) -> LinkTiming:
+    """The device's link and clock; each clock starts at a reading of its own (up to an hour),
+    unless all is exact: then the device is on the rig's clock."""
+    ppm = args.module_clock_ppm if device.startswith("module") else args.stand_clock_ppm
+    if args.latency_ms == args.jitter_ms == ppm == 0:
+        return IDEAL
+    start = float(rng.spawn(1)[0].uniform(0.0, 3600.0))
+    return LinkTiming(args.latency_ms, args.jitter_ms, ppm, start)
 
 
 def _span(values, option):

@@ -1,7 +1,7 @@
 """Start emulators on one shared rig: what `triadcal emulate` and the tests both use."""
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,10 +11,12 @@ from triadcal.plugins.api import StandLimits
 
 from .links import PortLink, PtyLink, TcpLink, UdpLink
 from .rig import DEFAULT_LIMITS, EmulatedRig, EmulatorHost, SimClock
+from .timing import LinkTiming
 
 DEVICES = ("stand-serial", "stand-can", "stand-canopen", "module-serial", "module-mavlink", "level-canopen")
 STANDS = {"stand-serial", "stand-can", "stand-canopen"}
 ON_CAN = {"stand-can", "stand-canopen", "level-canopen"}
+TIMED = {"stand-serial", "stand-can", "module-serial"}  # the emulators with a device clock and a link delay
 
 
 @dataclass
@@ -37,7 +39,7 @@ class Served:
 def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: str = "tcp",
           clock: SimClock | None = None, limits: StandLimits = DEFAULT_LIMITS, port: int = 0,
           pty_symlinks=(), serial_ports=(), can_bus: Callable | None = None, can_node: int = 0x10,
-          mavlink_to: int | None = None) -> Served:
+          mavlink_to: int | None = None, timing: Mapping[str, LinkTiming] | None = None) -> Served:
     """Emulators for `devices` (names of DEVICES, at most one stand) on one rig, polled by a
     started EmulatorHost. Serial devices get a TcpLink (link "tcp", from `port`, 0: chosen
     by the OS), a PtyLink ("pty") or the next of `serial_ports` ("serial": (url, peer)
@@ -45,12 +47,22 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
     each get a bus `can_bus()` returns. module-mavlink speaks MAVLink over UDP on 127.0.0.1 (link
     "udp": its driver opens udpout:127.0.0.1:PORT, or udpin:127.0.0.1:`mavlink_to` when the
     emulator is to send there), TCP (tcp:127.0.0.1:PORT), a pty or a serial port; the
-    serial devices speak over any link but UDP."""
+    serial devices speak over any link but UDP. `timing` gives the devices of TIMED their own
+    clock and link delay (device name -> LinkTiming); the others, and any left out, are exact."""
+    timing = dict(timing or {})
+    if set(timing) - TIMED:
+        raise ValueError(f"only {', '.join(sorted(TIMED))} take a link timing, got {', '.join(sorted(timing))}")
     unknown = set(devices) - set(DEVICES)
     if unknown or len(set(devices)) != len(devices) or len(STANDS & set(devices)) > 1:
         raise ValueError(f"devices must be distinct names of {', '.join(DEVICES)} with at most one stand, "
                          f"got {', '.join(devices)}")
     rig = EmulatedRig(config, rng, limits=limits, clock=clock)
+
+    def timed(device: str) -> dict:
+        if device not in timing:
+            return {}
+        return {"timing": timing[device], "rng": rng.spawn(1)[0]}  # spawned: the rig's noise stays as it was
+
     emulators, addresses, symlinks, ports = {}, {}, iter(pty_symlinks), iter(serial_ports)
     try:
         for device in devices:
@@ -59,7 +71,7 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
                     raise ValueError(f"{device} needs a CAN bus (can_bus)")
                 if device == "stand-can":
                     from triadcal.plugins.stand_can.emulator import StandCanEmulator
-                    emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node)
+                    emulators[device] = StandCanEmulator(rig, can_bus(), node=can_node, **timed(device))
                     addresses[device] = f"node 0x{can_node:02X}"
                 elif device == "level-canopen":
                     from triadcal.plugins.level_canopen.emulator import LevelCanopenEmulator
@@ -85,7 +97,7 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
             addresses[device] = byte_link.url
             if device == "stand-serial":
                 from triadcal.plugins.stand_serial.emulator import StandSerialEmulator
-                emulators[device] = StandSerialEmulator(rig, byte_link)
+                emulators[device] = StandSerialEmulator(rig, byte_link, **timed(device))
             elif device == "module-mavlink":
                 from triadcal.plugins.module_mavlink.emulator import ModuleMavlinkEmulator
                 emulators[device] = ModuleMavlinkEmulator(rig, byte_link)
@@ -93,7 +105,7 @@ def serve(devices, config: SimulationConfig, rng: np.random.Generator, *, link: 
                     addresses[device] = f"tcp:{byte_link.host}:{byte_link.port}"
             else:
                 from triadcal.plugins.module_serial.emulator import ModuleSerialEmulator
-                emulators[device] = ModuleSerialEmulator(rig, byte_link)
+                emulators[device] = ModuleSerialEmulator(rig, byte_link, **timed(device))
     except Exception:
         for emulator in emulators.values():
             emulator.close()

@@ -5,6 +5,10 @@ Fault knobs: `mute` (silent: no replies, no heartbeat, no telemetry; on CAN this
 also what an unplugged stand looks like), `corrupt_next(n)` (the next n telemetry
 frames go out with 7 data bytes), `inject_fault(code)` (a drive fault: EMCY frame at
 the next poll). All are safe from any thread.
+
+The stand samples its telemetry on its own clock (the STREAM reply's t0 is that clock's
+reading), and the bus delivers it late (`timing`: plugins.emulation.timing; the default
+is exact, on the rig's clock).
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ import numpy as np
 
 from triadcal.plugins.api import ProtocolError
 from triadcal.plugins.emulation.rig import EmulatedRig, Rejected, due_samples
+from triadcal.plugins.emulation.timing import IDEAL, DelayedDelivery, DeviceClock, LinkTiming
 
 from . import protocol as p
 
@@ -23,8 +28,11 @@ READ_ONLY = (p.P_LIMITS, p.P_IDENTITY)
 
 class StandCanEmulator:
     def __init__(self, rig: EmulatedRig, bus: can.BusABC, *, node: int = 0x10, heartbeat_hz: float = 10.0,
-                 model_code: int = 2, firmware: int = 100, serial_number: int = 1):
+                 model_code: int = 2, firmware: int = 100, serial_number: int = 1, timing: LinkTiming = IDEAL,
+                 rng: np.random.Generator | None = None):
         self.rig, self.bus, self.node = rig, bus, p.check_node(node)
+        self.clock = DeviceClock(timing)
+        self._delivery = DelayedDelivery(timing, rng if rng is not None else np.random.default_rng(0))
         self.heartbeat_hz = heartbeat_hz
         self.commands: list[str] = []
         self.mute = False
@@ -50,6 +58,9 @@ class StandCanEmulator:
         # a late poll must not stamp a state from before a fault or a RUN after the EMCY or the reply.
         if self._rate_hz and not self.mute:
             self._write_telemetry(now)
+        for pair in self._delivery.arrived(now):
+            for frame in pair:
+                self._send(frame)
         if self._requested_fault:
             self._fault, self._requested_fault = self._requested_fault, 0
             code = next((k for k, v in FAULT_BY_CODE.items() if v == self._fault), "F01")
@@ -94,8 +105,8 @@ class StandCanEmulator:
             elif op == p.OP_STOP:
                 self.rig.stand.stop(now)
             elif op == p.OP_STREAM:
-                self._rate_hz, self._t0, self._seq = request.arg, now, 0
-                t0 = now
+                t0 = float(self.clock.device_time(now))
+                self._rate_hz, self._t0, self._seq = request.arg, t0, 0
             elif op == p.OP_CLEAR_FAULT:
                 self.rig.stand.clear_fault()
                 self._fault = 0
@@ -121,16 +132,19 @@ class StandCanEmulator:
         return p.encode_param_reply(self.node, request.index, request.sub, p.ST_OK, request.value)
 
     def _write_telemetry(self, now: float) -> None:
-        k, t = due_samples(self._seq, self._t0, self._rate_hz, now)
+        # Sample k is due at the stand's clock's t0 + k / rate; the frames carry only k.
+        k, t_device = due_samples(self._seq, self._t0, self._rate_hz, float(self.clock.device_time(now)))
         if not len(k):
             return
+        t = self.clock.true_time(t_device)
         readings = np.degrees(self.rig.virtual.angle_readings(t))
+        frames = []
         for kk, tt, r in zip(k, t, readings):
             state = self.rig.stand.state(float(tt))
             l1 = p.encode_angle(self.node, 0, int(kk), float(r[0]), state, self._fault)
             if self._corrupt:
                 self._corrupt -= 1
                 l1 = p.CanFrame(l1.arbitration_id, l1.data[:7])
-            self._send(l1)
-            self._send(p.encode_angle(self.node, 1, int(kk), float(r[1])))
+            frames.append((l1, p.encode_angle(self.node, 1, int(kk), float(r[1]))))
+        self._delivery.send(t, frames)
         self._seq = int(k[-1]) + 1

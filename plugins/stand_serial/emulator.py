@@ -5,6 +5,9 @@ Fault knobs for tests and demos, safe from any thread (poll() carries them out):
 `corrupt_next(n)` (the next n lines go out with a wrong checksum), `disconnect()` (drops
 the link), `inject_fault(code)` (a drive fault: the stand stops and reports it).
 
+The stand samples and stamps its telemetry on its own clock, and the link delays it
+(`timing`: plugins.emulation.timing; the default is exact, on the rig's clock).
+
 Like a stand with a host watchdog, it stops when its link drops (the TCP peer closes or
 is dropped): a host that can no longer command the stop must not leave it running.
 """
@@ -14,6 +17,7 @@ import numpy as np
 
 from triadcal.plugins.api import ProtocolError
 from triadcal.plugins.emulation.rig import EmulatedRig, Rejected, due_samples
+from triadcal.plugins.emulation.timing import IDEAL, DelayedDelivery, DeviceClock, LinkTiming
 
 from . import protocol as p
 
@@ -22,8 +26,10 @@ REJECTION_CODES = {"range": "E10", "rate": "E11", "acc": "E12", "fault": "E20"}
 
 class StandSerialEmulator:
     def __init__(self, rig: EmulatedRig, link, *, model: str = "EMU-2AX", serial_number: str = "0001",
-                 firmware: str = "1.0"):
+                 firmware: str = "1.0", timing: LinkTiming = IDEAL, rng: np.random.Generator | None = None):
         self.rig, self.link = rig, link
+        self.clock = DeviceClock(timing)
+        self._delivery = DelayedDelivery(timing, rng if rng is not None else np.random.default_rng(0))
         self.identity = {"model": model, "serial": serial_number, "fw": firmware}
         self.commands: list[str] = []  # every command received, answered or not
         self.mute = False
@@ -56,6 +62,7 @@ class StandSerialEmulator:
             request = self._requests.pop(0)
             if request == "disconnect":
                 self.link.drop()
+                self._delivery.clear()
                 self.rig.stand.stop(now)
             else:
                 self.rig.stand.inject_fault(now, request)
@@ -66,6 +73,7 @@ class StandSerialEmulator:
             self.rig.stand.stop(now)
         if self.link.session != self._session:  # a new client: a fresh start
             self._session, self._pending, self._rate_hz = self.link.session, b"", 0.0
+            self._delivery.clear()
         self._pending += data
         *lines, self._pending = self._pending.split(b"\n")
         if len(self._pending) > p.MAX_LINE:
@@ -77,15 +85,20 @@ class StandSerialEmulator:
                 self._write(reply)
         if self._rate_hz > 0 and not self.mute:
             self._write_telemetry(now)
+        if arrived := self._delivery.arrived(now):
+            self.link.write(b"".join(arrived))
 
     def close(self) -> None:
         self.link.close()
 
     def _write(self, line: bytes) -> None:
+        self.link.write(self._maybe_corrupted(line))
+
+    def _maybe_corrupted(self, line: bytes) -> bytes:
         if self._corrupt > 0:
             self._corrupt -= 1
             line = line[:2] + bytes([line[2] ^ 0x01]) + line[3:]  # the checksum no longer matches
-        self.link.write(line)
+        return line
 
     def _handle(self, line: bytes, now: float) -> bytes:
         try:
@@ -104,19 +117,18 @@ class StandSerialEmulator:
             return p.encode_err(name, REJECTION_CODES[exc.kind], str(exc))
 
     def _write_telemetry(self, now: float) -> None:
-        k, t = due_samples(self._seq, self._stream_t0, self._rate_hz, now)
+        # The stand samples on its own clock: its sample k is due at its clock's t0 + k / rate.
+        k, t_device = due_samples(self._seq, self._stream_t0, self._rate_hz, float(self.clock.device_time(now)))
         if not len(k):
             return
+        t = self.clock.true_time(t_device)
         readings = np.degrees(self.rig.virtual.angle_readings(t))
         stand = self.rig.stand
-        lines = [p.encode_telemetry(int(kk), float(tt), float(r[0]), float(r[1]), stand.state(float(tt)))
-                 for kk, tt, r in zip(k, t, readings)]
+        lines = [self._maybe_corrupted(p.encode_telemetry(int(kk), float(td), float(r[0]), float(r[1]),
+                                                          stand.state(float(tt))))
+                 for kk, td, tt, r in zip(k, t_device, t, readings)]
         self._seq = int(k[-1]) + 1
-        if self._corrupt:
-            for line in lines:
-                self._write(line)
-        else:
-            self.link.write(b"".join(lines))
+        self._delivery.send(t, lines)
 
     # --- commands ---
 
@@ -154,5 +166,5 @@ class StandSerialEmulator:
         rate = p.parse_number(args[0], "STREAM rate")
         if not 0 <= rate <= 1000:
             raise ProtocolError("STREAM rate must be 0..1000 Hz")
-        self._rate_hz, self._stream_t0, self._seq = rate, now, 0
+        self._rate_hz, self._stream_t0, self._seq = rate, float(self.clock.device_time(now)), 0
         return p.encode_ok(name, hz=rate)

@@ -86,7 +86,9 @@ def assert_truth_recovered(run, config):
 def emulator_process():
     """`triadcal emulate` on two ptys in its own process; yields {device: pty path}."""
     command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
-               "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED)]
+               "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
+               # an exact link on one clock: the shared one-offset time sync needs it
+               "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                cwd=Path(__file__).resolve().parents[2])
     lines: queue.Queue = queue.Queue()
