@@ -96,11 +96,15 @@ class DeviceInfo:
 @dataclass(frozen=True)
 class AngleBlock:
     """Angle readings that arrived since the last read: t (n,) in s on the host's time base,
-    angles (n, 2) in rad; `lost` counts samples missing before this block (sequence gaps)."""
+    angles (n, 2) in rad; `lost` counts samples missing before this block (sequence gaps).
+    A device with a clock of its own also gives each reading's raw stamp on that clock and
+    its host receive time (None: the device stamps on the host's time base)."""
 
     t_s: np.ndarray
     angles_rad: np.ndarray
     lost: int = 0
+    t_device_s: np.ndarray | None = None
+    t_received_s: np.ndarray | None = None
 
     @classmethod
     def empty(cls) -> AngleBlock:
@@ -109,12 +113,15 @@ class AngleBlock:
 
 @dataclass(frozen=True)
 class OutputBlock:
-    """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3)."""
+    """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3); the raw
+    device stamps and receive times as in AngleBlock."""
 
     t_s: np.ndarray
     outputs: np.ndarray
     unit: str = "mV"
     lost: int = 0
+    t_device_s: np.ndarray | None = None
+    t_received_s: np.ndarray | None = None
 
     @classmethod
     def empty(cls, unit: str = "mV") -> OutputBlock:
@@ -222,11 +229,14 @@ class LevelInput(ABC):
 @dataclass
 class DeviceContext:
     """What the application hands a device factory: the shared time base, a random
-    generator for simulated devices, and whether simulated devices run instantly."""
+    generator for simulated devices, whether simulated devices run instantly, and whether
+    the devices stamp on one clock (a sync line in a lab, emulators of one process on one
+    simulated clock): then one time sync maps them all, else each device gets its own."""
 
     clock: Clock = field(default_factory=MonotonicClock)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng())
     instant: bool = False
+    one_device_clock: bool = False
     shared: dict[str, Any] = field(default_factory=dict)  # e.g. one virtual rig for the simulated stand and module
 
 

@@ -6,11 +6,13 @@ between two reads.
 Time stamps: the drivers stamp each reading with the DEVICE's time (the stand's
 telemetry time, the module's sample time), not the host's arrival time: at 75 deg/s a
 1 ms timing error is 4.5 arcmin of angle, far more than a host's serial or USB
-latency jitter allows. The stand and the module must therefore share a clock (a sync
-line in the lab, one simulated clock in the emulators), and DeviceTimeSync maps that
-clock onto the DeviceContext's time base with ONE offset for all devices of a context,
-fixed when the first reading arrives: both streams stay aligned to the device clock's
-precision, and sit on the host time base up to that first reading's latency.
+latency jitter allows. Each device keeps its own clock; its DeviceTimeSync maps that clock
+onto the DeviceContext's time base through a line fitted to the earliest arrivals
+(plugins.clock_map), refitted as the stream runs. Devices that stamp on one clock share
+one DeviceTimeSync (device_time_sync), which keeps them aligned to that clock's precision
+whatever the host's receive times are worth. Each reading keeps its raw device
+stamp and host receive time besides, so that a recording can be refitted over the whole
+run afterwards (app.recording.reader).
 
 Watchdogs and reply timeouts are real waits on real byte streams: they use the host's
 monotonic clock, whatever the context's clock (which may run at an emulator's pace).
@@ -21,11 +23,13 @@ import logging
 import queue
 import threading
 import time
+from typing import NamedTuple
 
 import numpy as np
 import serial
 
 from .api import DeviceDisconnected, DeviceError, DeviceTimeout
+from .clock_map import WINDOW_S, ClockMap, line_through_envelope
 from .settings import Setting
 
 log = logging.getLogger(__name__)
@@ -221,23 +225,64 @@ class SequenceCounter:
 
 
 class DeviceTimeSync:
-    """Device time -> the context's time base, by one offset set at the first reading."""
+    """One device's clock -> the context's time base, by the line through the earliest
+    arrivals so far. The map changes only as a window of device time closes, so that
+    between two windows the host times keep the device's spacing exactly: the first
+    reading sets the offset, each closed window's fastest arrival may correct it, and once
+    the closed windows span RATE_SPAN_S the line has the rate too, refitted at each
+    window's end (a rate from a shorter span is mostly the arrivals' noise). A map that
+    moved back is slewed in, not stepped: host times never run backwards, at worst at half
+    the device's pace until they meet the map (the acquisition needs increasing times).
+    window_s=inf keeps the first reading's offset for good (stamps spaced exactly as the
+    device's, for tests of a driver's stamps)."""
 
-    def __init__(self, clock):
-        self._clock = clock
-        self._offset: float | None = None
+    SLEW = 0.5
+    RATE_SPAN_S = 20.0
+
+    def __init__(self, clock, window_s: float = WINDOW_S):
+        self._clock, self._window_s = clock, window_s
         self._lock = threading.Lock()
+        self._start: float | None = None
+        self._window = 0
+        self._fastest = (0.0, np.inf)  # the open window's earliest arrival: (device time, delay)
+        self._closed_t: list[float] = []  # the closed windows' earliest arrivals
+        self._closed_delay: list[float] = []
+        self._map: ClockMap | None = None
+        self._last: tuple[float, float] | None = None  # the last reading's (device time, host time)
 
-    def to_host(self, t_device: float) -> float:
+    def stamp(self, t_device: float) -> tuple[float, float]:
+        """(host time, host receive time) of a reading stamped t_device that arrives now."""
+        t_received = float(self._clock.now())
         with self._lock:
-            if self._offset is None:
-                self._offset = self._clock.now() - t_device
-            return t_device + self._offset
+            self._learn(t_device, t_received - t_device)
+            t_host = float(self._map.to_host(t_device))
+            if self._last is not None and t_device > self._last[0]:
+                t_host = max(t_host, self._last[1] + self.SLEW * (t_device - self._last[0]))
+            self._last = (t_device, t_host)
+            return t_host, t_received
+
+    def _learn(self, t_device: float, delay: float) -> None:
+        if self._start is None:
+            self._start, self._map = t_device, ClockMap(t_device, t_device + delay)
+        window = int(np.floor((t_device - self._start) / self._window_s))
+        if window > self._window:
+            self._closed_t.append(self._fastest[0])
+            self._closed_delay.append(self._fastest[1])
+            if self._closed_t[-1] - self._closed_t[0] >= self.RATE_SPAN_S:
+                self._map = line_through_envelope(self._closed_t, self._closed_delay)
+            else:
+                self._map = ClockMap(t_device, t_device + min(self._closed_delay))
+            self._window, self._fastest = window, (t_device, delay)
+        elif delay < self._fastest[1]:
+            self._fastest = (t_device, delay)
 
 
 def device_time_sync(context) -> DeviceTimeSync:
-    """The one DeviceTimeSync of a DeviceContext, shared by all its wire-protocol devices."""
-    return context.shared.setdefault("device_time_sync", DeviceTimeSync(context.clock))
+    """A device's time sync: its own, or the one all devices of a context share when they
+    stamp on one clock (DeviceContext.one_device_clock)."""
+    if context.one_device_clock:
+        return context.shared.setdefault("device_time_sync", DeviceTimeSync(context.clock))
+    return DeviceTimeSync(context.clock)
 
 
 class StreamBuffer:
@@ -254,6 +299,8 @@ class StreamBuffer:
         self._now = watchdog_clock  # real time: the context's clock may run at an emulator's pace
         self._lock = threading.Lock()
         self._t: list[float] = []
+        self._t_device: list[float] = []
+        self._t_received: list[float] = []
         self._rows: list = []
         self._lost = 0
         self.error: DeviceError | None = None
@@ -269,18 +316,27 @@ class StreamBuffer:
             self.expecting = on
             self._last_rx = self._now()
 
-    def append(self, t: float, row, lost: int = 0) -> None:
+    def append(self, t: float, row, lost: int = 0, t_device: float | None = None,
+               t_received: float | None = None) -> None:
+        """A reading at host time t; its raw device stamp and receive time, if it has them."""
         with self._lock:
             self._last_rx = self._now()
             if self.error is not None:  # the stream ended with its error; what follows is not kept
                 return
             if len(self._t) >= self._max_rows:  # nobody reads: drop the oldest, count them as lost
                 drop = len(self._t) // 2
-                del self._t[:drop], self._rows[:drop]
+                del self._t[:drop], self._t_device[:drop], self._t_received[:drop], self._rows[:drop]
                 self._lost += drop
             self._t.append(t)
+            self._t_device.append(t if t_device is None else t_device)
+            self._t_received.append(t if t_received is None else t_received)
             self._rows.append(row)
             self._lost += lost
+
+    def append_stamped(self, sync: DeviceTimeSync, t_device: float, row, lost: int = 0) -> None:
+        """A reading the device stamped t_device that arrives now, mapped by its sync."""
+        t_host, t_received = sync.stamp(t_device)
+        self.append(t_host, row, lost, t_device, t_received)
 
     def fail(self, error: DeviceError) -> None:
         with self._lock:
@@ -304,15 +360,27 @@ class StreamBuffer:
                 self.error = None
                 self._last_rx = self._now()
 
-    def take(self, silence_s: float):
-        """(t (n,), rows (n, width), lost) since the last take; raises the stream's error once drained."""
+    def take(self, silence_s: float) -> Taken:
+        """What arrived since the last take; raises the stream's error once drained."""
         with self._lock:
             if (self.error is None and self.expecting
                     and self._now() - self._last_rx > silence_s):
                 self.error = DeviceTimeout(f"{self._device}: nothing received for {silence_s:g} s "
                                            f"(the device stopped answering)")
-            t, rows, lost = self._t, self._rows, self._lost
-            self._t, self._rows, self._lost = [], [], 0
+            t, t_device, t_received, rows, lost = self._t, self._t_device, self._t_received, self._rows, self._lost
+            self._t, self._t_device, self._t_received, self._rows, self._lost = [], [], [], [], 0
             if not t and self.error is not None:
                 raise self.error
-        return np.asarray(t, dtype=float), np.asarray(rows, dtype=float).reshape(len(t), self._width), lost
+        return Taken(np.asarray(t, dtype=float), np.asarray(rows, dtype=float).reshape(len(t), self._width), lost,
+                     np.asarray(t_device, dtype=float), np.asarray(t_received, dtype=float))
+
+
+class Taken(NamedTuple):
+    """A StreamBuffer's readings: host times (n,), rows (n, width), samples lost before them, and
+    each reading's raw device stamp and host receive time (the host time where it has none)."""
+
+    t: np.ndarray
+    rows: np.ndarray
+    lost: int
+    t_device: np.ndarray
+    t_received: np.ndarray

@@ -1,4 +1,10 @@
-"""Reads a recording back, complete or cut short by a crash, and exports it to the run format."""
+"""Reads a recording back, complete or cut short by a crash, and exports it to the run format.
+
+A run's time base is the module's own clock: each device's clock map is refitted over the
+whole recording from its raw stamps (plugins.clock_map), the outputs keep their device
+stamps, and the angle readings go through stand clock -> host -> module clock. What the
+fits cannot know (the two links' smallest latencies differ) is the filter's offset_ms.
+"""
 from __future__ import annotations
 
 import json
@@ -11,11 +17,13 @@ from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
 from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan
 from triadcal.plugins.api import AngleBlock, OutputBlock
+from triadcal.plugins.clock_map import fit_clock_map
 
 from .recorder import (
     ANGLE_COLUMNS,
     ANGLES,
     EVENTS,
+    FIRST_FORMAT,
     FOOTER,
     HEADER,
     META,
@@ -35,8 +43,8 @@ class Recording:
     directory: Path
     header: dict
     meta: RunMeta
-    angles: np.ndarray  # raw rows (t_host_s, lambda1, lambda2, lost)
-    outputs: np.ndarray  # raw rows (t_host_s, w1, w2, w3, lost)
+    angles: np.ndarray  # raw rows (t_host_s, lambda1, lambda2, lost, t_device_s, t_received_s)
+    outputs: np.ndarray  # raw rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s)
     t0_host_s: float | None  # start of the trajectory, None if the run never got there
     footer: dict | None  # None: the recording was cut short
     lost_events: dict
@@ -54,13 +62,17 @@ class Recording:
         return self.footer["message"] if self.footer else "the recording ends without a footer (the process died)"
 
 
-def _rows(path: Path, width: int) -> np.ndarray:
+def _rows(path: Path, width: int, raw_stamps: bool) -> np.ndarray:
+    """The file's rows, `width` columns wide; format 1's (without the raw stamps) get its host
+    time as both, as a device on the host's time base has."""
+    stored = width if raw_stamps else width - 2
     if not path.exists():
         return np.empty((0, width))
     raw = path.read_bytes()
-    row_bytes = width * ROW_DTYPE.itemsize
+    row_bytes = stored * ROW_DTYPE.itemsize
     whole = len(raw) // row_bytes * row_bytes  # a torn last row is dropped
-    return np.frombuffer(raw[:whole], ROW_DTYPE).reshape(-1, width).astype(float)
+    rows = np.frombuffer(raw[:whole], ROW_DTYPE).reshape(-1, stored).astype(float)
+    return rows if raw_stamps else np.column_stack([rows, rows[:, 0], rows[:, 0]])
 
 
 def _json(path: Path) -> dict:
@@ -94,31 +106,47 @@ def _events(path: Path):
 def read_recording(directory) -> Recording:
     directory = Path(directory)
     header = _json(directory / HEADER)
-    if header.get("format") != RECORDING_FORMAT:
+    if header.get("format") not in (RECORDING_FORMAT, FIRST_FORMAT):
         raise RecordingError(f"{directory / HEADER}: key 'format' is {header.get('format')!r}, "
-                             f"expected {RECORDING_FORMAT!r}")
+                             f"expected {RECORDING_FORMAT!r} (or {FIRST_FORMAT!r})")
+    raw_stamps = header["format"] == RECORDING_FORMAT
     try:
         meta = read_meta(directory / META)
     except RunFileError as exc:
         raise RecordingError(f"{directory}: {exc}") from None
     footer = _json(directory / FOOTER) if (directory / FOOTER).exists() else None
     t0, lost = _events(directory / EVENTS)
-    return Recording(directory, header, meta, _rows(directory / ANGLES, len(ANGLE_COLUMNS)),
-                     _rows(directory / OUTPUTS, len(OUTPUT_COLUMNS)), t0, footer, lost)
+    return Recording(directory, header, meta, _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps),
+                     _rows(directory / OUTPUTS, len(OUTPUT_COLUMNS), raw_stamps), t0, footer, lost)
+
+
+def on_module_time(recording: Recording) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """(angle times, output times, trajectory start) on the module's clock, through each
+    device's clock map fitted over the whole recording; the stand's own stamps where the
+    header says both stamp on one clock."""
+    a, w = recording.angles, recording.outputs
+    module = fit_clock_map(w[:, -2], w[:, -1])
+    t0 = None if recording.t0_host_s is None else float(module.to_device(recording.t0_host_s))
+    if recording.header.get("one_device_clock"):
+        return a[:, -2], w[:, -2], t0
+    stand = fit_clock_map(a[:, -2], a[:, -1])
+    return module.to_device(stand.to_host(a[:, -2])), w[:, -2], t0
 
 
 def recording_to_run(recording: Recording) -> RunData:
-    """The aligned run (angles interpolated to the sample times, t from the trajectory's start),
-    through the same stream as the live acquisition. Its meta says whether it is complete."""
+    """The aligned run (t from the trajectory's start on the module's clock, the angles
+    interpolated to the sample times), through the same stream as the live acquisition.
+    Its meta says whether it is complete."""
     if len(recording.outputs) == 0 or len(recording.angles) == 0:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
-    t0 = recording.t0_host_s if recording.t0_host_s is not None else float(recording.outputs[0, 0])
+    t_angles, t_outputs, t0 = on_module_time(recording)
+    t0 = t0 if t0 is not None else float(t_outputs[0])
     trajectory = recording.header.get("profile")  # the header's key for the trajectory (historical)
     duration = (trajectory or {}).get("duration_s", np.inf)
     stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit)
     a, w = recording.angles, recording.outputs
-    chunks = stream.feed_angles(AngleBlock(a[:, 0], a[:, 1:3], int(a[:, 3].sum())))
-    chunks += stream.feed_outputs(OutputBlock(w[:, 0], w[:, 1:4], recording.meta.output_unit, int(w[:, 4].sum())))
+    chunks = stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
+    chunks += stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:4], recording.meta.output_unit, int(w[:, 4].sum())))
     totals = stream.finish()
     if not chunks:
         raise RecordingError(f"{recording.directory}: no sample lies within the angle readings")

@@ -6,8 +6,13 @@ A recording is a directory:
                    versions, devices, profile (the trajectory; the key's name is historical)
     meta.json      the run format's sidecar (estimator.runfile), with the level reading
     events.jsonl   one JSON object a line: the trajectory's start time t0, lost samples
-    angles.f64     raw angle readings, little-endian float64 rows (t_host_s, lambda1, lambda2, lost)
-    outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost)
+    angles.f64     raw angle readings, little-endian float64 rows
+                   (t_host_s, lambda1, lambda2, lost, t_device_s, t_received_s)
+    outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s)
+
+t_host_s is the reading on the host's time base as the live run had it; t_device_s the
+device's own stamp and t_received_s the host's receive time, both raw, so that the
+reader can refit each device's clock map over the whole run (app.recording.reader).
     footer.json    written last: status, message, totals; its absence means incomplete
 
 Every block is written straight to the file (unbuffered), so a killed process loses
@@ -30,12 +35,14 @@ from triadcal.estimator.atomic import write_text
 from triadcal.estimator.runfile import LevelCheck, RunMeta
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
-RECORDING_FORMAT = "triadcal-recording/1"
+RECORDING_FORMAT = "triadcal-recording/2"
+FIRST_FORMAT = "triadcal-recording/1"  # without the raw stamps: read as stamped on the host's time base
 HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",
                                                  "outputs.f64", "footer.json")
 RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER)
-ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost")
-OUTPUT_COLUMNS = ("t_host_s", "w1", "w2", "w3", "lost")
+RAW_STAMPS = ("t_device_s", "t_received_s")  # appended: format 1's columns keep their places
+ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost", *RAW_STAMPS)
+OUTPUT_COLUMNS = ("t_host_s", "w1", "w2", "w3", "lost", *RAW_STAMPS)
 ROW_DTYPE = np.dtype("<f8")
 
 
@@ -56,13 +63,14 @@ class Recorder:
 
     def __init__(self, directory, *, meta: RunMeta = RunMeta(), settings: dict | None = None,
                  plugins: dict[str, str] | None = None, flush_interval_s: float = 1.0,
-                 wall_clock: Callable[[], float] = time.monotonic):
+                 wall_clock: Callable[[], float] = time.monotonic, one_device_clock: bool = False):
         self.directory = Path(directory)
         self.meta = meta
         self.settings = settings or {}
         self.plugins = plugins or {}
         self.flush_interval_s = flush_interval_s
         self._wall = wall_clock
+        self.one_device_clock = one_device_clock  # the devices stamp on one clock: no map between them
         self._files: dict[str, object] = {}
         self._last_sync = -float("inf")
         self.started = self.finished = False
@@ -79,7 +87,8 @@ class Recorder:
         _write_json_atomically(self.directory / HEADER, {
             "format": RECORDING_FORMAT, "created_utc": _utc_now(), "settings": self.settings,
             "plugins": self.plugins, "devices": {k: _jsonable(v) for k, v in (devices or {}).items()},
-            "profile": trajectory, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS})
+            "profile": trajectory, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS,
+            "one_device_clock": self.one_device_clock})
         for name in (EVENTS, ANGLES, OUTPUTS):
             self._files[name] = open(self.directory / name, "ab", buffering=0)
         self.started = True
@@ -90,10 +99,10 @@ class Recorder:
         self._event({"event": "profile_started", "t0_host_s": float(t0_host_s)})
 
     def write_angles(self, block: AngleBlock) -> None:
-        self._rows(ANGLES, block.t_s, block.angles_rad, block.lost, "angles")
+        self._rows(ANGLES, block.t_s, block.angles_rad, block.lost, "angles", block.t_device_s, block.t_received_s)
 
     def write_outputs(self, block: OutputBlock) -> None:
-        self._rows(OUTPUTS, block.t_s, block.outputs, block.lost, "outputs")
+        self._rows(OUTPUTS, block.t_s, block.outputs, block.lost, "outputs", block.t_device_s, block.t_received_s)
 
     def finish(self, *, status: str, message: str, totals=None) -> Path:
         """Close the files and write the footer; returns the directory. Safe after a failed start."""
@@ -109,7 +118,7 @@ class Recorder:
             self.finished = True
         return self.directory
 
-    def _rows(self, name: str, t, values, lost: int, stream: str) -> None:
+    def _rows(self, name: str, t, values, lost: int, stream: str, t_device, t_received) -> None:
         if not self.started or self.finished:
             raise RuntimeError(f"{self.directory}: recording not running")
         n = len(t)
@@ -117,11 +126,15 @@ class Recorder:
             if lost:
                 self._event({"event": "lost", "stream": stream, "count": int(lost)})
             return
-        rows = np.empty((n, values.shape[1] + 2), ROW_DTYPE)
+        width = values.shape[1]
+        rows = np.empty((n, width + 4), ROW_DTYPE)
         rows[:, 0] = t
-        rows[:, 1:-1] = values
-        rows[:, -1] = 0.0
-        rows[0, -1] = lost
+        rows[:, 1:width + 1] = values
+        rows[:, width + 1] = 0.0
+        rows[0, width + 1] = lost
+        # A device on the host's time base (no clock of its own) has its host time as both stamps.
+        rows[:, width + 2] = t if t_device is None else t_device
+        rows[:, width + 3] = t if t_received is None else t_received
         self._files[name].write(rows.tobytes())
         self._maybe_sync()
 

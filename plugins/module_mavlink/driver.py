@@ -134,8 +134,8 @@ class MavlinkModule(AccelerometerModule):
         if self._decoder.bad > self._bad_reported:
             self._bad_reported = self._decoder.bad
             log.warning("%s: %d bad MAVLink messages (garbage or CRC errors) so far", self.name, self._decoder.bad)
-        t, acc, lost = self._samples.take(self.timeout_s)
-        return OutputBlock(t, acc, self.unit, lost)
+        taken = self._samples.take(self.timeout_s)
+        return OutputBlock(taken.t, taken.rows, self.unit, taken.lost, taken.t_device, taken.t_received)
 
     # --- commands ---
 
@@ -183,4 +183,4 @@ class MavlinkModule(AccelerometerModule):
 
     def _on_sample(self, sample: p.ImuSample) -> None:
         lost, self._lost_counted = self._decoder.lost - self._lost_counted, self._decoder.lost
-        self._samples.append(self._time.to_host(sample.t_s), sample.acc, lost)
+        self._samples.append_stamped(self._time, sample.t_s, sample.acc, lost)

@@ -82,8 +82,9 @@ class SerialModule(AccelerometerModule):
         self._command(p.encode_frame(p.STOP), p.STOP)
 
     def read_outputs(self) -> OutputBlock:
-        t, counts, lost = self._samples.take(self.timeout_s)
-        return OutputBlock(t, counts * self._mV_per_count, self.unit, lost)
+        taken = self._samples.take(self.timeout_s)
+        return OutputBlock(taken.t, taken.rows * self._mV_per_count, self.unit, taken.lost, taken.t_device,
+                           taken.t_received)
 
     # --- the link ---
 
@@ -121,4 +122,4 @@ class SerialModule(AccelerometerModule):
             return
         lost = self._seq.feed(sample.seq)
         if lost is not None:
-            self._samples.append(self._time.to_host(sample.t_s), sample.counts, lost)
+            self._samples.append_stamped(self._time, sample.t_s, sample.counts, lost)

@@ -149,8 +149,8 @@ class StreamModule(AccelerometerModule):
         self._send(self.stop_command)
 
     def read_outputs(self) -> OutputBlock:
-        t, raw, lost = self._samples.take(self.timeout_s)
-        return OutputBlock(t, raw * self.scale, self.unit, lost)
+        taken = self._samples.take(self.timeout_s)
+        return OutputBlock(taken.t, taken.rows * self.scale, self.unit, taken.lost, taken.t_device, taken.t_received)
 
     def _send(self, command: bytes) -> None:
         if self._port is None:
@@ -173,7 +173,7 @@ class StreamModule(AccelerometerModule):
                 index = self._seq.index if sample.seq is not None else self._received - 1
                 t_device = index / self.sample_rate_hz
             # Under the lock: once stop() has returned, no sample taken before it can still land.
-            self._samples.append(self._time.to_host(t_device), sample.raw, lost)
+            self._samples.append_stamped(self._time, t_device, sample.raw, lost)
 
     def garbage_seen(self, error: ProtocolError) -> None:
         self.garbage_frames += 1

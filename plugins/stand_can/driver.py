@@ -134,8 +134,8 @@ class CanStand(Stand):
         return StandStatus(self._state, self._last_angles, fault)
 
     def read_angles(self) -> AngleBlock:
-        t, angles_deg, lost = self._angles.take(self.timeout_s)
-        return AngleBlock(t, np.radians(angles_deg), lost)
+        taken = self._angles.take(self.timeout_s)
+        return AngleBlock(taken.t, np.radians(taken.rows), taken.lost, taken.t_device, taken.t_received)
 
     def clear_fault(self) -> None:
         self._command(p.OP_CLEAR_FAULT, check_stream=False)
@@ -233,7 +233,7 @@ class CanStand(Stand):
             return
         angles = (first.angle_deg, half.angle_deg)
         self._last_angles = (float(np.radians(angles[0])), float(np.radians(angles[1])))
-        self._angles.append(self._time.to_host(self._t0 + self._seq.index / self.telemetry_hz), angles, lost)
+        self._angles.append_stamped(self._time, self._t0 + self._seq.index / self.telemetry_hz, angles, lost)
 
 
 def _param_reply(index: int, sub: int):

@@ -142,8 +142,8 @@ class CanopenStand(Stand):
         return StandStatus(state, self._last_angles)
 
     def read_angles(self) -> AngleBlock:
-        t, angles, lost = self._angles.take(self.timeout_s)
-        return AngleBlock(t, angles, lost)
+        taken = self._angles.take(self.timeout_s)  # stamped with the host's SYNCs: no clock of its own
+        return AngleBlock(taken.t, taken.rows, taken.lost)
 
     def clear_fault(self) -> None:
         """Fault reset and enable again, from where the stand stands."""

@@ -97,8 +97,8 @@ class SerialStand(Stand):
         return StandStatus(state, (float(np.radians(angles_deg[0])), float(np.radians(angles_deg[1]))), text)
 
     def read_angles(self) -> AngleBlock:
-        t, angles_deg, lost = self._angles.take(self.timeout_s)
-        return AngleBlock(t, np.radians(angles_deg), lost)
+        taken = self._angles.take(self.timeout_s)
+        return AngleBlock(taken.t, np.radians(taken.rows), taken.lost, taken.t_device, taken.t_received)
 
     def clear_fault(self) -> None:
         """Clears a drive fault the stand latched, so that the stream and commands work again."""
@@ -140,7 +140,7 @@ class SerialStand(Stand):
         if isinstance(message, p.Telemetry):
             lost = self._seq.feed(message.seq)
             if lost is not None:
-                self._angles.append(self._time.to_host(message.t_s), message.angles_deg, lost)
+                self._angles.append_stamped(self._time, message.t_s, message.angles_deg, lost)
         elif isinstance(message, p.Reply):
             self._link.replies.put(message)
         else:

@@ -25,7 +25,6 @@ from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.manager import load_plugins
 from triadcal.plugins.stand_can.driver import open_bus
-from triadcal.plugins.wire import device_time_sync
 
 TIME_SCALE = 3.0
 RATE_HZ = 100.0
@@ -44,9 +43,7 @@ def test_dynamic_session_on_the_canopen_stand_and_inclinometer_and_a_mavlink_imu
                clock=clock, can_bus=lambda: open_bus("virtual", channel)) as served:
         context = DeviceContext(clock=clock)
         # The stand stamps its readings with its SYNCs on the session's clock; the vehicle with its
-        # own clock, here the rig's: the session's too, so the module's time sync is set now, at
-        # offset zero, not by its first message's latency (a sync line's job in a lab).
-        device_time_sync(context).to_host(clock.now())
+        # own clock, here the rig's, mapped onto the session's by its fastest arrivals.
         stand = plugins.registry.get("stand", "stand-canopen").create(context, sync_hz=25.0, **on_the_bus)
         level = plugins.registry.get("level", "level-canopen").create(context, settle_s=0.5, **on_the_bus)
         module = plugins.registry.get("module", "mavlink").create(context, rate_hz=RATE_HZ,

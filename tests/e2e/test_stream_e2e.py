@@ -71,7 +71,7 @@ def test_record_a_board_printing_csv_over_a_socket(tmp_path, capsys):
     out = capsys.readouterr().out
     assert code == 0 and out.startswith("complete: "), out
     recording = read_recording(tmp_path / "rec")
-    t, outputs = recording.outputs[:, 0], recording.outputs[:, 1:4]
+    t, outputs = recording.outputs[:, -2], recording.outputs[:, 1:4]  # the board's own stamps
     assert recording.complete and len(t) > 6 * 0.3 * RATE_HZ
     k = np.round((t - t[0]) * RATE_HZ).astype(int)
     assert np.all(np.diff(k) == 1)  # every line, one period apart

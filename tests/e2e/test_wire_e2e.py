@@ -8,6 +8,9 @@ emulators, recorded, read back and calibrated; the emulator's truth must come ba
 
 Both emulators run simulated time 25 times faster than real time, so the 100 s
 procedure of METHOD.md section 5 takes 4 s; the runner's clock runs at the same pace.
+The emulators stamp on the rig's one clock over an exact link, and the context and the
+recording say so (one_device_clock): at that pace the host's receive times are worth tens
+of ms, too little for fitting each device's clock map.
 """
 import queue
 import subprocess
@@ -46,13 +49,14 @@ def truth_config():
     return with_overrides(preset(PRESET, np.random.default_rng(SEED)), sample_rate_hz=RATE_HZ)
 
 
-def run_procedure(stand, module, config, clock, directory):
+def run_procedure(stand, module, config, clock, directory, one_device_clock=True):
     """The dynamic procedure through the runner and the recorder; the recording as a run."""
     stand.open()
     module.open()
     try:
         level = LevelCheck(config.truth.stand.level_check / ARCMIN, 0.5)  # the extra step, read by the operator
-        recorder = Recorder(directory, meta=VirtualRig(config, np.random.default_rng(0)).meta(None))
+        recorder = Recorder(directory, meta=VirtualRig(config, np.random.default_rng(0)).meta(None),
+                            one_device_clock=one_device_clock)
         outcome = ProcedureRunner(stand, module, config.trajectory, clock=clock, recorder=recorder, level_check=level,
                                   poll_interval_s=0.01, data_timeout_s=25.0).run()
     finally:
@@ -87,7 +91,8 @@ def emulator_process():
     """`triadcal emulate` on two ptys in its own process; yields {device: pty path}."""
     command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
                "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
-               # an exact link on one clock: the shared one-offset time sync needs it
+               # an exact link on one clock: at 25x real time, the host's receive times are worth
+               # tens of ms (see test_realistic_link_e2e.py for devices with clocks of their own)
                "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                cwd=Path(__file__).resolve().parents[2])
@@ -113,7 +118,7 @@ def emulator_process():
 
 def test_dynamic_procedure_over_ptys_with_the_emulator_in_its_own_process(emulator_process, tmp_path):
     plugins = load_plugins()  # the wire plugins come through the entry points, like any third-party one
-    context = DeviceContext(clock=SimClock(TIME_SCALE))
+    context = DeviceContext(clock=SimClock(TIME_SCALE), one_device_clock=True)
     stand = plugins.registry.get("stand", "stand-serial").create(context, url=emulator_process["stand-serial"])
     module = plugins.registry.get("module", "module-serial").create(context, url=emulator_process["module-serial"])
     config = truth_config()
@@ -131,7 +136,7 @@ def run_on_the_virtual_bus(stand_kind, config, time_scale, directory, **stand_se
     from triadcal.plugins.stand_can.driver import open_bus
     with serve([stand_kind, "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
                can_bus=lambda: open_bus("virtual", channel)) as served:
-        context = DeviceContext(clock=clock)
+        context = DeviceContext(clock=clock, one_device_clock=True)
         stand = plugins.registry.get("stand", stand_kind).create(context, interface="virtual", channel=channel,
                                                                 **stand_settings)
         module = plugins.registry.get("module", "module-serial").create(context, url=served.addresses["module-serial"])

@@ -98,7 +98,7 @@ def test_outputs_are_the_simulators_and_garbage_is_counted(request, rig_config, 
             collect(read, lambda t, w: len(t) >= 200, 5.0, 0.01)
         finally:
             module.close()
-    t, outputs = np.concatenate([b.t_s for b in blocks]), np.vstack([b.outputs for b in blocks])
+    t, outputs = np.concatenate([b.t_device_s for b in blocks]), np.vstack([b.outputs for b in blocks])
     binary = settings["format"] == "binary"
     assert module.garbage_frames == 2 or (binary and module.garbage_frames > 2)  # noise may look like a sync
     assert sum(b.lost for b in blocks) == (2 if binary else 0) and module.unit == settings["unit"]
@@ -106,7 +106,8 @@ def test_outputs_are_the_simulators_and_garbage_is_counted(request, rig_config, 
     # the wire carries integer counts (binary) or repr() floats (csv).
     expected = board.rig.virtual.outputs(np.array([0.0]))[0]
     assert np.max(np.abs(outputs - expected)) <= (0.5 if settings["format"] == "binary" else 1e-9)
-    steps = np.round(np.diff(t) * RATE_HZ)  # one period apart but where the two garbled samples are missing
+    steps = np.round(np.diff(t) * RATE_HZ)  # the board's stamps, one period apart but where
+    # the two garbled samples are missing
     assert np.allclose(np.diff(t), steps / RATE_HZ, atol=1e-9) and steps.sum() == len(t) - 1 + 2
 
 

@@ -31,7 +31,7 @@ def served(rig_config, can_bus):
 
 @pytest.fixture
 def stand(served, can_bus):
-    driver = CanStand(can_bus, node=0x21, timeout_s=0.5, time_sync=DeviceTimeSync(ManualClock()))
+    driver = CanStand(can_bus, node=0x21, timeout_s=0.5, time_sync=DeviceTimeSync(ManualClock(), window_s=np.inf))
     driver.open()
     yield driver
     driver.close()

@@ -33,7 +33,8 @@ def served(request, rig_config):
 
 @pytest.fixture
 def stand(served):
-    driver = SerialStand(served.addresses["stand-serial"], timeout_s=0.5, time_sync=DeviceTimeSync(ManualClock()))
+    driver = SerialStand(served.addresses["stand-serial"], timeout_s=0.5,
+                         time_sync=DeviceTimeSync(ManualClock(), window_s=np.inf))
     driver.open()
     yield driver
     driver.close()

@@ -1,21 +1,40 @@
-"""plugins/wire.py: the shared device clock offset, sequence gaps, the stream buffer and the serial link."""
+"""plugins/wire.py: each device's clock map, sequence gaps, the stream buffer and the serial link."""
 import numpy as np
 import pytest
 import serial
 
-from triadcal.plugins.api import DeviceContext, DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
-from triadcal.plugins.wire import Replies, SequenceCounter, SerialLink, StreamBuffer, device_time_sync
+from triadcal.plugins.api import DeviceDisconnected, DeviceError, DeviceTimeout, ManualClock
+from triadcal.plugins.wire import DeviceTimeSync, Replies, SequenceCounter, SerialLink, StreamBuffer
 
 
-def test_one_offset_for_every_device_of_a_context():
+def test_the_map_changes_only_as_a_window_of_device_time_closes():
     clock = ManualClock(1000.0)
-    context = DeviceContext(clock=clock)
-    stand_sync, module_sync = device_time_sync(context), device_time_sync(context)
-    assert stand_sync is module_sync
-    assert stand_sync.to_host(12.0) == 1000.0  # the first reading fixes the offset
-    clock.advance(5.0)
-    assert module_sync.to_host(12.25) == pytest.approx(1000.25)  # the module keeps the stand's offset
-    assert device_time_sync(DeviceContext(clock=clock)) is not stand_sync
+    sync = DeviceTimeSync(clock)
+    assert sync.stamp(12.0) == (1000.0, 1000.0)  # the first reading: host time and receive time
+    clock.advance(0.24)  # this one came 10 ms faster than the first, in the same window
+    assert sync.stamp(12.25)[0] == pytest.approx(1000.25)  # the first reading's offset, kept
+    clock.advance(1.0)
+    assert sync.stamp(13.25)[0] == pytest.approx(1001.24)  # the window closed: its fastest arrival's
+
+
+def test_the_live_map_learns_the_rate_of_a_drifting_clock():
+    clock = ManualClock(0.0)
+    sync = DeviceTimeSync(clock)
+    rng = np.random.default_rng(4)
+    for t_host in np.arange(0.0, 60.0, 0.01):  # a device 100 ppm fast, 5 ms plus jitter late
+        clock.advance(t_host + 0.005 + rng.exponential(0.002) - clock.now())
+        t_host_mapped, _ = sync.stamp(500.0 + t_host * (1 + 100e-6))
+    assert t_host_mapped == pytest.approx(t_host + 0.005, abs=1e-4)
+
+
+def test_the_buffer_keeps_raw_stamps_beside_the_host_time():
+    buffer = StreamBuffer(1, "dev")
+    sync = DeviceTimeSync(ManualClock(7.0))
+    buffer.append_stamped(sync, 3.0, [1.0])
+    buffer.append(8.0, [2.0])  # no clock of its own: the host time is both
+    taken = buffer.take(1.0)
+    assert taken.t.tolist() == [7.0, 8.0]
+    assert taken.t_device.tolist() == [3.0, 8.0] and taken.t_received.tolist() == [7.0, 8.0]
 
 
 @pytest.mark.parametrize("modulus", [2**16, 2**32])
@@ -32,7 +51,7 @@ def test_the_buffer_hands_over_everything_before_its_error():
     buffer.append(2.0, (0.3, 0.4), lost=3)
     buffer.fail(DeviceDisconnected("dev: gone"))
     buffer.append(3.0, (0.5, 0.6))  # after the error: not kept
-    t, rows, lost = buffer.take(silence_s=1.0)
+    t, rows, lost, _, _ = buffer.take(silence_s=1.0)
     np.testing.assert_array_equal(t, [1.0, 2.0])
     assert rows.shape == (2, 2) and lost == 3
     with pytest.raises(DeviceDisconnected, match="dev: gone"):
@@ -107,3 +126,22 @@ def test_a_serial_link_waits_for_its_reply_and_a_lost_link_fails_the_stream_and_
     finally:
         link.close()
     assert not link.is_open
+
+
+def test_a_map_that_moved_back_is_slewed_in_never_stepped():
+    clock = ManualClock(1000.2)  # the first reading came 200 ms late
+    sync = DeviceTimeSync(clock)
+    hosts = [sync.stamp(0.0)[0]]
+    for t_device in np.arange(0.01, 3.0, 0.01):
+        clock.advance(t_device + 1000.0 - clock.now())  # the rest on time
+        hosts.append(sync.stamp(t_device)[0])
+    assert np.diff(hosts).min() >= 0.5 * 0.01 - 1e-12  # at worst half the device's pace
+    assert hosts[-1] == pytest.approx(1000.0 + 2.99)  # caught up with the map
+
+
+def test_an_infinite_window_keeps_the_first_offset():
+    clock = ManualClock(50.0)
+    sync = DeviceTimeSync(clock, window_s=np.inf)
+    sync.stamp(0.0)
+    clock.advance(-1.0)  # later readings all arrive faster
+    assert sync.stamp(100.0)[0] == 150.0

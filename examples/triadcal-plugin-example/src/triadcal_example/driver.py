@@ -91,8 +91,8 @@ class LineModule(AccelerometerModule):
     def read_outputs(self) -> OutputBlock:
         with self._lock:
             self._receive()
-            t, counts, lost = self._samples.take(self.timeout_s)
-        return OutputBlock(t, counts, self.unit, lost)
+            taken = self._samples.take(self.timeout_s)
+        return OutputBlock(taken.t, taken.rows, self.unit, taken.lost, taken.t_device, taken.t_received)
 
     # --- the link ---
 
@@ -151,6 +151,6 @@ class LineModule(AccelerometerModule):
             if isinstance(message, p.Sample):
                 lost = self._seq.feed(message.seq)
                 if lost is not None:
-                    self._samples.append(self._time.to_host(message.t_s), message.counts, lost)
+                    self._samples.append_stamped(self._time, message.t_s, message.counts, lost)
             else:
                 self._replies.append(message)

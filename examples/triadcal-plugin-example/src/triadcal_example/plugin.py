@@ -28,7 +28,7 @@ def create(settings: Settings, context: DeviceContext) -> AccelerometerModule:
 
     from .driver import LineModule
 
-    # One DeviceTimeSync per context: this module's clock lands on the same time base as the stand's.
+    # Its own time sync, or the context's one when all devices stamp on one clock.
     return LineModule(settings["url"], baudrate=int(settings["baudrate"]), timeout_s=float(settings["timeout_s"]),
                       time_sync=device_time_sync(context))
 
