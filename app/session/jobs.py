@@ -20,6 +20,7 @@ from triadcal.plugins.api import DeviceError, StandState
 from .devices import ConnectedDevices
 from .job_listener import JobAborted, JobListener, check_abort
 from .runner import ProcedureRunner, RunStatus
+from .stream_timing import StreamTiming, nominal_rate_hz, stream_timing
 
 POLL_S = 0.02  # real-time pace between reads
 SETTLE_TIMEOUT_S = 120.0
@@ -49,6 +50,8 @@ class StreamCheck:
     angle_rate_hz: float
     noise_mg: tuple[float, float, float]  # standard deviation at rest, per axis
     lost: int
+    output_timing: StreamTiming | None = None  # None: too few readings to tell
+    angle_timing: StreamTiming | None = None
 
     @property
     def alive(self) -> bool:
@@ -63,6 +66,9 @@ class StreamCheck:
         if self.output_samples > 1 and abs(self.output_rate_hz / nominal_rate_hz - 1) > 0.05:
             out.append(f"sample rate {self.output_rate_hz:.1f} Hz differs from the module's "
                        f"{nominal_rate_hz:.1f} Hz by more than 5 %")
+        for stream, timing in (("accelerometer stream", self.output_timing), ("angle stream", self.angle_timing)):
+            if timing is not None and (problem := timing.problem(stream)):
+                out.append(problem)
         if any(n > max_noise_mg for n in self.noise_mg):
             out.append(f"noise {max(self.noise_mg):.1f} mg exceeds {max_noise_mg:g} mg: is the stand still?")
         return out
@@ -76,12 +82,16 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener:
     start = clock.now()
     display = _Display(listener, start)
     t_out, w_out, t_ang, lost = [], [], [], 0
+    raw: dict[str, list] = {"outputs": [], "angles": []}  # (device stamps, receive times, lost) per block
     while clock.now() - start < seconds:
         _check_stop(devices, listener)
         block = module.read_outputs()
         angles = stand.read_angles()
         lost += block.lost + angles.lost
         t_out.append(block.t_s), w_out.append(block.outputs), t_ang.append(angles.t_s)
+        for name, b in (("outputs", block), ("angles", angles)):
+            raw[name].append((b.t_s if b.t_device_s is None else b.t_device_s,
+                              b.t_s if b.t_received_s is None else b.t_received_s, b.lost))
         display.feed(block, angles)
         listener.on_progress(clock.now() - start, seconds)
         _wait_for_next_read(devices)
@@ -91,7 +101,20 @@ def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener:
     rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
     angle_rate = (len(ta) - 1) / (ta[-1] - ta[0]) if len(ta) > 1 and ta[-1] > ta[0] else 0.0
     noise = tuple(float(x) for x in (w.std(axis=0) / np.asarray(K_nominal) * 1e3)) if len(w) > 1 else (0.0,) * 3
-    return StreamCheck(seconds, len(t), len(ta), float(rate), float(angle_rate), noise, lost)
+    return StreamCheck(seconds, len(t), len(ta), float(rate), float(angle_rate), noise, lost,
+                       _timing(raw["outputs"], module.sample_rate_hz), _timing(raw["angles"], None))
+
+
+def _timing(blocks, nominal_hz: float | None) -> StreamTiming | None:
+    """A stream's timing from its blocks' raw stamps; the nominal rate, if not given, from the
+    readings' spacing on the device's clock. None with fewer than two readings."""
+    t_device = np.concatenate([b[0] for b in blocks]) if blocks else np.empty(0)
+    if len(t_device) < 2:
+        return None
+    t_received = np.concatenate([b[1] for b in blocks])
+    lost = sum(b[2] for b in blocks[1:])  # what the first block lost came before the check
+    nominal = nominal_hz if nominal_hz else nominal_rate_hz(t_device)
+    return stream_timing(t_device, t_received, lost, nominal) if nominal > 0 else None
 
 
 class _Display:

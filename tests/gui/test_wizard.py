@@ -47,6 +47,8 @@ def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", sh
     click_and_wait(qtbot, controller, connect.check_button)
     assert controller.stream_check.output_rate_hz == pytest.approx(200.0, rel=1e-3)
     assert np.allclose(controller.stream_check.noise_mg, 15.0, rtol=0.15)  # the preset's white noise
+    assert abs(controller.stream_check.output_timing.rate_error_ppm) < 500  # the simulated module keeps time
+    assert "against the host's clock: accelerometer" in connect.report.text()
     go_next(wizard)
 
     level = wizard.page_by_name("level")

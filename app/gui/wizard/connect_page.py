@@ -55,10 +55,18 @@ class ConnectPage(StepPage):
             f"accelerometer stream: {result.output_samples} samples, {result.output_rate_hz:.1f} Hz "
             f"(module says {rate:g} Hz)\nangle stream: {result.angle_samples} readings, "
             f"{result.angle_rate_hz:.1f} Hz\nnoise at rest (x, y, z): {noise} mg per sample; lost samples: "
-            f"{result.lost}")
+            f"{result.lost}{_timing_text(result)}")
         problems = result.problems(rate)
         self.set_check("streams OK" if not problems else "; ".join(problems), not problems)
 
     def is_done(self) -> bool:
         devices, result = self.controller.devices, self.controller.stream_check
         return devices is not None and result is not None and not result.problems(devices.module.sample_rate_hz)
+
+
+def _timing_text(result) -> str:
+    """The streams' clocks against the host's and their latency spread, where measured."""
+    parts = [f"{name} {timing.rate_error_ppm:+.0f} ppm, latency spread {timing.latency_spread_ms:.1f} ms"
+             for name, timing in (("accelerometer", result.output_timing), ("stand", result.angle_timing))
+             if timing is not None]
+    return "\nagainst the host's clock: " + "; ".join(parts) if parts else ""
