@@ -34,7 +34,8 @@ from .settings import Setting
 
 log = logging.getLogger(__name__)
 
-READ_TIMEOUT_S = 0.02  # one blocking read; bounds the reader thread's reaction time
+READ_TIMEOUT_S = 0.002  # one blocking read (pyserial waits for the whole chunk or this): it bounds the
+# reader thread's reaction time, and how late after its arrival a reading's receive time is taken
 
 
 # The settings of a link, shared by the wire drivers' schemas.

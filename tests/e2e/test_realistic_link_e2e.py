@@ -66,4 +66,5 @@ def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(
     values, sigma = result.flat(), result.flat_sigma()
     errors = {k: (values[k] - truth[k]) / sigma[k] for k in values if values[k] is not None and k in truth}
     assert {"offset_ms", "drift_ppm", "W0_x", "delta_psi"} <= set(errors)
-    assert max(abs(e) for e in errors.values()) < 4.0, {k: round(e, 2) for k, e in errors.items()}
+    worst = sorted(errors, key=lambda k: -abs(errors[k]))[:4]
+    assert abs(errors[worst[0]]) < 4.0, [(k, round(errors[k], 2)) for k in worst]
