@@ -15,6 +15,11 @@ the motion the stand executes) and one simulated clock.
 
 One line per device gives the URL (or pty path) its driver opens, then `ready`; it serves
 until interrupted (Ctrl-C, SIGTERM) or for --serve-s seconds.
+
+The serial and CAN stands and the serial module get a realistic link by default: each
+samples and stamps on its own clock (--stand-clock-ppm, --module-clock-ppm, from a start
+reading of its own), and its stream arrives --latency-ms plus --jitter-ms late; all four
+at 0 put every device on the rig's one clock over an exact link.
 """
 from __future__ import annotations
 
