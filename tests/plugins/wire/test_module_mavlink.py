@@ -96,10 +96,13 @@ def test_outputs_are_the_rigs_at_the_messages_nominal_scale_stamped_with_time_us
         assert (module.message.name, module.unit, module.nominal_per_g) == ("HIGHRES_IMU", "counts",
                                                                             pytest.approx(9.80665))
         module.start()
-        t, outputs, lost = samples(module, 50)
+        blocks = []
+        t, outputs, lost = collect(lambda: blocks.append(module.read_outputs()) or blocks[-1],
+                                   lambda t, w: len(t) >= 50, 5.0, 0.01)
     finally:
         module.close()
-    assert np.diff(t) == pytest.approx(0.01, abs=1e-6) and lost == 0
+    t_usec = np.concatenate([b.t_device_s for b in blocks])  # the messages' own stamps
+    assert np.diff(t_usec) == pytest.approx(0.01, abs=1e-6) and lost == 0
     at_rest = v.emulator.to_units("HIGHRES_IMU", v.rig.virtual.outputs(np.zeros(1)))[0]  # noiseless rig, platter still
     assert outputs == pytest.approx(np.tile(at_rest, (len(t), 1)), abs=1e-5)  # float32 of m/s^2
     assert np.linalg.norm(at_rest) == pytest.approx(9.80665, rel=0.05)  # 1 g, at the truth's scale errors

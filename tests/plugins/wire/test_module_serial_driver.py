@@ -5,7 +5,7 @@ import pytest
 import serial
 
 from triadcal.estimator.model import sensor_output, specific_force
-from triadcal.plugins.api import DeviceTimeout, ManualClock, ProtocolError
+from triadcal.plugins.api import DeviceTimeout, ManualClock, MonotonicClock, ProtocolError
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.module_serial import protocol as p
@@ -61,7 +61,9 @@ def served(request, rig_config):
 
 @pytest.fixture
 def module(served):
-    driver = SerialModule(served.addresses["module-serial"], timeout_s=2.0)  # a loaded machine may pause the link
+    # a loaded machine may pause the link; the map keeps its first offset: the stamps' spacing is the module's
+    driver = SerialModule(served.addresses["module-serial"], timeout_s=2.0,
+                          time_sync=DeviceTimeSync(MonotonicClock(), window_s=np.inf))
     driver.open()
     yield driver
     driver.close()
