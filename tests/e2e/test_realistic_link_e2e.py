@@ -1,0 +1,104 @@
+"""End to end over a realistic link: `triadcal emulate stand-serial module-serial` in its own
+process (so that the host's receive times do not wait for the emulator's work), its stand
+and module each sampling and stamping on a clock of their own (80 ppm fast, 40 ppm slow,
+from their own start readings), their links delivering 5 ms late plus 2 ms of jitter
+(plugins.emulation.timing). The dynamic procedure runs through the runner and the
+recorder; the recording is put on the module's clock through each device's fitted clock
+map, and the dynamic filter must find every parameter, the offset (none: both links are
+equally fast) and no drift between the streams, each within 4 of its sigma.
+
+Simulated time runs twice as fast as real time, so that the host's receive times, on
+which the clock maps rest, are worth a fraction of a millisecond; the oscillation is cut
+to 40 s (the sigmas are this run's, so the bound stays honest).
+"""
+import queue
+import subprocess
+import sys
+import threading
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.recorder import Recorder
+from triadcal.app.session.runner import ProcedureRunner
+from triadcal.estimator.dynamic import calibrate_dynamic
+from triadcal.estimator.model import ARCMIN
+from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.simulate import VirtualRig, preset, with_overrides
+from triadcal.estimator.trajectory import HarmonicLaw
+from triadcal.plugins.api import DeviceContext
+from triadcal.plugins.emulation.rig import SimClock
+from triadcal.plugins.manager import load_plugins
+
+TIME_SCALE = 2.0
+RATE_HZ = 200.0
+PRESET, SEED = "table4-exp1", 5
+LINK = ["--latency-ms", "5", "--jitter-ms", "2", "--stand-clock-ppm", "80", "--module-clock-ppm", "-40"]
+
+
+def truth_config():
+    config = preset(PRESET, np.random.default_rng(SEED))
+    assert isinstance(config.trajectory, HarmonicLaw)
+    return with_overrides(config, sample_rate_hz=RATE_HZ)
+
+
+@pytest.fixture
+def emulator_process():
+    """The realistic emulators on two ptys in their own process; yields {device: pty path}."""
+    command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
+               "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
+               *LINK]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               cwd=Path(__file__).resolve().parents[2])
+    lines: queue.Queue = queue.Queue()
+    reader = threading.Thread(target=lambda: [lines.put(line.strip()) for line in process.stdout], daemon=True)
+    reader.start()
+    try:
+        addresses = {}
+        while (line := lines.get(timeout=30)) != "ready":  # bounded: queue.Empty fails the test
+            device, _, address = line.partition(" ")
+            addresses[device] = address
+        yield addresses
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        reader.join(timeout=5)
+        assert process.returncode == 0, f"the emulator failed: {list(lines.queue)}"
+
+
+def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(emulator_process, tmp_path):
+    config = truth_config()
+    # The emulator runs the full law on its rig; the runner commands this shorter one (same truth).
+    trajectory = replace(config.trajectory, oscillation_s=40.0)
+    clock = SimClock(TIME_SCALE)
+    plugins = load_plugins()
+    context = DeviceContext(clock=clock)  # each device its own clock map
+    stand = plugins.registry.get("stand", "stand-serial").create(context, url=emulator_process["stand-serial"])
+    module = plugins.registry.get("module", "module-serial").create(context, url=emulator_process["module-serial"])
+    stand.open()
+    module.open()
+    try:
+        recorder = Recorder(tmp_path / "rec", meta=VirtualRig(config, np.random.default_rng(0)).meta(None))
+        outcome = ProcedureRunner(stand, module, trajectory, clock=clock, recorder=recorder,
+                                  level_check=LevelCheck(config.truth.stand.level_check / ARCMIN, 0.5),
+                                  poll_interval_s=0.01, data_timeout_s=25.0).run()
+    finally:
+        stand.close()
+        module.close()
+    assert outcome.status == "complete", outcome.message
+    run = recording_to_run(read_recording(outcome.recording))
+    assert run.samples > 0.95 * trajectory.duration_s * RATE_HZ
+    result = calibrate_dynamic(run)
+    truth = config.truth.as_result(timing=(0.0, 0.0)).flat()
+    values, sigma = result.flat(), result.flat_sigma()
+    errors = {k: (values[k] - truth[k]) / sigma[k] for k in values if values[k] is not None and k in truth}
+    assert {"offset_ms", "drift_ppm", "W0_x", "delta_psi"} <= set(errors)
+    worst = sorted(errors, key=lambda k: -abs(errors[k]))[:4]
+    assert abs(errors[worst[0]]) < 4.0, [(k, round(errors[k], 2)) for k in worst]
