@@ -12,12 +12,7 @@ Simulated time runs twice as fast as real time, so that the host's receive times
 which the clock maps rest, are worth a fraction of a millisecond; the oscillation is cut
 to 40 s (the sigmas are this run's, so the bound stays honest).
 """
-import queue
-import subprocess
-import sys
-import threading
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -47,31 +42,11 @@ def truth_config():
 
 
 @pytest.fixture
-def emulator_process():
-    """The realistic emulators on two ptys in their own process; yields {device: pty path}."""
-    command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
+def emulator_process(emulate):
+    """The realistic emulators on two ptys in their own process; returns {device: pty path}."""
+    return emulate("stand-serial", "module-serial", "--link", "pty",
                "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
-               *LINK]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               cwd=Path(__file__).resolve().parents[2])
-    lines: queue.Queue = queue.Queue()
-    reader = threading.Thread(target=lambda: [lines.put(line.strip()) for line in process.stdout], daemon=True)
-    reader.start()
-    try:
-        addresses = {}
-        while (line := lines.get(timeout=30)) != "ready":  # bounded: queue.Empty fails the test
-            device, _, address = line.partition(" ")
-            addresses[device] = address
-        yield addresses
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        reader.join(timeout=5)
-        assert process.returncode == 0, f"the emulator failed: {list(lines.queue)}"
+               *LINK)
 
 
 def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(emulator_process, tmp_path):

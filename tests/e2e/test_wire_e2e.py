@@ -12,12 +12,7 @@ The emulators stamp on the rig's one clock over an exact link, and the context a
 recording say so (one_device_clock): at that pace the host's receive times are worth tens
 of ms, too little for fitting each device's clock map.
 """
-import queue
-import subprocess
-import sys
-import threading
 import uuid
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -90,33 +85,13 @@ def assert_truth_recovered(run, config):
 
 
 @pytest.fixture
-def emulator_process():
-    """`triadcal emulate` on two ptys in its own process; yields {device: pty path}."""
-    command = [sys.executable, "-m", "triadcal", "emulate", "stand-serial", "module-serial", "--link", "pty",
+def emulator_process(emulate):
+    """`triadcal emulate` on two ptys in its own process; returns {device: pty path}."""
+    return emulate("stand-serial", "module-serial", "--link", "pty",
                "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
                # an exact link on one clock: at 25x real time, the host's receive times are worth
                # tens of ms (see test_realistic_link_e2e.py for devices with clocks of their own)
-               "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               cwd=Path(__file__).resolve().parents[2])
-    lines: queue.Queue = queue.Queue()
-    reader = threading.Thread(target=lambda: [lines.put(line.strip()) for line in process.stdout], daemon=True)
-    reader.start()
-    try:
-        addresses = {}
-        while (line := lines.get(timeout=30)) != "ready":  # bounded: queue.Empty fails the test
-            device, _, address = line.partition(" ")
-            addresses[device] = address
-        yield addresses
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        reader.join(timeout=5)
-        assert process.returncode == 0, f"the emulator failed: {list(lines.queue)}"
+               "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0")
 
 
 def test_dynamic_procedure_over_ptys_with_the_emulator_in_its_own_process(emulator_process, tmp_path):
