@@ -10,6 +10,7 @@ from triadcal.plugins.api import (
     DeviceTimeout,
     LimitError,
     ManualClock,
+    MonotonicClock,
     ProtocolError,
     StandLimits,
     StandState,
@@ -103,7 +104,10 @@ def test_a_corrupt_line_is_a_protocol_error(stand, served, wait_until):
 
 
 def test_corrupt_lines_within_the_tolerance_are_lost_readings(served, collect):
-    stand = SerialStand(served.addresses["stand-serial"], timeout_s=0.5, max_corrupt_lines=3)
+    # The map keeps its first offset, so the stamps' spacing is the stand's: a refit under a
+    # loaded machine's late arrivals would move host times and hide or fake a gap.
+    stand = SerialStand(served.addresses["stand-serial"], timeout_s=0.5, max_corrupt_lines=3,
+                        time_sync=DeviceTimeSync(MonotonicClock(), window_s=np.inf))
     stand.open()
     try:
         emulator(served).corrupt_next(2)
