@@ -8,11 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
-from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.multi.session import MAX_MODULES, check_session_output, write_session
-from triadcal.estimator.multi.simulate import evenly, simulate_session
+from triadcal.estimator.multi.session import MAX_MODULES
+from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
@@ -122,14 +121,8 @@ def _session(args, config, rng) -> int:
     fixture = session_fixture(args, config)
     out: Path = args.out
     serials = fixture.serials
-    check_session_output(out, serials, what="--out")
-    for serial in serials:
-        check_writable(out / "truth" / f"{serial}.json", what="--out")
     start = time.perf_counter()
-    session = simulate_session(config, fixture, rng)
-    write_session(out, session.runs)
-    for serial, truth in session.truths.items():
-        truth.save(out / "truth" / f"{serial}.json")
+    session = write_simulated_session(out, config, fixture, rng, what="--out")
     run = session.runs[serials[0]]
     print(f"wrote {out / 'session.json'} and {len(fixture)} runs ({', '.join(f'{s}.csv' for s in serials)}), "
           f"their truth in {out / 'truth'}: {run.samples} samples each, {run.duration_s:.1f} s at "

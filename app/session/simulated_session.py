@@ -13,10 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.multi.session import check_session_output, write_session
-from triadcal.estimator.multi.simulate import simulate_session
+from triadcal.estimator.multi.simulate import write_simulated_session
 from triadcal.estimator.simulate import with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.sim.devices import MODULE_SETTINGS, rig_config
@@ -37,14 +35,8 @@ def simulate_fixture_session(fixture_path: Path, module_settings: Mapping[str, A
     settings = MODULE_SETTINGS.resolve(module_settings)
     rng = np.random.default_rng(settings["seed"])
     base = with_overrides(rig_config(settings, rng), trajectory=law)
-    check_session_output(folder, fixture.serials, what="session")
-    for serial in fixture.serials:
-        check_writable(folder / "truth" / f"{serial}.json", what="session")
     listener.on_message(f"{SESSION_ON_SIMULATOR_ONLY}: simulating {len(fixture)} modules of {fixture_path.name} "
                         f"for {law.duration_s:.0f} s at {base.sample_rate_hz:g} Hz")
-    simulated = simulate_session(base, fixture, rng)
-    write_session(folder, simulated.runs)
-    for serial, truth in simulated.truths.items():
-        truth.save(folder / "truth" / f"{serial}.json")
+    write_simulated_session(folder, base, fixture, rng, what="session")
     listener.on_message(f"session written in {folder}; calibrating every module (dynamic, the stand's errors joint)")
     return calibrate_session_folder(folder, start_method="spawn")

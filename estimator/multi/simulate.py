@@ -7,15 +7,18 @@ angle readings and the level reading are the stand's, shared by all.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
+from ..atomic import check_writable
 from ..model import StandErrors
 from ..results import CalibrationResult
 from ..runfile import RunData
 from ..simulate import SimulationConfig, Truth, VirtualRig, random_triad
 from ..trajectory import peak_rate_and_acceleration
 from .fixture import Fixture
+from .session import check_session_output, write_session
 
 # Lever-arm errors drawn per module (1-sigma per axis), as the random-dynamic preset draws them.
 DELTA_R_SIGMA_M = 10e-3
@@ -67,3 +70,17 @@ def simulate_session(base: SimulationConfig, fixture: Fixture, rng: np.random.Ge
         runs[serial] = RunData(t, readings, rig.outputs(t), rig.meta(level, extra))
         truths[serial] = config.truth.as_result(runs[serial].duration_s, len(t))
     return SimulatedSession(runs, truths, configs, base.truth.stand)
+
+
+def write_simulated_session(folder: Path, base: SimulationConfig, fixture: Fixture, rng: np.random.Generator,
+                            what: str) -> SimulatedSession:
+    """A simulated session written as a session folder with each module's truth in folder/truth/;
+    every output is checked first (`what` names the folder's option in the messages)."""
+    check_session_output(folder, fixture.serials, what=what)
+    for serial in fixture.serials:
+        check_writable(folder / "truth" / f"{serial}.json", what=what)
+    session = simulate_session(base, fixture, rng)
+    write_session(folder, session.runs)
+    for serial, truth in session.truths.items():
+        truth.save(folder / "truth" / f"{serial}.json")
+    return session
