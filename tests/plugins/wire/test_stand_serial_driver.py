@@ -110,12 +110,15 @@ def test_corrupt_lines_within_the_tolerance_are_lost_readings(served, collect):
                         time_sync=DeviceTimeSync(MonotonicClock(), window_s=np.inf))
     stand.open()
     try:
+        # A gap shows only after a reading: lines corrupted before the stream's first good one
+        # would be lost unseen (a loaded machine delivers the first telemetry after open()).
+        before, _, _ = collect(stand.read_angles, lambda t, a: len(t) > 0)
         emulator(served).corrupt_next(2)
         # A lost reading is counted when the next good one arrives, after corrupt_lines
         # went up: wait for the gap to show in the readings taken, not for the counter.
-        t, _, lost = collect(stand.read_angles,
-                             lambda t, a: stand.corrupt_lines >= 2 and missing_readings(t, stand) >= 2)
-        assert lost == missing_readings(t, stand)  # the sequence numbers and the time stamps agree
+        t, _, lost = collect(stand.read_angles, lambda t, a: stand.corrupt_lines >= 2
+                             and missing_readings(np.r_[before[-1], t], stand) >= 2)
+        assert lost == missing_readings(np.r_[before[-1], t], stand)  # sequence numbers and stamps agree
         assert lost >= 2  # more only if a loaded machine made the emulator skip a backlog
     finally:
         stand.close()
