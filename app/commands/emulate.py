@@ -5,6 +5,8 @@ the motion the stand executes) and one simulated clock.
     triadcal emulate stand-serial module-serial --link tcp --time-scale 10
     stand-serial socket://127.0.0.1:40321
     module-serial socket://127.0.0.1:40322
+    clock stand-serial +80 ppm from 1975.082291 s, link 5 ms + 2 ms jitter
+    clock module-serial -40 ppm from 2633.514077 s, link 5 ms + 2 ms jitter
     ready
 
     triadcal emulate stand-canopen level-canopen module-mavlink --link udp --mavlink-to 14560
@@ -13,8 +15,9 @@ the motion the stand executes) and one simulated clock.
     module-mavlink udpin:127.0.0.1:14560
     ready
 
-One line per device gives the URL (or pty path) its driver opens, then `ready`; it serves
-until interrupted (Ctrl-C, SIGTERM) or for --serve-s seconds.
+One line per device gives the URL (or pty path) its driver opens, one per device with a
+clock of its own gives that clock (its error, its reading at the rig's time 0) and its
+link, then `ready`; it serves until interrupted (Ctrl-C, SIGTERM) or for --serve-s seconds.
 
 The serial and CAN stands and the serial module get a realistic link by default: each
 samples and stamps on its own clock (--stand-clock-ppm, --module-clock-ppm, from a start
@@ -123,6 +126,10 @@ def run(args) -> int:
     try:
         for device, address in served.addresses.items():
             print(f"{device} {address}", flush=True)
+        for device, link in timing.items():
+            if link != IDEAL:  # what the streams' time stamps mean, to check a clock map against
+                print(f"clock {device} {link.clock_error_ppm:+g} ppm from {link.clock_start_s:.6f} s, "
+                      f"link {link.latency_ms:g} ms + {link.jitter_ms:g} ms jitter", flush=True)
         print("ready", flush=True)
         stop.wait(args.serve_s)
     finally:

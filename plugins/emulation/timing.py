@@ -4,8 +4,8 @@ A device samples and stamps on its OWN clock: device time = (1 + e) * true time 
 start reading, e its crystal's error. The link delivers each reading `latency_ms` plus a
 non-negative random jitter after the device took it, never before an earlier reading:
 order is kept, as on a UART, a USB pipe or a CAN bus. True time is the rig's simulated
-clock. Only the streams are delayed; command replies go out at once (what a stream's
-time stamps are worth is the question here, not a command's round trip).
+clock. Only the streams, and a fault that ends one, are delayed; command replies go out at
+once (what a stream's time stamps are worth is the question here, not a command's round trip).
 """
 from __future__ import annotations
 

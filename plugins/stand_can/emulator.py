@@ -65,7 +65,8 @@ class StandCanEmulator:
             self._fault, self._requested_fault = self._requested_fault, 0
             code = next((k for k, v in FAULT_BY_CODE.items() if v == self._fault), "F01")
             self.rig.stand.inject_fault(now, code)
-            self._send(p.encode_emergency(self.node, self._fault))
+            # Behind the readings already taken, on the same link: they must not arrive after it.
+            self._delivery.send([now], [(p.encode_emergency(self.node, self._fault),)])
         while (message := self.bus.recv(timeout=0)) is not None:
             if message.is_extended_id or message.is_remote_frame:
                 continue

@@ -58,6 +58,9 @@ class StandSerialEmulator:
     # --- the loop ---
 
     def poll(self, now: float) -> None:
+        # The readings due up to now were taken before anything this poll carries out.
+        if self._rate_hz > 0 and not self.mute:
+            self._write_telemetry(now)
         while self._requests:
             request = self._requests.pop(0)
             if request == "disconnect":
@@ -66,7 +69,8 @@ class StandSerialEmulator:
                 self.rig.stand.stop(now)
             else:
                 self.rig.stand.inject_fault(now, request)
-                self._write(p.encode_fault(request, p.FAULT_CODES.get(request, "fault")))
+                # Behind the readings already taken, on the same link: they must not arrive after it.
+                self._delivery.send([now], [p.encode_fault(request, p.FAULT_CODES.get(request, "fault"))])
         was_connected = self.link.connected
         data = self.link.read()
         if was_connected and not self.link.connected:
@@ -83,8 +87,6 @@ class StandSerialEmulator:
             reply = self._handle(line, now)
             if not self.mute:
                 self._write(reply)
-        if self._rate_hz > 0 and not self.mute:
-            self._write_telemetry(now)
         if arrived := self._delivery.arrived(now):
             self.link.write(b"".join(arrived))
 

@@ -85,7 +85,7 @@ class StandConformance(StreamConformance):
         clock = connection.context.clock
         self.start_trajectory(connection, device)
         # The stand must be seen moving, or holding still afterwards proves nothing.
-        self.collect(connection, device, lambda t, a: np.ptp(a, axis=0).max() > 2 * self.hold_tolerance_rad)
+        self.collect(connection, device, lambda t, a: len(a) and np.ptp(a, axis=0).max() > 2 * self.hold_tolerance_rad)
         stopped_at = clock.now()
         device.stop()
         at_rest = stopped_at + self.stop_within_s + self.clock_tolerance_s  # on the readings' stamps

@@ -4,9 +4,9 @@ and module each sampling and stamping on a clock of their own (80 ppm fast, 40 p
 from their own start readings), their links delivering 5 ms late plus 2 ms of jitter
 (plugins.emulation.timing). The dynamic procedure runs through the runner and the
 recorder; the recording is put on the module's clock through each device's fitted clock
-map, and the dynamic filter must find every parameter within 4 of its sigma, with the
-offset and drift that the maps leave (they depend on the host's load) within what a
-working map can leave.
+map, and the dynamic filter must find every parameter within 4 of its sigma, the offset and
+drift that the maps leave among them. Those depend on the host's load (its receive times
+are what the maps rest on); their truth comes from the clocks the emulator prints.
 
 Simulated time runs twice as fast as real time, so that the host's receive times, on
 which the clock maps rest, are worth a fraction of a millisecond; the oscillation is cut
@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from triadcal.app.recording.reader import read_recording, recording_to_run
+from triadcal.app.recording.reader import on_module_time, read_recording, recording_to_run
 from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.dynamic import calibrate_dynamic
@@ -43,10 +43,21 @@ def truth_config():
 
 @pytest.fixture
 def emulator_process(emulate):
-    """The realistic emulators on two ptys in their own process; returns {device: pty path}."""
-    return emulate("stand-serial", "module-serial", "--link", "pty",
-               "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
-               *LINK)
+    """The realistic emulators on two ptys in their own process (conftest.Emulating)."""
+    return emulate("stand-serial", "module-serial", "--link", "pty", "--time-scale", str(TIME_SCALE),
+                   "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED), *LINK)
+
+
+def timing_left_by_the_maps(recording, clocks) -> tuple[float, float]:
+    """The offset (ms) and drift (ppm) of METHOD.md section 9 in the run built from this
+    recording: each stand reading goes to the module time its fitted maps give; its true
+    module time follows from the two device clocks; the difference is the lag o - d t of the
+    angle rows behind the outputs (a line, since the maps and the clocks are lines)."""
+    t_angles, _, t0 = on_module_time(recording)
+    t_stand = recording.angles[:, -2]
+    true_module_time = clocks["module-serial"].device_time(clocks["stand-serial"].true_time(t_stand))
+    slope, intercept = np.polyfit(t_angles - t0, t_angles - true_module_time, 1)
+    return intercept * 1e3, -slope * 1e6
 
 
 def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(emulator_process, tmp_path):
@@ -56,8 +67,9 @@ def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(
     clock = SimClock(TIME_SCALE)
     plugins = load_plugins()
     context = DeviceContext(clock=clock)  # each device its own clock map
-    stand = plugins.registry.get("stand", "stand-serial").create(context, url=emulator_process["stand-serial"])
-    module = plugins.registry.get("module", "module-serial").create(context, url=emulator_process["module-serial"])
+    addresses = emulator_process.addresses
+    stand = plugins.registry.get("stand", "stand-serial").create(context, url=addresses["stand-serial"])
+    module = plugins.registry.get("module", "module-serial").create(context, url=addresses["module-serial"])
     stand.open()
     module.open()
     try:
@@ -69,17 +81,14 @@ def test_dynamic_session_over_links_with_latency_jitter_and_clocks_of_their_own(
         stand.close()
         module.close()
     assert outcome.status == "complete", outcome.message
-    run = recording_to_run(read_recording(outcome.recording))
+    recording = read_recording(outcome.recording)
+    run = recording_to_run(recording)
     assert run.samples > 0.95 * trajectory.duration_s * RATE_HZ
     result = calibrate_dynamic(run)
-    truth = config.truth.as_result().flat()
+    offset_ms, drift_ppm = timing_left_by_the_maps(recording, emulator_process.clocks)
+    truth = {**config.truth.as_result().flat(), "offset_ms": offset_ms, "drift_ppm": drift_ppm}
     values, sigma = result.flat(), result.flat_sigma()
     errors = {k: (values[k] - truth[k]) / sigma[k] for k in values if values[k] is not None and k in truth}
-    assert {"W0_x", "delta_psi", "dR_z"} <= set(errors) and "offset_ms" not in errors
+    assert {"W0_x", "delta_psi", "dR_z", "offset_ms", "drift_ppm"} <= set(errors)
     worst = sorted(errors, key=lambda k: -abs(errors[k]))[:4]
     assert abs(errors[worst[0]]) < 4.0, [(k, round(errors[k], 2)) for k in worst]
-    # What the clock maps leave, the filter finds: a few ms and tens of ppm, which wander with
-    # the host's receive delays under load (-3.3 ms and -50 ppm seen at load 2.5; -0.5 ms and
-    # +30 ppm at 1.7). Unmapped, the two clocks drift 120 ppm apart.
-    offset, drift = values["offset_ms"], values["drift_ppm"]
-    assert abs(offset) < 10.0 and abs(drift) < 100.0, (offset, drift)

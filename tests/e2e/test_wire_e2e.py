@@ -87,11 +87,14 @@ def assert_truth_recovered(run, config):
 @pytest.fixture
 def emulator_process(emulate):
     """`triadcal emulate` on two ptys in its own process; returns {device: pty path}."""
-    return emulate("stand-serial", "module-serial", "--link", "pty",
-               "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET, "--seed", str(SEED),
-               # an exact link on one clock: at 25x real time, the host's receive times are worth
-               # tens of ms (see test_realistic_link_e2e.py for devices with clocks of their own)
-               "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0")
+    emulating = emulate("stand-serial", "module-serial", "--link", "pty",
+                        "--time-scale", str(TIME_SCALE), "--rate-hz", str(RATE_HZ), "--preset", PRESET,
+                        "--seed", str(SEED),
+                        # an exact link on one clock: at 25x real time, the host's receive times are worth
+                        # tens of ms (see test_realistic_link_e2e.py for devices with clocks of their own)
+                        "--latency-ms", "0", "--jitter-ms", "0", "--stand-clock-ppm", "0", "--module-clock-ppm", "0")
+    assert not emulating.clocks  # every device on the rig's clock
+    return emulating.addresses
 
 
 def test_dynamic_procedure_over_ptys_with_the_emulator_in_its_own_process(emulator_process, tmp_path):

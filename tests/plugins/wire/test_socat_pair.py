@@ -37,6 +37,6 @@ def test_the_driver_talks_to_the_emulator_through_a_socat_pair(socat_pair, rig_c
         try:
             assert stand.info.model == "EMU-2AX"
             stand.move_to(10 * DEG, 20 * DEG)
-            collect(stand.read_angles, lambda t, a: np.allclose(a[-1], (10 * DEG, 20 * DEG), atol=1e-8))
+            collect(stand.read_angles, lambda t, a: len(a) and np.allclose(a[-1], (10 * DEG, 20 * DEG), atol=1e-8))
         finally:
             stand.close()

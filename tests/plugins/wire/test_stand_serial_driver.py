@@ -55,7 +55,7 @@ def test_open_reads_identity_and_limits_from_the_stand(stand):
 def test_a_move_streams_readings_that_obey_the_limits_and_reach_the_target(stand, wait_until, collect):
     target = (30 * DEG, -45 * DEG)
     stand.move_to(*target)
-    t, angles, lost = collect(stand.read_angles, lambda t, a: np.allclose(a[-1], target, atol=1e-8), timeout_s=5)
+    t, angles, lost = collect(stand.read_angles, lambda t, a: len(a) and np.allclose(a[-1], target, atol=1e-8))
     assert lost == 0
     np.testing.assert_allclose(np.diff(t), 1 / stand.telemetry_hz, atol=2e-6)  # device time stamps, us resolution
     rate = np.abs(np.diff(angles, axis=0)) / np.diff(t)[:, None]
