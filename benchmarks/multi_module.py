@@ -15,6 +15,12 @@ runs), and the live joint estimate (SessionCalibrator, all 8 filters in one proc
 fed in 10 ms chunks.
 
     nice .venv/bin/python benchmarks/multi_module.py --seeds 20
+    nice .venv/bin/python benchmarks/multi_module.py --seeds 40 --first-seed 20 --sizes 1 --skip-speed
+
+Every seed has one level reading, which every session size of that seed shares, and on
+which dlambda2 and each module's gamma_y, gamma_z lean (docs/multi_module.md section 2):
+the table's last line gives those readings' own RMS(error/sigma), the share of an excess
+in those rows that is the seeds' draw and not the filter.
 """
 from __future__ import annotations
 
@@ -31,6 +37,7 @@ import numpy as np  # noqa: E402
 
 from triadcal.estimator.dynamic import DynamicOptions  # noqa: E402
 from triadcal.estimator.dynamic.layout import PARAMETERS  # noqa: E402
+from triadcal.estimator.model import ARCMIN  # noqa: E402
 from triadcal.estimator.multi.bound import bounds_as_added  # noqa: E402
 from triadcal.estimator.multi.joint import (  # noqa: E402
     SessionCalibrator,
@@ -42,7 +49,6 @@ from triadcal.estimator.multi.session import read_session, write_session  # noqa
 from triadcal.estimator.multi.simulate import evenly, simulate_session  # noqa: E402
 from triadcal.estimator.simulate import preset, with_overrides  # noqa: E402
 
-SIZES = (1, 2, 4, 8)
 OWN = PARAMETERS[3:]   # a module's own; the first three are the stand's
 
 
@@ -51,18 +57,19 @@ def _whole(run):
 
 
 def one_seed(job):
-    """Normalised errors of every session size of one seed: {n: {param: [(err/bound, err/sigma), ...]}}."""
-    name, rate_hz, seed, modules = job
+    """Normalised errors of every session size of one seed: {n: {param: [(err/bound, err/sigma), ...]}},
+    and under "level" the seed's level reading's error/sigma."""
+    name, rate_hz, seed, sizes = job
     base = _base(name, rate_hz)
-    sim = simulate_session(base, evenly(base, modules), np.random.default_rng(1000 + seed))
+    sim = simulate_session(base, evenly(base, max(sizes)), np.random.default_rng(1000 + seed))
     options = DynamicOptions()
     passes = [module_pass_blocks(s, run.meta, _whole(run), options) for s, run in sim.runs.items()]
     bounds = bounds_as_added(list(sim.configs.values()), sum_rate_hz=100.0)
     metas = [run.meta for run in sim.runs.values()]
-    out = {}
-    for n in SIZES:
-        if n > modules:
-            continue
+    level = metas[0].level_check
+    out = {"level": (level.delta_psi_minus_delta_lambda2_arcmin - base.truth.stand.level_check / ARCMIN)
+                    / level.sigma_arcmin}
+    for n in sizes:
         joint = combine(metas[:n], passes[:n], options)
         rows: dict[str, list[tuple[float, float]]] = {p: [] for p in PARAMETERS}
         for k, (serial, result) in enumerate(joint.modules.items()):
@@ -76,7 +83,8 @@ def one_seed(job):
 
 def accuracy(args) -> None:
     """Prints the table after half the seeds (a long run's interim figures) and after all of them."""
-    jobs = [(args.preset, args.rate_hz, seed, max(SIZES)) for seed in range(args.seeds)]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [(args.preset, args.rate_hz, seed, args.sizes) for seed in seeds]
     start = time.perf_counter()
     per_seed = []
     with Pool(args.processes) as pool:
@@ -87,22 +95,25 @@ def accuracy(args) -> None:
 
 
 def accuracy_table(args, per_seed, wall_s: float) -> str:
-    lines = [f"accuracy: {len(per_seed)} seeds of {args.preset} ({args.rate_hz:g} Hz, 15 mg, 10 s still + 90 s, "
-             "level 0.5'), "
-             f"sessions of {', '.join(map(str, SIZES))} modules; {wall_s:.0f} s wall",
-             "", "| parameter | " + " | ".join(f"N={n} RMS/CRLB | N={n} RMS(err/sigma)" for n in SIZES) + " |",
-             "|---|" + "---|---|" * len(SIZES)]
-    worst = {n: 0.0 for n in SIZES}
+    sizes = args.sizes
+    lines = [f"accuracy: seeds {args.first_seed}..{args.first_seed + len(per_seed) - 1} of {args.preset} "
+             f"({args.rate_hz:g} Hz, 15 mg, 10 s still + 90 s, level 0.5'), "
+             f"sessions of {', '.join(map(str, sizes))} modules; {wall_s:.0f} s wall",
+             "", "| parameter | " + " | ".join(f"N={n} RMS/CRLB | N={n} RMS(err/sigma)" for n in sizes) + " |",
+             "|---|" + "---|---|" * len(sizes)]
+    worst = {n: 0.0 for n in sizes}
     for p in PARAMETERS:
         cells = []
-        for n in SIZES:
+        for n in sizes:
             pairs = np.array([pair for seed in per_seed for pair in seed[n][p]])
             ratio, honest = np.sqrt(np.mean(pairs**2, axis=0))
             worst[n] = max(worst[n], ratio)
             cells += [f"{ratio:.2f}", f"{honest:.2f}"]
         lines.append(f"| {p} | " + " | ".join(cells) + " |")
-    lines += ["", "worst RMS/CRLB per size: " + ", ".join(f"N={n}: {worst[n]:.2f}" for n in SIZES)
-              + " (target <= 1.3; stand rows: one error per seed, own rows: N per seed)"]
+    level = np.sqrt(np.mean([seed["level"] ** 2 for seed in per_seed]))
+    lines += ["", "worst RMS/CRLB per size: " + ", ".join(f"N={n}: {worst[n]:.2f}" for n in sizes)
+              + " (target <= 1.3; stand rows: one error per seed, own rows: N per seed)",
+              f"the seeds' level readings: RMS(error/sigma) {level:.2f} (dlambda2, gamma_y, gamma_z lean on them)"]
     return "\n".join(lines)
 
 
@@ -150,6 +161,8 @@ def speed(args) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 4, 8], help="session sizes (1 2 4 8)")
     parser.add_argument("--preset", default="table4-exp1")
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate (1000; lower for a quick look)")

@@ -24,6 +24,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from triadcal.estimator.limits import StandLimits
+from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.trajectory import Trajectory
 
@@ -113,8 +114,9 @@ class AngleBlock:
 
 @dataclass(frozen=True)
 class OutputBlock:
-    """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3); the raw
-    device stamps and receive times as in AngleBlock."""
+    """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3), or
+    (n, 3 k) from a module serving k triads (AccelerometerModule.fixture); the raw device
+    stamps and receive times as in AngleBlock."""
 
     t_s: np.ndarray
     outputs: np.ndarray
@@ -124,8 +126,8 @@ class OutputBlock:
     t_received_s: np.ndarray | None = None
 
     @classmethod
-    def empty(cls, unit: str = "mV") -> OutputBlock:
-        return cls(np.empty(0), np.empty((0, 3)), unit)
+    def empty(cls, unit: str = "mV", columns: int = 3) -> OutputBlock:
+        return cls(np.empty(0), np.empty((0, columns)), unit)
 
 
 class StandState(Enum):
@@ -197,6 +199,13 @@ class AccelerometerModule(ABC):
     # Outputs per g (zero offset 0) where the device states its scale, as a flight controller's
     # IMU message does; None: the session's nominal (the device profile's) applies.
     nominal_per_g: float | None = None
+    # A device that samples several triads at once (one ADC, one clock): their serials and
+    # nominal lever arms, triad k in the outputs' columns 3k..3k+2; None: one triad, 3 columns.
+    fixture: Fixture | None = None
+
+    @property
+    def output_columns(self) -> int:
+        return 3 * (len(self.fixture) if self.fixture is not None else 1)
 
     @abstractmethod
     def open(self) -> None: ...

@@ -28,7 +28,8 @@ END_SLACK_S = 1e-6
 
 @dataclass(frozen=True)
 class Chunk:
-    """Aligned samples: run times (n,), angle readings at those times (n, 2) in rad, outputs (n, 3).
+    """Aligned samples: run times (n,), angle readings at those times (n, 2) in rad, outputs (n, 3)
+    (or the stream's columns, 3 per triad).
     lost_* count the samples lost on the links since the previous chunk."""
 
     t_s: np.ndarray
@@ -52,13 +53,14 @@ class StreamTotals:
 
 
 class AcquisitionStream:
-    def __init__(self, t0_s: float, *, end_s: float = np.inf, unit: str = "mV"):
+    def __init__(self, t0_s: float, *, end_s: float = np.inf, unit: str = "mV", columns: int = 3):
         self.t0_s = float(t0_s)
         self.end_s = float(end_s)
         self.unit = unit
+        self.columns = columns  # 3 a triad (a module serving several: AccelerometerModule.output_columns)
         self._track = AngleTrack()
         self._pending_t = np.empty(0)
-        self._pending_w = np.empty((0, 3))
+        self._pending_w = np.empty((0, columns))
         self._subscribers: list[Callable[[Chunk], None]] = []
         self._lock = threading.Lock()
         self._lost_angles = self._lost_outputs = 0  # since the last chunk
@@ -82,7 +84,7 @@ class AcquisitionStream:
             self.lost_outputs += block.lost
             t = np.asarray(block.t_s, float) - self.t0_s
             self._pending_t = np.concatenate([self._pending_t, t])
-            self._pending_w = np.vstack([self._pending_w, np.asarray(block.outputs, float).reshape(-1, 3)])
+            self._pending_w = np.vstack([self._pending_w, np.asarray(block.outputs, float).reshape(-1, self.columns)])
             chunk = self._pair()
         return self._publish(chunk)
 
@@ -90,7 +92,7 @@ class AcquisitionStream:
         """No more data: what is still waiting for an angle reading is unpaired."""
         with self._lock:
             self.unpaired += len(self._pending_t)
-            self._pending_t, self._pending_w = np.empty(0), np.empty((0, 3))
+            self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns))
         return self.totals()
 
     def totals(self) -> StreamTotals:

@@ -31,7 +31,9 @@ def register(sub) -> None:
                        help=f"a setting of the {kind} only")
     p.add_argument("--instant", action="store_true", help="simulated time (simulated and replay devices only)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the recording's directory (new)")
-    p.add_argument("--export", type=Path, metavar="CSV", help="also write the run file (run format)")
+    p.add_argument("--export", type=Path, metavar="CSV|DIR",
+                   help="also write the run file (run format); for a module sampling several triads "
+                        "(e.g. --module-set modules=4), the session folder DIR (one run per triad)")
     p.set_defaults(func=run)
 
 
@@ -63,17 +65,13 @@ def build_trajectory(name: str, dwell_s: float, move_s: float):
 
 
 def run(args) -> int:
-    from triadcal.app.recording.reader import read_recording, recording_to_run
-    from triadcal.app.recording.recorder import RECORDING_FILES, Recorder
+    from triadcal.app.recording.recorder import Recorder
     from triadcal.app.session.devices import ConnectedDevices
     from triadcal.app.session.profile import DeviceChoice
     from triadcal.app.session.runner import ProcedureRunner
-    from triadcal.estimator.runfile import check_run_output, write_run
     from triadcal.plugins.api import DeviceError
     from triadcal.plugins.manager import load_plugins
 
-    if args.export:  # before the run: a result with nowhere to go is found out now, not after it
-        check_run_output(args.export, inputs=[args.out / name for name in RECORDING_FILES], what="--export")
     plugins = load_plugins()
     common = setting_texts(args.set, "--set")
     chosen = {"stand": args.stand, "module": args.module, "level": args.level}
@@ -98,14 +96,22 @@ def run(args) -> int:
         raise CliError(f"{args.out}: exists and is not empty; choose a new directory")
 
     try:
-        devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant)
+        devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant, several_triads=True)
     except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
+    fixture = devices.module.fixture
+    if args.export:  # before the run: a result with nowhere to go is found out now, not after it
+        try:
+            _check_export(args.export, args.out, fixture)
+        except Exception:
+            devices.close()
+            raise
     # "profile" in the recording's settings is the trajectory: the key recordings already carry.
     settings = {"devices": chosen, "profile": args.trajectory, "dwell_s": args.dwell_s, "move_s": args.move_s,
                 "instant": args.instant,
                 "set": common, "device_settings": own_settings}
-    recorder = Recorder(args.out, meta=module_meta(devices.module), settings=settings, plugins=plugins.versions())
+    recorder = Recorder(args.out, meta=module_meta(devices.module), settings=settings, plugins=plugins.versions(),
+                        fixture=fixture)
     trajectory = build_trajectory(args.trajectory, args.dwell_s, args.move_s)
     runner = ProcedureRunner(devices.stand, devices.module, trajectory,
                              clock=devices.context.clock, recorder=recorder, level=devices.level)
@@ -116,9 +122,32 @@ def run(args) -> int:
     print(f"{outcome.status}: {outcome.message}; {outcome.samples} samples over {outcome.duration_s:.1f} s, "
           f"recorded in {args.out}")
     if args.export and outcome.samples:
-        write_run(args.export, recording_to_run(read_recording(args.out)))
-        print(f"wrote {args.export} and {args.export.with_suffix('.json')}")
+        print(_export(args.export, args.out, fixture))
     return 0 if outcome.complete else 1
+
+
+def _check_export(export: Path, recording: Path, fixture) -> None:
+    from triadcal.app.recording.recorder import RECORDING_FILES
+    from triadcal.estimator.multi.session import check_session_output
+    from triadcal.estimator.runfile import check_run_output
+
+    inputs = [recording / name for name in RECORDING_FILES]
+    if fixture is None:
+        check_run_output(export, inputs=inputs, what="--export")
+    else:
+        check_session_output(export, fixture.serials, inputs=inputs, what="--export")
+
+
+def _export(export: Path, recording: Path, fixture) -> str:
+    from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
+    from triadcal.estimator.multi.session import write_session
+    from triadcal.estimator.runfile import write_run
+
+    if fixture is None:
+        write_run(export, recording_to_run(read_recording(recording)))
+        return f"wrote {export} and {export.with_suffix('.json')}"
+    write_session(export, recording_to_session(read_recording(recording)))
+    return f"wrote the session {export} ({len(fixture)} triads: {', '.join(fixture.serials)})"
 
 
 def module_meta(module):

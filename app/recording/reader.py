@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream
+from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
 from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan
 from triadcal.plugins.api import AngleBlock, OutputBlock
@@ -27,10 +28,10 @@ from .recorder import (
     FOOTER,
     HEADER,
     META,
-    OUTPUT_COLUMNS,
     OUTPUTS,
     RECORDING_FORMAT,
     ROW_DTYPE,
+    output_columns,
 )
 
 
@@ -44,10 +45,11 @@ class Recording:
     header: dict
     meta: RunMeta
     angles: np.ndarray  # raw rows (t_host_s, lambda1, lambda2, lost, t_device_s, t_received_s)
-    outputs: np.ndarray  # raw rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s)
+    outputs: np.ndarray  # raw rows (t_host_s, w1, w2, w3 (.. w3k), lost, t_device_s, t_received_s)
     t0_host_s: float | None  # start of the trajectory, None if the run never got there
     footer: dict | None  # None: the recording was cut short
     lost_events: dict
+    fixture: Fixture | None = None  # the triads of a module serving several (a session)
 
     @property
     def complete(self) -> bool:
@@ -116,8 +118,14 @@ def read_recording(directory) -> Recording:
         raise RecordingError(f"{directory}: {exc}") from None
     footer = _json(directory / FOOTER) if (directory / FOOTER).exists() else None
     t0, lost = _events(directory / EVENTS)
+    try:
+        fixture = Fixture.from_json(header["triads"], f"{directory / HEADER}: key 'triads'") \
+            if "triads" in header else None
+    except RunFileError as exc:
+        raise RecordingError(str(exc)) from None
+    width = len(output_columns(len(fixture) if fixture else 1))
     return Recording(directory, header, meta, _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps),
-                     _rows(directory / OUTPUTS, len(OUTPUT_COLUMNS), raw_stamps), t0, footer, lost)
+                     _rows(directory / OUTPUTS, width, raw_stamps), t0, footer, lost, fixture)
 
 
 def on_module_time(recording: Recording) -> tuple[np.ndarray, np.ndarray, float | None]:
@@ -137,16 +145,37 @@ def recording_to_run(recording: Recording) -> RunData:
     """The aligned run (t from the trajectory's start on the module's clock, the angles
     interpolated to the sample times), through the same stream as the live acquisition.
     Its meta says whether it is complete."""
+    if recording.fixture is not None:
+        raise RecordingError(f"{recording.directory}: holds {len(recording.fixture)} triads "
+                             f"({', '.join(recording.fixture.serials)}); export it as a session folder")
+    return _aligned(recording, 3)
+
+
+def recording_to_session(recording: Recording) -> dict[str, RunData]:
+    """Each triad's aligned run of a module serving several (serial -> run, in the fixture's
+    order): one time base and one set of angle readings, each triad its own outputs and
+    nominal lever arm (the session format, estimator.multi.session)."""
+    fixture = recording.fixture
+    if fixture is None:
+        raise RecordingError(f"{recording.directory}: holds one triad; export it as a run file")
+    whole = _aligned(recording, 3 * len(fixture))
+    return {serial: RunData(whole.t, whole.angles_rad, whole.outputs[:, 3 * k:3 * k + 3],
+                            replace(whole.meta, R_nominal_mm=R_mm))
+            for k, (serial, R_mm) in enumerate(zip(fixture.serials, fixture.R_nominal_mm))}
+
+
+def _aligned(recording: Recording, columns: int) -> RunData:
     if len(recording.outputs) == 0 or len(recording.angles) == 0:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
     t_angles, t_outputs, t0 = on_module_time(recording)
     t0 = t0 if t0 is not None else float(t_outputs[0])
     trajectory = recording.header.get("profile")  # the header's key for the trajectory (historical)
     duration = (trajectory or {}).get("duration_s", np.inf)
-    stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit)
+    stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit, columns=columns)
     a, w = recording.angles, recording.outputs
     chunks = stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
-    chunks += stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:4], recording.meta.output_unit, int(w[:, 4].sum())))
+    chunks += stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:columns + 1], recording.meta.output_unit,
+                                              int(w[:, columns + 1].sum())))
     totals = stream.finish()
     if not chunks:
         raise RecordingError(f"{recording.directory}: no sample lies within the angle readings")

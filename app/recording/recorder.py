@@ -8,7 +8,9 @@ A recording is a directory:
     events.jsonl   one JSON object a line: the trajectory's start time t0, lost samples
     angles.f64     raw angle readings, little-endian float64 rows
                    (t_host_s, lambda1, lambda2, lost, t_device_s, t_received_s)
-    outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s)
+    outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s);
+                   a module serving several triads: w1..w3k, triad j in w(3j+1)..w(3j+3), and
+                   the header's `triads` (a fixture: serials, nominal lever arms) says which
 
 t_host_s is the reading on the host's time base as the live run had it; t_device_s the
 device's own stamp and t_received_s the host's receive time, both raw, so that the
@@ -32,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.estimator.atomic import write_text
+from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.runfile import LevelCheck, RunMeta
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
@@ -42,7 +45,14 @@ HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "ev
 RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER)
 RAW_STAMPS = ("t_device_s", "t_received_s")  # appended: format 1's columns keep their places
 ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost", *RAW_STAMPS)
-OUTPUT_COLUMNS = ("t_host_s", "w1", "w2", "w3", "lost", *RAW_STAMPS)
+
+
+def output_columns(triads: int) -> tuple[str, ...]:
+    """The outputs file's columns for a module sampling `triads` triads."""
+    return ("t_host_s", *(f"w{k + 1}" for k in range(3 * triads)), "lost", *RAW_STAMPS)
+
+
+OUTPUT_COLUMNS = output_columns(1)
 ROW_DTYPE = np.dtype("<f8")
 
 
@@ -63,7 +73,8 @@ class Recorder:
 
     def __init__(self, directory, *, meta: RunMeta = RunMeta(), settings: dict | None = None,
                  plugins: dict[str, str] | None = None, flush_interval_s: float = 1.0,
-                 wall_clock: Callable[[], float] = time.monotonic, one_device_clock: bool = False):
+                 wall_clock: Callable[[], float] = time.monotonic, one_device_clock: bool = False,
+                 fixture: Fixture | None = None):
         self.directory = Path(directory)
         self.meta = meta
         self.settings = settings or {}
@@ -71,6 +82,7 @@ class Recorder:
         self.flush_interval_s = flush_interval_s
         self._wall = wall_clock
         self.one_device_clock = one_device_clock  # the devices stamp on one clock: no map between them
+        self.fixture = fixture  # the triads of a module serving several (AccelerometerModule.fixture)
         self._files: dict[str, object] = {}
         self._last_sync = -float("inf")
         self.started = self.finished = False
@@ -87,8 +99,10 @@ class Recorder:
         _write_json_atomically(self.directory / HEADER, {
             "format": RECORDING_FORMAT, "created_utc": _utc_now(), "settings": self.settings,
             "plugins": self.plugins, "devices": {k: _jsonable(v) for k, v in (devices or {}).items()},
-            "profile": trajectory, "angle_columns": ANGLE_COLUMNS, "output_columns": OUTPUT_COLUMNS,
-            "one_device_clock": self.one_device_clock})
+            "profile": trajectory, "angle_columns": ANGLE_COLUMNS,
+            "output_columns": output_columns(len(self.fixture) if self.fixture else 1),
+            "one_device_clock": self.one_device_clock,
+            **({"triads": self.fixture.to_json()} if self.fixture else {})})
         for name in (EVENTS, ANGLES, OUTPUTS):
             self._files[name] = open(self.directory / name, "ab", buffering=0)
         self.started = True

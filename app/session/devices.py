@@ -22,15 +22,21 @@ class ConnectedDevices:
 
     @classmethod
     def open(cls, registry: DeviceRegistry, choices: dict[str, DeviceChoice], *, instant: bool = False,
-             seed: int | None = None) -> ConnectedDevices:
+             seed: int | None = None, several_triads: bool = False) -> ConnectedDevices:
         """Create and open the stand and module, create the level (if chosen). Instant mode runs
-        the simulated devices on a manual clock that moves as fast as they are read. Raises
-        KeyError for an unknown device, ValueError or DeviceError for bad settings or a failed open."""
+        the simulated devices on a manual clock that moves as fast as they are read. A module
+        serving several triads is refused unless `several_triads` (the caller records a session).
+        Raises KeyError for an unknown device, ValueError or DeviceError for bad settings or a
+        failed open."""
         clock = ManualClock() if instant else MonotonicClock()
         context = DeviceContext(clock=clock, rng=np.random.default_rng(seed), instant=instant)
         made = {kind: registry.get(kind, choice.device).create(context, **choice.settings)
                 for kind, choice in choices.items()}
         stand, module = made["stand"], made["module"]
+        if module.fixture is not None and not several_triads:
+            raise ValueError(f"module '{choices['module'].device}' samples {len(module.fixture)} triads "
+                             f"({', '.join(module.fixture.serials)}); a run here calibrates one: record the "
+                             f"session with `triadcal record --export DIR`, then open DIR as a session folder")
         stand.open()
         try:
             module.open()

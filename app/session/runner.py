@@ -187,7 +187,8 @@ class ProcedureRunner:
         readings_before = self.stand.read_angles()
         t0 = self.clock.now()
         duration = self.trajectory.duration_s
-        stream = self.stream = AcquisitionStream(t0, end_s=duration, unit=self.module.unit)
+        stream = self.stream = AcquisitionStream(t0, end_s=duration, unit=self.module.unit,
+                                                 columns=self.module.output_columns)
         for callback in self._subscribers:
             stream.subscribe(callback)
         if self.recorder is not None:

@@ -55,8 +55,11 @@ class Fixture:
     @classmethod
     def load(cls, path: str | Path) -> Fixture:
         path = Path(path)
-        doc = read_json(path, FixtureFileError)
-        name = path.name
+        return cls.from_json(read_json(path, FixtureFileError), path.name)
+
+    @classmethod
+    def from_json(cls, doc: Any, name: str) -> Fixture:
+        """The fixture a document holds; FixtureFileError names `name` and the defect."""
         if not isinstance(doc, dict) or doc.get("format") != FIXTURE_FORMAT:
             raise FixtureFileError(f"{name}: expected a JSON object with format {FIXTURE_FORMAT!r}")
         modules = doc.get("modules")

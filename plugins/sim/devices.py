@@ -13,6 +13,8 @@ from dataclasses import replace
 import numpy as np
 
 from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.simulate import evenly, module_configs
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.simulate import PRESETS, SimulationConfig, VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import Trajectory
@@ -78,7 +80,11 @@ MODULE_SETTINGS = RIG_SETTINGS.with_settings(
     Setting("drop_probability", 0.0, "chance that a sample is lost on the link (sequence gaps)", minimum=0.0,
             maximum=1.0),
     Setting("disconnect_at_s", None, "the link drops this long after start() (fault tests); none: never", "float",
-            unit="s", minimum=0.0, optional=True))
+            unit="s", minimum=0.0, optional=True),
+    Setting("modules", 1, "triads the module samples at once, evenly round the platter (several: a session)",
+            minimum=1, maximum=16),
+    Setting("fixture", None, "a fixture file (triadcal-fixture/1) naming the triads and where each sits; "
+            "none: `modules` of them", "file", optional=True))
 LEVEL_SETTINGS = RIG_SETTINGS
 
 
@@ -226,10 +232,28 @@ class SimModule(AccelerometerModule):
         self.info = DeviceInfo("module", PLUGIN, model="virtual triad")
         self.sample_rate_hz = float(self.session.config.sample_rate_hz)
         self.unit = "mV"
+        self.fixture, self.triad_configs, self._rigs = self._triads(settings)
         self.drop_probability = float(settings["drop_probability"])
         self.disconnect_at_s = settings["disconnect_at_s"]
         self._open = self._running = False
         self._origin = self._last = self._started = context.clock.now()
+
+    def _triads(self, settings: dict):
+        """(fixture, each triad's SimulationConfig, each triad's rig) of a module serving several
+        triads on the session's stand, each its own random truth (drawn from the seed); (None,
+        {}, [the session's rig]) for one."""
+        config = self.session.config
+        if settings["fixture"] is not None:
+            fixture = Fixture.load(settings["fixture"])
+        elif settings["modules"] > 1:
+            fixture = evenly(config, int(settings["modules"]))
+        else:
+            return None, {}, [self.session.rig]
+        seed = self.session.rig_settings["seed"]
+        truth_rng = self.session.context.rng.spawn(1)[0] if seed is None else np.random.default_rng([int(seed), 3])
+        configs = module_configs(config, fixture, truth_rng)
+        noise = truth_rng.spawn(len(configs))
+        return fixture, configs, [VirtualRig(c, rng) for c, rng in zip(configs.values(), noise)]
 
     def open(self) -> None:
         self._open = True
@@ -255,10 +279,11 @@ class SimModule(AccelerometerModule):
             raise DeviceDisconnected("simulated module: the link is gone (simulated disconnect)")
         if not self._running:
             self._last = now
-            return OutputBlock.empty()
+            return OutputBlock.empty(self.unit, self.output_columns)
         t = _grid_between(self._origin, self.sample_rate_hz, self._last, now)
         self._last = now
-        outputs = self.session.rig.outputs(t)  # drawn for every sample, so losses do not shift the noise
+        # Drawn for every sample, so losses do not shift the noise.
+        outputs = np.hstack([rig.outputs(t) for rig in self._rigs])
         if self.drop_probability > 0 and len(t):
             kept = self.session.drop_rng.random(len(t)) >= self.drop_probability
             lost = int(np.count_nonzero(~kept))
