@@ -65,6 +65,8 @@ def build_trajectory(name: str, dwell_s: float, move_s: float):
 
 
 def run(args) -> int:
+    from triadcal.app.recording.export import check_export, export_recording
+    from triadcal.app.recording.reader import read_recording
     from triadcal.app.recording.recorder import Recorder
     from triadcal.app.session.devices import ConnectedDevices
     from triadcal.app.session.profile import DeviceChoice
@@ -102,7 +104,7 @@ def run(args) -> int:
     fixture = devices.module.fixture
     if args.export:  # before the run: a result with nowhere to go is found out now, not after it
         try:
-            _check_export(args.export, args.out, fixture)
+            check_export(args.export, args.out, fixture)
         except Exception:
             devices.close()
             raise
@@ -122,32 +124,8 @@ def run(args) -> int:
     print(f"{outcome.status}: {outcome.message}; {outcome.samples} samples over {outcome.duration_s:.1f} s, "
           f"recorded in {args.out}")
     if args.export and outcome.samples:
-        print(_export(args.export, args.out, fixture))
+        print(export_recording(args.export, read_recording(args.out)))
     return 0 if outcome.complete else 1
-
-
-def _check_export(export: Path, recording: Path, fixture) -> None:
-    from triadcal.app.recording.recorder import RECORDING_FILES
-    from triadcal.estimator.multi.session import check_session_output
-    from triadcal.estimator.runfile import check_run_output
-
-    inputs = [recording / name for name in RECORDING_FILES]
-    if fixture is None:
-        check_run_output(export, inputs=inputs, what="--export")
-    else:
-        check_session_output(export, fixture.serials, inputs=inputs, what="--export")
-
-
-def _export(export: Path, recording: Path, fixture) -> str:
-    from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
-    from triadcal.estimator.multi.session import write_session
-    from triadcal.estimator.runfile import write_run
-
-    if fixture is None:
-        write_run(export, recording_to_run(read_recording(recording)))
-        return f"wrote {export} and {export.with_suffix('.json')}"
-    write_session(export, recording_to_session(read_recording(recording)))
-    return f"wrote the session {export} ({len(fixture)} triads: {', '.join(fixture.serials)})"
 
 
 def module_meta(module):

@@ -147,7 +147,8 @@ def recording_to_run(recording: Recording) -> RunData:
     Its meta says whether it is complete."""
     if recording.fixture is not None:
         raise RecordingError(f"{recording.directory}: holds {len(recording.fixture)} triads "
-                             f"({', '.join(recording.fixture.serials)}); export it as a session folder")
+                             f"({', '.join(recording.fixture.serials)}); export it as a session folder "
+                             f"(triadcal recording DIR --export SESSION) and open or calibrate that")
     return _aligned(recording, 3)
 
 

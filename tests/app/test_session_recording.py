@@ -14,6 +14,7 @@ from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.joint import calibrate_session
 from triadcal.estimator.multi.session import read_session, write_session
+from triadcal.estimator.runfile import read_run
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.manager import load_plugins
 from triadcal.resources import resource_dir
@@ -82,12 +83,17 @@ def test_a_window_run_refuses_a_module_with_several_triads():
         connect(2)
 
 
-def test_record_exports_a_session_folder(tmp_path, capsys):
+def test_record_and_recording_export_a_session_folder(tmp_path, capsys):
     assert main(["record", "--instant", "--module-set", "modules=2", "--set", "sample_rate_hz=20",
                  "--out", str(tmp_path / "rec"), "--export", str(tmp_path / "session")]) == 0
     assert "wrote the session" in capsys.readouterr().out
     session = read_session(tmp_path / "session")
     assert [m.serial for m in session.modules] == ["SN-1", "SN-2"]
+    assert main(["recording", str(tmp_path / "rec"), "--export", str(tmp_path / "again")]) == 0
+    assert "a module of 2 triads: SN-1, SN-2" in capsys.readouterr().out
+    again = read_session(tmp_path / "again")
+    for first, second in zip(session.modules, again.modules, strict=True):
+        assert np.array_equal(read_run(first.csv_path).outputs, read_run(second.csv_path).outputs)
 
 
 def test_the_simulated_module_samples_a_fixtures_triads():
