@@ -1,6 +1,7 @@
 """GUI responsiveness: event-loop latency during a live 1 kHz run, and the live plots' redraw rate.
 
     .venv/bin/python benchmarks/gui_responsiveness.py [--oscillation-s 30] [--frames 150]
+    .venv/bin/python benchmarks/gui_responsiveness.py --modules 8 [--rate-hz 1000]
 
 1. Latency: the main window on the simulated devices in real time (1 kHz, the dynamic
    filter live) runs the dynamic law; a 10 ms probe timer in the GUI thread records how
@@ -9,6 +10,10 @@
 2. Redraw: the stream plots hold a 60 s window of every channel at 1 kHz (60 000 points
    per curve); each frame appends 1/30 s of new samples, copies the buffer out and
    renders the widget (grab). Target: >= 30 frames per second offscreen.
+3. With --modules N instead: the window opens an N-module session folder (simulated,
+   --rate-hz, the seed's law) and calibrates it, its filters in spawned processes, while
+   the probe runs; then shows a row per module. Target: p99 < 50 ms. (The window runs one
+   triad live; N modules live are not wired to it, docs/multi_module.md section 4.)
 """
 from __future__ import annotations
 
@@ -71,6 +76,47 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     return np.array(lateness, float)
 
 
+def latency_during_session(modules: int, rate_hz: float) -> tuple[np.ndarray, float]:
+    """Probe lateness while the window calibrates a session folder of `modules` modules, and
+    the wall time from the open to the results."""
+    from triadcal.app.gui.app import build_main_window
+    from triadcal.estimator.multi.simulate import evenly, write_simulated_session
+    from triadcal.estimator.simulate import preset, with_overrides
+
+    base = with_overrides(preset("table4-exp1", np.random.default_rng(0)), sample_rate_hz=rate_hz)
+    folder = Path(tempfile.mkdtemp(prefix="triadcal-bench-session-"))
+    write_simulated_session(folder, base, evenly(base, modules), np.random.default_rng(1), "benchmark")
+    window = build_main_window("sim", instant=True, wizard=False, recording_root=folder / "recordings")
+    window.resize(1600, 1000)
+    window.show()
+    c = window.controller
+    lateness, clock, last = [], QElapsedTimer(), [0]
+    probe = QTimer()
+    probe.setTimerType(Qt.PreciseTimer)
+    probe.setInterval(PROBE_MS)
+
+    def tick():
+        now = clock.elapsed()
+        lateness.append(max(0, now - last[0] - PROBE_MS))
+        last[0] = now
+
+    probe.timeout.connect(tick)
+    loop = QEventLoop()
+    c.job_finished.connect(lambda name, ok, message: loop.quit())
+    clock.start()
+    probe.start()
+    if not c.open_file(folder):
+        raise SystemExit("the session did not open")
+    loop.exec()
+    wall_s = clock.elapsed() / 1e3
+    probe.stop()
+    ok = c.session.modules is not None and len(c.session.modules.serials) == modules
+    window.close()
+    if not ok:
+        raise SystemExit("the session was not calibrated: see the log")
+    return np.array(lateness, float), wall_s
+
+
 def redraw_rate(frames: int, rate_hz: float = 1000.0, window_s: float = 60.0) -> float:
     from triadcal.app.gui.plots import TracePlots
     from triadcal.app.session.live_buffer import LiveBuffer
@@ -108,8 +154,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--oscillation-s", type=float, default=30.0, help="regime II length of the live run")
     parser.add_argument("--frames", type=int, default=150)
+    parser.add_argument("--modules", type=int, help="measure a session of this many modules instead")
+    parser.add_argument("--rate-hz", type=float, default=1000.0, help="the session's sample rate (with --modules)")
     args = parser.parse_args()
     app = QApplication.instance() or QApplication(sys.argv[:1])
+    if args.modules:
+        late, wall_s = latency_during_session(args.modules, args.rate_hz)
+        print(f"event-loop lateness while a {args.modules}-module session at {args.rate_hz:g} Hz is calibrated "
+              f"({wall_s:.1f} s): {len(late)} probe ticks, median {np.median(late):.1f} ms, "
+              f"p99 {np.percentile(late, 99):.1f} ms, max {late.max():.0f} ms (target p99 < 50 ms)")
+        return 0
     fps = redraw_rate(args.frames)
     print(f"redraw rate: {fps:.1f} frames/s (target >= 30)")
     for instant in (False, True):
