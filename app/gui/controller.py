@@ -24,7 +24,12 @@ from triadcal.app.session.multi_module import CalibratedSession
 from triadcal.app.session.opened_file import OpenedFile, open_file
 from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
-from triadcal.app.session.simulated_session import SESSION_ON_SIMULATOR_ONLY, SIMULATED_DEVICE, simulate_fixture_session
+from triadcal.app.session.simulated_session import (
+    SESSION_ON_SIMULATOR_ONLY,
+    SIMULATED_DEVICE,
+    ModuleSnapshots,
+    record_fixture_session,
+)
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
@@ -116,6 +121,7 @@ class SessionController(QObject):
     results_changed = Signal()
     file_opened = Signal(object)           # an app.session.opened_file.OpenedFile, now shown
     job_finished = Signal(str, bool, str)  # name, succeeded, message
+    live_modules_changed = Signal(list)    # the serials a session estimates live (empty: one module)
 
     def __init__(self, plugins: PluginSet, profile: Profile, instant: bool | None = None,
                  recording_root: Path | None = None, history_db: Path | None = None, parent=None):
@@ -130,7 +136,8 @@ class SessionController(QObject):
         self.settings = SessionSettings.from_profile(profile)
         self.session = SessionResults()
         self.buffer = LiveBuffer(120_000)
-        self.estimates = EstimateTrack(DISPLAYED)  # the dynamic filter's, per snapshot
+        self.estimates = EstimateTrack(DISPLAYED)  # the dynamic filter's, per snapshot (a session: one module's)
+        self.module_estimates: dict[str, EstimateTrack] = {}  # a multi-module session's, per serial
         self.static_estimates = EstimateTrack(DISPLAYED)  # the static method's, per completed position
         self.stream_check: StreamCheck | None = None  # the connect step's, for these devices
         self.truth: CalibrationResult | None = None  # known in the virtual lab only
@@ -217,7 +224,26 @@ class SessionController(QObject):
         self._phase = name
 
     def _on_estimate(self, snapshot) -> None:
+        if isinstance(snapshot, ModuleSnapshots):
+            first = not self.module_estimates
+            for serial, own in snapshot.modules.items():
+                self.module_estimates.setdefault(serial, EstimateTrack(DISPLAYED)).add(own)
+            if first:
+                self.estimates = self.module_estimates[next(iter(snapshot.modules))]
+                self.live_modules_changed.emit(list(snapshot.modules))
+            return
         (self.static_estimates if isinstance(snapshot, StaticSnapshot) else self.estimates).add(snapshot)
+
+    def _clear_estimates(self) -> None:
+        """A new run or track: no estimates yet, and no modules to choose between."""
+        self.estimates, self.module_estimates = EstimateTrack(DISPLAYED), {}
+        self.static_estimates.clear()
+        self.live_modules_changed.emit([])
+
+    def show_module_estimates(self, serial: str) -> None:
+        """The estimate plots follow this module of a multi-module session from now on."""
+        if serial in self.module_estimates:
+            self.estimates = self.module_estimates[serial]
 
     def _on_succeeded(self, result) -> None:
         self._finish(True, "done", result)
@@ -288,8 +314,7 @@ class SessionController(QObject):
             self.log.emit(f"no plan chosen for {', '.join(missing) or 'any procedure'}")
             return False
         self.buffer.clear()
-        self.estimates.clear()
-        self.static_estimates.clear()
+        self._clear_estimates()
         self.session = SessionResults()
         meta = settings.meta()
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -323,7 +348,8 @@ class SessionController(QObject):
         return self.start_job("calibration", job, self._take_results, streams=True)
 
     def _run_fixture_session(self) -> bool:
-        """The fixture's modules in one dynamic run, simulated (SESSION_ON_SIMULATOR_ONLY), then calibrated jointly."""
+        """The fixture's triads in one dynamic run on the simulated module (SESSION_ON_SIMULATOR_ONLY), each
+        one's filter live, then calibrated jointly."""
         settings, module = self.settings, self.devices.choices["module"]
         if module.device != SIMULATED_DEVICE:
             self.log.emit(f"{SESSION_ON_SIMULATOR_ONLY}: connect the simulated devices, or clear the fixture")
@@ -334,11 +360,13 @@ class SessionController(QObject):
         if settings.static_plan is not None:
             self.log.emit("a fixture's session runs the dynamic procedure only; the static plan is not run")
         self.session = SessionResults()
+        self._clear_estimates()
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
         folder = self.recording_root / f"{stamp}-session"
-        fixture, law, module_settings = settings.fixture_path, settings.dynamic_law, dict(module.settings)
-        return self.start_job("calibration", lambda listener: simulate_fixture_session(
-            fixture, module_settings, law, folder, listener), self._take_modules)
+        devices, fixture, law, meta = self.devices, settings.fixture_path, settings.dynamic_law, settings.meta()
+        registry, versions = self.plugins.registry, self.plugins.versions()
+        return self.start_job("calibration", lambda listener: record_fixture_session(
+            devices, registry, fixture, law, meta, folder, listener, versions), self._take_modules, streams=True)
 
     # --- files opened without a stand ---------------------------------------------------
     def open_file(self, path) -> bool:
@@ -357,8 +385,7 @@ class SessionController(QObject):
             self.settings.K_nominal = run.meta.K_nominal_mV_per_g
             self.settings.W0_nominal = run.meta.W0_nominal_mV
         elif opened.track is not None:
-            self.estimates.clear()
-            self.static_estimates.clear()
+            self._clear_estimates()
             t, _, values, sigma = opened.track.arrays()
             for k, regime in enumerate(opened.track.regimes):
                 self.estimates.append(t[k], regime, _columns(opened.track.names, values[k], self.estimates.names),

@@ -124,6 +124,8 @@ class MainWindow(QMainWindow):
         self.device_panel.disconnect_requested.connect(c.disconnect_devices)
         self.run_panel.abort_requested.connect(c.abort)
         self.run_panel.pause_toggled.connect(c.pause)
+        self.run_panel.module_chosen.connect(self._show_module_estimates)
+        c.live_modules_changed.connect(self.run_panel.set_modules)
 
     def device_choices(self):
         """The Devices panel's choices, as the engineer connects them (the panel or the wizard's
@@ -150,11 +152,16 @@ class MainWindow(QMainWindow):
     def _on_job_finished(self, name: str, ok: bool, message: str) -> None:
         self.run_panel.set_running(False, f"{name}: {message}")
 
+    def _show_module_estimates(self, serial: str) -> None:
+        self.controller.show_module_estimates(serial)
+        self.redraw(force=True)
+
     def redraw(self, force: bool = False) -> None:
         """Copy out what changed since the last frame and hand it to the visible plots."""
         c = self.controller
         self._frame += 1
-        written, version = c.buffer.version, (c.estimates.version, c.static_estimates.version)
+        # The track's identity too: a session's module chosen anew is another track.
+        written, version = c.buffer.version, (id(c.estimates), c.estimates.version, c.static_estimates.version)
         if self.traces.isVisible() and written != self._drawn[0]:
             self.traces.show_samples(c.buffer.snapshot())
             self._drawn = (written, self._drawn[1])

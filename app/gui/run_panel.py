@@ -1,13 +1,15 @@
-"""The run panel: which procedure runs, its progress with the time left, pause and abort."""
+"""The run panel: which procedure runs, its progress with the time left, pause and abort, and in a
+multi-module session the module whose live estimates the plots show."""
 from __future__ import annotations
 
 from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 
 
 class RunPanel(QWidget):
     abort_requested = Signal()
     pause_toggled = Signal(bool)
+    module_chosen = Signal(str)  # a multi-module session: whose live estimates the plots show
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -23,12 +25,26 @@ class RunPanel(QWidget):
         self.pause.toggled.connect(self._on_pause)
         self.abort = QPushButton("Abort")
         self.abort.clicked.connect(self.abort_requested)
+        self.module_label = QLabel("estimates of")
+        self.module = QComboBox()
+        self.module.setToolTip("the module whose live estimates the estimate plots show")
+        self.module.currentTextChanged.connect(lambda serial: serial and self.module_chosen.emit(serial))
         layout = QHBoxLayout(self)
         layout.setContentsMargins(6, 2, 6, 2)
-        for w in (self.procedure, self.bar, self.time_left, self.pause, self.abort):
+        for w in (self.procedure, self.bar, self.time_left, self.module_label, self.module, self.pause, self.abort):
             layout.addWidget(w)
         layout.setStretch(1, 1)
         self.set_running(False)
+        self.set_modules([])
+
+    def set_modules(self, serials: list[str]) -> None:
+        """The modules a session estimates live, to choose from; none hides the choice."""
+        self.module.blockSignals(True)
+        self.module.clear()
+        self.module.addItems(serials)
+        self.module.blockSignals(False)
+        for w in (self.module_label, self.module):
+            w.setVisible(bool(serials))
 
     def _on_pause(self, paused: bool) -> None:
         self.pause.setText("Resume" if paused else "Pause")

@@ -1,42 +1,94 @@
-"""A multi-module session on the simulated devices (Qt-free): the fixture's modules on the
-virtual stand the connected sim devices describe, written as a session folder (with each
-module's truth) and calibrated as an opened session folder is.
+"""A multi-module session on the simulated devices (Qt-free): the fixture's triads sampled at
+once by a simulated module beside the connected stand, through the procedure runner and the
+recorder, every triad's filter live; then the recording as a session folder (with each
+triad's truth), calibrated as an opened session folder is.
 
-The several-module acquisition runs on the simulator only: no device plugin serves several
-modules yet, so with real devices a fixture is refused (SESSION_ON_SIMULATOR_ONLY says so).
+Only the simulated module serves a fixture chosen in the window (its `fixture` setting), so
+with other devices a fixture is refused (SESSION_ON_SIMULATOR_ONLY says so); a device that
+samples several triads itself is recorded with `triadcal record`.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
-from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.multi.simulate import write_simulated_session
-from triadcal.estimator.simulate import with_overrides
+from triadcal.app.recording.reader import read_recording, recording_to_session
+from triadcal.app.recording.recorder import Recorder
+from triadcal.estimator.dynamic import DynamicOptions, DynamicSnapshot
+from triadcal.estimator.multi.joint import SessionCalibrator, SessionSnapshot
+from triadcal.estimator.multi.session import write_session
+from triadcal.estimator.runfile import RunMeta
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.sim.devices import MODULE_SETTINGS, rig_config
+from triadcal.plugins.api import DeviceError
+from triadcal.plugins.registry import DeviceRegistry
 
-from .job_listener import JobListener
+from .devices import ConnectedDevices
+from .job_listener import JobAborted, JobListener
 from .multi_module import CalibratedSession, calibrate_session_folder
+from .runner import ProcedureRunner, RunStatus
 
 SIMULATED_DEVICE = "sim"
-SESSION_ON_SIMULATOR_ONLY = ("a fixture's several modules are acquired on the simulated devices only "
-                             "(real multi-module acquisition is not built yet)")
+SESSION_ON_SIMULATOR_ONLY = ("a fixture chosen here is sampled by the simulated module only "
+                             "(a device that samples several triads is recorded with `triadcal record`)")
 
 
-def simulate_fixture_session(fixture_path: Path, module_settings: Mapping[str, Any], law: HarmonicLaw,
-                             folder: Path, listener: JobListener) -> CalibratedSession:
-    """The fixture's modules through `law` on the sim devices' virtual stand (their preset, seed and
-    rates), written in `folder` (the runs, session.json, truth/), then calibrated (dynamic, joint)."""
-    fixture = Fixture.load(fixture_path)
-    settings = MODULE_SETTINGS.resolve(module_settings)
-    rng = np.random.default_rng(settings["seed"])
-    base = with_overrides(rig_config(settings, rng), trajectory=law)
-    listener.on_message(f"{SESSION_ON_SIMULATOR_ONLY}: simulating {len(fixture)} modules of {fixture_path.name} "
-                        f"for {law.duration_s:.0f} s at {base.sample_rate_hz:g} Hz")
-    write_simulated_session(folder, base, fixture, rng, what="session")
-    listener.on_message(f"session written in {folder}; calibrating every module (dynamic, the stand's errors joint)")
-    return calibrate_session_folder(folder, start_method="spawn")
+@dataclass(frozen=True)
+class ModuleSnapshots:
+    """The live session at one filter step: each triad's estimate (stand rows fused from all)."""
+
+    t_s: float
+    modules: dict[str, DynamicSnapshot]
+
+
+def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, fixture_path: Path,
+                           law: HarmonicLaw, meta: RunMeta, folder: Path, listener: JobListener,
+                           plugins: dict[str, str]) -> CalibratedSession:
+    """The fixture's triads through `law` on the connected simulated stand, recorded in
+    folder/recording; the session folder/session (its runs, session.json, truth/) calibrated."""
+    choice = devices.choices["module"]
+    module = registry.get("module", choice.device).create(devices.context,
+                                                          **{**choice.settings, "fixture": str(fixture_path)})
+    fixture = module.fixture
+    metas = {s: replace(meta, R_nominal_mm=R) for s, R in zip(fixture.serials, fixture.R_nominal_mm)}
+    live = SessionCalibrator(metas, DynamicOptions(refine=False))
+    recorder = Recorder(folder / "recording", meta=meta, plugins=plugins, fixture=fixture,
+                        settings={"method": "dynamic", "fixture": str(fixture_path), "devices": devices.describe()})
+    runner = ProcedureRunner(devices.stand, module, law, clock=devices.context.clock, recorder=recorder,
+                             level_check=meta.level_check, abort=listener.abort_event)
+    columns = {serial: slice(3 * k, 3 * k + 3) for k, serial in enumerate(fixture.serials)}
+
+    def on_chunk(chunk) -> None:
+        listener.hold_while_paused()
+        listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs[:, columns[fixture.serials[0]]])
+        fused = live.update(chunk.t_s, chunk.angles_rad, {s: chunk.outputs[:, c] for s, c in columns.items()})
+        if fused is not None:
+            listener.on_estimate(_snapshots(live, fused))
+        listener.on_progress(min(float(chunk.t_s[-1]), law.duration_s), law.duration_s)
+
+    runner.subscribe(on_chunk)
+    listener.on_message(f"{SESSION_ON_SIMULATOR_ONLY}: {len(fixture)} triads of {fixture_path.name} "
+                        f"for {law.duration_s:.0f} s at {module.sample_rate_hz:g} Hz, each one's filter live")
+    module.open()
+    try:
+        outcome = runner.run()
+    finally:
+        module.close()
+    if outcome.status == RunStatus.ABORTED:
+        raise JobAborted()
+    if not outcome.complete:
+        raise DeviceError(f"session: {outcome.message} (recorded in {outcome.recording})")
+    runs = recording_to_session(read_recording(outcome.recording))
+    session = folder / "session"
+    write_session(session, runs)
+    for serial, config in module.triad_configs.items():  # the simulator's truth, for the virtual lab
+        run = runs[serial]
+        config.truth.as_result(run.duration_s, run.samples).save(session / "truth" / f"{serial}.json")
+    listener.on_message(f"session written in {session}; calibrating every triad (dynamic, the stand's errors joint)")
+    return calibrate_session_folder(session, start_method="spawn")
+
+
+def _snapshots(live: SessionCalibrator, fused: SessionSnapshot) -> ModuleSnapshots:
+    """Each triad's live snapshot with the session's fused values and sigmas."""
+    own = {s: c.snapshot() for s, c in live.calibrators.items()}
+    t_s = next(iter(own.values())).t_s
+    return ModuleSnapshots(t_s, {s: replace(own[s], values=fused.modules[s], sigma=fused.sigma[s]) for s in own})

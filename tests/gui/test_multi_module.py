@@ -83,7 +83,8 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
     assert not math.isnan(CalibrationResult.load(out / "SN-3-dynamic-result.json").values.stand["delta_psi_arcmin"])
 
 
-def test_the_session_step_takes_a_fixture_and_the_run_simulates_and_calibrates_its_modules(qtbot, window, tmp_path):
+def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and_calibrates_its_modules(
+        qtbot, window, tmp_path):
     fixture = Fixture.load(EXAMPLE_FIXTURE)
     two = Fixture(fixture.serials[:2], fixture.R_nominal_mm[:2], "two of the example's")
     two.save(tmp_path / "two.json")
@@ -108,4 +109,20 @@ def test_the_session_step_takes_a_fixture_and_the_run_simulates_and_calibrates_i
         truth = CalibrationResult.load(folder / "truth" / f"{serial}.json")
         worst = max(errors_in_sigma(modules.module_result(serial), truth).items(), key=lambda kv: kv[1])
         assert worst[1] < 4, f"{serial}: {worst[0]} is {worst[1]:.1f} sigma from its truth"
-    assert any("simulated devices only" in line for line in window.log_view.lines())
+    assert any("sampled by the simulated module only" in line for line in window.log_view.lines())
+    # Recorded as one session: one recording of both triads' outputs, then the session folder.
+    assert (folder.parent / "recording" / "footer.json").exists() and folder.name == "session"
+    # Each triad's filter ran live, and the run panel chooses whose estimates the plots show.
+    live = controller.module_estimates
+    assert list(live) == list(two.serials) and all(len(track.arrays()[0]) > 10 for track in live.values())
+    panel = window.run_panel
+    assert panel.module.isVisibleTo(window) and [panel.module.itemText(k) for k in range(panel.module.count())] \
+        == list(two.serials)
+    assert controller.estimates is live[two.serials[0]]
+    panel.module.setCurrentText(two.serials[1])
+    assert controller.estimates is live[two.serials[1]]
+    # The live estimates end near the calibrated ones: the same data, the live filter's pass.
+    final = modules.module_result(two.serials[1]).flat()
+    _, _, values, sigma = live[two.serials[1]].last()
+    for name in ("W0_x", "K_y", "delta_psi"):
+        assert abs(values[name] - final[name]) < 3 * sigma[name], name
