@@ -33,6 +33,32 @@ from PySide6.QtWidgets import QApplication  # noqa: E402
 PROBE_MS = 10
 
 
+class LatencyProbe:
+    """A 10 ms timer in the GUI thread that records how late each tick comes (ms)."""
+
+    def __init__(self):
+        self.lateness: list[float] = []
+        self.clock = QElapsedTimer()
+        self._timer = QTimer()
+        self._timer.setTimerType(Qt.PreciseTimer)  # a coarse timer's own slack (5 %) is not the event loop's fault
+        self._timer.setInterval(PROBE_MS)
+        self._timer.timeout.connect(self._tick)
+        self._last = 0
+
+    def start(self) -> None:
+        self.clock.start()
+        self._timer.start()
+
+    def stop(self) -> np.ndarray:
+        self._timer.stop()
+        return np.array(self.lateness, float)
+
+    def _tick(self) -> None:
+        now = self.clock.elapsed()
+        self.lateness.append(max(0, now - self._last - PROBE_MS))
+        self._last = now
+
+
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from triadcal.app.gui.app import build_main_window
     from triadcal.estimator.runfile import LevelCheck
@@ -47,33 +73,20 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
         raise SystemExit("could not open the simulated devices")
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = HarmonicLaw(oscillation_s=oscillation_s)
-    lateness: list[float] = []
-    clock = QElapsedTimer()
-    probe = QTimer()
-    probe.setTimerType(Qt.PreciseTimer)  # a coarse timer's own slack (5 %) is not the event loop's fault
-    probe.setInterval(PROBE_MS)
-    last = [0]
-
-    def tick():
-        now = clock.elapsed()
-        lateness.append(max(0, now - last[0] - PROBE_MS))
-        last[0] = now
-
-    probe.timeout.connect(tick)
+    probe = LatencyProbe()
     loop = QEventLoop()
     c.job_finished.connect(lambda name, ok, message: loop.quit())
     window.tabs.setCurrentWidget(window.estimate_plots if instant else window.traces)
-    clock.start()
     probe.start()
     if not c.run_procedures(("dynamic",)):
         raise SystemExit("the run did not start")
     loop.exec()
-    probe.stop()
+    lateness = probe.stop()
     ok = "dynamic" in c.session.results
     window.close()
     if not ok:
         raise SystemExit("the run failed: see the log")
-    return np.array(lateness, float)
+    return lateness
 
 
 def latency_during_session(modules: int, rate_hz: float) -> tuple[np.ndarray, float]:
@@ -90,31 +103,20 @@ def latency_during_session(modules: int, rate_hz: float) -> tuple[np.ndarray, fl
     window.resize(1600, 1000)
     window.show()
     c = window.controller
-    lateness, clock, last = [], QElapsedTimer(), [0]
-    probe = QTimer()
-    probe.setTimerType(Qt.PreciseTimer)
-    probe.setInterval(PROBE_MS)
-
-    def tick():
-        now = clock.elapsed()
-        lateness.append(max(0, now - last[0] - PROBE_MS))
-        last[0] = now
-
-    probe.timeout.connect(tick)
+    probe = LatencyProbe()
     loop = QEventLoop()
     c.job_finished.connect(lambda name, ok, message: loop.quit())
-    clock.start()
     probe.start()
     if not c.open_file(folder):
         raise SystemExit("the session did not open")
     loop.exec()
-    wall_s = clock.elapsed() / 1e3
-    probe.stop()
+    wall_s = probe.clock.elapsed() / 1e3
+    lateness = probe.stop()
     ok = c.session.modules is not None and len(c.session.modules.serials) == modules
     window.close()
     if not ok:
         raise SystemExit("the session was not calibrated: see the log")
-    return np.array(lateness, float), wall_s
+    return lateness, wall_s
 
 
 def redraw_rate(frames: int, rate_hz: float = 1000.0, window_s: float = 60.0) -> float:
