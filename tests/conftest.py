@@ -4,6 +4,7 @@ import os
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
+import gc
 import shutil
 import subprocess
 import uuid
@@ -20,6 +21,13 @@ def _private_user_folders(tmp_path, monkeypatch):
     monkeypatch.setenv("TRIADCAL_HOME", str(tmp_path / "home"))
     for name in ("TRIADCAL_DB", "TRIADCAL_STATION"):
         monkeypatch.delenv(name, raising=False)
+
+
+def pytest_runtest_teardown(item):
+    # Once a window exists, cycles are collected only on its GUI thread's timer (app/gui/gc_policy.py),
+    # which a test without an event loop never runs: its young garbage is collected here.
+    if not gc.isenabled():
+        gc.collect(0)
 
 
 class PostgresServer:

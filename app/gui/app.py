@@ -11,6 +11,7 @@ from triadcal.app.userdirs import logs_dir
 from triadcal.plugins.manager import load_plugins
 
 from .controller import SessionController
+from .gc_policy import collect_in_the_gui_thread
 from .high_dpi import app_icon, pass_scale_through
 
 
@@ -21,6 +22,7 @@ def build_main_window(profile_name: str = "sim", *, instant: bool | None = None,
     `memory` is what the window remembers (default: app.gui.window_settings in the per-user config folder)."""
     from .main_window import MainWindow
 
+    collect_in_the_gui_thread()  # before any worker thread exists (app/gui/gc_policy.py)
     profile = load_profile(profile_name)
     plugins = plugins if plugins is not None else load_plugins()
     window = MainWindow(SessionController(plugins, profile, instant, recording_root), memory)
