@@ -117,7 +117,7 @@ class SessionController(QObject):
     busy_changed = Signal(bool)
     connected_changed = Signal(bool)
     readout = Signal(object, object)       # angles (deg, 2), outputs (mV, 3)
-    progress = Signal(str, float, float)   # what runs, elapsed s, total s
+    progress = Signal(str, float, float, str)  # what runs, elapsed, total, their unit ("s", "modules")
     results_changed = Signal()
     file_opened = Signal(object)           # an app.session.opened_file.OpenedFile, now shown
     job_finished = Signal(str, bool, str)  # name, succeeded, message
@@ -217,8 +217,8 @@ class SessionController(QObject):
     def _on_message(self, text: str) -> None:
         self.log.emit(text)
 
-    def _on_progress(self, elapsed: float, total: float) -> None:
-        self.progress.emit(self._phase or self._job_name, elapsed, total)
+    def _on_progress(self, elapsed: float, total: float, unit: str) -> None:
+        self.progress.emit(self._phase or self._job_name, elapsed, total, unit)
 
     def _on_phase(self, name: str) -> None:
         self._phase = name
@@ -372,7 +372,7 @@ class SessionController(QObject):
     def open_file(self, path) -> bool:
         """Read a run, a recording, a result or an estimate track in a worker, then show it in
         the views a live run fills (the streams, the estimates, the results)."""
-        return self.start_job("open", lambda listener: open_file(path), self._show_opened)
+        return self.start_job("open", lambda listener: open_file(path, listener), self._show_opened)
 
     def _show_opened(self, opened: OpenedFile) -> None:
         if opened.session is not None:

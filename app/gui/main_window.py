@@ -142,9 +142,9 @@ class MainWindow(QMainWindow):
         else:
             self.device_panel.set_connected(False, "not connected")
 
-    def _on_progress(self, what: str, elapsed: float, total: float) -> None:
+    def _on_progress(self, what: str, elapsed: float, total: float, unit: str) -> None:
         self.run_panel.set_running(True, what)
-        self.run_panel.show_progress(elapsed, total)
+        self.run_panel.show_progress(elapsed, total, unit)
 
     def _on_busy(self, busy: bool) -> None:
         self.run_panel.set_running(busy)

@@ -58,8 +58,8 @@ class RunPanel(QWidget):
         if not running:
             self.pause.setChecked(False)
 
-    def show_progress(self, elapsed_s: float, total_s: float) -> None:
-        fraction = 0.0 if total_s <= 0 else min(1.0, elapsed_s / total_s)
+    def show_progress(self, elapsed: float, total: float, unit: str = "s") -> None:
+        fraction = 0.0 if total <= 0 else min(1.0, elapsed / total)
         self.bar.setValue(int(round(fraction * 1000)))
-        left = max(0.0, total_s - elapsed_s)
-        self.time_left.setText(f"{elapsed_s:5.0f} s of {total_s:.0f} s, {left:.0f} s left")
+        left = max(0.0, total - elapsed)
+        self.time_left.setText(f"{elapsed:5.0f} {unit} of {total:.0f} {unit}, {left:.0f} {unit} left")

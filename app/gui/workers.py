@@ -24,7 +24,7 @@ class Worker(QObject):
     """Runs one job in the thread it was moved to, as its JobListener; emits its reports and its outcome."""
 
     latest = Signal(float, object, object)    # the newest sample: t, angle readings (2,) rad, outputs (3,)
-    progress = Signal(float, float)           # elapsed s, total s
+    progress = Signal(float, float, str)      # elapsed, total, their unit ("s", "modules")
     estimate = Signal(object)                 # a DynamicSnapshot or any immutable estimate report
     message = Signal(str)
     phase = Signal(str)                       # what runs from now on
@@ -57,11 +57,11 @@ class Worker(QObject):
         self._last_latest_t = t
         self.latest.emit(float(t_s[-1]), np.array(angles_rad[-1], copy=True), np.array(outputs[-1], copy=True))
 
-    def on_progress(self, elapsed_s: float, total_s: float) -> None:
+    def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
         if self._last_progress_s <= elapsed_s < min(total_s, self._last_progress_s + SNAPSHOT_INTERVAL_S):
             return  # (a smaller elapsed time is the next procedure starting: always shown)
         self._last_progress_s = elapsed_s
-        self.progress.emit(float(elapsed_s), float(total_s))
+        self.progress.emit(float(elapsed_s), float(total_s), unit)
 
     def on_estimate(self, snapshot) -> None:
         """Estimates change slowly: one snapshot per SNAPSHOT_INTERVAL_S of run time is

@@ -25,8 +25,9 @@ class JobListener(Protocol):
     def on_samples(self, t_s, angles_rad, outputs) -> None:
         """Aligned samples: run times (n,), angle readings (n, 2) rad, outputs (n, 3)."""
 
-    def on_progress(self, elapsed_s: float, total_s: float) -> None:
-        """How far the current step is; a smaller elapsed time is the next step starting."""
+    def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
+        """How far the current step is (in seconds of run time, or the `unit` counted, e.g.
+        "modules"); a smaller elapsed value is the next step starting."""
 
     def on_estimate(self, snapshot) -> None:
         """A live filter's snapshot (a DynamicSnapshot or any immutable estimate report)."""

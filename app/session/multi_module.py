@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from triadcal.estimator.dynamic import DynamicOptions
-from triadcal.estimator.multi.joint import SessionResult, calibrate_session
+from triadcal.estimator.multi.joint import SessionAborted, SessionResult, calibrate_session
 from triadcal.estimator.multi.session import SESSION_FILE, Session, SessionModule, read_session
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.nominal import Nominal
@@ -21,6 +21,7 @@ from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import Verdict
 
 from .comparison import judge
+from .job_listener import JobAborted, JobListener
 from .report_units import GROUPS, LABELS, RESULT_ROWS, TIMING
 
 
@@ -60,18 +61,32 @@ def session_folder(path: str | Path) -> Path:
 
 def calibrate_session_folder(session: Session | str | Path, *, nonlinearity: bool = False,
                              angle_offset_ms: float = 0.0, processes: int | None = None,
-                             start_method: str | None = None) -> CalibratedSession:
+                             start_method: str | None = None, listener: JobListener | None = None) -> CalibratedSession:
     """Every module's filter, one process per module up to the cores, then the stand's errors fused.
 
     `start_method` is the processes' (multiprocessing): the window asks for "spawn", since
-    forking a process that runs Qt threads may copy a lock another thread holds.
+    forking a process that runs Qt threads may copy a lock another thread holds. A listener
+    hears of each module done (progress in modules) and may abort: the workers are ended and
+    JobAborted raised.
     """
     if not isinstance(session, Session):
         session = read_session(session_folder(session))
     options = DynamicOptions(nonlinearity=nonlinearity, angle_offset_ms=angle_offset_ms)
     processes = processes or min(len(session.modules), os.cpu_count() or 1)
-    return CalibratedSession(session, calibrate_session(session, options, processes=processes,
-                                                        start_method=start_method))
+    progress = {}
+    if listener is not None:
+        listener.on_progress(0, len(session.modules), "modules")
+
+        def on_module(serial: str, done: int, total: int) -> None:
+            listener.on_message(f"{serial}: filtered ({done} of {total} modules)")
+            listener.on_progress(done, total, "modules")
+
+        progress = {"on_module": on_module, "should_stop": listener.abort_event.is_set}
+    try:
+        result = calibrate_session(session, options, processes=processes, start_method=start_method, **progress)
+    except SessionAborted:
+        raise JobAborted() from None
+    return CalibratedSession(session, result)
 
 
 # One row per module shows its own parameters; the stand's errors, shared, have a table of their own.

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from triadcal.app.recording.reader import read_recording, recording_to_run
 from triadcal.app.recording.recorder import HEADER
+from triadcal.app.session.job_listener import JobListener
 from triadcal.app.session.multi_module import CalibratedSession, calibrate_session_folder, is_session_folder
 from triadcal.estimator.dynamic import EstimateTrack
 from triadcal.estimator.results import CalibrationResult
@@ -40,14 +41,15 @@ class OpenedFile:
         return "run" if self.run is not None else "result" if self.result is not None else "estimate track"
 
 
-def open_file(path) -> OpenedFile:
+def open_file(path, listener: JobListener | None = None) -> OpenedFile:
     """A session folder (or its session.json), a recording folder (or its header file), a result
     JSON, a track CSV or a run CSV; raises OpenFileError, or the reader's own error (a ValueError
-    naming the file and the problem)."""
+    naming the file and the problem). A session's calibration reports to the listener, which may
+    abort it."""
     path = Path(path)
     if is_session_folder(path):
         # Its modules' filters run in processes spawned afresh: this runs in a Qt worker thread.
-        calibrated = calibrate_session_folder(path, start_method="spawn")
+        calibrated = calibrate_session_folder(path, start_method="spawn", listener=listener)
         return OpenedFile(calibrated.session.folder, session=calibrated)
     if path.name == HEADER:
         path = path.parent

@@ -84,7 +84,7 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
         run = runs[serial]
         config.truth.as_result(run.duration_s, run.samples).save(session / "truth" / f"{serial}.json")
     listener.on_message(f"session written in {session}; calibrating every triad (dynamic, the stand's errors joint)")
-    return calibrate_session_folder(session, start_method="spawn")
+    return calibrate_session_folder(session, start_method="spawn", listener=listener)
 
 
 def _snapshots(live: SessionCalibrator, fused: SessionSnapshot) -> ModuleSnapshots:

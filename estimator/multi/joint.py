@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import multiprocessing
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -141,19 +140,58 @@ def combine(metas: Sequence[RunMeta], passes: Sequence[ModulePass], options: Dyn
     return SessionResult(modules, stand, {p.serial: p.result for p in passes}, {p.serial: p.warnings for p in passes})
 
 
+# How often a running session's workers are looked at for a module done or a stop asked (s).
+POLL_S = 0.1
+
+
+class SessionAborted(Exception):
+    """calibrate_session stopped because should_stop() said so; its worker processes are ended."""
+
+
 def calibrate_session(session: Session, options: DynamicOptions | None = None, *, processes: int = 1,
-                      start_method: str | None = None) -> SessionResult:
+                      start_method: str | None = None, on_module: Callable[[str, int, int], None] | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> SessionResult:
     """Every module's filter (in `processes` worker processes, started by multiprocessing's
-    `start_method`, its default when None), then the fusion."""
+    `start_method`, its default when None), then the fusion. on_module(serial, done, total)
+    follows each module's filter; should_stop() is asked meanwhile, and True ends the workers
+    and raises SessionAborted."""
     options = options or DynamicOptions()
     jobs = [(m.serial, m.csv_path, options) for m in session.modules]
+    report = on_module or (lambda serial, done, total: None)
+    stop = should_stop or (lambda: False)
     if processes > 1 and len(jobs) > 1:
-        context = multiprocessing.get_context(start_method)
-        with ProcessPoolExecutor(max_workers=min(processes, len(jobs)), mp_context=context) as pool:
-            passes = list(pool.map(module_pass, *zip(*jobs)))
+        passes = _in_processes(jobs, min(processes, len(jobs)), start_method, report, stop)
     else:
-        passes = [module_pass(*job) for job in jobs]
+        passes = []
+        for job in jobs:
+            _check_stop(stop, len(passes), len(jobs))
+            passes.append(module_pass(*job))
+            report(job[0], len(passes), len(jobs))
     return combine([m.meta for m in session.modules], passes, options)
+
+
+def _in_processes(jobs: list[tuple[str, Path, DynamicOptions]], processes: int, start_method: str | None,
+                  report: Callable[[str, int, int], None], stop: Callable[[], bool]) -> list[ModulePass]:
+    pool = multiprocessing.get_context(start_method).Pool(processes)
+    try:
+        pending = {k: pool.apply_async(module_pass, job) for k, job in enumerate(jobs)}
+        done: dict[int, ModulePass] = {}
+        while pending:
+            _check_stop(stop, len(done), len(jobs))
+            for k in [k for k, result in pending.items() if result.ready()]:
+                done[k] = pending.pop(k).get()  # a worker's exception is raised here
+                report(jobs[k][0], len(done), len(jobs))
+            if pending:
+                next(iter(pending.values())).wait(POLL_S)
+        return [done[k] for k in range(len(jobs))]
+    finally:
+        pool.terminate()  # done, failed or stopped: no worker outlives the call
+        pool.join()
+
+
+def _check_stop(stop: Callable[[], bool], done: int, total: int) -> None:
+    if stop():
+        raise SessionAborted(f"stopped after {done} of {total} modules")
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ def test_abort_mid_run(qtbot, window):
     c = prepared(window)
     seen = []
 
-    def abort_once(elapsed, total):
+    def abort_once(elapsed, total, unit):
         # Runs in the worker's thread (direct connection): a report queued to the GUI
         # thread could arrive after the instant worker has finished the whole trajectory.
         seen.append(elapsed)
@@ -44,7 +44,7 @@ def test_abort_mid_run(qtbot, window):
 def test_pause_holds_the_run_until_resumed(qtbot, window):
     c = prepared(window)
     progress = []
-    c.progress.connect(lambda what, elapsed, total: progress.append(elapsed))
+    c.progress.connect(lambda what, elapsed, total, unit: progress.append(elapsed))
     assert c.run_procedures(("dynamic",))
     # Pause at once: waiting for a progress report first races the instant worker, which
     # can finish the whole trajectory before a queued report reaches the GUI thread.

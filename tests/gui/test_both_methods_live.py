@@ -77,7 +77,7 @@ def test_run_step_shows_each_procedure_with_its_finish(qtbot, window):
     run.order.setCurrentText("dynamic first")
     assert controller.settings.methods() == ("dynamic", "static") and list(run.bars) == ["dynamic", "static"]
     controller.instant = False  # the predicted finish is wall-clock time: only in real time
-    controller.progress.emit("dynamic procedure", 40.0, 100.0)
+    controller.progress.emit("dynamic procedure", 40.0, 100.0, "s")
     assert run.bars["dynamic"].value() == 400
     assert run.finish_labels["dynamic"].text().startswith("60 s left, ends at about ")
     assert run.finish_labels["static"].text().startswith("waiting, ends at about ")

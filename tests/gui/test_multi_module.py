@@ -126,3 +126,21 @@ def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and
     _, _, values, sigma = live[two.serials[1]].last()
     for name in ("W0_x", "K_y", "delta_psi"):
         assert abs(values[name] - final[name]) < 3 * sigma[name], name
+
+
+def test_opening_a_session_shows_modules_done_and_abort_ends_it(qtbot, window, session_folder):
+    c = window.controller
+    seen = []
+
+    def abort_after_the_first(done, total, unit):
+        # In the worker's thread (direct connection): the abort must not wait for the GUI's turn.
+        seen.append((done, total, unit))
+        if done >= 1:
+            c.abort()
+
+    with qtbot.waitSignal(c.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        assert window.open_path(session_folder)
+        c.running_worker.progress.connect(abort_after_the_first, Qt.DirectConnection)
+    assert blocker.args == ["open", False, "aborted"]
+    assert seen[-1][0] < len(MODULES) and {unit for *_, unit in seen} == {"modules"}
+    assert c.session.modules is None

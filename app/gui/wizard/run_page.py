@@ -80,7 +80,7 @@ class RunPage(StepPage):
             self.bars[method], self.finish_labels[method] = bar, label
         self.procedures.setColumnStretch(0, 1)
 
-    def _on_progress(self, what: str, elapsed: float, total: float) -> None:
+    def _on_progress(self, what: str, elapsed: float, total: float, unit: str) -> None:
         method = what.split()[0]
         if what != f"{method} procedure" or method not in self.bars:
             return  # another step's job
