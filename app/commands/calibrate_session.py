@@ -6,6 +6,7 @@ errors from all of them (estimator/multi); static and scalar run per module.
 from __future__ import annotations
 
 import sys
+import threading
 from pathlib import Path
 
 from triadcal.app.cli import CliError
@@ -60,12 +61,27 @@ def _per_module(method: str, csv_path: Path, options: dict):
         raise CliError(f"{csv_path.name}: {exc}") from None
 
 
+class _Progress:
+    """A line on stderr as each module's filter ends (Ctrl-C stops the run, and its workers, instead
+    of an abort flag)."""
+
+    def __init__(self) -> None:
+        self.abort_event = threading.Event()
+
+    def on_message(self, text: str) -> None:
+        print(text, file=sys.stderr, flush=True)
+
+    def on_progress(self, done: float, total: float, unit: str = "s") -> None:
+        pass  # each module's line says it
+
+
 def _dynamic(session: Session, options: dict):
     from triadcal.app.session.multi_module import calibrate_session_folder
 
     try:
         joint = calibrate_session_folder(session, nonlinearity=options.get("nonlinearity", False),
-                                         angle_offset_ms=options.get("angle_offset_ms") or 0.0).result
+                                         angle_offset_ms=options.get("angle_offset_ms") or 0.0,
+                                         listener=_Progress()).result
     except CalibrationInputError as exc:   # names the module
         raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():

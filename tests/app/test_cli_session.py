@@ -23,8 +23,13 @@ def dynamic_session(tmp_path_factory):
 def test_dynamic_session_writes_one_result_per_module_and_the_stand(dynamic_session, tmp_path, capsys):
     out = tmp_path / "results"
     assert main(["calibrate", str(dynamic_session), "--method", "dynamic", "-o", str(out)]) == 0
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "== module SN-1" in printed and "== module SN-2" in printed
+    # A line on stderr as each module's filter ends, in whichever order they end.
+    progress = sorted(line for line in captured.err.splitlines() if "filtered" in line)
+    assert [line.split(":")[0] for line in progress] == ["SN-1", "SN-2"]
+    assert any(line.endswith("(2 of 2 modules)") for line in progress)
     assert "stand errors (arcmin), fused from 2 modules" in printed
     stand = StandResult.load(out / "stand.json")
     assert stand.modules == ("SN-1", "SN-2") and set(stand.alone) == {"SN-1", "SN-2"}
