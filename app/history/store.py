@@ -6,6 +6,8 @@ content hash is unique.
 """
 from __future__ import annotations
 
+import itertools
+import time
 from dataclasses import dataclass
 from datetime import datetime
 
@@ -26,9 +28,10 @@ from .migrate import current_revision, migrate
 from .schema import calibrations, modules, parameters
 from .target import Target, as_target, station_name
 
-# A transaction that meets another program's lock waits (SQLite's busy handler), then is
-# retried; after LOCK_ATTEMPTS waits that add up to the store's lock_wait_s the user is told.
+# A transaction that meets another program's lock waits (SQLite's busy handler, a third of
+# the store's lock_wait_s at a time), then is retried; once lock_wait_s have passed the user is told.
 LOCK_ATTEMPTS = 3
+RETRY_PAUSE_S = 0.05  # grows with each try: 0.05, 0.1, 0.15 s ...
 LOCK_WAIT_S = 15.0
 LISTED = ("id", "serial", "date_utc", "method", "operator", "stand", "software_version", "duration_s", "samples",
           "run_file", "report_file", "station", "run_sha256", "content_sha256")
@@ -106,13 +109,18 @@ class HistoryStore:
         self.close()
 
     def _retrying(self, step):
-        """step(), retried while another program holds the lock; driver errors become one-line HistoryErrors."""
-        for attempt in range(1, LOCK_ATTEMPTS + 1):
+        """step(), retried while another program holds the lock, until lock_wait_s have really passed;
+        driver errors become one-line HistoryErrors. SQLite answers BUSY at once, without its busy
+        handler, where waiting could deadlock: a pause before the next try lets the other side finish."""
+        deadline = time.monotonic() + self._lock_wait_s
+        for attempt in itertools.count(1):
             try:
                 return step()
             except SQLAlchemyError as exc:
-                if attempt == LOCK_ATTEMPTS or "database is locked" not in str(exc):
+                left = deadline - time.monotonic()
+                if left <= 0 or "database is locked" not in str(exc):
                     raise translate(exc, self.target, locked_for_s=self._lock_wait_s, backup=self._backup) from None
+                time.sleep(min(RETRY_PAUSE_S * attempt, left))
 
     def _run(self, work, *, writes: bool = False):
         """work(connection) in one transaction."""
