@@ -118,8 +118,29 @@ def inverse3(m: np.ndarray) -> np.ndarray:
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two 3-vectors; np.cross's generality costs ~40 us a call."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    """a x b of 3-vectors, or of stacks of them along the last axis; np.cross's generality
+    costs ~40 us a call."""
+    if a.ndim == b.ndim == 1:   # one step's: the filter's loop, where the stacks' indexing would dominate
+        return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def skew(w: np.ndarray) -> np.ndarray:
+    """[w]x of one 3-vector (3, 3), or of each row of an (m, 3) array (m, 3, 3)."""
+    k = np.zeros((*w.shape[:-1], 3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
+    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
+    return k
+
+
+def apply(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """m v for a matrix or a stack of them and a vector or a stack of them (matmul pairs the stacks)."""
+    out: np.ndarray = (m @ v[..., None])[..., 0]
+    return out
 
 
 @dataclass(frozen=True)
@@ -150,10 +171,15 @@ class Projection:
                    nominal.R_m + p[SL_DR], m_inv, kij)
 
 
+# The functions below take one step's sums (S0 (3, 3), T (3, 3, 3), X (3, 3, 3, 3)) or a stack
+# of steps' (leading axes), and return one result or a stack: the refinement pass, whose
+# linearisation point is fixed, computes a whole batch of steps in one call.
+
+
 def centred_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, dw0: np.ndarray) -> np.ndarray:
     """Xc = sum w_s C0_s (x) (w_s - dW0) (x) (w_s - dW0) from the sums about W0_nom."""
-    xc: np.ndarray = (X - T[:, :, :, None] * dw0 - T[:, :, None, :] * dw0[:, None]
-            + S0[:, :, None, None] * (dw0[:, None] * dw0))
+    xc: np.ndarray = (X - T[..., None] * dw0 - T[..., None, :] * dw0[:, None]
+                      + S0[..., None, None] * (dw0[:, None] * dw0))
     return xc
 
 
@@ -166,7 +192,7 @@ def force_products(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection) 
 
 def projected_sum(S0: np.ndarray, T: np.ndarray, Q: np.ndarray, dw0: np.ndarray) -> np.ndarray:
     """sum w_s C0_s Q (W_s - W0_hat) = T : Q - S0 Q dW0 from the sums about W0_nom."""
-    u: np.ndarray = np.einsum("ijk,jk->i", T, Q) - S0 @ (Q @ dw0)
+    u: np.ndarray = T.reshape(*T.shape[:-3], 3, 9) @ Q.reshape(9) - S0 @ (Q @ dw0)
     return u
 
 
@@ -177,15 +203,16 @@ def specific_force_sum(S0: np.ndarray, T: np.ndarray, x: Projection, X: np.ndarr
     u = projected_sum(S0, T, x.Q, x.dw0)
     if x.kij is not None:
         assert X is not None  # the nonlinearity block comes with its sums
-        u -= force_products(S0, T, X, x).reshape(3, 27) @ (x.P[:, :, None] * x.kij).reshape(27)
+        g_prod = force_products(S0, T, X, x)
+        u -= g_prod.reshape(*g_prod.shape[:-4], 3, 27) @ (x.P[:, :, None] * x.kij).reshape(27)
     return u
 
 
-def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float, x: Projection, g: float,
+def velocity_increment(S0: np.ndarray, T: np.ndarray, duration: float | np.ndarray, x: Projection, g: float,
                        X: np.ndarray | None = None) -> np.ndarray:
     """B1's velocity increment (m/s, H frame) of a step with data sums S0, T (and X, nonlinearity only)."""
-    dv: np.ndarray = (g * (x.A @ specific_force_sum(S0, T, x, X))
-                      - np.array([g * duration, 0.0, 0.0]))  # g_H = (-g, 0, 0)
+    dv: np.ndarray = g * (specific_force_sum(S0, T, x, X) @ x.A.T)
+    dv[..., 0] -= g * np.asarray(duration)  # g_H = (-g, 0, 0)
     return dv
 
 
@@ -209,8 +236,8 @@ def reading_motion(t: np.ndarray, angles: np.ndarray, at: np.ndarray,
 
 
 def b2_velocity(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> np.ndarray:
-    """V of point O in H (m/s) from the readings and the estimated lever arm."""
-    v: np.ndarray = x.A @ (c0 @ cross3(w_reading, x.B @ x.lever))
+    """V of point O in H (m/s) from the readings and the estimated lever arm (one step end or a stack)."""
+    v: np.ndarray = apply(c0, cross3(w_reading, x.B @ x.lever)) @ x.A.T
     return v
 
 

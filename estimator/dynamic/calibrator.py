@@ -24,7 +24,7 @@ from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
 from ..uncertainty import UncertaintyBudget
-from .blocks import Projection, base_rotation, platter_rate_of_readings, reading_motion, step_sums
+from .blocks import Projection, StepSums, base_rotation, platter_rate_of_readings, reading_motion, step_sums
 from .errormodel import b1_linearised, b2_linearised
 from .filter import ErrorStateFilter
 from .layout import (
@@ -87,6 +87,21 @@ class DynamicSnapshot:
     regime: Regime
     values: dict[str, float | None]      # ParameterSet.flat() names, report units
     sigma: dict[str, float | None]
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """A batch of filter steps' inputs: ends[0] is where the batch starts, ends[j + 1] where its
+    step j ends (the last one the look-ahead); the data sums of each step and B2's readings at
+    each end."""
+
+    first: int               # the batch's first step, counted in the call's steps
+    ends: np.ndarray         # buffer indices
+    sums: StepSums
+    lagged: LaggedSums
+    c0: np.ndarray
+    w: np.ndarray
+    lag_matrices: np.ndarray
 
 
 class DynamicCalibrator:
@@ -315,36 +330,73 @@ class DynamicCalibrator:
                          self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
         c0, w, lag_matrices = self._b2_inputs(np.concatenate([[a], window]))
         lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
+        batch = _Batch(first, np.concatenate([[a], window]), sums, lagged, c0, w, lag_matrices)
+        if self.filter.closed_loop:
+            return self._closed_loop_steps(batch, stop - first, q_v, r_v)
+        self._open_loop_steps(batch, stop - first, q_v, r_v)
+        return stop
+
+    def _closed_loop_steps(self, batch: _Batch, m: int, q_v: np.ndarray, r_v: np.ndarray) -> int:
+        """The live filter's steps: each at the estimate the step before left."""
         t = self._t
         g = self.nominal.g_mps2
         f = self.filter
         phi_full, h2_full = self._phi, self._h2
-        for j in range(stop - first):
-            end, k = int(window[j]), first + j
+        for j in range(m):
+            end, k = int(batch.ends[j + 1]), batch.first + j
             t_end = float(t[end])
             x = self._projection()
             offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
-            t_mid = 0.5 * (float(t[a if j == 0 else window[j - 1]]) + t_end)
-            own = lagged.shifted(j, self._lag.parts_from(offset, drift, t_mid))
-            dv1, phi = b1_linearised(sums, j, x, self.nominal, own)
+            t_mid = 0.5 * (float(t[batch.ends[j]]) + t_end)
+            own = batch.lagged.shifted(j, self._lag.parts_from(offset, drift, t_mid))
+            dv1, phi = b1_linearised(batch.sums, j, x, self.nominal, own)
             stretch = (1.0 - drift) ** 2                     # the module's seconds (timing.py)
             np.multiply(phi, stretch, out=phi_full[:, :-N_TIMING])
-            timing_columns(lagged.lag_rate_ahead(j, x, g), t_mid, phi_full[:, -N_TIMING:])
+            timing_columns(batch.lagged.lag_rate_ahead(j, x, g), t_mid, phi_full[:, -N_TIMING:])
             phi_full[:, -1] -= 2.0 * (1.0 - drift) * dv1
             self._v1 += stretch * dv1
-            v2, h2_full[:, :-N_TIMING] = b2_linearised(c0[j + 1], w[j + 1], x)
-            lag_rate = b2_lag_rate(lag_matrices[j + 1], x)
+            v2, h2_full[:, :-N_TIMING] = b2_linearised(batch.c0[j + 1], batch.w[j + 1], x)
+            lag_rate = b2_lag_rate(batch.lag_matrices[j + 1], x)
             timing_columns(lag_rate, t_end, h2_full[:, -N_TIMING:])
             v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, t_end)
             self._v1 -= f.step(phi_full, float(q_v[k]), self._v1 - v2, h2_full, float(r_v[k]))
-            rate = float(np.linalg.norm(w[j + 1]))
+            rate = float(np.linalg.norm(batch.w[j + 1]))
             self._count_innovation(rate)
             self._record(end, rate)
             offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
             if abs(self._lag.parts_from(offset, drift, t_end)) > REFRESH_S:
                 self._lag = LagLine(offset, drift)
                 return k + 1
-        return stop
+        return batch.first + m
+
+    def _open_loop_steps(self, batch: _Batch, m: int, q_v: np.ndarray, r_v: np.ndarray) -> None:
+        """The refinement pass's steps. Its blocks stay at the reference and its lag line on the
+        reference's (the estimate never moves them), so B1's increments and Phi, and B2's
+        velocities and H2, are the same arrays step by step as the closed loop computes, for the
+        whole batch at once; only the filter's predict and update go step by step."""
+        x = self._projection()
+        g = self.nominal.g_mps2
+        drift = float(self.filter.p[-1])
+        steps = np.arange(m)
+        t_ends, t_starts = self._t[batch.ends[1:m + 1]], self._t[batch.ends[:m]]
+        dv1, phi = b1_linearised(batch.sums, steps, x, self.nominal)
+        stretch = (1.0 - drift) ** 2                         # the module's seconds (timing.py)
+        phi_full = np.empty((m, *self._phi.shape))
+        phi_full[..., :-N_TIMING] = stretch * phi
+        timing_columns(batch.lagged.lag_rate_ahead(steps, x, g), 0.5 * (t_starts + t_ends), phi_full[..., -N_TIMING:])
+        phi_full[..., -1] -= 2.0 * (1.0 - drift) * dv1
+        v1 = self._v1 + stretch * np.cumsum(dv1, axis=0)     # the open loop feeds nothing back into B1
+        h2_full = np.empty((m, *self._h2.shape))
+        v2, h2_full[..., :-N_TIMING] = b2_linearised(batch.c0[1:m + 1], batch.w[1:m + 1], x)
+        timing_columns(b2_lag_rate(batch.lag_matrices[1:m + 1], x), t_ends, h2_full[..., -N_TIMING:])
+        z_v = v1 - v2
+        rates = np.linalg.norm(batch.w[1:m + 1], axis=1)
+        for j in range(m):
+            k = batch.first + j
+            self.filter.step(phi_full[j], float(q_v[k]), z_v[j], h2_full[j], float(r_v[k]))
+            self._count_innovation(float(rates[j]))
+            self._record(int(batch.ends[j + 1]), float(rates[j]))
+        self._v1 = v1[-1]
 
     def _count_innovation(self, rate: float) -> None:
         """NIS of the last z_V update (3 expected), in regime II, where the timing shows."""

@@ -24,12 +24,24 @@ from __future__ import annotations
 import numpy as np
 
 from ..nominal import Nominal
-from .blocks import Projection, StepSums, b2_velocity, centred_products, cross3, specific_force_sum, velocity_increment
+from .blocks import (
+    Projection,
+    StepSums,
+    apply,
+    b2_velocity,
+    centred_products,
+    cross3,
+    skew,
+    specific_force_sum,
+    velocity_increment,
+)
 from .layout import I_DLAMBDA2, I_DPSI, I_DTHETA, N_PARAMS, SL_ANGLES, SL_DR, SL_K, SL_KIJ, SL_W0
 
 _EX = np.array([1.0, 0.0, 0.0])
-_EY = np.array([0.0, 1.0, 0.0])
-_EZ = np.array([0.0, 0.0, 1.0])
+# [e]x of the axes: e x v = v @ [e]x^T for a vector or a stack of them.
+_CROSS_EX_T = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+_CROSS_EY_T = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+_CROSS_EZ_T = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 # d M / d angle is a single entry: (row, column, sign), in MISALIGNMENT_NAMES order.
 _ANGLE_ENTRIES = ((1, 0, 1.0), (0, 1, -1.0), (2, 0, -1.0), (0, 2, 1.0), (2, 1, 1.0), (1, 2, -1.0))
 _ANGLE_ROWS = np.array([r for r, _, _ in _ANGLE_ENTRIES])
@@ -38,8 +50,8 @@ _ANGLE_SIGNS = np.array([s for _, _, s in _ANGLE_ENTRIES])
 
 
 def _stand_columns(v: np.ndarray, x: Projection) -> tuple[np.ndarray, np.ndarray]:
-    """d(A y)/d dpsi and d(A y)/d dtheta_c for v = A y (A = Rz Ry)."""
-    return cross3(_EZ, v), x.Rz @ cross3(_EY, x.Rz.T @ v)
+    """d(A y)/d dpsi and d(A y)/d dtheta_c for v = A y (A = Rz Ry), v one vector or a stack."""
+    return v @ _CROSS_EZ_T, (v @ x.Rz) @ _CROSS_EY_T @ x.Rz.T
 
 
 def _n_params(x: Projection) -> int:
@@ -47,7 +59,7 @@ def _n_params(x: Projection) -> int:
 
 
 def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projection, nominal: Nominal) -> np.ndarray:
-    """d u_nl / dp for u_nl = -sum_s w_s C0_s P n(f_lin_s), f_lin = N (w - dW0): (3, 27).
+    """d u_nl / dp for u_nl = -sum_s w_s C0_s P n(f_lin_s), f_lin = N (w - dW0): (..., 3, 27).
 
     u_nl = -Xc : Wt with Wt[b, k, l] = sum_ij P_bi K_ij N_ik N_jl. Each parameter moves
     P, N or dW0 by a known rank-one step (the same steps as in b1_jacobian); K_ij enters linearly.
@@ -70,51 +82,54 @@ def _nonlinear_columns(S0: np.ndarray, T: np.ndarray, X: np.ndarray, x: Projecti
     dwt = x.N.T @ dkp @ x.N + dN.transpose(0, 2, 1)[:, None] @ kp @ x.N + x.N.T @ kp @ dN[:, None]
     # dXc = -T (x) dd - dd (x) T + S0 (dd (x) dW0 + dW0 (x) dd), contracted with Wt.
     sym = wt + wt.transpose(0, 2, 1)
-    dxc_wt = (-(T.reshape(3, 9) @ sym.reshape(9, 3)) + S0 @ (sym @ x.dw0)) @ dd.T
-    cols: np.ndarray = -(xc.reshape(3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
+    stack = S0.shape[:-2]
+    dxc_wt = (-(T.reshape(*stack, 3, 9) @ sym.reshape(9, 3)) + S0 @ (sym @ x.dw0)) @ dd.T
+    cols: np.ndarray = -(xc.reshape(*stack, 3, 27) @ dwt.reshape(n, 27).T + dxc_wt)
     g_prod = x.N @ xc @ x.N.T                                      # blocks.force_products
-    cols[:, SL_KIJ] = -(g_prod * x.P[None, :, :, None]).sum(axis=1).reshape(3, 9)
+    cols[..., SL_KIJ] = -(g_prod * x.P[:, :, None]).sum(axis=-3).reshape(*stack, 3, 9)
     return cols
 
 
 def b1_jacobian(S0: np.ndarray, T: np.ndarray, x: Projection, nominal: Nominal,
                 X: np.ndarray | None = None) -> np.ndarray:
-    """Phi = d(B1's velocity increment)/dp for data sums S0, T (and X with the K_ij block): (3, n_params).
+    """Phi = d(B1's velocity increment)/dp for data sums S0, T (and X with the K_ij block):
+    (3, n_params), or a stack of them for stacks of sums.
 
     With u = T : Q - S0 Q dW0 and dV = g A u - g e_xi duration, each sensor parameter
     changes Q or dW0 (dQ is rank one), the stand angles rotate A or B.
     """
     g = nominal.g_mps2
-    n = _n_params(x)
-    phi = np.zeros((3, n))
+    stack = S0.shape[:-2]
+    phi = np.zeros((*stack, 3, _n_params(x)))
     u = specific_force_sum(S0, T, x, X)
-    phi[:, I_DPSI], phi[:, I_DTHETA] = _stand_columns(g * (x.A @ u), x)
-    du = np.zeros((3, n))                              # du/dp, columns of the parameters inside A u
+    phi[..., I_DPSI], phi[..., I_DTHETA] = _stand_columns(g * (u @ x.A.T), x)
+    du = np.zeros_like(phi)                            # du/dp, columns of the parameters inside A u
     R = T @ x.Q.T                                      # R[i, j, l] = sum_k T[i, j, k] Q[l, k]
     sq = S0 @ x.Q
     # dlambda2: dB = [e_x]x B, so dQ = [e_x]x Q.
-    du[:, I_DLAMBDA2] = (R[:, 2, 1] - R[:, 1, 2]) - S0 @ cross3(_EX, x.Q @ x.dw0)
+    du[..., I_DLAMBDA2] = (R[..., 2, 1] - R[..., 1, 2]) - S0 @ cross3(_EX, x.Q @ x.dw0)
     # dW0_i = K_nom_i db_i.
-    du[:, SL_W0] = -sq * nominal.K
+    du[..., SL_W0] = -sq * nominal.K
     # dQ/dk_i = -Q[:, i] e_i^T / (1 + k_i).
-    tq = np.einsum("aji,ji->ai", T, x.Q)
-    du[:, SL_K] = -(tq - sq * x.dw0) * x.inv_one_plus_k
+    tq = (T * x.Q).sum(axis=-2)                        # tq[a, i] = sum_j T[a, j, i] Q[j, i]
+    du[..., SL_K] = -(tq - sq * x.dw0) * x.inv_one_plus_k
     # dM^-1 = -M^-1 dM M^-1, dM = sign e_r e_c^T: dQ = -sign P[:, r] N[c, :].
-    U = np.einsum("ijk,jr,ck->irc", T, x.P, x.N)
+    U = x.P.T @ T @ x.N.T                              # U[i, r, c] = sum_jk T[i, j, k] P[j, r] N[c, k]
     sp = S0 @ x.P
     ndw = x.N @ x.dw0
-    du[:, SL_ANGLES] = -_ANGLE_SIGNS * (U[:, _ANGLE_ROWS, _ANGLE_COLS] - sp[:, _ANGLE_ROWS] * ndw[_ANGLE_COLS])
+    du[..., SL_ANGLES] = -_ANGLE_SIGNS * (U[..., _ANGLE_ROWS, _ANGLE_COLS] - sp[..., _ANGLE_ROWS] * ndw[_ANGLE_COLS])
     if x.kij is not None:
         assert X is not None  # the nonlinearity block comes with its sums
         du += _nonlinear_columns(S0, T, X, x, nominal)
-    phi[:, I_DLAMBDA2:] = g * (x.A @ du[:, I_DLAMBDA2:])
+    phi[..., I_DLAMBDA2:] = g * (x.A @ du[..., I_DLAMBDA2:])
     return phi
 
 
-def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal,
+def b1_linearised(sums: StepSums, j: int | np.ndarray, x: Projection, nominal: Nominal,
                   own: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """B1's velocity increment of step j at the estimate, and Phi_j; `own`: step j's S0 and T
-    when they differ from sums' (the readings' lag corrected, timing.LaggedSums).
+    """B1's velocity increment of step j at the estimate, and Phi_j (for an array of steps j, their
+    stacks); `own`: step j's S0 and T when they differ from sums' (the readings' lag corrected,
+    timing.LaggedSums).
 
     Phi_j is built from the NEXT step's sums, scaled to this step's length. Built from
     step j's own outputs it would carry the very noise w_j it is regressed on; from an
@@ -126,19 +141,18 @@ def b1_linearised(sums: StepSums, j: int, x: Projection, nominal: Nominal,
     X = sums.X
     S0, T = (sums.S0[j], sums.T[j]) if own is None else own
     value = velocity_increment(S0, T, sums.duration[j], x, nominal.g_mps2, None if X is None else X[j])
-    scale = sums.duration[j] / sums.duration[j + 1]
-    return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale, x, nominal,
-                              None if X is None else X[j + 1] * scale)
+    scale = np.asarray(sums.duration[j] / sums.duration[j + 1])[..., None, None]
+    return value, b1_jacobian(sums.S0[j + 1] * scale, sums.T[j + 1] * scale[..., None], x, nominal,
+                              None if X is None else X[j + 1] * scale[..., None, None])
 
 
 def b2_linearised(c0: np.ndarray, w_reading: np.ndarray, x: Projection) -> tuple[np.ndarray, np.ndarray]:
-    """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, n_params)."""
+    """V_B2 at the estimate and H2 = dV_B2/dp: (3,), (3, n_params); or their stacks for stacks of
+    step ends (c0 (m, 3, 3), w_reading (m, 3))."""
     arm = x.B @ x.lever
     v = b2_velocity(c0, w_reading, x)
-    h2 = np.zeros((3, _n_params(x)))
-    h2[:, I_DPSI], h2[:, I_DTHETA] = _stand_columns(v, x)
-    h2[:, I_DLAMBDA2] = x.A @ (c0 @ cross3(w_reading, cross3(_EX, arm)))
-    skew_w = np.array([[0.0, -w_reading[2], w_reading[1]], [w_reading[2], 0.0, -w_reading[0]],
-                       [-w_reading[1], w_reading[0], 0.0]])
-    h2[:, SL_DR] = x.A @ c0 @ skew_w @ x.B
+    h2 = np.zeros((*v.shape, _n_params(x)))
+    h2[..., I_DPSI], h2[..., I_DTHETA] = _stand_columns(v, x)
+    h2[..., I_DLAMBDA2] = apply(c0, cross3(w_reading, cross3(_EX, arm))) @ x.A.T
+    h2[..., SL_DR] = x.A @ c0 @ skew(w_reading) @ x.B
     return v, h2

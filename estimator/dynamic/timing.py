@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blocks import Projection, StepSums, projected_sum
+from .blocks import Projection, StepSums, projected_sum, skew
 
 # The largest lag the filter follows (s): steps wait for readings this far past their time,
 # and a lag beyond it is a run the filter cannot pull in (calibrator.TimingError).
@@ -33,14 +33,6 @@ MAX_LAG_S = 0.1
 # The lag line moves to the estimate when they part by more than this (s); the first-order
 # correction leaves (w dL)^2 / 2 < 1e-6 rad at the law's 1.6 rad/s.
 REFRESH_S = 5e-4
-
-
-def skew(w: np.ndarray) -> np.ndarray:
-    """[w]x of one 3-vector (3, 3), or of each row of an (m, 3) array (m, 3, 3)."""
-    k = np.zeros((*w.shape[:-1], 3, 3))
-    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
-    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
-    return k
 
 
 @dataclass
@@ -69,18 +61,18 @@ class LaggedSums:
         k = skew(w_mean)
         self.sums = sums
         self.dS0 = sums.S0 @ k
-        self.dT = np.einsum("mijk,mjl->milk", sums.T, k)
+        self.dT = np.swapaxes(k, 1, 2)[:, None] @ sums.T    # dT[m, i, l, k] = sum_j T[m, i, j, k] k[m, j, l]
 
     def shifted(self, j: int, lag_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Step j's S0 and T with the readings taken lag_s later, to first order."""
         return self.sums.S0[j] + lag_s * self.dS0[j], self.sums.T[j] + lag_s * self.dT[j]
 
-    def lag_rate_ahead(self, j: int, x: Projection, g: float) -> np.ndarray:
-        """d(B1's increment of step j)/dL, m/s per s, from the next step's sums scaled to step j's
-        length, as Phi_j is (errormodel.b1_linearised). The K_ij term is O(K_ij) of this small
-        correction: left out."""
-        scale = self.sums.duration[j] / self.sums.duration[j + 1]
-        u: np.ndarray = g * scale * (x.A @ projected_sum(self.dS0[j + 1], self.dT[j + 1], x.Q, x.dw0))
+    def lag_rate_ahead(self, j: int | np.ndarray, x: Projection, g: float) -> np.ndarray:
+        """d(B1's increment of step j)/dL, m/s per s (for an array of steps, a stack), from the next
+        step's sums scaled to step j's length, as Phi_j is (errormodel.b1_linearised). The K_ij
+        term is O(K_ij) of this small correction: left out."""
+        scale = np.asarray(self.sums.duration[j] / self.sums.duration[j + 1])[..., None]
+        u: np.ndarray = g * scale * (projected_sum(self.dS0[j + 1], self.dT[j + 1], x.Q, x.dw0) @ x.A.T)
         return u
 
 
@@ -92,12 +84,13 @@ def b2_lag_matrices(c0: np.ndarray, w: np.ndarray, w_dot: np.ndarray) -> np.ndar
 
 
 def b2_lag_rate(lag_matrix: np.ndarray, x: Projection) -> np.ndarray:
-    """d V_B2/dL at one step's end, m/s per s: A C0 (w x (w x B R) + w' x B R)."""
-    rate: np.ndarray = x.A @ (lag_matrix @ (x.B @ x.lever))
+    """d V_B2/dL at one step's end (or a stack of them), m/s per s: A C0 (w x (w x B R) + w' x B R)."""
+    rate: np.ndarray = (lag_matrix @ (x.B @ x.lever)) @ x.A.T
     return rate
 
 
-def timing_columns(lag_rate: np.ndarray, t_s: float, out: np.ndarray) -> None:
-    """Into out (3, 2): the derivatives by the offset (s) and the drift (a fraction) of a lag effect at t."""
-    out[:, 0] = lag_rate
-    out[:, 1] = -t_s * lag_rate
+def timing_columns(lag_rate: np.ndarray, t_s: float | np.ndarray, out: np.ndarray) -> None:
+    """Into out (3, 2), or a stack of them: the derivatives by the offset (s) and the drift (a
+    fraction) of a lag effect at t."""
+    out[..., 0] = lag_rate
+    out[..., 1] = -np.asarray(t_s)[..., None] * lag_rate
