@@ -11,7 +11,7 @@ from triadcal.estimator.dynamic.blocks import (
     step_sums,
     velocity_increment,
 )
-from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
+from triadcal.estimator.dynamic.errormodel import b1_jacobian, b1_linearised, b2_linearised
 from triadcal.estimator.dynamic.layout import N_PARAMS, PARAMETERS, report_offset, report_scale
 from triadcal.estimator.model import ARCMIN
 from triadcal.estimator.nominal import Nominal
@@ -76,3 +76,25 @@ def test_b1_and_b2_agree_at_the_truth_on_a_noise_free_run(simulated_run):
     drift = sum(velocity_increment(sums.S0[j], sums.T[j], sums.duration[j], x_tilt, nominal.g_mps2)
                 for j in range(len(ends) - 1))
     assert np.linalg.norm(drift - (v1[-1] - v1[0])) > 1e-2
+
+
+def test_a_stack_of_steps_gives_each_steps_own_terms():
+    """The refinement pass computes a batch at once: stacked sums must give what each step alone
+    gives (with the K_ij block too), as the closed loop computes them one by one."""
+    rng = np.random.default_rng(5)
+    nominal = Nominal.from_meta(RunMeta())
+    ends = np.array([7, 15, 22, 31, 40])
+    t = np.arange(41) * 1e-3
+    for quadratic, n in ((False, N_PARAMS), (True, N_PARAMS + 9)):
+        sums = step_sums(t, rng.normal(0, 1, (41, 2)), rng.normal(0, 200, (41, 3)), ends, quadratic=quadratic)
+        x = Projection.at(rng.normal(0, 0.01, n), nominal)
+        steps = np.arange(len(ends) - 1)
+        dv, phi = b1_linearised(sums, steps, x, nominal)
+        for j in steps:
+            dv_j, phi_j = b1_linearised(sums, int(j), x, nominal)
+            assert np.allclose(dv[j], dv_j, rtol=1e-12, atol=0) and np.allclose(phi[j], phi_j, rtol=1e-12, atol=0)
+        c0, w = base_rotation(rng.normal(0, 1, (4, 2))), rng.normal(0, 1, (4, 3))
+        v, h2 = b2_linearised(c0, w, x)
+        for k in range(4):
+            v_k, h2_k = b2_linearised(c0[k], w[k], x)
+            assert np.allclose(v[k], v_k, rtol=1e-12, atol=0) and np.allclose(h2[k], h2_k, rtol=1e-12, atol=0)
