@@ -213,4 +213,5 @@ def _nan_if_none(value: float | None) -> float:
 
 
 def _flat(names: tuple[str, ...], row: np.ndarray) -> Flat:
-    return {n: None if np.isnan(x) else float(x) for n, x in zip(names, row)}
+    # tolist() and x != x (NaN): a live snapshot per chunk per module, where np.isnan per cell showed.
+    return {n: None if x != x else x for n, x in zip(names, row.tolist())}

@@ -70,11 +70,20 @@ def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModuleP
         raise CalibrationInputError(f"{csv_path.name}: {exc}") from None
 
 
+# Filter steps per second of the live pass that only gives the refinement its linearisation
+# point: the refinement is one Gauss-Newton step, so its result moves with the reference to
+# second order only (measured: 0.003 sigma against a reference from steps at 100 Hz, 3 seeds of
+# table4-exp1), and the pass costs about a quarter.
+REFERENCE_STEP_HZ = 20.0
+
+
 def module_pass_blocks(serial: str, meta: RunMeta, blocks: Callable[[], Iterable[Samples]], options: DynamicOptions,
                        warnings: Sequence[str] = ()) -> ModulePass:
-    """Live pass and refinement (calibrate_dynamic's two passes) over `blocks()`, called once a pass."""
+    """Live pass and refinement (calibrate_dynamic's two passes) over `blocks()`, called once a pass;
+    with options.refine, the live pass steps at REFERENCE_STEP_HZ at most."""
     digest = hashlib.sha256()
-    live = DynamicCalibrator(meta, replace(options, refine=False))
+    live_hz = min(options.step_hz, REFERENCE_STEP_HZ) if options.refine else options.step_hz
+    live = DynamicCalibrator(meta, replace(options, refine=False, step_hz=live_hz))
     for t, angles, outputs in blocks():
         digest.update(t.tobytes())
         digest.update(angles.tobytes())
@@ -87,7 +96,8 @@ def module_pass_blocks(serial: str, meta: RunMeta, blocks: Callable[[], Iterable
     result = final.live_result()
     if options.refine:
         alone = live.live_result()
-        result = replace(result, extra=dict(result.extra, live={"values": alone.flat(), "sigma": alone.flat_sigma()}))
+        result = replace(result, extra=dict(result.extra, live={"values": alone.flat(), "sigma": alone.flat_sigma(),
+                                                                "step_hz": live_hz}))
     return ModulePass(serial, result, filter_estimate(final), digest.hexdigest(), tuple(warnings))
 
 
@@ -201,27 +211,53 @@ class SessionSnapshot:
     sigma: dict[str, dict[str, float | None]]
 
 
+# Eight live filters at 100 Hz steps and fed 10 ms chunks ran at half real time on this
+# machine. So a session's live filters step at LIVE_STEP_HZ at most: measured on 6 seeds of
+# table4-exp1, a live filter stepping at 20 Hz has sigmas within 0.8 % of 100 Hz's and errors
+# as honest (B1 integrates every sample whatever the step rate). And they are fed once
+# FEED_INTERVAL_S of data have gathered (s), since a chunk's fixed cost outweighs its steps';
+# the estimates do not depend on the chunking (calibrator.py), so only the display waits.
+LIVE_STEP_HZ = 25.0
+FEED_INTERVAL_S = 0.05
+
+
 class SessionCalibrator:
     """The modules' live filters side by side and their fused estimate, for a display during the run.
 
-    Every module sees the same times and angle readings; update() takes each one's outputs."""
+    Every module sees the same times and angle readings; update() takes each one's outputs,
+    and feeds the filters every FEED_INTERVAL_S of data; they step at LIVE_STEP_HZ at most."""
 
     def __init__(self, metas: Mapping[str, RunMeta], options: DynamicOptions | None = None) -> None:
         levels = {repr(m.level_check) for m in metas.values()}
         if len(levels) > 1:
             raise ValueError("the modules' metadata must carry the same level reading (the stand's)")
         self.metas = dict(metas)
-        self.options = options or DynamicOptions()
+        options = options or DynamicOptions()
+        self.options = replace(options, step_hz=min(options.step_hz, LIVE_STEP_HZ))
         self.calibrators = {s: DynamicCalibrator(m, self.options) for s, m in self.metas.items()}
         self._level = next(iter(self.metas.values())).level_check
+        self._pending: list[tuple[np.ndarray, np.ndarray, Mapping[str, npt.ArrayLike]]] = []
+        self._fed_until: float | None = None   # the last sample's time the filters were fed
 
     def update(self, t_s: npt.ArrayLike, angles_rad: npt.ArrayLike,
                outputs: Mapping[str, npt.ArrayLike]) -> SessionSnapshot | None:
-        stepped = [self.calibrators[s].update(t_s, angles_rad, outputs[s]) for s in self.calibrators]
-        return self.snapshot() if any(x is not None for x in stepped) else None
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        if len(t) == 0:
+            return None
+        self._pending.append((t, np.asarray(angles_rad, dtype=float), outputs))
+        if self._fed_until is not None and t[-1] - self._fed_until < FEED_INTERVAL_S - 1e-9:  # 1 ns: rounding
+            return None
+        chunks, self._pending = self._pending, []
+        self._fed_until = float(t[-1])
+        steps = [len(c.track) for c in self.calibrators.values()]
+        times, angles = np.concatenate([c[0] for c in chunks]), np.concatenate([c[1] for c in chunks])
+        for serial, calibrator in self.calibrators.items():
+            calibrator.update(times, angles, np.concatenate([np.asarray(c[2][serial], dtype=float) for c in chunks]))
+        stepped = [len(c.track) for c in self.calibrators.values()] != steps
+        return self.snapshot() if stepped else None
 
     def snapshot(self) -> SessionSnapshot | None:
-        if any(c.snapshot() is None for c in self.calibrators.values()):
+        if any(len(c.track) == 0 for c in self.calibrators.values()):
             return None
         estimates = [filter_estimate(c) for c in self.calibrators.values()]
         joint = fuse(estimates, stand_knowledge(self._level, self.options))
@@ -229,7 +265,7 @@ class SessionCalibrator:
         for (serial, meta), fused in zip(self.metas.items(), joint.modules):
             values[serial], sigma[serial] = _report(meta, self.options, fused)
         latest = next(iter(self.calibrators.values())).snapshot()
-        assert latest is not None  # every calibrator has a snapshot (checked above)
+        assert latest is not None  # every calibrator has a step (checked above)
         stand = StandResult.from_joint(joint, self._level is not None, tuple(self.metas), {}, latest.t_s, 0)
         return SessionSnapshot(stand, values, sigma)
 

@@ -7,7 +7,7 @@ import pytest
 
 from triadcal.estimator.dynamic.layout import PARAMETERS
 from triadcal.estimator.multi.bound import session_bounds
-from triadcal.estimator.multi.joint import SessionCalibrator, calibrate_session
+from triadcal.estimator.multi.joint import FEED_INTERVAL_S, LIVE_STEP_HZ, SessionCalibrator, calibrate_session
 from triadcal.estimator.multi.session import read_session, write_session
 from triadcal.estimator.multi.simulate import evenly, module_configs, simulate_session
 from triadcal.estimator.simulate import preset, with_overrides
@@ -110,3 +110,28 @@ def test_live_session_fuses_the_modules_live_filters(four_modules):
         assert snap.stand.sigma[key] < min(a[name] for a in alone)
         for serial in two:
             assert snap.modules[serial][name] == pytest.approx(snap.stand.values[key])
+
+
+def test_the_live_session_feeds_small_chunks_together_and_gives_what_one_chunk_gives(four_modules):
+    """A device's 10 ms chunks are fed to the filters every FEED_INTERVAL_S; the estimates do not
+    depend on the chunking, so the steps are the ones the filters make of the data whole."""
+    sim, _ = four_modules
+    two = {s: sim.runs[s] for s in ("SN-1", "SN-2")}
+    run = two["SN-1"]
+    whole = SessionCalibrator({s: r.meta for s, r in two.items()})
+    whole.update(run.t, run.angles_rad, {s: r.outputs for s, r in two.items()})
+    chunked = SessionCalibrator({s: r.meta for s, r in two.items()})
+    fed_at = []
+    for k in range(run.samples):   # one sample (10 ms) a chunk
+        if chunked.update(run.t[k:k + 1], run.angles_rad[k:k + 1], {s: r.outputs[k:k + 1] for s, r in two.items()}):
+            fed_at.append(run.t[k])
+    gaps = np.diff(fed_at)
+    assert len(fed_at) > 100 and gaps.min() >= FEED_INTERVAL_S - 1e-9
+    for serial in two:
+        t_whole, _, values_whole, _ = whole.calibrators[serial].track.arrays()
+        t_chunked, _, values_chunked, _ = chunked.calibrators[serial].track.arrays()
+        # The chunked filters lack at most the steps of the last feed interval not yet fed.
+        assert len(t_whole) - len(t_chunked) <= FEED_INTERVAL_S * LIVE_STEP_HZ + 1
+        n = len(t_chunked)
+        assert np.array_equal(t_whole[:n], t_chunked) and np.allclose(values_whole[:n], values_chunked, rtol=1e-9,
+                                                                        atol=1e-12, equal_nan=True)
