@@ -16,6 +16,7 @@ from .about import docs_url, versions_text
 from .controller import SessionController
 from .device_panel import DevicePanel
 from .log_view import LogView
+from .module_plots import ModulePlots
 from .plots import EstimatePlots, TracePlots
 from .plugin_status import PluginStatusList
 from .results_panel import ResultsPanel
@@ -39,12 +40,14 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"triadcal: MEMS accelerometer triad calibration ({controller.profile.name} profile)")
         self.traces = TracePlots()
         self.estimate_plots = EstimatePlots()
+        self.module_plots = ModulePlots()
         self.results = ResultsPanel()
         self.plugin_list = PluginStatusList()
         self.plugin_list.show_statuses(controller.plugins.statuses)
         self.log_view = LogView()
         self.tabs = QTabWidget()
         for widget, title in ((self.traces, "Live streams"), (self.estimate_plots, "Estimates"),
+                              (self.module_plots, "Across modules"),
                               (self.results, "Results"), (self.plugin_list, "Plugins"), (self.log_view, "Log")):
             self.tabs.addTab(widget, title)
         self.run_panel = RunPanel()
@@ -65,6 +68,7 @@ class MainWindow(QMainWindow):
         self._build_menu()
         self._connect_controller()
         self._drawn = (-1, -1)
+        self._modules_drawn: tuple = ()
         self._frame = 0
         self.redraw_timer = QTimer(self)
         self.redraw_timer.setInterval(INSTANT_REDRAW_MS if controller.instant else REDRAW_MS)
@@ -126,6 +130,7 @@ class MainWindow(QMainWindow):
         self.run_panel.pause_toggled.connect(c.pause)
         self.run_panel.module_chosen.connect(self._show_module_estimates)
         c.live_modules_changed.connect(self.run_panel.set_modules)
+        c.live_modules_changed.connect(self.module_plots.set_modules)
 
     def device_choices(self):
         """The Devices panel's choices, as the engineer connects them (the panel or the wizard's
@@ -173,6 +178,12 @@ class MainWindow(QMainWindow):
             self.estimate_plots.regimes.set(spans)
             self.traces.regimes.set(spans)
             self._drawn = (self._drawn[0], version)
+        modules = tuple((id(track), track.version) for track in c.module_estimates.values())
+        if (self.module_plots.isVisible() and modules != self._modules_drawn
+                and (force or self._frame % ESTIMATE_FRAMES == 0)):
+            self.module_plots.show_tracks({s: track.arrays() for s, track in c.module_estimates.items()},
+                                          c.settings.nominal)
+            self._modules_drawn = modules
 
     def show_results(self) -> None:
         c = self.controller

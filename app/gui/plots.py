@@ -32,7 +32,7 @@ def _colours(count: int):
     return (AXIS_COLOURS + EXTRA_COLOURS)[:count]
 
 
-def _prepare(plot: pg.PlotItem, title: str, y_label: str, legend_columns: int = 1) -> None:
+def prepare_plot(plot: pg.PlotItem, title: str, y_label: str, legend_columns: int = 1) -> None:
     plot.setTitle(title, size="9pt")
     plot.setLabel("left", y_label)
     plot.showGrid(x=True, y=True, alpha=0.25)
@@ -86,7 +86,7 @@ class TracePlots(pg.GraphicsLayoutWidget):
         self.curves: list[pg.PlotDataItem] = []
         for row, (title, unit, names) in enumerate(specs):
             plot = self.addPlot(row=row, col=0)
-            _prepare(plot, title, unit, legend_columns=len(names))  # a legend one line high
+            prepare_plot(plot, title, unit, legend_columns=len(names))  # a legend one line high
             plot.getAxis("left").setWidth(64)  # aligned plots, whatever the tick labels
             plot.enableAutoRange(x=False, y=False)  # show_samples sets both ranges itself
             if self.plots:
@@ -187,7 +187,7 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
         for index, (title, names) in enumerate(cells):
             plot = self.addPlot(row=index // 3, col=index % 3)
-            _prepare(plot, title, "")
+            prepare_plot(plot, title, "")
             _auto_range_estimates(plot, title)
             plot.setLabel("bottom", "time since the procedure's start", "s")
             self.plots[title] = plot
@@ -246,8 +246,8 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 if name not in index:
                     continue
                 centre, upper, lower = self.curves[name]
-                v = _column_to_display(name, values[:, index[name]], nominal, deviation)
-                s = _column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
+                v = column_to_display(name, values[:, index[name]], nominal, deviation)
+                s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
                 finite = np.isfinite(v)
                 centre.setData(t[finite], v[finite])
                 band = finite & np.isfinite(s)
@@ -273,8 +273,8 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 points.clear()
                 bars.setData(x=np.empty(0), y=np.empty(0), height=np.empty(0))
                 continue
-            v = _column_to_display(name, values[:, index[name]], nominal, deviation)
-            s = _column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
+            v = column_to_display(name, values[:, index[name]], nominal, deviation)
+            s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
             shown = np.isfinite(v) & np.isfinite(s)
             points.setData(t[shown], v[shown])
             bars.setData(x=t[shown], y=v[shown], height=2 * s[shown])
@@ -319,7 +319,7 @@ def _auto_range_estimates(plot: pg.PlotItem, title: str) -> None:
     plot.enableAutoRange(x=True, y=title not in GROUPS)
 
 
-def _column_to_display(name, column, nominal, convert) -> np.ndarray:
+def column_to_display(name, column, nominal, convert) -> np.ndarray:
     out = np.full(len(column), np.nan)
     finite = np.isfinite(column)
     if finite.any():

@@ -1,12 +1,13 @@
-"""A screenshot of the estimate plots after a live 4-module session on the simulated devices.
+"""Screenshots of the live plots after an 8-module session on the simulated devices.
 
     xvfb-run -a -s "-screen 0 1600x1000x24" .venv/bin/python docs/screenshots/take_live_session_screenshot.py
 
-Connects the simulated devices (instant mode), chooses four modules of
+Connects the simulated devices (instant mode), chooses the eight modules of
 resources/fixtures/example-8.json and runs the dynamic law (200 Hz, 60 s of oscillation):
-every module's filter live, then the joint calibration. Shows the third module's live
-estimates (the run panel's "estimates of" choice) and saves
-docs/screenshots/10-live-session-estimates.png.
+every module's filter live, then the joint calibration. Saves the third module's live
+estimates (the run panel's "estimates of" choice) as 10-live-session-estimates.png, and the
+lever arm's dR x of every module on one plot (the "Across modules" tab) as
+11-across-modules.png.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ os.environ["TRIADCAL_HOME"] = tempfile.mkdtemp(prefix="triadcal-shots-home-")
 from PySide6.QtCore import QEventLoop, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
-OUT = Path(__file__).resolve().parent / "10-live-session-estimates.png"
+HERE = Path(__file__).resolve().parent
+OUT_ONE, OUT_ALL = HERE / "10-live-session-estimates.png", HERE / "11-across-modules.png"
 
 
 def main() -> int:
@@ -34,9 +36,8 @@ def main() -> int:
     from triadcal.resources import resource_dir
 
     folder = Path(tempfile.mkdtemp(prefix="triadcal-shots-live-session-"))
-    example = Fixture.load(resource_dir() / "fixtures" / "example-8.json")
-    four = Fixture(example.serials[:4], example.R_nominal_mm[:4], "four of the example's")
-    four.save(folder / "four.json")
+    fixture = resource_dir() / "fixtures" / "example-8.json"
+    serials = Fixture.load(fixture).serials
     QApplication.instance() or QApplication(sys.argv[:1])
     window = build_main_window("sim", instant=True, wizard=False, recording_root=folder / "recordings")
     window.resize(1600, 1000)
@@ -45,7 +46,7 @@ def main() -> int:
     sim = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": 200.0}
     if not c.connect_devices({kind: DeviceChoice("sim", sim) for kind in ("stand", "module", "level")}):
         raise SystemExit("could not open the simulated devices")
-    c.settings.fixture_path = folder / "four.json"
+    c.settings.fixture_path = fixture
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = replace(HarmonicLaw(), oscillation_s=60.0)
     loop = QEventLoop()
@@ -62,13 +63,21 @@ def main() -> int:
     if not outcome["ok"]:
         raise SystemExit(f"the session failed: {outcome['message']}")
     window.tabs.setCurrentWidget(window.estimate_plots)
-    window.run_panel.module.setCurrentText(four.serials[2])
-    QTimer.singleShot(500, loop.quit)
-    loop.exec()
-    window.grab().save(str(OUT))
-    print("saved", OUT)
+    window.run_panel.module.setCurrentText(serials[2])
+    shot(window, loop, OUT_ONE)
+    window.tabs.setCurrentWidget(window.module_plots)
+    window.module_plots.parameter.setCurrentIndex(window.module_plots.parameter.findData("dR_x"))
+    shot(window, loop, OUT_ALL)
     window.close()
     return 0
+
+
+def shot(window, loop: QEventLoop, path: Path) -> None:
+    """The window as drawn after the redraw timer has had its frames."""
+    QTimer.singleShot(500, loop.quit)
+    loop.exec()
+    window.grab().save(str(path))
+    print("saved", path)
 
 
 if __name__ == "__main__":

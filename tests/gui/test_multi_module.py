@@ -126,6 +126,22 @@ def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and
     _, _, values, sigma = live[two.serials[1]].last()
     for name in ("W0_x", "K_y", "delta_psi"):
         assert abs(values[name] - final[name]) < 3 * sigma[name], name
+    # One parameter across the modules: a curve per module, each ending at its track's last estimate.
+    plots = window.module_plots
+    window.tabs.setCurrentWidget(plots)
+    plots.parameter.setCurrentIndex(plots.parameter.findData("dR_x"))
+    window.redraw(force=True)
+    assert list(plots.curves) == list(two.serials)
+    for serial, (centre, upper, lower) in plots.curves.items():
+        x, y = centre.getData()
+        _, _, values, sigma = live[serial].last()
+        assert x[-1] == pytest.approx(live[serial].arrays()[0][-1])
+        assert y[-1] == pytest.approx(values["dR_x"])
+        assert upper.getData()[1][-1] - lower.getData()[1][-1] == pytest.approx(2 * sigma["dR_x"])
+    # The stand's rows are the session's fused estimate: one curve's values for every module.
+    plots.parameter.setCurrentIndex(plots.parameter.findData("delta_psi"))
+    first, second = (plots.curves[s][0].getData()[1] for s in two.serials)
+    assert len(first) > 10 and np.allclose(first, second, rtol=1e-9, atol=0.0)
 
 
 def test_opening_a_session_shows_modules_done_and_abort_ends_it(qtbot, window, session_folder):
