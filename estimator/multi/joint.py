@@ -22,6 +22,7 @@ from ..dwell import CalibrationInputError
 from ..dynamic import DynamicCalibrator, DynamicOptions
 from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE, Samples, TimingError
 from ..dynamic.layout import LEVEL_DEPENDENT, parameter_names, parameter_set, prior_sigma, report_offset, report_scale
+from ..dynamic.track import LatestStep
 from ..model import ARCMIN
 from ..nominal import Nominal
 from ..results import CalibrationResult
@@ -72,9 +73,10 @@ def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModuleP
 
 # Filter steps per second of the live pass that only gives the refinement its linearisation
 # point: the refinement is one Gauss-Newton step, so its result moves with the reference to
-# second order only (measured: 0.003 sigma against a reference from steps at 100 Hz, 3 seeds of
-# table4-exp1), and the pass costs about a quarter.
-REFERENCE_STEP_HZ = 20.0
+# second order only (measured on 3 seeds of table4-exp1, against a reference from steps at
+# 100 Hz: 0.003 sigma at most from one at 20 Hz, 0.005 sigma from one at 10 Hz), and the pass
+# costs about a ninth.
+REFERENCE_STEP_HZ = 10.0
 
 
 def module_pass_blocks(serial: str, meta: RunMeta, blocks: Callable[[], Iterable[Samples]], options: DynamicOptions,
@@ -83,14 +85,15 @@ def module_pass_blocks(serial: str, meta: RunMeta, blocks: Callable[[], Iterable
     with options.refine, the live pass steps at REFERENCE_STEP_HZ at most."""
     digest = hashlib.sha256()
     live_hz = min(options.step_hz, REFERENCE_STEP_HZ) if options.refine else options.step_hz
-    live = DynamicCalibrator(meta, replace(options, refine=False, step_hz=live_hz))
+    names = parameter_names(options.nonlinearity)
+    live = DynamicCalibrator(meta, replace(options, refine=False, step_hz=live_hz), track=LatestStep(names))
     for t, angles, outputs in blocks():
         digest.update(t.tobytes())
         digest.update(angles.tobytes())
         live.update(t, angles, outputs)
     final = live
     if options.refine:
-        final = DynamicCalibrator(meta, options, reference=live.filter.estimate)
+        final = DynamicCalibrator(meta, options, reference=live.filter.estimate, track=LatestStep(names))
         for samples in blocks():
             final.update(*samples)
     result = final.live_result()
