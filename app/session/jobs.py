@@ -8,18 +8,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from triadcal.app.acquisition.interpolate import AngleTrack
-from triadcal.estimator.runfile import RunData, RunMeta
+from triadcal.app.acquisition.stream import Chunk
+from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
 from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan, Trajectory
-from triadcal.plugins.api import DeviceError, StandState
+from triadcal.plugins.api import AccelerometerModule, DeviceError, StandState
 
 from .devices import ConnectedDevices
 from .job_listener import JobAborted, JobListener, check_abort
-from .runner import ProcedureRunner, RunStatus
+from .runner import ProcedureRunner, RunOutcome, RunStatus
 from .stream_timing import StreamTiming, nominal_rate_hz, stream_timing
 
 POLL_S = 0.02  # real-time pace between reads
@@ -163,28 +165,22 @@ def move_and_settle(devices: ConnectedDevices, lambda1_rad: float, lambda2_rad: 
         _wait_for_next_read(devices)
 
 
-def acquire_trajectory(devices: ConnectedDevices, trajectory: Trajectory, meta: RunMeta, listener: JobListener,
-                       estimator=None, label: str = "run", recorder=None) -> RunData:
-    """Run `trajectory` through the procedure runner (app.session.runner) while the listener
-    gets every aligned chunk and `estimator.update` (a live DynamicCalibrator) sees it too;
-    `recorder` (app.recording.recorder.Recorder) writes the raw streams to disk meanwhile.
-    Times in the result start at the trajectory's start."""
-    runner = ProcedureRunner(devices.stand, devices.module, trajectory, clock=devices.context.clock,
-                             recorder=recorder, level_check=meta.level_check, abort=listener.abort_event)
-    chunks = []
+def run_trajectory(devices: ConnectedDevices, module: AccelerometerModule, trajectory: Trajectory,
+                   level_check: LevelCheck | None, listener: JobListener, on_chunk: Callable[[Chunk], None],
+                   label: str, recorder=None) -> RunOutcome:
+    """`trajectory` on the connected stand with `module` through the procedure runner
+    (app.session.runner), every aligned chunk to on_chunk and its progress to the listener;
+    the outcome of a complete run. An abort raises JobAborted, an incomplete run a DeviceError
+    with the runner's message (and the recording's folder said first)."""
+    runner = ProcedureRunner(devices.stand, module, trajectory, clock=devices.context.clock,
+                             recorder=recorder, level_check=level_check, abort=listener.abort_event)
 
-    def on_chunk(chunk) -> None:
+    def chunk_seen(chunk: Chunk) -> None:
         listener.hold_while_paused()  # the runner waits here meanwhile; the stand runs on, the links queue
-        chunks.append(chunk)
-        listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs)
-        if estimator is not None:
-            snapshot = estimator.update(chunk.t_s, chunk.angles_rad, chunk.outputs)
-            if snapshot is not None:
-                listener.on_estimate(snapshot)
+        on_chunk(chunk)
         listener.on_progress(min(float(chunk.t_s[-1]), trajectory.duration_s), trajectory.duration_s)
 
-    runner.subscribe(on_chunk)
-    listener.on_message(f"{label}: moving to the start, then a trajectory of {trajectory.duration_s:.0f} s")
+    runner.subscribe(chunk_seen)
     outcome = runner.run()
     if outcome.recording is not None:
         listener.on_message(f"{label}: recorded in {outcome.recording}")
@@ -192,6 +188,28 @@ def acquire_trajectory(devices: ConnectedDevices, trajectory: Trajectory, meta: 
         raise JobAborted()
     if not outcome.complete:
         raise DeviceError(f"{label}: {outcome.message}")
+    return outcome
+
+
+def acquire_trajectory(devices: ConnectedDevices, trajectory: Trajectory, meta: RunMeta, listener: JobListener,
+                       estimator=None, label: str = "run", recorder=None) -> RunData:
+    """Run `trajectory` (run_trajectory) while the listener gets every aligned chunk and
+    `estimator.update` (a live DynamicCalibrator) sees it too; `recorder`
+    (app.recording.recorder.Recorder) writes the raw streams to disk meanwhile.
+    Times in the result start at the trajectory's start."""
+    chunks = []
+
+    def on_chunk(chunk: Chunk) -> None:
+        chunks.append(chunk)
+        listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs)
+        if estimator is not None:
+            snapshot = estimator.update(chunk.t_s, chunk.angles_rad, chunk.outputs)
+            if snapshot is not None:
+                listener.on_estimate(snapshot)
+
+    listener.on_message(f"{label}: moving to the start, then a trajectory of {trajectory.duration_s:.0f} s")
+    outcome = run_trajectory(devices, devices.module, trajectory, meta.level_check, listener, on_chunk, label,
+                             recorder)
     lost = outcome.lost_angles + outcome.lost_outputs
     listener.on_message(f"{label}: {outcome.message}; {outcome.samples} samples"
                         + (f", {lost} lost on the links" if lost else ""))

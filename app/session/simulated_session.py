@@ -19,13 +19,12 @@ from triadcal.estimator.multi.joint import SessionCalibrator, SessionSnapshot
 from triadcal.estimator.multi.session import write_session
 from triadcal.estimator.runfile import RunMeta
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import DeviceError
 from triadcal.plugins.registry import DeviceRegistry
 
 from .devices import ConnectedDevices
-from .job_listener import JobAborted, JobListener
+from .job_listener import JobListener
+from .jobs import run_trajectory
 from .multi_module import CalibratedSession, calibrate_session_folder
-from .runner import ProcedureRunner, RunStatus
 
 SIMULATED_DEVICE = "sim"
 SESSION_ON_SIMULATOR_ONLY = ("a fixture chosen here is sampled by the simulated module only "
@@ -53,30 +52,21 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
     live = SessionCalibrator(metas, DynamicOptions(refine=False))
     recorder = Recorder(folder / "recording", meta=meta, plugins=plugins, fixture=fixture,
                         settings={"method": "dynamic", "fixture": str(fixture_path), "devices": devices.describe()})
-    runner = ProcedureRunner(devices.stand, module, law, clock=devices.context.clock, recorder=recorder,
-                             level_check=meta.level_check, abort=listener.abort_event)
     columns = {serial: slice(3 * k, 3 * k + 3) for k, serial in enumerate(fixture.serials)}
 
     def on_chunk(chunk) -> None:
-        listener.hold_while_paused()
         listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs[:, columns[fixture.serials[0]]])
         fused = live.update(chunk.t_s, chunk.angles_rad, {s: chunk.outputs[:, c] for s, c in columns.items()})
         if fused is not None:
             listener.on_estimate(_snapshots(live, fused))
-        listener.on_progress(min(float(chunk.t_s[-1]), law.duration_s), law.duration_s)
 
-    runner.subscribe(on_chunk)
     listener.on_message(f"{SESSION_ON_SIMULATOR_ONLY}: {len(fixture)} triads of {fixture_path.name} "
                         f"for {law.duration_s:.0f} s at {module.sample_rate_hz:g} Hz, each one's filter live")
     module.open()
     try:
-        outcome = runner.run()
+        outcome = run_trajectory(devices, module, law, meta.level_check, listener, on_chunk, "session", recorder)
     finally:
         module.close()
-    if outcome.status == RunStatus.ABORTED:
-        raise JobAborted()
-    if not outcome.complete:
-        raise DeviceError(f"session: {outcome.message} (recorded in {outcome.recording})")
     runs = recording_to_session(read_recording(outcome.recording))
     session = folder / "session"
     write_session(session, runs)
