@@ -1,7 +1,7 @@
 """GUI responsiveness: event-loop latency during a live 1 kHz run, and the live plots' redraw rate.
 
     .venv/bin/python benchmarks/gui_responsiveness.py [--oscillation-s 30] [--frames 150]
-    .venv/bin/python benchmarks/gui_responsiveness.py --modules 8 [--rate-hz 1000]
+    .venv/bin/python benchmarks/gui_responsiveness.py --modules 8 [--rate-hz 1000] [--live]
 
 1. Latency: the main window on the simulated devices in real time (1 kHz, the dynamic
    filter live) runs the dynamic law; a 10 ms probe timer in the GUI thread records how
@@ -12,8 +12,11 @@
    renders the widget (grab). Target: >= 30 frames per second offscreen.
 3. With --modules N instead: the window opens an N-module session folder (simulated,
    --rate-hz, the seed's law) and calibrates it, its filters in spawned processes, while
-   the probe runs; then shows a row per module. Target: p99 < 50 ms. (The window runs one
-   triad live; N modules live are not wired to it, docs/multi_module.md section 4.)
+   the probe runs; then shows a row per module. Target: p99 < 50 ms.
+   With --live too: the window runs a fixture of N modules (the first N of
+   resources/fixtures/example-8.json) on the simulated devices in real time, every module's
+   filter live and the "Across modules" tab drawing all of them, then calibrates the
+   session; the probe runs throughout. Same target.
 """
 from __future__ import annotations
 
@@ -59,6 +62,20 @@ class LatencyProbe:
         self._last = now
 
 
+def probe_job(window, start, what: str) -> tuple[np.ndarray, float]:
+    """The probe's lateness from start() (which starts the window's job) until the job ends,
+    and the wall time (s)."""
+    probe = LatencyProbe()
+    loop = QEventLoop()
+    window.controller.job_finished.connect(lambda name, ok, message: loop.quit())
+    probe.start()
+    if not start():
+        raise SystemExit(f"{what} did not start")
+    loop.exec()
+    wall_s = probe.clock.elapsed() / 1e3
+    return probe.stop(), wall_s
+
+
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from triadcal.app.gui.app import build_main_window
     from triadcal.estimator.runfile import LevelCheck
@@ -73,20 +90,45 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
         raise SystemExit("could not open the simulated devices")
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = HarmonicLaw(oscillation_s=oscillation_s)
-    probe = LatencyProbe()
-    loop = QEventLoop()
-    c.job_finished.connect(lambda name, ok, message: loop.quit())
     window.tabs.setCurrentWidget(window.estimate_plots if instant else window.traces)
-    probe.start()
-    if not c.run_procedures(("dynamic",)):
-        raise SystemExit("the run did not start")
-    loop.exec()
-    lateness = probe.stop()
+    lateness, _ = probe_job(window, lambda: c.run_procedures(("dynamic",)), "the run")
     ok = "dynamic" in c.session.results
     window.close()
     if not ok:
         raise SystemExit("the run failed: see the log")
     return lateness
+
+
+def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: float) -> tuple[np.ndarray, float]:
+    """Probe lateness while the window runs a fixture of `modules` modules live in real time and
+    then calibrates the session, and the wall time of the whole."""
+    from triadcal.app.gui.app import build_main_window
+    from triadcal.app.session.profile import DeviceChoice
+    from triadcal.estimator.multi.fixture import Fixture
+    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.trajectory import HarmonicLaw
+    from triadcal.resources import resource_dir
+
+    folder = Path(tempfile.mkdtemp(prefix="triadcal-bench-live-session-"))
+    example = Fixture.load(resource_dir() / "fixtures" / "example-8.json")
+    Fixture(example.serials[:modules], example.R_nominal_mm[:modules], "benchmark").save(folder / "fixture.json")
+    window = build_main_window("sim", instant=False, wizard=False, recording_root=folder / "recordings")
+    window.resize(1600, 1000)
+    window.show()
+    c = window.controller
+    sim = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": rate_hz}
+    if not c.connect_devices({kind: DeviceChoice("sim", sim) for kind in ("stand", "module", "level")}):
+        raise SystemExit("could not open the simulated devices")
+    c.settings.fixture_path = folder / "fixture.json"
+    c.settings.level_check = LevelCheck(30.0, 0.5)
+    c.settings.dynamic_law = HarmonicLaw(oscillation_s=oscillation_s)
+    window.tabs.setCurrentWidget(window.module_plots)
+    lateness, wall_s = probe_job(window, lambda: c.run_procedures(("dynamic",)), "the session")
+    ok = c.session.modules is not None and len(c.session.modules.serials) == modules
+    window.close()
+    if not ok:
+        raise SystemExit("the session failed: see the log")
+    return lateness, wall_s
 
 
 def latency_during_session(modules: int, rate_hz: float) -> tuple[np.ndarray, float]:
@@ -103,15 +145,7 @@ def latency_during_session(modules: int, rate_hz: float) -> tuple[np.ndarray, fl
     window.resize(1600, 1000)
     window.show()
     c = window.controller
-    probe = LatencyProbe()
-    loop = QEventLoop()
-    c.job_finished.connect(lambda name, ok, message: loop.quit())
-    probe.start()
-    if not c.open_file(folder):
-        raise SystemExit("the session did not open")
-    loop.exec()
-    wall_s = probe.clock.elapsed() / 1e3
-    lateness = probe.stop()
+    lateness, wall_s = probe_job(window, lambda: c.open_file(folder), "the session's calibration")
     ok = c.session.modules is not None and len(c.session.modules.serials) == modules
     window.close()
     if not ok:
@@ -158,11 +192,16 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=150)
     parser.add_argument("--modules", type=int, help="measure a session of this many modules instead")
     parser.add_argument("--rate-hz", type=float, default=1000.0, help="the session's sample rate (with --modules)")
+    parser.add_argument("--live", action="store_true", help="with --modules: run the session live in real time")
     args = parser.parse_args()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     if args.modules:
-        late, wall_s = latency_during_session(args.modules, args.rate_hz)
-        print(f"event-loop lateness while a {args.modules}-module session at {args.rate_hz:g} Hz is calibrated "
+        if args.live:
+            late, wall_s = latency_during_live_session(args.modules, args.rate_hz, args.oscillation_s)
+        else:
+            late, wall_s = latency_during_session(args.modules, args.rate_hz)
+        what = "run live in real time, then calibrated" if args.live else "is calibrated"
+        print(f"event-loop lateness while a {args.modules}-module session at {args.rate_hz:g} Hz {what} "
               f"({wall_s:.1f} s): {len(late)} probe ticks, median {np.median(late):.1f} ms, "
               f"p99 {np.percentile(late, 99):.1f} ms, max {late.max():.0f} ms (target p99 < 50 ms)")
         return 0
