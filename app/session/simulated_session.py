@@ -16,7 +16,7 @@ from triadcal.app.recording.reader import read_recording, recording_to_session
 from triadcal.app.recording.recorder import Recorder
 from triadcal.estimator.dynamic import DynamicOptions, DynamicSnapshot
 from triadcal.estimator.multi.joint import SessionCalibrator, SessionSnapshot
-from triadcal.estimator.multi.session import write_session
+from triadcal.estimator.multi.session import check_session_output, write_session
 from triadcal.estimator.runfile import RunMeta
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.registry import DeviceRegistry
@@ -52,6 +52,7 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
     live = SessionCalibrator(metas, DynamicOptions(refine=False))
     recorder = Recorder(folder / "recording", meta=meta, plugins=plugins, fixture=fixture,
                         settings={"method": "dynamic", "fixture": str(fixture_path), "devices": devices.describe()})
+    session = check_session_output(folder / "session", fixture.serials, what="the session folder")  # before the run
     columns = {serial: slice(3 * k, 3 * k + 3) for k, serial in enumerate(fixture.serials)}
 
     def on_chunk(chunk) -> None:
@@ -68,7 +69,6 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
     finally:
         module.close()
     runs = recording_to_session(read_recording(outcome.recording))
-    session = folder / "session"
     write_session(session, runs)
     for serial, config in module.triad_configs.items():  # the simulator's truth, for the virtual lab
         run = runs[serial]
