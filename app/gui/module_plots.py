@@ -18,6 +18,9 @@ from .plots import CONVERGED_FRACTION, column_to_display, prepare_plot
 
 Track = tuple[np.ndarray, list[str], np.ndarray, np.ndarray]  # EstimateTrack.arrays()
 NO_SESSION = "a multi-module session's live estimates show here, one parameter across its modules"
+# Points a curve is drawn with at most (every k-th step and the last): eight modules' three
+# curves of 2500 steps took 55 ms to paint on this machine, and the estimates are smooth.
+MAX_POINTS = 400
 
 
 class ModulePlots(QWidget):
@@ -38,7 +41,7 @@ class ModulePlots(QWidget):
         self._items: list = []
         self._tracks: dict[str, Track] = {}
         self._nominal: Nominal | None = None
-        self.parameter.currentIndexChanged.connect(self._redraw)
+        self.parameter.currentIndexChanged.connect(self._parameter_chosen)
         top = QHBoxLayout()
         top.addWidget(QLabel("parameter"))
         top.addWidget(self.parameter)
@@ -60,12 +63,13 @@ class ModulePlots(QWidget):
         self._items, self.curves, self._tracks = [], {}, {}
         for k, serial in enumerate(serials):
             colour = pg.intColor(k, hues=max(len(serials), 1), values=1, maxValue=200)
+            # Thin solid lines only: a FillBetweenItem rebuilds its path on every change of either
+            # line, and wide or dashed pens are slow to draw; eight modules so held the event loop
+            # 130-190 ms (p99) live.
             band_pen = pg.mkPen(QColor(colour).lighter(150), width=1)
             upper, lower = pg.PlotDataItem(pen=band_pen), pg.PlotDataItem(pen=band_pen)
-            fill = QColor(colour)
-            fill.setAlpha(35)
-            centre = pg.PlotDataItem(pen=pg.mkPen(colour, width=1.5), name=serial)
-            for item in (upper, lower, pg.FillBetweenItem(upper, lower, brush=fill), centre):
+            centre = pg.PlotDataItem(pen=pg.mkPen(colour, width=1), name=serial)
+            for item in (upper, lower, centre):
                 self.plot.addItem(item)
                 self._items.append(item)
             self.curves[serial] = (centre, upper, lower)
@@ -76,8 +80,11 @@ class ModulePlots(QWidget):
         self._tracks, self._nominal = tracks, nominal
         self._redraw()
 
-    def _redraw(self) -> None:
+    def _parameter_chosen(self) -> None:
         self._title()
+        self._redraw()
+
+    def _redraw(self) -> None:
         name = self.name
         lo, hi = np.inf, -np.inf
         for serial, (centre, upper, lower) in self.curves.items():
@@ -86,9 +93,11 @@ class ModulePlots(QWidget):
                 centre.clear(), upper.clear(), lower.clear()
                 continue
             t, names, values, sigma = track
+            shown = _thinned(len(t))
             column = names.index(name)
-            v = column_to_display(name, values[:, column], self._nominal, deviation)
-            s = column_to_display(name, sigma[:, column], self._nominal, deviation_sigma)
+            t = t[shown]
+            v = column_to_display(name, values[shown, column], self._nominal, deviation)
+            s = column_to_display(name, sigma[shown, column], self._nominal, deviation_sigma)
             finite = np.isfinite(v)
             centre.setData(t[finite], v[finite])
             band = finite & np.isfinite(s)
@@ -106,3 +115,9 @@ class ModulePlots(QWidget):
         name = self.name
         self.plot.setTitle(f"{LABELS[name]} of every module, ± 1σ", size="9pt")
         self.plot.setLabel("left", UNITS[name])
+
+
+def _thinned(n: int) -> np.ndarray:
+    """Indices of every k-th of n steps, the last one always among them, at most about MAX_POINTS."""
+    step = max(1, -(-n // MAX_POINTS))
+    return np.unique(np.append(np.arange(0, n, step), n - 1)) if n else np.arange(0)
