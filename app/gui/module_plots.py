@@ -66,7 +66,9 @@ class ModulePlots(QWidget):
             # Thin solid lines only: a FillBetweenItem rebuilds its path on every change of either
             # line, and wide or dashed pens are slow to draw; eight modules so held the event loop
             # 130-190 ms (p99) live.
-            band_pen = pg.mkPen(QColor(colour).lighter(150), width=1)
+            faint = QColor(colour)
+            faint.setAlpha(70)     # the band's lines behind the estimate's
+            band_pen = pg.mkPen(faint, width=1)
             upper, lower = pg.PlotDataItem(pen=band_pen), pg.PlotDataItem(pen=band_pen)
             centre = pg.PlotDataItem(pen=pg.mkPen(colour, width=1), name=serial)
             for item in (upper, lower, centre):
