@@ -160,9 +160,10 @@ def recording_to_session(recording: Recording) -> dict[str, RunData]:
     if fixture is None:
         raise RecordingError(f"{recording.directory}: holds one triad; export it as a run file")
     whole = _aligned(recording, 3 * len(fixture))
-    return {serial: RunData(whole.t, whole.angles_rad, whole.outputs[:, 3 * k:3 * k + 3],
+    columns = fixture.output_slices()
+    return {serial: RunData(whole.t, whole.angles_rad, whole.outputs[:, columns[serial]],
                             replace(whole.meta, R_nominal_mm=R_mm))
-            for k, (serial, R_mm) in enumerate(zip(fixture.serials, fixture.R_nominal_mm))}
+            for serial, R_mm in zip(fixture.serials, fixture.R_nominal_mm)}
 
 
 def _aligned(recording: Recording, columns: int) -> RunData:

@@ -52,7 +52,6 @@ def output_columns(triads: int) -> tuple[str, ...]:
     return ("t_host_s", *(f"w{k + 1}" for k in range(3 * triads)), "lost", *RAW_STAMPS)
 
 
-OUTPUT_COLUMNS = output_columns(1)
 ROW_DTYPE = np.dtype("<f8")
 
 

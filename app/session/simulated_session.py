@@ -53,7 +53,7 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
     recorder = Recorder(folder / "recording", meta=meta, plugins=plugins, fixture=fixture,
                         settings={"method": "dynamic", "fixture": str(fixture_path), "devices": devices.describe()})
     session = check_session_output(folder / "session", fixture.serials, what="the session folder")  # before the run
-    columns = {serial: slice(3 * k, 3 * k + 3) for k, serial in enumerate(fixture.serials)}
+    columns = fixture.output_slices()
 
     def on_chunk(chunk) -> None:
         listener.on_samples(chunk.t_s, chunk.angles_rad, chunk.outputs[:, columns[fixture.serials[0]]])

@@ -35,6 +35,10 @@ class Fixture:
     def __len__(self) -> int:
         return len(self.serials)
 
+    def output_slices(self) -> dict[str, slice]:
+        """Each triad's columns in the outputs of a module that samples them all: triad k in 3k..3k+2."""
+        return {serial: slice(3 * k, 3 * k + 3) for k, serial in enumerate(self.serials)}
+
     @classmethod
     def evenly(cls, modules: int, R_first_mm: tuple[float, float, float]) -> Fixture:
         """`modules` modules SN-1.. evenly round the platter axis (x2) at R_first's radius and height."""
