@@ -14,7 +14,7 @@ from triadcal.estimator.deviation import deviation, deviation_sigma
 from triadcal.estimator.nominal import Nominal
 
 from .plot_zoom import ZoomMemory
-from .plots import CONVERGED_FRACTION, column_to_display, prepare_plot
+from .plots import column_to_display, converged, prepare_plot, set_y_span, show_band, widen
 
 Track = tuple[np.ndarray, list[str], np.ndarray, np.ndarray]  # EstimateTrack.arrays()
 NO_SESSION = "a multi-module session's live estimates show here, one parameter across its modules"
@@ -63,9 +63,9 @@ class ModulePlots(QWidget):
         self._items, self.curves, self._tracks = [], {}, {}
         for k, serial in enumerate(serials):
             colour = pg.intColor(k, hues=max(len(serials), 1), values=1, maxValue=200)
-            # Thin solid lines only: a FillBetweenItem rebuilds its path on every change of either
-            # line, and wide or dashed pens are slow to draw; eight modules so held the event loop
-            # 130-190 ms (p99) live.
+            # Thin solid lines only, cheaper to paint: a FillBetweenItem rebuilds its path on every
+            # change of either line, and wide or dashed pens are slow to draw. (Live, eight modules
+            # still hold the event loop 110-190 ms at p99: docs/multi_module.md section 4.)
             faint = QColor(colour)
             faint.setAlpha(70)     # the band's lines behind the estimate's
             band_pen = pg.mkPen(faint, width=1)
@@ -88,30 +88,24 @@ class ModulePlots(QWidget):
 
     def _redraw(self) -> None:
         name = self.name
-        lo, hi = np.inf, -np.inf
-        for serial, (centre, upper, lower) in self.curves.items():
+        span = [np.inf, -np.inf]
+        for serial, curves in self.curves.items():
             track = self._tracks.get(serial)
             if track is None or self._nominal is None or name not in track[1]:
-                centre.clear(), upper.clear(), lower.clear()
+                for curve in curves:
+                    curve.clear()
                 continue
             t, names, values, sigma = track
-            shown = _thinned(len(t))
+            kept = _thinned(len(t))
             column = names.index(name)
-            t = t[shown]
-            v = column_to_display(name, values[shown, column], self._nominal, deviation)
-            s = column_to_display(name, sigma[shown, column], self._nominal, deviation_sigma)
-            finite = np.isfinite(v)
-            centre.setData(t[finite], v[finite])
-            band = finite & np.isfinite(s)
-            upper.setData(t[band], (v + s)[band])
-            lower.setData(t[band], (v - s)[band])
-            # As the estimate plots: the first seconds start from the prior and would flatten the rest.
-            shown = band & (t >= t[0] + CONVERGED_FRACTION * (t[-1] - t[0])) if len(t) else band
-            if shown.any():
-                lo, hi = min(lo, float(np.min((v - s)[shown]))), max(hi, float(np.max((v + s)[shown])))
-        if np.isfinite(lo) and np.isfinite(hi) and self.zoom.follows(self.plot):
-            margin = 0.1 * (hi - lo) or 1e-3
-            self.plot.setYRange(lo - margin, hi + margin, padding=0.0)
+            t = t[kept]
+            v = column_to_display(name, values[kept, column], self._nominal, deviation)
+            s = column_to_display(name, sigma[kept, column], self._nominal, deviation_sigma)
+            band = show_band(curves, t, v, s)
+            if len(t):
+                widen(span, v, s, band & converged(t))
+        if self.zoom.follows(self.plot):
+            set_y_span(self.plot, *span)
 
     def _title(self) -> None:
         name = self.name

@@ -237,29 +237,18 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
             self._fit_y({})
             return
         index = {name: i for i, name in enumerate(names)}
-        # The y ranges follow the later part of the run: the first seconds' estimates start from
-        # the prior, hundreds of times wider than the converged bands, and would flatten them.
-        recent = t >= t[0] + CONVERGED_FRACTION * (t[-1] - t[0])
+        recent = converged(t)
         spans: dict[str, list[float]] = {}
         for title, group in GROUPS.items():
             for name in group:
                 if name not in index:
                     continue
-                centre, upper, lower = self.curves[name]
                 v = column_to_display(name, values[:, index[name]], nominal, deviation)
                 s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
-                finite = np.isfinite(v)
-                centre.setData(t[finite], v[finite])
-                band = finite & np.isfinite(s)
-                upper.setData(t[band], (v + s)[band])
-                lower.setData(t[band], (v - s)[band])
+                band = show_band(self.curves[name], t, v, s)
                 positive = band & (s > 0)
                 self.sigma_curves[name].setData(t[positive], s[positive])
-                shown = recent & band
-                if shown.any():
-                    span = spans.setdefault(title, [np.inf, -np.inf])
-                    span[0] = min(span[0], float(np.min((v - s)[shown])))
-                    span[1] = max(span[1], float(np.max((v + s)[shown])))
+                widen(spans.setdefault(title, [np.inf, -np.inf]), v, s, recent & band)
         self._fit_y(spans)
 
     def show_static(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
@@ -293,9 +282,7 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
             lo, hi = spans.get(title, (np.inf, -np.inf))
             if extra:
                 lo, hi = min(lo, *extra), max(hi, *extra)
-            if np.isfinite(lo) and np.isfinite(hi):
-                margin = 0.1 * (hi - lo) or 1e-3
-                self.plots[title].setYRange(lo - margin, hi + margin, padding=0.0)
+            set_y_span(self.plots[title], lo, hi)
 
     def show_truth(self, truth: dict[str, float | None], nominal: Nominal) -> None:
         """Dashed lines at the true values (virtual lab)."""
@@ -317,6 +304,40 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
 def _auto_range_estimates(plot: pg.PlotItem, title: str) -> None:
     """Time follows the track; y is set by show_track for the estimates, automatic for the sigmas."""
     plot.enableAutoRange(x=True, y=title not in GROUPS)
+
+
+def converged(t: np.ndarray) -> np.ndarray:
+    """The later part of a track, which the estimates' y ranges follow: the first seconds'
+    estimates start from the prior, hundreds of times wider than the converged bands, and would
+    flatten them."""
+    recent: np.ndarray = t >= t[0] + CONVERGED_FRACTION * (t[-1] - t[0])
+    return recent
+
+
+def show_band(curves: tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem], t: np.ndarray, v: np.ndarray,
+              s: np.ndarray) -> np.ndarray:
+    """An estimate's (centre, upper, lower) curves: v where finite, v ± s where both are; returns the latter mask."""
+    centre, upper, lower = curves
+    finite = np.isfinite(v)
+    centre.setData(t[finite], v[finite])
+    band = finite & np.isfinite(s)
+    upper.setData(t[band], (v + s)[band])
+    lower.setData(t[band], (v - s)[band])
+    return band
+
+
+def widen(span: list[float], v: np.ndarray, s: np.ndarray, shown: np.ndarray) -> None:
+    """span [lo, hi] widened to hold v ± s where `shown`."""
+    if shown.any():
+        span[0] = min(span[0], float(np.min((v - s)[shown])))
+        span[1] = max(span[1], float(np.max((v + s)[shown])))
+
+
+def set_y_span(plot: pg.PlotItem, lo: float, hi: float) -> None:
+    """y from lo to hi with a margin of a tenth, if both are finite."""
+    if np.isfinite(lo) and np.isfinite(hi):
+        margin = 0.1 * (hi - lo) or 1e-3
+        plot.setYRange(lo - margin, hi + margin, padding=0.0)
 
 
 def column_to_display(name, column, nominal, convert) -> np.ndarray:
