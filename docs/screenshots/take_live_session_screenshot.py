@@ -73,8 +73,11 @@ def main() -> int:
 
 
 def shot(window, loop: QEventLoop, path: Path) -> None:
-    """The window as drawn after the redraw timer has had its frames."""
-    QTimer.singleShot(500, loop.quit)
+    """The window as drawn after the redraw timer has had its frames: the estimate plots are drawn
+    every ESTIMATE_FRAMES-th frame, INSTANT_REDRAW_MS apart in instant mode."""
+    from triadcal.app.gui.main_window import ESTIMATE_FRAMES, INSTANT_REDRAW_MS
+
+    QTimer.singleShot(ESTIMATE_FRAMES * INSTANT_REDRAW_MS + 500, loop.quit)
     loop.exec()
     window.grab().save(str(path))
     print("saved", path)
