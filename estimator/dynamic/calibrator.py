@@ -328,9 +328,10 @@ class DynamicCalibrator:
         window = ends[first:stop + 1]                       # the steps and their look-ahead
         sums = step_sums(self._t[a:window[-1] + 1], self._angles_at_samples(a, window[-1] + 1),
                          self._outputs[a:window[-1] + 1], window - a, quadratic=self.options.nonlinearity)
-        c0, w, lag_matrices = self._b2_inputs(np.concatenate([[a], window]))
+        bounds = np.concatenate([[a], window])               # where the batch starts, then each step's end
+        c0, w, lag_matrices = self._b2_inputs(bounds)
         lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
-        batch = _Batch(first, np.concatenate([[a], window]), sums, lagged, c0, w, lag_matrices)
+        batch = _Batch(first, bounds, sums, lagged, c0, w, lag_matrices)
         if self.filter.closed_loop:
             return self._closed_loop_steps(batch, stop - first, q_v, r_v)
         self._open_loop_steps(batch, stop - first, q_v, r_v)
