@@ -62,6 +62,7 @@ class SessionSettings:
     range_g: float = 2.0
     coverage_k: float = DEFAULT_COVERAGE_K  # U = k u in every verdict and in the planner (METHOD.md section 10)
     known_dR_mm: tuple[float, float, float] | None = None  # the fixture's known chip offset, if given
+    levelled_within_arcmin: float | None = None  # the base's levelling step 3 confirmed, None until ticked
     level_check: LevelCheck | None = None
     static_plan: StaticPlan | None = None
     dynamic_law: HarmonicLaw | None = None
