@@ -59,6 +59,10 @@ class PlanError(ValueError):
     """A requirement, limit or trajectory that cannot be used; the message names it."""
 
 
+class PlanCancelled(Exception):
+    """The search stopped because its caller asked it to: not a fault of the input."""
+
+
 @dataclass(frozen=True)
 class Requirement:
     label: str               # as the user wrote it, e.g. "W0"
@@ -237,13 +241,16 @@ def limit_excess(law: HarmonicLaw, limits: StandLimits) -> float:
 def optimise_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, limits: StandLimits, *,
                   max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
                   rng: np.random.Generator | None = None, max_iterations: int = 40,
-                  population: int = 12, should_stop: Callable[[], bool] | None = None) -> PlanResult:
+                  population: int = 12, progress: Callable[[int, int], None] | None = None,
+                  should_stop: Callable[[], bool] | None = None) -> PlanResult:
     """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
     at the coverage_k within the limits; when no shape does within max_oscillation_s, the
     one whose worst ratio at max_oscillation_s is least (the best reachable).
 
-    `should_stop` is asked after every generation (a GUI worker's abort); when it says
-    yes the search ends early with the best found so far."""
+    The search's work is counted in steps, one per candidate motion bounded and one for the
+    final full-rate bound: `progress(step, steps)` hears of each, and of `steps` at the end
+    even when the search converges before its last generation. `should_stop` (a caller's
+    Cancel) is asked before each candidate; when it says yes the search raises PlanCancelled."""
     rng = np.random.default_rng(0) if rng is None else rng
     max_amp = [360.0 * 2, 360.0]
     for axis, span in enumerate((limits.lambda1_range_rad, limits.lambda2_range_rad)):
@@ -252,6 +259,19 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], cov
     if min(max_amp) < 5.0:
         raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
     bounds = [(5.0, max_amp[0]), (0.3, 1.0), (5.0, max_amp[1]), (0.3, 1.0), (1.0, 30.0), (0.0, 20.0)]
+    # differential_evolution's most: population x variables candidates, for the first population and each generation
+    candidates = max(5, population * len(bounds)) * (max_iterations + 1)
+    steps, done = candidates + 1, 0
+
+    def counted_cost(x: np.ndarray) -> float:
+        nonlocal done
+        if should_stop is not None and should_stop():
+            raise PlanCancelled(f"the search was cancelled after {done} of {candidates} candidate motions")
+        value = cost(x)
+        done += 1
+        if progress is not None:
+            progress(done, steps)
+        return value
 
     def cost(x: np.ndarray) -> float:
         law = _law_from_vector(x, limits, max_oscillation_s)
@@ -270,14 +290,16 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], cov
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, coverage_k).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
-    found = differential_evolution(cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
-                                   polish=False, tol=1e-3, init="latinhypercube",
-                                   callback=None if should_stop is None else lambda xk, convergence=None: should_stop())
+    found = differential_evolution(counted_cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
+                                   polish=False, tol=1e-3, init="latinhypercube")
     law = _law_from_vector(found.x, limits, max_oscillation_s)
     oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
                                     max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)
-    return evaluate_plan(config, replace(law, oscillation_s=oscillation_s or max_oscillation_s), requirements,
+    best = evaluate_plan(config, replace(law, oscillation_s=oscillation_s or max_oscillation_s), requirements,
                          coverage_k, level_sigma_arcmin=level_sigma_arcmin)
+    if progress is not None:
+        progress(steps, steps)
+    return best
 
 
 def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, *,

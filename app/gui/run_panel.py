@@ -34,6 +34,7 @@ class RunPanel(QWidget):
         for w in (self.procedure, self.bar, self.time_left, self.module_label, self.module, self.pause, self.abort):
             layout.addWidget(w)
         layout.setStretch(1, 1)
+        self._running = False
         self.set_running(False)
         self.set_modules([])
 
@@ -51,6 +52,12 @@ class RunPanel(QWidget):
         self.pause_toggled.emit(paused)
 
     def set_running(self, running: bool, procedure: str | None = None) -> None:
+        if running != self._running:  # a job starts or ends: the last job's progress is not this one's
+            self._running = running
+            self.bar.setValue(0)
+            self.time_left.setText("")
+            if running and procedure is None:
+                self.procedure.setText("running")
         if procedure is not None:
             self.procedure.setText(procedure)
         self.pause.setEnabled(running)
@@ -61,5 +68,8 @@ class RunPanel(QWidget):
     def show_progress(self, elapsed: float, total: float, unit: str = "s") -> None:
         fraction = 0.0 if total <= 0 else min(1.0, elapsed / total)
         self.bar.setValue(int(round(fraction * 1000)))
+        if unit != "s":  # counted work: steps, modules
+            self.time_left.setText(f"{elapsed:.0f} of {total:.0f} {unit}")
+            return
         left = max(0.0, total - elapsed)
         self.time_left.setText(f"{elapsed:5.0f} {unit} of {total:.0f} {unit}, {left:.0f} {unit} left")

@@ -9,6 +9,7 @@ from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
+    PlanCancelled,
     PlanError,
     bound_along_run,
     load_trajectory,
@@ -107,13 +108,26 @@ def test_optimiser_reports_the_best_it_reaches_when_nothing_meets(config):
     assert best.law.oscillation_s == 30.0
 
 
-def test_optimiser_stops_after_the_generation_in_which_it_is_asked_to(config):
-    asked = []
-    best = optimise_plan(config, parse_requirements(TABLE2_WITHOUT_DK), 3.0, StandLimits(75.4 * DEG, 25.1 * DEG),
-                         max_oscillation_s=30.0, rng=np.random.default_rng(2), max_iterations=50, population=3,
-                         should_stop=lambda: asked.append(True) or True)
-    assert asked == [True]  # one generation, not fifty
-    assert StandLimits(75.4 * DEG, 25.1 * DEG).violations(best.law) == []
+def test_optimiser_reports_each_step_of_its_work_up_to_the_last(config):
+    calls = []
+    optimise_plan(config, parse_requirements(TABLE2_WITHOUT_DK), 3.0, StandLimits(75.4 * DEG, 25.1 * DEG),
+                  max_oscillation_s=30.0, rng=np.random.default_rng(2), max_iterations=2, population=4,
+                  progress=lambda step, steps: calls.append((step, steps)))
+    steps = {total for _, total in calls}
+    assert len(steps) == 1  # the total is known from the start
+    done = [step for step, _ in calls]
+    assert np.all(np.diff(done) == 1) and done[0] == 1  # monotone, one step per candidate motion
+    assert done[-1] == steps.pop()  # reaches the whole: the last step is the final full-rate bound
+
+
+def test_optimiser_cancelled_stops_at_once_and_says_so(config):
+    calls = []
+    with pytest.raises(PlanCancelled, match="cancelled after 10 of"):
+        optimise_plan(config, parse_requirements(TABLE2_WITHOUT_DK), 3.0, StandLimits(75.4 * DEG, 25.1 * DEG),
+                      max_oscillation_s=30.0, rng=np.random.default_rng(2), max_iterations=50, population=3,
+                      progress=lambda step, steps: calls.append((step, steps)),
+                      should_stop=lambda: len(calls) >= 10)
+    assert len(calls) == 10 and calls[-1][0] < calls[-1][1] / 50  # not one candidate more, far from the end
 
 
 def test_trajectories_round_trip(tmp_path):

@@ -14,11 +14,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from triadcal.app.session.report_units import LABELS, UNITS
 from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import TriadParams
 from triadcal.estimator.plan_optimise import (
     PlanError,
     PlanResult,
+    Requirement,
     evaluate_plan,
     law_peaks,
     optimise_plan,
@@ -68,6 +70,26 @@ def requirement_text(settings, peak_rate_rad_s: float, dropped: tuple[str, ...])
     return ",".join(f"{k}={v}" for k, v in parts.items() if k not in dropped)
 
 
+def readable_requirement(text: str) -> str:
+    """A requirement in the planner's syntax in the page's words, the names and units of the
+    results' tables: "W0=0.5818mg,angles=4arcmin,dR=1.912mm" -> "dW0 0.58 mg, angles 4′, dR 1.9 mm"."""
+    def limit(req: Requirement) -> str:
+        value, unit = f"{float(f'{req.limit:.2g}'):g}", UNITS[req.names[0]]  # two digits, no exponent
+        return f"{value}′" if unit == "arcmin" else f"{value} {unit}"
+
+    return ", ".join(f"{_group_label(req)} {limit(req)}" for req in parse_requirements(text))
+
+
+def _group_label(req: Requirement) -> str:
+    """One parameter's label; a group's when its labels share one name before the axis ("dW0 x" -> "dW0"),
+    else the group's own name ("angles")."""
+    labels = [LABELS[name] for name in req.names]
+    if len(labels) == 1:
+        return labels[0]
+    heads = {label.rpartition(" ")[0] for label in labels}
+    return heads.pop() if len(heads) == 1 and "" not in heads else req.label
+
+
 def unreachable_groups(conditions: PlanningConditions) -> tuple[str, ...]:
     """("K",) when even the seed's law over the longest search time cannot reach dK at the session's k."""
     r = stand_requirements(conditions.settings.accuracy_class_mg, conditions.settings.range_g)
@@ -93,9 +115,10 @@ class PlanComparison:
 
 def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortest: PlanResult | None = None,
                   *, search: bool = False, rng: np.random.Generator | None = None, iterations: int = 20,
-                  population: int = 10, should_stop=None) -> PlanComparison:
+                  population: int = 10, progress=None, should_stop=None) -> PlanComparison:
     """The seed's law as set, and the shortest plan: searched when `search`, else the one given
-    (re-evaluated, since the rate, noise or level reading may have changed).
+    (re-evaluated, since the rate, noise or level reading may have changed). `progress` and
+    `should_stop` are the search's (estimator.plan_optimise.optimise_plan).
 
     The search meets the requirement at the stand's peak rate, the tightest dR any plan
     within the limits needs, so the plan it finds also meets the one at its own rate.
@@ -117,7 +140,8 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
         shortest = optimise_plan(conditions.config(seed_law), wanted, conditions.settings.coverage_k, conditions.limits,
                                  max_oscillation_s=MAX_SEARCH_OSCILLATION_S, level_sigma_arcmin=sigma,
                                  rng=np.random.default_rng(0) if rng is None else rng,
-                                 max_iterations=iterations, population=population, should_stop=should_stop)
+                                 max_iterations=iterations, population=population, progress=progress,
+                                 should_stop=should_stop)
     if shortest is None:
         return PlanComparison(dropped, seed_text, seed, None, None)
     return PlanComparison(dropped, seed_text, seed, *evaluate(shortest.law))

@@ -19,15 +19,16 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QHeaderView,
     QLabel,
+    QProgressBar,
     QPushButton,
     QRadioButton,
     QTableWidget,
     QTableWidgetItem,
 )
 
-from triadcal.app.session.job_listener import should_stop_after_pause
+from triadcal.app.session.job_listener import JobAborted, should_stop_after_pause
 from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
-from triadcal.estimator.plan_optimise import PlanResult, parse_requirements, time_to_meet
+from triadcal.estimator.plan_optimise import PlanCancelled, PlanResult, parse_requirements, time_to_meet
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 from .common import StepPage, spin
@@ -39,6 +40,7 @@ from .dynamic_plans import (
     describe_law,
     level_sigma,
     planning_config,
+    readable_requirement,
 )
 
 MAX_OSCILLATION_S = 600.0
@@ -113,6 +115,13 @@ class ProceduresPage(StepPage):
         self.cut_button.clicked.connect(self._cut_seed_law)
         self.search_button = QPushButton("Find the shortest plan")
         self.search_button.clicked.connect(self._search_shortest)
+        # The search takes tens of seconds: its progress and a way out, shown while it runs.
+        self.search_progress = QProgressBar()
+        self.search_progress.setFormat("searching the motions: %p %")
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setToolTip("stop the search; the plans stay as they were")
+        self.cancel_button.clicked.connect(self.controller.abort)
+        self._show_searching(False)
         self.table = QTableWidget(0, 5)
         self.table.setHorizontalHeaderLabels(("", "unit", "required (U = k·bound)", "seed's law", "shortest plan"))
         self.table.verticalHeader().setVisible(False)
@@ -129,6 +138,8 @@ class ProceduresPage(StepPage):
         row.addWidget(self.check_button)
         row.addWidget(self.cut_button)
         row.addWidget(self.search_button)
+        row.addWidget(self.search_progress, 1)
+        row.addWidget(self.cancel_button)
         row.addStretch(1)
         layout.addLayout(row)
         layout.addWidget(self.table, 1)
@@ -221,9 +232,33 @@ class ProceduresPage(StepPage):
             return
         seed_law, iterations, population = self.seed_law(), self.search_iterations, self.search_population
         self.checked = False
-        self.run_job("shortest plan", lambda listener: compare_plans(  # abortable: the worker reports it
-            conditions, seed_law, search=True, iterations=iterations, population=population,
-            should_stop=lambda: should_stop_after_pause(listener)), self._take_shortest)
+
+        def job(listener):
+            try:
+                return compare_plans(conditions, seed_law, search=True, iterations=iterations, population=population,
+                                     progress=lambda step, steps: listener.on_progress(step, steps, "steps"),
+                                     should_stop=lambda: should_stop_after_pause(listener))
+            except PlanCancelled:
+                raise JobAborted() from None
+
+        if self.run_job("shortest plan", job, self._take_shortest, self._search_ended):
+            self.controller.running_worker.progress.connect(self._show_search_progress)
+            self._show_searching(True)
+
+    def _show_searching(self, searching: bool) -> None:
+        self.search_progress.reset()
+        self.search_progress.setVisible(searching)
+        self.cancel_button.setVisible(searching)
+        self.search_button.setEnabled(not searching)
+
+    def _show_search_progress(self, step: float, steps: float, _unit: str) -> None:
+        self.search_progress.setRange(0, int(steps))
+        self.search_progress.setValue(int(step))
+
+    def _search_ended(self, ok: bool, message: str) -> None:
+        self._show_searching(False)
+        if not ok and message == "aborted":
+            self.set_check("search cancelled: the plans are as they were", None)
 
     def _take_shortest(self, comparison: PlanComparison) -> None:
         self.comparison = comparison
@@ -231,7 +266,7 @@ class ProceduresPage(StepPage):
         self.use_shortest.setEnabled(True)
         self.use_shortest.setChecked(True)
         k = self.controller.settings.coverage_k
-        verdict = (f"meets {comparison.shortest_requirement} at k = {k:g}" if best.met else
+        verdict = (f"meets {readable_requirement(comparison.shortest_requirement)} at k = {k:g}" if best.met else
                    f"best reachable: {LABELS.get(best.binding, best.binding)} at {best.ratios[best.binding]:.2f} x "
                    "its limit")
         self.shortest_label.setText(f"{describe_law(best.law)}; {verdict}")
@@ -302,7 +337,8 @@ class ProceduresPage(StepPage):
         k = self.controller.settings.coverage_k
         add((f"requirement at k = {k:g}{without}", "", "", *each(lambda p: "met" if p.met else "not met")),
             tuple(p is not None and not p.met for p in plans),
-            tip=f"seed's law: {comparison.seed_requirement}; shortest plan: {comparison.shortest_requirement or '-'} "
+            tip=f"seed's law: {readable_requirement(comparison.seed_requirement)}; shortest plan: "
+                f"{readable_requirement(comparison.shortest_requirement) if comparison.shortest_requirement else '-'} "
                 "(dR's requirement follows each plan's peak rate, seed eq. 8)")
         add(("binding", "", "", *each(lambda p: f"{LABELS.get(p.binding, p.binding)} "
                                                 f"({p.ratios[p.binding]:.2f} of its limit)")))
