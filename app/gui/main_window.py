@@ -11,6 +11,7 @@ from PySide6.QtGui import QAction, QDesktopServices, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QMainWindow, QMessageBox, QTabWidget, QVBoxLayout, QWidget
 
 from triadcal.app.session.opened_file import OpenedFile
+from triadcal.app.session.report_units import DISPLAYED
 
 from .about import docs_url, versions_text
 from .controller import SessionController
@@ -121,6 +122,7 @@ class MainWindow(QMainWindow):
         c.progress.connect(self._on_progress)
         c.busy_changed.connect(self._on_busy)
         c.connected_changed.connect(self._on_connected)
+        c.connect_failed.connect(self.device_panel.show_connect_failure)
         c.results_changed.connect(self.show_results)
         c.file_opened.connect(self._on_file_opened)
         c.job_finished.connect(self._on_job_finished)
@@ -172,6 +174,7 @@ class MainWindow(QMainWindow):
             self._drawn = (written, self._drawn[1])
         if (self.estimate_plots.isVisible() and version != self._drawn[1]
                 and (force or self._frame % ESTIMATE_FRAMES == 0)):
+            self._show_plan_and_requirement()
             self.estimate_plots.show_static(*c.static_estimates.arrays(), c.settings.nominal)
             self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal)
             spans = c.estimates.regime_spans()
@@ -184,6 +187,14 @@ class MainWindow(QMainWindow):
             self.module_plots.show_tracks({s: track.arrays() for s, track in c.module_estimates.items()},
                                           c.settings.nominal)
             self._modules_drawn = modules
+
+    def _show_plan_and_requirement(self) -> None:
+        """What the estimate plots scale their time axes by, and the sigma the requirement asks for."""
+        s = self.controller.settings
+        self.estimate_plots.set_plan(s.static_plan.duration_s if s.static_plan else None,
+                                     s.dynamic_law.duration_s if s.dynamic_law else None)
+        requirement = s.requirement()
+        self.estimate_plots.set_requirement({name: requirement.required(name) for name in DISPLAYED}, s.coverage_k)
 
     def show_results(self) -> None:
         c = self.controller
@@ -235,9 +246,11 @@ class MainWindow(QMainWindow):
         """The wizard's save step: the calibration file, results, report, runs and track."""
         self.show_wizard()
         session = self.controller.session
-        if session.results or session.modules is not None:
-            while self.wizard.currentId() != self.wizard.pageIds()[-1] and self.wizard.currentPage().isComplete():
-                self.wizard.next()
+        if self.controller.busy:
+            self.controller.log.emit("save: a job is still running; save when it has ended")
+        elif session.results or session.modules is not None:
+            self.wizard.go_to_save()
+            self.show_results_tab()
         else:
             self.controller.log.emit("nothing to save yet: run a calibration (or open a result) first")
 

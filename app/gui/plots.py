@@ -9,9 +9,14 @@ curve's own settings), with the x range set by hand (clip-to-view needs x auto-r
 """
 from __future__ import annotations
 
+import html
+import math
+
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from triadcal.app.session.report_units import GROUPS, LABELS
 from triadcal.estimator.deviation import deviation, deviation_sigma
@@ -24,6 +29,10 @@ EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
 CONVERGED_FRACTION = 0.25  # estimate plots scale to the last 75 % of the run so far
 REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
 LEGEND_BRUSH = QColor(255, 255, 255, 200)  # translucent: a curve under the legend still shows
+SIGMA_TITLE = "sigma"
+TIME_AXES = {"each procedure its own scale": True, "one axis of seconds": False}  # EstimatePlots.own_scales
+KEY_TEXT = ("<span style='color:#444'>line and band: dynamic filter ± 1σ &nbsp; ● static estimate ± 1σ after each "
+            "position &nbsp; dashed: truth (virtual lab)</span>")
 
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
 
@@ -32,7 +41,7 @@ def _colours(count: int):
     return (AXIS_COLOURS + EXTRA_COLOURS)[:count]
 
 
-def prepare_plot(plot: pg.PlotItem, title: str, y_label: str, legend_columns: int = 1) -> None:
+def prepare_plot(plot: pg.PlotItem, title: str, y_label: str, legend_columns: int = 1, legend: bool = True) -> None:
     plot.setTitle(title, size="9pt")
     plot.setLabel("left", y_label)
     plot.showGrid(x=True, y=True, alpha=0.25)
@@ -43,6 +52,8 @@ def prepare_plot(plot: pg.PlotItem, title: str, y_label: str, legend_columns: in
         axis.enableAutoSIPrefix(False)  # "deg (x0.001)" and "time (ms)" confuse more than help
         axis.setStyle(maxTickLevel=1)  # major and minor ticks only: a lighter grid, and cheaper to draw
     plot.enableAutoRange(x=False, y=True)
+    if not legend:
+        return
     # One row per curve at a normal spacing (a negative one stacked wy over wx), on a translucent ground.
     plot.addLegend(offset=(-4, 4), labelTextSize="8pt", colCount=legend_columns, brush=LEGEND_BRUSH,
                    pen=pg.mkPen("#bbb"))
@@ -168,14 +179,40 @@ def peak_decimate(data: np.ndarray, columns: int) -> np.ndarray:
     return out
 
 
-class EstimatePlots(pg.GraphicsLayoutWidget):
+class EstimatePlots(QWidget):
     """The seed's Figs. 6-11 live, both methods on the same axes: each group of the dynamic
     filter's estimates with its ±1-sigma band over time, the static method's estimates as
-    points with 1-sigma error bars at the time each position completed, and the sigma
-    curves on a log scale. Optional truth lines for the virtual lab."""
+    points with 1-sigma error bars at the time each position completed, and one group's sigma
+    curves on a log scale against the level the requirement asks of them. Optional truth lines
+    for the virtual lab.
+
+    A static procedure lasts ten times a dynamic one: by default each keeps its own time scale
+    (the dynamic's on the bottom axis, the static's on the top one, both the plot's width);
+    the engineer may put both on one axis of seconds instead."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
+        self.time_axes = QComboBox()
+        self.time_axes.addItems(list(TIME_AXES))
+        self.time_axes.setToolTip("a static procedure lasts far longer than a dynamic one: give each its own time "
+                                  "scale (dynamic below, static above), or put both on one axis of seconds")
+        self.sigma_group = QComboBox()
+        self.sigma_group.addItems(list(GROUPS))
+        self.sigma_group.setToolTip("the group whose 1-sigma curves the last plot shows")
+        key = QLabel(KEY_TEXT)
+        key.setTextFormat(Qt.RichText)
+        header = QHBoxLayout()
+        header.setContentsMargins(4, 2, 4, 0)
+        for widget in (QLabel("time axes"), self.time_axes, QLabel("σ of"), self.sigma_group):
+            header.addWidget(widget)
+        header.addSpacing(12)
+        header.addWidget(key, 1)
+        self.view = pg.GraphicsLayoutWidget()
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(header)
+        layout.addWidget(self.view, 1)
+
         self.plots: dict[str, pg.PlotItem] = {}
         self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
         self.static_points: dict[str, tuple[pg.ScatterPlotItem, pg.ErrorBarItem]] = {}
@@ -184,58 +221,80 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
         self._truths: dict[str, tuple[float]] = {}  # kept in view by show_track
         self._static_extent: dict[str, tuple[float, float]] = {}  # likewise
         self._spans: dict[str, list[float]] = {}  # the dynamic estimates' y span per group, last drawn
-        cells = list(GROUPS.items()) + [("sigma (1-sigma, report units)", ())]
+        self._planned = {"static": 0.0, "dynamic": 0.0}  # the procedures' planned durations, s
+        self._track_end = 0.0  # the last time of each kind drawn, s
+        self._static_data: tuple = (np.empty(0), [], np.empty((0, 0)), np.empty((0, 0)), None)
+        self._required: dict[str, float] = {}  # U = k u <= required: sigma's line at required / k
+        cells = list(GROUPS.items()) + [(SIGMA_TITLE, ())]
         for index, (title, names) in enumerate(cells):
-            plot = self.addPlot(row=index // 3, col=index % 3)
-            prepare_plot(plot, title, "")
-            _auto_range_estimates(plot, title)
-            plot.setLabel("bottom", "time since the procedure's start", "s")
+            plot = self.view.addPlot(row=index // 3, col=index % 3)
+            prepare_plot(plot, "", "", legend=False)
+            plot.setTitle(keyed_title(title, names), size="9pt")
+            plot.enableAutoRange(x=False, y=title not in GROUPS)  # x by _fit_x, estimates' y by _fit_y
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
-                pen = pg.mkPen(colour, width=1)
                 band_pen = pg.mkPen(QColor(colour).lighter(150), width=1)
                 upper = plot.plot(pen=band_pen)
                 lower = plot.plot(pen=band_pen)
                 fill = QColor(colour)
                 fill.setAlpha(40)
                 plot.addItem(pg.FillBetweenItem(upper, lower, brush=fill))
-                centre = plot.plot(pen=pen, name=LABELS[name])
+                centre = plot.plot(pen=pg.mkPen(colour, width=1))
                 self.curves[name] = (centre, upper, lower)
                 bars = pg.ErrorBarItem(x=np.empty(0), y=np.empty(0), pen=pg.mkPen(colour, width=1.5), beam=0.0)
                 points = pg.ScatterPlotItem(symbol="o", size=7, pen=pg.mkPen("k", width=0.8), brush=colour)
                 plot.addItem(bars)
                 plot.addItem(points)
                 self.static_points[name] = (points, bars)
-            if names:
-                key = pg.ScatterPlotItem(symbol="o", size=7, pen=pg.mkPen("k", width=0.8), brush="w")
-                plot.legend.addItem(key, "static ± 1σ")  # the curves are the dynamic filter's
-        self.sigma_plot = self.plots["sigma (1-sigma, report units)"]
+        self.sigma_plot = self.plots[SIGMA_TITLE]
         self.sigma_plot.setLogMode(y=True)
+        self.sigma_plot.setLabel("left", "σ")
+        self._sigma_line = pg.InfiniteLine(angle=0, pen=pg.mkPen("#555", width=1, style=Qt.DashLine),
+                                           label="required / k", labelOpts={"position": 0.1, "color": "#555"})
+        self.sigma_plot.addItem(self._sigma_line, ignoreBounds=True)
+        self._sigma_line.hide()
         for names in GROUPS.values():
             for name, colour in zip(names, _colours(len(names))):
                 self.sigma_curves[name] = self.sigma_plot.plot(pen=pg.mkPen(colour, width=1))
         self.regimes = RegimeMarks(list(self.plots.values()))
-        self.zoom = ZoomMemory(self, list(self.plots.values()), self._follow_again)
+        self.zoom = ZoomMemory(self.view, list(self.plots.values()), self._follow_again)
+        self.time_axes.currentTextChanged.connect(self._axes_chosen)
+        self.sigma_group.currentTextChanged.connect(self._sigma_group_chosen)
+        self._sigma_group_chosen(self.sigma_group.currentText())
+        self._label_time_axes()
 
-    def _follow_again(self) -> None:
-        for title, plot in self.plots.items():
-            _auto_range_estimates(plot, title)
-        self._fit_y(self._spans)
+    @property
+    def own_scales(self) -> bool:
+        return TIME_AXES[self.time_axes.currentText()]
 
-    def clear(self) -> None:
-        for centre, upper, lower in self.curves.values():
-            centre.clear(), upper.clear(), lower.clear()
+    def set_plan(self, static_s: float | None, dynamic_s: float | None) -> None:
+        """The planned durations of the procedures: each one's scale spans its whole run."""
+        self._planned = {"static": static_s or 0.0, "dynamic": dynamic_s or 0.0}
+
+    def set_requirement(self, required: dict[str, float | None], k: float) -> None:
+        """Each parameter's required accuracy (report units): its sigma must fall to required / k."""
+        self._required = {name: r / k for name, r in required.items() if r is not None}
+        self._sigma_group_chosen(self.sigma_group.currentText())
+
+    def clear_estimates(self) -> None:
+        """No track: every curve empty (the plots themselves stay)."""
+        for curves in self.curves.values():
+            for curve in curves:
+                curve.clear()
         for curve in self.sigma_curves.values():
             curve.clear()
+        self._track_end = 0.0
 
     def show_track(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
                    nominal: Nominal) -> None:
         """The filter's estimate track: times (k,), flat names (p), values and sigmas (k, p) with NaN
         where a value is not (yet) estimated."""
         if len(t) == 0:
-            self.clear()
+            self.clear_estimates()
+            self._fit_x()
             self._fit_y({})
             return
+        self._track_end = float(t[-1])
         index = {name: i for i, name in enumerate(names)}
         recent = converged(t)
         spans: dict[str, list[float]] = {}
@@ -249,14 +308,17 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 positive = band & (s > 0)
                 self.sigma_curves[name].setData(t[positive], s[positive])
                 widen(spans.setdefault(title, [np.inf, -np.inf]), v, s, recent & band)
+        self._fit_x()
         self._fit_y(spans)
 
     def show_static(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
                     nominal: Nominal) -> None:
         """The static method's estimates after each completed position (same layout as show_track;
         NaN rows where the positions so far did not yet determine the model)."""
+        self._static_data = (t, names, values, sigma, nominal)
         index = {name: i for i, name in enumerate(names)}
         self._static_extent = {}
+        x = t * self._static_scale(t)
         for name, (points, bars) in self.static_points.items():
             if name not in index or len(t) == 0:
                 points.clear()
@@ -265,12 +327,76 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
             v = column_to_display(name, values[:, index[name]], nominal, deviation)
             s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
             shown = np.isfinite(v) & np.isfinite(s)
-            points.setData(t[shown], v[shown])
-            bars.setData(x=t[shown], y=v[shown], height=2 * s[shown])
+            points.setData(x[shown], v[shown])
+            bars.setData(x=x[shown], y=v[shown], height=2 * s[shown])
             if shown.any():
                 # The latest point decides the range: the earlier ones come from fewer positions.
                 last = np.flatnonzero(shown)[-1]
                 self._static_extent[name] = (float(v[last] - s[last]), float(v[last] + s[last]))
+        self._label_time_axes()
+
+    def _static_scale(self, t: np.ndarray) -> float:
+        """x per static second: 1 on one shared axis; else the static run spans the dynamic's width."""
+        static_span = max(self._planned["static"], float(t[-1]) if len(t) else 0.0)
+        dynamic_span = max(self._planned["dynamic"], self._track_end)
+        if not self.own_scales or static_span <= 0 or dynamic_span <= 0:
+            return 1.0
+        return dynamic_span / static_span
+
+    def _x_span(self) -> float:
+        static_t = self._static_data[0]
+        static_end = float(static_t[-1]) * self._static_scale(static_t) if len(static_t) else 0.0
+        planned_static = self._planned["static"] * self._static_scale(static_t)
+        return max(self._track_end, self._planned["dynamic"], static_end, planned_static, 1.0)
+
+    def _fit_x(self) -> None:
+        span = self._x_span()
+        for plot in self.plots.values():
+            if self.zoom.follows(plot):
+                plot.setXRange(0.0, span, padding=0.02, update=False)
+
+    def _label_time_axes(self) -> None:
+        """Bottom: the dynamic's seconds; top, with scales of their own: the static's seconds."""
+        static_t = self._static_data[0]
+        has_static = len(static_t) > 0 or self._planned["static"] > 0
+        has_dynamic = self._track_end > 0 or self._planned["dynamic"] > 0
+        scale = self._static_scale(static_t)
+        top = self.own_scales and has_static and has_dynamic
+        bottom = "dynamic procedure's time" if top else "time since the procedure's start"
+        for plot in self.plots.values():
+            plot.setLabel("bottom", bottom, "s")
+            plot.showAxis("top", top)
+            if top:
+                axis = plot.getAxis("top")
+                axis.setScale(1.0 / scale)
+                axis.enableAutoSIPrefix(False)
+                plot.setLabel("top", "static procedure's time", "s")
+
+    def _axes_chosen(self, _text: str) -> None:
+        if self._static_data[4] is not None:
+            self.show_static(*self._static_data)
+        self._label_time_axes()
+        self._fit_x()
+        self._fit_y(self._spans)
+
+    def _sigma_group_chosen(self, title: str) -> None:
+        names = GROUPS[title]
+        for name, curve in self.sigma_curves.items():
+            curve.setVisible(name in names)
+        self.sigma_plot.setTitle(keyed_title(f"σ of {title}", names), size="9pt")
+        levels = {self._required[n] for n in names if n in self._required}
+        if len(levels) == 1 and next(iter(levels)) > 0:
+            # In log mode a line's position is in the view's log10 units.
+            self._sigma_line.setValue(math.log10(next(iter(levels))))
+            self._sigma_line.show()
+        else:
+            self._sigma_line.hide()
+
+    def _follow_again(self) -> None:
+        for title, plot in self.plots.items():
+            plot.enableAutoRange(x=False, y=title not in GROUPS)
+        self._fit_x()
+        self._fit_y(self._spans)
 
     def _fit_y(self, spans: dict[str, list[float]]) -> None:
         """y ranges of the estimate groups: the dynamic spans with the static estimates and the truth."""
@@ -296,14 +422,16 @@ class EstimatePlots(pg.GraphicsLayoutWidget):
                 if value is None:
                     continue
                 self._truths[name] = (value,)
-                line = pg.InfiniteLine(value, angle=0, pen=pg.mkPen(colour, width=1, style=pg.QtCore.Qt.DashLine))
+                line = pg.InfiniteLine(value, angle=0, pen=pg.mkPen(colour, width=1, style=Qt.DashLine))
                 self.plots[title].addItem(line)
                 self._truth_lines.append((self.plots[title], line))
 
 
-def _auto_range_estimates(plot: pg.PlotItem, title: str) -> None:
-    """Time follows the track; y is set by show_track for the estimates, automatic for the sigmas."""
-    plot.enableAutoRange(x=True, y=title not in GROUPS)
+def keyed_title(title: str, names) -> str:
+    """A plot's title with each curve's name in its colour: a key that never covers the data."""
+    keys = " ".join(f'<span style="color:{colour}">{html.escape(LABELS[name])}</span>'
+                    for name, colour in zip(names, _colours(len(names))))
+    return f"{html.escape(title)}&nbsp;&nbsp;{keys}" if keys else html.escape(title)
 
 
 def converged(t: np.ndarray) -> np.ndarray:

@@ -45,7 +45,10 @@ def test_virtual_lab_shows_both_methods_converging_live(qtbot, window):
     nominal = controller.settings.nominal
     points, bars = plots.static_points["K_x"]
     x, y = points.getData()
-    assert len(x) == 11 and x[-1] == pytest.approx(t[-1])
+    # Each procedure its own time scale: the static run spans the dynamic's width, its seconds on the top axis.
+    scale = controller.settings.dynamic_law.duration_s / plan.duration_s
+    assert len(x) == 11 and x[-1] == pytest.approx(t[-1] * scale)
+    assert plots.plots["scale factor dK, %"].getAxis("top").scale == pytest.approx(1 / scale)
     assert y[-1] == pytest.approx(deviation("K_x", final.flat()["K_x"], nominal))
     assert bars.opts["height"][-1] == pytest.approx(2 * 100 * final.flat_sigma()["K_x"] / nominal.K[0])
     centre = plots.curves["K_x"][0]

@@ -14,8 +14,9 @@ def test_the_icon_is_drawn_at_every_size(qapp):
 
 def test_every_pen_of_the_plots_is_cosmetic(qtbot):
     """A cosmetic pen keeps its width in screen pixels whatever the zoom and the screen's scale."""
-    for widget in (TracePlots(), EstimatePlots()):
+    traces, estimates = TracePlots(), EstimatePlots()
+    for widget, layout in ((traces, traces.ci), (estimates, estimates.view.ci)):
         qtbot.addWidget(widget)
-        pens = [item.opts["pen"] for plot in widget.ci.items for item in plot.items
+        pens = [item.opts["pen"] for plot in layout.items for item in plot.items
                 if isinstance(getattr(item, "opts", {}).get("pen"), QPen)]
         assert len(pens) >= 7 and all(pen.isCosmetic() for pen in pens)  # at least a curve per channel

@@ -89,17 +89,18 @@ def track(t_end: float, names):
 
 def test_estimates_keep_the_users_zoom_until_a_double_click(qtbot, shown):
     plots = shown(EstimatePlots())
+    view = plots.view  # the plots' graphics view, inside the tab's header of choices
     names = ["K_x", "W0_x"]
     scale = plots.plots["scale factor dK, %"]
     plots.show_track(*track(20.0, names), DEFAULT_NOMINAL)
-    followed = shown_range(plots, scale)
-    assert 19.5 <= followed[1] < 22.0  # the track, with auto-range padding
-    wheel_zoom(plots, scale)
-    zoomed = shown_range(plots, scale)
+    followed = shown_range(view, scale)
+    assert 19.5 <= followed[1] < 22.0  # the track, with a little padding
+    wheel_zoom(view, scale)
+    zoomed = shown_range(view, scale)
     assert zoomed[1] - zoomed[0] < followed[1] - followed[0] and zoomed[3] - zoomed[2] < followed[3] - followed[2]
     plots.show_track(*track(60.0, names), DEFAULT_NOMINAL)
-    assert shown_range(plots, scale) == pytest.approx(zoomed)
-    double_click(qtbot, plots, scale)
-    x_lo, x_hi, y_lo, y_hi = shown_range(plots, scale)
+    assert shown_range(view, scale) == pytest.approx(zoomed)
+    double_click(qtbot, view, scale)
+    x_lo, x_hi, y_lo, y_hi = shown_range(view, scale)
     assert 59.5 <= x_hi < 64.0  # the whole track again
     assert y_lo < 1.0 < y_hi  # with dK x, converging on +1 %, in view
