@@ -117,6 +117,7 @@ class SessionController(QObject):
     log = Signal(str)
     busy_changed = Signal(bool)
     connected_changed = Signal(bool)
+    connect_failed = Signal(str)           # why: the plugin's one line
     readout = Signal(object, object)       # angles (deg, 2), outputs (mV, 3)
     progress = Signal(str, float, float, str)  # what runs, elapsed, total, their unit ("s", "modules")
     results_changed = Signal()
@@ -157,6 +158,7 @@ class SessionController(QObject):
             self.devices = ConnectedDevices.open(self.plugins.registry, choices, instant=self.instant)
         except Exception as exc:  # a plugin's failure to open is shown, never raised into Qt
             self.log.emit(f"connect failed: {exc}")
+            self.connect_failed.emit(str(exc))
             self.connected_changed.emit(False)
             return False
         mode = "instant" if self.instant else "real time"
@@ -376,6 +378,8 @@ class SessionController(QObject):
         return self.start_job("open", lambda listener: open_file(path, listener), self._show_opened)
 
     def _show_opened(self, opened: OpenedFile) -> None:
+        if opened.session is not None or opened.run is not None:
+            self._clear_estimates()  # another session's or run's estimates would pass for this one's
         if opened.session is not None:
             self._take_modules(opened.session)
         elif opened.run is not None:

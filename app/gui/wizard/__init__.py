@@ -36,6 +36,10 @@ class CalibrationWizard(QWizard):
         self._controller = controller
         for page in pages:
             self.addPage(page)
+            # After QWizard's own slot, which re-enables Back on every change of a page's completeness.
+            page.completeChanged.connect(self._guard_back)
+        self.currentIdChanged.connect(self._guard_back)
+        self._to_save = False  # set by go_to_save for one step
         # Enter is Next on every page: a focused button takes Space, never Enter (a dialog's buttons would).
         for button in self.findChildren(QPushButton):
             button.setAutoDefault(False)
@@ -46,17 +50,33 @@ class CalibrationWizard(QWizard):
     def nextId(self) -> int:
         # A session folder opened without a stand has nothing to connect, level or run: Save is next.
         c = self._controller
-        if self.currentPage() is self._pages["session"] and c.session.modules is not None and c.devices is None:
+        if self._to_save or (self.currentPage() is self._pages["session"] and c.session.modules is not None
+                             and c.devices is None):
             return self.pageIds()[-1]
         return super().nextId()
+
+    def go_to_save(self) -> None:
+        """Straight to the Save step from wherever the wizard is: results opened or made elsewhere (a
+        file, a session folder, the virtual lab) need no step before it. Back returns here."""
+        if self.currentId() == self.pageIds()[-1]:
+            return
+        self._to_save = True
+        try:
+            self.next()
+        finally:
+            self._to_save = False
 
     def page_by_name(self, name: str):
         return self._pages[name]
 
     def _on_busy(self, busy: bool) -> None:
-        # Back is off while a job runs: no step may change the devices under it.
-        self.button(QWizard.BackButton).setEnabled(not busy)
-        self.currentPage().completeChanged.emit()
+        self.currentPage().completeChanged.emit()  # Next follows the job too; _guard_back runs after it
+
+    def _guard_back(self) -> None:
+        # Back is off while a job runs: no step may change the devices under it, and the page that
+        # started the job keeps showing it.
+        if self._controller.busy:
+            self.button(QWizard.BackButton).setEnabled(False)
 
     def focusNextPrevChild(self, next: bool) -> bool:
         # Tab cycles through the step and the wizard's buttons, as in a dialog: never off into the

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from datetime import datetime, timedelta
 
-from PySide6.QtWidgets import QComboBox, QGridLayout, QHBoxLayout, QLabel, QProgressBar, QPushButton
+from PySide6.QtWidgets import QApplication, QComboBox, QGridLayout, QHBoxLayout, QLabel, QProgressBar, QPushButton
 
 from ..run_panel import RunPanel
 from .common import StepPage
@@ -33,6 +33,7 @@ class RunPage(StepPage):
         self.bars: dict[str, QProgressBar] = {}
         self.finish_labels: dict[str, QLabel] = {}
         self.finished = False
+        self._ran: tuple | None = None  # the plan of the last finished run, and what it said
         row = QHBoxLayout()
         row.addWidget(QLabel("order"))
         row.addWidget(self.order)
@@ -50,7 +51,16 @@ class RunPage(StepPage):
     def initializePage(self) -> None:
         self.order.setCurrentText(next(k for k, v in ORDERS.items() if v == self.controller.settings.static_first))
         self._show_plan()
+        # Back here after the run, its plan unchanged: the run that was made, not a fresh "press Start".
+        if self.finished and self._ran is not None and self._ran[0] == self._plan_key():
+            self._show_done(self._ran[1])
+            return
+        self.finished = False
         self.set_check("press Start", None)
+
+    def _plan_key(self) -> tuple:
+        s = self.controller.settings
+        return s.methods(), s.static_plan, s.dynamic_law, s.fixture_path
 
     def _on_order(self, text: str) -> None:
         self.controller.settings.static_first = ORDERS[text]
@@ -117,14 +127,23 @@ class RunPage(StepPage):
         self.panel.set_running(False)
         self.start_button.setEnabled(True)
         self.order.setEnabled(True)
+        focus = QApplication.focusWidget()
+        if focus is None or not self.isAncestorOf(focus):
+            # The focus left with the disabled Start (Back is off during a run too): a keyboard user's
+            # Enter must reach the wizard again.
+            self.start_button.setFocus()
         self.finished = ok
         if ok:
-            for m in self.bars:
-                self.bars[m].setValue(1000)
-                self.finish_labels[m].setText("done")
             session = self.controller.session
             got = f"{len(session.modules.serials)} modules" if session.modules else ", ".join(session.results)
-            self.set_check(f"finished: results of {got}", True)
+            self._ran = (self._plan_key(), f"finished: results of {got}")
+            self._show_done(self._ran[1])
+
+    def _show_done(self, text: str) -> None:
+        for m in self.bars:
+            self.bars[m].setValue(1000)
+            self.finish_labels[m].setText("done")
+        self.set_check(text, True)
 
     def is_done(self) -> bool:
         return self.finished

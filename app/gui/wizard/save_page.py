@@ -92,6 +92,13 @@ class SavePage(StepPage):
         self.folder = QLineEdit(str(default_folder or sessions_dir()))
         browse = QPushButton("Browse...")
         browse.clicked.connect(self._browse)
+        # Asked again here: a session opened from a folder, or made in the virtual lab, comes straight to Save.
+        self.operator = QLineEdit()
+        self.operator.setPlaceholderText("your name")
+        self.serial = QLineEdit()
+        self.serial.setPlaceholderText("module serial number")
+        for edit in (self.operator, self.serial):
+            edit.textChanged.connect(self._update_button)
         self.source = QComboBox()
         self.calibration = QCheckBox("calibration file")
         self.report = QCheckBox("report (PDF)")
@@ -109,6 +116,9 @@ class SavePage(StepPage):
         folder_row.addWidget(browse)
         form = QFormLayout()
         form.addRow("folder", folder_row)
+        form.addRow("operator", self.operator)
+        form.addRow("module serial number", self.serial)
+        self._form = form
         form.addRow("calibration from", self.source)
         layout = self.body()
         layout.addLayout(form)
@@ -129,7 +139,23 @@ class SavePage(StepPage):
                                                                     if m in session.results]
         self.source.clear()
         self.source.addItems(methods)
-        self.set_check("press Save", None)
+        s = self.controller.settings
+        self.operator.setText(s.operator)
+        self.serial.setText(s.serial)
+        self._form.setRowVisible(self.serial, session.modules is None)  # a session's serials are its runs'
+        self._update_button()
+
+    def _missing(self) -> list[str]:
+        asked = [("operator", self.operator)]
+        if self.controller.session.modules is None:
+            asked.append(("module serial number", self.serial))
+        return [name for name, edit in asked if not edit.text().strip()]
+
+    def _update_button(self) -> None:
+        missing = self._missing()
+        self.save_button.setEnabled(not missing)
+        self.set_check(f"to save, enter the {' and the '.join(missing)}" if missing else "press Save",
+                       False if missing else None)
 
     def _browse(self) -> None:
         folder = QFileDialog.getExistingDirectory(self, "Folder for the calibration", self.folder.text())
@@ -138,6 +164,7 @@ class SavePage(StepPage):
 
     def _save(self) -> None:
         c = self.controller
+        c.settings.operator, c.settings.serial = self.operator.text().strip(), self.serial.text().strip()
         what = {"calibration": self.calibration.isChecked(), "report": self.report.isChecked(),
                 "recording": self.recording.isChecked(), "history": self.history.isChecked()}
         stand = c.devices.describe() if c.devices else c.profile.name
