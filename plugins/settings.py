@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
@@ -43,11 +44,21 @@ def _inferred_type(default: Any) -> SettingType:
     return "object"
 
 
+def _words(name: str, unit: str) -> str:
+    """sample_rate_hz with unit Hz: 'Sample rate'; peak_acc_deg_s2 with deg/s2: 'Peak acc'."""
+    suffix = "_" + re.sub(r"[^a-z0-9]+", "_", unit.lower()).strip("_")
+    if unit and name.endswith(suffix) and len(name) > len(suffix):
+        name = name[: -len(suffix)]
+    words = name.replace("_", " ").strip()
+    return words[:1].upper() + words[1:]
+
+
 @dataclass(frozen=True)
 class Setting:
     """One setting. `type` None takes the default's; `optional` allows None (the doc says what
     None means, e.g. "the preset's"); `minimum`/`maximum` bound a number (each of `floats`);
-    `choices` make it a drop-down; `length` is the number of values of `floats`."""
+    `choices` make it a drop-down; `length` is the number of values of `floats`; `label` is
+    the short name a form shows (without the unit), where the one read from the name is poor."""
 
     name: str
     default: Any
@@ -59,6 +70,7 @@ class Setting:
     choices: tuple[Any, ...] = ()
     optional: bool = False
     length: int | None = None
+    label: str = ""
 
     def __post_init__(self) -> None:
         if self.type is None:
@@ -72,6 +84,12 @@ class Setting:
     def kind(self) -> SettingType:
         assert self.type is not None  # set by __post_init__
         return self.type
+
+    def title(self) -> str:
+        """The name a person reads: the label, else the name without its unit's suffix, in
+        words, then the unit: 'Sample rate, Hz' for sample_rate_hz."""
+        words = self.label or _words(self.name, self.unit)
+        return f"{words}, {self.unit}" if self.unit else words
 
     def allowed(self) -> str:
         """What the setting takes, in words: '1..1000 Hz', 'one of csv, regex, binary'."""

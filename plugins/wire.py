@@ -41,12 +41,12 @@ READ_TIMEOUT_S = 0.002  # one blocking read (pyserial waits for the whole chunk 
 # The settings of a link, shared by the wire drivers' schemas.
 def url_setting() -> Setting:
     return Setting("url", "", "serial port or pyserial URL (COM3, /dev/ttyUSB0, socket://HOST:PORT, rfc2217://...)",
-                   "serial-port")
+                   "serial-port", label="Port or URL")
 
 
 def baudrate_setting(default: int) -> Setting:
     return Setting("baudrate", default, "line speed of a serial port (ignored by socket:// links)",
-                   unit="Bd", minimum=300, maximum=12_000_000)
+                   unit="Bd", minimum=300, maximum=12_000_000, label="Baud rate")
 
 
 def timeout_setting(doc: str = "how long the device may stay silent before it counts as lost") -> Setting:
@@ -55,11 +55,11 @@ def timeout_setting(doc: str = "how long the device may stay silent before it co
 
 def can_bus_settings() -> tuple[Setting, ...]:
     return (Setting("interface", "socketcan", "python-can interface (socketcan in a lab, virtual in tests)",
-                    "can-interface"),
+                    "can-interface", label="CAN interface"),
             Setting("channel", "can0", "the interface's channel (can0, PCAN_USBBUS1, a virtual channel name)",
-                    "can-channel"),
+                    "can-channel", label="CAN channel"),
             Setting("bitrate", 0, "bus bit rate; 0 keeps the interface's own", unit="bit/s", minimum=0,
-                    maximum=8_000_000))
+                    maximum=8_000_000, label="Bit rate"))
 
 
 def open_serial_url(url: str, baudrate: int, device: str):

@@ -12,16 +12,19 @@ from .protocol import AXES
 
 SETTINGS = SettingsSchema.of(
     *can_bus_settings(),
-    Setting("node", 0x30, "node id of the inclinometer", minimum=1, maximum=127),
-    Setting("eds", "", "EDS file of the inclinometer; empty: the generic CiA 410 inclinometer's", "file"),
+    Setting("node", 0x30, "node id of the inclinometer", minimum=1, maximum=127, label="Node id"),
+    Setting("eds", "", "EDS file of the inclinometer; empty: the generic CiA 410 inclinometer's", "file",
+            label="EDS file"),
     Setting("axis", "lateral", "the slope (long 0x6010 or lateral 0x6020) along the platter's y2 axis",
-            choices=tuple(AXES)),
-    Setting("sign", 1.0, "how the inclinometer is mounted: +1 or -1", choices=(1.0, -1.0)),
-    Setting("zero_arcmin", 0.0, "the inclinometer's own zero offset", unit="arcmin", minimum=-600.0, maximum=600.0),
-    Setting("settle_s", 2.0, "seconds of samples averaged for one reading", unit="s", minimum=0.1, maximum=3600.0),
-    Setting("rate_hz", 50.0, "TPDO1's rate while reading", unit="Hz", minimum=1.0, maximum=1000.0),
+            choices=tuple(AXES), label="Slope axis"),
+    Setting("sign", 1.0, "how the inclinometer is mounted: +1 or -1", choices=(1.0, -1.0), label="Mounting sign"),
+    Setting("zero_arcmin", 0.0, "the inclinometer's own zero offset", unit="arcmin", minimum=-600.0, maximum=600.0,
+            label="Zero offset"),
+    Setting("settle_s", 2.0, "seconds of samples averaged for one reading", unit="s", minimum=0.1, maximum=3600.0,
+            label="Averaging time"),
+    Setting("rate_hz", 50.0, "TPDO1's rate while reading", unit="Hz", minimum=1.0, maximum=1000.0, label="TPDO1 rate"),
     Setting("sigma_arcmin", 0.5, "the instrument's accuracy (1 sigma)", unit="arcmin", minimum=0.001,
-            maximum=60.0),
+            maximum=60.0, label="Accuracy (1 sigma)"),
     timeout_setting("how long the inclinometer's heartbeat or reply may be missing before it counts as lost"))
 
 

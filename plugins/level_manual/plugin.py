@@ -10,8 +10,9 @@ from .form import MAX_READING_ARCMIN, level_check
 
 SETTINGS = SettingsSchema.of(
     Setting("value_arcmin", 0.0, "the reading dpsi - dlambda2 at lambda1 = 90 deg, lambda2 = 0", unit="arcmin",
-            minimum=-MAX_READING_ARCMIN, maximum=MAX_READING_ARCMIN),
-    Setting("sigma_arcmin", 0.5, "its 1-sigma", unit="arcmin", minimum=0.001, maximum=MAX_READING_ARCMIN))
+            minimum=-MAX_READING_ARCMIN, maximum=MAX_READING_ARCMIN, label="Level reading"),
+    Setting("sigma_arcmin", 0.5, "its 1-sigma", unit="arcmin", minimum=0.001, maximum=MAX_READING_ARCMIN,
+            label="Reading 1-sigma"))
 
 
 class ManualLevel(LevelInput):

@@ -16,11 +16,15 @@ from . import protocol as p
 NAME = "level-serial"
 SETTINGS = SettingsSchema.of(
     url_setting(), baudrate_setting(9600),
-    Setting("axis", "y", "the inclinometer axis that lies along the platter's y2 axis", choices=p.AXES),
-    Setting("sign", 1.0, "how the inclinometer is mounted: +1, or -1 when turned round", choices=(1.0, -1.0)),
-    Setting("zero_arcmin", 0.0, "the inclinometer's own zero offset", unit="arcmin", minimum=-600.0, maximum=600.0),
-    Setting("samples", 10, "readings averaged", minimum=1, maximum=10_000),
-    Setting("sigma_arcmin", 0.5, "the instrument's accuracy (1-sigma)", unit="arcmin", minimum=0.001, maximum=600.0),
+    Setting("axis", "y", "the inclinometer axis that lies along the platter's y2 axis", choices=p.AXES,
+            label="Inclinometer axis"),
+    Setting("sign", 1.0, "how the inclinometer is mounted: +1, or -1 when turned round", choices=(1.0, -1.0),
+            label="Mounting sign"),
+    Setting("zero_arcmin", 0.0, "the inclinometer's own zero offset", unit="arcmin", minimum=-600.0, maximum=600.0,
+            label="Zero offset"),
+    Setting("samples", 10, "readings averaged", minimum=1, maximum=10_000, label="Readings averaged"),
+    Setting("sigma_arcmin", 0.5, "the instrument's accuracy (1-sigma)", unit="arcmin", minimum=0.001, maximum=600.0,
+            label="Accuracy (1 sigma)"),
     timeout_setting("how long a reply may take"))
 
 

@@ -11,7 +11,7 @@ SETTINGS = SettingsSchema.of(
             unit="Hz", minimum=0.0, maximum=10_000.0),
     timeout_setting(),
     Setting("max_corrupt_frames", 0, "frames with a bad CRC tolerated before the stream ends",
-            minimum=0, maximum=1_000_000))
+            minimum=0, maximum=1_000_000, label="Bad-CRC frames tolerated"))
 
 
 def create(settings: dict, context):

@@ -17,23 +17,26 @@ SETTINGS = SettingsSchema.of(
     Setting("fields", "t,wx,wy,wz", "the csv columns or frame values in order: t, seq, wx, wy, wz, _ (skip)"),
     Setting("delimiter", ",", "csv: the field separator (\\t for a tab, a space for aligned columns)"),
     Setting("pattern", "", "regex: a regular expression with named groups wx, wy, wz (and t, seq)"),
-    Setting("frame", "", "binary: a Python struct format of one frame's values, e.g. <Ihhh (3s: a packed int)"),
-    Setting("sync", "", "binary: the sync bytes that start each frame, in hex (AA 55); empty: none"),
+    Setting("frame", "", "binary: a Python struct format of one frame's values, e.g. <Ihhh (3s: a packed int)",
+            label="Frame format"),
+    Setting("sync", "", "binary: the sync bytes that start each frame, in hex (AA 55); empty: none",
+            label="Sync bytes"),
     Setting("checksum", "none", "binary: the checksum after the values (in the frame's byte order)",
             choices=CHECKSUMS),
     Setting("packed_bits", 0, "binary: bits of each packed 3s value (20 for the ADXL355); 0: no packed values",
-            minimum=0, maximum=24),
+            minimum=0, maximum=24, label="Bits per packed value"),
     Setting("time_unit", "s", "unit of the t field", choices=tuple(TIME_UNITS)),
-    Setting("seq_modulus", 65536, "seq: where the sample counter wraps", minimum=2, maximum=2**64),
+    Setting("seq_modulus", 65536, "seq: where the sample counter wraps", minimum=2, maximum=2**64,
+            label="Sequence wraps at"),
     Setting("sample_rate_hz", 100.0, "the board's nominal sample rate", unit="Hz", minimum=0.1, maximum=100_000.0),
-    Setting("unit", "counts", "the unit of the outputs once scaled", choices=("counts", "mV")),
+    Setting("unit", "counts", "the unit of the outputs once scaled", choices=("counts", "mV"), label="Output unit"),
     Setting("scale", 1.0, "nominal scale: one raw value in `unit` (mV per ADC count, 1 for counts)",
-            minimum=1e-12, maximum=1e12),
+            minimum=1e-12, maximum=1e12, label="Nominal scale"),
     Setting("start_command", "", "text sent on start (\\n for a line end); empty: the board just streams"),
     Setting("stop_command", "", "text sent on stop; empty: none"),
     timeout_setting("how long the stream may stay silent before the module counts as lost"),
     Setting("max_garbage", 10, "lines or frames that do not decode tolerated before the stream ends",
-            minimum=0, maximum=1_000_000))
+            minimum=0, maximum=1_000_000, label="Bad lines or frames tolerated"))
 
 
 def _command(text: str) -> bytes:

@@ -35,9 +35,9 @@ from triadcal.plugins.settings import Setting, SettingsSchema
 
 PLUGIN = "replay"
 SETTINGS = SettingsSchema.of(
-    Setting("path", "", "the run file to play (run.csv, with its run.json beside it)", "file"),
+    Setting("path", "", "the run file to play (run.csv, with its run.json beside it)", "file", label="Run file"),
     Setting("chunk_s", 0.1, "instant mode: simulated seconds each read brings", unit="s", minimum=0.001,
-            maximum=60.0))
+            maximum=60.0, label="Instant-mode chunk"))
 
 
 @dataclass(frozen=True)

@@ -55,36 +55,39 @@ RIG_SETTINGS = SettingsSchema.of(
     Setting("angle_noise_arcsec", None, "noise of the angle sensors; none: the preset's", "float", unit="arcsec",
             minimum=0.0, maximum=3600.0, optional=True),
     Setting("angle_quantum_arcsec", None, "resolution of the angle sensors; none: the preset's", "float",
-            unit="arcsec", minimum=0.0, maximum=3600.0, optional=True),
+            unit="arcsec", minimum=0.0, maximum=3600.0, optional=True, label="Angle resolution"),
     Setting("angle_offset_ms", None, "the angle readings' lag behind the module's stamps (METHOD.md section 9); "
-            "none: the preset's", "float", unit="ms", minimum=-1000.0, maximum=1000.0, optional=True),
+            "none: the preset's", "float", unit="ms", minimum=-1000.0, maximum=1000.0, optional=True,
+            label="Angle lag"),
     Setting("clock_drift_ppm", None, "how fast the module's clock runs (METHOD.md section 9); none: the preset's",
             "float", unit="ppm", minimum=-1e5, maximum=1e5, optional=True),
     Setting("level_sigma_arcsec", None, "1-sigma of the level reading; none: the preset's", "float", unit="arcsec",
-            minimum=0.0, maximum=36_000.0, optional=True),
+            minimum=0.0, maximum=36_000.0, optional=True, label="Level 1-sigma"),
     Setting("stand_arcmin", None, "the stand's errors dpsi, dtheta, dlambda1, dlambda2; none: the preset's",
-            "floats", unit="arcmin", minimum=-600.0, maximum=600.0, length=4, optional=True),
+            "floats", unit="arcmin", minimum=-600.0, maximum=600.0, length=4, optional=True, label="Stand errors"),
     Setting("chunk_s", 0.25, "instant mode: simulated seconds each read brings", unit="s", minimum=0.001,
-            maximum=60.0))
+            maximum=60.0, label="Instant-mode chunk"))
 STAND_SETTINGS = RIG_SETTINGS.with_settings(
-    Setting("angle_rate_hz", 100.0, "telemetry rate of the angle sensors", unit="Hz", minimum=1.0, maximum=10_000.0),
+    Setting("angle_rate_hz", 100.0, "telemetry rate of the angle sensors", unit="Hz", minimum=1.0, maximum=10_000.0,
+            label="Angle telemetry rate"),
     Setting("peak_rate_deg_s", 100.0, "the stand's peak rate", unit="deg/s", minimum=1.0, maximum=3600.0),
-    Setting("peak_acc_deg_s2", 200.0, "the stand's peak acceleration", unit="deg/s2", minimum=1.0, maximum=36_000.0),
+    Setting("peak_acc_deg_s2", 200.0, "the stand's peak acceleration", unit="deg/s2", minimum=1.0, maximum=36_000.0,
+            label="Peak acceleration"),
     Setting("lambda1_range_deg", None, "lambda1's travel [low, high]; none: unlimited rotation", "floats",
-            unit="deg", length=2, optional=True),
+            unit="deg", length=2, optional=True, label="Lambda1 travel"),
     Setting("lambda2_range_deg", None, "lambda2's travel [low, high]; none: unlimited rotation", "floats",
-            unit="deg", length=2, optional=True),
+            unit="deg", length=2, optional=True, label="Lambda2 travel"),
     Setting("fault_at_s", None, "a servo fault this long after a trajectory starts (fault tests); none: never",
-            "float", unit="s", minimum=0.0, optional=True))
+            "float", unit="s", minimum=0.0, optional=True, label="Servo fault after"))
 MODULE_SETTINGS = RIG_SETTINGS.with_settings(
     Setting("drop_probability", 0.0, "chance that a sample is lost on the link (sequence gaps)", minimum=0.0,
             maximum=1.0),
     Setting("disconnect_at_s", None, "the link drops this long after start() (fault tests); none: never", "float",
-            unit="s", minimum=0.0, optional=True),
+            unit="s", minimum=0.0, optional=True, label="Link drop after"),
     Setting("modules", 1, "triads the module samples at once, evenly round the platter (several: a session)",
-            minimum=1, maximum=16),
+            minimum=1, maximum=16, label="Triads"),
     Setting("fixture", None, "a fixture file (triadcal-fixture/1) naming the triads and where each sits; "
-            "none: `modules` of them", "file", optional=True))
+            "none: `modules` of them", "file", optional=True, label="Fixture file"))
 LEVEL_SETTINGS = RIG_SETTINGS
 
 

@@ -10,8 +10,9 @@ from triadcal.plugins.wire import can_bus_settings, device_time_sync, timeout_se
 
 SETTINGS = SettingsSchema.of(
     *can_bus_settings(),
-    Setting("node", 0x10, "the stand controller's node id", minimum=1, maximum=127),
-    Setting("telemetry_hz", 100, "rate of the angle telemetry frames", unit="Hz", minimum=1, maximum=1000),
+    Setting("node", 0x10, "the stand controller's node id", minimum=1, maximum=127, label="Node id"),
+    Setting("telemetry_hz", 100, "rate of the angle telemetry frames", unit="Hz", minimum=1, maximum=1000,
+            label="Telemetry rate"),
     timeout_setting())
 
 

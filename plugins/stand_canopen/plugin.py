@@ -10,12 +10,16 @@ from triadcal.plugins.wire import can_bus_settings, timeout_setting
 
 SETTINGS = SettingsSchema.of(
     *can_bus_settings(),
-    Setting("node_lambda1", 0x21, "node id of the lambda1 (outer axis) drive", minimum=1, maximum=127),
-    Setting("node_lambda2", 0x22, "node id of the lambda2 (inner axis) drive", minimum=1, maximum=127),
-    Setting("eds_lambda1", "", "EDS file of the lambda1 drive; empty: the generic CiA 402 drive's", "file"),
-    Setting("eds_lambda2", "", "EDS file of the lambda2 drive; empty: the generic CiA 402 drive's", "file"),
+    Setting("node_lambda1", 0x21, "node id of the lambda1 (outer axis) drive", minimum=1, maximum=127,
+            label="Lambda1 drive node id"),
+    Setting("node_lambda2", 0x22, "node id of the lambda2 (inner axis) drive", minimum=1, maximum=127,
+            label="Lambda2 drive node id"),
+    Setting("eds_lambda1", "", "EDS file of the lambda1 drive; empty: the generic CiA 402 drive's", "file",
+            label="Lambda1 drive EDS file"),
+    Setting("eds_lambda2", "", "EDS file of the lambda2 drive; empty: the generic CiA 402 drive's", "file",
+            label="Lambda2 drive EDS file"),
     Setting("sync_hz", 100.0, "SYNC rate, and so the rate of the position readings", unit="Hz",
-            minimum=1.0, maximum=1000.0),
+            minimum=1.0, maximum=1000.0, label="SYNC rate"),
     timeout_setting("how long a drive's heartbeat or reply may be missing before it counts as lost"))
 
 

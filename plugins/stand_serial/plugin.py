@@ -7,10 +7,11 @@ from triadcal.plugins.wire import baudrate_setting, device_time_sync, timeout_se
 
 SETTINGS = SettingsSchema.of(
     url_setting(), baudrate_setting(115200),
-    Setting("telemetry_hz", 100.0, "rate of the stand's angle telemetry", unit="Hz", minimum=1.0, maximum=1000.0),
+    Setting("telemetry_hz", 100.0, "rate of the stand's angle telemetry", unit="Hz", minimum=1.0, maximum=1000.0,
+            label="Telemetry rate"),
     timeout_setting(),
     Setting("max_corrupt_lines", 0, "corrupt telemetry lines tolerated before the stream ends",
-            minimum=0, maximum=1_000_000))
+            minimum=0, maximum=1_000_000, label="Corrupt lines tolerated"))
 
 
 def create(settings: dict, context):

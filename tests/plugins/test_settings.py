@@ -79,3 +79,27 @@ def test_every_shipped_profiles_settings_are_taken_by_its_devices():
         for kind, choice in load_profile(str(path)).devices.items():
             checked = registry.get(kind, choice.device).resolve(choice.settings)  # a SettingsError names a bad one
             assert {name: checked[name] for name in choice.settings} == choice.settings, (path.name, kind)
+
+
+def test_a_settings_title_is_its_label_or_its_name_in_words_then_its_unit():
+    assert RATE.title() == "Rate, Hz"  # the unit's suffix is not said twice
+    assert Setting("peak_acc_deg_s2", 1.0, "", unit="deg/s2").title() == "Peak acc, deg/s2"
+    assert Setting("peak_acc_deg_s2", 1.0, "", unit="deg/s2", label="Peak acceleration").title() == \
+        "Peak acceleration, deg/s2"
+    assert NODE.title() == "Node" and ERRORS.title() == "Errors, arcmin"
+    assert Setting("max_corrupt_lines", 0, "").title() == "Max corrupt lines"
+    assert Setting("hz", 1.0, "", unit="Hz").title() == "Hz, Hz"  # nothing left to strip: the name stays
+    assert SettingsSchema.from_defaults({"sample_rate_hz": 1.0})["sample_rate_hz"].title() == "Sample rate hz"
+
+
+def test_every_built_in_settings_title_reads_as_words():
+    """No key left raw in a form: no underscore, and no unit left in the words (a key's
+    unit suffix goes with a declared unit, which the title then names once)."""
+    unit_words = {"hz", "s", "ms", "mg", "deg", "arcmin", "arcsec", "ppm", "bd"}
+    registry = load_plugins(disabled=()).registry
+    for kind in registry.all():
+        for s in kind.schema:
+            words = s.title().removesuffix(f", {s.unit}") if s.unit else s.title()
+            where = f"{kind.kind} '{kind.name}' {s.name}: {s.title()!r}"
+            assert "_" not in words.replace("RAW_IMU", "") and words[0].isupper(), where
+            assert not unit_words & set(words.lower().split()), where
