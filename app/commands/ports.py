@@ -10,10 +10,16 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def serial_ports() -> list:
+    """This computer's serial ports (pyserial's ListPortInfo), by device name: the command's
+    list and the Devices panel's."""
     from serial.tools.list_ports import comports
 
-    ports = sorted(comports(), key=lambda port: port.device)
+    return sorted(comports(), key=lambda port: port.device)
+
+
+def run(args) -> int:
+    ports = serial_ports()
     if not ports:
         print("no serial ports found (a USB adapter may need its driver; sockets and loop:// need none)")
         return 0

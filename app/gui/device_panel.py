@@ -1,7 +1,8 @@
-"""The device panel: plugin choice per device kind, its settings as a typed form, status, live readouts."""
+"""The device panel: plugin choice per device kind, its settings as a typed form, status (with
+why the last connect failed, in red, until one succeeds), live readouts."""
 from __future__ import annotations
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QComboBox,
     QFormLayout,
@@ -19,6 +20,8 @@ from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.plugins.registry import DEVICE_KINDS, DeviceRegistry
 
 from .settings_form import SettingsForm
+
+FAILURE_STYLE = "color: #c0392b;"
 
 
 class DevicePanel(QWidget):
@@ -55,6 +58,11 @@ class DevicePanel(QWidget):
         self.disconnect_button.clicked.connect(self.disconnect_requested)
         self.status = QLabel("not connected")
         self.status.setWordWrap(True)
+        self.failure = QLabel("")
+        self.failure.setWordWrap(True)
+        self.failure.setStyleSheet(FAILURE_STYLE)
+        self.failure.setTextInteractionFlags(Qt.TextSelectableByMouse)  # to copy into a search or a report
+        self.failure.hide()
         self.readouts = {name: QLabel("-") for name in ("lambda1", "lambda2", "wx", "wy", "wz")}
         grid = QGridLayout()
         for row, (name, label) in enumerate(self.readouts.items()):
@@ -77,6 +85,7 @@ class DevicePanel(QWidget):
         layout.addWidget(settings_box, 1)
         layout.addLayout(buttons)
         layout.addWidget(self.status)
+        layout.addWidget(self.failure)
         layout.addWidget(readout_box)
         self._show_settings("stand")
         self.set_connected(False)
@@ -109,9 +118,18 @@ class DevicePanel(QWidget):
     def _on_setting_edited(self, key: str, value) -> None:
         kind = self.kind_shown.currentText()
         self._settings[kind][key] = value
-        self.status.setText(f"{kind} setting {key} = {value!r}")
+        title = self.registry.get(kind, self.combos[kind].currentText()).schema[key].title()
+        self.status.setText(f"{kind} setting: {title} = {'not set' if value is None else repr(value)}")
+
+    def show_connect_failure(self, reason: str) -> None:
+        """Why the connect failed, under the status, until a connect succeeds."""
+        self.failure.setText(f"connect failed: {reason}")
+        self.failure.show()
 
     def set_connected(self, connected: bool, text: str | None = None) -> None:
+        if connected:
+            self.failure.clear()
+            self.failure.hide()
         self.connect_button.setEnabled(not connected)
         self.disconnect_button.setEnabled(connected)
         for combo in self.combos.values():
