@@ -1,65 +1,20 @@
-"""The report's pages as matplotlib Figures (object-oriented API only: never pyplot, so no
-GUI backend is ever chosen). A4 portrait, one Figure per page.
+"""What the report's pages show: the verdict and budget tables' rows, and the convergence and
+residual plots, each drawn on a page of the Document (matplotlib's object API only, never pyplot).
 """
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 
-from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.uncertainty import UncertaintyBudget
 
 from .content import ConvergenceTrack, Residuals, Verdict
+from .document import NOTE_COLOUR, Document
 
-A4 = (8.27, 11.69)
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
-STATUS_COLOURS = {RequirementStatus.PASS: "#c8e6c9", RequirementStatus.FAIL: "#ffcdd2",
-                  RequirementStatus.NOT_OBSERVABLE: "#eeeeee", RequirementStatus.NO_SIGMA: "#fff3c4"}
-HEADER_COLOUR = "#dde3ea"
+PLOT_TITLE_ROOM = 0.02      # above a plot grid's top: its first row's titles
+PLOTS_BOTTOM = 0.08         # the last row's tick labels and axis label stay above the footer
 MAX_CURVE_POINTS = 600
-
-
-def page(title: str, footer: str) -> Figure:
-    fig = Figure(figsize=A4)
-    fig.text(0.07, 0.955, title, fontsize=15, weight="bold")
-    fig.text(0.07, 0.025, footer, fontsize=7, color="#666666")
-    return fig
-
-
-def table(fig: Figure, rows: list[list[str]], top: float, *, row_height: float = 0.018, left: float = 0.07,
-          width: float = 0.86, col_widths=None, fontsize: float = 7.5, status_col: int | None = None,
-          title: str | None = None) -> float:
-    """Draw rows (the first is the header) from `top` down; returns the y below the table."""
-    if title:
-        fig.text(left, top, title, fontsize=10, weight="bold", va="top")
-        top -= 0.025
-    height = row_height * len(rows)
-    ax = fig.add_axes([left, top - height, width, height])
-    ax.axis("off")
-    t = ax.table(cellText=rows[1:], colLabels=rows[0], bbox=[0, 0, 1, 1], cellLoc="left",
-                 colWidths=col_widths)
-    t.auto_set_font_size(False)
-    t.set_fontsize(fontsize)
-    for (r, c), cell in t.get_celld().items():
-        cell.set_edgecolor("#b0b0b0")
-        cell.set_linewidth(0.4)
-        if r == 0:
-            cell.set_facecolor(HEADER_COLOUR)
-            cell.set_text_props(weight="bold")
-        elif status_col is not None and c == status_col:
-            cell.set_facecolor(STATUS_COLOURS.get(rows[r][c], "white"))
-    return top - height - 0.02
-
-
-def key_values(fig: Figure, pairs: list[tuple[str, str]], top: float, title: str, left: float = 0.07) -> float:
-    fig.text(left, top, title, fontsize=10, weight="bold", va="top")
-    y = top - 0.025
-    for key, value in pairs:
-        fig.text(left + 0.01, y, key, fontsize=8, va="top", color="#333333")
-        fig.text(left + 0.30, y, value, fontsize=8, va="top", wrap=True)
-        y -= 0.0165
-    return y - 0.012
 
 
 def fmt(value: float | None, unit: str) -> str:
@@ -109,20 +64,21 @@ def _combined(budget: UncertaintyBudget, name: str) -> float | None:
     return None if part is None or part.combined == 0 else part.combined
 
 
-def convergence_page(track: ConvergenceTrack, footer: str, source: str) -> Figure:
+def convergence_page(doc: Document, track: ConvergenceTrack, source: str) -> None:
     """Estimates with ±sigma bands and the sigmas themselves, like the seed's Figs. 6-11.
 
     The track is in deviation units (ConvergenceTrack.in_deviation_units).
     """
-    fig = page("Convergence of the dynamic estimate", footer)
-    fig.text(0.07, 0.935, source + "\nGrey band: regime I (still), then regime II (oscillation). The value axes "
-             "show the last 70 % of the run; the start is off scale.", fontsize=8, color="#444444", va="top")
+    fig = doc.page("Convergence of the dynamic estimate")
+    doc.text(source + "\nGrey band: regime I (still), then regime II (oscillation). The value axes "
+             "show the last 70 % of the run; the start is off scale.", color=NOTE_COLOUR)
     groups = [("biases dW0, mg", [f"W0_{a}" for a in "xyz"]),
               ("scale factors dK, %", [f"K_{a}" for a in "xyz"]),
               ("misalignment, arcmin", ["alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z"]),
               ("stand: dpsi, dtheta_c, dlambda2, arcmin", ["delta_psi", "delta_theta_c", "delta_lambda2"]),
               ("lever arm dR, mm", [f"dR_{a}" for a in "xyz"])]
-    grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=0.88, bottom=0.07, hspace=0.55, wspace=0.28)
+    grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=doc.y - PLOT_TITLE_ROOM, bottom=PLOTS_BOTTOM,
+                            hspace=0.55, wspace=0.28)
     # A few hundred points per curve are all a printed page resolves; the full track would
     # make a slow, multi-megabyte PDF.
     every = max(1, len(track.t) // MAX_CURVE_POINTS)
@@ -161,16 +117,16 @@ def convergence_page(track: ConvergenceTrack, footer: str, source: str) -> Figur
         if row == len(groups) - 1:
             value_ax.set_xlabel("t, s", fontsize=8)
             sigma_ax.set_xlabel("t, s", fontsize=8)
-    return fig
 
 
-def residual_page(items: list[tuple[str, Residuals]], footer: str, plots_per_page: int) -> Figure:
-    fig = page("Residuals: measured minus modelled outputs", footer)
-    fig.text(0.07, 0.935, "Each method's model driven by this run's angle readings (with its own levelling errors "
-                          "and lever arm where it has them).\nStatic runs: one point per dwell (dwell mean); dynamic "
-                          "runs: 1-s means.", fontsize=8, color="#444444", va="top")
+def residual_page(doc: Document, items: list[tuple[str, Residuals]], plots_per_page: int) -> None:
+    fig = doc.page("Residuals: measured minus modelled outputs")
+    doc.text("Each method's model driven by this run's angle readings (with its own levelling errors "
+             "and lever arm where it has them).\nStatic runs: one point per dwell (dwell mean); dynamic "
+             "runs: 1-s means.", color=NOTE_COLOUR)
     # Always a grid of plots_per_page rows, so that plots keep their size on a page with fewer.
-    grid = fig.add_gridspec(plots_per_page, 1, left=0.09, right=0.66, top=0.87, bottom=0.08, hspace=0.45)
+    grid = fig.add_gridspec(plots_per_page, 1, left=0.09, right=0.66, top=doc.y - PLOT_TITLE_ROOM,
+                            bottom=PLOTS_BOTTOM, hspace=0.45)
     for row, (title, res) in enumerate(items):
         ax = fig.add_subplot(grid[row, 0])
         noise = float(res.noise_mg.max())
@@ -189,4 +145,3 @@ def residual_page(items: list[tuple[str, Residuals]], footer: str, plots_per_pag
         ax.grid(alpha=0.3, lw=0.5)
         ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
         ax.set_xlabel("t, s", fontsize=8)
-    return fig
