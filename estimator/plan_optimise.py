@@ -78,7 +78,9 @@ def parse_requirements(text: str) -> list[Requirement]:
         key, sep, value = item.partition("=")
         m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-z%]+)\s*", value)
         if not sep or not m:
-            raise PlanError(f"requirement {item!r}: expected NAME=VALUEUNIT, e.g. W0=0.6mg")
+            raise PlanError(f"requirement {item!r}: expected NAME=VALUEUNIT items separated by commas, NAME one of "
+                            f"{', '.join(GROUPS)} or a parameter name, UNIT one of {', '.join(UNITS)}; "
+                            "e.g. W0=0.6mg,angles=4arcmin")
         key = key.strip()
         names = GROUPS.get(key) or ((key,) if key in parameter_names(True) else None)
         if names is None:

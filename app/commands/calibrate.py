@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
@@ -66,13 +67,45 @@ def _dynamic_from_file(path: Path, options: dict):
     from triadcal.estimator.dynamic import DynamicOptions, TimingError
     from triadcal.estimator.dynamic.calibrator import calibrate_dynamic_blocks
 
-    blocks = CheckedBlocks(path, warn=lambda warning: _warn(path, [warning]))
     options_ = DynamicOptions(nonlinearity=options.get("nonlinearity", False),
                               angle_offset_ms=options.get("angle_offset_ms") or 0.0)
-    try:
-        return blocks.meta, calibrate_dynamic_blocks(blocks.meta, blocks, options_, track_csv=options.get("track"))
-    except TimingError as exc:
-        raise CalibrationInputError(str(exc)) from None
+    with TerminalProgress(f"dynamic method on {path.name}", "samples") as progress:
+        blocks = CheckedBlocks(path, warn=lambda warning: progress.write(f"warning: {path.name}: {warning}"))
+        passes = 2 if options_.refine else 1
+        counted = _counted(blocks, progress, passes * _data_rows(path)) if progress.shown else blocks
+        try:
+            return blocks.meta, calibrate_dynamic_blocks(blocks.meta, counted, options_, track_csv=options.get("track"))
+        except TimingError as exc:
+            raise CalibrationInputError(str(exc)) from None
+
+
+def _data_rows(path: Path) -> int:
+    """The rows after the header, the progress bar's whole: counted as bytes, about 1.5 s a GB
+    where the filter takes some 20 min."""
+    lines, last = 0, b"\n"
+    with open(path, "rb") as src:
+        while chunk := src.read(1 << 20):
+            lines, last = lines + chunk.count(b"\n"), chunk[-1:]
+    return lines + (last != b"\n") - 1
+
+
+def _counted(blocks, progress: TerminalProgress, total: int):
+    """blocks in the filter's own steps (a file's block is ten of them), each pass telling the
+    progress bar how many samples the passes have read."""
+    from triadcal.estimator.dynamic.calibrator import BLOCK_SAMPLES
+
+    done = 0
+
+    def each_pass():
+        nonlocal done
+        for t, angles, outputs in blocks():
+            for start in range(0, len(t), BLOCK_SAMPLES):
+                piece = slice(start, start + BLOCK_SAMPLES)
+                yield t[piece], angles[piece], outputs[piece]
+                done += len(t[piece])
+                progress(done, total)
+
+    return each_pass
 
 
 def _warn(path: Path, warnings: list[str]) -> None:

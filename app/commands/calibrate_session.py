@@ -11,6 +11,7 @@ from pathlib import Path
 
 from triadcal.app.cli import CliError
 from triadcal.app.commands.calibrate import print_result, run_method
+from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError
 from triadcal.estimator.multi.session import Session, read_session
@@ -23,10 +24,15 @@ def run_session(args, options: dict, requirement, k: float) -> int:
         raise CliError("--track applies to one run; a session's modules have one track each (not written)")
     session = read_session(args.run_csv)
     outputs = _check_outputs(args.output, session, args.method == "dynamic")
-    if args.method == "dynamic":
-        results, stand = _dynamic(session, options)
-    else:
-        results, stand = {m.serial: _per_module(args.method, m.csv_path, options) for m in session.modules}, None
+    with TerminalProgress(f"{args.method} method on {len(session.modules)} modules", "modules",
+                          len(session.modules)) as progress:
+        if args.method == "dynamic":
+            results, stand = _dynamic(session, options, progress)
+        else:
+            results, stand = {}, None
+            for module in session.modules:
+                results[module.serial] = _per_module(args.method, module.csv_path, options)
+                progress(len(results))
     for module in session.modules:
         print(f"== module {module.serial}")
         print_result(results[module.serial], module.meta, module.csv_path.name, requirement, k)
@@ -62,26 +68,27 @@ def _per_module(method: str, csv_path: Path, options: dict):
 
 
 class _Progress:
-    """A line on stderr as each module's filter ends (Ctrl-C stops the run, and its workers, instead
-    of an abort flag)."""
+    """A line on stderr as each module's filter ends, and the bar on a terminal (Ctrl-C stops the
+    run, and its workers, instead of an abort flag)."""
 
-    def __init__(self) -> None:
+    def __init__(self, bar: TerminalProgress) -> None:
         self.abort_event = threading.Event()
+        self.bar = bar
 
     def on_message(self, text: str) -> None:
-        print(text, file=sys.stderr, flush=True)
+        self.bar.write(text)
 
     def on_progress(self, done: float, total: float, unit: str = "s") -> None:
-        pass  # each module's line says it
+        self.bar(done, total)
 
 
-def _dynamic(session: Session, options: dict):
+def _dynamic(session: Session, options: dict, bar: TerminalProgress):
     from triadcal.app.session.multi_module import calibrate_session_folder
 
     try:
         joint = calibrate_session_folder(session, nonlinearity=options.get("nonlinearity", False),
                                          angle_offset_ms=options.get("angle_offset_ms") or 0.0,
-                                         listener=_Progress()).result
+                                         listener=_Progress(bar)).result
     except CalibrationInputError as exc:   # names the module
         raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
@@ -81,13 +82,19 @@ def register(sub) -> None:
     add_coverage_option(r, "--confidence")
     r.add_argument("--max-oscillation-s", type=float, default=90.0,
                    help="longest oscillation to consider (default 90)")
-    o = p.add_argument_group("optimisation (issue: the shortest test)")
-    o.add_argument("--optimise", action="store_true", help="search the shortest harmonic test for --require")
-    o.add_argument("--require", help="same syntax as --target")
-    o.add_argument("--peak-rate-deg-s", type=float, default=DEFAULT_PEAK_RATE_DEG_S)
-    o.add_argument("--peak-acc-deg-s2", type=float, default=DEFAULT_PEAK_ACC_DEG_S2)
-    o.add_argument("--lambda1-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"))
-    o.add_argument("--lambda2-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"))
+    o = p.add_argument_group("the shortest test for a required accuracy (--optimise)")
+    o.add_argument("--optimise", action="store_true",
+                   help="search the harmonic laws within the stand's limits for the shortest test that meets "
+                        "--require (a progress bar on a terminal)")
+    o.add_argument("--require", help="the accuracy to meet, in the syntax of --target")
+    o.add_argument("--peak-rate-deg-s", type=float, default=DEFAULT_PEAK_RATE_DEG_S,
+                   help=f"the stand's peak rate (default {DEFAULT_PEAK_RATE_DEG_S:g}, what the seed's law needs)")
+    o.add_argument("--peak-acc-deg-s2", type=float, default=DEFAULT_PEAK_ACC_DEG_S2,
+                   help=f"the stand's peak acceleration (default {DEFAULT_PEAK_ACC_DEG_S2:g})")
+    o.add_argument("--lambda1-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   help="the outer axis' travel in deg, when it cannot turn freely (it must contain 0)")
+    o.add_argument("--lambda2-range-deg", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   help="the inner axis' travel in deg, when it cannot turn freely (it must contain 0)")
     o.add_argument("--gyro-range-deg-s", type=float,
                    help="measuring range of gyros in the module: one more limit on the rates")
     o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
@@ -118,6 +125,7 @@ def _run(args) -> int:
     if args.optimise:
         return _optimise(args, config, level, conditions)
 
+    requirements = _requirements("--target", args.target) if args.target else None  # refused before any output
     trajectory = _trajectory(args)
     if args.target and not isinstance(trajectory, HarmonicLaw):
         raise CliError("--target asks how long to oscillate; it applies to a harmonic law, not a static plan")
@@ -132,14 +140,20 @@ def _run(args) -> int:
     print(f"at {conditions}: {bound.samples} samples, {bound.duration_s:.1f} s "
           f"(bound computed in {time.perf_counter() - start:.2f} s)")
     _print_bound(bound)
-    if args.target:
-        requirements = parse_requirements(args.target)
+    if requirements is not None:
         oscillation_s, reached = time_to_meet(config, requirements, args.coverage_k,
                                               max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level,
                                               include_nonlinearity=args.nonlinearity)
         _print_time_to_meet(args.target, args.coverage_k, oscillation_s, reached, requirements,
                             args.max_oscillation_s, trajectory.still_s)
     return 0
+
+
+def _requirements(flag: str, text: str):
+    try:
+        return parse_requirements(text)
+    except PlanError as exc:
+        raise CliError(f"{flag}: {exc}") from None
 
 
 def _session(args, config, level, conditions) -> int:
@@ -245,7 +259,7 @@ def _print_time_to_meet(text, k, oscillation_s, reached, requirements, max_s, st
 def _optimise(args, config, level, conditions) -> int:
     if not args.require:
         raise CliError('--optimise needs --require, e.g. --require "W0=0.6mg,angles=4arcmin,dR=3.5mm"')
-    requirements = parse_requirements(args.require)
+    requirements = _requirements("--require", args.require)
     rate_limit = args.peak_rate_deg_s
     if args.gyro_range_deg_s is not None:
         rate_limit = min(rate_limit, args.gyro_range_deg_s)
@@ -259,9 +273,10 @@ def _optimise(args, config, level, conditions) -> int:
             raise CliError(f"--lambda{axis + 1}-range-deg must contain 0 (the law swings about it)")
     limits = StandLimits(rate_limit * DEG, args.peak_acc_deg_s2 * DEG, *spans)
     start = time.perf_counter()
-    best = optimise_plan(config, requirements, args.coverage_k, limits, max_oscillation_s=args.max_oscillation_s,
-                         level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
-                         max_iterations=args.iterations, population=args.population)
+    with TerminalProgress("searching the shortest plan", "steps") as progress:
+        best = optimise_plan(config, requirements, args.coverage_k, limits, max_oscillation_s=args.max_oscillation_s,
+                             level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
+                             max_iterations=args.iterations, population=args.population, progress=progress)
     problems = limits.violations(best.law)
     if problems:  # the search checks the same limits; this guards the written file
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")

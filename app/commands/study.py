@@ -3,11 +3,11 @@ virtual stand (estimator/study.py) written as DIR/<study>.csv and DIR/<study>.pn
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 
 from triadcal.app.cli import CliError
+from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_writable
 
 TITLES = {"levelling": "Error and stated uncertainty vs the stand's levelling error",
@@ -54,10 +54,6 @@ def register(sub) -> None:
         s.set_defaults(func=run)
 
 
-def _progress(done: int, total: int) -> None:
-    print(f"\r{done}/{total} sessions", end="" if done < total else "\n", file=sys.stderr, flush=True)
-
-
 def run(args) -> int:
     # the methods and matplotlib are imported here, not at every start of the command line
     from triadcal.app.report.study_figure import save_study_figure
@@ -81,7 +77,8 @@ def run(args) -> int:
         else:
             points = duration_points(_numbers(args.oscillation_s), _numbers(args.dwell_s))
         start = time.perf_counter()
-        rows = run_study(points, settings, args.processes, _progress)
+        with TerminalProgress(f"{args.study} study", "sessions") as progress:
+            rows = run_study(points, settings, args.processes, progress)
     except StudyInputError as exc:
         raise CliError(str(exc)) from None
     write_csv(csv_path, rows)

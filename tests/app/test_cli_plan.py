@@ -1,10 +1,11 @@
 """`triadcal plan`: the bound table, observability, time to a target, the optimised trajectory."""
+import argparse
 import json
 import re
 
 import pytest
 
-from triadcal.app.cli import main
+from triadcal.app.cli import build_parser, main
 from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import load_trajectory
@@ -78,3 +79,30 @@ def test_bad_plan_input_is_one_line_and_exit_2(argv, fragment, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert fragment in err and len(err.splitlines()) == 1
+
+
+def test_a_bad_target_is_refused_before_anything_is_printed(capsys):
+    assert main(["plan", "--target", "table2"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # not the bound table first
+    err = captured.err.strip()
+    assert len(err.splitlines()) == 1 and "--target" in err and "'table2'" in err
+    for accepted in ("NAME=VALUEUNIT", "W0", "angles", "dR", "mg", "arcmin", "mm", "e.g. W0=0.6mg"):
+        assert accepted in err, accepted
+
+
+def _every_parser(parser, name="triadcal"):
+    """(name, parser) of the command line and of every sub-command, nested ones too."""
+    yield name, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub_name, sub in action.choices.items():
+                yield from _every_parser(sub, f"{name} {sub_name}")
+
+
+def test_help_speaks_to_the_user_not_of_the_tracker():
+    helps = dict((name, parser.format_help()) for name, parser in _every_parser(build_parser()))
+    assert {"triadcal plan", "triadcal study levelling"} <= set(helps)
+    tracker = [name for name, text in helps.items() if re.search(r"\bissues?\b", text, re.IGNORECASE)]
+    assert tracker == []
+    assert "the shortest test for a required accuracy" in helps["triadcal plan"]
