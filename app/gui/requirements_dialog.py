@@ -2,6 +2,8 @@
 to the stand's levelling and angle accuracy and the test's required accuracies (Table 2)."""
 from __future__ import annotations
 
+import math
+
 from PySide6.QtWidgets import (
     QDialog,
     QDialogButtonBox,
@@ -13,6 +15,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 
+from triadcal.estimator.model import G_STANDARD
 from triadcal.estimator.requirements import stand_requirements
 
 from .wizard.common import spin
@@ -58,9 +61,13 @@ class RequirementsDialog(QDialog):
             self.table.insertRow(row)
             for col, text in enumerate((name, f"{value:.3g}", unit)):
                 self.table.setItem(row, col, QTableWidgetItem(text))
+        rate_rad_s = math.radians(r.peak_rate_deg_s)
         self.note.setText(
             f"Eq. 7: a levelling or angle error d leaves up to (1 + 2n) g d = {1 + 2 * r.range_g:g} g d in a static "
             f"calibration; with the test {self.ratio.value():g} times finer than the class, d <= "
-            f"{r.levelling_limit_arcmin:.2f} arcmin, rounded down to {r.levelling_arcmin:.2g} arcmin. "
-            "The test accuracies follow from eqs. 6 and 8. Seed Table 2 (10 mg, ±2 g, 75 deg/s): 2', 2', 0.6 mg, "
-            "0.012 %, 4', 3.5 mm.")
+            f"{r.levelling_limit_arcmin:.2f} arcmin, rounded down to {r.levelling_arcmin:.2g} arcmin.\n"
+            "The test accuracies above follow from eqs. 6 and 8, unrounded; the lever arm's is eq. 8's bound:\n"
+            f"dR = g dW0 / lambda'² = {G_STANDARD:.4g} m/s² × {r.dW0_mg:.3g} mg / ({rate_rad_s:.4g} rad/s)² "
+            f"= {r.dR_mm:.3g} mm.\n"
+            "Seed Table 2 (10 mg, ±2 g, 75 deg/s) gives them rounded: 2', 2', 0.6 mg, 0.012 %, 4', 3.5 mm.\n"
+            "Its 3.5 mm is eq. 8 on the rounded 0.6 mg with lambda' taken as 1.3 rad/s (3.48 mm).")
