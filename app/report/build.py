@@ -171,7 +171,7 @@ def result_page(doc: Document, result, vs, with_truth, coverage, requirement, ti
     if budget is not None:
         rows = budget_table_rows(budget, vs)
         doc.table(rows, [0.16, 0.08] + [0.76 / (len(rows[0]) - 2)] * (len(rows[0]) - 2),
-                  title="Uncertainty budget", size=6.5, min_row=min(0.014, 0.28 / len(rows)),
+                  title="Uncertainty budget", size=6.5, min_row=min(0.014, 0.28 / len(rows)), header_lines=2,
                   caption="u of each parameter by its parts, in the deviation units above: type A, and each "
                           "type-B source as its sensitivity times its sigma. " + budget.note)
     for note in result.notes:

@@ -101,15 +101,21 @@ class Document:
 
     def table(self, rows: list[list[str]], col_widths: list[float], *, title: str | None = None,
               caption: str | None = None, size: float = 7.5, min_row: float = 0.018,
-              status_col: int | None = None) -> None:
+              status_col: int | None = None, header_lines: int | None = None) -> None:
         """rows[0] is the header, repeated on a continuation page. col_widths: relative widths
         of the columns across the page's width. Each cell's text is wrapped to its column and
         each row is as high as its tallest cell (at least min_row). status_col: the column
-        coloured by its verdict."""
+        coloured by its verdict. header_lines: a header longer than that many lines is
+        numbered, (1), (2), ..., and said in full in the caption."""
         total = sum(col_widths)
         widths = [w / total * (RIGHT - LEFT) for w in col_widths]
         cells = [[wrap(str(text), points(w) - 2 * CELL_PAD_PT, size, bold=r == 0) for text, w in zip(row, widths)]
                  for r, row in enumerate(rows)]
+        long = [c for c, lines in enumerate(cells[0]) if header_lines and len(lines) > header_lines]
+        if long:
+            cells[0] = [[f"({long.index(c) + 1})"] if c in long else lines for c, lines in enumerate(cells[0])]
+            legend = "Columns: " + "; ".join(f"({k}) {rows[0][c]}" for k, c in enumerate(long, 1)) + "."
+            caption = f"{caption} {legend}" if caption else legend
         heights = [max(min_row, height(max(len(c) for c in row), size) + 2 * CELL_VPAD_PT / PAGE_HEIGHT_PT)
                    for row in cells]
         fills = [[HEADER_COLOUR] * len(rows[0])] + [

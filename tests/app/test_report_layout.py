@@ -158,3 +158,16 @@ def test_wrapping_keeps_every_word_and_breaks_a_long_one_at_a_separator():
     for line in lines[:-1]:  # each line ends with a whole word or, inside the path, after a separator
         assert line.split()[-1] in words or line[-1] in "/-", line
     assert wrap("one\ntwo three", 500, 8) == ["one", "two three"]
+
+
+def test_a_header_too_long_for_its_lines_is_numbered_and_said_in_the_caption():
+    doc = Document("footer")
+    doc.page("Budget")
+    long_name = "delta_psi from the dynamic run SN-0042-dynamic-result.json"
+    doc.table([["parameter", long_name, "angle sensors"], ["K_x", "0.1", "0.2"]], [0.5, 0.25, 0.25],
+              caption="The parts of u.", header_lines=2)
+    [table] = doc.fig.axes[0].tables
+    assert [table[0, c].get_text().get_text() for c in range(3)] == ["parameter", "(1)", "angle sensors"]
+    caption = "".join(t.get_text() for t in doc.fig.texts).replace("\n", " ")
+    assert f"The parts of u. Columns: (1) {long_name}." in caption
+    assert layout_problems(doc.fig) == []
