@@ -117,7 +117,7 @@ class ProceduresPage(StepPage):
         self.search_button.clicked.connect(self._search_shortest)
         # The search takes tens of seconds: its progress and a way out, shown while it runs.
         self.search_progress = QProgressBar()
-        self.search_progress.setFormat("searching the motions: %p %")
+        self.search_progress.setFormat("searching the motions within the stand's limits: %p %")
         self.cancel_button = QPushButton("Cancel")
         self.cancel_button.setToolTip("stop the search; the plans stay as they were")
         self.cancel_button.clicked.connect(self.controller.abort)
@@ -138,10 +138,12 @@ class ProceduresPage(StepPage):
         row.addWidget(self.check_button)
         row.addWidget(self.cut_button)
         row.addWidget(self.search_button)
-        row.addWidget(self.search_progress, 1)
-        row.addWidget(self.cancel_button)
         row.addStretch(1)
         layout.addLayout(row)
+        searching = QHBoxLayout()  # a row of its own: the wizard's column is narrow
+        searching.addWidget(self.search_progress, 1)
+        searching.addWidget(self.cancel_button)
+        layout.addLayout(searching)
         layout.addWidget(self.table, 1)
         layout.addWidget(self.check)
         for w in (self.static, self.dynamic, self.use_seed):
