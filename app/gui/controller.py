@@ -30,6 +30,7 @@ from triadcal.app.session.simulated_session import (
     ModuleSnapshots,
     record_fixture_session,
 )
+from triadcal.app.session.verdict_reasons import ReasonContext
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
@@ -38,7 +39,7 @@ from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
+from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K, StandAccuracy
 from triadcal.plugins.manager import PluginSet
 
 from .workers import Worker, WorkerThread
@@ -69,6 +70,7 @@ class SessionSettings:
     dynamic_plan_name: str = "seed's law"  # or "shortest plan for this accuracy"
     static_first: bool = True  # the run order when both procedures run (the engineer's choice)
     fixture_path: Path | None = None  # several modules on the platter (triadcal-fixture/1): a session
+    angle_sensor_sigma_arcmin: float | None = None  # the stand's spec sheet (the profile's); None: Table 2's
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -77,7 +79,8 @@ class SessionSettings:
                    W0_nominal=tuple(s.get("W0_nominal_mV", DEFAULT_NOMINAL.W0)),
                    R_nominal_mm=tuple(s.get("R_nominal_mm", DEFAULT_NOMINAL.R_mm)),
                    accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)),
-                   coverage_k=float(s.get("coverage_k", DEFAULT_COVERAGE_K)))
+                   coverage_k=float(s.get("coverage_k", DEFAULT_COVERAGE_K)),
+                   angle_sensor_sigma_arcmin=s.get("angle_sensor_sigma_arcmin"))
 
     def methods(self) -> tuple[str, ...]:
         """The procedures with a plan, in the order they run (static first unless chosen otherwise)."""
@@ -89,11 +92,33 @@ class SessionSettings:
         return Nominal(self.K_nominal, self.W0_nominal)
 
     def meta(self) -> RunMeta:
+        extra: dict = {"session": {"operator": self.operator, "serial": self.serial,
+                                   "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g,
+                                   "coverage_k": self.coverage_k}}
+        accuracy = self.stand_accuracy()
+        if accuracy is not None:
+            extra["stand_accuracy"] = accuracy.to_json()
         return RunMeta(R_nominal_mm=self.R_nominal_mm, K_nominal_mV_per_g=self.K_nominal,
-                       W0_nominal_mV=self.W0_nominal, level_check=self.level_check,
-                       extra={"session": {"operator": self.operator, "serial": self.serial,
-                                          "accuracy_class_mg": self.accuracy_class_mg, "range_g": self.range_g,
-                                          "coverage_k": self.coverage_k}})
+                       W0_nominal_mV=self.W0_nominal, level_check=self.level_check, extra=extra)
+
+    def stand_accuracy(self) -> StandAccuracy | None:
+        """What the static budget takes for the stand (METHOD.md section 10): the levelling step 3
+        confirmed and the angle sensors' spec from the profile; None when neither is known (Table 2's)."""
+        if self.levelled_within_arcmin is None and self.angle_sensor_sigma_arcmin is None:
+            return None
+        table2 = StandAccuracy()
+        return StandAccuracy(table2.levelling_sigma_arcmin if self.levelled_within_arcmin is None
+                             else self.levelled_within_arcmin,
+                             table2.angle_sensor_sigma_arcmin if self.angle_sensor_sigma_arcmin is None
+                             else float(self.angle_sensor_sigma_arcmin), stated=True)
+
+    def reason_context(self, results: dict[str, CalibrationResult]) -> ReasonContext:
+        """What explains a failed verdict of these results: the steps' readings and the plans run."""
+        stand = results["dynamic"].values.stand if "dynamic" in results else None
+        levelling = None if not stand else (stand["delta_psi_arcmin"], stand["delta_theta_c_arcmin"])
+        return ReasonContext(self.level_check, self.levelled_within_arcmin,
+                             self.dynamic_law.oscillation_s if self.dynamic_law else None,
+                             self.static_plan.dwell_s if self.static_plan else None, levelling)
 
     def requirement(self) -> StandRequirements:
         """Seed eqs. 6-8 for this class and range, at the peak rate of the chosen dynamic law

@@ -202,7 +202,8 @@ class MainWindow(QMainWindow):
             self.results.show_session(c.session.modules, c.settings.requirement(), c.settings.coverage_k)
             return
         self.results.show_results(c.session.results, c.settings.nominal, c.settings.requirement(),
-                                  c.settings.known_dR_mm, c.settings.coverage_k)
+                                  c.settings.known_dR_mm, c.settings.coverage_k,
+                                  c.settings.reason_context(c.session.results))
         if c.truth is not None:
             self.estimate_plots.show_truth(c.truth.flat(), c.settings.nominal)
 

@@ -7,6 +7,7 @@ from PySide6.QtWidgets import QAbstractScrollArea, QLabel, QSizePolicy, QTabWidg
 from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
 from triadcal.app.session.multi_module import CalibratedSession, module_verdicts
 from triadcal.app.session.report_units import LABELS, UNITS, format_value
+from triadcal.app.session.verdict_reasons import Reason, ReasonContext, reasons
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult, unit_of
@@ -30,7 +31,8 @@ class ResultsPanel(QWidget):
         super().__init__(parent)
         self.summary = QLabel("no results yet")
         self.summary.setWordWrap(True)
-        self.estimates = make_table(("method", "parameter", "estimate ± u", "unit", "U = k·u", "required", "verdict"))
+        self.estimates = make_table(("method", "parameter", "estimate ± u", "unit", "U = k·u", "required", "verdict",
+                                     "why, and the fix"))
         self.comparison_title = QLabel("")
         self.comparison = make_table(("parameter", "unit"))
         # As high as its rows, no higher: the estimates table above takes the rest.
@@ -54,6 +56,7 @@ class ResultsPanel(QWidget):
         layout.addWidget(self.comparison)
         layout.addWidget(self.lever_arm)
         self.verdicts: dict[str, str] = {}
+        self.reasons: dict[str, dict[str, Reason]] = {}  # per method: why each failed parameter failed
 
     def show_session(self, calibrated: CalibratedSession, requirement: StandRequirements,
                      k: float = DEFAULT_COVERAGE_K) -> None:
@@ -71,26 +74,31 @@ class ResultsPanel(QWidget):
                            None, k, f"module {serial}, ")
 
     def show_results(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
-                     known_dR_mm=None, k: float = DEFAULT_COVERAGE_K) -> None:
-        """One module's results (a session's view hidden)."""
+                     known_dR_mm=None, k: float = DEFAULT_COVERAGE_K, context: ReasonContext | None = None) -> None:
+        """One module's results (a session's view hidden); `context` explains the failed verdicts."""
         self.session_view.hide()
         self._session = None
-        self.verdicts = self._show_methods(results, nominal, requirement, known_dR_mm, k)
+        self.verdicts = self._show_methods(results, nominal, requirement, known_dR_mm, k,
+                                           context=context or ReasonContext())
 
     def _show_methods(self, results: dict[str, CalibrationResult], nominal: Nominal, requirement: StandRequirements,
-                      known_dR_mm, k: float, prefix: str = "") -> dict[str, str]:
+                      known_dR_mm, k: float, prefix: str = "",
+                      context: ReasonContext | None = None) -> dict[str, str]:
         """The verdicts table, the comparison and the budgets; returns each method's overall verdict."""
         self.estimates.setRowCount(0)
         verdict_of: dict[str, str] = {}
+        self.reasons = {}
         measured = [m for m in METHOD_ORDER if m in results and m != "truth"]
         for method in measured:
             verdicts = judge(results[method], nominal, requirement, k)
             verdict_of[method] = overall(verdicts)
+            why = self.reasons[method] = reasons(method, verdicts, results[method], context or ReasonContext())
             for v in verdicts:
                 set_row(self.estimates, (method, LABELS[v.name], format_value(v.value, v.sigma), UNITS[v.name],
                                          "-" if v.expanded is None else f"{v.expanded:.3g}",
-                                         "-" if v.required is None else f"{v.required:.3g}", v.status),
-                        {6: STATUS_COLOURS.get(v.status)})
+                                         "-" if v.required is None else f"{v.required:.3g}", v.status,
+                                         why[v.name].text if v.name in why else ""),
+                        {6: STATUS_COLOURS.get(v.status)}, {7: why[v.name].text} if v.name in why else None)
         parts = [f"{prefix}{m}: {verdict}" for m, verdict in verdict_of.items()]
         self.summary.setText(
             f"Requirement for a {requirement.accuracy_class_mg:g} mg triad, ±{requirement.range_g:g} g: "

@@ -1,11 +1,14 @@
 """Step 7: the verdict per method; the results themselves are shown once, in the main window's Results tab."""
 from __future__ import annotations
 
-from PySide6.QtCore import Signal
+import html
+
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
 from triadcal.app.session.comparison import judge
 from triadcal.app.session.multi_module import module_verdicts
+from triadcal.app.session.verdict_reasons import reasons, summary
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.verdict import overall
 
@@ -23,6 +26,7 @@ class ResultsPage(StepPage):
             "differences; with a known fixture offset the dynamic dR is checked against it."))
         self.verdict = QLabel("")
         self.verdict.setWordWrap(True)
+        self.verdict.setTextFormat(Qt.RichText)
         self.show_button = QPushButton("Show the &Results tab")
         self.show_button.clicked.connect(self.show_results_requested)
         self.verdicts: dict[str, str] = {}
@@ -40,10 +44,19 @@ class ResultsPage(StepPage):
         nominal, requirement, k = c.settings.nominal, c.settings.requirement(), c.settings.coverage_k
         if c.session.modules is not None:   # a session: each module's verdict
             self.verdicts = {s: overall(vs) for s, vs in module_verdicts(c.session.modules, requirement, k).items()}
+            lines = [html.escape(f"{m}: {v}") for m, v in self.verdicts.items()]
         else:
-            self.verdicts = {m: overall(judge(r, nominal, requirement, k)) for m, r in c.session.results.items()
-                             if m != "truth"}
-        self.verdict.setText("   ".join(f"{m}: {v}" for m, v in self.verdicts.items()) or "no results")
+            context = c.settings.reason_context(c.session.results)
+            self.verdicts, lines = {}, []
+            for method, result in c.session.results.items():
+                if method == "truth":
+                    continue
+                verdicts = judge(result, nominal, requirement, k)
+                self.verdicts[method] = overall(verdicts)
+                why = summary(reasons(method, verdicts, result, context))
+                lines.append(f"<b>{method}: {self.verdicts[method]}</b>"
+                             + "".join(f"<br>&nbsp;&nbsp;– {html.escape(line)}" for line in why))
+        self.verdict.setText("<br>".join(lines) or "no results")
         self.show_results_requested.emit()
         passed = bool(self.verdicts) and all(v == RequirementStatus.PASS for v in self.verdicts.values())
         what = "modules" if c.session.modules is not None else "methods"

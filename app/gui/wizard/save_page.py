@@ -63,7 +63,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
         from triadcal.app.report.build import build_report
 
         run = session.runs.get("dynamic") or session.runs.get("static")
-        info = {"serial": serial, "operator": operator, "stand": stand,
+        info = {"serial": serial, "operator": operator, "stand": stand, "run_file": run_name,
                 "track": session.tracks.get("dynamic"), "coverage_k": settings.coverage_k}
         report = build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
                               session=info, requirement=settings.requirement())
