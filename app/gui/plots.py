@@ -201,6 +201,8 @@ class EstimatePlots(QWidget):
         self.sigma_group.setToolTip("the group whose 1-sigma curves the last plot shows")
         key = QLabel(KEY_TEXT)
         key.setTextFormat(Qt.RichText)
+        key.setWordWrap(True)  # the window may be narrower than the key's one line
+        key.setMinimumWidth(120)
         header = QHBoxLayout()
         header.setContentsMargins(4, 2, 4, 0)
         for widget in (QLabel("time axes"), self.time_axes, QLabel("σ of"), self.sigma_group):

@@ -154,3 +154,67 @@ def test_file_open_of_a_session_after_a_run_clears_its_estimates_and_saves_at_on
         qtbot.mouseClick(save.save_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     assert (tmp_path / "saved" / "stand.json").exists()
+
+
+@pytest.fixture
+def default_window(qtbot, tmp_path):
+    """The window as `triadcal gui` opens it: the built-in plugins and the sim profile (1 kHz), instant."""
+    from triadcal.app.gui.app import build_main_window
+
+    win = build_main_window("sim", instant=True, recording_root=tmp_path / "recordings")
+    qtbot.addWidget(win)
+    win.show()
+    yield win
+    win.close()
+
+
+def click_and_wait(qtbot, controller, button):
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        qtbot.mouseClick(button, Qt.LeftButton)
+    assert blocker.args[1], blocker.args
+
+
+def test_the_default_session_shows_what_the_seed_claims_with_its_reasons(qtbot, default_window):
+    """Every default taken: the dynamic run is planned to meet the requirement and does; the static run
+    fails only where the simulated stand's 30'/-20' levelling bites, and says so; the corrected static passes."""
+    window = default_window
+    wizard, controller = window.wizard, window.controller
+    window.tabs.setCurrentWidget(window.estimate_plots)  # the Estimates tab in front from the start
+    session = wizard.page_by_name("session")
+    session.operator.setText("A. Tester")
+    session.serial.setText("SN 1")
+    wizard.next()
+    connect = wizard.page_by_name("connect")
+    qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
+    click_and_wait(qtbot, controller, connect.check_button)
+    wizard.next()
+    level = wizard.page_by_name("level")
+    click_and_wait(qtbot, controller, level.home_button)
+    level.levelled.setChecked(True)  # the engineer believes the stand level within 2'
+    wizard.next()
+    extra = wizard.page_by_name("extra")
+    click_and_wait(qtbot, controller, extra.turn_button)
+    click_and_wait(qtbot, controller, extra.read_button)
+    assert "off level" in extra.warning.text()  # the 30' the level reads is not the 2' confirmed
+    wizard.next()
+    procedures = wizard.page_by_name("procedures")
+    assert procedures.oscillation.value() == 90.0  # the seed's law, until checked
+    click_and_wait(qtbot, controller, procedures.check_button)
+    # Proposed: the oscillation the bound needs for dK at k = 2, 15 mg and 1 kHz (about 530 s), +10 %.
+    assert 500.0 < procedures.oscillation.value() <= 600.0 and "proposed" in procedures.oscillation_note.text()
+    assert controller.settings.dynamic_law.oscillation_s == procedures.oscillation.value()
+    assert "predicted above" not in procedures.check.text()
+    wizard.next()
+    run = wizard.page_by_name("run")
+    click_and_wait(qtbot, controller, run.start_button)
+    wizard.next()
+    results = wizard.page_by_name("results")
+    assert results.verdicts == {"static": "fail", "dynamic": "pass", "static corrected": "pass"}
+    reasons = window.results.reasons
+    assert not reasons["dynamic"] and not reasons["static corrected"]
+    assert {"W0_x", "gamma_y"} <= set(reasons["static"])  # where the levelling bites (seed eq. 6)
+    assert all("found the stand off level" in r.text and "corrected static" in r.text
+               for r in reasons["static"].values())
+    assert "step 3 confirmed ±2′" in results.verdict.text()
+    for name in ("W0_x", "K_z", "gamma_z"):  # drawn all along: the tab was in front from the start
+        assert drawn_points(window.estimate_plots.curves[name][0]) > 50

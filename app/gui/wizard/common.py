@@ -8,6 +8,7 @@ from PySide6.QtWidgets import QDoubleSpinBox, QHBoxLayout, QLabel, QVBoxLayout, 
 from ..controller import SessionController
 
 OK_STYLE, BAD_STYLE, NEUTRAL_STYLE = "color: #1b7f3b", "color: #b00020", "color: #444"
+WARNING_STYLE = "color: #7a4b00; background: #fff3cd; border: 1px solid #e0a800; padding: 6px"
 
 
 class StepPage(QWizardPage):
@@ -35,9 +36,11 @@ class StepPage(QWizardPage):
     def set_instruction(self, text: str) -> None:
         self.instruction.setText(text)
 
-    def set_check(self, text: str, ok: bool | None) -> None:
+    def set_check(self, text: str, ok: bool | None, warning: bool = False) -> None:
+        """The check line: passed (green), failed (red), neutral; a warning is one the step may go on past."""
         self.check.setText(text)
-        self.check.setStyleSheet({True: OK_STYLE, False: BAD_STYLE, None: NEUTRAL_STYLE}[ok])
+        self.check.setStyleSheet(WARNING_STYLE if warning else {True: OK_STYLE, False: BAD_STYLE,
+                                                                 None: NEUTRAL_STYLE}[ok])
         self.completeChanged.emit()
 
     def devices(self):

@@ -13,14 +13,13 @@ from triadcal.estimator.runfile import LevelCheck
 from triadcal.plugins.level_manual.form import SIGMA_LABEL, VALUE_LABEL, parse_level_entry
 from triadcal.resources import resource_dir
 
-from .common import StepPage
+from .common import WARNING_STYLE, StepPage
 
 PICTURE = resource_dir("icons") / "extra-step-level.svg"
 READING_LABEL, READING_SIGMA_LABEL = "reading δψ − δλ₂ (arcmin)", "its 1σ (arcmin)"
 # METHOD.md section 5: a quadrant or spirit level reads to ±30″; the engineer's own level may differ.
 DEFAULT_SIGMA_ARCMIN = 0.5
 BEYOND_SIGMAS = 3.0  # readings more sigmas than this past the confirmed levelling are not the level's scatter
-WARNING_STYLE = "color: #7a4b00; background: #fff3cd; border: 1px solid #e0a800; padding: 6px"
 NOTE_STYLE = "color: #444; padding-left: 22px"
 
 

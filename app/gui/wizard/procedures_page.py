@@ -44,6 +44,9 @@ from .dynamic_plans import (
 )
 
 MAX_OSCILLATION_S = 600.0
+# The proposed oscillation's margin over the bound's: a filter at the bound meets a requirement sized
+# exactly to it only half the time.
+PROPOSAL_MARGIN = 1.1
 FAIL_COLOUR = QColor("#b00020")
 
 
@@ -56,6 +59,11 @@ def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, nois
     seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, settings.coverage_k,
                               max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=level_sigma(settings))
     return seconds
+
+
+def proposed_oscillation(needed_s: float) -> float:
+    """The oscillation planned for a requirement the bound meets after needed_s: with the margin, whole seconds."""
+    return min(MAX_OSCILLATION_S, float(np.ceil(needed_s * PROPOSAL_MARGIN)))
 
 
 class ProceduresPage(StepPage):
@@ -90,6 +98,12 @@ class ProceduresPage(StepPage):
         self.plan_group.addButton(self.use_shortest)
         self.still = spin(10.0, 2.0, 120.0, 1, "s")
         self.oscillation = spin(90.0, 10.0, 1200.0, 1, "s")
+        self.oscillation_note = QLabel("")
+        self.oscillation_note.setWordWrap(True)
+        self.oscillation_note.setStyleSheet("color: #444")
+        self._proposed = False  # the first check proposed the oscillation that meets the requirement
+        self._oscillation_set = False  # by the engineer (or Cut): the check proposes none then
+        self._setting_oscillation = False
         self.shortest_label = QLabel("not searched yet")
         self.shortest_label.setWordWrap(True)
         static_box = QGroupBox()
@@ -104,6 +118,7 @@ class ProceduresPage(StepPage):
         f2.addRow(self.use_seed)
         f2.addRow("regime I, still", self.still)
         f2.addRow("regime II, oscillation", self.oscillation)
+        f2.addRow(self.oscillation_note)
         f2.addRow(self.use_shortest)
         f2.addRow(self.shortest_label)
         boxes = QHBoxLayout()
@@ -152,7 +167,20 @@ class ProceduresPage(StepPage):
             self.use_seed.toggled.connect(w.setEnabled)
         for w in (self.dwell, self.move, self.still, self.oscillation):
             w.valueChanged.connect(self._changed)
+        self.oscillation.valueChanged.connect(self._oscillation_edited)
         self.positions.currentTextChanged.connect(self._changed)
+
+    def _oscillation_edited(self, _value: float) -> None:
+        if not self._setting_oscillation:
+            self._oscillation_set = True
+            self.oscillation_note.setText("")
+
+    def _set_oscillation(self, seconds: float) -> None:
+        self._setting_oscillation = True
+        try:
+            self.oscillation.setValue(seconds)
+        finally:
+            self._setting_oscillation = False
 
     def _changed(self, *_args) -> None:
         self.checked = False
@@ -204,16 +232,42 @@ class ProceduresPage(StepPage):
             return
         self.controller.settings.static_plan, self.controller.settings.dynamic_law = static, dynamic
         seed_law, shortest = self.seed_law(), self.shortest_plan()
+        # Out of the box the dynamic run is planned to meet the requirement: the first check cuts or
+        # lengthens the seed's law to the oscillation the bound needs here, unless the engineer set one.
+        propose = dynamic is not None and not self._oscillation_set and not self._proposed
 
         def job(listener):
-            return compare_plans(conditions, seed_law, shortest) if dynamic is not None else None
+            if dynamic is None:
+                return None, None
+            needed = None
+            if propose:
+                needed = shortest_oscillation(conditions.settings, seed_law, conditions.sample_rate_hz,
+                                              conditions.noise_mg)
+            law = seed_law if needed is None else replace(seed_law, oscillation_s=proposed_oscillation(needed))
+            return needed, compare_plans(conditions, law, shortest)
 
-        self.run_job("prediction", job, self._show_prediction)
+        self.run_job("prediction", job, lambda out: self._take_prediction(propose, *out))
+
+    def _take_prediction(self, proposed: bool, needed_s: float | None, comparison: PlanComparison | None) -> None:
+        if proposed:
+            self._proposed = True
+            k = self.controller.settings.coverage_k
+            if needed_s is None:
+                self.oscillation_note.setText(f"no oscillation up to {MAX_OSCILLATION_S:.0f} s meets the requirement "
+                                              f"at k = {k:g} at this noise: the oscillation is as set")
+            else:
+                self._set_oscillation(proposed_oscillation(needed_s))
+                self.controller.settings.dynamic_law = self.plans()[1]
+                self.oscillation_note.setText(
+                    f"proposed: the requirement is met at k = {k:g} after {needed_s:.0f} s of oscillation at this "
+                    f"noise and rate (Cramér–Rao bound), +{PROPOSAL_MARGIN - 1:.0%} margin; the seed's own law "
+                    "oscillates 90 s. Set it yourself to run another.")
+        self._show_prediction(comparison)
 
     def _cut_seed_law(self) -> None:
         if self.devices() is None:
             return
-        settings, rate = self.controller.settings, self.controller.devices.module.sample_rate_hz
+        settings, rate = replace(self.controller.settings), self.controller.devices.module.sample_rate_hz
         law, noise_mg = HarmonicLaw(still_s=self.still.value()), self.controller.noise_mg
         self.run_job("shortest oscillation", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
                      self._take_cut)
@@ -291,13 +345,14 @@ class ProceduresPage(StepPage):
             comparison.shortest if self.use_shortest.isChecked() and comparison.shortest else comparison.seed)
         failing = [] if chosen is None else self._failing(chosen)
         if failing:
-            text += "; predicted above the requirement: " + ", ".join(failing) + " (a longer oscillation helps)"
+            text += ("; predicted above the requirement: " + ", ".join(failing) + ". The dynamic run will fail "
+                     "them: Cut the seed's law finds the oscillation that meets them")
         if comparison is not None and comparison.dropped:
             k = self.controller.settings.coverage_k
             text += (f"; dK is left out of the requirement at k = {k:g}: not reachable in the seed's "
                      "longest law at this noise")
         self.checked = True
-        self.set_check(text, True)
+        self.set_check(text, not failing, warning=bool(failing))
 
     def _failing(self, plan: PlanResult) -> list[str]:
         """The results step's rule: U = k x bound within the requirement."""
