@@ -252,7 +252,7 @@ class EstimatePlots(QWidget):
         self.sigma_plot.setLogMode(y=True)
         self.sigma_plot.setLabel("left", "σ")
         self._sigma_line = pg.InfiniteLine(angle=0, pen=pg.mkPen("#555", width=1, style=Qt.DashLine),
-                                           label="required / k", labelOpts={"position": 0.1, "color": "#555"})
+                                           label="required / k", labelOpts={"position": 0.85, "color": "#555"})
         self.sigma_plot.addItem(self._sigma_line, ignoreBounds=True)
         self._sigma_line.hide()
         for names in GROUPS.values():

@@ -2,11 +2,12 @@
 method's uncertainty budget (type A, each type-B source with its sensitivity)."""
 from __future__ import annotations
 
-from PySide6.QtWidgets import QAbstractScrollArea, QLabel, QSizePolicy, QTabWidget, QVBoxLayout, QWidget
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QLabel, QSplitter, QTabWidget, QVBoxLayout, QWidget
 
 from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_check
 from triadcal.app.session.multi_module import CalibratedSession, module_verdicts
-from triadcal.app.session.report_units import LABELS, UNITS, format_value
+from triadcal.app.session.report_units import LABELS, UNITS, absolute_label, format_value
 from triadcal.app.session.verdict_reasons import Reason, ReasonContext, reasons
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import StandRequirements
@@ -19,6 +20,7 @@ from .table_rows import FAIL, PASS, STATUS_COLOURS, make_table, set_row
 
 # "static corrected": the static run corrected by the dynamic run's levelling (both ran in the session)
 METHOD_ORDER = ("static", "static corrected", "scalar", "dynamic", "truth")
+FIXED_TABS = 2  # verdicts, side by side; the budgets' tabs follow
 BUDGET_NOTE = ("u is the root sum of squares of type A and each type-B source's contribution (its sensitivity "
                "per arcmin in brackets), in the result's units.")
 
@@ -35,26 +37,31 @@ class ResultsPanel(QWidget):
                                      "why, and the fix"))
         self.comparison_title = QLabel("")
         self.comparison = make_table(("parameter", "unit"))
-        # As high as its rows, no higher: the estimates table above takes the rest.
-        self.comparison.setSizeAdjustPolicy(QAbstractScrollArea.AdjustToContents)
-        self.comparison.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
         self.lever_arm = QLabel("")
         self.lever_arm.setWordWrap(True)
-        # The verdicts, then a tab per method with its uncertainty budget
+        # One table in view at a time, each with the whole height: the verdicts, the methods side by
+        # side, then a tab per method with its uncertainty budget.
         self.views = QTabWidget()
         self.views.addTab(self.estimates, "verdicts")
+        side_by_side = QWidget()
+        side_layout = QVBoxLayout(side_by_side)
+        side_layout.setContentsMargins(0, 0, 0, 0)
+        side_layout.addWidget(self.comparison_title)
+        side_layout.addWidget(self.comparison, 1)
+        side_layout.addWidget(self.lever_arm)
+        self.side_by_side = side_by_side
+        self.views.addTab(side_by_side, "side by side")
         self.session_view = SessionResultsView()
         self.session_view.module_chosen.connect(self._show_module)
         self.session_view.hide()
         self._session: tuple[CalibratedSession, StandRequirements, float] | None = None
+        split = QSplitter(Qt.Vertical)  # a session's rows above one module's detail; the engineer sizes them
+        split.addWidget(self.session_view)
+        split.addWidget(self.views)
+        split.setChildrenCollapsible(False)
         layout = QVBoxLayout(self)
         layout.addWidget(self.summary)
-        layout.addWidget(self.session_view, 4)   # a session's rows first; one module's detail below
-
-        layout.addWidget(self.views, 3)
-        layout.addWidget(self.comparison_title)
-        layout.addWidget(self.comparison)
-        layout.addWidget(self.lever_arm)
+        layout.addWidget(split, 1)
         self.verdicts: dict[str, str] = {}
         self.reasons: dict[str, dict[str, Reason]] = {}  # per method: why each failed parameter failed
 
@@ -118,8 +125,7 @@ class ResultsPanel(QWidget):
 
     def _show_comparison(self, results: dict[str, CalibrationResult]) -> None:
         methods = tuple(m for m in ("static", "static corrected", "dynamic", "truth") if m in results)
-        self.comparison.setVisible(len(methods) >= 2)
-        self.comparison_title.setVisible(len(methods) >= 2)
+        self.views.setTabVisible(self.views.indexOf(self.side_by_side), len(methods) >= 2)
         if len(methods) < 2:
             return
         measured = [m for m in methods if m != "truth"]
@@ -149,9 +155,9 @@ class ResultsPanel(QWidget):
             set_row(self.comparison, cells)
 
     def _show_budgets(self, results: dict[str, CalibrationResult], output_unit: str) -> None:
-        while self.views.count() > 1:
-            page = self.views.widget(1)
-            self.views.removeTab(1)
+        while self.views.count() > FIXED_TABS:
+            page = self.views.widget(FIXED_TABS)
+            self.views.removeTab(FIXED_TABS)
             page.deleteLater()
         for method, result in results.items():
             budget = result.uncertainty_budget
@@ -159,13 +165,13 @@ class ResultsPanel(QWidget):
                 continue   # a result written before budgets were kept
             rows = budget.rows({name: unit_of(name, output_unit) for name in budget.parameters})
             table = make_table(rows[0])
-            for cells in rows[1:]:
-                set_row(table, cells)
+            for name, cells in zip(budget.parameters, rows[1:]):
+                set_row(table, [absolute_label(name), *cells[1:]], tooltips={0: name})
             note = QLabel(BUDGET_NOTE + (f" {budget.note}" if budget.note else ""))
             note.setWordWrap(True)
             page = QWidget()
             page_layout = QVBoxLayout(page)
             page_layout.setContentsMargins(0, 0, 0, 0)
-            page_layout.addWidget(table)
+            page_layout.addWidget(table, 1)
             page_layout.addWidget(note)
             self.views.addTab(page, f"u budget: {method}")

@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from triadcal.app.session.report_units import label
 from triadcal.estimator.deviation import deviation, deviation_sigma, deviation_unit
 from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.dynamic import EstimateTrack, Regime
@@ -72,8 +73,9 @@ def table5_rows(results: list[CalibrationResult]) -> list[list[str]]:
     rows.append(["K x; y; z, mV/g", *(_triple([f.get(f"K_{a}") for a in AXES], ".2f") for f in flats)])
     rows.append(["W0 x; y; z, mV", *(_triple([f.get(f"W0_{a}") for a in AXES], ".1f") for f in flats)])
     for part in (TABLE5_ANGLES[:3], TABLE5_ANGLES[3:]):  # the seed's one row, in two to fit the page
-        rows.append(["; ".join(part), *("; ".join(format_angle(f.get(n)) for n in part) for f in flats)])
-    rows.append(["dpsi; dtheta_c estimated",
+        rows.append(["; ".join(label(n) for n in part),
+                     *("; ".join(format_angle(f.get(n)) for n in part) for f in flats)])
+    rows.append([f"{label('delta_psi')}; {label('delta_theta_c')} estimated",
                  *("-" if f.get("delta_psi") is None else
                    f"{format_angle(f.get('delta_psi'))}; {format_angle(f.get('delta_theta_c'))}" for f in flats)])
     rows.append(["dR estimated, mm",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.ticker import NullLocator
 
+from triadcal.app.session.report_units import GROUPS, label
 from triadcal.estimator.uncertainty import UncertaintyBudget
 
 from .content import ConvergenceTrack, Residuals, Verdict
@@ -36,7 +37,7 @@ def verdict_rows(vs: list[Verdict], with_truth: bool) -> list[list[str]]:
     rows = [header]
     for v in vs:
         need = "" if v.required is None else f"{fmt(v.expanded, v.unit)} ≤ {fmt(v.required, v.unit)}"
-        row = [v.name, v.unit, fmt(v.value, v.unit), fmt(v.sigma, v.unit), need, v.status]
+        row = [label(v.name), v.unit, fmt(v.value, v.unit), fmt(v.sigma, v.unit), need, v.status]
         if with_truth:
             row.insert(4, fmt(v.error, v.unit))
         rows.append(row)
@@ -54,7 +55,7 @@ def budget_table_rows(budget: UncertaintyBudget, vs: list[Verdict]) -> list[list
             continue
         k = scale[v.name]
         shares = {s.source: s.contribution * k for s in part.type_b}
-        rows.append([v.name, v.unit, fmt(part.type_a * k, v.unit),
+        rows.append([label(v.name), v.unit, fmt(part.type_a * k, v.unit),
                      *(fmt(shares.get(s), v.unit) for s in sources), fmt(v.sigma, v.unit)])
     return rows
 
@@ -72,11 +73,7 @@ def convergence_page(doc: Document, track: ConvergenceTrack, source: str) -> Non
     fig = doc.page("Convergence of the dynamic estimate")
     doc.text(source + "\nGrey band: regime I (still), then regime II (oscillation). The value axes "
              "show the last 70 % of the run; the start is off scale.", color=NOTE_COLOUR)
-    groups = [("biases dW0, mg", [f"W0_{a}" for a in "xyz"]),
-              ("scale factors dK, %", [f"K_{a}" for a in "xyz"]),
-              ("misalignment, arcmin", ["alpha_x", "alpha_y", "beta_x", "beta_z", "gamma_y", "gamma_z"]),
-              ("stand: dpsi, dtheta_c, dlambda2, arcmin", ["delta_psi", "delta_theta_c", "delta_lambda2"]),
-              ("lever arm dR, mm", [f"dR_{a}" for a in "xyz"])]
+    groups = list(GROUPS.items())
     grid = fig.add_gridspec(len(groups), 2, left=0.09, right=0.97, top=doc.y - PLOT_TITLE_ROOM, bottom=PLOTS_BOTTOM,
                             hspace=0.55, wspace=0.28)
     # A few hundred points per curve are all a printed page resolves; the full track would
@@ -87,7 +84,7 @@ def convergence_page(doc: Document, track: ConvergenceTrack, source: str) -> Non
     settled = t >= t[0] + 0.3 * (t[-1] - t[0])
     still_end = t[still].max() if still.any() else None
     colours = AXIS_COLOURS + ("#9467bd", "#ff7f0e", "#17becf")
-    for row, (label, names) in enumerate(groups):
+    for row, (title, names) in enumerate(groups):
         value_ax, sigma_ax = fig.add_subplot(grid[row, 0]), fig.add_subplot(grid[row, 1])
         low, high = [], []
         for k, name in enumerate(n for n in names if n in track.values):
@@ -95,11 +92,11 @@ def convergence_page(doc: Document, track: ConvergenceTrack, source: str) -> Non
             s = None if s is None else s[::every]
             if np.all(np.isnan(v)):
                 continue
-            value_ax.plot(t, v, color=colours[k], lw=0.9, label=name)
+            value_ax.plot(t, v, color=colours[k], lw=0.9, label=label(name))
             band = np.zeros_like(v) if s is None else s
             if s is not None:
                 value_ax.fill_between(t, v - s, v + s, color=colours[k], alpha=0.15, lw=0)
-                sigma_ax.semilogy(t, s, color=colours[k], lw=0.9, label=name)
+                sigma_ax.semilogy(t, s, color=colours[k], lw=0.9, label=label(name))
             low.append(np.nanmin((v - band)[settled]))
             high.append(np.nanmax((v + band)[settled]))
         if low:
@@ -111,7 +108,7 @@ def convergence_page(doc: Document, track: ConvergenceTrack, source: str) -> Non
                 ax.axvspan(t[0], still_end, color="#999999", alpha=0.15, lw=0)
             ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3, lw=0.5)
-        value_ax.set_title(label, fontsize=8.5, loc="left")
+        value_ax.set_title(title, fontsize=8.5, loc="left")
         sigma_ax.set_title("1-sigma", fontsize=8.5, loc="left")
         sigma_ax.legend(fontsize=6, ncol=3, loc="upper right", frameon=False)  # the sigmas fall: the corner is free
         if row == len(groups) - 1:

@@ -16,7 +16,7 @@ from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 from triadcal.estimator.verdict import Verdict
 from triadcal.estimator.verdict import judge as verdicts_of
 
-from .report_units import LABELS, RESULT_ROWS, UNITS
+from .report_units import LABELS, RESULT_ROWS, UNITS, absolute_label
 
 
 def corrected_static(static_run: RunData, dynamic: CalibrationResult) -> CalibrationResult | None:
@@ -49,9 +49,9 @@ class ComparisonRow:
 
 def _absolute(name: str) -> tuple[str, str]:
     if name.startswith("K_") and len(name) == 3:
-        return f"K {name[2]}", "mV/g"
+        return absolute_label(name), "mV/g"
     if name.startswith("W0_"):
-        return f"W0 {name[3]}", "mV"
+        return absolute_label(name), "mV"
     return LABELS[name], UNITS[name]
 
 

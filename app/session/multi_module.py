@@ -22,7 +22,7 @@ from triadcal.estimator.verdict import Verdict
 
 from .comparison import judge
 from .job_listener import JobAborted, JobListener
-from .report_units import GROUPS, LABELS, RESULT_ROWS, TIMING
+from .report_units import LABELS, RESULT_ROWS, STAND_ERRORS, TIMING
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def calibrate_session_folder(session: Session | str | Path, *, nonlinearity: boo
 
 
 # One row per module shows its own parameters; the stand's errors, shared, have a table of their own.
-MODULE_COLUMNS = tuple(name for name in RESULT_ROWS if name not in GROUPS["levelling, arcmin"] + TIMING)
+MODULE_COLUMNS = tuple(name for name in RESULT_ROWS if name not in STAND_ERRORS + TIMING)
 
 
 def module_verdicts(calibrated: CalibratedSession, requirement: StandRequirements,

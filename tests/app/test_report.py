@@ -107,8 +107,8 @@ def test_table5_layout_and_differences(dynamic_session):
     sim = dynamic_session
     dynamic = replace(sim.truth, method="dynamic")
     rows = table5_rows([dynamic, sim.truth])
-    assert [r[0] for r in rows] == ["", "K x; y; z, mV/g", "W0 x; y; z, mV", "alpha_y; beta_z; alpha_x",
-                                    "gamma_z; beta_x; gamma_y", "dpsi; dtheta_c estimated", "dR estimated, mm",
+    assert [r[0] for r in rows] == ["", "K x; y; z, mV/g", "W0 x; y; z, mV", "αy; βz; αx",
+                                    "γz; βx; γy", "δψ; δθc estimated", "dR estimated, mm",
                                     "angle offset, ms; clock drift, ppm", "duration"]
     assert rows[3][1] == "30.0'; -12.0'; -18.0'"  # Table 4's alpha_y, beta_z, alpha_x
     assert rows[5][1] == "30.0'; -20.0'" and rows[6][1] == "(15.0; 9.0; 5.0)"
@@ -235,7 +235,7 @@ def test_the_result_page_s_budget_shows_each_part_in_deviation_units(static_sess
     rows = budget_table_rows(result.uncertainty_budget, vs)
     assert rows[0] == ["parameter", "unit", "type A", "levelling dpsi", "levelling dtheta",
                        "angle sensors, each position", "u"]
-    w0 = next(r for r in rows if r[0] == "W0_x")
+    w0 = next(r for r in rows if r[0] == "dW0 x")  # by its display name, in deviation units
     by_name = {v.name: v for v in vs}
     assert w0[1] == "mg" and float(w0[-1]) == pytest.approx(by_name["W0_x"].sigma, abs=1e-3)
     parts = [float(x) for x in w0[2:-1]]

@@ -77,7 +77,7 @@ def test_the_sigma_plot_shows_one_named_group_against_its_requirement(qtbot, win
     settings = window.controller.settings
     required = settings.requirement().required("K_x") / settings.coverage_k
     assert 10 ** plots._sigma_line.value() == pytest.approx(required)
-    plots.sigma_group.setCurrentText("levelling, arcmin")  # the stand's errors are not required of the test
+    plots.sigma_group.setCurrentText("stand errors, arcmin")  # the stand's errors are not required of the test
     assert not plots._sigma_line.isVisible()
 
 

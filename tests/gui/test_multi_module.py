@@ -59,7 +59,7 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
     stand, truth_stand = modules.result.stand, truth.values.stand
     for key in STAND_KEYS:
         assert abs(stand.values[key] - truth_stand[key]) < 3 * stand.sigma[key], key
-    assert [view.stand.item(r, 0).text() for r in range(3)] == ["dpsi", "dtheta_c", "dlambda2"]
+    assert [view.stand.item(r, 0).text() for r in range(3)] == ["δψ", "δθc", "δλ2"]
     # The module selector shows that module's verdicts in detail.
     view.choice.setCurrentText("SN-2")
     assert "module SN-2, dynamic" in window.results.summary.text()

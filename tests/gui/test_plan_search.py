@@ -22,7 +22,7 @@ class GuiThreadSlot(QObject):
 
 def test_the_requirement_reads_in_the_tables_names_and_units():
     assert readable_requirement("W0=0.5818mg,angles=4arcmin,dR=1.912mm") == "dW0 0.58 mg, angles 4′, dR 1.9 mm"
-    assert readable_requirement("K=120ppm,delta_psi=30arcsec") == "dK 0.012 %, dpsi 0.5′"
+    assert readable_requirement("K=120ppm,delta_psi=30arcsec") == "dK 0.012 %, δψ 0.5′"
 
 
 def test_the_search_shows_its_progress_up_to_the_end(qtbot, window):

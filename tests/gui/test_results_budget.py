@@ -5,6 +5,7 @@ import pytest
 
 from triadcal.app.gui.results_panel import ResultsPanel
 from triadcal.app.session.comparison import corrected_static
+from triadcal.app.session.report_units import absolute_label
 from triadcal.estimator.dynamic import calibrate_dynamic
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.nominal import Nominal
@@ -41,14 +42,18 @@ def test_results_tab_shows_every_methods_budget_with_its_type_b_sources(qtbot, s
     panel.show_results(results, nominal, stand_requirements())
     panel.show_results(results, nominal, stand_requirements())   # shown again: the tabs are replaced, not added
     tabs = [panel.views.tabText(i) for i in range(panel.views.count())]
-    assert tabs == ["verdicts", "u budget: static", "u budget: static corrected", "u budget: dynamic"]
-    for index, method in enumerate(("static", "static corrected", "dynamic"), start=1):
+    assert tabs == ["verdicts", "side by side", "u budget: static", "u budget: static corrected",
+                    "u budget: dynamic"]
+    for index, method in enumerate(("static", "static corrected", "dynamic"), start=2):
         table = panel.views.widget(index).findChild(type(panel.estimates))
         budget = results[method].uncertainty_budget
         expected = budget.rows({n: unit_of(n) for n in budget.parameters})
+        # Each parameter by its one display name, in the result's units (K x, W0 x, αx), its key the tooltip.
+        expected[1:] = [[absolute_label(row[0]), *row[1:]] for row in expected[1:]]
         header = [table.horizontalHeaderItem(c).text() for c in range(table.columnCount())]
         assert [header, *cells(table)] == expected
-    static_header = [panel.views.widget(1).findChild(type(panel.estimates)).horizontalHeaderItem(c).text()
+        assert table.item(0, 0).toolTip() == next(iter(budget.parameters))
+    static_header = [panel.views.widget(2).findChild(type(panel.estimates)).horizontalHeaderItem(c).text()
                      for c in range(5)]
     assert static_header[2:] == ["type A", "levelling dpsi (sens. /arcmin)", "levelling dtheta (sens. /arcmin)"]
     # On the misleveled stand the level reading (20') replaces the 2' spec: dpsi dominates the static

@@ -12,7 +12,7 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     qtbot.addWidget(lab)
     lab.preset.setCurrentText("table4-exp2")
     rows = {lab.truth_table.item(r, 0).text(): r for r in range(lab.truth_table.rowCount())}
-    assert float(lab.truth_table.item(rows["dpsi"], 1).text()) == pytest.approx(-60.0)  # Table 4, experiment 2
+    assert float(lab.truth_table.item(rows["δψ"], 1).text()) == pytest.approx(-60.0)  # Table 4, experiment 2
     lab.truth_table.item(rows["dK y"], 1).setText("2.5")  # the engineer sets a truth of her own
     lab.truth_table.item(rows["dR z"], 1).setText("12.0")
     lab.rate.setValue(200.0)

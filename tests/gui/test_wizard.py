@@ -162,7 +162,7 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
 def test_static_only_has_no_comparison_and_estimates_shown(qtbot, window):
     results = drive_to_results(qtbot, window, ("static",))
     panel = window.results
-    assert not panel.comparison.isVisible()
+    assert not panel.views.isTabVisible(panel.views.indexOf(panel.side_by_side))
     rows = table_cells(panel.estimates)
     assert {r[0] for r in rows} == {"static"}
     assert panel.verdicts.keys() == {"static"} == results.verdicts.keys()

@@ -41,7 +41,7 @@ def test_a_stand_off_level_beyond_what_was_confirmed_is_named_with_its_fix():
     assert "step 3 confirmed ±2′" in why["W0_x"].text and "corrected static" in why["W0_x"].text
     lines = summary(why)
     levelling = next(line for line in lines if "off level" in line)
-    assert "dW0 x" in levelling and "gamma_y" in levelling
+    assert "dW0 x" in levelling and "γy" in levelling
     # The noise's reasons name one dwell for all they apply to: the longest.
     dwells = [r.seconds for r in why.values() if r.plan_time == "dwell"]
     assert sum("dwell about" in line for line in lines) == (1 if dwells else 0)
