@@ -2,8 +2,9 @@
 
     xvfb-run -a -s "-screen 0 1600x1000x24" .venv/bin/python docs/screenshots/take_screenshots.py
 
-Runs the wizard on the simulated devices in instant mode (static and dynamic), saving
-docs/screenshots/<step>.png as it goes.
+Runs the wizard on the simulated devices in instant mode (static and dynamic, every default as a new
+user takes them, with the Estimates tab in front from the start), saving docs/screenshots/<step>.png
+as it goes.
 """
 from __future__ import annotations
 
@@ -58,6 +59,7 @@ def main() -> int:
     window = build_main_window("sim", instant=True, recording_root=Path(tempfile.mkdtemp(prefix="triadcal-shots-")))
     window.resize(1600, 1000)
     window.show()
+    window.tabs.setCurrentWidget(window.estimate_plots)  # in front before there is anything to draw
     wizard, controller = window.wizard, window.controller
     page = wizard.page_by_name
     shot(window, "01-session")
@@ -81,9 +83,8 @@ def main() -> int:
     shot(window, "04-extra-step")
     wizard.next()
     procedures = page("procedures")
-    procedures.positions.setCurrentText("12")
-    procedures.dwell.setValue(20.0)
-    wait_for_job(controller, procedures.search_button)  # the shortest plan for this accuracy, then run it
+    # Every default, as a new user takes them: the first check proposes the oscillation that meets the
+    # requirement (docs/screenshots/take_procedures_search_screenshot.py shows the shortest-plan search).
     wait_for_job(controller, procedures.check_button)
     shot(window, "05-procedures")
     wizard.next()
@@ -97,6 +98,11 @@ def main() -> int:
     wizard.next()
     window.tabs.setCurrentWidget(window.results)
     shot(window, "07-results")
+    window.results.views.setCurrentIndex(1)
+    shot(window, "07-results-side-by-side")
+    window.results.views.setCurrentIndex(2)
+    shot(window, "07-results-budget")
+    window.results.views.setCurrentIndex(0)
     wizard.next()
     save = page("save")
     save.folder.setText(tempfile.mkdtemp(prefix="triadcal-shots-"))

@@ -125,13 +125,15 @@ def compare_plans(conditions: PlanningConditions, seed_law: HarmonicLaw, shortes
     """
     dropped, sigma = unreachable_groups(conditions), level_sigma(conditions.settings)
 
-    def evaluate(law):
+    def evaluate(law, dropped=dropped):
         text = requirement_text(conditions.settings, law_peaks(law)[0], dropped)
         return text, evaluate_plan(conditions.config(law), law, parse_requirements(text),
                                    conditions.settings.coverage_k,
                                    level_sigma_arcmin=sigma)
 
-    seed_text, seed = evaluate(seed_law)
+    # The seed's law as set is judged by the whole requirement; the search, bounded to the seed's own
+    # oscillation time, leaves out what no plan that long reaches.
+    seed_text, seed = evaluate(seed_law, ())
     if search:
         rate = conditions.limits.peak_rate_rad_s
         if not (np.isfinite(rate) and rate > 0):

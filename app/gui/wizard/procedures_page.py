@@ -349,8 +349,8 @@ class ProceduresPage(StepPage):
                      "them: Cut the seed's law finds the oscillation that meets them")
         if comparison is not None and comparison.dropped:
             k = self.controller.settings.coverage_k
-            text += (f"; dK is left out of the requirement at k = {k:g}: not reachable in the seed's "
-                     "longest law at this noise")
+            text += (f"; the shortest-plan search leaves dK out at k = {k:g}: no motion of "
+                     f"{MAX_SEARCH_OSCILLATION_S:.0f} s or less reaches it at this noise")
         self.checked = True
         self.set_check(text, not failing, warning=bool(failing))
 
@@ -390,9 +390,10 @@ class ProceduresPage(StepPage):
              *each(lambda p: f"{p.law.still_s:.1f} + {p.law.oscillation_s:.1f} = {p.law.duration_s:.1f}")))
         add(("peak rate", "deg/s", "", *each(lambda p: f"{np.degrees(p.peak_rate_rad_s):.1f}")))
         add(("peak acceleration", "deg/s^2", "", *each(lambda p: f"{np.degrees(p.peak_acc_rad_s2):.1f}")))
-        without = "".join(f", without d{group}" for group in comparison.dropped)
+        without = "".join(f" without d{group}" for group in comparison.dropped)  # the search's, not the seed's
         k = self.controller.settings.coverage_k
-        add((f"requirement at k = {k:g}{without}", "", "", *each(lambda p: "met" if p.met else "not met")),
+        add((f"requirement at k = {k:g}", "", "",
+             *each(lambda p: ("met" if p.met else "not met") + (without if p is comparison.shortest else ""))),
             tuple(p is not None and not p.met for p in plans),
             tip=f"seed's law: {readable_requirement(comparison.seed_requirement)}; shortest plan: "
                 f"{readable_requirement(comparison.shortest_requirement) if comparison.shortest_requirement else '-'} "
