@@ -16,7 +16,7 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import SimulationConfig, VirtualRig
 from triadcal.estimator.trajectory import Trajectory
 from triadcal.plugins.api import LimitError, StandLimits, StandState
-from triadcal.plugins.sim.kinematics import StandTimeline
+from triadcal.plugins.kinematics import StandTimeline
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +58,7 @@ class Rejected(Exception):
 
 class EmulatedStand:
     """The stand's firmware: checks commands against its limits and plans the motion on
-    the rig's timeline, with the simulated stand's planner (plugins.sim.kinematics)."""
+    the rig's timeline, with the simulated stand's planner (plugins.kinematics)."""
 
     def __init__(self, timeline: StandTimeline, limits: StandLimits = DEFAULT_LIMITS):
         self.timeline, self.limits = timeline, limits

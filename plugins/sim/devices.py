@@ -12,10 +12,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from triadcal.estimator.model import ARCMIN, StandErrors
+from triadcal.estimator.model import ARCMIN, LevelCheck, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.simulate import evenly, module_configs
-from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.simulate import PRESETS, SimulationConfig, VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import Trajectory
 from triadcal.plugins.api import (
@@ -32,10 +31,9 @@ from triadcal.plugins.api import (
     StandState,
     StandStatus,
 )
+from triadcal.plugins.kinematics import StandTimeline
 from triadcal.plugins.pacing import Pacer
 from triadcal.plugins.settings import Setting, SettingsSchema
-
-from .kinematics import StandTimeline
 
 PLUGIN = "sim"
 SHARED_KEY = "sim.session"

@@ -7,7 +7,7 @@ cyclic synchronous position mode and starts them with NMT. The host is the SYNC 
 a thread sends, each period of the context clock, both drives' set-points (RPDO1: 0x607A
 and the next SYNC's time as 0x1013) taken from the stand's commanded motion, then the
 SYNC; each drive's TPDO answers that SYNC, and the reading is stamped with the SYNC's time.
-Moves and trajectories are planned on the simulator's planner (plugins.sim.kinematics.StandTimeline),
+Moves and trajectories are planned on the stands' shared planner (plugins.kinematics.StandTimeline),
 so a move is the same quintic as on every other stand.
 
 A lost heartbeat, an EMCY, a statusword with a fault, a following error or an internal
@@ -42,7 +42,7 @@ from triadcal.plugins.api import (
     StandStatus,
 )
 from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, open_network
-from triadcal.plugins.sim.kinematics import StandTimeline
+from triadcal.plugins.kinematics import StandTimeline
 from triadcal.plugins.wire import StreamBuffer
 
 from . import protocol as p

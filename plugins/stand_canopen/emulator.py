@@ -4,7 +4,7 @@ bus, moving the shared EmulatedRig's stand.
 Each drive keeps its state machine (controlword 0x6040, statusword 0x6041) and, while
 operation is enabled in cyclic synchronous position mode, takes the target position of
 its RPDO1 as the set-point of the next SYNC, at the time stamp beside it (0x1013); the
-pair's set-points become the rig's motion (plugins.sim.kinematics.SetpointTrack), so the
+pair's set-points become the rig's motion (plugins.kinematics.SetpointTrack), so the
 module on the platter feels what the drives do, on the host's own time base. On every
 SYNC each drive answers with TPDO1: position actual value (encoder counts) and statusword.
 
@@ -24,7 +24,7 @@ import numpy as np
 from triadcal.plugins.api import ProtocolError
 from triadcal.plugins.canopen_bus import close_network, eds_path, open_network
 from triadcal.plugins.emulation.rig import EmulatedRig
-from triadcal.plugins.sim.kinematics import SetpointTrack
+from triadcal.plugins.kinematics import SetpointTrack
 
 from . import protocol as p
 from .driver import EDS

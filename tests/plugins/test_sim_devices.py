@@ -9,8 +9,8 @@ import pytest
 from triadcal.estimator.model import DEG, gravity_in_platter, sensor_output
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from triadcal.plugins.api import DeviceContext, LimitError, ManualClock, MonotonicClock, StandState
+from triadcal.plugins.kinematics import smooth_move
 from triadcal.plugins.sim.devices import LEVEL_SETTINGS, MODULE_SETTINGS, STAND_SETTINGS, SimLevel, SimModule, SimStand
-from triadcal.plugins.sim.kinematics import smooth_move
 
 
 def devices(instant=True, stand=None, module=None, **rig):

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from triadcal.estimator.model import DEG
 from triadcal.plugins.api import ProtocolError
-from triadcal.plugins.sim.kinematics import SetpointTrack
+from triadcal.plugins.kinematics import SetpointTrack
 from triadcal.plugins.stand_canopen import protocol as p
 
 COUNTS = 2**20

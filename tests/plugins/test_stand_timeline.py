@@ -6,7 +6,7 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import LimitError, StandLimits, StandState
 from triadcal.plugins.emulation.rig import EmulatedStand, Rejected
-from triadcal.plugins.sim.kinematics import StandTimeline, smooth_move
+from triadcal.plugins.kinematics import StandTimeline, smooth_move
 
 LIMITS = StandLimits(peak_rate_rad_s=90 * DEG, peak_acc_rad_s2=120 * DEG)
 
@@ -64,7 +64,7 @@ def test_the_emulated_stand_refuses_what_its_limits_forbid():
 
 
 def test_the_motion_is_final_only_where_the_next_set_points_are_known():
-    from triadcal.plugins.sim.kinematics import SetpointTrack
+    from triadcal.plugins.kinematics import SetpointTrack
 
     timeline = StandTimeline(0.0)
     assert timeline.final_until(5.0) == 5.0  # a planned motion is known for good

@@ -1,9 +1,10 @@
-"""What a simulated stand's servo does over host time: moves, trajectories, holds and stops.
+"""What a stand's servo does over host time: moves, trajectories, holds and stops.
 
 `StandTimeline` is itself a trajectory (estimator.trajectory.Trajectory) on the host's
 time axis, so the simulator's VirtualRig evaluates the angle readings and the triad's
-specific force along whatever the stand was commanded to do. The simulated stand and
-the wire-protocol emulators' stand (plugins.emulation.rig) both plan on it.
+specific force along whatever the stand was commanded to do. The simulated stand, the
+CANopen stand's driver and the wire-protocol emulators' stand (plugins.emulation.rig) plan
+on it; `SetpointTrack` is the motion of drives that follow streamed set-points.
 """
 from __future__ import annotations
 
