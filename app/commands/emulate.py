@@ -90,7 +90,7 @@ def run(args) -> int:
     from serial import SerialException
 
     from triadcal.plugins.api import DeviceError
-    from triadcal.plugins.stand_can.driver import open_bus
+    from triadcal.plugins.can_bus import open_bus
 
     if len(set(args.devices)) != len(args.devices) or len(STANDS & set(args.devices)) > 1:
         raise CliError("name each device once, and at most one stand")

@@ -29,7 +29,7 @@ SETTINGS = SettingsSchema.of(
 
 
 def create(settings: dict, context):
-    from triadcal.plugins.stand_can.driver import open_bus
+    from triadcal.plugins.can_bus import open_bus
 
     from .driver import CanopenLevel
 

@@ -1,7 +1,7 @@
 """The CAN stand driver: the Stand API over the frame layout of protocol.py, on a python-can bus.
 
-The bus is injected as a factory, called by open() (`open_bus` builds one from explicit
-interface and channel settings; tests pass python-can's virtual bus).
+The bus is injected as a factory, called by open() (`plugins.can_bus.open_bus` builds one from
+explicit interface and channel settings; tests pass python-can's virtual bus).
 A reader thread receives every frame: telemetry pairs become angle readings, replies go
 to the waiting command, heartbeats keep the stand's state, an emergency frame ends the
 stream with the fault. Silence longer than the timeout, heartbeats included, is a
@@ -36,16 +36,6 @@ from . import protocol as p
 log = logging.getLogger(__name__)
 
 PLUGIN = "stand_can"  # the entry-point name, as DeviceInfo.plugin
-
-
-def open_bus(interface: str, channel: str, bitrate: int | None = None, device: str = "stand-can") -> can.BusABC:
-    """A python-can bus from explicit settings; config files and CAN_* variables are ignored."""
-    kwargs = {"bitrate": bitrate} if bitrate else {}
-    try:
-        return can.Bus(interface=interface, channel=channel, ignore_config=True, **kwargs)
-    except (can.CanError, ImportError, NotImplementedError, OSError, ValueError) as exc:
-        raise DeviceDisconnected(f"{device}: cannot open CAN interface {interface!r} channel {channel!r}: {exc}") \
-            from None
 
 
 class CanStand(Stand):

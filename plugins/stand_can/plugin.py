@@ -17,7 +17,9 @@ SETTINGS = SettingsSchema.of(
 
 
 def create(settings: dict, context):
-    from .driver import CanStand, open_bus
+    from triadcal.plugins.can_bus import open_bus
+
+    from .driver import CanStand
 
     def bus():
         return open_bus(settings["interface"], settings["channel"], int(settings["bitrate"]) or None)

@@ -24,8 +24,8 @@ SETTINGS = SettingsSchema.of(
 
 
 def create(settings: dict, context):
+    from triadcal.plugins.can_bus import open_bus
     from triadcal.plugins.canopen_bus import eds_path
-    from triadcal.plugins.stand_can.driver import open_bus
 
     from .driver import EDS, CanopenStand
 

@@ -85,8 +85,8 @@ def test_the_canopen_inclinometer_and_the_mavlink_vehicle_are_served(capsys):
     import threading
     import uuid
 
+    from triadcal.plugins.can_bus import open_bus
     from triadcal.plugins.level_canopen.driver import CanopenLevel
-    from triadcal.plugins.stand_can.driver import open_bus
 
     channel = f"triadcal-{uuid.uuid4().hex[:8]}"
     ready, result = threading.Event(), {}

@@ -21,10 +21,10 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import DeviceContext
+from triadcal.plugins.can_bus import open_bus
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.manager import load_plugins
-from triadcal.plugins.stand_can.driver import open_bus
 
 TIME_SCALE = 3.0
 RATE_HZ = 100.0

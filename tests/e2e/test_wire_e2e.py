@@ -114,7 +114,7 @@ def run_on_the_virtual_bus(stand_kind, config, time_scale, directory, **stand_se
     channel = f"triadcal-e2e-{uuid.uuid4().hex[:8]}"
     clock = SimClock(time_scale)
     plugins = load_plugins()
-    from triadcal.plugins.stand_can.driver import open_bus
+    from triadcal.plugins.can_bus import open_bus
     with serve([stand_kind, "module-serial"], config, np.random.default_rng(SEED), link="tcp", clock=clock,
                can_bus=lambda: open_bus("virtual", channel)) as served:
         context = DeviceContext(clock=clock, one_device_clock=True)

@@ -13,11 +13,11 @@ from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import DeviceContext, StandLimits, StandState
+from triadcal.plugins.can_bus import open_bus
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.module_serial import plugin as module_serial
 from triadcal.plugins.stand_can import plugin as stand_can
-from triadcal.plugins.stand_can.driver import open_bus
 from triadcal.plugins.stand_canopen import plugin as stand_canopen
 from triadcal.plugins.stand_serial import plugin as stand_serial
 

@@ -9,11 +9,11 @@ from hypothesis import strategies as st
 
 from triadcal.estimator.model import ARCMIN
 from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, ProtocolError, SettingsError
+from triadcal.plugins.can_bus import open_bus
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import serve
 from triadcal.plugins.level_canopen import plugin
 from triadcal.plugins.level_canopen import protocol as p
-from triadcal.plugins.stand_can.driver import open_bus
 
 TIME_SCALE = 10.0
 

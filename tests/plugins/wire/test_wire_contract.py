@@ -11,10 +11,10 @@ import triadcal.plugins.stand_can.plugin
 import triadcal.plugins.stand_canopen.plugin
 import triadcal.plugins.stand_serial.plugin
 from triadcal.plugins.api import DeviceContext, DeviceDisconnected, DeviceTimeout
+from triadcal.plugins.can_bus import open_bus
 from triadcal.plugins.emulation.rig import SimClock
 from triadcal.plugins.emulation.serve import ON_CAN, serve
 from triadcal.plugins.manager import load_plugins
-from triadcal.plugins.stand_can.driver import open_bus
 from triadcal.plugins.testing import Connection, LevelConformance, ModuleConformance, StandConformance
 
 PLUGINS = {"stand_serial": triadcal.plugins.stand_serial.plugin, "stand_can": triadcal.plugins.stand_can.plugin,
