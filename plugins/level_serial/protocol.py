@@ -1,14 +1,13 @@
 """The inclinometer's line protocol (docs/protocols/level-serial.md): pure functions on bytes.
 
-Lines are framed as the serial stand's (`BODY*HH\\n`, NMEA-style XOR checksum), so the
-framing is plugins.stand_serial.protocol's.
+Lines are framed as the serial stand's (`BODY*HH\\n`, NMEA-style XOR checksum: plugins.line_framing).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from triadcal.plugins.api import DeviceError, ProtocolError
-from triadcal.plugins.stand_serial.protocol import frame_line, parse_number, unframe_line
+from triadcal.plugins.line_framing import frame_line, parse_number, unframe_line
 
 AXES = ("x", "y")
 

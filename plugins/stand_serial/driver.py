@@ -17,6 +17,7 @@ from triadcal.plugins.api import (
     Stand,
     StandStatus,
 )
+from triadcal.plugins.line_framing import MAX_LINE
 from triadcal.plugins.wire import DeviceTimeSync, SequenceCounter, SerialLink, StreamBuffer, open_serial_url
 
 from . import protocol as p
@@ -122,7 +123,7 @@ class SerialStand(Stand):
     def _on_bytes(self, data: bytes) -> None:
         self._pending += data
         *lines, self._pending = self._pending.split(b"\n")
-        if len(self._pending) > p.MAX_LINE:
+        if len(self._pending) > MAX_LINE:
             lines.append(self._pending)
             self._pending = b""
         for line in lines:

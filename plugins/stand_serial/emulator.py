@@ -18,6 +18,7 @@ import numpy as np
 from triadcal.plugins.api import ProtocolError
 from triadcal.plugins.emulation.rig import EmulatedRig, Rejected, due_samples
 from triadcal.plugins.emulation.timing import IDEAL, DelayedDelivery, DeviceClock, LinkTiming
+from triadcal.plugins.line_framing import MAX_LINE, parse_number
 
 from . import protocol as p
 
@@ -80,7 +81,7 @@ class StandSerialEmulator:
             self._delivery.clear()
         self._pending += data
         *lines, self._pending = self._pending.split(b"\n")
-        if len(self._pending) > p.MAX_LINE:
+        if len(self._pending) > MAX_LINE:
             self._pending = b""
             self._write(p.encode_err("?", "E04", "line too long"))
         for line in lines:
@@ -148,7 +149,7 @@ class StandSerialEmulator:
     def _move(self, name, args, now):
         if len(args) != 2:
             raise ProtocolError("MOVE takes l1_deg l2_deg")
-        target = tuple(np.radians(p.parse_number(a, f"MOVE lambda{i + 1}")) for i, a in enumerate(args))
+        target = tuple(np.radians(parse_number(a, f"MOVE lambda{i + 1}")) for i, a in enumerate(args))
         return p.encode_ok(name, s=self.rig.stand.move_to(now, target))
 
     def _run_trajectory(self, name, args, now):
@@ -165,7 +166,7 @@ class StandSerialEmulator:
     def _stream(self, name, args, now):
         if len(args) != 1:
             raise ProtocolError("STREAM takes rate_hz (0 stops)")
-        rate = p.parse_number(args[0], "STREAM rate")
+        rate = parse_number(args[0], "STREAM rate")
         if not 0 <= rate <= 1000:
             raise ProtocolError("STREAM rate must be 0..1000 Hz")
         self._rate_hz, self._stream_t0, self._seq = rate, float(self.clock.device_time(now)), 0

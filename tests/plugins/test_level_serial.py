@@ -14,7 +14,7 @@ from triadcal.plugins.api import DeviceContext, DeviceError, DeviceTimeout, Prot
 from triadcal.plugins.level_serial import protocol as p
 from triadcal.plugins.level_serial.driver import SETTINGS, SerialLevel
 from triadcal.plugins.level_serial.emulator import InclinometerEmulator
-from triadcal.plugins.stand_serial.protocol import frame_line
+from triadcal.plugins.line_framing import frame_line
 from triadcal.plugins.wire import open_serial_url
 
 

@@ -7,12 +7,8 @@ from hypothesis import strategies as st
 from triadcal.estimator.model import DEG
 from triadcal.estimator.trajectory import FunctionMotion, HarmonicLaw, StaticPlan
 from triadcal.plugins.api import ProtocolError, StandLimits, StandState
+from triadcal.plugins.line_framing import frame_line
 from triadcal.plugins.stand_serial import protocol as p
-
-
-def test_checksum_is_the_xor_of_the_body():
-    assert p.frame_line("ID") == b"ID*0D\n"  # 'I' 0x49 ^ 'D' 0x44
-    assert p.unframe_line(b"ID*0D\r\n") == "ID"
 
 
 @pytest.mark.parametrize("line, reason", [(b"ID*0E\n", "does not match"), (b"ID\n", "checksum"),
@@ -97,7 +93,7 @@ def test_random_bytes_raise_only_protocol_error(data):
 @settings(max_examples=300, deadline=200)
 @given(ascii_body)
 def test_random_bodies_with_a_valid_checksum_raise_only_protocol_error(body):
-    line = p.frame_line(body)
+    line = frame_line(body)
     try:
         message = p.parse_stand_line(line)
     except ProtocolError:
