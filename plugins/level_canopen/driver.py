@@ -23,7 +23,7 @@ from canopen.sdo.exceptions import SdoError
 from triadcal.estimator.runfile import LevelCheck
 from triadcal.plugins.api import DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
 from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, eds_path, open_network
-from triadcal.plugins.stand_canopen.protocol import Emergency, check_node
+from triadcal.plugins.canopen_protocol import Emergency, check_node
 
 from . import protocol as p
 

@@ -2,7 +2,7 @@
 (docs/protocols/level-canopen.md): the object dictionary's slope objects, the resolution
 that scales them, and TPDO1's process data (both 16-bit slopes).
 
-EMCY frames are CiA 301's, decoded as the CANopen stand's (plugins.stand_canopen.protocol).
+EMCY frames are CiA 301's, in words as every CANopen device's (plugins.canopen_protocol).
 Nothing here needs python-can or canopen; the decoders raise ProtocolError, and only that.
 """
 from __future__ import annotations

@@ -42,6 +42,7 @@ from triadcal.plugins.api import (
     StandStatus,
 )
 from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, open_network
+from triadcal.plugins.canopen_protocol import Emergency, check_node
 from triadcal.plugins.kinematics import StandTimeline
 from triadcal.plugins.wire import StreamBuffer
 
@@ -61,7 +62,7 @@ class CanopenStand(Stand):
                  sync_hz: float = 100.0, timeout_s: float = 1.0, clock: Clock | None = None,
                  name: str = "stand-canopen"):
         self._bus_factory, self.name = bus_factory, name
-        self.nodes = tuple(p.check_node(n) for n in nodes)
+        self.nodes = tuple(check_node(n) for n in nodes)
         if len(self.nodes) != 2 or self.nodes[0] == self.nodes[1]:
             raise ValueError(f"{name}: two distinct node ids, one per axis, not {nodes}")
         self.eds = tuple(str(e) for e in eds)
@@ -244,7 +245,7 @@ class CanopenStand(Stand):
     def _on_emcy(self, axis: int, emcy) -> None:
         if emcy.code == 0:
             return  # error reset
-        text = p.Emergency(emcy.code, emcy.register, bytes(emcy.data)).text()
+        text = Emergency(emcy.code, emcy.register, bytes(emcy.data)).text()
         self._halt(DeviceError(f"{self.name}: the lambda{axis + 1} drive (node {self.nodes[axis]}) sent {text}: "
                                "both axes quick-stopped"))
 

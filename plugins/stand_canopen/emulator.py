@@ -23,6 +23,7 @@ import numpy as np
 
 from triadcal.plugins.api import ProtocolError
 from triadcal.plugins.canopen_bus import close_network, eds_path, open_network
+from triadcal.plugins.canopen_protocol import check_node
 from triadcal.plugins.emulation.rig import EmulatedRig
 from triadcal.plugins.kinematics import SetpointTrack
 
@@ -70,7 +71,7 @@ class StandCanopenEmulator:
         self.drives: list[_Drive] = []
         limits = rig.stand.limits
         for axis, node_id in enumerate(nodes):
-            node = canopen.LocalNode(p.check_node(node_id), eds_path("", EDS))
+            node = canopen.LocalNode(check_node(node_id), eds_path("", EDS))
             self.network.add_node(node)
             drive = _Drive(node, axis)
             self.drives.append(drive)

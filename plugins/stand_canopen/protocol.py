@@ -1,6 +1,7 @@
 """What the CANopen stand needs of CiA 301 and CiA 402, as pure functions on numbers and bytes
 (docs/protocols/stand-canopen.md): the drive's state from its statusword, the controlwords
-that move it, the process data of its PDOs, EMCY codes in words, and encoder counts.
+that move it, the process data of its PDOs, and encoder counts. Node ids and EMCY codes in
+words are every CANopen device's (plugins.canopen_protocol).
 
 Nothing here needs python-can or canopen; the decoders raise ProtocolError, and only that.
 """
@@ -74,44 +75,6 @@ _STATES = (
 STATUSWORDS = {"switch on disabled": 0x0250, "ready to switch on": 0x0231, "switched on": 0x0233,
                "operation enabled": 0x0237, "quick stop active": 0x0217, "fault": 0x0218}  # bit 4, 9 set as drives do
 
-# EMCY error codes (CiA 301 classes, CiA 402 specifics); the most specific entry that matches wins.
-EMCY_TEXT = {
-    0x0000: "error reset",
-    0x1000: "generic error",
-    0x2000: "current",
-    0x2310: "continuous over-current",
-    0x3000: "voltage",
-    0x3210: "DC link over-voltage",
-    0x3220: "DC link under-voltage",
-    0x4000: "temperature",
-    0x4310: "drive over-temperature",
-    0x5000: "device hardware",
-    0x5441: "negative limit switch",
-    0x5442: "positive limit switch",
-    0x6000: "device software",
-    0x7000: "additional modules",
-    0x7300: "sensor",
-    0x7305: "incremental encoder fault",
-    0x8000: "monitoring",
-    0x8100: "communication",
-    0x8110: "CAN overrun",
-    0x8120: "CAN error passive",
-    0x8130: "life guard or heartbeat error",
-    0x8140: "recovered from bus off",
-    0x8611: "following error",
-    0x8612: "reference limit",
-    0x9000: "external error",
-    0xF000: "additional functions",
-    0xFF00: "device specific",
-}
-
-
-def check_node(node: int) -> int:
-    if not 1 <= int(node) <= 127:
-        raise ValueError(f"CANopen node id must be 1..127, got {node}")
-    return int(node)
-
-
 def drive_state(statusword: int) -> str:
     """The CiA 402 state a statusword shows."""
     for mask, value, name in _STATES:
@@ -137,36 +100,6 @@ def digital_inputs_problem(inputs: int) -> str | None:
     if inputs & DI_POSITIVE_LIMIT:
         return "positive limit switch"
     return None
-
-
-@dataclass(frozen=True)
-class Emergency:
-    code: int
-    register: int
-    data: bytes
-
-    def text(self) -> str:
-        return f"EMCY 0x{self.code:04X} {emcy_text(self.code)} (error register 0x{self.register:02X})"
-
-
-def emcy_text(code: int) -> str:
-    """The error code's meaning: the exact code's, else its class's (0xXX00, 0xX000)."""
-    for key in (code, code & 0xFFF0, code & 0xFF00, code & 0xF000):
-        if key in EMCY_TEXT:
-            return EMCY_TEXT[key]
-    return "unknown error"
-
-
-def decode_emcy(data: bytes) -> Emergency:
-    data = bytes(data)
-    if len(data) != 8:
-        raise ProtocolError(f"EMCY frame has {len(data)} data bytes, expected 8")
-    code, register = struct.unpack_from("<HB", data)
-    return Emergency(code, register, data[3:])
-
-
-def encode_emcy(code: int, register: int = 0x01, data: bytes = b"") -> bytes:
-    return struct.pack("<HB5s", code, register, data)
 
 
 # --- process data ------------------------------------------------------------------

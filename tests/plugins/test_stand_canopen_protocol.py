@@ -1,6 +1,5 @@
-"""The CANopen stand's CiA 301/402 pieces: states from statuswords, EMCY codes in words, the
-process data, encoder counts and the drives' limits; random bytes never raise anything but
-ProtocolError."""
+"""The CANopen stand's CiA 301/402 pieces: states from statuswords, the process data, encoder
+counts and the drives' limits; random bytes never raise anything but ProtocolError."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -24,17 +23,6 @@ def test_statuswords_show_the_cia402_states_and_the_problems_that_stop_the_stand
     assert p.statusword_problem(p.STATUSWORDS["fault"]) == "drive fault"
     assert p.digital_inputs_problem(p.DI_POSITIVE_LIMIT) == "positive limit switch"
     assert p.digital_inputs_problem(0) is None
-
-
-def test_emcy_codes_are_named_by_the_most_specific_entry():
-    emcy = p.decode_emcy(p.encode_emcy(0x8611, 0x21))
-    assert (emcy.code, emcy.register) == (0x8611, 0x21)
-    assert emcy.text() == "EMCY 0x8611 following error (error register 0x21)"
-    assert p.emcy_text(0x5442) == "positive limit switch"
-    assert p.emcy_text(0x8131) == "life guard or heartbeat error"  # its 0xXXX0 class
-    assert p.emcy_text(0x4321) == "temperature"  # its 0xX000 class
-    with pytest.raises(ProtocolError, match="EMCY frame has 3 data bytes"):
-        p.decode_emcy(b"\x11\x86\x01")
 
 
 def test_process_data_round_trip_and_wrong_lengths_are_protocol_errors():
@@ -89,7 +77,7 @@ def test_a_setpoint_track_follows_a_harmonic_with_its_rate_and_acceleration():
 @settings(max_examples=300, deadline=None)
 @given(st.binary(max_size=12))
 def test_random_bytes_are_decoded_or_refused_with_a_protocol_error(data):
-    for decode in (p.decode_tpdo, p.decode_rpdo, p.decode_emcy, p.sync_counter):
+    for decode in (p.decode_tpdo, p.decode_rpdo, p.sync_counter):
         try:
             decode(data)
         except ProtocolError:
