@@ -1,5 +1,5 @@
-"""Opening the python-can bus a CAN device's settings name (`wire.can_bus_settings`), for
-the CAN and CANopen drivers and their emulators' tests alike."""
+"""The python-can bus that a CAN device's settings name (`wire.can_bus_settings`), opened
+alike for the CAN and CANopen plugins, `triadcal emulate` and the tests."""
 from __future__ import annotations
 
 import can
