@@ -1,6 +1,7 @@
 """`triadcal apply`: correct a run's raw outputs into specific force with a calibration file."""
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -13,11 +14,10 @@ from triadcal.estimator.runfile import read_run
 OUTPUT_HEADER = "t_s,fx_g,fy_g,fz_g"
 
 
-def register(sub) -> None:
-    p = sub.add_parser("apply", help="correct a run's outputs into specific force (g) with a calibration file",
-                       description="Read CAL.json (a calibration file) and RUN.csv (the run format with its "
-                                   "sidecar) and write t_s,fx_g,fy_g,fz_g. The nonlinearity, when the file has "
-                                   "it, is removed iteratively; --linear uses the firmware form f = C (W - b) only.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Read CAL.json (a calibration file) and RUN.csv (the run format with its "
+                     "sidecar) and write t_s,fx_g,fy_g,fz_g. The nonlinearity, when the file has "
+                     "it, is removed iteratively; --linear uses the firmware form f = C (W - b) only.")
     p.add_argument("calibration", type=Path, metavar="CAL.json")
     p.add_argument("run", type=Path, metavar="RUN.csv")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT.csv")

@@ -1,6 +1,7 @@
 """`triadcal calibrate`: run one method on a run file, print the result table, write the result JSON."""
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -113,11 +114,10 @@ def _warn(path: Path, warnings: list[str]) -> None:
         print(f"warning: {path.name}: {warning}", file=sys.stderr)
 
 
-def register(sub) -> None:
-    p = sub.add_parser("calibrate", help="estimate the triad's errors from a run file",
-                       description="Run the static, scalar or dynamic method on RUN.csv (with its JSON sidecar), "
-                                   "print value ± sigma, unit and the deviation from nominal, and write the "
-                                   "result JSON with -o.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Run the static, scalar or dynamic method on RUN.csv (with its JSON sidecar), "
+                     "print value ± sigma, unit and the deviation from nominal, and write the "
+                     "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv",
                    help="a run, or a session folder (session.json and one run per module)")
     p.add_argument("--method", required=True, choices=sorted([*METHODS, "dynamic"]))

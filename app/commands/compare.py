@@ -2,6 +2,7 @@
 then each one's verdict by the one rule (estimator/verdict.py)."""
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
@@ -12,12 +13,11 @@ from triadcal.estimator.triad_frame import to_scalar_convention
 from triadcal.estimator.verdict import judge
 
 
-def register(sub) -> None:
-    p = sub.add_parser("compare", help="compare result files side by side (and against the truth)",
-                       description="Print the results side by side with each one's difference from the first; "
-                                   "with --truth also the truth and each error in sigmas. A scalar result is "
-                                   "compared with the truth rotated into the scalar method's frame convention. "
-                                   "Then each result's verdict: U = k u against the requirement.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Print the results side by side with each one's difference from the first; "
+                     "with --truth also the truth and each error in sigmas. A scalar result is "
+                     "compared with the truth rotated into the scalar method's frame convention. "
+                     "Then each result's verdict: U = k u against the requirement.")
     p.add_argument("results", type=Path, nargs="+", metavar="RESULT.json")
     p.add_argument("--truth", type=Path, metavar="truth.json", help="the true values (e.g. from triadcal simulate)")
     add_requirement_options(p)

@@ -26,6 +26,7 @@ at 0 put every device on the rig's one clock over an exact link.
 """
 from __future__ import annotations
 
+import argparse
 import signal
 import threading
 
@@ -40,10 +41,9 @@ from triadcal.plugins.emulation.serve import DEVICES, STANDS, TIMED, serve
 from triadcal.plugins.emulation.timing import IDEAL, LinkTiming
 
 
-def register(sub) -> None:
-    p = sub.add_parser("emulate", help=f"serve emulated devices ({', '.join(DEVICES)})",
-                       description="Serve wire-protocol emulators backed by the simulator, on a pty or a TCP "
-                                   "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Serve wire-protocol emulators backed by the simulator, on a pty or a TCP "
+                     "socket on 127.0.0.1 (serial) or a python-can bus (CAN).")
     p.add_argument("devices", nargs="+", choices=DEVICES, metavar="DEVICE",
                    help=f"one or more of {', '.join(DEVICES)}; together they share one rig")
     p.add_argument("--link", choices=("pty", "tcp", "serial", "udp"), default="pty",

@@ -1,14 +1,14 @@
 """`triadcal gui`: the desktop application (plain `triadcal` opens it too)."""
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from triadcal.app.cli import CliError
 
 
-def register(sub) -> None:
-    p = sub.add_parser("gui", help="open the calibration application (default: simulated devices)",
-                       description="Open the main window with the calibration wizard on a device profile.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = "Open the main window with the calibration wizard on a device profile."
     p.add_argument("--profile", default=None,
                    help="a built-in profile name (resources/profiles) or a profile JSON file "
                         "(default: the one used last, at first sim)")

@@ -2,6 +2,7 @@
 shared history (store, latest for flashing, copy into a server, send the offline queue)."""
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -37,11 +38,10 @@ def add_db_options(parser) -> None:
                                           "(default: $TRIADCAL_STATION, else this computer's host name)")
 
 
-def register(sub) -> None:
-    p = sub.add_parser("history", help="list a module's calibrations and each parameter's drift",
-                       description="With SERIAL: the module's calibrations, oldest first, and for every "
-                                   "parameter its first and last value, change (also in sigmas) and spread. "
-                                   "Without SERIAL: the modules in the database. --add stores calibration files.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("With SERIAL: the module's calibrations, oldest first, and for every "
+                     "parameter its first and last value, change (also in sigmas) and spread. "
+                     "Without SERIAL: the modules in the database. --add stores calibration files.")
     p.add_argument("serial", nargs="?", metavar="SERIAL")
     add_db_options(p)
     p.add_argument("--add", type=Path, nargs="+", metavar="CAL.json", help="store calibration files first")

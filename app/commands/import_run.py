@@ -1,6 +1,7 @@
 """`triadcal import`: another tool's text recording turned into the run format (CSV + JSON sidecar)."""
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from collections.abc import Iterator
@@ -20,11 +21,10 @@ DELIMITERS = {"whitespace": None, "space": None, "tab": "\t", ",": ",", "comma":
 COMMENT_PREFIXES = ("#", "%", "//")
 
 
-def register(sub) -> None:
-    p = sub.add_parser("import", help="turn another tool's text recording into a run file",
-                       description="Read a text recording (whitespace, comma or semicolon separated; header "
-                                   "lines before the data are skipped, and lines starting with #, % or // "
-                                   "anywhere) and write the run format: OUT.csv and its JSON sidecar.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Read a text recording (whitespace, comma or semicolon separated; header "
+                     "lines before the data are skipped, and lines starting with #, % or // "
+                     "anywhere) and write the run format: OUT.csv and its JSON sidecar.")
     p.add_argument("file", type=Path, metavar="FILE")
     p.add_argument("--columns", required=True,
                    help="what the file's columns are, in order: t_s,wx,wy,wz[,lambda1_deg,lambda2_deg]; "

@@ -8,6 +8,7 @@ test that meets --require at --coverage-k (U = k x bound) and writes it as a tra
 """
 from __future__ import annotations
 
+import argparse
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -45,12 +46,11 @@ DEFAULT_PEAK_RATE_DEG_S = 75.4
 DEFAULT_PEAK_ACC_DEG_S2 = 25.1
 
 
-def register(sub) -> None:
-    p = sub.add_parser("plan", help="Cramér–Rao bound of a planned test; the shortest test for a required accuracy",
-                       description="Print the Cramér–Rao bound of every parameter for a planned test, the "
-                                   "parameters it cannot observe and, with --target, how long to oscillate. "
-                                   "With --optimise, find the shortest harmonic test that meets --require "
-                                   "within the stand's limits and write it as a trajectory file (--out).")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Print the Cramér–Rao bound of every parameter for a planned test, the "
+                     "parameters it cannot observe and, with --target, how long to oscillate. "
+                     "With --optimise, find the shortest harmonic test that meets --require "
+                     "within the stand's limits and write it as a trajectory file (--out).")
     m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
     built_in = ", ".join(sorted(p.stem for p in TRAJECTORY_DIR.glob("*.json")))
     m.add_argument("--trajectory", help="a trajectory JSON (format triadcal-motion-profile/1) or the name of a "

@@ -1,12 +1,13 @@
 """`triadcal plugins`: each plugin with its device kinds, version and status."""
 from __future__ import annotations
 
+import argparse
 
-def register(sub) -> None:
-    p = sub.add_parser("plugins", help="list the device plugins and whether they loaded",
-                       description="List the plugins of entry-point group triadcal.plugins (built-in and "
-                                   "third-party): name, device kinds, version and status (loaded, "
-                                   "failed: reason, disabled). TRIADCAL_DISABLE_PLUGINS=a,b disables plugins.")
+
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("List the plugins of entry-point group triadcal.plugins (built-in and "
+                     "third-party): name, device kinds, version and status (loaded, "
+                     "failed: reason, disabled). TRIADCAL_DISABLE_PLUGINS=a,b disables plugins.")
     p.set_defaults(func=run)
 
 

@@ -2,11 +2,12 @@
 (COM3 on Windows, /dev/ttyUSB0 on Linux, /dev/cu.usbserial-… on macOS)."""
 from __future__ import annotations
 
+import argparse
 
-def register(sub) -> None:
-    p = sub.add_parser("ports", help="list the serial ports a device profile can name",
-                       description="List this computer's serial ports (device, description, hardware id) "
-                                   "as a serial device's 'url' setting takes them.")
+
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("List this computer's serial ports (device, description, hardware id) "
+                     "as a serial device's 'url' setting takes them.")
     p.set_defaults(func=run)
 
 

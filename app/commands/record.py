@@ -1,6 +1,7 @@
 """`triadcal record`: run a procedure on any plugin's devices and record it, without the GUI."""
 from __future__ import annotations
 
+import argparse
 import signal
 import threading
 from pathlib import Path
@@ -11,11 +12,10 @@ from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 TRAJECTORIES = ("dynamic", "static-6", "static-12", "static-24")
 
 
-def register(sub) -> None:
-    p = sub.add_parser("record", help="run a procedure on the chosen devices and record it",
-                       description="Run the dynamic law or a static plan on a stand and module of any plugin "
-                                   "(see `triadcal plugins`), recording to DIR while it runs. Ctrl-C aborts: "
-                                   "the stand is stopped and the recording kept, marked incomplete.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Run the dynamic law or a static plan on a stand and module of any plugin "
+                     "(see `triadcal plugins`), recording to DIR while it runs. Ctrl-C aborts: "
+                     "the stand is stopped and the recording kept, marked incomplete.")
     p.add_argument("--stand", default="sim", help="stand device name (default sim)")
     p.add_argument("--module", default="sim", help="module device name (default sim)")
     p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")

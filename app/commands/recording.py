@@ -1,16 +1,16 @@
 """`triadcal recording DIR`: what a recording holds, and its export to the run format."""
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from triadcal.app.cli import CliError
 
 
-def register(sub) -> None:
-    p = sub.add_parser("recording", help="show a run recording (also one cut short) and export it as a run file",
-                       description="Show what a recording directory holds: status, samples, lost samples, "
-                                   "plugins; with --export, write it in the run format (run.csv + run.json), "
-                                   "also when the run was cut short by a fault or a crash.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Show what a recording directory holds: status, samples, lost samples, "
+                     "plugins; with --export, write it in the run format (run.csv + run.json), "
+                     "also when the run was cut short by a fault or a crash.")
     p.add_argument("directory", type=Path, metavar="DIR")
     p.add_argument("--export", type=Path, metavar="CSV|DIR",
                    help="write the run file here (and its .json sidecar); a recording of several triads: "

@@ -1,6 +1,7 @@
 """`triadcal report`: the session's PDF report, and optionally its calibration file and history entry."""
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from triadcal.app.cli import CliError
@@ -15,12 +16,11 @@ from triadcal.estimator.runfile import read_run, sidecar_path
 PREFERENCE = ("dynamic", "static", "scalar")
 
 
-def register(sub) -> None:
-    p = sub.add_parser("report", help="build the session's PDF report from a run and its results",
-                       description="Build one PDF for the calibration session: settings, results with sigmas "
-                                   "and pass/fail, the static vs dynamic comparison (seed Table 5), the methodical "
-                                   "error budget, convergence and residual plots. A result with method 'truth' "
-                                   "(from triadcal simulate) is shown as the reference.")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Build one PDF for the calibration session: settings, results with sigmas "
+                     "and pass/fail, the static vs dynamic comparison (seed Table 5), the methodical "
+                     "error budget, convergence and residual plots. A result with method 'truth' "
+                     "(from triadcal simulate) is shown as the reference.")
     p.add_argument("run", type=Path, metavar="RUN.csv")
     p.add_argument("--results", type=Path, nargs="+", required=True, metavar="RESULT.json")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="REPORT.pdf")

@@ -1,6 +1,7 @@
 """`triadcal simulate`: a recording with known truth from the virtual stand and triad."""
 from __future__ import annotations
 
+import argparse
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -21,10 +22,9 @@ RUN_FILES = ("run.csv", "run.json", "truth.json")
 DEFAULT_DWELL_S = 60.0
 
 
-def register(sub) -> None:
-    p = sub.add_parser("simulate", help="write a simulated run (run.csv, run.json) and its truth (truth.json)",
-                       description="Simulate a run on the virtual stand and write DIR/run.csv, DIR/run.json "
-                                   "(the run format) and DIR/truth.json (the result format with the true values).")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Simulate a run on the virtual stand and write DIR/run.csv, DIR/run.json "
+                     "(the run format) and DIR/truth.json (the result format with the true values).")
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS))
     p.add_argument("--seed", type=int, default=0, help="random seed for noise and any random truth (default 0)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR")

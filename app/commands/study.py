@@ -2,6 +2,7 @@
 virtual stand (estimator/study.py) written as DIR/<study>.csv and DIR/<study>.png."""
 from __future__ import annotations
 
+import argparse
 import os
 import time
 from pathlib import Path
@@ -24,11 +25,10 @@ def _numbers(text: str) -> list[float]:
     return values
 
 
-def register(sub) -> None:
-    p = sub.add_parser("study", help="Monte-Carlo studies of both methods: levelling invariance, time to accuracy",
-                       description="Run the static and dynamic methods on many simulated sessions and write "
-                                   "DIR/<study>.csv and DIR/<study>.png: RMS error against the truth and RMS stated "
-                                   "uncertainty of W0, dK and the angles per method (docs/studies.md).")
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Run the static and dynamic methods on many simulated sessions and write "
+                     "DIR/<study>.csv and DIR/<study>.png: RMS error against the truth and RMS stated "
+                     "uncertainty of W0, dK and the angles per method (docs/studies.md).")
     studies = p.add_subparsers(dest="study", metavar="STUDY", required=True)
     lev = studies.add_parser("levelling", help="error vs the stand's levelling error (seed claim 2)")
     lev.add_argument("--levelling-arcmin", default="0,15,30,45,60", metavar="LIST",
