@@ -78,7 +78,7 @@ def probe_job(window, start, what: str) -> tuple[np.ndarray, float]:
 
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from triadcal.app.gui.app import build_main_window
-    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.model import LevelCheck
     from triadcal.estimator.trajectory import HarmonicLaw
 
     window = build_main_window("sim", instant=instant, wizard=False,
@@ -104,14 +104,16 @@ def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: flo
     then calibrates the session, and the wall time of the whole."""
     from triadcal.app.gui.app import build_main_window
     from triadcal.app.session.profile import DeviceChoice
+    from triadcal.estimator.model import LevelCheck
     from triadcal.estimator.multi.fixture import Fixture
-    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.multi.fixture_file import read_fixture, write_fixture
     from triadcal.estimator.trajectory import HarmonicLaw
     from triadcal.resources import resource_dir
 
     folder = Path(tempfile.mkdtemp(prefix="triadcal-bench-live-session-"))
-    example = Fixture.load(resource_dir() / "fixtures" / "example-8.json")
-    Fixture(example.serials[:modules], example.R_nominal_mm[:modules], "benchmark").save(folder / "fixture.json")
+    example = read_fixture(resource_dir() / "fixtures" / "example-8.json")
+    fixture = Fixture(example.serials[:modules], example.R_nominal_mm[:modules], "benchmark")
+    write_fixture(folder / "fixture.json", fixture)
     window = build_main_window("sim", instant=False, wizard=False, recording_root=folder / "recordings")
     window.resize(1600, 1000)
     window.show()

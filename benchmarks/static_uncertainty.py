@@ -20,7 +20,6 @@ from triadcal.estimator.deviation import deviation
 from triadcal.estimator.dynamic import calibrate_dynamic
 from triadcal.estimator.levelling import StandCorrection
 from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import RequirementStatus, stand_requirements
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.static import calibrate_static
@@ -56,7 +55,7 @@ def wrong_passes(seeds=20):
     for seed in range(seeds):
         rng = np.random.default_rng(seed)
         sim = static_on(preset("table5-like", rng), rng, 30.0)
-        for v in judge(calibrate_static(sim.run), Nominal.from_meta(sim.run.meta), stand_requirements(),
+        for v in judge(calibrate_static(sim.run), sim.run.meta.nominal(), stand_requirements(),
                        truth=sim.truth):
             if v.status is RequirementStatus.PASS:
                 passes += 1
@@ -69,7 +68,7 @@ def corrected_errors():
     config = preset("table4-exp1-offsets", rng)
     dynamic = calibrate_dynamic(simulate(config, rng).run)
     sim = static_on(config, rng, 30.0)
-    nominal, truth = Nominal.from_meta(sim.run.meta), sim.truth.flat()
+    nominal, truth = sim.run.meta.nominal(), sim.truth.flat()
     out = {}
     correction = StandCorrection.from_result(dynamic)
     for label, result in (("static", calibrate_static(sim.run)),

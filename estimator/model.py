@@ -9,7 +9,7 @@ shape (n, 3) or (n, 3, 3); a scalar input gives shape (3,) or (3, 3).
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -126,13 +126,6 @@ class TriadParams:
         changes: dict[str, Any] = {k: float(v) for k, v in angles.items()}
         return replace(self, **changes)
 
-    @classmethod
-    def ideal(cls, K_nominal: Sequence[float] | None = None, W0_nominal: Sequence[float] | None = None) -> TriadParams:
-        """The datasheet triad: nominal K and W0 (the defaults DEFAULT_NOMINAL's), no misalignment."""
-        from .nominal import DEFAULT_NOMINAL  # here, not at the top: nominal imports this module
-        return cls(K=np.array(DEFAULT_NOMINAL.K if K_nominal is None else K_nominal, float),
-                   W0=np.array(DEFAULT_NOMINAL.W0 if W0_nominal is None else W0_nominal, float))
-
 
 def misalignment_matrix(angles: dict[str, float]) -> npt.NDArray[np.float64]:
     """M of seed eq. 1: row i is the sensitive axis of accelerometer i."""
@@ -171,3 +164,15 @@ class StandErrors:
     def level_check(self) -> float:
         """What the extra step measures: dpsi - dlambda2."""
         return self.dpsi - self.dlambda2
+
+
+@dataclass(frozen=True)
+class LevelCheck:
+    """The extra step's measurement z = dpsi - dlambda2 and its 1-sigma, in arcmin."""
+
+    delta_psi_minus_delta_lambda2_arcmin: float
+    sigma_arcmin: float = 0.5
+
+    def to_json(self) -> dict[str, Any]:
+        return {"delta_psi_minus_delta_lambda2_arcmin": self.delta_psi_minus_delta_lambda2_arcmin,
+                "sigma_arcmin": self.sigma_arcmin}

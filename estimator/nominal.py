@@ -8,15 +8,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .model import G_STANDARD
-
-if TYPE_CHECKING:
-    from .results import CalibrationResult
-    from .runfile import RunMeta
 
 Triple = tuple[float, float, float]
 
@@ -30,25 +26,6 @@ class Nominal:
     output_unit: str = "mV"
     R_mm: Triple = (133.0, 25.0, 36.0)
     g_mps2: float = G_STANDARD
-
-    @classmethod
-    def from_meta(cls, meta: RunMeta) -> Nominal:
-        return cls(as_triple(meta.K_nominal_mV_per_g), as_triple(meta.W0_nominal_mV), meta.output_unit,
-                   as_triple(meta.R_nominal_mm), float(meta.g_mps2))
-
-    @classmethod
-    def from_result(cls, result: CalibrationResult) -> Nominal | None:
-        doc = result.extra.get("nominal")
-        if not isinstance(doc, dict):
-            return None
-        try:
-            return cls(as_triple(doc["K"]), as_triple(doc["W0"]), str(result.extra.get("output_unit", "mV")))
-        except (KeyError, TypeError, ValueError):
-            return None
-
-    def to_extra(self) -> dict[str, Any]:
-        """What a result carries so that its tables can show deviations later."""
-        return {"nominal": {"K": list(self.K), "W0": list(self.W0)}, "output_unit": self.output_unit}
 
     @cached_property
     def R_m(self) -> np.ndarray:

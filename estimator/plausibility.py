@@ -21,7 +21,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from .dwell import CalibrationInputError, Dwell
-from .nominal import Nominal
 from .runfile import CSV_HEADER, RunData
 
 ABSURD_G = 100.0
@@ -42,7 +41,7 @@ def check_run(run: RunData, first_row: int = 2) -> list[str]:
     """Warnings for a usable run; raises CalibrationInputError for a run no method should fit.
 
     first_row: the file's row number of the run's first sample (for a block of a longer run)."""
-    nominal = Nominal.from_meta(run.meta)
+    nominal = run.meta.nominal()
     unit = nominal.output_unit
     K, W0 = np.asarray(nominal.K), np.asarray(nominal.W0)
     f = (run.outputs - W0) / K

@@ -13,6 +13,7 @@ import numpy as np
 
 from .jsonfile import read_json, write_json
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
+from .nominal import Nominal, as_triple
 from .uncertainty import UncertaintyBudget, UncertaintyInputError
 
 RESULT_FORMAT = "accel-triad-result/1"
@@ -226,6 +227,16 @@ class CalibrationResult:
             uncertainty_budget=budget,
         )
 
+    def nominal(self) -> Nominal | None:
+        """The nominal its method read the run against (see nominal_extra); None where it carries none."""
+        doc = self.extra.get("nominal")
+        if not isinstance(doc, dict):
+            return None
+        try:
+            return Nominal(as_triple(doc["K"]), as_triple(doc["W0"]), str(self.extra.get("output_unit", "mV")))
+        except (KeyError, TypeError, ValueError):
+            return None
+
     def save(self, path: str | Path) -> None:
         write_json(path, self.to_json())
 
@@ -242,6 +253,11 @@ class CalibrationResult:
         nl = np.zeros((3, 3)) if v.nonlinearity_per_g is None else np.array(
             [[x or 0.0 for x in row] for row in v.nonlinearity_per_g])
         return TriadParams(K=np.array(v.K_mV_per_g), W0=np.array(v.W0_mV), nonlinearity=nl).with_misalignment(angles)
+
+
+def nominal_extra(nominal: Nominal) -> dict[str, Any]:
+    """What a result carries in its extra keys so that its tables can show deviations later."""
+    return {"nominal": {"K": list(nominal.K), "W0": list(nominal.W0)}, "output_unit": nominal.output_unit}
 
 
 def parameter_set_from_model(triad: TriadParams, stand: StandErrors | None = None,

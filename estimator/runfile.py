@@ -19,7 +19,9 @@ import numpy as np
 
 from .atomic import WriteError, atomic_open, check_writable
 from .jsonfile import read_json, write_json
-from .nominal import DEFAULT_NOMINAL
+from .model import LevelCheck
+from .nominal import DEFAULT_NOMINAL, Nominal, as_triple
+from .uncertainty import StandAccuracy
 
 RUN_FORMAT = "accel-triad-run/1"
 CSV_HEADER = ("t_s", "lambda1_deg", "lambda2_deg", "wx_mV", "wy_mV", "wz_mV")
@@ -31,18 +33,6 @@ class RunFileError(ValueError):
 
 
 @dataclass(frozen=True)
-class LevelCheck:
-    """The extra step's measurement z = dpsi - dlambda2 and its 1-sigma, in arcmin."""
-
-    delta_psi_minus_delta_lambda2_arcmin: float
-    sigma_arcmin: float = 0.5
-
-    def to_json(self) -> dict[str, Any]:
-        return {"delta_psi_minus_delta_lambda2_arcmin": self.delta_psi_minus_delta_lambda2_arcmin,
-                "sigma_arcmin": self.sigma_arcmin}
-
-
-@dataclass(frozen=True)
 class RunMeta:
     R_nominal_mm: tuple[float, ...] = DEFAULT_NOMINAL.R_mm
     K_nominal_mV_per_g: tuple[float, ...] = DEFAULT_NOMINAL.K
@@ -51,6 +41,15 @@ class RunMeta:
     level_check: LevelCheck | None = None
     output_unit: str = "mV"
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def nominal(self) -> Nominal:
+        """The datasheet values the sidecar states, which the run's methods read it against."""
+        return Nominal(as_triple(self.K_nominal_mV_per_g), as_triple(self.W0_nominal_mV), self.output_unit,
+                       as_triple(self.R_nominal_mm), float(self.g_mps2))
+
+    def stand_accuracy(self) -> StandAccuracy:
+        """The sidecar's `stand_accuracy`, or Table 2's defaults where it says nothing."""
+        return StandAccuracy.from_json(self.extra.get("stand_accuracy"))
 
     def to_json(self) -> dict[str, Any]:
         doc = {"format": RUN_FORMAT,

@@ -34,7 +34,7 @@ from .dwell import (
 from .model import ARCMIN
 from .nominal import Nominal
 from .plausibility import check_fit_residuals, output_noise
-from .results import CalibrationResult
+from .results import CalibrationResult, nominal_extra
 from .runfile import RunData
 from .triad_frame import parameter_set
 from .uncertainty import UncertaintyBudget
@@ -127,7 +127,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     """
     if detector not in ("auto", "angles", "signal"):
         raise CalibrationInputError(f"unknown dwell detector {detector!r}; use auto, angles or signal")
-    nominal = Nominal.from_meta(run.meta)
+    nominal = run.meta.nominal()
     candidates: list[tuple[float | None, list[Dwell]]]
     if run.angles_rad is not None and detector != "signal":
         plan_min_dwell_s, plan_settle_s = angle_detection_defaults(run)
@@ -177,7 +177,7 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
     sig = np.sqrt(np.diag(cov))
     angle_values = {n: float(p[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
     angle_sigmas = {n: float(sig[3 + k] / ARCMIN) for k, n in enumerate(SCALAR_ANGLES)}
-    extra = nominal.to_extra()
+    extra = nominal_extra(nominal)
     extra.update({"dwells": dwell_records(dwells), "chi2_per_dof": chi2 / dof, "convention": "lower-triangular"})
     if multiplier is not None:
         extra["threshold_multiplier"] = multiplier

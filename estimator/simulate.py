@@ -13,10 +13,19 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .model import ARCMIN, ARCSEC, MISALIGNMENT_NAMES, StandErrors, TriadParams, sensor_output, specific_force
+from .model import (
+    ARCMIN,
+    ARCSEC,
+    MISALIGNMENT_NAMES,
+    LevelCheck,
+    StandErrors,
+    TriadParams,
+    sensor_output,
+    specific_force,
+)
 from .nominal import DEFAULT_NOMINAL, as_triple
 from .results import CalibrationResult, parameter_set_from_model
-from .runfile import LevelCheck, RunData, RunMeta
+from .runfile import RunData, RunMeta
 from .trajectory import STATIC_PLAN_KEY, HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
 from .uncertainty import StandAccuracy
 

@@ -33,9 +33,8 @@ from .dwell import (
 )
 from .levelling import STAND_NAMES, StandCorrection
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, gravity_in_platter
-from .nominal import Nominal
 from .plausibility import check_fit_residuals, output_noise
-from .results import CalibrationResult, ParameterSet
+from .results import CalibrationResult, ParameterSet, nominal_extra
 from .runfile import RunData
 from .uncertainty import ParameterUncertainty, StandAccuracy, TypeBSource, UncertaintyBudget, UncertaintyInputError
 
@@ -223,7 +222,7 @@ def _dwell_inputs(run: RunData, first_samples: int | None, detection: dict[str, 
         raise CalibrationInputError("the static method needs the stand's angle readings and this run has none; "
                                     "use the scalar method for free-hand data")
     try:
-        accuracy = StandAccuracy.from_meta(run.meta)
+        accuracy = run.meta.stand_accuracy()
     except UncertaintyInputError as exc:
         raise CalibrationInputError(str(exc)) from None
     dwells = find_dwells(run, detector="angles", **detection)
@@ -241,7 +240,7 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     stand = (dpsi * ARCMIN, dtheta_c * ARCMIN, dlambda2 * ARCMIN)
     level = gravity_in_platter(readings[:, 0], readings[:, 1] + stand[2], stand[0], stand[1])
     fit = _fit(level, stats, nonlinearity)
-    K_nominal = np.asarray(Nominal.from_meta(run.meta).K)
+    K_nominal = np.asarray(run.meta.nominal().K)
     misfit = check_fit_residuals(fit.residual / K_nominal, output_noise(run.outputs) / K_nominal, dwells,
                                  stats.count, [f"the {a} output" for a in AXES])
     names = [n for n, v in fit.values.flat().items() if v is not None]
@@ -249,7 +248,7 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     budget = _budget(model, fit.type_a.flat(), accuracy, correction, accuracy.contradicted_by(run.meta.level_check))
     sigma = fit.type_a.with_flat(budget.combined())
 
-    extra = Nominal.from_meta(run.meta).to_extra()
+    extra = nominal_extra(run.meta.nominal())
     extra.update({"dwells": dwell_records(dwells), "dwell_residual_rms_mg": fit.rms_mg})
     if correction is None:
         notes = (f"{len(dwells)} dwell positions; stand assumed level: its levelling errors bias W0 and the angles "

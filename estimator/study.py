@@ -170,7 +170,7 @@ def _calibrate(point: StudyPoint, settings: StudySettings, seed: int) -> tuple[C
     sim = simulate(config, np.random.default_rng((settings.base_seed, seed, 1 + index,
                                                   int(point.levelling_arcmin * 1e3), int(point.length_s * 1e3))))
     result = calibrate_dynamic(sim.run) if point.method == "dynamic" else calibrate_static(sim.run)
-    return result, sim.truth, Nominal.from_meta(sim.run.meta)
+    return result, sim.truth, sim.run.meta.nominal()
 
 
 def _one_seed(task: tuple[StudyPoint, StudySettings, int]) -> tuple[StudyPoint, _Sums]:

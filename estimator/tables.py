@@ -61,7 +61,7 @@ def _value_sigma(value: float | None, sigma: float | None, unit: str) -> str:
 
 def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> str:
     """One result, a row per parameter: name, value ± sigma, unit, deviation from nominal."""
-    nominal = nominal or Nominal.from_result(result)
+    nominal = nominal or result.nominal()
     unit_name = nominal.output_unit if nominal else str(result.extra.get("output_unit", "mV"))
     values, sigmas = result.flat(), result.flat_sigma()
     rows = [["parameter", "value ± sigma", "unit", "deviation from nominal"]]

@@ -14,8 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .model import ARCMIN
-from .runfile import LevelCheck, RunMeta
+from .model import ARCMIN, LevelCheck
 
 DEFAULT_COVERAGE_K = 2.0   # ISO/IEC 17025 habit: U = 2u, about 95 %
 TABLE2_LEVELLING_ARCMIN = 2.0
@@ -41,8 +40,8 @@ class StandAccuracy:
     stated: bool = False   # False: Table 2's defaults, the sidecar said nothing
 
     @classmethod
-    def from_meta(cls, meta: RunMeta) -> StandAccuracy:
-        doc = meta.extra.get("stand_accuracy")
+    def from_json(cls, doc: Any) -> StandAccuracy:
+        """From the sidecar's `stand_accuracy` object; None: Table 2's defaults."""
         if doc is None:
             return cls()
         if not isinstance(doc, dict):

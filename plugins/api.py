@@ -24,8 +24,8 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from triadcal.estimator.limits import StandLimits
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.trajectory import Trajectory
 
 

@@ -11,7 +11,6 @@ from triadcal.app.commands.verdict_options import add_requirement_options, cover
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.plausibility import check_run
 from triadcal.estimator.runfile import read_run, sidecar_path
 from triadcal.estimator.tables import budget_table, result_table, verdict_table
@@ -220,7 +219,7 @@ def print_result(result, meta, name: str, requirement, k: float) -> None:
         raise CliError(f"{name}: the {result.method} method gave {bad}; no result written")
     if isinstance(result.extra.get("dwells"), list):
         print(describe(result.extra["dwells"]))
-    nominal = Nominal.from_meta(meta)
+    nominal = meta.nominal()
     print(result_table(result, nominal))
     print(budget_table(result, nominal.output_unit))
     print(verdict_table(judge(result, nominal, requirement, k), requirement))

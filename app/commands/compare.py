@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
-from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
+from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.tables import comparison_table, verdict_comparison_table
 from triadcal.estimator.triad_frame import to_scalar_convention
@@ -47,7 +47,7 @@ def run(args) -> int:
               "the truth column shows the truth as given")
     verdicts = []
     for label, result, seen in zip(labels, results, per_column or [None] * len(results)):
-        nominal = Nominal.from_result(result)
+        nominal = result.nominal()
         if nominal is None:
             print(f"note: {label} names no nominal values; its deviations are against the datasheet defaults")
         column_truth = truth if truth is None or seen is None else CalibrationResult(

@@ -11,6 +11,7 @@ import numpy as np
 from triadcal.app.cli import CliError
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
@@ -133,7 +134,7 @@ def _session(args, config, rng) -> int:
 def session_fixture(args, config) -> Fixture:
     """The modules of --fixture, or --modules N evenly round the platter; one line for what does not fit."""
     if args.fixture is not None:
-        fixture = Fixture.load(args.fixture)
+        fixture = read_fixture(args.fixture)
         if args.modules is not None and args.modules != len(fixture):
             raise CliError(f"--modules {args.modules}: the fixture {args.fixture.name} holds {len(fixture)} modules")
     elif not 1 <= args.modules <= MAX_MODULES:

@@ -33,10 +33,11 @@ from triadcal.app.session.simulated_session import (
 from triadcal.app.session.verdict_reasons import ReasonContext
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import DynamicCalibrator, EstimateTrack
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Nominal
 from triadcal.estimator.requirements import StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
+from triadcal.estimator.runfile import RunData, RunMeta
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K, StandAccuracy

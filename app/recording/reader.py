@@ -15,6 +15,7 @@ import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import fixture_from_json
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
 from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan
 from triadcal.plugins.api import AngleBlock, OutputBlock
@@ -119,7 +120,7 @@ def read_recording(directory) -> Recording:
     footer = _json(directory / FOOTER) if (directory / FOOTER).exists() else None
     t0, lost = _events(directory / EVENTS)
     try:
-        fixture = Fixture.from_json(header["triads"], f"{directory / HEADER}: key 'triads'") \
+        fixture = fixture_from_json(header["triads"], f"{directory / HEADER}: key 'triads'") \
             if "triads" in header else None
     except RunFileError as exc:
         raise RecordingError(str(exc)) from None

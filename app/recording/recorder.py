@@ -34,8 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.estimator.atomic import write_text
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.runfile import LevelCheck, RunMeta
+from triadcal.estimator.multi.fixture_file import fixture_to_json
+from triadcal.estimator.runfile import RunMeta
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
 RECORDING_FORMAT = "triadcal-recording/2"
@@ -101,7 +103,7 @@ class Recorder:
             "profile": trajectory, "angle_columns": ANGLE_COLUMNS,
             "output_columns": output_columns(len(self.fixture) if self.fixture else 1),
             "one_device_clock": self.one_device_clock,
-            **({"triads": self.fixture.to_json()} if self.fixture else {})})
+            **({"triads": fixture_to_json(self.fixture)} if self.fixture else {})})
         for name in (EVENTS, ANGLES, OUTPUTS):
             self._files[name] = open(self.directory / name, "ab", buffering=0)
         self.started = True

@@ -13,7 +13,6 @@ from triadcal.estimator.deviation import deviation, deviation_sigma, deviation_u
 from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.dynamic import EstimateTrack, Regime
 from triadcal.estimator.model import ARCMIN, AXES, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
@@ -34,7 +33,7 @@ def method_title(result: CalibrationResult) -> str:
 def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirements, k: float,
              truth: CalibrationResult | None = None) -> list[Verdict]:
     """Every parameter of the result by the one rule (estimator.verdict), against the run's nominal."""
-    return judge(result, Nominal.from_meta(run.meta), requirement, k, truth)
+    return judge(result, run.meta.nominal(), requirement, k, truth)
 
 
 def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None) -> CalibrationResult | None:
@@ -97,7 +96,7 @@ def _duration(seconds: float) -> str:
 def differences(a: CalibrationResult, b: CalibrationResult, run: RunData) -> list[tuple[str, str, float, float | None]]:
     """(name, unit, b - a, (b - a)/sqrt(sa^2 + sb^2)) in deviation units, for parameters both have."""
     va, vb, sa, sb = a.flat(), b.flat(), a.flat_sigma(), b.flat_sigma()
-    nominal = Nominal.from_meta(run.meta)
+    nominal = run.meta.nominal()
     out = []
     for name in va:
         if va.get(name) is None or vb.get(name) is None:
@@ -179,7 +178,7 @@ class ConvergenceTrack:
 
     def in_deviation_units(self, run: RunData) -> ConvergenceTrack:
         """W0 in mg and K in % from nominal, as the requirements are stated; the rest unchanged."""
-        nominal = Nominal.from_meta(run.meta)
+        nominal = run.meta.nominal()
         return ConvergenceTrack(self.t, self.still,
                                 {n: deviation(n, v, nominal) for n, v in self.values.items()},
                                 {n: deviation_sigma(n, s, nominal) for n, s in self.sigma.items()})

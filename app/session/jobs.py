@@ -15,7 +15,8 @@ import numpy as np
 
 from triadcal.app.acquisition.interpolate import AngleTrack
 from triadcal.app.acquisition.stream import Chunk
-from triadcal.estimator.runfile import LevelCheck, RunData, RunMeta
+from triadcal.estimator.model import LevelCheck
+from triadcal.estimator.runfile import RunData, RunMeta
 from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan, Trajectory
 from triadcal.plugins.api import AccelerometerModule, DeviceError, StandState
 

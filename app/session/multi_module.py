@@ -44,7 +44,7 @@ class CalibratedSession:
 
     def nominal(self, serial: str) -> Nominal:
         """The module's own nominal K and W0 (each sidecar carries its module's)."""
-        return Nominal.from_meta(self.module(serial).meta)
+        return self.module(serial).meta.nominal()
 
 
 def is_session_folder(path: str | Path) -> bool:

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream, Chunk
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.trajectory import Trajectory
 from triadcal.plugins.api import (
     AccelerometerModule,

@@ -12,9 +12,9 @@ import math
 from collections import defaultdict
 from dataclasses import dataclass
 
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import LevelCheck
 from triadcal.estimator.verdict import Verdict
 
 from .report_units import LABELS

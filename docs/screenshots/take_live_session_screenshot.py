@@ -30,14 +30,14 @@ OUT_ONE, OUT_ALL = HERE / "10-live-session-estimates.png", HERE / "11-across-mod
 def main() -> int:
     from triadcal.app.gui.app import build_main_window
     from triadcal.app.session.profile import DeviceChoice
-    from triadcal.estimator.multi.fixture import Fixture
-    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.model import LevelCheck
+    from triadcal.estimator.multi.fixture_file import read_fixture
     from triadcal.estimator.trajectory import HarmonicLaw
     from triadcal.resources import resource_dir
 
     folder = Path(tempfile.mkdtemp(prefix="triadcal-shots-live-session-"))
     fixture = resource_dir() / "fixtures" / "example-8.json"
-    serials = Fixture.load(fixture).serials
+    serials = read_fixture(fixture).serials
     QApplication.instance() or QApplication(sys.argv[:1])
     window = build_main_window("sim", instant=True, wizard=False, recording_root=folder / "recordings")
     window.resize(1600, 1000)

@@ -20,7 +20,6 @@ from ..atomic import atomic_open
 from ..budget import MethodicalBudget, methodical_budget
 from ..dwell import CalibrationInputError
 from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
-from ..nominal import Nominal
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
 from ..uncertainty import UncertaintyBudget
@@ -116,7 +115,7 @@ class DynamicCalibrator:
                               f"shift the angle stamps by the known part first")
         self.meta = meta
         self.options = options
-        self.nominal = Nominal.from_meta(meta)
+        self.nominal = meta.nominal()
         names = parameter_names(options.nonlinearity)
         if reference is not None and len(reference) != len(names):
             raise ValueError(f"reference has {len(reference)} parameters, the options ask for {len(names)}")

@@ -23,10 +23,9 @@ from ..dynamic import DynamicCalibrator, DynamicOptions
 from ..dynamic.calibrator import DYNAMIC_BUDGET_NOTE, Samples, TimingError
 from ..dynamic.layout import LEVEL_DEPENDENT, parameter_names, parameter_set, prior_sigma, report_offset, report_scale
 from ..dynamic.track import LatestStep
-from ..model import ARCMIN
-from ..nominal import Nominal
+from ..model import ARCMIN, LevelCheck
 from ..results import CalibrationResult
-from ..runfile import LevelCheck, RunMeta
+from ..runfile import RunMeta
 from ..uncertainty import UncertaintyBudget
 from .fusion import STAND, JointEstimate, ModuleEstimate, StandKnowledge, fuse
 from .session import Session
@@ -115,7 +114,7 @@ def stand_knowledge(level: LevelCheck | None, options: DynamicOptions) -> StandK
 def _report(meta: RunMeta, options: DynamicOptions, m: ModuleEstimate) -> tuple[dict[str, float | None], ...]:
     """Values and sigmas in report units by name; None where the motion alone cannot separate them."""
     names = parameter_names(options.nonlinearity)
-    nominal = Nominal.from_meta(meta)
+    nominal = meta.nominal()
     scale, offset = report_scale(nominal, names), report_offset(nominal, names)
     values = offset + scale * m.estimate
     sigma = scale * np.sqrt(np.clip(np.diag(m.covariance), 0.0, None))

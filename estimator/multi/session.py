@@ -17,7 +17,8 @@ from pathlib import Path
 
 from ..atomic import check_writable
 from ..jsonfile import read_json, write_json
-from ..runfile import LevelCheck, RunData, RunFileError, RunMeta, check_run_output, read_meta, sidecar_path, write_run
+from ..model import LevelCheck
+from ..runfile import RunData, RunFileError, RunMeta, check_run_output, read_meta, sidecar_path, write_run
 
 SESSION_FORMAT = "accel-triad-session/1"
 SESSION_FILE = "session.json"

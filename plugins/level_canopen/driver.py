@@ -20,7 +20,7 @@ import canopen
 import numpy as np
 from canopen.sdo.exceptions import SdoError
 
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.plugins.api import DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
 from triadcal.plugins.canopen_bus import HeartbeatWatch, close_network, eds_path, open_network
 from triadcal.plugins.canopen_protocol import Emergency, check_node

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 
 VALUE_LABEL = "level reading dpsi - dlambda2 (arcmin)"
 SIGMA_LABEL = "its 1-sigma (arcmin)"

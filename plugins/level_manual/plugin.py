@@ -1,7 +1,7 @@
 """The `level_manual` plugin: a LevelInput whose reading the operator types in."""
 from __future__ import annotations
 
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, DeviceInfo, LevelInput
 from triadcal.plugins.settings import Setting, SettingsSchema

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.plugins.api import DeviceContext, DeviceError, DeviceInfo, DeviceTimeout, LevelInput, ProtocolError
 from triadcal.plugins.settings import Setting, SettingsSchema
 from triadcal.plugins.wire import baudrate_setting, open_serial_url, timeout_setting, url_setting, write_port

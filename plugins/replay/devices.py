@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.estimator.runfile import LevelCheck, RunData, read_run
+from triadcal.estimator.model import LevelCheck
+from triadcal.estimator.runfile import RunData, read_run
 from triadcal.estimator.trajectory import Motion
 from triadcal.plugins.api import (
     AccelerometerModule,

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from triadcal.estimator.model import ARCMIN, LevelCheck, StandErrors
-from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.simulate import evenly, module_configs
 from triadcal.estimator.simulate import PRESETS, SimulationConfig, VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import Trajectory
@@ -245,7 +245,7 @@ class SimModule(AccelerometerModule):
         {}, [the session's rig]) for one."""
         config = self.session.config
         if settings["fixture"] is not None:
-            fixture = Fixture.load(settings["fixture"])
+            fixture = read_fixture(settings["fixture"])
         elif settings["modules"] > 1:
             fixture = evenly(config, int(settings["modules"]))
         else:

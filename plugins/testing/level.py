@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 
 from .conformance import Conformance
 

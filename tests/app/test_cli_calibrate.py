@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from triadcal.app.cli import main
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, read_run, write_run
@@ -92,7 +91,7 @@ def test_compare_judges_every_result_by_the_one_rule_with_k_in_the_header(simula
     header = next(line for line in lines if line.startswith("verdicts ("))
     assert "k = 3" in header and "peak rate of 75 deg/s" in header
     static, truth = CalibrationResult.load(results["static"]), CalibrationResult.load(simulated / "truth.json")
-    nominal = Nominal.from_result(static)
+    nominal = static.nominal()
     expected = judge(static, nominal, stand_requirements(), 3.0, truth)
     w0 = next(v for v in expected if v.name == "W0_x")
     assert w0.expanded == pytest.approx(3 * static.flat_sigma()["W0_x"] / nominal.K[0] * 1e3)

@@ -4,7 +4,7 @@ import json
 import pytest
 
 from triadcal.app.cli import main
-from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.session import read_session
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import CalibrationResult
@@ -69,7 +69,7 @@ def test_plan_shows_the_stand_bounds_shrinking(capsys):
 
 def test_simulate_and_plan_take_a_fixture_file(tmp_path, capsys):
     example = resource_dir("fixtures") / "example-8.json"
-    fixture = Fixture.load(example)
+    fixture = read_fixture(example)
     folder = tmp_path / "plate"
     assert main(["simulate", "--fixture", str(example), "--rate-hz", "20", "--still-s", "1", "--oscillation-s", "1",
                  "--out", str(folder)]) == 0

@@ -11,7 +11,7 @@ from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.devices import ConnectedDevices
 from triadcal.app.session.profile import DeviceChoice
 from triadcal.app.session.runner import ProcedureRunner
-from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.joint import calibrate_session
 from triadcal.estimator.multi.session import read_session, write_session
 from triadcal.estimator.runfile import read_run
@@ -97,7 +97,7 @@ def test_record_and_recording_export_a_session_folder(tmp_path, capsys):
 
 
 def test_the_simulated_module_samples_a_fixtures_triads():
-    fixture = Fixture.load(resource_dir("fixtures") / "example-8.json")
+    fixture = read_fixture(resource_dir("fixtures") / "example-8.json")
     choices = {"stand": DeviceChoice("sim", SETTINGS),
                "module": DeviceChoice("sim", {**SETTINGS, "fixture": str(resource_dir("fixtures") / "example-8.json")})}
     devices = ConnectedDevices.open(load_plugins().registry, choices, instant=True, several_triads=True)

@@ -21,8 +21,7 @@ from triadcal.app.recording.reader import on_module_time, read_recording, record
 from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.dynamic import calibrate_dynamic
-from triadcal.estimator.model import ARCMIN
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import ARCMIN, LevelCheck
 from triadcal.estimator.simulate import VirtualRig, preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import DeviceContext

@@ -21,8 +21,7 @@ from triadcal.app.recording.reader import read_recording, recording_to_run
 from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.dynamic import calibrate_dynamic
-from triadcal.estimator.model import ARCMIN, DEG
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import ARCMIN, DEG, LevelCheck
 from triadcal.estimator.simulate import VirtualRig, preset, with_overrides
 from triadcal.plugins.api import DeviceContext
 from triadcal.plugins.emulation.rig import SimClock

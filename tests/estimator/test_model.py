@@ -20,6 +20,7 @@ from triadcal.estimator.model import (
     sensor_output,
     specific_force,
 )
+from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.simulate import SimulationConfig, Truth, VirtualRig
 from triadcal.estimator.trajectory import HarmonicLaw
 
@@ -117,7 +118,7 @@ def test_constant_rate_spin_gives_the_centripetal_acceleration(axis):
 
 
 def test_dtheta_and_dlambda1_are_interchangeable():
-    triad = TriadParams.ideal()
+    triad = TriadParams(K=np.array(DEFAULT_NOMINAL.K), W0=np.array(DEFAULT_NOMINAL.W0))
     law = HarmonicLaw(still_s=1.0, oscillation_s=8.0, ramp_s=3.0)
     t = np.linspace(0, law.duration_s, 2001)
 

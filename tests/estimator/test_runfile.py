@@ -7,7 +7,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from triadcal.estimator.runfile import LevelCheck, RunData, RunFileError, RunMeta, read_run, write_run
+from triadcal.estimator.model import LevelCheck
+from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_run, write_run
 
 
 def _run(n=50, angles=True, level=True):

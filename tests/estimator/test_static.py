@@ -70,7 +70,7 @@ def test_result_round_trips_through_its_json_with_nulls_and_nominal():
     back = CalibrationResult.from_json(json.loads(json.dumps(result.to_json())))
     assert back.flat() == result.flat() and back.flat_sigma() == result.flat_sigma()
     assert back.values.nonlinearity_per_g[0][1] is None and back.values.stand is None
-    assert Nominal.from_result(back) == Nominal.from_result(result) == Nominal((174.0,) * 3, (1500.0,) * 3)
+    assert back.nominal() == result.nominal() == Nominal((174.0,) * 3, (1500.0,) * 3)
 
 
 def test_six_faces_do_not_excite_the_cross_terms():

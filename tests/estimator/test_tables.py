@@ -1,6 +1,6 @@
 """Result tables: deviations from nominal by hand, and the comparison's differences and errors in sigmas."""
 from triadcal.estimator.nominal import Nominal
-from triadcal.estimator.results import CalibrationResult, ParameterSet
+from triadcal.estimator.results import CalibrationResult, ParameterSet, nominal_extra
 from triadcal.estimator.tables import comparison_table, result_table
 
 ANGLES = {"alpha_x": -18.0, "alpha_y": 30.0, "beta_x": -24.0, "beta_z": -12.0, "gamma_y": 18.0, "gamma_z": -30.0}
@@ -9,7 +9,7 @@ ANGLES = {"alpha_x": -18.0, "alpha_y": 30.0, "beta_x": -24.0, "beta_z": -12.0, "
 def result(method, K, W0, angles, sigma=0.1, unit="mV"):
     values = ParameterSet(K, W0, angles)
     sigmas = ParameterSet((sigma,) * 3, (sigma,) * 3, {n: (None if v is None else sigma) for n, v in angles.items()})
-    extra = Nominal((174.0,) * 3, (1500.0,) * 3, unit).to_extra()
+    extra = nominal_extra(Nominal((174.0,) * 3, (1500.0,) * 3, unit))
     return CalibrationResult(method, values, sigmas, 100.0, 10000, extra=extra)
 
 

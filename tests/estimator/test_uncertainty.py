@@ -11,7 +11,6 @@ from triadcal.estimator.deviation import deviation
 from triadcal.estimator.dynamic import calibrate_dynamic
 from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
 from triadcal.estimator.model import ARCMIN, MISALIGNMENT_NAMES, StandErrors
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import RequirementStatus, stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.simulate import preset, simulate, with_overrides
@@ -88,7 +87,7 @@ def test_no_verdict_passes_where_the_truth_is_outside_U_on_the_misleveled_table5
     rng = np.random.default_rng(seed)
     sim = static_on(preset("table5-like", rng), rng)
     result = calibrate_static(sim.run)
-    verdicts = {v.name: v for v in judge(result, Nominal.from_meta(sim.run.meta), stand_requirements(),
+    verdicts = {v.name: v for v in judge(result, sim.run.meta.nominal(), stand_requirements(),
                                          truth=sim.truth)}
     judged = [v for v in verdicts.values() if v.required is not None]
     assert len(judged) == 12
@@ -118,7 +117,7 @@ def test_static_corrected_by_the_dynamic_levelling_meets_the_truth(misleveled_st
     correction = StandCorrection.from_result(dynamic)
     corrected = calibrate_static(static.run, correction=correction)
     plain = calibrate_static(static.run)
-    nominal, truth = Nominal.from_meta(static.run.meta), static.truth.flat()
+    nominal, truth = static.run.meta.nominal(), static.truth.flat()
     for result, w0_limit, angle_limit in ((corrected, 0.2, 1.5), (plain, None, None)):
         w0 = [abs(deviation(n, result.flat()[n], nominal) - deviation(n, truth[n], nominal))
               for n in ("W0_x", "W0_y", "W0_z")]

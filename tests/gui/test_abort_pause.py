@@ -3,7 +3,7 @@ import numpy as np
 from PySide6.QtCore import Qt
 
 from triadcal.app.recording.reader import read_recording
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import StandState
 

@@ -7,7 +7,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QWizard
 
 from triadcal.app.gui.wizard.level_pages import off_level_warning
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.simulate import preset
 
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed

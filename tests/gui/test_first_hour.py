@@ -7,7 +7,7 @@ from PySide6.QtWidgets import QWizard
 
 from triadcal.app.cli import main
 from triadcal.app.session.report_units import GROUPS
-from triadcal.estimator.runfile import LevelCheck
+from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed

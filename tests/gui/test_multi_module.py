@@ -13,6 +13,7 @@ from triadcal.app.history import HistoryStore
 from triadcal.app.session.multi_module import MODULE_COLUMNS
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import STAND_KEYS, CalibrationResult
 from triadcal.estimator.simulate import preset
@@ -85,7 +86,7 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
 
 def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and_calibrates_its_modules(
         qtbot, window, tmp_path):
-    fixture = Fixture.load(EXAMPLE_FIXTURE)
+    fixture = read_fixture(EXAMPLE_FIXTURE)
     two = Fixture(fixture.serials[:2], fixture.R_nominal_mm[:2], "two of the example's")
     two.save(tmp_path / "two.json")
     window.show_wizard()

@@ -8,7 +8,6 @@ from triadcal.app.session.comparison import corrected_static
 from triadcal.app.session.report_units import absolute_label
 from triadcal.estimator.dynamic import calibrate_dynamic
 from triadcal.estimator.model import ARCMIN, StandErrors
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import stand_requirements
 from triadcal.estimator.results import unit_of
 from triadcal.estimator.simulate import SimulationConfig, Truth, random_triad, simulate
@@ -28,7 +27,7 @@ def session_results():
                                                           sample_rate_hz=50.0), rng).run)
     results = {"static": calibrate_static(static_run), "dynamic": dynamic}
     results["static corrected"] = corrected_static(static_run, dynamic)
-    return results, Nominal.from_meta(static_run.meta)
+    return results, static_run.meta.nominal()
 
 
 def cells(table):

@@ -26,7 +26,7 @@ def make_distribution(root, dist_name, version, entry_points: dict[str, str], mo
 THIRD_PARTY = """
     from triadcal.plugins.api import LevelInput, DeviceInfo
     from triadcal.plugins import hookimpl
-    from triadcal.estimator.runfile import LevelCheck
+    from triadcal.estimator.model import LevelCheck
 
     class FixedLevel(LevelInput):
         def __init__(self, settings, context):

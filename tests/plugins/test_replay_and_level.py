@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from triadcal.app.session.runner import ProcedureRunner
-from triadcal.estimator.runfile import LevelCheck, RunData, RunFileError, write_run
+from triadcal.estimator.model import LevelCheck
+from triadcal.estimator.runfile import RunData, RunFileError, write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw
 from triadcal.plugins.api import DeviceContext, DeviceError, ManualClock, SettingsError, StandState

@@ -36,7 +36,8 @@ MAX_SEARCH_OSCILLATION_S = 90.0  # the seed's own oscillation: a shortest plan i
 
 def planning_config(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> SimulationConfig:
     """This module (nominal truth) on this law at the measured rate and noise: what the planner bounds."""
-    return SimulationConfig(Truth(TriadParams.ideal(settings.K_nominal, settings.W0_nominal)), law,
+    nominal_triad = TriadParams(K=np.array(settings.K_nominal, float), W0=np.array(settings.W0_nominal, float))
+    return SimulationConfig(Truth(nominal_triad), law,
                             sample_rate_hz=sample_rate_hz,
                             R_nominal_m=tuple(r / 1e3 for r in settings.R_nominal_mm),
                             K_nominal=settings.K_nominal, W0_nominal=settings.W0_nominal,

@@ -14,7 +14,8 @@ import pytest
 import triadcal.app.recording.recorder as recorder_module
 from triadcal.app.recording.reader import RecordingError, export_run, read_recording, recording_to_run
 from triadcal.app.recording.recorder import ANGLES, OUTPUTS, Recorder
-from triadcal.estimator.runfile import LevelCheck, RunMeta, read_run
+from triadcal.estimator.model import LevelCheck
+from triadcal.estimator.runfile import RunMeta, read_run
 from triadcal.estimator.simulate import preset
 from triadcal.estimator.static import calibrate_static
 from triadcal.plugins.api import AngleBlock, DeviceInfo, OutputBlock

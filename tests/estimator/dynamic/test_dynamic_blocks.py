@@ -14,7 +14,6 @@ from triadcal.estimator.dynamic.blocks import (
 from triadcal.estimator.dynamic.errormodel import b1_jacobian, b1_linearised, b2_linearised
 from triadcal.estimator.dynamic.layout import N_PARAMS, PARAMETERS, report_offset, report_scale
 from triadcal.estimator.model import ARCMIN
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.runfile import RunMeta
 
 
@@ -29,7 +28,7 @@ def _central_difference(f, p, h=1e-6):
 
 def test_jacobians_match_finite_differences():
     rng = np.random.default_rng(3)
-    nominal = Nominal.from_meta(RunMeta())
+    nominal = RunMeta().nominal()
     p = rng.normal(0, 0.01, N_PARAMS)
     t = np.arange(12) * 1e-3
     sums = step_sums(t, rng.normal(0, 1, (12, 2)), rng.normal(0, 200, (12, 3)), np.array([11]))
@@ -49,7 +48,7 @@ def test_jacobians_match_finite_differences():
 def test_b1_and_b2_agree_at_the_truth_on_a_noise_free_run(simulated_run):
     """Integrating the re-projected outputs gives the velocity of O that the readings and R give."""
     sim = simulated_run(noise_mg=0.0, sample_rate_hz=500.0, oscillation_s=30.0)
-    run, nominal = sim.run, Nominal.from_meta(sim.run.meta)
+    run, nominal = sim.run, sim.run.meta.nominal()
     x = Projection.at(_truth_vector(sim, nominal), nominal)
     ends = np.arange(50, run.samples - 50, 5)
     sums = step_sums(run.t[ends[0]:], run.angles_rad[ends[0]:], run.outputs[ends[0]:] - nominal.W0,
@@ -82,7 +81,7 @@ def test_a_stack_of_steps_gives_each_steps_own_terms():
     """The refinement pass computes a batch at once: stacked sums must give what each step alone
     gives (with the K_ij block too), as the closed loop computes them one by one."""
     rng = np.random.default_rng(5)
-    nominal = Nominal.from_meta(RunMeta())
+    nominal = RunMeta().nominal()
     ends = np.array([7, 15, 22, 31, 40])
     t = np.arange(41) * 1e-3
     for quadratic, n in ((False, N_PARAMS), (True, N_PARAMS + 9)):

@@ -11,7 +11,6 @@ from triadcal.estimator.dynamic.blocks import Projection, b2_velocity, base_rota
 from triadcal.estimator.dynamic.errormodel import b1_jacobian, b2_linearised
 from triadcal.estimator.dynamic.layout import PRIOR_SIGMA_TIMING, SL_KIJ, TIMING_NAMES
 from triadcal.estimator.model import NONLINEARITY_NAMES
-from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunMeta, write_run
 from triadcal.estimator.simulate import preset, simulate
@@ -45,7 +44,7 @@ def _z(result, truth):
 
 def test_k_ij_columns_match_finite_differences():
     rng = np.random.default_rng(3)
-    nominal = Nominal.from_meta(RunMeta())
+    nominal = RunMeta().nominal()
     p = rng.normal(0, 0.01, SL_KIJ.stop)             # K_ij of 1e-2 /g: their coupling into the others shows
     t = np.arange(12) * 1e-3
     sums = step_sums(t, rng.normal(0, 1, (12, 2)), rng.normal(0, 200, (12, 3)), np.array([11]), quadratic=True)

@@ -7,7 +7,8 @@ import pytest
 
 from triadcal.estimator.dwell import CalibrationInputError
 from triadcal.estimator.dynamic import DynamicOptions
-from triadcal.estimator.multi.fixture import Fixture, FixtureFileError
+from triadcal.estimator.multi.fixture import Fixture
+from triadcal.estimator.multi.fixture_file import FixtureFileError, read_fixture, write_fixture
 from triadcal.estimator.multi.joint import ModulePass, combine
 from triadcal.estimator.multi.session import read_session, write_session
 from triadcal.estimator.multi.simulate import evenly, simulate_session
@@ -106,10 +107,10 @@ def test_runs_with_other_readings_are_refused_naming_the_module(tiny):
 
 
 def test_the_example_fixture_loads_and_round_trips(tmp_path):
-    fixture = Fixture.load(resource_dir("fixtures") / "example-8.json")
+    fixture = read_fixture(resource_dir("fixtures") / "example-8.json")
     assert len(fixture) == 8 and fixture.serials[0] == "ADXL-001"
-    fixture.save(tmp_path / "f.json")
-    assert Fixture.load(tmp_path / "f.json") == fixture
+    write_fixture(tmp_path / "f.json", fixture)
+    assert read_fixture(tmp_path / "f.json") == fixture
 
 
 @pytest.mark.parametrize("modules, message", [
@@ -122,4 +123,4 @@ def test_fixture_defects_are_one_line(tmp_path, modules, message):
     path = tmp_path / "fixture.json"
     path.write_text(json.dumps({"format": "triadcal-fixture/1", "modules": modules}))
     with pytest.raises(FixtureFileError, match=message):
-        Fixture.load(path)
+        read_fixture(path)
