@@ -13,7 +13,7 @@ from triadcal.app.history import HistoryStore
 from triadcal.app.session.multi_module import MODULE_COLUMNS
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.multi.fixture_file import read_fixture
+from triadcal.estimator.multi.fixture_file import read_fixture, write_fixture
 from triadcal.estimator.multi.stand_result import StandResult
 from triadcal.estimator.results import STAND_KEYS, CalibrationResult
 from triadcal.estimator.simulate import preset
@@ -88,7 +88,7 @@ def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and
         qtbot, window, tmp_path):
     fixture = read_fixture(EXAMPLE_FIXTURE)
     two = Fixture(fixture.serials[:2], fixture.R_nominal_mm[:2], "two of the example's")
-    two.save(tmp_path / "two.json")
+    write_fixture(tmp_path / "two.json", two)
     window.show_wizard()
     step = window.wizard.currentPage()
     step.operator.setText("op")
