@@ -42,7 +42,9 @@ def _deviation(name: str, value: float | None, sigma: float | None, nominal: Nom
     return f"{text} {unit}"
 
 
-def _layout(rows: list[list[str]], right_from: int = 1) -> str:
+def text_table(rows: list[list[str]], right_from: int = 1) -> str:
+    """Rows of cells in aligned columns, the first row a header ruled off below; the columns from
+    `right_from` on are right-aligned (numbers)."""
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
     lines = []
     for k, row in enumerate(rows):
@@ -53,7 +55,8 @@ def _layout(rows: list[list[str]], right_from: int = 1) -> str:
     return "\n".join(lines)
 
 
-def _value_sigma(value: float | None, sigma: float | None, unit: str) -> str:
+def value_with_sigma(value: float | None, sigma: float | None, unit: str) -> str:
+    """'value ± sigma' with the digits the unit wants; '-' for a value the method cannot observe."""
     if value is None:
         return MISSING
     return _fmt(value, unit) + ("" if sigma is None else f" ± {_fmt(sigma, unit)}")
@@ -67,11 +70,11 @@ def result_table(result: CalibrationResult, nominal: Nominal | None = None) -> s
     rows = [["parameter", "value ± sigma", "unit", "deviation from nominal"]]
     for name, value in values.items():
         unit = unit_of(name, unit_name)
-        rows.append([name, _value_sigma(value, sigmas.get(name), unit), unit,
+        rows.append([name, value_with_sigma(value, sigmas.get(name), unit), unit,
                      _deviation(name, value, sigmas.get(name), nominal)])
     head = f"method {result.method}: {result.samples} samples, {result.duration_s:.1f} s"
     notes = "".join(f"\nnote: {n}" for n in result.notes)
-    return head + "\n" + _layout(rows, right_from=1) + notes
+    return head + "\n" + text_table(rows, right_from=1) + notes
 
 
 def budget_table(result: CalibrationResult, output_unit: str = "mV") -> str:
@@ -82,7 +85,8 @@ def budget_table(result: CalibrationResult, output_unit: str = "mV") -> str:
         return "no uncertainty budget in this result (written before they were kept): sigma as stated"
     units = {name: unit_of(name, output_unit) for name in budget.parameters}
     head = "uncertainty budget (u = root sum of squares of the parts)"
-    return head + "\n" + _layout(budget.rows(units), right_from=2) + (f"\nnote: {budget.note}" if budget.note else "")
+    note = f"\nnote: {budget.note}" if budget.note else ""
+    return head + "\n" + text_table(budget.rows(units), right_from=2) + note
 
 
 def verdict_table(verdicts: Sequence[Verdict], requirement: StandRequirements) -> str:
@@ -96,7 +100,7 @@ def verdict_table(verdicts: Sequence[Verdict], requirement: StandRequirements) -
                      v.unit, str(v.status)])
     k = judged[0].k
     return (f"verdict: {overall(list(verdicts))} ({rule_text(k, requirement)})\n"
-            + _layout(rows, right_from=1))
+            + text_table(rows, right_from=1))
 
 
 def verdict_comparison_table(columns: Sequence[tuple[str, Sequence[Verdict]]], requirement: StandRequirements) -> str:
@@ -118,7 +122,7 @@ def verdict_comparison_table(columns: Sequence[tuple[str, Sequence[Verdict]]], r
         rows.append(cells)
     k = next(v.k for _, verdicts in columns for v in verdicts)
     overall_line = "   ".join(f"{label}: {overall(list(verdicts))}" for label, verdicts in columns)
-    return f"verdicts ({rule_text(k, requirement)})\n" + _layout(rows, right_from=2) + f"\noverall: {overall_line}"
+    return f"verdicts ({rule_text(k, requirement)})\n" + text_table(rows, right_from=2) + f"\noverall: {overall_line}"
 
 
 def _inside(verdict: Verdict) -> str:
@@ -164,7 +168,7 @@ def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: Ca
     rows = [header]
     for name in names:
         unit = unit_of(name, unit_name)
-        row = [name, unit] + [_value_sigma(f.get(name), s.get(name), unit) for _, f, s in flats]
+        row = [name, unit] + [value_with_sigma(f.get(name), s.get(name), unit) for _, f, s in flats]
         base = flats[0][1].get(name)
         for k, (_, f, _) in enumerate(flats[1:], start=1):
             v = f.get(name)
@@ -177,4 +181,4 @@ def comparison_table(columns: Sequence[tuple[str, CalibrationResult]], truth: Ca
                 v, sg, tv = f.get(name), s.get(name), t.get(name)
                 row.append(MISSING if v is None or sg is None or tv is None or sg == 0 else f"{(v - tv) / sg:+.2f}")
         rows.append(row)
-    return _layout(rows, right_from=2)
+    return text_table(rows, right_from=2)

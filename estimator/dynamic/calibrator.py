@@ -401,8 +401,7 @@ class DynamicCalibrator:
     def _count_innovation(self, rate: float) -> None:
         """NIS of the last z_V update (3 expected), in regime II, where the timing shows."""
         if rate >= self.options.still_rate_deg_s * DEG:
-            y, si = self.filter.kf.y, self.filter.kf.SI
-            self._nis[0] += float((y.T @ si @ y)[0, 0])
+            self._nis[0] += self.filter.innovation_nis
             self._nis[1] += 1
 
     def _record(self, end: int, rate: float) -> None:
@@ -440,7 +439,7 @@ class DynamicCalibrator:
         if not self.options.estimate_timing:
             return self.options.assumed_delay_s
         assert self._t_first is not None  # a result needs a step
-        cov = self.filter.kf.P[-N_TIMING:, -N_TIMING:]
+        cov = self.filter.covariance[-N_TIMING:, -N_TIMING:]
         ends = (np.array([1.0, -t]) for t in (self._t_first, float(self._t[-1])))
         return float(max(np.sqrt(e @ cov @ e) for e in ends))
 
@@ -465,9 +464,9 @@ class DynamicCalibrator:
 
     def _stand_covariance(self) -> np.ndarray:
         """Covariance of (dpsi, dtheta_c, dlambda2) in arcmin^2: what a static run on this stand is corrected with."""
-        stand = slice(3 + I_DPSI, 3 + I_DLAMBDA2 + 1)  # the filter's state is (dV, parameters)
-        scale = self._report_scale[I_DPSI:I_DLAMBDA2 + 1]
-        return np.asarray(self.filter.kf.P[stand, stand]) * np.outer(scale, scale)
+        stand = slice(I_DPSI, I_DLAMBDA2 + 1)
+        scale = self._report_scale[stand]
+        return self.filter.covariance[stand, stand] * np.outer(scale, scale)
 
     def require_oscillation(self) -> None:
         """CalibrationInputError unless the run reached regime II: a run too short for one filter

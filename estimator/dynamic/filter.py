@@ -96,6 +96,18 @@ class ErrorStateFilter:
         """1-sigma of the parameter estimates, internal units."""
         return np.asarray(np.sqrt(np.diag(self.kf.P)[3:]))
 
+    @property
+    def covariance(self) -> np.ndarray:
+        """Covariance of the parameter estimates (a copy), internal units, in the parameters' order."""
+        return np.array(self.kf.P[3:, 3:])
+
+    @property
+    def innovation_nis(self) -> float:
+        """The last update's normalised innovation squared y^T S^-1 y: about its dimension (3 for z_V)
+        when the filter's noise model holds."""
+        y = self.kf.y
+        return float((y.T @ self.kf.SI @ y)[0, 0])
+
 
 def _inverse(s: np.ndarray) -> np.ndarray:
     """S^-1 of an update: the velocity update's 3x3 in closed form, the level reading's 1x1 by numpy."""

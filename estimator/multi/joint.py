@@ -55,10 +55,10 @@ class SessionResult:
 
 
 def filter_estimate(calibrator: DynamicCalibrator) -> ModuleEstimate:
-    """The filter's parameter estimate and covariance (its state is (dV, parameters))."""
+    """The filter's parameter estimate and covariance."""
     f = calibrator.filter
     prior_centre = np.zeros(len(f.p)) if f.closed_loop else f.p.copy()
-    return ModuleEstimate(f.estimate.copy(), np.array(f.kf.P[3:, 3:]), prior_centre)
+    return ModuleEstimate(f.estimate.copy(), f.covariance, prior_centre)
 
 
 def module_pass(serial: str, csv_path: Path, options: DynamicOptions) -> ModulePass:

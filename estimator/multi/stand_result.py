@@ -19,7 +19,7 @@ from typing import Any
 from ..jsonfile import read_json, write_json
 from ..model import ARCMIN
 from ..results import STAND_KEYS, CalibrationResult, ResultFileError
-from ..tables import _layout, _value_sigma
+from ..tables import text_table, value_with_sigma
 from .fusion import JointEstimate
 
 STAND_FORMAT = "accel-triad-stand/1"
@@ -87,12 +87,12 @@ class StandResult:
         serials = list(self.alone)
         rows = [["parameter", "session: value ± sigma", *(f"{s} alone" for s in serials)]]
         for key in STAND_KEYS:
-            rows.append([key.removesuffix("_arcmin"), _value_sigma(self.values[key], self.sigma[key], "arcmin"),
-                         *(_value_sigma(self.alone[s]["stand"][key], self.alone[s]["sigma"][key], "arcmin")
+            rows.append([key.removesuffix("_arcmin"), value_with_sigma(self.values[key], self.sigma[key], "arcmin"),
+                         *(value_with_sigma(self.alone[s]["stand"][key], self.alone[s]["sigma"][key], "arcmin")
                            for s in serials)])
         head = (f"stand errors (arcmin), fused from {len(self.modules)} modules: {self.samples} samples, "
                 f"{self.duration_s:.1f} s")
-        return head + "\n" + _layout(rows)
+        return head + "\n" + text_table(rows)
 
     def save(self, path: str | Path) -> None:
         write_json(path, self.to_json())
