@@ -15,8 +15,10 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from .errors import InputError
 
-class WriteError(ValueError):
+
+class WriteError(InputError):
     """A file that cannot be written where asked; the message names the path and why."""
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+from .errors import InputError
 from .model import DEG
 from .runfile import RunData
 from .trajectory import STATIC_PLAN_KEY
@@ -25,7 +26,7 @@ FREE_HAND_MIN_DWELL_S = 0.5   # hand-held six-side data: still periods of 0.5 to
 MAX_TRIM_FRACTION = 0.2
 
 
-class CalibrationInputError(ValueError):
+class CalibrationInputError(InputError):
     """A run that a method cannot use as it is; the message says why and what is needed."""
 
 

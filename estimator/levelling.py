@@ -11,12 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .results import CalibrationResult
 
 STAND_NAMES = ("delta_psi", "delta_theta_c", "delta_lambda2")
 
 
-class LevellingSourceError(ValueError):
+class LevellingSourceError(InputError):
     """A result that cannot correct a static run; the message says why."""
 
 

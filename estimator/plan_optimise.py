@@ -33,6 +33,7 @@ from .crlb import (
     output_jacobian,
     parameter_names,
 )
+from .errors import InputError
 from .jsonfile import read_json, write_json
 from .limits import StandLimits
 from .model import AXES, DEG, MISALIGNMENT_NAMES
@@ -55,7 +56,7 @@ UNITS = {"mg": ("mg", 1.0), "%": ("%", 1.0), "ppm": ("%", 1e-4), "arcmin": ("arc
          "arcsec": ("arcmin", 1 / 60), "deg": ("arcmin", 60.0), "mm": ("mm", 1.0)}
 
 
-class PlanError(ValueError):
+class PlanError(InputError):
     """A requirement, limit or trajectory that cannot be used; the message names it."""
 
 

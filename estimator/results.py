@@ -11,6 +11,7 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
+from .errors import InputError
 from .jsonfile import read_json, write_json
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
 from .nominal import Nominal, as_triple
@@ -24,7 +25,7 @@ TIMING_KEYS = ("offset_ms", "drift_ppm")   # the two clocks of METHOD.md section
 Number = float | None
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A result file that cannot be read; the message names the file and the key."""
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .atomic import WriteError, atomic_open, check_writable
+from .errors import InputError
 from .jsonfile import read_json, write_json
 from .model import LevelCheck
 from .nominal import DEFAULT_NOMINAL, Nominal, as_triple
@@ -28,7 +29,7 @@ CSV_HEADER = ("t_s", "lambda1_deg", "lambda2_deg", "wx_mV", "wy_mV", "wz_mV")
 OUTPUT_UNITS = ("mV", "counts")
 
 
-class RunFileError(ValueError):
+class RunFileError(InputError):
     """A run file that cannot be read; the message names the file and the defect."""
 
 

@@ -28,6 +28,7 @@ import numpy as np
 from .atomic import atomic_open
 from .deviation import deviation, deviation_sigma
 from .dynamic import calibrate_dynamic
+from .errors import InputError
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors
 from .nominal import Nominal
 from .results import CalibrationResult
@@ -49,7 +50,7 @@ TABLE2_LEVELLING_ARCMIN = 2.0
 STATED_ACCURACY = StandAccuracy(TABLE2_LEVELLING_ARCMIN, 0.0, stated=True)
 
 
-class StudyInputError(ValueError):
+class StudyInputError(InputError):
     """Study settings that cannot be run; the message names the setting."""
 
 

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import InputError
 from .model import ARCMIN, LevelCheck
 
 DEFAULT_COVERAGE_K = 2.0   # ISO/IEC 17025 habit: U = 2u, about 95 %
@@ -21,7 +22,7 @@ TABLE2_LEVELLING_ARCMIN = 2.0
 TABLE2_ANGLE_SENSOR_ARCMIN = 2.0
 
 
-class UncertaintyInputError(ValueError):
+class UncertaintyInputError(InputError):
     """A stand accuracy or budget that cannot be used; the message names the key."""
 
 

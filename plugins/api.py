@@ -23,6 +23,7 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from triadcal.estimator.errors import InputError
 from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.multi.fixture import Fixture
@@ -49,7 +50,7 @@ class LimitError(DeviceError):
     """A command outside the stand's limits (angle range, peak rate, peak acceleration)."""
 
 
-class SettingsError(ValueError):
+class SettingsError(InputError):  # type: ignore[misc]  # Any to mypy: it cannot resolve triadcal.* (pyproject)
     """A setting the device does not take; the message names it and the ones it takes."""
 
 

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from ..atomic import atomic_open
 from ..budget import MethodicalBudget, methodical_budget
 from ..dwell import CalibrationInputError
+from ..errors import InputError
 from ..model import ARCMIN, ARCSEC, DEG, platter_acceleration
 from ..results import CalibrationResult
 from ..runfile import RunData, RunFileError, RunMeta
@@ -51,7 +52,7 @@ DYNAMIC_BUDGET_NOTE = ("type A: the filter's covariance, which already holds the
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]  # t (n,), angles in rad (n, 2), outputs (n, 3)
 
 
-class TimingError(ValueError):
+class TimingError(InputError):
     """The two streams' timing is beyond what the filter can pull in; the message says what to fix."""
 
 
