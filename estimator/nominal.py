@@ -30,7 +30,8 @@ class Nominal:
     @cached_property
     def R_m(self) -> np.ndarray:
         """The lever arm in m, as the filter's blocks use it."""
-        return np.asarray(self.R_mm, dtype=float) / 1e3
+        r_m: np.ndarray = np.asarray(self.R_mm, dtype=float) / 1e3
+        return r_m
 
 
 DEFAULT_NOMINAL = Nominal()

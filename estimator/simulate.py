@@ -51,11 +51,13 @@ class Imperfections:
 
     def true_time_of_sample(self, t_s: npt.ArrayLike) -> np.ndarray:
         """When (true time) the module took the sample it stamped t_s."""
-        return np.asarray(t_s) * (1.0 - self.clock_drift_ppm * 1e-6)
+        t: np.ndarray = np.asarray(t_s) * (1.0 - self.clock_drift_ppm * 1e-6)
+        return t
 
     def true_time_of_reading(self, t_s: npt.ArrayLike) -> np.ndarray:
         """When (true time) the stand read the angles a row stamped t_s holds."""
-        return np.asarray(t_s) - self.angle_offset_ms * 1e-3
+        t: np.ndarray = np.asarray(t_s) - self.angle_offset_ms * 1e-3
+        return t
 
 
 @dataclass(frozen=True)

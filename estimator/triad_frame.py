@@ -26,7 +26,8 @@ def parameter_set(K: Iterable[Any], W0: Iterable[Any], angles: Mapping[str, floa
 def sensitivity_matrix(values: ParameterSet) -> np.ndarray:
     """A = diag(K) M, with angles a result leaves null taken as zero."""
     angles = {n: (values.misalignment_arcmin.get(n) or 0.0) * ARCMIN for n in MISALIGNMENT_NAMES}
-    return np.asarray(values.K_mV_per_g, float)[:, None] * misalignment_matrix(angles)
+    a: np.ndarray = np.asarray(values.K_mV_per_g, float)[:, None] * misalignment_matrix(angles)
+    return a
 
 
 def to_scalar_convention(values: ParameterSet) -> ParameterSet:

@@ -269,7 +269,8 @@ class DynamicCalibrator:
         if o.angle_noise_arcsec is not None:
             angle_var = np.full_like(angle_var, (o.angle_noise_arcsec * ARCSEC) ** 2)
         rate_var = angle_var / (2 * o.rate_half_window_s**2)
-        return rate_var * float(self.nominal.R_m @ self.nominal.R_m) + o.velocity_floor_mps**2
+        var: np.ndarray = rate_var * float(self.nominal.R_m @ self.nominal.R_m) + o.velocity_floor_mps**2
+        return var
 
     def _force_noise_var(self, output_var: np.ndarray) -> np.ndarray:
         """Variance of the specific-force noise per axis, g^2 (the mean over the axes), per step."""
@@ -467,7 +468,8 @@ class DynamicCalibrator:
         """Covariance of (dpsi, dtheta_c, dlambda2) in arcmin^2: what a static run on this stand is corrected with."""
         stand = slice(I_DPSI, I_DLAMBDA2 + 1)
         scale = self._report_scale[stand]
-        return self.filter.covariance[stand, stand] * np.outer(scale, scale)
+        cov: np.ndarray = self.filter.covariance[stand, stand] * np.outer(scale, scale)
+        return cov
 
     def require_oscillation(self) -> None:
         """CalibrationInputError unless the run reached regime II: a run too short for one filter
