@@ -2,8 +2,8 @@
 
 Plain `triadcal` opens the GUI. Only the chosen command's module is imported: the others are
 listed by their name and help line alone, so `triadcal --version` and `--help` do not first
-import what every command needs (scipy, SQLAlchemy, matplotlib). Errors that name a bad input
-(a malformed file, an impossible option) are printed as one line and exit with status 2, never
+import what every command needs (scipy, SQLAlchemy, matplotlib). An InputError (a malformed file,
+an impossible option: estimator/errors.py) is printed as one line and exits with status 2, never
 as a traceback.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ from collections.abc import Collection
 from typing import NamedTuple
 
 from triadcal import __version__
+from triadcal.estimator.errors import InputError
 
 
 class Command(NamedTuple):
@@ -40,10 +41,6 @@ COMMANDS = {
     "study": Command("study", "Monte-Carlo studies of both methods: levelling invariance, time to accuracy"),
     "gui": Command("gui", "open the calibration application (default: simulated devices)"),
 }
-
-
-class CliError(Exception):
-    """A user error with a message that says what to change."""
 
 
 def build_parser(commands: Collection[str] = COMMANDS) -> argparse.ArgumentParser:
@@ -72,12 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from triadcal.estimator.atomic import WriteError
-    from triadcal.estimator.results import ResultFileError
-    from triadcal.estimator.runfile import RunFileError
-
     try:
         return int(args.func(args) or 0)
-    except (CliError, RunFileError, ResultFileError, WriteError) as exc:
+    except InputError as exc:  # every error of a file, a setting or an option, by its own message
         print(f"triadcal {args.command}: error: {exc}", file=sys.stderr)
         return 2

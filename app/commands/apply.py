@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.calfile import CalibrationFile
 from triadcal.estimator.runfile import read_run

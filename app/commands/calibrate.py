@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.atomic import check_writable

@@ -9,8 +9,8 @@ import sys
 import threading
 from pathlib import Path
 
-from triadcal.app.cli import CliError
 from triadcal.app.commands.calibrate import print_result, run_method
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError

@@ -32,7 +32,7 @@ import threading
 
 import numpy as np
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.plugins.api import StandLimits

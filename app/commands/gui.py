@@ -4,8 +4,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from triadcal.app.cli import CliError
-
 
 def register(p: argparse.ArgumentParser) -> None:
     p.description = "Open the main window with the calibration wizard on a device profile."
@@ -25,9 +23,9 @@ def run(args) -> int:
     name = args.profile or memory.value("profile", "sim")
     try:
         load_profile(name)  # a bad profile is a one-line error before any window opens
-    except ProfileError as exc:
+    except ProfileError:
         if args.profile:
-            raise CliError(str(exc)) from None
+            raise
         name = "sim"  # the remembered profile is gone or broken: start on the simulated devices
     memory.set_value("profile", str(Path(name).resolve()) if Path(name).is_file() else name)
     memory.sync()

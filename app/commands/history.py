@@ -6,8 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from triadcal.app.cli import CliError
-from triadcal.app.history import HistoryError, HistoryStore
+from triadcal.app.commands.errors import CliError
+from triadcal.app.history import HistoryStore
 from triadcal.app.history.drift import (
     PLOT_FORMATS,
     drift_text,
@@ -64,10 +64,7 @@ def _require_existing_sqlite(db: str | None) -> None:
     """A --db file that does not exist is a typo unless --add is to store into it: reading never creates one."""
     if db is None:
         return   # the per-user default: made on first use
-    try:
-        target = parse_target(db)
-    except HistoryError as exc:
-        raise CliError(str(exc)) from None
+    target = parse_target(db)
     if target.path is not None and not target.path.exists():
         raise CliError(f"--db {target.path}: no such history database (a new one is made only by --add)")
 
@@ -81,27 +78,24 @@ def run(args) -> int:
             raise CliError(f"--plot {args.plot}: not an image file name; use {', '.join(PLOT_FORMATS)}")
     if not args.add:
         _require_existing_sqlite(args.db)
-    try:
-        if args.copy_to:
-            return _copy(args)
-        if args.sync:
-            return _sync(args)
-        for path in args.add or []:
-            cal = CalibrationFile.load(path)
-            save_calibration(cal, args.db, station=args.station, run_file=_run_beside(path, cal))
-        if args.add and not args.serial:
+    if args.copy_to:
+        return _copy(args)
+    if args.sync:
+        return _sync(args)
+    for path in args.add or []:
+        cal = CalibrationFile.load(path)
+        save_calibration(cal, args.db, station=args.station, run_file=_run_beside(path, cal))
+    if args.add and not args.serial:
+        return 0
+    with open_history(args.db, station=args.station) as store:
+        if args.latest:
+            return _latest(store, args)
+        if not args.serial:
+            serials = store.serials()
+            print(f"{store.target}: {len(serials)} module(s)" + "".join(f"\n  {s}" for s in serials))
             return 0
-        with open_history(args.db, station=args.station) as store:
-            if args.latest:
-                return _latest(store, args)
-            if not args.serial:
-                serials = store.serials()
-                print(f"{store.target}: {len(serials)} module(s)" + "".join(f"\n  {s}" for s in serials))
-                return 0
-            calibrations = store.calibrations(args.serial, args.method)
-            where = store.target
-    except HistoryError as exc:
-        raise CliError(str(exc)) from None
+        calibrations = store.calibrations(args.serial, args.method)
+        where = store.target
     if not calibrations:
         raise CliError(f"no calibrations of module {args.serial!r}"
                        + (f" by the {args.method} method" if args.method else "") + f" in {where}")

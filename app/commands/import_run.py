@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.import_checks import ImportChecks
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
@@ -105,13 +105,6 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    try:
-        return _run(args)
-    except PlanError as exc:
-        raise CliError(str(exc)) from None
-
-
-def _run(args) -> int:
     coverage_k(args)
     if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
         raise CliError("--rate-hz, --noise-mg and --max-oscillation-s must be positive")

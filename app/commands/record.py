@@ -6,7 +6,7 @@ import signal
 import threading
 from pathlib import Path
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 TRAJECTORIES = ("dynamic", "static-6", "static-12", "static-24")

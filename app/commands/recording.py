@@ -4,8 +4,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from triadcal.app.cli import CliError
-
 
 def register(p: argparse.ArgumentParser) -> None:
     p.description = ("Show what a recording directory holds: status, samples, lost samples, "
@@ -20,16 +18,13 @@ def register(p: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     from triadcal.app.recording.export import check_export, export_recording
-    from triadcal.app.recording.reader import RecordingError, read_recording, recording_to_run, recording_to_session
+    from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
 
-    try:
-        recording = read_recording(args.directory)
-        if args.export:
-            check_export(args.export, args.directory, recording.fixture)
-        fixture = recording.fixture
-        data = recording_to_run(recording) if fixture is None else next(iter(recording_to_session(recording).values()))
-    except RecordingError as exc:
-        raise CliError(str(exc)) from None
+    recording = read_recording(args.directory)
+    if args.export:
+        check_export(args.export, args.directory, recording.fixture)
+    fixture = recording.fixture
+    data = recording_to_run(recording) if fixture is None else next(iter(recording_to_session(recording).values()))
     info = data.meta.extra["recording"]
     plugins = ", ".join(f"{name} {version}" for name, version in info["plugins"].items()) or "none recorded"
     print(f"{args.directory}: {recording.status} ({recording.message})")

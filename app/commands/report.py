@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.history import add_db_options
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.atomic import check_writable
@@ -44,7 +44,6 @@ def register(p: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     """Validate every input and output first, then write: a failure leaves no file behind."""
-    from triadcal.app.history import HistoryError
     from triadcal.app.history.offline import save_calibration
     from triadcal.app.history.target import parse_target
     from triadcal.app.report import build_report
@@ -63,10 +62,8 @@ def run(args) -> int:
     check_writable(args.out, inputs=inputs, what="-o")
     if args.calibration_file:
         check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
-    try:  # a mistyped --db is said before anything is written; an unreachable server queues later
-        history = None if not args.calibration_file or args.no_history else parse_target(args.db)
-    except HistoryError as exc:
-        raise CliError(str(exc)) from None
+    # A mistyped --db is said before anything is written; an unreachable server queues later.
+    history = None if not args.calibration_file or args.no_history else parse_target(args.db)
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
@@ -77,10 +74,7 @@ def run(args) -> int:
         cal = CalibrationFile(chosen, record)
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
         if history is not None:
-            try:
-                save_calibration(cal, history, station=args.station, report_file=str(out.resolve()), run_file=args.run)
-            except HistoryError as exc:
-                raise CliError(str(exc)) from None
+            save_calibration(cal, history, station=args.station, report_file=str(out.resolve()), run_file=args.run)
     return 0
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.fixture_file import read_fixture

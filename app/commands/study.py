@@ -7,7 +7,7 @@ import os
 import time
 from pathlib import Path
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_writable
 
@@ -58,7 +58,6 @@ def run(args) -> int:
     # the methods and matplotlib are imported here, not at every start of the command line
     from triadcal.app.report.study_figure import save_study_figure
     from triadcal.estimator.study import (
-        StudyInputError,
         StudySettings,
         duration_points,
         levelling_points,
@@ -69,18 +68,15 @@ def run(args) -> int:
     csv_path, png_path = args.out / f"{args.study}.csv", args.out / f"{args.study}.png"
     for path in (csv_path, png_path):
         check_writable(path, what="--out")
-    try:
-        settings = StudySettings(seeds=args.seeds, sample_rate_hz=args.rate_hz, noise_mg=args.noise_mg,
-                                 base_seed=args.seed)
-        if args.study == "levelling":
-            points = levelling_points(_numbers(args.levelling_arcmin), args.oscillation_s, args.dwell_s)
-        else:
-            points = duration_points(_numbers(args.oscillation_s), _numbers(args.dwell_s))
-        start = time.perf_counter()
-        with TerminalProgress(f"{args.study} study", "sessions") as progress:
-            rows = run_study(points, settings, args.processes, progress)
-    except StudyInputError as exc:
-        raise CliError(str(exc)) from None
+    settings = StudySettings(seeds=args.seeds, sample_rate_hz=args.rate_hz, noise_mg=args.noise_mg,
+                             base_seed=args.seed)
+    if args.study == "levelling":
+        points = levelling_points(_numbers(args.levelling_arcmin), args.oscillation_s, args.dwell_s)
+    else:
+        points = duration_points(_numbers(args.oscillation_s), _numbers(args.dwell_s))
+    start = time.perf_counter()
+    with TerminalProgress(f"{args.study} study", "sessions") as progress:
+        rows = run_study(points, settings, args.processes, progress)
     write_csv(csv_path, rows)
     save_study_figure(png_path, rows, args.study, TITLES[args.study])
     print(summary(rows))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from triadcal.app.cli import CliError
+from triadcal.app.commands.errors import CliError
 from triadcal.estimator.requirements import StandRequirements, stand_requirements
 from triadcal.estimator.uncertainty import DEFAULT_COVERAGE_K
 

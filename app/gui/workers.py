@@ -16,6 +16,7 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
 
 from triadcal.app.session.job_listener import JobAborted
 from triadcal.app.session.live_buffer import LiveBuffer
+from triadcal.estimator.errors import InputError
 
 SNAPSHOT_INTERVAL_S = 0.1  # run time between the snapshots and progress reports sent to the GUI
 
@@ -105,6 +106,9 @@ class Worker(QObject):
             result = self._job(self)
         except JobAborted:
             self.aborted.emit()
+        except InputError as exc:  # the user's to correct: its message says all, without the class
+            self.message.emit(f"{self.name} failed: {exc}")
+            self.failed.emit(str(exc))
         except Exception as exc:  # a job's failure is shown as one line, and logged in full
             self.message.emit(f"{self.name} failed: {traceback.format_exc(limit=4).strip().splitlines()[-1]}")
             self.failed.emit(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)

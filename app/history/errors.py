@@ -3,13 +3,15 @@ from __future__ import annotations
 
 from sqlalchemy.exc import SQLAlchemyError
 
+from triadcal.estimator.errors import InputError
+
 # SQLSTATE classes of a lost or refused connection: 08 connection exception, 57P operator
 # intervention (the server shutting down). A connection that never came up has no SQLSTATE.
 _UNREACHABLE_SQLSTATES = ("08", "57P")
 _UNDEFINED_TABLE = "42P01"
 
 
-class HistoryError(ValueError):
+class HistoryError(InputError):
     """A history database that cannot be used; the message names the database and what to do."""
 
 

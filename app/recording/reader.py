@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream
+from triadcal.estimator.errors import InputError
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.fixture_file import fixture_from_json
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
@@ -36,7 +37,7 @@ from .recorder import (
 )
 
 
-class RecordingError(ValueError):
+class RecordingError(InputError):
     """A recording that cannot be read; the message names the directory or file and the defect."""
 
 

@@ -16,13 +16,14 @@ from triadcal.app.recording.recorder import HEADER
 from triadcal.app.session.job_listener import JobListener
 from triadcal.app.session.multi_module import CalibratedSession, calibrate_session_folder, is_session_folder
 from triadcal.estimator.dynamic import EstimateTrack
+from triadcal.estimator.errors import InputError
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData, read_run
 
 TRACK_HEADER = "t_s,regime"  # the first cells of EstimateTrack.to_csv's header
 
 
-class OpenFileError(ValueError):
+class OpenFileError(InputError):
     """A file that is none of the kinds the window opens; the message says which it takes."""
 
 

@@ -9,13 +9,14 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from triadcal.estimator.errors import InputError
 from triadcal.plugins.registry import DEVICE_KINDS
 from triadcal.resources import resource_dir
 
 PROFILE_DIR = resource_dir("profiles")
 
 
-class ProfileError(ValueError):
+class ProfileError(InputError):
     """A profile that cannot be used; the message names the file and the key."""
 
 
