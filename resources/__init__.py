@@ -4,6 +4,10 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
+from triadcal import require_import_root
+
+require_import_root(__name__)
+
 
 def resource_dir(*parts: str) -> Path:
     """A folder of the package's data. A wheel installs unzipped, so the folder is a real one
