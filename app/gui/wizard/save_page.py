@@ -22,7 +22,7 @@ from triadcal.app.session.save_modules import save_modules
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.atomic import copy_file
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
-from triadcal.estimator.runfile import write_run
+from triadcal.estimator.runfile import sidecar_path, write_run
 
 from ..controller import safe_file_name
 from .common import StepPage
@@ -44,7 +44,7 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
         for method, run in session.runs.items():
             path = folder / f"{stem}-{method}-run.csv"
             write_run(path, run)
-            written += [path, path.with_suffix(".json")]
+            written += [path, sidecar_path(path)]
         for method, track in session.tracks.items():
             path = folder / f"{stem}-{method}-track.csv"
             track.to_csv(path)
