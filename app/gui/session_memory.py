@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 
 from triadcal.app.session.profile import DeviceChoice
+from triadcal.app.session.settings import SessionSettings
 from triadcal.plugins.registry import DEVICE_KINDS, DeviceRegistry
 
-from .controller import SessionSettings
 from .window_settings import WindowSettings
 
 

@@ -8,10 +8,10 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QApplication
 
 from triadcal import __version__
-from triadcal.app.gui.controller import SessionSettings
 from triadcal.app.gui.session_memory import recall_devices, recall_session, remember_devices
 from triadcal.app.gui.window_settings import WindowSettings
 from triadcal.app.session.profile import DeviceChoice
+from triadcal.app.session.settings import SessionSettings
 from triadcal.estimator.dynamic import EstimateTrack, Regime
 from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides

@@ -19,12 +19,12 @@ from PySide6.QtWidgets import (
 from triadcal.app.history import HistoryError, parse_target
 from triadcal.app.history.offline import save_calibration
 from triadcal.app.session.save_modules import save_modules
+from triadcal.app.session.settings import safe_file_name
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.atomic import copy_file
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.runfile import sidecar_path, write_run
 
-from ..controller import safe_file_name
 from .common import StepPage
 
 
