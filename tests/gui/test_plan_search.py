@@ -2,7 +2,7 @@
 that forgets the last job, and the requirement in words."""
 from PySide6.QtCore import QObject, Qt, Slot
 
-from triadcal.app.gui.wizard.dynamic_plans import readable_requirement
+from triadcal.app.session.planning import readable_requirement
 
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 

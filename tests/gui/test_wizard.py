@@ -187,7 +187,7 @@ def test_dynamic_only_draws_converging_estimates(qtbot, window):
 
 
 def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
-    from triadcal.app.gui.wizard.dynamic_plans import level_sigma, planning_config
+    from triadcal.app.session.planning import level_sigma, planning_config
     from triadcal.estimator.plan_optimise import parse_requirements, seed_law_plan
 
     drive_to_results(qtbot, window, ("dynamic",), accuracy="30 mg", plan="shortest")

@@ -1,7 +1,7 @@
 """Step 5: choose the procedures and their plans; predicted accuracy; the stand's limits.
 
 The dynamic method runs either the seed's law (eq. 9) as set here or the shortest plan
-for this accuracy (dynamic_plans: the Cramér-Rao planner's search, run in a worker);
+for this accuracy (app.session.planning: the Cramér-Rao planner's search, run in a worker);
 the table shows both side by side, and the chosen one is what the run step executes.
 """
 from __future__ import annotations
@@ -27,43 +27,25 @@ from PySide6.QtWidgets import (
 )
 
 from triadcal.app.session.job_listener import JobAborted, should_stop_after_pause
-from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
-from triadcal.estimator.plan_optimise import PlanCancelled, PlanResult, parse_requirements, time_to_meet
-from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
-
-from .common import StepPage, spin
-from .dynamic_plans import (
+from triadcal.app.session.planning import (
+    MAX_OSCILLATION_S,
     MAX_SEARCH_OSCILLATION_S,
+    PROPOSAL_MARGIN,
     PlanComparison,
     PlanningConditions,
     compare_plans,
     describe_law,
-    level_sigma,
-    planning_config,
+    proposed_oscillation,
     readable_requirement,
+    shortest_oscillation,
 )
+from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
+from triadcal.estimator.plan_optimise import PlanCancelled, PlanResult
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
-MAX_OSCILLATION_S = 600.0
-# The proposed oscillation's margin over the bound's: a filter at the bound meets a requirement sized
-# exactly to it only half the time.
-PROPOSAL_MARGIN = 1.1
+from .common import StepPage, spin
+
 FAIL_COLOUR = QColor("#b00020")
-
-
-def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> float | None:
-    """The shortest oscillation of this law whose bound meets the requirement at the session's k
-    (the results step's pass rule, U = k x bound); None when MAX_OSCILLATION_S is not enough."""
-    r = settings.requirement()
-    wanted = parse_requirements(f"W0={r.dW0_mg:.6g}mg,K={r.dK_percent:.6g}%,angles={r.dalpha_arcmin:.6g}arcmin,"
-                                f"dR={r.dR_mm:.6g}mm")
-    seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, settings.coverage_k,
-                              max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=level_sigma(settings))
-    return seconds
-
-
-def proposed_oscillation(needed_s: float) -> float:
-    """The oscillation planned for a requirement the bound meets after needed_s: with the margin, whole seconds."""
-    return min(MAX_OSCILLATION_S, float(np.ceil(needed_s * PROPOSAL_MARGIN)))
 
 
 class ProceduresPage(StepPage):

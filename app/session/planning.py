@@ -1,12 +1,13 @@
-"""The dynamic plans the procedures step offers, Qt-free: the seed's law (eq. 9) and the
-shortest plan for this accuracy (issue 8), both bounded for this module.
+"""The dynamic plans the procedures step offers (Qt-free, run by the engine): the seed's law (eq. 9),
+cut or lengthened to the requirement, and the shortest plan for this accuracy, both bounded for this
+module.
 
 The shortest plan is estimator.plan_optimise's search for the session's requirement
 (seed eqs. 6-8 from the accuracy class) at the session's coverage factor k (U = k x bound,
 the results step's rule), within the connected
 stand's limits, at the module's sample rate and measured noise. Like `triadcal plan
---optimise` for Table 2, dK is left out when even the seed's longest law cannot reach it
-at that k (15 mg of noise cannot: METHOD.md section 7); the page says so.
+--optimise` for Table 2, the search leaves dK out when even the seed's law of the search's
+longest time cannot reach it at that k (15 mg of noise cannot: METHOD.md section 7); the page says so.
 """
 from __future__ import annotations
 
@@ -154,3 +155,25 @@ def describe_law(law: HarmonicLaw) -> str:
     return (f"A1 = {np.degrees(law.A1_rad):.1f} deg, T1 = {law.T1_s:.2f} s, A2 = {np.degrees(law.A2_rad):.1f} deg, "
             f"T2 = {law.T2_s:.2f} s; still {law.still_s:.1f} s, oscillation {law.oscillation_s:.1f} s "
             f"(smooth start {law.ramp_s:.1f} s)")
+
+
+# The seed's law cut or lengthened to a requirement: up to this long, with this margin over the bound's
+# time (a filter at the bound meets a requirement sized exactly to it only half the time).
+MAX_OSCILLATION_S = 600.0
+PROPOSAL_MARGIN = 1.1
+
+
+def shortest_oscillation(settings, law: HarmonicLaw, sample_rate_hz: float, noise_mg: float) -> float | None:
+    """The shortest oscillation of this law whose bound meets the requirement at the session's k
+    (the results step's pass rule, U = k x bound); None when MAX_OSCILLATION_S is not enough."""
+    r = settings.requirement()
+    wanted = parse_requirements(f"W0={r.dW0_mg:.6g}mg,K={r.dK_percent:.6g}%,angles={r.dalpha_arcmin:.6g}arcmin,"
+                                f"dR={r.dR_mm:.6g}mm")
+    seconds, _ = time_to_meet(planning_config(settings, law, sample_rate_hz, noise_mg), wanted, settings.coverage_k,
+                              max_oscillation_s=MAX_OSCILLATION_S, level_sigma_arcmin=level_sigma(settings))
+    return seconds
+
+
+def proposed_oscillation(needed_s: float) -> float:
+    """The oscillation planned for a requirement the bound meets after needed_s: with the margin, whole seconds."""
+    return min(MAX_OSCILLATION_S, float(np.ceil(needed_s * PROPOSAL_MARGIN)))
