@@ -7,9 +7,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from triadcal.app.gui.wizard.save_page import save_session
 from triadcal.app.history import HistoryStore
 from triadcal.app.history.fingerprint import file_sha256
+from triadcal.app.session.save import save_session
 from triadcal.estimator.atomic import WriteError
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import read_run

@@ -2,7 +2,6 @@
 calibration in the history (in a worker: file and database I/O)."""
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 from PySide6.QtWidgets import (
@@ -17,63 +16,11 @@ from PySide6.QtWidgets import (
 )
 
 from triadcal.app.history import HistoryError, parse_target
-from triadcal.app.history.offline import save_calibration
+from triadcal.app.session.save import save_session
 from triadcal.app.session.save_modules import save_modules
-from triadcal.app.session.settings import safe_file_name
 from triadcal.app.userdirs import sessions_dir
-from triadcal.estimator.atomic import copy_file
-from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
-from triadcal.estimator.runfile import sidecar_path, write_run
 
 from .common import StepPage
-
-
-def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: str, session, settings,
-                 what: dict[str, bool], listener, history_db: str | None = None) -> list[Path]:
-    """Write what was asked for and store the calibration in the history (`history_db`: a path
-    or URL, None for the default); returns the paths written."""
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    stem = safe_file_name(serial) or "module"
-    measured = {m: r for m, r in session.results.items() if m != "truth"}
-    if what.get("recording"):
-        for method, directory in session.recordings.items():  # the raw streams as recorded
-            target = folder / f"{stem}-{method}-recording"
-            shutil.copytree(directory, target, dirs_exist_ok=True, copy_function=copy_file)
-            written.append(target)
-        for method, run in session.runs.items():
-            path = folder / f"{stem}-{method}-run.csv"
-            write_run(path, run)
-            written += [path, sidecar_path(path)]
-        for method, track in session.tracks.items():
-            path = folder / f"{stem}-{method}-track.csv"
-            track.to_csv(path)
-            written.append(path)
-    for method, result in session.results.items():
-        path = folder / f"{stem}-{safe_file_name(method)}-result.json"
-        result.save(path)
-        written.append(path)
-    calibration = report = None
-    run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
-    if what.get("calibration"):
-        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
-        calibration = CalibrationFile(measured[chosen], record)
-        written.append(calibration.save(folder / f"{stem}.cal.json"))
-    if what.get("report"):
-        from triadcal.app.report.build import build_report
-
-        run = session.runs.get("dynamic") or session.runs.get("static")
-        info = {"serial": serial, "operator": operator, "stand": stand, "run_file": run_name,
-                "track": session.tracks.get("dynamic"), "coverage_k": settings.coverage_k}
-        report = build_report(run, list(session.results.values()), folder / f"{stem}-report.pdf",
-                              session=info, requirement=settings.requirement())
-        written.append(report)
-    for path in written:
-        listener.on_message(f"saved {path}")
-    if calibration is not None and what.get("history"):
-        save_calibration(calibration, history_db, report_file=str(report) if report else None,
-                         run_file=folder / run_name if run_name else None, say=listener.on_message)
-    return written
 
 
 def history_label() -> str:
