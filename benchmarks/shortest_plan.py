@@ -33,9 +33,10 @@ from triadcal.estimator.crlb import (
     maximum_likelihood,
     parameters_of,  # noqa: E402
 )
-from triadcal.estimator.plan_optimise import load_trajectory, parse_requirements  # noqa: E402
+from triadcal.estimator.plan_optimise import parse_requirements  # noqa: E402
 from triadcal.estimator.simulate import preset, simulate  # noqa: E402
 from triadcal.estimator.trajectory import HarmonicLaw  # noqa: E402
+from triadcal.estimator.trajectory_file import load_trajectory  # noqa: E402
 
 TRAJECTORY = Path(__file__).resolve().parents[1] / "resources" / "trajectories" / "shortest-table2-3sigma.json"
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)

@@ -23,17 +23,16 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
     PlanError,
     PlanResult,
-    load_trajectory,
     optimise_plan,
     parse_requirements,
     requirement_ratios,
-    save_trajectory,
     seed_law_plan,
     time_to_meet,
 )
 from triadcal.estimator.results import unit_of
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.estimator.trajectory_file import load_trajectory, save_trajectory
 from triadcal.plugins.api import StandLimits
 from triadcal.resources import resource_dir
 

@@ -8,8 +8,8 @@ import pytest
 from triadcal.app.cli import build_parser, main
 from triadcal.estimator.crlb import cramer_rao
 from triadcal.estimator.model import DEG
-from triadcal.estimator.plan_optimise import load_trajectory
 from triadcal.estimator.simulate import preset
+from triadcal.estimator.trajectory_file import load_trajectory
 from triadcal.plugins.api import StandLimits
 
 

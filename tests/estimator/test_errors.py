@@ -24,7 +24,7 @@ def test_every_value_error_of_the_estimator_is_an_input_error():
     errors = value_errors_defined_in_the_estimator()
     assert {"PlanError", "CalibrationInputError", "LevellingSourceError", "StudyInputError", "ResultFileError",
             "RunFileError", "WriteError", "UncertaintyInputError", "TimingError", "FixtureFileError",
-            "SessionFileError"} <= set(errors)
+            "SessionFileError", "TrajectoryFileError"} <= set(errors)
     assert [name for name, cls in errors.items() if not issubclass(cls, InputError)] == []
 
 

@@ -1,5 +1,4 @@
 """The shortest-plan search: requirements, time to meet, limits and trajectories."""
-import json
 from dataclasses import replace
 
 import numpy as np
@@ -12,17 +11,14 @@ from triadcal.estimator.plan_optimise import (
     PlanCancelled,
     PlanError,
     bound_along_run,
-    load_trajectory,
     optimise_plan,
     parse_requirements,
     requirement_ratios,
-    save_trajectory,
     time_to_meet,
-    trajectory_from_json,
-    trajectory_to_json,
 )
 from triadcal.estimator.simulate import preset
-from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.estimator.trajectory import HarmonicLaw, peak_rate_and_acceleration
+from triadcal.estimator.trajectory_file import load_trajectory
 
 TABLE2_WITHOUT_DK = "W0=0.6mg,angles=4arcmin,dR=3.5mm"
 
@@ -128,31 +124,6 @@ def test_optimiser_cancelled_stops_at_once_and_says_so(config):
                       progress=lambda step, steps: calls.append((step, steps)),
                       should_stop=lambda: len(calls) >= 10)
     assert len(calls) == 10 and calls[-1][0] < calls[-1][1] / 50  # not one candidate more, far from the end
-
-
-def test_trajectories_round_trip(tmp_path):
-    law = HarmonicLaw(A1_rad=240 * DEG, T1_s=20.0, A2_rad=300 * DEG, T2_s=46.0, still_s=1.7, oscillation_s=35.5,
-                      ramp_s=14.8)
-    save_trajectory(tmp_path / "p.json", law, name="test", predicted_sigma={"dR_x": 1.1})
-    back = load_trajectory(tmp_path / "p.json")
-    assert back.duration_s == pytest.approx(law.duration_s)
-    t = np.linspace(0, law.duration_s, 500)
-    np.testing.assert_allclose(back.evaluate(t).angle, law.evaluate(t).angle, atol=1e-12)
-    plan = StaticPlan.standard(6, dwell_s=5.0, move_s=2.0)
-    again = trajectory_from_json(json.loads(json.dumps(trajectory_to_json(plan))))
-    np.testing.assert_allclose(np.array(again.positions_rad), np.array(plan.positions_rad), atol=1e-12)
-
-
-@pytest.mark.parametrize("doc, fragment", [
-    ({"format": "other"}, "key 'format'"),
-    ({"format": "triadcal-motion-profile/1", "law": "spiral"}, "key 'law'"),
-    ({"format": "triadcal-motion-profile/1", "law": "harmonic", "A1_deg": 360, "T1_s": -1}, "key 'T1_s'"),
-    ({"format": "triadcal-motion-profile/1", "law": "static", "positions_deg": [[0]], "dwell_s": 1, "move_s": 1},
-     "key 'positions_deg'"),
-])
-def test_bad_trajectories_name_the_key(doc, fragment):
-    with pytest.raises(PlanError, match=fragment):
-        trajectory_from_json(doc, "p.json")
 
 
 @pytest.mark.parametrize("name, confidence", [("shortest-table2-3sigma", 3.0),
