@@ -13,12 +13,12 @@ import numpy as np
 
 from .errors import InputError
 from .jsonfile import read_json, write_json
+from .methods import RESULT_METHODS
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
 from .nominal import Nominal, as_triple
 from .uncertainty import UncertaintyBudget, UncertaintyInputError
 
 RESULT_FORMAT = "accel-triad-result/1"
-METHODS = ("static", "scalar", "dynamic", "truth")
 STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
 TIMING_KEYS = ("offset_ms", "drift_ppm")   # the two clocks of METHOD.md section 9
 
@@ -159,8 +159,8 @@ class CalibrationResult:
     uncertainty_budget: UncertaintyBudget | None = None
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; expected one of {METHODS}")
+        if self.method not in RESULT_METHODS:
+            raise ValueError(f"unknown method {self.method!r}; expected one of {RESULT_METHODS}")
 
     def flat(self) -> dict[str, Number]:
         return self.values.flat()
@@ -189,8 +189,8 @@ class CalibrationResult:
             raise ResultFileError(f"{where}: a result must be a JSON object")
         if doc.get("format") != RESULT_FORMAT:
             raise ResultFileError(f"{where}: key 'format' is {doc.get('format')!r}, expected {RESULT_FORMAT!r}")
-        if doc.get("method") not in METHODS:
-            raise ResultFileError(f"{where}: key 'method' is {doc.get('method')!r}, expected one of {METHODS}")
+        if doc.get("method") not in RESULT_METHODS:
+            raise ResultFileError(f"{where}: key 'method' is {doc.get('method')!r}, expected one of {RESULT_METHODS}")
         sigma = doc.get("sigma")
         if sigma is not None and not isinstance(sigma, dict):
             raise ResultFileError(f"{where}: key 'sigma' must be an object or null")

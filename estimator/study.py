@@ -27,18 +27,17 @@ import numpy as np
 
 from .atomic import atomic_open
 from .deviation import deviation, deviation_sigma
-from .dynamic import calibrate_dynamic
 from .errors import InputError
+from .methods import METHODS
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors
 from .nominal import Nominal
 from .results import CalibrationResult
 from .simulate import SimulationConfig, Truth, random_triad, simulate
-from .static import calibrate_static
 from .trajectory import HarmonicLaw, StaticPlan
 from .uncertainty import DEFAULT_COVERAGE_K, StandAccuracy
 
 Method = Literal["static", "dynamic"]
-METHODS: tuple[Method, ...] = ("static", "dynamic")
+STUDIED: tuple[Method, ...] = ("static", "dynamic")   # each one's index seeds its runs
 # Parameter groups, each in its deviation unit.
 GROUPS: dict[str, tuple[str, tuple[str, ...]]] = {
     "W0": ("mg", tuple(f"W0_{a}" for a in AXES)),
@@ -167,11 +166,10 @@ def _calibrate(point: StudyPoint, settings: StudySettings, seed: int) -> tuple[C
     config = SimulationConfig(_truth(settings, seed, point.levelling_arcmin), point.trajectory(),
                               sample_rate_hz=settings.sample_rate_hz, stand_accuracy=STATED_ACCURACY)
     config = replace(config, imperfections=replace(config.imperfections, noise_mg=settings.noise_mg))
-    index = METHODS.index(point.method)
+    index = STUDIED.index(point.method)
     sim = simulate(config, np.random.default_rng((settings.base_seed, seed, 1 + index,
                                                   int(point.levelling_arcmin * 1e3), int(point.length_s * 1e3))))
-    result = calibrate_dynamic(sim.run) if point.method == "dynamic" else calibrate_static(sim.run)
-    return result, sim.truth, sim.run.meta.nominal()
+    return METHODS[point.method].calibrate(sim.run), sim.truth, sim.run.meta.nominal()
 
 
 def _one_seed(task: tuple[StudyPoint, StudySettings, int]) -> tuple[StudyPoint, _Sums]:

@@ -10,9 +10,9 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from triadcal.estimator.atomic import atomic_open
-from triadcal.estimator.study import GROUPS, METHODS, StudyRow
+from triadcal.estimator.methods import METHODS
+from triadcal.estimator.study import GROUPS, STUDIED, StudyRow
 
-METHOD_COLOURS = {"static": "#d62728", "dynamic": "#1f77b4"}
 GROUP_TITLES = {"W0": "bias W0", "dK": "scale factor dK", "angles": "misalignment angles"}
 
 
@@ -25,13 +25,13 @@ def study_figure(rows: Sequence[StudyRow], variable: str, title: str) -> Figure:
     fig = Figure(figsize=(12.0, 4.2), layout="constrained")
     axes = fig.subplots(1, len(GROUPS))
     for ax, (group, (unit, _)) in zip(axes, GROUPS.items()):
-        for method in METHODS:
+        for method in STUDIED:
             mine = sorted((r for r in rows if r.point.method == method and group in r.groups),
                           key=lambda r: _x(r, variable))
             if not mine:
                 continue
             x = [_x(r, variable) for r in mine]
-            colour = METHOD_COLOURS[method]
+            colour = METHODS[method].colour
             ax.plot(x, [r.groups[group].rms_error for r in mine], "o-", color=colour, label=f"{method}: RMS error")
             ax.plot(x, [r.groups[group].rms_u for r in mine], "s--", color=colour, mfc="none",
                     label=f"{method}: RMS stated u")
