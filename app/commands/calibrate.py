@@ -11,15 +11,11 @@ from triadcal.app.commands.verdict_options import add_requirement_options, cover
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
+from triadcal.estimator.methods import DWELL_DETECTION, METHODS, Method
 from triadcal.estimator.plausibility import check_run
 from triadcal.estimator.runfile import read_run, sidecar_path
 from triadcal.estimator.tables import budget_table, result_table, verdict_table
 from triadcal.estimator.verdict import judge
-
-
-def _static(run, options):
-    from triadcal.estimator.static import calibrate_static
-    return calibrate_static(run, **options)
 
 
 def _correction(path: Path):
@@ -31,15 +27,6 @@ def _correction(path: Path):
     except (ResultFileError, LevellingSourceError) as exc:
         raise CliError(f"--levelling-from: {exc}") from None
 
-
-def _scalar(run, options):
-    from triadcal.estimator.scalar import calibrate_scalar
-    return calibrate_scalar(run, **options)
-
-
-# method name -> runner(run, options); options hold only what the user set on the command line.
-# The dynamic method reads its file block by block (_dynamic_from_file).
-METHODS = {"static": _static, "scalar": _scalar}
 
 # Dwell-detection options of the static and scalar methods: (flag, keyword, type, help).
 DWELL_OPTIONS = (
@@ -57,7 +44,8 @@ DWELL_OPTIONS = (
                                   "(default 1 s, at most a fifth of the dwell; imu_tk: 0)"),
     ("--first-samples", "first_samples", int, "use only the first N samples of each dwell"),
 )
-SCALAR_ONLY = ("detector", "init_still_s", "window_samples", "threshold_multiplier", "trim_s")
+# The dynamic method's: (flag, keyword).
+FILTER_OPTIONS = (("--angle-offset-ms", "angle_offset_ms"), ("--track", "track"), ("--nonlinearity", "nonlinearity"))
 
 
 def _dynamic_from_file(path: Path, options: dict):
@@ -119,7 +107,7 @@ def register(p: argparse.ArgumentParser) -> None:
                      "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv",
                    help="a run, or a session folder (session.json and one run per module)")
-    p.add_argument("--method", required=True, choices=sorted([*METHODS, "dynamic"]))
+    p.add_argument("--method", required=True, choices=sorted(m.name for m in METHODS.values() if m.calibrator))
     p.add_argument("-o", "--output", type=Path, metavar="result.json",
                    help="write the result here; for a session a folder: OUTDIR/<serial>.json per module "
                         "and, for the dynamic method, OUTDIR/stand.json (the shared stand errors)")
@@ -143,8 +131,20 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def _options(args) -> dict:
-    options = {}
+def _the(methods: list[Method]) -> str:
+    """'the scalar method', 'the static and scalar methods'."""
+    return f"the {' and '.join(m.name for m in methods)} method{'s' if len(methods) > 1 else ''}"
+
+
+def _taking(options: set[str] | frozenset[str]) -> list[Method]:
+    """The methods that take any of these options."""
+    return [m for m in METHODS.values() if m.options & options]
+
+
+def _dwell_options(args, method: Method) -> dict:
+    """The dwell-detection options set, each checked; those of the outputs alone refused where the
+    method finds its dwells from the angle readings only."""
+    options = {"detector": args.detector} if getattr(args, "detector", None) is not None else {}
     for flag, dest, _, _ in DWELL_OPTIONS:
         value = getattr(args, dest, None)
         if value is not None:
@@ -153,35 +153,39 @@ def _options(args) -> dict:
             if value < 0 or (value == 0 and dest != "trim_s"):
                 raise CliError(f"{flag} must be {'zero or ' if dest == 'trim_s' else ''}positive, got {value:g}")
             options[dest] = value
-    if getattr(args, "detector", None) is not None:
-        options["detector"] = args.detector
-    if args.method == "static":
-        for key in SCALAR_ONLY:
-            if options.pop(key, None) is not None:
-                raise CliError(f"--{key.replace('_', '-')} applies to the scalar method only: "
-                               "the static method finds its dwells from the angle readings")
+    refused = [key for key in options if key not in method.options]
+    if refused and method.options & DWELL_DETECTION:
+        raise CliError(f"--{refused[0].replace('_', '-')} applies to {_the(_taking({refused[0]}))} only: "
+                       f"the {method.name} method finds its dwells from the angle readings")
+    return options
+
+
+def _with_method_options(args, method: Method, options: dict) -> dict:
+    """The dwell-detection options and the rest the command line sets for the method (its row's
+    options), refusing what does not apply to it."""
+    options = dict(options)
+    if args.levelling_from is not None:
+        if "correction" not in method.options:
+            takers = _taking({"correction"})
+            raise CliError(f"--levelling-from corrects {_the(takers)}; use it with "
+                           + " or ".join(f"--method {m.name}" for m in takers))
+        options["correction"] = _correction(args.levelling_from)
+    if options.keys() - method.options:
+        raise CliError(f"the dwell-detection options apply to {_the(_taking(DWELL_DETECTION))} only")
+    for flag, key in FILTER_OPTIONS:
+        value = getattr(args, key)
+        if key in method.options:
+            options[key] = value
+        elif value is not None and value is not False:
+            raise CliError(f"{flag} applies to {_the(_taking({key}))} only")
     return options
 
 
 def run(args) -> int:
-    options = _options(args)
+    method = METHODS[args.method]
+    options = _dwell_options(args, method)
     requirement, k = requirement_from(args), coverage_k(args)
-    if args.levelling_from is not None:
-        if args.method != "static":
-            raise CliError("--levelling-from corrects the static method; use it with --method static")
-        options["correction"] = _correction(args.levelling_from)
-    if args.method == "dynamic":
-        if options:
-            raise CliError("the dwell-detection options apply to the static and scalar methods only")
-        options["track"] = args.track
-        options["nonlinearity"] = args.nonlinearity
-        options["angle_offset_ms"] = args.angle_offset_ms
-    elif args.angle_offset_ms is not None:
-        raise CliError("--angle-offset-ms applies to the dynamic method only")
-    elif args.track is not None:
-        raise CliError("--track applies to the dynamic method only")
-    elif args.nonlinearity:
-        raise CliError("--nonlinearity applies to the dynamic method only")
+    options = _with_method_options(args, method, options)
     if args.run_csv.is_dir():
         from triadcal.app.commands.calibrate_session import run_session
         return run_session(args, options, requirement, k)
@@ -190,7 +194,7 @@ def run(args) -> int:
         if path is not None:
             check_writable(path, inputs=inputs, what=flag)
     try:
-        if args.method == "dynamic":
+        if args.method == "dynamic":   # its own reader: block by block
             meta, result = _dynamic_from_file(args.run_csv, options)
         else:
             meta, result = run_method(args.method, args.run_csv, options)
@@ -206,10 +210,10 @@ def run(args) -> int:
 
 
 def run_method(method: str, csv_path: Path, options: dict):
-    """The static or scalar method on a run file read whole."""
+    """A method (the static or the scalar) on a run file read whole."""
     run_data = read_run(csv_path)
     _warn(csv_path, check_run(run_data))
-    return run_data.meta, METHODS[method](run_data, options)
+    return run_data.meta, METHODS[method].calibrate(run_data, **options)
 
 
 def print_result(result, meta, name: str, requirement, k: float) -> None:

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.estimator.methods import METHODS
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.tables import comparison_table, verdict_comparison_table
@@ -38,11 +39,12 @@ def run(args) -> int:
     results = [CalibrationResult.load(p) for p in args.results]
     truth = CalibrationResult.load(args.truth) if args.truth else None
     per_column = None
+    own_frame = [not METHODS[r.method].sees_orientation for r in results]   # the scalar method's
     if truth is not None:
-        per_column = [to_scalar_convention(truth.values) if r.method == "scalar" else None for r in results]
+        per_column = [to_scalar_convention(truth.values) if own else None for own in own_frame]
     labels = _labels(args.results)
     print(comparison_table(list(zip(labels, results)), truth, per_column))
-    if truth is not None and any(r.method == "scalar" for r in results):
+    if truth is not None and any(own_frame):
         print("note: scalar errors are against the truth in the scalar frame (x axis fixed, y in the x-y plane); "
               "the truth column shows the truth as given")
     verdicts = []

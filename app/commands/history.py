@@ -23,6 +23,7 @@ from triadcal.app.history.transfer import copy_records
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile
+from triadcal.estimator.methods import METHODS
 
 # Plotted when --param is not given: the parameters every method reports.
 DEFAULT_PLOT = ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y", "beta_x", "beta_z",
@@ -45,7 +46,8 @@ def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("serial", nargs="?", metavar="SERIAL")
     add_db_options(p)
     p.add_argument("--add", type=Path, nargs="+", metavar="CAL.json", help="store calibration files first")
-    p.add_argument("--method", choices=("static", "scalar", "dynamic"), help="only calibrations by this method")
+    p.add_argument("--method", choices=[m.name for m in METHODS.values() if m.calibration_rank is not None],
+                   help="only calibrations by this method")
     p.add_argument("--param", nargs="+", metavar="NAME", help="parameters to show and plot (e.g. K_x W0_z alpha_x)")
     p.add_argument("--plot", type=Path, metavar="OUT.png", help="also plot the drift of the parameters")
     p.add_argument("--latest", action="store_true",

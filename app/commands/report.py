@@ -9,11 +9,9 @@ from triadcal.app.commands.history import add_db_options
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.methods import METHODS, PREFERENCE
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import read_run, sidecar_path
-
-# The calibration file takes the best method of the session unless told otherwise.
-PREFERENCE = ("dynamic", "static", "scalar")
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -36,7 +34,7 @@ def register(p: argparse.ArgumentParser) -> None:
     c.add_argument("--calibration-file", type=Path, metavar="CAL.json",
                    help="also write the module's calibration file (needs --serial) and store it in the history")
     c.add_argument("--calibrate-with", choices=PREFERENCE,
-                   help="the result the calibration file holds (default: dynamic, else static, else scalar)")
+                   help=f"the result the calibration file holds (default: {', else '.join(PREFERENCE)})")
     add_db_options(c)
     c.add_argument("--no-history", action="store_true", help="do not store the calibration in the history")
     p.set_defaults(func=run)
@@ -50,8 +48,10 @@ def run(args) -> int:
 
     data = read_run(args.run)
     results = [CalibrationResult.load(path) for path in args.results]
-    if all(r.method == "truth" for r in results):
-        raise CliError("--results: every result is the truth; give at least one static, scalar or dynamic result")
+    if all(METHODS[r.method].truth for r in results):
+        measured = [m.name for m in METHODS.values() if m.calibrator]
+        raise CliError(f"--results: every result is the truth; give at least one {', '.join(measured[:-1])} "
+                       f"or {measured[-1]} result")
     if args.calibration_file and not args.serial:
         raise CliError("--calibration-file needs --serial: the file is issued to one module")
     requirement, k = requirement_from(args), coverage_k(args)

@@ -9,6 +9,7 @@ from triadcal.app.session.comparison import comparison_rows, judge, lever_arm_ch
 from triadcal.app.session.multi_module import CalibratedSession, module_verdicts
 from triadcal.app.session.report_units import LABELS, UNITS, absolute_label, format_value
 from triadcal.app.session.verdict_reasons import Reason, ReasonContext, reasons
+from triadcal.estimator.methods import METHODS
 from triadcal.estimator.nominal import Nominal
 from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult, unit_of
@@ -18,8 +19,6 @@ from triadcal.estimator.verdict import overall, rule_text
 from .session_results import SessionResultsView
 from .table_rows import FAIL, PASS, STATUS_COLOURS, make_table, set_row
 
-# "static corrected": the static run corrected by the dynamic run's levelling (both ran in the session)
-METHOD_ORDER = ("static", "static corrected", "scalar", "dynamic", "truth")
 FIXED_TABS = 2  # verdicts, side by side; the budgets' tabs follow
 BUDGET_NOTE = ("u is the root sum of squares of type A and each type-B source's contribution (its sensitivity "
                "per arcmin in brackets), in the result's units.")
@@ -95,7 +94,7 @@ class ResultsPanel(QWidget):
         self.estimates.setRowCount(0)
         verdict_of: dict[str, str] = {}
         self.reasons = {}
-        measured = [m for m in METHOD_ORDER if m in results and m != "truth"]
+        measured = [m for m in METHODS if m in results and not METHODS[m].truth]
         for method in measured:
             verdicts = judge(results[method], nominal, requirement, k)
             verdict_of[method] = overall(verdicts)
@@ -116,41 +115,44 @@ class ResultsPanel(QWidget):
         self._show_comparison(results)
         self._show_budgets({m: results[m] for m in measured}, nominal.output_unit)
         self.lever_arm.setText("")
-        if "dynamic" in results and known_dR_mm is not None:
-            check = lever_arm_check(results["dynamic"], known_dR_mm, requirement.dR_mm)
+        lever_arm = next((m for m in measured if METHODS[m].estimates_lever_arm), None)
+        if lever_arm is not None and known_dR_mm is not None:
+            check = lever_arm_check(results[lever_arm], known_dR_mm, requirement.dR_mm)
             if check is not None:
                 self.lever_arm.setText(check.text())
                 self.lever_arm.setStyleSheet(f"color: {(PASS if check.passed else FAIL).name()}")
         return verdict_of
 
     def _show_comparison(self, results: dict[str, CalibrationResult]) -> None:
-        methods = tuple(m for m in ("static", "static corrected", "dynamic", "truth") if m in results)
+        # in the stand's frame: the scalar method's angles are in a convention of its own
+        methods = tuple(m for m in METHODS if m in results and METHODS[m].sees_orientation)
         self.views.setTabVisible(self.views.indexOf(self.side_by_side), len(methods) >= 2)
         if len(methods) < 2:
             return
-        measured = [m for m in methods if m != "truth"]
+        measured = [m for m in methods if not METHODS[m].truth]
+        truth = next((m for m in methods if METHODS[m].truth), None)
         # each static column's difference from the last measured one (the dynamic, when it ran)
         pairs = [(measured[-1], m) for m in measured[:-1]]
         headers = ["parameter", "unit", *methods]
         headers += [f"{a} - {b}" for a, b in pairs]
-        if "truth" in methods:
-            headers += [f"{m} - truth" for m in measured]
+        if truth is not None:
+            headers += [f"{m} - {truth}" for m in measured]
         self.comparison.setColumnCount(len(headers))
         self.comparison.setHorizontalHeaderLabels(headers)
         self.comparison.setRowCount(0)
         self.comparison_title.setText("Side by side (seed Table 5 form)" + (" and against the truth"
-                                                                             if "truth" in methods else ""))
+                                                                             if truth is not None else ""))
         for row in comparison_rows(results, methods):
             cells = [row.label, row.unit]
             for m in methods:
-                cells.append(format_value(row.values[m], row.sigmas[m] if m != "truth" else None, 2)
+                cells.append(format_value(row.values[m], row.sigmas[m] if m != truth else None, 2)
                              if row.values[m] is not None else "-")
             for a, b in pairs:
                 va, vb = row.values[a], row.values[b]
                 cells.append("-" if va is None or vb is None else f"{va - vb:+.2f}")
-            if "truth" in methods:
-                truth = row.values["truth"]
-                cells += ["-" if row.values[m] is None or truth is None else f"{row.values[m] - truth:+.2f}"
+            if truth is not None:
+                true = row.values[truth]
+                cells += ["-" if row.values[m] is None or true is None else f"{row.values[m] - true:+.2f}"
                           for m in measured]
             set_row(self.comparison, cells)
 

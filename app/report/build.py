@@ -11,6 +11,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from triadcal.estimator.calfile import software_version
+from triadcal.estimator.methods import METHODS, order
 from triadcal.estimator.requirements import RequirementStatus, StandRequirements, stand_requirements
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import RunData
@@ -64,8 +65,8 @@ def report_pages(run: RunData, results: list[CalibrationResult], *, session: dic
     session = dict(session or {})
     requirement = requirement or stand_requirements()
     coverage = float(session.get("coverage_k", DEFAULT_COVERAGE_K))
-    truth = next((r for r in results if r.method == "truth"), None)
-    measured = [r for r in results if r.method != "truth"]
+    truth = _truth(results)
+    measured = [r for r in results if not METHODS[r.method].truth]
     if not measured:
         raise ValueError("a report needs at least one result that is not the truth")
     serial = str(session.get("serial") or NOT_GIVEN)
@@ -84,6 +85,11 @@ def report_pages(run: RunData, results: list[CalibrationResult], *, session: dic
     for start in range(0, len(items), RESIDUAL_PLOTS_PER_PAGE):
         residual_page(doc, items[start:start + RESIDUAL_PLOTS_PER_PAGE], RESIDUAL_PLOTS_PER_PAGE)
     return doc.figures
+
+
+def _truth(results: list[CalibrationResult]) -> CalibrationResult | None:
+    """The simulator's truth among the results, if any."""
+    return next((r for r in results if METHODS[r.method].truth), None)
 
 
 def _residual_title(result: CalibrationResult, run: RunData) -> str:
@@ -147,8 +153,9 @@ def _title_page(doc, run, results, judged, session, serial, date, requirement, c
         bad = [v.name for v in vs if v.status not in (RequirementStatus.NOT_REQUIRED, RequirementStatus.PASS)]
         rows.append([method_title(result), f"{result.duration_s:.1f} s",
                      str(result.samples), overall(vs), ", ".join(bad) or "-"])
-    if any(r.method == "truth" for r in results):
-        rows.append(["truth", "-", "-", "reference", "simulated session: errors against it are shown"])
+    truth = _truth(results)
+    if truth is not None:
+        rows.append([method_title(truth), "-", "-", "reference", "simulated session: errors against it are shown"])
     doc.table(rows, [0.17, 0.1, 0.1, 0.12, 0.51], title="Summary", status_col=3, min_row=0.022)
     notes = [f"{method_title(r)}: {n}" for r in results for n in r.notes] + list(session.get("notes") or [])
     if notes:
@@ -180,14 +187,13 @@ def result_page(doc: Document, result, vs, with_truth, coverage, requirement, ti
 
 def _comparison_page(doc, run, measured, truth):
     doc.page("Comparison and methodical error budget")
-    columns = sorted(measured, key=lambda r: ("static", "scalar", "dynamic").index(r.method)
-                     if r.method in ("static", "scalar", "dynamic") else 9) + ([truth] if truth else [])
+    columns = sorted(measured, key=lambda r: order(r.method)) + ([truth] if truth else [])
     rows = table5_rows(columns)
     doc.table(rows, [0.22] + [0.78 / (len(rows[0]) - 1)] * (len(rows[0]) - 1),
               title="Results side by side (layout of seed Table 5)", size=6.5 if len(columns) > 3 else 7.5,
               min_row=0.022)
-    if any(r.method == "scalar" for r in columns):
-        doc.text("The scalar method's angles are in its own frame convention (see its notes).", size=7,
+    for title in dict.fromkeys(method_title(r) for r in columns if not METHODS[r.method].sees_orientation):
+        doc.text(f"The {title} method's angles are in its own frame convention (see its notes).", size=7,
                  color=NOTE_COLOUR)
     static = next((r for r in measured if r.method == "static"), None)
     dynamic = next((r for r in measured if r.method == "dynamic"), None)

@@ -12,6 +12,7 @@ from triadcal.app.session.report_units import label
 from triadcal.estimator.deviation import deviation, deviation_sigma, deviation_unit
 from triadcal.estimator.dwell import CalibrationInputError, find_dwells
 from triadcal.estimator.dynamic import EstimateTrack, Regime
+from triadcal.estimator.methods import METHODS, row_of
 from triadcal.estimator.model import ARCMIN, AXES, MISALIGNMENT_NAMES, platter_rate, sensor_output, specific_force
 from triadcal.estimator.requirements import StandRequirements
 from triadcal.estimator.results import CalibrationResult
@@ -19,13 +20,10 @@ from triadcal.estimator.runfile import RunData
 from triadcal.estimator.triad_frame import to_scalar_convention
 from triadcal.estimator.verdict import Verdict, judge
 
-METHOD_TITLES = {"static": "standard (static)", "scalar": "scalar", "dynamic": "dynamic", "truth": "truth"}
-
 
 def method_title(result: CalibrationResult) -> str:
-    """The method's name; a static result corrected by a dynamic run's levelling says so."""
-    title = METHOD_TITLES.get(result.method, result.method)
-    return f"{title}, corrected" if "levelling_from" in result.extra else title
+    """The method's title; a static result corrected by a dynamic run's levelling says so."""
+    return row_of(result.method, result.extra).title
 
 
 # --- deviations from nominal and pass/fail ---------------------------------------------------------
@@ -38,7 +36,7 @@ def verdicts(result: CalibrationResult, run: RunData, requirement: StandRequirem
 
 def truth_as_seen_by(result: CalibrationResult, truth: CalibrationResult | None) -> CalibrationResult | None:
     """The truth in the frame convention of the result: the scalar method sees a rotated triad."""
-    if truth is None or result.method != "scalar":
+    if truth is None or METHODS[result.method].sees_orientation:
         return truth
     return replace(truth, values=to_scalar_convention(truth.values))
 

@@ -12,6 +12,7 @@ import math
 from collections import defaultdict
 from dataclasses import dataclass
 
+from triadcal.estimator.methods import METHODS
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.results import CalibrationResult
@@ -73,8 +74,8 @@ def summary(reasons_of: dict[str, Reason]) -> list[str]:
 
 
 def _unobservable(method: str, name: str) -> str:
-    if method == "scalar":
-        return "the scalar method sees |f| = 1 g only, not the triad's orientation: use the static or dynamic method"
+    if not METHODS[method].sees_orientation:
+        return f"the {method} method sees |f| = 1 g only, not the triad's orientation: use the static or dynamic method"
     if name in NEEDS_LEVEL_READING:
         return "not separable without the extra step's level reading: do step 4 (δψ − δλ₂) and run again"
     return "not observable by this method"
@@ -117,7 +118,7 @@ def _static_reason(method: str, v: Verdict, ratio: float, result: CalibrationRes
 
 def _levelling(method: str, spec_arcmin: float, context: ReasonContext) -> str:
     """Found off level beyond what step 3 confirmed, or limited by the levelling the budget takes."""
-    if method == "static corrected":
+    if METHODS[method].derived_from is not None:   # levelled by the dynamic run's estimate
         return "the dynamic run's levelling estimate limits it: a longer dynamic run"
     found, off = "", None
     if context.stand_levelling_arcmin is not None:

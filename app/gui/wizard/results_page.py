@@ -9,6 +9,7 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 from triadcal.app.session.comparison import judge
 from triadcal.app.session.multi_module import module_verdicts
 from triadcal.app.session.verdict_reasons import reasons, summary
+from triadcal.estimator.methods import METHODS
 from triadcal.estimator.requirements import RequirementStatus
 from triadcal.estimator.verdict import overall
 
@@ -49,7 +50,7 @@ class ResultsPage(StepPage):
             context = c.settings.reason_context(c.session.results)
             self.verdicts, lines = {}, []
             for method, result in c.session.results.items():
-                if method == "truth":
+                if METHODS[method].truth:
                     continue
                 verdicts = judge(result, nominal, requirement, k)
                 self.verdicts[method] = overall(verdicts)

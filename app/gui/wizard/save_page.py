@@ -19,6 +19,7 @@ from triadcal.app.history import HistoryError, parse_target
 from triadcal.app.session.save import save_session
 from triadcal.app.session.save_modules import save_modules
 from triadcal.app.userdirs import sessions_dir
+from triadcal.estimator.methods import METHODS, PREFERENCE
 
 from .common import StepPage
 
@@ -82,8 +83,8 @@ class SavePage(StepPage):
     def initializePage(self) -> None:
         session = self.controller.session
         # A multi-module session is calibrated with the dynamic method (its raw runs are its folder).
-        methods = ["dynamic"] if session.modules is not None else [m for m in ("dynamic", "static")
-                                                                    if m in session.results]
+        methods = ["dynamic"] if session.modules is not None else [m for m in PREFERENCE
+                                                                    if METHODS[m].live and m in session.results]
         self.source.clear()
         self.source.addItems(methods)
         s = self.controller.settings
