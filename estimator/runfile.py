@@ -96,6 +96,11 @@ def sidecar_path(csv_path: Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
+def run_csv_path(sidecar: Path) -> Path:
+    """The run whose sidecar this is: sidecar_path's inverse."""
+    return Path(sidecar).with_suffix(".csv")
+
+
 def check_run_output(csv_path: str | Path, *, inputs: Iterable[str | Path] = (), what: str = "") -> Path:
     """Check, before any work, that a run (the CSV and its sidecar) can be written there and is no input."""
     csv_path, sources = Path(csv_path), list(inputs)

@@ -47,12 +47,6 @@ class CalibratedSession:
         return self.module(serial).meta.nominal()
 
 
-def is_session_folder(path: str | Path) -> bool:
-    """A folder holding session.json (or that file itself), as opposed to a recording folder."""
-    path = Path(path)
-    return (path.name == SESSION_FILE and path.is_file()) or (path / SESSION_FILE).is_file()
-
-
 def session_folder(path: str | Path) -> Path:
     """The folder whether the folder or its session.json was chosen."""
     path = Path(path)

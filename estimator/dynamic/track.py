@@ -20,6 +20,7 @@ from ..atomic import atomic_open
 from ..results import ResultFileError
 
 Flat = dict[str, float | None]
+TRACK_COLUMNS = ("t_s", "regime")  # the file's first two columns, then <names>, sigma_<names>
 
 
 class Regime(StrEnum):
@@ -172,7 +173,7 @@ class EstimateTrack:
         with open(path, newline="") as src:
             reader = csv.reader(src)
             header = next(reader, None)
-            if not header or header[:2] != ["t_s", "regime"]:
+            if not header or tuple(header[:2]) != TRACK_COLUMNS:
                 raise ResultFileError(f"{path.name}: row 1 (header): expected t_s,regime,<parameters>,sigma_<...>")
             rows = list(reader)
         if not rows:
@@ -196,7 +197,7 @@ class EstimateTrack:
 
 
 def _csv_header(names: tuple[str, ...]) -> list[str]:
-    return ["t_s", "regime", *names, *(f"sigma_{n}" for n in names)]
+    return [*TRACK_COLUMNS, *names, *(f"sigma_{n}" for n in names)]
 
 
 def _csv_row(t_s: float, regime: Regime, values: np.ndarray, sigma: np.ndarray) -> list[str]:

@@ -58,10 +58,6 @@ class Session:
         return files
 
 
-def is_session(path: str | Path) -> bool:
-    return Path(path).is_dir()
-
-
 def read_session(folder: str | Path) -> Session:
     folder = Path(folder)
     doc = read_json(folder / SESSION_FILE, SessionFileError,

@@ -10,7 +10,7 @@ from triadcal.app.cli import main
 from triadcal.app.commands.errors import CliError
 from triadcal.app.history.errors import HistoryError, ServerUnreachable
 from triadcal.app.recording.reader import RecordingError
-from triadcal.app.session.opened_file import OpenFileError
+from triadcal.app.session.formats import FileKindError
 from triadcal.app.session.profile import ProfileError
 from triadcal.estimator.errors import InputError
 from triadcal.plugins.api import SettingsError
@@ -19,7 +19,7 @@ COMMANDS_DIR = Path(ports.__file__).parent
 
 
 def test_the_app_s_input_errors_are_input_errors():
-    for error in (CliError, HistoryError, ServerUnreachable, RecordingError, OpenFileError, ProfileError):
+    for error in (CliError, HistoryError, ServerUnreachable, RecordingError, FileKindError, ProfileError):
         assert issubclass(error, InputError), error
 
 
