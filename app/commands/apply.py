@@ -7,9 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.session.formats import CALIBRATION, RUN, read_as
 from triadcal.estimator.atomic import atomic_open
-from triadcal.estimator.calfile import CalibrationFile
-from triadcal.estimator.runfile import read_run
 
 OUTPUT_HEADER = "t_s,fx_g,fy_g,fz_g"
 
@@ -26,8 +25,8 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    cal = CalibrationFile.load(args.calibration)
-    data = read_run(args.run)
+    cal = read_as(args.calibration, CALIBRATION)
+    data = read_as(args.run, RUN)
     if data.meta.output_unit != cal.record.output_unit:
         raise CliError(f"{args.run.name}: outputs are in {data.meta.output_unit}, but {args.calibration.name} "
                        f"was made for outputs in {cal.record.output_unit}")

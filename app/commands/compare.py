@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.app.session.formats import load_result
 from triadcal.estimator.methods import METHODS
 from triadcal.estimator.nominal import DEFAULT_NOMINAL
 from triadcal.estimator.results import CalibrationResult
@@ -36,8 +37,8 @@ def _labels(paths: list[Path]) -> list[str]:
 
 def run(args) -> int:
     requirement, k = requirement_from(args), coverage_k(args)
-    results = [CalibrationResult.load(p) for p in args.results]
-    truth = CalibrationResult.load(args.truth) if args.truth else None
+    results = [load_result(p) for p in args.results]
+    truth = load_result(args.truth, "--truth") if args.truth else None
     per_column = None
     own_frame = [not METHODS[r.method].sees_orientation for r in results]   # the scalar method's
     if truth is not None:

@@ -20,6 +20,7 @@ from triadcal.app.history.drift import (
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
 from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
+from triadcal.app.session.formats import CALIBRATION, read_as
 from triadcal.app.userdirs import history_db_path
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile
@@ -85,7 +86,7 @@ def run(args) -> int:
     if args.sync:
         return _sync(args)
     for path in args.add or []:
-        cal = CalibrationFile.load(path)
+        cal = read_as(path, CALIBRATION, "--add")
         save_calibration(cal, args.db, station=args.station, run_file=_run_beside(path, cal))
     if args.add and not args.serial:
         return 0

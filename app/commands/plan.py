@@ -18,6 +18,7 @@ import numpy as np
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
+from triadcal.app.session.formats import TRAJECTORY, read_as
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
@@ -32,7 +33,7 @@ from triadcal.estimator.plan_optimise import (
 from triadcal.estimator.results import unit_of
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
-from triadcal.estimator.trajectory_file import load_trajectory, save_trajectory
+from triadcal.estimator.trajectory_file import save_trajectory
 from triadcal.plugins.api import StandLimits
 from triadcal.resources import resource_dir
 
@@ -184,7 +185,7 @@ def _trajectory(args):
         raise CliError("--positions is a static plan; it cannot be combined with --trajectory or harmonic-law options")
     if args.positions:
         return StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
-    base = load_trajectory(trajectory_path(args.trajectory)) if args.trajectory else SEED_LAW
+    base = read_as(trajectory_path(args.trajectory), TRAJECTORY, "--trajectory") if args.trajectory else SEED_LAW
     if not given:
         return base
     if not isinstance(base, HarmonicLaw):

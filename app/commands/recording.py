@@ -19,7 +19,9 @@ def register(p: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     from triadcal.app.recording.export import check_export, export_recording
     from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
+    from triadcal.app.session.formats import RECORDING, expect
 
+    expect(args.directory, RECORDING)
     recording = read_recording(args.directory)
     if args.export:
         check_export(args.export, args.directory, recording.fixture)

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.session.formats import FIXTURE, load_result, read_as
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
-from triadcal.estimator.multi.fixture_file import read_fixture
 from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
@@ -68,7 +68,7 @@ def run(args) -> int:
                "level_sigma_arcsec": args.level_sigma_arcsec}
     changes = {k: v for k, v in changes.items() if v is not None}
     if args.truth:
-        changes["truth"] = truth_from_result(CalibrationResult.load(args.truth))
+        changes["truth"] = truth_from_result(load_result(args.truth, "--truth"))
     elif args.random_truth:
         changes["truth"] = replace(config.truth, triad=random_triad(rng, config.K_nominal, config.W0_nominal))
     if args.no_level_check:
@@ -134,7 +134,7 @@ def _session(args, config, rng) -> int:
 def session_fixture(args, config) -> Fixture:
     """The modules of --fixture, or --modules N evenly round the platter; one line for what does not fit."""
     if args.fixture is not None:
-        fixture = read_fixture(args.fixture)
+        fixture = read_as(args.fixture, FIXTURE, "--fixture")
         if args.modules is not None and args.modules != len(fixture):
             raise CliError(f"--modules {args.modules}: the fixture {args.fixture.name} holds {len(fixture)} modules")
     elif not 1 <= args.modules <= MAX_MODULES:

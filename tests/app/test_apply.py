@@ -97,7 +97,7 @@ def test_bad_files_get_one_line_that_names_them(session, tmp_path, capsys):
     cases = [
         (tmp_path / "nothing.json", run, "nothing.json: no such file"),
         (broken, run, "broken.json: not valid JSON"),
-        (bare, run, "result.json: missing key 'calibration'"),
+        (bare, run, "result.json is a result, not a calibration file: "),
         (cal, tmp_path / "absent.csv", "absent.csv"),
         (cal, counts_run, "counts.csv: outputs are in counts"),
     ]

@@ -145,7 +145,7 @@ def bad_inputs(simulated, results, tmp_path_factory):
      "the levelling comes from a dynamic one"),
     (["calibrate", "{run}", "--method", "static", "--levelling-from", "missing.json"], "missing.json: no such file"),
     (["compare", "{bad_json}"], "not valid JSON"),
-    (["compare", "{run_json}"], "key 'format'"),
+    (["compare", "{run_json}"], "run.json is a run's sidecar, not a result or a calibration file: "),
     (["compare", "{static}", "--truth", "missing.json"], "missing.json: no such file"),
     (["compare", "{static}", "--coverage-k", "0"], "--coverage-k must be a positive number"),
 ])
