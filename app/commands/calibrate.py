@@ -8,6 +8,7 @@ from pathlib import Path
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.app.session.formats import RUN, SESSION, expect, load_result
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
@@ -21,9 +22,9 @@ from triadcal.estimator.verdict import judge
 def _correction(path: Path):
     """The stand's errors of a dynamic result, to correct the static fit with."""
     from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
-    from triadcal.estimator.results import CalibrationResult, ResultFileError
+    from triadcal.estimator.results import ResultFileError
     try:
-        return StandCorrection.from_result(CalibrationResult.load(path), f"dynamic run {path.name}")
+        return StandCorrection.from_result(load_result(path, "--levelling-from"), f"dynamic run {path.name}")
     except (ResultFileError, LevellingSourceError) as exc:
         raise CliError(f"--levelling-from: {exc}") from None
 
@@ -186,6 +187,7 @@ def run(args) -> int:
     options = _dwell_options(args, method)
     requirement, k = requirement_from(args), coverage_k(args)
     options = _with_method_options(args, method, options)
+    expect(args.run_csv, RUN, SESSION)
     if args.run_csv.is_dir():
         from triadcal.app.commands.calibrate_session import run_session
         return run_session(args, options, requirement, k)

@@ -7,11 +7,12 @@ from pathlib import Path
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.history import add_db_options
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
+from triadcal.app.session.formats import RUN, TRACK, expect, load_result, read_as
 from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.methods import METHODS, PREFERENCE
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import read_run, sidecar_path
+from triadcal.estimator.runfile import sidecar_path
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -46,8 +47,10 @@ def run(args) -> int:
     from triadcal.app.history.target import parse_target
     from triadcal.app.report import build_report
 
-    data = read_run(args.run)
-    results = [CalibrationResult.load(path) for path in args.results]
+    data = read_as(args.run, RUN)
+    results = [load_result(path, "--results") for path in args.results]
+    if args.track is not None:
+        expect(args.track, TRACK, flag="--track")
     if all(METHODS[r.method].truth for r in results):
         measured = [m.name for m in METHODS.values() if m.calibrator]
         raise CliError(f"--results: every result is the truth; give at least one {', '.join(measured[:-1])} "
