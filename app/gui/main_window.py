@@ -26,8 +26,8 @@ from .session_memory import recall_devices, recall_session, remember_devices, re
 from .window_settings import WindowSettings
 
 REDRAW_MS = 33  # about 30 frames per second for the streams
-OPEN_FILTER = ("Runs, results and estimate tracks (*.csv *.json);;Recording header (header.json);;"
-               "Multi-module session (session.json);;All files (*)")
+OPEN_FILTER = ("Runs, results, calibration files and estimate tracks (*.csv *.json);;"
+               "Recording header (header.json);;Multi-module session (session.json);;All files (*)")
 INSTANT_REDRAW_MS = 250  # instant runs end in seconds: paint less, so the worker keeps the interpreter
 ESTIMATE_FRAMES = 6  # estimates converge slowly: redrawn every sixth frame (5 per second)
 
@@ -77,6 +77,7 @@ class MainWindow(QMainWindow):
         self.redraw_timer.start()
         self.resize(1500, 940)
         self.memory.restore_window(self)
+        self.setAcceptDrops(True)
 
     def _dock(self, title: str, widget) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -88,7 +89,7 @@ class MainWindow(QMainWindow):
 
     def _build_menu(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
-        for text, slot, keys in (("&Open run, result or track...", self.choose_file, QKeySequence.Open),
+        for text, slot, keys in (("&Open file...", self.choose_file, QKeySequence.Open),
                                  ("Open &recording or session folder...", self.choose_recording, None),
                                  ("&Save session...", self.show_save_step, QKeySequence.Save)):
             self._action(file_menu, text, slot, keys)
@@ -213,7 +214,7 @@ class MainWindow(QMainWindow):
 
     # --- files ------------------------------------------------------------------------
     def choose_file(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "Open a run, a result or an estimate track",
+        path, _ = QFileDialog.getOpenFileName(self, "Open a run, a result, a calibration file or an estimate track",
                                               self.memory.last_folder(), OPEN_FILTER)
         if path:
             self.open_path(path)
@@ -228,6 +229,17 @@ class MainWindow(QMainWindow):
         """Read a file in a worker and show it where a live run would (no stand needed)."""
         self.memory.add_recent(path)
         return self.controller.open_file(Path(path))
+
+    def dragEnterEvent(self, event) -> None:
+        if _dropped_path(event.mimeData()) is not None:
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:
+        """A file or folder dropped on the window opens as File > Open would open it."""
+        path = _dropped_path(event.mimeData())
+        if path is not None:
+            event.acceptProposedAction()
+            self.open_path(path)
 
     def _fill_recent(self) -> None:
         self.recent_menu.clear()
@@ -305,3 +317,9 @@ class MainWindow(QMainWindow):
         self.redraw_timer.stop()
         self.controller.shutdown()
         super().closeEvent(event)
+
+
+def _dropped_path(mime) -> str | None:
+    """The first local file or folder dragged; one job runs at a time, so the others are not opened."""
+    local = [url for url in mime.urls() if url.isLocalFile()] if mime.hasUrls() else []
+    return local[0].toLocalFile() if local else None
