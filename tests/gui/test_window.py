@@ -1,15 +1,18 @@
 """The window around the wizard: keyboard navigation, the File and Help menus, what it remembers."""
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+from PySide6.QtGui import QDragEnterEvent, QDropEvent
 from PySide6.QtWidgets import QApplication
 
 from triadcal import __version__
 from triadcal.app.gui.session_memory import recall_devices, recall_session, remember_devices
 from triadcal.app.gui.window_settings import WindowSettings
+from triadcal.app.session.formats import get_reader
 from triadcal.app.session.profile import DeviceChoice
 from triadcal.app.session.settings import SessionSettings
 from triadcal.estimator.dynamic import EstimateTrack, Regime
@@ -17,6 +20,9 @@ from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import StaticPlan
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "app" / "session"))
+from format_files import write_one_of_each  # noqa: E402
 
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 
@@ -183,7 +189,7 @@ def test_file_open_shows_a_run_a_result_and_a_track_without_a_stand(qtbot, windo
     window.controller.log.connect(log.append)
     with qtbot.waitSignal(window.controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
         window.open_path(folder / "notes.txt")
-    assert blocker.args[1] is False and "notes.txt: not a run" in blocker.args[2]
+    assert blocker.args[1] is False and "notes.txt: not a file triadcal reads" in blocker.args[2]
     # Recent files, newest first, in the menu and remembered.
     recent = window.memory.recent_files()
     assert recent[:2] == [str((folder / "notes.txt").resolve()), str((folder / "track.csv").resolve())]
@@ -204,8 +210,56 @@ def test_a_recording_opens_like_a_run(qtbot, window, tmp_path):
     samples = controller.session.runs["dynamic"].samples
     controller.buffer.clear()
     opened = open_and_wait(qtbot, window, recording)
-    assert opened.kind == "run" and opened.run.samples == pytest.approx(samples, abs=2)
+    assert opened.kind == "recording" and opened.run.samples == pytest.approx(samples, abs=2)
     assert len(controller.buffer.snapshot()) == pytest.approx(samples, abs=2)
+
+
+@pytest.fixture(scope="module")
+def kinds(tmp_path_factory):
+    """One file of every kind triadcal reads, by its format's name."""
+    return {name: path for name, path in reversed(write_one_of_each(tmp_path_factory.mktemp("kinds")))}
+
+
+def test_file_open_shows_a_sidecar_s_run_and_a_calibration_file_s_result(qtbot, window, kinds):
+    opened = open_and_wait(qtbot, window, kinds["run's sidecar"])
+    assert opened.path == kinds["run"] and window.tabs.currentWidget() is window.traces
+    assert len(window.controller.buffer.snapshot()) == opened.run.samples
+    opened = open_and_wait(qtbot, window, kinds["calibration file"])
+    assert opened.kind == "calibration file of module SN-7" and window.tabs.currentWidget() is window.results
+    rows = [window.results.estimates.item(r, 0).text() for r in range(window.results.estimates.rowCount())]
+    assert set(rows) == {"static"}
+
+
+def test_file_open_of_a_kind_the_window_does_not_show_says_what_to_do_with_it(qtbot, window, kinds):
+    for name in ("stand result", "trajectory file", "fixture file"):
+        with qtbot.waitSignal(window.controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+            assert window.open_path(kinds[name])
+        _, ok, message = blocker.args
+        assert not ok and message.startswith(f"{kinds[name].name} is a {name}, which the window does not show: ")
+        assert message.endswith(get_reader(kinds[name]).use_for(kinds[name])) and "Error" not in message
+
+
+def drag(event_type, mime):
+    return event_type(QPointF(20, 20), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier)
+
+
+def test_a_file_dropped_on_the_window_opens_as_file_open_opens_it(qtbot, window, kinds):
+    files = QMimeData()
+    files.setUrls([QUrl.fromLocalFile(str(kinds["calibration file"])), QUrl.fromLocalFile(str(kinds["run"]))])
+    enter = drag(QDragEnterEvent, files)
+    QApplication.sendEvent(window, enter)
+    assert enter.isAccepted()
+    drop = drag(QDropEvent, files)
+    with qtbot.waitSignal(window.controller.file_opened, timeout=JOB_TIMEOUT_MS) as blocker:
+        QApplication.sendEvent(window, drop)
+    assert drop.isAccepted() and blocker.args[0].path == kinds["calibration file"]  # the first one only
+    assert window.tabs.currentWidget() is window.results
+    assert window.memory.recent_files()[0] == str(kinds["calibration file"].resolve())
+    text = QMimeData()
+    text.setText("not a file")
+    refused = drag(QDragEnterEvent, text)
+    QApplication.sendEvent(window, refused)
+    assert not refused.isAccepted()
 
 
 def test_the_window_remembers_its_geometry_recent_files_session_and_devices(qtbot, sim_plugins, test_profile,
