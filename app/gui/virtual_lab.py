@@ -146,24 +146,36 @@ class VirtualLabDialog(QDialog):
             return False
         settings = {"preset": self.preset.currentText(), "seed": self.seed.value(), "config": config}
         c.instant = self.instant.isChecked()
-        if not c.connect_devices({kind: DeviceChoice("sim", dict(settings)) for kind in DEVICE_KINDS}):
-            self.status.setText("the simulated devices could not be opened: see the log")
-            return False
+        # Three jobs in a chain, each in the engine: connect the virtual rig, read its level, run both methods.
+        started = c.connect_devices({kind: DeviceChoice("sim", dict(settings)) for kind in DEVICE_KINDS},
+                                    then=lambda summary: self._read_level(config))
+        self.status.setText("connecting the virtual rig..." if started else "could not start: see the log")
+        self.run_button.setEnabled(not started)
+        return started
+
+    def _read_level(self, config) -> None:
+        c = self.controller
         s = c.settings
         s.K_nominal, s.W0_nominal = tuple(config.K_nominal), tuple(config.W0_nominal)
         s.R_nominal_mm = tuple(1e3 * r for r in config.R_nominal_m)
-        s.level_check = c.devices.level.read_level()
         s.known_dR_mm = tuple(float(x) * 1e3 for x in config.truth.delta_R_m)
         s.static_plan = StaticPlan.standard(12, dwell_s=self.dwell.value())
         s.dynamic_law = HarmonicLaw()
         c.truth = config.truth.as_result()
-        methods = s.methods()  # both, in the session's order
+        c.start_job("level reading", "read_level", (), self._run_both)
+
+    def _run_both(self, reading) -> None:
+        c = self.controller
+        c.settings.level_check = reading
+        methods = c.settings.methods()  # both, in the session's order
         started = c.run_procedures(methods)
         self.status.setText(f"running {', then '.join(methods)}..." if started else "could not start: see the log")
-        self.run_button.setEnabled(not started)
-        return started
 
     def _on_finished(self, name: str, ok: bool, message: str) -> None:
+        if name in ("connect", "level reading") and not ok:
+            self.run_button.setEnabled(True)
+            self.status.setText(f"the virtual rig could not be {'opened' if name == 'connect' else 'read'}: {message}")
+            return
         if name != "calibration":
             return
         self.run_button.setEnabled(True)

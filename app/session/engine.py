@@ -129,10 +129,13 @@ class Engine:
         """The shortest oscillation of `law` whose bound meets the requirement (None: none up to the longest)."""
         return shortest_oscillation(settings, law, self._devices().module.sample_rate_hz, noise_mg)
 
-    def plan_check(self, listener: JobListener, settings: SessionSettings, seed_law: HarmonicLaw, shortest,
-                   noise_mg: float, propose: bool) -> tuple[float | None, PlanComparison]:
-        """Both plans' predicted accuracy; with `propose`, the seed's law first cut or lengthened to the
-        oscillation that meets the requirement (returned too: None when none does up to the longest)."""
+    def plan_check(self, listener: JobListener, settings: SessionSettings, seed_law: HarmonicLaw | None, shortest,
+                   noise_mg: float, propose: bool) -> tuple[float | None, PlanComparison | None]:
+        """Both plans' predicted accuracy (None without a dynamic plan); with `propose`, the seed's law first
+        cut or lengthened to the oscillation that meets the requirement (returned too: None when none does
+        up to the longest)."""
+        if seed_law is None:
+            return None, None
         needed = self.plan_oscillation(listener, settings, seed_law, noise_mg) if propose else None
         law = seed_law if needed is None else replace(seed_law, oscillation_s=proposed_oscillation(needed))
         return needed, compare_plans(self._conditions(settings, noise_mg), law, shortest)
@@ -183,7 +186,7 @@ class Engine:
         if truth is not None:
             out.results["truth"] = truth
         self.session = out
-        return out
+        return out.for_view()
 
     def calibrate_fixture(self, listener: JobListener, settings: SessionSettings) -> SessionResults:
         """The fixture's triads in one dynamic run on the simulated module, each one's filter live, then
@@ -199,7 +202,7 @@ class Engine:
                                             settings.dynamic_law, settings.meta(), self._recording_folder("session"),
                                             listener, self.plugins.versions())
         self.session = SessionResults(modules=calibrated)
-        return self.session
+        return self.session.for_view()
 
     def _recording_folder(self, name: str) -> Path:
         return self.spec.recording_root / f"{datetime.now():%Y%m%d-%H%M%S}-{name}"
@@ -217,9 +220,9 @@ class Engine:
         return opened
 
     def save(self, listener: JobListener, folder: Path, settings: SessionSettings, chosen: str,
-             what: dict[str, bool]) -> list[Path]:
-        """The wizard's Save: results, calibration file, report, recordings and the history entry."""
-        stand = self.devices.describe() if self.devices is not None else "no stand connected"
+             what: dict[str, bool], stand: str) -> list[Path]:
+        """The wizard's Save: results, calibration file, report, recordings and the history entry;
+        `chosen` the method the calibration file takes, `stand` what the records name the stand."""
         if self.session.modules is not None:
             return save_modules(folder, self.session.modules, settings.operator, stand, settings.requirement(),
                                 settings.coverage_k, what, listener, self.spec.history_db)

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from triadcal.estimator.errors import InputError
+
 from .job_listener import JobAborted
 
 FLUSH_S = 0.05         # events leave the worker at most 20 times a second
@@ -140,6 +142,15 @@ class _Outbox:
         self.flush()
 
 
+def failure_lines(exc: Exception) -> tuple[str, str]:
+    """(shown, logged): bad input (an InputError) in its own words in both; anything else shown by its
+    message's first line and logged with its class, as the traceback's last line says it."""
+    if isinstance(exc, InputError):
+        return str(exc), str(exc)
+    shown = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return shown, traceback.format_exception_only(exc)[-1].strip()
+
+
 def _serve(factory: Callable[..., Any], args: tuple, commands: Any, events: Any) -> None:
     """The worker process: the engine, then its commands until shutdown."""
     outbox = _Outbox(events)
@@ -151,9 +162,8 @@ def _serve(factory: Callable[..., Any], args: tuple, commands: Any, events: Any)
             result = getattr(engine, method)(listener, *call_args)
         except JobAborted:
             outcome = Event("aborted", job)
-        except Exception as exc:  # a job's failure is one line for the window, its trace for the log
-            trace = traceback.format_exc(limit=4).strip().splitlines()[-1]
-            outcome = Event("failed", job, (str(exc).splitlines()[0] if str(exc) else type(exc).__name__, trace))
+        except Exception as exc:  # a job's failure is one line for the window, and one for the log
+            outcome = Event("failed", job, failure_lines(exc))
         else:
             outcome = Event("aborted", job) if listener.should_stop() else Event("succeeded", job, (result,))
         outbox.put(outcome)

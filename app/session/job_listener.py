@@ -2,7 +2,8 @@
 
 A job is a plain callable `job(listener) -> result` that runs in a worker thread and knows
 nothing of Qt; it reports to and asks its `JobListener` from that thread. The GUI's
-listener is app.gui.workers.Worker; a test may pass any object with these methods.
+listener is app.session.engine_process's, which sends its calls to the window as events; a test may pass
+any object with these methods.
 
 Pause holds the job's processing, not the stand: a real stand keeps moving while the job
 is paused (a trajectory cannot be resumed halfway through its law), the devices' links queue

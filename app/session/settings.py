@@ -3,7 +3,7 @@ engine runs a calibration by and what it keeps of it."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from triadcal.estimator.dynamic import EstimateTrack
@@ -106,6 +106,11 @@ class SessionResults:
     results: dict[str, CalibrationResult] = field(default_factory=dict)
     tracks: dict[str, EstimateTrack] = field(default_factory=dict)  # the dynamic filter's, per step
     modules: CalibratedSession | None = None   # a multi-module session's results, instead of the above
+
+    def for_view(self) -> SessionResults:
+        """What the window shows of them: the runs' samples and the tracks stay with the engine, which
+        saves them (the window has had the streams and the estimates live)."""
+        return replace(self, runs={}, tracks={})
 
 
 def safe_file_name(name: str) -> str:

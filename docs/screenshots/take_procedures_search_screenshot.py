@@ -27,9 +27,9 @@ class ShotPartWay(QObject):
         super().__init__()
         self.window, self.procedures, self.taken = window, procedures, False
 
-    @Slot(float, float, str)
-    def seen(self, step, steps, _unit):
-        if self.taken or step < steps / 3:
+    @Slot(str, float, float, str)
+    def seen(self, what, step, steps, _unit):
+        if self.taken or what != "shortest plan" or step < steps / 3:
             return
         self.taken = True
         settle(100)  # the bar's repaint
@@ -50,7 +50,7 @@ def main() -> int:
     page("session").operator.setText("A. Tester")
     page("session").serial.setText("ADXL325-0042")
     wizard.next()
-    page("connect").connect_button.click()
+    wait_for_job(controller, page("connect").connect_button)
     wait_for_job(controller, page("connect").check_button)
     wizard.next()
     page("level").levelled.setChecked(True)
@@ -65,8 +65,8 @@ def main() -> int:
     watcher = ShotPartWay(window, procedures)
     ended = QEventLoop()
     controller.job_finished.connect(lambda *_: ended.quit())
+    controller.progress.connect(watcher.seen)
     procedures.search_button.click()
-    controller.running_worker.progress.connect(watcher.seen)
     ended.exec()
     if not watcher.taken:
         raise SystemExit("the search ended before a third of it was shown")

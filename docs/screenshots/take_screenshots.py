@@ -70,7 +70,7 @@ def main() -> int:
         box.setValue(value)
     shot(window, "01-session-filled")
     wizard.next()
-    page("connect").connect_button.click()
+    wait_for_job(controller, page("connect").connect_button)
     wait_for_job(controller, page("connect").check_button)
     shot(window, "02-connect")
     wizard.next()

@@ -46,3 +46,20 @@ def window(qtbot, sim_plugins, test_profile, tmp_path):
     yield win
     win.close()  # closeEvent: stops every worker thread (quit + wait) and closes the devices
     assert not win.controller.busy
+
+
+JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
+
+
+def connect_and_wait(qtbot, controller, choices=None):
+    """Connect the devices in the engine's process and wait until they are."""
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        assert controller.connect_devices(choices)
+    assert blocker.args[:2] == ["connect", True], blocker.args
+    return controller.devices
+
+
+@pytest.fixture
+def connected(qtbot):
+    """connect_and_wait, for a test's own controller."""
+    return lambda controller, choices=None: connect_and_wait(qtbot, controller, choices)

@@ -1,53 +1,53 @@
 """Abort stops the stand and keeps the recording marked incomplete; pause holds the run."""
 import numpy as np
-from PySide6.QtCore import Qt
 
 from triadcal.app.recording.reader import read_recording
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import StandState
+
+JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 
 
-def prepared(window):
+def prepared(window, connected, instant=True):
     c = window.controller
-    assert c.connect_devices()
+    c.instant = instant
+    connected(c)
     c.settings.serial = "SN-7"
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = HarmonicLaw(oscillation_s=30.0)
     return c
 
 
-def test_abort_mid_run(qtbot, window):
-    c = prepared(window)
+def test_abort_mid_run_keeps_the_recording_marked_incomplete(qtbot, window, connected):
+    # In real time: an instant run in the engine's process can end before an abort from here reaches it.
+    # (tests/app/session/test_engine.py checks that the engine stops the stand.)
+    c = prepared(window, connected, instant=False)
     seen = []
 
-    def abort_once(elapsed, total, unit):
-        # Runs in the worker's thread (direct connection): a report queued to the GUI
-        # thread could arrive after the instant worker has finished the whole trajectory.
+    def abort_once(what, elapsed, total, unit):
         seen.append(elapsed)
         if len(seen) == 3:
             c.abort()
 
-    with qtbot.waitSignal(c.job_finished, timeout=30_000) as blocker:
+    c.progress.connect(abort_once)
+    with qtbot.waitSignal(c.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
         assert c.run_procedures(("dynamic",))
-        c.running_worker.progress.connect(abort_once, Qt.DirectConnection)
     name, ok, message = blocker.args
     assert (name, ok, message) == ("calibration", False, "aborted")
     assert len(seen) >= 3 and max(seen) < 40.0  # stopped well before the trajectory's end
     assert "dynamic" not in c.session.results
-    assert c.devices.stand.status().state == StandState.IDLE
     recording = next((c.recording_root).glob("*/dynamic"))
     assert not read_recording(recording).complete  # kept, and marked incomplete
     assert not window.run_panel.abort.isEnabled()
 
 
-def test_pause_holds_the_run_until_resumed(qtbot, window):
-    c = prepared(window)
+def test_pause_holds_the_run_until_resumed(qtbot, window, connected):
+    c = prepared(window, connected)
     progress = []
     c.progress.connect(lambda what, elapsed, total, unit: progress.append(elapsed))
     assert c.run_procedures(("dynamic",))
-    # Pause at once: waiting for a progress report first races the instant worker, which
-    # can finish the whole trajectory before a queued report reaches the GUI thread.
+    # Pause at once: waiting for a progress report first races the instant engine, which can
+    # finish the whole trajectory before its report reaches this process.
     window.run_panel.pause.setChecked(True)
     qtbot.wait(300)  # reports already in flight arrive
     held = len(progress)
@@ -60,10 +60,11 @@ def test_pause_holds_the_run_until_resumed(qtbot, window):
     assert "dynamic" in c.session.results and len(progress) > held and np.isfinite(progress[-1])
 
 
-def test_steps_say_so_when_the_devices_are_gone(qtbot, window):
+def test_steps_say_so_when_the_devices_are_gone(qtbot, window, connected):
     wizard, c = window.wizard, window.controller
-    assert c.connect_devices()
-    c.disconnect_devices()
+    connected(c)
+    with qtbot.waitSignal(c.job_finished, timeout=JOB_TIMEOUT_MS):
+        assert c.disconnect_devices()
     level = wizard.page_by_name("level")
     level.home_button.click()
     assert "not connected" in level.check.text() and not c.busy

@@ -19,7 +19,9 @@ def test_virtual_lab_shows_both_methods_converging_live(qtbot, window):
     lab.rate.setValue(200.0)
     lab.dwell.setValue(8.0)
     # Generous: both procedures, twelve static re-fits and the live filter take minutes on a loaded machine.
-    with qtbot.waitSignal(controller.job_finished, timeout=300_000) as blocker:
+    # The lab's chain of jobs (connect, read the level, calibrate): its end is the calibration's, or a failure.
+    with qtbot.waitSignal(controller.job_finished, timeout=300_000,
+                          check_params_cb=lambda name, ok, message: name == "calibration" or not ok) as blocker:
         qtbot.mouseClick(lab.run_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     started = [line for line in log if line.endswith("procedure: started")]

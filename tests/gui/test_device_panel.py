@@ -74,14 +74,16 @@ def test_a_refused_connect_is_explained_in_the_panel_until_one_succeeds(qtbot, p
     panel.combos["stand"].setCurrentText("stand-serial")
     panel.settings.editor("url").setCurrentText(str(missing))
     assert not panel.failure.isVisible()
-    qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
+    with qtbot.waitSignal(window.controller.job_finished, timeout=60_000):
+        qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
     assert window.controller.devices is None and panel.status.text() == "not connected"
     assert panel.failure.isVisible()
     assert panel.failure.text().startswith(f"connect failed: stand-serial: cannot open {missing}")
     assert "#c0392b" in panel.failure.styleSheet()  # red, as the form's refusals
     panel.grab().save(SCREENSHOT.format("connect-failed"))
     panel.combos["stand"].setCurrentText("sim")
-    qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
+    with qtbot.waitSignal(window.controller.job_finished, timeout=60_000):
+        qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
     assert window.controller.devices is not None and panel.status.text().startswith("connected: stand: sim")
     assert not panel.failure.isVisible() and panel.failure.text() == ""
     window.close()

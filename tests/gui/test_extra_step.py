@@ -34,7 +34,7 @@ def extra(qtbot, window):
     session.serial.setText("SN 0042")
     wizard.next()
     connect = wizard.page_by_name("connect")
-    qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
+    click_and_wait(qtbot, controller, connect.connect_button)
     click_and_wait(qtbot, controller, connect.check_button)
     wizard.next()
     level = wizard.page_by_name("level")

@@ -29,14 +29,14 @@ def drawn_points(curve) -> int:
     return 0 if x is None else len(x)
 
 
-def test_the_estimates_tab_shown_before_any_data_draws_both_methods_later(qtbot, window):
+def test_the_estimates_tab_shown_before_any_data_draws_both_methods_later(qtbot, window, connected):
     """Shown at start-up, with an empty track, it used to lose its plots (pyqtgraph's clear shadowed ours)."""
     plots = window.estimate_plots
     window.tabs.setCurrentWidget(plots)
     window.redraw(force=True)  # the empty track at start-up
     items = len(plots.view.scene().items())
     assert all(plot in plots.view.ci.items for plot in plots.plots.values())
-    assert window.controller.connect_devices()
+    connected(window.controller)
     run_and_wait(qtbot, window.controller)  # static first, as the engineer's default order
     window.redraw(force=True)
     assert len(plots.view.scene().items()) >= items  # the plots and their items are all still there
@@ -62,10 +62,10 @@ def test_the_estimates_tab_shown_before_any_data_draws_both_methods_later(qtbot,
     assert plots.plots["bias dW0, mg"].vb.viewRange()[0][1] == pytest.approx(STATIC.duration_s, rel=0.05)
 
 
-def test_the_sigma_plot_shows_one_named_group_against_its_requirement(qtbot, window):
+def test_the_sigma_plot_shows_one_named_group_against_its_requirement(qtbot, window, connected):
     plots = window.estimate_plots
     window.tabs.setCurrentWidget(plots)
-    assert window.controller.connect_devices()
+    connected(window.controller)
     run_and_wait(qtbot, window.controller, ("dynamic",))
     window.redraw(force=True)
     plots.sigma_group.setCurrentText("scale factor dK, %")
@@ -81,9 +81,9 @@ def test_the_sigma_plot_shows_one_named_group_against_its_requirement(qtbot, win
     assert not plots._sigma_line.isVisible()
 
 
-def test_back_is_off_while_the_stand_moves_and_the_run_step_keeps_its_run(qtbot, window):
+def test_back_is_off_while_the_stand_moves_and_the_run_step_keeps_its_run(qtbot, window, connected):
     wizard, controller = window.wizard, window.controller
-    assert controller.connect_devices()
+    connected(controller)
     procedures, run = wizard.page_by_name("procedures"), wizard.page_by_name("run")
     while wizard.currentPage() is not procedures:
         wizard.next()
@@ -123,14 +123,15 @@ def session_folder(tmp_path_factory):
 
 
 def test_file_open_of_a_session_after_a_run_clears_its_estimates_and_saves_at_once(qtbot, window,
-                                                                                 session_folder, tmp_path):
+                                                                                 session_folder, tmp_path, connected):
     controller = window.controller
-    assert controller.connect_devices()
+    connected(controller)
     run_and_wait(qtbot, controller, ("dynamic",))
     window.tabs.setCurrentWidget(window.estimate_plots)
     window.redraw(force=True)
     assert drawn_points(window.estimate_plots.curves["W0_x"][0]) > 50
-    controller.disconnect_devices()
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS):
+        assert controller.disconnect_devices()
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
         assert window.open_path(session_folder)
     assert blocker.args[1], blocker.args[2]
@@ -185,7 +186,7 @@ def test_the_default_session_shows_what_the_seed_claims_with_its_reasons(qtbot, 
     session.serial.setText("SN 1")
     wizard.next()
     connect = wizard.page_by_name("connect")
-    qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
+    click_and_wait(qtbot, controller, connect.connect_button)
     click_and_wait(qtbot, controller, connect.check_button)
     wizard.next()
     level = wizard.page_by_name("level")

@@ -85,7 +85,7 @@ def test_a_session_opens_with_a_row_per_module_near_its_truth_and_saves_per_modu
 
 
 def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and_calibrates_its_modules(
-        qtbot, window, tmp_path):
+        qtbot, window, tmp_path, connected):
     fixture = read_fixture(EXAMPLE_FIXTURE)
     two = Fixture(fixture.serials[:2], fixture.R_nominal_mm[:2], "two of the example's")
     write_fixture(tmp_path / "two.json", two)
@@ -96,7 +96,7 @@ def test_the_session_step_takes_a_fixture_and_the_run_records_estimates_live_and
     step.fixture.setText(str(tmp_path / "two.json"))
     assert step.validatePage() and window.controller.settings.fixture_path == tmp_path / "two.json"
     controller = window.controller
-    assert controller.connect_devices()
+    connected(controller)
     law = preset("table4-exp1", np.random.default_rng(0)).trajectory
     controller.settings.dynamic_law = replace(law, oscillation_s=12.0, still_s=2.0)
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
@@ -149,15 +149,14 @@ def test_opening_a_session_shows_modules_done_and_abort_ends_it(qtbot, window, s
     c = window.controller
     seen = []
 
-    def abort_after_the_first(done, total, unit):
-        # In the worker's thread (direct connection): the abort must not wait for the GUI's turn.
+    def abort_after_the_first(what, done, total, unit):
         seen.append((done, total, unit))
         if done >= 1:
             c.abort()
 
+    c.progress.connect(abort_after_the_first)
     with qtbot.waitSignal(c.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
         assert window.open_path(session_folder)
-        c.running_worker.progress.connect(abort_after_the_first, Qt.DirectConnection)
     assert blocker.args == ["open", False, "aborted"]
     assert seen[-1][0] < len(MODULES) and {unit for *_, unit in seen} == {"modules"}
     assert c.session.modules is None

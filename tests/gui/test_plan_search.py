@@ -1,23 +1,10 @@
 """The procedures step's search for the shortest plan: its progress, its Cancel, the run panel
 that forgets the last job, and the requirement in words."""
-from PySide6.QtCore import QObject, Qt, Slot
+from PySide6.QtCore import Qt
 
 from triadcal.app.session.planning import readable_requirement
 
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
-
-
-class GuiThreadSlot(QObject):
-    """Calls `fn` in the GUI thread for a worker's progress, after the slots connected before it
-    (a plain function connected to the worker would run in the worker's thread)."""
-
-    def __init__(self, fn):
-        super().__init__()
-        self.fn = fn
-
-    @Slot(float, float, str)
-    def call(self, step, steps, unit):
-        self.fn(step, steps, unit)
 
 
 def test_the_requirement_reads_in_the_tables_names_and_units():
@@ -25,19 +12,19 @@ def test_the_requirement_reads_in_the_tables_names_and_units():
     assert readable_requirement("K=120ppm,delta_psi=30arcsec") == "dK 0.012 %, δψ 0.5′"
 
 
-def test_the_search_shows_its_progress_up_to_the_end(qtbot, window):
+def test_the_search_shows_its_progress_up_to_the_end(qtbot, window, connected):
     controller, panel = window.controller, window.run_panel
-    assert controller.connect_devices()
+    connected(controller)
     # An earlier job that ended with its progress full: the run panel must not show it during the next one.
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS):
-        controller.start_job("prediction", lambda listener: listener.on_progress(2.0, 2.0))
-    assert panel.procedure.text() == "prediction: done" and panel.time_left.text() == "" and panel.bar.value() == 0
+        controller.start_job("stream check", "check_streams", (2.0, controller.settings.K_nominal))
+    assert panel.procedure.text() == "stream check: done" and panel.time_left.text() == "" and panel.bar.value() == 0
 
     procedures = window.wizard.page_by_name("procedures")
     procedures.search_iterations, procedures.search_population = 2, 3
     seen = []
 
-    def look(step, steps, unit):  # after the page's own slot: what the page and the run panel show now
+    def look(what, step, steps, unit):  # after the page's own slot: what the page and the run panel show now
         seen.append((procedures.search_progress.value(), procedures.search_progress.maximum(),
                      panel.procedure.text(), panel.time_left.text()))
 
@@ -45,8 +32,7 @@ def test_the_search_shows_its_progress_up_to_the_end(qtbot, window):
         qtbot.mouseClick(procedures.search_button, Qt.LeftButton)
         assert not procedures.search_progress.isHidden() and not procedures.cancel_button.isHidden()
         assert not procedures.search_button.isEnabled()
-        watcher = GuiThreadSlot(look)
-        controller.running_worker.progress.connect(watcher.call)
+        controller.progress.connect(look)
     assert blocker.args == ["shortest plan", True, "done"]
     values = [value for value, *_ in seen]
     assert values == sorted(values) and values[-1] == seen[-1][1] > 0  # monotone, up to the whole
@@ -59,21 +45,20 @@ def test_the_search_shows_its_progress_up_to_the_end(qtbot, window):
     assert wanted not in procedures.shortest_label.text()
 
 
-def test_cancel_ends_the_search_at_once_and_keeps_the_plans(qtbot, window):
+def test_cancel_ends_the_search_at_once_and_keeps_the_plans(qtbot, window, connected):
     controller = window.controller
-    assert controller.connect_devices()
+    connected(controller)
     procedures = window.wizard.page_by_name("procedures")  # the full search: about 20 s if it were not cancelled
     steps = []
 
-    def cancel_at_the_first_step(step, total, unit):
+    def cancel_at_the_first_step(what, step, total, unit):
         steps.append((step, total))
         if len(steps) == 1:
             qtbot.mouseClick(procedures.cancel_button, Qt.LeftButton)
 
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
         qtbot.mouseClick(procedures.search_button, Qt.LeftButton)
-        watcher = GuiThreadSlot(cancel_at_the_first_step)
-        controller.running_worker.progress.connect(watcher.call)
+        controller.progress.connect(cancel_at_the_first_step)
     assert blocker.args == ["shortest plan", False, "aborted"]
     last, total = steps[-1]
     assert last < total / 10  # ended within a few candidates of the click, not at the end

@@ -17,7 +17,9 @@ def test_virtual_lab_runs_both_methods_against_the_truth(qtbot, window):
     lab.truth_table.item(rows["dR z"], 1).setText("12.0")
     lab.rate.setValue(200.0)
     lab.dwell.setValue(8.0)
-    with qtbot.waitSignal(window.controller.job_finished, timeout=300_000) as blocker:
+    # The lab's chain of jobs (connect, read the level, calibrate): its end is the calibration's, or a failure.
+    with qtbot.waitSignal(window.controller.job_finished, timeout=300_000,
+                          check_params_cb=lambda name, ok, message: name == "calibration" or not ok) as blocker:
         qtbot.mouseClick(lab.run_button, Qt.LeftButton)
     assert blocker.args[1], blocker.args[2]
     results = window.controller.session.results

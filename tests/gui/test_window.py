@@ -72,7 +72,7 @@ def test_the_wizard_walks_with_the_keyboard_only(qtbot, window, tmp_path):
     connect = wizard.page_by_name("connect")
     assert wizard.currentPage() is connect and controller.settings.serial == "SN 7"
     tab_to(qtbot, connect.connect_button)
-    press(qtbot, Qt.Key_Space)  # a focused button: Space presses it
+    press_and_wait(qtbot, controller)  # a focused button: Space presses it
     press(qtbot, Qt.Key_Return)  # the check has not passed: Enter does nothing (and presses no button)
     assert wizard.currentPage() is connect and controller.stream_check is None
     tab_to(qtbot, connect.check_button)
@@ -198,16 +198,16 @@ def test_file_open_shows_a_run_a_result_and_a_track_without_a_stand(qtbot, windo
     assert window.memory.last_folder() == str(folder.resolve())
 
 
-def test_a_recording_opens_like_a_run(qtbot, window, tmp_path):
+def test_a_recording_opens_like_a_run(qtbot, window, tmp_path, connected):
     from triadcal.estimator.trajectory import HarmonicLaw
 
     controller = window.controller
-    assert controller.connect_devices()
+    connected(controller)
     controller.settings.dynamic_law = HarmonicLaw(still_s=2.0, oscillation_s=3.0)
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS):
         assert controller.run_procedures(("dynamic",))
     recording = controller.session.recordings["dynamic"]
-    samples = controller.session.runs["dynamic"].samples
+    samples = controller.session.results["dynamic"].samples
     controller.buffer.clear()
     opened = open_and_wait(qtbot, window, recording)
     assert opened.kind == "recording" and opened.run.samples == pytest.approx(samples, abs=2)
@@ -279,7 +279,8 @@ def test_the_window_remembers_its_geometry_recent_files_session_and_devices(qtbo
     settings.K_nominal, settings.known_dR_mm, settings.coverage_k = (170.0, 171.0, 172.0), (1.0, 2.0, 3.0), 3.0
     manual_level = DeviceChoice("manual", {"value_arcmin": 1.5, "sigma_arcmin": 0.25})
     first.device_panel.show_choices({"level": manual_level})
-    qtbot.mouseClick(first.device_panel.connect_button, Qt.LeftButton)  # what is connected is remembered
+    with qtbot.waitSignal(first.controller.job_finished, timeout=JOB_TIMEOUT_MS):
+        qtbot.mouseClick(first.device_panel.connect_button, Qt.LeftButton)  # what is connected is remembered
     assert first.controller.devices is not None
     state = first.saveState()
     first.close()

@@ -43,7 +43,7 @@ def drive_to_results(qtbot, window, methods, known_dR=None, accuracy="10 mg", sh
 
     connect = wizard.page_by_name("connect")
     assert not connect.isComplete()
-    qtbot.mouseClick(connect.connect_button, Qt.LeftButton)
+    click_and_wait(qtbot, controller, connect.connect_button)  # in the engine's process: a job too
     click_and_wait(qtbot, controller, connect.check_button)
     assert controller.stream_check.output_rate_hz == pytest.approx(200.0, rel=1e-3)
     assert np.allclose(controller.stream_check.noise_mg, 15.0, rtol=0.15)  # the preset's white noise
@@ -148,7 +148,7 @@ def test_static_and_dynamic_side_by_side_then_saved(qtbot, window, tmp_path):
     assert cal.record.serial == "SN 0042" and cal.record.operator == "A. Tester"
     assert cal.result.method == "dynamic"
     run = read_run(out / "SN_0042-dynamic-run.csv")
-    assert run.samples == controller.session.runs["dynamic"].samples
+    assert run.samples == controller.session.results["dynamic"].samples  # the samples the result was made of
     assert run.meta.level_check is not None
     assert CalibrationResult.load(out / "SN_0042-static-result.json").flat()["K_x"] == pytest.approx(static["K_x"])
     assert (out / "SN_0042-dynamic-track.csv").exists()
@@ -196,9 +196,9 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     comparison = procedures.comparison
     best = comparison.shortest.law
     assert comparison.shortest.met and controller.settings.dynamic_law == best
-    assert controller.devices.stand.limits.violations(best) == []
+    assert controller.devices.limits.violations(best) == []
     # Shorter than the seed's law cut to its own requirement (dR's at its lower rate) at the same confidence.
-    settings, rate = controller.settings, controller.devices.module.sample_rate_hz
+    settings, rate = controller.settings, controller.devices.sample_rate_hz
     config = planning_config(settings, best, rate, controller.noise_mg)
     seed = seed_law_plan(config, parse_requirements(comparison.seed_requirement), settings.coverage_k,
                          level_sigma_arcmin=level_sigma(settings))
@@ -208,16 +208,16 @@ def test_dynamic_runs_the_shortest_plan_for_the_accuracy(qtbot, window):
     assert first[3].endswith(f"= {comparison.seed.law.duration_s:.1f}")
     assert first[4].endswith(f"= {best.duration_s:.1f}")
     # The stand ran that trajectory: its duration, and its swing of lambda1 rather than the seed's 360 deg.
-    run = controller.session.runs["dynamic"]
+    run = recording_to_run(read_recording(controller.session.recordings["dynamic"]))
     assert run.t[-1] == pytest.approx(best.duration_s, abs=2.0 / rate)
     planned = np.abs(best.evaluate(run.t).angle[:, 0]).max()  # A1, or less when the plan ends before its peak
     assert planned > np.radians(20.0)
     assert np.abs(run.angles_rad[:, 0]).max() == pytest.approx(planned, abs=np.radians(0.5))
 
 
-def test_the_search_for_the_shortest_plan_can_be_aborted(qtbot, window):
+def test_the_search_for_the_shortest_plan_can_be_aborted(qtbot, window, connected):
     controller = window.controller
-    assert controller.connect_devices()
+    connected(controller)
     procedures = window.wizard.page_by_name("procedures")
     procedures.search_population = 5  # the first generation before the first look at the abort: small
     with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:

@@ -49,10 +49,11 @@ class StepPage(QWizardPage):
             self.set_check("the devices are not connected: connect them in step 2 (or the Devices panel)", False)
         return self.controller.devices
 
-    def run_job(self, name: str, job, on_success: Callable[[object], None],
+    def run_job(self, name: str, method: str, args: tuple, on_success: Callable[[object], None],
                 on_done: Callable[[bool, str], None] | None = None, streams: bool = False) -> bool:
-        """Start a controller job; on_success gets its result in the GUI thread."""
-        started = self.controller.start_job(name, job, on_success, streams)
+        """Start `engine.method(listener, *args)` in the engine's process (app.session.engine);
+        on_success gets its result in the GUI thread."""
+        started = self.controller.start_job(name, method, args, on_success, streams)
         if started:
             self._pending[name] = on_done or (lambda ok, message: None)
             self.set_check(f"{name}: running...", None)

@@ -3,8 +3,6 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton
 
-from triadcal.app.session.jobs import stream_check
-
 from .common import StepPage
 
 CHECK_SECONDS = 2.0
@@ -43,13 +41,12 @@ class ConnectPage(StepPage):
         self.controller.connect_devices(self._choices())
 
     def _check(self) -> None:
-        devices, K = self.controller.devices, self.controller.settings.K_nominal
-        self.run_job("stream check", lambda listener: stream_check(devices, CHECK_SECONDS, K, listener), self._show,
+        self.run_job("stream check", "check_streams", (CHECK_SECONDS, self.controller.settings.K_nominal), self._show,
                      streams=True)
 
     def _show(self, result) -> None:
         self.controller.stream_check = result
-        rate = self.controller.devices.module.sample_rate_hz
+        rate = self.controller.devices.sample_rate_hz
         noise = ", ".join(f"{n:.1f}" for n in result.noise_mg)
         self.report.setText(
             f"accelerometer stream: {result.output_samples} samples, {result.output_rate_hz:.1f} Hz "
@@ -61,7 +58,7 @@ class ConnectPage(StepPage):
 
     def is_done(self) -> bool:
         devices, result = self.controller.devices, self.controller.stream_check
-        return devices is not None and result is not None and not result.problems(devices.module.sample_rate_hz)
+        return devices is not None and result is not None and not result.problems(devices.sample_rate_hz)
 
 
 def _timing_text(result) -> str:

@@ -8,7 +8,6 @@ from PySide6.QtCore import Qt
 from PySide6.QtSvgWidgets import QSvgWidget
 from PySide6.QtWidgets import QCheckBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton
 
-from triadcal.app.session.jobs import move_and_settle
 from triadcal.estimator.model import LevelCheck
 from triadcal.plugins.level_manual.form import SIGMA_LABEL, VALUE_LABEL, parse_level_entry
 from triadcal.resources import resource_dir
@@ -72,11 +71,9 @@ class LevelHomePage(StepPage):
         self.completeChanged.emit()
 
     def _home(self) -> None:
-        devices = self.devices()
-        if devices is None:
+        if self.devices() is None:
             return
-        self.run_job("homing", lambda listener: move_and_settle(devices, 0.0, 0.0, listener), self._homed,
-                     streams=True)
+        self.run_job("homing", "move", (0.0, 0.0), self._homed, streams=True)
 
     def _homed(self, angles) -> None:
         self.homed_at = angles
@@ -191,11 +188,9 @@ class ExtraStepPage(StepPage):
                            "now level y₂ and enter the reading, or skip the step", None)
 
     def _turn(self) -> None:
-        devices = self.devices()
-        if devices is None:
+        if self.devices() is None:
             return
-        self.run_job("turn to λ₁ = 90°", lambda listener: move_and_settle(devices, math.pi / 2, 0.0, listener),
-                     self._turned, streams=True)
+        self.run_job("turn to λ₁ = 90°", "move", (math.pi / 2, 0.0), self._turned, streams=True)
 
     def _turned(self, angles) -> None:
         self.at_position = True
@@ -212,9 +207,7 @@ class ExtraStepPage(StepPage):
     def _read_device(self) -> None:
         if self.devices() is None:
             return
-        level = self.controller.devices.level
-        self.run_job("level reading", lambda listener: level.read_level(),
-                     lambda reading: self._take(reading, "from the level device"))
+        self.run_job("level reading", "read_level", (), lambda reading: self._take(reading, "from the level device"))
 
     def _take(self, reading: LevelCheck, how: str) -> None:
         if not self.at_position:

@@ -26,21 +26,18 @@ from PySide6.QtWidgets import (
     QTableWidgetItem,
 )
 
-from triadcal.app.session.job_listener import JobAborted, should_stop_after_pause
 from triadcal.app.session.planning import (
     MAX_OSCILLATION_S,
     MAX_SEARCH_OSCILLATION_S,
     PROPOSAL_MARGIN,
     PlanComparison,
-    PlanningConditions,
-    compare_plans,
     describe_law,
     proposed_oscillation,
     readable_requirement,
-    shortest_oscillation,
 )
 from triadcal.app.session.report_units import DISPLAYED, LABELS, UNITS
-from triadcal.estimator.plan_optimise import PlanCancelled, PlanResult
+from triadcal.estimator.limits import StandLimits
+from triadcal.estimator.plan_optimise import PlanResult
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 from .common import StepPage, spin
@@ -118,6 +115,7 @@ class ProceduresPage(StepPage):
         self.cancel_button = QPushButton("Cancel")
         self.cancel_button.setToolTip("stop the search; the plans stay as they were")
         self.cancel_button.clicked.connect(self.controller.abort)
+        controller.progress.connect(self._show_search_progress)
         self._show_searching(False)
         self.table = QTableWidget(0, 5)
         self.table.setHorizontalHeaderLabels(("", "unit", "required (U = k·bound)", "seed's law", "shortest plan"))
@@ -190,23 +188,18 @@ class ProceduresPage(StepPage):
     def methods(self) -> tuple[str, ...]:
         return tuple(m for m, box in (("static", self.static), ("dynamic", self.dynamic)) if box.isChecked())
 
-    def _conditions(self) -> PlanningConditions | None:
+    def _limits(self) -> StandLimits | None:
         devices = self.devices()
-        if devices is None:
-            return None
-        # A copy of the settings: the worker reads them while this page may set the plans.
-        return PlanningConditions(replace(self.controller.settings), devices.stand.limits,
-                                  devices.module.sample_rate_hz, self.controller.noise_mg)
+        return None if devices is None else devices.limits
 
     def _check_plans(self) -> None:
         static, dynamic = self.plans()
         if static is None and dynamic is None:
             self.set_check("choose at least one procedure", False)
             return
-        conditions = self._conditions()
-        if conditions is None:
+        limits = self._limits()
+        if limits is None:
             return
-        limits = conditions.limits
         problems = [f"{name}: {p}" for name, plan in (("static", static), ("dynamic", dynamic)) if plan is not None
                     for p in limits.violations(plan)]
         if problems:
@@ -217,18 +210,10 @@ class ProceduresPage(StepPage):
         # Out of the box the dynamic run is planned to meet the requirement: the first check cuts or
         # lengthens the seed's law to the oscillation the bound needs here, unless the engineer set one.
         propose = dynamic is not None and not self._oscillation_set and not self._proposed
-
-        def job(listener):
-            if dynamic is None:
-                return None, None
-            needed = None
-            if propose:
-                needed = shortest_oscillation(conditions.settings, seed_law, conditions.sample_rate_hz,
-                                              conditions.noise_mg)
-            law = seed_law if needed is None else replace(seed_law, oscillation_s=proposed_oscillation(needed))
-            return needed, compare_plans(conditions, law, shortest)
-
-        self.run_job("prediction", job, lambda out: self._take_prediction(propose, *out))
+        self.run_job("prediction", "plan_check",
+                     (replace(self.controller.settings), seed_law if dynamic is not None else None, shortest,
+                      self.controller.noise_mg, propose),
+                     lambda out: self._take_prediction(propose, *out))
 
     def _take_prediction(self, proposed: bool, needed_s: float | None, comparison: PlanComparison | None) -> None:
         if proposed:
@@ -249,10 +234,9 @@ class ProceduresPage(StepPage):
     def _cut_seed_law(self) -> None:
         if self.devices() is None:
             return
-        settings, rate = replace(self.controller.settings), self.controller.devices.module.sample_rate_hz
-        law, noise_mg = HarmonicLaw(still_s=self.still.value()), self.controller.noise_mg
-        self.run_job("shortest oscillation", lambda listener: shortest_oscillation(settings, law, rate, noise_mg),
-                     self._take_cut)
+        law = HarmonicLaw(still_s=self.still.value())
+        self.run_job("shortest oscillation", "plan_oscillation",
+                     (replace(self.controller.settings), law, self.controller.noise_mg), self._take_cut)
 
     def _take_cut(self, seconds: float | None) -> None:
         self.use_seed.setChecked(True)
@@ -265,22 +249,12 @@ class ProceduresPage(StepPage):
         self.set_check(f"the requirement is met after {seconds:.1f} s of oscillation: now press Check plans", None)
 
     def _search_shortest(self) -> None:
-        conditions = self._conditions()
-        if conditions is None:
+        if self.devices() is None:
             return
-        seed_law, iterations, population = self.seed_law(), self.search_iterations, self.search_population
         self.checked = False
-
-        def job(listener):
-            try:
-                return compare_plans(conditions, seed_law, search=True, iterations=iterations, population=population,
-                                     progress=lambda step, steps: listener.on_progress(step, steps, "steps"),
-                                     should_stop=lambda: should_stop_after_pause(listener))
-            except PlanCancelled:
-                raise JobAborted() from None
-
-        if self.run_job("shortest plan", job, self._take_shortest, self._search_ended):
-            self.controller.running_worker.progress.connect(self._show_search_progress)
+        args = (replace(self.controller.settings), self.seed_law(), self.controller.noise_mg, self.search_iterations,
+                self.search_population)
+        if self.run_job("shortest plan", "plan_search", args, self._take_shortest, self._search_ended):
             self._show_searching(True)
 
     def _show_searching(self, searching: bool) -> None:
@@ -289,7 +263,9 @@ class ProceduresPage(StepPage):
         self.cancel_button.setVisible(searching)
         self.search_button.setEnabled(not searching)
 
-    def _show_search_progress(self, step: float, steps: float, _unit: str) -> None:
+    def _show_search_progress(self, what: str, step: float, steps: float, _unit: str) -> None:
+        if what != "shortest plan":
+            return  # another job's
         self.search_progress.setRange(0, int(steps))
         self.search_progress.setValue(int(step))
 

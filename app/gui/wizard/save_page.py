@@ -2,6 +2,7 @@
 calibration in the history (in a worker: file and database I/O)."""
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 from PySide6.QtWidgets import (
@@ -16,8 +17,6 @@ from PySide6.QtWidgets import (
 )
 
 from triadcal.app.history import HistoryError, parse_target
-from triadcal.app.session.save import save_session
-from triadcal.app.session.save_modules import save_modules
 from triadcal.app.userdirs import sessions_dir
 from triadcal.estimator.methods import METHODS, PREFERENCE
 
@@ -116,15 +115,8 @@ class SavePage(StepPage):
         what = {"calibration": self.calibration.isChecked(), "report": self.report.isChecked(),
                 "recording": self.recording.isChecked(), "history": self.history.isChecked()}
         stand = c.devices.describe() if c.devices else c.profile.name
-        if c.session.modules is not None:
-            modules = (Path(self.folder.text()), c.session.modules, c.settings.operator, stand,
-                       c.settings.requirement(), c.settings.coverage_k, what)
-            self.run_job("saving", lambda listener: save_modules(*modules, listener), self._saved)
-            return
-        args = (Path(self.folder.text()), c.settings.serial, c.settings.operator,
-                stand, self.source.currentText(), c.session,
-                c.settings, what)
-        self.run_job("saving", lambda listener: save_session(*args, listener), self._saved)
+        self.run_job("saving", "save", (Path(self.folder.text()), replace(c.settings), self.source.currentText(), what,
+                                        stand), self._saved)
 
     def _saved(self, written: list[Path]) -> None:
         self.saved = written

@@ -94,7 +94,7 @@ def test_a_whole_session_step_by_step_meets_the_truth_and_saves(spec, tmp_path):
     assert all(directory.is_dir() for directory in session.recordings.values())
 
     written = engine.save(listener, tmp_path / "saved", settings, "dynamic",
-                          {"calibration": True, "report": False, "recording": True, "history": True})
+                          {"calibration": True, "report": False, "recording": True, "history": True}, "SDA-15")
     names = {p.name for p in written}
     assert {"SN_5.cal.json", "SN_5-dynamic-result.json", "SN_5-static-run.csv", "SN_5-dynamic-track.csv"} <= names
     calibration = CalibrationFile.load(tmp_path / "saved" / "SN_5.cal.json")
@@ -127,3 +127,41 @@ def test_the_engine_in_its_own_process_runs_the_same_steps(spec):
         assert outcomes[1].payload[0].output_rate_hz == pytest.approx(200.0, rel=1e-3)
     finally:
         process.close()
+
+
+class AbortingListener(Listener):
+    """Aborts at the third progress report, as the operator's Abort does."""
+
+    def __init__(self):
+        super().__init__()
+        import threading
+
+        self.reports, self._stop = 0, threading.Event()
+
+    def on_progress(self, elapsed_s, total_s, unit="s"):
+        self.reports += 1
+        if self.reports == 3:
+            self._stop.set()
+
+    def should_stop(self):
+        return self._stop.is_set()
+
+    @property
+    def abort_event(self):
+        return self._stop
+
+
+def test_an_abort_mid_run_stops_the_stand_and_keeps_the_recording_marked_incomplete(spec):
+    from triadcal.app.recording.reader import read_recording
+    from triadcal.app.session.job_listener import JobAborted
+    from triadcal.plugins.api import StandState
+
+    engine = Engine(spec)
+    engine.connect(Listener(), CHOICES, True)
+    settings = SessionSettings(serial="SN-7", dynamic_law=HarmonicLaw(oscillation_s=30.0))
+    with pytest.raises(JobAborted):
+        engine.calibrate(AbortingListener(), settings)
+    assert engine.devices.stand.status().state == StandState.IDLE
+    recording = next(spec.recording_root.glob("*/dynamic"))
+    assert not read_recording(recording).complete
+    engine.close()

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from triadcal.app.session.engine_process import EngineProcess
+from triadcal.app.session.engine_process import EngineProcess, failure_lines
+from triadcal.estimator.runfile import RunFileError
 
 sys.path.insert(0, str(Path(__file__).parent))  # the spawned worker imports the toy engine by name, too
 from engine_toy import ToyEngine  # noqa: E402
@@ -72,3 +73,17 @@ def test_a_failure_is_one_line_and_a_dead_process_is_said(engine):
         engine.call("scaled", 1.0)
     died = events_until_outcome(engine)[-1]
     assert died.kind == "died" and "exit code 3" in died.payload[0]
+
+
+def test_bad_input_is_shown_and_logged_in_its_own_words():
+    message = "run.csv: row 3: 4 columns, the header names 6"
+    assert failure_lines(RunFileError(message)) == (message, message)
+
+
+@pytest.mark.parametrize("exc, shown_as, logged_as", [
+    (ValueError("no such preset\nmore"), "no such preset", "ValueError: no such preset\nmore"),
+    (ZeroDivisionError("division by zero"), "division by zero", "ZeroDivisionError: division by zero"),
+    (KeyError(), "KeyError", "KeyError"),
+])
+def test_any_other_failure_is_shown_by_its_message_and_logged_with_its_class(exc, shown_as, logged_as):
+    assert failure_lines(exc) == (shown_as, logged_as)
