@@ -39,6 +39,8 @@ COMMANDS = {
     "plugins": Command("plugins", "list the device plugins and whether they loaded"),
     "ports": Command("ports", "list the serial ports a device profile can name"),
     "study": Command("study", "Monte-Carlo studies of both methods: levelling invariance, time to accuracy"),
+    "run": Command("run", "a whole calibration session without a window: connect, check, level, run, calibrate, "
+                          "save"),
     "gui": Command("gui", "open the calibration application (default: simulated devices)"),
 }
 

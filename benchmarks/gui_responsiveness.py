@@ -10,6 +10,8 @@
 2. Redraw: the stream plots hold a 60 s window of every channel at 1 kHz (60 000 points
    per curve); each frame appends 1/30 s of new samples, copies the buffer out and
    renders the widget (grab). Target: >= 30 frames per second offscreen.
+   --against COMMIT runs the same on that commit's code too, twice each, alternating; --hogs N
+   with N CPU-bound processes beside it (a lab PC is never idle).
 3. With --modules N instead: the window opens an N-module session folder (simulated,
    --rate-hz, the seed's law) and calibrates it, its filters in spawned processes, while
    the probe runs; then shows a row per module. Target: p99 < 50 ms.
@@ -76,6 +78,20 @@ def probe_job(window, start, what: str) -> tuple[np.ndarray, float]:
     return probe.stop(), wall_s
 
 
+def connect(window, choices=None) -> None:
+    """The devices connected, whether the window opens them at once (older commits) or in the engine's
+    process, as a job."""
+    c = window.controller
+    loop = QEventLoop()
+    outcome = []
+    c.job_finished.connect(lambda name, ok, message: (outcome.append((ok, message)), loop.quit()))
+    started = c.connect_devices(choices)
+    if started and c.busy:
+        loop.exec()
+    if not started or (outcome and not outcome[-1][0]) or c.devices is None:
+        raise SystemExit(f"could not open the simulated devices: {outcome}")
+
+
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from triadcal.app.gui.app import build_main_window
     from triadcal.estimator.model import LevelCheck
@@ -86,8 +102,7 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     window.resize(1600, 1000)
     window.show()
     c = window.controller
-    if not c.connect_devices():
-        raise SystemExit("could not open the simulated devices")
+    connect(window)
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = HarmonicLaw(oscillation_s=oscillation_s)
     window.tabs.setCurrentWidget(window.estimate_plots if instant else window.traces)
@@ -99,7 +114,8 @@ def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     return lateness
 
 
-def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: float) -> tuple[np.ndarray, float]:
+def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: float,
+                                tab: str) -> tuple[np.ndarray, float]:
     """Probe lateness while the window runs a fixture of `modules` modules live in real time and
     then calibrates the session, and the wall time of the whole."""
     from triadcal.app.gui.app import build_main_window
@@ -119,12 +135,12 @@ def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: flo
     window.show()
     c = window.controller
     sim = {"preset": "table4-exp1", "seed": 3, "sample_rate_hz": rate_hz}
-    if not c.connect_devices({kind: DeviceChoice("sim", sim) for kind in ("stand", "module", "level")}):
-        raise SystemExit("could not open the simulated devices")
+    connect(window, {kind: DeviceChoice("sim", sim) for kind in ("stand", "module", "level")})
     c.settings.fixture_path = folder / "fixture.json"
     c.settings.level_check = LevelCheck(30.0, 0.5)
     c.settings.dynamic_law = HarmonicLaw(oscillation_s=oscillation_s)
-    window.tabs.setCurrentWidget(window.module_plots)
+    window.tabs.setCurrentWidget({"estimates": window.estimate_plots, "modules": window.module_plots,
+                                  "streams": window.traces}[tab])
     lateness, wall_s = probe_job(window, lambda: c.run_procedures(("dynamic",)), "the session")
     ok = c.session.modules is not None and len(c.session.modules.serials) == modules
     window.close()
@@ -195,14 +211,60 @@ def main() -> int:
     parser.add_argument("--modules", type=int, help="measure a session of this many modules instead")
     parser.add_argument("--rate-hz", type=float, default=1000.0, help="the session's sample rate (with --modules)")
     parser.add_argument("--live", action="store_true", help="with --modules: run the session live in real time")
+    parser.add_argument("--tab", choices=("estimates", "modules", "streams"), default="modules",
+                        help="with --modules --live: the tab in front while it runs")
+    parser.add_argument("--hogs", type=int, default=0, help="CPU-bound processes running beside it (a busy lab PC)")
+    parser.add_argument("--against", metavar="COMMIT",
+                        help="run the same measurement on that commit's code too, alternating (benchmarks/against.py)")
     args = parser.parse_args()
+    if args.against:
+        return run_against(args.against, [a for a in sys.argv[1:] if a not in ("--against", args.against)])
+    hogs = start_hogs(args.hogs)
+    try:
+        return measure(args)
+    finally:
+        for hog in hogs:
+            hog.terminate()
+
+
+def start_hogs(count: int) -> list:
+    import multiprocessing
+
+    hogs = [multiprocessing.get_context("spawn").Process(target=burn, daemon=True) for _ in range(count)]
+    for hog in hogs:
+        hog.start()
+    return hogs
+
+
+def burn() -> None:
+    while True:
+        sum(i * i for i in range(10_000))
+
+
+def run_against(commit: str, args: list[str]) -> int:
+    """This measurement on `commit`'s code and on this checkout's, twice each, alternating."""
+    import subprocess
+
+    from against import older_code
+
+    with tempfile.TemporaryDirectory() as scratch, older_code(commit, Path(scratch)) as older:
+        for round_ in (1, 2):
+            for label, env in ((f"commit {commit}", older), ("this checkout", dict(os.environ))):
+                print(f"--- {label}, round {round_}", flush=True)
+                subprocess.run([sys.executable, __file__, *args], env=env, cwd=scratch, check=True)
+    return 0
+
+
+def measure(args) -> int:
     app = QApplication.instance() or QApplication(sys.argv[:1])
+    if args.hogs:
+        print(f"with {args.hogs} CPU-bound processes beside it")
     if args.modules:
         if args.live:
-            late, wall_s = latency_during_live_session(args.modules, args.rate_hz, args.oscillation_s)
+            late, wall_s = latency_during_live_session(args.modules, args.rate_hz, args.oscillation_s, args.tab)
         else:
             late, wall_s = latency_during_session(args.modules, args.rate_hz)
-        what = "run live in real time, then calibrated" if args.live else "is calibrated"
+        what = f"run live in real time ({args.tab} tab in front), then calibrated" if args.live else "is calibrated"
         print(f"event-loop lateness while a {args.modules}-module session at {args.rate_hz:g} Hz {what} "
               f"({wall_s:.1f} s): {len(late)} probe ticks, median {np.median(late):.1f} ms, "
               f"p99 {np.percentile(late, 99):.1f} ms, max {late.max():.0f} ms (target p99 < 50 ms)")

@@ -1,0 +1,226 @@
+"""`triadcal run`: a whole lab session without a window, on the engine the window runs (app.session.engine).
+
+The wizard's steps in order (connect and check the streams, home, the extra step's level reading,
+plan, run the procedures, calibrate, save) print a line each and a progress bar on a terminal; the
+files are what the wizard's Save writes, and the verdict table ends it. Ctrl-C aborts safely: the
+job stops at its next check, the stand is stopped and the recording kept, marked incomplete.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.terminal_progress import TerminalProgress
+
+PROCEDURES = ("static", "dynamic")
+STREAM_CHECK_S = 2.0
+
+
+def register(p: argparse.ArgumentParser) -> None:
+    p.description = ("Run a whole calibration session without a window, as the wizard does: connect and check, "
+                     "home, the extra step's level reading, the procedures, calibrate and save. Ctrl-C aborts: the "
+                     "stand is stopped and the recording kept, marked incomplete.")
+    p.add_argument("--profile", default="sim", help="device profile: a name or a JSON file (default sim)")
+    p.add_argument("--serial", required=True, help="the module's serial number")
+    p.add_argument("--operator", default="", help="who calibrates (for the calibration file and the history)")
+    p.add_argument("--procedures", default="static,dynamic",
+                   help="static, dynamic or both, comma-separated (default both)")
+    p.add_argument("--order", choices=("static-first", "dynamic-first"), default="static-first")
+    p.add_argument("--positions", type=int, default=12, choices=(6, 12, 24), help="static positions (default 12)")
+    p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--oscillation-s", type=float,
+                   help="the dynamic run's oscillation; default: what meets the requirement, as the wizard proposes")
+    level = p.add_mutually_exclusive_group()
+    level.add_argument("--level-reading", type=float, metavar="ARCMIN",
+                       help="the extra step's reading dpsi - dlambda2, arcmin (default: the profile's level device)")
+    level.add_argument("--no-level-reading", action="store_true",
+                       help="skip the extra step (dlambda2, gamma_y, gamma_z are then not separable)")
+    p.add_argument("--level-sigma", type=float, default=0.5, help="the reading's 1-sigma, arcmin (default 0.5)")
+    p.add_argument("--levelled-within", type=float, metavar="ARCMIN",
+                   help="the levelling you confirm the stand has (the static budget takes it)")
+    p.add_argument("--fixture", type=Path, help="several modules on the platter (a simulated module only)")
+    p.add_argument("--out", type=Path, required=True, help="folder for what the wizard's Save writes")
+    p.add_argument("--no-history", action="store_true", help="do not store the calibration in the history")
+    p.add_argument("--instant", action="store_true", help="simulated devices as fast as they compute")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from triadcal.app.session.engine import Engine, EngineSpec
+    from triadcal.app.session.job_listener import JobAborted
+    from triadcal.app.session.profile import load_profile
+    from triadcal.app.session.settings import SessionSettings
+    from triadcal.app.userdirs import history_db_path, recordings_dir
+    from triadcal.plugins.manager import load_plugins
+
+    procedures = tuple(p.strip() for p in args.procedures.split(",") if p.strip())
+    unknown = [p for p in procedures if p not in PROCEDURES]
+    if unknown or not procedures:
+        raise CliError(f"--procedures: {', '.join(unknown) or 'none given'}; choose from {', '.join(PROCEDURES)}")
+    profile = load_profile(args.profile)
+    settings = SessionSettings.from_profile(profile)
+    settings.operator, settings.serial = args.operator, args.serial
+    settings.static_first = args.order == "static-first"
+    settings.levelled_within_arcmin = args.levelled_within
+    settings.fixture_path = args.fixture
+    engine = Engine(EngineSpec.of(load_plugins(), recordings_dir(), history_db_path()))
+    listener = ConsoleListener()
+    with listener.aborting_on_ctrl_c():
+        try:
+            written, session = session_steps(engine, listener, settings, procedures, args, profile.devices,
+                                             args.instant or profile.instant)
+        except JobAborted:
+            print(f"triadcal run: aborted: the stand was stopped; the recording so far is kept under "
+                  f"{recordings_dir()}", file=sys.stderr)
+            return 130
+        finally:
+            engine.close()
+    listener.say(f"saved {len(written)} files in {args.out}")
+    print_verdicts(session, settings)
+    return 0
+
+
+def session_steps(engine, listener, settings, procedures, args, devices, instant: bool):
+    """The wizard's steps in order on the profile's `devices`; returns the files written and the results."""
+    from triadcal.estimator.model import LevelCheck
+    from triadcal.estimator.trajectory import StaticPlan
+
+    step(listener, "connect", lambda: engine.connect(listener, devices, instant))
+    check = step(listener, "stream check", lambda: engine.check_streams(listener, STREAM_CHECK_S,
+                                                                       settings.K_nominal))
+    problems = check.problems(engine.devices.module.sample_rate_hz)
+    if problems:
+        raise CliError("stream check: " + "; ".join(problems))
+    step(listener, "home", lambda: engine.move(listener, 0.0, 0.0))
+    if not args.no_level_reading:
+        step(listener, "turn to lambda1 = 90 deg", lambda: engine.move(listener, math.pi / 2, 0.0))
+        settings.level_check = (LevelCheck(args.level_reading, args.level_sigma)
+                                if args.level_reading is not None
+                                else step(listener, "level reading", lambda: engine.read_level(listener)))
+        reading = settings.level_check
+        listener.say(f"level reading: dpsi - dlambda2 = {reading.delta_psi_minus_delta_lambda2_arcmin:.2f}"
+                     f" ± {reading.sigma_arcmin:.2f} arcmin")
+    if "static" in procedures:
+        settings.static_plan = StaticPlan.standard(args.positions, dwell_s=args.dwell_s)
+    if "dynamic" in procedures:
+        settings.dynamic_law = dynamic_law(engine, listener, settings, args.oscillation_s, check.noise_mg)
+    calibrate = engine.calibrate_fixture if args.fixture is not None else engine.calibrate
+    session = step(listener, "calibration", lambda: calibrate(listener, settings))
+    chosen = "dynamic" if "dynamic" in session.results else "static"
+    what = {"calibration": True, "report": True, "recording": True, "history": not args.no_history}
+    stand = engine.devices.describe()
+    written = step(listener, "save", lambda: engine.save(listener, args.out, settings, chosen, what, stand))
+    return written, session
+
+
+def dynamic_law(engine, listener, settings, oscillation_s: float | None, noise_mg) -> object:
+    """The seed's law: with the oscillation given, or the one that meets the requirement (the wizard's proposal)."""
+    from triadcal.app.session.planning import MAX_OSCILLATION_S, proposed_oscillation
+    from triadcal.estimator.trajectory import HarmonicLaw
+
+    if oscillation_s is not None:
+        return HarmonicLaw(oscillation_s=oscillation_s)
+    noise = sum(noise_mg) / len(noise_mg)
+    needed = step(listener, "plan", lambda: engine.plan_oscillation(listener, settings, HarmonicLaw(), noise))
+    if needed is None:
+        listener.say(f"plan: no oscillation up to {MAX_OSCILLATION_S:.0f} s meets the requirement at this noise; "
+                     "the seed's 90 s")
+        return HarmonicLaw()
+    law = HarmonicLaw(oscillation_s=proposed_oscillation(needed))
+    listener.say(f"plan: the requirement is met after {needed:.0f} s of oscillation; planned {law.oscillation_s:.0f} s")
+    return law
+
+
+def step(listener: ConsoleListener, name: str, action):
+    """One step of the session, said as it starts, with its own progress bar."""
+    listener.start(name)
+    try:
+        return action()
+    finally:
+        listener.end()
+
+
+def print_verdicts(session, settings) -> None:
+    from triadcal.app.session.comparison import judge
+    from triadcal.app.session.multi_module import module_verdicts
+    from triadcal.app.session.verdict_reasons import reasons, summary
+    from triadcal.estimator.verdict import overall
+
+    requirement, k = settings.requirement(), settings.coverage_k
+    if session.modules is not None:
+        for serial, verdicts in module_verdicts(session.modules, requirement, k).items():
+            print(f"{serial}: {overall(verdicts)}")
+        return
+    context = settings.reason_context(session.results)
+    for method, result in session.results.items():
+        verdicts = judge(result, settings.nominal, requirement, k)
+        print(f"{method}: {overall(verdicts)}")
+        for line in summary(reasons(method, verdicts, result, context)):
+            print(f"  - {line}")
+
+
+class ConsoleListener:
+    """The engine's JobListener on a terminal: a line per message, a bar per step, Ctrl-C as Abort."""
+
+    def __init__(self):
+        self._stop = threading.Event()
+        self._bar: TerminalProgress | None = None
+
+    def start(self, name: str) -> None:
+        self._bar = TerminalProgress(name, "s")
+        self.say(f"{name}...")
+
+    def end(self) -> None:
+        if self._bar is not None:
+            self._bar.__exit__()
+            self._bar = None
+
+    def say(self, text: str) -> None:
+        if self._bar is not None:
+            self._bar.write(text)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def aborting_on_ctrl_c(self):
+        listener = self
+
+        class _Guard:
+            def __enter__(self):
+                self.previous = signal.signal(signal.SIGINT, lambda signum, frame: listener._stop.set())
+
+            def __exit__(self, *exc):
+                signal.signal(signal.SIGINT, self.previous)
+
+        return _Guard()
+
+    # The JobListener (app.session.job_listener).
+    def on_samples(self, t_s, angles_rad, outputs) -> None:
+        pass
+
+    def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
+        if self._bar is not None:
+            self._bar(elapsed_s, total_s)
+
+    def on_estimate(self, snapshot) -> None:
+        pass
+
+    def on_message(self, text: str) -> None:
+        self.say(text)
+
+    def on_phase(self, name: str) -> None:
+        self.say(name)
+
+    def hold_while_paused(self) -> None:
+        pass
+
+    def should_stop(self) -> bool:
+        return self._stop.is_set()
+
+    @property
+    def abort_event(self) -> threading.Event:
+        return self._stop
