@@ -150,3 +150,42 @@ def test_no_plugin_imports_another_and_the_shared_layer_imports_none():
     assert EMULATOR_SERVER in {module_name(p, PLUGINS, PACKAGE) for p in PLUGINS.rglob("*.py")}
     found = plugin_imports(PLUGINS, PACKAGE, allowed=frozenset({EMULATOR_SERVER}))
     assert not found, "\n".join(found)
+
+
+# --- the engine and the view (issue 24): app/session is Qt-free, app/gui only draws ---------------
+
+# What runs devices or filters: only the engine (app/session, in its own process) may import these.
+ENGINE_ONLY = ("triadcal.estimator.static", "triadcal.estimator.scalar", "triadcal.estimator.dynamic.calibrator",
+               "triadcal.estimator.dynamic.filter", "triadcal.estimator.multi.joint", "triadcal.app.session.devices",
+               "triadcal.app.session.jobs", "triadcal.app.session.runner", "triadcal.app.recording.recorder")
+DRIVER_PARTS = ("driver", "devices", "protocol", "emulator")  # a plugin's own modules that talk to hardware
+
+
+def view_imports_of_the_engine(root: Path) -> list[str]:
+    """Each import in app/gui of a calibrator, a device job or a plugin's driver, as 'file:line: module'."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for line, names in imports(path, root, "triadcal.app.gui"):
+            for name in names:
+                parts = name.split(".")
+                is_driver = name.startswith("triadcal.plugins.") and len(parts) >= 4 and parts[3] in DRIVER_PARTS
+                if is_driver or any(name == m or name.startswith(m + ".") for m in ENGINE_ONLY):
+                    found.append(f"{path.relative_to(root)}:{line}: {name}")
+                    break
+    return found
+
+
+def test_the_view_imports_no_calibrator_device_job_or_driver():
+    assert view_imports_of_the_engine(Path(__file__).resolve().parents[1] / "app" / "gui") == []
+
+
+def test_the_check_finds_the_view_reaching_into_the_engine(tmp_path):
+    (tmp_path / "page.py").write_text("def f():\n    from triadcal.estimator.static import calibrate_static\n")
+    (tmp_path / "panel.py").write_text("import triadcal.plugins.stand_serial.driver\n")
+    (tmp_path / "plots.py").write_text("from triadcal.estimator.nominal import Nominal\n")
+    assert view_imports_of_the_engine(tmp_path) == ["page.py:2: triadcal.estimator.static",
+                                                    "panel.py:1: triadcal.plugins.stand_serial.driver"]
+
+
+def test_the_engine_imports_no_qt():
+    assert _forbidden_imports("triadcal.app.session", ["PySide6", "pyqtgraph", "shiboken6", "triadcal.app.gui"]) == ""

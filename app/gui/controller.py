@@ -16,7 +16,6 @@ from PySide6.QtCore import QObject, QTimer, Signal
 
 from triadcal.app.session.engine import DeviceSummary, Engine, EngineSpec
 from triadcal.app.session.engine_process import EngineProcess, Event
-from triadcal.app.session.jobs import StreamCheck
 from triadcal.app.session.live_buffer import LiveBuffer
 from triadcal.app.session.live_static import StaticSnapshot
 from triadcal.app.session.multi_module import CalibratedSession
@@ -25,6 +24,7 @@ from triadcal.app.session.profile import DeviceChoice, Profile
 from triadcal.app.session.report_units import DISPLAYED
 from triadcal.app.session.settings import SessionResults, SessionSettings
 from triadcal.app.session.simulated_session import ModuleSnapshots
+from triadcal.app.session.stream_timing import StreamCheck
 from triadcal.app.userdirs import history_db_path, recordings_dir
 from triadcal.estimator.dynamic import EstimateTrack
 from triadcal.estimator.results import CalibrationResult

@@ -29,7 +29,7 @@ from triadcal.plugins.manager import PluginSet, load_plugins
 from .comparison import corrected_static
 from .devices import ConnectedDevices
 from .job_listener import JobAborted, JobListener, should_stop_after_pause
-from .jobs import StreamCheck, acquire_trajectory, move_and_settle, stream_check
+from .jobs import acquire_trajectory, move_and_settle, stream_check
 from .live_static import LiveStatic
 from .opened_file import OpenedFile, open_file
 from .planning import PlanComparison, PlanningConditions, compare_plans, proposed_oscillation, shortest_oscillation
@@ -38,6 +38,7 @@ from .save import save_session
 from .save_modules import save_modules
 from .settings import SessionResults, SessionSettings, safe_file_name
 from .simulated_session import SESSION_ON_SIMULATOR_ONLY, SIMULATED_DEVICE, record_fixture_session
+from .stream_timing import StreamCheck
 
 
 @dataclass(frozen=True)

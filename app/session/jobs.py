@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,7 +22,7 @@ from triadcal.plugins.api import AccelerometerModule, DeviceError, StandState
 from .devices import ConnectedDevices
 from .job_listener import JobAborted, JobListener, check_abort
 from .runner import ProcedureRunner, RunOutcome, RunStatus
-from .stream_timing import StreamTiming, nominal_rate_hz, stream_timing
+from .stream_timing import StreamCheck, StreamTiming, nominal_rate_hz, stream_timing
 
 POLL_S = 0.02  # real-time pace between reads
 SETTLE_TIMEOUT_S = 120.0
@@ -40,41 +39,6 @@ def _check_stop(devices: ConnectedDevices, listener: JobListener) -> None:
     except JobAborted:
         devices.stand.stop()
         raise
-
-
-@dataclass(frozen=True)
-class StreamCheck:
-    """What the connect-and-check step shows: both streams alive, their rates, the noise."""
-
-    seconds: float
-    output_samples: int
-    angle_samples: int
-    output_rate_hz: float
-    angle_rate_hz: float
-    noise_mg: tuple[float, float, float]  # standard deviation at rest, per axis
-    lost: int
-    output_timing: StreamTiming | None = None  # None: too few readings to tell
-    angle_timing: StreamTiming | None = None
-
-    @property
-    def alive(self) -> bool:
-        return self.output_samples > 1 and self.angle_samples > 1
-
-    def problems(self, nominal_rate_hz: float, max_noise_mg: float = 50.0) -> list[str]:
-        out = []
-        if self.output_samples <= 1:
-            out.append("the accelerometer stream sent no samples")
-        if self.angle_samples <= 1:
-            out.append("the stand's angle stream sent no readings")
-        if self.output_samples > 1 and abs(self.output_rate_hz / nominal_rate_hz - 1) > 0.05:
-            out.append(f"sample rate {self.output_rate_hz:.1f} Hz differs from the module's "
-                       f"{nominal_rate_hz:.1f} Hz by more than 5 %")
-        for stream, timing in (("accelerometer stream", self.output_timing), ("angle stream", self.angle_timing)):
-            if timing is not None and (problem := timing.problem(stream)):
-                out.append(problem)
-        if any(n > max_noise_mg for n in self.noise_mg):
-            out.append(f"noise {max(self.noise_mg):.1f} mg exceeds {max_noise_mg:g} mg: is the stand still?")
-        return out
 
 
 def stream_check(devices: ConnectedDevices, seconds: float, K_nominal, listener: JobListener) -> StreamCheck:

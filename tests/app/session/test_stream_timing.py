@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from triadcal.app.session.jobs import StreamCheck
-from triadcal.app.session.stream_timing import nominal_rate_hz, stream_timing
+from triadcal.app.session.stream_timing import StreamCheck, nominal_rate_hz, stream_timing
 
 
 def readings(error_ppm, seconds=5.0, rate_hz=200.0, seed=0):
