@@ -102,3 +102,14 @@ def test_text_form_asks_again_after_an_error():
     told = []
     assert prompt_level(ask=lambda prompt: next(answers), tell=told.append) == LevelCheck(2.5, 1.0)
     assert told == ["error: level reading dpsi - dlambda2 (arcmin): not a number: 'x'"]
+
+
+def test_a_manual_level_with_no_reading_entered_refuses_to_read_one():
+    """Unset, it has read nothing: 0.0 would pass for a measured reading."""
+    from triadcal.plugins.api import DeviceError
+    from triadcal.plugins.level_manual.plugin import ManualLevel
+
+    level = ManualLevel({"value_arcmin": None, "sigma_arcmin": 0.5}, None)
+    with pytest.raises(DeviceError, match="no reading entered yet"):
+        level.read_level()
+    assert ManualLevel({"value_arcmin": 1.5, "sigma_arcmin": 0.25}, None).read_level().sigma_arcmin == 0.25
