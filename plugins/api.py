@@ -24,7 +24,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from triadcal.estimator.errors import InputError
-from triadcal.estimator.limits import StandLimits
+from triadcal.estimator.limits import StandLimits as StandLimits  # re-exported: part of the device API
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.trajectory import Trajectory
@@ -50,7 +50,7 @@ class LimitError(DeviceError):
     """A command outside the stand's limits (angle range, peak rate, peak acceleration)."""
 
 
-class SettingsError(InputError):  # type: ignore[misc]  # Any to mypy: it cannot resolve triadcal.* (pyproject)
+class SettingsError(InputError):
     """A setting the device does not take; the message names it and the ones it takes."""
 
 

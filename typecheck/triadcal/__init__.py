@@ -1,0 +1,1 @@
+../../triadcal/__init__.py
