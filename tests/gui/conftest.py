@@ -63,3 +63,31 @@ def connect_and_wait(qtbot, controller, choices=None):
 def connected(qtbot):
     """connect_and_wait, for a test's own controller."""
     return lambda controller, choices=None: connect_and_wait(qtbot, controller, choices)
+
+
+def click_and_wait(qtbot, controller, button):
+    """Click a step's button and wait for the job it starts to succeed."""
+    from PySide6.QtCore import Qt
+
+    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
+        qtbot.mouseClick(button, Qt.LeftButton)
+    name, ok, message = blocker.args
+    assert ok, f"{name}: {message}"
+
+
+def walk_to_the_extra_step(qtbot, window, serial="SN 0042"):
+    """Steps 1 to 3 as a person takes them: the session, connect and check, home, the levelling ticked."""
+    wizard, controller = window.wizard, window.controller
+    session = wizard.page_by_name("session")
+    session.operator.setText("A. Tester")
+    session.serial.setText(serial)
+    wizard.next()
+    connect = wizard.page_by_name("connect")
+    click_and_wait(qtbot, controller, connect.connect_button)
+    click_and_wait(qtbot, controller, connect.check_button)
+    wizard.next()
+    level = wizard.page_by_name("level")
+    click_and_wait(qtbot, controller, level.home_button)
+    level.levelled.setChecked(True)  # the engineer believes the stand level within the class's 2'
+    wizard.next()
+    return wizard.page_by_name("extra")

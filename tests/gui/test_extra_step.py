@@ -10,15 +10,10 @@ from triadcal.app.gui.wizard.level_pages import off_level_warning
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.simulate import preset
 
+from .conftest import click_and_wait, walk_to_the_extra_step
+
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 TABLE2_LEVELLING_ARCMIN = 2.0  # METHOD.md Table 2: the 10 mg class at +-2 g (the test profile's)
-
-
-def click_and_wait(qtbot, controller, button):
-    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
-        qtbot.mouseClick(button, Qt.LeftButton)
-    name, ok, message = blocker.args
-    assert ok, f"{name}: {message}"
 
 
 def next_enabled(wizard) -> bool:
@@ -28,20 +23,8 @@ def next_enabled(wizard) -> bool:
 @pytest.fixture
 def extra(qtbot, window):
     """The extra step, reached with step 3's box ticked and the stand homed."""
-    wizard, controller = window.wizard, window.controller
-    session = wizard.page_by_name("session")
-    session.operator.setText("A. Tester")
-    session.serial.setText("SN 0042")
-    wizard.next()
-    connect = wizard.page_by_name("connect")
-    click_and_wait(qtbot, controller, connect.connect_button)
-    click_and_wait(qtbot, controller, connect.check_button)
-    wizard.next()
-    level = wizard.page_by_name("level")
-    level.levelled.setChecked(True)
-    click_and_wait(qtbot, controller, level.home_button)
-    wizard.next()
-    page = wizard.page_by_name("extra")
+    page = walk_to_the_extra_step(qtbot, window)
+    wizard = window.wizard
     assert wizard.currentPage() is page
     return page
 

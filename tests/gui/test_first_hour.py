@@ -10,6 +10,8 @@ from triadcal.app.session.report_units import GROUPS
 from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
+from .conftest import click_and_wait, walk_to_the_extra_step
+
 JOB_TIMEOUT_MS = 300_000  # a guard against a hung job, not a measure of speed
 STATIC = StaticPlan.standard(6, dwell_s=8.0)
 DYNAMIC = HarmonicLaw(still_s=4.0, oscillation_s=30.0)
@@ -169,31 +171,13 @@ def default_window(qtbot, tmp_path):
     win.close()
 
 
-def click_and_wait(qtbot, controller, button):
-    with qtbot.waitSignal(controller.job_finished, timeout=JOB_TIMEOUT_MS) as blocker:
-        qtbot.mouseClick(button, Qt.LeftButton)
-    assert blocker.args[1], blocker.args
-
-
 def test_the_default_session_shows_what_the_seed_claims_with_its_reasons(qtbot, default_window):
     """Every default taken: the dynamic run is planned to meet the requirement and does; the static run
     fails only where the simulated stand's 30'/-20' levelling bites, and says so; the corrected static passes."""
     window = default_window
     wizard, controller = window.wizard, window.controller
     window.tabs.setCurrentWidget(window.estimate_plots)  # the Estimates tab in front from the start
-    session = wizard.page_by_name("session")
-    session.operator.setText("A. Tester")
-    session.serial.setText("SN 1")
-    wizard.next()
-    connect = wizard.page_by_name("connect")
-    click_and_wait(qtbot, controller, connect.connect_button)
-    click_and_wait(qtbot, controller, connect.check_button)
-    wizard.next()
-    level = wizard.page_by_name("level")
-    click_and_wait(qtbot, controller, level.home_button)
-    level.levelled.setChecked(True)  # the engineer believes the stand level within 2'
-    wizard.next()
-    extra = wizard.page_by_name("extra")
+    extra = walk_to_the_extra_step(qtbot, window, serial="SN 1")  # step 3 confirms a levelling of 2'
     click_and_wait(qtbot, controller, extra.turn_button)
     click_and_wait(qtbot, controller, extra.read_button)
     assert "off level" in extra.warning.text()  # the 30' the level reads is not the 2' confirmed
