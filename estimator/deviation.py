@@ -6,14 +6,24 @@ dK_i = K_i / K_nom - 1 in %, dW0_i = (W0_i - W0_nom) / K_nom in mg (section 3). 
 """
 from __future__ import annotations
 
+from typing import TypeVar, overload
+
+import numpy as np
+
 from .model import AXES
 from .nominal import Nominal
 from .results import unit_of
 
 SCALE_FACTORS = ("K_x", "K_y", "K_z")
+# Each converts a value, or an array of values of one parameter (an estimate track's), elementwise.
+Values = TypeVar("Values", float, np.ndarray)
 
 
-def deviation(name: str, value: float | None, nominal: Nominal) -> float | None:
+@overload
+def deviation(name: str, value: Values, nominal: Nominal) -> Values: ...
+@overload
+def deviation(name: str, value: None, nominal: Nominal) -> None: ...
+def deviation(name: str, value: float | np.ndarray | None, nominal: Nominal) -> float | np.ndarray | None:
     """A flat value as its deviation from nominal: dK %, dW0 mg; others unchanged."""
     if value is None:
         return None
@@ -25,7 +35,11 @@ def deviation(name: str, value: float | None, nominal: Nominal) -> float | None:
     return value
 
 
-def deviation_sigma(name: str, sigma: float | None, nominal: Nominal) -> float | None:
+@overload
+def deviation_sigma(name: str, sigma: Values, nominal: Nominal) -> Values: ...
+@overload
+def deviation_sigma(name: str, sigma: None, nominal: Nominal) -> None: ...
+def deviation_sigma(name: str, sigma: float | np.ndarray | None, nominal: Nominal) -> float | np.ndarray | None:
     """A 1-sigma in deviation units."""
     if sigma is None:
         return None

@@ -96,12 +96,13 @@ def differences(a: CalibrationResult, b: CalibrationResult, run: RunData) -> lis
     va, vb, sa, sb = a.flat(), b.flat(), a.flat_sigma(), b.flat_sigma()
     nominal = run.meta.nominal()
     out = []
-    for name in va:
-        if va.get(name) is None or vb.get(name) is None:
+    for name, value_a in va.items():
+        value_b = vb.get(name)
+        if value_a is None or value_b is None:
             continue
-        d = deviation(name, vb[name], nominal) - deviation(name, va[name], nominal)
-        s = [deviation_sigma(name, x, nominal) for x in (sa.get(name), sb.get(name))]
-        combined = math.hypot(*s) if None not in s else None
+        d = deviation(name, value_b, nominal) - deviation(name, value_a, nominal)
+        sigma_a, sigma_b = (deviation_sigma(name, sigmas.get(name), nominal) for sigmas in (sa, sb))
+        combined = math.hypot(sigma_a, sigma_b) if sigma_a is not None and sigma_b is not None else None
         out.append((name, deviation_unit(name), d, d / combined if combined else None))
     return out
 
@@ -130,6 +131,7 @@ def modelled_outputs(result: CalibrationResult, run: RunData) -> np.ndarray:
     dR = np.array([flat.get(f"dR_{a}") or 0.0 for a in AXES]) / 1e3
     lever = np.asarray(run.meta.R_nominal_mm) / 1e3 + dR
     readings = run.angles_rad
+    assert readings is not None, "a run without angle readings has no modelled outputs (residuals() checks)"
     rate = np.gradient(readings, run.t, axis=0)
     acc = np.gradient(rate, run.t, axis=0)
     # dtheta and dlambda1 act as their sum on the outer axis (METHOD.md section 2).
@@ -227,7 +229,7 @@ def _budget_for_run(run: RunData, result: CalibrationResult):
         rate = np.gradient(run.angles_rad, run.t, axis=0)
         peak_rate = float(np.linalg.norm(platter_rate(l2, rate[:, 0], rate[:, 1]), axis=1).max())
     flat = result.flat()
-    angles = [abs(flat[n]) for n in MISALIGNMENT_NAMES if flat.get(n) is not None]
+    angles = [abs(a) for a in (flat.get(n) for n in MISALIGNMENT_NAMES) if a is not None]
     dlambda2 = flat.get("delta_lambda2")
     return methodical_budget(run.duration_s, peak_rate, max(angles, default=0.0) * ARCMIN,
                              None if dlambda2 is None else dlambda2 * ARCMIN)

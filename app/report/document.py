@@ -9,6 +9,7 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
 from matplotlib.table import Table
+from matplotlib.transforms import Bbox
 
 from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.requirements import RequirementStatus
@@ -25,8 +26,9 @@ CELL_PAD_PT = 3.0                   # left and right of a cell's text
 CELL_VPAD_PT = 1.5                  # above and below it
 NOTE_COLOUR = "#444444"
 CAPTION_SIZE = 7.5
-STATUS_COLOURS = {RequirementStatus.PASS: "#c8e6c9", RequirementStatus.FAIL: "#ffcdd2",
-                  RequirementStatus.NOT_OBSERVABLE: "#eeeeee", RequirementStatus.NO_SIGMA: "#fff3c4"}
+# By the status as a table cell shows it (a RequirementStatus is its text).
+STATUS_COLOURS: dict[str, str] = {RequirementStatus.PASS: "#c8e6c9", RequirementStatus.FAIL: "#ffcdd2",
+                                  RequirementStatus.NOT_OBSERVABLE: "#eeeeee", RequirementStatus.NO_SIGMA: "#fff3c4"}
 HEADER_COLOUR = "#dde3ea"
 
 
@@ -150,7 +152,7 @@ class Document:
         total = sum(heights)
         ax = self.fig.add_axes((LEFT, self.y - total, RIGHT - LEFT, total))
         ax.axis("off")
-        table = Table(ax, bbox=(0, 0, 1, 1))
+        table = Table(ax, bbox=Bbox.from_bounds(0, 0, 1, 1))
         table.auto_set_font_size(False)
         for r, (row, h, colours) in enumerate(zip(cells, heights, fills)):
             font = FontProperties(size=size, weight="bold" if r == 0 else "normal")

@@ -32,9 +32,9 @@ def text_width_pt(text: str, size: float, bold: bool = False) -> float:
 def block_height_pt(lines: int, size: float) -> float:
     """The height of `lines` lines of text as a Text artist lays them out."""
     fig = Figure(dpi=POINTS_PER_INCH)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     text = fig.text(0, 0, "\n".join(["Ågjpl|"] * max(lines, 1)), fontsize=size)
-    return text.get_window_extent(fig.canvas.get_renderer()).height
+    return text.get_window_extent(canvas.get_renderer()).height
 
 
 def wrap(text: str, width_pt: float, size: float, *, bold: bool = False, indent: str = "") -> list[str]:
