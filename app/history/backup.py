@@ -27,6 +27,7 @@ def refresh_backup(engine: Engine, db: Path) -> None:
     pooled = engine.raw_connection()  # VACUUM cannot run inside the transaction SQLAlchemy would begin
     try:
         sqlite = pooled.driver_connection
+        assert sqlite is not None  # None only once the pool has invalidated the connection
         try:
             if sqlite.execute("PRAGMA quick_check").fetchone()[0] != "ok":
                 return

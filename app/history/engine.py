@@ -17,7 +17,7 @@ SQLITE_LOCK = "sqlite_lock"  # execution option: how a transaction begins (DEFER
 
 
 def history_engine(target: Target, busy_timeout_s: float) -> Engine:
-    if target.is_server:
+    if target.url is not None:  # a server
         return create_engine(target.url, connect_args={"connect_timeout": CONNECT_TIMEOUT_S})
     engine = create_engine(URL.create("sqlite", database=str(target.path)),
                            connect_args={"timeout": busy_timeout_s})

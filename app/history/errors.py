@@ -39,7 +39,7 @@ def translate(exc: SQLAlchemyError, where, *, locked_for_s: float, backup=None) 
     if "malformed" in lowered or "no such table" in lowered or "no such column" in lowered:
         return damaged(where, reason, backup)
     orig = getattr(exc, "orig", None)
-    if type(orig).__module__.startswith("psycopg"):
+    if orig is not None and type(orig).__module__.startswith("psycopg"):
         if orig.sqlstate is None or orig.sqlstate.startswith(_UNREACHABLE_SQLSTATES):
             return ServerUnreachable(f"{where}: the server is unreachable ({reason})")
         if orig.sqlstate == _UNDEFINED_TABLE:

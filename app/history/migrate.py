@@ -34,7 +34,7 @@ def _config(connection: Connection | None):
     return config
 
 
-def scripts_head() -> str:
+def scripts_head() -> str | None:
     from alembic.script import ScriptDirectory
 
     return ScriptDirectory.from_config(_config(None)).get_current_head()

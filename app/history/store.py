@@ -84,7 +84,7 @@ class HistoryStore:
         self.target = as_target(target)
         self.station = station_name(station)
         self._lock_wait_s = lock_wait_s
-        self._backup = None if self.target.is_server else backup_path(self.target.path)
+        self._backup = None if self.target.path is None else backup_path(self.target.path)
         self._engine = history_engine(self.target, busy_timeout_s=lock_wait_s / LOCK_ATTEMPTS)
         try:
             self._retrying(self._open)
@@ -94,7 +94,7 @@ class HistoryStore:
 
     def _open(self) -> None:
         migrate(self._engine, self.target, self._backup)
-        if self._backup is not None:
+        if self.target.path is not None:  # a SQLite file
             refresh_backup(self._engine, self.target.path)
         self._connection = self._engine.connect()
 

@@ -29,6 +29,7 @@ import os
 import time
 from collections.abc import Callable
 from datetime import UTC, datetime
+from io import FileIO
 from pathlib import Path
 
 import numpy as np
@@ -66,7 +67,7 @@ def _write_json_atomically(path: Path, doc: dict) -> None:
 
 
 def _jsonable(value):
-    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) and not isinstance(value, type) else value
 
 
 class Recorder:
@@ -84,7 +85,7 @@ class Recorder:
         self._wall = wall_clock
         self.one_device_clock = one_device_clock  # the devices stamp on one clock: no map between them
         self.fixture = fixture  # the triads of a module serving several (AccelerometerModule.fixture)
-        self._files: dict[str, object] = {}
+        self._files: dict[str, FileIO] = {}
         self._last_sync = -float("inf")
         self.started = self.finished = False
 
