@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         argv = ["gui"]
     # The top level takes no option with a value, so its first word that is no option names the command.
     chosen = next((word for word in argv if not word.startswith("-")), None)
-    parser = build_parser({chosen} & COMMANDS.keys())
+    parser = build_parser(COMMANDS.keys() & {chosen})
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

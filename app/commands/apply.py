@@ -24,7 +24,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     cal = read_as(args.calibration, CALIBRATION)
     data = read_as(args.run, RUN)
     if data.meta.output_unit != cal.record.output_unit:

@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
@@ -18,8 +20,15 @@ from triadcal.estimator.runfile import read_run, sidecar_path
 from triadcal.estimator.tables import budget_table, result_table, verdict_table
 from triadcal.estimator.verdict import judge
 
+if TYPE_CHECKING:
+    from triadcal.estimator.dynamic.calibrator import Samples
+    from triadcal.estimator.levelling import StandCorrection
+    from triadcal.estimator.requirements import StandRequirements
+    from triadcal.estimator.results import CalibrationResult
+    from triadcal.estimator.runfile import RunMeta
 
-def _correction(path: Path):
+
+def _correction(path: Path) -> StandCorrection:
     """The stand's errors of a dynamic result, to correct the static fit with."""
     from triadcal.estimator.levelling import LevellingSourceError, StandCorrection
     from triadcal.estimator.results import ResultFileError
@@ -49,7 +58,7 @@ DWELL_OPTIONS = (
 FILTER_OPTIONS = (("--angle-offset-ms", "angle_offset_ms"), ("--track", "track"), ("--nonlinearity", "nonlinearity"))
 
 
-def _dynamic_from_file(path: Path, options: dict):
+def _dynamic_from_file(path: Path, options: dict[str, Any]) -> tuple[RunMeta, CalibrationResult]:
     """The dynamic method on the run file read block by block, twice (live pass, refinement): a run
     of hours is never in memory whole. Each block is checked for plausibility on the first pass."""
     from triadcal.estimator.checked_blocks import CheckedBlocks
@@ -78,14 +87,15 @@ def _data_rows(path: Path) -> int:
     return lines + (last != b"\n") - 1
 
 
-def _counted(blocks, progress: TerminalProgress, total: int):
+def _counted(blocks: Callable[[], Iterable[Samples]], progress: TerminalProgress,
+             total: int) -> Callable[[], Iterator[Samples]]:
     """blocks in the filter's own steps (a file's block is ten of them), each pass telling the
     progress bar how many samples the passes have read."""
     from triadcal.estimator.dynamic.calibrator import BLOCK_SAMPLES
 
     done = 0
 
-    def each_pass():
+    def each_pass() -> Iterator[Samples]:
         nonlocal done
         for t, angles, outputs in blocks():
             for start in range(0, len(t), BLOCK_SAMPLES):
@@ -142,7 +152,7 @@ def _taking(options: set[str] | frozenset[str]) -> list[Method]:
     return [m for m in METHODS.values() if m.options & options]
 
 
-def _dwell_options(args, method: Method) -> dict:
+def _dwell_options(args: argparse.Namespace, method: Method) -> dict[str, Any]:
     """The dwell-detection options set, each checked; those of the outputs alone refused where the
     method finds its dwells from the angle readings only."""
     options = {"detector": args.detector} if getattr(args, "detector", None) is not None else {}
@@ -161,7 +171,7 @@ def _dwell_options(args, method: Method) -> dict:
     return options
 
 
-def _with_method_options(args, method: Method, options: dict) -> dict:
+def _with_method_options(args: argparse.Namespace, method: Method, options: dict[str, Any]) -> dict[str, Any]:
     """The dwell-detection options and the rest the command line sets for the method (its row's
     options), refusing what does not apply to it."""
     options = dict(options)
@@ -182,7 +192,7 @@ def _with_method_options(args, method: Method, options: dict) -> dict:
     return options
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     method = METHODS[args.method]
     options = _dwell_options(args, method)
     requirement, k = requirement_from(args), coverage_k(args)
@@ -211,14 +221,15 @@ def run(args) -> int:
     return 0
 
 
-def run_method(method: str, csv_path: Path, options: dict):
+def run_method(method: str, csv_path: Path, options: dict[str, Any]) -> tuple[RunMeta, CalibrationResult]:
     """A method (the static or the scalar) on a run file read whole."""
     run_data = read_run(csv_path)
     _warn(csv_path, check_run(run_data))
     return run_data.meta, METHODS[method].calibrate(run_data, **options)
 
 
-def print_result(result, meta, name: str, requirement, k: float) -> None:
+def print_result(result: CalibrationResult, meta: RunMeta, name: str, requirement: StandRequirements,
+                 k: float) -> None:
     """The result's tables (value, budget, verdict, methodical budget); refuses a result with a NaN."""
     bad = first_non_finite(result.to_json())
     if bad is not None:

@@ -5,9 +5,10 @@ errors from all of them (estimator/multi); static and scalar run per module.
 """
 from __future__ import annotations
 
+import argparse
 import sys
-import threading
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from triadcal.app.commands.calibrate import print_result, run_method
 from triadcal.app.commands.errors import CliError
@@ -16,10 +17,15 @@ from triadcal.estimator.atomic import check_writable
 from triadcal.estimator.dwell import CalibrationInputError
 from triadcal.estimator.multi.session import Session, read_session
 
+if TYPE_CHECKING:
+    from triadcal.estimator.multi.stand_result import StandResult
+    from triadcal.estimator.requirements import StandRequirements
+    from triadcal.estimator.results import CalibrationResult
+
 STAND_FILE = "stand.json"
 
 
-def run_session(args, options: dict, requirement, k: float) -> int:
+def run_session(args: argparse.Namespace, options: dict[str, Any], requirement: StandRequirements, k: float) -> int:
     if args.track is not None:
         raise CliError("--track applies to one run; a session's modules have one track each (not written)")
     session = read_session(args.run_csv)
@@ -60,35 +66,24 @@ def _check_outputs(folder: Path | None, session: Session, with_stand: bool) -> P
     return folder
 
 
-def _per_module(method: str, csv_path: Path, options: dict):
+def _per_module(method: str, csv_path: Path, options: dict[str, Any]) -> CalibrationResult:
     try:
         return run_method(method, csv_path, options)[1]
     except CalibrationInputError as exc:
         raise CliError(f"{csv_path.name}: {exc}") from None
 
 
-class _Progress:
-    """A line on stderr as each module's filter ends, and the bar on a terminal (Ctrl-C stops the
-    run, and its workers, instead of an abort flag)."""
-
-    def __init__(self, bar: TerminalProgress) -> None:
-        self.abort_event = threading.Event()
-        self.bar = bar
-
-    def on_message(self, text: str) -> None:
-        self.bar.write(text)
-
-    def on_progress(self, done: float, total: float, unit: str = "s") -> None:
-        self.bar(done, total)
-
-
-def _dynamic(session: Session, options: dict, bar: TerminalProgress):
+def _dynamic(session: Session, options: dict[str, Any],
+             bar: TerminalProgress) -> tuple[dict[str, CalibrationResult], StandResult]:
+    from triadcal.app.commands.run import ConsoleListener
     from triadcal.app.session.multi_module import calibrate_session_folder
 
+    # A line on stderr as each module's filter ends, and the bar on a terminal; Ctrl-C stops the run,
+    # and its workers, instead of an abort flag.
     try:
         joint = calibrate_session_folder(session, nonlinearity=options.get("nonlinearity", False),
                                          angle_offset_ms=options.get("angle_offset_ms") or 0.0,
-                                         listener=_Progress(bar)).result
+                                         listener=ConsoleListener(bar)).result
     except CalibrationInputError as exc:   # names the module
         raise CliError(f"{session.folder.name}: {exc}") from None
     for serial, warnings in joint.warnings.items():

@@ -35,7 +35,7 @@ def _labels(paths: list[Path]) -> list[str]:
     return labels
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     requirement, k = requirement_from(args), coverage_k(args)
     results = [load_result(p) for p in args.results]
     truth = load_result(args.truth, "--truth") if args.truth else None

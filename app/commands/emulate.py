@@ -29,6 +29,8 @@ from __future__ import annotations
 import argparse
 import signal
 import threading
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,6 +41,9 @@ from triadcal.plugins.api import StandLimits
 from triadcal.plugins.emulation.rig import DEFAULT_LIMITS, SimClock
 from triadcal.plugins.emulation.serve import DEVICES, STANDS, TIMED, serve
 from triadcal.plugins.emulation.timing import IDEAL, LinkTiming
+
+if TYPE_CHECKING:
+    import can
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -86,7 +91,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from serial import SerialException
 
     from triadcal.plugins.api import DeviceError
@@ -109,7 +114,7 @@ def run(args) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
 
-    def can_bus():
+    def can_bus() -> can.BusABC:
         return open_bus(args.can_interface, args.can_channel, device="emulated CAN device")
 
     try:
@@ -139,7 +144,7 @@ def run(args) -> int:
     return 0
 
 
-def _link_timing(args, device: str, rng: np.random.Generator) -> LinkTiming:
+def _link_timing(args: argparse.Namespace, device: str, rng: np.random.Generator) -> LinkTiming:
     """The device's link and clock; each clock starts at a reading of its own (up to an hour),
     unless all is exact: then the device is on the rig's clock."""
     ppm = args.module_clock_ppm if device.startswith("module") else args.stand_clock_ppm
@@ -149,7 +154,7 @@ def _link_timing(args, device: str, rng: np.random.Generator) -> LinkTiming:
     return LinkTiming(args.latency_ms, args.jitter_ms, ppm, start)
 
 
-def _span(values, option):
+def _span(values: Sequence[float] | None, option: str) -> tuple[float, float] | None:
     if values is None:
         return None
     lo, hi = values

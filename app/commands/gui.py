@@ -15,7 +15,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from triadcal.app.gui.window_settings import WindowSettings
     from triadcal.app.session.profile import ProfileError, load_profile
 

@@ -31,7 +31,7 @@ DEFAULT_PLOT = ("K_x", "K_y", "K_z", "W0_x", "W0_y", "W0_z", "alpha_x", "alpha_y
                 "gamma_y", "gamma_z")
 
 
-def add_db_options(parser) -> None:
+def add_db_options(parser: argparse._ActionsContainer) -> None:
     """--db and --station, for every command that uses the history."""
     parser.add_argument("--db", metavar="PATH|URL",
                         help="history database: a SQLite file or a postgresql://USER@HOST/DATABASE URL "
@@ -72,7 +72,7 @@ def _require_existing_sqlite(db: str | None) -> None:
         raise CliError(f"--db {target.path}: no such history database (a new one is made only by --add)")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
     if args.plot is not None:
@@ -123,7 +123,7 @@ def _run_beside(cal_path: Path, cal: CalibrationFile) -> Path | None:
     return run if run is not None and run.is_file() else None
 
 
-def _latest(store: HistoryStore, args) -> int:
+def _latest(store: HistoryStore, args: argparse.Namespace) -> int:
     latest = store.latest(args.serial)
     if latest is None:
         raise CliError(f"no calibrations of module {args.serial!r} in {store.target}")
@@ -137,7 +137,7 @@ def _latest(store: HistoryStore, args) -> int:
     return 0
 
 
-def _copy(args) -> int:
+def _copy(args: argparse.Namespace) -> int:
     with HistoryStore(args.db) as source, HistoryStore(args.copy_to, station=args.station) as target:
         copied = copy_records(source, target)
     print(f"copied {copied.added} calibration(s) from {source.target} to {target.target} "
@@ -147,7 +147,7 @@ def _copy(args) -> int:
     return 0
 
 
-def _sync(args) -> int:
+def _sync(args: argparse.Namespace) -> int:
     with HistoryStore(args.db) as store:
         if not store.target.is_server:
             raise CliError(f"--sync: {store.target} is not a server; the offline queue is for a PostgreSQL history")

@@ -4,21 +4,24 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.import_checks import ImportChecks
-from triadcal.estimator.nominal import DEFAULT_NOMINAL
+from triadcal.estimator.nominal import DEFAULT_NOMINAL, Triple, as_triple
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
 SKIP = "_"
 DELIMITERS = {"whitespace": None, "space": None, "tab": "\t", ",": ",", "comma": ",", ";": ";", "semicolon": ";"}
 COMMENT_PREFIXES = ("#", "%", "//")
+Delimiter = str | None  # None: any run of whitespace, as str.split and np.loadtxt take it
+DETECT: Literal[False] = False  # no --delimiter: settled on the first data line
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -62,18 +65,20 @@ def parse_columns(spec: str) -> list[str]:
     return names
 
 
-def _detect_delimiter(line: str):
+def _detect_delimiter(line: str) -> Delimiter:
     return ";" if ";" in line else "," if "," in line else None
 
 
 BLOCK_LINES = 100_000  # lines parsed at a time: a long recording is never in memory whole
 
 
-def read_table(path: Path, n_columns: int, delimiter, block_lines: int = BLOCK_LINES) -> Iterator[np.ndarray]:
+def read_table(path: Path, n_columns: int, delimiter: Delimiter | Literal[False],
+               block_lines: int = BLOCK_LINES) -> Iterator[np.ndarray]:
     """The numeric rows (first n_columns cells of each) in blocks, skipping header lines before the data."""
     if not path.exists():
         raise CliError(f"{path}: no such file")
     started = False
+    settled: Delimiter = None  # the data lines' separator, once the first of them is found
     block: list[tuple[int, str]] = []
     try:
         with open(path) as src:
@@ -83,23 +88,23 @@ def read_table(path: Path, n_columns: int, delimiter, block_lines: int = BLOCK_L
                     continue
                 if not started:
                     # header lines may be separated differently: settle on the first data line
-                    guess = _detect_delimiter(text) if delimiter is False else delimiter
+                    guess = _detect_delimiter(text) if delimiter is DETECT else delimiter
                     if _values(text, n_columns, guess) is None:
                         continue  # a header line
-                    started, delimiter = True, guess
+                    started, settled = True, guess
                 block.append((number, text))
                 if len(block) == block_lines:
-                    yield _parse_block(path, block, n_columns, delimiter)
+                    yield _parse_block(path, block, n_columns, settled)
                     block = []
     except UnicodeDecodeError:
         raise CliError(f"{path.name}: not a text file") from None
     if block:
-        yield _parse_block(path, block, n_columns, delimiter)
+        yield _parse_block(path, block, n_columns, settled)
     if not started:
         raise CliError(f"{path.name}: no data lines with {n_columns} numeric columns")
 
 
-def _values(text: str, n_columns: int, delimiter) -> list[float] | None:
+def _values(text: str, n_columns: int, delimiter: Delimiter) -> list[float] | None:
     cells = [c.strip() for c in text.split(delimiter)]
     try:
         values = [float(c) for c in cells[:n_columns]]
@@ -108,7 +113,7 @@ def _values(text: str, n_columns: int, delimiter) -> list[float] | None:
     return values if len(values) == n_columns else None
 
 
-def _parse_block(path: Path, block: list[tuple[int, str]], n_columns: int, delimiter) -> np.ndarray:
+def _parse_block(path: Path, block: list[tuple[int, str]], n_columns: int, delimiter: Delimiter) -> np.ndarray:
     """numpy for a clean block; line by line, to name the defect, otherwise."""
     try:
         table = np.loadtxt([text for _, text in block], delimiter=delimiter, usecols=range(n_columns), ndmin=2)
@@ -130,17 +135,17 @@ def _parse_block(path: Path, block: list[tuple[int, str]], n_columns: int, delim
     return np.array(rows)
 
 
-def _triple(values, name, default):
+def _triple(values: Sequence[float] | None, name: str, default: Triple) -> Triple:
     if values is None:
         return default
     if len(values) == 1:
-        values = values * 3
+        values = [values[0]] * 3
     if len(values) != 3:
         raise CliError(f"--{name}: give one value or three, not {len(values)}")
-    return tuple(float(v) for v in values)
+    return as_triple(values)
 
 
-def _nominal_from(checks: ImportChecks):
+def _nominal_from(checks: ImportChecks) -> tuple[Triple, Triple]:
     constant = checks.constant()
     if constant:
         raise CliError(f"--unit counts without --K-nominal/--W0-nominal: the nominal cannot be taken from the data, "
@@ -148,7 +153,7 @@ def _nominal_from(checks: ImportChecks):
     return checks.nominal_from_data()
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     names = parse_columns(args.columns)
     with_angles = "lambda1_deg" in names
     if args.g <= 0:
@@ -163,11 +168,13 @@ def run(args) -> int:
     W0 = _triple(args.W0_nominal, "W0-nominal", DEFAULT_NOMINAL.W0)
 
     check_run_output(args.output, inputs=(args.file,), what="-o")
-    delimiter = False if args.delimiter is None else DELIMITERS[args.delimiter]
+    delimiter = DETECT if args.delimiter is None else DELIMITERS[args.delimiter]
     meta = RunMeta(R_nominal_mm=tuple(args.R_nominal_mm or (0.0, 0.0, 0.0)), K_nominal_mV_per_g=K,
                    W0_nominal_mV=W0, g_mps2=args.g, output_unit=args.unit,
                    extra={"imported_from": args.file.name, "columns": args.columns})
-    rows, first_t, last_t = 0, None, None
+    rows: int = 0
+    first_t: float | None = None
+    last_t: float | None = None
     checks = ImportChecks(None if from_data else K, None if from_data else W0)
     with RunWriter(args.output, meta, with_angles=with_angles) as writer:
         for table in read_table(args.file, len(names), delimiter):
@@ -183,7 +190,7 @@ def run(args) -> int:
             angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
             writer.write(t, angles, outputs)
             checks.add(col)
-            first_t = t[0] if first_t is None else first_t
+            first_t = float(t[0]) if first_t is None else first_t
             rows, last_t = rows + len(t), float(t[-1])
         if from_data:
             K_data, W0_data = _nominal_from(checks)
@@ -191,10 +198,11 @@ def run(args) -> int:
     for warning in checks.warnings(args.unit):
         print(f"warning: {args.file.name}: {warning}", file=sys.stderr)
     if from_data:
-        K, W0 = writer.meta.K_nominal_mV_per_g, writer.meta.W0_nominal_mV
         print(f"note: no --K-nominal/--W0-nominal for counts: taken from the data (half the range and the middle "
-              f"of each output): K {', '.join(f'{k:.6g}' for k in K)} counts/g, W0 {', '.join(f'{w:.6g}' for w in W0)}"
+              f"of each output): K {', '.join(f'{k:.6g}' for k in K_data)} counts/g, "
+              f"W0 {', '.join(f'{w:.6g}' for w in W0_data)}"
               " counts; deviations are against these (the scalar method needs no nominal)")
+    assert first_t is not None and last_t is not None  # read_table raises on a file without data
     duration = last_t - first_t
     rate = (rows - 1) / duration if rows > 1 else float("nan")
     print(f"wrote {args.output} and {args.output.with_suffix('.json').name}: {rows} samples, "

@@ -12,6 +12,7 @@ import argparse
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
     PlanError,
     PlanResult,
+    Requirement,
     optimise_plan,
     parse_requirements,
     requirement_ratios,
@@ -31,7 +33,7 @@ from triadcal.estimator.plan_optimise import (
     time_to_meet,
 )
 from triadcal.estimator.results import unit_of
-from triadcal.estimator.simulate import PRESETS, preset, with_overrides
+from triadcal.estimator.simulate import PRESETS, SimulationConfig, preset, with_overrides
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
 from triadcal.estimator.trajectory_file import save_trajectory
 from triadcal.plugins.api import StandLimits
@@ -104,7 +106,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     coverage_k(args)
     if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
         raise CliError("--rate-hz, --noise-mg and --max-oscillation-s must be positive")
@@ -126,7 +128,7 @@ def run(args) -> int:
     if args.modules is not None or args.fixture is not None:
         if args.target:
             raise CliError("--target applies to one module; with --modules the plan prints the session's bounds")
-        return _session(args, config, level, conditions)
+        return _session(args, config, trajectory, level, conditions)
     start = time.perf_counter()
     bound = cramer_rao(config, level_sigma_arcmin=level, include_nonlinearity=args.nonlinearity)
     print(_describe(trajectory))
@@ -134,6 +136,7 @@ def run(args) -> int:
           f"(bound computed in {time.perf_counter() - start:.2f} s)")
     _print_bound(bound)
     if requirements is not None:
+        assert isinstance(trajectory, HarmonicLaw)  # --target was refused above for a static plan
         oscillation_s, reached = time_to_meet(config, requirements, args.coverage_k,
                                               max_oscillation_s=args.max_oscillation_s, level_sigma_arcmin=level,
                                               include_nonlinearity=args.nonlinearity)
@@ -142,14 +145,15 @@ def run(args) -> int:
     return 0
 
 
-def _requirements(flag: str, text: str):
+def _requirements(flag: str, text: str) -> list[Requirement]:
     try:
         return parse_requirements(text)
     except PlanError as exc:
         raise CliError(f"{flag}: {exc}") from None
 
 
-def _session(args, config, level, conditions) -> int:
+def _session(args: argparse.Namespace, config: SimulationConfig, trajectory: HarmonicLaw | StaticPlan,
+             level: float | None, conditions: str) -> int:
     """The stand's bounds with 1..N modules on the platter, then module 1's bound with all N."""
     from triadcal.app.commands.simulate import session_fixture
     from triadcal.estimator.crlb import STAND_NAMES
@@ -161,7 +165,7 @@ def _session(args, config, level, conditions) -> int:
     start = time.perf_counter()
     added = bounds_as_added(configs, level_sigma_arcmin=level, include_nonlinearity=args.nonlinearity)
     stand = [bounds[0].sigma for bounds in added]
-    print(_describe(config.trajectory))
+    print(_describe(trajectory))
     print(f"at {conditions}, {fixture.name or 'the fixture'} (bounds computed in "
           f"{time.perf_counter() - start:.2f} s); the stand's errors as modules are added, 1 sigma in arcmin:")
     print(f"{'modules':<9}" + "".join(f"{n:>15}" for n in STAND_NAMES) + "   x sqrt(N) / one module's")
@@ -177,7 +181,7 @@ def _session(args, config, level, conditions) -> int:
     return 0
 
 
-def _trajectory(args):
+def _trajectory(args: argparse.Namespace) -> HarmonicLaw | StaticPlan:
     law_options = {"A1_deg": args.A1_deg, "T1_s": args.T1_s, "A2_deg": args.A2_deg, "T2_s": args.T2_s,
                    "still_s": args.still_s, "oscillation_s": args.oscillation_s, "ramp_s": args.ramp_s}
     given = {k: v for k, v in law_options.items() if v is not None}
@@ -206,7 +210,7 @@ def trajectory_path(name_or_path: str) -> Path:
     return TRAJECTORY_DIR / f"{name_or_path}.json"
 
 
-def _describe(trajectory) -> str:
+def _describe(trajectory: HarmonicLaw | StaticPlan) -> str:
     rate, acc = peak_rate_and_acceleration(trajectory)
     peaks = f"peak rate {np.degrees(rate):.1f} deg/s, peak acceleration {np.degrees(acc):.1f} deg/s^2"
     if isinstance(trajectory, HarmonicLaw):
@@ -237,9 +241,10 @@ def _print_bound(bound: CramerRaoBound) -> None:
         print("every parameter is observable")
 
 
-def _print_time_to_meet(text, k, oscillation_s, reached, requirements, max_s, still_s) -> None:
+def _print_time_to_meet(text: str, k: float, oscillation_s: float | None, reached: CramerRaoBound,
+                        requirements: list[Requirement], max_s: float, still_s: float) -> None:
     ratios = requirement_ratios(reached, requirements, k)
-    binding = max(ratios, key=ratios.get)
+    binding = max(ratios, key=ratios.__getitem__)
     if oscillation_s is None:
         worst = "not observable" if np.isinf(ratios[binding]) else f"at {ratios[binding]:.2f} x its limit"
         print(f"target {text} at k = {k:g}: not reached within {max_s:g} s of oscillation; "
@@ -249,7 +254,7 @@ def _print_time_to_meet(text, k, oscillation_s, reached, requirements, max_s, st
               f"(test {still_s + oscillation_s:.1f} s with the still time); binding: {binding}")
 
 
-def _optimise(args, config, level, conditions) -> int:
+def _optimise(args: argparse.Namespace, config: SimulationConfig, level: float | None, conditions: str) -> int:
     if not args.require:
         raise CliError('--optimise needs --require, e.g. --require "W0=0.6mg,angles=4arcmin,dR=3.5mm"')
     requirements = _requirements("--require", args.require)
@@ -293,13 +298,13 @@ def _optimise(args, config, level, conditions) -> int:
     if best.bound.unobservable:
         print(f"not observable with this plan: {', '.join(best.bound.unobservable)}")
     if args.out:
-        save_trajectory(args.out, best.law, **_trajectory_extra(best, args, requirements, rate_limit, level))
+        save_trajectory(args.out, best.law, **_trajectory_extra(best, args, rate_limit, level))
         print(f"wrote {args.out}")
     return 0
 
 
-def _print_comparison(best: PlanResult, seed: PlanResult, requirements, k: float) -> None:
-    def cell(bound, name):
+def _print_comparison(best: PlanResult, seed: PlanResult, requirements: list[Requirement], k: float) -> None:
+    def cell(bound: CramerRaoBound, name: str) -> str:
         s = bound.deviation_sigma(name)
         return "unobservable" if s is None else f"{k * s:.4g}"
 
@@ -310,7 +315,8 @@ def _print_comparison(best: PlanResult, seed: PlanResult, requirements, k: float
     print(f"{'test duration':<15}{'':>12}{best.law.duration_s:>14.1f} s{seed.law.duration_s:>10.1f} s")
 
 
-def _trajectory_extra(best: PlanResult, args, requirements, rate_limit, level) -> dict:
+def _trajectory_extra(best: PlanResult, args: argparse.Namespace, rate_limit: float,
+                      level: float | None) -> dict[str, Any]:
     return {
         "name": "shortest plan for " + args.require,
         "design": {"requirement": args.require, "coverage_k": args.coverage_k, "met": bool(best.met),

@@ -2,6 +2,11 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from triadcal.plugins.manager import PluginStatus
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -11,7 +16,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def format_table(statuses) -> str:
+def format_table(statuses: Iterable[PluginStatus]) -> str:
     rows = [("NAME", "KIND", "VERSION", "STATUS", "DEVICES")]
     rows += [(s.name, ", ".join(s.kinds) or "-", s.version or "-", s.status, " ".join(s.devices) or "-")
              for s in statuses]
@@ -20,7 +25,7 @@ def format_table(statuses) -> str:
                      for r in rows).rstrip()
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from triadcal.plugins.manager import load_plugins
 
     plugins = load_plugins()

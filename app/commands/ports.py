@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from serial.tools.list_ports_common import ListPortInfo
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -11,7 +15,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def serial_ports() -> list:
+def serial_ports() -> list[ListPortInfo]:
     """This computer's serial ports (pyserial's ListPortInfo), by device name: the command's
     list and the Devices panel's."""
     from serial.tools.list_ports import comports
@@ -19,7 +23,7 @@ def serial_ports() -> list:
     return sorted(comports(), key=lambda port: port.device)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     ports = serial_ports()
     if not ports:
         print("no serial ports found (a USB adapter may need its driver; sockets and loop:// need none)")

@@ -5,9 +5,17 @@ import argparse
 import signal
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from triadcal.app.commands.errors import CliError
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+
+if TYPE_CHECKING:
+    from triadcal.app.session.profile import DeviceChoice
+    from triadcal.app.session.runner import ProcedureRunner, RunOutcome
+    from triadcal.estimator.runfile import RunMeta
+    from triadcal.plugins.api import AccelerometerModule, DeviceKindName, Settings
+    from triadcal.plugins.registry import DeviceKind
 
 TRAJECTORIES = ("dynamic", "static-6", "static-12", "static-24")
 
@@ -48,7 +56,7 @@ def setting_texts(pairs: list[str], option: str) -> dict[str, str]:
     return texts
 
 
-def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> dict:
+def parse_device_settings(device_kind: DeviceKind, texts: dict[str, str], option: str) -> Settings:
     """The texts parsed and checked by the device's schema; one line naming the setting and what it takes."""
     from triadcal.plugins.api import SettingsError
 
@@ -58,13 +66,13 @@ def parse_device_settings(device_kind, texts: dict[str, str], option: str) -> di
         raise CliError(f"{option}: {device_kind.kind} '{device_kind.name}': {exc}") from None
 
 
-def build_trajectory(name: str, dwell_s: float, move_s: float):
+def build_trajectory(name: str, dwell_s: float, move_s: float) -> HarmonicLaw | StaticPlan:
     if name == "dynamic":
         return HarmonicLaw()
     return StaticPlan.standard(int(name.split("-")[1]), dwell_s=dwell_s, move_s=move_s)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from triadcal.app.recording.export import check_export, export_recording
     from triadcal.app.recording.reader import read_recording
     from triadcal.app.recording.recorder import Recorder
@@ -76,9 +84,11 @@ def run(args) -> int:
 
     plugins = load_plugins()
     common = setting_texts(args.set, "--set")
-    chosen = {"stand": args.stand, "module": args.module, "level": args.level}
+    chosen: dict[DeviceKindName, str | None] = {"stand": args.stand, "module": args.module, "level": args.level}
     own_texts = {kind: setting_texts(getattr(args, f"{kind}_set"), f"--{kind}-set") for kind in chosen}
-    choices, used, own_settings = {}, set(), {}
+    choices: dict[str, DeviceChoice] = {}  # as ConnectedDevices.open takes them
+    used: set[str] = set()
+    own_settings: dict[DeviceKindName, Settings] = {}
     for kind, name in chosen.items():
         if name is None:
             continue
@@ -128,7 +138,7 @@ def run(args) -> int:
     return 0 if outcome.complete else 1
 
 
-def module_meta(module):
+def module_meta(module: AccelerometerModule) -> RunMeta:
     """The run's unit and, where the module states it, its nominal scale (offset 0)."""
     from triadcal.estimator.runfile import RunMeta
 
@@ -137,10 +147,11 @@ def module_meta(module):
     return RunMeta(K_nominal_mV_per_g=(module.nominal_per_g,) * 3, W0_nominal_mV=(0.0,) * 3, output_unit=module.unit)
 
 
-def _run_until_done_or_interrupted(runner):
+def _run_until_done_or_interrupted(runner: ProcedureRunner) -> RunOutcome:
     """The runner in a worker thread; meanwhile Ctrl-C sets its abort flag instead of raising
     KeyboardInterrupt somewhere in the main thread (say, inside Thread.start)."""
-    result, done = [], threading.Event()
+    result: list[RunOutcome] = []
+    done = threading.Event()
 
     def work() -> None:
         try:

@@ -16,7 +16,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from triadcal.app.recording.export import check_export, export_recording
     from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
     from triadcal.app.session.formats import RECORDING, expect

@@ -41,7 +41,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Validate every input and output first, then write: a failure leaves no file behind."""
     from triadcal.app.history.offline import save_calibration
     from triadcal.app.history.target import parse_target
@@ -73,7 +73,7 @@ def run(args) -> int:
                "run_file": args.run.name, "coverage_k": k, "track": args.track}
     out = build_report(data, results, args.out, session=session, requirement=requirement)
     print(f"wrote {out}")
-    if args.calibration_file:
+    if chosen is not None:  # --calibration-file was given
         cal = CalibrationFile(chosen, record)
         print(f"wrote {cal.save(args.calibration_file)} ({chosen.method} calibration of module {args.serial})")
         if history is not None:

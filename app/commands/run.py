@@ -12,10 +12,23 @@ import math
 import signal
 import sys
 import threading
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeVar
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from triadcal.app.session.engine import Engine
+    from triadcal.app.session.profile import DeviceChoice
+    from triadcal.app.session.settings import SessionResults, SessionSettings
+    from triadcal.estimator.trajectory import HarmonicLaw
+
+T = TypeVar("T")
 
 PROCEDURES = ("static", "dynamic")
 STREAM_CHECK_S = 2.0
@@ -50,7 +63,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from triadcal.app.session.engine import Engine, EngineSpec
     from triadcal.app.session.job_listener import JobAborted
     from triadcal.app.session.profile import load_profile
@@ -85,15 +98,17 @@ def run(args) -> int:
     return 0
 
 
-def session_steps(engine, listener, settings, procedures, args, devices, instant: bool):
+def session_steps(engine: Engine, listener: ConsoleListener, settings: SessionSettings, procedures: tuple[str, ...],
+                  args: argparse.Namespace, devices: dict[str, DeviceChoice],
+                  instant: bool) -> tuple[list[Path], SessionResults]:
     """The wizard's steps in order on the profile's `devices`; returns the files written and the results."""
     from triadcal.estimator.model import LevelCheck
     from triadcal.estimator.trajectory import StaticPlan
 
-    step(listener, "connect", lambda: engine.connect(listener, devices, instant))
+    connected = step(listener, "connect", lambda: engine.connect(listener, devices, instant))
     check = step(listener, "stream check", lambda: engine.check_streams(listener, STREAM_CHECK_S,
                                                                        settings.K_nominal))
-    problems = check.problems(engine.devices.module.sample_rate_hz)
+    problems = check.problems(connected.sample_rate_hz)
     if problems:
         raise CliError("stream check: " + "; ".join(problems))
     step(listener, "home", lambda: engine.move(listener, 0.0, 0.0))
@@ -113,12 +128,13 @@ def session_steps(engine, listener, settings, procedures, args, devices, instant
     session = step(listener, "calibration", lambda: calibrate(listener, settings))
     chosen = "dynamic" if "dynamic" in session.results else "static"
     what = {"calibration": True, "report": True, "recording": True, "history": not args.no_history}
-    stand = engine.devices.describe()
-    written = step(listener, "save", lambda: engine.save(listener, args.out, settings, chosen, what, stand))
+    written = step(listener, "save", lambda: engine.save(listener, args.out, settings, chosen, what,
+                                                          connected.describe()))
     return written, session
 
 
-def dynamic_law(engine, listener, settings, oscillation_s: float | None, noise_mg) -> object:
+def dynamic_law(engine: Engine, listener: ConsoleListener, settings: SessionSettings, oscillation_s: float | None,
+                noise_mg: tuple[float, ...]) -> HarmonicLaw:
     """The seed's law: with the oscillation given, or the one that meets the requirement (the wizard's proposal)."""
     from triadcal.app.session.planning import MAX_OSCILLATION_S, proposed_oscillation
     from triadcal.estimator.trajectory import HarmonicLaw
@@ -136,7 +152,7 @@ def dynamic_law(engine, listener, settings, oscillation_s: float | None, noise_m
     return law
 
 
-def step(listener: ConsoleListener, name: str, action):
+def step(listener: ConsoleListener, name: str, action: Callable[[], T]) -> T:
     """One step of the session, said as it starts, with its own progress bar."""
     listener.start(name)
     try:
@@ -145,7 +161,7 @@ def step(listener: ConsoleListener, name: str, action):
         listener.end()
 
 
-def print_verdicts(session, settings) -> None:
+def print_verdicts(session: SessionResults, settings: SessionSettings) -> None:
     from triadcal.app.session.comparison import judge
     from triadcal.app.session.multi_module import module_verdicts
     from triadcal.app.session.verdict_reasons import reasons, summary
@@ -165,11 +181,12 @@ def print_verdicts(session, settings) -> None:
 
 
 class ConsoleListener:
-    """The engine's JobListener on a terminal: a line per message, a bar per step, Ctrl-C as Abort."""
+    """The engine's JobListener on a terminal: a line per message, a bar per step, Ctrl-C as Abort.
+    Given a bar, it reports on that one: a job of no steps of its own."""
 
-    def __init__(self):
+    def __init__(self, bar: TerminalProgress | None = None) -> None:
         self._stop = threading.Event()
-        self._bar: TerminalProgress | None = None
+        self._bar = bar
 
     def start(self, name: str) -> None:
         self._bar = TerminalProgress(name, "s")
@@ -186,27 +203,27 @@ class ConsoleListener:
         else:
             print(text, file=sys.stderr, flush=True)
 
-    def aborting_on_ctrl_c(self):
+    def aborting_on_ctrl_c(self) -> AbstractContextManager[None]:
         listener = self
 
         class _Guard:
-            def __enter__(self):
+            def __enter__(self) -> None:
                 self.previous = signal.signal(signal.SIGINT, lambda signum, frame: listener._stop.set())
 
-            def __exit__(self, *exc):
+            def __exit__(self, *exc: object) -> None:
                 signal.signal(signal.SIGINT, self.previous)
 
         return _Guard()
 
     # The JobListener (app.session.job_listener).
-    def on_samples(self, t_s, angles_rad, outputs) -> None:
+    def on_samples(self, t_s: np.ndarray, angles_rad: np.ndarray, outputs: np.ndarray) -> None:
         pass
 
     def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
         if self._bar is not None:
             self._bar(elapsed_s, total_s)
 
-    def on_estimate(self, snapshot) -> None:
+    def on_estimate(self, snapshot: object) -> None:
         pass
 
     def on_message(self, text: str) -> None:

@@ -16,7 +16,15 @@ from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.runfile import write_run
-from triadcal.estimator.simulate import PRESETS, Truth, preset, random_triad, simulate, with_overrides
+from triadcal.estimator.simulate import (
+    PRESETS,
+    SimulationConfig,
+    Truth,
+    preset,
+    random_triad,
+    simulate,
+    with_overrides,
+)
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 RUN_FILES = ("run.csv", "run.json", "truth.json")
@@ -59,7 +67,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     config = preset(args.preset, rng)
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
@@ -76,11 +84,12 @@ def run(args) -> int:
     if args.stand_arcmin:
         dpsi, dtheta, dl1, dl2 = (a * ARCMIN for a in args.stand_arcmin)
         changes["truth"] = replace(changes.get("truth", config.truth), stand=StandErrors(dpsi, dtheta, dl1, dl2))
-    static_preset = isinstance(config.trajectory, StaticPlan)
-    if args.dwell_s is not None and not (args.positions or static_preset):
+    # the number of positions of a static preset, 0 for a dynamic one
+    preset_positions = len(config.trajectory.positions_rad) if isinstance(config.trajectory, StaticPlan) else 0
+    if args.dwell_s is not None and not (args.positions or preset_positions):
         raise CliError(f"preset {args.preset} is dynamic; --dwell-s applies to a static plan (add --positions)")
-    if args.positions or (static_preset and args.dwell_s is not None):
-        positions = args.positions or len(config.trajectory.positions_rad)
+    if args.positions or (preset_positions and args.dwell_s is not None):
+        positions = args.positions or preset_positions
         changes["trajectory"] = StaticPlan.standard(positions, dwell_s=args.dwell_s or DEFAULT_DWELL_S)
     elif args.oscillation_s is not None or args.still_s is not None:
         if not isinstance(config.trajectory, HarmonicLaw):
@@ -118,7 +127,7 @@ def run(args) -> int:
     return 0
 
 
-def _session(args, config, rng) -> int:
+def _session(args: argparse.Namespace, config: SimulationConfig, rng: np.random.Generator) -> int:
     fixture = session_fixture(args, config)
     out: Path = args.out
     serials = fixture.serials
@@ -131,7 +140,7 @@ def _session(args, config, rng) -> int:
     return 0
 
 
-def session_fixture(args, config) -> Fixture:
+def session_fixture(args: argparse.Namespace, config: SimulationConfig) -> Fixture:
     """The modules of --fixture, or --modules N evenly round the platter; one line for what does not fit."""
     if args.fixture is not None:
         fixture = read_as(args.fixture, FIXTURE, "--fixture")

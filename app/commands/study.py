@@ -5,11 +5,16 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_writable
+
+if TYPE_CHECKING:
+    from triadcal.estimator.study import StudyRow
 
 TITLES = {"levelling": "Error and stated uncertainty vs the stand's levelling error",
           "duration": "Error and stated uncertainty vs the test's duration (stand levelled within 2')"}
@@ -54,7 +59,7 @@ def register(p: argparse.ArgumentParser) -> None:
         s.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     # the methods and matplotlib are imported here, not at every start of the command line
     from triadcal.app.report.study_figure import save_study_figure
     from triadcal.estimator.study import (
@@ -85,7 +90,7 @@ def run(args) -> int:
     return 0
 
 
-def summary(rows) -> str:
+def summary(rows: Sequence[StudyRow]) -> str:
     """One line per point (estimator.study.StudyRow): RMS error / RMS u per group, and the share within U."""
     lines = [f"{'method':8} {'levelling':>9} {'duration':>9}  {'W0 err/u mg':>17} {'dK err/u %':>17} "
              f"{'angles err/u':>17} {'within U':>8}"]
