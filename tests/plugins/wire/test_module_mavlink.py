@@ -211,8 +211,8 @@ def test_triadcal_record_records_a_vehicle_that_sends_to_its_udpin_port(rig_conf
     emulator = ModuleMavlinkEmulator(rig, UdpLink(target=("127.0.0.1", port)))
     with EmulatorHost(rig, [emulator]):
         parser = argparse.ArgumentParser()
-        record.register(parser.add_subparsers())
-        args = parser.parse_args(["record", "--module", "mavlink", "--module-set", f"url=udpin:127.0.0.1:{port}",
+        record.register(parser)  # a command registers its options on its own parser (app/cli.py)
+        args = parser.parse_args(["--module", "mavlink", "--module-set", f"url=udpin:127.0.0.1:{port}",
                                   "--out", str(tmp_path / "rec"), "--export", str(tmp_path / "run.csv")])
         assert record.run(args) == 0
     run = read_run(tmp_path / "run.csv")
