@@ -78,6 +78,24 @@ def probe_job(window, start, what: str) -> tuple[np.ndarray, float]:
     return probe.stop(), wall_s
 
 
+# --against runs this script on an older commit's code too: where a name moved since, both homes.
+def level_check_class():
+    try:
+        from triadcal.estimator.model import LevelCheck
+    except ImportError:  # before the value modules were cut from the file formats
+        from triadcal.estimator.runfile import LevelCheck
+    return LevelCheck
+
+
+def fixture_file_functions():
+    try:
+        from triadcal.estimator.multi.fixture_file import read_fixture, write_fixture
+    except ImportError:  # before the fixture's file format had a module of its own
+        from triadcal.estimator.multi.fixture import Fixture
+        return Fixture.load, lambda path, fixture: fixture.save(path)
+    return read_fixture, write_fixture
+
+
 def connect(window, choices=None) -> None:
     """The devices connected, whether the window opens them at once (older commits) or in the engine's
     process, as a job."""
@@ -94,7 +112,7 @@ def connect(window, choices=None) -> None:
 
 def latency_during_run(instant: bool, oscillation_s: float) -> np.ndarray:
     from triadcal.app.gui.app import build_main_window
-    from triadcal.estimator.model import LevelCheck
+    LevelCheck = level_check_class()
     from triadcal.estimator.trajectory import HarmonicLaw
 
     window = build_main_window("sim", instant=instant, wizard=False,
@@ -120,16 +138,16 @@ def latency_during_live_session(modules: int, rate_hz: float, oscillation_s: flo
     then calibrates the session, and the wall time of the whole."""
     from triadcal.app.gui.app import build_main_window
     from triadcal.app.session.profile import DeviceChoice
-    from triadcal.estimator.model import LevelCheck
+    LevelCheck = level_check_class()
     from triadcal.estimator.multi.fixture import Fixture
-    from triadcal.estimator.multi.fixture_file import read_fixture, write_fixture
     from triadcal.estimator.trajectory import HarmonicLaw
     from triadcal.resources import resource_dir
 
     folder = Path(tempfile.mkdtemp(prefix="triadcal-bench-live-session-"))
+    read_fixture, write_fixture = fixture_file_functions()
     example = read_fixture(resource_dir() / "fixtures" / "example-8.json")
-    fixture = Fixture(example.serials[:modules], example.R_nominal_mm[:modules], "benchmark")
-    write_fixture(folder / "fixture.json", fixture)
+    write_fixture(folder / "fixture.json", Fixture(example.serials[:modules], example.R_nominal_mm[:modules],
+                                                   "benchmark"))
     window = build_main_window("sim", instant=False, wizard=False, recording_root=folder / "recordings")
     window.resize(1600, 1000)
     window.show()

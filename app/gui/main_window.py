@@ -41,6 +41,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"triadcal: MEMS accelerometer triad calibration ({controller.profile.name} profile)")
         self.traces = TracePlots()
         self.estimate_plots = EstimatePlots()
+        self.estimate_plots.redraw_requested.connect(lambda: self.redraw(force=True))
         self.module_plots = ModulePlots()
         self.results = ResultsPanel()
         self.plugin_list = PluginStatusList()
@@ -173,8 +174,8 @@ class MainWindow(QMainWindow):
         if self.traces.isVisible() and written != self._drawn[0]:
             self.traces.show_samples(c.buffer.snapshot())
             self._drawn = (written, self._drawn[1])
-        if (self.estimate_plots.isVisible() and version != self._drawn[1]
-                and (force or self._frame % ESTIMATE_FRAMES == 0)):
+        if self.estimate_plots.isVisible() and (force or (version != self._drawn[1]
+                                                         and self._frame % ESTIMATE_FRAMES == 0)):
             self._show_plan_and_requirement()
             self.estimate_plots.show_static(*c.static_estimates.arrays(), c.settings.nominal)
             self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal)

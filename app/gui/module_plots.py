@@ -14,13 +14,10 @@ from triadcal.estimator.deviation import deviation, deviation_sigma
 from triadcal.estimator.nominal import Nominal
 
 from .plot_zoom import ZoomMemory
-from .plots import column_to_display, converged, prepare_plot, set_y_span, show_band, widen
+from .plots import column_to_display, converged, prepare_plot, set_y_span, show_band, thinned, widen
 
 Track = tuple[np.ndarray, list[str], np.ndarray, np.ndarray]  # EstimateTrack.arrays()
 NO_SESSION = "a multi-module session's live estimates show here, one parameter across its modules"
-# Points a curve is drawn with at most (every k-th step and the last): eight modules' three
-# curves of 2500 steps took 55 ms to paint on this machine, and the estimates are smooth.
-MAX_POINTS = 400
 
 
 class ModulePlots(QWidget):
@@ -96,7 +93,7 @@ class ModulePlots(QWidget):
                     curve.clear()
                 continue
             t, names, values, sigma = track
-            kept = _thinned(len(t))
+            kept = thinned(len(t))
             column = names.index(name)
             t = t[kept]
             v = column_to_display(name, values[kept, column], self._nominal, deviation)
@@ -112,8 +109,3 @@ class ModulePlots(QWidget):
         self.plot.setTitle(f"{LABELS[name]} of every module, ± 1σ", size="9pt")
         self.plot.setLabel("left", UNITS[name])
 
-
-def _thinned(n: int) -> np.ndarray:
-    """Indices of every k-th of n steps, the last one always among them, at most about MAX_POINTS."""
-    step = max(1, -(-n // MAX_POINTS))
-    return np.unique(np.append(np.arange(0, n, step), n - 1)) if n else np.arange(0)

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
@@ -26,6 +26,7 @@ from .plot_zoom import ZoomMemory
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
+MAX_POINTS = 400  # points an estimate's curve is drawn with at most (every k-th step and the last)
 CONVERGED_FRACTION = 0.25  # estimate plots scale to the last 75 % of the run so far
 REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
 LEGEND_BRUSH = QColor(255, 255, 255, 200)  # translucent: a curve under the legend still shows
@@ -65,8 +66,12 @@ class RegimeMarks:
     def __init__(self, plots):
         self._plots = plots
         self._items: list = []
+        self._spans: list[tuple[float, float, str]] = []
 
     def set(self, spans: list[tuple[float, float, str]]) -> None:
+        if spans == self._spans:
+            return  # new items on every plot at every redraw cost more than drawing the curves
+        self._spans = list(spans)
         for plot, item in self._items:
             plot.removeItem(item)
         self._items = []
@@ -190,6 +195,8 @@ class EstimatePlots(QWidget):
     (the dynamic's on the bottom axis, the static's on the top one, both the plot's width);
     the engineer may put both on one axis of seconds instead."""
 
+    redraw_requested = Signal()  # the view changed what it shows: draw the track again
+
     def __init__(self, parent=None):
         super().__init__(parent)
         self.time_axes = QComboBox()
@@ -227,6 +234,7 @@ class EstimatePlots(QWidget):
         self._track_end = 0.0  # the last time of each kind drawn, s
         self._static_data: tuple = (np.empty(0), [], np.empty((0, 0)), np.empty((0, 0)), None)
         self._required: dict[str, float] = {}  # U = k u <= required: sigma's line at required / k
+        self._axes_shown: tuple | None = None  # what _label_time_axes last set
         cells = list(GROUPS.items()) + [(SIGMA_TITLE, ())]
         for index, (title, names) in enumerate(cells):
             plot = self.view.addPlot(row=index // 3, col=index % 3)
@@ -261,7 +269,7 @@ class EstimatePlots(QWidget):
         self.regimes = RegimeMarks(list(self.plots.values()))
         self.zoom = ZoomMemory(self.view, list(self.plots.values()), self._follow_again)
         self.time_axes.currentTextChanged.connect(self._axes_chosen)
-        self.sigma_group.currentTextChanged.connect(self._sigma_group_chosen)
+        self.sigma_group.currentTextChanged.connect(self._sigma_group_picked)
         self._sigma_group_chosen(self.sigma_group.currentText())
         self._label_time_axes()
 
@@ -275,8 +283,10 @@ class EstimatePlots(QWidget):
 
     def set_requirement(self, required: dict[str, float | None], k: float) -> None:
         """Each parameter's required accuracy (report units): its sigma must fall to required / k."""
-        self._required = {name: r / k for name, r in required.items() if r is not None}
-        self._sigma_group_chosen(self.sigma_group.currentText())
+        wanted = {name: r / k for name, r in required.items() if r is not None}
+        if wanted != self._required:  # a title set again re-lays out the grid: only on a change
+            self._required = wanted
+            self._sigma_group_chosen(self.sigma_group.currentText())
 
     def clear_estimates(self) -> None:
         """No track: every curve empty (the plots themselves stay)."""
@@ -297,6 +307,8 @@ class EstimatePlots(QWidget):
             self._fit_y({})
             return
         self._track_end = float(t[-1])
+        kept = thinned(len(t))
+        t, values, sigma = t[kept], values[kept], sigma[kept]
         index = {name: i for i, name in enumerate(names)}
         recent = converged(t)
         spans: dict[str, list[float]] = {}
@@ -307,8 +319,9 @@ class EstimatePlots(QWidget):
                 v = column_to_display(name, values[:, index[name]], nominal, deviation)
                 s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
                 band = show_band(self.curves[name], t, v, s)
-                positive = band & (s > 0)
-                self.sigma_curves[name].setData(t[positive], s[positive])
+                if self.sigma_curves[name].isVisible():  # the chosen group's only: the others are hidden
+                    positive = band & (s > 0)
+                    self.sigma_curves[name].setData(t[positive], s[positive])
                 widen(spans.setdefault(title, [np.inf, -np.inf]), v, s, recent & band)
         self._fit_x()
         self._fit_y(spans)
@@ -365,6 +378,9 @@ class EstimatePlots(QWidget):
         scale = self._static_scale(static_t)
         top = self.own_scales and has_static and has_dynamic
         bottom = "dynamic procedure's time" if top else "time since the procedure's start"
+        if (top, bottom, scale) == self._axes_shown:
+            return  # a label or an axis set again re-lays out the whole grid of plots: only on a change
+        self._axes_shown = (top, bottom, scale)
         for plot in self.plots.values():
             plot.setLabel("bottom", bottom, "s")
             plot.showAxis("top", top)
@@ -380,6 +396,10 @@ class EstimatePlots(QWidget):
         self._label_time_axes()
         self._fit_x()
         self._fit_y(self._spans)
+
+    def _sigma_group_picked(self, title: str) -> None:
+        self._sigma_group_chosen(title)
+        self.redraw_requested.emit()  # the newly shown curves are drawn from the track
 
     def _sigma_group_chosen(self, title: str) -> None:
         names = GROUPS[title]
@@ -434,6 +454,13 @@ def keyed_title(title: str, names) -> str:
     keys = " ".join(f'<span style="color:{colour}">{html.escape(LABELS[name])}</span>'
                     for name, colour in zip(names, _colours(len(names))))
     return f"{html.escape(title)}&nbsp;&nbsp;{keys}" if keys else html.escape(title)
+
+
+def thinned(n: int) -> np.ndarray:
+    """Indices of every k-th of n steps, the last one always among them, at most about MAX_POINTS:
+    the estimates are smooth, and eight modules' three curves of 2500 steps took 55 ms to paint."""
+    step = max(1, -(-n // MAX_POINTS))
+    return np.unique(np.append(np.arange(0, n, step), n - 1)) if n else np.arange(0)
 
 
 def converged(t: np.ndarray) -> np.ndarray:
