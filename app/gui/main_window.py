@@ -11,7 +11,7 @@ from PySide6.QtGui import QAction, QDesktopServices, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QMainWindow, QMessageBox, QTabWidget, QVBoxLayout, QWidget
 
 from triadcal.app.session.opened_file import OpenedFile
-from triadcal.app.session.report_units import DISPLAYED
+from triadcal.app.session.report_units import DISPLAYED, GROUPS
 
 from .about import docs_url, versions_text
 from .controller import SessionController
@@ -29,7 +29,7 @@ REDRAW_MS = 33  # about 30 frames per second for the streams
 OPEN_FILTER = ("Runs, results, calibration files and estimate tracks (*.csv *.json);;"
                "Recording header (header.json);;Multi-module session (session.json);;All files (*)")
 INSTANT_REDRAW_MS = 250  # instant runs end in seconds: paint less, so the worker keeps the interpreter
-ESTIMATE_FRAMES = 6  # estimates converge slowly: redrawn every sixth frame (5 per second)
+ESTIMATE_FRAMES = 6  # the Across-modules plot: redrawn every sixth frame (5 per second); the estimates, a group a frame
 
 
 class MainWindow(QMainWindow):
@@ -70,6 +70,9 @@ class MainWindow(QMainWindow):
         self._build_menu()
         self._connect_controller()
         self._drawn = (-1, -1)
+        self._groups_drawn: dict[str, tuple] = {}  # the estimate track's version each plot group shows
+        self._next_group = 0
+        self._static_drawn = -1
         self._modules_drawn: tuple = ()
         self._frame = 0
         self.redraw_timer = QTimer(self)
@@ -174,21 +177,41 @@ class MainWindow(QMainWindow):
         if self.traces.isVisible() and written != self._drawn[0]:
             self.traces.show_samples(c.buffer.snapshot())
             self._drawn = (written, self._drawn[1])
-        if self.estimate_plots.isVisible() and (force or (version != self._drawn[1]
-                                                         and self._frame % ESTIMATE_FRAMES == 0)):
-            self._show_plan_and_requirement()
-            self.estimate_plots.show_static(*c.static_estimates.arrays(), c.settings.nominal)
-            self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal)
-            spans = c.estimates.regime_spans()
-            self.estimate_plots.regimes.set(spans)
-            self.traces.regimes.set(spans)
-            self._drawn = (self._drawn[0], version)
+        if self.estimate_plots.isVisible() and (force or version != self._drawn[1]):
+            self._redraw_estimates(version, force)
         modules = tuple((id(track), track.version) for track in c.module_estimates.values())
         if (self.module_plots.isVisible() and modules != self._modules_drawn
                 and (force or self._frame % ESTIMATE_FRAMES == 0)):
             self.module_plots.show_tracks({s: track.arrays() for s, track in c.module_estimates.items()},
                                           c.settings.nominal)
             self._modules_drawn = modules
+
+    def _redraw_estimates(self, version: tuple, force: bool) -> None:
+        """One group of the estimate plots a frame, in turn (all of them when forced): a frame that drew
+        all six plots held the event loop over 100 ms with eight modules live."""
+        c = self.controller
+        if force:
+            groups = tuple(GROUPS)
+        else:
+            pending = [g for g in GROUPS if self._groups_drawn.get(g) != version]
+            order = list(GROUPS)[self._next_group:] + list(GROUPS)[:self._next_group]
+            groups = tuple(g for g in order if g in pending)[:1]
+            if not groups:
+                self._drawn = (self._drawn[0], version)
+                return
+            self._next_group = (list(GROUPS).index(groups[0]) + 1) % len(GROUPS)
+        self._show_plan_and_requirement()
+        if force or c.static_estimates.version != self._static_drawn:
+            self.estimate_plots.show_static(*c.static_estimates.arrays(), c.settings.nominal)
+            self._static_drawn = c.static_estimates.version
+        self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal, groups)
+        spans = c.estimates.regime_spans()
+        self.estimate_plots.regimes.set(spans)
+        self.traces.regimes.set(spans)
+        for group in groups:
+            self._groups_drawn[group] = version
+        if all(self._groups_drawn.get(g) == version for g in GROUPS):
+            self._drawn = (self._drawn[0], version)
 
     def _show_plan_and_requirement(self) -> None:
         """What the estimate plots scale their time axes by, and the sigma the requirement asks for."""

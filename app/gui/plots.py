@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 import math
+from collections.abc import Collection
 
 import numpy as np
 import pyqtgraph as pg
@@ -70,7 +71,15 @@ class RegimeMarks:
 
     def set(self, spans: list[tuple[float, float, str]]) -> None:
         if spans == self._spans:
-            return  # new items on every plot at every redraw cost more than drawing the curves
+            return
+        if [regime for *_, regime in spans] == [regime for *_, regime in self._spans]:
+            # The same regimes, the last one longer (a live run): move the regions; new items on every
+            # plot at every redraw cost more than drawing the curves.
+            for k, (_plot, region) in enumerate(self._items):
+                start, end, _regime = spans[k % len(spans)]
+                region.setRegion((start, end))
+            self._spans = list(spans)
+            return
         self._spans = list(spans)
         for plot, item in self._items:
             plot.removeItem(item)
@@ -298,9 +307,9 @@ class EstimatePlots(QWidget):
         self._track_end = 0.0
 
     def show_track(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
-                   nominal: Nominal) -> None:
+                   nominal: Nominal, groups: Collection[str] = tuple(GROUPS)) -> None:
         """The filter's estimate track: times (k,), flat names (p), values and sigmas (k, p) with NaN
-        where a value is not (yet) estimated."""
+        where a value is not (yet) estimated; drawn in `groups` (their titles) only, the others as they were."""
         if len(t) == 0:
             self.clear_estimates()
             self._fit_x()
@@ -311,9 +320,9 @@ class EstimatePlots(QWidget):
         t, values, sigma = t[kept], values[kept], sigma[kept]
         index = {name: i for i, name in enumerate(names)}
         recent = converged(t)
-        spans: dict[str, list[float]] = {}
-        for title, group in GROUPS.items():
-            for name in group:
+        spans = {title: span for title, span in self._spans.items() if title not in groups}
+        for title in groups:
+            for name in GROUPS[title]:
                 if name not in index:
                     continue
                 v = column_to_display(name, values[:, index[name]], nominal, deviation)
@@ -323,8 +332,9 @@ class EstimatePlots(QWidget):
                     positive = band & (s > 0)
                     self.sigma_curves[name].setData(t[positive], s[positive])
                 widen(spans.setdefault(title, [np.inf, -np.inf]), v, s, recent & band)
-        self._fit_x()
-        self._fit_y(spans)
+        sigma_group = self.sigma_group.currentText()
+        self._fit_x([*groups, *([SIGMA_TITLE] if sigma_group in groups else [])])
+        self._fit_y(spans, groups)
 
     def show_static(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
                     nominal: Nominal) -> None:
@@ -364,10 +374,11 @@ class EstimatePlots(QWidget):
         planned_static = self._planned["static"] * self._static_scale(static_t)
         return max(self._track_end, self._planned["dynamic"], static_end, planned_static, 1.0)
 
-    def _fit_x(self) -> None:
+    def _fit_x(self, titles: Collection[str] | None = None) -> None:
+        """The time axis of the plots titled (all by default): a plot whose range moves is repainted whole."""
         span = self._x_span()
-        for plot in self.plots.values():
-            if self.zoom.follows(plot):
+        for title, plot in self.plots.items():
+            if (titles is None or title in titles) and self.zoom.follows(plot):
                 plot.setXRange(0.0, span, padding=0.02, update=False)
 
     def _label_time_axes(self) -> None:
@@ -420,11 +431,11 @@ class EstimatePlots(QWidget):
         self._fit_x()
         self._fit_y(self._spans)
 
-    def _fit_y(self, spans: dict[str, list[float]]) -> None:
-        """y ranges of the estimate groups: the dynamic spans with the static estimates and the truth."""
+    def _fit_y(self, spans: dict[str, list[float]], titles: Collection[str] = tuple(GROUPS)) -> None:
+        """y ranges of the estimate groups titled: the dynamic spans with the static estimates and the truth."""
         self._spans = spans
         for title, group in GROUPS.items():
-            if not self.zoom.follows(self.plots[title]):
+            if title not in titles or not self.zoom.follows(self.plots[title]):
                 continue
             extra = [x for name in group for x in (*self._truths.get(name, ()), *self._static_extent.get(name, ()))]
             lo, hi = spans.get(title, (np.inf, -np.inf))
