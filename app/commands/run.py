@@ -11,17 +11,16 @@ import argparse
 import math
 import signal
 import sys
-import threading
-from collections.abc import Callable
-from contextlib import AbstractContextManager
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
+from triadcal.app.session.job_listener import ControlledListener
 
 if TYPE_CHECKING:
-    import numpy as np
 
     from triadcal.app.session.engine import Engine
     from triadcal.app.session.profile import DeviceChoice
@@ -83,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     settings.fixture_path = args.fixture
     engine = Engine(EngineSpec.of(load_plugins(), recordings_dir(), history_db_path()))
     listener = ConsoleListener()
-    with listener.aborting_on_ctrl_c():
+    with aborting_on_ctrl_c(listener):
         try:
             written, session = session_steps(engine, listener, settings, procedures, args, profile.devices,
                                              args.instant or profile.instant)
@@ -154,11 +153,23 @@ def dynamic_law(engine: Engine, listener: ConsoleListener, settings: SessionSett
 
 def step(listener: ConsoleListener, name: str, action: Callable[[], T]) -> T:
     """One step of the session, said as it starts, with its own progress bar."""
-    listener.start(name)
+    with TerminalProgress(name, "s") as bar:
+        listener.bar = bar
+        listener.say(f"{name}...")
+        try:
+            return action()
+        finally:
+            listener.bar = None
+
+
+@contextmanager
+def aborting_on_ctrl_c(listener: ControlledListener) -> Iterator[None]:
+    """Ctrl-C aborts the job (its next check stops the stand) instead of raising wherever the main thread is."""
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: listener.abort())
     try:
-        return action()
+        yield
     finally:
-        listener.end()
+        signal.signal(signal.SIGINT, previous)
 
 
 def print_verdicts(session: SessionResults, settings: SessionSettings) -> None:
@@ -180,64 +191,26 @@ def print_verdicts(session: SessionResults, settings: SessionSettings) -> None:
             print(f"  - {line}")
 
 
-class ConsoleListener:
-    """The engine's JobListener on a terminal: a line per message, a bar per step, Ctrl-C as Abort.
-    Given a bar, it reports on that one: a job of no steps of its own."""
+class ConsoleListener(ControlledListener):
+    """The engine's JobListener on a terminal: a line per message and phase, the progress on `bar`
+    (a step's, see step(), or a command's own)."""
 
     def __init__(self, bar: TerminalProgress | None = None) -> None:
-        self._stop = threading.Event()
-        self._bar = bar
-
-    def start(self, name: str) -> None:
-        self._bar = TerminalProgress(name, "s")
-        self.say(f"{name}...")
-
-    def end(self) -> None:
-        if self._bar is not None:
-            self._bar.__exit__()
-            self._bar = None
+        super().__init__()
+        self.bar = bar
 
     def say(self, text: str) -> None:
-        if self._bar is not None:
-            self._bar.write(text)
+        if self.bar is not None:
+            self.bar.write(text)
         else:
             print(text, file=sys.stderr, flush=True)
 
-    def aborting_on_ctrl_c(self) -> AbstractContextManager[None]:
-        listener = self
-
-        class _Guard:
-            def __enter__(self) -> None:
-                self.previous = signal.signal(signal.SIGINT, lambda signum, frame: listener._stop.set())
-
-            def __exit__(self, *exc: object) -> None:
-                signal.signal(signal.SIGINT, self.previous)
-
-        return _Guard()
-
-    # The JobListener (app.session.job_listener).
-    def on_samples(self, t_s: np.ndarray, angles_rad: np.ndarray, outputs: np.ndarray) -> None:
-        pass
-
     def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
-        if self._bar is not None:
-            self._bar(elapsed_s, total_s)
-
-    def on_estimate(self, snapshot: object) -> None:
-        pass
+        if self.bar is not None:
+            self.bar(elapsed_s, total_s)
 
     def on_message(self, text: str) -> None:
         self.say(text)
 
     def on_phase(self, name: str) -> None:
         self.say(name)
-
-    def hold_while_paused(self) -> None:
-        pass
-
-    def should_stop(self) -> bool:
-        return self._stop.is_set()
-
-    @property
-    def abort_event(self) -> threading.Event:
-        return self._stop

@@ -22,7 +22,7 @@ import numpy as np
 
 from triadcal.estimator.errors import InputError
 
-from .job_listener import JobAborted
+from .job_listener import ControlledListener, JobAborted
 
 FLUSH_S = 0.05         # events leave the worker at most 20 times a second
 ESTIMATE_INTERVAL_S = 0.1  # run time between the estimates kept: the plots need no more
@@ -39,17 +39,15 @@ class Event:
     payload: tuple = ()
 
 
-class _EventListener:
+class _EventListener(ControlledListener):
     """The running job's JobListener in the worker process: its reports, queued in order and sent
     in batches by the flusher."""
 
     def __init__(self, job: int, outbox: _Outbox):
+        super().__init__()
         self.job = job
         self._outbox = outbox
         self._last_estimate_t = -np.inf
-        self._stop = threading.Event()
-        self._resumed = threading.Event()
-        self._resumed.set()
 
     def on_samples(self, t_s, angles_rad, outputs) -> None:
         if len(t_s):
@@ -71,25 +69,6 @@ class _EventListener:
 
     def on_phase(self, name: str) -> None:
         self._outbox.put(Event("phase", self.job, (name,)))
-
-    def hold_while_paused(self) -> None:
-        while not self._resumed.wait(0.05):
-            if self._stop.is_set():
-                return
-
-    def should_stop(self) -> bool:
-        return self._stop.is_set()
-
-    @property
-    def abort_event(self) -> threading.Event:
-        return self._stop
-
-    def abort(self) -> None:
-        self._stop.set()
-        self._resumed.set()
-
-    def pause(self, paused: bool) -> None:
-        (self._resumed.clear if paused else self._resumed.set)()
 
 
 class _Outbox:

@@ -51,6 +51,52 @@ class JobListener(Protocol):
         """Set on abort: what the procedure runner polls (app.session.runner)."""
 
 
+class ControlledListener:
+    """A JobListener that reports nothing (subclasses show what they need to) and is told to abort
+    or pause from another thread (the operator's Abort and Pause, Ctrl-C)."""
+
+    def __init__(self) -> None:
+        self._stop = threading.Event()
+        self._resumed = threading.Event()
+        self._resumed.set()
+
+    def on_samples(self, t_s, angles_rad, outputs) -> None:
+        pass
+
+    def on_progress(self, elapsed_s: float, total_s: float, unit: str = "s") -> None:
+        pass
+
+    def on_estimate(self, snapshot) -> None:
+        pass
+
+    def on_message(self, text: str) -> None:
+        pass
+
+    def on_phase(self, name: str) -> None:
+        pass
+
+    def hold_while_paused(self) -> None:
+        while not self._resumed.wait(0.05):
+            if self._stop.is_set():
+                return
+
+    def should_stop(self) -> bool:
+        return self._stop.is_set()
+
+    @property
+    def abort_event(self) -> threading.Event:
+        return self._stop
+
+    def abort(self) -> None:
+        """Thread-safe: the job sees it at its next check; a paused job is released."""
+        self._stop.set()
+        self._resumed.set()
+
+    def pause(self, paused: bool) -> None:
+        """Thread-safe pause and resume."""
+        (self._resumed.clear if paused else self._resumed.set)()
+
+
 def check_abort(listener: JobListener) -> None:
     """Between chunks of work: wait out a pause, then raise JobAborted on an abort."""
     if should_stop_after_pause(listener):

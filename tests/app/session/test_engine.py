@@ -10,6 +10,7 @@ import triadcal.plugins.level_manual.plugin as level_manual_plugin
 import triadcal.plugins.sim.plugin as sim_plugin
 from triadcal.app.session.engine import Engine, EngineSpec
 from triadcal.app.session.engine_process import EngineProcess
+from triadcal.app.session.job_listener import ControlledListener
 from triadcal.app.session.profile import DeviceChoice
 from triadcal.app.session.settings import SessionSettings
 from triadcal.estimator.calfile import CalibrationFile
@@ -23,17 +24,15 @@ CHOICES = {"stand": DeviceChoice("sim", dict(SIM, angle_rate_hz=200.0)), "module
            "level": DeviceChoice("sim", dict(SIM))}
 
 
-class Listener:
+class Listener(ControlledListener):
     """A job's listener that keeps what it was told."""
 
     def __init__(self):
+        super().__init__()
         self.messages, self.phases, self.estimates, self.samples = [], [], [], 0
 
     def on_samples(self, t_s, angles_rad, outputs):
         self.samples += len(t_s)
-
-    def on_progress(self, elapsed_s, total_s, unit="s"):
-        pass
 
     def on_estimate(self, snapshot):
         self.estimates.append(snapshot)
@@ -43,18 +42,6 @@ class Listener:
 
     def on_phase(self, name):
         self.phases.append(name)
-
-    def hold_while_paused(self):
-        pass
-
-    def should_stop(self):
-        return False
-
-    @property
-    def abort_event(self):
-        import threading
-
-        return threading.Event()
 
 
 @pytest.fixture
@@ -134,21 +121,12 @@ class AbortingListener(Listener):
 
     def __init__(self):
         super().__init__()
-        import threading
-
-        self.reports, self._stop = 0, threading.Event()
+        self.reports = 0
 
     def on_progress(self, elapsed_s, total_s, unit="s"):
         self.reports += 1
         if self.reports == 3:
-            self._stop.set()
-
-    def should_stop(self):
-        return self._stop.is_set()
-
-    @property
-    def abort_event(self):
-        return self._stop
+            self.abort()
 
 
 def test_an_abort_mid_run_stops_the_stand_and_keeps_the_recording_marked_incomplete(spec):
