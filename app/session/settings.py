@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 
 from triadcal.estimator.dynamic import EstimateTrack
@@ -93,10 +94,15 @@ class SessionSettings:
     def requirement(self) -> StandRequirements:
         """Seed eqs. 6-8 for this class and range, at the peak rate of the chosen dynamic law
         (the seed's 75 deg/s until one is chosen): dR's requirement depends on it (eq. 8)."""
-        rate = 75.0
-        if self.dynamic_law is not None:
-            rate = math.degrees(peak_rate_and_acceleration(self.dynamic_law)[0])
+        rate = 75.0 if self.dynamic_law is None else peak_rate_deg_s(self.dynamic_law)
         return stand_requirements(self.accuracy_class_mg, self.range_g, rate)
+
+
+@lru_cache(maxsize=32)
+def peak_rate_deg_s(law: HarmonicLaw) -> float:
+    """The law's peak rate, once per law: it samples the whole law (26 ms for a 600 s one), and the
+    window asks for the requirement at every redraw of its estimates."""
+    return math.degrees(peak_rate_and_acceleration(law)[0])
 
 
 @dataclass
