@@ -135,18 +135,17 @@ def session_steps(engine: Engine, listener: ConsoleListener, settings: SessionSe
 def dynamic_law(engine: Engine, listener: ConsoleListener, settings: SessionSettings, oscillation_s: float | None,
                 noise_mg: tuple[float, ...]) -> HarmonicLaw:
     """The seed's law: with the oscillation given, or the one that meets the requirement (the wizard's proposal)."""
-    from triadcal.app.session.planning import MAX_OSCILLATION_S, proposed_oscillation
+    from triadcal.app.session.planning import MAX_OSCILLATION_S
     from triadcal.estimator.trajectory import HarmonicLaw
 
     if oscillation_s is not None:
         return HarmonicLaw(oscillation_s=oscillation_s)
     noise = sum(noise_mg) / len(noise_mg)
-    needed = step(listener, "plan", lambda: engine.plan_oscillation(listener, settings, HarmonicLaw(), noise))
+    needed, law = step(listener, "plan", lambda: engine.plan_proposal(listener, settings, HarmonicLaw(), noise))
     if needed is None:
         listener.say(f"plan: no oscillation up to {MAX_OSCILLATION_S:.0f} s meets the requirement at this noise; "
                      "the seed's 90 s")
-        return HarmonicLaw()
-    law = HarmonicLaw(oscillation_s=proposed_oscillation(needed))
+        return law
     listener.say(f"plan: the requirement is met after {needed:.0f} s of oscillation; planned {law.oscillation_s:.0f} s")
     return law
 

@@ -137,9 +137,15 @@ class Engine:
         up to the longest)."""
         if seed_law is None:
             return None, None
-        needed = self.plan_oscillation(listener, settings, seed_law, noise_mg) if propose else None
-        law = seed_law if needed is None else replace(seed_law, oscillation_s=proposed_oscillation(needed))
+        needed, law = self.plan_proposal(listener, settings, seed_law, noise_mg) if propose else (None, seed_law)
         return needed, compare_plans(self._conditions(settings, noise_mg), law, shortest)
+
+    def plan_proposal(self, listener: JobListener, settings: SessionSettings, seed_law: HarmonicLaw,
+                      noise_mg: float) -> tuple[float | None, HarmonicLaw]:
+        """The oscillation the bound needs for the requirement, and the seed's law cut or lengthened to
+        it with the margin (as set when none up to the longest meets it)."""
+        needed = self.plan_oscillation(listener, settings, seed_law, noise_mg)
+        return needed, seed_law if needed is None else replace(seed_law, oscillation_s=proposed_oscillation(needed))
 
     def plan_search(self, listener: JobListener, settings: SessionSettings, seed_law: HarmonicLaw, noise_mg: float,
                     iterations: int, population: int) -> PlanComparison:
