@@ -206,7 +206,7 @@ class MainWindow(QMainWindow):
             self._static_drawn = c.static_estimates.version
         self.estimate_plots.show_track(*c.estimates.arrays(), c.settings.nominal, groups)
         spans = c.estimates.regime_spans()
-        self.estimate_plots.regimes.set(spans)
+        self.estimate_plots.show_regimes(spans, groups)
         self.traces.regimes.set(spans)
         for group in groups:
             self._groups_drawn[group] = version

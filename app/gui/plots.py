@@ -16,8 +16,8 @@ from collections.abc import Collection
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PySide6.QtGui import QColor, QPainterPath, QPen
+from PySide6.QtWidgets import QComboBox, QGraphicsPathItem, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from triadcal.app.session.report_units import GROUPS, LABELS
 from triadcal.estimator.deviation import deviation, deviation_sigma
@@ -27,6 +27,7 @@ from .plot_zoom import ZoomMemory
 
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z
 EXTRA_COLOURS = ("#9467bd", "#ff7f0e", "#17becf")
+LEFT_AXIS_PX = 64  # an estimate plot's left axis: its tick labels and unit
 MAX_POINTS = 400  # points an estimate's curve is drawn with at most (every k-th step and the last)
 CONVERGED_FRACTION = 0.25  # estimate plots scale to the last 75 % of the run so far
 REGIME_BRUSH = {"I": QColor(120, 120, 120, 28), "II": QColor(255, 190, 60, 28)}
@@ -65,34 +66,57 @@ class RegimeMarks:
     """Shaded regime I (still) and regime II (oscillation) spans on a set of plots."""
 
     def __init__(self, plots):
-        self._plots = plots
-        self._items: list = []
-        self._spans: list[tuple[float, float, str]] = []
+        self._plots = list(plots)
+        self._shown: dict[int, tuple[list, list]] = {}  # per plot: the spans shown and their regions
 
-    def set(self, spans: list[tuple[float, float, str]]) -> None:
-        if spans == self._spans:
+    def set(self, spans: list[tuple[float, float, str]], plots: Collection | None = None) -> None:
+        """The spans on `plots` (all by default): a region that moves repaints its whole plot, so a
+        live redraw moves them only on the plots it redraws anyway."""
+        for plot in self._plots if plots is None else plots:
+            shown, items = self._shown.get(id(plot), ([], []))
+            if spans == shown:
+                continue
+            if [regime for *_, regime in spans] == [regime for *_, regime in shown]:
+                # The same regimes, the last one longer (a live run): move the regions, as new items on
+                # every plot at every redraw cost more than drawing the curves.
+                for region, (start, end, _regime) in zip(items, spans):
+                    region.setRegion((start, end))
+            else:
+                for item in items:
+                    plot.removeItem(item)
+                items = [self._region(plot, *span) for span in spans]
+            self._shown[id(plot)] = (list(spans), items)
+
+    @staticmethod
+    def _region(plot, start: float, end: float, regime: str) -> pg.LinearRegionItem:
+        region = pg.LinearRegionItem((start, end), movable=False, brush=REGIME_BRUSH.get(regime), pen=pg.mkPen(None))
+        region.setZValue(-10)
+        label = pg.InfLineLabel(region.lines[0], regime, position=0.96, anchors=[(-0.2, 0), (-0.2, 0)])
+        label.setColor("#555")
+        plot.addItem(region, ignoreBounds=True)
+        return region
+
+
+class BandFill(QGraphicsPathItem):
+    """The shaded ±sigma band between an estimate's upper and lower curves, built in one path from
+    the arrays: pg.FillBetweenItem rebuilds its path from both curves' paths on every change of
+    either, which took a third of the Estimates tab's redraw."""
+
+    def __init__(self, brush: QColor):
+        super().__init__()
+        self.setBrush(brush)
+        self.setPen(QPen(Qt.PenStyle.NoPen))
+
+    def show(self, t: np.ndarray, upper: np.ndarray, lower: np.ndarray) -> None:
+        if len(t) < 2:
+            self.clear()
             return
-        if [regime for *_, regime in spans] == [regime for *_, regime in self._spans]:
-            # The same regimes, the last one longer (a live run): move the regions; new items on every
-            # plot at every redraw cost more than drawing the curves.
-            for k, (_plot, region) in enumerate(self._items):
-                start, end, _regime = spans[k % len(spans)]
-                region.setRegion((start, end))
-            self._spans = list(spans)
-            return
-        self._spans = list(spans)
-        for plot, item in self._items:
-            plot.removeItem(item)
-        self._items = []
-        for plot in self._plots:
-            for start, end, regime in spans:
-                region = pg.LinearRegionItem((start, end), movable=False, brush=REGIME_BRUSH.get(regime),
-                                             pen=pg.mkPen(None))
-                region.setZValue(-10)
-                label = pg.InfLineLabel(region.lines[0], regime, position=0.96, anchors=[(-0.2, 0), (-0.2, 0)])
-                label.setColor("#555")
-                plot.addItem(region, ignoreBounds=True)
-                self._items.append((plot, region))
+        path = pg.arrayToQPath(np.concatenate([t, t[::-1]]), np.concatenate([upper, lower[::-1]]), connect="all")
+        path.closeSubpath()
+        self.setPath(path)
+
+    def clear(self) -> None:
+        self.setPath(QPainterPath())
 
 
 class TracePlots(pg.GraphicsLayoutWidget):
@@ -159,24 +183,12 @@ class TracePlots(pg.GraphicsLayoutWidget):
             self.plots[0].setXRange(start, max(end, start + 1e-3), padding=0.0, update=False)
         for plot, (lo, hi) in zip(self.plots, y_spans):
             if self.zoom.follows(plot):
-                _follow_y(plot, lo, hi, force)
+                set_y_span(plot, lo, hi, force, flat_margin=1.0)
 
     def _follow_again(self) -> None:
         for plot in self.plots:
             plot.enableAutoRange(x=False, y=False)  # undo the auto-range button: ranges are set here
         self._follow(force=True)
-
-
-def _follow_y(plot: pg.PlotItem, lo: float, hi: float, force: bool = False) -> None:
-    """Keep the data in view with hysteresis: a y axis that changes every frame is
-    re-ticked and re-labelled every frame, which costs more than the curves."""
-    (view_lo, view_hi) = plot.vb.viewRange()[1]
-    span = max(hi - lo, 1e-9)
-    inside = view_lo <= lo and hi <= view_hi
-    if inside and span >= 0.5 * (view_hi - view_lo) and not force:
-        return
-    margin = 0.1 * span if span > 1e-9 else 1.0
-    plot.setYRange(lo - margin, hi + margin, padding=0.0, update=False)
 
 
 def peak_decimate(data: np.ndarray, columns: int) -> np.ndarray:
@@ -235,6 +247,7 @@ class EstimatePlots(QWidget):
         self.curves: dict[str, tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem]] = {}
         self.static_points: dict[str, tuple[pg.ScatterPlotItem, pg.ErrorBarItem]] = {}
         self.sigma_curves: dict[str, pg.PlotDataItem] = {}
+        self.fills: dict[str, BandFill] = {}
         self._truth_lines: list = []
         self._truths: dict[str, tuple[float]] = {}  # kept in view by show_track
         self._static_extent: dict[str, tuple[float, float]] = {}  # likewise
@@ -249,6 +262,8 @@ class EstimatePlots(QWidget):
             plot = self.view.addPlot(row=index // 3, col=index % 3)
             prepare_plot(plot, "", "", legend=False)
             plot.setTitle(keyed_title(title, names), size="9pt")
+            # A fixed width: tick labels that grow or shrink as a band converges re-lay out the whole grid.
+            plot.getAxis("left").setWidth(LEFT_AXIS_PX)
             plot.enableAutoRange(x=False, y=title not in GROUPS)  # x by _fit_x, estimates' y by _fit_y
             self.plots[title] = plot
             for name, colour in zip(names, _colours(len(names))):
@@ -257,7 +272,8 @@ class EstimatePlots(QWidget):
                 lower = plot.plot(pen=band_pen)
                 fill = QColor(colour)
                 fill.setAlpha(40)
-                plot.addItem(pg.FillBetweenItem(upper, lower, brush=fill))
+                self.fills[name] = BandFill(fill)
+                plot.addItem(self.fills[name], ignoreBounds=True)
                 centre = plot.plot(pen=pg.mkPen(colour, width=1))
                 self.curves[name] = (centre, upper, lower)
                 bars = pg.ErrorBarItem(x=np.empty(0), y=np.empty(0), pen=pg.mkPen(colour, width=1.5), beam=0.0)
@@ -302,6 +318,8 @@ class EstimatePlots(QWidget):
         for curves in self.curves.values():
             for curve in curves:
                 curve.clear()
+        for fill in self.fills.values():
+            fill.clear()
         for curve in self.sigma_curves.values():
             curve.clear()
         self._track_end = 0.0
@@ -328,13 +346,20 @@ class EstimatePlots(QWidget):
                 v = column_to_display(name, values[:, index[name]], nominal, deviation)
                 s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
                 band = show_band(self.curves[name], t, v, s)
+                self.fills[name].show(t[band], (v + s)[band], (v - s)[band])
                 if self.sigma_curves[name].isVisible():  # the chosen group's only: the others are hidden
                     positive = band & (s > 0)
                     self.sigma_curves[name].setData(t[positive], s[positive])
                 widen(spans.setdefault(title, [np.inf, -np.inf]), v, s, recent & band)
-        sigma_group = self.sigma_group.currentText()
-        self._fit_x([*groups, *([SIGMA_TITLE] if sigma_group in groups else [])])
+        self._fit_x(self._plots_of(groups))
         self._fit_y(spans, groups)
+
+    def show_regimes(self, spans: list[tuple[float, float, str]], groups: Collection[str] = tuple(GROUPS)) -> None:
+        """The regimes' spans on the plots of `groups` (and on the sigma plot when it shows one of them)."""
+        self.regimes.set(spans, [self.plots[title] for title in self._plots_of(groups)])
+
+    def _plots_of(self, groups: Collection[str]) -> list[str]:
+        return [*groups, *([SIGMA_TITLE] if self.sigma_group.currentText() in groups else [])]
 
     def show_static(self, t: np.ndarray, names: list[str], values: np.ndarray, sigma: np.ndarray,
                     nominal: Nominal) -> None:
@@ -501,11 +526,18 @@ def widen(span: list[float], v: np.ndarray, s: np.ndarray, shown: np.ndarray) ->
         span[1] = max(span[1], float(np.max((v + s)[shown])))
 
 
-def set_y_span(plot: pg.PlotItem, lo: float, hi: float) -> None:
-    """y from lo to hi with a margin of a tenth, if both are finite."""
-    if np.isfinite(lo) and np.isfinite(hi):
-        margin = 0.1 * (hi - lo) or 1e-3
-        plot.setYRange(lo - margin, hi + margin, padding=0.0)
+def set_y_span(plot: pg.PlotItem, lo: float, hi: float, force: bool = False, flat_margin: float = 1e-3) -> None:
+    """y from lo to hi with a margin of a tenth, if both are finite; kept as it is while the data stay
+    inside and fill at least half of it: a y axis that changes every frame is re-ticked and re-labelled
+    every frame, which costs more than the curves."""
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return
+    (view_lo, view_hi) = plot.vb.viewRange()[1]
+    span = hi - lo
+    if not force and view_lo <= lo and hi <= view_hi and span >= 0.5 * (view_hi - view_lo):
+        return
+    margin = 0.1 * span if span > 1e-9 else flat_margin
+    plot.setYRange(lo - margin, hi + margin, padding=0.0, update=False)
 
 
 def column_to_display(name, column, nominal, convert) -> np.ndarray:
