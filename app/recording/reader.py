@@ -7,7 +7,6 @@ fits cannot know (the two links' smallest latencies differ) is the filter's offs
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import numpy as np
 
 from triadcal.app.acquisition.stream import AcquisitionStream
 from triadcal.estimator.errors import InputError
+from triadcal.estimator.jsonfile import parse_json, read_json
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.fixture_file import fixture_from_json
 from triadcal.estimator.runfile import RunData, RunFileError, RunMeta, read_meta, write_run
@@ -80,12 +80,7 @@ def _rows(path: Path, width: int, raw_stamps: bool) -> np.ndarray:
 
 
 def _json(path: Path) -> dict:
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise RecordingError(f"{path}: missing; not a recording directory") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RecordingError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path, RecordingError, missing="missing; not a recording directory")
     if not isinstance(doc, dict):
         raise RecordingError(f"{path}: must hold a JSON object")
     return doc
@@ -97,9 +92,9 @@ def _events(path: Path):
         return t0, lost
     for line in path.read_text().splitlines():
         try:
-            event = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # a torn last line
+            event = parse_json(line)
+        except ValueError:
+            continue  # a torn last line, or a damaged one
         if event.get("event") == "profile_started":  # the trajectory's start (historical name)
             t0 = float(event["t0_host_s"])
         elif event.get("event") == "lost":

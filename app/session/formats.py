@@ -12,7 +12,6 @@ app/recording); this table only points at them.
 """
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -22,6 +21,7 @@ from typing import Any
 from triadcal.app.recording.recorder import FIRST_FORMAT, HEADER, RECORDING_FILES, RECORDING_FORMAT
 from triadcal.estimator.calfile import CALIBRATION_KEY, CalibrationFile
 from triadcal.estimator.errors import InputError
+from triadcal.estimator.jsonfile import read_json
 from triadcal.estimator.multi.fixture_file import FIXTURE_FORMAT, read_fixture
 from triadcal.estimator.multi.session import SESSION_FILE, SESSION_FORMAT, read_session
 from triadcal.estimator.results import RESULT_FORMAT, CalibrationResult
@@ -62,8 +62,8 @@ class Peek:
         if not self.looks_like_json:
             return None
         try:
-            return json.loads(self.path.read_text(encoding="utf-8"))
-        except (ValueError, OSError, RecursionError):
+            return read_json(self.path, ValueError)
+        except ValueError:
             return None
 
     @property

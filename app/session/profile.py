@@ -5,11 +5,11 @@ the simulated devices. A name is looked up in resources/profiles, anything else 
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from triadcal.estimator.errors import InputError
+from triadcal.estimator.jsonfile import read_json
 from triadcal.plugins.registry import DEVICE_KINDS
 from triadcal.resources import resource_dir
 
@@ -47,10 +47,7 @@ def load_profile(name_or_path: str) -> Profile:
     if not path.exists():
         known = ", ".join(sorted(p.stem for p in PROFILE_DIR.glob("*.json"))) or "none"
         raise ProfileError(f"{path}: no such profile (built-in profiles: {known})")
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ProfileError(f"{path.name}: not valid JSON ({exc})") from None
+    doc = read_json(path, ProfileError)
     if not isinstance(doc, dict):
         raise ProfileError(f"{path.name}: a profile must be a JSON object")
     devices = {}
