@@ -66,7 +66,11 @@ def main(argv: list[str] | None = None) -> int:
         argv = ["gui"]
     # The top level takes no option with a value, so its first word that is no option names the command.
     chosen = next((word for word in argv if not word.startswith("-")), None)
-    parser = build_parser(COMMANDS.keys() & {chosen})
+    try:
+        parser = build_parser(COMMANDS.keys() & {chosen})
+    except InputError as exc:  # a default that cannot be worked out, as a $TRIADCAL_HOME on a file
+        print(f"triadcal {chosen}: error: {exc}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -7,12 +7,28 @@ from pathlib import Path
 
 import platformdirs
 
+from triadcal.estimator.errors import InputError
+
 APP = "triadcal"
+HOME_ENV = "TRIADCAL_HOME"
+
+
+class UserDirError(InputError):
+    """$TRIADCAL_HOME names a place where no folder can be made."""
 
 
 def _home() -> Path | None:
-    home = os.environ.get("TRIADCAL_HOME")
-    return Path(home).expanduser() if home else None
+    """$TRIADCAL_HOME, checked before any folder is made under it: a file there (or above it) would
+    fail later as a FileExistsError or NotADirectoryError in whichever module first writes."""
+    value = os.environ.get(HOME_ENV)
+    if not value:
+        return None
+    home = Path(value).expanduser()
+    existing = next((p for p in (home, *home.parents) if p.exists()), None)
+    if existing is not None and not existing.is_dir():
+        where = "is a file" if existing == home else f"{existing} is a file"
+        raise UserDirError(f"{HOME_ENV}={home}: {where}; point {HOME_ENV} at a folder, or unset it")
+    return home
 
 
 def data_dir() -> Path:
