@@ -11,9 +11,9 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.table import Table
 from matplotlib.transforms import Bbox
 
-from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.requirements import RequirementStatus
 
+from .output import write_rendered
 from .textfit import POINTS_PER_INCH, block_height_pt, wrap
 
 A4 = (8.27, 11.69)
@@ -166,6 +166,8 @@ class Document:
 
 
 def save_pdf(figures: list[Figure], out_path, title: str, creator: str) -> None:
-    with atomic_open(out_path, "wb") as out, PdfPages(out, metadata={"Title": title, "Creator": creator}) as pdf:
-        for fig in figures:
-            pdf.savefig(fig)
+    def render(out) -> None:
+        with PdfPages(out, metadata={"Title": title, "Creator": creator}) as pdf:
+            for fig in figures:
+                pdf.savefig(fig)
+    write_rendered(out_path, render)

@@ -9,19 +9,22 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.methods import METHODS
 from triadcal.estimator.study import GROUPS, STUDIED, StudyRow
+
+from .output import write_rendered
 
 GROUP_TITLES = {"W0": "bias W0", "dK": "scale factor dK", "angles": "misalignment angles"}
 
 
 def _x(row: StudyRow, variable: str) -> float:
+    if variable == "zeros":
+        return row.point.zero_arcmin
     return row.point.levelling_arcmin if variable == "levelling" else row.point.duration_s / 60.0
 
 
 def study_figure(rows: Sequence[StudyRow], variable: str, title: str) -> Figure:
-    """variable: "levelling" (x in arcmin) or "duration" (x: the test's duration in minutes, log)."""
+    """variable: "levelling" or "zeros" (x in arcmin), or "duration" (x: the test's duration in minutes, log)."""
     fig = Figure(figsize=(12.0, 4.2), layout="constrained")
     axes = fig.subplots(1, len(GROUPS))
     for ax, (group, (unit, _)) in zip(axes, GROUPS.items()):
@@ -39,6 +42,8 @@ def study_figure(rows: Sequence[StudyRow], variable: str, title: str) -> Figure:
         if variable == "duration":
             ax.set_xscale("log")
             ax.set_xlabel("test duration, min")
+        elif variable == "zeros":
+            ax.set_xlabel("angle sensors' zero offset on each axis, arcmin")
         else:
             ax.set_xlabel("levelling error about each axis, arcmin")
         ax.set_ylabel(unit)
@@ -50,6 +55,5 @@ def study_figure(rows: Sequence[StudyRow], variable: str, title: str) -> Figure:
 
 
 def save_study_figure(path: str | Path, rows: Sequence[StudyRow], variable: str, title: str) -> Path:
-    with atomic_open(path, "wb") as out:
-        study_figure(rows, variable, title).savefig(out, format="png", dpi=110)
-    return Path(path)
+    figure = study_figure(rows, variable, title)
+    return write_rendered(path, lambda out: figure.savefig(out, format="png", dpi=110))
