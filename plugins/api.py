@@ -156,6 +156,7 @@ class Stand(ABC):
 
     info: DeviceInfo
     limits: StandLimits
+    warnings: tuple[str, ...] = ()  # see device_warnings
 
     @abstractmethod
     def open(self) -> None: ...
@@ -197,6 +198,7 @@ class AccelerometerModule(ABC):
     info: DeviceInfo
     sample_rate_hz: float
     unit: str  # "mV" or "counts"
+    warnings: tuple[str, ...] = ()  # see device_warnings
     # Outputs per g (zero offset 0) where the device states its scale, as a flight controller's
     # IMU message does; None: the session's nominal (the device profile's) applies.
     nominal_per_g: float | None = None
@@ -231,9 +233,17 @@ class LevelInput(ABC):
     """The extra step's level or quadrant: one reading of dpsi - dlambda2 with its sigma."""
 
     info: DeviceInfo
+    warnings: tuple[str, ...] = ()  # see device_warnings
 
     @abstractmethod
     def read_level(self) -> LevelCheck: ...
+
+
+def device_warnings(*devices: object) -> list[str]:
+    """What opened devices want the user told, one line each, though the session can go on (a rate
+    the device would not set, and what it runs at instead): each device's `warnings`, set by open().
+    A device without the attribute, or None (no level device), has none."""
+    return [line for device in devices if device is not None for line in getattr(device, "warnings", ())]
 
 
 @dataclass

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -79,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     from triadcal.app.session.devices import ConnectedDevices
     from triadcal.app.session.profile import DeviceChoice
     from triadcal.app.session.runner import ProcedureRunner
-    from triadcal.plugins.api import DeviceError
+    from triadcal.plugins.api import DeviceError, device_warnings
     from triadcal.plugins.manager import load_plugins
 
     plugins = load_plugins()
@@ -111,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
         devices = ConnectedDevices.open(plugins.registry, choices, instant=args.instant, several_triads=True)
     except (ValueError, DeviceError) as exc:
         raise CliError(f"cannot connect: {exc}") from None
+    for line in device_warnings(devices.stand, devices.module, devices.level):
+        print(f"warning: {line}", file=sys.stderr, flush=True)
     fixture = devices.module.fixture
     if args.export:  # before the run: a result with nowhere to go is found out now, not after it
         try:

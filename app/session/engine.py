@@ -23,7 +23,7 @@ from triadcal.estimator.model import LevelCheck
 from triadcal.estimator.plan_optimise import PlanCancelled
 from triadcal.estimator.static import calibrate_static
 from triadcal.estimator.trajectory import HarmonicLaw
-from triadcal.plugins.api import StandLimits
+from triadcal.plugins.api import StandLimits, device_warnings
 from triadcal.plugins.manager import PluginSet, load_plugins
 
 from .comparison import corrected_static
@@ -93,6 +93,8 @@ class Engine:
         self.devices = ConnectedDevices.open(self.plugins.registry, choices, instant=instant)
         d = self.devices
         listener.on_message(f"connected ({'instant' if instant else 'real time'}): {d.describe()}")
+        for line in device_warnings(d.stand, d.module, d.level):
+            listener.on_message(f"warning: {line}")
         return DeviceSummary(d.describe(), dict(d.choices), d.stand.limits, d.module.sample_rate_hz,
                              d.level is not None, instant)
 

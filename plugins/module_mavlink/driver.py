@@ -4,7 +4,10 @@ any link pymavlink opens (a serial port, udpin:, udpout:, tcp:) (docs/protocols/
 open() sends the ground station's heartbeat, waits for the vehicle's and picks the IMU
 message it sends (HIGHRES_IMU, else SCALED_IMU, else RAW_IMU; or the one the setting
 names) by MAV_CMD_SET_MESSAGE_INTERVAL; start() requests it at the wanted rate, stop()
-stops it. Outputs are in the message's units (unit "counts": m/s^2, mg or raw, with
+stops it. A vehicle that ignores or refuses the command (a telemetry router, a log replay,
+an older autopilot) but streams one of them unasked is recorded as it comes: open() measures
+the rate from the messages' stamps, and says in `warnings` that the rate was not set.
+Outputs are in the message's units (unit "counts": m/s^2, mg or raw, with
 `nominal_per_g` their nominal scale), stamped with the message's time_usec on the
 session's time base. Messages the vehicle's sequence numbers skip are counted as lost;
 garbage (bytes that are no message, bad CRCs) is counted, and beyond max_bad_messages
@@ -23,6 +26,7 @@ from triadcal.plugins.api import (
     DeviceDisconnected,
     DeviceError,
     DeviceInfo,
+    DeviceTimeout,
     MonotonicClock,
     OutputBlock,
     ProtocolError,
@@ -30,11 +34,13 @@ from triadcal.plugins.api import (
 from triadcal.plugins.wire import READ_TIMEOUT_S, DeviceTimeSync, SerialLink, StreamBuffer
 
 from . import protocol as p
+from .unasked import UnaskedStreams
 
 log = logging.getLogger(__name__)
 
 PLUGIN = "module_mavlink"
 GCS_SYSTEM, GCS_COMPONENT = 255, mavlink.MAV_COMP_ID_MISSIONPLANNER  # the host, as ground stations call themselves
+HEARTBEAT_WAIT_S = 1.5  # at least: a vehicle's HEARTBEAT comes once a second, and the first may go before we listen
 
 
 class MavlinkPort:
@@ -85,6 +91,9 @@ class MavlinkModule(AccelerometerModule):
         self._samples = StreamBuffer(3, name)
         self._link = SerialLink(url, baudrate, name, self._on_bytes, self._samples, open_port)
         self._vehicle: tuple[int, int] | None = None  # (system, component) of its heartbeat
+        self._unasked = UnaskedStreams()
+        self._sets_rate = True  # False: a vehicle that ignores or refuses the interval command
+        self.warnings: tuple[str, ...] = ()  # set by open()
         self._streaming = False
         self._lost_counted = 0
         self._bad_reported = 0
@@ -98,10 +107,11 @@ class MavlinkModule(AccelerometerModule):
         return self._decoder.lost
 
     def open(self) -> None:
+        self._vehicle, self.message, self._unasked, self._sets_rate = None, None, UnaskedStreams(), True
+        self.warnings = ()
         self._link.open()
         try:
-            beat = self._send(p.heartbeat(), lambda m: m.get_type() == "HEARTBEAT" and m.type != mavlink.MAV_TYPE_GCS,
-                              "HEARTBEAT")
+            beat = self._heartbeat()
             self._vehicle = (beat.get_srcSystem(), beat.get_srcComponent())
             self.info = DeviceInfo("module", PLUGIN, p.vehicle_model(beat), f"system {self._vehicle[0]}")
             self.message = self._choose_message()
@@ -109,7 +119,6 @@ class MavlinkModule(AccelerometerModule):
             self.close()
             raise
         self.nominal_per_g = self.message.nominal_per_g or self.raw_per_g
-        self.sample_rate_hz = self.rate_hz
 
     def close(self) -> None:
         if not self._link.is_open:
@@ -139,17 +148,55 @@ class MavlinkModule(AccelerometerModule):
 
     # --- commands ---
 
+    def _heartbeat(self):
+        wait_s = max(self.timeout_s, HEARTBEAT_WAIT_S)
+        try:
+            return self._send(p.heartbeat(), lambda m: m.get_type() == "HEARTBEAT" and m.type != mavlink.MAV_TYPE_GCS,
+                              "HEARTBEAT", wait_s)
+        except DeviceTimeout:
+            raise DeviceTimeout(f"{self.name}: no HEARTBEAT from a vehicle on {self.url} within {wait_s:g} s") from None
+
     def _choose_message(self) -> p.ImuMessage:
-        """The first candidate the vehicle accepts the interval command for, asked to stay silent until start()."""
-        refused = []
-        for candidate in (p.IMU_MESSAGES.values() if self.wanted == "auto" else [p.IMU_MESSAGES[self.wanted]]):
-            result = self._interval(candidate.id, p.DISABLE)
+        """The first candidate the vehicle accepts the interval command for, asked to stay silent until
+        start(); else the first it streams unasked."""
+        candidates = list(p.IMU_MESSAGES.values()) if self.wanted == "auto" else [p.IMU_MESSAGES[self.wanted]]
+        refused, unanswered = [], ""
+        for candidate in candidates:
+            try:
+                result = self._interval(candidate.id, p.DISABLE)
+            except DeviceTimeout:
+                unanswered = f"gave no reply within {self.timeout_s:g} s"
+                break  # a vehicle that ignores one command ignores the next
             if result == mavlink.MAV_RESULT_ACCEPTED:
+                self.sample_rate_hz = self.rate_hz
                 return candidate
             refused.append(f"{candidate.name} {p.result_text(result)}")
-        raise DeviceError(f"{self.name}: the vehicle sends no IMU message it was asked for ({', '.join(refused)})")
+        why = ", then ".join(filter(None, [f"answered {', '.join(refused)}" if refused else "", unanswered]))
+        return self._as_it_comes(candidates, why)
+
+    def _as_it_comes(self, candidates: list[p.ImuMessage], why: str) -> p.ImuMessage:
+        """The first candidate the vehicle streams unasked, at the rate its stamps show, with the warning."""
+        streamed = self._unasked.first_streaming([c.id for c in candidates], self.timeout_s)
+        if streamed is None:
+            names = [c.name for c in candidates]
+            listed = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} or {names[-1]}"
+            raise DeviceError(f"{self.name}: the vehicle sends no IMU message: asked by SET_MESSAGE_INTERVAL, it "
+                              f"{why}; unasked, it sent no {listed} within {self.timeout_s:g} s")
+        message = p.IMU_BY_ID[streamed]
+        rate = self._unasked.rate_hz(streamed)
+        if rate is None:
+            raise DeviceError(f"{self.name}: the vehicle sends {message.name} unasked, but its time stamps do not "
+                              f"advance: no rate to record it at")
+        self._sets_rate, self.sample_rate_hz = False, rate
+        self.warnings = (f"{self.name}: the vehicle did not set the rate of {message.name} (asked by "
+                         f"SET_MESSAGE_INTERVAL, it {why}): recording {message.name} as it comes, {rate:.4g} Hz "
+                         f"measured against the {self.rate_hz:g} Hz asked",)
+        log.info("%s", self.warnings[0])
+        return message
 
     def _request(self, interval: float, what: str) -> None:
+        if not self._sets_rate:
+            return  # its stream comes whatever is asked: start() and stop() only keep it or not
         result = self._interval(self.message.id, interval)
         if result != mavlink.MAV_RESULT_ACCEPTED:
             raise DeviceError(f"{self.name}: the vehicle refused to {what} {self.message.name}: "
@@ -159,10 +206,10 @@ class MavlinkModule(AccelerometerModule):
         command = p.set_message_interval(*self._vehicle, message_id, interval)
         return self._send(command, p.is_interval_ack, "SET_MESSAGE_INTERVAL").result
 
-    def _send(self, msg, matches, what: str):
+    def _send(self, msg, matches, what: str, timeout_s: float | None = None):
         error = self._samples.error
         refuse = error if isinstance(error, DeviceDisconnected) else None  # a fault still lets the stop through
-        return self._link.exchange(self._encoder.encode(msg), matches, what, self.timeout_s, refuse)
+        return self._link.exchange(self._encoder.encode(msg), matches, what, timeout_s or self.timeout_s, refuse)
 
     # --- the link (the reader thread) ---
 
@@ -175,6 +222,9 @@ class MavlinkModule(AccelerometerModule):
             if self.message is not None and msg.get_msgId() == self.message.id:
                 if self._streaming:
                     self._on_sample(p.imu_sample(msg))
+            elif msg.get_msgId() in p.IMU_BY_ID:
+                if self._vehicle is not None:
+                    self._unasked.add(msg.get_msgId(), p.imu_sample(msg).t_s)
             else:
                 self._link.replies.put(msg)
         if self._decoder.bad > max(bad_before, self.max_bad_messages):

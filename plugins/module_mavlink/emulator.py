@@ -3,10 +3,15 @@ MAVLink vehicle, on any byte link (a UdpLink, a PtyLink, a TcpLink), encoded by 
 
 It sends its HEARTBEAT every second of the rig's clock and answers MAV_CMD_SET_MESSAGE_INTERVAL
 for the IMU messages of `messages` (others are UNSUPPORTED): each one it is asked for streams
-at that interval, time_usec on the rig's clock. Accelerations are the VirtualRig's outputs
-(mV) less their nominal zero offset, at the message's nominal scale: `to_units(name, mV)`
-maps them, and so the rig's truth, into the message's units (a flight controller's
-nominal offset is 0).
+at that interval, time_usec on the rig's clock. `commands` makes it a vehicle that sets no
+rate: "ignore" (a telemetry router, a log replay: COMMAND_LONG goes unanswered) or "deny"
+(every command MAV_RESULT_DENIED); either streams all of `messages` unasked at `stream_hz`
+from the start (the rig's rate by default). "ignore" with `mute` is a vehicle that neither
+answers nor streams.
+
+Accelerations are the VirtualRig's outputs (mV) less their nominal zero offset, at the
+message's nominal scale: `to_units(name, mV)` maps them, and so the rig's truth, into the
+message's units (a flight controller's nominal offset is 0).
 
 Fault knobs, safe from any thread: `mute` (the IMU stream stops, heartbeats go on),
 `send_garbage(n)` (n random bytes at the next poll), `skip_next(n)` (n IMU messages never
@@ -24,28 +29,36 @@ from . import protocol as p
 
 DATAGRAM_BYTES = 1400  # writes of whole messages up to this size (one UDP datagram each)
 HEARTBEAT_S = 1.0
+COMMAND_MODES = ("answer", "ignore", "deny")
 
 
 class ModuleMavlinkEmulator:
     def __init__(self, rig: EmulatedRig, link, *, messages=tuple(p.IMU_MESSAGES), raw_per_g: float = 4096.0,
-                 system: int = 1, component: int = mavlink.MAV_COMP_ID_AUTOPILOT1):
+                 system: int = 1, component: int = mavlink.MAV_COMP_ID_AUTOPILOT1, commands: str = "answer",
+                 stream_hz: float | None = None, mute: bool = False):
+        if commands not in COMMAND_MODES:
+            raise ValueError(f"commands must be one of {', '.join(COMMAND_MODES)}, got {commands!r}")
         self.rig, self.link = rig, link
+        self.commands = commands
+        self.stream_hz = float(stream_hz or rig.config.sample_rate_hz)
         self._reader = LinkReader(link)
         self.messages = {name: p.IMU_MESSAGES[name] for name in messages}
         per_mV = 1.0 / np.asarray(rig.config.K_nominal, dtype=float)
         self.scale_per_mV = {name: (m.nominal_per_g or raw_per_g) * per_mV for name, m in self.messages.items()}
         self._zero_mV = np.asarray(rig.config.W0_nominal, dtype=float)
         self.system, self.component = system, component
-        self.mute = False
+        self.mute = mute
         self._garbage = 0
         self._skip = 0
         self._rng = np.random.default_rng(rig.virtual.rng.integers(2**63))  # its own: garbage draws
         self._reset()
 
-    def _reset(self) -> None:
+    def _reset(self, now: float = 0.0) -> None:
         self._encoder = p.Encoder(self.system, self.component)
         self._decoder = p.Decoder()
         self._streams: dict[int, list] = {}  # message id -> [t0, rate_hz, next index]
+        if self.commands != "answer":  # a vehicle that sets no rate streams what it has unasked
+            self._streams = {m.id: [now, self.stream_hz, 0] for m in self.messages.values()}
         self._next_heartbeat = -np.inf
 
     # --- fault knobs ---
@@ -64,8 +77,9 @@ class ModuleMavlinkEmulator:
     def poll(self, now: float) -> None:
         data, fresh = self._reader.read()
         if fresh:
-            self._reset()
-        out = [self._answer(msg, now) for msg in self._decoder.feed(data) if msg.get_type() == "COMMAND_LONG"]
+            self._reset(now)
+        commands = [msg for msg in self._decoder.feed(data) if msg.get_type() == "COMMAND_LONG"]
+        out = [] if self.commands == "ignore" else [self._answer(msg, now) for msg in commands]
         if now >= self._next_heartbeat:
             out.append(self._encoder.encode(p.heartbeat(gcs=False)))
             self._next_heartbeat = now + HEARTBEAT_S
@@ -83,7 +97,9 @@ class ModuleMavlinkEmulator:
     # --- the vehicle ---
 
     def _answer(self, msg, now: float) -> bytes:
-        if msg.command != mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+        if self.commands == "deny":
+            result = mavlink.MAV_RESULT_DENIED
+        elif msg.command != mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             result = mavlink.MAV_RESULT_UNSUPPORTED
         elif (imu := p.IMU_BY_ID.get(int(msg.param1))) is None or imu.name not in self.messages:
             result = mavlink.MAV_RESULT_UNSUPPORTED
