@@ -9,7 +9,8 @@ call it with `discover=False` and their own plugin objects in `extra`.
 
 Each entry point is loaded on its own (pluggy's load_setuptools_entrypoints stops at
 the first broken one), so one broken plugin is listed with its error and the others
-still load; one that calls sys.exit() at import is marked failed too. The built-in
+still load; one that calls sys.exit() or raises KeyboardInterrupt at import is marked failed
+too, and so is one whose import or hook does not finish within LOAD_TIMEOUT_S. The built-in
 plugins load first, so a third-party plugin registering a device name they already use
 is the one marked failed. `TRIADCAL_DISABLE_PLUGINS=name1,name2` disables plugins by name: they are
 not even imported.
@@ -17,10 +18,12 @@ not even imported.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib import metadata
+from typing import Any
 
 import pluggy
 
@@ -30,6 +33,10 @@ from .registry import DEVICE_KINDS, DeviceRegistry
 
 DISABLE_ENV = "TRIADCAL_DISABLE_PLUGINS"
 BUILTIN_PACKAGE = f"{__package__}."  # triadcal.plugins.
+# Per plugin, for its import and again for its hook: 100 times the slowest built-in import
+# (0.1 s, warm), room for a heavy dependency on a cold disk, and short enough that a plugin
+# that hangs costs the start a few seconds, not forever.
+LOAD_TIMEOUT_S = 10.0
 
 
 class PluginState(StrEnum):
@@ -120,10 +127,41 @@ def _candidates(discover: bool, extra) -> list[tuple[str, str, object]]:
     return found
 
 
-def _register(pm: pluggy.PluginManager, name: str, loader) -> None:
-    """Import and register one plugin, and check its hook names against the specs."""
-    obj = loader()
-    pm.register(obj, name=name)
+class PluginLoadError(Exception):
+    """A plugin's own code failed or hung while it was loaded; the message is the reason shown."""
+
+
+def _bounded(call: Callable[[], Any], timeout_s: float, what: str) -> Any:
+    """call()'s result, run in a worker thread that is waited for at most timeout_s.
+
+    A thread, not a child process: probing each import in a subprocess would cost a Python start per
+    plugin at every launch and still leave the import to be done again here. Whatever the call raises,
+    KeyboardInterrupt and SystemExit too, was raised in the worker, so it is the plugin's own and comes
+    back as a PluginLoadError; a real Ctrl-C reaches the main thread, waiting in join(), and stops the
+    program as always. A call that hangs is left in its daemon thread (Python cannot stop one).
+    """
+    outcome: list[tuple[bool, Any]] = []
+
+    def work() -> None:
+        try:
+            outcome.append((True, call()))
+        except BaseException as exc:  # the plugin's, whatever it is: reported, never propagated
+            outcome.append((False, exc))
+
+    worker = threading.Thread(target=work, name=f"plugin {what}", daemon=True)
+    worker.start()
+    worker.join(timeout_s)
+    if not outcome:
+        raise PluginLoadError(f"{what} did not finish within {timeout_s:g} s (left running, ignored)")
+    done, value = outcome[0]
+    if not done:
+        raise PluginLoadError(_reason(value))
+    return value
+
+
+def _register(pm: pluggy.PluginManager, name: str, plugin: object) -> None:
+    """Register one plugin, and check its hook names against the specs."""
+    pm.register(plugin, name=name)
     try:
         pm.check_pending()  # a misspelled @hookimpl: the earlier plugins passed, so it is this one
     except pluggy.PluginValidationError:
@@ -132,14 +170,16 @@ def _register(pm: pluggy.PluginManager, name: str, loader) -> None:
 
 
 def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str, object] = (),
-                 disabled: Iterable[str] | None = None) -> PluginSet:
+                 disabled: Iterable[str] | None = None, timeout_s: float | None = None) -> PluginSet:
     """Load the plugins and let each register its devices.
 
     discover: read the entry points of group `triadcal.plugins` (the built-in plugins too).
     extra: more plugin objects (modules or instances), as objects, (name, object) pairs or
         a name -> object mapping.
     disabled: names not to load; None reads TRIADCAL_DISABLE_PLUGINS.
+    timeout_s: the bound on each plugin's import and on its hook; None: LOAD_TIMEOUT_S.
     """
+    timeout_s = LOAD_TIMEOUT_S if timeout_s is None else timeout_s
     disabled = disabled_from_environment() if disabled is None else set(disabled)
     pm = _new_manager()
     registry = DeviceRegistry()
@@ -153,28 +193,26 @@ def load_plugins(*, discover: bool = True, extra: Iterable[object] | Mapping[str
                                          error=f"a plugin named '{name}' is already loaded"))
             continue
         try:
-            _register(pm, name, loader)
-            _call_register_devices(pm, name, registry)
-        except KeyboardInterrupt:
-            raise
-        except BaseException as exc:  # any plugin defect, sys.exit() at import too, is shown, never swallowed
+            _register(pm, name, _bounded(loader, timeout_s, "its import"))
+            _call_register_devices(pm, name, registry, timeout_s)
+        except Exception as exc:  # any plugin defect is shown, never swallowed; its own code ran in _bounded
             if pm.has_plugin(name):
                 pm.unregister(name=name)
-            registry.discard_plugin(name)
-            reason = _reason(exc)
+            reason = str(exc) if isinstance(exc, PluginLoadError) else _reason(exc)
             statuses.append(PluginStatus(name, version=version, state=PluginState.FAILED, error=reason))
             continue
         devices = registry.of_plugin(name)
         kinds = tuple(k for k in DEVICE_KINDS if any(d.kind == k for d in devices))
         statuses.append(PluginStatus(name, kinds, version,
                                      devices=tuple(f"{d.kind}:{d.name}" for d in devices)))
-    registry.current_plugin = ""
     return PluginSet(registry, statuses, pm)
 
 
-def _call_register_devices(pm: pluggy.PluginManager, name: str, registry: DeviceRegistry) -> None:
-    """Call the hook for this plugin alone, so that what it adds is attributed to it."""
+def _call_register_devices(pm: pluggy.PluginManager, name: str, registry: DeviceRegistry, timeout_s: float) -> None:
+    """Call the hook for this plugin alone, so that what it adds is attributed to it, into a registry
+    of its own: a hook that fails or hangs (and may go on adding later) leaves nothing in `registry`."""
     others = [p for p in pm.get_plugins() if pm.get_name(p) != name]
     caller = pm.subset_hook_caller("triadcal_register_devices", remove_plugins=others)
-    registry.current_plugin = name
-    caller(registry=registry)
+    own = DeviceRegistry(name)
+    _bounded(lambda: caller(registry=own), timeout_s, "its triadcal_register_devices hook")
+    registry.adopt(own)

@@ -58,16 +58,19 @@ class DeviceKind:
 class DeviceRegistry:
     """What `triadcal_register_devices(registry)` receives: a plugin adds each device it offers."""
 
-    def __init__(self) -> None:
+    def __init__(self, current_plugin: str = "") -> None:
         self._kinds: dict[tuple[DeviceKindName, str], DeviceKind] = {}
-        self.current_plugin = ""
+        self.current_plugin = current_plugin  # whose devices the add_* calls register
+
+    def _check_free(self, kind: DeviceKindName, name: str, plugin: str) -> None:
+        taken = self._kinds.get((kind, name))
+        if taken is not None:
+            raise ValueError(f"{kind} '{name}' is registered twice (by {taken.plugin} and {plugin})")
 
     def _add(self, kind: DeviceKindName, name: str, factory: StandFactory | ModuleFactory | LevelFactory,
              description: str, settings: SettingsSchema | Settings | None) -> None:
         key = (kind, name)
-        if key in self._kinds:
-            raise ValueError(f"{kind} '{name}' is registered twice (by {self._kinds[key].plugin} "
-                             f"and {self.current_plugin})")
+        self._check_free(kind, name, self.current_plugin)
         schema = settings if isinstance(settings, SettingsSchema) else SettingsSchema.from_defaults(settings or {})
         self._kinds[key] = DeviceKind(kind, name, factory, description, schema, self.current_plugin)
 
@@ -99,6 +102,8 @@ class DeviceRegistry:
     def of_plugin(self, plugin: str) -> list[DeviceKind]:
         return [k for k in self._kinds.values() if k.plugin == plugin]
 
-    def discard_plugin(self, plugin: str) -> None:
-        """Forget what a plugin registered: its hook failed halfway, so none of it counts."""
-        self._kinds = {key: k for key, k in self._kinds.items() if k.plugin != plugin}
+    def adopt(self, other: DeviceRegistry) -> None:
+        """Take all of `other`'s devices (one plugin's hook filled it), or none when a name is taken."""
+        for kind, name in other._kinds:
+            self._check_free(kind, name, other._kinds[(kind, name)].plugin)
+        self._kinds.update(other._kinds)

@@ -10,6 +10,7 @@ from triadcal.app.cli import main
 from triadcal.plugins import hookimpl
 from triadcal.plugins.api import DeviceContext, ManualClock
 from triadcal.plugins.manager import DISABLE_ENV, PluginState, load_plugins
+from triadcal.plugins.registry import DeviceRegistry
 
 
 def make_distribution(root, dist_name, version, entry_points: dict[str, str], modules: dict[str, str]):
@@ -107,7 +108,7 @@ def test_hook_triadcal_register_devices_receives_the_registry():
         registry.add_stand("fake", lambda settings, context: ("a stand", settings), settings={"port": "loop://"})
 
     plugins = load_plugins(discover=False, extra=[("fake", Plugin(register))])
-    assert seen == [plugins.registry]
+    assert len(seen) == 1 and isinstance(seen[0], DeviceRegistry)  # its own, adopted whole once the hook returns
     kind = plugins.registry.get("stand", "fake")
     assert kind.plugin == "fake" and kind.create(DeviceContext(clock=ManualClock()))[1] == {"port": "loop://"}
     assert [s.name for s in plugins.statuses] == ["fake"]
@@ -182,14 +183,16 @@ def test_every_hook_is_documented_with_its_signature_and_tested():
         assert f"def test_hook_{name}" in tests, name
 
 
-def test_a_plugin_that_calls_sys_exit_at_import_is_marked_failed(site, capsys):
-    make_distribution(site, "quitter", "0.1", {"quitter": "tcal_quitter"},
-                      {"tcal_quitter": "import sys\nsys.exit(3)\n"})
+@pytest.mark.parametrize("source, status", [("import sys\nsys.exit(3)\n", "failed: SystemExit: 3"),
+                                            ("raise KeyboardInterrupt\n", "failed: KeyboardInterrupt")])
+def test_a_plugin_that_calls_sys_exit_or_raises_keyboard_interrupt_at_import_is_marked_failed(site, capsys,
+                                                                                             source, status):
+    make_distribution(site, "quitter", "0.1", {"quitter": "tcal_quitter"}, {"tcal_quitter": source})
     plugins = load_plugins()
-    assert plugins.status("quitter").status == "failed: SystemExit: 3"
+    assert plugins.status("quitter").status == status
     assert plugins.status("sim").loaded
     assert main(["plugins"]) == 0
-    assert "failed: SystemExit: 3" in capsys.readouterr().out
+    assert status in capsys.readouterr().out
 
 
 INTRUDER = """
@@ -210,3 +213,59 @@ def test_a_third_party_device_named_like_a_built_in_one_fails_and_the_built_in_s
     failed = [s for s in plugins.statuses if s.version == "6.6"]
     assert len(failed) == 1 and failed[0].status.startswith("failed: ")
     assert [s for s in plugins.statuses if s.name == "sim" and s.loaded]
+
+
+@pytest.fixture
+def gate():
+    """A module a plugin waits on at import or in its hook: the test opens it when it is done, so no
+    thread is left waiting; the manager's bound, not a sleep, ends each wait in the test."""
+    import threading
+    import types
+
+    module = types.ModuleType("tcal_gate")
+    module.open, module.passed = threading.Event(), threading.Event()
+    sys.modules["tcal_gate"] = module
+    yield module
+    module.open.set()
+    del sys.modules["tcal_gate"]
+
+
+def test_a_plugin_that_hangs_at_import_is_marked_failed_and_the_rest_load(site, gate, capsys, monkeypatch):
+    make_distribution(site, "sleeper", "0.1", {"sleeper": "tcal_sleeper"},
+                      {"tcal_sleeper": "import tcal_gate\ntcal_gate.open.wait()\n"})
+    make_distribution(site, "acme_triadcal", "1.2.3", {"acme": "tcal_acme"}, {"tcal_acme": THIRD_PARTY})
+    monkeypatch.setattr("triadcal.plugins.manager.LOAD_TIMEOUT_S", 0.05)
+    plugins = load_plugins()
+    assert plugins.status("sleeper").status == "failed: its import did not finish within 0.05 s (left running, ignored)"
+    assert plugins.status("acme").loaded and plugins.status("sim").loaded
+    assert main(["plugins"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("sleeper"))
+    assert "failed: its import did not finish within 0.05 s" in row
+
+
+def test_a_hook_that_hangs_fails_and_what_it_adds_later_never_counts(gate):
+    def register(registry):
+        gate.open.wait()
+        registry.add_stand("late", lambda s, c: None)
+        gate.passed.set()
+
+    plugins = load_plugins(discover=False, extra={"slow": Plugin(register)}, timeout_s=0.05)
+    assert plugins.status("slow").status == ("failed: its triadcal_register_devices hook did not finish within "
+                                             "0.05 s (left running, ignored)")
+    gate.open.set()
+    assert gate.passed.wait(10)
+    assert plugins.registry.names("stand") == [] and not plugins.manager.has_plugin("slow")
+
+
+@pytest.mark.parametrize("raised", [KeyboardInterrupt, SystemExit])
+def test_a_hook_that_raises_keyboard_interrupt_or_system_exit_fails_alone(raised):
+    def register(registry):
+        registry.add_stand("half", lambda s, c: None)
+        raise raised
+
+    def fine(registry):
+        registry.add_module("adc", lambda s, c: None)
+
+    plugins = load_plugins(discover=False, extra=[("bad", Plugin(register)), ("good", Plugin(fine))])
+    assert plugins.status("bad").status == f"failed: {raised.__name__}"
+    assert plugins.registry.names("stand") == [] and plugins.registry.names("module") == ["adc"]
