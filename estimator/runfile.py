@@ -8,7 +8,6 @@ file, the row or key and what is wrong.
 from __future__ import annotations
 
 import csv
-import itertools
 import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .atomic import WriteError, atomic_open, check_writable
+from .bounded_lines import BoundedLines
 from .errors import InputError
 from .jsonfile import read_json, write_json
 from .model import LevelCheck
@@ -243,27 +243,20 @@ def read_run_blocks(csv_path: str | Path, block_rows: int = BLOCK_ROWS) -> tuple
 
 def _table_blocks(path: Path, block_rows: int) -> Iterator[Table]:
     name = path.name
-    with open(path, newline="") as src:
-        try:
-            first = src.readline()
-            if not first:
-                raise RunFileError(f"{name}: empty file, expected the header {','.join(CSV_HEADER)}")
-            header = [h.strip() for h in first.rstrip("\r\n").split(",")]
-            missing = [c for c in CSV_HEADER if c not in header]
-            if missing:
-                raise RunFileError(f"{name}: row 1 (header): missing column(s) {', '.join(missing)}")
-            columns = _Columns(name, header)
-            row_no = 2
-            while True:
-                lines = list(itertools.islice(src, block_rows))
-                if not lines:
-                    break
-                block = columns.parse(lines, row_no)
-                row_no += len(lines)
-                if block is not None:
-                    yield block
-        except UnicodeDecodeError:
-            raise RunFileError(f"{name}: not a text file") from None
+    with open(path, "rb") as src:
+        lines = BoundedLines(src, name, RunFileError)
+        first = lines.read(1)
+        if not first:
+            raise RunFileError(f"{name}: empty file, expected the header {','.join(CSV_HEADER)}")
+        header = [h.strip() for h in first[0].rstrip("\r").split(",")]
+        missing = [c for c in CSV_HEADER if c not in header]
+        if missing:
+            raise RunFileError(f"{name}: row 1 (header): missing column(s) {', '.join(missing)}")
+        columns = _Columns(name, header)
+        while block := lines.read(block_rows):
+            parsed = columns.parse(block, lines.next_row - len(block))
+            if parsed is not None:
+                yield parsed
     if columns.last_t is None:
         raise RunFileError(f"{name}: no data rows after the header")
 
@@ -323,7 +316,8 @@ class _Columns:
         rows = [(n, line) for n, line in enumerate(lines, start=row_no) if line.strip()]
         table = np.full((len(rows), 6), np.nan)
         has_angle = np.zeros(len(rows), dtype=bool)
-        for r, ((number, _), cells) in enumerate(zip(rows, csv.reader(line for _, line in rows))):
+        for r, (number, line) in enumerate(rows):
+            cells = _cells(name, number, line)
             if len(cells) != len(header):
                 raise RunFileError(f"{name}: row {number}: {len(cells)} cells, the header has {len(header)}")
             picked = [cells[i].strip() for i in index]
@@ -343,3 +337,12 @@ class _Columns:
                 raise RunFileError(f"{name}: row {number}: one lambda column is empty and the other is not")
             has_angle[r] = angle_cells[0]
         return table, has_angle, np.array([n for n, _ in rows], dtype=int)
+
+
+def _cells(name: str, number: int, line: str) -> list[str]:
+    """A row's cells as the csv module splits them; a line it cannot split (a carriage return
+    within a cell) is the row's defect."""
+    try:
+        return next(csv.reader([line]))
+    except csv.Error as exc:
+        raise RunFileError(f"{name}: row {number}: not a row of comma-separated cells ({exc})") from None

@@ -47,7 +47,7 @@ class Peek:
         if not self.path.is_file():
             return ""
         try:
-            with open(self.path, encoding="utf-8", errors="replace") as src:
+            with open(self.path, encoding="utf-8-sig", errors="replace") as src:  # a BOM is no part of a header
                 return src.readline(LONGEST_HEADER).rstrip("\r\n")
         except OSError:
             return ""
