@@ -6,8 +6,10 @@ devices chunk by chunk. Nothing here reads the wall clock.
 """
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,7 +27,7 @@ from .model import (
 )
 from .nominal import DEFAULT_NOMINAL, as_triple
 from .results import CalibrationResult, parameter_set_from_model
-from .runfile import RunData, RunMeta
+from .runfile import BLOCK_ROWS, RunData, RunMeta, RunWriter
 from .trajectory import STATIC_PLAN_KEY, HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
 from .uncertainty import StandAccuracy
 
@@ -165,11 +167,10 @@ class SimulatedRun:
     config: SimulationConfig
 
 
-def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun:
+def _rig_and_meta(config: SimulationConfig, rng: np.random.Generator) -> tuple[VirtualRig, RunMeta]:
+    """The rig, and the run's sidecar (the level reading drawn first, before any sample)."""
     rig = VirtualRig(config, rng)
     level = rig.level_reading() if config.with_level_check else None
-    t = config.sample_times()
-    readings, outputs = rig.sample(t)
     peak_rate, peak_acc = peak_rate_and_acceleration(config.trajectory)
     extra = {"simulated": {"peak_rate_deg_s": float(np.degrees(peak_rate)),
                            "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
@@ -177,9 +178,47 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
                            "sample_rate_hz": config.sample_rate_hz}}
     if isinstance(config.trajectory, StaticPlan):
         extra[STATIC_PLAN_KEY] = config.trajectory.sidecar_entry()
-    run = RunData(t, readings, outputs, rig.meta(level, extra))
+    return rig, rig.meta(level, extra)
+
+
+def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun:
+    rig, meta = _rig_and_meta(config, rng)
+    t = config.sample_times()
+    readings, outputs = rig.sample(t)
+    run = RunData(t, readings, outputs, meta)
     return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples, config.imperfections.timing),
                         config)
+
+
+@dataclass(frozen=True)
+class SimulatedFile:
+    """What simulate_to_file wrote: the run's sidecar, its truth and its extent."""
+
+    meta: RunMeta
+    truth: CalibrationResult
+    samples: int
+    duration_s: float
+
+
+def simulate_to_file(config: SimulationConfig, rng: np.random.Generator, csv_path: str | Path,
+                     block_samples: int = BLOCK_ROWS) -> SimulatedFile:
+    """simulate's run written block by block (the CSV and its sidecar, atomically), never in memory
+    whole: the same samples to the bit, and rng left where simulate leaves it. simulate draws all
+    the angle readings' noise before all the outputs', so the readings draw from a copy of rng
+    and rng itself skips their draws first."""
+    rig, meta = _rig_and_meta(config, rng)
+    readings_rig = VirtualRig(config, copy.deepcopy(rng))
+    n = len(config.sample_times())
+    starts = range(0, n, block_samples)
+    if config.imperfections.angle_noise_arcsec > 0:
+        for start in starts:
+            rng.standard_normal((min(block_samples, n - start), 2))
+    with RunWriter(csv_path, meta, with_angles=True) as writer:
+        for start in starts:
+            t = np.arange(start, min(n, start + block_samples)) / config.sample_rate_hz
+            writer.write(t, readings_rig.angle_readings(t), rig.outputs(t))
+    duration_s = (n - 1) / config.sample_rate_hz if n > 1 else 0.0
+    return SimulatedFile(meta, config.truth.as_result(duration_s, n, config.imperfections.timing), n, duration_s)
 
 
 def random_triad(rng: np.random.Generator, K_nominal: Sequence[float] = DEFAULT_NOMINAL.K,

@@ -15,14 +15,13 @@ from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import write_run
 from triadcal.estimator.simulate import (
     PRESETS,
     SimulationConfig,
     Truth,
     preset,
     random_triad,
-    simulate,
+    simulate_to_file,
     with_overrides,
 )
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
@@ -115,12 +114,11 @@ def run(args: argparse.Namespace) -> int:
         return _session(args, config, rng)
 
     start = time.perf_counter()
-    result = simulate(config, rng)
-    write_run(out / "run.csv", result.run)
-    result.truth.save(out / "truth.json")
-    sim = result.run.meta.extra["simulated"]
+    written = simulate_to_file(config, rng, out / "run.csv")  # block by block, as `import` writes
+    written.truth.save(out / "truth.json")
+    sim = written.meta.extra["simulated"]
     print(f"wrote {out / 'run.csv'}, {out / 'run.json'}, {out / 'truth.json'}: "
-          f"{result.run.samples} samples, {result.run.duration_s:.1f} s at {config.sample_rate_hz:g} Hz; "
+          f"{written.samples} samples, {written.duration_s:.1f} s at {config.sample_rate_hz:g} Hz; "
           f"peak rate {sim['peak_rate_deg_s']:.1f} deg/s, "
           f"peak acceleration {sim['peak_acceleration_deg_s2']:.1f} deg/s^2 "
           f"({time.perf_counter() - start:.2f} s)")
