@@ -221,6 +221,14 @@ def simulate_to_file(config: SimulationConfig, rng: np.random.Generator, csv_pat
     return SimulatedFile(meta, config.truth.as_result(duration_s, n, config.imperfections.timing), n, duration_s)
 
 
+def drawn_stand(rng: np.random.Generator, levelling_arcmin: float, zero_arcmin: float) -> StandErrors:
+    """A stand whose levelling (dpsi, dtheta) and angle-sensor zeros (dlambda1, dlambda2) are draws
+    of N(0, levelling_arcmin) and N(0, zero_arcmin): what a sidecar stating those sigmas promises."""
+    dpsi, dtheta = rng.normal(0.0, levelling_arcmin, 2) * ARCMIN
+    dlambda1, dlambda2 = rng.normal(0.0, zero_arcmin, 2) * ARCMIN
+    return StandErrors(dpsi=float(dpsi), dtheta=float(dtheta), dlambda1=float(dlambda1), dlambda2=float(dlambda2))
+
+
 def random_triad(rng: np.random.Generator, K_nominal: Sequence[float] = DEFAULT_NOMINAL.K,
                  W0_nominal: Sequence[float] = DEFAULT_NOMINAL.W0,
                  sigma: Mapping[str, float] = TABLE3_SIGMA) -> TriadParams:

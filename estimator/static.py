@@ -167,6 +167,16 @@ class _Model:
             cols.append((self.flat(stand=self.stand + step) - self.flat(stand=self.stand - step)) / (2 * _STEP_ARCMIN))
         return np.column_stack(cols)
 
+    def zero_jacobian(self) -> np.ndarray:
+        """d parameter / d each angle sensor's zero, (parameters, 2) per arcmin: that axis's readings
+        moved by the same amount at every position (METHOD.md section 10)."""
+        cols = []
+        for axis in range(self.readings.shape[1]):
+            step = np.zeros_like(self.readings)
+            step[:, axis] = _STEP_ARCMIN * ARCMIN
+            cols.append((self.flat(self.readings + step) - self.flat(self.readings - step)) / (2 * _STEP_ARCMIN))
+        return np.column_stack(cols)
+
     def readings_jacobian(self) -> np.ndarray:
         """d parameter / d each position's two readings, (parameters, 2 x positions), per arcmin."""
         cols = []
@@ -180,38 +190,54 @@ class _Model:
 _STEP_ARCMIN = 1.0  # the model is smooth on this scale; the sensitivities change by < 1e-6 relative
 
 
+def _stated_sources(stand_J: np.ndarray, zero_J: np.ndarray, accuracy: StandAccuracy,
+                    levelling: float) -> tuple[TypeBSource, ...]:
+    """One parameter's levelling and zero sources at the stated sigmas, each independent."""
+    return (TypeBSource("levelling dpsi", levelling, float(stand_J[0])),
+            TypeBSource("levelling dtheta", levelling, float(stand_J[1])),
+            *(TypeBSource(f"angle zero dlambda{k + 1}", accuracy.angle_zero_arcmin, float(zero_J[k]))
+              for k in range(2)))
+
+
+def _corrected_sources(stand_J: np.ndarray, correction: StandCorrection) -> tuple[tuple[TypeBSource, ...], float]:
+    """One parameter's sources from the dynamic run's stand errors, and their correlation term."""
+    cov = correction.covariance_arcmin2
+    sources = tuple(TypeBSource(f"{n} from the {correction.source}", float(np.sqrt(cov[k, k])), float(stand_J[k]))
+                    for k, n in enumerate(STAND_NAMES))
+    return sources, float(stand_J @ cov @ stand_J) - sum(s.contribution**2 for s in sources)
+
+
 def _budget(model: _Model, type_a: dict[str, float | None], accuracy: StandAccuracy,
             correction: StandCorrection | None, found_misleveled: float | None) -> UncertaintyBudget:
-    """Type A from the fit; type B: levelling (or the dynamic run's stand errors) and each
-    position's angle readings, propagated through the model for the plan run.
-    found_misleveled: the level reading (arcmin) where it exceeds the levelling spec."""
+    """Type A from the fit; type B: levelling and the angle sensors' zeros (or the dynamic run's
+    stand errors, which hold the zeros) and each position's angle readings, propagated through
+    the model for the plan run. found_misleveled: the level reading (arcmin) where it exceeds the spec."""
     stand_J, reading_J = model.stand_jacobian(), model.readings_jacobian()
+    zero_J = model.zero_jacobian() if correction is None else None
     levelling = accuracy.levelling_sigma_arcmin if found_misleveled is None else found_misleveled
     parameters = {}
     for row, name in enumerate(model.names):
         sensor = TypeBSource("angle sensors, each position", accuracy.angle_sensor_sigma_arcmin,
                              float(np.linalg.norm(reading_J[row])))
         if correction is None:
-            stand_sources = (TypeBSource("levelling dpsi", levelling, float(stand_J[row, 0])),
-                             TypeBSource("levelling dtheta", levelling, float(stand_J[row, 1])))
-            correlated = 0.0
+            assert zero_J is not None
+            stand_sources, correlated = _stated_sources(stand_J[row], zero_J[row], accuracy, levelling), 0.0
         else:
-            cov = correction.covariance_arcmin2
-            stand_sources = tuple(TypeBSource(f"{n} from the {correction.source}", float(np.sqrt(cov[k, k])),
-                                              float(stand_J[row, k])) for k, n in enumerate(STAND_NAMES))
-            full = float(stand_J[row] @ cov @ stand_J[row])
-            correlated = full - sum(s.contribution**2 for s in stand_sources)
+            stand_sources, correlated = _corrected_sources(stand_J[row], correction)
         parameters[name] = ParameterUncertainty(float(type_a[name] or 0.0), (*stand_sources, sensor), correlated)
     if correction is None:
         origin = "the sidecar's stand_accuracy" if accuracy.stated else "Table 2's: the sidecar states none"
-        note = (f"type B: the stand's levelling {accuracy.levelling_sigma_arcmin:g}' and angle sensors "
-                f"{accuracy.angle_sensor_sigma_arcmin:g}' (1-sigma, {origin})")
+        note = (f"type B: the stand's levelling {accuracy.levelling_sigma_arcmin:g}', the angle sensors' zeros "
+                f"{accuracy.angle_zero_arcmin:g}' (one error at every position) and their readings "
+                f"{accuracy.angle_sensor_sigma_arcmin:g}' each (1-sigma, {origin}); dpsi and dlambda2's zero are taken "
+                "as independent, as stated: the fit does not use the level reading, so it does not narrow them")
         if found_misleveled is not None:
-            note += (f"; the level reading found the stand {found_misleveled:.1f}' off level, beyond that spec, so "
-                     f"the levelling is taken as {found_misleveled:.1f}' about both axes")
+            note += (f"; the level reading found the stand {found_misleveled:.1f}' off level, beyond what that spec "
+                     f"gives it, so the levelling is taken as {found_misleveled:.1f}' about both axes")
     else:
-        note = (f"type B: the stand's errors as the {correction.source} estimated them (with their covariance) and the "
-                f"angle sensors {accuracy.angle_sensor_sigma_arcmin:g}'")
+        note = (f"type B: the stand's errors as the {correction.source} estimated them (with their covariance; "
+                "its delta_theta_c and delta_lambda2 hold the angle sensors' zeros, the same on this stand) and "
+                f"the angle readings {accuracy.angle_sensor_sigma_arcmin:g}' each")
     return UncertaintyBudget(parameters, note)
 
 

@@ -39,6 +39,8 @@ class StandAccuracy:
     levelling_sigma_arcmin: float = TABLE2_LEVELLING_ARCMIN
     angle_sensor_sigma_arcmin: float = TABLE2_ANGLE_SENSOR_ARCMIN
     stated: bool = False   # False: Table 2's defaults, the sidecar said nothing
+    # Each angle sensor's zero offset, one error at every position; None: the per-reading sigma.
+    angle_zero_sigma_arcmin: float | None = None
 
     @classmethod
     def from_json(cls, doc: Any) -> StandAccuracy:
@@ -47,22 +49,33 @@ class StandAccuracy:
             return cls()
         if not isinstance(doc, dict):
             raise UncertaintyInputError("the sidecar's 'stand_accuracy' must be an object")
+        zero = doc.get("angle_zero_sigma_arcmin")
         return cls(_positive(doc.get("levelling_sigma_arcmin", TABLE2_LEVELLING_ARCMIN),
                              "stand_accuracy.levelling_sigma_arcmin"),
                    _positive(doc.get("angle_sensor_sigma_arcmin", TABLE2_ANGLE_SENSOR_ARCMIN),
-                             "stand_accuracy.angle_sensor_sigma_arcmin"), True)
+                             "stand_accuracy.angle_sensor_sigma_arcmin"), True,
+                   None if zero is None else _positive(zero, "stand_accuracy.angle_zero_sigma_arcmin"))
+
+    @property
+    def angle_zero_arcmin(self) -> float:
+        """The zeros' sigma the budget takes: the stated one, else the per-reading one (METHOD.md section 10)."""
+        return self.angle_sensor_sigma_arcmin if self.angle_zero_sigma_arcmin is None else self.angle_zero_sigma_arcmin
 
     def contradicted_by(self, level_check: LevelCheck | None) -> float | None:
-        """The level reading |dpsi - dlambda2| (arcmin) when it exceeds the levelling spec, else None.
-        A stand found misleveled beyond its spec is not within it: the reading bounds the levelling then."""
+        """The level reading |dpsi - dlambda2| (arcmin) when it exceeds the spread the spec gives it, else None.
+        The reading holds the platter sensor's zero as well as the levelling, so the spread is their root sum
+        of squares. A stand found misleveled beyond its spec is not within it: the reading bounds the levelling then."""
         if level_check is None:
             return None
         reading = abs(level_check.delta_psi_minus_delta_lambda2_arcmin)
-        return reading if reading > self.levelling_sigma_arcmin else None
+        return reading if reading > math.hypot(self.levelling_sigma_arcmin, self.angle_zero_arcmin) else None
 
     def to_json(self) -> dict[str, Any]:
-        return {"levelling_sigma_arcmin": self.levelling_sigma_arcmin,
-                "angle_sensor_sigma_arcmin": self.angle_sensor_sigma_arcmin}
+        doc = {"levelling_sigma_arcmin": self.levelling_sigma_arcmin,
+               "angle_sensor_sigma_arcmin": self.angle_sensor_sigma_arcmin}
+        if self.angle_zero_sigma_arcmin is not None:
+            doc["angle_zero_sigma_arcmin"] = self.angle_zero_sigma_arcmin
+        return doc
 
     @property
     def levelling_rad(self) -> float:

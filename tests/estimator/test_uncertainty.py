@@ -54,7 +54,9 @@ def test_budget_lists_type_a_and_each_source_and_round_trips():
     budget = result.uncertainty_budget
     gamma_y = budget.parameters["gamma_y"]
     sources = {s.source: s for s in gamma_y.type_b}
-    assert set(sources) == {"levelling dpsi", "levelling dtheta", "angle sensors, each position"}
+    assert set(sources) == {"levelling dpsi", "levelling dtheta", "angle zero dlambda1", "angle zero dlambda2",
+                            "angle sensors, each position"}
+    assert sources["angle zero dlambda2"].sigma_arcmin == 2.0  # the zeros take the readings' 2' when not stated
     # Table 2's 2' as the sidecar states none; gamma_y follows dpsi one to one (seed eq. 6)
     assert sources["levelling dpsi"].sigma_arcmin == 2.0
     assert abs(sources["levelling dpsi"].sensitivity) == pytest.approx(1.0, abs=0.15)
