@@ -4,13 +4,18 @@
 +-L, signs drawn per seed), L = 0..60': the static method's error grows with L, the
 dynamic method's does not (claim 2: invariance to levelling). `duration`: both methods on
 a stand levelled within Table 2's spec (+-2' about each axis) for runs of increasing
-length: the error reached against the test's duration (claim 3: speed).
+length: the error reached against the test's duration (claim 3: speed). `zeros`: both
+methods on a stand levelled within spec whose angle sensors' zeros are off by Z (dlambda1
+and dlambda2 each +-Z, signs drawn per seed), its sidecar stating Z as the zeros' sigma:
+the static method's error grows with Z and its u must follow it (METHOD.md section 10);
+the dynamic method estimates dtheta_c and dlambda2 and does not notice.
 
 Each seed draws a module from Table 3 and a lever-arm error dR ~ N(0, 10 mm); the same
 seed index gives the same module at every point, so the curves differ by the point's
 setting and the noise only. Both methods sample at the same rate with the same noise (the
-same sensor); the stand states levelling 2' and exact angle sensors (its sidecar's
-`stand_accuracy`), as the simulated angle sensors are. A point's figures are the RMS over
+same sensor); the stand states levelling 2' and exact angle readings (its sidecar's
+`stand_accuracy`), as the simulated angle sensors are, and its zeros' offset as their sigma
+(0 outside the zeros study). A point's figures are the RMS over
 seeds and over the group's parameters of the error against the truth and of the stated u,
 and the share of parameters whose truth lies within U = k u.
 """
@@ -55,12 +60,14 @@ class StudyInputError(InputError):
 
 @dataclass(frozen=True)
 class StudyPoint:
-    """One setting of one method: the stand's levelling error (arcmin about each axis) and the
-    run's length (dynamic: seconds of oscillation after 10 s still; static: dwell per position)."""
+    """One setting of one method: the stand's levelling error (arcmin about each axis), the
+    run's length (dynamic: seconds of oscillation after 10 s still; static: dwell per position)
+    and the angle sensors' zero offset (arcmin on each axis, stated as their sigma)."""
 
     method: Method
     levelling_arcmin: float
     length_s: float
+    zero_arcmin: float = 0.0
 
     def trajectory(self) -> HarmonicLaw | StaticPlan:
         if self.method == "dynamic":
@@ -146,25 +153,36 @@ def duration_points(oscillation_s: Sequence[float] = (30.0, 60.0, 90.0),
             + [StudyPoint("static", levelling_arcmin, _length(s, "dwell")) for s in dwell_s])
 
 
+def zeros_points(zero_arcmin: Sequence[float] = (0.0, 5.0, 10.0, 20.0), oscillation_s: float = 90.0,
+                 dwell_s: float = 30.0) -> list[StudyPoint]:
+    """Both methods at each zero offset, on a stand within Table 2's levelling spec."""
+    if any(not (math.isfinite(x) and x >= 0) for x in zero_arcmin):
+        raise StudyInputError(f"zero offsets must be zero or positive arcmin, got {list(zero_arcmin)}")
+    return [p for z in zero_arcmin
+            for p in (StudyPoint("static", TABLE2_LEVELLING_ARCMIN, _length(dwell_s, "dwell"), float(z)),
+                      StudyPoint("dynamic", TABLE2_LEVELLING_ARCMIN, _length(oscillation_s, "oscillation"), float(z)))]
+
+
 def _length(seconds: float, what: str) -> float:
     if not (math.isfinite(seconds) and seconds > 0):
         raise StudyInputError(f"the {what} time must be positive, got {seconds:g} s")
     return float(seconds)
 
 
-def _truth(settings: StudySettings, seed: int, levelling_arcmin: float) -> Truth:
+def _truth(settings: StudySettings, seed: int, point: StudyPoint) -> Truth:
     rng = np.random.default_rng((settings.base_seed, seed, 0))
     triad = random_triad(rng)
     dR_m = rng.normal(0.0, 10.0, 3) / 1e3
-    signs = rng.choice((-1.0, 1.0), 2)
-    stand = StandErrors(dpsi=signs[0] * levelling_arcmin * ARCMIN, dtheta=signs[1] * levelling_arcmin * ARCMIN)
+    levelling = rng.choice((-1.0, 1.0), 2) * point.levelling_arcmin * ARCMIN
+    zeros = rng.choice((-1.0, 1.0), 2) * point.zero_arcmin * ARCMIN   # drawn after: the other studies keep theirs
+    stand = StandErrors(dpsi=levelling[0], dtheta=levelling[1], dlambda1=zeros[0], dlambda2=zeros[1])
     return Truth(triad, stand, dR_m)
 
 
 def _calibrate(point: StudyPoint, settings: StudySettings, seed: int) -> tuple[CalibrationResult, CalibrationResult,
                                                                                 Nominal]:
-    config = SimulationConfig(_truth(settings, seed, point.levelling_arcmin), point.trajectory(),
-                              sample_rate_hz=settings.sample_rate_hz, stand_accuracy=STATED_ACCURACY)
+    config = SimulationConfig(_truth(settings, seed, point), point.trajectory(), sample_rate_hz=settings.sample_rate_hz,
+                              stand_accuracy=replace(STATED_ACCURACY, angle_zero_sigma_arcmin=point.zero_arcmin))
     config = replace(config, imperfections=replace(config.imperfections, noise_mg=settings.noise_mg))
     index = STUDIED.index(point.method)
     sim = simulate(config, np.random.default_rng((settings.base_seed, seed, 1 + index,
@@ -215,7 +233,7 @@ def run_study(points: Iterable[StudyPoint], settings: StudySettings = StudySetti
 
 
 def csv_header() -> list[str]:
-    cols = ["method", "levelling_arcmin", "length_s", "duration_s", "seeds"]
+    cols = ["method", "levelling_arcmin", "angle_zero_arcmin", "length_s", "duration_s", "seeds"]
     for group, (unit, _) in GROUPS.items():
         tag = unit.replace("%", "percent")
         cols += [f"{group}_rms_error_{tag}", f"{group}_rms_u_{tag}"]
@@ -227,7 +245,8 @@ def write_csv(path: str | Path, rows: Sequence[StudyRow]) -> Path:
     lines = [",".join(csv_header())]
     for row in rows:
         p = row.point
-        cells = [p.method, f"{p.levelling_arcmin:g}", f"{p.length_s:g}", f"{p.duration_s:g}", str(row.seeds)]
+        cells = [p.method, f"{p.levelling_arcmin:g}", f"{p.zero_arcmin:g}", f"{p.length_s:g}", f"{p.duration_s:g}",
+                 str(row.seeds)]
         for group in GROUPS:
             figures = row.groups.get(group)
             cells += ["", ""] if figures is None else [f"{figures.rms_error:.6g}", f"{figures.rms_u:.6g}"]

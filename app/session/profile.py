@@ -65,8 +65,9 @@ def load_profile(name_or_path: str) -> Profile:
     session = doc.get("session", {})
     if not isinstance(session, dict):
         raise ProfileError(f"{path.name}: key 'session' must be an object")
-    angle = session.get("angle_sensor_sigma_arcmin")
-    if angle is not None and (isinstance(angle, bool) or not isinstance(angle, (int, float)) or not angle > 0):
-        raise ProfileError(f"{path.name}: key 'session.angle_sensor_sigma_arcmin' must be a positive number "
-                           f"(the stand's angle sensors, 1-sigma), got {angle!r}")
+    for key in ("angle_sensor_sigma_arcmin", "angle_zero_sigma_arcmin"):
+        angle = session.get(key)
+        if angle is not None and (isinstance(angle, bool) or not isinstance(angle, (int, float)) or not angle > 0):
+            raise ProfileError(f"{path.name}: key 'session.{key}' must be a positive number "
+                               f"(the stand's angle sensors, 1-sigma), got {angle!r}")
     return Profile(str(doc.get("profile", path.stem)), devices, instant, session, str(doc.get("description", "")))

@@ -42,6 +42,7 @@ class SessionSettings:
     static_first: bool = True  # the run order when both procedures run (the engineer's choice)
     fixture_path: Path | None = None  # several modules on the platter (triadcal-fixture/1): a session
     angle_sensor_sigma_arcmin: float | None = None  # the stand's spec sheet (the profile's); None: Table 2's
+    angle_zero_sigma_arcmin: float | None = None  # its sensors' zeros (the profile's); None: the readings' sigma
 
     @classmethod
     def from_profile(cls, profile: Profile) -> SessionSettings:
@@ -51,7 +52,8 @@ class SessionSettings:
                    R_nominal_mm=tuple(s.get("R_nominal_mm", DEFAULT_NOMINAL.R_mm)),
                    accuracy_class_mg=float(s.get("accuracy_class_mg", 10.0)), range_g=float(s.get("range_g", 2.0)),
                    coverage_k=float(s.get("coverage_k", DEFAULT_COVERAGE_K)),
-                   angle_sensor_sigma_arcmin=s.get("angle_sensor_sigma_arcmin"))
+                   angle_sensor_sigma_arcmin=s.get("angle_sensor_sigma_arcmin"),
+                   angle_zero_sigma_arcmin=s.get("angle_zero_sigma_arcmin"))
 
     def methods(self) -> tuple[str, ...]:
         """The procedures with a plan, in the order they run (static first unless chosen otherwise)."""
@@ -81,7 +83,8 @@ class SessionSettings:
         return StandAccuracy(table2.levelling_sigma_arcmin if self.levelled_within_arcmin is None
                              else self.levelled_within_arcmin,
                              table2.angle_sensor_sigma_arcmin if self.angle_sensor_sigma_arcmin is None
-                             else float(self.angle_sensor_sigma_arcmin), stated=True)
+                             else float(self.angle_sensor_sigma_arcmin), stated=True,
+                             angle_zero_sigma_arcmin=self.angle_zero_sigma_arcmin)
 
     def reason_context(self, results: dict[str, CalibrationResult]) -> ReasonContext:
         """What explains a failed verdict of these results: the steps' readings and the plans run."""

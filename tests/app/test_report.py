@@ -185,6 +185,7 @@ def test_command_writes_report_calibration_file_and_history(tmp_path, static_ses
     argv = ["report", str(tmp_path / "run.csv"), "--results", str(tmp_path / "static.json"),
             str(tmp_path / "truth.json"), "-o", str(tmp_path / "out" / "r.pdf"), "--serial", "SN-5",
             "--operator", "me", "--calibration-file", str(tmp_path / "cal.json"), "--db", str(tmp_path / "h.sqlite")]
+    (tmp_path / "out").mkdir()   # an output's folder must exist (docs/ARCHITECTURE.md, files the program writes)
     assert main(argv) == 0
     assert page_count(tmp_path / "out" / "r.pdf") == 4  # title, result, comparison + budget, residuals
     cal = CalibrationFile.load(tmp_path / "cal.json")
@@ -233,8 +234,8 @@ def test_the_result_page_s_budget_shows_each_part_in_deviation_units(static_sess
     result = calibrate_static(static_session.run)
     vs = verdicts(result, static_session.run, stand_requirements(), 2.0)
     rows = budget_table_rows(result.uncertainty_budget, vs)
-    assert rows[0] == ["parameter", "unit", "type A", "levelling dpsi", "levelling dtheta",
-                       "angle sensors, each position", "u"]
+    assert rows[0] == ["parameter", "unit", "type A", "levelling dpsi (2')", "levelling dtheta (2')",
+                       "angle zero dlambda1 (2')", "angle zero dlambda2 (2')", "angle sensors, each position (2')", "u"]
     w0 = next(r for r in rows if r[0] == "dW0 x")  # by its display name, in deviation units
     by_name = {v.name: v for v in vs}
     assert w0[1] == "mg" and float(w0[-1]) == pytest.approx(by_name["W0_x"].sigma, abs=1e-3)
