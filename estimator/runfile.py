@@ -42,6 +42,8 @@ class RunMeta:
     level_check: LevelCheck | None = None
     output_unit: str = "mV"
     extra: dict[str, Any] = field(default_factory=dict)
+    # Readings left out for their time stamps, by stream and reason (app.acquisition.stamps).
+    dropped_samples: dict[str, dict[str, int]] = field(default_factory=dict)
 
     def nominal(self) -> Nominal:
         """The datasheet values the sidecar states, which the run's methods read it against."""
@@ -62,6 +64,8 @@ class RunMeta:
             doc["level_check"] = self.level_check.to_json()
         if self.output_unit != "mV":
             doc["output_unit"] = self.output_unit
+        if self.dropped_samples:
+            doc["dropped_samples"] = self.dropped_samples
         doc.update({k: v for k, v in self.extra.items() if k not in doc})
         return doc
 
@@ -211,7 +215,8 @@ def read_meta(json_path: Path) -> RunMeta:
     unit = doc.get("output_unit", "mV")
     if unit not in OUTPUT_UNITS:
         raise RunFileError(f"{name}: key 'output_unit' is {unit!r}, expected one of {OUTPUT_UNITS}")
-    known = {"format", "R_nominal_mm", "K_nominal_mV_per_g", "W0_nominal_mV", "g_mps2", "level_check", "output_unit"}
+    known = {"format", "R_nominal_mm", "K_nominal_mV_per_g", "W0_nominal_mV", "g_mps2", "level_check", "output_unit",
+             "dropped_samples"}
     return RunMeta(
         R_nominal_mm=triple("R_nominal_mm"),
         K_nominal_mV_per_g=K,
@@ -220,7 +225,18 @@ def read_meta(json_path: Path) -> RunMeta:
         level_check=level,
         output_unit=unit,
         extra={k: v for k, v in doc.items() if k not in known},
+        dropped_samples=_dropped_samples(doc.get("dropped_samples", {}), name),
     )
+
+
+def _dropped_samples(value: Any, name: str) -> dict[str, dict[str, int]]:
+    """The sidecar's `dropped_samples`: stream -> reason -> how many readings."""
+    if not (isinstance(value, dict) and all(isinstance(reasons, dict) and all(
+            isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in reasons.values())
+            for reasons in value.values())):
+        raise RunFileError(f"{name}: key 'dropped_samples' must map each stream to counts by reason, "
+                           f"got {value!r}")
+    return {str(stream): {str(reason): n for reason, n in reasons.items()} for stream, reasons in value.items()}
 
 
 def _is_finite_number(value: object) -> bool:

@@ -5,7 +5,9 @@ The stream moves them to run time (t - t0, t0 = the start of the trajectory), ho
 accelerometer sample until angle readings bracket it, interpolates the angles to its
 time (app.acquisition.interpolate) and hands out `Chunk`s to its subscribers (the
 recording's caller, the live dynamic filter, the GUI's live buffer). Sequence gaps arrive as the
-blocks' `lost` counts and are totalled.
+blocks' `lost` counts and are totalled. Each stream's stamps are checked first
+(app.acquisition.stamps, the export's checks too): jumps, reversals and repeats repaired or
+dropped, and counted.
 
 Samples before the first angle reading or after `end_s` have no angle to pair with
 and are counted in `unpaired`, never emitted.
@@ -21,6 +23,7 @@ import numpy as np
 from triadcal.plugins.api import AngleBlock, OutputBlock
 
 from .interpolate import AngleTrack
+from .stamps import StampChecker, StampCounts
 
 # A sample at the trajectory's very end, rounded by the clock's arithmetic, still belongs to it.
 END_SLACK_S = 1e-6
@@ -50,6 +53,7 @@ class StreamTotals:
     lost_outputs: int
     unpaired: int
     rejected_angles: int
+    stamps: dict[str, StampCounts]  # "angles", "outputs": readings repaired and dropped for their stamps
 
 
 class AcquisitionStream:
@@ -59,6 +63,7 @@ class AcquisitionStream:
         self.unit = unit
         self.columns = columns  # 3 a triad (a module serving several: AccelerometerModule.output_columns)
         self._track = AngleTrack()
+        self._angle_stamps, self._output_stamps = StampChecker(2), StampChecker(columns)
         self._pending_t = np.empty(0)
         self._pending_w = np.empty((0, columns))
         self._subscribers: list[Callable[[Chunk], None]] = []
@@ -74,7 +79,8 @@ class AcquisitionStream:
         with self._lock:
             self._lost_angles += block.lost
             self.lost_angles += block.lost
-            self._track.push(np.asarray(block.t_s) - self.t0_s, block.angles_rad)
+            self._track.push(*self._angle_stamps.feed(np.asarray(block.t_s, float) - self.t0_s, block.angles_rad,
+                                                      block.lost, block.t_received_s))
             chunk = self._pair()
         return self._publish(chunk)
 
@@ -82,14 +88,20 @@ class AcquisitionStream:
         with self._lock:
             self._lost_outputs += block.lost
             self.lost_outputs += block.lost
-            t = np.asarray(block.t_s, float) - self.t0_s
-            self._pending_t = np.concatenate([self._pending_t, t])
-            self._pending_w = np.vstack([self._pending_w, np.asarray(block.outputs, float).reshape(-1, self.columns)])
+            outputs = np.asarray(block.outputs, float).reshape(-1, self.columns)
+            self._hold(*self._output_stamps.feed(np.asarray(block.t_s, float) - self.t0_s, outputs, block.lost,
+                                                 block.t_received_s))
             chunk = self._pair()
         return self._publish(chunk)
 
     def finish(self) -> StreamTotals:
-        """No more data: what is still waiting for an angle reading is unpaired."""
+        """No more data: the readings the stamp checks held are decided and paired (the last
+        chunk published); what is still waiting for an angle reading is unpaired."""
+        with self._lock:
+            self._track.push(*self._angle_stamps.finish())
+            self._hold(*self._output_stamps.finish())
+            chunk = self._pair()
+        self._publish(chunk)
         with self._lock:
             self.unpaired += len(self._pending_t)
             self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns))
@@ -97,7 +109,13 @@ class AcquisitionStream:
 
     def totals(self) -> StreamTotals:
         return StreamTotals(self.samples, self.lost_angles, self.lost_outputs, self.unpaired,
-                            self._track.rejected)
+                            self._track.rejected,
+                            {"angles": self._angle_stamps.counts, "outputs": self._output_stamps.counts})
+
+    def _hold(self, t: np.ndarray, outputs: np.ndarray) -> None:
+        """Samples wait here for the angle readings that bracket them."""
+        self._pending_t = np.concatenate([self._pending_t, t])
+        self._pending_w = np.vstack([self._pending_w, outputs])
 
     def _pair(self) -> Chunk | None:
         t, w = self._pending_t, self._pending_w

@@ -74,7 +74,7 @@ def build_trajectory(name: str, dwell_s: float, move_s: float) -> HarmonicLaw | 
 
 
 def run(args: argparse.Namespace) -> int:
-    from triadcal.app.recording.export import check_export, export_recording
+    from triadcal.app.recording.export import aligned, check_export, export_recording, notes
     from triadcal.app.recording.reader import read_recording
     from triadcal.app.recording.recorder import Recorder
     from triadcal.app.session.devices import ConnectedDevices
@@ -136,8 +136,16 @@ def run(args: argparse.Namespace) -> int:
         devices.close()
     print(f"{outcome.status}: {outcome.message}; {outcome.samples} samples over {outcome.duration_s:.1f} s, "
           f"recorded in {args.out}")
+    if runner.stream is not None:
+        for stream, counts in runner.stream.totals().stamps.items():
+            if note := counts.describe(f"live {stream}"):
+                print(f"warning: {note}", file=sys.stderr)
     if args.export and outcome.samples:
-        print(export_recording(args.export, read_recording(args.out)))
+        recording = read_recording(args.out)
+        exported = aligned(recording)
+        print(export_recording(args.export, recording, exported))
+        for note in notes(recording, exported):
+            print(f"warning: {note}", file=sys.stderr)
     return 0 if outcome.complete else 1
 
 

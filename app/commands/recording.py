@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
@@ -17,16 +18,20 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from triadcal.app.recording.export import check_export, export_recording
-    from triadcal.app.recording.reader import read_recording, recording_to_run, recording_to_session
+    from triadcal.app.recording.export import aligned, check_export, export_recording, notes
+    from triadcal.app.recording.reader import read_recording
     from triadcal.app.session.formats import RECORDING, expect
+    from triadcal.estimator.runfile import RunData
 
     expect(args.directory, RECORDING)
     recording = read_recording(args.directory)
     if args.export:
         check_export(args.export, args.directory, recording.fixture)
     fixture = recording.fixture
-    data = recording_to_run(recording) if fixture is None else next(iter(recording_to_session(recording).values()))
+    exported = aligned(recording)
+    data = exported if isinstance(exported, RunData) else next(iter(exported.values()))
+    for line in notes(recording, exported):
+        print(f"warning: {line}", file=sys.stderr)
     info = data.meta.extra["recording"]
     plugins = ", ".join(f"{name} {version}" for name, version in info["plugins"].items()) or "none recorded"
     print(f"{args.directory}: {recording.status} ({recording.message})")
@@ -35,5 +40,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"  {data.samples} samples over {data.duration_s:.1f} s; lost on the links: "
           f"{info['lost_angles']} angle readings, {info['lost_outputs']} samples; plugins: {plugins}")
     if args.export:
-        print("  " + export_recording(args.export, recording) + ("" if recording.complete else " (marked incomplete)"))
+        print("  " + export_recording(args.export, recording, exported)
+              + ("" if recording.complete else " (marked incomplete)"))
     return 0

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from triadcal.app.acquisition.stamps import StampCounts
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.session import check_session_output, write_session
-from triadcal.estimator.runfile import check_run_output, write_run
+from triadcal.estimator.runfile import RunData, check_run_output, write_run
 
 from .reader import Recording, recording_to_run, recording_to_session
 from .recorder import RECORDING_FILES
@@ -21,11 +22,27 @@ def check_export(target: Path, recording_dir: Path, fixture: Fixture | None, wha
         check_session_output(target, fixture.serials, inputs=inputs, what=what)
 
 
-def export_recording(target: Path, recording: Recording) -> str:
-    """Writes the export; returns the line that says what was written."""
+def aligned(recording: Recording) -> RunData | dict[str, RunData]:
+    """The recording as its export holds it: a run, or a session's runs by serial."""
+    return recording_to_run(recording) if recording.fixture is None else recording_to_session(recording)
+
+
+def export_recording(target: Path, recording: Recording, data: RunData | dict[str, RunData]) -> str:
+    """Writes the export of `data` (aligned(recording)); returns the line that says what was written."""
     fixture = recording.fixture
-    if fixture is None:
-        write_run(target, recording_to_run(recording))
+    if isinstance(data, RunData):
+        write_run(target, data)
         return f"wrote {target} and {target.with_suffix('.json')}"
-    write_session(target, recording_to_session(recording))
+    assert fixture is not None
+    write_session(target, data)
     return f"wrote the session {target} ({len(fixture)} triads: {', '.join(fixture.serials)})"
+
+
+def notes(recording: Recording, data: RunData | dict[str, RunData]) -> list[str]:
+    """The lines for stderr: bytes of the recording's files ignored, readings whose time stamps
+    were repaired or dropped (the counts the sidecar keeps)."""
+    run = data if isinstance(data, RunData) else next(iter(data.values()))
+    repaired = run.meta.extra["recording"]["repaired_stamps"]
+    lines = [StampCounts(repaired.get(stream, {}), run.meta.dropped_samples.get(stream, {}))
+             .describe(f"{recording.directory}: {stream}") for stream in ("angles", "outputs")]
+    return [*recording.ignored, *(line for line in lines if line)]

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from triadcal.app.acquisition.stream import AcquisitionStream
+from triadcal.app.acquisition.stamps import StampChecker, StampCounts
+from triadcal.app.acquisition.stream import AcquisitionStream, Chunk
 from triadcal.estimator.errors import InputError
 from triadcal.estimator.jsonfile import parse_json, read_json
 from triadcal.estimator.multi.fixture import Fixture
@@ -22,6 +23,7 @@ from triadcal.estimator.trajectory import STATIC_PLAN_KEY, StaticPlan
 from triadcal.plugins.api import AngleBlock, OutputBlock
 from triadcal.plugins.clock_map import fit_clock_map
 
+from .raw_rows import read_rows
 from .recorder import (
     ANGLE_COLUMNS,
     ANGLES,
@@ -52,6 +54,7 @@ class Recording:
     footer: dict | None  # None: the recording was cut short
     lost_events: dict
     fixture: Fixture | None = None  # the triads of a module serving several (a session)
+    ignored: tuple[str, ...] = ()  # a line a file: bytes of it that hold no whole reading
 
     @property
     def complete(self) -> bool:
@@ -66,16 +69,17 @@ class Recording:
         return self.footer["message"] if self.footer else "the recording ends without a footer (the process died)"
 
 
-def _rows(path: Path, width: int, raw_stamps: bool) -> np.ndarray:
-    """The file's rows, `width` columns wide; format 1's (without the raw stamps) get its host
-    time as both, as a device on the host's time base has."""
+def _rows(path: Path, width: int, raw_stamps: bool, ignored: list[str]) -> np.ndarray:
+    """The file's whole rows, `width` columns wide (what else it holds is said in `ignored`);
+    format 1's (without the raw stamps) get its host time as both, as a device on the host's
+    time base has."""
     stored = width if raw_stamps else width - 2
     if not path.exists():
         return np.empty((0, width))
-    raw = path.read_bytes()
-    row_bytes = stored * ROW_DTYPE.itemsize
-    whole = len(raw) // row_bytes * row_bytes  # a torn last row is dropped
-    rows = np.frombuffer(raw[:whole], ROW_DTYPE).reshape(-1, stored).astype(float)
+    read = read_rows(path, stored, lost_column=width - 3, dtype=ROW_DTYPE)
+    if read.ignored:
+        ignored.append(read.ignored)
+    rows = read.rows
     return rows if raw_stamps else np.column_stack([rows, rows[:, 0], rows[:, 0]])
 
 
@@ -121,15 +125,31 @@ def read_recording(directory) -> Recording:
     except RunFileError as exc:
         raise RecordingError(str(exc)) from None
     width = len(output_columns(len(fixture) if fixture else 1))
-    return Recording(directory, header, meta, _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps),
-                     _rows(directory / OUTPUTS, width, raw_stamps), t0, footer, lost, fixture)
+    ignored: list[str] = []
+    angles = _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps, ignored)
+    outputs = _rows(directory / OUTPUTS, width, raw_stamps, ignored)
+    return Recording(directory, header, meta, angles, outputs, t0, footer, lost, fixture, tuple(ignored))
 
 
-def on_module_time(recording: Recording) -> tuple[np.ndarray, np.ndarray, float | None]:
-    """(angle times, output times, trajectory start) on the module's clock, through each
-    device's clock map fitted over the whole recording; the stand's own stamps where the
-    header says both stamp on one clock."""
-    a, w = recording.angles, recording.outputs
+def checked_stamps(rows: np.ndarray, lost_column: int) -> tuple[np.ndarray, StampCounts]:
+    """Raw rows with their device stamps checked (app.acquisition.stamps, as the live stream
+    checks its own): repaired where they can be, the rows that cannot dropped."""
+    t_device, t_received = rows[:, -2], rows[:, -1]
+    independent = bool(np.any(t_device != t_received))  # a device with a clock of its own
+    checker = StampChecker(rows.shape[1])
+    parts = [checker.feed(t_device, rows, rows[:, lost_column], t_received if independent else None),
+             checker.finish()]
+    checked = np.vstack([part[1] for part in parts])
+    checked[:, -2] = np.concatenate([part[0] for part in parts])
+    if not independent:  # the recorder's rule for such a device: its host time in both
+        checked[:, -1] = checked[:, -2]
+    return checked, checker.counts
+
+
+def on_module_time(recording: Recording, a: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """(angle times, output times, trajectory start) of the raw rows a and w on the module's
+    clock, through each device's clock map fitted over the whole recording; the stand's own
+    stamps where the header says both stamp on one clock."""
     module = fit_clock_map(w[:, -2], w[:, -1])
     t0 = None if recording.t0_host_s is None else float(module.to_device(recording.t0_host_s))
     if recording.header.get("one_device_clock"):
@@ -166,16 +186,23 @@ def recording_to_session(recording: Recording) -> dict[str, RunData]:
 def _aligned(recording: Recording, columns: int) -> RunData:
     if len(recording.outputs) == 0 or len(recording.angles) == 0:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
-    t_angles, t_outputs, t0 = on_module_time(recording)
+    a, angle_stamps = checked_stamps(recording.angles, 3)
+    w, output_stamps = checked_stamps(recording.outputs, columns + 1)
+    if len(w) == 0 or len(a) == 0:
+        raise RecordingError(f"{recording.directory}: no reading with a time stamp to keep")
+    t_angles, t_outputs, t0 = on_module_time(recording, a, w)
     t0 = t0 if t0 is not None else float(t_outputs[0])
     trajectory = recording.header.get("profile")  # the header's key for the trajectory (historical)
     duration = (trajectory or {}).get("duration_s", np.inf)
     stream = AcquisitionStream(t0, end_s=duration, unit=recording.meta.output_unit, columns=columns)
-    a, w = recording.angles, recording.outputs
-    chunks = stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
-    chunks += stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:columns + 1], recording.meta.output_unit,
-                                              int(w[:, columns + 1].sum())))
+    chunks: list[Chunk] = []
+    stream.subscribe(chunks.append)
+    stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
+    stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:columns + 1], recording.meta.output_unit,
+                                    int(w[:, columns + 1].sum())))
     totals = stream.finish()
+    angle_stamps.add(totals.stamps["angles"])
+    output_stamps.add(totals.stamps["outputs"])
     if not chunks:
         raise RecordingError(f"{recording.directory}: no sample lies within the angle readings")
     t = np.concatenate([c.t_s for c in chunks])
@@ -186,11 +213,16 @@ def _aligned(recording: Recording, columns: int) -> RunData:
             "devices": recording.header.get("devices", {}), "profile": trajectory,
             "lost_angles": totals.lost_angles + recording.lost_events["angles"],
             "lost_outputs": totals.lost_outputs + recording.lost_events["outputs"],
-            "unpaired_samples": totals.unpaired}
+            "unpaired_samples": totals.unpaired,
+            "repaired_stamps": {stream: dict(counts.repaired) for stream, counts
+                                in (("angles", angle_stamps), ("outputs", output_stamps)) if counts.repaired},
+            "ignored_bytes": list(recording.ignored)}
     extra = {**recording.meta.extra, "recording": info}
     if isinstance(trajectory, dict) and trajectory.get("type") == StaticPlan.__name__:
         extra[STATIC_PLAN_KEY] = {k: trajectory.get(k) for k in ("dwell_s", "move_s")}
-    meta = replace(recording.meta, extra=extra)
+    dropped = {stream: dict(counts.dropped) for stream, counts
+               in (("angles", angle_stamps), ("outputs", output_stamps)) if counts.dropped}
+    meta = replace(recording.meta, extra=extra, dropped_samples=dropped)
     return RunData(t, angles, outputs, meta)
 
 

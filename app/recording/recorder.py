@@ -19,7 +19,7 @@ reader can refit each device's clock map over the whole run (app.recording.reade
 
 Every block is written straight to the file (unbuffered), so a killed process loses
 nothing already handed over; the files are fsynced at least every `flush_interval_s`,
-so a power cut loses at most that much. Readers drop a torn last row.
+so a power cut loses at most that much. Readers read the whole rows (app.recording.raw_rows).
 """
 from __future__ import annotations
 
