@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import RATE_HZ
 from triadcal.estimator.model import DEG
 from triadcal.estimator.simulate import PRESETS, preset, with_overrides
 from triadcal.plugins.api import StandLimits
@@ -69,7 +70,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-scale", type=float, default=1.0,
                    help="simulated seconds per second (default 1, real time; faster paces need a client whose "
                         "clock runs at the same pace, as the end-to-end tests have)")
-    p.add_argument("--rate-hz", type=float, default=200.0, help="module sample rate (default 200)")
+    p.add_argument("--rate-hz", type=RATE_HZ, default=200.0, help="module sample rate (default 200)")
     p.add_argument("--noise-mg", type=float, help="module white noise per sample (default: the preset's)")
     p.add_argument("--peak-rate-deg-s", type=float, default=np.degrees(DEFAULT_LIMITS.peak_rate_rad_s))
     p.add_argument("--peak-acc-deg-s2", type=float, default=np.degrees(DEFAULT_LIMITS.peak_acc_rad_s2))

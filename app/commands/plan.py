@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import DURATION_S, DWELL_S, RATE_HZ, SEED, TIME_S
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.app.session.formats import TRAJECTORY, read_as
@@ -58,18 +59,18 @@ def register(p: argparse.ArgumentParser) -> None:
     m.add_argument("--trajectory", help="a trajectory JSON (format triadcal-motion-profile/1) or the name of a "
                                         f"built-in one (resources/trajectories: {built_in})")
     m.add_argument("--A1-deg", type=float, dest="A1_deg")
-    m.add_argument("--T1-s", type=float, dest="T1_s")
+    m.add_argument("--T1-s", type=DURATION_S, dest="T1_s")
     m.add_argument("--A2-deg", type=float, dest="A2_deg")
-    m.add_argument("--T2-s", type=float, dest="T2_s")
-    m.add_argument("--still-s", type=float)
-    m.add_argument("--oscillation-s", type=float)
-    m.add_argument("--ramp-s", type=float, help="smooth-start time of the oscillation")
+    m.add_argument("--T2-s", type=DURATION_S, dest="T2_s")
+    m.add_argument("--still-s", type=TIME_S)
+    m.add_argument("--oscillation-s", type=DURATION_S)
+    m.add_argument("--ramp-s", type=TIME_S, help="smooth-start time of the oscillation")
     m.add_argument("--positions", type=int, choices=(6, 12, 24), help="a static plan instead")
-    m.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
+    m.add_argument("--dwell-s", type=DWELL_S, default=60.0, help="dwell per static position (default 60)")
     s = p.add_argument_group("the module and the extra step")
     s.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS),
                    help="the scenario whose truth, lever arm and nominal values linearise the model")
-    s.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate (default 1000)")
+    s.add_argument("--rate-hz", type=RATE_HZ, default=1000.0, help="sample rate (default 1000)")
     s.add_argument("--noise-mg", type=float, default=15.0, help="white noise per output sample (default 15 mg)")
     s.add_argument("--level-sigma-arcmin", type=float, default=0.5, help="level reading's sigma (default 0.5)")
     s.add_argument("--no-level-check", action="store_true", help="without the extra step's level reading")
@@ -82,7 +83,7 @@ def register(p: argparse.ArgumentParser) -> None:
     r = p.add_argument_group("requirements")
     r.add_argument("--target", help='accuracy to reach, e.g. "W0=0.6mg,K=0.012%%,angles=4arcmin,dR=3.5mm"')
     add_coverage_option(r, "--confidence")
-    r.add_argument("--max-oscillation-s", type=float, default=90.0,
+    r.add_argument("--max-oscillation-s", type=DURATION_S, default=90.0,
                    help="longest oscillation to consider (default 90)")
     o = p.add_argument_group("the shortest test for a required accuracy (--optimise)")
     o.add_argument("--optimise", action="store_true",
@@ -101,7 +102,7 @@ def register(p: argparse.ArgumentParser) -> None:
                    help="measuring range of gyros in the module: one more limit on the rates")
     o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
     o.add_argument("--population", type=int, default=12, help="candidates per generation and variable (default 12)")
-    o.add_argument("--seed", type=int, default=0, help="random seed of the search (default 0)")
+    o.add_argument("--seed", type=SEED, default=0, help="random seed of the search (default 0)")
     o.add_argument("--out", type=Path, help="write the plan as a trajectory JSON")
     p.set_defaults(func=run)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import DURATION_S, DWELL_S
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 if TYPE_CHECKING:
@@ -30,8 +31,9 @@ def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--level", help="level device name (e.g. sim, manual); none by default")
     p.add_argument("--trajectory", default="dynamic", choices=TRAJECTORIES,
                    help="the dynamic law (seed eq. 9) or a static plan of 6, 12 or 24 positions (default dynamic)")
-    p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
-    p.add_argument("--move-s", type=float, default=6.0, help="time of each move between static positions (default 6)")
+    p.add_argument("--dwell-s", type=DWELL_S, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--move-s", type=DURATION_S, default=6.0,
+                    help="time of each move between static positions (default 6)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting for every chosen device that has it (value as JSON, else text), "
                         "e.g. --set preset=static-12; repeatable")

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import DURATION_S, DWELL_S
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.session.job_listener import ControlledListener
 
@@ -44,8 +45,8 @@ def register(p: argparse.ArgumentParser) -> None:
                    help="static, dynamic or both, comma-separated (default both)")
     p.add_argument("--order", choices=("static-first", "dynamic-first"), default="static-first")
     p.add_argument("--positions", type=int, default=12, choices=(6, 12, 24), help="static positions (default 12)")
-    p.add_argument("--dwell-s", type=float, default=60.0, help="dwell per static position (default 60)")
-    p.add_argument("--oscillation-s", type=float,
+    p.add_argument("--dwell-s", type=DWELL_S, default=60.0, help="dwell per static position (default 60)")
+    p.add_argument("--oscillation-s", type=DURATION_S,
                    help="the dynamic run's oscillation; default: what meets the requirement, as the wizard proposes")
     level = p.add_mutually_exclusive_group()
     level.add_argument("--level-reading", type=float, metavar="ARCMIN",

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import DWELL_S, RATE_HZ, SEED, TIME_S, Number
 from triadcal.app.session.formats import FIXTURE, load_result, read_as
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
@@ -25,18 +26,21 @@ from triadcal.estimator.simulate import (
     with_overrides,
 )
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
+from triadcal.plugins.sim.devices import RIG_SETTINGS
 
 RUN_FILES = ("run.csv", "run.json", "truth.json")
 DEFAULT_DWELL_S = 60.0
+# The virtual rig's settings take the ranges the sim device takes in the window.
+RIG = {setting.name: Number.of(setting) for setting in RIG_SETTINGS}
 
 
 def register(p: argparse.ArgumentParser) -> None:
     p.description = ("Simulate a run on the virtual stand and write DIR/run.csv, DIR/run.json "
                      "(the run format) and DIR/truth.json (the result format with the true values).")
     p.add_argument("--preset", default="table4-exp1", choices=sorted(PRESETS))
-    p.add_argument("--seed", type=int, default=0, help="random seed for noise and any random truth (default 0)")
+    p.add_argument("--seed", type=SEED, default=0, help="random seed for noise and any random truth (default 0)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
-    p.add_argument("--modules", type=int, metavar="N",
+    p.add_argument("--modules", type=Number(1, MAX_MODULES, integer=True), metavar="N",
                    help="a session of N modules on the stand instead (DIR/SN-1.csv ... and DIR/session.json; "
                         "their truth in DIR/truth/): each its own random errors, evenly round the platter")
     p.add_argument("--fixture", type=Path, metavar="FIXTURE.json",
@@ -44,25 +48,28 @@ def register(p: argparse.ArgumentParser) -> None:
                         "triadcal-fixture/1), each its own random errors")
     p.add_argument("--overwrite", action="store_true", help="replace a run already in DIR")
     g = p.add_argument_group("overrides")
-    g.add_argument("--rate-hz", type=float, help="sample rate")
-    g.add_argument("--noise-mg", type=float, help="white noise of each output, mg per sample")
-    g.add_argument("--angle-noise-arcsec", type=float)
-    g.add_argument("--angle-quantum-arcsec", type=float)
-    g.add_argument("--angle-offset-ms", type=float,
+    g.add_argument("--rate-hz", type=RATE_HZ, help="sample rate")
+    g.add_argument("--noise-mg", type=RIG["noise_mg"], help="white noise of each output, mg per sample")
+    g.add_argument("--angle-noise-arcsec", type=RIG["angle_noise_arcsec"])
+    g.add_argument("--angle-quantum-arcsec", type=RIG["angle_quantum_arcsec"])
+    g.add_argument("--angle-offset-ms", type=RIG["angle_offset_ms"],
                    help="the angles of a row were read this long before the module stamped it (METHOD.md 9)")
-    g.add_argument("--clock-drift-ppm", type=float, help="the module's clock runs this fast (METHOD.md 9)")
-    g.add_argument("--level-sigma-arcsec", type=float, help="error of the level reading (default 30)")
+    g.add_argument("--clock-drift-ppm", type=RIG["clock_drift_ppm"],
+                   help="the module's clock runs this fast (METHOD.md 9)")
+    g.add_argument("--level-sigma-arcsec", type=RIG["level_sigma_arcsec"],
+                   help="error of the level reading (default 30)")
     g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
     g.add_argument("--truth", type=Path, metavar="TRUTH.json",
                    help="set the module, stand and lever-arm truth from a result-format file")
     g.add_argument("--random-truth", action="store_true",
                    help="draw the module's errors at random with the seed's Table 3 sigmas")
-    g.add_argument("--stand-arcmin", type=float, nargs=4, metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
+    g.add_argument("--stand-arcmin", type=RIG["stand_arcmin"], nargs=4,
+                   metavar=("DPSI", "DTHETA", "DLAMBDA1", "DLAMBDA2"),
                    help="levelling errors and angle-sensor offsets")
     g.add_argument("--positions", type=int, choices=(6, 12, 24), help="static plan instead of the preset's motion")
-    g.add_argument("--dwell-s", type=float, help=f"dwell per static position (default {DEFAULT_DWELL_S:g} s)")
-    g.add_argument("--oscillation-s", type=float, help="oscillation time of the dynamic law")
-    g.add_argument("--still-s", type=float, help="still time before the dynamic law")
+    g.add_argument("--dwell-s", type=DWELL_S, help=f"dwell per static position (default {DEFAULT_DWELL_S:g} s)")
+    g.add_argument("--oscillation-s", type=TIME_S, help="oscillation time of the dynamic law")
+    g.add_argument("--still-s", type=TIME_S, help="still time before the dynamic law")
     p.set_defaults(func=run)
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from triadcal.app.commands.errors import CliError
+from triadcal.app.commands.option_types import DURATION_S, DWELL_S, RATE_HZ, SEED
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.estimator.atomic import check_outputs
 
@@ -48,19 +49,20 @@ def register(p: argparse.ArgumentParser) -> None:
     zeros.add_argument("--zero-arcmin", default="0,5,10,20", metavar="LIST",
                        help="zero offset of each angle sensor, arcmin, stated as their sigma (default 0,5,10,20)")
     for s in (lev, zeros):   # one run length per method at every point
-        s.add_argument("--oscillation-s", type=float, default=90.0, help="dynamic: oscillation time (default 90 s)")
-        s.add_argument("--dwell-s", type=float, default=30.0, help="static: dwell per position, 12 positions "
+        s.add_argument("--oscillation-s", type=DURATION_S, default=90.0,
+                        help="dynamic: oscillation time (default 90 s)")
+        s.add_argument("--dwell-s", type=DWELL_S, default=30.0, help="static: dwell per position, 12 positions "
                                                                      "(default 30 s)")
     for s in (lev, dur, zeros):
         s.add_argument("--out", type=Path, required=True, metavar="DIR")
         s.add_argument("--seeds", type=int, default=20, help="simulated sessions per point (default 20)")
         s.add_argument("--processes", type=int, default=os.cpu_count() or 1,
                        help="worker processes (default: one per CPU)")
-        s.add_argument("--rate-hz", type=float, default=1000.0, help="sample rate of both methods (default 1000)")
+        s.add_argument("--rate-hz", type=RATE_HZ, default=1000.0, help="sample rate of both methods (default 1000)")
         s.add_argument("--noise-mg", type=float, default=15.0,
                        help="white noise of each output per sample (default 15 mg; keep the noise density "
                             "15 mg x sqrt(rate / 1000 Hz) to compare runs at other rates)")
-        s.add_argument("--seed", type=int, default=0, help="base random seed (default 0)")
+        s.add_argument("--seed", type=SEED, default=0, help="base random seed (default 0)")
         s.set_defaults(func=run)
 
 

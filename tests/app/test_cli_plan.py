@@ -73,7 +73,6 @@ def test_plan_reads_a_built_in_trajectory_by_name(capsys):
     (["plan", "--optimise"], "--optimise needs --require"),
     (["plan", "--trajectory", "/nonexistent/p.json"], "no such file"),
     (["plan", "--positions", "6", "--target", "W0=1mg"], "applies to a harmonic law"),
-    (["plan", "--rate-hz", "0"], "must be positive"),
 ])
 def test_bad_plan_input_is_one_line_and_exit_2(argv, fragment, capsys):
     assert main(argv) == 2

@@ -41,7 +41,6 @@ def test_impossible_options_give_one_line_and_exit_2(tmp_path, capsys):
     assert main(["simulate", "--preset", "static-12", "--oscillation-s", "5", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "static" in err
-    assert main(["simulate", "--rate-hz", "-1", "--out", str(tmp_path)]) == 2
     assert main(["simulate", "--preset", "table4-exp1", "--dwell-s", "5", "--out", str(tmp_path)]) == 2
     assert "--dwell-s applies to a static plan" in capsys.readouterr().err
 

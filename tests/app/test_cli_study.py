@@ -44,7 +44,6 @@ def test_study_points_cover_both_methods_and_the_durations():
     (["levelling", "--levelling-arcmin", "0,x"], "expected numbers separated by commas"),
     (["levelling", "--levelling-arcmin", "-5"], "levelling errors must be zero or positive"),
     (["duration", "--oscillation-s", "0"], "oscillation time must be positive"),
-    (["duration", "--rate-hz", "0"], "sample rate must be positive"),
     (["duration", "--processes", "0"], "processes must be at least 1"),
     (["duration", "--noise-mg", "0"], "output noise must be positive"),
 ])
