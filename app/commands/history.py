@@ -18,6 +18,7 @@ from triadcal.app.history.drift import (
     plot_format,
 )
 from triadcal.app.history.offline import open_history, save_calibration, sync_queue
+from triadcal.app.history.shown import shown
 from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.session.formats import CALIBRATION, read_as
@@ -95,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             return _latest(store, args)
         if not args.serial:
             serials = store.serials()
-            print(f"{store.target}: {len(serials)} module(s)" + "".join(f"\n  {s}" for s in serials))
+            print(f"{store.target}: {len(serials)} module(s)" + "".join(f"\n  {shown(s)}" for s in serials))
             return 0
         calibrations = store.calibrations(args.serial, args.method)
         where = store.target
@@ -105,8 +106,8 @@ def run(args: argparse.Namespace) -> int:
     known = parameter_names(calibrations)
     unknown = [n for n in args.param or [] if n not in known]
     if unknown:
-        raise CliError(f"--param: no values of {', '.join(unknown)} for module {args.serial}; "
-                       f"known: {', '.join(known)}")
+        raise CliError(f"--param: no values of {shown(', '.join(unknown))} for module {shown(args.serial)}; "
+                       f"known: {shown(', '.join(known))}")
     rows = [d for d in drifts(calibrations) if not args.param or d.name in args.param]
     print(listing_text(args.serial, calibrations))
     print()

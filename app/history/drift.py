@@ -8,6 +8,7 @@ from pathlib import Path
 from triadcal.estimator.atomic import atomic_open
 from triadcal.estimator.results import unit_of
 
+from .shown import shown
 from .store import StoredCalibration
 
 
@@ -54,12 +55,14 @@ _FORMATS = {"mV/g": ".3f", "mV": ".3f", "arcmin": ".2f", "mm": ".2f"}
 
 
 def listing_text(serial: str, calibrations: list[StoredCalibration]) -> str:
-    lines = [f"module {serial}: {len(calibrations)} calibration(s)",
+    """The table of a module's calibrations; stored text is shown escaped (shown.py)."""
+    lines = [f"module {shown(serial)}: {len(calibrations)} calibration(s)",
              f"{'id':>4}  {'date (UTC)':<20}  {'method':<8}  {'operator':<16}  {'stand':<12}  {'station':<12}  "
              f"{'software':<9}  duration"]
     for c in calibrations:
-        lines.append(f"{c.id:>4}  {c.date_utc:<20}  {c.method:<8}  {c.operator[:16]:<16}  {c.stand[:12]:<12}  "
-                     f"{(c.station or '-')[:12]:<12}  {c.software_version[:9]:<9}  {c.duration_s:.0f} s")
+        lines.append(f"{c.id:>4}  {shown(c.date_utc):<20}  {shown(c.method):<8}  {shown(c.operator)[:16]:<16}  "
+                     f"{shown(c.stand)[:12]:<12}  {shown(c.station or '-')[:12]:<12}  "
+                     f"{shown(c.software_version)[:9]:<9}  {c.duration_s:.0f} s")
     return "\n".join(lines)
 
 
@@ -69,7 +72,7 @@ def drift_text(rows: list[Drift]) -> str:
     for d in rows:
         sigma = "-" if d.change_in_sigma is None else f"{d.change_in_sigma:+.1f}"
         fmt = _FORMATS.get(d.unit, ".3g")
-        lines.append(f"{d.name:<14} {d.unit:<7} {d.count:>3} {d.first:>12{fmt}} {d.last:>12{fmt}} "
+        lines.append(f"{shown(d.name):<14} {shown(d.unit):<7} {d.count:>3} {d.first:>12{fmt}} {d.last:>12{fmt}} "
                      f"{d.change:>+11{fmt}} {sigma:>12} {d.spread:>10{fmt}}")
     return "\n".join(lines)
 

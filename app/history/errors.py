@@ -9,6 +9,9 @@ from triadcal.estimator.errors import InputError
 # intervention (the server shutting down). A connection that never came up has no SQLSTATE.
 _UNREACHABLE_SQLSTATES = ("08", "57P")
 _UNDEFINED_TABLE = "42P01"
+_INSUFFICIENT_RESOURCES = "53"  # 53100 disk full, 53200 out of memory, ...
+# SQLite's own words for a write the disk refused (SQLITE_FULL, SQLITE_IOERR).
+_DISK_REFUSED = ("database or disk is full", "disk i/o error")
 
 
 class HistoryError(InputError):
@@ -17,6 +20,14 @@ class HistoryError(InputError):
 
 class ServerUnreachable(HistoryError):
     """The PostgreSQL server did not answer: saving falls back to the offline queue."""
+
+
+class DamagedHistory(HistoryError):
+    """A database that is not (or no longer) a whole history; `where` names it, `reason` is the driver's words."""
+
+    def __init__(self, message: str, where, reason: str):
+        super().__init__(message)
+        self.where, self.reason = where, reason
 
 
 def first_line(exc: BaseException) -> str:
@@ -35,7 +46,9 @@ def translate(exc: SQLAlchemyError, where, *, locked_for_s: float, backup=None) 
         return HistoryError(f"{where}: locked by another program for more than {locked_for_s:.0f} s; "
                             f"close it or wait, then retry")
     if "file is not a database" in lowered:
-        return HistoryError(f"{where}: not a triadcal history database ({reason})")
+        return DamagedHistory(f"{where}: not a triadcal history database ({reason})", where, reason)
+    if any(words in lowered for words in _DISK_REFUSED):
+        return disk_refused(where, reason)
     if "malformed" in lowered or "no such table" in lowered or "no such column" in lowered:
         return damaged(where, reason, backup)
     orig = getattr(exc, "orig", None)
@@ -44,11 +57,25 @@ def translate(exc: SQLAlchemyError, where, *, locked_for_s: float, backup=None) 
             return ServerUnreachable(f"{where}: the server is unreachable ({reason})")
         if orig.sqlstate == _UNDEFINED_TABLE:
             return damaged(where, reason, backup)
+        if orig.sqlstate.startswith(_INSUFFICIENT_RESOURCES):
+            return HistoryError(f"{where}: the server is out of room ({reason}); nothing of this save was "
+                                f"stored: ask its administrator to free space, then retry")
+        if "row-level security" in lowered:
+            return HistoryError(f"{where}: {reason}: this database role stores only its own station's "
+                                f"calibrations (the owner maps roles to stations in station_roles)")
         return HistoryError(f"{where}: {reason}")
     return HistoryError(f"{where}: cannot use the history database ({reason})")
 
 
-def damaged(where, reason: str, backup) -> HistoryError:
+def disk_refused(where, reason: str) -> HistoryError:
+    """A SQLite file whose disk is full or failing: SQLite rolled the transaction back."""
+    folder = getattr(where, "path", None)
+    room = f"free space in {folder.parent}" if folder is not None else "free space on its disk"
+    return HistoryError(f"{where}: the disk refused the write ({reason}); nothing of this save was stored: "
+                        f"{room} (or check the disk), then retry")
+
+
+def damaged(where, reason: str, backup) -> DamagedHistory:
     if backup is None:
         remedy = "restore it from the server's backup"
     elif backup.exists():
@@ -56,4 +83,4 @@ def damaged(where, reason: str, backup) -> HistoryError:
                   f"or move the file away to start a new one")
     else:
         remedy = "move the file away to start a new one (there is no backup yet)"
-    return HistoryError(f"{where}: the history database is damaged ({reason}); {remedy}")
+    return DamagedHistory(f"{where}: the history database is damaged ({reason}); {remedy}", where, reason)

@@ -12,13 +12,13 @@ from importlib.resources import files
 from sqlalchemy import inspect, text
 from sqlalchemy.engine import Connection, Engine
 
-from .engine import SQLITE_LOCK
+from .engine import SQLITE_LOCK, is_read_only
 from .errors import HistoryError, damaged
 from .schema import TABLES
 
 # The newest file in migrations/versions (a test checks): a database at it opens without
 # loading Alembic, which is only imported when there is something to migrate.
-HEAD_REVISION = "0003"
+HEAD_REVISION = "0004"
 # triadcal 0.2's schema_version -> the revision that has the same tables.
 LEGACY_REVISIONS = {1: "0001", 2: "0002"}
 # Any constant: it names this application's migration lock among the server's advisory locks.
@@ -51,9 +51,16 @@ def migrate(engine: Engine, where, backup=None) -> None:
     when the database turns out damaged."""
     with engine.connect() as connection:
         with connection.begin():
-            if current_revision(connection) == HEAD_REVISION:  # the usual case: no lock needed
+            revision = current_revision(connection)
+            if revision == HEAD_REVISION:  # the usual case: no lock needed
                 _check_tables(connection, where, backup)
                 return
+    if is_read_only(engine):
+        if (revision or "") > HEAD_REVISION:
+            raise _newer(where, revision)
+        raise HistoryError(f"{where}: read-only here and at schema revision {revision!r}, which this triadcal "
+                           f"({HEAD_REVISION!r}) cannot read without upgrading it; open it once where it is "
+                           f"writable, or read it with the triadcal that wrote it")
     from alembic import command
     from alembic.util import CommandError
 
@@ -65,10 +72,13 @@ def migrate(engine: Engine, where, backup=None) -> None:
             try:
                 command.upgrade(_config(connection), "head")
             except CommandError:
-                raise HistoryError(f"{where}: made by a newer triadcal (schema revision "
-                                   f"{current_revision(connection)!r}, this one knows up to {HEAD_REVISION!r}); "
-                                   f"update triadcal") from None
+                raise _newer(where, current_revision(connection)) from None
             _check_tables(connection, where, backup)
+
+
+def _newer(where, revision: str | None) -> HistoryError:
+    return HistoryError(f"{where}: made by a newer triadcal (schema revision {revision!r}, this one knows up to "
+                        f"{HEAD_REVISION!r}); update triadcal")
 
 
 def _stamp_legacy(connection: Connection, where) -> None:

@@ -53,4 +53,12 @@ parameters = Table(
     Column("position", Integer),  # the result's order: K, W0, angles, ...
 )
 
-TABLES = ("modules", "calibrations", "parameters")
+# Which station each PostgreSQL login role stores as (filled by the owner; row-level security
+# reads it, migration 0004). Unused by SQLite.
+station_roles = Table(
+    "station_roles", metadata,
+    Column("role_name", Text, primary_key=True),
+    Column("station", Text, nullable=False),
+)
+
+TABLES = ("modules", "calibrations", "parameters", "station_roles")

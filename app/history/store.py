@@ -2,30 +2,33 @@
 
 One API over SQLite and PostgreSQL (SQLAlchemy Core). Opening brings the schema up to
 date (migrate.py). A calibration file is stored once, however often it is added: its
-content hash is unique.
+content hash is unique. Every record read is checked against its calibration file
+(records.verified), so one altered or forged outside triadcal is refused, never served.
 """
 from __future__ import annotations
 
 import itertools
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import delete, func, select
+from sqlalchemy import delete, func, literal_column, select
 from sqlalchemy.dialects.postgresql import insert as postgresql_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import SQLAlchemyError
 
 from triadcal.estimator.calfile import CalibrationFile, parse_date_utc
-from triadcal.estimator.results import unit_of
 
 from .backup import backup_path, refresh_backup
-from .engine import SQLITE_LOCK, history_engine
+from .engine import SQLITE_LOCK, history_engine, is_read_only
 from .errors import HistoryError, translate
-from .fingerprint import document_sha256
 from .migrate import current_revision, migrate
-from .schema import calibrations, modules, parameters
+from .records import Record, record_of, verified
+from .schema import calibrations, modules, parameters, station_roles
+from .shown import shown
 from .target import Target, as_target, station_name
 
 # A transaction that meets another program's lock waits (SQLite's busy handler, a third of
@@ -35,6 +38,11 @@ RETRY_PAUSE_S = 0.05  # grows with each try: 0.05, 0.1, 0.15 s ...
 LOCK_WAIT_S = 15.0
 LISTED = ("id", "serial", "date_utc", "method", "operator", "stand", "software_version", "duration_s", "samples",
           "run_file", "report_file", "station", "run_sha256", "content_sha256")
+Warn = Callable[[str], None]
+
+
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 @dataclass(frozen=True)
@@ -67,22 +75,20 @@ class Stored:
     new: bool  # False: the same calibration file was already there, under this id
 
 
-@dataclass(frozen=True)
-class Record:
-    """A calibration as its rows, to copy it from one database into another without loss."""
-
-    module: dict
-    calibration: dict  # every column but the id
-    parameters: list[dict]  # every column but the calibration's id
-
-
 class HistoryStore:
-    """One history database (a SQLite file or a PostgreSQL URL); see target.parse_target."""
+    """One history database (a SQLite file or a PostgreSQL URL); see target.parse_target.
+
+    On a server whose station_roles maps the login role to a station, that station is the one
+    stored, whatever `station` says: the server's row-level security accepts no other.
+    `warn` hears what does not stop the work (a backup not refreshed).
+    """
 
     def __init__(self, target: Target | str | None = None, *, station: str | None = None,
-                 lock_wait_s: float = LOCK_WAIT_S):
+                 lock_wait_s: float = LOCK_WAIT_S, warn: Warn = _to_stderr):
         self.target = as_target(target)
         self.station = station_name(station)
+        self._role_station: str | None = None
+        self._warn = warn
         self._lock_wait_s = lock_wait_s
         self._backup = None if self.target.path is None else backup_path(self.target.path)
         self._engine = history_engine(self.target, busy_timeout_s=lock_wait_s / LOCK_ATTEMPTS)
@@ -92,11 +98,21 @@ class HistoryStore:
             self._engine.dispose()
             raise
 
+    @property
+    def read_only(self) -> bool:
+        """A SQLite file this process cannot write: read, never written (not even its backup)."""
+        return is_read_only(self._engine)
+
     def _open(self) -> None:
         migrate(self._engine, self.target, self._backup)
-        if self.target.path is not None:  # a SQLite file
-            refresh_backup(self._engine, self.target.path)
+        if self.target.path is not None and not self.read_only:
+            refresh_backup(self._engine, self.target.path, self._warn)
         self._connection = self._engine.connect()
+        if self.target.is_server:
+            with self._connection.begin():
+                self._role_station = self._connection.execute(select(station_roles.c.station).where(
+                    station_roles.c.role_name == literal_column("current_user"))).scalar()
+            self.station = self._role_station or self.station
 
     def close(self) -> None:
         self._connection.close()
@@ -124,6 +140,10 @@ class HistoryStore:
 
     def _run(self, work, *, writes: bool = False):
         """work(connection) in one transaction."""
+        if writes and self.read_only:
+            raise HistoryError(f"{self.target}: read-only here (the file or its folder is not writable); "
+                               f"nothing stored: store into a writable history (--db)")
+
         def transaction():
             connection = self._connection.execution_options(**{SQLITE_LOCK: "IMMEDIATE" if writes else "DEFERRED"})
             with connection.begin():
@@ -136,23 +156,14 @@ class HistoryStore:
 
     def add(self, cal: CalibrationFile, *, report_file: str | None = None, run_sha256: str | None = None) -> Stored:
         """Store one calibration file, named by this store's station (once: see Stored.new)."""
-        r, res = cal.record, cal.result
-        self._check_date(r.date_utc, f"calibration file of {r.serial}")
-        document = cal.to_json()
-        sigmas = res.flat_sigma()
-        record = Record(
-            module={"serial": r.serial, "first_seen_utc": r.date_utc},
-            calibration={"serial": r.serial, "date_utc": r.date_utc, "method": res.method, "operator": r.operator,
-                         "stand": r.stand, "software_version": r.software_version, "duration_s": res.duration_s,
-                         "samples": res.samples, "run_file": r.run_file, "document": document,
-                         "report_file": report_file, "station": self.station, "run_sha256": run_sha256,
-                         "content_sha256": document_sha256(document)},
-            parameters=[{"name": name, "value": value, "sigma": sigmas.get(name), "unit": unit_of(name),
-                         "position": position} for position, (name, value) in enumerate(res.flat().items())])
-        return self.put(record)
+        self._check_date(cal.record.date_utc, f"calibration file of {shown(cal.record.serial)}")
+        return self.put(record_of(cal, station=self.station, report_file=report_file, run_sha256=run_sha256))
 
     def put(self, record: Record) -> Stored:
-        """Store a record as another store's records() gave it; a content hash already here is not stored again."""
+        """Store a record as another store's records() gave it; a content hash already here is not stored again.
+        A station role's records are stored as its own station's (a queued one may name the host)."""
+        if self._role_station is not None:
+            record = Record(record.module, {**record.calibration, "station": self._role_station}, record.parameters)
         return self._run(lambda connection: _insert(connection, record), writes=True)
 
     def records(self) -> list[Record]:
@@ -160,6 +171,8 @@ class HistoryStore:
             first_seen = dict(connection.execute(select(modules.c.serial, modules.c.first_seen_utc)).all())
             rows = connection.execute(select(calibrations).order_by(calibrations.c.id)).mappings().all()
             by_calibration = _parameters_of(connection, [row["id"] for row in rows])
+            for row in rows:
+                verified(self.target, row, by_calibration[row["id"]])
             return [Record({"serial": row["serial"], "first_seen_utc": first_seen[row["serial"]]},
                            {k: v for k, v in row.items() if k != "id"},
                            [{k: v for k, v in p.items() if k != "calibration_id"} for p in by_calibration[row["id"]]])
@@ -190,7 +203,8 @@ class HistoryStore:
 
     def calibrations(self, serial: str, method: str | None = None) -> list[StoredCalibration]:
         """A module's calibrations, oldest first."""
-        query = select(*(calibrations.c[name] for name in LISTED)).where(calibrations.c.serial == serial)
+        query = select(*(calibrations.c[name] for name in LISTED), calibrations.c.document) \
+            .where(calibrations.c.serial == serial)
         if method:
             query = query.where(calibrations.c.method == method)
 
@@ -206,15 +220,18 @@ class HistoryStore:
         return listed[-1] if listed else None
 
     def document(self, calibration_id: int) -> CalibrationFile:
-        document = self._run(lambda connection: connection.execute(
-            select(calibrations.c.document).where(calibrations.c.id == calibration_id)).scalar())
-        if document is None:
-            raise HistoryError(f"{self.target}: no calibration with id {calibration_id}")
-        return CalibrationFile.from_json(document, f"{self.target}: calibration {calibration_id}")
+        def work(connection: Connection) -> CalibrationFile:
+            row = connection.execute(select(calibrations).where(calibrations.c.id == calibration_id)).mappings().first()
+            if row is None:
+                raise HistoryError(f"{self.target}: no calibration with id {calibration_id}")
+            return verified(self.target, row, _parameters_of(connection, [calibration_id])[calibration_id])
+
+        return self._run(work)
 
     def _listed(self, row, params: list[dict]) -> StoredCalibration:
-        self._check_date(row["date_utc"], f"calibration {row['id']} of {row['serial']}")
-        return StoredCalibration(**row, values={p["name"]: p["value"] for p in params},
+        self._check_date(row["date_utc"], f"calibration {row['id']} of {shown(row['serial'])}")
+        verified(self.target, row, params)
+        return StoredCalibration(**{name: row[name] for name in LISTED}, values={p["name"]: p["value"] for p in params},
                                  sigmas={p["name"]: p["sigma"] for p in params})
 
     def _check_date(self, date_utc: str, what: str) -> None:
