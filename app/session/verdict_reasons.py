@@ -113,6 +113,10 @@ def _static_reason(method: str, v: Verdict, ratio: float, result: CalibrationRes
         spec = next(s.sigma_arcmin for s in part.type_b if s.source == largest)
         return Reason(f"the stand's angle sensors (±{spec:.2g}′ stated) limit it: a stand with finer angle "
                       "sensors, or the dynamic method")
+    if largest.startswith("angle zero"):   # one offset at every position: the dynamic run measures it
+        spec = next(s.sigma_arcmin for s in part.type_b if s.source == largest)
+        return Reason(f"the zeros of the stand's angle sensors (±{spec:.2g}′ stated) limit it: the dynamic method, "
+                      "or this static run corrected by a dynamic one (--levelling-from)")
     return Reason(f"{largest} limits it")
 
 

@@ -54,6 +54,7 @@ def test_a_level_stand_fails_only_where_its_stated_angle_sensors_bite():
     result, verdicts, run = static_result(StandErrors(), StandAccuracy(0.0, 2.0, stated=True), dwell_s=240.0)
     why = reasons("static", verdicts, result, ReasonContext(levelled_within_arcmin=0.0, dwell_s=240.0))
     assert why and all("angle sensors (±2′ stated)" in r.text for r in why.values())
+    assert any("zeros of the stand's angle sensors" in r.text for r in why.values())  # W0_x: dlambda1 acts as dtheta
 
 
 def test_the_noise_reason_asks_for_a_dwell_that_would_meet_the_requirement():
