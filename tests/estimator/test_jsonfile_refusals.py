@@ -88,6 +88,7 @@ NOT_FILES = {
     "app/gui/session_memory.py": "QSettings values",
     "plugins/settings.py": "a setting typed into a form",
     "app/history/migrations/versions/0003_station_hashes_parameter_order.py": "documents held in the database",
+    "app/history/salvage.py": "documents held in a damaged queue's database",
 }
 
 
