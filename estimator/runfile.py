@@ -21,7 +21,7 @@ from .bounded_lines import BoundedLines
 from .errors import InputError
 from .jsonfile import read_json, write_json
 from .model import LevelCheck
-from .nominal import DEFAULT_NOMINAL, Nominal, as_triple
+from .nominal import DEFAULT_NOMINAL, Nominal, as_triple, nominal_problem
 from .uncertainty import StandAccuracy
 
 RUN_FORMAT = "accel-triad-run/1"
@@ -201,9 +201,10 @@ def read_meta(json_path: Path) -> RunMeta:
             raise RunFileError(f"{name}: key '{key}' must be {kind}, got {value!r}")
         return float(value)
 
-    K = triple("K_nominal_mV_per_g")
-    if min(abs(k) for k in K) == 0:
-        raise RunFileError(f"{name}: key 'K_nominal_mV_per_g' has a zero scale factor")
+    K, W0 = triple("K_nominal_mV_per_g"), triple("W0_nominal_mV")
+    problem = nominal_problem(K, W0, str(doc.get("output_unit", "mV")))
+    if problem is not None:
+        raise RunFileError(f"{name}: {problem}")
     level = None
     if doc.get("level_check") is not None:
         lc = doc["level_check"]
@@ -220,7 +221,7 @@ def read_meta(json_path: Path) -> RunMeta:
     return RunMeta(
         R_nominal_mm=triple("R_nominal_mm"),
         K_nominal_mV_per_g=K,
-        W0_nominal_mV=triple("W0_nominal_mV"),
+        W0_nominal_mV=W0,
         g_mps2=number("g_mps2", doc.get("g_mps2", DEFAULT_NOMINAL.g_mps2), positive=True),
         level_check=level,
         output_unit=unit,

@@ -13,7 +13,7 @@ import numpy as np
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.import_checks import ImportChecks
-from triadcal.estimator.nominal import DEFAULT_NOMINAL, Triple, as_triple
+from triadcal.estimator.nominal import DEFAULT_NOMINAL, Triple, as_triple, nominal_problem
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
@@ -37,10 +37,10 @@ def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delimiter", choices=sorted(DELIMITERS), help="column separator (default: detected)")
     p.add_argument("--K-nominal", dest="K_nominal", type=float, nargs="+", metavar="K",
                    help="nominal scale factor per g, one value or three (default 174 for mV; for counts: "
-                        "half each output's range in the data)")
+                        "half the range of each output's still levels in the data)")
     p.add_argument("--W0-nominal", dest="W0_nominal", type=float, nargs="+", metavar="W0",
                    help="nominal zero-g output, one value or three (default 1500 for mV; for counts: the "
-                        "middle of each output's range in the data)")
+                        "middle of each output's still levels in the data)")
     p.add_argument("--R-nominal-mm", dest="R_nominal_mm", type=float, nargs=3, metavar=("X", "Y", "Z"),
                    help="nominal lever arm; required with angle columns (default 0 0 0 for free-hand data)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="run.csv")
@@ -163,9 +163,10 @@ def run(args: argparse.Namespace) -> int:
     if with_angles and args.R_nominal_mm is None:
         raise CliError("with angle columns give the stand's nominal lever arm --R-nominal-mm X Y Z")
     K = _triple(args.K_nominal, "K-nominal", DEFAULT_NOMINAL.K)
-    if min(abs(k) for k in K) == 0:
-        raise CliError("--K-nominal: a scale factor cannot be zero")
     W0 = _triple(args.W0_nominal, "W0-nominal", DEFAULT_NOMINAL.W0)
+    problem = nominal_problem(K, W0, args.unit)
+    if problem is not None:
+        raise CliError(f"--{problem.field}-nominal: {problem}")
 
     check_run_output(args.output, inputs=(args.file,), what="-o")
     delimiter = DETECT if args.delimiter is None else DELIMITERS[args.delimiter]
@@ -175,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
     rows: int = 0
     first_t: float | None = None
     last_t: float | None = None
-    checks = ImportChecks(None if from_data else K, None if from_data else W0)
+    checks = ImportChecks(None if from_data else K, None if from_data else W0, args.unit, args.file.name)
     with RunWriter(args.output, meta, with_angles=with_angles) as writer:
         for table in read_table(args.file, len(names), delimiter):
             col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
@@ -188,18 +189,18 @@ def run(args: argparse.Namespace) -> int:
                                f"strictly increasing ({seq[k]:g} then {seq[k + 1]:g})")
             outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
             angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
+            checks.add(col)  # before the block is written: a cell no triad reads stops the import
             writer.write(t, angles, outputs)
-            checks.add(col)
             first_t = float(t[0]) if first_t is None else first_t
             rows, last_t = rows + len(t), float(t[-1])
         if from_data:
             K_data, W0_data = _nominal_from(checks)
             writer.meta = replace(meta, K_nominal_mV_per_g=K_data, W0_nominal_mV=W0_data)
-    for warning in checks.warnings(args.unit):
+    for warning in checks.warnings():
         print(f"warning: {args.file.name}: {warning}", file=sys.stderr)
     if from_data:
         print(f"note: no --K-nominal/--W0-nominal for counts: taken from the data (half the range and the middle "
-              f"of each output): K {', '.join(f'{k:.6g}' for k in K_data)} counts/g, "
+              f"of each output's still levels): K {', '.join(f'{k:.6g}' for k in K_data)} counts/g, "
               f"W0 {', '.join(f'{w:.6g}' for w in W0_data)}"
               " counts; deviations are against these (the scalar method needs no nominal)")
     assert first_t is not None and last_t is not None  # read_table raises on a file without data
