@@ -10,11 +10,14 @@ with C = (diag(K)·M)^-1 and b = W0: the exact inverse of the linear part of the
 model (METHOD.md section 3). The nonlinearity n(f) is not in the firmware form; the file
 states the largest error that neglecting it makes at 1 g, and `CalibrationFile.apply`
 removes it by fixed-point iteration. See docs/calibration-file.md.
+
+Every calibration is checked when it is made or read: against a MEMS triad's physical bounds
+(cal_bounds.py) and, when the file carries one, against its content hash (calfile_hash.py).
 """
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -23,6 +26,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from .cal_bounds import calibration_problem
+from .calfile_hash import HASH_KEY, content_sha256
 from .jsonfile import read_json, write_json
 from .model import MISALIGNMENT_NAMES, TriadParams
 from .results import CalibrationResult, ResultFileError
@@ -43,7 +48,6 @@ def key_units(output_unit: str) -> dict[str, str]:
 # 1e-3 or less for a MEMS triad, so three steps reach float precision.
 NONLINEAR_ITERATIONS = 4
 CONVERGED_G = 1e-6  # the last step of a converging iteration is about 1e-12 g; a larger one means divergence
-MAX_CONDITION = 1e8  # of diag(K)·M: a real triad's is about max(K)/min(K); far above it the inverse is noise
 
 
 def parse_date_utc(text: str) -> datetime:
@@ -105,19 +109,27 @@ class FirmwareCorrection:
 class CalibrationFile:
     result: CalibrationResult
     record: CalibrationRecord
+    # False: read from a file written before calibration files carried their content hash
+    hashed: bool = field(default=True, compare=False)
 
     def __post_init__(self) -> None:
         self.triad()  # a file that cannot correct outputs is refused at once
+        problem = calibration_problem(self.result.values, self.result.nominal())
+        if problem is not None:
+            raise ResultFileError(f"calibration of {self.record.serial}: {problem}")
 
     def triad(self) -> TriadParams:
         try:
-            triad = self.result.triad()
+            return self.result.triad()
         except ValueError as exc:
             raise ResultFileError(f"calibration of {self.record.serial}: {exc}") from None
-        if np.linalg.cond(np.diag(triad.K) @ triad.M) > MAX_CONDITION:
-            raise ResultFileError(f"calibration of {self.record.serial}: the scale factors and misalignment "
-                                  "angles make a singular matrix; the outputs cannot be corrected")
-        return triad
+
+    def unhashed_note(self, where: str) -> str | None:
+        """One line for a file without a content hash (accepted: older files have none)."""
+        if self.hashed:
+            return None
+        return (f"{where} carries no content hash (written before triadcal checked them): its values are "
+                "within a MEMS triad's bounds, but edits since it was written cannot be told")
 
     @property
     def unobservable(self) -> list[str]:
@@ -181,6 +193,7 @@ class CalibrationFile:
                 "nonlinearity_neglected_max_error_at_1g_mg": self.linear_error_at_1g_mg(),
             },
         }
+        doc[CALIBRATION_KEY][HASH_KEY] = content_sha256(doc, CALIBRATION_KEY)
         return doc
 
     @classmethod
@@ -207,10 +220,16 @@ class CalibrationFile:
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),
                                    block.get("run_file"))
         result = CalibrationResult.from_json({k: v for k, v in doc.items() if k != CALIBRATION_KEY}, where)
+        stated = block.get(HASH_KEY)
         try:
-            return cls(result, record)
+            cal = cls(result, record, hashed=stated is not None)
         except ResultFileError as exc:
             raise ResultFileError(f"{where}: {exc}") from None
+        # after every other check, so that a value out of bounds is named as such
+        if stated is not None and stated != content_sha256(doc, CALIBRATION_KEY):
+            raise ResultFileError(f"{where}: key 'calibration.{HASH_KEY}' does not match the file's content: it was "
+                                  "changed after it was written; use the file as written, or calibrate again")
+        return cal
 
     def save(self, path: str | Path) -> Path:
         return write_json(path, self.to_json())

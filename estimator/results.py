@@ -11,9 +11,10 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
+from .cal_bounds import calibration_problem
 from .errors import InputError
 from .jsonfile import read_json, write_json
-from .methods import RESULT_METHODS
+from .methods import METHODS, RESULT_METHODS
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, StandErrors, TriadParams
 from .nominal import Nominal, as_triple
 from .uncertainty import UncertaintyBudget, UncertaintyInputError
@@ -217,7 +218,7 @@ class CalibrationResult:
         negative = [] if sigmas is None else [n for n, s in sigmas.flat().items() if s is not None and s < 0]
         if negative:
             raise ResultFileError(f"{where}: key 'sigma': {', '.join(negative)} negative; a sigma is >= 0")
-        return cls(
+        result = cls(
             method=doc["method"],
             values=values,
             sigma=sigmas,
@@ -227,6 +228,12 @@ class CalibrationResult:
             extra={k: v for k, v in doc.items() if k not in known},
             uncertainty_budget=budget,
         )
+        # A result of a method that makes calibrations is held to a triad's bounds, as the calibration is.
+        makes_calibrations = METHODS[result.method].calibration_rank is not None
+        problem = calibration_problem(values, result.nominal()) if makes_calibrations else None
+        if problem is not None:
+            raise ResultFileError(f"{where}: {problem}")
+        return result
 
     def nominal(self) -> Nominal | None:
         """The nominal its method read the run against (see nominal_extra); None where it carries none."""

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from triadcal.app.commands.calibration_note import noted
 from triadcal.app.commands.errors import CliError
 from triadcal.app.session.formats import CALIBRATION, RUN, read_as
 from triadcal.estimator.atomic import atomic_open
@@ -25,7 +26,7 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    cal = read_as(args.calibration, CALIBRATION)
+    cal = noted(read_as(args.calibration, CALIBRATION), args.calibration.name)
     data = read_as(args.run, RUN)
     if data.meta.output_unit != cal.record.output_unit:
         raise CliError(f"{args.run.name}: outputs are in {data.meta.output_unit}, but {args.calibration.name} "

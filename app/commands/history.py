@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from triadcal.app.commands.calibration_note import noted
 from triadcal.app.commands.errors import CliError
 from triadcal.app.history import HistoryStore
 from triadcal.app.history.drift import (
@@ -128,7 +129,7 @@ def _latest(store: HistoryStore, args: argparse.Namespace) -> int:
     latest = store.latest(args.serial)
     if latest is None:
         raise CliError(f"no calibrations of module {args.serial!r} in {store.target}")
-    document = store.document(latest.id).to_json()
+    document = noted(store.document(latest.id), f"{store.target}: calibration {latest.id}").to_json()
     if args.format == "firmware":
         block = document["calibration"]
         document = {"serial": latest.serial, "date_utc": latest.date_utc, "method": latest.method,

@@ -9,6 +9,7 @@ import pytest
 
 from triadcal.app.cli import main
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.calfile_hash import content_sha256
 from triadcal.estimator.model import TriadParams, sensor_output
 from triadcal.estimator.results import CalibrationResult, ResultFileError, parameter_set_from_model
 from triadcal.estimator.runfile import RunData, RunMeta, write_run
@@ -29,6 +30,9 @@ def calibration_doc(triad=TRIAD):
 
 
 def write(path, doc):
+    """The document as a file; a calibration file sealed anew, as if written so (a hash never hides a defect)."""
+    if "calibration" in doc:
+        doc["calibration"]["content_sha256"] = content_sha256(doc, "calibration")
     path.write_text(json.dumps(doc))
     return path
 
@@ -69,7 +73,7 @@ def test_a_singular_misalignment_is_refused(tmp_path):
     doc = calibration_doc()
     one_rad = 10800.0 / np.pi  # arcmin: rows 1 and 2 of M both become (1, 1, 0), two axes folded onto one
     doc["misalignment_arcmin"].update(alpha_x=one_rad, alpha_y=-one_rad)
-    with pytest.raises(ResultFileError, match="singular matrix"):
+    with pytest.raises(ResultFileError, match="alpha_x = 3437.75 arcmin: a MEMS triad's misalignment angles"):
         CalibrationFile.load(write(tmp_path / "c.json", doc))
 
 
