@@ -12,9 +12,7 @@ from .errors import HistoryError
 from .fingerprint import document_sha256
 from .shown import shown
 
-# The calibration columns that restate the file; a row must agree with its document on each.
-FROM_DOCUMENT = ("serial", "date_utc", "method", "operator", "stand", "software_version", "duration_s", "samples",
-                 "run_file")
+_REFUSED = "refused: have the database's owner remove it"
 
 
 @dataclass(frozen=True)
@@ -29,18 +27,23 @@ class Record:
 def record_of(cal: CalibrationFile, *, station: str | None, report_file: str | None,
               run_sha256: str | None) -> Record:
     """The rows that store one calibration file."""
-    r, res = cal.record, cal.result
     document = cal.to_json()
+    columns, parameters = _restated(cal)
+    return Record(module={"serial": cal.record.serial, "first_seen_utc": cal.record.date_utc},
+                  calibration={**columns, "document": document, "report_file": report_file, "station": station,
+                               "run_sha256": run_sha256, "content_sha256": document_sha256(document)},
+                  parameters=parameters)
+
+
+def _restated(cal: CalibrationFile) -> tuple[dict, list[dict]]:
+    """The columns and the parameter rows that restate a calibration file: a stored row must agree on each."""
+    r, res = cal.record, cal.result
     sigmas = res.flat_sigma()
-    return Record(
-        module={"serial": r.serial, "first_seen_utc": r.date_utc},
-        calibration={"serial": r.serial, "date_utc": r.date_utc, "method": res.method, "operator": r.operator,
-                     "stand": r.stand, "software_version": r.software_version, "duration_s": res.duration_s,
-                     "samples": res.samples, "run_file": r.run_file, "document": document,
-                     "report_file": report_file, "station": station, "run_sha256": run_sha256,
-                     "content_sha256": document_sha256(document)},
-        parameters=[{"name": name, "value": value, "sigma": sigmas.get(name), "unit": unit_of(name),
-                     "position": position} for position, (name, value) in enumerate(res.flat().items())])
+    columns = {"serial": r.serial, "date_utc": r.date_utc, "method": res.method, "operator": r.operator,
+               "stand": r.stand, "software_version": r.software_version, "duration_s": res.duration_s,
+               "samples": res.samples, "run_file": r.run_file}
+    return columns, [{"name": name, "value": value, "sigma": sigmas.get(name), "unit": unit_of(name),
+                      "position": position} for position, (name, value) in enumerate(res.flat().items())]
 
 
 def verified(where, row, parameters: list[dict]) -> CalibrationFile:
@@ -51,19 +54,17 @@ def verified(where, row, parameters: list[dict]) -> CalibrationFile:
     document = row["document"]
     if document_sha256(document) != row["content_sha256"]:
         raise HistoryError(f"{name}: its content does not match its content_sha256 (altered or forged outside "
-                           f"triadcal); refused: have the database's owner remove it")
+                           f"triadcal); {_REFUSED}")
     try:
         cal = CalibrationFile.from_json(document, f"{name}: its calibration file")
     except InputError as exc:
         raise HistoryError(str(exc)) from None
-    derived = record_of(cal, station=None, report_file=None, run_sha256=None)
-    differing = [k for k in FROM_DOCUMENT if row[k] != derived.calibration[k]]
+    columns, derived = _restated(cal)
+    differing = [k for k, value in columns.items() if row[k] != value]
     if differing:
-        raise HistoryError(f"{name}: its {', '.join(differing)} differ from its calibration file; refused: have "
-                           f"the database's owner remove it")
-    if _numbers(parameters) != _numbers(derived.parameters):
-        raise HistoryError(f"{name}: its parameter rows differ from its calibration file; refused: have the "
-                           f"database's owner remove it")
+        raise HistoryError(f"{name}: its {', '.join(differing)} differ from its calibration file; {_REFUSED}")
+    if _numbers(parameters) != _numbers(derived):
+        raise HistoryError(f"{name}: its parameter rows differ from its calibration file; {_REFUSED}")
     return cal
 
 
