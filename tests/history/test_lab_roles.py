@@ -123,3 +123,18 @@ def test_a_forged_record_is_never_served_to_a_flashing_station(lab, module, caps
         owner.execute("DELETE FROM calibrations WHERE content_sha256 = 'forged'")
     assert main(["history", "--latest", "SN-1", "--format", "firmware", "--db", lab("flash")]) == 0
     assert json.loads(capsys.readouterr().out)["date_utc"] == "2020-06-01T12:00:00Z"
+
+
+def test_a_queued_calibration_is_sent_under_the_roles_station(lab, module):
+    from triadcal.app.history import parse_target
+    from triadcal.app.history.offline import open_history, queue_path
+
+    queue = queue_path(parse_target(lab("stand_2")))
+    queue.parent.mkdir(parents=True, exist_ok=True)
+    with HistoryStore(str(queue), station="laptop-7") as waiting:  # queued under the host's name
+        waiting.add(module.calibration(0))
+    said = []
+    open_history(lab("stand_2"), say=said.append).close()
+    assert said == [f"sent 1 calibration(s) from the offline queue to {parse_target(lab('stand_2'))}"]
+    with HistoryStore(lab("quality")) as quality:
+        assert [c.station for c in quality.calibrations("SN-1")] == ["stand-2"]
