@@ -20,15 +20,13 @@ it: the three accelerometers of a triad share one datasheet.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
+from typing import Protocol
 
 import numpy as np
 
 from .model import ARCMIN, AXES, MISALIGNMENT_NAMES, misalignment_matrix
 from .nominal import Nominal
-
-if TYPE_CHECKING:
-    from .results import ParameterSet
 
 MAX_ANGLE_ARCMIN = 300.0
 SCALE_RATIO = (0.8, 1.25)
@@ -36,13 +34,24 @@ MAX_ZERO_OFFSET_G = 2.0
 MAX_CONDITION = 1.5
 
 
-def calibration_problem(values: ParameterSet, nominal: Nominal | None) -> str | None:
+class ParameterValues(Protocol):
+    """What is checked of a results.ParameterSet (which imports this module, so it is not named here)."""
+
+    @property
+    def K_mV_per_g(self) -> tuple[float | None, ...]: ...
+    @property
+    def W0_mV(self) -> tuple[float | None, ...]: ...
+    @property
+    def misalignment_arcmin(self) -> Mapping[str, float | None]: ...
+
+
+def calibration_problem(values: ParameterValues, nominal: Nominal | None) -> str | None:
     """The first bound `values` breaks, as one line naming the parameter; None when within all."""
     problem = _first_problem(values, nominal)
     return None if problem is None else f"{problem}; not a MEMS triad's calibration (a hand-edited or damaged file?)"
 
 
-def _first_problem(values: ParameterSet, nominal: Nominal | None) -> str | None:
+def _first_problem(values: ParameterValues, nominal: Nominal | None) -> str | None:
     K = np.array([np.nan if k is None else k for k in values.K_mV_per_g])
     W0 = np.array([np.nan if w is None else w for w in values.W0_mV])
     unit = nominal.output_unit if nominal is not None else "output units"
