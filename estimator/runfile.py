@@ -26,6 +26,7 @@ from .uncertainty import StandAccuracy
 
 RUN_FORMAT = "accel-triad-run/1"
 CSV_HEADER = ("t_s", "lambda1_deg", "lambda2_deg", "wx_mV", "wy_mV", "wz_mV")
+TEMP_COLUMN = "temp_C"  # optional, after the outputs: the module's temperature, filled in every row
 OUTPUT_UNITS = ("mV", "counts")
 
 
@@ -72,12 +73,14 @@ class RunMeta:
 
 @dataclass(frozen=True)
 class RunData:
-    """One recording: times (n,), angle readings in rad (n, 2) or None, outputs (n, 3)."""
+    """One recording: times (n,), angle readings in rad (n, 2) or None, outputs (n, 3), and the
+    module's temperature in deg C (n,) where it reports one."""
 
     t: np.ndarray
     angles_rad: np.ndarray | None
     outputs: np.ndarray
     meta: RunMeta
+    temp_C: np.ndarray | None = None
 
     @property
     def samples(self) -> int:
@@ -93,7 +96,8 @@ class RunData:
 
     def slice(self, start: int, stop: int) -> RunData:
         angles = None if self.angles_rad is None else self.angles_rad[start:stop]
-        return RunData(self.t[start:stop], angles, self.outputs[start:stop], self.meta)
+        temp = None if self.temp_C is None else self.temp_C[start:stop]
+        return RunData(self.t[start:stop], angles, self.outputs[start:stop], self.meta, temp)
 
 
 def sidecar_path(csv_path: Path) -> Path:
@@ -117,47 +121,59 @@ def check_run_output(csv_path: str | Path, *, inputs: Iterable[str | Path] = (),
 
 def write_run(csv_path: str | Path, run: RunData) -> None:
     """The CSV and its sidecar, each written atomically; a non-finite value is refused before either."""
-    with RunWriter(csv_path, run.meta, with_angles=run.angles_rad is not None) as writer:
-        writer.write(run.t, run.angles_rad, run.outputs)
+    with RunWriter(csv_path, run.meta, with_angles=run.angles_rad is not None,
+                   with_temperature=run.temp_C is not None) as writer:
+        writer.write(run.t, run.angles_rad, run.outputs, run.temp_C)
 
 
 class RunWriter:
     """A run written block by block, so a long one never has to be in memory whole.
 
     `with RunWriter(path, meta, with_angles=True) as w: w.write(t, angles_rad, outputs)`; the
-    CSV appears (atomically) when the block ends without error, then its sidecar.
+    CSV appears (atomically) when the block ends without error, then its sidecar. With
+    with_temperature every block carries temp_C too (the optional column).
     """
 
-    def __init__(self, csv_path: str | Path, meta: RunMeta, *, with_angles: bool) -> None:
+    def __init__(self, csv_path: str | Path, meta: RunMeta, *, with_angles: bool,
+                 with_temperature: bool = False) -> None:
         self.path = Path(csv_path)
         self.meta = meta
         self.with_angles = with_angles
+        self.with_temperature = with_temperature
+        self.header = CSV_HEADER + ((TEMP_COLUMN,) if with_temperature else ())
         self.rows = 0
         self._open = atomic_open(self.path, newline="")
 
     def __enter__(self) -> RunWriter:
         self._out = self._open.__enter__()
-        self._out.write(",".join(CSV_HEADER) + "\n")
+        self._out.write(",".join(self.header) + "\n")
         return self
 
-    def write(self, t: np.ndarray, angles_rad: np.ndarray | None, outputs: np.ndarray) -> None:
+    def write(self, t: np.ndarray, angles_rad: np.ndarray | None, outputs: np.ndarray,
+              temp_C: np.ndarray | None = None) -> None:
         columns = [np.asarray(t, dtype=float)[:, None]]
+        names = [CSV_HEADER[0]]
         if self.with_angles:
             if angles_rad is None:
                 raise ValueError(f"{self.path}: a run with angle readings needs them in every block")
             columns.append(np.degrees(angles_rad))
+            names += CSV_HEADER[1:3]
         columns.append(outputs)
+        names += CSV_HEADER[3:]
+        if self.with_temperature:
+            if temp_C is None:
+                raise ValueError(f"{self.path}: a run with a temperature needs it in every block")
+            columns.append(np.asarray(temp_C, dtype=float)[:, None])
+            names.append(TEMP_COLUMN)
         table = np.hstack(columns)
         finite = np.isfinite(table)
         if not finite.all():
             row, col = np.argwhere(~finite)[0]
-            column = CSV_HEADER[col if self.with_angles or col == 0 else col + 2]
-            raise WriteError(f"{self.path}: not written: row {self.rows + row + 2}, column {column} "
+            raise WriteError(f"{self.path}: not written: row {self.rows + row + 2}, column {names[col]} "
                              f"is {table[row, col]}")
-        if self.with_angles:
-            np.savetxt(self._out, table, fmt=["%.6f", "%.9f", "%.9f", "%.6f", "%.6f", "%.6f"], delimiter=",")
-        else:
-            np.savetxt(self._out, table, fmt="%.6f,,,%.6f,%.6f,%.6f")
+        angle_cells = "%.9f,%.9f" if self.with_angles else ","
+        temp_cell = ",%.4f" if self.with_temperature else ""
+        np.savetxt(self._out, table, fmt=f"%.6f,{angle_cells},%.6f,%.6f,%.6f{temp_cell}")
         self.rows += len(table)
 
     def __exit__(self, *exc_info: Any) -> None:
@@ -173,7 +189,9 @@ def read_run(csv_path: str | Path) -> RunData:
     meta, blocks = read_run_blocks(csv_path)
     parts = list(blocks)
     angles = None if parts[0].angles_rad is None else np.concatenate([b.angles_rad for b in parts])
-    return RunData(np.concatenate([b.t for b in parts]), angles, np.concatenate([b.outputs for b in parts]), meta)
+    temp = None if parts[0].temp_C is None else np.concatenate([b.temp_C for b in parts])
+    return RunData(np.concatenate([b.t for b in parts]), angles, np.concatenate([b.outputs for b in parts]), meta,
+                   temp)
 
 
 def read_meta(json_path: Path) -> RunMeta:
@@ -244,7 +262,7 @@ def _is_finite_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-Table = tuple[np.ndarray, np.ndarray | None, np.ndarray]  # t, angles in rad (or None), outputs
+Table = tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None]  # t, angles (rad), outputs, temp_C
 BLOCK_ROWS = 100_000  # rows parsed at a time: a long run is read in pieces of a few MB
 
 
@@ -255,7 +273,8 @@ def read_run_blocks(csv_path: str | Path, block_rows: int = BLOCK_ROWS) -> tuple
     if not csv_path.exists():
         raise RunFileError(f"{csv_path}: no such file")
     meta = read_meta(sidecar_path(csv_path))
-    return meta, (RunData(t, angles, outputs, meta) for t, angles, outputs in _table_blocks(csv_path, block_rows))
+    return meta, (RunData(t, angles, outputs, meta, temp) for t, angles, outputs, temp
+                  in _table_blocks(csv_path, block_rows))
 
 
 def _table_blocks(path: Path, block_rows: int) -> Iterator[Table]:
@@ -285,8 +304,9 @@ class _Columns:
     def __init__(self, name: str, header: list[str]):
         self.name = name
         self.header = header
-        self.index = [header.index(c) for c in CSV_HEADER]
-        self.plain = header == list(CSV_HEADER)
+        self.names = CSV_HEADER + ((TEMP_COLUMN,) if TEMP_COLUMN in header else ())
+        self.index = [header.index(c) for c in self.names]
+        self.plain = header == list(self.names)
         self.last_t: float | None = None
         self.with_angles: bool | None = None
 
@@ -315,23 +335,23 @@ class _Columns:
                                f"({seq[k]:g} then {seq[k + 1]:g})")
         self.last_t = float(t[-1])
         angles = np.radians(table[:, 1:3]) if self.with_angles else None
-        return t.copy(), angles, table[:, 3:6].copy()
+        temp = table[:, 6].copy() if len(self.names) > 6 else None
+        return t.copy(), angles, table[:, 3:6].copy(), temp
 
-    @staticmethod
-    def _fast(lines: list[str]) -> np.ndarray | None:
+    def _fast(self, lines: list[str]) -> np.ndarray | None:
         """The common case, every cell filled with a finite number; anything else returns None."""
         try:
             table = np.loadtxt(lines, delimiter=",", ndmin=2)
         except ValueError:
             return None
-        if table.shape[1] != 6 or len(table) != len(lines) or not np.isfinite(table).all():
+        if table.shape[1] != len(self.names) or len(table) != len(lines) or not np.isfinite(table).all():
             return None
         return table
 
     def _careful(self, lines: list[str], row_no: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         name, index, header = self.name, self.index, self.header
         rows = [(n, line) for n, line in enumerate(lines, start=row_no) if line.strip()]
-        table = np.full((len(rows), 6), np.nan)
+        table = np.full((len(rows), len(self.names)), np.nan)
         has_angle = np.zeros(len(rows), dtype=bool)
         for r, (number, line) in enumerate(rows):
             cells = _cells(name, number, line)
@@ -341,13 +361,16 @@ class _Columns:
             for c, cell in enumerate(picked):
                 if cell == "" and c in (1, 2):
                     continue
+                if cell == "" and c == 6:
+                    raise RunFileError(f"{name}: row {number}, column {TEMP_COLUMN}: empty; fill it in every row "
+                                       "or leave the column out")
                 try:
                     value = float(cell)
                 except ValueError:
-                    raise RunFileError(f"{name}: row {number}, column {CSV_HEADER[c]}: "
+                    raise RunFileError(f"{name}: row {number}, column {self.names[c]}: "
                                        f"not a number: {cell!r}") from None
                 if not math.isfinite(value):
-                    raise RunFileError(f"{name}: row {number}, column {CSV_HEADER[c]}: {cell} is not a finite number")
+                    raise RunFileError(f"{name}: row {number}, column {self.names[c]}: {cell} is not a finite number")
                 table[r, c] = value
             angle_cells = (picked[1] != "", picked[2] != "")
             if angle_cells[0] != angle_cells[1]:

@@ -45,6 +45,11 @@ class Imperfections:
     angle_offset_ms: float = 0.0
     clock_drift_ppm: float = 0.0
     level_sigma_arcsec: float = 30.0
+    # The zero offsets move with the module's temperature T: W0 + slope * (T - temp_start_C),
+    # in output units per deg C; its sensor reads T with a little noise in 1/16 deg C steps (ADXL355).
+    bias_thermal_slope_per_C: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    temp_noise_C: float = 0.01
+    temp_quantum_C: float = 1.0 / 16.0
 
     @property
     def timing(self) -> tuple[float, float]:
@@ -89,6 +94,20 @@ class SimulationConfig:
     with_level_check: bool = True
     # What the virtual stand's spec sheet claims (the sidecar's stand_accuracy); None: it states none.
     stand_accuracy: StandAccuracy | None = None
+    # The module starts at temp_start_C and warms at a steady rate; it reports its temperature
+    # (the run's temp_C) when it warms or when asked.
+    temp_start_C: float = 25.0
+    warming_C_per_h: float = 0.0
+    report_temperature: bool = False
+
+    @property
+    def reports_temperature(self) -> bool:
+        return self.report_temperature or self.warming_C_per_h != 0.0
+
+    def true_temperature_C(self, t_true_s: npt.ArrayLike) -> np.ndarray:
+        """The module's temperature at true times."""
+        temp: np.ndarray = self.temp_start_C + self.warming_C_per_h / 3600.0 * np.asarray(t_true_s, dtype=float)
+        return temp
 
     @property
     def lever_arm_m(self) -> np.ndarray:
@@ -103,9 +122,11 @@ class SimulationConfig:
 class VirtualRig:
     """The stand, its angle sensors and the triad, evaluated at requested times."""
 
-    def __init__(self, config: SimulationConfig, rng: np.random.Generator | None) -> None:
+    def __init__(self, config: SimulationConfig, rng: np.random.Generator | None,
+                 temperature_rng: np.random.Generator | None = None) -> None:
         self.config = config
         self.rng = rng
+        self.temperature_rng = rng if temperature_rng is None else temperature_rng
 
     def angle_readings(self, t: npt.ArrayLike) -> np.ndarray:
         """What the angle sensors report in the rows stamped t (rad, (n, 2)): read offset_ms
@@ -132,12 +153,29 @@ class VirtualRig:
                               c.lever_arm_m, s.dpsi, s.dtheta, c.g)
 
     def outputs(self, t: npt.ArrayLike) -> np.ndarray:
-        """The triad's outputs in mV, (n, 3)."""
+        """The triad's outputs in mV, (n, 3), their zero offsets moved by the module's temperature."""
+        c = self.config
         f = self.specific_force(t)
-        noise_g = self.config.imperfections.noise_mg * 1e-3
+        noise_g = c.imperfections.noise_mg * 1e-3
         assert self.rng is not None  # only specific_force() goes without one
-        noise = self.rng.normal(0.0, 1.0, f.shape) * noise_g * self.config.truth.triad.K
-        return sensor_output(f, self.config.truth.triad, noise)
+        noise = self.rng.normal(0.0, 1.0, f.shape) * noise_g * c.truth.triad.K
+        output = sensor_output(f, c.truth.triad, noise)
+        slope = np.asarray(c.imperfections.bias_thermal_slope_per_C, dtype=float)
+        if slope.any():
+            warming = c.true_temperature_C(c.imperfections.true_time_of_sample(t)) - c.temp_start_C
+            output = output + warming[:, None] * slope
+        return output
+
+    def temperature_readings(self, t: npt.ArrayLike) -> np.ndarray:
+        """What the module's temperature sensor reports in the samples stamped t (deg C, (n,))."""
+        c, imp = self.config, self.config.imperfections
+        temp = c.true_temperature_C(imp.true_time_of_sample(t))
+        if imp.temp_noise_C > 0:
+            assert self.temperature_rng is not None
+            temp = temp + self.temperature_rng.normal(0.0, imp.temp_noise_C, temp.shape)
+        if imp.temp_quantum_C > 0:
+            temp = np.round(temp / imp.temp_quantum_C) * imp.temp_quantum_C
+        return temp
 
     def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Readings and outputs at times t: what one acquisition chunk holds."""
@@ -168,14 +206,22 @@ class SimulatedRun:
 
 
 def _rig_and_meta(config: SimulationConfig, rng: np.random.Generator) -> tuple[VirtualRig, RunMeta]:
-    """The rig, and the run's sidecar (the level reading drawn first, before any sample)."""
+    """The rig, and the run's sidecar (the level reading drawn first, before any sample). A module
+    that reports its temperature draws that sensor's noise from a generator of its own, seeded
+    from rng next, so the file written block by block holds the same readings as simulate's."""
     rig = VirtualRig(config, rng)
     level = rig.level_reading() if config.with_level_check else None
+    if config.reports_temperature:
+        rig.temperature_rng = np.random.default_rng(int(rng.integers(2**63)))
     peak_rate, peak_acc = peak_rate_and_acceleration(config.trajectory)
-    extra = {"simulated": {"peak_rate_deg_s": float(np.degrees(peak_rate)),
-                           "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
-                           "noise_mg": config.imperfections.noise_mg,
-                           "sample_rate_hz": config.sample_rate_hz}}
+    simulated: dict[str, Any] = {"peak_rate_deg_s": float(np.degrees(peak_rate)),
+                                 "peak_acceleration_deg_s2": float(np.degrees(peak_acc)),
+                                 "noise_mg": config.imperfections.noise_mg,
+                                 "sample_rate_hz": config.sample_rate_hz}
+    if config.reports_temperature:
+        simulated.update(temp_start_C=config.temp_start_C, warming_C_per_h=config.warming_C_per_h,
+                         bias_thermal_slope_per_C=list(config.imperfections.bias_thermal_slope_per_C))
+    extra: dict[str, Any] = {"simulated": simulated}
     if isinstance(config.trajectory, StaticPlan):
         extra[STATIC_PLAN_KEY] = config.trajectory.sidecar_entry()
     return rig, rig.meta(level, extra)
@@ -185,7 +231,8 @@ def simulate(config: SimulationConfig, rng: np.random.Generator) -> SimulatedRun
     rig, meta = _rig_and_meta(config, rng)
     t = config.sample_times()
     readings, outputs = rig.sample(t)
-    run = RunData(t, readings, outputs, meta)
+    temp = rig.temperature_readings(t) if config.reports_temperature else None
+    run = RunData(t, readings, outputs, meta, temp)
     return SimulatedRun(run, config.truth.as_result(run.duration_s, run.samples, config.imperfections.timing),
                         config)
 
@@ -208,15 +255,17 @@ def simulate_to_file(config: SimulationConfig, rng: np.random.Generator, csv_pat
     and rng itself skips their draws first."""
     rig, meta = _rig_and_meta(config, rng)
     readings_rig = VirtualRig(config, copy.deepcopy(rng))
+    reports_temperature = config.reports_temperature
     n = len(config.sample_times())
     starts = range(0, n, block_samples)
     if config.imperfections.angle_noise_arcsec > 0:
         for start in starts:
             rng.standard_normal((min(block_samples, n - start), 2))
-    with RunWriter(csv_path, meta, with_angles=True) as writer:
+    with RunWriter(csv_path, meta, with_angles=True, with_temperature=reports_temperature) as writer:
         for start in starts:
             t = np.arange(start, min(n, start + block_samples)) / config.sample_rate_hz
-            writer.write(t, readings_rig.angle_readings(t), rig.outputs(t))
+            temp = rig.temperature_readings(t) if reports_temperature else None
+            writer.write(t, readings_rig.angle_readings(t), rig.outputs(t), temp)
     duration_s = (n - 1) / config.sample_rate_hz if n > 1 else 0.0
     return SimulatedFile(meta, config.truth.as_result(duration_s, n, config.imperfections.timing), n, duration_s)
 

@@ -32,6 +32,10 @@ RUN_FILES = ("run.csv", "run.json", "truth.json")
 DEFAULT_DWELL_S = 60.0
 # The virtual rig's settings take the ranges the sim device takes in the window.
 RIG = {setting.name: Number.of(setting) for setting in RIG_SETTINGS}
+# A module warming by 60 deg C in an hour is six times the seed's worst case (10 deg C/h); a bias
+# moving by 10 % of the nominal sensitivity per deg C is far beyond any MEMS datasheet's.
+WARMING_C_PER_H = Number(-60.0, 60.0, "degC/h")
+THERMAL_SLOPE = Number(-20.0, 20.0, "output units/degC")
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -59,6 +63,10 @@ def register(p: argparse.ArgumentParser) -> None:
     g.add_argument("--level-sigma-arcsec", type=RIG["level_sigma_arcsec"],
                    help="error of the level reading (default 30)")
     g.add_argument("--no-level-check", action="store_true", help="omit the extra step's level reading")
+    g.add_argument("--warming-C-per-h", type=WARMING_C_PER_H, dest="warming_C_per_h",
+                   help="the module warms at this rate from 25 degC and reports its temperature (the temp_C column)")
+    g.add_argument("--thermal-slope", type=THERMAL_SLOPE, nargs=3, metavar=("X", "Y", "Z"),
+                   help="each zero offset moves this much per degC (output units, mV by default)")
     g.add_argument("--truth", type=Path, metavar="TRUTH.json",
                    help="set the module, stand and lever-arm truth from a result-format file")
     g.add_argument("--random-truth", action="store_true",
@@ -79,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
                "angle_noise_arcsec": args.angle_noise_arcsec, "angle_quantum_arcsec": args.angle_quantum_arcsec,
                "angle_offset_ms": args.angle_offset_ms, "clock_drift_ppm": args.clock_drift_ppm,
-               "level_sigma_arcsec": args.level_sigma_arcsec}
+               "level_sigma_arcsec": args.level_sigma_arcsec, "warming_C_per_h": args.warming_C_per_h,
+               "bias_thermal_slope_per_C": None if args.thermal_slope is None else tuple(args.thermal_slope)}
     changes = {k: v for k, v in changes.items() if v is not None}
     if args.truth:
         changes["truth"] = truth_from_result(load_result(args.truth, "--truth"))
