@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import WriteError, atomic_open, check_writable
+from .atomic import Named, WriteError, atomic_open, check_outputs
 from .bounded_lines import BoundedLines
 from .errors import InputError
 from .jsonfile import read_json, write_json
@@ -109,14 +109,23 @@ def run_csv_path(sidecar: Path) -> Path:
     return Path(sidecar).with_suffix(".csv")
 
 
-def check_run_output(csv_path: str | Path, *, inputs: Iterable[str | Path] = (), what: str = "") -> Path:
-    """Check, before any work, that a run (the CSV and its sidecar) can be written there and is no input."""
-    csv_path, sources = Path(csv_path), list(inputs)
+def run_files(csv_path: str | Path, what: str = "") -> list[Named]:
+    """A run's two files, the CSV and its sidecar, each named by `what` (for check_outputs)."""
+    return [(what, Path(csv_path)), (f"{what}'s sidecar".strip() if what else "", sidecar_path(Path(csv_path)))]
+
+
+def run_outputs(csv_path: str | Path, what: str = "") -> list[Named]:
+    """The two files a run written at `csv_path` makes; a CSV named .json is refused (its sidecar is)."""
+    csv_path = Path(csv_path)
     if csv_path.suffix.lower() == ".json":
         raise WriteError(f"{what} {csv_path}: a run's CSV cannot end in .json: its sidecar is the .json file".strip())
-    for path in (csv_path, sidecar_path(csv_path)):
-        check_writable(path, inputs=sources, what=what)
-    return csv_path
+    return [(what, csv_path), (what, sidecar_path(csv_path))]
+
+
+def check_run_output(csv_path: str | Path, *, inputs: Iterable[str | Path] = (), what: str = "") -> Path:
+    """Check, before any work, that a run (the CSV and its sidecar) can be written there and is no input."""
+    check_outputs(run_outputs(csv_path, what), [("", source) for source in inputs])
+    return Path(csv_path)
 
 
 def write_run(csv_path: str | Path, run: RunData) -> None:

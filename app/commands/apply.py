@@ -9,7 +9,8 @@ import numpy as np
 from triadcal.app.commands.calibration_note import noted
 from triadcal.app.commands.errors import CliError
 from triadcal.app.session.formats import CALIBRATION, RUN, read_as
-from triadcal.estimator.atomic import atomic_open
+from triadcal.estimator.atomic import atomic_open, check_outputs
+from triadcal.estimator.runfile import run_files
 
 OUTPUT_HEADER = "t_s,fx_g,fy_g,fz_g"
 
@@ -26,13 +27,12 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs([("-o", args.out)], [("CAL.json", args.calibration), *run_files(args.run, "RUN.csv")])
     cal = noted(read_as(args.calibration, CALIBRATION), args.calibration.name)
     data = read_as(args.run, RUN)
     if data.meta.output_unit != cal.record.output_unit:
         raise CliError(f"{args.run.name}: outputs are in {data.meta.output_unit}, but {args.calibration.name} "
                        f"was made for outputs in {cal.record.output_unit}")
-    if args.out.resolve() == args.run.resolve():
-        raise CliError(f"-o {args.out}: would overwrite the run itself; choose another file")
     f = cal.apply(data.outputs, nonlinear=not args.linear)
     with atomic_open(args.out) as out:
         np.savetxt(out, np.column_stack([data.t, f]), fmt=["%.6f", "%.7f", "%.7f", "%.7f"],

@@ -11,12 +11,12 @@ from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.app.session.formats import RUN, SESSION, expect, load_result
-from triadcal.estimator.atomic import check_writable
+from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.dwell import CalibrationInputError, describe
 from triadcal.estimator.jsonfile import first_non_finite
 from triadcal.estimator.methods import DWELL_DETECTION, METHODS, Method
 from triadcal.estimator.plausibility import check_run
-from triadcal.estimator.runfile import read_run, sidecar_path
+from triadcal.estimator.runfile import read_run, run_files
 from triadcal.estimator.tables import budget_table, result_table, verdict_table
 from triadcal.estimator.verdict import judge
 
@@ -171,7 +171,11 @@ def _dwell_options(args: argparse.Namespace, method: Method) -> dict[str, Any]:
     return options
 
 
-def _with_method_options(args: argparse.Namespace, method: Method, options: dict[str, Any]) -> dict[str, Any]:
+def levelling_input(args: argparse.Namespace) -> list[Named]:
+    return [] if args.levelling_from is None else [("--levelling-from", args.levelling_from)]
+
+
+def with_method_options(args: argparse.Namespace, method: Method, options: dict[str, Any]) -> dict[str, Any]:
     """The dwell-detection options and the rest the command line sets for the method (its row's
     options), refusing what does not apply to it."""
     options = dict(options)
@@ -196,15 +200,13 @@ def run(args: argparse.Namespace) -> int:
     method = METHODS[args.method]
     options = _dwell_options(args, method)
     requirement, k = requirement_from(args), coverage_k(args)
-    options = _with_method_options(args, method, options)
     expect(args.run_csv, RUN, SESSION)
     if args.run_csv.is_dir():
         from triadcal.app.commands.calibrate_session import run_session
-        return run_session(args, options, requirement, k)
-    inputs = (args.run_csv, sidecar_path(args.run_csv))
-    for flag, path in (("-o", args.output), ("--track", args.track)):
-        if path is not None:
-            check_writable(path, inputs=inputs, what=flag)
+        return run_session(args, method, options, requirement, k)
+    check_outputs([(flag, path) for flag, path in (("-o", args.output), ("--track", args.track)) if path is not None],
+                  [*run_files(args.run_csv, "RUN.csv"), *levelling_input(args)])
+    options = with_method_options(args, method, options)
     try:
         if args.method == "dynamic":   # its own reader: block by block
             meta, result = _dynamic_from_file(args.run_csv, options)

@@ -10,14 +10,16 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from triadcal.app.commands.calibrate import print_result, run_method
+from triadcal.app.commands.calibrate import levelling_input, print_result, run_method, with_method_options
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
-from triadcal.estimator.atomic import check_writable
+from triadcal.estimator.atomic import check_outputs
 from triadcal.estimator.dwell import CalibrationInputError
+from triadcal.estimator.multi.fixture import serial_file_stem
 from triadcal.estimator.multi.session import Session, read_session
 
 if TYPE_CHECKING:
+    from triadcal.estimator.methods import Method
     from triadcal.estimator.multi.stand_result import StandResult
     from triadcal.estimator.requirements import StandRequirements
     from triadcal.estimator.results import CalibrationResult
@@ -25,11 +27,13 @@ if TYPE_CHECKING:
 STAND_FILE = "stand.json"
 
 
-def run_session(args: argparse.Namespace, options: dict[str, Any], requirement: StandRequirements, k: float) -> int:
+def run_session(args: argparse.Namespace, method: Method, options: dict[str, Any], requirement: StandRequirements,
+                k: float) -> int:
     if args.track is not None:
         raise CliError("--track applies to one run; a session's modules have one track each (not written)")
     session = read_session(args.run_csv)
-    outputs = _check_outputs(args.output, session, args.method == "dynamic")
+    outputs = _check_outputs(args, session)
+    options = with_method_options(args, method, options)
     with TerminalProgress(f"{args.method} method on {len(session.modules)} modules", "modules",
                           len(session.modules)) as progress:
         if args.method == "dynamic":
@@ -47,22 +51,22 @@ def run_session(args: argparse.Namespace, options: dict[str, Any], requirement: 
     if outputs is None:
         return 0
     for serial, result in results.items():
-        result.save(outputs / f"{serial}.json")
+        result.save(outputs / f"{serial_file_stem(serial)}.json")
     if stand is not None:
         stand.save(outputs / STAND_FILE)
     print(f"wrote {len(results)} results{' and ' + STAND_FILE if stand else ''} in {outputs}")
     return 0
 
 
-def _check_outputs(folder: Path | None, session: Session, with_stand: bool) -> Path | None:
-    """OUTDIR/<serial>.json (and stand.json), checked before any work; never onto a session file."""
+def _check_outputs(args: argparse.Namespace, session: Session) -> Path | None:
+    """OUTDIR/<serial>.json (and stand.json), checked before any work; never onto an input."""
+    folder: Path | None = args.output
     if folder is None:
         return None
-    if folder.exists() and not folder.is_dir():
-        raise CliError(f"-o {folder}: a session's results go in a folder, one file per module; this is a file")
-    names = [f"{s}.json" for s in session.serials] + ([STAND_FILE] if with_stand else [])
-    for name in names:
-        check_writable(folder / name, inputs=session.inputs, what="-o")
+    names = [f"{serial_file_stem(s)}.json" for s in session.serials]
+    names += [STAND_FILE] if args.method == "dynamic" else []
+    check_outputs([("-o", folder / name) for name in names],
+                  [("RUN.csv", path) for path in session.inputs] + levelling_input(args), folders=[("-o", folder)])
     return folder
 
 

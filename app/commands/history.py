@@ -24,7 +24,7 @@ from triadcal.app.history.target import parse_target
 from triadcal.app.history.transfer import copy_records
 from triadcal.app.session.formats import CALIBRATION, read_as
 from triadcal.app.userdirs import history_db_path
-from triadcal.estimator.atomic import check_writable
+from triadcal.estimator.atomic import check_outputs
 from triadcal.estimator.calfile import CalibrationFile
 from triadcal.estimator.methods import METHODS
 
@@ -78,7 +78,9 @@ def run(args: argparse.Namespace) -> int:
     if args.latest and not args.serial:
         raise CliError("--latest needs SERIAL")
     if args.plot is not None:
-        check_writable(args.plot, what="--plot")
+        db = parse_target(args.db).path
+        check_outputs([("--plot", args.plot)], [*[("--add", path) for path in args.add or []],
+                                                 *([("--db", db)] if db is not None else [])])
         if plot_format(args.plot) is None:
             raise CliError(f"--plot {args.plot}: not an image file name; use {', '.join(PLOT_FORMATS)}")
     if not args.add:

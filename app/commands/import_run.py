@@ -13,8 +13,9 @@ import numpy as np
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.import_checks import ImportChecks
+from triadcal.estimator.atomic import check_outputs
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Triple, as_triple, nominal_problem
-from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, check_run_output
+from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, run_outputs
 
 COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
 SKIP = "_"
@@ -168,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
     if problem is not None:
         raise CliError(f"--{problem.field}-nominal: {problem}")
 
-    check_run_output(args.output, inputs=(args.file,), what="-o")
+    check_outputs(run_outputs(args.output, "-o"), [("FILE", args.file)])
     delimiter = DETECT if args.delimiter is None else DELIMITERS[args.delimiter]
     meta = RunMeta(R_nominal_mm=tuple(args.R_nominal_mm or (0.0, 0.0, 0.0)), K_nominal_mV_per_g=K,
                    W0_nominal_mV=W0, g_mps2=args.g, output_unit=args.unit,

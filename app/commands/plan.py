@@ -21,6 +21,7 @@ from triadcal.app.commands.option_types import DURATION_S, DWELL_S, RATE_HZ, SEE
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.app.session.formats import TRAJECTORY, read_as
+from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
 from triadcal.estimator.plan_optimise import (
@@ -109,6 +110,8 @@ def register(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     coverage_k(args)
+    if args.out is not None:
+        check_outputs([("--out", args.out)], _inputs(args))
     if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
         raise CliError("--rate-hz, --noise-mg and --max-oscillation-s must be positive")
     level = None if args.no_level_check else args.level_sigma_arcmin
@@ -144,6 +147,11 @@ def run(args: argparse.Namespace) -> int:
         _print_time_to_meet(args.target, args.coverage_k, oscillation_s, reached, requirements,
                             args.max_oscillation_s, trajectory.still_s)
     return 0
+
+
+def _inputs(args: argparse.Namespace) -> list[Named]:
+    trajectory = trajectory_path(args.trajectory) if args.trajectory else None
+    return [(flag, path) for flag, path in (("--trajectory", trajectory), ("--fixture", args.fixture)) if path]
 
 
 def _requirements(flag: str, text: str) -> list[Requirement]:

@@ -10,11 +10,13 @@ from typing import TYPE_CHECKING
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.option_types import DURATION_S, DWELL_S
+from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan
 
 if TYPE_CHECKING:
     from triadcal.app.session.profile import DeviceChoice
     from triadcal.app.session.runner import ProcedureRunner, RunOutcome
+    from triadcal.estimator.multi.fixture import Fixture
     from triadcal.estimator.runfile import RunMeta
     from triadcal.plugins.api import AccelerometerModule, DeviceKindName, Settings
     from triadcal.plugins.registry import DeviceKind
@@ -107,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     unused = sorted(set(common) - used)
     if unused:
         raise CliError(f"--set {', '.join(unused)}: no chosen device has such a setting")
+    check_outputs([], folders=[("--out", args.out)])
     if args.out.exists() and any(args.out.iterdir()):
         raise CliError(f"{args.out}: exists and is not empty; choose a new directory")
 
@@ -119,6 +122,8 @@ def run(args: argparse.Namespace) -> int:
     fixture = devices.module.fixture
     if args.export:  # before the run: a result with nowhere to go is found out now, not after it
         try:
+            files, folders = export_outputs(args.export, fixture)
+            check_outputs(files, folders=[("--out", args.out), *folders])
             check_export(args.export, args.out, fixture)
         except Exception:
             devices.close()
@@ -149,6 +154,16 @@ def run(args: argparse.Namespace) -> int:
         for note in notes(recording, exported):
             print(f"warning: {note}", file=sys.stderr)
     return 0 if outcome.complete else 1
+
+
+def export_outputs(target: Path, fixture: Fixture | None) -> tuple[list[Named], list[Named]]:
+    """The files --export makes (a run, or a session of the module's triads) and its folder, if a session."""
+    from triadcal.estimator.multi.session import session_outputs
+    from triadcal.estimator.runfile import run_outputs
+
+    if fixture is None:
+        return run_outputs(target, "--export"), []
+    return session_outputs(target, fixture.serials, "--export"), [("--export", target)]
 
 
 def module_meta(module: AccelerometerModule) -> RunMeta:

@@ -8,11 +8,11 @@ from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.history import add_db_options
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
 from triadcal.app.session.formats import RUN, TRACK, expect, load_result, read_as
-from triadcal.estimator.atomic import check_writable
+from triadcal.estimator.atomic import check_outputs
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
 from triadcal.estimator.methods import METHODS, PREFERENCE
 from triadcal.estimator.results import CalibrationResult
-from triadcal.estimator.runfile import sidecar_path
+from triadcal.estimator.runfile import run_files
 
 
 def register(p: argparse.ArgumentParser) -> None:
@@ -61,12 +61,13 @@ def run(args: argparse.Namespace) -> int:
     chosen = _chosen(results, args.calibrate_with) if args.calibration_file else None
     if args.calibration_file and chosen is None:
         raise CliError(f"--calibrate-with {args.calibrate_with}: no {args.calibrate_with} result among --results")
-    inputs = [args.run, sidecar_path(args.run), *args.results, *([args.track] if args.track else [])]
-    check_writable(args.out, inputs=inputs, what="-o")
-    if args.calibration_file:
-        check_writable(args.calibration_file, inputs=[*inputs, args.out], what="--calibration-file")
     # A mistyped --db is said before anything is written; an unreachable server queues later.
     history = None if not args.calibration_file or args.no_history else parse_target(args.db)
+    inputs = [*run_files(args.run, "RUN.csv"), *[("--results", path) for path in args.results],
+              *([("--track", args.track)] if args.track else []),
+              *([("--db", history.path)] if history is not None and history.path is not None else [])]
+    check_outputs([("-o", args.out), *([("--calibration-file", args.calibration_file)] if args.calibration_file
+                                       else [])], inputs)
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
                                    run_file=args.run.name)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,

@@ -20,6 +20,7 @@ from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.option_types import DURATION_S, DWELL_S
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.session.job_listener import ControlledListener
+from triadcal.estimator.atomic import check_outputs
 
 if TYPE_CHECKING:
 
@@ -67,10 +68,14 @@ def run(args: argparse.Namespace) -> int:
     from triadcal.app.session.engine import Engine, EngineSpec
     from triadcal.app.session.job_listener import JobAborted
     from triadcal.app.session.profile import load_profile
+    from triadcal.app.session.save import module_stem
     from triadcal.app.session.settings import SessionSettings
     from triadcal.app.userdirs import history_db_path, recordings_dir
     from triadcal.plugins.manager import load_plugins
 
+    module_stem(args.serial)   # a serial that cannot name the saved files is said now, not after the session
+    check_outputs([], [(flag, Path(path)) for flag, path in (("--profile", args.profile), ("--fixture", args.fixture))
+                       if path is not None and Path(path).is_file()], folders=[("--out", args.out)])
     procedures = tuple(p.strip() for p in args.procedures.split(",") if p.strip())
     unknown = [p for p in procedures if p not in PROCEDURES]
     if unknown or not procedures:

@@ -11,11 +11,13 @@ import numpy as np
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.option_types import DWELL_S, RATE_HZ, SEED, TIME_S, Number
 from triadcal.app.session.formats import FIXTURE, load_result, read_as
+from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.model import ARCMIN, StandErrors
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.multi.simulate import evenly, write_simulated_session
 from triadcal.estimator.results import CalibrationResult
+from triadcal.estimator.runfile import run_outputs
 from triadcal.estimator.simulate import (
     PRESETS,
     SimulationConfig,
@@ -128,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
             raise CliError("--truth and --random-truth set one module's truth; "
                            "with --modules each module draws its own")
         return _session(args, config, rng)
-
+    check_outputs([*run_outputs(out / "run.csv", "--out"), ("--out", out / "truth.json")], _inputs(args),
+                  folders=[("--out", out)])
     start = time.perf_counter()
     written = simulate_to_file(config, rng, out / "run.csv")  # block by block, as `import` writes
     written.truth.save(out / "truth.json")
@@ -146,12 +149,16 @@ def _session(args: argparse.Namespace, config: SimulationConfig, rng: np.random.
     out: Path = args.out
     serials = fixture.serials
     start = time.perf_counter()
-    session = write_simulated_session(out, config, fixture, rng, what="--out")
+    session = write_simulated_session(out, config, fixture, rng, what="--out", inputs=_inputs(args))
     run = session.runs[serials[0]]
     print(f"wrote {out / 'session.json'} and {len(fixture)} runs ({', '.join(f'{s}.csv' for s in serials)}), "
           f"their truth in {out / 'truth'}: {run.samples} samples each, {run.duration_s:.1f} s at "
           f"{config.sample_rate_hz:g} Hz ({time.perf_counter() - start:.2f} s)")
     return 0
+
+
+def _inputs(args: argparse.Namespace) -> list[Named]:
+    return [(flag, path) for flag, path in (("--truth", args.truth), ("--fixture", args.fixture)) if path is not None]
 
 
 def session_fixture(args: argparse.Namespace, config: SimulationConfig) -> Fixture:

@@ -8,18 +8,25 @@ from pathlib import Path
 from triadcal.app.history.offline import save_calibration
 from triadcal.estimator.atomic import copy_file
 from triadcal.estimator.calfile import CalibrationFile, CalibrationRecord
+from triadcal.estimator.multi.fixture import serial_file_stem
 from triadcal.estimator.runfile import sidecar_path, write_run
 
 from .settings import safe_file_name
+
+
+def module_stem(serial: str) -> str:
+    """The stem of one module's saved files: its serial made a file-name part, refused where none can be
+    made of it (too long, '..'): said before the session's work, never after it."""
+    return serial_file_stem(safe_file_name(serial) or "module")
 
 
 def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: str, session, settings,
                  what: dict[str, bool], listener, history_db: str | None = None) -> list[Path]:
     """Write what was asked for and store the calibration in the history (`history_db`: a path
     or URL, None for the default); returns the paths written."""
+    stem = module_stem(serial)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
-    stem = safe_file_name(serial) or "module"
     measured = {m: r for m, r in session.results.items() if m != "truth"}
     if what.get("recording"):
         for method, directory in session.recordings.items():  # the raw streams as recorded

@@ -6,9 +6,50 @@ sidecars carry it as R_nominal_mm. Its file is fixture_file's.
 from __future__ import annotations
 
 import math
+import unicodedata
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..errors import InputError
+
+# The stems of the files a session folder holds beside its modules' (session.json, the session
+# format's; stand.json, the stand's errors), compared as a case-blind file system would: a module
+# of such a serial would overwrite one of them.
+RESERVED_STEMS = frozenset({"session", "stand"})
+# Names Windows keeps for devices, whatever the extension.
+DEVICE_NAMES = frozenset({"con", "prn", "aux", "nul", *(f"com{k}" for k in range(1, 10)),
+                          *(f"lpt{k}" for k in range(1, 10))})
+# Bytes of a serial as a file-name stem: with the longest suffix added to it ("-static_corrected-result.json")
+# and a temporary's affixes, well inside the 255 bytes a file name may have.
+MAX_SERIAL_BYTES = 100
+PATH_SEPARATORS = ("/", "\\")
+
+
+class SerialNameError(InputError):
+    """A serial that cannot name a module's files; the message says why."""
+
+
+def serial_file_stem(serial: str) -> str:
+    """The stem of a module's files (`<stem>.csv`, `<stem>.json`, ...): the serial itself, refused in one
+    line where it cannot be one. Every per-module file name is made through here."""
+    shown = repr(serial) if len(serial) <= 40 else f"{serial[:40]!r}... ({len(serial)} characters)"
+    if not serial.strip():
+        raise SerialNameError(f"serial {shown} is empty; give the module's serial")
+    if serial in (".", "..") or any(sep in serial for sep in PATH_SEPARATORS):
+        raise SerialNameError(f"serial {shown} would name a folder, not a file; a serial has no '/', '\\', "
+                              "and is not '.' or '..'")
+    if any(unicodedata.category(ch) == "Cc" for ch in serial):
+        raise SerialNameError(f"serial {shown} holds a control character; use printable characters")
+    if serial.casefold() in RESERVED_STEMS:
+        raise SerialNameError(f"serial {shown} would overwrite the session's own {serial.casefold()}.json; "
+                              f"a module's serial is none of {', '.join(sorted(RESERVED_STEMS))}")
+    if serial.split(".")[0].casefold() in DEVICE_NAMES:
+        raise SerialNameError(f"serial {shown} names a device on Windows, not a file; rename the module")
+    if len(serial.encode()) > MAX_SERIAL_BYTES:
+        raise SerialNameError(f"serial {shown} is longer than a file name allows ({len(serial.encode())} bytes, "
+                              f"at most {MAX_SERIAL_BYTES})")
+    return serial
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from typing import Any
 
 from ..jsonfile import read_json, write_json
 from ..runfile import RunFileError
-from .fixture import Fixture
+from .fixture import Fixture, SerialNameError, serial_file_stem
 
 FIXTURE_FORMAT = "triadcal-fixture/1"
 SERIAL_CHARACTERS = set("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_.")
@@ -44,14 +44,19 @@ def fixture_from_json(doc: Any, name: str) -> Fixture:
     modules = doc.get("modules")
     if not isinstance(modules, list) or not modules:
         raise FixtureFileError(f"{name}: key 'modules' must be a non-empty list")
-    serials, arms = [], []
+    serials: list[str] = []
+    arms: list[tuple[float, float, float]] = []
     for k, module in enumerate(modules, start=1):
         serial = module.get("serial") if isinstance(module, dict) else None
         arm = module.get("R_nominal_mm") if isinstance(module, dict) else None
         if not isinstance(serial, str) or not serial or not set(serial) <= SERIAL_CHARACTERS:
             raise FixtureFileError(f"{name}: module {k}: 'serial' must be letters, digits, '-', '_' or '.', "
                                    f"got {serial!r}")
-        if serial in serials:
+        try:
+            serial_file_stem(serial)
+        except SerialNameError as exc:
+            raise FixtureFileError(f"{name}: module {k}: {exc}") from None
+        if serial.casefold() in (s.casefold() for s in serials):   # one file on a case-blind file system
             raise FixtureFileError(f"{name}: module {k}: serial {serial!r} is listed twice")
         if (not isinstance(arm, list) or len(arm) != 3 or not all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in arm)):

@@ -15,10 +15,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..atomic import check_writable
+from ..atomic import Named, check_outputs
 from ..jsonfile import read_json, write_json
 from ..model import LevelCheck
-from ..runfile import RunData, RunFileError, RunMeta, check_run_output, read_meta, sidecar_path, write_run
+from ..runfile import RunData, RunFileError, RunMeta, read_meta, run_outputs, sidecar_path, write_run
+from .fixture import SerialNameError, serial_file_stem
 
 SESSION_FORMAT = "accel-triad-session/1"
 SESSION_FILE = "session.json"
@@ -75,6 +76,10 @@ def read_session(folder: str | Path) -> Session:
         path = folder / file
         if Path(file).name != file or path.suffix.lower() != ".csv":
             raise SessionFileError(f"{name}: module {file!r} must be a .csv file name in the session folder")
+        try:
+            serial_file_stem(path.stem)
+        except SerialNameError as exc:
+            raise SessionFileError(f"{name}: module {file!r}: {exc}") from None
         if not path.is_file():
             raise SessionFileError(f"{name}: module {file!r}: no such file in {folder}")
         modules.append(SessionModule(path.stem, path, read_meta(sidecar_path(path))))
@@ -90,14 +95,19 @@ def read_session(folder: str | Path) -> Session:
     return Session(folder, tuple(modules))
 
 
+def session_outputs(folder: str | Path, serials: Iterable[str], what: str = "") -> list[Named]:
+    """The files a session written in `folder` makes: every run and session.json (for check_outputs)."""
+    folder = Path(folder)
+    files = [named for serial in serials for named in run_outputs(folder / f"{serial_file_stem(serial)}.csv", what)]
+    return [*files, (what, folder / SESSION_FILE)]
+
+
 def check_session_output(folder: str | Path, serials: Iterable[str], *, inputs: Iterable[str | Path] = (),
                          what: str = "") -> Path:
     """Check, before any work, that a session (every run and session.json) can be written in `folder`."""
-    folder, sources = Path(folder), list(inputs)
-    for serial in serials:
-        check_run_output(folder / f"{serial}.csv", inputs=sources, what=what)
-    check_writable(folder / SESSION_FILE, inputs=sources, what=what)
-    return folder
+    check_outputs(session_outputs(folder, serials, what), [("", source) for source in inputs],
+                  folders=[(what, folder)])
+    return Path(folder)
 
 
 def write_session(folder: str | Path, runs: Mapping[str, RunData]) -> Path:
@@ -106,6 +116,7 @@ def write_session(folder: str | Path, runs: Mapping[str, RunData]) -> Path:
     levels = {repr(run.meta.level_check) for run in runs.values()}
     if len(levels) > 1:
         raise ValueError("the modules' runs must carry the same level reading (the stand's)")
+    files = {serial: f"{serial_file_stem(serial)}.csv" for serial in runs}
     for serial, run in runs.items():
-        write_run(folder / f"{serial}.csv", run)
-    return write_json(folder / SESSION_FILE, {"format": SESSION_FORMAT, "modules": [f"{s}.csv" for s in runs]})
+        write_run(folder / files[serial], run)
+    return write_json(folder / SESSION_FILE, {"format": SESSION_FORMAT, "modules": list(files.values())})

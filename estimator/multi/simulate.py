@@ -6,19 +6,20 @@ angle readings and the level reading are the stand's, shared by all.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..atomic import check_writable
+from ..atomic import Named, check_outputs
 from ..model import StandErrors
 from ..results import CalibrationResult
 from ..runfile import RunData
 from ..simulate import SimulationConfig, Truth, VirtualRig, random_triad
 from ..trajectory import peak_rate_and_acceleration
-from .fixture import Fixture
-from .session import check_session_output, write_session
+from .fixture import Fixture, serial_file_stem
+from .session import session_outputs, write_session
 
 # Lever-arm errors drawn per module (1-sigma per axis), as the random-dynamic preset draws them.
 DELTA_R_SIGMA_M = 10e-3
@@ -73,14 +74,17 @@ def simulate_session(base: SimulationConfig, fixture: Fixture, rng: np.random.Ge
 
 
 def write_simulated_session(folder: Path, base: SimulationConfig, fixture: Fixture, rng: np.random.Generator,
-                            what: str) -> SimulatedSession:
+                            what: str, inputs: Iterable[Named] = ()) -> SimulatedSession:
     """A simulated session written as a session folder with each module's truth in folder/truth/;
-    every output is checked first (`what` names the folder's option in the messages)."""
-    check_session_output(folder, fixture.serials, what=what)
-    for serial in fixture.serials:
-        check_writable(folder / "truth" / f"{serial}.json", what=what)
+    every output is checked first against `inputs` (`what` names the folder's option in the messages)."""
+    truths = [(what, _truth_path(folder, serial)) for serial in fixture.serials]
+    check_outputs([*session_outputs(folder, fixture.serials, what), *truths], inputs, folders=[(what, folder)])
     session = simulate_session(base, fixture, rng)
     write_session(folder, session.runs)
     for serial, truth in session.truths.items():
-        truth.save(folder / "truth" / f"{serial}.json")
+        truth.save(_truth_path(folder, serial))
     return session
+
+
+def _truth_path(folder: Path, serial: str) -> Path:
+    return folder / "truth" / f"{serial_file_stem(serial)}.json"

@@ -83,7 +83,8 @@ def test_simulate_and_plan_take_a_fixture_file(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["calibrate", "{empty}", "--method", "dynamic"], "no session.json"),
     (["calibrate", "{session}", "--method", "dynamic", "--track", "{tmp}/t.csv"], "--track applies to one run"),
-    (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}/SN-1.csv"], "this is a file"),
+    (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}/SN-1.csv"], "is one of the inputs"),
+    (["calibrate", "{session}", "--method", "dynamic", "-o", "{example}"], "is a file, not a folder"),
     (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}"], "is one of the inputs"),
     (["simulate", "--modules", "0", "--out", "{tmp}/x"], "--modules must be between 1 and 64"),
     (["simulate", "--modules", "2", "--random-truth", "--out", "{tmp}/x"], "each module draws its own"),

@@ -100,5 +100,7 @@ def test_check_writable_refuses_an_input_and_leaves_nothing_behind(tmp_path):
     source.write_text("data")
     with pytest.raises(WriteError, match=r"-o .*run\.csv: is one of the inputs"):
         check_writable(tmp_path / "." / "run.csv", inputs=[source], what="-o")
-    assert check_writable(tmp_path / "new" / "out.json", inputs=[source]) == tmp_path / "new" / "out.json"
+    assert check_writable(tmp_path / "out.json", inputs=[source]) == tmp_path / "out.json"
+    with pytest.raises(WriteError, match=r"the folder .*new does not exist; create it first"):
+        check_writable(tmp_path / "new" / "out.json", inputs=[source])
     assert os.listdir(tmp_path) == ["run.csv"]
