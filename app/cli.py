@@ -12,7 +12,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Collection
-from typing import NamedTuple
+from typing import NamedTuple, NoReturn
 
 from triadcal import __version__
 from triadcal.estimator.errors import InputError
@@ -45,10 +45,18 @@ COMMANDS = {
 }
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Refuses a bad command line in one line, as every other bad input is refused, without the usage
+    block above it (`--help` shows that). Sub-command parsers are made of the same class."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser(commands: Collection[str] = COMMANDS) -> argparse.ArgumentParser:
     """The command line with the options of `commands`, by default every command's (for whatever
     walks each sub-command's help); the others have their name and help line only."""
-    parser = argparse.ArgumentParser(prog="triadcal", description=(
+    parser = OneLineParser(prog="triadcal", description=(
         "Calibrate a triad of MEMS accelerometers on a two-axis rotary stand: "
         "static, scalar and dynamic (Kalman) methods."))
     parser.add_argument("--version", action="version", version=f"triadcal {__version__}")

@@ -86,7 +86,7 @@ def test_simulate_and_plan_take_a_fixture_file(tmp_path, capsys):
     (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}/SN-1.csv"], "is one of the inputs"),
     (["calibrate", "{session}", "--method", "dynamic", "-o", "{example}"], "is a file, not a folder"),
     (["calibrate", "{session}", "--method", "dynamic", "-o", "{session}"], "is one of the inputs"),
-    (["simulate", "--modules", "0", "--out", "{tmp}/x"], "--modules must be between 1 and 64"),
+    (["simulate", "--modules", "0", "--out", "{tmp}/x"], "argument --modules: 0 is outside [1, 64]"),
     (["simulate", "--modules", "2", "--random-truth", "--out", "{tmp}/x"], "each module draws its own"),
     (["plan", "--modules", "2", "--target", "W0=1mg"], "--target applies to one module"),
     (["simulate", "--modules", "3", "--fixture", "{example}", "--out", "{tmp}/x"], "holds 8 modules"),
@@ -96,7 +96,11 @@ def test_bad_input_is_one_line_and_exit_2(dynamic_session, tmp_path, capsys, arg
     names = {"empty": tmp_path / "empty", "session": dynamic_session, "tmp": tmp_path,
              "example": resource_dir("fixtures") / "example-8.json"}
     before = sorted(p.name for p in dynamic_session.iterdir())
-    assert main([a.format(**names) for a in argv]) == 2
+    try:
+        rc = main([a.format(**names) for a in argv])
+    except SystemExit as refused:  # refused by the parser itself, before the command runs
+        rc = refused.code
+    assert rc == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
     assert sorted(p.name for p in dynamic_session.iterdir()) == before
