@@ -200,6 +200,10 @@ class DwellStatistics:
     within_ss: np.ndarray     # (3,): sum over all dwells of squared deviations from the dwell's mean
     samples: int
 
+    def subset(self, keep: np.ndarray) -> DwellStatistics:
+        """The statistics of the dwells where keep is True (within_ss and samples stay the run's)."""
+        return DwellStatistics(self.mean[keep], self.mean_cov[keep], self.count[keep], self.within_ss, self.samples)
+
 
 def dwell_statistics(values: npt.ArrayLike, dwells: list[Dwell], first_samples: int | None = None) -> DwellStatistics:
     """Statistics of `values` (n, m) over each dwell, or over its first `first_samples` only."""

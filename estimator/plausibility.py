@@ -13,12 +13,20 @@ hundredths of a g), so:
 After a static or scalar fit, each dwell's mean must sit on the fit within what the run's
 noise explains (check_fit_residuals): the noise of a mean is the per-sample noise over the
 root of its samples, and MISFIT_FLOOR_G covers the stand's angle sensors and the model.
+
+Free-hand dwell means can scatter about the scalar fit by more than white noise explains (the
+noise's slow part, the model): where their chi^2 says so, screen_dwells measures that scatter
+robustly (the median residual sets it, so a dwell with motion in it cannot widen it); it drops
+each dwell beyond SCREEN_Z of what noise and scatter explain.
 """
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
+from scipy.stats import chi2
 
 from .dwell import CalibrationInputError, Dwell
 from .runfile import CSV_HEADER, RunData
@@ -28,6 +36,7 @@ PLAUSIBLE_G = (0.2, 3.0)  # |f| with the nominal scale and zero; wide: a datashe
 REFUSED_FRACTION = 0.05  # more implausible samples than this: the unit or nominal is wrong
 MISFIT_FLOOR_G = 1e-3  # a dwell mean may miss the fit by this much: 2' of angle-sensor error is 0.6 mg
 MISFIT_WARNED, MISFIT_REFUSED = 5.0, 50.0  # a dwell's misfit over what noise and the floor explain
+SCREEN_Z = 4.0  # a still dwell of 40 passes this with probability 0.997
 
 
 def implausible(norm_g: np.ndarray) -> np.ndarray:
@@ -97,3 +106,55 @@ def check_fit_residuals(misfit_g: np.ndarray, noise_g: np.ndarray, dwells: Seque
         raise CalibrationInputError(f"{text}: rows in another unit, a position the angle readings do not show, "
                                     "or motion within the dwell?")
     return [text]
+
+
+@dataclass(frozen=True)
+class DwellScreen:
+    """Which dwells a scalar fit keeps, the dwell-to-dwell scatter floor and why each other went."""
+
+    keep: np.ndarray           # (dwells,) bool
+    floor_g: float             # scatter of a dwell mean beyond its white noise, g
+    misfit_g: np.ndarray       # |misfit| of each dwell, g
+    z: np.ndarray              # |misfit| / sqrt(sigma^2 + floor^2)
+    reasons: dict[int, str]    # dropped dwell index -> one line
+
+    @property
+    def dropped(self) -> list[int]:
+        return [int(k) for k in np.flatnonzero(~self.keep)]
+
+
+def scatter_floor(misfit_g: np.ndarray, sigma_g: np.ndarray) -> float:
+    """The floor f (g) for which the median of misfit^2 / (sigma^2 + f^2) is chi2(1)'s median; 0 where
+    white noise explains the median already. sigma_g: each residual's noise, leverage included."""
+    r2, s2 = np.square(misfit_g), np.square(sigma_g)
+    target = float(chi2.median(1))
+
+    def excess(f: float) -> float:
+        return float(np.median(r2 / (s2 + f * f))) - target
+
+    if excess(0.0) <= 0:
+        return 0.0
+    return float(brentq(excess, 0.0, float(np.sqrt(r2.max() / target)) + 1e-12))  # there each ratio <= target
+
+
+def screen_dwells(misfit_g: np.ndarray, sigma_g: np.ndarray, leverage: np.ndarray,
+                  keep: np.ndarray | None = None) -> DwellScreen:
+    """Each dwell's |f| misfit against its own noise (sigma_g) and the scatter floor the kept dwells show.
+
+    leverage: each dwell's hat-matrix diagonal in the fit. A kept dwell pulls the fit towards it, so its
+    residual varies by (1 - h) of its noise; a dropped one is predicted with (1 + h): the test is the
+    same for a dwell whether the fit holds it or not, and one outlier cannot hide in a small fit."""
+    misfit, sigma = np.abs(np.asarray(misfit_g, float)), np.asarray(sigma_g, float)
+    kept = np.ones(len(misfit), bool) if keep is None else keep
+    h = np.clip(np.asarray(leverage, float), 0.0, 0.99)
+    factor = np.sqrt(np.where(kept, 1.0 - h, 1.0 + h))
+    studentized = (misfit / factor)[kept]
+    # white noise explains the kept dwells unless their chi^2 is significant at 99 % (dof: sum of 1 - h)
+    white = float(np.sum(np.square(studentized / sigma[kept]))) <= chi2.ppf(0.99, max(1.0, float((1 - h[kept]).sum())))
+    floor = 0.0 if white else scatter_floor(studentized, sigma[kept])
+    explained = np.sqrt(sigma**2 + floor**2)
+    z = misfit / (explained * factor)
+    reasons = {int(k): (f"|f| misses the fit by {misfit[k] * 1e3:.3g} mg, {z[k]:.1f} times what its noise "
+                        f"({sigma[k] * 1e3:.2g} mg) and the dwells' scatter ({floor * 1e3:.2g} mg) explain: not still")
+               for k in np.flatnonzero(z > SCREEN_Z)}
+    return DwellScreen(z <= SCREEN_Z, floor, misfit, z, reasons)
