@@ -7,13 +7,14 @@ from pathlib import Path
 from typing import Any
 
 from .atomic import WriteError, write_text
+from .errors import InputError
 
 # No value triadcal writes needs more characters (a float's repr has at most 24, a 64-bit count 20);
 # a longer number is damage, and one of thousands of digits would trip Python's int-conversion limit.
 MAX_NUMBER_CHARS = 64
 
 
-class _BadNumber(ValueError):
+class _BadNumber(InputError):
     pass
 
 
