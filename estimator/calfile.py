@@ -80,13 +80,14 @@ class CalibrationRecord:
     software_version: str
     output_unit: str = "mV"
     run_file: str | None = None
+    temperature_C: float | None = None  # the run's mean temp_C; None: the module reported none
 
     @classmethod
     def now(cls, serial: str, operator: str, stand: str, *, output_unit: str = "mV",
-            run_file: str | None = None,
+            run_file: str | None = None, temperature_C: float | None = None,
             clock: Callable[[], datetime] = lambda: datetime.now(UTC)) -> CalibrationRecord:
         stamp = clock().astimezone(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
-        return cls(serial, operator, stand, stamp, software_version(), output_unit, run_file)
+        return cls(serial, operator, stand, stamp, software_version(), output_unit, run_file, temperature_C)
 
 
 @dataclass(frozen=True)
@@ -183,7 +184,7 @@ class CalibrationFile:
             "format": CALIBRATION_FORMAT,
             "serial": r.serial, "operator": r.operator, "stand": r.stand, "date_utc": r.date_utc,
             "software": {"name": "triadcal", "version": r.software_version},
-            "output_unit": r.output_unit, "run_file": r.run_file,
+            "output_unit": r.output_unit, "run_file": r.run_file, "temperature_C": r.temperature_C,
             "units": key_units(r.output_unit),
             "unobservable_taken_as_zero": self.unobservable,
             "firmware": {
@@ -216,9 +217,14 @@ class CalibrationFile:
         except ValueError as exc:
             raise ResultFileError(f"{where}: key 'calibration.date_utc' is {exc}") from None
         software: Any = block.get("software") if isinstance(block.get("software"), dict) else {}
+        temperature = block.get("temperature_C")  # absent in files written before it was kept
+        if temperature is not None and not (isinstance(temperature, (int, float)) and not isinstance(temperature, bool)
+                                            and -100.0 <= temperature <= 200.0):
+            raise ResultFileError(f"{where}: key 'calibration.temperature_C' must be null or a temperature in "
+                                  f"-100..200 deg C, got {temperature!r}")
         record = CalibrationRecord(block["serial"], block["operator"], block["stand"], block["date_utc"],
                                    str(software.get("version", "unknown")), str(block.get("output_unit", "mV")),
-                                   block.get("run_file"))
+                                   block.get("run_file"), None if temperature is None else float(temperature))
         result = CalibrationResult.from_json({k: v for k, v in doc.items() if k != CALIBRATION_KEY}, where)
         stated = block.get(HASH_KEY)
         try:

@@ -94,6 +94,11 @@ class RunData:
     def sample_rate_hz(self) -> float:
         return (len(self.t) - 1) / self.duration_s if self.duration_s > 0 else float("nan")
 
+    @property
+    def mean_temp_C(self) -> float | None:
+        """The temperature the run was made at (a calibration file's temperature_C), None if not measured."""
+        return None if self.temp_C is None or not len(self.temp_C) else float(np.mean(self.temp_C))
+
     def slice(self, start: int, stop: int) -> RunData:
         angles = None if self.angles_rad is None else self.angles_rad[start:stop]
         temp = None if self.temp_C is None else self.temp_C[start:stop]

@@ -117,7 +117,8 @@ class AngleBlock:
 class OutputBlock:
     """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3), or
     (n, 3 k) from a module serving k triads (AccelerometerModule.fixture); the raw device
-    stamps and receive times as in AngleBlock."""
+    stamps and receive times as in AngleBlock; the module's temperature in deg C at each
+    sample (n,) where it reports one (the run's optional temp_C), else None."""
 
     t_s: np.ndarray
     outputs: np.ndarray
@@ -125,6 +126,7 @@ class OutputBlock:
     lost: int = 0
     t_device_s: np.ndarray | None = None
     t_received_s: np.ndarray | None = None
+    temp_C: np.ndarray | None = None
 
     @classmethod
     def empty(cls, unit: str = "mV", columns: int = 3) -> OutputBlock:

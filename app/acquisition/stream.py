@@ -32,7 +32,8 @@ END_SLACK_S = 1e-6
 @dataclass(frozen=True)
 class Chunk:
     """Aligned samples: run times (n,), angle readings at those times (n, 2) in rad, outputs (n, 3)
-    (or the stream's columns, 3 per triad).
+    (or the stream's columns, 3 per triad), the module's temperature (n,) where every sample
+    has one, else None.
     lost_* count the samples lost on the links since the previous chunk."""
 
     t_s: np.ndarray
@@ -41,6 +42,7 @@ class Chunk:
     unit: str = "mV"
     lost_angles: int = 0
     lost_outputs: int = 0
+    temp_C: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -63,9 +65,11 @@ class AcquisitionStream:
         self.unit = unit
         self.columns = columns  # 3 a triad (a module serving several: AccelerometerModule.output_columns)
         self._track = AngleTrack()
-        self._angle_stamps, self._output_stamps = StampChecker(2), StampChecker(columns)
+        # The temperature travels as one more output column (NaN where a block has none), so the
+        # stamp checks repair or drop it with its sample.
+        self._angle_stamps, self._output_stamps = StampChecker(2), StampChecker(columns + 1)
         self._pending_t = np.empty(0)
-        self._pending_w = np.empty((0, columns))
+        self._pending_w = np.empty((0, columns + 1))
         self._subscribers: list[Callable[[Chunk], None]] = []
         self._lock = threading.Lock()
         self._lost_angles = self._lost_outputs = 0  # since the last chunk
@@ -89,6 +93,8 @@ class AcquisitionStream:
             self._lost_outputs += block.lost
             self.lost_outputs += block.lost
             outputs = np.asarray(block.outputs, float).reshape(-1, self.columns)
+            temp = np.full(len(outputs), np.nan) if block.temp_C is None else np.asarray(block.temp_C, float)
+            outputs = np.column_stack([outputs, temp])
             self._hold(*self._output_stamps.feed(np.asarray(block.t_s, float) - self.t0_s, outputs, block.lost,
                                                  block.t_received_s))
             chunk = self._pair()
@@ -104,7 +110,7 @@ class AcquisitionStream:
         self._publish(chunk)
         with self._lock:
             self.unpaired += len(self._pending_t)
-            self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns))
+            self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns + 1))
         return self.totals()
 
     def totals(self) -> StreamTotals:
@@ -128,8 +134,10 @@ class AcquisitionStream:
         self._pending_t, self._pending_w = t[waiting], w[waiting]
         if not ready.any():
             return None
-        t_ready = t[ready]
-        chunk = Chunk(t_ready, self._track.at(t_ready), w[ready], self.unit, self._lost_angles, self._lost_outputs)
+        t_ready, w_ready = t[ready], w[ready]
+        temp = w_ready[:, -1]
+        chunk = Chunk(t_ready, self._track.at(t_ready), w_ready[:, :-1], self.unit, self._lost_angles,
+                      self._lost_outputs, temp if np.isfinite(temp).all() else None)
         self._lost_angles = self._lost_outputs = 0
         oldest = self._pending_t[0] if len(self._pending_t) else t_ready[-1]
         self._track.forget_before(oldest)

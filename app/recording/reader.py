@@ -35,6 +35,8 @@ from .recorder import (
     OUTPUTS,
     RECORDING_FORMAT,
     ROW_DTYPE,
+    TEMPERATURE,
+    TEMPERATURE_COLUMNS,
     output_columns,
 )
 
@@ -55,6 +57,7 @@ class Recording:
     lost_events: dict
     fixture: Fixture | None = None  # the triads of a module serving several (a session)
     ignored: tuple[str, ...] = ()  # a line a file: bytes of it that hold no whole reading
+    temperature: np.ndarray | None = None  # raw rows (t_host_s, temp_C, lost, t_device_s, t_received_s)
 
     @property
     def complete(self) -> bool:
@@ -128,7 +131,9 @@ def read_recording(directory) -> Recording:
     ignored: list[str] = []
     angles = _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps, ignored)
     outputs = _rows(directory / OUTPUTS, width, raw_stamps, ignored)
-    return Recording(directory, header, meta, angles, outputs, t0, footer, lost, fixture, tuple(ignored))
+    temperature = _rows(directory / TEMPERATURE, len(TEMPERATURE_COLUMNS), raw_stamps, ignored) \
+        if (directory / TEMPERATURE).exists() else None
+    return Recording(directory, header, meta, angles, outputs, t0, footer, lost, fixture, tuple(ignored), temperature)
 
 
 def checked_stamps(rows: np.ndarray, lost_column: int) -> tuple[np.ndarray, StampCounts]:
@@ -199,7 +204,7 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     stream.subscribe(chunks.append)
     stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
     stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:columns + 1], recording.meta.output_unit,
-                                    int(w[:, columns + 1].sum())))
+                                    int(w[:, columns + 1].sum()), temp_C=_temperature_at(recording, t_outputs)))
     totals = stream.finish()
     angle_stamps.add(totals.stamps["angles"])
     output_stamps.add(totals.stamps["outputs"])
@@ -208,6 +213,7 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     t = np.concatenate([c.t_s for c in chunks])
     angles = np.vstack([c.angles_rad for c in chunks])
     outputs = np.vstack([c.outputs for c in chunks])
+    temp = None if any(c.temp_C is None for c in chunks) else np.concatenate([c.temp_C for c in chunks])
     info = {"complete": recording.complete, "status": recording.status, "message": recording.message,
             "plugins": recording.header.get("plugins", {}), "settings": recording.header.get("settings", {}),
             "devices": recording.header.get("devices", {}), "profile": trajectory,
@@ -223,7 +229,18 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     dropped = {stream: dict(counts.dropped) for stream, counts
                in (("angles", angle_stamps), ("outputs", output_stamps)) if counts.dropped}
     meta = replace(recording.meta, extra=extra, dropped_samples=dropped)
-    return RunData(t, angles, outputs, meta)
+    return RunData(t, angles, outputs, meta, temp)
+
+
+def _temperature_at(recording: Recording, t_outputs: np.ndarray) -> np.ndarray | None:
+    """The module's temperature at the output samples' module times (its rows carry the outputs'
+    stamps, checked as theirs are), or None when it reported none."""
+    if recording.temperature is None:
+        return None
+    rows, _ = checked_stamps(recording.temperature, 2)
+    if not len(rows):
+        return None
+    return np.interp(t_outputs, rows[:, -2], rows[:, 1])
 
 
 def export_run(directory, csv_path) -> RunData:

@@ -11,6 +11,8 @@ A recording is a directory:
     outputs.f64    raw module samples, rows (t_host_s, w1, w2, w3, lost, t_device_s, t_received_s);
                    a module serving several triads: w1..w3k, triad j in w(3j+1)..w(3j+3), and
                    the header's `triads` (a fixture: serials, nominal lever arms) says which
+    temperature.f64 the module's temperature where it reports one (written from its first such
+                   block), rows (t_host_s, temp_C, lost, t_device_s, t_received_s) on the outputs' stamps
 
 t_host_s is the reading on the host's time base as the live run had it; t_device_s the
 device's own stamp and t_received_s the host's receive time, both raw, so that the
@@ -45,9 +47,11 @@ RECORDING_FORMAT = "triadcal-recording/2"
 FIRST_FORMAT = "triadcal-recording/1"  # without the raw stamps: read as stamped on the host's time base
 HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",
                                                  "outputs.f64", "footer.json")
-RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER)
+TEMPERATURE = "temperature.f64"  # optional: a file of its own, so the other files' rows are as they were
+RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, TEMPERATURE, FOOTER)
 RAW_STAMPS = ("t_device_s", "t_received_s")  # appended: format 1's columns keep their places
 ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost", *RAW_STAMPS)
+TEMPERATURE_COLUMNS = ("t_host_s", "temp_C", "lost", *RAW_STAMPS)
 
 
 def output_columns(triads: int) -> tuple[str, ...]:
@@ -119,6 +123,11 @@ class Recorder:
 
     def write_outputs(self, block: OutputBlock) -> None:
         self._rows(OUTPUTS, block.t_s, block.outputs, block.lost, "outputs", block.t_device_s, block.t_received_s)
+        if block.temp_C is not None and len(block.t_s):
+            if TEMPERATURE not in self._files:
+                self._files[TEMPERATURE] = open(self.directory / TEMPERATURE, "ab", buffering=0)
+            self._rows(TEMPERATURE, block.t_s, np.asarray(block.temp_C, float)[:, None], 0, "temperature",
+                       block.t_device_s, block.t_received_s)
 
     def finish(self, *, status: str, message: str, totals=None) -> Path:
         """Close the files and write the footer; returns the directory. Safe after a failed start."""

@@ -120,10 +120,13 @@ class ModuleMavlinkEmulator:
             return []
         stream[2] = int(k[-1]) + 1
         imu = p.IMU_BY_ID[message_id]
-        acc = self.to_units(imu.name, self.rig.virtual.outputs(t))
+        virtual, config = self.rig.virtual, self.rig.config
+        acc = self.to_units(imu.name, virtual.outputs(t))
+        # A module that reports its temperature (a warming one) gives its sensor's readings; else a steady one.
+        temp = virtual.temperature_readings(t) if config.reports_temperature else config.true_temperature_C(t)
         frames = []
-        for tt, (x, y, z) in zip(t, acc):
-            msg = self._message(imu, float(tt), float(x), float(y), float(z))
+        for tt, (x, y, z), temp_C in zip(t, acc, temp):
+            msg = self._message(imu, float(tt), float(x), float(y), float(z), float(temp_C))
             if self._skip:
                 self._skip -= 1
                 self._encoder.encode(msg)  # its sequence number is used: the host sees a gap
@@ -136,13 +139,15 @@ class ModuleMavlinkEmulator:
         return (np.asarray(mV) - self._zero_mV) * self.scale_per_mV[name]
 
     @staticmethod
-    def _message(imu: p.ImuMessage, t: float, x: float, y: float, z: float):
+    def _message(imu: p.ImuMessage, t: float, x: float, y: float, z: float, temp_C: float):
         if imu.name == "HIGHRES_IMU":
-            return mavlink.MAVLink_highres_imu_message(round(t * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, 0, 0, 20.0, 0b111)
+            return mavlink.MAVLink_highres_imu_message(round(t * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, 0, 0, temp_C,
+                                                       0b1_0000_0000_0111)  # accelerations and temperature
         counts = [int(np.clip(round(v), -32768, 32767)) for v in (x, y, z)]
+        centi = round(temp_C * 100) or 1  # the extension's 0 says "no temperature"
         if imu.name == "SCALED_IMU":
-            return mavlink.MAVLink_scaled_imu_message(round(t * 1e3), *counts, 0, 0, 0, 0, 0, 0)
-        return mavlink.MAVLink_raw_imu_message(round(t * 1e6), *counts, 0, 0, 0, 0, 0, 0)
+            return mavlink.MAVLink_scaled_imu_message(round(t * 1e3), *counts, 0, 0, 0, 0, 0, 0, centi)
+        return mavlink.MAVLink_raw_imu_message(round(t * 1e6), *counts, 0, 0, 0, 0, 0, 0, 0, centi)
 
     def _write(self, frames: list[bytes]) -> None:
         batch = b""

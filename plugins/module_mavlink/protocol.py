@@ -7,7 +7,8 @@ Pure functions on bytes and messages: no port, no socket, no thread.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -38,12 +39,22 @@ DISABLE = -1  # MAV_CMD_SET_MESSAGE_INTERVAL's interval that stops a message
 class ImuSample:
     t_s: float  # the vehicle's clock: time_usec (SCALED_IMU: time_boot_ms)
     acc: tuple[float, float, float]  # in the message's unit
+    temp_C: float = field(default=math.nan, compare=False)  # the IMU's temperature; NaN: the message holds none
 
 
 def imu_sample(msg) -> ImuSample:
-    """The time and accelerations of an IMU message, in its own units."""
+    """The time, accelerations (in the message's own units) and temperature of an IMU message."""
     t_s = msg.time_boot_ms * 1e-3 if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_SCALED_IMU else msg.time_usec * 1e-6
-    return ImuSample(t_s, (float(msg.xacc), float(msg.yacc), float(msg.zacc)))
+    return ImuSample(t_s, (float(msg.xacc), float(msg.yacc), float(msg.zacc)), imu_temperature_C(msg))
+
+
+def imu_temperature_C(msg) -> float:
+    """HIGHRES_IMU's `temperature` (deg C); SCALED_IMU's and RAW_IMU's MAVLink 2 extension
+    (cdeg C, 0 meaning the IMU gives none, 1 for 0 deg C); NaN when there is none."""
+    if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_HIGHRES_IMU:
+        return float(msg.temperature)
+    centi = getattr(msg, "temperature", 0)
+    return centi / 100.0 if centi else math.nan
 
 
 def interval_us(rate_hz: float) -> float:
