@@ -37,7 +37,7 @@ from .dwell import (
 )
 from .model import ARCMIN
 from .nominal import Nominal
-from .plausibility import DwellScreen, check_fit_residuals, output_noise, screen_dwells
+from .plausibility import SCREEN_Z, DwellScreen, check_fit_residuals, output_noise, screen_dwells
 from .results import CalibrationResult, nominal_extra
 from .runfile import RunData
 from .triad_frame import parameter_set
@@ -187,8 +187,8 @@ def calibrate_scalar(run: RunData, *, detector: str = "auto", threshold_multipli
 
     # |f|'s noise a sample is about one axis's: the RMS over the axes, in g
     noise_g = float(np.sqrt(np.mean(np.square(output_noise(run.outputs) / np.asarray(nominal.K)))))
-    kept = stats.subset(screen.keep)
-    misfit = check_fit_residuals(_model(p, kept.mean)[0][:, None], np.array([noise_g]), dwells, kept.count, ["|f|"])
+    # every dwell found, dropped ones too: a dwell in another unit is refused, not dropped
+    misfit = check_fit_residuals(_model(p, stats.mean)[0][:, None], np.array([noise_g]), found, stats.count, ["|f|"])
     cov = np.linalg.inv(Jw.T @ Jw)
     notes = [f"{len(dwells)} dwell positions"
              + ("" if multiplier is None else f" (threshold {multiplier:g} x the initial still variance)"),
@@ -234,4 +234,7 @@ def _screen_notes(found: list[Dwell], screen: DwellScreen) -> list[str]:
         notes.append(f"dropped {len(screen.dropped)} of {len(found)} dwell(s): "
                      + "; ".join(f"from {found[k].start_s:.1f} s ({found[k].samples} samples): {screen.reasons[k]}"
                                  for k in screen.dropped))
+    else:
+        notes.append(f"dropped 0 of {len(found)} dwell(s): each mean is within {SCREEN_Z:g} times what its noise "
+                     "and the dwells' scatter explain")
     return notes

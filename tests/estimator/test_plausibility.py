@@ -100,7 +100,7 @@ def test_half_a_dwell_in_volts_passes_the_run_check_and_is_refused_by_the_fit(si
 
 def test_the_scalar_fit_refuses_half_a_dwell_in_volts_too(simulated):
     run, _ = _dwell_changed(simulated, _half_in_volts)
-    with pytest.raises(CalibrationInputError, match=r"^dwell 4 of 12 .*: \|f\| misses the fit by 6.8e\+03 mg"):
+    with pytest.raises(CalibrationInputError, match=r"^dwell 4 of 12 .*: \|f\| misses the fit by 6.8\d*e\+03 mg"):
         calibrate_scalar(run)
 
 

@@ -64,6 +64,7 @@ def test_a_dwell_with_motion_in_it_is_dropped_and_named():
     sim = simulate(with_overrides(preset("static-12", rng), trajectory=StaticPlan.standard(24, dwell_s=40.0)), rng)
     clean = calibrate_scalar(RunData(sim.run.t, None, sim.run.outputs, sim.run.meta))
     assert clean.extra["dropped_dwells"] == [] and len(clean.extra["dwells"]) == 24
+    assert any(n.startswith("dropped 0 of 24 dwell(s)") for n in clean.notes)
     dwell = clean.extra["dwells"][4]
     hit = (sim.run.t > dwell["start_s"] + dwell["length_s"] / 2) & (sim.run.t < dwell["start_s"] + dwell["length_s"])
     outputs = sim.run.outputs.copy()
