@@ -22,12 +22,12 @@ import scipy.linalg
 from scipy.optimize import least_squares
 
 from ..dwell import CalibrationInputError, Dwell, MovingVariance
-from ..model import ARCMIN, DEG, MISALIGNMENT_NAMES
-from ..results import CalibrationResult
+from ..model import ARCMIN, AXES, DEG, MISALIGNMENT_NAMES
+from ..results import CalibrationResult, ParameterSet
 from ..runfile import RunData
 from ..scalar import calibrate_scalar
-from ..triad_frame import sensitivity_matrix
-from .integrate import StepMatrices, rk4_steps, segment_rotations
+from ..triad_frame import parameter_set, sensitivity_matrix
+from .integrate import StepQuaternions, rk4_steps, segment_rotations
 from .model import GyroParams
 
 MIN_TRANSITIONS = 5   # nine parameters, two residuals that count per transition
@@ -35,12 +35,16 @@ MIN_TRANSITIONS = 5   # nine parameters, two residuals that count per transition
 
 @dataclass(frozen=True)
 class FreeHandDetection:
-    """Still-dwell detection on the accelerometer outputs; the defaults are imu_tk's demo's."""
+    """Still-dwell detection on the accelerometer outputs; the defaults are imu_tk's library's."""
 
-    init_still_s: float = 50.0
+    init_still_s: float = 30.0
     window_samples: int = 101
-    threshold_multiplier: float | None = 6.0   # None: swept 2..10 by the scalar fit
-    samples_per_dwell: int = 100               # dwells shorter are dropped; the scalar fit uses their first ones
+    threshold_multiplier: float | None = None   # None: swept 2..10 by the scalar fit (smallest chi2/dof)
+    samples_per_dwell: int = 100                # dwells shorter are dropped; the scalar fit uses their first ones
+
+
+# imu_tk's demo on its Xsens recording: a 50 s initial still period; its sweep (smallest cost) chose 6 there
+IMU_TK_DEMO = FreeHandDetection(init_still_s=50.0, threshold_multiplier=6.0)
 
 
 @dataclass(frozen=True)
@@ -107,9 +111,15 @@ def _transitions(dwells: list[Dwell]) -> list[tuple[int, int]]:
 
 
 def fit_gyro(t: np.ndarray, gyro: np.ndarray, init_samples: int, directions: np.ndarray, dwells: list[Dwell],
-             scale0: float, steps: StepMatrices = rk4_steps) -> FreeHandGyroResult:
+             scale0: float, steps: StepQuaternions = rk4_steps,
+             direction_errors: np.ndarray | None = None) -> FreeHandGyroResult:
     """imu_tk's fit from T = I, K = scale0 (rad/s per output unit), b held at the mean of the first
-    init_samples (the initial still period); `steps` the integration scheme (imu_tk's RK4)."""
+    init_samples (the initial still period); `steps` the integration scheme (imu_tk's RK4).
+
+    The sigmas combine the fit's scatter with what the held inputs' errors move it by: the bias's
+    (its mean's standard error) and, given direction_errors (m, dwells, 3), each of m independent
+    one-sigma changes of the gravity directions (the accelerometer calibration's).
+    """
     still = gyro[:init_samples]
     bias, bias_sigma = still.mean(axis=0), still.std(axis=0, ddof=1) / np.sqrt(init_samples)  # white noise
     segments = _transitions(dwells)
@@ -119,22 +129,29 @@ def fit_gyro(t: np.ndarray, gyro: np.ndarray, init_samples: int, directions: np.
     used = np.unique(np.concatenate([np.arange(first, last + 1) for first, last in segments]))
     sub_t, sub_gyro = t[used], gyro[used]
     sub_segments = [(int(np.searchsorted(used, first)), int(np.searchsorted(used, last))) for first, last in segments]
-    u0, u1 = directions[:-1], directions[1:]
 
-    def model(p: np.ndarray) -> ImuTkGyro:
-        return ImuTkGyro(p[:6], p[6:], bias)
+    def rotations(p: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return segment_rotations(sub_t, ImuTkGyro(p[:6], p[6:], b).rates_rad_s(sub_gyro), sub_segments, steps)
 
-    def residuals(p: np.ndarray) -> npt.NDArray[np.float64]:
-        R = segment_rotations(sub_t, model(p).rates_rad_s(sub_gyro), sub_segments, steps)
-        r: npt.NDArray[np.float64] = (np.einsum("kji,kj->ki", R, u0) - u1).ravel()
+    def mismatch(R: np.ndarray, u: np.ndarray) -> npt.NDArray[np.float64]:
+        r: npt.NDArray[np.float64] = (np.einsum("kji,kj->ki", R, u[:-1]) - u[1:]).ravel()
         return r
 
-    fit = least_squares(residuals, np.concatenate([np.zeros(6), np.full(3, scale0)]), method="lm", x_scale="jac")
+    fit = least_squares(lambda p: mismatch(rotations(p, bias), directions),
+                        np.concatenate([np.zeros(6), np.full(3, scale0)]), method="lm", x_scale="jac")
     # Each residual is a difference of unit vectors: two of its three components carry information.
     dof = 2 * len(segments) - fit.x.size
     cov = np.linalg.inv(fit.jac.T @ fit.jac) * float(fit.fun @ fit.fun) / dof
-    best = model(fit.x)
-    sigma_flat = np.sqrt(np.diag(_conversion_jacobian(best) @ cov @ _conversion_jacobian(best).T))
+    shift = -np.linalg.pinv(fit.jac)   # d(parameters) / d(residuals) at the solution
+    R = rotations(fit.x, bias)
+    moved = [mismatch(rotations(fit.x, bias + db), directions) - fit.fun for db in np.diag(bias_sigma)]
+    moved += [mismatch(R, directions + du) - fit.fun for du in ([] if direction_errors is None else direction_errors)]
+    for dr in moved:
+        dp = shift @ dr
+        cov += np.outer(dp, dp)
+    best = ImuTkGyro(fit.x[:6], fit.x[6:], bias)
+    convert = _conversion_jacobian(best)
+    sigma_flat = np.sqrt(np.diag(convert @ cov @ convert.T))
     sigma = GyroParams(sigma_flat[:3], bias_sigma, dict(zip(MISALIGNMENT_NAMES, sigma_flat[3:].tolist())))
     return FreeHandGyroResult(to_gyro_params(best), sigma, best, 0.5 * float(fit.fun @ fit.fun), len(segments))
 
@@ -159,6 +176,8 @@ class FreeHandCalibration:
     accel: CalibrationResult
     dwells: list[Dwell]
     threshold_multiplier: float
+    directions: np.ndarray    # each dwell's gravity direction, in the frame asked for
+    init_samples: int         # the initial still period the bias is the mean of
 
 
 def calibrate_free_hand(acc: RunData, gyro: npt.ArrayLike, Kg_nominal: float, *,
@@ -182,9 +201,30 @@ def calibrate_free_hand(acc: RunData, gyro: npt.ArrayLike, Kg_nominal: float, *,
     multiplier = float(accel.extra["threshold_multiplier"])
     mv = MovingVariance(acc.t, acc.outputs, detection.init_still_s, detection.window_samples)
     dwells = mv.dwells(multiplier, detection.samples_per_dwell)
-    A = sensitivity_matrix(accel.values)
-    if frame == "imu_tk":
-        A = imu_tk_frame(A)
-    directions = gravity_directions(A, np.asarray(accel.values.W0_mV, float), acc.outputs, dwells)
-    result = fit_gyro(acc.t, gyro, mv.init_samples, directions, dwells, DEG / Kg_nominal)
-    return FreeHandCalibration(result, accel, dwells, multiplier)
+    directions = _directions(accel.values, frame, acc.outputs, dwells)
+    result = fit_gyro(acc.t, gyro, mv.init_samples, directions, dwells, DEG / Kg_nominal,
+                      direction_errors=_direction_errors(accel, frame, acc.outputs, dwells))
+    return FreeHandCalibration(result, accel, dwells, multiplier, directions, mv.init_samples)
+
+
+def _directions(values: ParameterSet, frame: str, outputs: np.ndarray, dwells: list[Dwell]) -> np.ndarray:
+    A = sensitivity_matrix(values)
+    return gravity_directions(imu_tk_frame(A) if frame == "imu_tk" else A, np.asarray(values.W0_mV, float),
+                              outputs, dwells)
+
+
+def _direction_errors(accel: CalibrationResult, frame: str, outputs: np.ndarray, dwells: list[Dwell]) -> np.ndarray:
+    """How each accelerometer parameter's one-sigma error moves the directions (m, dwells, 3); the scalar
+    result states no correlations, so they are taken as independent."""
+    values, sigma = accel.flat(), accel.flat_sigma()
+    base = _directions(accel.values, frame, outputs, dwells)
+    changes = []
+    for name, s in sigma.items():
+        value = values[name]
+        if s is None or value is None:
+            continue
+        moved = {**values, name: value + s}
+        angles = {n: moved[n] for n in MISALIGNMENT_NAMES}
+        perturbed = parameter_set([moved[f"K_{a}"] for a in AXES], [moved[f"W0_{a}"] for a in AXES], angles)
+        changes.append(_directions(perturbed, frame, outputs, dwells) - base)
+    return np.array(changes)

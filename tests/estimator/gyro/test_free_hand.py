@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from triadcal.estimator.dwell import CalibrationInputError, MovingVariance
 from triadcal.estimator.gyro.free_hand import (
+    IMU_TK_DEMO,
     FreeHandDetection,
     ImuTkGyro,
     calibrate_free_hand,
@@ -105,7 +106,7 @@ def _hand_turned(seed, poses=30, init_s=20.0, still_s=3.0, turn_s=1.5, acc_noise
     return RunData(t, None, acc, COUNTS_META), gyro
 
 
-SIM_DETECTION = FreeHandDetection(init_still_s=20.0)
+SIM_DETECTION = FreeHandDetection(init_still_s=20.0, threshold_multiplier=6.0)
 
 
 def _flat(params):
@@ -114,7 +115,8 @@ def _flat(params):
 
 
 def test_simulated_free_hand_imu_is_recovered_within_its_sigma():
-    """The acc truth is lower-triangular, so the scalar frame is the truth's frame and Mg compares directly."""
+    """The acc truth is lower-triangular, so the scalar frame is the truth's frame and Mg compares directly.
+    The sigmas carry the accelerometer calibration's and the bias's errors: without them RMS(error/sigma) is 1.21."""
     normalised = []
     for seed in range(6):
         acc, gyro = _hand_turned(seed)
@@ -124,13 +126,13 @@ def test_simulated_free_hand_imu_is_recovered_within_its_sigma():
         errors = {k: (got[k] - truth[k]) / sigma[k] for k in truth}
         assert all(abs(e) < 3.5 for e in errors.values()), (seed, errors)
         normalised += list(errors.values())
-    assert 0.6 < np.sqrt(np.mean(np.square(normalised))) < 1.4
+    assert 0.65 < np.sqrt(np.mean(np.square(normalised))) < 1.15   # 1.21 with the fit's scatter alone
 
 
 def test_too_few_rotations_and_mismatched_gyro_rows_are_refused():
     acc, gyro = _hand_turned(7, poses=4)
     with pytest.raises(CalibrationInputError, match="found 5 dwell position.*needs at least 10"):
-        calibrate_free_hand(acc, gyro, 83.0, detection=SIM_DETECTION)
+        calibrate_free_hand(acc, gyro, 83.0, detection=FreeHandDetection(init_still_s=20.0))   # swept
     dwells = MovingVariance(acc.t, acc.outputs, 20.0).dwells(6.0, 100)
     with pytest.raises(CalibrationInputError, match="5 still dwells give 4 rotations.*needs at least 5"):
         fit_gyro(acc.t, gyro, 2000, np.tile([0.0, 0.0, 1.0], (5, 1)), dwells, 1e-4)
@@ -152,7 +154,7 @@ def xsens():
     acc, gyro = np.loadtxt(PEER / "xsens_acc.txt"), np.loadtxt(PEER / "xsens_gyro.txt")
     run = RunData(acc[:, 0], None, acc[:, 1:], COUNTS_META)
     peer = json.loads((PEER / "peer_results.json").read_text())["gyro"]
-    ours = calibrate_free_hand(run, gyro[:, 1:], IMU_TK_START_KG, frame="imu_tk")
+    ours = calibrate_free_hand(run, gyro[:, 1:], IMU_TK_START_KG, detection=IMU_TK_DEMO, frame="imu_tk")
     return ours, peer
 
 
@@ -182,7 +184,7 @@ def test_xsens_gyro_axes_do_not_depend_on_the_accelerometer_frame(xsens):
     ours, _ = xsens
     acc, gyro = np.loadtxt(PEER / "xsens_acc.txt"), np.loadtxt(PEER / "xsens_gyro.txt")
     scalar = calibrate_free_hand(RunData(acc[:, 0], None, acc[:, 1:], COUNTS_META), gyro[:, 1:],
-                                 IMU_TK_START_KG).gyro
+                                 IMU_TK_START_KG, detection=IMU_TK_DEMO).gyro
     a, b = _axes(ours.gyro.params), _axes(scalar.params)
     assert np.abs(axis_sensitivities(a) / axis_sensitivities(b) - 1).max() < 1e-6
     assert all(abs(inter_axis_angles_arcmin(a)[p] - v) < 0.01 for p, v in inter_axis_angles_arcmin(b).items())
