@@ -193,6 +193,12 @@ def calibrate_free_hand(acc: RunData, gyro: npt.ArrayLike, Kg_nominal: float, *,
     if gyro.shape != acc.outputs.shape:
         raise CalibrationInputError(f"the gyro outputs have shape {gyro.shape}; expected {acc.outputs.shape}, "
                                     "one row per accelerometer sample")
+    if not np.isfinite(gyro).all():
+        row = int(np.flatnonzero(~np.isfinite(gyro).all(axis=1))[0])
+        raise CalibrationInputError(f"the gyro outputs are not finite from sample {row}; drop or repair those rows")
+    if not (np.isfinite(Kg_nominal) and Kg_nominal > 0):
+        raise CalibrationInputError(f"the gyro's nominal scale {Kg_nominal} is not a positive number of output "
+                                    "units per deg/s")
     if frame not in ("scalar", "imu_tk"):
         raise CalibrationInputError(f"unknown frame {frame!r}; use scalar or imu_tk")
     accel = calibrate_scalar(acc, detector="signal", threshold_multiplier=detection.threshold_multiplier,

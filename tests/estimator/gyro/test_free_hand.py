@@ -140,6 +140,12 @@ def test_too_few_rotations_and_mismatched_gyro_rows_are_refused():
         calibrate_free_hand(acc, gyro[:-1], 83.0, detection=SIM_DETECTION)
     with pytest.raises(CalibrationInputError, match="use scalar or imu_tk"):
         calibrate_free_hand(acc, gyro, 83.0, detection=SIM_DETECTION, frame="body")
+    with pytest.raises(CalibrationInputError, match="nominal scale -83.0 is not a positive number"):
+        calibrate_free_hand(acc, gyro, -83.0, detection=SIM_DETECTION)
+    broken = gyro.copy()
+    broken[1234, 1] = np.nan
+    with pytest.raises(CalibrationInputError, match="not finite from sample 1234"):
+        calibrate_free_hand(acc, broken, 83.0, detection=SIM_DETECTION)
 
 
 # --- real data: imu_tk's Xsens recording (../shared/peers/imu_tk, README.md there) ---
