@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([("-o", args.out), *([("--calibration-file", args.calibration_file)] if args.calibration_file
                                        else [])], inputs)
     record = CalibrationRecord.now(args.serial or "", args.operator, args.stand, output_unit=data.meta.output_unit,
-                                   run_file=args.run.name)
+                                   run_file=args.run.name, temperature_C=data.mean_temp_C)
     session = {"serial": args.serial, "operator": args.operator, "stand": args.stand, "date_utc": record.date_utc,
                "run_file": args.run.name, "coverage_k": k, "track": args.track}
     out = build_report(data, results, args.out, session=session, requirement=requirement)

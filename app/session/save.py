@@ -48,7 +48,9 @@ def save_session(folder: Path, serial: str, operator: str, stand: str, chosen: s
     calibration = report = None
     run_name = f"{stem}-{chosen}-run.csv" if what.get("recording") else None
     if what.get("calibration"):
-        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name)
+        chosen_run = session.runs.get(chosen)
+        record = CalibrationRecord.now(serial, operator, stand, run_file=run_name,
+                                       temperature_C=chosen_run.mean_temp_C if chosen_run is not None else None)
         calibration = CalibrationFile(measured[chosen], record)
         written.append(calibration.save(folder / f"{stem}.cal.json"))
     if what.get("report"):

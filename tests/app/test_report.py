@@ -193,6 +193,18 @@ def test_command_writes_report_calibration_file_and_history(tmp_path, static_ses
     with HistoryStore(tmp_path / "h.sqlite") as store:
         [stored] = store.calibrations("SN-5")
     assert stored.report_file.endswith("r.pdf")
+    assert cal.record.temperature_C is None  # the run reported no temperature
+
+
+def test_the_calibration_file_states_the_run_s_mean_temperature(tmp_path, static_session):
+    run = static_session.run
+    warming = np.linspace(24.0, 26.0, run.samples)
+    write_run(tmp_path / "run.csv", replace(run, temp_C=warming))
+    replace(static_session.truth, method="static").save(tmp_path / "static.json")
+    assert main(["report", str(tmp_path / "run.csv"), "--results", str(tmp_path / "static.json"),
+                 "-o", str(tmp_path / "r.pdf"), "--serial", "SN-5", "--calibration-file", str(tmp_path / "cal.json"),
+                 "--no-history"]) == 0
+    assert CalibrationFile.load(tmp_path / "cal.json").record.temperature_C == pytest.approx(25.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("extra, message", [
