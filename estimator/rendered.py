@@ -1,5 +1,6 @@
-"""Files rendered by matplotlib (the report's PDF, a study's figure), written whole through the
-atomic writer, with one line for whatever stops the write and no partial file left behind."""
+"""Files rendered by matplotlib (the report's PDF, a study's figure, the history's drift plot), written
+whole through the atomic writer, with one line for whatever stops the write and no partial file left
+behind."""
 from __future__ import annotations
 
 import errno
@@ -9,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-from triadcal.estimator.atomic import WriteError, atomic_open
+from .atomic import WriteError, atomic_open
 
 _DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
 

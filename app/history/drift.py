@@ -5,7 +5,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from triadcal.estimator.atomic import atomic_open
+from triadcal.estimator.rendered import write_rendered
 from triadcal.estimator.results import unit_of
 
 from .shown import shown
@@ -104,9 +104,7 @@ def plot_drift(serial: str, calibrations: list[StoredCalibration], names: list[s
     image_format = plot_format(out_path)
     if image_format is None:
         raise ValueError(f"{out_path}: not an image file name (use {', '.join(PLOT_FORMATS)})")
-    with atomic_open(out_path, "wb") as out:
-        fig.savefig(out, format=image_format, dpi=110)
-    return out_path
+    return write_rendered(out_path, lambda out: fig.savefig(out, format=image_format, dpi=110))
 
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")

@@ -11,9 +11,9 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.table import Table
 from matplotlib.transforms import Bbox
 
+from triadcal.estimator.rendered import write_rendered
 from triadcal.estimator.requirements import RequirementStatus
 
-from .output import write_rendered
 from .textfit import POINTS_PER_INCH, block_height_pt, wrap
 
 A4 = (8.27, 11.69)

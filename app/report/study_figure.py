@@ -10,9 +10,8 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from triadcal.estimator.methods import METHODS
+from triadcal.estimator.rendered import write_rendered
 from triadcal.estimator.study import GROUPS, STUDIED, StudyRow
-
-from .output import write_rendered
 
 GROUP_TITLES = {"W0": "bias W0", "dK": "scale factor dK", "angles": "misalignment angles"}
 

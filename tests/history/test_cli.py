@@ -166,7 +166,7 @@ def test_a_full_disk_leaves_the_old_drift_plot_and_no_partial_one(module, tmp_pa
     capsys.readouterr()
     assert main(["history", "SN-1", "--db", db, "--param", "W0_x", "--plot", str(plot)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "drift.png: not written (No space left)" in err
+    assert err.count("\n") == 0 and f"cannot write {plot}: no space left on the device" in err
     assert [p.name for p in plot.parent.iterdir()] == ["drift.png"] and plot.read_bytes() == b"last year's plot"
 
 
