@@ -12,6 +12,12 @@ and whose module clock drifts by +-200 ppm (METHOD.md section 9), each calibrate
 timing estimated (the default) and without (offset and drift held at 0), side by side.
 
     .venv/bin/python benchmarks/dynamic_accuracy.py --timing --seeds 30
+
+With --warming-C-per-h W: the module warms at W degC/h and x's zero offset moves by
+--thermal-slope-mg-per-C (default 0.5); the filter estimates k_T (docs/dynamic.md, the
+thermal term), and a second table gives k_T's errors against their sigmas.
+
+    .venv/bin/python benchmarks/dynamic_accuracy.py --presets table4-exp1 --seeds 6 --warming-C-per-h 20
 """
 from __future__ import annotations
 
@@ -28,7 +34,7 @@ import numpy as np  # noqa: E402
 from triadcal.estimator.atomic import write_text  # noqa: E402
 from triadcal.estimator.crlb import cramer_rao  # noqa: E402
 from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
-from triadcal.estimator.dynamic.layout import PARAMETERS, TIMING_NAMES  # noqa: E402
+from triadcal.estimator.dynamic.layout import PARAMETERS, THERMAL_NAMES, TIMING_NAMES  # noqa: E402
 from triadcal.estimator.simulate import preset, simulate, with_overrides  # noqa: E402
 
 # |estimated - set| of the seed's Table 4 (METHOD.md section 7), in deviation units
@@ -55,18 +61,40 @@ def deviation_scale(name: str, K_nominal) -> tuple[float, str]:
 
 
 def one_run(job):
-    name, seed, step_hz = job
+    name, seed, step_hz, warming_C_per_h, slope_mg_per_C = job
     rng = np.random.default_rng(seed)
     config = preset(name, rng)
+    slopes = (slope_mg_per_C * 1e-3 * config.K_nominal[0], 0.0, 0.0)    # output units per degC
+    if warming_C_per_h:
+        config = with_overrides(config, warming_C_per_h=warming_C_per_h, bias_thermal_slope_per_C=slopes)
     sim = simulate(config, rng)
     result = calibrate_dynamic(sim.run, DynamicOptions(step_hz=step_hz))
     truth = sim.truth.flat()
+    if warming_C_per_h:
+        truth.update(zip(THERMAL_NAMES, slopes))
     live = result.extra["live"]
     rows = {}
-    for p in PARAMETERS:
+    for p in PARAMETERS + (THERMAL_NAMES if warming_C_per_h else ()):
         value, sigma = result.flat()[p], result.flat_sigma()[p]
-        rows[p] = (value - truth[p], sigma, live["values"][p] - truth[p], live["sigma"][p])
+        live_value = live["values"][p]
+        rows[p] = (np.nan if value is None else value - truth[p], np.nan if sigma is None else sigma,
+                   np.nan if live_value is None else live_value - truth[p], live["sigma"][p] or np.nan)
     return name, rows
+
+
+def render_thermal(name, runs, K_nominal) -> str:
+    """k_T's errors against its sigmas (mg/degC; null where a run did not show it)."""
+    lines = [f"### {name}: k_T, {len(runs)} seeds", "",
+             "| parameter | unit | RMS error | mean sigma | RMS(err/sigma) | runs that showed it |",
+             "|---|---|---|---|---|---|"]
+    for p in THERMAL_NAMES:
+        scale = 1e3 / K_nominal["xyz".index(p[-1])]
+        e = np.array([r[p][0] for r in runs]) * scale
+        s = np.array([r[p][1] for r in runs]) * scale
+        shown = ~np.isnan(e)
+        lines.append(f"| {p} | mg/degC | {np.sqrt(np.mean(e[shown] ** 2)):.4g} | {np.mean(s[shown]):.4g} | "
+                     f"{np.sqrt(np.mean((e[shown] / s[shown]) ** 2)):.2f} | {int(shown.sum())} |")
+    return "\n".join(lines + [""])
 
 
 def one_timing_run(job):
@@ -152,6 +180,10 @@ def main(argv=None) -> int:
     parser.add_argument("--step-hz", type=float, default=DynamicOptions().step_hz)
     parser.add_argument("--markdown", type=Path, help="also write the tables to this file")
     parser.add_argument("--timing", action="store_true", help="runs with drawn offset and drift (issue 11)")
+    parser.add_argument("--warming-C-per-h", type=float, default=0.0,
+                        help="the module warms at this rate; the filter estimates k_T (default 0: no temperature)")
+    parser.add_argument("--thermal-slope-mg-per-C", type=float, default=0.5,
+                        help="with --warming-C-per-h: x's zero offset moves this much per degC (default 0.5)")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
@@ -167,7 +199,7 @@ def main(argv=None) -> int:
             write_text(args.markdown, text + "\n")
         return 0
     # Independent noise for each preset: seeds first_seed + 10000 * preset index + k.
-    jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz)
+    jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz, args.warming_C_per_h, args.thermal_slope_mg_per_C)
             for i, name in enumerate(args.presets) for k in range(args.seeds)]
     with Pool(args.workers) as pool:
         results = pool.map(one_run, jobs)
@@ -177,6 +209,8 @@ def main(argv=None) -> int:
         bound = cramer_rao(config, level_sigma_arcmin=config.imperfections.level_sigma_arcsec / 60.0)
         runs = [rows for n, rows in results if n == name]
         out.append(render(name, summarise(name, runs, bound, config.K_nominal), len(runs), args.step_hz))
+        if args.warming_C_per_h:
+            out.append(render_thermal(name, runs, config.K_nominal))
     text = "\n".join(out)
     print(text)
     print(f"({len(jobs)} runs in {time.perf_counter() - start:.0f} s on {args.workers} workers)")

@@ -8,14 +8,17 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import numpy as np
+
 from .dwell import CalibrationInputError
-from .dynamic.calibrator import Samples
+from .dynamic.calibrator import Samples, TemperatureSamples
 from .plausibility import check_run
-from .runfile import read_run_blocks
+from .runfile import RunData, read_run_blocks
 
 
 class CheckedBlocks:
-    """`blocks()` yields the run's (t, angles, outputs); call it once per pass."""
+    """`blocks()` yields the run's (t, angles, outputs), `blocks.with_temperature()` its temp_C (or
+    None) too; call either once per pass."""
 
     def __init__(self, path: str | Path, warn: Callable[[str], None] | None = None) -> None:
         self.path = Path(path)
@@ -25,6 +28,14 @@ class CheckedBlocks:
         self._passes = 0
 
     def __call__(self) -> Iterator[Samples]:
+        for block, angles in self._checked():
+            yield block.t, angles, block.outputs
+
+    def with_temperature(self) -> Iterator[TemperatureSamples]:
+        for block, angles in self._checked():
+            yield block.t, angles, block.outputs, block.temp_C
+
+    def _checked(self) -> Iterator[tuple[RunData, np.ndarray]]:
         self._passes += 1
         row = 2
         for block in read_run_blocks(self.path)[1]:
@@ -35,4 +46,4 @@ class CheckedBlocks:
                 for warning in check_run(block, first_row=row):
                     self._warn(warning)
             row += block.samples
-            yield block.t, block.angles_rad, block.outputs
+            yield block, block.angles_rad

@@ -22,6 +22,9 @@ from .uncertainty import UncertaintyBudget, UncertaintyInputError
 RESULT_FORMAT = "accel-triad-result/1"
 STAND_KEYS = ("delta_psi_arcmin", "delta_theta_c_arcmin", "delta_lambda2_arcmin")
 TIMING_KEYS = ("offset_ms", "drift_ppm")   # the two clocks of METHOD.md section 9
+# The biases' thermal slopes (output unit per degC), where a run's temperature showed them;
+# absent in results of runs without one (docs/dynamic.md, the thermal term).
+THERMAL_KEYS = ("k_T_x", "k_T_y", "k_T_z")
 
 Number = float | None
 
@@ -41,6 +44,7 @@ class ParameterSet:
     stand: dict[str, Number] | None = None
     delta_R_mm: tuple[Number, ...] | None = None
     timing: dict[str, Number] | None = None
+    thermal: dict[str, Number] | None = None
 
     def flat(self) -> dict[str, Number]:
         """Every scalar by a short name: K_x, W0_y, alpha_x, K_xy, delta_psi, dR_z, ..."""
@@ -64,6 +68,9 @@ class ParameterSet:
         if self.timing is not None:
             for key in TIMING_KEYS:
                 out[key] = self.timing.get(key)
+        if self.thermal is not None:
+            for key in THERMAL_KEYS:
+                out[key] = self.thermal.get(key)
         return out
 
     def with_flat(self, updates: dict[str, float]) -> ParameterSet:
@@ -81,10 +88,11 @@ class ParameterSet:
                 k: pick(k.removesuffix("_arcmin"), v) for k, v in self.stand.items()},
             delta_R_mm=None if self.delta_R_mm is None else tuple(
                 pick(f"dR_{a}", v) for a, v in zip(AXES, self.delta_R_mm)),
-            timing=None if self.timing is None else {k: pick(k, v) for k, v in self.timing.items()})
+            timing=None if self.timing is None else {k: pick(k, v) for k, v in self.timing.items()},
+            thermal=None if self.thermal is None else {k: pick(k, v) for k, v in self.thermal.items()})
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        doc: dict[str, Any] = {
             "K_mV_per_g": list(self.K_mV_per_g),
             "W0_mV": list(self.W0_mV),
             "misalignment_arcmin": {name: self.misalignment_arcmin.get(name) for name in MISALIGNMENT_NAMES},
@@ -94,6 +102,9 @@ class ParameterSet:
             "delta_R_mm": None if self.delta_R_mm is None else list(self.delta_R_mm),
             "timing": None if self.timing is None else {k: self.timing.get(k) for k in TIMING_KEYS},
         }
+        if self.thermal is not None:   # only then: a result without it reads as before
+            doc["thermal"] = {k: self.thermal.get(k) for k in THERMAL_KEYS}
+        return doc
 
     @classmethod
     def from_json(cls, doc: dict[str, Any], where: str) -> ParameterSet:
@@ -127,6 +138,11 @@ class ParameterSet:
             if not isinstance(timing, dict):
                 raise ResultFileError(f"{where}: key 'timing' must be an object or null")
             timing = {k: _number(timing.get(k), f"{where}: key 'timing.{k}'") for k in TIMING_KEYS}
+        thermal = doc.get("thermal")
+        if thermal is not None:
+            if not isinstance(thermal, dict):
+                raise ResultFileError(f"{where}: key 'thermal' must be an object or null")
+            thermal = {k: _number(thermal.get(k), f"{where}: key 'thermal.{k}'") for k in THERMAL_KEYS}
         return cls(
             K_mV_per_g=triple("K_mV_per_g"),
             W0_mV=triple("W0_mV"),
@@ -136,6 +152,7 @@ class ParameterSet:
             stand=stand,
             delta_R_mm=triple("delta_R_mm", optional=True),
             timing=timing,
+            thermal=thermal,
         )
 
 
@@ -196,7 +213,7 @@ class CalibrationResult:
         if sigma is not None and not isinstance(sigma, dict):
             raise ResultFileError(f"{where}: key 'sigma' must be an object or null")
         known = {"format", "method", "K_mV_per_g", "W0_mV", "misalignment_arcmin", "nonlinearity_per_g",
-                 "stand", "delta_R_mm", "timing", "sigma", "duration_s", "samples", "notes",
+                 "stand", "delta_R_mm", "timing", "thermal", "sigma", "duration_s", "samples", "notes",
                  "uncertainty_budget"}
         duration = _number(doc.get("duration_s", 0.0), f"{where}: key 'duration_s'")
         samples = doc.get("samples", 0)
@@ -301,4 +318,6 @@ def unit_of(name: str, output_unit: str = "mV") -> str:
         return "mm"
     if name in TIMING_KEYS:
         return name.rsplit("_", 1)[1]
+    if name in THERMAL_KEYS:
+        return f"{output_unit}/degC"
     return "arcmin"

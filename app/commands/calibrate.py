@@ -21,7 +21,7 @@ from triadcal.estimator.tables import budget_table, result_table, verdict_table
 from triadcal.estimator.verdict import judge
 
 if TYPE_CHECKING:
-    from triadcal.estimator.dynamic.calibrator import Samples
+    from triadcal.estimator.dynamic.calibrator import AnySamples
     from triadcal.estimator.levelling import StandCorrection
     from triadcal.estimator.requirements import StandRequirements
     from triadcal.estimator.results import CalibrationResult
@@ -70,7 +70,8 @@ def _dynamic_from_file(path: Path, options: dict[str, Any]) -> tuple[RunMeta, Ca
     with TerminalProgress(f"dynamic method on {path.name}", "samples") as progress:
         blocks = CheckedBlocks(path, warn=lambda warning: progress.write(f"warning: {path.name}: {warning}"))
         passes = 2 if options_.refine else 1
-        counted = _counted(blocks, progress, passes * _data_rows(path)) if progress.shown else blocks
+        each_pass = blocks.with_temperature
+        counted = _counted(each_pass, progress, passes * _data_rows(path)) if progress.shown else each_pass
         try:
             return blocks.meta, calibrate_dynamic_blocks(blocks.meta, counted, options_, track_csv=options.get("track"))
         except TimingError as exc:
@@ -87,20 +88,22 @@ def _data_rows(path: Path) -> int:
     return lines + (last != b"\n") - 1
 
 
-def _counted(blocks: Callable[[], Iterable[Samples]], progress: TerminalProgress,
-             total: int) -> Callable[[], Iterator[Samples]]:
+def _counted(blocks: Callable[[], Iterable[AnySamples]], progress: TerminalProgress,
+             total: int) -> Callable[[], Iterator[AnySamples]]:
     """blocks in the filter's own steps (a file's block is ten of them), each pass telling the
     progress bar how many samples the passes have read."""
     from triadcal.estimator.dynamic.calibrator import BLOCK_SAMPLES
 
     done = 0
 
-    def each_pass() -> Iterator[Samples]:
+    def each_pass() -> Iterator[AnySamples]:
         nonlocal done
-        for t, angles, outputs in blocks():
+        for block in blocks():
+            t = block[0]
             for start in range(0, len(t), BLOCK_SAMPLES):
                 piece = slice(start, start + BLOCK_SAMPLES)
-                yield t[piece], angles[piece], outputs[piece]
+                # The block's own shape, with or without temp_C.
+                yield tuple(None if column is None else column[piece] for column in block)  # type: ignore[misc]
                 done += len(t[piece])
                 progress(done, total)
 
@@ -245,3 +248,18 @@ def print_result(result: CalibrationResult, meta: RunMeta, name: str, requiremen
     if "budget" in result.extra:
         from triadcal.estimator.budget import MethodicalBudget
         print(MethodicalBudget.from_json(result.extra["budget"]).format())
+    if "thermal" in result.extra:
+        print(thermal_line(result, nominal.output_unit))
+
+
+def thermal_line(result: CalibrationResult, output_unit: str) -> str:
+    """What the run's temperature was and what became of k_T (the dynamic method's extra["thermal"])."""
+    thermal = result.extra["thermal"]
+    values, sigmas = result.flat(), result.flat_sigma()
+    if values.get("k_T_x") is None:
+        slopes = "k_T not shown (the temperature changed too little); the budget takes the measured change"
+    else:
+        slopes = "k_T " + ", ".join(f"{a} {values[f'k_T_{a}']:+.4g} ± {sigmas[f'k_T_{a}']:.2g}"
+                                    for a in "xyz") + f" {output_unit}/degC"
+    return (f"temperature: W0 at {thermal['reference_C']:.2f} degC (the warm-up's); it changed "
+            f"{thermal['change_C']:+.3g} degC ({thermal['rate_C_per_h']:+.3g} degC/h) over the run; {slopes}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import itertools
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -34,13 +35,18 @@ from .layout import (
     N_TIMING,
     NOT_SEPARABLE_NOTE,
     SL_ANGLES,
+    SL_W0,
+    THERMAL_NAMES,
+    model_names,
     parameter_names,
     parameter_set,
     prior_sigma,
     report_offset,
     report_scale,
+    thermal_slice,
 )
 from .noise import NoiseMeter
+from .thermal import TemperatureLine, observed, step_means, summary, temperature_item
 from .timing import MAX_LAG_S, REFRESH_S, LaggedSums, LagLine, b2_lag_matrices, b2_lag_rate, timing_columns
 from .track import EstimateTrack, LatestStep, Regime, StepLog, TrackCsvWriter
 
@@ -50,6 +56,8 @@ DYNAMIC_BUDGET_NOTE = ("type A: the filter's covariance, which already holds the
                        "offsets (estimated states) and the level reading's sigma")
 
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]  # t (n,), angles in rad (n, 2), outputs (n, 3)
+TemperatureSamples = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]  # and temp_C (n,) or None
+AnySamples = Samples | TemperatureSamples
 
 
 class TimingError(InputError):
@@ -102,14 +110,18 @@ class _Batch:
     c0: np.ndarray
     w: np.ndarray
     lag_matrices: np.ndarray
+    dtemp: np.ndarray | None   # each step's mean temperature less the reference, degC
 
 
 class DynamicCalibrator:
     def __init__(self, meta: RunMeta, options: DynamicOptions = DynamicOptions(), reference: np.ndarray | None = None,
-                 track: StepLog | None = None):
+                 track: StepLog | None = None, temperature: bool = False, temperature_ref_C: float | None = None):
         """The live filter (closed loop from the nominal values), or with `reference` (internal
-        units, layout.parameter_names(options.nonlinearity)) the open-loop refinement pass linearised there.
-        track: where the steps go (default: an EstimateTrack, every step kept)."""
+        units, layout.parameter_names(options.nonlinearity, temperature)) the open-loop refinement pass
+        linearised there. track: where the steps go (default: an EstimateTrack, every step kept).
+        temperature: every chunk comes with temp_C and the filter estimates k_T (thermal.py);
+        temperature_ref_C: the temperature W0 refers to (default: the warm-up's; the refinement
+        pass takes the live pass's)."""
         if abs(options.angle_offset_ms) * 1e-3 >= MAX_LAG_S:
             raise TimingError(f"the start offset angle_offset_ms (--angle-offset-ms) must be within "
                               f"+-{MAX_LAG_S * 1e3:g} ms, the lag the filter follows; got {options.angle_offset_ms:g}: "
@@ -117,23 +129,28 @@ class DynamicCalibrator:
         self.meta = meta
         self.options = options
         self.nominal = meta.nominal()
-        names = parameter_names(options.nonlinearity)
+        names = parameter_names(options.nonlinearity, temperature)
+        self._n_model = len(model_names(options.nonlinearity))
+        self._thermal = thermal_slice(names)
+        if reference is not None and temperature and temperature_ref_C is None:
+            raise ValueError("the refinement pass with a temperature needs the live pass's temperature_ref_C")
         if reference is not None and len(reference) != len(names):
             raise ValueError(f"reference has {len(reference)} parameters, the options ask for {len(names)}")
         start = np.concatenate([np.zeros(len(names) - N_TIMING),
                                 [options.angle_offset_ms * 1e-3, options.clock_drift_ppm * 1e-6]])
-        prior = prior_sigma(options.nonlinearity) * options.prior_scale
+        prior = prior_sigma(options.nonlinearity, temperature) * options.prior_scale
         if not options.estimate_timing:
             prior[-N_TIMING:] = 0.0       # held at the given values
         self.filter = ErrorStateFilter(start if reference is None else reference, prior, closed_loop=reference is None)
-        self._fixed_projection = None if reference is None else Projection.at(self.filter.p[:-N_TIMING], self.nominal)
+        self._fixed_projection = None if reference is None else Projection.at(self.filter.p[:self._n_model],
+                                                                              self.nominal)
         self._lag = LagLine(float(self.filter.p[-N_TIMING]), float(self.filter.p[-1]))
         # Phi and H2 of a step, timing columns last, filled in place.
         self._phi, self._h2 = np.zeros((3, len(names))), np.zeros((3, len(names)))
         self.lag_clipped = False              # the lag line reached +-MAX_LAG_S
         self._nis = [0.0, 0]                  # sum and count of the z_V innovations' NIS in regime II
         # The live filter keeps the raw data for the refinement pass of result().
-        self._recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
+        self._recorded: list[TemperatureSamples] | None = (
             [] if (options.refine and reference is None) else None)
         self._step_hz: float | None = None    # set from the sample rate of the warm-up
         self.separable = meta.level_check is not None
@@ -149,7 +166,9 @@ class DynamicCalibrator:
             self._sigma_scale[-N_TIMING:] = np.nan   # given, not estimated: no sigma
         self._t = np.empty(0)
         self._angles = np.empty((0, 2))
-        self._outputs = np.empty((0, 3))      # W - W0_nominal, mV
+        self._outputs = np.empty((0, 3))      # W - W0_nominal, mV (open loop: less the reference's k_T drift)
+        self._temp: np.ndarray | None = np.empty(0) if temperature else None
+        self._temp_line = None if temperature_ref_C is None else TemperatureLine(temperature_ref_C)
         self._anchor: int | None = None       # buffer index where the last step ended
         self._t_first: float | None = None
         self._next_grid = 0                   # index of the next grid time
@@ -161,12 +180,13 @@ class DynamicCalibrator:
 
     # --- streaming -------------------------------------------------------------
     def update(self, t_s: npt.ArrayLike, angles_rad: npt.ArrayLike,
-               outputs: npt.ArrayLike) -> DynamicSnapshot | None:
+               outputs: npt.ArrayLike, temp_C: npt.ArrayLike | None = None) -> DynamicSnapshot | None:
         t = np.asarray(t_s, dtype=float).reshape(-1)
         angles = np.asarray(angles_rad, dtype=float).reshape(-1, 2)
         outputs = np.asarray(outputs, dtype=float).reshape(-1, 3)
         if not (len(t) == len(angles) == len(outputs)):
             raise ValueError(f"chunk lengths differ: t {len(t)}, angles {len(angles)}, outputs {len(outputs)}")
+        temp = self._chunk_temperature(temp_C, len(t))
         if len(t) == 0:
             return None
         if np.any(np.diff(t) <= 0) or (len(self._t) and t[0] <= self._t[-1]):
@@ -175,10 +195,13 @@ class DynamicCalibrator:
             self._t_first = float(t[0])
         self._samples += len(t)
         if self._recorded is not None:
-            self._recorded.append((t.copy(), angles.copy(), outputs.copy()))
+            self._recorded.append((t.copy(), angles.copy(), outputs.copy(), None if temp is None else temp.copy()))
         self._t = np.concatenate([self._t, t])
         self._angles = np.concatenate([self._angles, angles])
-        self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0])
+        self._outputs = np.concatenate([self._outputs, outputs - self.nominal.W0 - self._reference_drift(temp)])
+        if temp is not None:
+            assert self._temp is not None  # a temperature chunk only where the filter takes one
+            self._temp = np.concatenate([self._temp, temp])
         steps_before = len(self.track)
         ends = self._ready_steps()
         if len(ends) and self._anchor is None:
@@ -190,6 +213,25 @@ class DynamicCalibrator:
             return None
         self._trim()
         return self.snapshot()
+
+    def _chunk_temperature(self, temp_C: npt.ArrayLike | None, n: int) -> np.ndarray | None:
+        if (temp_C is None) != (self._temp is None):
+            raise ValueError("a filter made with temperature=True takes temp_C with every chunk, and only it")
+        if temp_C is None:
+            return None
+        temp = np.asarray(temp_C, dtype=float).reshape(-1)
+        if len(temp) != n:
+            raise ValueError(f"chunk lengths differ: t {n}, temp_C {len(temp)}")
+        return temp
+
+    def _reference_drift(self, temp: np.ndarray | None) -> np.ndarray | float:
+        """The open loop's outputs are taken at the reference's k_T: its drift (mV) comes off them."""
+        if temp is None or self.filter.closed_loop:
+            return 0.0
+        assert self._thermal is not None and self._temp_line is not None  # the refinement pass has both
+        k_T_mV = self.filter.p[self._thermal] * self.nominal.K
+        drift: np.ndarray = (temp - self._temp_line.reference_C)[:, None] * k_T_mV
+        return drift
 
     def _step_time(self, k: int | np.ndarray) -> float | np.ndarray:
         o = self.options
@@ -229,8 +271,15 @@ class DynamicCalibrator:
             ends = ends[ends > self._anchor]
         return ends
 
-    def _projection(self) -> Projection:
-        return self._fixed_projection or Projection.at(self.filter.p[:-N_TIMING], self.nominal)
+    def _projection(self, dtemp_C: float = 0.0) -> Projection:
+        """The blocks at the estimate; with k_T, its biases at dtemp_C from the reference temperature."""
+        if self._fixed_projection is not None:
+            return self._fixed_projection
+        p = self.filter.p[:self._n_model]
+        if self._thermal is not None and dtemp_C:
+            p = p.copy()
+            p[SL_W0] += self.filter.p[self._thermal] * dtemp_C
+        return Projection.at(p, self.nominal)
 
     def _b2_inputs(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """C0, the platter rate and B2's lag matrices (timing.b2_lag_matrices) at the step ends, from the
@@ -283,8 +332,10 @@ class DynamicCalibrator:
         c0, w, lag_matrices = self._b2_inputs(np.array([end]))
         out_var, ang_var = self._noise.cumulative(self._outputs, self._angles, np.array([end]))
         self._levels = (out_var[0], float(ang_var[0]))
+        if self._temp is not None and self._temp_line is None:
+            self._temp_line = TemperatureLine(float(np.mean(self._temp[:end + 1])))
         x = self._projection()
-        v2, self._h2[:, :-N_TIMING] = b2_linearised(c0[0], w[0], x)
+        v2, self._h2[:, :self._n_model] = b2_linearised(c0[0], w[0], x)
         timing_columns(b2_lag_rate(lag_matrices[0], x), float(self._t[end]), self._h2[:, -N_TIMING:])
         self.filter.start(self._h2, float(self._velocity_noise(ang_var)[0]))
         self._v1 = v2.copy()
@@ -332,11 +383,30 @@ class DynamicCalibrator:
         bounds = np.concatenate([[a], window])               # where the batch starts, then each step's end
         c0, w, lag_matrices = self._b2_inputs(bounds)
         lagged = LaggedSums(sums, 0.5 * (w[:-1] + w[1:]))   # at each step's mean platter rate
-        batch = _Batch(first, bounds, sums, lagged, c0, w, lag_matrices)
+        batch = _Batch(first, bounds, sums, lagged, c0, w, lag_matrices, self._step_temperatures(bounds, stop - first))
         if self.filter.closed_loop:
             return self._closed_loop_steps(batch, stop - first, q_v, r_v)
         self._open_loop_steps(batch, stop - first, q_v, r_v)
         return stop
+
+    def _step_temperatures(self, bounds: np.ndarray, m: int) -> np.ndarray | None:
+        """The m steps' mean temperature less the reference."""
+        if self._temp is None:
+            return None
+        assert self._temp_line is not None  # set by _start
+        dtemp: np.ndarray = step_means(self._temp, bounds[:m + 1]) - self._temp_line.reference_C
+        return dtemp
+
+    def _log_temperatures(self, ends: np.ndarray, dtemp: np.ndarray | None) -> None:
+        """Steps that ran into the temperature line (the budget's measured change)."""
+        if dtemp is not None:
+            assert self._temp_line is not None  # set by _start
+            self._temp_line.add(self._t[ends], dtemp + self._temp_line.reference_C)
+
+    def _thermal_columns(self, phi_full: np.ndarray, dtemp: np.ndarray | float) -> None:
+        """k_T's columns of Phi: a bias at the step's temperature, so dW0's columns times its dT."""
+        if self._thermal is not None:
+            phi_full[..., self._thermal] = phi_full[..., SL_W0] * np.asarray(dtemp)[..., None, None]
 
     def _closed_loop_steps(self, batch: _Batch, m: int, q_v: np.ndarray, r_v: np.ndarray) -> int:
         """The live filter's steps: each at the estimate the step before left."""
@@ -347,17 +417,19 @@ class DynamicCalibrator:
         for j in range(m):
             end, k = int(batch.ends[j + 1]), batch.first + j
             t_end = float(t[end])
-            x = self._projection()
+            dtemp = 0.0 if batch.dtemp is None else float(batch.dtemp[j])
+            x = self._projection(dtemp)
             offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
             t_mid = 0.5 * (float(t[batch.ends[j]]) + t_end)
             own = batch.lagged.shifted(j, self._lag.parts_from(offset, drift, t_mid))
             dv1, phi = b1_linearised(batch.sums, j, x, self.nominal, own)
             stretch = (1.0 - drift) ** 2                     # the module's seconds (timing.py)
-            np.multiply(phi, stretch, out=phi_full[:, :-N_TIMING])
+            np.multiply(phi, stretch, out=phi_full[:, :self._n_model])
+            self._thermal_columns(phi_full, dtemp)
             timing_columns(batch.lagged.lag_rate_ahead(j, x, g), t_mid, phi_full[:, -N_TIMING:])
             phi_full[:, -1] -= 2.0 * (1.0 - drift) * dv1
             self._v1 += stretch * dv1
-            v2, h2_full[:, :-N_TIMING] = b2_linearised(batch.c0[j + 1], batch.w[j + 1], x)
+            v2, h2_full[:, :self._n_model] = b2_linearised(batch.c0[j + 1], batch.w[j + 1], x)
             lag_rate = b2_lag_rate(batch.lag_matrices[j + 1], x)
             timing_columns(lag_rate, t_end, h2_full[:, -N_TIMING:])
             v2 = v2 + lag_rate * self._lag.parts_from(offset, drift, t_end)
@@ -365,6 +437,7 @@ class DynamicCalibrator:
             rate = float(np.linalg.norm(batch.w[j + 1]))
             self._count_innovation(rate)
             self._record(end, rate)
+            self._log_temperatures(batch.ends[j + 1:j + 2], None if batch.dtemp is None else batch.dtemp[j:j + 1])
             offset, drift = float(f.p[-N_TIMING]), float(f.p[-1])
             if abs(self._lag.parts_from(offset, drift, t_end)) > REFRESH_S:
                 self._lag = LagLine(offset, drift)
@@ -383,13 +456,15 @@ class DynamicCalibrator:
         t_ends, t_starts = self._t[batch.ends[1:m + 1]], self._t[batch.ends[:m]]
         dv1, phi = b1_linearised(batch.sums, steps, x, self.nominal)
         stretch = (1.0 - drift) ** 2                         # the module's seconds (timing.py)
-        phi_full = np.empty((m, *self._phi.shape))
-        phi_full[..., :-N_TIMING] = stretch * phi
+        phi_full = np.zeros((m, *self._phi.shape))
+        phi_full[..., :self._n_model] = stretch * phi
+        if batch.dtemp is not None:
+            self._thermal_columns(phi_full, batch.dtemp)
         timing_columns(batch.lagged.lag_rate_ahead(steps, x, g), 0.5 * (t_starts + t_ends), phi_full[..., -N_TIMING:])
         phi_full[..., -1] -= 2.0 * (1.0 - drift) * dv1
         v1 = self._v1 + stretch * np.cumsum(dv1, axis=0)     # the open loop feeds nothing back into B1
-        h2_full = np.empty((m, *self._h2.shape))
-        v2, h2_full[..., :-N_TIMING] = b2_linearised(batch.c0[1:m + 1], batch.w[1:m + 1], x)
+        h2_full = np.zeros((m, *self._h2.shape))
+        v2, h2_full[..., :self._n_model] = b2_linearised(batch.c0[1:m + 1], batch.w[1:m + 1], x)
         timing_columns(b2_lag_rate(batch.lag_matrices[1:m + 1], x), t_ends, h2_full[..., -N_TIMING:])
         z_v = v1 - v2
         rates = np.linalg.norm(batch.w[1:m + 1], axis=1)
@@ -398,6 +473,7 @@ class DynamicCalibrator:
             self.filter.step(phi_full[j], float(q_v[k]), z_v[j], h2_full[j], float(r_v[k]))
             self._count_innovation(float(rates[j]))
             self._record(int(batch.ends[j + 1]), float(rates[j]))
+        self._log_temperatures(batch.ends[1:m + 1], batch.dtemp)
         self._v1 = v1[-1]
 
     def _count_innovation(self, rate: float) -> None:
@@ -420,6 +496,8 @@ class DynamicCalibrator:
         keep_from = max(0, min(keep_from, a - 3))
         if keep_from:
             self._t, self._angles, self._outputs = (x[keep_from:] for x in (self._t, self._angles, self._outputs))
+            if self._temp is not None:
+                self._temp = self._temp[keep_from:]
             self._anchor -= keep_from
             self._noise.shift(keep_from)
 
@@ -445,10 +523,21 @@ class DynamicCalibrator:
         ends = (np.array([1.0, -t]) for t in (self._t_first, float(self._t[-1])))
         return float(max(np.sqrt(e @ cov @ e) for e in ends))
 
+    def showed_k_T(self) -> bool:
+        """Whether the run's temperature changed enough to estimate k_T (thermal.observed)."""
+        return self._thermal is not None and observed(self.filter.sigma[self._thermal],
+                                                      self.filter.prior_sigma[self._thermal])
+
     def budget(self, duration_s: float) -> MethodicalBudget:
         p = self.filter.estimate
+        temperature = None
+        if self._temp_line is not None:
+            assert self._thermal is not None  # a temperature line only with k_T states
+            u_k_T_mg = float(np.max(self.filter.sigma[self._thermal])) * 1e3
+            temperature = temperature_item(self._temp_line, self.showed_k_T(), u_k_T_mg, duration_s)
         return methodical_budget(duration_s, self._peak_rate, float(np.max(np.abs(p[SL_ANGLES]))),
-                                 float(p[I_DLAMBDA2]) if self.separable else None, self.residual_lag_s())
+                                 float(p[I_DLAMBDA2]) if self.separable else None, self.residual_lag_s(),
+                                 temperature)
 
     def check_timing(self) -> None:
         """TimingError when the streams' timing is beyond what the filter pulls in."""
@@ -497,8 +586,15 @@ class DynamicCalibrator:
                             "peak_rate_deg_s": self._peak_rate / DEG, **self.noise_levels},
                  "budget": self.budget(duration).to_json(),
                  "stand_covariance_arcmin2": self._stand_covariance().tolist()}
-        sigma = parameter_set(snap.sigma)
-        return CalibrationResult("dynamic", parameter_set(snap.values), sigma, duration, self._samples, notes, extra,
+        values, sigmas = dict(snap.values), dict(snap.sigma)
+        if self._temp_line is not None:
+            showed = self.showed_k_T()
+            extra["thermal"] = summary(self._temp_line, showed)
+            if not showed:   # a value the run did not show is null
+                for name in THERMAL_NAMES:
+                    values[name] = sigmas[name] = None
+        sigma = parameter_set(sigmas)
+        return CalibrationResult("dynamic", parameter_set(values), sigma, duration, self._samples, notes, extra,
                                  UncertaintyBudget.type_a_only(sigma.flat(), DYNAMIC_BUDGET_NOTE))
 
     def result(self) -> CalibrationResult:
@@ -508,15 +604,16 @@ class DynamicCalibrator:
             return self.live_result()
         return self.refined_result(self._recorded)
 
-    def refined_result(self, blocks: Iterable[Samples]) -> CalibrationResult:
+    def refined_result(self, blocks: Iterable[AnySamples]) -> CalibrationResult:
         """The refinement pass over `blocks` of (t, angles, outputs), the data this filter saw again:
         fed block by block, as the live pass was (the filter's buffer, and so its cost, stays one
         rate window whatever the run's length)."""
         live = self.live_result()
         refined = DynamicCalibrator(self.meta, self.options, reference=self.filter.estimate,
-                                    track=LatestStep(self.track.names))
-        for t, angles, outputs in _in_chunks(blocks):
-            refined.update(t, angles, outputs)
+                                    track=LatestStep(self.track.names), temperature=self._temp is not None,
+                                    temperature_ref_C=None if self._temp_line is None else self._temp_line.reference_C)
+        for chunk in _in_chunks(blocks):
+            refined.update(*chunk)
         result = refined.live_result()
         extra = dict(result.extra, live={"values": live.flat(), "sigma": live.flat_sigma()},
                      refinement="open-loop filter pass linearised at the live result (one Gauss-Newton step)")
@@ -530,23 +627,28 @@ def calibrate_dynamic(run: RunData, options: DynamicOptions | None = None, *,
     angles = run.angles_rad
     if angles is None:
         raise RunFileError("the run has no angle readings (lambda columns empty): the dynamic method needs them")
-    return calibrate_dynamic_blocks(run.meta, lambda: [(run.t, angles, run.outputs)], options, track_csv=track_csv)
+    return calibrate_dynamic_blocks(run.meta, lambda: [(run.t, angles, run.outputs, run.temp_C)], options,
+                                    track_csv=track_csv)
 
 
-def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[Samples]],
+def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[AnySamples]],
                              options: DynamicOptions | None = None, *,
                              track_csv: str | Path | None = None) -> CalibrationResult:
     """The same from `blocks()`, an iterable of (t, angles, outputs) called once a pass: a run read
     from its file block by block is never in memory whole, and neither is its track (streamed to
     track_csv, which appears whole once the result is computed)."""
     options = options or DynamicOptions()
-    names = parameter_names(options.nonlinearity)
+    live_pass = _in_chunks(blocks())
+    first = next(live_pass, None)
+    temperature = first is not None and first[3] is not None   # the run reports temp_C
+    names = parameter_names(options.nonlinearity, temperature)
     with contextlib.ExitStack() as files:
         track = (LatestStep(names) if track_csv is None
                  else TrackCsvWriter(files.enter_context(atomic_open(track_csv, newline="")), names))
-        calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False), track=track)
-        for t, angles, outputs in _in_chunks(blocks()):
-            calibrator.update(t, angles, outputs)
+        calibrator = DynamicCalibrator(meta, dataclasses.replace(options, refine=False), track=track,
+                                       temperature=temperature)
+        for chunk in itertools.chain([] if first is None else [first], live_pass):
+            calibrator.update(*chunk)
         calibrator.require_oscillation()
         return calibrator.refined_result(blocks()) if options.refine else calibrator.result()
 
@@ -556,8 +658,10 @@ def calibrate_dynamic_blocks(meta: RunMeta, blocks: Callable[[], Iterable[Sample
 BLOCK_SAMPLES = 10_000
 
 
-def _in_chunks(blocks: Iterable[Samples]) -> Iterator[Samples]:
-    for t, angles, outputs in blocks:
+def _in_chunks(blocks: Iterable[AnySamples]) -> Iterator[TemperatureSamples]:
+    """The blocks in chunks of BLOCK_SAMPLES, each with its temp_C (None where the run has none)."""
+    for t, angles, outputs, *rest in blocks:
+        temp = rest[0] if rest else None
         for start in range(0, len(t), BLOCK_SAMPLES):
             stop = start + BLOCK_SAMPLES
-            yield t[start:stop], angles[start:stop], outputs[start:stop]
+            yield t[start:stop], angles[start:stop], outputs[start:stop], None if temp is None else temp[start:stop]
