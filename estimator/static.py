@@ -17,11 +17,12 @@ a dynamic run on the same stand measured them (`correction`), which takes them o
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from .budget import SEED_K_T_MG_PER_C
 from .dwell import (
     CalibrationInputError,
     Dwell,
@@ -241,6 +242,32 @@ def _budget(model: _Model, type_a: dict[str, float | None], accuracy: StandAccur
     return UncertaintyBudget(parameters, note)
 
 
+THERMAL_SOURCE = "temperature between dwells"
+
+
+def _with_thermal_source(budget: UncertaintyBudget, names: list[str], fit: Callable[[DwellStatistics], np.ndarray],
+                         stats: DwellStatistics, dwell_temp_C: np.ndarray, K_nominal: np.ndarray) -> UncertaintyBudget:
+    """The biases' drift between dwells as type B: each axis's dwell means moved by k_T (T_dwell - T_mean)
+    with k_T's 1-sigma the seed's slope (stated; the axes' slopes independent). fit: the flat values
+    of `names` from the dwells' statistics."""
+    reference = float(np.average(dwell_temp_C, weights=stats.count))
+    at_rest = fit(stats)
+    columns = []
+    for axis in range(3):
+        shift = np.zeros_like(stats.mean)
+        shift[:, axis] = (dwell_temp_C - reference) * K_nominal[axis] * 1e-3    # 1 mg/degC in output units
+        columns.append(fit(replace(stats, mean=stats.mean + shift)) - at_rest)
+    sensitivity = np.linalg.norm(np.column_stack(columns), axis=1)            # per mg/degC
+    parameters = {name: replace(part, type_b=(*part.type_b, TypeBSource(
+                      THERMAL_SOURCE, SEED_K_T_MG_PER_C, float(sensitivity[names.index(name)]), "mg/degC")))
+                  for name, part in budget.parameters.items()}
+    span = float(np.ptp(dwell_temp_C))
+    note = (f"{budget.note}; the dwells' measured temperatures span {span:.3g} degC: each axis's bias drifts "
+            f"between them by k_T (T_dwell - {reference:.2f} degC) with k_T's 1-sigma the seed's "
+            f"{SEED_K_T_MG_PER_C:g} mg/degC (stated, not estimated here); W0 is at {reference:.2f} degC")
+    return UncertaintyBudget(parameters, note)
+
+
 def _dwell_inputs(run: RunData, first_samples: int | None, detection: dict[str, Any],
                   needed: int) -> tuple[StandAccuracy, list[Dwell], DwellStatistics, np.ndarray]:
     """The stand's stated accuracy, the dwells, their output statistics and mean angle readings."""
@@ -272,6 +299,12 @@ def calibrate_static(run: RunData, *, nonlinearity: bool = True, first_samples: 
     names = [n for n, v in fit.values.flat().items() if v is not None]
     model = _Model(readings, names, lambda f: _fit(f, stats, False, fit.used).values.flat(), stand)
     budget = _budget(model, fit.type_a.flat(), accuracy, correction, accuracy.contradicted_by(run.meta.level_check))
+    if run.temp_C is not None:
+        dwell_temp = dwell_statistics(run.temp_C[:, None], dwells, first_samples).mean[:, 0]
+        def refit(shifted: DwellStatistics) -> np.ndarray:
+            flat = _fit(level, shifted, False, fit.used).values.flat()
+            return np.array([flat[n] for n in names])
+        budget = _with_thermal_source(budget, names, refit, stats, dwell_temp, K_nominal)
     sigma = fit.type_a.with_flat(budget.combined())
 
     extra = nominal_extra(run.meta.nominal())

@@ -90,26 +90,37 @@ class StandAccuracy:
 class TypeBSource:
     """One source's share: its 1-sigma (arcmin) and the parameter's sensitivity to it
     (parameter unit per arcmin; for a source with many inputs, such as each position's
-    angle readings, the root sum of squares of their sensitivities)."""
+    angle readings, the root sum of squares of their sensitivities). A source in another
+    unit (the biases' thermal slope, mg/degC) names it: sigma_arcmin then holds the sigma in
+    that unit, and its JSON says so (sigma, unit, sensitivity_per_unit)."""
 
     source: str
     sigma_arcmin: float
     sensitivity: float
+    unit: str = "arcmin"
 
     @property
     def contribution(self) -> float:
         return abs(self.sensitivity) * self.sigma_arcmin
 
     def to_json(self) -> dict[str, Any]:
-        return {"source": self.source, "sigma_arcmin": self.sigma_arcmin, "sensitivity_per_arcmin": self.sensitivity,
-                "contribution": self.contribution}
+        if self.unit == "arcmin":
+            return {"source": self.source, "sigma_arcmin": self.sigma_arcmin,
+                    "sensitivity_per_arcmin": self.sensitivity, "contribution": self.contribution}
+        return {"source": self.source, "sigma": self.sigma_arcmin, "unit": self.unit,
+                "sensitivity_per_unit": self.sensitivity, "contribution": self.contribution}
 
     @classmethod
     def from_json(cls, doc: Any, where: str) -> TypeBSource:
         if not isinstance(doc, dict) or not isinstance(doc.get("source"), str):
             raise UncertaintyInputError(f"{where}: a type-B source must be an object with a 'source' name")
-        return cls(doc["source"], _positive(doc.get("sigma_arcmin"), f"{where}.sigma_arcmin"),
-                   float(_finite(doc.get("sensitivity_per_arcmin"), f"{where}.sensitivity_per_arcmin")))
+        unit = doc.get("unit", "arcmin")
+        if not isinstance(unit, str):
+            raise UncertaintyInputError(f"{where}.unit must be a string, got {unit!r}")
+        sigma, sensitivity = ("sigma_arcmin", "sensitivity_per_arcmin") if unit == "arcmin" else (
+            "sigma", "sensitivity_per_unit")
+        return cls(doc["source"], _positive(doc.get(sigma), f"{where}.{sigma}"),
+                   float(_finite(doc.get(sensitivity), f"{where}.{sensitivity}")), unit)
 
 
 def _finite(value: Any, where: str) -> float:
@@ -177,7 +188,8 @@ class UncertaintyBudget:
     def rows(self, units: dict[str, str] | None = None) -> list[list[str]]:
         """Header plus a row per parameter: type A, each source's sensitivity x sigma, u."""
         sources = self.sources()
-        rows = [["parameter", "unit", "type A", *(f"{s} (sens. /arcmin)" for s in sources), "u combined"]]
+        unit_of = {s.source: s.unit for p in self.parameters.values() for s in p.type_b}
+        rows = [["parameter", "unit", "type A", *(f"{s} (sens. /{unit_of[s]})" for s in sources), "u combined"]]
         for name, p in self.parameters.items():
             by_source = {s.source: s for s in p.type_b}
             cells = [name, (units or {}).get(name, ""), f"{p.type_a:.3g}"]
