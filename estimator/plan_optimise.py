@@ -16,6 +16,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Generic, TypeVar
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -31,9 +32,13 @@ from .crlb import (
 )
 from .errors import InputError
 from .limits import StandLimits
-from .model import AXES, DEG, MISALIGNMENT_NAMES
+from .model import AXES, MISALIGNMENT_NAMES
+from .motion_laws import MultiHarmonicLaw, SegmentLaw
+from .plan_families import Family, Law, families, starts_moving_s, with_motion_s
 from .simulate import SimulationConfig
-from .trajectory import HarmonicLaw
+from .trajectory import HarmonicLaw, Trajectory
+
+L = TypeVar("L", bound=Law)
 
 # Requirement groups: a name in a requirement string -> the flat parameter names.
 GROUPS = {
@@ -172,8 +177,8 @@ def bound_along_run(config: SimulationConfig, *, step_s: float = 0.5, evaluation
 
 
 @dataclass(frozen=True)
-class PlanResult:
-    law: HarmonicLaw
+class PlanResult(Generic[L]):
+    law: L
     bound: CramerRaoBound
     ratios: dict[str, float]   # coverage_k x bound / limit per required parameter
     met: bool
@@ -185,96 +190,72 @@ class PlanResult:
 def time_to_meet(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, *,
                  max_oscillation_s: float = 300.0, step_s: float = 0.5, level_sigma_arcmin: float | None = 0.5,
                  include_nonlinearity: bool = False) -> tuple[float | None, CramerRaoBound]:
-    """Shortest oscillation time of config's HarmonicLaw shape that meets the requirements.
+    """Shortest motion time (after the still time) of config's law shape that meets the requirements.
 
     Returns (oscillation_s or None, the bound at that time or at the longest time tried).
     """
     law = config.trajectory
-    if not isinstance(law, HarmonicLaw):
-        raise PlanError("the oscillation time applies to a harmonic law, not a static plan")
-    run = bound_along_run(replace(config, trajectory=replace(law, oscillation_s=max_oscillation_s)),
+    if not isinstance(law, (HarmonicLaw, MultiHarmonicLaw, SegmentLaw)):
+        raise PlanError("the oscillation time applies to a motion law, not a static plan")
+    run = bound_along_run(replace(config, trajectory=with_motion_s(law, max_oscillation_s)),
                           step_s=step_s, level_sigma_arcmin=level_sigma_arcmin,
                           include_nonlinearity=include_nonlinearity)
-    k = run.shortest(requirements, coverage_k, after_s=law.still_s + law.ramp_s)  # not mid-start
+    k = run.shortest(requirements, coverage_k, after_s=starts_moving_s(law))  # not mid-start
     if k is None:
         return None, run.bound(len(run.ends_s) - 1)
     return float(run.ends_s[k] - law.still_s), run.bound(k)
 
 
-def _law_from_vector(x: np.ndarray, limits: StandLimits, max_oscillation_s: float) -> HarmonicLaw:
-    """Search variables -> law, rounded to what a trajectory file states (0.1 deg, 0.01 s, 0.1 s).
-
-    Periods follow from the fraction u of the rate limit used by each axis, so that the
-    oscillation's plateau is within the rate limit by construction.
-    """
-    A1, u1, A2, u2, ramp_s, still_s = x
-    A1, A2 = round(A1, 1), round(A2, 1)
-    T1 = round(2 * np.pi * A1 * DEG / (u1 * limits.peak_rate_rad_s), 2)
-    T2 = round(2 * np.pi * A2 * DEG / (u2 * limits.peak_rate_rad_s), 2)
-    return HarmonicLaw(A1 * DEG, T1, A2 * DEG, T2, round(still_s, 1), max_oscillation_s, round(ramp_s, 1))
-
-
-def law_peaks(law: HarmonicLaw, rate_hz: float = 200.0) -> tuple[float, float]:
-    """Peak rate and acceleration of either axis; after the ramp the peaks repeat every
-    period, so the ramp and one longest period cover them."""
-    span = law.still_s + law.ramp_s + max(law.T1_s, law.T2_s)
-    t = np.arange(law.still_s, min(span, law.duration_s), 1.0 / rate_hz)
+def law_peaks(law: Trajectory, rate_hz: float = 200.0) -> tuple[float, float]:
+    """Peak rate and acceleration of either axis. A HarmonicLaw's peaks repeat every period after
+    its ramp, so the ramp and one longest period cover them; other laws are sampled throughout."""
+    start, span = 0.0, law.duration_s
+    if isinstance(law, HarmonicLaw):
+        start, span = law.still_s, law.still_s + law.ramp_s + max(law.T1_s, law.T2_s)
+    t = np.arange(start, min(span, law.duration_s), 1.0 / rate_hz)
     motion = law.evaluate(t)
     return float(np.abs(motion.rate).max()), float(np.abs(motion.acc).max())
 
 
-def limit_excess(law: HarmonicLaw, limits: StandLimits) -> float:
+def limit_excess(law: Trajectory, limits: StandLimits) -> float:
     """0 when the law is within the limits, else the largest relative overshoot."""
-    rate, acc = law_peaks(law)
+    rate, acc = law_peaks(law, 200.0 if isinstance(law, HarmonicLaw) else 50.0)
     excess = [rate / limits.peak_rate_rad_s - 1, acc / limits.peak_acc_rad_s2 - 1]
-    for amplitude, span in ((law.A1_rad, limits.lambda1_range_rad), (law.A2_rad, limits.lambda2_range_rad)):
-        if span is not None:  # the law swings from -A to +A about 0
-            excess.append(max(amplitude / span[1], -amplitude / span[0] if span[0] < 0 else np.inf) - 1)
+    spans = (limits.lambda1_range_rad, limits.lambda2_range_rad)
+    if isinstance(law, HarmonicLaw):  # the law swings from -A to +A about 0
+        extents = [(-law.A1_rad, law.A1_rad), (-law.A2_rad, law.A2_rad)]
+    elif any(span is not None for span in spans):
+        angle = law.evaluate(np.arange(0.0, law.duration_s, 0.05)).angle
+        extents = [(float(angle[:, i].min()), float(angle[:, i].max())) for i in (0, 1)]
+    for axis, span in enumerate(spans):
+        if span is not None:
+            lo, hi = extents[axis]
+            excess.append(max(hi / span[1] if span[1] > 0 else np.inf, lo / span[0] if span[0] < 0 else np.inf) - 1)
     return max(0.0, max(excess))
 
 
-def optimise_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, limits: StandLimits, *,
-                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
-                  rng: np.random.Generator | None = None, max_iterations: int = 40,
-                  population: int = 12, progress: Callable[[int, int], None] | None = None,
-                  should_stop: Callable[[], bool] | None = None) -> PlanResult:
-    """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
-    at the coverage_k within the limits; when no shape does within max_oscillation_s, the
-    one whose worst ratio at max_oscillation_s is least (the best reachable).
+@dataclass(frozen=True)
+class FamilyResult:
+    """A family's shortest plan within the limits, and its shortest with the limits relaxed (a bound)."""
 
-    The search's work is counted in steps, one per candidate motion bounded and one for the
-    final full-rate bound: `progress(step, steps)` hears of each, and of `steps` at the end
-    even when the search converges before its last generation. `should_stop` (a caller's
-    Cancel) is asked before each candidate; when it says yes the search raises PlanCancelled."""
-    rng = np.random.default_rng(0) if rng is None else rng
-    max_amp = [360.0 * 2, 360.0]
-    for axis, span in enumerate((limits.lambda1_range_rad, limits.lambda2_range_rad)):
-        if span is not None:
-            max_amp[axis] = min(max_amp[axis], np.degrees(min(abs(span[0]), abs(span[1]))))
-    if min(max_amp) < 5.0:
-        raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
-    bounds = [(5.0, max_amp[0]), (0.3, 1.0), (5.0, max_amp[1]), (0.3, 1.0), (1.0, 30.0), (0.0, 20.0)]
-    # differential_evolution's most: population x variables candidates, for the first population and each generation
-    candidates = max(5, population * len(bounds)) * (max_iterations + 1)
-    steps, done = candidates + 1, 0
+    family: str
+    best: PlanResult[Law]
+    relaxed_s: float | None   # total test time of the relaxed search's best, None when it meets nothing
 
-    def counted_cost(x: np.ndarray) -> float:
-        nonlocal done
-        if should_stop is not None and should_stop():
-            raise PlanCancelled(f"the search was cancelled after {done} of {candidates} candidate motions")
-        value = cost(x)
-        done += 1
-        if progress is not None:
-            progress(done, steps)
-        return value
 
+def _search_family(config: SimulationConfig, family: Family, requirements: list[Requirement], coverage_k: float,
+                   limits: StandLimits, *, max_motion_s: float, level_sigma_arcmin: float | None,
+                   rng: np.random.Generator, max_iterations: int, population: int,
+                   counted: Callable[[], None], evaluation_rate_hz: float) -> PlanResult[Law]:
     def cost(x: np.ndarray) -> float:
-        law = _law_from_vector(x, limits, max_oscillation_s)
+        counted()
+        law = family.law(x, limits, max_motion_s)
         excess = limit_excess(law, limits)
         if excess > 0:
             return 1e4 * (1 + excess)
-        run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
-        k = run.shortest(requirements, coverage_k, after_s=law.still_s + law.ramp_s)
+        run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin,
+                              evaluation_rate_hz=evaluation_rate_hz)
+        k = run.shortest(requirements, coverage_k, after_s=starts_moving_s(law))
         if k is not None:  # between grid times, where the worst ratio crosses the margin
             if k == 0:
                 return float(run.ends_s[0])
@@ -285,20 +266,105 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], cov
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, coverage_k).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
-    found = differential_evolution(counted_cost, bounds, seed=rng, maxiter=max_iterations, popsize=population,
+    found = differential_evolution(cost, family.bounds, seed=rng, maxiter=max_iterations, popsize=population,
                                    polish=False, tol=1e-3, init="latinhypercube")
-    law = _law_from_vector(found.x, limits, max_oscillation_s)
-    oscillation_s, _ = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
-                                    max_oscillation_s=max_oscillation_s, level_sigma_arcmin=level_sigma_arcmin)
-    best = evaluate_plan(config, replace(law, oscillation_s=oscillation_s or max_oscillation_s), requirements,
-                         coverage_k, level_sigma_arcmin=level_sigma_arcmin)
+    law = family.law(found.x, limits, max_motion_s)
+    motion_s, _ = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
+                               max_oscillation_s=max_motion_s, level_sigma_arcmin=level_sigma_arcmin)
+    return evaluate_plan(config, with_motion_s(law, motion_s or max_motion_s), requirements, coverage_k,
+                         level_sigma_arcmin=level_sigma_arcmin)
+
+
+def _candidates(family: Family, population: int, max_iterations: int) -> int:
+    """differential_evolution's most: population x variables, for the first population and each generation."""
+    return max(5, population * len(family.bounds)) * (max_iterations + 1)
+
+
+def _stepper(progress: Callable[[int, int], None] | None, should_stop: Callable[[], bool] | None,
+             steps: int) -> Callable[[], None]:
+    done = 0
+
+    def counted() -> None:
+        nonlocal done
+        if should_stop is not None and should_stop():
+            raise PlanCancelled(f"the search was cancelled after {done} of {steps - 1} candidate motions")
+        done += 1
+        if progress is not None:
+            progress(min(done, steps - 1), steps)
+    return counted
+
+
+def optimise_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, limits: StandLimits, *,
+                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5,
+                  rng: np.random.Generator | None = None, max_iterations: int = 40,
+                  population: int = 12, progress: Callable[[int, int], None] | None = None,
+                  should_stop: Callable[[], bool] | None = None) -> PlanResult[HarmonicLaw]:
+    """The HarmonicLaw of least total time (still + oscillation) that meets the requirements
+    at the coverage_k within the limits; when no shape does within max_oscillation_s, the
+    one whose worst ratio at max_oscillation_s is least (the best reachable).
+
+    The search's work is counted in steps, one per candidate motion bounded and one for the
+    final full-rate bound: `progress(step, steps)` hears of each, and of `steps` at the end
+    even when the search converges before its last generation. `should_stop` (a caller's
+    Cancel) is asked before each candidate; when it says yes the search raises PlanCancelled."""
+    harmonic = families(limits)[0]
+    if min(b[1] for b in (harmonic.bounds[0], harmonic.bounds[2])) < 5.0:
+        raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
+    steps = _candidates(harmonic, population, max_iterations) + 1
+    best = _search_family(config, harmonic, requirements, coverage_k, limits, max_motion_s=max_oscillation_s,
+                          level_sigma_arcmin=level_sigma_arcmin,
+                          rng=np.random.default_rng(0) if rng is None else rng, max_iterations=max_iterations,
+                          population=population, counted=_stepper(progress, should_stop, steps),
+                          evaluation_rate_hz=100.0)
     if progress is not None:
         progress(steps, steps)
     return best
 
 
+# How far the limits are relaxed for each family's lower bound: the rate limit doubled.
+RELAXED_RATE = 2.0
+
+
+def optimise_families(config: SimulationConfig, requirements: list[Requirement], coverage_k: float,
+                      limits: StandLimits, *, max_motion_s: float = 60.0, level_sigma_arcmin: float | None = 0.5,
+                      seed: int = 0, max_iterations: int = 12, population: int = 6,
+                      evaluation_rate_hz: float = 50.0, progress: Callable[[int, int], None] | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> list[FamilyResult]:
+    """Every family's shortest plan within the limits and, as its lower bound, its shortest with
+    the rate limit doubled (RELAXED_RATE); the winner is the shortest that meets the requirement.
+
+    Each family is searched as optimise_plan searches the harmonic one (same cost, same
+    CRLB, its final plan bounded at the full rate); the relaxed search takes half the generations.
+    `progress` and `should_stop` as optimise_plan's."""
+    relaxed = replace(limits, peak_rate_rad_s=limits.peak_rate_rad_s * RELAXED_RATE)
+    plan = list(zip(families(limits), families(relaxed)))
+    relaxed_iterations = max(1, max_iterations // 2)
+    steps = sum(_candidates(f, population, max_iterations) + _candidates(f, population, relaxed_iterations)
+                for f, _ in plan) + 1
+    counted = _stepper(progress, should_stop, steps)
+
+    def search(family: Family, within: StandLimits, iterations: int) -> PlanResult[Law]:
+        return _search_family(config, family, requirements, coverage_k, within, max_motion_s=max_motion_s,
+                              level_sigma_arcmin=level_sigma_arcmin, rng=np.random.default_rng(seed),
+                              max_iterations=iterations, population=population, counted=counted,
+                              evaluation_rate_hz=evaluation_rate_hz)
+    out = []
+    for family, relaxed_family in plan:
+        best, loose = search(family, limits, max_iterations), search(relaxed_family, relaxed, relaxed_iterations)
+        out.append(FamilyResult(family.name, best, loose.law.duration_s if loose.met else None))
+    if progress is not None:
+        progress(steps, steps)
+    return out
+
+
+def winner(results: list[FamilyResult]) -> FamilyResult:
+    """The shortest plan that meets the requirement; the closest to it when none does."""
+    return min(results, key=lambda r: (not r.best.met, r.best.law.duration_s if r.best.met
+                                       else r.best.ratios[r.best.binding]))
+
+
 def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], coverage_k: float, *,
-                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
+                  max_oscillation_s: float = 90.0, level_sigma_arcmin: float | None = 0.5) -> PlanResult[HarmonicLaw]:
     """The seed's law (eq. 9) with the oscillation time that meets the requirements, for
     comparison beside an optimised plan; the 90 s law when it does not meet them."""
     seed = HarmonicLaw()
@@ -309,8 +375,8 @@ def seed_law_plan(config: SimulationConfig, requirements: list[Requirement], cov
     return evaluate_plan(config, law, requirements, coverage_k, level_sigma_arcmin=level_sigma_arcmin)
 
 
-def evaluate_plan(config: SimulationConfig, law: HarmonicLaw, requirements: list[Requirement], coverage_k: float,
-                  *, level_sigma_arcmin: float | None = 0.5) -> PlanResult:
+def evaluate_plan(config: SimulationConfig, law: L, requirements: list[Requirement], coverage_k: float,
+                  *, level_sigma_arcmin: float | None = 0.5) -> PlanResult[L]:
     """The bound of a law at the configuration's full sample rate, against the requirements."""
     bound = cramer_rao(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
     ratios = requirement_ratios(bound, requirements, coverage_k)
