@@ -49,8 +49,9 @@ def budget_table_rows(budget: UncertaintyBudget, vs: list[Verdict]) -> list[list
     header names its 1-sigma, so the zeros' stated sigma reads beside the readings' own."""
     scale = {v.name: v.sigma / s for v in vs if v.sigma and (s := _combined(budget, v.name))}
     sources = budget.sources()
-    sigma = {s.source: s.sigma_arcmin for p in reversed(budget.parameters.values()) for s in p.type_b}
-    rows = [["parameter", "unit", "type A", *(f"{s} ({sigma[s]:.3g}')" for s in sources), "u"]]
+    sigma = {s.source: f"{s.sigma_arcmin:.3g}" + ("'" if s.unit == "arcmin" else f" {s.unit}")
+             for p in reversed(budget.parameters.values()) for s in p.type_b}
+    rows = [["parameter", "unit", "type A", *(f"{s} ({sigma[s]})" for s in sources), "u"]]
     for v in vs:
         part = budget.parameters.get(v.name)
         if part is None or v.name not in scale:

@@ -60,3 +60,14 @@ def test_the_result_file_keeps_the_source():
     result = calibrate_static(_static_run(warming_C_per_h=60.0))
     back = CalibrationResult.from_json(json.loads(json.dumps(result.to_json())))
     assert back.uncertainty_budget == result.uncertainty_budget
+
+
+def test_the_reports_budget_table_names_the_sources_unit():
+    from triadcal.app.report.content import verdicts
+    from triadcal.app.report.pages import budget_table_rows
+    from triadcal.estimator.requirements import stand_requirements
+
+    run = _static_run(warming_C_per_h=60.0)
+    result = calibrate_static(run)
+    header = budget_table_rows(result.uncertainty_budget, verdicts(result, run, stand_requirements(), 2.0))[0]
+    assert f"{THERMAL_SOURCE} (1.2 mg/degC)" in header and "levelling dpsi (2')" in header
