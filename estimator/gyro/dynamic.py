@@ -120,25 +120,89 @@ def parameters(coef: np.ndarray, covariances: np.ndarray) -> tuple[dict[str, flo
     return values, sigmas
 
 
+class _Sums:
+    """The information form's sums: X = [omega, f, 1] and z = [omega', -t omega'] (what a residual
+    lag dL and drift dd add: diag(Kg) Mg (omega' dL - t omega' dd)), y the outputs less B_nominal."""
+
+    def __init__(self) -> None:
+        self.xx, self.xz, self.zz = np.zeros((COLUMNS, COLUMNS)), np.zeros((COLUMNS, 6)), np.zeros((6, 6))
+        self.xy, self.zy, self.yy = np.zeros((COLUMNS, 3)), np.zeros((6, 3)), np.zeros(3)
+        self.n = 0
+
+    def add(self, x: np.ndarray, z: np.ndarray, y: np.ndarray) -> None:
+        self.xx += x.T @ x
+        self.xz += x.T @ z
+        self.zz += z.T @ z
+        self.xy += x.T @ y
+        self.zy += z.T @ y
+        self.yy += np.einsum("ni,ni->i", y, y)
+        self.n += len(x)
+
+
+def _timing_map(a_i: np.ndarray) -> np.ndarray:
+    """(2, 6): z's six columns into axis i's two timing columns, a_i = Kg_i m_i."""
+    p = np.zeros((2, 6))
+    p[0, :3], p[1, 3:] = a_i, a_i
+    return p
+
+
+def solve(sums: _Sums, prior_info: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each axis's coefficients (7, 3), their covariances (3, 7, 7) and the residual lag and drift (2,).
+
+    First each axis alone (its noise from its residuals, and a_i for the timing columns), then the
+    three axes jointly with the shared lag and drift, each weighted by its noise (one Gauss-Newton
+    step: dL is a fraction of a millisecond, its bilinear term negligible)."""
+    coef = np.linalg.solve(sums.xx, sums.xy)
+    delta = np.zeros(2)
+    maps = [_timing_map(coef[:3, i]) for i in range(3)]
+    for _ in range(2):
+        variance = np.empty(3)
+        for i, p in enumerate(maps):
+            c, u = coef[:, i], p.T @ delta
+            ss = (sums.yy[i] - 2 * (c @ sums.xy[:, i] + u @ sums.zy[:, i]) + c @ sums.xx @ c
+                  + 2 * c @ sums.xz @ u + u @ sums.zz @ u)
+            variance[i] = max(ss, 0.0) / (sums.n - COLUMNS - 2)
+        size = 3 * COLUMNS + 2
+        normal, rhs = np.zeros((size, size)), np.zeros(size)
+        normal[-2:, -2:] = prior_info
+        for i, p in enumerate(maps):
+            block, w = slice(COLUMNS * i, COLUMNS * (i + 1)), 1.0 / variance[i]
+            normal[block, block] = w * sums.xx
+            normal[block, -2:] = w * sums.xz @ p.T
+            normal[-2:, block] = normal[block, -2:].T
+            normal[-2:, -2:] += w * p @ sums.zz @ p.T
+            rhs[block] = w * sums.xy[:, i]
+            rhs[-2:] += w * p @ sums.zy[:, i]
+        cov = np.linalg.inv(normal)
+        solution = cov @ rhs
+        coef, delta = solution[:-2].reshape(3, COLUMNS).T.copy(), solution[-2:]
+    covariances = np.stack([cov[COLUMNS * i:COLUMNS * (i + 1), COLUMNS * i:COLUMNS * (i + 1)] for i in range(3)])
+    return coef, covariances, delta
+
+
 class DynamicGyroEstimator:
     """The live gyro estimator: update() with each chunk of (t, angles, gyro outputs) and the
     accelerometer filter's latest frame, finish() at the run's end.
 
     Rows are taken once their readings at t + L have a whole derivative window after them; the
     buffer keeps that window and the largest lag before the first row not yet taken, so the
-    reference rate of every row is the whole run's (model.reference_rate's derivative).
+    reference rate of every row is the whole run's (model.reference_rate's derivative). The
+    frame's lag is refined by the gyro's own data (a residual offset and drift with the filter's
+    sigmas as their prior): the gyro sees the lag through omega' better than the accelerometers do.
     """
 
     def __init__(self, spec: GyroSpec, site: Site | None, g_mps2: float, window_s: float = DEFAULT_WINDOW_S) -> None:
         self._site, self._g, self._window_s = site, g_mps2, window_s
         self._offset = np.asarray(spec.B_nominal, dtype=float)      # the sums take G - B_nominal
-        self._xtx = np.zeros((COLUMNS, COLUMNS))
-        self._xty = np.zeros((COLUMNS, 3))
-        self._yty = np.zeros(3)
-        self.samples = 0
+        self._sums = _Sums()
+        self._prior = np.zeros((2, 2))
         self._t, self._angles, self._gyro = np.empty(0), np.empty((0, 2)), np.empty((0, 3))
         self._next = 0                      # buffer index of the first row not yet taken
         self.track: list[GyroSnapshot] = []
+
+    @property
+    def samples(self) -> int:
+        return self._sums.n
 
     def update(self, t_s: np.ndarray, angles_rad: np.ndarray, gyro: np.ndarray,
                frame: SharedFrame) -> GyroSnapshot | None:
@@ -159,13 +223,15 @@ class DynamicGyroEstimator:
         if stop <= self._next:
             return None
         rates = angle_rates(self._t, self._angles, self._window_s)
-        rows = slice(self._next, stop)
-        x = design(self._t[rows], self._t, self._angles, rates, frame, self._site, self._g)
-        y = self._gyro[rows]
-        self._xtx += x.T @ x
-        self._xty += x.T @ y
-        self._yty += np.einsum("ni,ni->i", y, y)
-        self.samples += stop - self._next
+        t = self._t[self._next:stop]
+        x = design(t, self._t, self._angles, rates, frame, self._site, self._g)
+        h = self._window_s / 2      # omega' by a central difference: (h / 12 s)^2 / 6 ~ 1e-5 of it
+        later, earlier = (design(t + dt, self._t, self._angles, rates, frame, self._site, self._g)[:, :3]
+                          for dt in (h, -h))
+        omega_dot = (later - earlier) / (2 * h)
+        self._sums.add(x, np.hstack([omega_dot, -t[:, None] * omega_dot]), self._gyro[self._next:stop])
+        sigma = np.array([frame.sigma.get("offset_s", 0.0), frame.sigma.get("drift", 0.0)])
+        self._prior = np.diag(np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0) ** 2, 1e30))
         keep_from = int(np.searchsorted(self._t, self._t[stop - 1] - 2 * MAX_LAG_S - self._window_s)) - 4
         keep_from = max(0, min(keep_from, stop))
         self._t, self._angles, self._gyro = self._t[keep_from:], self._angles[keep_from:], self._gyro[keep_from:]
@@ -177,25 +243,22 @@ class DynamicGyroEstimator:
 
     def separated(self) -> bool:
         """Whether the rows so far tell every coefficient apart (the normalised design's condition)."""
-        d = np.sqrt(np.diag(self._xtx))
-        if self.samples <= COLUMNS or np.any(d == 0):
+        d = np.sqrt(np.diag(self._sums.xx))
+        if self.samples <= COLUMNS + 2 or np.any(d == 0):
             return False
-        return bool(np.linalg.cond(self._xtx / np.outer(d, d)) < GS_CONDITION_LIMIT**2)
+        return bool(np.linalg.cond(self._sums.xx / np.outer(d, d)) < GS_CONDITION_LIMIT**2)
 
-    def coefficients(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each axis's least-squares coefficients (7, 3) and their covariances (3, 7, 7), the noise
-        from the residuals."""
-        inverse = np.linalg.inv(self._xtx)
-        coef = inverse @ self._xty
-        residual_ss = self._yty - np.einsum("ki,ki->i", self._xty, coef)
-        variance = np.clip(residual_ss, 0.0, None) / (self.samples - COLUMNS)
+    def coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """solve() on the rows so far, the bias coefficient in output units again."""
+        coef, covariances, delta = solve(self._sums, self._prior)
         coef[COLUMNS - 1] += self._offset
-        return coef, variance[:, None, None] * inverse[None]
+        return coef, covariances, delta
 
     def snapshot(self, t_s: float) -> GyroSnapshot | None:
         if not self.separated():
             return None
-        values, sigma = parameters(*self.coefficients())
+        coef, covariances, _ = self.coefficients()
+        values, sigma = parameters(coef, covariances)
         return GyroSnapshot(t_s, values, sigma)
 
 
@@ -223,9 +286,9 @@ class DynamicGyroCalibration:
 
 
 # The accelerometer filter's estimates the budget moves, one sigma each, by refitting.
-_SOURCES = (("offset_s", "the accelerometer filter's clock offset", "ms", 1e3),
-            ("drift", "the accelerometer filter's clock drift", "ppm", 1e6),
-            ("dlambda2", "the accelerometer filter's angle zero dlambda2", "arcmin", 1 / ARCMIN))
+# The clocks are refined by the gyro's own data (their sigmas its prior), so only dlambda2 is left:
+# it turns omega between y and z exactly as gamma_y and gamma_z do, and the gyro cannot tell them apart.
+_SOURCES = (("dlambda2", "the accelerometer filter's angle zero dlambda2", "arcmin", 1 / ARCMIN),)
 
 
 def calibrate_gyro_dynamic(imu: GyroRun, accel: CalibrationResult, window_s: float = DEFAULT_WINDOW_S,
@@ -241,13 +304,13 @@ def calibrate_gyro_dynamic(imu: GyroRun, accel: CalibrationResult, window_s: flo
     if not live.separated():
         raise InputError("the run's motion does not separate the gyro's scale, misalignment, g-sensitivity and "
                          "bias: the dynamic gyro method needs the harmonic law of METHOD.md section 5")
-    values, type_a = parameters(*live.coefficients())
+    values, type_a = parameters(*live.coefficients()[:2])
     sources = []
     for key, label, unit, scale in _SOURCES:
         sigma = float(frame.sigma.get(key, 0.0))
         if sigma > 0:
             moved = replace(frame, **{key: getattr(frame, key) + sigma})
-            moved_values = parameters(*_one_pass(imu, moved, window_s, chunk_samples).coefficients())[0]
+            moved_values = parameters(*_one_pass(imu, moved, window_s, chunk_samples).coefficients()[:2])[0]
             sources.append((label, sigma * scale, unit, {n: (moved_values[n] - values[n]) / (sigma * scale)
                                                          for n in values}))
     budget = {name: GyroUncertainty(type_a[name], tuple(TypeB(label, sigma, unit, sensitivity[name])
