@@ -24,7 +24,7 @@ PATH_OPTIONS = {
     ("simulate", "out"): OUT, ("simulate", "fixture"): IN, ("simulate", "truth"): IN,
     ("import", "file"): IN, ("import", "output"): OUT,
     ("calibrate", "run_csv"): IN, ("calibrate", "output"): OUT, ("calibrate", "levelling_from"): IN,
-    ("calibrate", "track"): OUT,
+    ("calibrate", "track"): OUT, ("calibrate", "gyro_output"): OUT,
     ("compare", "results"): IN, ("compare", "truth"): IN,
     ("plan", "fixture"): IN, ("plan", "trajectory"): IN, ("plan", "out"): OUT,
     ("apply", "calibration"): IN, ("apply", "run"): IN, ("apply", "out"): OUT,
@@ -112,6 +112,8 @@ CASES = [
                                                                                   "CAL.json"]),
     ({("calibrate", "output")}, "calibrate {d}/static/run.csv --method static --levelling-from {d}/D.json "
                                 "-o {d}/D.json", ["-o", "--levelling-from", "is one of the inputs"]),
+    ({("calibrate", "gyro_output")}, "calibrate {d}/static/run.csv --triad gyro --gyro-output {d}/static/run.json",
+     ["--gyro-output", "is one of the inputs"]),
     ({("calibrate", "track")}, "calibrate {d}/dynamic/run.csv --method dynamic -o {d}/static.json "
                                "--track {d}/static.json", ["--track", "-o", "is also the output"]),
     ({("import", "output")}, "import {d}/static.json --columns t_s,wx,wy,wz --unit mV -o {d}/static.csv",

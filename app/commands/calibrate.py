@@ -7,6 +7,13 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from triadcal.app.commands.calibrate_gyro import (
+    add_triad_options,
+    calibrate_gyro_run,
+    gyro_output,
+    report_gyro,
+    with_gyro,
+)
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_requirement_options, coverage_k, requirement_from
@@ -121,7 +128,8 @@ def register(p: argparse.ArgumentParser) -> None:
                      "result JSON with -o.")
     p.add_argument("run_csv", type=Path, metavar="RUN.csv",
                    help="a run, or a session folder (session.json and one run per module)")
-    p.add_argument("--method", required=True, choices=sorted(m.name for m in METHODS.values() if m.calibrator))
+    p.add_argument("--method", choices=sorted(m.name for m in METHODS.values() if m.calibrator),
+                   help="the accelerometers' method (required but with --triad gyro)")
     p.add_argument("-o", "--output", type=Path, metavar="result.json",
                    help="write the result here; for a session a folder: OUTDIR/<serial>.json per module "
                         "and, for the dynamic method, OUTDIR/stand.json (the shared stand errors)")
@@ -142,6 +150,7 @@ def register(p: argparse.ArgumentParser) -> None:
     g.add_argument("--angle-offset-ms", type=float,
                    help="the offset the filter starts from (METHOD.md 9), when it is known to be large")
     add_requirement_options(p)
+    add_triad_options(p)
     p.set_defaults(func=run)
 
 
@@ -200,6 +209,11 @@ def with_method_options(args: argparse.Namespace, method: Method, options: dict[
 
 
 def run(args: argparse.Namespace) -> int:
+    gyro = with_gyro(args)
+    if args.triad == "gyro":
+        check_outputs(gyro_output(args), run_files(args.run_csv, "RUN.csv"))
+        report_gyro(args, *calibrate_gyro_run(args.run_csv, None))
+        return 0
     method = METHODS[args.method]
     options = _dwell_options(args, method)
     requirement, k = requirement_from(args), coverage_k(args)
@@ -207,9 +221,11 @@ def run(args: argparse.Namespace) -> int:
     if args.run_csv.is_dir():
         from triadcal.app.commands.calibrate_session import run_session
         return run_session(args, method, options, requirement, k)
-    check_outputs([(flag, path) for flag, path in (("-o", args.output), ("--track", args.track)) if path is not None],
-                  [*run_files(args.run_csv, "RUN.csv"), *levelling_input(args)])
+    check_outputs([(flag, path) for flag, path in (("-o", args.output), ("--track", args.track)) if path is not None]
+                  + gyro_output(args), [*run_files(args.run_csv, "RUN.csv"), *levelling_input(args)])
     options = with_method_options(args, method, options)
+    # The gyro first: a run without its columns is refused before the accelerometers' work.
+    gyro_result = calibrate_gyro_run(args.run_csv, args.method) if gyro else None
     try:
         if args.method == "dynamic":   # its own reader: block by block
             meta, result = _dynamic_from_file(args.run_csv, options)
@@ -223,6 +239,8 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         result.save(args.output)
         print(f"wrote {args.output}")
+    if gyro_result is not None:
+        report_gyro(args, *gyro_result)
     return 0
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.option_types import DWELL_S, RATE_HZ, SEED, TIME_S, Number
+from triadcal.app.commands.simulate_imu import GYRO_TRUTH, add_imu_options, imu_asked, imu_config, simulate_imu_run
 from triadcal.app.session.formats import FIXTURE, load_result, read_as
 from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.model import ARCMIN, StandErrors
@@ -80,10 +81,12 @@ def register(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dwell-s", type=DWELL_S, help=f"dwell per static position (default {DEFAULT_DWELL_S:g} s)")
     g.add_argument("--oscillation-s", type=TIME_S, help="oscillation time of the dynamic law")
     g.add_argument("--still-s", type=TIME_S, help="still time before the dynamic law")
+    add_imu_options(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    with_imu = imu_asked(args)
     rng = np.random.default_rng(args.seed)
     config = preset(args.preset, rng)
     changes = {"sample_rate_hz": args.rate_hz, "noise_mg": args.noise_mg,
@@ -120,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     if min(args.oscillation_s or 0.0, args.still_s or 0.0) < 0 or (args.dwell_s is not None and args.dwell_s <= 0):
         raise CliError("--oscillation-s and --still-s must not be negative, --dwell-s must be positive")
     out: Path = args.out
-    present = [name for name in RUN_FILES if (out / name).exists()]
+    present = [name for name in (*RUN_FILES, GYRO_TRUTH) if (out / name).exists()]
     if present and not args.overwrite:
         raise CliError(f"--out {out}: holds a run already ({', '.join(present)}); choose a new folder or "
                        "pass --overwrite")
@@ -130,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
             raise CliError("--truth and --random-truth set one module's truth; "
                            "with --modules each module draws its own")
         return _session(args, config, rng)
+    if with_imu:
+        return simulate_imu_run(args, imu_config(args, config), rng, _inputs(args))
     check_outputs([*run_outputs(out / "run.csv", "--out"), ("--out", out / "truth.json")], _inputs(args),
                   folders=[("--out", out)])
     start = time.perf_counter()
