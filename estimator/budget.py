@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 DRIFT_MG_PER_MIN = 0.2
 SEED_WARMING_C_PER_H = 10.0
 # The slope the seed's figure implies: 0.2 mg/min at 10 degC/h is 1.2 mg/degC.
@@ -66,6 +68,15 @@ def measured_temperature(change_C: float, rate_C_per_h: float, duration_s: float
                       f"measured: temp_C changed {change_C:+.3g} degC ({rate_C_per_h:+.3g} degC/h) over "
                       f"{duration_s:.0f} s, at the seed's k_T {SEED_K_T_MG_PER_C:g} mg/degC (too small a "
                       "change to estimate k_T)")
+
+
+def run_temperature(t_s: np.ndarray, temp_C: np.ndarray | None, duration_s: float) -> BudgetItem:
+    """The temperature item of a run judged from its samples alone: assumed without temp_C,
+    else the seed's slope times the change of a straight line fitted to temp_C."""
+    if temp_C is None or len(t_s) < 2:
+        return assumed_temperature(duration_s)
+    rate_C_per_s = float(np.polyfit(t_s - t_s[0], temp_C, 1)[0])
+    return measured_temperature(rate_C_per_s * float(t_s[-1] - t_s[0]), rate_C_per_s * 3600.0, duration_s)
 
 
 def estimated_temperature(u_k_T_mg_per_C: float, change_C: float) -> BudgetItem:

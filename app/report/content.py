@@ -221,7 +221,7 @@ def budget_rows(run: RunData, results: list[CalibrationResult]) -> tuple[list[li
 
 
 def _budget_for_run(run: RunData, result: CalibrationResult):
-    from triadcal.estimator.budget import methodical_budget
+    from triadcal.estimator.budget import methodical_budget, run_temperature
 
     peak_rate = 0.0
     if run.angles_rad is not None and len(run.t) > 2:
@@ -232,4 +232,5 @@ def _budget_for_run(run: RunData, result: CalibrationResult):
     angles = [abs(a) for a in (flat.get(n) for n in MISALIGNMENT_NAMES) if a is not None]
     dlambda2 = flat.get("delta_lambda2")
     return methodical_budget(run.duration_s, peak_rate, max(angles, default=0.0) * ARCMIN,
-                             None if dlambda2 is None else dlambda2 * ARCMIN)
+                             None if dlambda2 is None else dlambda2 * ARCMIN,
+                             temperature=run_temperature(run.t, run.temp_C, run.duration_s))

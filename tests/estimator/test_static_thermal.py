@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from triadcal.estimator.budget import SEED_K_T_MG_PER_C
+from triadcal.estimator.budget import SEED_K_T_MG_PER_C, run_temperature
 from triadcal.estimator.results import CalibrationResult
 from triadcal.estimator.simulate import preset, simulate, with_overrides
 from triadcal.estimator.static import THERMAL_SOURCE, calibrate_static
@@ -71,3 +71,22 @@ def test_the_reports_budget_table_names_the_sources_unit():
     result = calibrate_static(run)
     header = budget_table_rows(result.uncertainty_budget, verdicts(result, run, stand_requirements(), 2.0))[0]
     assert f"{THERMAL_SOURCE} (1.2 mg/degC)" in header and "levelling dpsi (2')" in header
+
+
+def test_the_reports_methodical_budget_takes_a_static_runs_measured_temperature():
+    from triadcal.app.report.content import budget_rows
+
+    run = _static_run(warming_C_per_h=60.0)
+    rows, _ = budget_rows(run, [calibrate_static(run)])
+    temperature = next(r for r in rows if r[0] == "temperature")
+    change = 60.0 * run.duration_s / 3600.0
+    assert temperature[1].startswith("measured") and "+60 degC/h" in temperature[1]
+    assert float(temperature[2]) == pytest.approx(SEED_K_T_MG_PER_C * change, rel=0.05)
+
+
+def test_run_temperature_is_assumed_without_temp_C_and_measured_with_it():
+    t = np.linspace(0.0, 360.0, 1001)
+    assert run_temperature(t, None, 360.0).basis.startswith("assumed")
+    item = run_temperature(t, 25.0 - t / 360.0, 360.0)          # cooling by 1 degC, 10 degC/h
+    assert item.basis.startswith("measured") and "-10 degC/h" in item.basis
+    assert item.mg == pytest.approx(SEED_K_T_MG_PER_C)
