@@ -13,11 +13,13 @@ import numpy as np
 
 from triadcal.app.commands.errors import CliError
 from triadcal.app.commands.import_checks import ImportChecks
+from triadcal.app.commands.import_gyro import GYRO_NAMES, add_gyro_options, gyro_block, gyro_import
 from triadcal.estimator.atomic import check_outputs
+from triadcal.estimator.gyro.run_writer import GyroRunWriter
 from triadcal.estimator.nominal import DEFAULT_NOMINAL, Triple, as_triple, nominal_problem
 from triadcal.estimator.runfile import OUTPUT_UNITS, RunMeta, RunWriter, run_outputs
 
-COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg")
+COLUMN_NAMES = ("t_s", "wx", "wy", "wz", "lambda1_deg", "lambda2_deg", *GYRO_NAMES)
 SKIP = "_"
 DELIMITERS = {"whitespace": None, "space": None, "tab": "\t", ",": ",", "comma": ",", ";": ";", "semicolon": ";"}
 COMMENT_PREFIXES = ("#", "%", "//")
@@ -31,8 +33,8 @@ def register(p: argparse.ArgumentParser) -> None:
                      "anywhere) and write the run format: OUT.csv and its JSON sidecar.")
     p.add_argument("file", type=Path, metavar="FILE")
     p.add_argument("--columns", required=True,
-                   help="what the file's columns are, in order: t_s,wx,wy,wz[,lambda1_deg,lambda2_deg]; "
-                        f"'{SKIP}' skips a column")
+                   help="what the file's columns are, in order: t_s,wx,wy,wz[,lambda1_deg,lambda2_deg]"
+                        f"[,gx,gy,gz] (an IMU's gyro); '{SKIP}' skips a column")
     p.add_argument("--unit", required=True, choices=OUTPUT_UNITS, help="unit of the outputs wx, wy, wz")
     p.add_argument("--g", type=float, default=DEFAULT_NOMINAL.g_mps2, help="local gravity in m/s^2 (default 9.80665)")
     p.add_argument("--delimiter", choices=sorted(DELIMITERS), help="column separator (default: detected)")
@@ -45,6 +47,7 @@ def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--R-nominal-mm", dest="R_nominal_mm", type=float, nargs=3, metavar=("X", "Y", "Z"),
                    help="nominal lever arm; required with angle columns (default 0 0 0 for free-hand data)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="run.csv")
+    add_gyro_options(p)
     p.set_defaults(func=run)
 
 
@@ -168,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
     problem = nominal_problem(K, W0, args.unit)
     if problem is not None:
         raise CliError(f"--{problem.field}-nominal: {problem}")
+    gyro = gyro_import(args, names)
 
     check_outputs(run_outputs(args.output, "-o"), [("FILE", args.file)])
     delimiter = DETECT if args.delimiter is None else DELIMITERS[args.delimiter]
@@ -178,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
     first_t: float | None = None
     last_t: float | None = None
     checks = ImportChecks(None if from_data else K, None if from_data else W0, args.unit, args.file.name)
-    with RunWriter(args.output, meta, with_angles=with_angles) as writer:
+    writer: RunWriter | GyroRunWriter = (RunWriter(args.output, meta, with_angles=with_angles) if gyro is None else
+                                         GyroRunWriter(args.output, meta, gyro.spec, with_angles=with_angles))
+    with writer:
         for table in read_table(args.file, len(names), delimiter):
             col = {name: table[:, k] for k, name in enumerate(names) if name != SKIP}
             t = col["t_s"]
@@ -191,7 +197,10 @@ def run(args: argparse.Namespace) -> int:
             outputs = np.column_stack([col["wx"], col["wy"], col["wz"]])
             angles = np.radians(np.column_stack([col["lambda1_deg"], col["lambda2_deg"]])) if with_angles else None
             checks.add(col)  # before the block is written: a cell no triad reads stops the import
-            writer.write(t, angles, outputs)
+            if isinstance(writer, GyroRunWriter) and gyro is not None:
+                writer.write(t, angles, outputs, gyro_block(col, gyro))
+            elif isinstance(writer, RunWriter):
+                writer.write(t, angles, outputs)
             first_t = float(t[0]) if first_t is None else first_t
             rows, last_t = rows + len(t), float(t[-1])
         if from_data:

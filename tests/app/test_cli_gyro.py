@@ -19,13 +19,6 @@ def rate_table(tmp_path_factory):
     return out
 
 
-def one_line(capsys, *parts):
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
-    for part in parts:
-        assert part in err, err
-
-
 def test_simulate_imu_writes_gyro_columns_the_gyro_block_and_the_gyro_truth(rate_table):
     imu = read_gyro_run(rate_table / "run.csv")
     assert imu.gyro is not None and imu.gyro.shape == (imu.run.samples, 3)
@@ -61,23 +54,23 @@ def test_both_triads_write_one_result_file_each(rate_table, tmp_path):
     (["--triad", "both", "--method", "dynamic", "-o", "{d}/a.json", "--gyro-output", "{d}/a.json"],
      ["--gyro-output", "-o"]),
 ])
-def test_options_that_do_not_fit_the_triad_are_refused_in_one_line(rate_table, tmp_path, capsys, argv, parts):
+def test_options_that_do_not_fit_the_triad_are_refused_in_one_line(rate_table, tmp_path, refused, argv, parts):
     run = rate_table / "run.csv"
     argv = [a.format(d=tmp_path, run=run) for a in argv]
     assert main(["calibrate", str(run), *argv]) == 2
-    one_line(capsys, *parts)
+    refused(*parts)
     assert not list(tmp_path.iterdir())
 
 
-def test_a_run_without_gyro_columns_is_refused_before_the_accelerometers_work(tmp_path, capsys):
+def test_a_run_without_gyro_columns_is_refused_before_the_accelerometers_work(tmp_path, capsys, refused):
     assert main(["simulate", "--preset", "static-12", "--dwell-s", "3", "--rate-hz", "50", "--out", str(tmp_path)]) == 0
     capsys.readouterr()
     assert main(["calibrate", str(tmp_path / "run.csv"), "--triad", "both", "--method", "static",
                  "-o", str(tmp_path / "a.json")]) == 2
-    one_line(capsys, "run.csv", "no gyro columns")
+    refused("run.csv", "no gyro columns")
     assert not (tmp_path / "a.json").exists()
 
 
-def test_imu_options_need_imu(tmp_path, capsys):
+def test_imu_options_need_imu(tmp_path, refused):
     assert main(["simulate", "--rate-table", "--out", str(tmp_path / "x")]) == 2
-    one_line(capsys, "--rate-table", "--imu")
+    refused("--rate-table", "--imu")
