@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Generic, TypeVar
+from typing import Generic, TypeVar, cast
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -318,7 +318,7 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], cov
                           evaluation_rate_hz=100.0)
     if progress is not None:
         progress(steps, steps)
-    return best
+    return cast(PlanResult[HarmonicLaw], best)  # the harmonic family's laws are HarmonicLaws
 
 
 # How far the limits are relaxed for each family's lower bound: the rate limit doubled.
@@ -326,9 +326,9 @@ RELAXED_RATE = 2.0
 
 
 def optimise_families(config: SimulationConfig, requirements: list[Requirement], coverage_k: float,
-                      limits: StandLimits, *, max_motion_s: float = 60.0, level_sigma_arcmin: float | None = 0.5,
-                      seed: int = 0, max_iterations: int = 12, population: int = 6,
-                      evaluation_rate_hz: float = 50.0, progress: Callable[[int, int], None] | None = None,
+                      limits: StandLimits, *, max_motion_s: float = 45.0, level_sigma_arcmin: float | None = 0.5,
+                      seed: int = 0, max_iterations: int = 10, population: int = 5,
+                      evaluation_rate_hz: float = 25.0, progress: Callable[[int, int], None] | None = None,
                       should_stop: Callable[[], bool] | None = None) -> list[FamilyResult]:
     """Every family's shortest plan within the limits and, as its lower bound, its shortest with
     the rate limit doubled (RELAXED_RATE); the winner is the shortest that meets the requirement.

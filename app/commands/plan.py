@@ -24,19 +24,23 @@ from triadcal.app.session.formats import TRAJECTORY, read_as
 from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
+from triadcal.estimator.motion_laws import MultiHarmonicLaw, SegmentLaw
 from triadcal.estimator.plan_optimise import (
+    RELAXED_RATE,
+    FamilyResult,
     PlanError,
     PlanResult,
     Requirement,
-    optimise_plan,
+    optimise_families,
     parse_requirements,
     requirement_ratios,
     seed_law_plan,
     time_to_meet,
+    winner,
 )
 from triadcal.estimator.results import unit_of
 from triadcal.estimator.simulate import PRESETS, SimulationConfig, preset, with_overrides
-from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, peak_rate_and_acceleration
+from triadcal.estimator.trajectory import HarmonicLaw, StaticPlan, Trajectory, peak_rate_and_acceleration
 from triadcal.estimator.trajectory_file import save_trajectory
 from triadcal.plugins.api import StandLimits
 from triadcal.resources import resource_dir
@@ -53,7 +57,8 @@ DEFAULT_PEAK_ACC_DEG_S2 = 25.1
 def register(p: argparse.ArgumentParser) -> None:
     p.description = ("Print the Cramér–Rao bound of every parameter for a planned test, the "
                      "parameters it cannot observe and, with --target, how long to oscillate. "
-                     "With --optimise, find the shortest harmonic test that meets --require "
+                     "With --optimise, find the shortest test (harmonic, multi-harmonic or segment laws) "
+                     "that meets --require "
                      "within the stand's limits and write it as a trajectory file (--out).")
     m = p.add_argument_group("the motion (default: the seed's law, eq. 9)")
     built_in = ", ".join(sorted(p.stem for p in TRAJECTORY_DIR.glob("*.json")))
@@ -84,8 +89,8 @@ def register(p: argparse.ArgumentParser) -> None:
     r = p.add_argument_group("requirements")
     r.add_argument("--target", help='accuracy to reach, e.g. "W0=0.6mg,K=0.012%%,angles=4arcmin,dR=3.5mm"')
     add_coverage_option(r, "--confidence")
-    r.add_argument("--max-oscillation-s", type=DURATION_S, default=90.0,
-                   help="longest oscillation to consider (default 90)")
+    r.add_argument("--max-oscillation-s", type=DURATION_S,
+                   help="longest oscillation (with --optimise: motion) to consider (default 90; 45 with --optimise)")
     o = p.add_argument_group("the shortest test for a required accuracy (--optimise)")
     o.add_argument("--optimise", action="store_true",
                    help="search the harmonic laws within the stand's limits for the shortest test that meets "
@@ -101,8 +106,8 @@ def register(p: argparse.ArgumentParser) -> None:
                    help="the inner axis' travel in deg, when it cannot turn freely (it must contain 0)")
     o.add_argument("--gyro-range-deg-s", type=float,
                    help="measuring range of gyros in the module: one more limit on the rates")
-    o.add_argument("--iterations", type=int, default=30, help="generations of the search (default 30)")
-    o.add_argument("--population", type=int, default=12, help="candidates per generation and variable (default 12)")
+    o.add_argument("--iterations", type=int, default=10, help="generations of each family's search (default 10)")
+    o.add_argument("--population", type=int, default=5, help="candidates per generation and variable (default 5)")
     o.add_argument("--seed", type=SEED, default=0, help="random seed of the search (default 0)")
     o.add_argument("--out", type=Path, help="write the plan as a trajectory JSON")
     p.set_defaults(func=run)
@@ -110,6 +115,8 @@ def register(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     coverage_k(args)
+    if args.max_oscillation_s is None:  # the search needs less: its targets are well under 45 s
+        args.max_oscillation_s = 45.0 if args.optimise else 90.0
     if args.out is not None:
         check_outputs([("--out", args.out)], _inputs(args))
     if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
@@ -219,7 +226,7 @@ def trajectory_path(name_or_path: str) -> Path:
     return TRAJECTORY_DIR / f"{name_or_path}.json"
 
 
-def _describe(trajectory: HarmonicLaw | StaticPlan) -> str:
+def _describe(trajectory: Trajectory) -> str:
     rate, acc = peak_rate_and_acceleration(trajectory)
     peaks = f"peak rate {np.degrees(rate):.1f} deg/s, peak acceleration {np.degrees(acc):.1f} deg/s^2"
     if isinstance(trajectory, HarmonicLaw):
@@ -227,6 +234,17 @@ def _describe(trajectory: HarmonicLaw | StaticPlan) -> str:
                 f"A2 {np.degrees(trajectory.A2_rad):.1f} deg, T2 {trajectory.T2_s:.2f} s; "
                 f"still {trajectory.still_s:.1f} s, "
                 f"oscillation {trajectory.oscillation_s:.1f} s (smooth start over {trajectory.ramp_s:.1f} s); {peaks}")
+    if isinstance(trajectory, MultiHarmonicLaw):
+        terms = "; ".join(f"lambda{i} " + " + ".join(f"{np.degrees(a):.1f} deg/{T:.2f} s" for a, T, _ in axis)
+                          for i, axis in ((1, trajectory.harmonics1), (2, trajectory.harmonics2)))
+        return (f"multi-harmonic law: {terms}; still {trajectory.still_s:.1f} s, motion {trajectory.motion_s:.1f} s "
+                f"(smooth start over {trajectory.ramp_s:.1f} s); {peaks}")
+    if isinstance(trajectory, SegmentLaw):
+        rates = "; ".join(f"lambda{i} " + ", ".join(f"{np.degrees(r):.1f} deg/s x {h:.2f} s" for r, h in axis[:3])
+                          + " ..." for i, axis in ((1, trajectory.segments1), (2, trajectory.segments2)))
+        return (f"segment law: {rates}; turns at {np.degrees(trajectory.acc_rad_s2):.1f} deg/s^2; "
+                f"still {trajectory.still_s:.1f} s, motion {trajectory.motion_s:.1f} s; {peaks}")
+    assert isinstance(trajectory, StaticPlan)
     return f"static plan: {len(trajectory.positions_rad)} positions, dwell {trajectory.dwell_s:g} s; {peaks}"
 
 
@@ -281,9 +299,10 @@ def _optimise(args: argparse.Namespace, config: SimulationConfig, level: float |
     limits = StandLimits(rate_limit * DEG, args.peak_acc_deg_s2 * DEG, *spans)
     start = time.perf_counter()
     with TerminalProgress("searching the shortest plan", "steps") as progress:
-        best = optimise_plan(config, requirements, args.coverage_k, limits, max_oscillation_s=args.max_oscillation_s,
-                             level_sigma_arcmin=level, rng=np.random.default_rng(args.seed),
-                             max_iterations=args.iterations, population=args.population, progress=progress)
+        results = optimise_families(config, requirements, args.coverage_k, limits,
+                                    max_motion_s=args.max_oscillation_s, level_sigma_arcmin=level, seed=args.seed,
+                                    max_iterations=args.iterations, population=args.population, progress=progress)
+    best = winner(results).best
     problems = limits.violations(best.law)
     if problems:  # the search checks the same limits; this guards the written file
         raise CliError(f"the optimum breaks the stand's limits: {'; '.join(problems)}")
@@ -299,10 +318,11 @@ def _optimise(args: argparse.Namespace, config: SimulationConfig, level: float |
     print("seed's law:    " + _describe(seed.law)
           + ("" if seed.met else f"  [does not meet the requirement in {max(args.max_oscillation_s, 90):g} s]"))
     _print_comparison(best, seed, requirements, args.coverage_k)
+    _print_families(results, best)
     if best.met:
         print(f"binding requirement: {best.binding} ({best.ratios[best.binding]:.2f} of its limit)")
     else:
-        print(f"no harmonic law within the limits meets the requirement in {args.max_oscillation_s:g} s of "
+        print(f"no law within the limits meets the requirement in {args.max_oscillation_s:g} s of "
               f"oscillation; the best reaches {best.binding} at {best.ratios[best.binding]:.2f} x its limit")
     if best.bound.unobservable:
         print(f"not observable with this plan: {', '.join(best.bound.unobservable)}")
@@ -310,6 +330,18 @@ def _optimise(args: argparse.Namespace, config: SimulationConfig, level: float |
         save_trajectory(args.out, best.law, **_trajectory_extra(best, args, rate_limit, level))
         print(f"wrote {args.out}")
     return 0
+
+
+def _print_families(results: list[FamilyResult], best: PlanResult) -> None:
+    print(f"rate limit x {RELAXED_RATE:g} for each family's bound")
+    print(f"{'family':<16}{'test':>8}{'bound':>8}{'above it':>10}   binding")
+    for r in results:
+        test = f"{r.best.law.duration_s:.1f} s" if r.best.met else "not met"
+        bound = "-" if r.relaxed_s is None else f"{r.relaxed_s:.1f} s"
+        above = (f"{r.best.law.duration_s / r.relaxed_s - 1:+.0%}" if r.best.met and r.relaxed_s else "-")
+        mark = "  <- shortest" if r.best is best else ""
+        print(f"{r.family:<16}{test:>8}{bound:>8}{above:>10}   {r.best.binding} "
+              f"{r.best.ratios[r.best.binding]:.2f}{mark}")
 
 
 def _print_comparison(best: PlanResult, seed: PlanResult, requirements: list[Requirement], k: float) -> None:

@@ -53,7 +53,7 @@ def test_plan_optimise_writes_a_runnable_trajectory_within_the_limits(tmp_path, 
     out = tmp_path / "short.json"
     assert main(["plan", "--optimise", "--require", "W0=0.6mg,angles=4arcmin,dR=3.5mm", "--confidence", "3",
                  "--peak-rate-deg-s", "70", "--peak-acc-deg-s2", "30", "--lambda2-range-deg", "-120", "120",
-                 "--max-oscillation-s", "60", "--iterations", "2", "--population", "4", "--out", str(out)]) == 0
+                 "--max-oscillation-s", "60", "--iterations", "4", "--population", "4", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "binding requirement:" in text and "seed's law" in text and f"wrote {out}" in text
     law = load_trajectory(out)

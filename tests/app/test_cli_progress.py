@@ -41,7 +41,8 @@ def test_plan_optimise_draws_its_bar_on_a_terminal_only(capsys, monkeypatch):
     piped_out, piped_err = run_on(False, OPTIMISE, capsys, monkeypatch)
     assert piped_err == "" and piped_out.startswith("requirement W0=0.6mg")
     out, err = run_on(True, OPTIMISE, capsys, monkeypatch)
-    steps = 4 * 6 * (2 + 1) + 1  # population x 6 variables, the first population and 2 generations; the final bound
+    # each family (6, 10, 9 variables) x population 4: 2 generations within the limits, 1 relaxed; the final bound
+    steps = sum(4 * n * (2 + 1) + 4 * n * (1 + 1) for n in (6, 10, 9)) + 1
     assert re.search(rf"searching the shortest plan: .*\b\d+/{steps}\b", err)
     assert without_timing(out) == without_timing(piped_out)  # the bar is on stderr alone
 
