@@ -146,36 +146,41 @@ def _timing_map(a_i: np.ndarray) -> np.ndarray:
     return p
 
 
-def solve(sums: _Sums, prior_info: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def solve(sums: _Sums, timing_sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each axis's coefficients (7, 3), their covariances (3, 7, 7) and the residual lag and drift (2,).
 
     First each axis alone (its noise from its residuals, and a_i for the timing columns), then the
-    three axes jointly with the shared lag and drift, each weighted by its noise (one Gauss-Newton
-    step: dL is a fraction of a millisecond, its bilinear term negligible)."""
+    three axes jointly with the shared lag and drift, each weighted by its noise, the filter's sigmas
+    of offset (s) and drift their prior; one that is 0 (given, not estimated) is held. One
+    Gauss-Newton step: dL is a fraction of a millisecond, its bilinear term negligible."""
+    free = np.flatnonzero(timing_sigma > 0)
+    k = len(free)
     coef = np.linalg.solve(sums.xx, sums.xy)
     delta = np.zeros(2)
-    maps = [_timing_map(coef[:3, i]) for i in range(3)]
+    maps = [_timing_map(coef[:3, i])[free] for i in range(3)]
     for _ in range(2):
         variance = np.empty(3)
         for i, p in enumerate(maps):
-            c, u = coef[:, i], p.T @ delta
+            c, u = coef[:, i], p.T @ delta[free]
             ss = (sums.yy[i] - 2 * (c @ sums.xy[:, i] + u @ sums.zy[:, i]) + c @ sums.xx @ c
                   + 2 * c @ sums.xz @ u + u @ sums.zz @ u)
-            variance[i] = max(ss, 0.0) / (sums.n - COLUMNS - 2)
-        size = 3 * COLUMNS + 2
+            variance[i] = max(ss, 0.0) / (sums.n - COLUMNS - k)
+        size = 3 * COLUMNS + k
         normal, rhs = np.zeros((size, size)), np.zeros(size)
-        normal[-2:, -2:] = prior_info
+        shared = slice(3 * COLUMNS, size)
+        normal[shared, shared] = np.diag(1.0 / timing_sigma[free] ** 2)
         for i, p in enumerate(maps):
             block, w = slice(COLUMNS * i, COLUMNS * (i + 1)), 1.0 / variance[i]
             normal[block, block] = w * sums.xx
-            normal[block, -2:] = w * sums.xz @ p.T
-            normal[-2:, block] = normal[block, -2:].T
-            normal[-2:, -2:] += w * p @ sums.zz @ p.T
+            normal[block, shared] = w * sums.xz @ p.T
+            normal[shared, block] = normal[block, shared].T
+            normal[shared, shared] += w * p @ sums.zz @ p.T
             rhs[block] = w * sums.xy[:, i]
-            rhs[-2:] += w * p @ sums.zy[:, i]
+            rhs[shared] += w * p @ sums.zy[:, i]
         cov = np.linalg.inv(normal)
         solution = cov @ rhs
-        coef, delta = solution[:-2].reshape(3, COLUMNS).T.copy(), solution[-2:]
+        coef = solution[:3 * COLUMNS].reshape(3, COLUMNS).T.copy()
+        delta[free] = solution[shared]
     covariances = np.stack([cov[COLUMNS * i:COLUMNS * (i + 1), COLUMNS * i:COLUMNS * (i + 1)] for i in range(3)])
     return coef, covariances, delta
 
@@ -195,7 +200,7 @@ class DynamicGyroEstimator:
         self._site, self._g, self._window_s = site, g_mps2, window_s
         self._offset = np.asarray(spec.B_nominal, dtype=float)      # the sums take G - B_nominal
         self._sums = _Sums()
-        self._prior = np.zeros((2, 2))
+        self._timing_sigma = np.zeros(2)       # the latest frame's: the prior of the residual lag
         self._t, self._angles, self._gyro = np.empty(0), np.empty((0, 2)), np.empty((0, 3))
         self._next = 0                      # buffer index of the first row not yet taken
         self.track: list[GyroSnapshot] = []
@@ -230,8 +235,7 @@ class DynamicGyroEstimator:
                           for dt in (h, -h))
         omega_dot = (later - earlier) / (2 * h)
         self._sums.add(x, np.hstack([omega_dot, -t[:, None] * omega_dot]), self._gyro[self._next:stop])
-        sigma = np.array([frame.sigma.get("offset_s", 0.0), frame.sigma.get("drift", 0.0)])
-        self._prior = np.diag(np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0) ** 2, 1e30))
+        self._timing_sigma = np.array([frame.sigma.get("offset_s", 0.0), frame.sigma.get("drift", 0.0)])
         keep_from = int(np.searchsorted(self._t, self._t[stop - 1] - 2 * MAX_LAG_S - self._window_s)) - 4
         keep_from = max(0, min(keep_from, stop))
         self._t, self._angles, self._gyro = self._t[keep_from:], self._angles[keep_from:], self._gyro[keep_from:]
@@ -250,7 +254,7 @@ class DynamicGyroEstimator:
 
     def coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """solve() on the rows so far, the bias coefficient in output units again."""
-        coef, covariances, delta = solve(self._sums, self._prior)
+        coef, covariances, delta = solve(self._sums, self._timing_sigma)
         coef[COLUMNS - 1] += self._offset
         return coef, covariances, delta
 
