@@ -27,7 +27,7 @@ PATH_OPTIONS = {
     ("calibrate", "track"): OUT, ("calibrate", "gyro_output"): OUT,
     ("compare", "results"): IN, ("compare", "truth"): IN,
     ("plan", "fixture"): IN, ("plan", "trajectory"): IN, ("plan", "out"): OUT,
-    ("apply", "calibration"): IN, ("apply", "run"): IN, ("apply", "out"): OUT,
+    ("apply", "calibration"): IN, ("apply", "run"): IN, ("apply", "out"): OUT, ("apply", "gyro"): IN,
     ("report", "run"): IN, ("report", "results"): IN, ("report", "track"): IN, ("report", "db"): IN,
     ("report", "out"): OUT, ("report", "calibration_file"): OUT,
     ("history", "db"): IN, ("history", "add"): IN, ("history", "plot"): OUT,
