@@ -246,7 +246,9 @@ class FamilyResult:
 def _search_family(config: SimulationConfig, family: Family, requirements: list[Requirement], coverage_k: float,
                    limits: StandLimits, *, max_motion_s: float, level_sigma_arcmin: float | None,
                    rng: np.random.Generator, max_iterations: int, population: int,
-                   counted: Callable[[], None], evaluation_rate_hz: float) -> PlanResult[Law]:
+                   counted: Callable[[], None], evaluation_rate_hz: float) -> tuple[Law, float]:
+    """The family's best law (for max_motion_s) and its cost: the total test time when it meets the
+    requirement, more than the law's duration when it does not."""
     def cost(x: np.ndarray) -> float:
         counted()
         law = family.law(x, limits, max_motion_s)
@@ -262,17 +264,23 @@ def _search_family(config: SimulationConfig, family: Family, requirements: list[
             before, at = (max(requirement_ratios(run.bound(j), requirements, coverage_k).values())
                           for j in (k - 1, k))
             fraction = (before - _SEARCH_MARGIN) / (before - at) if np.isfinite(before) and before > at else 1.0
+            fraction = min(max(fraction, 0.0), 1.0)  # k - 1 may be before the first allowed end, and met
             return float(run.ends_s[k - 1] + fraction * (run.ends_s[k] - run.ends_s[k - 1]))
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, coverage_k).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 
     found = differential_evolution(cost, family.bounds, seed=rng, maxiter=max_iterations, popsize=population,
                                    polish=False, tol=1e-3, init="latinhypercube")
-    law = family.law(found.x, limits, max_motion_s)
-    motion_s, _ = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
-                               max_oscillation_s=max_motion_s, level_sigma_arcmin=level_sigma_arcmin)
-    return evaluate_plan(config, with_motion_s(law, motion_s or max_motion_s), requirements, coverage_k,
-                         level_sigma_arcmin=level_sigma_arcmin)
+    return family.law(found.x, limits, max_motion_s), float(found.fun)
+
+
+def _cut_to_meet(config: SimulationConfig, law: Law, requirements: list[Requirement], coverage_k: float, *,
+                 max_motion_s: float, level_sigma_arcmin: float | None) -> tuple[Law, CramerRaoBound]:
+    """The law cut at the shortest time that meets the requirements (max_motion_s when none does)
+    and its bound there, from the cumulative bound at 100 Hz (bound_along_run)."""
+    motion_s, bound = time_to_meet(replace(config, trajectory=law), requirements, coverage_k,
+                                   max_oscillation_s=max_motion_s, level_sigma_arcmin=level_sigma_arcmin)
+    return with_motion_s(law, motion_s or max_motion_s), bound
 
 
 def _candidates(family: Family, population: int, max_iterations: int) -> int:
@@ -311,11 +319,14 @@ def optimise_plan(config: SimulationConfig, requirements: list[Requirement], cov
     if min(b[1] for b in (harmonic.bounds[0], harmonic.bounds[2])) < 5.0:
         raise PlanError("the stand's angle ranges leave less than 5 deg of swing about zero")
     steps = _candidates(harmonic, population, max_iterations) + 1
-    best = _search_family(config, harmonic, requirements, coverage_k, limits, max_motion_s=max_oscillation_s,
-                          level_sigma_arcmin=level_sigma_arcmin,
-                          rng=np.random.default_rng(0) if rng is None else rng, max_iterations=max_iterations,
-                          population=population, counted=_stepper(progress, should_stop, steps),
-                          evaluation_rate_hz=100.0)
+    law, _ = _search_family(config, harmonic, requirements, coverage_k, limits, max_motion_s=max_oscillation_s,
+                            level_sigma_arcmin=level_sigma_arcmin,
+                            rng=np.random.default_rng(0) if rng is None else rng, max_iterations=max_iterations,
+                            population=population, counted=_stepper(progress, should_stop, steps),
+                            evaluation_rate_hz=100.0)
+    cut, _ = _cut_to_meet(config, law, requirements, coverage_k, max_motion_s=max_oscillation_s,
+                          level_sigma_arcmin=level_sigma_arcmin)
+    best = evaluate_plan(config, cut, requirements, coverage_k, level_sigma_arcmin=level_sigma_arcmin)
     if progress is not None:
         progress(steps, steps)
     return cast(PlanResult[HarmonicLaw], best)  # the harmonic family's laws are HarmonicLaws
@@ -334,7 +345,8 @@ def optimise_families(config: SimulationConfig, requirements: list[Requirement],
     the rate limit doubled (RELAXED_RATE); the winner is the shortest that meets the requirement.
 
     Each family is searched as optimise_plan searches the harmonic one (same cost, same
-    CRLB, its final plan bounded at the full rate); the relaxed search takes half the generations.
+    CRLB); each family's best is cut where the 100 Hz bound meets the requirement and the winner's
+    bound is then taken at the full rate. The relaxed search takes half the generations.
     `progress` and `should_stop` as optimise_plan's."""
     relaxed = replace(limits, peak_rate_rad_s=limits.peak_rate_rad_s * RELAXED_RATE)
     plan = list(zip(families(limits), families(relaxed)))
@@ -343,15 +355,23 @@ def optimise_families(config: SimulationConfig, requirements: list[Requirement],
                 for f, _ in plan) + 1
     counted = _stepper(progress, should_stop, steps)
 
-    def search(family: Family, within: StandLimits, iterations: int) -> PlanResult[Law]:
+    def search(family: Family, within: StandLimits, iterations: int) -> tuple[Law, float]:
         return _search_family(config, family, requirements, coverage_k, within, max_motion_s=max_motion_s,
                               level_sigma_arcmin=level_sigma_arcmin, rng=np.random.default_rng(seed),
                               max_iterations=iterations, population=population, counted=counted,
                               evaluation_rate_hz=evaluation_rate_hz)
     out = []
     for family, relaxed_family in plan:
-        best, loose = search(family, limits, max_iterations), search(relaxed_family, relaxed, relaxed_iterations)
-        out.append(FamilyResult(family.name, best, loose.law.duration_s if loose.met else None))
+        law, _ = search(family, limits, max_iterations)
+        cut, bound = _cut_to_meet(config, law, requirements, coverage_k, max_motion_s=max_motion_s,
+                                  level_sigma_arcmin=level_sigma_arcmin)
+        loose, loose_s = search(relaxed_family, relaxed, relaxed_iterations)
+        out.append(FamilyResult(family.name, plan_result(cut, bound, requirements, coverage_k),
+                                loose_s if loose_s <= loose.duration_s else None))
+    # the winner's bound at the full sample rate, as optimise_plan's
+    first = winner(out)
+    out[out.index(first)] = replace(first, best=evaluate_plan(config, first.best.law, requirements, coverage_k,
+                                                              level_sigma_arcmin=level_sigma_arcmin))
     if progress is not None:
         progress(steps, steps)
     return out
@@ -379,6 +399,10 @@ def evaluate_plan(config: SimulationConfig, law: L, requirements: list[Requireme
                   *, level_sigma_arcmin: float | None = 0.5) -> PlanResult[L]:
     """The bound of a law at the configuration's full sample rate, against the requirements."""
     bound = cramer_rao(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin)
+    return plan_result(law, bound, requirements, coverage_k)
+
+
+def plan_result(law: L, bound: CramerRaoBound, requirements: list[Requirement], coverage_k: float) -> PlanResult[L]:
     ratios = requirement_ratios(bound, requirements, coverage_k)
     binding = max(ratios, key=ratios.__getitem__)
     rate, acc = law_peaks(law)
