@@ -6,7 +6,7 @@ truth, Sigma = diag(noise Kg)^2. Besides the 21 gyro parameters (results.flat's 
 theta holds what the reference rate is taken with and the accelerometers estimate: the angle
 sensor's zero dlambda2 (arcmin) and the two clocks' offset (ms) and drift (ppm), through
 
-    dG/d dlambda2 = diag(Kg) Mg d omega/d lambda2,   dG/dL = diag(Kg) Mg omega',  dG/dd = -t dG/dL.
+    dG/d dlambda2 = diag(Kg) (Mg d omega/d lambda2 + Gs d f/d lambda2),   dG/dL = diag(Kg) Mg omega',  dG/dd = -t dG/dL.
 
 Their prior information is the accelerometers' own bound for the same plan (estimator/crlb.py's
 Fisher matrix, marginalised over its other parameters): the gyro's data add to it, so the bound
@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..crlb import CramerRaoBound, bound_from_fisher
-from ..model import ARCMIN, platter_acceleration
+from ..model import ARCMIN, gravity_in_platter, kinematic_acceleration, platter_acceleration, platter_rate
 from ..simulate import SimulationConfig, VirtualRig
+from .model import earth_rate_dps
 from .rate_table import OFF_DIAGONAL
 from .results import flat
 from .simulate import GyroSimulation, true_rate_dps
@@ -64,10 +65,26 @@ def output_jacobian(config: SimulationConfig, gyro: GyroSimulation, t: np.ndarra
     for (i, j), (name, sign) in OFF_DIAGONAL.items():
         cols[:, i, 6 + angle_names.index(name)] = kg[i] * sign * ARCMIN * omega[:, j]
     zero = np.zeros(n)
-    d_omega_dl2 = np.degrees(np.stack([zero, -np.sin(l2) * r1, -np.cos(l2) * r1], axis=1))
-    omega_dot = np.degrees(platter_acceleration(l2, r1, r2, motion.acc[:, 0], motion.acc[:, 1]))
+    l1 = motion.angle[:, 0] + config.truth.stand.dlambda1
+    stand, h = config.truth.stand, 1e-6
+    w = platter_rate(l2, r1, r2)
+    earth = omega - np.degrees(w)
+    # lambda2 turns the platter's rate, Earth's rate and f in frame 2
+    d_omega_dl2 = np.degrees(np.stack([zero, -np.sin(l2) * r1, -np.cos(l2) * r1], axis=1)) + (
+        earth_rate_dps(gyro.site, l1, l2 + h, stand.dpsi, stand.dtheta)
+        - earth_rate_dps(gyro.site, l1, l2 - h, stand.dpsi, stand.dtheta)) / (2 * h)
+
+    def force(lambda2: np.ndarray) -> np.ndarray:
+        kinematic = kinematic_acceleration(config.lever_arm_m, platter_rate(lambda2, r1, r2), platter_acceleration(
+            lambda2, r1, r2, motion.acc[:, 0], motion.acc[:, 1]))
+        f: np.ndarray = gravity_in_platter(l1, lambda2, stand.dpsi, stand.dtheta) + kinematic / config.g
+        return f
+
+    d_up_dl2 = (force(l2 + h) - force(l2 - h)) / (2 * h)
+    cols[:, :, 21] = (d_omega_dl2 @ mg.T + d_up_dl2 @ truth.Gs.T) * kg * ARCMIN
+    # d omega/dt along the motion: the platter's acceleration and Earth's rate turning in frame 2
+    omega_dot = np.degrees(platter_acceleration(l2, r1, r2, motion.acc[:, 0], motion.acc[:, 1])) + np.cross(earth, w)
     per_lag = (omega_dot @ mg.T) * kg                        # dG/dL, output units per s
-    cols[:, :, 21] = (d_omega_dl2 @ mg.T) * kg * ARCMIN
     cols[:, :, 22] = per_lag * 1e-3
     cols[:, :, 23] = -t[:, None] * per_lag * 1e-6
     return cols
