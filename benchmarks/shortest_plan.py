@@ -1,6 +1,11 @@
-"""The shortest plan, verified by simulation: the bound versus what estimators achieve.
+"""The shortest plan: the search across the families, then verified by simulation.
 
-For the optimised trajectory (resources/trajectories/shortest-table2-3sigma.json), the
+First the search (estimator.plan_optimise.optimise_families with `triadcal plan --optimise`'s
+defaults: table4-exp1 truth, 1 kHz, 15 mg, level reading 0.5', 75.4 deg/s, 25.1 deg/s^2) for
+Table 2 without dK at 3 sigma: each family's shortest test beside its bound (the rate limit
+doubled), the winner checked against the target (a test of at most 33 s within the stand's
+limits, the search under 20 s). Then, for the optimised trajectory
+(resources/trajectories/shortest-table2-3sigma-segments.json), the
 seed's law (10 s still + 90 s of seed eq. 9) and the seed's law cut to the optimised
 test's duration, simulates >= 20 runs each (table4-exp1 truth, 1 kHz, 15 mg, level
 reading 0.5') and estimates every run twice:
@@ -14,7 +19,7 @@ reading 0.5') and estimates every run twice:
 Per parameter it prints the predicted bound, the RMS errors achieved and their ratio to
 the bound, in mg, %, arcmin and mm, with the requirement (limit / 3) and the durations.
 
-    .venv/bin/python benchmarks/shortest_plan.py [--seeds 20] [--trajectory PATH]
+    .venv/bin/python benchmarks/shortest_plan.py [--search-only] [--seeds 20] [--trajectory PATH]
 """
 from __future__ import annotations
 
@@ -33,12 +38,16 @@ from triadcal.estimator.crlb import (
     maximum_likelihood,
     parameters_of,  # noqa: E402
 )
-from triadcal.estimator.plan_optimise import parse_requirements  # noqa: E402
+from triadcal.estimator.limits import StandLimits
+from triadcal.estimator.model import DEG
+from triadcal.estimator.plan_optimise import optimise_families, parse_requirements, winner
 from triadcal.estimator.simulate import preset, simulate  # noqa: E402
 from triadcal.estimator.trajectory import HarmonicLaw  # noqa: E402
 from triadcal.estimator.trajectory_file import load_trajectory  # noqa: E402
 
-TRAJECTORY = Path(__file__).resolve().parents[1] / "resources" / "trajectories" / "shortest-table2-3sigma.json"
+TRAJECTORY = Path(__file__).resolve().parents[1] / "resources" / "trajectories" / "shortest-table2-3sigma-segments.json"
+TARGET_TEST_S, TARGET_SEARCH_S = 33.0, 20.0
+LIMITS = StandLimits(75.4 * DEG, 25.1 * DEG)  # `triadcal plan`'s defaults
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)
 CONFIDENCE = 3.0
 
@@ -65,9 +74,32 @@ def verify(label, trajectory, seeds, preset_name, dynamic):
             dyn.append([np.nan if got.get(n) is None else (got[n] - truth[n]) / bound.sigma[n] for n in bound.names])
     rms = lambda e: np.sqrt(np.nanmean(np.square(e), axis=0)) if len(e) else None  # noqa: E731
     print(f"{label}: {trajectory.duration_s:.1f} s test ({trajectory.still_s:.1f} s still + "
-          f"{trajectory.oscillation_s:.1f} s oscillation), {seeds} seeds; bound of {bound.samples} samples in "
+          f"{trajectory.duration_s - trajectory.still_s:.1f} s motion), {seeds} seeds; "
+          f"bound of {bound.samples} samples in "
           f"{bound_s:.2f} s" + (f"; dynamic estimator {dyn_s / seeds:.2f} s per run" if dynamic else ""))
     return bound, rms(dyn), rms(ml)
+
+
+def search(preset_name: str) -> bool:
+    """The search as `triadcal plan --optimise` runs it; True when the winner meets the target."""
+    config = preset(preset_name, np.random.default_rng(0))
+    start, cpu = time.perf_counter(), time.process_time()
+    results = optimise_families(config, parse_requirements(REQUIREMENT), CONFIDENCE, LIMITS)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    best = winner(results)
+    print(f"search for {REQUIREMENT} at k = {CONFIDENCE:g}: {wall:.1f} s ({cpu:.1f} s of CPU)")
+    print(f"{'family':<16}{'test':>9}{'bound':>9}{'above it':>10}   binding")
+    for r in results:
+        test = f"{r.best.law.duration_s:.1f} s" if r.best.met else "not met"
+        bound = "-" if r.relaxed_s is None else f"{r.relaxed_s:.1f} s"
+        above = f"{r.best.law.duration_s / r.relaxed_s - 1:+.0%}" if r.best.met and r.relaxed_s else "-"
+        print(f"{r.family:<16}{test:>9}{bound:>9}{above:>10}   {r.best.binding} {r.best.ratios[r.best.binding]:.2f}")
+    problems = LIMITS.violations(best.best.law)
+    ok = best.best.met and best.best.law.duration_s <= TARGET_TEST_S and not problems and cpu <= TARGET_SEARCH_S
+    print(f"winner: {best.family}, {best.best.law.duration_s:.1f} s test (target <= {TARGET_TEST_S:g} s), "
+          f"limits {'kept' if not problems else 'broken: ' + '; '.join(problems)}, search {cpu:.1f} s of CPU "
+          f"(target < {TARGET_SEARCH_S:g} s): target " + ("met" if ok else "NOT met"))
+    return ok
 
 
 def main(argv=None) -> int:
@@ -75,7 +107,11 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--trajectory", type=Path, default=TRAJECTORY)
     parser.add_argument("--preset", default="table4-exp1")
+    parser.add_argument("--search-only", action="store_true", help="the search and its target, no simulation")
     args = parser.parse_args(argv)
+    met = search(args.preset)
+    if args.search_only:
+        return 0 if met else 1
     try:
         from triadcal.estimator.dynamic import calibrate_dynamic
     except ImportError as exc:
@@ -83,7 +119,7 @@ def main(argv=None) -> int:
         calibrate_dynamic = None
     requirements = {n: r for r in parse_requirements(REQUIREMENT) for n in r.names}
     optimised = load_trajectory(args.trajectory)
-    cut = HarmonicLaw(oscillation_s=optimised.duration_s - HarmonicLaw().still_s)
+    cut = HarmonicLaw(oscillation_s=optimised.duration_s - HarmonicLaw().still_s)  # the seed's law, same time
     plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed, same time", cut)]
     results = [verify(label, law, args.seeds, args.preset, calibrate_dynamic) for label, law in plans]
 
