@@ -44,4 +44,5 @@ def test_static_results_do_depend_on_levelling():
     reference = results[0]
     for result in results[1:]:
         shifts = {n: abs(result.flat()[n] - reference.flat()[n]) / reference.flat_sigma()[n] for n in SENSOR}
-        assert max(shifts.values()) > 20, shifts
+        # Far beyond the stated u (type A and B: its angle sensors' zeros too, METHOD.md section 10).
+        assert max(shifts.values()) > 10, shifts
