@@ -57,7 +57,7 @@ def verify(label, trajectory, seeds, preset_name, dynamic):
     config = replace(preset(preset_name, np.random.default_rng(0)), trajectory=trajectory)
     level_sigma = config.imperfections.level_sigma_arcsec / 60
     start = time.perf_counter()
-    bound = cramer_rao(config, level_sigma_arcmin=level_sigma)
+    bound = cramer_rao(config, level_sigma_arcmin=level_sigma, include_timing=False)  # as the ML reference
     bound_s = time.perf_counter() - start
     sigma_si, _ = bound_from_fisher(bound.fisher, bound.names)
     dyn, ml, dyn_s = [], [], 0.0

@@ -148,6 +148,19 @@ class BoundAlongRun:
         return lo
 
 
+    def crossing_s(self, requirements: list[Requirement], coverage_k: float, after_s: float = 0.0) -> float | None:
+        """The end time, between grid times, where the worst ratio crosses the search's margin;
+        the first allowed end itself when that one already meets (the crossing may lie before it)."""
+        k = self.shortest(requirements, coverage_k, after_s)
+        if k is None:
+            return None
+        if k == 0 or self.ends_s[k - 1] < after_s - 1e-9:
+            return float(self.ends_s[k])
+        before, at = (max(requirement_ratios(self.bound(j), requirements, coverage_k).values()) for j in (k - 1, k))
+        fraction = (before - _SEARCH_MARGIN) / (before - at) if np.isfinite(before) and before > at else 1.0
+        return float(self.ends_s[k - 1] + fraction * (self.ends_s[k] - self.ends_s[k - 1]))
+
+
 def bound_along_run(config: SimulationConfig, *, step_s: float = 0.5, evaluation_rate_hz: float = 100.0,
                     level_sigma_arcmin: float | None = 0.5, include_nonlinearity: bool = False) -> BoundAlongRun:
     """Fisher information of config's run ending at every multiple of step_s.
@@ -257,15 +270,9 @@ def _search_family(config: SimulationConfig, family: Family, requirements: list[
             return 1e4 * (1 + excess)
         run = bound_along_run(replace(config, trajectory=law), level_sigma_arcmin=level_sigma_arcmin,
                               evaluation_rate_hz=evaluation_rate_hz)
-        k = run.shortest(requirements, coverage_k, after_s=starts_moving_s(law))
-        if k is not None:  # between grid times, where the worst ratio crosses the margin
-            if k == 0:
-                return float(run.ends_s[0])
-            before, at = (max(requirement_ratios(run.bound(j), requirements, coverage_k).values())
-                          for j in (k - 1, k))
-            fraction = (before - _SEARCH_MARGIN) / (before - at) if np.isfinite(before) and before > at else 1.0
-            fraction = min(max(fraction, 0.0), 1.0)  # k - 1 may be before the first allowed end, and met
-            return float(run.ends_s[k - 1] + fraction * (run.ends_s[k] - run.ends_s[k - 1]))
+        crossing = run.crossing_s(requirements, coverage_k, after_s=starts_moving_s(law))
+        if crossing is not None:
+            return crossing
         worst = max(requirement_ratios(run.bound(len(run.ends_s) - 1), requirements, coverage_k).values())
         return float(run.ends_s[-1]) * (1 + min(worst, 1e3))
 

@@ -1,11 +1,13 @@
 """The motion laws beyond one harmonic: derivatives, limits, the file round trip, the search across families."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from triadcal.estimator.limits import StandLimits
 from triadcal.estimator.model import DEG
 from triadcal.estimator.motion_laws import MultiHarmonicLaw, SegmentLaw
-from triadcal.estimator.plan_optimise import optimise_families, parse_requirements, winner
+from triadcal.estimator.plan_optimise import bound_along_run, optimise_families, parse_requirements, winner
 from triadcal.estimator.simulate import preset
 from triadcal.estimator.trajectory_file import (
     TrajectoryFileError,
@@ -81,3 +83,12 @@ def test_the_winner_meets_the_requirement_by_the_crlb_within_the_limits():
     assert limits.violations(best.best.law) == []
     assert all(r.best.law.duration_s >= best.best.law.duration_s for r in results if r.best.met)
     assert steps[-1][0] == steps[-1][1] and all(a <= b for (a, _), (b, _) in zip(steps, steps[1:]))
+
+
+def test_the_crossing_is_never_before_the_first_end_a_cut_may_take():
+    # a loose requirement is met from the first end on; a law may only be cut after its start (10 s)
+    config = preset("table4-exp1", np.random.default_rng(0))
+    run = bound_along_run(replace(config, trajectory=LAWS[1]), step_s=0.5, evaluation_rate_hz=25.0)
+    loose = parse_requirements("W0=50mg")
+    assert run.crossing_s(loose, 3.0, after_s=10.0) == pytest.approx(10.0)
+    assert run.crossing_s(parse_requirements("W0=1e-6mg"), 3.0) is None
