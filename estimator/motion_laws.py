@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .trajectory import Motion, smoothstep5
+from .trajectory import Motion, start_envelope
 
 Harmonic = tuple[float, float, float]   # amplitude (rad), period (s), phase (rad)
 Segment = tuple[float, float]           # rate (rad/s), hold (s)
@@ -37,14 +37,7 @@ class MultiHarmonicLaw:
 
     def evaluate(self, t: npt.ArrayLike) -> Motion:
         t = np.asarray(t, dtype=float)
-        tau = t - self.still_s
-        moving = tau > 0
-        tau = np.where(moving, tau, 0.0)
-        if self.ramp_s > 0:
-            e, de, dde = smoothstep5(tau / self.ramp_s)
-            de, dde = de / self.ramp_s, dde / self.ramp_s**2
-        else:
-            e, de, dde = np.ones_like(tau), np.zeros_like(tau), np.zeros_like(tau)
+        moving, tau, (e, de, dde) = start_envelope(t, self.still_s, self.ramp_s)
         columns = []
         for harmonics in (self.harmonics1, self.harmonics2):
             x, dx, ddx = np.zeros_like(tau), np.zeros_like(tau), np.zeros_like(tau)

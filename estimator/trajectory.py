@@ -43,6 +43,19 @@ def smoothstep5(u: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return s, ds, dds
 
 
+def start_envelope(t: np.ndarray, still_s: float, ramp_s: float
+                   ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(moving, tau, (e, e', e'')): after still_s, tau = t - still_s, and the quintic envelope
+    that rises from 0 to 1 over ramp_s, so that an oscillation starts with continuous rate and acceleration."""
+    tau = t - still_s
+    moving = tau > 0
+    tau = np.where(moving, tau, 0.0)
+    if ramp_s <= 0:
+        return moving, tau, (np.ones_like(tau), np.zeros_like(tau), np.zeros_like(tau))
+    e, de, dde = smoothstep5(tau / ramp_s)
+    return moving, tau, (e, de / ramp_s, dde / ramp_s**2)
+
+
 @dataclass(frozen=True)
 class HarmonicLaw:
     """Seed eq. 9: lambda_i = A_i sin(2 pi t / T_i) after a still period.
@@ -65,14 +78,7 @@ class HarmonicLaw:
 
     def evaluate(self, t: npt.ArrayLike) -> Motion:
         t = np.asarray(t, dtype=float)
-        tau = t - self.still_s
-        moving = tau > 0
-        tau = np.where(moving, tau, 0.0)
-        if self.ramp_s > 0:
-            e, de, dde = smoothstep5(tau / self.ramp_s)
-            de, dde = de / self.ramp_s, dde / self.ramp_s**2
-        else:
-            e, de, dde = np.ones_like(tau), np.zeros_like(tau), np.zeros_like(tau)
+        moving, tau, (e, de, dde) = start_envelope(t, self.still_s, self.ramp_s)
         cols = []
         for amplitude, period in ((self.A1_rad, self.T1_s), (self.A2_rad, self.T2_s)):
             w = 2 * np.pi / period
