@@ -118,7 +118,9 @@ class OutputBlock:
     """Accelerometer outputs that arrived since the last read: t (n,), outputs (n, 3), or
     (n, 3 k) from a module serving k triads (AccelerometerModule.fixture); the raw device
     stamps and receive times as in AngleBlock; the module's temperature in deg C at each
-    sample (n,) where it reports one (the run's optional temp_C), else None."""
+    sample (n,) where it reports one (the run's optional temp_C), else None; an IMU's gyro
+    at each sample (n, 3) in deg/s, converted by the module from its message's unit (the
+    run's gx_..gz_ columns with the nominal 1 per deg/s, bias 0), else None."""
 
     t_s: np.ndarray
     outputs: np.ndarray
@@ -127,6 +129,7 @@ class OutputBlock:
     t_device_s: np.ndarray | None = None
     t_received_s: np.ndarray | None = None
     temp_C: np.ndarray | None = None
+    gyro_dps: np.ndarray | None = None
 
     @classmethod
     def empty(cls, unit: str = "mV", columns: int = 3) -> OutputBlock:

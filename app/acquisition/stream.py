@@ -27,13 +27,14 @@ from .stamps import StampChecker, StampCounts
 
 # A sample at the trajectory's very end, rounded by the clock's arithmetic, still belongs to it.
 END_SLACK_S = 1e-6
+EXTRA_COLUMNS = 4  # beside the outputs: the temperature and the gyro's three
 
 
 @dataclass(frozen=True)
 class Chunk:
     """Aligned samples: run times (n,), angle readings at those times (n, 2) in rad, outputs (n, 3)
-    (or the stream's columns, 3 per triad), the module's temperature (n,) where every sample
-    has one, else None.
+    (or the stream's columns, 3 per triad), the module's temperature (n,) and an IMU's gyro (n, 3)
+    in deg/s where every sample has one, else None.
     lost_* count the samples lost on the links since the previous chunk."""
 
     t_s: np.ndarray
@@ -43,6 +44,7 @@ class Chunk:
     lost_angles: int = 0
     lost_outputs: int = 0
     temp_C: np.ndarray | None = None
+    gyro_dps: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -65,11 +67,11 @@ class AcquisitionStream:
         self.unit = unit
         self.columns = columns  # 3 a triad (a module serving several: AccelerometerModule.output_columns)
         self._track = AngleTrack()
-        # The temperature travels as one more output column (NaN where a block has none), so the
-        # stamp checks repair or drop it with its sample.
-        self._angle_stamps, self._output_stamps = StampChecker(2), StampChecker(columns + 1)
+        # The temperature and the gyro travel as EXTRA_COLUMNS more output columns (NaN where a block
+        # has none), so the stamp checks repair or drop them with their sample.
+        self._angle_stamps, self._output_stamps = StampChecker(2), StampChecker(columns + EXTRA_COLUMNS)
         self._pending_t = np.empty(0)
-        self._pending_w = np.empty((0, columns + 1))
+        self._pending_w = np.empty((0, columns + EXTRA_COLUMNS))
         self._subscribers: list[Callable[[Chunk], None]] = []
         self._lock = threading.Lock()
         self._lost_angles = self._lost_outputs = 0  # since the last chunk
@@ -94,7 +96,8 @@ class AcquisitionStream:
             self.lost_outputs += block.lost
             outputs = np.asarray(block.outputs, float).reshape(-1, self.columns)
             temp = np.full(len(outputs), np.nan) if block.temp_C is None else np.asarray(block.temp_C, float)
-            outputs = np.column_stack([outputs, temp])
+            gyro = np.full((len(outputs), 3), np.nan) if block.gyro_dps is None else np.asarray(block.gyro_dps, float)
+            outputs = np.column_stack([outputs, temp, gyro])
             self._hold(*self._output_stamps.feed(np.asarray(block.t_s, float) - self.t0_s, outputs, block.lost,
                                                  block.t_received_s))
             chunk = self._pair()
@@ -110,7 +113,7 @@ class AcquisitionStream:
         self._publish(chunk)
         with self._lock:
             self.unpaired += len(self._pending_t)
-            self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns + 1))
+            self._pending_t, self._pending_w = np.empty(0), np.empty((0, self.columns + EXTRA_COLUMNS))
         return self.totals()
 
     def totals(self) -> StreamTotals:
@@ -135,9 +138,10 @@ class AcquisitionStream:
         if not ready.any():
             return None
         t_ready, w_ready = t[ready], w[ready]
-        temp = w_ready[:, -1]
-        chunk = Chunk(t_ready, self._track.at(t_ready), w_ready[:, :-1], self.unit, self._lost_angles,
-                      self._lost_outputs, temp if np.isfinite(temp).all() else None)
+        temp, gyro = w_ready[:, self.columns], w_ready[:, self.columns + 1:]
+        chunk = Chunk(t_ready, self._track.at(t_ready), w_ready[:, :self.columns], self.unit, self._lost_angles,
+                      self._lost_outputs, temp if np.isfinite(temp).all() else None,
+                      gyro if np.isfinite(gyro).all() else None)
         self._lost_angles = self._lost_outputs = 0
         oldest = self._pending_t[0] if len(self._pending_t) else t_ready[-1]
         self._track.forget_before(oldest)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
+from triadcal.estimator.gyro.run_writer import DPS_SPEC
 from triadcal.estimator.gyro.runfile import GyroSpec
 from triadcal.estimator.runfile import OUTPUT_UNITS
 
@@ -62,7 +63,7 @@ def gyro_import(args: argparse.Namespace, names: list[str]) -> GyroImport | None
         if args.gyro_Kg_nominal is not None or args.gyro_B_nominal is not None:
             raise CliError(f"--gyro-unit {unit}: the gyro is written in deg/s with the nominal 1 per deg/s and 0; "
                            "drop --gyro-Kg-nominal and --gyro-B-nominal")
-        return GyroImport(GyroSpec((1.0, 1.0, 1.0), (0.0, 0.0, 0.0)), RATE_UNITS[unit])
+        return GyroImport(DPS_SPEC, RATE_UNITS[unit])
     if unit != args.unit:
         raise CliError(f"--gyro-unit {unit}: the run's gyro columns share the outputs' unit (--unit {args.unit}); "
                        f"give {args.unit}, deg/s or rad/s")

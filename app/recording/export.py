@@ -9,7 +9,7 @@ from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.session import check_session_output, write_session
 from triadcal.estimator.runfile import RunData, check_run_output, write_run
 
-from .reader import Recording, recording_to_run, recording_to_session
+from .reader import Recording, recording_to_imu, recording_to_run, recording_to_session, write_imu_run
 from .recorder import RECORDING_FILES
 
 
@@ -31,8 +31,12 @@ def export_recording(target: Path, recording: Recording, data: RunData | dict[st
     """Writes the export of `data` (aligned(recording)); returns the line that says what was written."""
     fixture = recording.fixture
     if isinstance(data, RunData):
-        write_run(target, data)
-        return f"wrote {target} and {target.with_suffix('.json')}"
+        if recording.gyro is None:
+            write_run(target, data)
+        else:   # aligned again with its gyro: the export's run and the gyro's rows are the same samples
+            write_imu_run(target, recording_to_imu(recording))
+        return f"wrote {target} and {target.with_suffix('.json')}" + ("" if recording.gyro is None else
+                                                                      " (with the gyro's columns, deg/s)")
     assert fixture is not None
     write_session(target, data)
     return f"wrote the session {target} ({len(fixture)} triads: {', '.join(fixture.serials)})"

@@ -15,6 +15,8 @@ import numpy as np
 from triadcal.app.acquisition.stamps import StampChecker, StampCounts
 from triadcal.app.acquisition.stream import AcquisitionStream, Chunk
 from triadcal.estimator.errors import InputError
+from triadcal.estimator.gyro.run_writer import DPS_SPEC
+from triadcal.estimator.gyro.runfile import GyroRun, write_gyro_run
 from triadcal.estimator.jsonfile import parse_json, read_json
 from triadcal.estimator.multi.fixture import Fixture
 from triadcal.estimator.multi.fixture_file import fixture_from_json
@@ -30,6 +32,8 @@ from .recorder import (
     EVENTS,
     FIRST_FORMAT,
     FOOTER,
+    GYRO,
+    GYRO_COLUMNS,
     HEADER,
     META,
     OUTPUTS,
@@ -58,6 +62,7 @@ class Recording:
     fixture: Fixture | None = None  # the triads of a module serving several (a session)
     ignored: tuple[str, ...] = ()  # a line a file: bytes of it that hold no whole reading
     temperature: np.ndarray | None = None  # raw rows (t_host_s, temp_C, lost, t_device_s, t_received_s)
+    gyro: np.ndarray | None = None  # raw rows (t_host_s, gx_dps, gy_dps, gz_dps, lost, t_device_s, t_received_s)
 
     @property
     def complete(self) -> bool:
@@ -131,9 +136,11 @@ def read_recording(directory) -> Recording:
     ignored: list[str] = []
     angles = _rows(directory / ANGLES, len(ANGLE_COLUMNS), raw_stamps, ignored)
     outputs = _rows(directory / OUTPUTS, width, raw_stamps, ignored)
-    temperature = _rows(directory / TEMPERATURE, len(TEMPERATURE_COLUMNS), raw_stamps, ignored) \
-        if (directory / TEMPERATURE).exists() else None
-    return Recording(directory, header, meta, angles, outputs, t0, footer, lost, fixture, tuple(ignored), temperature)
+    temperature, gyro = (_rows(directory / name, len(columns), raw_stamps, ignored)
+                         if (directory / name).exists() else None
+                         for name, columns in ((TEMPERATURE, TEMPERATURE_COLUMNS), (GYRO, GYRO_COLUMNS)))
+    return Recording(directory, header, meta, angles, outputs, t0, footer, lost, fixture, tuple(ignored), temperature,
+                     gyro)
 
 
 def checked_stamps(rows: np.ndarray, lost_column: int) -> tuple[np.ndarray, StampCounts]:
@@ -167,11 +174,17 @@ def recording_to_run(recording: Recording) -> RunData:
     """The aligned run (t from the trajectory's start on the module's clock, the angles
     interpolated to the sample times), through the same stream as the live acquisition.
     Its meta says whether it is complete."""
+    return recording_to_imu(recording).run
+
+
+def recording_to_imu(recording: Recording) -> GyroRun:
+    """The aligned run and, where the module reported one, its gyro in deg/s (DPS_SPEC) on the same samples."""
     if recording.fixture is not None:
         raise RecordingError(f"{recording.directory}: holds {len(recording.fixture)} triads "
                              f"({', '.join(recording.fixture.serials)}); export it as a session folder "
                              f"(triadcal recording DIR --export SESSION) and open or calibrate that")
-    return _aligned(recording, 3)
+    run, gyro = _aligned(recording, 3)
+    return GyroRun(run, gyro, None if gyro is None else DPS_SPEC)
 
 
 def recording_to_session(recording: Recording) -> dict[str, RunData]:
@@ -181,14 +194,15 @@ def recording_to_session(recording: Recording) -> dict[str, RunData]:
     fixture = recording.fixture
     if fixture is None:
         raise RecordingError(f"{recording.directory}: holds one triad; export it as a run file")
-    whole = _aligned(recording, 3 * len(fixture))
+    whole = _aligned(recording, 3 * len(fixture))[0]
     columns = fixture.output_slices()
     return {serial: RunData(whole.t, whole.angles_rad, whole.outputs[:, columns[serial]],
                             replace(whole.meta, R_nominal_mm=R_mm))
             for serial, R_mm in zip(fixture.serials, fixture.R_nominal_mm)}
 
 
-def _aligned(recording: Recording, columns: int) -> RunData:
+def _aligned(recording: Recording, columns: int) -> tuple[RunData, np.ndarray | None]:
+    """The aligned run and the gyro (n, 3) aligned with it, or None."""
     if len(recording.outputs) == 0 or len(recording.angles) == 0:
         raise RecordingError(f"{recording.directory}: no samples recorded ({recording.message})")
     a, angle_stamps = checked_stamps(recording.angles, 3)
@@ -204,7 +218,8 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     stream.subscribe(chunks.append)
     stream.feed_angles(AngleBlock(t_angles, a[:, 1:3], int(a[:, 3].sum())))
     stream.feed_outputs(OutputBlock(t_outputs, w[:, 1:columns + 1], recording.meta.output_unit,
-                                    int(w[:, columns + 1].sum()), temp_C=_temperature_at(recording, t_outputs)))
+                                    int(w[:, columns + 1].sum()), temp_C=_at_outputs(recording.temperature, t_outputs),
+                                    gyro_dps=_at_outputs(recording.gyro, t_outputs)))
     totals = stream.finish()
     angle_stamps.add(totals.stamps["angles"])
     output_stamps.add(totals.stamps["outputs"])
@@ -214,6 +229,8 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     angles = np.vstack([c.angles_rad for c in chunks])
     outputs = np.vstack([c.outputs for c in chunks])
     temp = None if any(c.temp_C is None for c in chunks) else np.concatenate([c.temp_C for c in chunks])
+    rates = [c.gyro_dps for c in chunks if c.gyro_dps is not None]
+    gyro = np.vstack(rates) if len(rates) == len(chunks) else None
     info = {"complete": recording.complete, "status": recording.status, "message": recording.message,
             "plugins": recording.header.get("plugins", {}), "settings": recording.header.get("settings", {}),
             "devices": recording.header.get("devices", {}), "profile": trajectory,
@@ -229,22 +246,32 @@ def _aligned(recording: Recording, columns: int) -> RunData:
     dropped = {stream: dict(counts.dropped) for stream, counts
                in (("angles", angle_stamps), ("outputs", output_stamps)) if counts.dropped}
     meta = replace(recording.meta, extra=extra, dropped_samples=dropped)
-    return RunData(t, angles, outputs, meta, temp)
+    return RunData(t, angles, outputs, meta, temp), gyro
 
 
-def _temperature_at(recording: Recording, t_outputs: np.ndarray) -> np.ndarray | None:
-    """The module's temperature at the output samples' module times (its rows carry the outputs'
-    stamps, checked as theirs are), or None when it reported none."""
-    if recording.temperature is None:
+def _at_outputs(raw: np.ndarray | None, t_outputs: np.ndarray) -> np.ndarray | None:
+    """An optional file's values (the temperature (n,), the gyro (n, 3)) at the output samples' module
+    times (its rows carry the outputs' stamps, checked as theirs are), or None when it has none."""
+    if raw is None:
         return None
-    rows, _ = checked_stamps(recording.temperature, 2)
+    width = raw.shape[1] - 4   # beside t_host_s, lost, t_device_s, t_received_s
+    rows, _ = checked_stamps(raw, width + 1)
     if not len(rows):
         return None
-    return np.interp(t_outputs, rows[:, -2], rows[:, 1])
+    values = np.column_stack([np.interp(t_outputs, rows[:, -2], rows[:, 1 + k]) for k in range(width)])
+    return values[:, 0] if width == 1 else values
 
 
 def export_run(directory, csv_path) -> RunData:
     """Write the recording in the run format of METHOD.md (csv_path and its .json sidecar)."""
-    run = recording_to_run(read_recording(directory))
-    write_run(csv_path, run)
-    return run
+    imu = recording_to_imu(read_recording(directory))
+    write_imu_run(csv_path, imu)
+    return imu.run
+
+
+def write_imu_run(csv_path, imu: GyroRun) -> None:
+    """The run format, with the gyro's columns and block where the module reported a gyro."""
+    if imu.gyro is None:
+        write_run(csv_path, imu.run)
+    else:
+        write_gyro_run(csv_path, imu)

@@ -13,6 +13,8 @@ A recording is a directory:
                    the header's `triads` (a fixture: serials, nominal lever arms) says which
     temperature.f64 the module's temperature where it reports one (written from its first such
                    block), rows (t_host_s, temp_C, lost, t_device_s, t_received_s) on the outputs' stamps
+    gyro.f64       an IMU's gyro in deg/s where it reports one (from its first such block), rows
+                   (t_host_s, gx_dps, gy_dps, gz_dps, lost, t_device_s, t_received_s) on the outputs' stamps
 
 t_host_s is the reading on the host's time base as the live run had it; t_device_s the
 device's own stamp and t_received_s the host's receive time, both raw, so that the
@@ -48,10 +50,12 @@ FIRST_FORMAT = "triadcal-recording/1"  # without the raw stamps: read as stamped
 HEADER, META, EVENTS, ANGLES, OUTPUTS, FOOTER = ("header.json", "meta.json", "events.jsonl", "angles.f64",
                                                  "outputs.f64", "footer.json")
 TEMPERATURE = "temperature.f64"  # optional: a file of its own, so the other files' rows are as they were
-RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, TEMPERATURE, FOOTER)
+GYRO = "gyro.f64"  # optional, as the temperature
+RECORDING_FILES = (HEADER, META, EVENTS, ANGLES, OUTPUTS, TEMPERATURE, GYRO, FOOTER)
 RAW_STAMPS = ("t_device_s", "t_received_s")  # appended: format 1's columns keep their places
 ANGLE_COLUMNS = ("t_host_s", "lambda1_rad", "lambda2_rad", "lost", *RAW_STAMPS)
 TEMPERATURE_COLUMNS = ("t_host_s", "temp_C", "lost", *RAW_STAMPS)
+GYRO_COLUMNS = ("t_host_s", "gx_dps", "gy_dps", "gz_dps", "lost", *RAW_STAMPS)
 
 
 def output_columns(triads: int) -> tuple[str, ...]:
@@ -123,11 +127,12 @@ class Recorder:
 
     def write_outputs(self, block: OutputBlock) -> None:
         self._rows(OUTPUTS, block.t_s, block.outputs, block.lost, "outputs", block.t_device_s, block.t_received_s)
-        if block.temp_C is not None and len(block.t_s):
-            if TEMPERATURE not in self._files:
-                self._files[TEMPERATURE] = open(self.directory / TEMPERATURE, "ab", buffering=0)
-            self._rows(TEMPERATURE, block.t_s, np.asarray(block.temp_C, float)[:, None], 0, "temperature",
-                       block.t_device_s, block.t_received_s)
+        for name, values, stream in ((TEMPERATURE, block.temp_C, "temperature"), (GYRO, block.gyro_dps, "gyro")):
+            if values is not None and len(block.t_s):
+                if name not in self._files:
+                    self._files[name] = open(self.directory / name, "ab", buffering=0)
+                self._rows(name, block.t_s, np.asarray(values, float).reshape(len(block.t_s), -1), 0, stream,
+                           block.t_device_s, block.t_received_s)
 
     def finish(self, *, status: str, message: str, totals=None) -> Path:
         """Close the files and write the footer; returns the directory. Safe after a failed start."""

@@ -15,6 +15,9 @@ from ..runfile import CSV_HEADER, RunMeta, sidecar_path
 from .model import Site
 from .runfile import GyroSpec, gyro_columns, with_gyro_blocks
 
+# A gyro its module (or the file it came from) gives in deg/s: the nominal one unit per deg/s, no bias.
+DPS_SPEC = GyroSpec((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
+
 
 class GyroRunWriter:
     """`with GyroRunWriter(path, meta, spec, with_angles=..) as w: w.write(t, angles_rad, outputs, gyro)`."""

@@ -10,7 +10,8 @@ the rate from the messages' stamps, and says in `warnings` that the rate was not
 Outputs are in the message's units (unit "counts": m/s^2, mg or raw, with
 `nominal_per_g` their nominal scale), stamped with the message's time_usec on the
 session's time base; the IMU's temperature (HIGHRES_IMU's `temperature`, the others'
-extension) rides along as the blocks' temp_C. Messages the vehicle's sequence numbers skip are counted as lost;
+extension) rides along as the blocks' temp_C, and HIGHRES_IMU's gyro (rad/s) as their gyro_dps
+in deg/s. Messages the vehicle's sequence numbers skip are counted as lost;
 garbage (bytes that are no message, bad CRCs) is counted, and beyond max_bad_messages
 ends the stream with a ProtocolError.
 """
@@ -90,7 +91,7 @@ class MavlinkModule(AccelerometerModule):
         self._time = time_sync or DeviceTimeSync(MonotonicClock())
         self._decoder = p.Decoder()
         self._encoder = p.Encoder(GCS_SYSTEM, GCS_COMPONENT)
-        self._samples = StreamBuffer(4, name)  # the accelerations and the IMU's temperature
+        self._samples = StreamBuffer(7, name)  # the accelerations, the IMU's temperature and its gyro (deg/s)
         self._link = SerialLink(url, baudrate, name, self._on_bytes, self._samples, open_port)
         self._vehicle: tuple[int, int] | None = None  # (system, component) of its heartbeat
         self._unasked = UnaskedStreams()
@@ -146,9 +147,10 @@ class MavlinkModule(AccelerometerModule):
             self._bad_reported = self._decoder.bad
             log.warning("%s: %d bad MAVLink messages (garbage or CRC errors) so far", self.name, self._decoder.bad)
         taken = self._samples.take(self.timeout_s)
-        temp = taken.rows[:, 3]
+        temp, gyro = taken.rows[:, 3], taken.rows[:, 4:7]
         return OutputBlock(taken.t, taken.rows[:, :3], self.unit, taken.lost, taken.t_device, taken.t_received,
-                           temp if len(temp) and np.isfinite(temp).all() else None)
+                           temp if len(temp) and np.isfinite(temp).all() else None,
+                           gyro if len(gyro) and np.isfinite(gyro).all() else None)
 
     # --- commands ---
 
@@ -237,4 +239,4 @@ class MavlinkModule(AccelerometerModule):
 
     def _on_sample(self, sample: p.ImuSample) -> None:
         lost, self._lost_counted = self._decoder.lost - self._lost_counted, self._decoder.lost
-        self._samples.append_stamped(self._time, sample.t_s, (*sample.acc, sample.temp_C), lost)
+        self._samples.append_stamped(self._time, sample.t_s, (*sample.acc, sample.temp_C, *sample.gyro_dps), lost)

@@ -11,7 +11,8 @@ answers nor streams.
 
 Accelerations are the VirtualRig's outputs (mV) less their nominal zero offset, at the
 message's nominal scale: `to_units(name, mV)` maps them, and so the rig's truth, into the
-message's units (a flight controller's nominal offset is 0).
+message's units (a flight controller's nominal offset is 0). HIGHRES_IMU also carries a gyro
+without errors: the platter's true rate in the instrument frame, rad/s.
 
 Fault knobs, safe from any thread: `mute` (the IMU stream stops, heartbeats go on),
 `send_garbage(n)` (n random bytes at the next poll), `skip_next(n)` (n IMU messages never
@@ -22,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from triadcal.estimator.gyro.simulate import true_rate_dps
 from triadcal.plugins.emulation.links import LinkReader
 from triadcal.plugins.emulation.rig import EmulatedRig, due_samples
 
@@ -124,9 +126,11 @@ class ModuleMavlinkEmulator:
         acc = self.to_units(imu.name, virtual.outputs(t))
         # A module that reports its temperature (a warming one) gives its sensor's readings; else a steady one.
         temp = virtual.temperature_readings(t) if config.reports_temperature else config.true_temperature_C(t)
+        # HIGHRES_IMU's gyro: the platter's true rate (a gyro without errors), rad/s as MAVLink defines it.
+        gyro = np.radians(true_rate_dps(virtual.config, t, None))  # the stand timeline's motion
         frames = []
-        for tt, (x, y, z), temp_C in zip(t, acc, temp):
-            msg = self._message(imu, float(tt), float(x), float(y), float(z), float(temp_C))
+        for tt, (x, y, z), temp_C, rates in zip(t, acc, temp, gyro):
+            msg = self._message(imu, float(tt), float(x), float(y), float(z), float(temp_C), rates)
             if self._skip:
                 self._skip -= 1
                 self._encoder.encode(msg)  # its sequence number is used: the host sees a gap
@@ -139,10 +143,10 @@ class ModuleMavlinkEmulator:
         return (np.asarray(mV) - self._zero_mV) * self.scale_per_mV[name]
 
     @staticmethod
-    def _message(imu: p.ImuMessage, t: float, x: float, y: float, z: float, temp_C: float):
+    def _message(imu: p.ImuMessage, t: float, x: float, y: float, z: float, temp_C: float, gyro_rad_s: np.ndarray):
         if imu.name == "HIGHRES_IMU":
-            return mavlink.MAVLink_highres_imu_message(round(t * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, 0, 0, temp_C,
-                                                       0b1_0000_0000_0111)  # accelerations and temperature
+            return mavlink.MAVLink_highres_imu_message(round(t * 1e6), x, y, z, *map(float, gyro_rad_s), 0, 0, 0, 0, 0,
+                                                       0, temp_C, 0b1_0000_0011_1111)  # acc, gyro and temperature
         counts = [int(np.clip(round(v), -32768, 32767)) for v in (x, y, z)]
         centi = round(temp_C * 100) or 1  # the extension's 0 says "no temperature"
         if imu.name == "SCALED_IMU":

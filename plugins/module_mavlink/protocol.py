@@ -35,17 +35,35 @@ IMU_BY_ID = {m.id: m for m in IMU_MESSAGES.values()}
 DISABLE = -1  # MAV_CMD_SET_MESSAGE_INTERVAL's interval that stops a message
 
 
+NO_GYRO = (math.nan, math.nan, math.nan)
+# HIGHRES_IMU's fields_updated: bits 3..5 say xgyro, ygyro, zgyro hold readings (HIGHRES_IMU_UPDATED_*GYRO).
+HIGHRES_GYRO_FIELDS = 0b111000
+
+
 @dataclass(frozen=True)
 class ImuSample:
     t_s: float  # the vehicle's clock: time_usec (SCALED_IMU: time_boot_ms)
     acc: tuple[float, float, float]  # in the message's unit
     temp_C: float = field(default=math.nan, compare=False)  # the IMU's temperature; NaN: the message holds none
+    gyro_dps: tuple[float, float, float] = field(default=NO_GYRO, compare=False)  # NaN: no gyro in the message
 
 
 def imu_sample(msg) -> ImuSample:
-    """The time, accelerations (in the message's own units) and temperature of an IMU message."""
+    """The time, accelerations (in the message's own units), temperature and gyro of an IMU message."""
     t_s = msg.time_boot_ms * 1e-3 if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_SCALED_IMU else msg.time_usec * 1e-6
-    return ImuSample(t_s, (float(msg.xacc), float(msg.yacc), float(msg.zacc)), imu_temperature_C(msg))
+    return ImuSample(t_s, (float(msg.xacc), float(msg.yacc), float(msg.zacc)), imu_temperature_C(msg),
+                     imu_gyro_dps(msg))
+
+
+def imu_gyro_dps(msg) -> tuple[float, float, float]:
+    """HIGHRES_IMU's xgyro..zgyro, rad/s by the MAVLink definition, in deg/s, where its fields_updated
+    says it holds all three; SCALED_IMU's and RAW_IMU's gyro fields cannot say they are empty (and
+    RAW_IMU's scale is the vehicle's), so they give none."""
+    if msg.get_msgId() != mavlink.MAVLINK_MSG_ID_HIGHRES_IMU or msg.fields_updated & HIGHRES_GYRO_FIELDS \
+            != HIGHRES_GYRO_FIELDS:
+        return NO_GYRO
+    x, y, z = (math.degrees(float(v)) for v in (msg.xgyro, msg.ygyro, msg.zgyro))
+    return x, y, z
 
 
 def imu_temperature_C(msg) -> float:
