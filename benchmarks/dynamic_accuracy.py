@@ -18,6 +18,12 @@ With --warming-C-per-h W: the module warms at W degC/h and x's zero offset moves
 thermal term), and a second table gives k_T's errors against their sigmas.
 
     .venv/bin/python benchmarks/dynamic_accuracy.py --presets table4-exp1 --seeds 6 --warming-C-per-h 20
+
+With --trajectory FILE (a trajectory file, e.g. the shortest plan's) every run follows that law
+instead of the preset's, and the bound is the law's.
+
+    .venv/bin/python benchmarks/dynamic_accuracy.py --presets table4-exp1 --seeds 30 \
+        --trajectory resources/trajectories/shortest-table2-3sigma-segments.json
 """
 from __future__ import annotations
 
@@ -25,6 +31,7 @@ import argparse
 import os
 import sys
 import time
+from dataclasses import replace
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -36,6 +43,7 @@ from triadcal.estimator.crlb import cramer_rao  # noqa: E402
 from triadcal.estimator.dynamic import DynamicOptions, calibrate_dynamic  # noqa: E402
 from triadcal.estimator.dynamic.layout import PARAMETERS, THERMAL_NAMES, TIMING_NAMES  # noqa: E402
 from triadcal.estimator.simulate import preset, simulate, with_overrides  # noqa: E402
+from triadcal.estimator.trajectory_file import load_trajectory  # noqa: E402
 
 # |estimated - set| of the seed's Table 4 (METHOD.md section 7), in deviation units
 # (W0 mg, K %, others report units). Zero means the seed's rounding hid the error.
@@ -60,10 +68,16 @@ def deviation_scale(name: str, K_nominal) -> tuple[float, str]:
     return 1.0, "mm" if name.startswith("dR_") else "arcmin"
 
 
-def one_run(job):
-    name, seed, step_hz, warming_C_per_h, slope_mg_per_C = job
-    rng = np.random.default_rng(seed)
+def preset_on(name, rng, trajectory):
+    """The preset, following the trajectory file when one is given."""
     config = preset(name, rng)
+    return config if trajectory is None else replace(config, trajectory=load_trajectory(trajectory))
+
+
+def one_run(job):
+    name, seed, step_hz, warming_C_per_h, slope_mg_per_C, trajectory = job
+    rng = np.random.default_rng(seed)
+    config = preset_on(name, rng, trajectory)
     slopes = (slope_mg_per_C * 1e-3 * config.K_nominal[0], 0.0, 0.0)    # output units per degC
     if warming_C_per_h:
         config = with_overrides(config, warming_C_per_h=warming_C_per_h, bias_thermal_slope_per_C=slopes)
@@ -184,6 +198,8 @@ def main(argv=None) -> int:
                         help="the module warms at this rate; the filter estimates k_T (default 0: no temperature)")
     parser.add_argument("--thermal-slope-mg-per-C", type=float, default=0.5,
                         help="with --warming-C-per-h: x's zero offset moves this much per degC (default 0.5)")
+    parser.add_argument("--trajectory", type=Path,
+                        help="every run follows this trajectory file instead of the preset's")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
@@ -199,13 +215,13 @@ def main(argv=None) -> int:
             write_text(args.markdown, text + "\n")
         return 0
     # Independent noise for each preset: seeds first_seed + 10000 * preset index + k.
-    jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz, args.warming_C_per_h, args.thermal_slope_mg_per_C)
-            for i, name in enumerate(args.presets) for k in range(args.seeds)]
+    jobs = [(name, args.first_seed + 10000 * i + k, args.step_hz, args.warming_C_per_h, args.thermal_slope_mg_per_C,
+             args.trajectory) for i, name in enumerate(args.presets) for k in range(args.seeds)]
     with Pool(args.workers) as pool:
         results = pool.map(one_run, jobs)
     out = []
     for name in args.presets:
-        config = preset(name, np.random.default_rng(0))
+        config = preset_on(name, np.random.default_rng(0), args.trajectory)
         bound = cramer_rao(config, level_sigma_arcmin=config.imperfections.level_sigma_arcsec / 60.0)
         runs = [rows for n, rows in results if n == name]
         out.append(render(name, summarise(name, runs, bound, config.K_nominal), len(runs), args.step_hz))
