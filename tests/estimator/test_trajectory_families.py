@@ -92,3 +92,4 @@ def test_the_crossing_is_never_before_the_first_end_a_cut_may_take():
     loose = parse_requirements("W0=50mg")
     assert run.crossing_s(loose, 3.0, after_s=10.0) == pytest.approx(10.0)
     assert run.crossing_s(parse_requirements("W0=1e-6mg"), 3.0) is None
+
