@@ -36,6 +36,7 @@ from triadcal.estimator.crlb import (
     bound_from_fisher,
     cramer_rao,
     maximum_likelihood,
+    parameter_names,
     parameters_of,  # noqa: E402
 )
 from triadcal.estimator.limits import StandLimits
@@ -50,6 +51,7 @@ TARGET_TEST_S, TARGET_SEARCH_S = 33.0, 20.0
 LIMITS = StandLimits(75.4 * DEG, 25.1 * DEG)  # `triadcal plan`'s defaults
 REQUIREMENT = "W0=0.6mg,angles=4arcmin,dR=3.5mm"  # seed Table 2 without dK (METHOD.md section 7)
 CONFIDENCE = 3.0
+NAMES = parameter_names(include_timing=False)  # the table's: the ML reference knows the clocks
 
 
 def verify(label, trajectory, seeds, preset_name, dynamic):
@@ -57,21 +59,22 @@ def verify(label, trajectory, seeds, preset_name, dynamic):
     config = replace(preset(preset_name, np.random.default_rng(0)), trajectory=trajectory)
     level_sigma = config.imperfections.level_sigma_arcsec / 60
     start = time.perf_counter()
-    bound = cramer_rao(config, level_sigma_arcmin=level_sigma, include_timing=False)  # as the ML reference
+    bound = cramer_rao(config, level_sigma_arcmin=level_sigma)  # the plan's and the filter's: clocks estimated
     bound_s = time.perf_counter() - start
-    sigma_si, _ = bound_from_fisher(bound.fisher, bound.names)
+    known = cramer_rao(config, level_sigma_arcmin=level_sigma, include_timing=False)  # the ML reference's
+    sigma_si, _ = bound_from_fisher(known.fisher, known.names)
     dyn, ml, dyn_s = [], [], 0.0
     for seed in range(seeds):
         sim = simulate(config, np.random.default_rng(1000 + seed))
         truth = sim.truth.flat()
         level = sim.run.meta.level_check.delta_psi_minus_delta_lambda2_arcmin
         theta = maximum_likelihood(config, sim.run.outputs, level, level_sigma_arcmin=level_sigma)
-        ml.append((theta - parameters_of(config)) / np.array([sigma_si[n] for n in bound.names]))
+        ml.append((theta - parameters_of(config)) / np.array([sigma_si[n] for n in NAMES]))
         if dynamic is not None:
             start = time.perf_counter()
             got = dynamic(sim.run).flat()
             dyn_s += time.perf_counter() - start
-            dyn.append([np.nan if got.get(n) is None else (got[n] - truth[n]) / bound.sigma[n] for n in bound.names])
+            dyn.append([np.nan if got.get(n) is None else (got[n] - truth[n]) / bound.sigma[n] for n in NAMES])
     rms = lambda e: np.sqrt(np.nanmean(np.square(e), axis=0)) if len(e) else None  # noqa: E731
     print(f"{label}: {trajectory.duration_s:.1f} s test ({trajectory.still_s:.1f} s still + "
           f"{trajectory.duration_s - trajectory.still_s:.1f} s motion), {seeds} seeds; "
@@ -123,13 +126,14 @@ def main(argv=None) -> int:
     plans = [("optimised", optimised), ("seed's law", HarmonicLaw()), ("seed, same time", cut)]
     results = [verify(label, law, args.seeds, args.preset, calibrate_dynamic) for label, law in plans]
 
-    print("\nper plan: bound (1 sigma), RMS error of the dynamic method, RMS/bound of the dynamic method "
-          "and of the ML reference")
+    print("\nper plan: bound (1 sigma, the clocks estimated as the dynamic method does), RMS error of the "
+          "dynamic method, RMS/bound of the dynamic method and of the ML reference (against the bound "
+          "with the clocks known)")
     head = f"{'parameter':<14}{'unit':<7}{'limit/3':>8}"
     for label, _ in plans:
         head += f" | {label:>15}{'dyn RMS':>8}{'/bound':>7}{'ML':>6}"
     print(head)
-    for i, name in enumerate(results[0][0].names):
+    for i, name in enumerate(NAMES):
         req = requirements.get(name)
         line = f"{name:<14}{CramerRaoBound.deviation_unit(name):<7}"
         line += f"{req.limit / CONFIDENCE:>8.4g}" if req else f"{'':>8}"
@@ -143,14 +147,14 @@ def main(argv=None) -> int:
     per_parameter = 1 + 3 / np.sqrt(2 * args.seeds)
     print(f"\nRMS/bound consistent with 1 at {args.seeds} seeds: per parameter <= {per_parameter:.2f}")
     for (label, law), (bound, dyn, ml) in zip(plans, results):
-        pooled_limit = 1 + 3 / np.sqrt(2 * args.seeds * len(bound.names))
+        pooled_limit = 1 + 3 / np.sqrt(2 * args.seeds * len(NAMES))
         for who, ratios in (("dynamic", dyn), ("ML", ml)):
             if ratios is None:
                 continue
             pooled = float(np.sqrt(np.nanmean(np.square(ratios))))
             ok = np.nanmax(ratios) <= per_parameter and pooled <= pooled_limit
             worst = max((CONFIDENCE * ratios[i] * bound.deviation_sigma(n) / requirements[n].limit, n)
-                        for i, n in enumerate(bound.names) if n in requirements)
+                        for i, n in enumerate(NAMES) if n in requirements)
             print(f"{label:>16}, {who:>7}: {law.duration_s:5.1f} s test; RMS/bound pooled {pooled:.2f} "
                   f"(<= {pooled_limit:.2f}), worst {np.nanmax(ratios):.2f}: predicted accuracy "
                   + ("met" if ok else "NOT met")
