@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from triadcal.app.recording.reader import on_module_time, read_recording, recording_to_run
+from triadcal.app.recording.reader import checked_stamps, on_module_time, read_recording, recording_to_run
 from triadcal.app.recording.recorder import Recorder
 from triadcal.app.session.runner import ProcedureRunner
 from triadcal.estimator.dynamic import calibrate_dynamic
@@ -52,8 +52,10 @@ def timing_left_by_the_maps(recording, clocks) -> tuple[float, float]:
     recording: each stand reading goes to the module time its fitted maps give; its true
     module time follows from the two device clocks; the difference is the lag o - d t of the
     angle rows behind the outputs (a line, since the maps and the clocks are lines)."""
-    t_angles, _, t0 = on_module_time(recording)
-    t_stand = recording.angles[:, -2]
+    angles, _ = checked_stamps(recording.angles, 3)  # the rows the export maps (a clean link: all of them)
+    outputs, _ = checked_stamps(recording.outputs, 4)
+    t_angles, _, t0 = on_module_time(recording, angles, outputs)
+    t_stand = angles[:, -2]
     true_module_time = clocks["module-serial"].device_time(clocks["stand-serial"].true_time(t_stand))
     slope, intercept = np.polyfit(t_angles - t0, t_angles - true_module_time, 1)
     return intercept * 1e3, -slope * 1e6
