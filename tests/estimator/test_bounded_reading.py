@@ -103,12 +103,14 @@ READ_IN_A_CHILD = textwrap.dedent("""
         read_run(sys.argv[1])
     except RunFileError as exc:
         print(exc)
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+    # VmHWM: this process image's own peak (ru_maxrss would also hold the forking test worker's size).
+    status = dict(line.split(":", 1) for line in open("/proc/self/status"))
+    print(int(status["VmHWM"].split()[0]) // 1024)
 """)
 
 
 def test_reading_two_gigabytes_of_nul_after_real_rows_stays_small(good):
-    """Peak memory of a child that reads the file (the benchmark's way: its own process's maxrss)."""
+    """Peak memory of a child that reads the file (its own process image's high-water mark)."""
     _sparse(good, good.stat().st_size + (2 << 30))
     child = subprocess.run([sys.executable, "-c", READ_IN_A_CHILD, str(good)], capture_output=True, text=True,
                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, timeout=120)
