@@ -35,7 +35,7 @@ def register(p: argparse.ArgumentParser) -> None:
                    help="the dynamic law (seed eq. 9) or a static plan of 6, 12 or 24 positions (default dynamic)")
     p.add_argument("--dwell-s", type=DWELL_S, default=60.0, help="dwell per static position (default 60)")
     p.add_argument("--move-s", type=DURATION_S, default=6.0,
-                    help="time of each move between static positions (default 6)")
+                   help="time of each move between static positions (default 6)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting for every chosen device that has it (value as JSON, else text), "
                         "e.g. --set preset=static-12; repeatable")

@@ -50,7 +50,7 @@ def register(p: argparse.ArgumentParser) -> None:
                        help="zero offset of each angle sensor, arcmin, stated as their sigma (default 0,5,10,20)")
     for s in (lev, zeros):   # one run length per method at every point
         s.add_argument("--oscillation-s", type=DURATION_S, default=90.0,
-                        help="dynamic: oscillation time (default 90 s)")
+                       help="dynamic: oscillation time (default 90 s)")
         s.add_argument("--dwell-s", type=DWELL_S, default=30.0, help="static: dwell per position, 12 positions "
                                                                      "(default 30 s)")
     for s in (lev, dur, zeros):
