@@ -52,7 +52,7 @@ def record_fixture_session(devices: ConnectedDevices, registry: DeviceRegistry, 
     live = SessionCalibrator(metas, DynamicOptions(refine=False))
     recorder = Recorder(folder / "recording", meta=meta, plugins=plugins, fixture=fixture,
                         settings={"method": "dynamic", "fixture": str(fixture_path), "devices": devices.describe()})
-    folder.mkdir(parents=True, exist_ok=True)  # the engine's own recording folder; its session is checked before the run
+    folder.mkdir(parents=True, exist_ok=True)  # the engine's own folder; its session is checked before the run
     session = check_session_output(folder / "session", fixture.serials, what="the session folder")
     columns = fixture.output_slices()
 
