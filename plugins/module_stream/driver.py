@@ -5,15 +5,19 @@ a Packetizer splits text into lines, a Protocol feeds binary chunks to the Frame
 Such a board streams from power-on and takes no commands (optionally a start and a stop
 text); the driver keeps what arrives between start() and stop(). Its time is the board's
 `t` field, else the sample counter's (`seq`), else the count of samples since open(),
-over the nominal rate; one DeviceTimeSync puts it on the session's time base. Garbage
+over the nominal rate; one DeviceTimeSync puts it on the session's time base. A board's
+`temp` (deg C) and gyro (`gx..gz` times `gyro_scale_dps`) ride along as the blocks' temp_C
+and gyro_dps, on a block only when every sample in it has them. Garbage
 (lines or frames that do not decode) is counted; more than `max_garbage` of them end the
 stream with a ProtocolError that says how many.
 """
 from __future__ import annotations
 
 import logging
+import math
 import threading
 
+import numpy as np
 import serial
 import serial.threaded
 
@@ -102,11 +106,13 @@ class _ChunkedReads:
 
 class StreamModule(AccelerometerModule):
     def __init__(self, url: str, fmt: p.StreamFormat, *, sample_rate_hz: float, unit: str = "counts",
-                 scale: float = 1.0, baudrate: int = 115200, seq_modulus: int = 65536, start_command: bytes = b"",
+                 scale: float = 1.0, gyro_scale_dps: float = 1.0, baudrate: int = 115200,
+                 seq_modulus: int = 65536, start_command: bytes = b"",
                  stop_command: bytes = b"", timeout_s: float = 1.0, max_garbage: int = 10,
                  time_sync: DeviceTimeSync | None = None, open_port=open_serial_url, name: str = "stream"):
         self.url, self.format, self.baudrate = url, fmt, baudrate
         self.sample_rate_hz, self.unit, self.scale = float(sample_rate_hz), unit, float(scale)
+        self.gyro_scale_dps = float(gyro_scale_dps)
         self.start_command, self.stop_command = start_command, stop_command
         self.timeout_s, self.max_garbage, self.name = timeout_s, max_garbage, name
         self.info = DeviceInfo("module", PLUGIN, model=f"{fmt.kind} stream")
@@ -116,7 +122,7 @@ class StreamModule(AccelerometerModule):
         self._received = 0  # samples since open(), kept or not: the board's time when it sends none
         self._accepting = False
         self._lock = threading.Lock()
-        self._samples = StreamBuffer(3, name)
+        self._samples = StreamBuffer(7, name)  # the raw outputs, the temperature and the raw gyro (NaN: none)
         self._open_port = open_port
         self._port = None
         self._reader: serial.threaded.ReaderThread | None = None
@@ -150,7 +156,10 @@ class StreamModule(AccelerometerModule):
 
     def read_outputs(self) -> OutputBlock:
         taken = self._samples.take(self.timeout_s)
-        return OutputBlock(taken.t, taken.rows * self.scale, self.unit, taken.lost, taken.t_device, taken.t_received)
+        temp, gyro = taken.rows[:, 3], taken.rows[:, 4:7] * self.gyro_scale_dps
+        return OutputBlock(taken.t, taken.rows[:, :3] * self.scale, self.unit, taken.lost, taken.t_device,
+                           taken.t_received, temp if len(temp) and np.isfinite(temp).all() else None,
+                           gyro if len(gyro) and np.isfinite(gyro).all() else None)
 
     def _send(self, command: bytes) -> None:
         if self._port is None:
@@ -173,7 +182,9 @@ class StreamModule(AccelerometerModule):
                 index = self._seq.index if sample.seq is not None else self._received - 1
                 t_device = index / self.sample_rate_hz
             # Under the lock: once stop() has returned, no sample taken before it can still land.
-            self._samples.append_stamped(self._time, t_device, sample.raw, lost)
+            temp = math.nan if sample.temp_C is None else sample.temp_C
+            gyro = sample.gyro or (math.nan,) * 3
+            self._samples.append_stamped(self._time, t_device, (*sample.raw, temp, *gyro), lost)
 
     def garbage_seen(self, error: ProtocolError) -> None:
         self.garbage_frames += 1

@@ -3,8 +3,9 @@
 A board either prints one text line per sample (delimiter-separated fields, or a regular
 expression with named groups) or sends fixed binary frames: optional sync bytes, a
 `struct` layout, an optional checksum. Its settings name the fields: `t` (the board's
-time), `seq` (a sample counter), `wx`, `wy`, `wz` (the three outputs, raw) and `_` (a
-field to skip). A `3s` field of a binary layout is a packed integer: a big-endian 24-bit
+time), `seq` (a sample counter), `wx`, `wy`, `wz` (the three outputs, raw), optionally
+`temp` (the board's temperature, deg C) and `gx`, `gy`, `gz` (an IMU's gyro, raw: all three
+or none), and `_` (a field to skip). A `3s` field of a binary layout is a packed integer: a big-endian 24-bit
 word holding a signed value of `packed_bits` bits, left-justified (the ADXL355's 20 bits).
 
 `parse_line` raises ProtocolError, and only that; `FrameDecoder.feed` never raises: it
@@ -21,8 +22,9 @@ from dataclasses import dataclass
 from triadcal.plugins.api import ProtocolError, SettingsError
 
 FORMATS = ("csv", "regex", "binary")
-FIELDS = ("t", "seq", "wx", "wy", "wz")
+FIELDS = ("t", "seq", "wx", "wy", "wz", "temp", "gx", "gy", "gz")
 OUTPUTS = ("wx", "wy", "wz")
+GYRO = ("gx", "gy", "gz")
 SKIP = "_"
 CHECKSUMS = ("none", "crc16-ccitt", "crc8", "sum8")
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
@@ -50,11 +52,14 @@ CHECKSUM_FUNCTIONS = {"crc16-ccitt": (crc16_ccitt, 2), "crc8": (crc8, 1), "sum8"
 
 @dataclass(frozen=True)
 class Sample:
-    """One decoded sample: the board's time in s (None if it sends none), its counter, raw outputs."""
+    """One decoded sample: the board's time in s (None if it sends none), its counter, raw outputs,
+    and where its layout names them, its temperature in deg C and its raw gyro."""
 
     t_s: float | None
     seq: int | None
     raw: tuple[float, float, float]
+    temp_C: float | None = None
+    gyro: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -119,7 +124,12 @@ def _check_fields(fields: tuple[str, ...], setting: str, what: str) -> None:
     if missing or twice:
         problem = f"no {', '.join(missing)}" if missing else f"{', '.join(twice)} twice"
         raise SettingsError(f"setting '{setting}': {problem}; its {what} must name wx, wy and wz once each "
-                            f"(and t, seq if the board sends them)")
+                            f"(and t, seq, temp, gx, gy, gz if the board sends them)")
+    gyro = [f for f in GYRO if f in fields]
+    if gyro and len(gyro) < len(GYRO):
+        absent = ", ".join(f for f in GYRO if f not in gyro)
+        raise SettingsError(f"setting '{setting}': {', '.join(gyro)} without {absent}; its {what} name the "
+                            f"gyro's gx, gy and gz together, or none of them")
 
 
 def _layout(frame: str, fields: tuple[str, ...], packed_bits: int) -> struct.Struct:
@@ -157,8 +167,9 @@ def _sync_bytes(text: str) -> bytes:
 def _sample(fmt: StreamFormat, values: dict[str, float]) -> Sample:
     t = values.get("t")
     seq = values.get("seq")
+    gyro = (values["gx"], values["gy"], values["gz"]) if "gx" in values else None
     return Sample(None if t is None else t * fmt.time_scale, None if seq is None else int(seq),
-                  (values["wx"], values["wy"], values["wz"]))
+                  (values["wx"], values["wy"], values["wz"]), values.get("temp"), gyro)
 
 
 def parse_line(fmt: StreamFormat, line: bytes) -> Sample:
@@ -201,6 +212,10 @@ def _field_values(fmt: StreamFormat, sample: Sample) -> dict[str, float]:
         values["t"] = sample.t_s / fmt.time_scale
     if sample.seq is not None:
         values["seq"] = sample.seq
+    if sample.temp_C is not None:
+        values["temp"] = sample.temp_C
+    if sample.gyro is not None:
+        values.update(zip(GYRO, sample.gyro))
     return values
 
 
@@ -216,9 +231,9 @@ def encode_frame(fmt: StreamFormat, sample: Sample) -> bytes:
     for name, code in zip(fmt.fields, value_codes(fmt.layout.format)):
         value = values.get(name, 0)
         if code == PACKED:
-            packed.append((int(value) << (24 - fmt.packed_bits)).to_bytes(3, "big", signed=True))
+            packed.append((round(value) << (24 - fmt.packed_bits)).to_bytes(3, "big", signed=True))
         else:
-            packed.append(value if code in "efd" else int(value))
+            packed.append(value if code in "efd" else round(value))
     payload = fmt.layout.pack(*packed)
     return fmt.sync + payload + _checksum(fmt, payload)
 

@@ -148,3 +148,54 @@ def test_adxl355_frames_round_trip_after_any_noise(samples, noise):
 def test_csv_lines_round_trip(t, raw):
     sample = p.Sample(t, None, tuple(raw))
     assert p.parse_line(CSV, p.encode_line(CSV, sample)) == sample
+
+
+IMU_CSV = stream_format(fields="t,wx,wy,wz,temp,gx,gy,gz")
+IMU_FRAMES = stream_format(format="binary", fields="seq,wx,wy,wz,temp,gx,gy,gz", frame="<Hhhhfhhh", sync="AA 55",
+                           checksum="crc16-ccitt")
+
+
+def test_a_layout_with_temperature_and_gyro_decodes_them_into_the_sample():
+    assert p.parse_line(IMU_CSV, b"0.5,1,2,3,24.25,-0.5,1.5,75\n") == p.Sample(0.5, None, (1.0, 2.0, 3.0), 24.25,
+                                                                               (-0.5, 1.5, 75.0))
+    regex = stream_format(format="regex", pattern=r"(?P<wx>\S+) (?P<wy>\S+) (?P<wz>\S+) T=(?P<temp>\S+)")
+    assert p.parse_line(regex, b"1 2 3 T=-4.5") == p.Sample(None, None, (1.0, 2.0, 3.0), -4.5, None)
+
+
+def test_a_layout_without_them_leaves_them_none():
+    sample = p.parse_line(CSV, b"0.5,1,2,3")
+    assert sample.temp_C is None and sample.gyro is None
+    frame = p.encode_frame(ADXL355, p.Sample(None, 7, (1.0, 2.0, 3.0), 30.0, (1.0, 2.0, 3.0)))
+    assert len(frame) == ADXL355.frame_size  # fields its layout does not name are not sent
+    assert p.FrameDecoder(ADXL355).feed(frame) == [p.Sample(None, 7, (1.0, 2.0, 3.0))]
+
+
+@pytest.mark.parametrize("fields", ["t,wx,wy,wz,gx", "t,wx,wy,wz,gx,gz"])
+def test_a_gyro_needs_all_three_fields(fields):
+    with pytest.raises(SettingsError, match=r"setting 'fields': gx.* without gy.*; its fields name the gyro's gx, "
+                                            r"gy and gz together, or none of them"):
+        stream_format(fields=fields)
+
+
+def test_a_binary_frames_integer_fields_take_the_nearest_count():
+    frame = p.encode_frame(IMU_FRAMES, p.Sample(None, 1, (0.6, -0.6, 2.0), 25.0, (2.5, 3.5, -1.4)))
+    assert p.FrameDecoder(IMU_FRAMES).feed(frame) == [p.Sample(None, 1, (1.0, -1.0, 2.0), 25.0, (2.0, 4.0, -1.0))]
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False)
+int16 = st.integers(-32768, 32767)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0, 1e6), st.tuples(finite, finite, finite), finite, st.tuples(finite, finite, finite))
+def test_csv_lines_with_temperature_and_gyro_round_trip(t, raw, temp, gyro):
+    sample = p.Sample(t, None, raw, temp, gyro)
+    assert p.parse_line(IMU_CSV, p.encode_line(IMU_CSV, sample)) == sample
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 65535), st.tuples(int16, int16, int16), st.floats(-40, 125, width=32),
+       st.tuples(int16, int16, int16), st.binary(max_size=8))
+def test_binary_frames_with_temperature_and_gyro_round_trip(seq, raw, temp, gyro, noise):
+    sent = p.Sample(None, seq, tuple(map(float, raw)), temp, tuple(map(float, gyro)))
+    assert p.FrameDecoder(IMU_FRAMES).feed(noise + p.encode_frame(IMU_FRAMES, sent))[-1:] == [sent]

@@ -45,7 +45,8 @@ class Board:
         self.settings = stream_plugin.SETTINGS.resolve({**settings, "url": link.url, "timeout_s": TIMEOUT_S})
         self.rig = EmulatedRig(config, np.random.default_rng(0), clock=SimClock(time_scale))
         self.emulator = StreamBoardEmulator(self.rig, link, StreamFormat.from_settings(self.settings),
-                                            rate_hz=RATE_HZ, scale=self.settings["scale"])
+                                            rate_hz=RATE_HZ, scale=self.settings["scale"],
+                                            gyro_scale_dps=self.settings["gyro_scale_dps"])
         self.context = DeviceContext(clock=self.rig.clock)
         self.module = stream_plugin.create(self.settings, self.context)
 
