@@ -69,20 +69,28 @@ class StampChecker:
         self._rows = np.empty((0, width))
         self._receive: bool | None = None
         self._stamp_before = np.nan  # the stamp, as it came, of the reading before the held ones
+        self._last_fed = np.nan  # the stamp of the last reading fed
+        self._unplaced = 0  # readings counted missing that the stamps have not yet placed
 
     def feed(self, t, rows, lost=0, received=None) -> tuple[np.ndarray, np.ndarray]:
-        """Readings stamped t with their rows, `lost` readings missing before them (or a count
-        a reading); received: their host receive times, None for a device on the host's time
-        base. Returns the (stamps, rows) decided so far, in order."""
+        """Readings stamped t with their rows; `lost`: the block's readings that never arrived, as the
+        device API counts them (or a count a reading: a recorded block's, on its first row); received:
+        their host receive times, None for a device on the host's time base. Returns the (stamps,
+        rows) decided so far, in order."""
         t, rows = np.asarray(t, float), np.asarray(rows, float)
         missed = np.zeros(len(t))
-        if np.ndim(lost):
-            missed[:] = lost
+        if np.ndim(lost):  # a count a reading: a recorded block's, on its first row
+            cuts = np.r_[0, np.flatnonzero(np.asarray(lost))]
+            for start, stop in zip(cuts, np.r_[cuts[1:], len(t)]):
+                if stop > start:
+                    missed[start:stop] = self._where_missing(t[start:stop], int(np.asarray(lost)[start]))
+                    self._last_fed = float(t[stop - 1])
         elif len(t):
-            missed[0] = lost
+            missed[:] = self._where_missing(t, int(lost))
         k = self._next_k + np.arange(len(t)) + np.cumsum(missed)
         if len(t):
             self._next_k = int(k[-1]) + 1
+            self._last_fed = float(t[-1])
         else:
             self._next_k += int(np.sum(lost))
         self._receive = received is not None if self._receive is None else self._receive
@@ -91,6 +99,29 @@ class StampChecker:
         self._k, self._t, self._r = (np.concatenate([a, b]) for a, b in ((self._k, k), (self._t, t), (self._r, r)))
         self._rows = np.concatenate([self._rows, rows.reshape(len(t), self._rows.shape[1])])
         return self._decide(final=overdue)
+
+    def _where_missing(self, t: np.ndarray, lost: int) -> np.ndarray:
+        """A block's count of missing readings spread over it: the device API counts the readings of a
+        block that never arrived, wherever they were. They go into the gaps of its stamps, as many as
+        each gap holds steps; the rest were missed before its first reading or after its last, which
+        the gap before the next block's first reading tells (so they wait for it). Stamps whose gaps
+        hold more than the count (the stamps themselves are wrong) get the whole count before the
+        first reading."""
+        missed = np.zeros(len(t))
+        step = self.step
+        if not np.isfinite(step):
+            diffs = np.diff(np.r_[self._last_fed, t])
+            diffs = diffs[np.isfinite(diffs) & (diffs > 0)]
+            step = float(np.min(diffs)) if len(diffs) else np.nan
+        with np.errstate(invalid="ignore"):
+            gaps = np.rint(np.diff(t) / step) - 1
+            before = np.rint((t[0] - self._last_fed) / step) - 1
+        if len(t) > 1 and np.isfinite(gaps).all() and (gaps >= 0).all() and gaps.sum() <= lost:
+            missed[1:] = gaps
+        unplaced = self._unplaced + lost - int(missed[1:].sum())
+        missed[0] = min(unplaced, max(int(before), 0)) if np.isfinite(before) else unplaced
+        self._unplaced = unplaced - int(missed[0])
+        return missed
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
         """No more readings: the held ones decided."""
