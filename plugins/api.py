@@ -136,6 +136,12 @@ class OutputBlock:
         return cls(np.empty(0), np.empty((0, columns)), unit)
 
 
+def on_every_sample(values: np.ndarray) -> np.ndarray | None:
+    """A block's optional readings (OutputBlock.temp_C, gyro_dps), or None unless every sample has
+    one (NaN marks a sample without)."""
+    return values if len(values) and np.isfinite(values).all() else None
+
+
 class StandState(Enum):
     IDLE = "idle"
     MOVING = "moving"

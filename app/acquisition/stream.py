@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from triadcal.plugins.api import AngleBlock, OutputBlock
+from triadcal.plugins.api import AngleBlock, OutputBlock, on_every_sample
 
 from .interpolate import AngleTrack
 from .stamps import StampChecker, StampCounts
@@ -140,8 +140,7 @@ class AcquisitionStream:
         t_ready, w_ready = t[ready], w[ready]
         temp, gyro = w_ready[:, self.columns], w_ready[:, self.columns + 1:]
         chunk = Chunk(t_ready, self._track.at(t_ready), w_ready[:, :self.columns], self.unit, self._lost_angles,
-                      self._lost_outputs, temp if np.isfinite(temp).all() else None,
-                      gyro if np.isfinite(gyro).all() else None)
+                      self._lost_outputs, on_every_sample(temp), on_every_sample(gyro))
         self._lost_angles = self._lost_outputs = 0
         oldest = self._pending_t[0] if len(self._pending_t) else t_ready[-1]
         self._track.forget_before(oldest)

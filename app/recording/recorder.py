@@ -114,7 +114,7 @@ class Recorder:
             "one_device_clock": self.one_device_clock,
             **({"triads": fixture_to_json(self.fixture)} if self.fixture else {})})
         for name in (EVENTS, ANGLES, OUTPUTS):
-            self._files[name] = open(self.directory / name, "ab", buffering=0)
+            self._open(name)
         self.started = True
         self._sync()
 
@@ -130,7 +130,7 @@ class Recorder:
         for name, values, stream in ((TEMPERATURE, block.temp_C, "temperature"), (GYRO, block.gyro_dps, "gyro")):
             if values is not None and len(block.t_s):
                 if name not in self._files:
-                    self._files[name] = open(self.directory / name, "ab", buffering=0)
+                    self._open(name)
                 self._rows(name, block.t_s, np.asarray(values, float).reshape(len(block.t_s), -1), 0, stream,
                            block.t_device_s, block.t_received_s)
 
@@ -147,6 +147,9 @@ class Recorder:
                 "ended_utc": _utc_now(), "totals": _jsonable(totals)})
             self.finished = True
         return self.directory
+
+    def _open(self, name: str) -> None:
+        self._files[name] = open(self.directory / name, "ab", buffering=0)  # unbuffered: see the docstring
 
     def _rows(self, name: str, t, values, lost: int, stream: str, t_device, t_received) -> None:
         if not self.started or self.finished:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 
-import numpy as np
 import serial
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
@@ -33,6 +32,7 @@ from triadcal.plugins.api import (
     MonotonicClock,
     OutputBlock,
     ProtocolError,
+    on_every_sample,
 )
 from triadcal.plugins.wire import READ_TIMEOUT_S, DeviceTimeSync, SerialLink, StreamBuffer
 
@@ -149,8 +149,7 @@ class MavlinkModule(AccelerometerModule):
         taken = self._samples.take(self.timeout_s)
         temp, gyro = taken.rows[:, 3], taken.rows[:, 4:7]
         return OutputBlock(taken.t, taken.rows[:, :3], self.unit, taken.lost, taken.t_device, taken.t_received,
-                           temp if len(temp) and np.isfinite(temp).all() else None,
-                           gyro if len(gyro) and np.isfinite(gyro).all() else None)
+                           on_every_sample(temp), on_every_sample(gyro))
 
     # --- commands ---
 

@@ -17,7 +17,6 @@ import logging
 import math
 import threading
 
-import numpy as np
 import serial
 import serial.threaded
 
@@ -28,6 +27,7 @@ from triadcal.plugins.api import (
     MonotonicClock,
     OutputBlock,
     ProtocolError,
+    on_every_sample,
 )
 from triadcal.plugins.wire import (
     READ_TIMEOUT_S,
@@ -158,8 +158,7 @@ class StreamModule(AccelerometerModule):
         taken = self._samples.take(self.timeout_s)
         temp, gyro = taken.rows[:, 3], taken.rows[:, 4:7] * self.gyro_scale_dps
         return OutputBlock(taken.t, taken.rows[:, :3] * self.scale, self.unit, taken.lost, taken.t_device,
-                           taken.t_received, temp if len(temp) and np.isfinite(temp).all() else None,
-                           gyro if len(gyro) and np.isfinite(gyro).all() else None)
+                           taken.t_received, on_every_sample(temp), on_every_sample(gyro))
 
     def _send(self, command: bytes) -> None:
         if self._port is None:
