@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from triadcal.app.commands.errors import CliError
-from triadcal.app.commands.option_types import DURATION_S, DWELL_S, RATE_HZ, SEED, TIME_S
+from triadcal.app.commands.option_types import DURATION_S, DWELL_S, RATE_HZ, SEED, TIME_S, Number
 from triadcal.app.commands.terminal_progress import TerminalProgress
 from triadcal.app.commands.verdict_options import add_coverage_option, coverage_k
 from triadcal.app.session.formats import TRAJECTORY, read_as
@@ -25,6 +25,7 @@ from triadcal.estimator.atomic import Named, check_outputs
 from triadcal.estimator.crlb import CramerRaoBound, cramer_rao
 from triadcal.estimator.model import DEG
 from triadcal.estimator.motion_laws import MultiHarmonicLaw, SegmentLaw
+from triadcal.estimator.multi.session import MAX_MODULES
 from triadcal.estimator.plan_optimise import (
     RELAXED_RATE,
     FamilyResult,
@@ -81,7 +82,7 @@ def register(p: argparse.ArgumentParser) -> None:
     s.add_argument("--level-sigma-arcmin", type=float, default=0.5, help="level reading's sigma (default 0.5)")
     s.add_argument("--no-level-check", action="store_true", help="without the extra step's level reading")
     s.add_argument("--nonlinearity", action="store_true", help="include the K_ij terms")
-    s.add_argument("--modules", type=int, metavar="N",
+    s.add_argument("--modules", type=Number(1, MAX_MODULES, integer=True), metavar="N",
                    help="N modules on the platter (each its own errors and position): how the stand's "
                         "errors' bounds shrink as modules are added, and each module's bound with all N")
     s.add_argument("--fixture", type=Path, metavar="FIXTURE.json",
@@ -119,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
         args.max_oscillation_s = 45.0 if args.optimise else 90.0
     if args.out is not None:
         check_outputs([("--out", args.out)], _inputs(args))
-    if args.rate_hz <= 0 or args.noise_mg <= 0 or args.max_oscillation_s <= 0:
-        raise CliError("--rate-hz, --noise-mg and --max-oscillation-s must be positive")
+    if args.noise_mg <= 0:  # --rate-hz and --max-oscillation-s are positive by their option types
+        raise CliError("--noise-mg must be positive")
     level = None if args.no_level_check else args.level_sigma_arcmin
     if level is not None and level <= 0:
         raise CliError("--level-sigma-arcmin must be positive (or use --no-level-check)")

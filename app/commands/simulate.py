@@ -118,10 +118,6 @@ def run(args: argparse.Namespace) -> int:
         changes["trajectory"] = replace(
             law, oscillation_s=law.oscillation_s if args.oscillation_s is None else args.oscillation_s,
             still_s=law.still_s if args.still_s is None else args.still_s)
-    if changes.get("sample_rate_hz", 1.0) <= 0 or changes.get("noise_mg", 0.0) < 0:
-        raise CliError("--rate-hz must be positive and --noise-mg not negative")
-    if min(args.oscillation_s or 0.0, args.still_s or 0.0) < 0 or (args.dwell_s is not None and args.dwell_s <= 0):
-        raise CliError("--oscillation-s and --still-s must not be negative, --dwell-s must be positive")
     out: Path = args.out
     present = [name for name in (*RUN_FILES, GYRO_TRUTH) if (out / name).exists()]
     if present and not args.overwrite:
@@ -172,9 +168,7 @@ def session_fixture(args: argparse.Namespace, config: SimulationConfig) -> Fixtu
         fixture = read_as(args.fixture, FIXTURE, "--fixture")
         if args.modules is not None and args.modules != len(fixture):
             raise CliError(f"--modules {args.modules}: the fixture {args.fixture.name} holds {len(fixture)} modules")
-    elif not 1 <= args.modules <= MAX_MODULES:
-        raise CliError(f"--modules must be between 1 and {MAX_MODULES}, got {args.modules}")
-    else:
+    else:  # --modules N, in [1, MAX_MODULES] by its option type (here and in `plan`)
         fixture = evenly(config, args.modules)
     if len(fixture) > MAX_MODULES:
         raise CliError(f"the fixture holds {len(fixture)} modules; a session takes at most {MAX_MODULES}")
