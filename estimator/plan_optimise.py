@@ -33,7 +33,6 @@ from .crlb import (
 from .errors import InputError
 from .limits import StandLimits
 from .model import AXES, MISALIGNMENT_NAMES
-from .motion_laws import MultiHarmonicLaw, SegmentLaw
 from .plan_families import Family, Law, families, starts_moving_s, with_motion_s
 from .simulate import SimulationConfig
 from .trajectory import HarmonicLaw, Trajectory
@@ -208,7 +207,7 @@ def time_to_meet(config: SimulationConfig, requirements: list[Requirement], cove
     Returns (oscillation_s or None, the bound at that time or at the longest time tried).
     """
     law = config.trajectory
-    if not isinstance(law, (HarmonicLaw, MultiHarmonicLaw, SegmentLaw)):
+    if not isinstance(law, Law):
         raise PlanError("the oscillation time applies to a motion law, not a static plan")
     run = bound_along_run(replace(config, trajectory=with_motion_s(law, max_oscillation_s)),
                           step_s=step_s, level_sigma_arcmin=level_sigma_arcmin,

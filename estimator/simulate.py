@@ -114,9 +114,12 @@ class SimulationConfig:
         arm: np.ndarray = np.asarray(self.R_nominal_m) + self.truth.delta_R_m
         return arm
 
+    @property
+    def samples(self) -> int:
+        return int(round(self.trajectory.duration_s * self.sample_rate_hz))
+
     def sample_times(self) -> np.ndarray:
-        n = int(round(self.trajectory.duration_s * self.sample_rate_hz))
-        return np.arange(n) / self.sample_rate_hz
+        return np.arange(self.samples) / self.sample_rate_hz
 
 
 class VirtualRig:
@@ -256,7 +259,7 @@ def simulate_to_file(config: SimulationConfig, rng: np.random.Generator, csv_pat
     rig, meta = _rig_and_meta(config, rng)
     readings_rig = VirtualRig(config, copy.deepcopy(rng))
     reports_temperature = config.reports_temperature
-    n = len(config.sample_times())
+    n = config.samples
     starts = range(0, n, block_samples)
     if config.imperfections.angle_noise_arcsec > 0:
         for start in starts:

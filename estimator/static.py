@@ -175,7 +175,7 @@ class _Model:
         for axis in range(self.readings.shape[1]):
             step = np.zeros_like(self.readings)
             step[:, axis] = _STEP_ARCMIN * ARCMIN
-            cols.append((self.flat(self.readings + step) - self.flat(self.readings - step)) / (2 * _STEP_ARCMIN))
+            cols.append(self._readings_difference(step))
         return np.column_stack(cols)
 
     def readings_jacobian(self) -> np.ndarray:
@@ -184,8 +184,14 @@ class _Model:
         for index in np.ndindex(self.readings.shape):
             step = np.zeros_like(self.readings)
             step[index] = _STEP_ARCMIN * ARCMIN
-            cols.append((self.flat(self.readings + step) - self.flat(self.readings - step)) / (2 * _STEP_ARCMIN))
+            cols.append(self._readings_difference(step))
         return np.column_stack(cols)
+
+    def _readings_difference(self, step: np.ndarray) -> np.ndarray:
+        """d parameter per arcmin of the readings moved by `step` (rad); central difference."""
+        difference: np.ndarray = ((self.flat(self.readings + step) - self.flat(self.readings - step))
+                                  / (2 * _STEP_ARCMIN))
+        return difference
 
 
 _STEP_ARCMIN = 1.0  # the model is smooth on this scale; the sensitivities change by < 1e-6 relative
