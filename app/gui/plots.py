@@ -345,8 +345,7 @@ class EstimatePlots(QWidget):
                     continue
                 v = column_to_display(name, values[:, index[name]], nominal, deviation)
                 s = column_to_display(name, sigma[:, index[name]], nominal, deviation_sigma)
-                band = show_band(self.curves[name], t, v, s)
-                self.fills[name].show(t[band], (v + s)[band], (v - s)[band])
+                band = show_band(self.curves[name], t, v, s, self.fills[name])
                 if self.sigma_curves[name].isVisible():  # the chosen group's only: the others are hidden
                     positive = band & (s > 0)
                     self.sigma_curves[name].setData(t[positive], s[positive])
@@ -508,14 +507,18 @@ def converged(t: np.ndarray) -> np.ndarray:
 
 
 def show_band(curves: tuple[pg.PlotDataItem, pg.PlotDataItem, pg.PlotDataItem], t: np.ndarray, v: np.ndarray,
-              s: np.ndarray) -> np.ndarray:
-    """An estimate's (centre, upper, lower) curves: v where finite, v ± s where both are; returns the latter mask."""
+              s: np.ndarray, fill: BandFill | None = None) -> np.ndarray:
+    """An estimate's (centre, upper, lower) curves, and its shaded band if given: v where finite,
+    v ± s where both are; returns the latter mask."""
     centre, upper, lower = curves
     finite = np.isfinite(v)
     centre.setData(t[finite], v[finite])
     band = finite & np.isfinite(s)
-    upper.setData(t[band], (v + s)[band])
-    lower.setData(t[band], (v - s)[band])
+    t_band, above, below = t[band], (v + s)[band], (v - s)[band]
+    upper.setData(t_band, above)
+    lower.setData(t_band, below)
+    if fill is not None:
+        fill.show(t_band, above, below)
     return band
 
 
