@@ -18,10 +18,9 @@ def register(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from triadcal.app.recording.export import aligned, check_export, export_recording, notes
+    from triadcal.app.recording.export import aligned, aligned_run, check_export, export_recording, notes
     from triadcal.app.recording.reader import read_recording
     from triadcal.app.session.formats import RECORDING, expect
-    from triadcal.estimator.runfile import RunData
 
     expect(args.directory, RECORDING)
     recording = read_recording(args.directory)
@@ -29,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
         check_export(args.export, args.directory, recording.fixture)
     fixture = recording.fixture
     exported = aligned(recording)
-    data = exported if isinstance(exported, RunData) else next(iter(exported.values()))
+    data = aligned_run(exported)
     for line in notes(recording, exported):
         print(f"warning: {line}", file=sys.stderr)
     info = data.meta.extra["recording"]
