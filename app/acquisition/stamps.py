@@ -216,7 +216,6 @@ class StampChecker:
         names, n = np.unique(reason, return_counts=True)
         _count(counts, dict(zip(names.tolist(), n.tolist())))
 
-
     def _out(self, done: int, out_t: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out = (out_t[:done][keep[:done]], self._rows[:done][keep[:done]])
         if done:
